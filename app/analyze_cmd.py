@@ -87,7 +87,7 @@ class Plots:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from app.session import Replayer, read_session
+    from app.core.session_log import Replayer, read_session
     from interpret.analysis.structure import (
         classical_mds,
         extract_rules,
@@ -136,7 +136,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         replay = Replayer(events, robot, path)
         replay.run()
         entry = users.setdefault(user, {"taught": [], "activated": [], "examples": [], "postures": [],
-                                        "interpreter": replay.state.interpreter})
+                                        "interpreter": replay.interpreter})
         entry["taught"] += replay.taught_flags
         entry["activated"] += replay.activated
         entry["examples"] += replay.result.examples

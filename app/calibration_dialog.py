@@ -8,7 +8,7 @@ import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QLabel, QProgressBar, QPushButton, QVBoxLayout
 
-from app.robot_link import RobotLink
+from app.core.robot_session import RobotSession
 from robot.skin import Calibration
 
 SAMPLE_MS = 30
@@ -17,7 +17,7 @@ PRESSED_ABOVE_RAW = 50  # a sensor counts as pressed once it rose this far above
 
 
 class CalibrationDialog(QDialog):
-    def __init__(self, link: RobotLink, parent=None):
+    def __init__(self, link: RobotSession, parent=None):
         super().__init__(parent)
         self.setWindowTitle("Calibrate the skin")
         self.link = link

@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     edit.add_argument("--baud", type=int, default=115200, help="serial baud rate (default %(default)s)")
     edit.add_argument("--protocol", choices=["ascii", "dynamixel"], default="ascii",
                       help="the robot's serial protocol (default ascii)")
+    edit.add_argument("--backend", metavar="SPEC",
+                      help="connect this backend at start: model, sim[:ENV][,stand] (e.g. sim:flat+rough:3), "
+                           "serial:DEVICE[@BAUD], dynamixel:DEVICE[@BAUD]")
 
     info = sub.add_parser("info", help="print a robot's joints, sensors and parts",
                           description="Print a robot description: joints (name, limits, group), "
@@ -140,8 +143,18 @@ def main(argv: list[str] | None = None) -> int:
         robot, port = getattr(args, "robot", DEFAULT_ROBOT), getattr(args, "port", None)
         if robot.startswith("serial:"):
             robot, port = "neony", robot.removeprefix("serial:")
-        return run_editor(robot, getattr(args, "motion", None), port, getattr(args, "baud", 115200),
-                          getattr(args, "protocol", "ascii"))
+        backend = getattr(args, "backend", None)
+        if backend is None and port:
+            kind = "dynamixel" if getattr(args, "protocol", "ascii") == "dynamixel" else "serial"
+            backend = f"{kind}:{port}@{getattr(args, 'baud', 115200)}"
+        if backend is not None:
+            from app.core.backends import BackendError, parse_backend_spec
+
+            try:
+                parse_backend_spec(backend)
+            except BackendError as exc:
+                raise InputError(None, "--backend", str(exc)) from None
+        return run_editor(robot, getattr(args, "motion", None), backend)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -210,7 +223,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.session import Replayer, read_session
+    from app.core.session_log import Replayer, read_session
     from robot.model import load_robot
 
     path = Path(args.session)

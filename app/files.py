@@ -5,8 +5,7 @@ Autosave writes the motion every minute, while it has unsaved changes, to
 ``<data dir>/autosave/<name>.json``; a clean save or a clean exit removes it, so a file found
 there at start-up is the work of a session that did not end cleanly, and recovery is offered.
 
-Signals:
-    path_changed()   the document's file changed (window title, recent files)
+The document itself (open, save, dirty) is the editor core's; this is its Qt face.
 """
 
 from __future__ import annotations
@@ -14,11 +13,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QSettings, QTimer, Signal
-from PySide6.QtGui import QUndoStack
+from PySide6.QtCore import QObject, QSettings, QTimer
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
-from app.editor_state import EditorState, new_motion
+from app.core.editor import Editor
+from robot.atomic import write_atomic
 from robot.errors import InputError
 from robot.motion_io import load_motion, save_motion
 
@@ -29,14 +28,12 @@ EXPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv)"
 
 
 class DocumentFiles(QObject):
-    path_changed = Signal()
-
-    def __init__(self, window: QWidget, state: EditorState, undo_stack: QUndoStack, settings: QSettings,
-                 data_dir: Path, ask: Callable[[str, str], QMessageBox.StandardButton] | None = None):
+    def __init__(self, window: QWidget, editor: Editor, settings: QSettings, data_dir: Path,
+                 ask: Callable[[str, str], QMessageBox.StandardButton] | None = None):
         super().__init__(window)
         self.window = window
-        self.state = state
-        self.undo_stack = undo_stack
+        self.editor = editor
+        self.state = editor.state
         self.settings = settings
         self.autosave_dir = Path(data_dir) / "autosave"
         self.ask = ask or self._ask
@@ -57,7 +54,7 @@ class DocumentFiles(QObject):
 
     @property
     def dirty(self) -> bool:
-        return not self.undo_stack.isClean()
+        return self.editor.dirty
 
     def maybe_save(self) -> bool:
         """True when it is fine to drop the document (saved, or the user said discard)."""
@@ -75,7 +72,8 @@ class DocumentFiles(QObject):
 
     def new(self) -> None:
         if self.maybe_save():
-            self._set_document(new_motion(self.state.robot), None)
+            self.remove_autosave()
+            self.editor.new()
 
     def open_dialog(self) -> None:
         if not self.maybe_save():
@@ -86,24 +84,15 @@ class DocumentFiles(QObject):
 
     def open_path(self, path: Path) -> bool:
         """Load ``path`` (JSON, Webots or CSV) for this robot; errors are shown, not raised."""
+        previous = self.autosave_path()
         try:
-            motion = load_motion(path, self.state.robot.joint_names)
+            self.editor.open(path)  # imported formats become a new JSON document
         except InputError as exc:
             self._error(str(exc))
             return False
-        # Imported formats become a new JSON document next to the original.
-        target = path if path.suffix.lower() == ".json" else None
-        self._set_document(motion, target)
+        previous.unlink(missing_ok=True)
         self.add_recent(path)
         return True
-
-    def _set_document(self, motion, path: Path | None) -> None:
-        motion.robot = motion.robot or self.state.robot.name
-        self.remove_autosave()
-        self.state.replace_motion(motion, path)
-        self.undo_stack.clear()
-        self.undo_stack.setClean()
-        self.path_changed.emit()
 
     def save(self) -> bool:
         if self.state.path is None:
@@ -118,16 +107,15 @@ class DocumentFiles(QObject):
         return self.save_to(path)
 
     def save_to(self, path: Path) -> bool:
+        previous = self.autosave_path()
         try:
-            save_motion(self.state.motion, path)
+            self.editor.save(path)
         except OSError as exc:
             self._error(f"{path}: could not save: {exc.strerror or exc}")
             return False
-        self.state.path = path
-        self.undo_stack.setClean()
+        previous.unlink(missing_ok=True)
         self.remove_autosave()
         self.add_recent(path)
-        self.path_changed.emit()
         return True
 
     def import_dialog(self) -> None:
@@ -178,11 +166,19 @@ class DocumentFiles(QObject):
             return None
         self.autosave_dir.mkdir(parents=True, exist_ok=True)
         path = self.autosave_path()
-        save_motion(self.state.motion, path)
+        try:
+            save_motion(self.state.motion, path)
+            if self.state.path is not None:  # where the work belongs, for the recovery
+                write_atomic(path.with_suffix(".origin"), str(self.state.path.resolve()) + "\n")
+        except OSError as exc:
+            self.window.statusBar().showMessage(f"Autosave failed: {exc.strerror or exc}", 8000)
+            return None
         return path
 
     def remove_autosave(self) -> None:
-        self.autosave_path().unlink(missing_ok=True)
+        path = self.autosave_path()
+        path.unlink(missing_ok=True)
+        path.with_suffix(".origin").unlink(missing_ok=True)
 
     def recoverable(self) -> list[Path]:
         return sorted(self.autosave_dir.glob("*.json")) if self.autosave_dir.exists() else []
@@ -198,6 +194,7 @@ class DocumentFiles(QObject):
             if answer == buttons.Yes:
                 return self.recover(path)
             path.unlink(missing_ok=True)
+            path.with_suffix(".origin").unlink(missing_ok=True)
         return False
 
     def recover(self, path: Path) -> bool:
@@ -206,9 +203,12 @@ class DocumentFiles(QObject):
         except InputError as exc:
             self._error(f"Could not recover: {exc}")
             return False
-        self.state.replace_motion(motion, None)
-        self.undo_stack.clear()
-        self.undo_stack.resetClean()  # recovered work is unsaved
+        origin = path.with_suffix(".origin")
+        try:
+            original = Path(origin.read_text(encoding="utf-8").strip()) if origin.exists() else None
+        except (OSError, UnicodeDecodeError):
+            original = None
+        self.editor.restore_document(motion, original)  # the work of that file, unsaved
         path.unlink(missing_ok=True)
-        self.path_changed.emit()
+        origin.unlink(missing_ok=True)
         return True

@@ -7,7 +7,6 @@ from pathlib import Path
 
 from PySide6.QtWidgets import QApplication
 
-from app.editor_state import EditorState
 from robot.model import load_robot
 
 ORGANISATION = "touchmotion"
@@ -21,24 +20,29 @@ def make_app() -> QApplication:
     return app
 
 
-def run_editor(robot_spec: str, motion_path: str | None, port: str | None = None, baud: int = 115200,
-               protocol: str = "ascii") -> int:
+def run_editor(robot_spec: str, motion_path: str | None, backend: str | None = None) -> int:
+    """The editor window on ``motion_path`` (or recovered work), connected to ``backend`` (a spec)."""
     app = make_app()
-    from app.main_window import MainWindow
+    from PySide6.QtCore import QSettings
 
-    window = MainWindow(EditorState(load_robot(robot_spec)))
+    from app.main_window import MainWindow, make_editor, user_data_dir
+
+    settings = QSettings()
+    data_dir = user_data_dir()
+    editor = make_editor(load_robot(robot_spec), settings, data_dir)
+    window = MainWindow(editor, settings, data_dir)
     window.show()
-    if window.teach.store_error:
+    if editor.store_problem:
         from PySide6.QtWidgets import QMessageBox
 
-        QMessageBox.warning(window, "Meaning database", f"{window.teach.store_error}\n\nTouches are interpreted "
+        QMessageBox.warning(window, "Meaning database", f"{editor.store_problem}\n\nTouches are interpreted "
                             "with what you teach in this session only, and nothing is saved.")
     if motion_path:
         window.files.open_path(Path(motion_path))
     else:
         window.files.offer_recovery()
-    if port:
-        from app.robot_menu import connect_serial
+    if backend:
+        from app.robot_menu import connect
 
-        connect_serial(window, window.link, port, baud, protocol)
+        connect(window, editor, backend)
     return app.exec()

@@ -1,14 +1,15 @@
-"""MainWindow: assembles the robot view, joint panel, timeline, transport and touch strip around
-one EditorState; actions go to the EditorController (edits) and DocumentFiles (files)."""
+"""MainWindow: the Qt face of one editor core (``app.core.Editor``): the robot view, joint panel,
+timeline, transport, teaching panel and history around it; menus, keys and dialogs call the core,
+and one QTimer tells it the time (``Editor.tick``)."""
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-from PySide6.QtCore import QSettings, QStandardPaths, Qt
+from PySide6.QtCore import QSettings, QStandardPaths, Qt, QTimer
 from PySide6.QtGui import QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -18,20 +19,20 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMenu,
     QMessageBox,
-    QUndoView,
     QVBoxLayout,
     QWidget,
 )
 
 from app.actions import build_actions, shortcuts_html
-from app.controller import EditorController
-from app.editor_state import EditorState
+from app.core.editor import Editor
+from app.core.session_log import SessionRecorder
+from app.core.teaching import DEFAULT_USER
 from app.files import DocumentFiles
 from app.preferences import PreferencesDialog, load_touch_settings
-from app.robot_link import RobotLink
 from app.robot_menu import build_robot_menu
-from app.session import SessionRecorder
 from app.teach_controller import TeachController
+from robot.model import RobotModel
+from widgets.history_view import HistoryView
 from widgets.joint_panel import JointPanel
 from widgets.robot_view import RobotView
 from widgets.teaching_panel import TeachingPanel
@@ -39,31 +40,42 @@ from widgets.timeline import Timeline
 from widgets.touch_strip import TouchStrip
 from widgets.transport import Transport
 
+TICK_MS = 16
+
 
 def user_data_dir() -> Path:
     path = Path(QStandardPaths.writableLocation(QStandardPaths.StandardLocation.AppDataLocation))
-    path.mkdir(parents=True, exist_ok=True)
+    with contextlib.suppress(OSError):  # the meaning database and the session log report what they cannot write
+        path.mkdir(parents=True, exist_ok=True)
     return path
 
 
+def make_editor(robot: RobotModel, settings: QSettings, data_dir: Path,
+                clock: Callable[[], float] = time.monotonic) -> Editor:
+    """The editor core of a window: the user's meaning database and remembered user."""
+    user = str(settings.value("teach/user", DEFAULT_USER) or DEFAULT_USER)
+    editor = Editor(robot, data_dir / "meanings.sqlite", user, clock=clock,
+                    calibration_path=data_dir / f"skin-{robot.name}.json")
+    load_touch_settings(settings, editor.state.touch)
+    return editor
+
+
 class MainWindow(QMainWindow):
-    def __init__(self, state: EditorState, settings: QSettings | None = None, data_dir: Path | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(self, editor: Editor, settings: QSettings | None = None, data_dir: Path | None = None,
+                 clock: Callable[[], float] = time.monotonic, record_session: bool = True):
         super().__init__()
-        self.state = state
+        self.editor = editor
+        self.state = state = editor.state
+        self.clock = clock
         self.settings = settings or QSettings()
-        self.controller = EditorController(state, clock, self)
-        self.link = RobotLink(state, clock, self)
-        self.files = DocumentFiles(self, state, self.controller.undo_stack, self.settings,
-                                   data_dir or user_data_dir())
+        data_dir = data_dir or user_data_dir()
+        editor.animate_touches = True
+        self.files = DocumentFiles(self, editor, self.settings, data_dir)
+        self.teach = TeachController(self, editor, self.settings)
         self.selected_joint: int | None = None
         self._shown_live, self._shown_rec = None, False
-        load_touch_settings(self.settings, state.touch)
-        data_dir = data_dir or user_data_dir()
-        self.teach = TeachController(self, self.controller, self.settings, data_dir / "meanings.sqlite")
 
-        self.view = RobotView(state, clock)
-        self.view.collisions = self.link.collisions
+        self.view = RobotView(editor, clock)
         self.touch_strip = TouchStrip(state, clock)
         centre = QWidget()
         column = QVBoxLayout(centre)
@@ -73,20 +85,19 @@ class MainWindow(QMainWindow):
         column.addWidget(self.touch_strip)
         self.setCentralWidget(centre)
 
-        self.joint_panel = JointPanel(state, self.controller.commit_joint)
+        self.joint_panel = JointPanel(editor)
         self._dock("Joints", self.joint_panel, Qt.DockWidgetArea.RightDockWidgetArea)
         timeline_box = QWidget()
         timeline_column = QVBoxLayout(timeline_box)
         timeline_column.setContentsMargins(0, 0, 0, 0)
-        self.transport = Transport(state)
-        self.timeline = Timeline(state, self.controller.move_keyframe)
+        self.transport = Transport(editor)
+        self.timeline = Timeline(editor)
         timeline_column.addWidget(self.transport)
         timeline_column.addWidget(self.timeline, 1)
         timeline_dock = self._dock("Timeline", timeline_box, Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.undo_view = QUndoView(self.controller.undo_stack)
-        history = self._dock("History", self.undo_view, Qt.DockWidgetArea.RightDockWidgetArea)
-        pedal = self.teach.pedal_key
-        self.teaching_panel = TeachingPanel(self.teach.teaching, QKeySequence(pedal).toString())
+        self.history_view = HistoryView(editor)
+        history = self._dock("History", self.history_view, Qt.DockWidgetArea.RightDockWidgetArea)
+        self.teaching_panel = TeachingPanel(editor, QKeySequence(self.teach.pedal_key).toString())
         teaching_dock = self._dock("Teaching", self.teaching_panel, Qt.DockWidgetArea.BottomDockWidgetArea)
         self.splitDockWidget(timeline_dock, teaching_dock, Qt.Orientation.Horizontal)
         self.tabifyDockWidget(self.findChild(QDockWidget, "dock_Joints"), history)
@@ -97,46 +108,35 @@ class MainWindow(QMainWindow):
         for label in self._status_labels.values():
             self.statusBar().addPermanentWidget(label)
 
-        c = self.controller
-        self.transport.play_toggled.connect(c.toggle_play)
-        self.transport.stop_clicked.connect(c.stop)
-        self.transport.step.connect(c.step)
-        self.transport.loop_toggled.connect(c.set_loop)
-        self.transport.speed_changed.connect(c.set_speed)
-        c.playing_changed.connect(self.transport.set_playing)
-        c.message.connect(self._on_message)
-        c.undo_stack.cleanChanged.connect(self._on_clean_changed)
-        self.files.path_changed.connect(self._on_path_changed)
+        editor.message.connect(self._on_message)
+        editor.dirty_changed.connect(self._on_dirty_changed)
+        editor.path_changed.connect(self._on_path_changed)
+        editor.history.changed.connect(self._on_history_changed)
         self.joint_panel.joint_selected.connect(self._on_joint_selected)
-        self.view.camera_changed.connect(self._on_camera_changed)
-        t = self.teach
-        self.teaching_panel.teach_toggled.connect(t.set_teach)
-        self.teaching_panel.remember_clicked.connect(t.remember)
-        t.message.connect(self._on_message)
-        t.teaching.mode_changed.connect(self._on_mode_changed)
-        t.teaching.user_changed.connect(self._on_user_changed)
-        QApplication.instance().installEventFilter(t)
-        self._build_users_menu()
-        self.robot_menu = build_robot_menu(self, self.link, self.menuBar().actions()[-1])
-        c.playing_changed.connect(self.link.on_playing_changed)
-        self.link.connection_changed.connect(self._on_connection_changed)
-        self.link.stopped.connect(self._on_robot_stopped)
         self.joint_panel.power_toggled.connect(self._on_power_toggled)
-        self.teach.readback = self._robot_reading
-        self.link.in_provision = lambda: self.teach.teaching.active
-        self.link.calibration_path = data_dir / f"skin-{state.robot.name}.json"
-        self.link.touched.connect(self.controller.apply_touch)
-        self.link.message.connect(self._on_message)
-        self.teach.power_on = lambda: self.link.set_power(np.ones(state.robot.n_joints, dtype=bool))
-        self.view.push_handler = self.link.push
-        self.view.release_handler = self.link.release
-        self.files.path_changed.connect(self._on_document_file)
-        self.state.live_changed.connect(self._on_live_changed)
-        self.recorder = None
-        self._start_session(data_dir / "sessions")
+        self.view.camera_changed.connect(self._on_camera_changed)
+        self.teaching_panel.teach_toggled.connect(self.teach.set_teach)
+        self.teaching_panel.remember_clicked.connect(self.editor.remember)
+        self.teach.message.connect(self._on_message)
+        editor.teaching.mode_changed.connect(self._on_mode_changed)
+        editor.teaching.user_changed.connect(self._on_user_changed)
+        QApplication.instance().installEventFilter(self.teach)
+        self._build_users_menu()
+        self.robot_menu = build_robot_menu(self, editor, self.menuBar().actions()[-1])
+        editor.robot_session.connection_changed.connect(self._on_connection_changed)
+        editor.robot_session.stopped.connect(self._on_robot_stopped)
+        state.live_changed.connect(self._on_live_changed)
+        self.recorder: SessionRecorder | None = None
+        if record_session:
+            self._start_session(data_dir / "sessions")
+        self._ticker = QTimer(self)
+        self._ticker.setInterval(TICK_MS)
+        self._ticker.timeout.connect(self._on_tick)
+        self._ticker.start()
         self._update_recent_menu()
         self._update_status()
         self._on_path_changed()
+        self._on_history_changed()
         self.resize(1280, 800)
         self.resizeDocks([timeline_dock], [240], Qt.Orientation.Vertical)
         self.resizeDocks([history], [360], Qt.Orientation.Horizontal)
@@ -151,19 +151,18 @@ class MainWindow(QMainWindow):
         return dock
 
     def _handlers(self) -> dict[str, Callable[[], None]]:
-        c, f, stack = self.controller, self.files, self.controller.undo_stack
+        c, f = self.editor, self.files
         handlers = {
             "new": f.new, "open": f.open_dialog, "save": f.save, "save_as": f.save_as,
             "import": f.import_dialog, "export": f.export_dialog, "quit": self.close,
-            "undo": stack.undo, "redo": stack.redo,
+            "undo": c.undo, "redo": c.redo,
             "add_keyframe": c.add_keyframe, "delete_keyframe": c.delete_keyframe,
             "duplicate_keyframe": c.duplicate_keyframe, "copy_posture": c.copy_posture,
             "paste_posture": c.paste_posture, "paste_joint": self._paste_selected_joint,
             "mirror": c.mirror, "reset_posture": c.reset_posture,
             "select_range": self.timeline.toggle_range, "stretch_range": self.stretch_range,
             "preferences": self.show_preferences,
-            "teach": lambda: self.teach.set_teach(not self.teach.teaching.active),
-            "remember": lambda: self.teach.remember(),
+            "teach": self.teach.toggle_teach, "remember": c.remember,
             "complete_touch": c.complete_touch, "discard_touch": self._on_escape,
             "play": c.toggle_play, "stop": c.stop,
             "previous_keyframe": lambda: c.step(-1), "next_keyframe": lambda: c.step(1),
@@ -182,7 +181,7 @@ class MainWindow(QMainWindow):
         if self.selected_joint is None:
             self._on_message("Drag a joint's slider first to choose the joint to paste")
         else:
-            self.controller.paste_posture([self.selected_joint])
+            self.editor.paste_posture([self.selected_joint])
 
     def _on_joint_selected(self, joint: int) -> None:
         self.selected_joint = joint
@@ -191,12 +190,23 @@ class MainWindow(QMainWindow):
     def _on_message(self, text: str) -> None:
         self.statusBar().showMessage(text, 5000)
 
-    def _on_clean_changed(self, clean: bool) -> None:
-        self.setWindowModified(not clean)
+    def _on_tick(self) -> None:
+        self.editor.tick(self.clock())
+
+    def _on_dirty_changed(self, dirty: bool) -> None:
+        self.setWindowModified(dirty)
+
+    def _on_history_changed(self) -> None:
+        history = self.editor.history
+        undo, redo = self.actions["undo"], self.actions["redo"]
+        undo.setEnabled(history.can_undo)
+        redo.setEnabled(history.can_redo)
+        undo.setText(f"&Undo {history.undo_label()}".rstrip())
+        redo.setText(f"&Redo {history.redo_label()}".rstrip())
 
     def _on_path_changed(self) -> None:
         self.setWindowTitle(f"{self.files.display_name()}[*] — touchmotion ({self.state.robot.name})")
-        self.setWindowModified(self.files.dirty)
+        self.setWindowModified(self.editor.dirty)
         self._update_recent_menu()
 
     def _on_camera_changed(self) -> None:
@@ -215,18 +225,17 @@ class MainWindow(QMainWindow):
     def _update_status(self) -> None:
         labels = self._status_labels
         labels["robot"].setText(f"Robot: {self.state.robot.name}")
-        labels["user"].setText(f"User: {self.teach.teaching.user}")
-        provision = self.teach.teaching.active
+        labels["user"].setText(f"User: {self.editor.teaching.user}")
+        provision = self.editor.teaching.active
         labels["mode"].setText("Mode: <b>touch-meaning provision</b>" if provision else "Mode: motion development")
-        labels["backend"].setText(f"Backend: {self.link.safety.name if self.link.connected else 'model only'}")
+        session = self.editor.robot_session
+        labels["backend"].setText(f"Backend: {session.name if session.connected else 'model only'}")
         if self.state.show_recording:
             labels["view"].setText("<b>View: the recorded run</b>")
         else:
             labels["view"].setText("View: the robot live" if self.state.live is not None else "View: the motion")
 
     def _on_mode_changed(self, active: bool) -> None:
-        if active:
-            self.link.mark_hand_moves()
         self._update_status()
 
     def _on_live_changed(self) -> None:
@@ -238,60 +247,26 @@ class MainWindow(QMainWindow):
         """Every editing session is recorded (sessions/<time>.jsonl in the user data folder)."""
         stamp = time.strftime("%Y%m%d-%H%M%S")
         try:
-            recorder = SessionRecorder(folder / f"{stamp}-{self.state.robot.name}.jsonl", self.state,
-                                       self.teach.teaching)
+            self.recorder = SessionRecorder(folder / f"{stamp}-{self.state.robot.name}.jsonl", self.editor,
+                                            on_failure=self._on_message)
         except OSError as exc:
-            self._on_message(f"Not recording this session: {exc}")
-            return
-        self.recorder = recorder
-        # window methods, not lambdas: Qt disconnects them when the window goes away
-        self.controller.undo_stack.indexChanged.connect(self._log_history)
-        self.controller.playing_changed.connect(self._log_playing)
-        self.link.connection_changed.connect(self._log_backend)
-        self.link.stopped.connect(self._log_stop)
+            self._on_message(f"Not recording this session: {exc.strerror or exc}")
 
     def _on_robot_stopped(self, reason: str) -> None:
         self._on_message(f"Robot stopped: {reason}. Robot → Resume")
 
-    def _log_history(self, index: int) -> None:
-        self.recorder.write("history", index=index, label=self.controller.undo_stack.text(index - 1))
-
-    def _log_playing(self, playing: bool) -> None:
-        self.recorder.write("play" if playing else "pause", cursor_s=round(self.state.cursor_s, 4))
-
-    def _log_backend(self, name: str) -> None:
-        self.recorder.write("backend", name=name)
-
-    def _log_stop(self, reason: str) -> None:
-        self.recorder.write("stop", reason=reason)
-
     def _on_escape(self) -> None:
         """Esc: discard the touch in progress; with none, stop the robot (emergency stop)."""
-        if self.state.touch.active or not self.link.emergency_stop():
-            self.controller.discard_touch()
-
-    def _robot_reading(self):
-        """(measured posture, joints NOT moved by hand since the pedal went down) of the robot."""
-        live = self.state.live
-        return None if live is None else (live.posture.copy(), ~self.link.moved_by_hand)
+        if self.state.touch.active or not self.editor.emergency_stop("emergency stop (Esc)"):
+            self.editor.discard_touch()
 
     def _on_power_toggled(self, joint: int, on: bool) -> None:
-        self.link.set_joint_power(joint, on)
+        self.editor.robot_session.set_joint_power(joint, on)
 
     def _on_connection_changed(self, name: str) -> None:
         self.joint_panel.show_power(bool(name))
         self._update_status()
         self._on_message(f"Connected: {name}" if name else "Robot disconnected")
-
-    def _on_document_file(self) -> None:
-        """A motion was opened or saved: load or save its recorded run beside it."""
-        path = self.state.path
-        if path is None:
-            return
-        if self.files.dirty or self.state.recording is None:
-            self.link.load_recording(path)
-        else:
-            self.link.save_recording(path)
 
     def _on_user_changed(self, user: str) -> None:
         self._update_status()
@@ -303,13 +278,14 @@ class MainWindow(QMainWindow):
             menu = self.menuBar().insertMenu(self.menuBar().actions()[-1], QMenu("&Users", self)).menu()
         menu.clear()
         group = QActionGroup(menu)
-        for user in self.teach.teaching.users():
+        teaching = self.editor.teaching
+        for user in teaching.users():
             action = menu.addAction(user, lambda u=user: self.teach.select_user(u))
             action.setCheckable(True)
-            action.setChecked(user == self.teach.teaching.user)
+            action.setChecked(user == teaching.user)
             group.addAction(action)
         menu.addSeparator()
-        available = self.teach.teaching.available
+        available = teaching.available
         for text, slot in (("&New user…", self.teach.new_user), ("&Rename user…", self.teach.rename_user),
                            ("&Delete user…", self.teach.delete_user), ("&Export meanings…", self.teach.export_user),
                            ("&Import meanings…", self.teach.import_user)):
@@ -325,7 +301,7 @@ class MainWindow(QMainWindow):
             self, "Stretch time range", f"New length of {start:.3f} s .. {end:.3f} s (now {end - start:.3f} s):",
             end - start, 0.01, 600.0, 3)
         if ok:
-            self.controller.retime(start, end, start + length)
+            self.editor.retime(start, end, start + length)
             self.timeline.range.setRegion((start, start + length))
 
     def show_analysis(self) -> None:
@@ -342,6 +318,8 @@ class MainWindow(QMainWindow):
     def show_preferences(self) -> None:
         if PreferencesDialog(self.settings, self.state.touch, self).exec():
             self.teach.open_pedal_device(str(self.settings.value("teach/pedal_device", "") or ""))
+            if self.teach.pedal_device_error():
+                self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
 
     def show_shortcuts(self) -> None:
         QMessageBox.information(self, "Keyboard shortcuts", shortcuts_html())
@@ -370,9 +348,9 @@ class MainWindow(QMainWindow):
         if not self.files.maybe_save():
             event.ignore()
             return
-        self.teach.pedal_up()
+        self._ticker.stop()
+        self.editor.close()
         self.teach.open_pedal_device("")
-        self.link.disconnect_backend()
         if self.recorder is not None:
             self.recorder.close()
         QApplication.instance().removeEventFilter(self.teach)

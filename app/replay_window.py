@@ -1,7 +1,7 @@
 """Replaying a session in the editor window: the replay bar steps the Replayer (the same code as
-``main.py replay --headless``) through the events at the recorded pace times a speed factor;
-jumping to an event replays from the start up to it.  At the end the status bar says whether
-the result matches the recording.
+``main.py replay --headless``, feeding the window's own editor core) through the events at the
+recorded pace times a speed factor; jumping to an event replays from the start up to it.  At the
+end the status bar says whether the result matches the recording.
 
 Signals:
     finished(bool)   the replay reached the end (matches the recording or not)
@@ -15,8 +15,9 @@ from pathlib import Path
 from PySide6.QtCore import QSettings, Qt, QTimer, Signal
 from PySide6.QtWidgets import QDockWidget, QDoubleSpinBox, QHBoxLayout, QLabel, QPushButton, QSlider, QWidget
 
+from app.core.editor import Editor
+from app.core.session_log import Replayer
 from app.main_window import MainWindow
-from app.session import Replayer
 from robot.model import RobotModel
 
 MAX_GAP_S = 1.0  # long pauses in the recording are shortened to this
@@ -25,10 +26,10 @@ MAX_GAP_S = 1.0  # long pauses in the recording are shortened to this
 class ReplayBar(QWidget):
     finished = Signal(bool)
 
-    def __init__(self, events: list[dict], robot: RobotModel, path: Path, parent=None):
+    def __init__(self, events: list[dict], robot: RobotModel, path: Path, editor: Editor, parent=None):
         super().__init__(parent)
         self.events, self.robot, self.path = events, robot, path
-        self.replayer = Replayer(events, robot, path)
+        self.replayer = Replayer(events, robot, path, editor)
         row = QHBoxLayout(self)
         self.play = QPushButton("Play")
         self.play.setCheckable(True)
@@ -81,7 +82,7 @@ class ReplayBar(QWidget):
         """Replay from the start up to event ``index``, into the state the window shows."""
         self._timer.stop()
         self.replayer.close()
-        self.replayer = Replayer(self.events, self.robot, self.path, state=self.replayer.state)
+        self.replayer = Replayer(self.events, self.robot, self.path, self.replayer.editor)
         while self.replayer.index < index and not self.replayer.done:
             self.replayer.step()
         self.slider.blockSignals(True)
@@ -102,9 +103,11 @@ class ReplayBar(QWidget):
 def open_replay_window(events: list[dict], robot: RobotModel, path: Path) -> tuple[MainWindow, ReplayBar]:
     """The editor on the replayed state (own settings and data: the user's are not touched)."""
     scratch = Path(tempfile.mkdtemp(prefix="touchmotion-replay-"))
-    bar = ReplayBar(events, robot, path)
-    window = MainWindow(bar.replayer.state, QSettings(str(scratch / "settings.ini"), QSettings.Format.IniFormat),
-                        scratch)
+    editor = Editor(robot, None, str(events[0].get("user") or "replay"))
+    window = MainWindow(editor, QSettings(str(scratch / "settings.ini"), QSettings.Format.IniFormat), scratch,
+                        record_session=False)
+    editor.animate_touches = False  # replayed touches show their result at once
+    bar = ReplayBar(events, robot, path, editor)
     window.setWindowTitle(f"Replay of {path.name} — touchmotion")
     dock = QDockWidget("Replay", window)
     dock.setObjectName("dock_Replay")

@@ -16,21 +16,20 @@ def take_screenshot(args: argparse.Namespace) -> int:
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QSettings
 
-    from app.editor_state import EditorState
     from app.launch import make_app
-    from app.main_window import MainWindow
+    from app.main_window import MainWindow, make_editor
     from robot.model import load_robot
-    from robot.motion_io import load_motion
 
     app = make_app()
     robot = load_robot(args.robot)
-    state = EditorState(robot)
-    if args.motion:
-        state.replace_motion(load_motion(args.motion, robot.joint_names), Path(args.motion))
     with tempfile.TemporaryDirectory() as scratch:
-        # A fresh layout, not the user's remembered one.
+        # A fresh layout and no user data: not the user's remembered ones.
         settings = QSettings(str(Path(scratch) / "settings.ini"), QSettings.Format.IniFormat)
-        window = MainWindow(state, settings=settings, data_dir=Path(scratch))
+        editor = make_editor(robot, settings, Path(scratch))
+        if args.motion:
+            editor.open(args.motion)
+        state = editor.state
+        window = MainWindow(editor, settings=settings, data_dir=Path(scratch), record_session=False)
         window.resize(*args.size)
         window.show()
         state.set_cursor(args.time)
@@ -46,12 +45,11 @@ def take_screenshot(args: argparse.Namespace) -> int:
             sensor = robot.sensor_index[name]
             state.press([sensor], now - intensity * state.touch.full_scale_s)
             state.release(now, [sensor])
-        if state.touch.active:
-            window.controller._touch_timer.stop()  # keep the pressed faces on show
-        for _ in range(3):
+        for _ in range(3):  # no tick runs here: the pressed faces stay on show, not yet applied
             app.processEvents()
         image = window.grab().toImage()
-        window.files.undo_stack.setClean()
+        editor.history.set_clean()
+        editor.state.discard_touch()
         window.close()
     out = Path(args.output)
     if out.parent and not out.parent.exists():

@@ -1,10 +1,14 @@
-"""Editor view speed: pick a face, touch completion to redrawn view, frame time, start-up.
+"""Editor view speed: pick a face, touch completion to redrawn view, frame time, start-up, the GUI
+cost of one edit on a long motion, and opening a very long motion.
 
 Each figure is printed with a baseline measured in the same process:
 - frame time and pick: against one plain MuJoCo render of the same model at the same size;
 - touch-to-redraw: against the bare frame it includes;
-- start-up to first frame: against showing an empty QMainWindow.
-Targets (issue 3): pick < 2 ms, touch-to-redraw < 50 ms, start-up < 3 s.
+- start-up to first frame: against showing an empty QMainWindow;
+- one edit at 1,000 keyframes (the work every widget does at once; the 3D view only schedules its
+  redraw) and opening 10,000 keyframes: against a bare redraw of the view.
+Targets: pick < 2 ms, touch-to-redraw < 50 ms, start-up < 3 s, an edit <= 5 ms at 1,000 keyframes,
+opening 10,000 keyframes <= 2 s.
 """
 
 from __future__ import annotations
@@ -73,8 +77,9 @@ def main() -> None:
 
     from PySide6.QtWidgets import QApplication, QMainWindow
 
-    from app.editor_state import EditorState
-    from app.main_window import MainWindow
+    from app.main_window import MainWindow, make_editor
+    from robot.motion import Keyframe, KeyframeMotion
+    from robot.motion_io import save_motion
     from robot.touch import TouchPattern
 
     app = QApplication.instance() or QApplication(sys.argv[:1])
@@ -91,33 +96,62 @@ def main() -> None:
     from PySide6.QtCore import QSettings
 
     with tempfile.TemporaryDirectory() as scratch:
+        settings = QSettings(f"{scratch}/s.ini", QSettings.Format.IniFormat)
         start = time.perf_counter()
-        window = MainWindow(EditorState(load_robot("vision4g")),
-                            settings=QSettings(f"{scratch}/s.ini", QSettings.Format.IniFormat),
-                            data_dir=Path(scratch))
+        editor = make_editor(load_robot("vision4g"), settings, Path(scratch))
+        window = MainWindow(editor, settings=settings, data_dir=Path(scratch), record_session=False)
         window.show()
         window.view.render_frame()
         app.processEvents()
         startup_s = time.perf_counter() - start
         print(f"start-up to first frame: {startup_s:.2f} s (empty window {empty_s:.3f} s; target < 3 s)")
 
-        state = window.state
         touch = np.zeros(robot.n_sensors)
         touch[robot.sensor_index["bodyFront"]] = 0.5
         delta = np.zeros(robot.n_joints)
         delta[robot.joint_index["neck"]] = 0.1
-        state.interpreter.add(touch, state.interpreter.context(state.displayed_posture()), delta)
+        editor.interpreter.add(touch, editor.context(), delta)
+        editor.animate_touches = False
         bare = median_ms(window.view.render_frame)
 
         def touch_to_redraw():
-            window.controller.apply_touch(TouchPattern(touch, 0.0, 1.0))
+            editor.apply_touch(TouchPattern(touch, 0.0, 1.0))
             window.view.render_frame()
-            window.controller.undo_stack.undo()
+            editor.undo()
 
         ours = median_ms(touch_to_redraw)
         print(f"touch completion to redrawn view: {ours:.2f} ms (bare frame {bare:.2f} ms, ratio "
               f"{ours / bare:.2f}; target < 50 ms)")
-        window.files.undo_stack.setClean()
+
+        rng = np.random.default_rng(0)
+
+        def long_motion(count: int) -> Path:
+            keys = [Keyframe(0.1 * k, robot.clamp(robot.default_posture + rng.normal(0, 0.1, robot.n_joints)))
+                    for k in range(count)]
+            path = Path(scratch) / f"long{count}.json"
+            save_motion(KeyframeMotion(robot.joint_names, keys, robot.default_posture.copy(), robot="vision4g"), path)
+            return path
+
+        editor.open(long_motion(1000))
+        app.processEvents()
+        angles = iter(np.linspace(-0.5, 0.5, 1000))
+
+        def one_edit():
+            editor.cursor_s = 50.0
+            editor.set_joint("neck", next(angles))
+
+        edit_ms = median_ms(one_edit)
+        app.processEvents()
+        print(f"one edit at 1,000 keyframes: {edit_ms:.2f} ms of GUI work (bare redraw {bare:.2f} ms, ratio "
+              f"{edit_ms / bare:.2f}; target <= 5 ms)")
+        path = long_motion(10_000)
+        start = time.perf_counter()
+        editor.open(path)
+        app.processEvents()
+        open_s = time.perf_counter() - start
+        print(f"opening 10,000 keyframes: {open_s:.2f} s (bare redraw {bare:.2f} ms, ratio "
+              f"{1000 * open_s / bare:.0f}; target <= 2 s)")
+        editor.history.set_clean()
         window.close()
 
 

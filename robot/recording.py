@@ -31,6 +31,7 @@ class Recording:
     com_velocity: list[np.ndarray] = field(default_factory=list)
     backend: str = ""
     period_s: float = 0.0  # the looping motion's period (0: not looping)
+    orientation: list[np.ndarray] = field(default_factory=list)  # (inclination, heading) rad per sample
 
     def __len__(self) -> int:
         return len(self.times)
@@ -49,6 +50,13 @@ class Recording:
         self.com.append(np.zeros(3) if state.com is None else np.asarray(state.com, float).copy())
         self.com_velocity.append(np.zeros(3) if state.com_velocity is None else
                                  np.asarray(state.com_velocity, float).copy())
+        self.orientation.append(np.asarray(state.orientation, float).reshape(2).copy())
+
+    def orientation_at(self, motion_time_s: float) -> np.ndarray:
+        """The measured (inclination, heading) at motion time ``motion_time_s`` (zeros if not recorded)."""
+        if len(self.orientation) != len(self.times) or not self.times:
+            return np.zeros(2)
+        return self.orientation[self.index_at(self.run_time(motion_time_s))].copy()
 
     def index_at(self, t: float) -> int:
         """The sample at or just before run time ``t`` (times are unwrapped: they keep growing
@@ -78,7 +86,8 @@ class Recording:
                "postures": np.round(np.array(self.postures), 5).tolist() if self.postures else [],
                "base_qpos": np.round(np.array(self.base_qpos), 5).tolist() if self.base_qpos else [],
                "com": np.round(np.array(self.com), 5).tolist() if self.com else [],
-               "com_velocity": np.round(np.array(self.com_velocity), 5).tolist() if self.com_velocity else []}
+               "com_velocity": np.round(np.array(self.com_velocity), 5).tolist() if self.com_velocity else [],
+               "orientation": np.round(np.array(self.orientation), 5).tolist() if self.orientation else []}
         write_atomic(Path(path), json.dumps(doc) + "\n")
 
     @classmethod
@@ -104,10 +113,14 @@ class Recording:
             if values.shape != (len(times), width) or not np.all(np.isfinite(values)):
                 raise InputError(path, key, f"expected {len(times)} rows of {width} finite numbers")
             arrays[key] = list(values)
+        orientation = np.asarray(doc.get("orientation", []), dtype=float)
+        if orientation.size and (orientation.shape != (len(times), 2) or not np.all(np.isfinite(orientation))):
+            raise InputError(path, "orientation", f"expected {len(times)} rows of 2 finite numbers")
         if any(not math.isfinite(t) for t in times) or any(b < a for a, b in itertools.pairwise(times)):
             raise InputError(path, "times", "expected finite, non-decreasing times")
         return cls(list(joints), [float(t) for t in times], arrays["postures"], arrays["base_qpos"], arrays["com"],
-                   arrays["com_velocity"], str(doc.get("backend", "")), float(doc.get("period_s", 0.0)))
+                   arrays["com_velocity"], str(doc.get("backend", "")), float(doc.get("period_s", 0.0)),
+                   list(orientation) if orientation.size else [])
 
 
 def recording_path(motion_path: Path) -> Path:

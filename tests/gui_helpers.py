@@ -4,10 +4,8 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
 
-from app.editor_state import EditorState
-from app.main_window import MainWindow
+from app.main_window import MainWindow, make_editor
 from conftest import MOTIONS
-from robot.motion_io import load_motion
 
 
 class FakeClock:
@@ -38,8 +36,10 @@ def pixel(win, point):
 def make_window(qtbot, robot, clock, isolated_paths, motion="kick.json"):
     """The editor window on ``motion`` with isolated settings and data, shown and exposed."""
     settings, data_dir = isolated_paths
-    state = EditorState(robot, load_motion(MOTIONS / motion, robot.joint_names))
-    win = MainWindow(state, settings=settings, data_dir=data_dir, clock=clock)
+    editor = make_editor(robot, settings, data_dir, clock)
+    editor.open(MOTIONS / motion)
+    editor.state.path = None  # a copy to edit: saving asks for a file
+    win = MainWindow(editor, settings=settings, data_dir=data_dir, clock=clock)
     win.files.ask = lambda title, text: QMessageBox.StandardButton.Discard
     qtbot.addWidget(win)
     win.resize(1280, 800)

@@ -9,8 +9,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtGui import QImage
 from PySide6.QtTest import QTest
 
-from app.editor_state import EditorState
-from app.main_window import MainWindow
+from app.main_window import MainWindow, make_editor
 from conftest import MOTIONS, ROOT
 from gui_helpers import FakeClock, face_point, key_time, make_window, pixel, press_face
 
@@ -32,7 +31,7 @@ def teach_neck_nod(win, sensor_name, intensity=0.5, delta_rad=0.2):
     touch[state.robot.sensor_index[sensor_name]] = intensity
     delta = np.zeros(state.robot.n_joints)
     delta[state.robot.joint_index["neck"]] = delta_rad
-    state.interpreter.add(touch, state.interpreter.context(state.displayed_posture()), delta)
+    win.editor.interpreter.add(touch, win.editor.context(), delta)
 
 
 def test_press_hold_release_reddens_the_face_and_applies_the_touch(window, clock, qtbot):
@@ -62,11 +61,11 @@ def test_press_hold_release_reddens_the_face_and_applies_the_touch(window, clock
     index = state.keyframe_at_cursor()
     assert index is not None
     assert state.motion.keyframes[index].posture[neck] == pytest.approx(neck_before + 0.2)
-    stack = window.controller.undo_stack
-    assert stack.count() == 1 and stack.text(0) == "Touch bodyFront"
-    stack.undo()
+    editor = window.editor
+    assert editor.history.labels() == ["Touch bodyFront"]
+    editor.undo()
     assert state.displayed_posture()[neck] == pytest.approx(neck_before)
-    stack.redo()
+    editor.redo()
     assert state.displayed_posture()[neck] == pytest.approx(neck_before + 0.2)
     assert "1 joints changed" in window.touch_strip.text()
 
@@ -78,7 +77,7 @@ def test_touch_between_keyframes_creates_a_keyframe(window, clock, qtbot):
     teach_neck_nod(window, "headFront")
     count = len(state.motion.keyframes)
     press_face(window, clock, "headFront")
-    window.controller.complete_touch()  # Enter
+    window.editor.complete_touch()  # Enter
     assert len(state.motion.keyframes) == count + 1
     assert state.keyframe_at_cursor() is not None
 
@@ -88,14 +87,14 @@ def test_escape_discards_the_touch(window, clock):
     press_face(window, clock, "bodyFront", hold_s=0.3)
     window.actions["discard_touch"].trigger()
     assert not window.state.touch.active
-    assert window.controller.undo_stack.count() == 0
+    assert len(window.editor.history.steps) == 0
 
 
 def test_an_untaught_touch_changes_nothing(window, clock):
     window.view.set_preset("front")
     before = window.state.motion.copy()
     press_face(window, clock, "bodyFront", hold_s=0.5)
-    window.controller.complete_touch()
+    window.editor.complete_touch()
     assert window.state.motion.equals(before)
     assert "no change" in window.touch_strip.text()
 
@@ -123,11 +122,11 @@ def test_slider_drag_previews_then_commits_one_undo_step(window):
     assert state.motion.equals(before)
     assert window.joint_panel.spins[joint].value() == pytest.approx(-60)
     slider.setSliderDown(False)
-    stack = window.controller.undo_stack
-    assert stack.count() == 1 and stack.text(0) == "Set RshoulderPitch"
+    editor = window.editor
+    assert editor.history.labels() == ["Set RshoulderPitch"]
     assert state.motion.sample(chamber)[joint] == pytest.approx(np.radians(-60))
     assert state.preview is None
-    stack.undo()
+    editor.undo()
     assert state.motion.equals(before)
     assert slider.value() == round(np.degrees(before.sample(chamber)[joint]) * 10)
 
@@ -139,7 +138,7 @@ def test_spin_box_edit_is_clamped_and_undoable(window):
     spin.setValue(30.0)
     spin.editingFinished.emit()
     assert state.motion.sample(state.cursor_s)[joint] == pytest.approx(np.radians(30))
-    assert window.controller.undo_stack.count() == 1
+    assert len(window.editor.history.steps) == 1
 
 
 def test_timeline_cursor_drag_previews_and_snaps(window):
@@ -156,19 +155,19 @@ def test_timeline_cursor_drag_previews_and_snaps(window):
 
 def test_dragging_a_keyframe_marker_retimes_it(window):
     state = window.state
-    marker = window.timeline.markers[2]
+    marker = window.timeline.grab_keyframe(2)  # what hovering near its line does
     original = state.motion.times[2]
     target = round((state.motion.times[1] + original) / 2, 3)
     marker.setValue(target)
     marker.sigPositionChangeFinished.emit(marker)
     assert state.motion.times[2] == pytest.approx(target)
-    assert window.controller.undo_stack.text(0) == "Retime keyframe"
-    window.controller.undo_stack.undo()
+    assert window.editor.history.steps[0].label == "Retime keyframe"
+    window.editor.undo()
     assert state.motion.times[2] == pytest.approx(original)
 
 
 def test_keyframe_operations_mirror_delete_and_undo(window):
-    state, controller = window.state, window.controller
+    state, controller = window.state, window.editor
     state.set_cursor(key_time(window, "chamber"))
     posture = state.displayed_posture()
     window.actions["mirror"].trigger()
@@ -187,19 +186,19 @@ def test_keyframe_operations_mirror_delete_and_undo(window):
 
 
 def test_playback_moves_the_cursor_and_stops_at_the_end(window, clock, qtbot):
-    controller = window.controller
+    controller = window.editor
     controller.play()
     clock.now += 1.0
     qtbot.waitUntil(lambda: window.state.cursor_s == pytest.approx(1.0), timeout=2000)
     clock.now += 5.0
-    qtbot.waitUntil(lambda: not controller.playback.playing, timeout=2000)
+    qtbot.waitUntil(lambda: not controller.playing, timeout=2000)
     assert window.state.cursor_s == pytest.approx(window.state.motion.duration_s)
 
 
 def test_save_and_open_round_trip(window, tmp_path):
     state = window.state
     state.set_cursor(key_time(window, "chamber"))  # not symmetric, so mirroring changes it
-    window.controller.mirror()
+    window.editor.mirror()
     assert window.isWindowModified()
     path = tmp_path / "mine.json"
     assert window.files.save_to(path)
@@ -224,17 +223,18 @@ def test_opening_a_bad_file_shows_the_message(window, tmp_path, monkeypatch):
 def test_autosave_and_recovery(window, qtbot, vision4g, clock, isolated_paths):
     assert window.files.autosave() is None  # nothing unsaved yet
     window.state.set_cursor(key_time(window, "chamber"))
-    window.controller.mirror()
+    window.editor.mirror()
     path = window.files.autosave()
     assert path is not None and path.exists()
     settings, data_dir = isolated_paths
-    other = MainWindow(EditorState(vision4g), settings=settings, data_dir=data_dir, clock=clock)
+    other = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
+                       clock=clock)
     qtbot.addWidget(other)
     assert other.files.recoverable() == [path]
     assert other.files.recover(path)
     assert other.state.motion.equals(window.state.motion, atol=1e-6)
     assert other.files.dirty and not path.exists()
-    other.files.undo_stack.setClean()
+    other.editor.history.set_clean()
 
 
 def test_screenshot_command_renders_the_window(tmp_path):
@@ -262,8 +262,8 @@ def test_stretching_a_selected_range_is_one_undo_step(window, monkeypatch):
     shift = times[3] - times[1]
     expected = [times[0], times[1], times[1] + 2 * (times[2] - times[1]), times[1] + new_length, times[4] + shift]
     assert state.motion.times[:5] == pytest.approx(expected)
-    assert window.controller.undo_stack.text(0) == "Stretch time range"
-    window.controller.undo_stack.undo()
+    assert window.editor.history.steps[0].label == "Stretch time range"
+    window.editor.undo()
     assert state.motion.times == pytest.approx(times)
 
 
@@ -276,7 +276,8 @@ def test_touch_timing_preferences_are_remembered(window, isolated_paths, vision4
     dialog.accept()
     assert window.state.touch.full_scale_s == 3.0 and window.state.touch.idle_gap_s == 0.4
     settings, data_dir = isolated_paths
-    again = MainWindow(EditorState(vision4g), settings=settings, data_dir=data_dir, clock=clock)
+    again = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
+                       clock=clock)
     qtbot.addWidget(again)
     assert again.state.touch.full_scale_s == 3.0
 
@@ -287,11 +288,11 @@ def test_scrubbing_during_the_touch_animation_stops_it(window, clock, qtbot):
     state.set_cursor(key_time(window, "weight left"))
     teach_neck_nod(window, "bodyFront")
     press_face(window, clock, "bodyFront")
-    window.controller.complete_touch()
+    window.editor.complete_touch()
     assert state.preview is not None  # animating
     state.set_cursor(key_time(window, "recoil"))  # the user scrubs away at once
     clock.now += 0.1
-    window.controller._on_transition_tick()
+    window.editor.tick(clock())
     assert state.preview is None
     assert state.displayed_posture() == pytest.approx(state.motion.sample(key_time(window, "recoil")))
 
@@ -317,9 +318,9 @@ def test_choosing_a_segments_interpolation_is_one_undo_step(window):
     before = state.motion.keyframes[index].interpolation
     window.actions["interpolation_linear"].trigger()
     assert state.motion.keyframes[index].interpolation == "linear"
-    assert window.controller.undo_stack.text(0) == "Interpolation: linear"
-    window.controller.undo_stack.undo()
+    assert window.editor.history.steps[0].label == "Interpolation: linear"
+    window.editor.undo()
     assert state.motion.keyframes[index].interpolation == before
     state.set_cursor(key_time(window, "chamber") + 0.01)  # between keyframes: nothing to set
     window.actions["interpolation_smooth"].trigger()
-    assert window.controller.undo_stack.count() == 1
+    assert len(window.editor.history.steps) == 1

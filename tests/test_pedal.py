@@ -65,11 +65,11 @@ def test_the_editor_teaches_with_the_device_pedal(qtbot, vision4g, isolated_path
     try:
         window.view.set_preset("front")
         press_face(window, clock, "bodyFront")
-        window.controller.complete_touch()
+        window.editor.complete_touch()
         writer.write(key_event(KEY_B, 1))
-        qtbot.waitUntil(lambda: window.teach.teaching.active, timeout=3000)
+        qtbot.waitUntil(lambda: window.editor.teaching.active, timeout=3000)
         writer.write(key_event(KEY_B, 0))
-        qtbot.waitUntil(lambda: not window.teach.teaching.active, timeout=3000)
+        qtbot.waitUntil(lambda: not window.editor.teaching.active, timeout=3000)
     finally:
         writer.close()
         window.teach.open_pedal_device("")

@@ -8,7 +8,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from app.robot_menu import connect_simulation
+from app.robot_menu import connect
 from gui_helpers import face_point, make_window
 from robot.recording import recording_path
 
@@ -17,24 +17,24 @@ from robot.recording import recording_path
 def window(qtbot, vision4g, isolated_paths):
     win = make_window(qtbot, vision4g, time.monotonic, isolated_paths, motion="walk.json")
     yield win
-    win.link.disconnect_backend()
+    win.editor.disconnect()
 
 
-def connect(window, qtbot, **kwargs):
-    connect_simulation(window, window.link, "flat", **kwargs)
+def connect_sim(window, qtbot, spec="sim:flat"):
+    assert connect(window, window.editor, spec)
     qtbot.waitUntil(lambda: window.state.live is not None and window.state.live.time_s > 0.2, timeout=5000)
 
 
 def test_playing_on_the_simulation_records_a_run_to_watch_and_save(window, qtbot, tmp_path):
     state = window.state
-    connect(window, qtbot)
+    connect_sim(window, qtbot)
     assert "simulation" in window._status_labels["backend"].text()
     assert window.joint_panel.power[0].isVisible()
-    window.controller.play()
+    window.editor.play()
     qtbot.wait(2500)
-    window.controller.pause()
+    window.editor.pause()
     recording = state.recording
-    assert recording is not None and len(recording) > 40
+    assert recording is not None and len(recording) > 10  # one sample per tick of the editor
     assert state.show_recording
     # the robot walked: its base moved forward during the recorded run
     assert recording.base_qpos[-1][0] > recording.base_qpos[0][0] + 0.02
@@ -55,7 +55,7 @@ def test_playing_on_the_simulation_records_a_run_to_watch_and_save(window, qtbot
 
 def test_a_powered_off_arm_is_moved_by_hand_and_taught(window, qtbot):
     state = window.state
-    connect(window, qtbot, fixed_base=True)
+    connect_sim(window, qtbot, "sim:flat,stand")
     state.set_cursor(0.0)
     # a touch first, so there is something to teach
     window.view.set_preset("front")
@@ -63,10 +63,10 @@ def test_a_powered_off_arm_is_moved_by_hand_and_taught(window, qtbot):
     QTest.mousePress(window.view, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, point)
     qtbot.wait(300)
     QTest.mouseRelease(window.view, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, point)
-    window.controller.complete_touch()
-    window.controller.finish_transition()
-    window.teach.pedal_down()
-    assert window.teach.teaching.active
+    window.editor.complete_touch()
+    window.editor.finish_transition()
+    window.editor.pedal_down()
+    assert window.editor.teaching.active
     arm = [state.robot.joint_index[n] for n in ("RshoulderPitch", "RshoulderRoll", "RelbowRoll")]
     for joint in arm:
         window.joint_panel.power[joint].setChecked(False)  # the user switches the arm off
@@ -81,35 +81,35 @@ def test_a_powered_off_arm_is_moved_by_hand_and_taught(window, qtbot):
     window.view.mouseReleaseEvent(None)
     moved = state.live.posture[arm]
     assert np.max(np.abs(moved - start)) > np.radians(10)
-    window.teach.pedal_up()
+    window.editor.pedal_up()
     key = state.motion.keyframes[state.keyframe_at_cursor()]
     assert key.posture[arm] == pytest.approx(moved, abs=np.radians(3))  # read back into the keyframe
-    assert state.interpreter.n_examples == 1
+    assert window.editor.interpreter.n_examples == 1
     qtbot.waitUntil(lambda: state.live.powered.all(), timeout=2000)  # powered on: holds the pose
 
 
 def test_escape_stops_the_robot_and_resume_moves_softly_again(window, qtbot):
-    connect(window, qtbot, fixed_base=True)
+    connect_sim(window, qtbot, "sim:flat,stand")
     window.actions["discard_touch"].trigger()  # Esc with no touch in progress
-    assert window.link.safety.stopped
-    assert window.link.safety.command(window.state.displayed_posture(), 0.1) is False
-    window.link.resume()
-    assert not window.link.safety.stopped
+    assert window.editor.robot_session.safety.stopped
+    assert window.editor.robot_session.safety.command(window.state.displayed_posture(), 0.1) is False
+    window.editor.robot_session.resume()
+    assert not window.editor.robot_session.safety.stopped
 
 
 def test_play_replays_the_recording_while_it_is_on_show(window, qtbot):
     state = window.state
-    connect(window, qtbot)
-    window.controller.play()
+    connect_sim(window, qtbot)
+    window.editor.play()
     qtbot.wait(1200)
-    window.controller.pause()
+    window.editor.pause()
     recording = state.recording
     count = len(recording)
     state.motion.set_speed(0.25)  # slow play of what the robot did
-    window.controller.play()
+    window.editor.play()
     qtbot.wait(500)
-    window.controller.pause()
+    window.editor.pause()
     assert state.recording is recording and len(recording) == count  # watched, not re-run
-    assert window.link.reset_simulation()
-    assert window.link.toggle_physics_pause() is True
-    assert window.link.toggle_physics_pause() is False
+    assert window.editor.robot_session.reset_simulation()
+    assert window.editor.robot_session.toggle_physics_pause() is True
+    assert window.editor.robot_session.toggle_physics_pause() is False

@@ -7,7 +7,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from app.robot_menu import connect_serial
+from app.robot_menu import connect
 from gui_helpers import make_window
 from robot.emulator import EmulatedRobot, PtyEmulator
 from robot.skin import Calibration
@@ -23,11 +23,11 @@ def emulator(neony):
 def window(qtbot, neony, isolated_paths, emulator):
     win = make_window(qtbot, neony, time.monotonic, isolated_paths, motion="kick.json")
     robot = emulator.robot
-    Calibration(robot.touch_offset.copy(), robot.touch_range.copy()).save(win.link.calibration_path)
-    connect_serial(win, win.link, emulator.device)
-    qtbot.waitUntil(lambda: win.state.live is not None and win.link.backend.cycles > 3, timeout=5000)
+    Calibration(robot.touch_offset.copy(), robot.touch_range.copy()).save(win.editor.robot_session.calibration_path)
+    assert connect(win, win.editor, f"serial:{emulator.device}")
+    qtbot.waitUntil(lambda: win.state.live is not None and win.editor.robot_session.backend.cycles > 3, timeout=5000)
     yield win
-    win.link.disconnect_backend()
+    win.editor.disconnect()
 
 
 def tap(emulator, qtbot, *names, level=0.7, hold_ms=150):
@@ -49,7 +49,7 @@ def test_teaching_on_the_real_skin(window, emulator, qtbot, isolated_paths):
     assert state.last_touch.intensities[neony.sensor_index["ChinL"]] == pytest.approx(0.7, abs=0.02)
 
     QTest.keyPress(window.joint_panel, Qt.Key.Key_F9)  # pedal down
-    assert window.teach.teaching.active
+    assert window.editor.teaching.active
     arm = [neony.joint_index[n] for n in ("RshoulderPitch", "RshoulderRoll", "RelbowRoll")]
     robot = emulator.robot
     for name in ("rHandpalmT", "rHandtopB"):  # hold the hand on both sides: the arm goes limp
@@ -61,10 +61,10 @@ def test_teaching_on_the_real_skin(window, emulator, qtbot, isolated_paths):
         robot.press(neony.sensor_index[name], 0.0)
     qtbot.waitUntil(lambda: robot.powered.all(), timeout=3000)  # let go: powered on, holding
     QTest.keyRelease(window.joint_panel, Qt.Key.Key_F9)  # pedal up: stored, posture kept
-    assert not window.teach.teaching.active
+    qtbot.waitUntil(lambda: not window.editor.teaching.active, timeout=3000)
     key = state.motion.keyframes[state.keyframe_at_cursor()]
     assert key.posture[arm[0]] == pytest.approx(-1.2, abs=1e-3)
-    assert state.interpreter.n_examples == 1
+    assert window.editor.interpreter.n_examples == 1
 
     # the same touch at another keyframe now lifts the arm, and the robot moves there
     state.set_cursor(state.motion.keyframes[-1].time_s)
@@ -78,20 +78,20 @@ def test_teaching_on_the_real_skin(window, emulator, qtbot, isolated_paths):
 
 def test_escape_stops_the_serial_robot(window, emulator, qtbot):
     window.actions["discard_touch"].trigger()
-    assert window.link.safety.stopped
+    assert window.editor.robot_session.safety.stopped
     held = emulator.robot.position.copy()
     window.state.set_cursor(1.0)  # the editor moves on, the stopped robot does not
     qtbot.wait(300)
     assert emulator.robot.position == pytest.approx(held, abs=1e-3)
-    window.link.resume()
-    assert not window.link.safety.stopped
+    window.editor.robot_session.resume()
+    assert not window.editor.robot_session.safety.stopped
 
 
 def test_guided_skin_calibration(window, emulator, qtbot):
     from app.calibration_dialog import REST_SAMPLES, CalibrationDialog
 
     robot, neony = emulator.robot, window.state.robot
-    dialog = CalibrationDialog(window.link, window)
+    dialog = CalibrationDialog(window.editor.robot_session, window)
     qtbot.addWidget(dialog)
     dialog.start_rest()
     qtbot.waitUntil(lambda: dialog.step == "press", timeout=5000)
@@ -102,7 +102,7 @@ def test_guided_skin_calibration(window, emulator, qtbot):
         qtbot.wait(120)
         robot.press(sensor, 0.0)
     dialog.finish()
-    saved = Calibration.load(window.link.calibration_path, neony.n_sensors)
+    saved = Calibration.load(window.editor.robot_session.calibration_path, neony.n_sensors)
     assert saved.offset == pytest.approx(robot.touch_offset, abs=1)
     assert saved.range[pressed] == pytest.approx(robot.touch_range[pressed], abs=2)
-    assert window.link.backend.calibration is not None
+    assert window.editor.robot_session.backend.calibration is not None

@@ -6,10 +6,9 @@ import sys
 
 import pytest
 
-from app.editor_state import EditorState, new_motion
-from app.session import Replayer, SessionRecorder, read_session
-from app.session_teacher import teach_in_editor
-from app.teaching import Teaching
+from app.core.editor import Editor
+from app.core.session_log import Replayer, SessionRecorder, read_session
+from app.core.session_teacher import teach_in_editor
 from conftest import MOTIONS, ROOT
 from interpret.teachers import DirectTeacher, motion_targets
 from robot.errors import InputError
@@ -35,11 +34,10 @@ def test_replay_command_json():
 
 
 def record(tmp_path, robot, targets):
-    state = EditorState(robot, new_motion(robot))
-    teaching = Teaching(state, None, "tester")
-    recorder = SessionRecorder(tmp_path / "s.jsonl", state, teaching)
-    teach_in_editor(DirectTeacher(robot), state, teaching, targets)
-    return state, recorder
+    editor = Editor(robot, None, "tester", clock=lambda: 0.0)
+    recorder = SessionRecorder(tmp_path / "s.jsonl", editor)
+    teach_in_editor(DirectTeacher(robot), editor, targets)
+    return editor, recorder
 
 
 def test_every_event_is_on_disk_as_it_happens(tmp_path, vision4g):
@@ -129,7 +127,7 @@ def test_replay_in_the_window_steps_jumps_and_matches(qtbot, vision4g):
         bar.play.setChecked(True)
     assert finished.args == [True]
     assert "matches the recording" in bar.label.text()
-    window.files.undo_stack.setClean()
+    window.editor.history.set_clean()
 
 
 def test_the_analysis_window_shows_the_plots(qtbot):

@@ -5,6 +5,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
+from app.teach_controller import REPEAT_GAP_MS
 from gui_helpers import FakeClock, face_point, key_time, make_window, press_face
 from interpret.store import MeaningStore
 
@@ -23,14 +24,20 @@ def window(qtbot, vision4g, clock, isolated_paths):
 
 def touch(window, clock, sensor="bodyFront", hold_s=0.75):
     press_face(window, clock, sensor, hold_s)
-    window.controller.complete_touch()
+    window.editor.complete_touch()
     clock.now += 1.0
-    window.controller.finish_transition()
+    window.editor.finish_transition()
 
 
 def pedal(window, down: bool):
     send = QTest.keyPress if down else QTest.keyRelease
     send(window.joint_panel, Qt.Key.Key_F9)
+    if not down:  # the pedal is up once the key has stayed up longer than an auto-repeat gap
+        QTest.qWait(REPEAT_GAP_MS)
+        for _ in range(150):
+            if not window.teach.key_held:
+                break
+            QTest.qWait(20)
 
 
 def set_slider(window, joint_name, degrees):
@@ -55,12 +62,12 @@ def test_pedal_teaches_a_meaning_that_the_next_touch_uses(window, clock, isolate
     assert state.displayed_posture() == pytest.approx(before)
 
     pedal(window, True)
-    assert window.teach.teaching.active
+    assert window.editor.teaching.active
     assert "provision" in window._status_labels["mode"].text()
     assert window.teaching_panel.teach.isChecked()
     set_slider(window, "neck", 20.0)  # show what the touch meant
     pedal(window, False)
-    assert not window.teach.teaching.active
+    assert not window.editor.teaching.active
     examples = stored(isolated_paths)
     assert len(examples) == 1  # committed to the database at once
     assert examples[0].delta[neck] == pytest.approx(np.radians(20) - before[neck])
@@ -73,7 +80,7 @@ def test_pedal_teaches_a_meaning_that_the_next_touch_uses(window, clock, isolate
     change = state.displayed_posture() - start
     assert change[neck] > np.radians(5)  # the taught meaning now answers the touch
     assert np.count_nonzero(np.abs(change) > 1e-9) == 1
-    assert window.teach.teaching.counts.touches == 2 and window.teach.teaching.counts.taught == 1
+    assert window.editor.teaching.counts.touches == 2 and window.editor.teaching.counts.taught == 1
     assert "2 touches, 1 taught" in window.teaching_panel.summary.text()
 
 
@@ -92,7 +99,7 @@ def test_pedal_returns_to_the_posture_before_a_misinterpreted_touch(window, cloc
     assert state.displayed_posture()[shoulder] != pytest.approx(before[shoulder])
     pedal(window, True)  # "that is not what I meant"
     assert state.displayed_posture() == pytest.approx(before)
-    assert window.controller.undo_stack.text(window.controller.undo_stack.index() - 1).startswith("Teach")
+    assert window.editor.history.undo_label().startswith("Teach")
     set_slider(window, "neck", -15.0)
     pedal(window, False)
     assert len(stored(isolated_paths)) == 2
@@ -110,9 +117,9 @@ def test_touches_are_ignored_while_showing_a_meaning(window, clock):
 
 def test_the_pedal_without_a_touch_says_what_to_do(window):
     messages = []
-    window.teach.message.connect(messages.append)
+    window.editor.message.connect(messages.append)
     pedal(window, True)
-    assert not window.teach.teaching.active
+    assert not window.editor.teaching.active
     assert "Touch the robot first" in messages[0]
 
 
@@ -123,20 +130,19 @@ def test_remember_stores_the_shown_posture_without_the_pedal(window, clock, isol
     set_slider(window, "LshoulderPitch", -40.0)
     window.teaching_panel.remember.click()
     assert len(stored(isolated_paths)) == 1
-    assert state.interpreter.n_examples == 1
+    assert window.editor.interpreter.n_examples == 1
 
 
 def test_each_user_has_their_own_meanings(window, clock, isolated_paths):
-    state = window.state
     touch(window, clock)
     pedal(window, True)
     set_slider(window, "neck", 20.0)
     pedal(window, False)
     window.teach.select_user("bea")
-    assert state.interpreter.n_examples == 0  # a new user starts empty
+    assert window.editor.interpreter.n_examples == 0  # a new user starts empty
     assert "User: bea" in window._status_labels["user"].text()
     window.teach.select_user("default")
-    assert state.interpreter.n_examples == 1  # reloaded from the database
+    assert window.editor.interpreter.n_examples == 1  # reloaded from the database
     assert window.settings.value("teach/user") == "default"
 
 
@@ -147,12 +153,36 @@ def test_a_corrupt_database_is_reported_and_left_alone(qtbot, vision4g, clock, i
     path.write_bytes(b"garbage" * 100)
     window = make_window(qtbot, vision4g, clock, isolated_paths)
     window.view.set_preset("front")
-    assert "meanings.sqlite" in window.teach.store_error
+    assert "meanings.sqlite" in window.editor.store_problem
     assert "unavailable" in window.teaching_panel.summary.text()
     assert path.read_bytes() == b"garbage" * 100
     touch(window, clock)
     pedal(window, True)
     set_slider(window, "neck", 20.0)
     pedal(window, False)
-    assert window.state.interpreter.n_examples == 1  # still usable in this session
+    assert window.editor.interpreter.n_examples == 1  # still usable in this session
     assert path.read_bytes() == b"garbage" * 100
+
+
+def test_a_held_pedal_key_with_unmarked_repeats_stays_one_provision(window, clock, isolated_paths):
+    """X11 marks only some auto-repeats: release/press pairs closer than the repeat gap are the key
+    still held, so provision is entered once, the shown meaning is stored once and whole."""
+    modes = []
+    window.editor.teaching.mode_changed.connect(modes.append)
+    touch(window, clock)
+    QTest.keyPress(window.joint_panel, Qt.Key.Key_F9)
+    for step in range(12):  # 12 repeats 30 ms apart, none of them marked as auto-repeat
+        QTest.keyRelease(window.joint_panel, Qt.Key.Key_F9)
+        QTest.keyPress(window.joint_panel, Qt.Key.Key_F9)
+        if step == 5:
+            set_slider(window, "neck", 15.0)
+        QTest.qWait(30)
+        assert window.editor.teaching.active
+    set_slider(window, "RshoulderPitch", 25.0)
+    pedal(window, False)
+    assert modes == [True, False]
+    examples = stored(isolated_paths)
+    assert len(examples) == 1
+    robot = window.state.robot
+    assert examples[0].delta[robot.joint_index["neck"]] != 0
+    assert examples[0].delta[robot.joint_index["RshoulderPitch"]] != 0

@@ -15,7 +15,6 @@ Signals:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
@@ -30,7 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from app.editor_state import EditorState
+from app.core.editor import Editor
 from widgets.qt_utils import signals_blocked
 
 STEPS_PER_DEGREE = 10
@@ -40,10 +39,11 @@ class JointPanel(QScrollArea):
     joint_selected = Signal(int)
     power_toggled = Signal(int, bool)
 
-    def __init__(self, state: EditorState, commit: Callable[[int, float], None], parent=None):
+    def __init__(self, editor: Editor, parent=None):
         super().__init__(parent)
-        self.state = state
-        self.commit = commit
+        self.editor = editor
+        self.state = editor.state
+        state = editor.state
         self.sliders: dict[int, QSlider] = {}
         self.spins: dict[int, QDoubleSpinBox] = {}
         self.boxes: dict[str, QGroupBox] = {}
@@ -125,17 +125,17 @@ class JointPanel(QScrollArea):
         return math.radians(value / STEPS_PER_DEGREE)
 
     def _on_slider_moved(self, joint: int, value: int) -> None:
-        self.state.preview_joint(joint, self._to_rad(value))
+        self.editor.preview_joint(joint, self._to_rad(value))
 
     def _on_slider_released(self, joint: int) -> None:
-        self.commit(joint, self._to_rad(self.sliders[joint].value()))
+        self.editor.set_joint(joint, self._to_rad(self.sliders[joint].value()))
 
     def _on_slider_value_changed(self, joint: int, value: int) -> None:
         if not self.sliders[joint].isSliderDown():  # keyboard / page steps: commit at once
-            self.commit(joint, self._to_rad(value))
+            self.editor.set_joint(joint, self._to_rad(value))
 
     def _on_spin_finished(self, joint: int) -> None:
-        self.commit(joint, math.radians(self.spins[joint].value()))
+        self.editor.set_joint(joint, math.radians(self.spins[joint].value()))
 
     def _on_posture_changed(self) -> None:
         posture = self.state.displayed_posture()

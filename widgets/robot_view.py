@@ -23,7 +23,7 @@ from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
-from app.editor_state import EditorState
+from app.core.editor import Editor
 from sim.render import DEFAULT_CAMERA, Overlays, Pick, RobotRenderer
 
 TOUCH_REFRESH_MS = 33
@@ -34,9 +34,10 @@ MAX_PULL_N = 10.0
 class RobotView(QWidget):
     camera_changed = Signal()
 
-    def __init__(self, state: EditorState, clock: Callable[[], float] = time.monotonic, parent=None):
+    def __init__(self, editor: Editor, clock: Callable[[], float] = time.monotonic, parent=None):
         super().__init__(parent)
-        self.state = state
+        self.editor = editor
+        self.state = state = editor.state
         self.clock = clock
         self.setMinimumSize(240, 200)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
@@ -45,7 +46,7 @@ class RobotView(QWidget):
         self.setAttribute(Qt.WidgetAttribute.WA_AcceptTouchEvents, True)
         self.renderer = RobotRenderer(state.robot, max(self.width(), 16), max(self.height(), 16))
         self.red_parts: frozenset[int] = frozenset()
-        self.collisions = None  # a robot.collision.SelfCollision: parts that would collide turn red
+        self.collisions = editor.robot_session.collisions  # parts that would collide turn red
         self._image: QImage | None = None
         self._dirty = True
         self._drag_origin: QPointF | None = None
@@ -53,8 +54,6 @@ class RobotView(QWidget):
         self._mouse_sensor: int | None = None
         self._touch_points: dict[int, int] = {}
         self._hover_part: int | None = None
-        self.push_handler: Callable[[str, np.ndarray, np.ndarray], None] | None = None
-        self.release_handler: Callable[[], None] | None = None
         self._grab: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None  # part, local, plane point, normal
         self.last_frame_s = 0.0
         self._refresh = QTimer(self)
@@ -178,8 +177,7 @@ class RobotView(QWidget):
     def mouseReleaseEvent(self, event) -> None:
         if self._grab is not None:
             self._grab = None
-            if self.release_handler is not None:
-                self.release_handler()
+            self.editor.robot_session.release()
         if self._mouse_sensor is not None:
             self.state.release(self.clock(), [self._mouse_sensor])
             self._mouse_sensor = None
@@ -190,7 +188,8 @@ class RobotView(QWidget):
 
     def _start_drag(self, x: float, y: float) -> bool:
         live = self.state.live
-        if self.push_handler is None or live is None or live.base_qpos is None or live.powered.all():
+        if not self.editor.robot_session.can("physics") or live is None or live.base_qpos is None \
+                or live.powered.all():
             return False
         hit = self.pick(x, y)
         if hit is None:
@@ -219,7 +218,7 @@ class RobotView(QWidget):
         size = float(np.linalg.norm(force))
         if size > MAX_PULL_N:
             force *= MAX_PULL_N / size
-        self.push_handler(part.name, current, force)
+        self.editor.robot_session.push(part.name, current, force)
 
     def leaveEvent(self, event) -> None:
         if self._hover_part is not None:

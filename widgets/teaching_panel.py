@@ -13,7 +13,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
-from app.teaching import Teaching
+from app.core.editor import Editor
 from widgets.qt_utils import signals_blocked
 
 
@@ -21,9 +21,10 @@ class TeachingPanel(QWidget):
     teach_toggled = Signal(bool)
     remember_clicked = Signal()
 
-    def __init__(self, teaching: Teaching, pedal_name: str, parent=None):
+    def __init__(self, editor: Editor, pedal_name: str, parent=None):
         super().__init__(parent)
-        self.teaching = teaching
+        self.editor = editor
+        self.teaching = teaching = editor.teaching
         column = QVBoxLayout(self)
         column.setContentsMargins(6, 4, 6, 4)
         self.summary = QLabel()
@@ -58,7 +59,7 @@ class TeachingPanel(QWidget):
 
     def _on_counts_changed(self) -> None:
         counts = self.teaching.counts
-        meanings = self.teaching.state.interpreter.n_examples
+        meanings = self.teaching.interpreter.n_examples
         stored = "" if self.teaching.available else " — meaning database unavailable, nothing is saved"
         self.summary.setText(
             f"<b>{self.teaching.user}</b>: {meanings} meanings known{stored}<br>"

@@ -1,41 +1,47 @@
-"""Timeline: keyframe markers, a draggable cursor and joint-angle curves (pyqtgraph).
+"""Timeline: keyframe lines, a draggable cursor and joint-angle curves (pyqtgraph).
 
 Dragging the cursor previews the interpolated posture; releasing it selects the time (snapped to
-a keyframe when within a few pixels).  Dragging a keyframe marker retimes it: the release calls
-``move_keyframe(index, time_s)``, which the window makes one undo step.  Clicking a marker jumps
-the cursor to it.  A time range can be
-selected (``toggle_range``) for stretching or compressing.  Mouse wheel zooms time, dragging the
-background pans.
+a keyframe when within a few pixels).  All keyframe lines are one item, so an edit redraws them in
+one call whatever their number; hovering near a line puts a grip on it: dragging the grip retimes
+that keyframe (one undo step in the editor core), clicking it jumps the cursor there.  Keyframe
+labels are shown while they do not overlap at the current zoom.  The curves follow the joints the
+last touch or slider changed.  A time range can be selected (``toggle_range``) for stretching or
+compressing.  Mouse wheel zooms time, dragging the background pans.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-from app.editor_state import EditorState
+from app.core.editor import Editor
 
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
+CURVE_POINTS = 600  # samples of each curve between the keyframes (the keyframes are added)
+MAX_LABELS = 150  # more keyframes than this are drawn without labels
+LABEL_GAP_PX = 8
+LINE_COLOUR = "#3a6ea5"
+MIN_ANGLE_SPAN_DEG = 10.0
 
 
 class Timeline(QWidget):
-    def __init__(self, state: EditorState, move_keyframe: Callable[[int, float], None], parent=None):
+    def __init__(self, editor: Editor, parent=None):
         super().__init__(parent)
-        self.state = state
-        self.move_keyframe = move_keyframe
+        self.editor = editor
+        self.state = state = editor.state
         self.curve_joints: list[int] = []
         self.plot = pg.PlotWidget(background="w")
         self.plot.setObjectName("timeline_plot")
         self.plot.setMenuEnabled(False)
         self.plot.showGrid(x=True, y=True, alpha=0.25)
         self.plot.setLabel("bottom", "time", units="s")
-        self.plot.setLabel("left", "angle (deg)")
-        self.plot.addLegend(offset=(-10, 10))
+        self.plot.setLabel("left", "angle (°)")
+        self.plot.getAxis("left").enableAutoSIPrefix(False)
+        self.legend = self.plot.addLegend(offset=(10, 5), brush=pg.mkBrush(255, 255, 255, 200),
+                                          labelTextSize="8pt", colCount=3)
         self.plot.getViewBox().setMouseEnabled(x=True, y=False)
         self.plot.setMinimumHeight(140)
         self.cursor = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=pg.mkPen("#e4572e", width=2),
@@ -46,16 +52,36 @@ class Timeline(QWidget):
         self.range.setZValue(-10)
         self.range.setVisible(False)
         self.plot.addItem(self.range)
-        self.markers: list[pg.InfiniteLine] = []
+        self.lines = pg.PlotCurveItem(pen=pg.mkPen(LINE_COLOUR, width=1.5, style=Qt.PenStyle.DashLine),
+                                      connect="pairs")
+        self.lines.setZValue(-5)
+        self.plot.addItem(self.lines, ignoreBounds=True)
+        self.grip = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=pg.mkPen(LINE_COLOUR, width=3),
+                                    hoverPen=pg.mkPen("#1b3f6b", width=4))
+        self.grip.setVisible(False)
+        self.grip.setZValue(5)
+        self.plot.addItem(self.grip, ignoreBounds=True)
+        self.grip_index: int | None = None
+        self.labels: list[pg.TextItem] = []
         self.curves: list[pg.PlotDataItem] = []
         self._motion = None
+        self._times = np.zeros(0)
+        self._curves_due = QTimer(self)  # many document changes in one go: the curves are redrawn once
+        self._curves_due.setSingleShot(True)
+        self._curves_due.setInterval(0)
+        self._curves_due.timeout.connect(self._refresh)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.plot)
         self.cursor.sigPositionChanged.connect(self._on_cursor_dragged)
         self.cursor.sigPositionChangeFinished.connect(self._on_cursor_released)
+        self.grip.sigPositionChangeFinished.connect(self._on_grip_released)
+        self.grip.sigClicked.connect(self._on_grip_clicked)
+        self.plot.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
         state.document_changed.connect(self._on_document_changed)
         state.cursor_changed.connect(self._on_cursor_changed)
+        editor.touch_applied.connect(self._on_touch_applied)
         self._on_document_changed()
 
     # -- model -> view ----------------------------------------------------------------------
@@ -71,23 +97,63 @@ class Timeline(QWidget):
             self.cursor.blockSignals(False)
 
     def _on_document_changed(self) -> None:
-        if self.state.motion is not self._motion:  # a new document: fit it and pick its curves
-            self._motion = self.state.motion
+        motion = self.state.motion
+        if motion is not self._motion:  # a new document: fit it and pick its curves
+            self._motion = motion
             self.curve_joints = self.most_moving_joints()
             self.fit()
-        for marker in self.markers:
-            self.plot.removeItem(marker)
-        self.markers = []
-        pen = pg.mkPen("#3a6ea5", width=2, style=Qt.PenStyle.DashLine)
-        for k, key in enumerate(self.state.motion.keyframes):
-            marker = pg.InfiniteLine(pos=key.time_s, angle=90, movable=True, pen=pen,
-                                     hoverPen=pg.mkPen("#1b3f6b", width=4),
-                                     label=key.name or f"{k + 1}", labelOpts={"position": 0.93, "color": "#3a6ea5"})
-            marker.sigPositionChangeFinished.connect(lambda line, index=k: self._on_marker_released(index, line))
-            marker.sigClicked.connect(lambda line, event, index=k: self._on_marker_clicked(index))
-            self.plot.addItem(marker)
-            self.markers.append(marker)
+        self._times = motion.times.copy()
+        x = np.repeat(self._times, 2)
+        y = np.tile([-1e6, 1e6], len(self._times))
+        self.lines.setData(x, y)
+        if self.grip_index is not None and not self.grip.moving:
+            self._hide_grip()
+        self._curves_due.start()
+
+    def _refresh(self) -> None:
+        """The labels and curves, redrawn once after any number of changes."""
+        self._update_labels()
         self._redraw_curves()
+
+    def _on_touch_applied(self, pattern, delta, context) -> None:
+        changed = [int(j) for j in np.argsort(-np.abs(delta)) if abs(delta[j]) > 1e-6][:len(CURVE_COLOURS)]
+        if changed:
+            self.show_curves(changed)
+
+    def _update_labels(self) -> None:
+        keys = self.state.motion.keyframes
+        wanted = len(keys) if len(keys) <= MAX_LABELS else 0
+        while len(self.labels) > wanted:
+            self.plot.removeItem(self.labels.pop())
+        while len(self.labels) < wanted:
+            label = pg.TextItem(color=LINE_COLOUR, anchor=(0.5, 0.0))
+            label.setZValue(6)
+            self.plot.addItem(label, ignoreBounds=True)
+            self.labels.append(label)
+        for k, (label, key) in enumerate(zip(self.labels, keys, strict=False)):
+            text = key.name or f"{k + 1}"
+            if label.toPlainText() != text:
+                label.setText(text)
+        self._place_labels()
+
+    def _on_x_range_changed(self, *args) -> None:
+        self._place_labels()
+
+    def _place_labels(self) -> None:
+        """Labels at the top of the view, each shown only if it clears the previous shown one."""
+        if not self.labels:
+            return
+        view = self.plot.getViewBox()
+        (x0, x1), (_, y1) = view.viewRange()
+        pixel_s = self._pixel_s()
+        last_right = -np.inf
+        for label, t in zip(self.labels, self._times, strict=False):
+            label.setPos(float(t), y1)
+            width_s = (label.boundingRect().width() + LABEL_GAP_PX) * pixel_s
+            visible = x0 <= t <= x1 and t - width_s / 2 > last_right
+            label.setVisible(bool(visible))
+            if visible:
+                last_right = t + width_s / 2
 
     def toggle_range(self) -> None:
         """Show (over the current view) or hide the time-range selection."""
@@ -115,22 +181,43 @@ class Timeline(QWidget):
         return [int(j) for j in np.argsort(-spread)[:count] if spread[j] > 1e-6]
 
     def show_curves(self, joints: list[int]) -> None:
-        self.curve_joints = list(joints)
-        self._redraw_curves()
+        if list(joints) != self.curve_joints:
+            self.curve_joints = list(joints)
+            self._curves_due.start()
 
     def _redraw_curves(self) -> None:
-        for curve in self.curves:
-            self.plot.removeItem(curve)
-        self.curves = []
         motion = self.state.motion
         end = max(motion.duration_s, 1e-3)
-        times = np.linspace(0.0, end, max(50, int(end * 100)))
+        times = np.union1d(np.linspace(0.0, end, CURVE_POINTS), self._times[self._times <= end])
         postures = motion.sample_many(times) if self.curve_joints else None
+        while len(self.curves) > len(self.curve_joints):
+            curve = self.curves.pop()
+            self.legend.removeItem(curve)
+            self.plot.removeItem(curve)
         for k, joint in enumerate(self.curve_joints):
-            colour = CURVE_COLOURS[k % len(CURVE_COLOURS)]
-            curve = self.plot.plot(times, np.degrees(postures[:, joint]), pen=pg.mkPen(colour, width=2),
-                                   name=self.state.robot.joint_names[joint])
-            self.curves.append(curve)
+            name = self.state.robot.joint_names[joint]
+            pen = pg.mkPen(CURVE_COLOURS[k % len(CURVE_COLOURS)], width=2)
+            if k == len(self.curves):
+                self.curves.append(self.plot.plot([], [], pen=pen, name=name))
+            curve = self.curves[k]
+            if curve.name() != name:
+                self.legend.removeItem(curve)
+                curve.opts["name"] = name
+                self.legend.addItem(curve, name)
+            curve.setData(times, np.degrees(postures[:, joint]))
+        self._fit_angles(None if postures is None else np.degrees(postures[:, self.curve_joints]))
+
+    def _fit_angles(self, degrees: np.ndarray | None) -> None:
+        """A y range that shows the curves with room, never a degenerate one."""
+        if degrees is None or degrees.size == 0:
+            low, high = -MIN_ANGLE_SPAN_DEG, MIN_ANGLE_SPAN_DEG
+        else:
+            low, high = float(degrees.min()), float(degrees.max())
+            if high - low < MIN_ANGLE_SPAN_DEG:
+                middle = (high + low) / 2
+                low, high = middle - MIN_ANGLE_SPAN_DEG / 2, middle + MIN_ANGLE_SPAN_DEG / 2
+        span = high - low
+        self.plot.setYRange(low - 0.08 * span, high + 0.35 * span, padding=0)  # room for the legend on top
 
     # -- view -> model ----------------------------------------------------------------------
 
@@ -139,14 +226,39 @@ class Timeline(QWidget):
         width = max(self.plot.getViewBox().width(), 1.0)
         return (x1 - x0) / width
 
+    def nearest_keyframe(self, t: float) -> int | None:
+        """The keyframe within SNAP_PX pixels of time ``t``, or None."""
+        if not len(self._times):
+            return None
+        index = int(np.argmin(np.abs(self._times - t)))
+        return index if abs(self._times[index] - t) <= SNAP_PX * self._pixel_s() else None
+
     def snap(self, t: float) -> float:
         """``t`` snapped to the nearest keyframe within SNAP_PX pixels."""
-        times = self.state.motion.times
-        if len(times):
-            nearest = times[np.argmin(np.abs(times - t))]
-            if abs(nearest - t) <= SNAP_PX * self._pixel_s():
-                return float(nearest)
-        return max(0.0, t)
+        index = self.nearest_keyframe(t)
+        return float(self._times[index]) if index is not None else max(0.0, t)
+
+    def grab_keyframe(self, index: int) -> pg.InfiniteLine:
+        """Put the grip on keyframe ``index`` (what hovering near its line does); returns the grip."""
+        self.grip_index = index
+        self.grip.setValue(float(self._times[index]))
+        self.grip.setVisible(True)
+        return self.grip
+
+    def _hide_grip(self) -> None:
+        self.grip_index = None
+        self.grip.setVisible(False)
+
+    def _on_mouse_moved(self, scene_pos) -> None:
+        if self.grip.moving:
+            return
+        t = self.plot.getViewBox().mapSceneToView(scene_pos).x()
+        index = self.nearest_keyframe(t)
+        if index is None:
+            if self.grip_index is not None:
+                self._hide_grip()
+        elif index != self.grip_index:
+            self.grab_keyframe(index)
 
     def _on_cursor_dragged(self) -> None:
         self.state.set_cursor(max(0.0, self.cursor.value()))
@@ -154,11 +266,13 @@ class Timeline(QWidget):
     def _on_cursor_released(self) -> None:
         self.state.set_cursor(self.snap(self.cursor.value()))
 
-    def _on_marker_released(self, index: int, line: pg.InfiniteLine) -> None:
-        self.move_keyframe(index, max(0.0, round(line.value(), 3)))
+    def _on_grip_released(self, line: pg.InfiniteLine) -> None:
+        if self.grip_index is not None:
+            self.editor.move_keyframe(self.grip_index, max(0.0, round(line.value(), 3)))
 
-    def _on_marker_clicked(self, index: int) -> None:
-        self.state.set_cursor(self.state.motion.keyframes[index].time_s)
+    def _on_grip_clicked(self, line, event) -> None:
+        if self.grip_index is not None:
+            self.state.set_cursor(float(self._times[self.grip_index]))
 
     def time_to_x(self, t: float) -> float:
         """Widget x (pixels) of time ``t``: for tests that drag things."""

@@ -9,7 +9,7 @@ import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QLabel
 
-from app.editor_state import EditorState
+from app.core.state import EditorState
 
 
 class TouchStrip(QLabel):

@@ -1,44 +1,31 @@
-"""Transport bar: play/pause, stop, previous/next keyframe, loop, speed and the time readout.
-
-Signals:
-    play_toggled()          play or pause
-    stop_clicked()          stop and go to 0 s
-    step(int)               -1 previous keyframe, +1 next keyframe
-    loop_toggled(bool)
-    speed_changed(float)    playback speed factor 0.1 .. 2
-"""
+"""Transport bar: play/pause, stop, previous/next keyframe, loop, speed (0.1 .. 2) and the time
+readout.  Each control calls the editor core; loop and speed changes are undo steps there."""
 
 from __future__ import annotations
 
-from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QCheckBox, QDoubleSpinBox, QHBoxLayout, QLabel, QStyle, QToolButton, QWidget
 
-from app.editor_state import EditorState
+from app.core.editor import Editor
 from widgets.qt_utils import signals_blocked
 
 
 class Transport(QWidget):
-    play_toggled = Signal()
-    stop_clicked = Signal()
-    step = Signal(int)
-    loop_toggled = Signal(bool)
-    speed_changed = Signal(float)
-
-    def __init__(self, state: EditorState, parent=None):
+    def __init__(self, editor: Editor, parent=None):
         super().__init__(parent)
-        self.state = state
+        self.editor = editor
+        self.state = state = editor.state
         row = QHBoxLayout(self)
         row.setContentsMargins(4, 2, 4, 2)
         icon = QStyle.StandardPixmap
         self.previous = self._button(icon.SP_MediaSkipBackward, "Previous keyframe (Page Up)",
-                                     lambda: self.step.emit(-1))
-        self.play = self._button(icon.SP_MediaPlay, "Play / pause (Space)", self.play_toggled.emit)
-        self.stop = self._button(icon.SP_MediaStop, "Stop (Ctrl+.)", self.stop_clicked.emit)
-        self.next = self._button(icon.SP_MediaSkipForward, "Next keyframe (Page Down)", lambda: self.step.emit(1))
+                                     lambda: editor.step(-1))
+        self.play = self._button(icon.SP_MediaPlay, "Play / pause (Space)", editor.toggle_play)
+        self.stop = self._button(icon.SP_MediaStop, "Stop (Ctrl+.)", editor.stop)
+        self.next = self._button(icon.SP_MediaSkipForward, "Next keyframe (Page Down)", lambda: editor.step(1))
         for button in (self.previous, self.play, self.stop, self.next):
             row.addWidget(button)
         self.loop = QCheckBox("Loop")
-        self.loop.toggled.connect(self.loop_toggled.emit)
+        self.loop.toggled.connect(self._on_loop_toggled)
         row.addWidget(self.loop)
         row.addWidget(QLabel("Speed"))
         self.speed = QDoubleSpinBox()
@@ -46,7 +33,8 @@ class Transport(QWidget):
         self.speed.setSingleStep(0.1)
         self.speed.setDecimals(2)
         self.speed.setSuffix("×")
-        self.speed.valueChanged.connect(self.speed_changed.emit)
+        self.speed.setKeyboardTracking(False)
+        self.speed.valueChanged.connect(self._on_speed_value_changed)
         row.addWidget(self.speed)
         self.readout = QLabel()
         self.readout.setObjectName("time_readout")
@@ -54,7 +42,14 @@ class Transport(QWidget):
         row.addWidget(self.readout)
         state.cursor_changed.connect(self._on_cursor_changed)
         state.document_changed.connect(self._on_document_changed)
+        editor.playing_changed.connect(self.set_playing)
         self._on_document_changed()
+
+    def _on_loop_toggled(self, on: bool) -> None:
+        self.editor.set_loop(on)
+
+    def _on_speed_value_changed(self, value: float) -> None:
+        self.editor.set_speed(value)
 
     def _button(self, icon: QStyle.StandardPixmap, tip: str, slot) -> QToolButton:
         button = QToolButton()

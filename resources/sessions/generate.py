@@ -12,10 +12,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 sys.path.insert(0, str(ROOT))
 
-from app.editor_state import EditorState, new_motion  # noqa: E402
-from app.session import SessionRecorder  # noqa: E402
-from app.session_teacher import teach_in_editor  # noqa: E402
-from app.teaching import Teaching  # noqa: E402
+from app.core.editor import Editor  # noqa: E402
+from app.core.session_log import SessionRecorder  # noqa: E402
+from app.core.session_teacher import teach_in_editor  # noqa: E402
 from interpret.teachers import TEACHERS, motion_targets  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 
@@ -29,12 +28,11 @@ def make(name: str, out: Path) -> tuple[int, int]:
         targets = teacher.targets(100, np.random.default_rng(1))
     else:
         targets = motion_targets([MOTIONS / "walk.json", MOTIONS / "kick.json"], robot)
-    state = EditorState(robot, new_motion(robot))
-    state.motion.name = f"{name} teacher's motion"
-    teaching = Teaching(state, None, f"{name}-teacher")
+    editor = Editor(robot, None, f"{name}-teacher", clock=lambda: 0.0)
+    editor.motion.name = f"{name} teacher's motion"
     out.unlink(missing_ok=True)
-    recorder = SessionRecorder(out, state, teaching)
-    result = teach_in_editor(teacher, state, teaching, targets)
+    recorder = SessionRecorder(out, editor)
+    result = teach_in_editor(teacher, editor, targets)
     recorder.close()
     return result
 

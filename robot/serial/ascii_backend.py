@@ -55,7 +55,7 @@ class AsciiLink:
 
 
 class AsciiSerialBackend(PortBackend):
-    capabilities = frozenset({"touch", "imu", "power"})
+    capabilities = frozenset({"touch", "calibrate", "imu", "power"})
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 115200, timeout_s: float = 0.5,
                  cycle_s: float = 0.02, touch_every: int = 1, calibration: Calibration | None = None):

@@ -1,19 +1,19 @@
-"""RobotLink: the editor's connection to a robot backend (simulated now, real later), always
-behind the SafetyLayer.
+"""The editor's connection to a robot (simulated or real), always behind the SafetyLayer.  Qt-free:
+it is told the time (``tick``) by the editor, like the player.
 
-A QTimer polls the backend's latest state (never blocking: backends own their threads) into the
-EditorState; while the motion plays, the link commands each sampled posture and records what the
-robot did (the augmented-reality loop, thesis Fig. 3.7); otherwise the robot follows the posture
-on show (scrubbing, edits), so the user sees the real consequence of every change.
+Each tick reads the backend's latest state (never blocking: backends own their threads) into the
+EditorState; while the motion plays, it commands each sampled posture and records what the robot
+did (the augmented-reality loop, thesis Fig. 3.7); otherwise the robot follows the edited posture
+(scrubbing, edits, slider drags), so the user sees the real consequence of every change.  The
+animation that shows a touch's change is drawn, not sent: the robot gets each posture once.
 
-A robot with a skin ("touch" capability) is touched for real: its calibrated frames are
-segmented into touches (``touched``); in touch-meaning provision, holding both sides of a limb
-powers it off so it can be moved by hand, and letting go powers it on to hold the new pose.
+A robot with a skin ("touch" capability, not simulated) is touched for real: its frames are
+segmented into touches and handed to ``on_touch``; in touch-meaning provision, holding both sides
+of a limb powers it off so it can be moved by hand, and letting go powers it on to hold the pose.
 
-Signals:
+Events:
     connection_changed(str)   the backend's name, or "" when disconnected
     stopped(str)              an emergency stop happened (the reason)
-    touched(object)           a completed touch on the real skin (a TouchPattern)
     message(str)
 """
 
@@ -24,34 +24,55 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QObject, QTimer, Signal
 
-from app.editor_state import EditorState
-from robot.backend import RobotBackend
+from app.core.backends import BackendError, BackendSpec, open_backend, parse_backend_spec
+from app.core.state import EditorState
 from robot.collision import SelfCollision
 from robot.errors import InputError
+from robot.events import Event
 from robot.recording import Recording, recording_path
 from robot.safety import SafetyLayer
 from robot.skin import Calibration, TouchSegmenter, limb_joints, limbs_held
+from robot.touch import TouchPattern
 
-POLL_MS = 20
 FOLLOW_S = 0.3  # how long the robot takes to follow an edit (the safety layer may stretch it)
+PLAY_STEP_S = 0.02  # the duration of each command while playing
 
 
-class RobotLink(QObject):
-    connection_changed = Signal(str)
-    stopped = Signal(str)
-    touched = Signal(object)
-    message = Signal(str)
+SHOWN_CHANGE_RAD = 1e-4  # smaller changes of the measured posture are not worth a redraw
+SHOWN_CHANGE_M = 1e-4
 
-    def __init__(self, state: EditorState, clock: Callable[[], float] = time.monotonic, parent=None,
-                 collisions: SelfCollision | None = None):
-        super().__init__(parent)
+
+def _differs(old, new) -> bool:
+    """Whether the robot's new state looks different from the one on show."""
+    if old is None:
+        return True
+    if not np.array_equal(old.powered, new.powered) or not np.array_equal(old.touch > 0, new.touch > 0):
+        return True
+    if np.max(np.abs(old.posture - new.posture), initial=0.0) > SHOWN_CHANGE_RAD:
+        return True
+    if np.max(np.abs(old.touch - new.touch), initial=0.0) > 1e-3:
+        return True
+    if (old.base_qpos is None) != (new.base_qpos is None):
+        return True
+    return old.base_qpos is not None and np.max(np.abs(old.base_qpos - new.base_qpos)) > SHOWN_CHANGE_M
+
+
+class RobotSession:
+    def __init__(self, state: EditorState, collisions: SelfCollision | None = None,
+                 in_provision: Callable[[], bool] = lambda: False,
+                 on_touch: Callable[[TouchPattern], object] = lambda pattern: None,
+                 calibration_path: Path | None = None, clock: Callable[[], float] = time.monotonic):
         self.state = state
-        self.collisions = collisions or SelfCollision(state.robot)
         self.clock = clock
+        self.collisions = collisions or SelfCollision(state.robot)
+        self.in_provision = in_provision
+        self.on_touch = on_touch
+        self.calibration_path = calibration_path
         self.safety: SafetyLayer | None = None
+        self.spec: BackendSpec | None = None
         self.playing = False
+        self.animating = False  # the editor is drawing a touch's transition: do not send it
         self._recording: Recording | None = None
         self._dragging = False
         self._cycle, self._last_t = 0, 0.0
@@ -59,12 +80,10 @@ class RobotLink(QObject):
         self.requested_power = np.ones(state.robot.n_joints, dtype=bool)
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
-        self.in_provision: Callable[[], bool] = lambda: False  # the window says when the pedal is down
-        self.calibration_path: Path | None = None
         self._limp_limbs: set[str] = set()
-        self._timer = QTimer(self)
-        self._timer.setInterval(POLL_MS)
-        self._timer.timeout.connect(self._on_poll)
+        self.connection_changed = Event()
+        self.stopped = Event()
+        self.message = Event()
         state.posture_changed.connect(self._on_posture_changed)
 
     @property
@@ -72,31 +91,51 @@ class RobotLink(QObject):
         return self.safety is not None
 
     @property
-    def backend(self) -> RobotBackend | None:
+    def backend(self):
         return None if self.safety is None else self.safety.backend
 
+    @property
+    def name(self) -> str:
+        return self.safety.name if self.safety is not None else ""
+
     def capabilities(self) -> frozenset[str]:
-        return frozenset() if self.safety is None else self.safety.capabilities
+        return frozenset() if self.safety is None else frozenset(self.safety.capabilities)
+
+    def can(self, capability: str) -> bool:
+        return capability in self.capabilities()
 
     # -- connection --------------------------------------------------------------------------
 
-    def connect_backend(self, backend: RobotBackend) -> None:
-        self.disconnect_backend()
-        self.safety = SafetyLayer(backend, self.state.robot, clock=self.clock,
-                                  self_collision=self.collisions)
-        self.safety.connect()
+    def connect(self, spec: str | BackendSpec) -> str:
+        """Open and connect the backend ``spec`` names (see app.core.backends); returns its name.
+        BackendError when the spec is wrong or the backend cannot be made."""
+        spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
+        calibration = self.calibration() if spec.kind == "serial" else None
+        backend = open_backend(spec, self.state.robot, start=self.state.motion.start, calibration=calibration)
+        self.connect_backend(backend)
+        self.spec = spec
+        return backend.name
+
+    def connect_backend(self, backend) -> None:
+        """Connect an already made backend (tests, or a backend of one's own)."""
+        self.disconnect()
+        safety = SafetyLayer(backend, self.state.robot, clock=self.clock, self_collision=self.collisions)
+        try:
+            safety.connect()
+        except (OSError, ValueError, RuntimeError) as exc:
+            raise BackendError(f"{backend.name}: cannot connect ({exc})") from None
+        self.safety = safety
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
         self.state.set_recording(None)
-        self._timer.start()
         self.safety.command(self.state.displayed_posture(), FOLLOW_S)  # a soft start to the pose on show
         self.connection_changed.emit(backend.name)
 
-    def disconnect_backend(self) -> None:
+    def disconnect(self) -> None:
         if self.safety is None:
             return
-        self._timer.stop()
         self.safety.close()
         self.safety = None
+        self.spec = None
         self.playing = False
         self.state.set_live(None)
         self.connection_changed.emit("")
@@ -131,9 +170,17 @@ class RobotLink(QObject):
         mask[joint] = on
         self.set_power(mask)
 
+    def power_on(self) -> None:
+        self.set_power(np.ones(self.state.robot.n_joints, dtype=bool))
+
     def powered(self) -> np.ndarray:
         """The torque state asked for (the robot reports it back in its state)."""
         return self.requested_power
+
+    def reading(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(measured posture, joints NOT moved by hand since the pedal went down), or None."""
+        live = self.state.live
+        return None if live is None else (live.posture.copy(), ~self.moved_by_hand)
 
     # -- playing and recording -----------------------------------------------------------------
 
@@ -157,18 +204,17 @@ class RobotLink(QObject):
 
     def reset_simulation(self) -> bool:
         """Put the simulated robot back on its feet at the posture on show."""
-        backend = self.backend
-        if backend is None or not hasattr(backend, "reset"):
+        if not self.can("physics"):
             return False
-        backend.reset(self.state.displayed_posture())
+        self.backend.reset(self.state.displayed_posture())
         self.safety.resume()
         return True
 
     def toggle_physics_pause(self) -> bool | None:
         """Pause or resume the simulated physics; returns the new paused state (None: no simulation)."""
-        backend = self.backend
-        if backend is None or not hasattr(backend, "pause"):
+        if not self.can("physics"):
             return None
+        backend = self.backend
         if backend.paused:
             backend.resume()
         else:
@@ -188,7 +234,8 @@ class RobotLink(QObject):
             return False
         try:
             recording = Recording.load(path, self.state.robot.joint_names)
-        except InputError:
+        except InputError as exc:
+            self.message.emit(f"Recorded run not loaded: {exc}")
             return False
         self.state.set_recording(recording, show=True)
         return True
@@ -196,20 +243,18 @@ class RobotLink(QObject):
     # -- limbs moved by hand ---------------------------------------------------------------------
 
     def push(self, part: str, point_world: np.ndarray, force_n: np.ndarray) -> None:
-        backend = self.backend
-        if backend is not None and hasattr(backend, "push"):
+        if self.can("physics"):
             self._dragging = True
-            backend.push(part, point_world, force_n)
+            self.backend.push(part, point_world, force_n)
 
     def release(self) -> None:
-        backend = self.backend
-        if backend is not None and hasattr(backend, "release"):
-            backend.release()
+        if self.can("physics"):
+            self.backend.release()
         self._dragging = False
 
-    # -- the poll -------------------------------------------------------------------------------
+    # -- the tick -------------------------------------------------------------------------------
 
-    def _on_poll(self) -> None:
+    def tick(self, now_s: float) -> None:
         safety = self.safety
         if safety is None:
             return
@@ -220,11 +265,11 @@ class RobotLink(QObject):
             self._last_error = error
             if error:
                 self.message.emit(f"{safety.name}: {error}")
-        paused = bool(getattr(safety.backend, "paused", False))
+        paused = self.can("physics") and bool(safety.backend.paused)
         if self.playing and not paused:
             safety.check()  # watchdog: the robot must keep answering while it moves
             t = self.state.cursor_s
-            safety.command(self.state.motion.sample(t), POLL_MS / 1000)
+            safety.command(self.state.motion.sample(t), PLAY_STEP_S)
             if self._recording is not None:
                 period = self._recording.period_s
                 if period > 0 and t < self._last_t - period / 2:  # the loop wrapped around
@@ -232,8 +277,9 @@ class RobotLink(QObject):
                 self._last_t = t
                 self._recording.append(self._cycle * period + t, safety.latest_state())
         live = safety.latest_state()
-        self.state.set_live(live)
-        if "touch" in safety.capabilities:
+        if _differs(self.state.live, live):  # a robot at rest is not redrawn 60 times a second
+            self.state.set_live(live)
+        if self.can("touch") and not self.can("physics"):
             self._on_skin(live.touch, live.time_s)
 
     def calibration(self) -> Calibration:
@@ -254,7 +300,7 @@ class RobotLink(QObject):
             self._hold_limbs(np.zeros_like(touch, dtype=bool))
         pattern = self.segmenter.feed(touch, t)
         if pattern is not None and len(pattern.pressed):
-            self.touched.emit(pattern)
+            self.on_touch(pattern)
 
     def _hold_limbs(self, pressed: np.ndarray) -> None:
         """Both sides of a limb pressed: power it off; let go: power it on (it holds the pose)."""
@@ -273,7 +319,7 @@ class RobotLink(QObject):
 
     def _on_posture_changed(self) -> None:
         """Not playing: the robot follows what the editor shows (unless a limb is moved by hand)."""
-        if self.safety is None or self.playing or self._dragging or self.state.show_recording:
+        if self.safety is None or self.playing or self._dragging or self.animating or self.state.show_recording:
             return
         posture = self.state.displayed_posture()
         if self.state.live is not None:

@@ -1,14 +1,15 @@
-"""The editing session without Qt: robot, motion, timeline cursor, preview and touch.
+"""What one editor shows: robot, motion, timeline cursor, preview, the touch in progress, the
+connected robot's state and the recorded run.  Qt-free.
 
-Everything the editor decides is decided here, so plain tests reach it.  The Qt layer wraps the
-edits in undo commands (``snapshot`` before and after) and redraws on the events.
+The edits here are raw: ``app.core.editor.Editor`` wraps each one in its single edit path (undo
+step, unsaved mark, session log).  Widgets read this state and redraw on its events.
 
 Events (``robot.events.Event``):
     cursor_changed(t)      the timeline cursor moved
     posture_changed()      the posture on show changed (cursor, preview or an edit)
     document_changed()     the motion was edited, replaced or restored
     touch_changed()        the touch in progress changed (a face pressed or released)
-    touch_applied(pattern, delta)  a completed touch was interpreted and applied
+    touch_applied(pattern, delta)  a completed touch was interpreted and applied (emitted by the Editor)
     live_changed()         the connected robot reported a new state, or the recording on show changed
     touch_event(kind, sensors, t)  a face or skin sensor was pressed or released ("press"/"release")
 
@@ -26,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 
-from interpret.interpreter import TouchInterpreter
 from robot.backend import RobotState
 from robot.events import Event
 from robot.model import RobotModel
@@ -37,22 +37,14 @@ from robot.touch import TouchAccumulator, TouchPattern
 
 @dataclass(frozen=True)
 class Snapshot:
-    """Everything an undo step restores: the motion's keyframes and timing."""
+    """Everything an undo step restores: a private copy of the whole motion (keyframes, loop,
+    duration, speed)."""
 
-    keyframes: tuple
-    loop: bool
-    duration_s: float
+    motion: KeyframeMotion
 
     def same_as(self, other: Snapshot) -> bool:
-        if self.loop != other.loop or abs(self.duration_s - other.duration_s) > 1e-9:
-            return False
-        if len(self.keyframes) != len(other.keyframes):
-            return False
-        return all(
-            a.time_s == b.time_s and a.interpolation == b.interpolation and np.array_equal(a.mask, b.mask)
-            and np.array_equal(a.posture, b.posture) and a.name == b.name
-            for a, b in zip(self.keyframes, other.keyframes, strict=True)
-        )
+        a, b = self.motion, other.motion
+        return a.equals(b, atol=0.0) and a.speed == b.speed and a.start == b.start
 
 
 def new_motion(robot: RobotModel) -> KeyframeMotion:
@@ -64,12 +56,10 @@ def new_motion(robot: RobotModel) -> KeyframeMotion:
 class EditorState:
     """Robot, motion and cursor of one editing session."""
 
-    def __init__(self, robot: RobotModel, motion: KeyframeMotion | None = None, path: Path | None = None,
-                 interpreter: TouchInterpreter | None = None):
+    def __init__(self, robot: RobotModel, motion: KeyframeMotion | None = None, path: Path | None = None):
         self.robot = robot
         self.motion = motion if motion is not None else new_motion(robot)
         self.path = path
-        self.interpreter = interpreter or TouchInterpreter(robot.n_sensors, robot.n_joints)
         self.cursor_s = 0.0
         self.preview: np.ndarray | None = None
         self.touch = TouchAccumulator(robot.n_sensors)
@@ -78,11 +68,7 @@ class EditorState:
         self.document_changed = Event()
         self.touch_changed = Event()
         self.touch_applied = Event()
-        self.last_touch: TouchPattern | None = None
-        self.last_delta: np.ndarray | None = None
-        self.last_touch_before: np.ndarray | None = None  # posture before the last applied touch
-        self.last_touch_context: np.ndarray | None = None
-        self.last_touch_time_s: float | None = None  # cursor time the last touch was applied at
+        self.last_touch: TouchPattern | None = None  # the last applied touch (None once taught)
         self.touch_allowed = True  # False while the user shows a meaning (provision mode)
         self.live: RobotState | None = None  # what the connected robot reports (None: no robot)
         self.recording: Recording | None = None  # the last run of the motion on the robot
@@ -150,13 +136,15 @@ class EditorState:
         self.posture_changed.emit()
 
     def snapshot(self) -> Snapshot:
-        return Snapshot(tuple(copy.deepcopy(k) for k in self.motion.keyframes), self.motion.loop,
-                        self.motion.duration_s)
+        return Snapshot(self.motion.copy())
 
     def restore(self, snapshot: Snapshot) -> None:
-        self.motion.keyframes = [copy.deepcopy(k) for k in snapshot.keyframes]
-        self.motion.loop = snapshot.loop
-        self.motion.duration_s = snapshot.duration_s
+        """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed)."""
+        source = snapshot.motion
+        self.motion.keyframes = [copy.deepcopy(k) for k in source.keyframes]
+        self.motion.loop = source.loop
+        self.motion.duration_s = source.duration_s
+        self.motion.speed = source.speed
         self.motion._touch()
         self.preview = None
         self.document_changed.emit()
@@ -228,6 +216,14 @@ class EditorState:
         self.motion.retime(start_s, end_s, new_end_s)
         self._edited()
 
+    def set_loop(self, loop: bool) -> None:
+        self.motion.set_loop(loop)
+        self._edited()
+
+    def set_speed(self, speed: float) -> None:
+        self.motion.set_speed(speed)
+        self._edited()
+
     def mirror_at_cursor(self) -> int:
         return self.set_posture_at_cursor(self.robot.mirror(self.displayed_posture()))
 
@@ -283,23 +279,3 @@ class EditorState:
         pattern = self.touch.complete(t)
         self.touch_changed.emit()
         return pattern
-
-    def interpret(self, pattern: TouchPattern) -> tuple[np.ndarray, np.ndarray]:
-        """(posture before, posture after) the interpreted touch at the cursor, clamped."""
-        before = self.displayed_posture()
-        context = self.interpreter.context(before)
-        delta = self.interpreter.interpret(pattern.intensities, context)
-        return before, self.robot.clamp(before + delta)
-
-    def apply_touch(self, pattern: TouchPattern) -> int:
-        """Interpret ``pattern`` and store the result at the cursor; returns the keyframe index."""
-        before, after = self.interpret(pattern)
-        with self.caused_by("touch"):
-            index = self.set_posture_at_cursor(after)
-        self.last_touch = pattern
-        self.last_delta = after - before
-        self.last_touch_before = before
-        self.last_touch_context = self.interpreter.context(before)
-        self.last_touch_time_s = self.cursor_s
-        self.touch_applied.emit(pattern, after - before)
-        return index

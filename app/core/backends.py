@@ -1,0 +1,103 @@
+"""One factory for every robot backend, from a spec string.  Qt-free.
+
+Specs:
+    model                          no robot: the view shows the commanded posture
+    sim[:ENV][,stand]              the MuJoCo robot in ENV (flat, friction:0.1, slope:20, rough:3,
+                                   combined with +); ``,stand`` fixes its base (teaching on a stand)
+    serial:DEVICE[@BAUD]           a robot speaking the project's ASCII protocol (default 115200)
+    dynamixel:DEVICE[@BAUD]        DYNAMIXEL Protocol 2.0 servos (default 1000000)
+
+Capabilities a backend declares (``backend.capabilities``):
+    power      torque on and off per joint
+    physics    simulated: reset, pause/resume, push/release a part by hand, base pose for drawing
+    touch      it reports touch intensities (a skin, or simulated contact forces)
+    calibrate  it reports the raw skin readings (``raw_touch``) for the skin calibration
+    imu        it reports the orientation (inclination, heading)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from robot.errors import InputError
+from robot.model import RobotModel
+from robot.skin import Calibration
+
+DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000}
+
+
+class BackendError(ValueError):
+    """A backend could not be opened or failed: the message says which and why."""
+
+
+@dataclass(frozen=True)
+class BackendSpec:
+    kind: str  # "model", "sim", "serial" or "dynamixel"
+    env: str = "flat"
+    stand: bool = False
+    device: str = ""
+    baud: int = 0
+
+    def __str__(self) -> str:
+        if self.kind == "model":
+            return "model"
+        if self.kind == "sim":
+            return f"sim:{self.env}" + (",stand" if self.stand else "")
+        return f"{self.kind}:{self.device}@{self.baud}"
+
+
+def parse_backend_spec(text: str) -> BackendSpec:
+    """``text`` as a BackendSpec; BackendError naming what was expected."""
+    text = str(text).strip()
+    kind, _, rest = text.partition(":")
+    if kind == "model" and not rest:
+        return BackendSpec("model")
+    if kind == "sim":
+        parts = [p for p in rest.split(",") if p] if rest else []
+        stand = "stand" in parts
+        envs = [p for p in parts if p != "stand"]
+        if len(envs) > 1:
+            raise BackendError(f"backend {text!r}: expected sim:ENV[,stand], found more than one environment")
+        return BackendSpec("sim", env=envs[0] if envs else "flat", stand=stand)
+    if kind in DEFAULT_BAUD:
+        device, _, baud_text = rest.rpartition("@") if "@" in rest else (rest, "", "")
+        if not device:
+            raise BackendError(f"backend {text!r}: expected {kind}:DEVICE[@BAUD], e.g. {kind}:/dev/ttyUSB0")
+        try:
+            baud = int(baud_text) if baud_text else DEFAULT_BAUD[kind]
+        except ValueError:
+            raise BackendError(f"backend {text!r}: expected a whole baud rate, found {baud_text!r}") from None
+        if not 1200 <= baud <= 12_000_000:
+            raise BackendError(f"backend {text!r}: expected a baud rate from 1200 to 12000000, found {baud}")
+        return BackendSpec(kind, device=device, baud=baud)
+    raise BackendError(f"backend {text!r}: expected model, sim[:ENV][,stand], serial:DEVICE[@BAUD] "
+                       "or dynamixel:DEVICE[@BAUD]")
+
+
+def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "standing",
+                 calibration: Calibration | None = None):
+    """A backend for ``robot`` (not yet connected); BackendError when it cannot be made."""
+    spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
+    if spec.kind == "model":
+        from robot.backend import ModelOnlyBackend
+
+        return ModelOnlyBackend(robot)
+    if spec.kind == "sim":
+        from sim.backend import MujocoBackend
+        from sim.environment import parse_environment
+
+        try:
+            env = parse_environment(spec.env)
+        except InputError as exc:
+            raise BackendError(str(exc)) from None
+        return MujocoBackend(robot, env, realtime=True, fixed_base=spec.stand, start=start)
+    if spec.kind == "dynamixel":
+        from robot.serial.dynamixel_backend import DynamixelBackend
+
+        try:
+            return DynamixelBackend(robot, spec.device, spec.baud)
+        except ValueError as exc:
+            raise BackendError(f"{spec.device}: {exc}") from None
+    from robot.serial.ascii_backend import AsciiSerialBackend
+
+    return AsciiSerialBackend(robot, spec.device, spec.baud, calibration=calibration)

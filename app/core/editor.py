@@ -1,0 +1,570 @@
+"""The editor core: one object that says what a touch, a teaching, an edit and a play do.  Qt-free.
+
+The window, ``main.py replay``, scripts and tests all drive an ``Editor``; its public methods are
+the editor's scripting API (README, "Scripting the editor").  Every change to the document goes
+through ``edit``: one undo step, the unsaved mark and the session log, loop and speed included.
+
+It is told the time (``tick(now_s)``, like dm_control's ``Runtime.tick``): the window's one
+QTimer calls it with a monotonic clock; it completes touches after their idle gap, animates a
+touch's change on screen, advances the player and polls the connected robot.
+
+Events:
+    edited(label, cause)     the document changed through the edit path (cause: "edit", "touch",
+                             "teach", "undo", "redo", "open", "new")
+    touch_applied(pattern, delta, context)   a touch was interpreted and applied at the cursor
+    playing_changed(bool)
+    dirty_changed(bool)      the document has (True) or no longer has unsaved changes
+    path_changed()           the document's file changed
+    message(str)             something to tell the user
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from app.core.backends import BackendSpec
+from app.core.history import History, Step
+from app.core.player import Playback
+from app.core.robot_session import RobotSession
+from app.core.state import EditorState, new_motion
+from app.core.teaching import DEFAULT_USER, LastTouch, Teaching
+from app.core.touch_target import KeyframeTouchTarget, TouchTarget
+from interpret.store import Example, MeaningStore, MeaningStoreError
+from robot.events import Event
+from robot.model import RobotModel, load_robot
+from robot.motion import KeyframeMotion
+from robot.motion_io import load_motion, save_motion
+from robot.touch import TouchPattern
+
+TRANSITION_S = 0.25  # the on-screen animation of a touch's change
+
+
+def open_store(path: Path | None) -> tuple[MeaningStore | None, str | None]:
+    """The meaning store at ``path``, or (None, the reason) when the file cannot be used."""
+    if path is None:
+        return None, None
+    try:
+        return MeaningStore(path), None
+    except MeaningStoreError as exc:
+        return None, str(exc)
+
+
+class Editor:
+    """One document (a motion for one robot), its history, the user's teaching, the player and
+    the robot session.
+
+    Parameters
+    ----------
+    robot : a bundled robot name, a path to a robot folder or model file, or a RobotModel
+    store_path : the meaning database (SQLite); None keeps meanings for this session only
+    user : whose meanings interpret the touches
+    clock : the monotonic clock for ``play`` and for touches pressed without a time
+    """
+
+    def __init__(self, robot: str | Path | RobotModel, store_path: str | Path | None = None,
+                 user: str = DEFAULT_USER, *, clock: Callable[[], float] = time.monotonic,
+                 calibration_path: Path | None = None, store: MeaningStore | None = None):
+        self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
+        self.clock = clock
+        self.state = EditorState(self.robot)
+        self.history = History()
+        self.player = Playback()
+        self.touch_target: TouchTarget = KeyframeTouchTarget(self.state)
+        self.animate_touches = False  # the window animates a touch's change; scripts see it at once
+        self.clipboard: np.ndarray | None = None
+        self.edited = Event()
+        self.touch_applied = Event()
+        self.playing_changed = Event()
+        self.dirty_changed = Event()
+        self.path_changed = Event()
+        self.message = Event()
+        if store is None:
+            store, self.store_problem = open_store(Path(store_path) if store_path is not None else None)
+        else:
+            self.store_problem = None
+        self.teaching = Teaching(self.state, store, user, apply_posture=lambda p: self.touch_target.apply(p))
+        self.teaching.message.connect(self.message.emit)
+        self.robot_session = RobotSession(self.state, in_provision=lambda: self.teaching.active,
+                                          on_touch=self.apply_touch, calibration_path=calibration_path,
+                                          clock=clock)
+        self.robot_session.message.connect(self.message.emit)
+        self.playing_changed.connect(self.robot_session.on_playing_changed)
+        self._transition: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._shown: np.ndarray | None = None
+        self._was_dirty = False
+        self.history.changed.connect(self._on_history_changed)
+
+    # -- the document ------------------------------------------------------------------------
+
+    @property
+    def motion(self) -> KeyframeMotion:
+        return self.state.motion
+
+    @property
+    def path(self) -> Path | None:
+        return self.state.path
+
+    @property
+    def dirty(self) -> bool:
+        return not self.history.clean
+
+    @property
+    def cursor_s(self) -> float:
+        return self.state.cursor_s
+
+    @cursor_s.setter
+    def cursor_s(self, t: float) -> None:
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"cursor_s: expected a finite time in seconds, found {t!r}")
+        self.state.set_cursor(t)
+
+    def posture(self) -> np.ndarray:
+        """The posture at the cursor (radians, the robot's joint order), as shown."""
+        return self.state.displayed_posture()
+
+    def new(self) -> None:
+        self._set_document(new_motion(self.robot), None, "new")
+
+    def open(self, path: str | Path) -> None:
+        """Open a motion (.json, or .motion / .csv imported as a new document); InputError when the
+        file is not a motion for this robot.  Its recorded run, if saved beside it, comes along."""
+        path = Path(path)
+        motion = load_motion(path, self.robot.joint_names)
+        motion.robot = motion.robot or self.robot.name
+        self._set_document(motion, path if path.suffix.lower() == ".json" else None, "open")
+        if self.state.path is not None:
+            self.robot_session.load_recording(self.state.path)
+
+    def restore_document(self, motion: KeyframeMotion, path: Path | None = None) -> None:
+        """Recovered work (autosave): the motion, marked unsaved whatever is undone."""
+        self._set_document(motion, path, "open")
+        self.history.set_never_clean()
+
+    def save(self, path: str | Path | None = None) -> Path:
+        """Write the motion (atomically) to ``path`` or its own file; OSError when it cannot."""
+        target = Path(path) if path is not None else self.state.path
+        if target is None:
+            raise ValueError("the motion has no file yet: save(path) names one")
+        save_motion(self.state.motion, target)
+        if target.suffix.lower() == ".json":
+            self.state.path = target
+            self.robot_session.save_recording(target)
+            self.history.set_clean()
+            self.path_changed.emit()
+        return target
+
+    def _set_document(self, motion: KeyframeMotion, path: Path | None, cause: str) -> None:
+        self.finish_transition()
+        if self.player.playing:
+            self.pause()
+        self.state.replace_motion(motion, path)
+        self.state.set_recording(None)
+        self.history.clear()
+        self.edited.emit("Open" if cause == "open" else "New", cause)
+        self.path_changed.emit()
+
+    def _on_history_changed(self) -> None:
+        if self.dirty != self._was_dirty:
+            self._was_dirty = self.dirty
+            self.dirty_changed.emit(self.dirty)
+
+    # -- the one edit path -------------------------------------------------------------------
+
+    def edit(self, label: str, change: Callable[[], object], cause: str = "edit") -> object:
+        """Run ``change`` on the state as one undo step (none if nothing changed); a ValueError
+        it raises is told to the user and undoes nothing.  Returns what ``change`` returned."""
+        self.finish_transition()
+        before = self.state.snapshot()
+        try:
+            with self.state.caused_by(cause):
+                result = change()
+        except ValueError as exc:
+            self.state.restore(before)
+            self.message.emit(str(exc))
+            return None
+        after = self.state.snapshot()
+        if not before.same_as(after):
+            self.history.push(Step(label, before, after))
+            self.edited.emit(label, cause)
+        return result
+
+    def undo(self) -> bool:
+        self.finish_transition()
+        step = self.history.undo()
+        if step is None:
+            return False
+        with self.state.caused_by("undo"):
+            self.state.restore(step.before)
+        self.edited.emit(f"Undo {step.label}", "undo")
+        return True
+
+    def redo(self) -> bool:
+        self.finish_transition()
+        step = self.history.redo()
+        if step is None:
+            return False
+        with self.state.caused_by("redo"):
+            self.state.restore(step.after)
+        self.edited.emit(f"Redo {step.label}", "redo")
+        return True
+
+    def replay_motion(self, motion: KeyframeMotion) -> None:
+        """A logged edit's result, done again (session replay): one undo step."""
+        from app.core.state import Snapshot
+
+        self.edit("Replayed edit", lambda: self.state.restore(Snapshot(motion)))
+
+    # -- edits -------------------------------------------------------------------------------
+
+    def _joint(self, joint: str | int) -> int:
+        if isinstance(joint, str):
+            if joint not in self.robot.joint_index:
+                raise ValueError(f"joint {joint!r}: expected one of {', '.join(self.robot.joint_names)}")
+            return self.robot.joint_index[joint]
+        index = int(joint)
+        if not 0 <= index < self.robot.n_joints:
+            raise ValueError(f"joint {index}: expected 0 .. {self.robot.n_joints - 1}")
+        return index
+
+    def set_joint(self, joint: str | int, angle_rad: float) -> None:
+        """A slider edit: one joint at the cursor (clamped to its limits)."""
+        index = self._joint(joint)
+        angle_rad = float(angle_rad)
+        if not math.isfinite(angle_rad):
+            raise ValueError(f"{self.robot.joint_names[index]}: expected a finite angle in radians, "
+                             f"found {angle_rad!r}")
+        self.edit(f"Set {self.robot.joint_names[index]}", lambda: self.state.set_joint_at_cursor(index, angle_rad))
+
+    def preview_joint(self, joint: str | int, angle_rad: float) -> None:
+        """A slider being dragged: shown (and followed by the robot), not yet an edit."""
+        self.finish_transition()
+        self.state.preview_joint(self._joint(joint), float(angle_rad))
+
+    def set_posture(self, posture: np.ndarray, label: str = "Set posture") -> None:
+        posture = np.asarray(posture, float)
+        if posture.shape != (self.robot.n_joints,) or not np.all(np.isfinite(posture)):
+            raise ValueError(f"posture: expected {self.robot.n_joints} finite angles in radians")
+        self.edit(label, lambda: self.state.set_posture_at_cursor(posture))
+
+    def add_keyframe(self) -> None:
+        self.edit("Add keyframe", self.state.add_keyframe_at_cursor)
+
+    def delete_keyframe(self) -> None:
+        index = self.state.keyframe_at_cursor()
+        if index is None:
+            self.message.emit("No keyframe at the cursor to delete")
+            return
+        self.edit("Delete keyframe", lambda: self.state.delete_keyframe(index))
+
+    def duplicate_keyframe(self) -> None:
+        index = self.state.keyframe_at_cursor()
+        if index is None:
+            self.message.emit("No keyframe at the cursor to duplicate")
+            return
+        times = self.state.motion.times
+        later = times[times > self.state.cursor_s + 1e-6]
+        gap = (later[0] - self.state.cursor_s) / 2 if len(later) else 0.5
+        target = round(self.state.cursor_s + gap, 3)
+        new = self.edit("Duplicate keyframe", lambda: self.state.duplicate_keyframe(index, target))
+        if new is not None:
+            self.state.set_cursor(target)
+
+    def move_keyframe(self, index: int, time_s: float) -> None:
+        if self.edit("Retime keyframe", lambda: self.state.move_keyframe(index, time_s)) is None:
+            self.state.document_changed.emit()  # nothing moved: views put the marker back
+
+    def copy_posture(self) -> None:
+        self.clipboard = self.state.displayed_posture()
+        self.message.emit("Posture copied")
+
+    def paste_posture(self, joints: list[int] | None = None) -> None:
+        if self.clipboard is None:
+            self.message.emit("Nothing copied yet")
+            return
+        clipboard = self.clipboard
+        label = "Paste posture" if joints is None else f"Paste {len(joints)} joints"
+        self.edit(label, lambda: self.state.paste_at_cursor(clipboard, joints))
+
+    def mirror(self) -> None:
+        self.edit("Mirror left/right", self.state.mirror_at_cursor)
+
+    def reset_posture(self) -> None:
+        self.edit("Reset to default posture", self.state.reset_at_cursor)
+
+    def retime(self, start_s: float, end_s: float, new_end_s: float) -> None:
+        """Stretch or compress [start_s, end_s] to end at new_end_s (later keyframes shift)."""
+        self.edit("Stretch time range", lambda: self.state.retime(start_s, end_s, new_end_s))
+
+    def set_interpolation(self, kind: str) -> None:
+        self.edit(f"Interpolation: {kind}", lambda: self.state.set_interpolation_at_cursor(kind))
+
+    def set_loop(self, loop: bool) -> None:
+        self.edit("Loop on" if loop else "Loop off", lambda: self.state.set_loop(bool(loop)))
+
+    def set_speed(self, speed: float) -> None:
+        self.edit(f"Speed {float(speed):.2f}×", lambda: self.state.set_speed(float(speed)))
+
+    # -- touch -------------------------------------------------------------------------------
+
+    def context(self) -> np.ndarray:
+        """The interpreter's context, built here only: the posture shown at the cursor (the
+        recorded run's when it is on show), and the measured orientation (inclination, heading)
+        of a connected robot with an IMU (of the recorded run when it is on show), else zero."""
+        state = self.state
+        posture = state.displayed_posture()
+        orientation = np.zeros(2)
+        if state.show_recording and state.recording is not None and len(state.recording):
+            posture = state.recording.sample(state.cursor_s)[0].copy()
+            orientation = state.recording.orientation_at(state.cursor_s)
+        elif state.live is not None and self.robot_session.can("imu"):
+            orientation = np.asarray(state.live.orientation, float).reshape(2)
+        if not np.all(np.isfinite(orientation)):
+            orientation = np.zeros(2)
+        return self.teaching.interpreter.context(posture, orientation)
+
+    def touch(self, intensities: Mapping[str, float]) -> np.ndarray:
+        """A completed touch, {sensor name: intensity in [0, 1]}: interpreted and applied at the
+        cursor as one undo step; returns the change it made (radians, joint order)."""
+        vector = np.zeros(self.robot.n_sensors)
+        for name, value in intensities.items():
+            if name not in self.robot.sensor_index:
+                raise ValueError(f"sensor {name!r}: not a sensor of {self.robot.name} "
+                                 f"(e.g. {', '.join(s.name for s in self.robot.sensors[:4])}, …)")
+            value = float(value)
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f"sensor {name!r}: expected an intensity from 0 to 1, found {value!r}")
+            vector[self.robot.sensor_index[name]] = value
+        if not np.any(vector > 0):
+            raise ValueError("a touch presses at least one sensor harder than 0")
+        now = self.clock()
+        delta = self.apply_touch(TouchPattern(vector, now, now))
+        return np.zeros(self.robot.n_joints) if delta is None else delta
+
+    def press(self, sensors, now_s: float | None = None) -> None:
+        """A face or skin sensor pressed (the touch in progress; it completes after its idle gap)."""
+        self.state.press(sensors, self.clock() if now_s is None else now_s)
+
+    def release(self, now_s: float | None = None, sensors=None) -> None:
+        self.state.release(self.clock() if now_s is None else now_s, sensors)
+
+    def complete_touch(self, now_s: float | None = None) -> np.ndarray | None:
+        """Apply the touch in progress now (Enter)."""
+        pattern = self.state.complete_touch(self.clock() if now_s is None else now_s)
+        return None if pattern is None else self.apply_touch(pattern)
+
+    def discard_touch(self) -> None:
+        self.state.discard_touch()
+        self.message.emit("Touch discarded")
+
+    def apply_touch(self, pattern: TouchPattern, context: np.ndarray | None = None) -> np.ndarray | None:
+        """Interpret a completed touch and apply it through the touch target (one undo step).
+        ``context`` replaces the one built from what is shown (a replayed session's)."""
+        if self.teaching.active or not self.state.touch_allowed:
+            return None
+        if self.player.playing:
+            self.pause()
+        self.finish_transition()
+        context = self.context() if context is None else np.asarray(context, float)
+        before = self.touch_target.posture()
+        delta = self.teaching.interpreter.interpret(pattern.intensities, context)
+        after = self.robot.clamp(before + delta)
+        names = ", ".join(self.robot.sensors[k].name for k in pattern.pressed)
+        self.edit(f"Touch {names}", lambda: self.touch_target.apply(after), cause="touch")
+        shown_after = self.touch_target.posture()
+        change = shown_after - before
+        self.state.last_touch = pattern
+        self.teaching.note_touch(LastTouch(pattern, before, context, self.state.cursor_s, change))
+        self.state.touch_applied.emit(pattern, change)
+        self.touch_applied.emit(pattern, change, context)
+        if self.animate_touches and np.max(np.abs(change), initial=0.0) > 1e-6:
+            self._transition = (self.clock(), before, shown_after)
+            self.robot_session.animating = True
+            self.state.set_preview(before)
+            self._shown = self.state.preview
+        return change
+
+    def finish_transition(self) -> None:
+        """End the touch animation now: any edit or mode change shows the real posture."""
+        if self._transition is not None:
+            self._transition = None
+            self.state.set_preview(None)
+            self.robot_session.animating = False
+
+    def _animate(self, now_s: float) -> None:
+        if self._transition is None:
+            return
+        if self.state.preview is not self._shown:  # a drag or scrub took over: stop animating
+            self._transition = None
+            self.robot_session.animating = False
+            return
+        start, before, after = self._transition
+        s = min(1.0, max(0.0, (now_s - start) / TRANSITION_S))
+        if s >= 1.0:
+            self.finish_transition()
+            return
+        eased = s * s * (3 - 2 * s)
+        self.state.set_preview(before + eased * (after - before))
+        self._shown = self.state.preview
+
+    @property
+    def animating(self) -> bool:
+        return self._transition is not None
+
+    # -- teaching (the pedal) ----------------------------------------------------------------
+
+    @property
+    def interpreter(self):
+        return self.teaching.interpreter
+
+    def pedal_down(self) -> bool:
+        """Touch-meaning provision: the keyframe goes back to before the last touch; show the
+        meaning (set_joint, or limbs moved by hand), then ``pedal_up``.  False with nothing to teach."""
+        if self.teaching.active:
+            return True
+        if not self.teaching.can_teach():
+            self.message.emit("Touch the robot first: the pedal teaches what the last touch should have done")
+            return False
+        self.robot_session.mark_hand_moves()
+        self.edit("Teach: back to the posture before the touch", self.teaching.enter, cause="teach")
+        self.message.emit("Show what the touch means (sliders, or move powered-off limbs by hand), "
+                          "then release the pedal")
+        return True
+
+    def pedal_up(self) -> Example | None:
+        """Leave provision: the example is stored (committed before this returns) and returned;
+        None when the posture was not changed."""
+        if not self.teaching.active:
+            return None
+        self._take_posture_shown_by_hand()
+        example = self.teaching.leave()
+        self._report(example)
+        return example
+
+    def remember(self) -> Example | None:
+        """RecPoint: what is on show is what the last touch should have done."""
+        if not self.teaching.active and not self.teaching.can_teach():
+            self.message.emit("Nothing to remember: touch the robot first")
+            return None
+        self._take_posture_shown_by_hand()
+        example = self.teaching.remember()
+        self._report(example)
+        return example
+
+    def _take_posture_shown_by_hand(self) -> None:
+        """Joints powered off were moved by hand: their measured angles go into the keyframe, and
+        they are powered on again to hold there."""
+        reading = self.robot_session.reading()
+        if reading is None:
+            return
+        measured, kept = reading
+        if kept.all():
+            return
+        shown = self.state.displayed_posture()
+        shown[~kept] = measured[~kept]
+        self.edit("Teach: posture shown by hand", lambda: self.state.set_posture_at_cursor(shown))
+        self.robot_session.power_on()
+
+    def _report(self, example: Example | None) -> None:
+        if example is None:
+            self.message.emit("Nothing taught: the posture was not changed")
+            return
+        teaching = self.teaching
+        if teaching.store is None:
+            where = " (this session only: the meaning database is unavailable)"
+        elif teaching.pending:
+            where = f" (NOT saved yet: {len(teaching.pending)} kept in memory)"
+        else:
+            where = ""
+        self.message.emit(f"Taught meaning {teaching.counts.taught} for {teaching.user}{where}")
+
+    def select_user(self, user: str) -> None:
+        if self.teaching.active:
+            self.pedal_up()
+        self.teaching.select_user(user)
+        self.message.emit(f"User {user}: {self.teaching.interpreter.n_examples} meanings")
+
+    # -- playback ----------------------------------------------------------------------------
+
+    @property
+    def playing(self) -> bool:
+        return self.player.playing
+
+    def play(self, now_s: float | None = None) -> None:
+        if self.player.playing:
+            return
+        motion = self.state.motion
+        start = self.state.cursor_s
+        if not motion.loop and start >= motion.duration_s - 1e-6:
+            start = 0.0
+        self.finish_transition()
+        self.player.play(self.clock() if now_s is None else now_s, start)
+        self.playing_changed.emit(True)
+
+    def pause(self) -> None:
+        if not self.player.playing:
+            return
+        self.player.pause()
+        self.playing_changed.emit(False)
+
+    def toggle_play(self) -> None:
+        if self.player.playing:
+            self.pause()
+        else:
+            self.play()
+
+    def stop(self) -> None:
+        self.pause()
+        self.state.set_cursor(0.0)
+
+    def step(self, direction: int) -> None:
+        """To the next (direction > 0) or previous keyframe."""
+        times = self.state.motion.times
+        t = self.state.cursor_s
+        candidates = times[times > t + 1e-6] if direction > 0 else times[times < t - 1e-6]
+        if len(candidates):
+            self.state.set_cursor(float(candidates[0] if direction > 0 else candidates[-1]))
+
+    def tick(self, now_s: float | None = None) -> None:
+        """Advance to ``now_s``: complete a touch whose idle gap passed, animate, play, poll the robot."""
+        now_s = self.clock() if now_s is None else float(now_s)
+        if self.state.touch.active:
+            pattern = self.state.poll_touch(now_s)
+            if pattern is not None:
+                self.apply_touch(pattern)
+        self._animate(now_s)
+        if self.player.playing:
+            t = self.player.tick(now_s, self.state.motion)
+            self.state.set_cursor(t)
+            if not self.player.playing:
+                self.playing_changed.emit(False)
+        self.robot_session.tick(now_s)
+
+    # -- the robot ---------------------------------------------------------------------------
+
+    def connect(self, spec: str | BackendSpec) -> str:
+        """Connect a robot backend ("model", "sim:flat+rough:3", "sim:flat,stand",
+        "serial:/dev/ttyUSB0", "dynamixel:/dev/ttyUSB0@1000000"); returns its name.
+        BackendError when it cannot be opened."""
+        if self.player.playing:
+            self.pause()
+        return self.robot_session.connect(spec)
+
+    def disconnect(self) -> None:
+        self.robot_session.disconnect()
+
+    def emergency_stop(self, reason: str = "emergency stop") -> bool:
+        return self.robot_session.emergency_stop(reason)
+
+    def close(self) -> None:
+        """Leave provision (storing its meaning), stop playing and disconnect the robot."""
+        self.pedal_up()
+        self.pause()
+        self.disconnect()
+        if self.teaching.store is not None:
+            self.teaching.flush()

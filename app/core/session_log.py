@@ -1,0 +1,359 @@
+"""Sessions: every step of an editing session as JSONL (one event per line, flushed as it happens),
+and its replay through the same editor core.  Qt-free.
+
+A killed process leaves a readable file up to its last complete line.  A session log that cannot
+be written (a full disk, a vanished folder) turns itself off with one warning: editing goes on.
+Format: docs/sessions.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from app.core.editor import Editor
+from interpret.store import Example
+from robot.errors import InputError
+from robot.model import RobotModel
+from robot.motion import KeyframeMotion
+from robot.motion_io import format_json, parse_json
+from robot.touch import TouchPattern
+
+FORMAT_NAME = "touchmotion.session"
+VERSION = 1
+MAX_LINE_CHARS = 10_000_000
+
+
+def _named(robot: RobotModel, values: np.ndarray) -> dict[str, float]:
+    return {robot.sensors[k].name: round(float(values[k]), 6) for k in np.flatnonzero(values > 0)}
+
+
+class SessionRecorder:
+    """Writes the events of an Editor to ``path``.  ``on_failure(message)`` is told once when the
+    log cannot be written any more (it is then off)."""
+
+    def __init__(self, path: Path, editor: Editor, on_failure: Callable[[str], object] | None = None):
+        self.path = Path(path)
+        self.editor = editor
+        self.robot = editor.robot
+        self.on_failure = on_failure or (lambda message: None)
+        self.failed: str | None = None
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[str] = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held open, closed in close()
+        self._seq = 0
+        self._last_doc = format_json(editor.motion)
+        self.write("header", format=FORMAT_NAME, version=VERSION, robot=self.robot.name,
+                   user=editor.teaching.user, motion_name=editor.motion.name,
+                   motion=json.loads(self._last_doc), started=time.time(), software="touchmotion 0.1.0")
+        state, teaching = editor.state, editor.teaching
+        self._connections = [
+            (state.touch_event, self._on_touch_event),
+            (editor.touch_applied, self._on_touch_applied),
+            (editor.edited, self._on_edited),
+            (editor.playing_changed, self._on_playing),
+            (teaching.mode_changed, self._on_mode),
+            (teaching.taught, self._on_taught),
+            (teaching.user_changed, self._on_user),
+            (editor.robot_session.connection_changed, self._on_backend),
+            (editor.robot_session.stopped, self._on_stop),
+        ]
+        for event, callback in self._connections:
+            event.connect(callback)
+
+    @property
+    def active(self) -> bool:
+        return not self._file.closed
+
+    def write(self, kind: str, **fields) -> None:
+        if self._file.closed:
+            return
+        self._seq += 1
+        line = json.dumps({"i": self._seq, "type": kind, "wall_s": round(time.time(), 3), **fields})
+        try:
+            self._file.write(line + "\n")
+            self._file.flush()
+        except OSError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: OSError) -> None:
+        self.failed = f"{self.path}: {exc.strerror or exc}"
+        with contextlib.suppress(OSError):  # it could not take its last line either; what was flushed is kept
+            self._file.close()
+        self.on_failure(f"Session log off: {self.failed}")
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self.write("end", motion=json.loads(format_json(self.editor.motion)))
+            if not self._file.closed:
+                try:
+                    self._file.close()
+                except OSError as exc:
+                    self._fail(exc)
+        for event, callback in self._connections:
+            event.disconnect(callback)
+        self._connections = []
+
+    def _on_touch_event(self, kind: str, sensors: list[int], t: float) -> None:
+        self.write(kind, t=round(t, 4), sensors=[self.robot.sensors[k].name for k in sensors])
+
+    def _on_touch_applied(self, pattern: TouchPattern, delta: np.ndarray, context: np.ndarray) -> None:
+        self.write("touch", cursor_s=round(self.editor.cursor_s, 6),
+                   intensities=_named(self.robot, pattern.intensities),
+                   started_s=round(pattern.started_s, 4), ended_s=round(pattern.ended_s, 4),
+                   context=np.round(context, 6).tolist(), delta=np.round(delta, 6).tolist())
+
+    def _on_edited(self, label: str, cause: str) -> None:
+        """Edits other than touches and teaching are logged as the motion they produced (replay
+        does them again); touches and teaching are re-done by the replayed core itself."""
+        if cause in ("touch", "teach"):
+            return
+        doc = format_json(self.editor.motion)
+        if doc != self._last_doc:
+            self._last_doc = doc
+            self.write("motion", cause=cause, label=label, motion=json.loads(doc))
+
+    def _on_playing(self, playing: bool) -> None:
+        self.write("play" if playing else "pause", cursor_s=round(self.editor.cursor_s, 4))
+
+    def _on_mode(self, on: bool) -> None:
+        self.write("mode", provision=bool(on))
+
+    def _on_taught(self, example: Example) -> None:
+        self.write("taught", touch=_named(self.robot, example.touch), context=np.round(example.context, 6).tolist(),
+                   delta=np.round(example.delta, 6).tolist(), keyframe_time_s=example.keyframe_time_s,
+                   via=self.editor.teaching.via)
+
+    def _on_user(self, user: str) -> None:
+        self.write("user", user=user)
+
+    def _on_backend(self, name: str) -> None:
+        self.write("backend", name=name)
+
+    def _on_stop(self, reason: str) -> None:
+        self.write("stop", reason=reason)
+
+
+# -- reading --------------------------------------------------------------------------------
+
+
+def read_session(path: Path) -> list[dict]:
+    """The events of a session file; a truncated last line (a killed process) is dropped.
+    InputError naming the line and what was expected for anything else."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(path, "file", f"cannot be read ({exc})") from None
+    events = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        if len(line) > MAX_LINE_CHARS:
+            raise InputError(path, f"line {number}", f"longer than {MAX_LINE_CHARS} characters")
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError as exc:
+            if number == len(lines):
+                break  # the last line was being written when the process died
+            raise InputError(path, f"line {number}", f"not valid JSON: {exc.msg}") from None
+        except RecursionError:
+            raise InputError(path, f"line {number}", "nested too deeply") from None
+        if not isinstance(event, dict):
+            raise InputError(path, f"line {number}", f"expected a JSON object, found {type(event).__name__}")
+        if not isinstance(event.get("type"), str):
+            raise InputError(path, f"line {number}", "expected a \"type\" string")
+        event["_line"] = number
+        events.append(event)
+    if not events or events[0].get("type") != "header" or events[0].get("format") != FORMAT_NAME:
+        raise InputError(path, "line 1", f"expected a {FORMAT_NAME} header")
+    header = events[0]
+    version = header.get("version", 1)
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise InputError(path, "line 1: version", f"expected a whole number, found {version!r}")
+    if version > VERSION:
+        raise InputError(path, "line 1: version", f"version {version} is newer than this program reads ({VERSION})")
+    if not isinstance(header.get("robot"), str):
+        raise InputError(path, "line 1: robot", "expected the robot's name")
+    if not isinstance(header.get("motion"), dict):
+        raise InputError(path, "line 1: motion", "expected the motion at the start, as a JSON object")
+    return events
+
+
+def _number(path: Path, where: str, value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(path, where, f"{name}: expected a finite number, found {value!r}")
+    return float(value)
+
+
+def _vector(robot: RobotModel, named, path: Path, where: str) -> np.ndarray:
+    if not isinstance(named, dict):
+        raise InputError(path, where, "expected {sensor name: intensity}")
+    out = np.zeros(robot.n_sensors)
+    for name, value in named.items():
+        if name not in robot.sensor_index:
+            raise InputError(path, where, f"{name!r} is not a sensor of {robot.name}")
+        value = _number(path, where, value, name)
+        if not 0.0 <= value <= 1.0:
+            raise InputError(path, where, f"{name}: expected an intensity from 0 to 1, found {value!r}")
+        out[robot.sensor_index[name]] = value
+    return out
+
+
+def _array(value, length: int, path: Path, where: str, name: str) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.shape != (length,) or not np.all(np.isfinite(array)):
+        raise InputError(path, where, f"{name}: expected {length} finite numbers")
+    return array
+
+
+def _motion(robot: RobotModel, doc, path: Path, where: str) -> KeyframeMotion:
+    if not isinstance(doc, dict):
+        raise InputError(path, where, "expected the motion as a JSON object")
+    return parse_json(json.dumps(doc), path, robot.joint_names)
+
+
+@dataclass
+class ReplayResult:
+    events: int = 0
+    touches: int = 0
+    examples: list[Example] = field(default_factory=list)
+    recorded_examples: int = 0
+    keyframes: int = 0
+    motion_matches: bool = False
+    examples_match: bool = False
+    mismatches: list[str] = field(default_factory=list)
+
+    @property
+    def matches_recording(self) -> bool:
+        return self.motion_matches and self.examples_match
+
+    def as_dict(self) -> dict:
+        return {"events": self.events, "touches": self.touches, "examples": len(self.examples),
+                "keyframes": self.keyframes, "matches_recording": self.matches_recording,
+                "mismatches": self.mismatches[:5]}
+
+
+class Replayer:
+    """Feeds a session's events to an Editor's public API, one at a time (``step``), so a window
+    can replay it at any speed; headless, ``run`` does them all.  The user's meanings start empty,
+    as they did when the session was recorded (the session holds all it taught)."""
+
+    def __init__(self, events: list[dict], robot: RobotModel, path: Path = Path("session"),
+                 editor: Editor | None = None):
+        """``editor``: replay into this editor (a window's) instead of a new one."""
+        self.events, self.robot, self.path = events, robot, path
+        header = events[0]
+        if header.get("robot") != robot.name:
+            raise InputError(path, "line 1: robot", f"the session is for {header.get('robot')!r}, not {robot.name!r}")
+        motion = _motion(robot, header["motion"], path, "line 1: motion")
+        self.editor = editor if editor is not None else Editor(robot, None, str(header.get("user") or "replay"))
+        self.editor.teaching.select_user(self.editor.teaching.user)  # a new, empty interpreter
+        self.editor.restore_document(motion)
+        self.editor.history.clear()
+        self.result = ReplayResult(events=len(events))
+        self.editor.teaching.taught.connect(self.result.examples.append)
+        self.index = 1
+        self.final_doc = header["motion"]
+        self.recorded: list[dict] = []
+        self.activated: list[int] = []  # per touch: taught instructions it activated (weight > 0)
+        self.taught_flags: list[bool] = []  # per touch: it was followed by teaching
+        self.postures: list[np.ndarray] = []  # the keyframe postures the touches produced
+
+    @property
+    def state(self):
+        return self.editor.state
+
+    @property
+    def interpreter(self):
+        return self.editor.teaching.interpreter
+
+    @property
+    def done(self) -> bool:
+        return self.index >= len(self.events)
+
+    def step(self) -> dict | None:
+        """Replay the next event; InputError naming its line when it is damaged."""
+        if self.done:
+            return None
+        event = self.events[self.index]
+        self.index += 1
+        where = f"line {event.get('_line', self.index)} ({event.get('type')})"
+        try:
+            self._replay(event, where)
+        except (KeyError, TypeError, IndexError) as exc:
+            raise InputError(self.path, where, f"missing or malformed field ({exc})") from None
+        return event
+
+    def _replay(self, event: dict, where: str) -> None:
+        kind = event.get("type")
+        editor, path = self.editor, self.path
+        if kind == "touch":
+            editor.cursor_s = _number(path, where, event["cursor_s"], "cursor_s")
+            pattern = TouchPattern(_vector(self.robot, event["intensities"], path, where),
+                                   _number(path, where, event.get("started_s", 0), "started_s"),
+                                   _number(path, where, event.get("ended_s", 0), "ended_s"))
+            context = editor.context()
+            if "context" in event:
+                context = _array(event["context"], len(context), path, where, "context")
+            _, weights = editor.interpreter.weights(pattern.intensities, context)
+            self.activated.append(int(np.count_nonzero(weights > 0)))
+            self.taught_flags.append(False)
+            change = editor.apply_touch(pattern, context=context)
+            self.postures.append(editor.posture())
+            self.result.touches += 1
+            expected = _array(event["delta"], self.robot.n_joints, path, where, "delta")
+            if change is None or not np.allclose(change, expected, atol=1e-5):
+                self.result.mismatches.append(f"{where}: the touch was interpreted differently")
+        elif kind == "mode":
+            if event["provision"]:
+                editor.pedal_down()
+            else:
+                editor.pedal_up()
+        elif kind == "motion":
+            if event.get("cause", "edit") not in ("touch", "teach"):  # the user's own change: do it again
+                editor.replay_motion(_motion(self.robot, event["motion"], path, where))
+        elif kind == "taught":
+            self.recorded.append(event)
+            if self.taught_flags:
+                self.taught_flags[-1] = True
+            if event.get("via") == "remember":  # taught with Remember, not the pedal
+                editor.remember()
+        elif kind == "end":
+            self.final_doc = event["motion"]
+
+    def close(self) -> None:
+        """Stop listening to the editor (before another replay into the same editor)."""
+        self.editor.teaching.taught.disconnect(self.result.examples.append)
+
+    def run(self) -> ReplayResult:
+        while not self.done:
+            self.step()
+        return self.finish()
+
+    def finish(self) -> ReplayResult:
+        result = self.result
+        expected = _motion(self.robot, self.final_doc, self.path, "end: motion")
+        result.keyframes = len(self.editor.motion.keyframes)
+        result.motion_matches = self.editor.motion.equals(expected, atol=1e-5) and \
+            abs(self.editor.motion.speed - expected.speed) < 1e-9
+        if not result.motion_matches:
+            result.mismatches.append("the final motion differs from the recording")
+        result.recorded_examples = len(self.recorded)
+        result.examples_match = len(self.recorded) == len(result.examples) and all(
+            np.allclose(_vector(self.robot, rec["touch"], self.path, "taught"), ex.touch, atol=1e-5)
+            and np.allclose(rec["delta"], ex.delta, atol=1e-5)
+            for rec, ex in zip(self.recorded, result.examples, strict=False))
+        if not result.examples_match:
+            result.mismatches.append(f"{len(result.examples)} examples taught, {len(self.recorded)} recorded")
+        return result

@@ -1,0 +1,349 @@
+"""The editor core without Qt: touches, the pedal protocol, the one edit path (undo, unsaved, log),
+playback told the time, the robot session and the backend factory."""
+
+import json
+
+import numpy as np
+import pytest
+
+from app.core import BackendError, Editor
+from app.core.backends import parse_backend_spec
+from app.core.session_log import Replayer, SessionRecorder, read_session
+from conftest import MOTIONS
+from interpret.store import MeaningStore, MeaningStoreError
+from robot.backend import ModelOnlyBackend, RobotState
+
+
+class Clock:
+    def __init__(self):
+        self.now = 10.0
+
+    def __call__(self):
+        return self.now
+
+
+@pytest.fixture
+def editor(vision4g, tmp_path):
+    ed = Editor(vision4g, tmp_path / "meanings.sqlite", clock=Clock())
+    ed.open(MOTIONS / "kick.json")
+    yield ed
+    ed.close()
+
+
+def test_a_new_user_s_touch_changes_nothing(editor):
+    before = editor.posture()
+    delta = editor.touch({"bodyFront": 0.5})
+    assert np.all(delta == 0)
+    assert editor.posture() == pytest.approx(before)
+    assert editor.teaching.counts.touches == 1
+
+
+def test_pedal_slider_pedal_stores_one_example_that_the_same_touch_then_gives(editor, tmp_path):
+    neck = editor.robot.joint_index["neck"]
+    editor.cursor_s = 1.0
+    start = editor.posture()
+    editor.touch({"headFront": 0.6})
+    assert editor.pedal_down()
+    assert editor.teaching.active
+    editor.set_joint("neck", start[neck] + 0.3)
+    example = editor.pedal_up()
+    assert example is not None and not editor.teaching.active
+    assert example.delta[neck] == pytest.approx(0.3)
+    with MeaningStore(tmp_path / "meanings.sqlite") as store:
+        assert len(store.examples("default", "vision4g")) == 1  # committed as it was taught
+    editor.set_posture(start)  # the same posture (context) as when it was taught
+    before = editor.posture()
+    delta = editor.touch({"headFront": 0.6})
+    assert delta[neck] == pytest.approx(0.3)  # the same touch: the taught change
+    assert np.count_nonzero(np.abs(delta) > 1e-9) == 1
+    assert editor.posture()[neck] == pytest.approx(before[neck] + delta[neck])
+
+
+def test_the_pedal_without_a_touch_teaches_nothing(editor):
+    messages = []
+    editor.message.connect(messages.append)
+    assert editor.pedal_down() is False
+    assert "Touch the robot first" in messages[-1]
+    assert editor.pedal_up() is None
+
+
+@pytest.mark.parametrize("edit", [
+    lambda e: e.set_joint("neck", 0.4),
+    lambda e: (setattr(e, "cursor_s", 0.123), e.add_keyframe()),
+    lambda e: e.delete_keyframe(),
+    lambda e: e.mirror(),
+    lambda e: e.reset_posture(),
+    lambda e: e.set_loop(True),
+    lambda e: e.set_speed(1.7),
+    lambda e: e.set_interpolation("linear"),
+    lambda e: e.retime(0.0, 1.0, 1.5),
+    lambda e: e.move_keyframe(1, 0.7),
+    lambda e: e.touch({"bodyFront": 0.4}),
+], ids=["joint", "add", "delete", "mirror", "reset", "loop", "speed", "interpolation", "retime", "move", "touch"])
+def test_every_edit_is_one_undo_step_that_marks_the_document_unsaved(editor, edit):
+    editor.interpreter.add(np.eye(editor.robot.n_sensors)[editor.robot.sensor_index["bodyFront"]],
+                           editor.context(), np.full(editor.robot.n_joints, 0.05))
+    editor.cursor_s = editor.motion.keyframes[1].time_s
+    original = editor.motion.copy()
+    dirty = []
+    editor.dirty_changed.connect(dirty.append)
+    edit(editor)
+    assert len(editor.history.steps) == 1
+    assert editor.dirty and dirty == [True]
+    changed = editor.motion.copy()
+    assert not (changed.equals(original) and changed.speed == original.speed)
+    editor.undo()
+    assert editor.motion.equals(original) and editor.motion.speed == original.speed
+    assert not editor.dirty and dirty == [True, False]
+    editor.redo()
+    assert editor.motion.equals(changed) and editor.motion.speed == changed.speed
+    assert editor.dirty
+
+
+def test_an_edit_that_changes_nothing_is_no_step(editor):
+    editor.set_speed(editor.motion.speed)
+    editor.set_loop(editor.motion.loop)
+    assert editor.history.steps == [] and not editor.dirty
+
+
+def test_bad_numbers_are_refused_with_the_field_named(editor):
+    with pytest.raises(ValueError, match="neck"):
+        editor.set_joint("neck", float("nan"))
+    with pytest.raises(ValueError, match="nose"):
+        editor.set_joint("nose", 0.1)
+    with pytest.raises(ValueError, match="bodyFront"):
+        editor.touch({"bodyFront": float("inf")})
+    with pytest.raises(ValueError, match="cursor_s"):
+        editor.cursor_s = float("nan")
+    messages = []
+    editor.message.connect(messages.append)
+    editor.set_speed(-1)  # refused by the motion: told, nothing changed
+    assert "speed" in messages[-1] and editor.history.steps == []
+
+
+def test_save_and_reopen(editor, tmp_path):
+    editor.set_loop(True)
+    editor.set_speed(0.5)
+    path = editor.save(tmp_path / "kick2.json")
+    assert not editor.dirty
+    other = Editor(editor.robot)
+    other.open(path)
+    assert other.motion.loop and other.motion.speed == 0.5
+    assert other.motion.equals(editor.motion)
+
+
+def test_a_session_with_loop_and_speed_changes_replays_to_the_same_motion(editor, tmp_path):
+    recorder = SessionRecorder(tmp_path / "s.jsonl", editor)
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("LshoulderPitch", -0.5)
+    editor.pedal_up()
+    editor.set_loop(True)
+    editor.set_speed(1.5)
+    editor.cursor_s = 2.0
+    editor.touch({"bodyFront": 0.5})
+    editor.undo()
+    editor.set_speed(0.7)
+    editor.teaching.last = None
+    editor.touch({"bodyFront": 0.3})
+    editor.remember()  # taught without the pedal: replayed too
+    recorder.close()
+    events = read_session(tmp_path / "s.jsonl")
+    result = Replayer(events, editor.robot, tmp_path / "s.jsonl").run()
+    assert result.matches_recording, result.mismatches
+    assert len(result.examples) == 2
+
+
+def test_tick_completes_a_touch_after_its_idle_gap_and_animates_it(editor):
+    editor.animate_touches = True
+    sensor = editor.robot.sensor_index["bodyFront"]
+    editor.interpreter.add(np.eye(editor.robot.n_sensors)[sensor], editor.context(),
+                           np.full(editor.robot.n_joints, 0.1))
+    editor.press([sensor], 0.0)
+    editor.release(0.75, [sensor])
+    editor.tick(1.0)
+    assert editor.history.steps == []  # still inside the idle gap
+    editor.clock.now = 1.6
+    editor.tick(1.6)
+    assert editor.history.labels() == ["Touch bodyFront"]
+    assert editor.animating  # the view shows the change in motion...
+    editor.tick(1.6 + 0.1)
+    editor.tick(1.6 + 1.0)
+    assert not editor.animating  # ...and then the edited posture
+    assert editor.state.preview is None
+
+
+def test_play_is_told_the_time(editor):
+    editor.set_speed(2.0)
+    editor.cursor_s = 0.0
+    editor.play(now_s=100.0)
+    editor.tick(100.5)
+    assert editor.cursor_s == pytest.approx(1.0)
+    editor.tick(1000.0)  # past the end of a motion that does not loop: stopped there
+    assert not editor.playing and editor.cursor_s == pytest.approx(editor.motion.duration_s)
+
+
+class CountingBackend(ModelOnlyBackend):
+    """No robot, counting the postures it is sent, with a tilted IMU."""
+
+    capabilities = frozenset({"power", "imu"})
+
+    def __init__(self, robot):
+        super().__init__(robot)
+        self.sent = []
+
+    def command(self, posture, duration_s):
+        self.sent.append(np.array(posture))
+        super().command(posture, duration_s)
+
+    def latest_state(self):
+        state = super().latest_state()
+        return RobotState(state.time_s, state.posture, state.powered, state.touch, np.array([0.2, -0.1]))
+
+
+def test_a_touch_sends_the_robot_its_posture_once(editor):
+    editor.animate_touches = True
+    backend = CountingBackend(editor.robot)
+    editor.robot_session.connect_backend(backend)
+    editor.tick(editor.clock())
+    sensor = editor.robot.sensor_index["bodyFront"]
+    editor.interpreter.add(np.eye(editor.robot.n_sensors)[sensor], editor.context(),
+                           np.full(editor.robot.n_joints, 0.1))
+    backend.sent.clear()
+    editor.touch({"bodyFront": 1.0})
+    for k in range(30):
+        editor.tick(editor.clock() + 0.02 * k)
+    assert not editor.animating
+    assert len(backend.sent) == 1
+    assert backend.sent[0] == pytest.approx(editor.posture())
+
+
+def test_the_context_has_the_measured_orientation_of_a_connected_robot(editor):
+    assert editor.context()[-2:] == pytest.approx([0, 0])
+    editor.robot_session.connect_backend(CountingBackend(editor.robot))
+    editor.tick(editor.clock())
+    assert editor.context()[-2:] == pytest.approx([0.2, -0.1])
+    assert editor.context()[:-2] == pytest.approx(editor.posture())
+    editor.touch({"bodyFront": 0.5})
+    assert editor.teaching.last.context[-2:] == pytest.approx([0.2, -0.1])
+
+
+@pytest.mark.parametrize("text, kind, detail", [
+    ("model", "model", {}),
+    ("sim", "sim", {"env": "flat", "stand": False}),
+    ("sim:flat+rough:3", "sim", {"env": "flat+rough:3"}),
+    ("sim:slope:20,stand", "sim", {"env": "slope:20", "stand": True}),
+    ("serial:/dev/ttyUSB0", "serial", {"device": "/dev/ttyUSB0", "baud": 115200}),
+    ("dynamixel:/dev/ttyUSB0@1000000", "dynamixel", {"device": "/dev/ttyUSB0", "baud": 1_000_000}),
+])
+def test_backend_specs(text, kind, detail):
+    spec = parse_backend_spec(text)
+    assert spec.kind == kind
+    for key, value in detail.items():
+        assert getattr(spec, key) == value
+
+
+@pytest.mark.parametrize("text", ["", "robot", "serial:", "serial:/dev/x@fast", "serial:/dev/x@12",
+                                  "sim:flat,rough,stand"])
+def test_bad_backend_specs_say_what_was_expected(text):
+    with pytest.raises(BackendError, match="expected"):
+        parse_backend_spec(text)
+
+
+def test_connect_opens_backends_through_the_factory(editor):
+    assert editor.connect("model") == "model only"
+    assert editor.robot_session.can("power") and not editor.robot_session.can("physics")
+    with pytest.raises(BackendError, match=r"environment|expected"):
+        editor.connect("sim:moon")
+    editor.disconnect()
+    assert not editor.robot_session.connected
+
+
+class FullDiskStore:
+    """A store whose disk is full until ``space`` is set."""
+
+    def __init__(self, path):
+        self.inner = MeaningStore(path)
+        self.space = False
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def add_example(self, user, example):
+        if not self.space:
+            raise MeaningStoreError(None, "database", "database or disk is full")
+        return self.inner.add_example(user, example)
+
+
+def test_a_meaning_the_disk_cannot_take_is_kept_told_and_retried(vision4g, tmp_path):
+    store = FullDiskStore(tmp_path / "m.sqlite")
+    editor = Editor(vision4g, store=store, clock=Clock())
+    messages = []
+    editor.message.connect(messages.append)
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("neck", 0.3)
+    example = editor.pedal_up()
+    assert example is not None and not editor.teaching.active  # the mode is left, and says so
+    assert any("not saved" in m.lower() for m in messages)
+    assert editor.interpreter.n_examples == 1  # used at once
+    assert len(editor.teaching.pending) == 1
+    store.space = True
+    editor.touch({"headFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("neckYaw", 0.2)
+    editor.pedal_up()
+    assert editor.teaching.pending == []
+    assert len(store.inner.examples("default", "vision4g")) == 2
+
+
+def test_the_session_log_turns_itself_off_with_one_warning(editor, tmp_path):
+    warnings = []
+    recorder = SessionRecorder(tmp_path / "s.jsonl", editor, on_failure=warnings.append)
+
+    class Full:
+        closed = False
+
+        def write(self, text):
+            raise OSError(28, "No space left on device")
+
+        def flush(self):
+            pass
+
+        def close(self):
+            self.closed = True
+
+    recorder._file = Full()
+    for _ in range(5):
+        editor.touch({"bodyFront": 0.2})
+    assert len(warnings) == 1 and "No space left" in warnings[0]
+    assert not recorder.active
+    recorder.close()
+
+
+def test_a_damaged_session_names_the_line(vision4g, tmp_path):
+    from robot.errors import InputError
+
+    editor = Editor(vision4g)
+    recorder = SessionRecorder(tmp_path / "s.jsonl", editor)
+    editor.touch({"bodyFront": 0.5})
+    recorder.close()
+    lines = (tmp_path / "s.jsonl").read_text().splitlines()
+    touch = json.loads(lines[1])
+    damaged = [
+        "[1, 2]",
+        json.dumps({**touch, "delta": [0.1]}),
+        json.dumps({k: v for k, v in touch.items() if k != "cursor_s"}),
+        json.dumps({**touch, "intensities": {"bodyFront": "hard"}}),
+        json.dumps({**touch, "cursor_s": float("nan")}) .replace("NaN", "1e999"),
+        "[" * 100_000 + "]" * 100_000,
+    ]
+    for bad in damaged:
+        path = tmp_path / "bad.jsonl"
+        path.write_text("\n".join([lines[0], bad, lines[-1]]) + "\n")
+        with pytest.raises(InputError, match="line 2"):
+            Replayer(read_session(path), vision4g, path).run()
+    header = json.loads(lines[0])
+    path.write_text(json.dumps({**header, "version": "1"}) + "\n")
+    with pytest.raises(InputError, match="version"):
+        read_session(path)

@@ -1,0 +1,47 @@
+"""The undo history as a list: the steps done, the current one selected; clicking a step undoes or
+redoes to it.  Reads the editor core's History; the undo and redo are the core's."""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import QListWidget, QListWidgetItem
+
+from app.core.editor import Editor
+from widgets.qt_utils import signals_blocked
+
+
+class HistoryView(QListWidget):
+    def __init__(self, editor: Editor, parent=None):
+        super().__init__(parent)
+        self.editor = editor
+        self.setObjectName("history_view")
+        editor.history.changed.connect(self._on_history_changed)
+        self.currentRowChanged.connect(self._on_row_chosen)
+        self._on_history_changed()
+
+    def _on_history_changed(self) -> None:
+        history = self.editor.history
+        with signals_blocked(self):
+            labels = ["<opened>", *history.labels()]
+            if self.count() != len(labels) or any(self.item(k).text() != text for k, text in enumerate(labels)):
+                self.clear()
+                for k, text in enumerate(labels):
+                    item = QListWidgetItem(text)
+                    if k > history.index:
+                        item.setForeground(self.palette().placeholderText())  # undone: can be redone
+                    self.addItem(item)
+            else:
+                for k in range(self.count()):
+                    brush = self.palette().placeholderText() if k > history.index else self.palette().text()
+                    self.item(k).setForeground(brush)
+            self.setCurrentRow(history.index)
+
+    def _on_row_chosen(self, row: int) -> None:
+        self.go_to(row)
+
+    def go_to(self, index: int) -> None:
+        """Undo or redo until ``index`` steps are done."""
+        history = self.editor.history
+        while history.index > index and self.editor.undo():
+            pass
+        while history.index < index and self.editor.redo():
+            pass
