@@ -29,3 +29,8 @@ class RobotDescriptionError(InputError):
 
 class MotionFileError(InputError):
     """A motion file (JSON, Webots .motion, CSV) that cannot be read or does not fit the robot."""
+
+
+class UnsafeCommand(ValueError):
+    """A command the safety layer refuses before it reaches a backend (a target or a duration that
+    is not a finite number, a posture of the wrong length); ``str()`` names the field."""

@@ -5,8 +5,10 @@
 - the first command after connecting or resuming moves softly, over at least ``soft_start_s``;
 - ``emergency_stop`` (Esc in the editor) goes limp (torque off) or holds the current posture;
 - ``check`` is the watchdog: a backend whose clock stops advancing for ``watchdog_s`` is stopped;
-- with ``self_collision`` (a ``robot.collision.SelfCollision``), a move that would make two parts
-  of the robot collide is stopped short of the contact (``last_collision`` names the parts).
+- with ``self_collision`` (a ``robot.collision.SelfCollision``), a move whose path would make two
+  parts of the robot collide is stopped short of the first contact (``last_collision`` names them);
+- a target or a duration that is not a finite number, ``None`` or a posture of the wrong length
+  raises ``robot.errors.UnsafeCommand`` and nothing reaches the backend.
 After a stop, commands are refused until ``resume``.
 """
 
@@ -18,9 +20,32 @@ from collections.abc import Callable
 import numpy as np
 
 from robot.backend import RobotBackend, RobotState
+from robot.errors import UnsafeCommand
 from robot.model import RobotModel
 
 STOP_MODES = ("hold", "limp")
+
+
+def checked_command(posture, duration_s, n_joints: int) -> tuple[np.ndarray, float]:
+    """(posture as floats, duration) of a command, or UnsafeCommand naming what is wrong."""
+    if posture is None:
+        raise UnsafeCommand(f"posture: expected {n_joints} joint angles (rad), found None")
+    try:
+        target = np.asarray(posture, dtype=float)
+    except (TypeError, ValueError):
+        raise UnsafeCommand(f"posture: expected {n_joints} joint angles (rad), found {posture!r:.80}") from None
+    if target.shape != (n_joints,):
+        raise UnsafeCommand(f"posture: expected {n_joints} joint angles (rad), found shape {target.shape}")
+    bad = np.flatnonzero(~np.isfinite(target))
+    if bad.size:
+        raise UnsafeCommand(f"posture: joint {bad[0]} is {target[bad[0]]}, expected a finite angle (rad)")
+    try:
+        duration = float(duration_s)
+    except (TypeError, ValueError):
+        raise UnsafeCommand(f"duration_s: expected a number of seconds, found {duration_s!r:.80}") from None
+    if not (np.isfinite(duration) and duration >= 0):
+        raise UnsafeCommand(f"duration_s: expected a finite number of seconds >= 0, found {duration}")
+    return target, duration
 
 
 class SafetyLayer:
@@ -71,20 +96,25 @@ class SafetyLayer:
         self.backend.set_power(mask)
 
     def safe_duration(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float]:
-        """The clamped target and the duration the command really gets."""
-        target = self.robot.clamp(posture)
-        current = self.backend.latest_state().posture
+        """The clamped target and the duration the command really gets; UnsafeCommand for a
+        command that is not finite numbers of the right shape."""
+        target, duration = checked_command(posture, duration_s, self.robot.n_joints)
+        target = self.robot.clamp(target)
+        current = np.asarray(self.backend.latest_state().posture, dtype=float)
+        if not np.isfinite(current).all():
+            raise UnsafeCommand(f"{self.backend.name}: the measured posture is not finite; "
+                                "the speed limit cannot be kept")
         if self.self_collision is not None:
-            wanted = target
-            target, free = self.self_collision.safe_target(current, target)
-            self.last_collision = frozenset() if free else self.self_collision.colliding_parts(wanted)
-        duration = max(float(duration_s), float(np.max(np.abs(target - current), initial=0.0)) / self.max_speed_rad_s)
+            found = self.self_collision.sweep(current, target)
+            target, self.last_collision = found.posture, found.parts
+        duration = max(duration, float(np.max(np.abs(target - current), initial=0.0)) / self.max_speed_rad_s)
         if not self._started:
             duration = max(duration, self.soft_start_s)
         return target, duration
 
     def command(self, posture: np.ndarray, duration_s: float) -> bool:
-        """Send a safe version of the command; False (nothing sent) after an emergency stop."""
+        """Send a safe version of the command; False (nothing sent) after an emergency stop;
+        UnsafeCommand (nothing sent) for non-finite or misshapen input."""
         if self.stopped:
             return False
         target, duration = self.safe_duration(posture, duration_s)

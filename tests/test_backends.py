@@ -173,3 +173,34 @@ def test_watchdog_stops_a_backend_that_stopped_answering(vision4g):
     clock.now += 0.2
     assert not layer.check()
     assert "stopped answering" in layer.stop_reason
+
+
+BAD_COMMANDS = {
+    "NaN duration": (lambda p: p, float("nan"), "duration_s"),
+    "infinite duration": (lambda p: p, float("inf"), "duration_s"),
+    "negative duration": (lambda p: p, -1.0, "duration_s"),
+    "NaN target": (lambda p: np.where(np.arange(22) == 2, np.nan, p), 0.5, "joint 2"),
+    "infinite target": (lambda p: np.where(np.arange(22) == 4, -np.inf, p), 0.5, "joint 4"),
+    "None": (lambda p: None, 0.5, "None"),
+    "wrong length": (lambda p: p[:21], 0.5, r"shape \(21,\)"),
+}
+
+
+@pytest.mark.parametrize("first", [True, False], ids=["first move", "later move"])
+@pytest.mark.parametrize("case", list(BAD_COMMANDS))
+def test_non_finite_or_misshapen_commands_are_refused_before_the_backend(vision4g, case, first):
+    layer, inner, clock = safety(vision4g)
+    if not first:
+        layer.command(vision4g.default_posture, 0.0)
+        clock.now += 10
+    far = vision4g.default_posture.copy()
+    far[2] = -2.36  # a 2.36 rad jump if the limits were bypassed
+    make, duration, field = BAD_COMMANDS[case]
+    sent = []
+    inner.command = lambda posture, duration_s: sent.append((posture, duration_s))
+    with pytest.raises(ValueError, match=field) as refused:
+        layer.command(make(far), duration)
+    assert type(refused.value).__name__ == "UnsafeCommand" and sent == []
+    jump = np.max(np.abs(vision4g.clamp(far) - inner.latest_state().posture))
+    layer.command(far, 0.01)  # and the layer goes on: the next good command is slowed as always
+    assert sent[0][1] == pytest.approx(layer.soft_start_s if first else jump / layer.max_speed_rad_s)

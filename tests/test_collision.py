@@ -52,4 +52,57 @@ def test_the_safety_layer_refuses_to_drive_parts_into_each_other(vision4g, check
     layer.command(arm_into_body(vision4g), 0.5)
     clock.now += 10
     assert checker.colliding(inner.latest_state().posture) == set()
-    assert {vision4g.parts[p].name for p in layer.last_collision} >= {"body"}
+    assert "Rhand" in {vision4g.parts[p].name for p in layer.last_collision}  # on the way: the thigh
+
+
+def arm_swing_through_body(robot):
+    """Two free postures of the right arm whose straight joint-space path passes through the body."""
+    arm = [robot.joint_index[n] for n in ("RshoulderPitch", "RshoulderRoll", "RelbowRoll")]
+    start, end = robot.default_posture.copy(), robot.default_posture.copy()
+    start[arm] = np.radians([-33.0, -7.8, 55.9])
+    end[arm] = np.radians([31.8, -11.4, 60.2])
+    return start, end
+
+
+def path_contacts(checker, start, end, step_deg=0.25):
+    n = int(np.degrees(np.max(np.abs(end - start))) / step_deg) + 1
+    return [k / n for k in range(n + 1) if checker.colliding(start + (k / n) * (end - start))]
+
+
+def test_a_move_between_free_postures_is_checked_along_its_path(vision4g, checker):
+    start, end = arm_swing_through_body(vision4g)
+    assert checker.colliding(start) == set() and checker.colliding(end) == set()
+    contacts = path_contacts(checker, start, end)
+    assert contacts  # the straight path goes through the body
+    found = checker.sweep(start, end)
+    assert not found.free and checker.safe_target(start, end)[1] is False
+    assert {vision4g.parts[p].name for p in found.parts} >= {"body"}
+    reached = np.max(np.abs(found.posture - start)) / np.max(np.abs(end - start))
+    assert contacts[0] - 0.02 < reached < contacts[0]  # stopped short of the first contact, close to it
+    assert path_contacts(checker, start, found.posture) == []
+
+
+def test_a_free_path_reaches_its_target(vision4g, checker):
+    start = vision4g.default_posture
+    end = start.copy()
+    end[vision4g.joint_index["LshoulderPitch"]] = -1.0
+    found = checker.sweep(start, end)
+    assert found.free and found.parts == frozenset()
+    assert found.posture == pytest.approx(end)
+    assert found.checks >= np.degrees(1.0)  # every degree on the way was checked
+
+
+def test_the_safety_layer_stops_a_swing_through_the_body(vision4g, checker):
+    clock = type("C", (), {"now": 0.0, "__call__": lambda self: self.now})()
+    inner = ModelOnlyBackend(vision4g, clock)
+    layer = SafetyLayer(inner, vision4g, clock=clock, self_collision=checker)
+    start, end = arm_swing_through_body(vision4g)
+    inner.command(start, 0.0)  # the robot stands at the start
+    layer.connect()
+    layer.command(end, 0.5)
+    seen = []
+    for _ in range(40):
+        clock.now += 0.05
+        seen.append(inner.latest_state().posture)
+    assert all(checker.colliding(p) == set() for p in seen)
+    assert "body" in {vision4g.parts[p].name for p in layer.last_collision}
