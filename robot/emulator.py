@@ -4,7 +4,10 @@ is what the tests (and a user without hardware) run.  Qt-free.
 Servos follow their targets at the VS-SV410's no-load speed (60 deg in 0.14 s); a powered-off
 joint stays where it is and can be moved ``by_hand``; the skin returns raw values with a
 per-sensor offset and range (so calibration matters) after a scan time (thesis: 110 ms for 90
-sensors); the IMU reports an orientation.  Garbage gets an ``E`` reply and the emulator goes on.
+sensors); the IMU reports an orientation.  Garbage gets an ``E`` reply and the emulator goes on:
+an angle that is not a finite number is refused, garbage sent without ``;`` is cut off at the next
+command name (or after ``ap.MAX_MESSAGE_BYTES``) with one ``E`` line, and that command is answered;
+on the DYNAMIXEL bus a damaged header costs one packet (``dx.split_packets`` resynchronises).
 With ``baud`` set, replies are delayed by their time on a real wire (10 bits per byte).
 """
 
@@ -115,8 +118,9 @@ class EmulatedRobot:
             return ap.encode("OK"), 0.0
         if name == "R" and words[:1] == ("JR",):
             joint = self._joint(words[1])
+            angle_rad = command.numbers(2)[0]  # MalformedReply for nan or inf
             self._ramp = None
-            self.target[joint] = self._clamp_joint(joint, float(words[2]))
+            self.target[joint] = self._clamp_joint(joint, angle_rad)
             return ap.encode("OK"), 0.0
         if name == "RS":
             duration = int(words[0]) / 1000
@@ -229,6 +233,7 @@ class PtyEmulator:
         self._running = False
         self._thread: threading.Thread | None = None
         self._streaming = False
+        self._in_garbage = False  # an E line was sent for garbage that has not ended yet
         self.errors_sent = 0
 
     def start(self) -> PtyEmulator:
@@ -274,7 +279,12 @@ class PtyEmulator:
                     for reply in self.dynamixel.feed(data, time.monotonic()):
                         self._send(reply)
                     continue
-                for message in reader.feed(data):
+                dropped = reader.dropped
+                messages = reader.feed(data)
+                if reader.dropped > dropped and not self._in_garbage:
+                    self._error(f"dropped {reader.dropped - dropped} bytes without a terminator")
+                    self._in_garbage = True
+                for message in messages:
                     self._handle(message, time.monotonic())
             if self._streaming and now >= next_stream:
                 with self.robot.lock:
@@ -282,7 +292,17 @@ class PtyEmulator:
                 self._send(frame)
                 next_stream = now + self.robot.scan_s
 
+    def _error(self, text: str) -> None:
+        self.errors_sent += 1
+        self._send(ap.encode("E", text.replace(";", ",")))
+
     def _handle(self, message: bytes, now: float) -> None:
+        garbage, message = ap.split_garbage(message)
+        if garbage and not self._in_garbage:
+            self._error(f"not a command, dropped: {garbage[:40]!r}")
+        self._in_garbage = False
+        if garbage and not message:
+            return
         text = message.strip()
         if text.startswith(b"UC"):
             self._streaming = True

@@ -90,3 +90,103 @@ def test_the_backend_drives_the_emulated_bus(vision4g):
             assert not server.robot.powered[5]
         finally:
             backend.close()
+
+
+# -- hostile input: resynchronise, report, go on ----------------------------------------------------
+
+CORRUPT_HEADER = dx.HEADER + bytes([1, 0xFF, 0xFF])  # id 1, length 65535
+
+
+def test_the_splitter_resynchronises_after_a_corrupt_length():
+    status = dx.packet(1, dx.STATUS, h("00 06 04 26"))
+    buffer = bytearray(CORRUPT_HEADER + b"\x03\x40" + status)
+    assert dx.split_packets(buffer) == [status]
+    small = dx.HEADER + bytes([1, 0x80, 0x00])  # a plausible length, but the next header came first
+    buffer = bytearray(small + b"\x03" + status + status[:5])
+    assert dx.split_packets(buffer) == [status]
+    buffer.extend(status[5:])
+    assert dx.split_packets(buffer) == [status]
+
+
+def test_a_corrupt_header_costs_the_emulator_one_packet(vision4g):
+    import serial
+
+    with PtyEmulator(EmulatedRobot(vision4g), protocol="dynamixel") as server:
+        port = serial.serial_for_url(server.device, timeout=0.01)
+        try:
+            servo_id = vision4g.servos[vision4g.joint_names[0]].id
+            port.write(CORRUPT_HEADER + dx.ping(servo_id))
+            buffer, found = bytearray(), []
+            deadline = time.monotonic() + 0.5
+            while not found and time.monotonic() < deadline:
+                buffer.extend(port.read(64))
+                found = dx.split_packets(buffer)
+            assert found and dx.parse_status(found[0]).servo_id == servo_id
+        finally:
+            port.close()
+
+
+def start_backend(vision4g, server):
+    backend = DynamixelBackend(vision4g, server.device, timeout_s=0.1, cycle_s=0.005)
+    backend.connect()
+    deadline = time.monotonic() + 5
+    while backend.cycles < 3 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert backend.cycles >= 3, backend.error
+    return backend
+
+
+def damage_sync_reads(server, damage, times=3):
+    """The next ``times`` SYNC READ replies of the emulated bus pass through ``damage``."""
+    answer, left = server.dynamixel._answer, [times]
+
+    def damaged(servo_id, instruction, params):
+        replies = answer(servo_id, instruction, params)
+        if instruction == dx.SYNC_READ and left[0] > 0:
+            left[0] -= 1
+            return damage(replies)
+        return replies
+
+    server.dynamixel._answer = damaged
+    return left
+
+
+def one_byte(replies):
+    raw = replies[0]
+    return [dx.packet(raw[4], dx.STATUS, b"\x00\x07")] + replies[1:]
+
+
+DAMAGE = {
+    "unexpected id": lambda replies: [dx.packet(200, dx.STATUS, b"\x00" + bytes(4))] + replies,
+    "duplicate id": lambda replies: replies[:1] + replies,
+    "missing and duplicate": lambda replies: replies[:1] + replies[:-1],
+    "1-byte status": one_byte,
+    "corrupt header": lambda replies: [CORRUPT_HEADER] + replies,
+}
+
+
+@pytest.mark.parametrize("case", list(DAMAGE))
+def test_damaged_status_packets_are_reported_and_the_backend_goes_on(vision4g, case):
+    with PtyEmulator(EmulatedRobot(vision4g), protocol="dynamixel") as server:
+        backend = start_backend(vision4g, server)
+        try:
+            errors = backend.errors
+            left = damage_sync_reads(server, DAMAGE[case])
+            postures = []
+            deadline = time.monotonic() + 3
+            while (left[0] or len(postures) < 20) and time.monotonic() < deadline:
+                postures.append(backend.latest_state().posture)
+                time.sleep(0.005)
+            assert left[0] == 0 and backend._thread.is_alive()
+            if case == "corrupt header":  # skipped within the cycle: nothing lost to report
+                assert backend.errors == errors, backend.error
+            else:
+                assert backend.errors > errors, "the damage went unnoticed"
+            assert np.max(np.abs(np.array(postures) - vision4g.default_posture)) < 0.01  # never -180 deg
+            cycles = backend.cycles
+            deadline = time.monotonic() + 1
+            while backend.cycles < cycles + 5 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert backend.cycles >= cycles + 5, backend.error  # within a few cycles all is well again
+        finally:
+            backend.close()

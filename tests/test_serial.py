@@ -206,3 +206,138 @@ def test_holding_both_sides_of_a_limb(neony):
     assert limbs_held(neony, pressed) == ["right arm"]
     assert [neony.joint_names[j] for j in limb_joints(neony, "right arm")] == [
         "RshoulderPitch", "RshoulderRoll", "RelbowRoll"]
+
+
+# -- hostile input: the emulator and the backend thread go on --------------------------------------
+
+def exchange(device, data, replies, seconds=2.0):
+    """Write ``data`` to the emulator and read ``replies`` replies (fewer when none come in time)."""
+    import serial
+
+    port = serial.serial_for_url(device, timeout=0.01)
+    reader, out = ap.MessageReader(), []
+    try:
+        port.write(data)
+        deadline = time.monotonic() + seconds
+        while len(out) < replies and time.monotonic() < deadline:
+            out.extend(reader.feed(port.read(max(1, port.in_waiting))))
+        time.sleep(0.05)
+        out.extend(reader.feed(port.read(port.in_waiting)))  # nothing more must come
+    finally:
+        port.close()
+    return out
+
+
+def test_a_non_finite_angle_is_refused_and_the_emulator_keeps_working(emulator):
+    for bad in (b"R JR 0 nan;", b"R JR 0 inf;", b"R JR 0 -inf;"):
+        replies = exchange(emulator.device, bad + b"D JR 0;", 2)
+        assert replies[0].startswith(b"E ") and "finite" in replies[0].decode()
+        angle = ap.decode(replies[1]).numbers(1)[0]
+        assert math.isfinite(angle)
+    assert np.isfinite(emulator.robot.position).all() and np.isfinite(emulator.robot.target).all()
+
+
+@pytest.mark.parametrize("garbage", [b"xyzzy", b"HELLO world", b"\x00\xff G \x12", b"x" * 5000],
+                         ids=["letters", "words", "binary", "past the length cap"])
+def test_garbage_without_a_terminator_gets_one_error_and_the_next_command_is_answered(emulator, garbage):
+    replies = exchange(emulator.device, garbage + b"D JR -1;", 2)
+    assert len(replies) == 2, replies
+    assert replies[0].startswith(b"E ")
+    assert len(ap.parse_positions(ap.decode(replies[1]), 22)) == 22
+
+
+def wait_cycles(backend, more=3, seconds=3.0):
+    start = backend.cycles
+    return wait_for(lambda: backend.cycles >= start + more, seconds)
+
+
+@pytest.mark.parametrize("case", ["NaN target", "infinite duration", "None", "wrong length"])
+def test_the_backend_thread_reports_bad_commands_and_goes_on(vision4g, serial_backend, case):
+    target = vision4g.default_posture.copy()
+    bad = {"NaN target": (np.where(np.arange(22) == 2, np.nan, target), 0.2),
+           "infinite duration": (target, math.inf),
+           "None": (None, 0.2),
+           "wrong length": (target[:5], 0.2)}[case]
+    errors = serial_backend.errors
+    serial_backend.command(*bad)
+    assert wait_cycles(serial_backend), "the backend thread stopped"
+    assert serial_backend.errors > errors and "UnsafeCommand" in serial_backend.last_error
+    assert serial_backend.alive
+    target[vision4g.joint_index["RshoulderPitch"]] = -1.0
+    serial_backend.command(target, 0.1)
+    assert wait_for(lambda: abs(serial_backend.latest_state().posture[2] + 1.0) < 0.01)
+    assert np.isfinite(serial_backend.latest_state().posture).all()
+
+
+def read_all(fd):
+    import os
+    import select
+
+    data = b""
+    while select.select([fd], [], [], 0.05)[0]:
+        data += os.read(fd, 4096)
+    return data
+
+
+def test_a_lost_robot_is_identified_before_writing_and_found_under_a_new_path(vision4g, tmp_path):
+    import os
+    import tty
+
+    link = tmp_path / "robot"  # the path the user chose; after the loss a terminal owns it
+    first = PtyEmulator(EmulatedRobot(vision4g, scan_s=0.002)).start()
+    link.symlink_to(first.device)
+    elsewhere: list[str] = []
+    backend = AsciiSerialBackend(vision4g, str(link), timeout_s=0.2, cycle_s=0.01)
+    backend.find_ports = lambda: elsewhere  # where else the robot may appear (a USB one: by serial number)
+    terminal_master, terminal = os.openpty()
+    tty.setraw(terminal)
+    second = None
+    backend.connect()
+    try:
+        assert wait_for(lambda: backend.cycles > 2), backend.error
+        first.stop()  # unplugged ...
+        link.unlink()
+        link.symlink_to(os.ttyname(terminal))  # ... and the old path now leads to a terminal
+        wait_for(lambda: "not the robot" in backend.last_error)
+        written = read_all(terminal_master)
+        assert written and set(written.split(b";")) <= {b"H", b""}, written[:80]  # only the handshake
+        second = PtyEmulator(EmulatedRobot(vision4g, scan_s=0.002)).start()  # back, under a new path
+        elsewhere.append(second.device)
+        assert wait_for(lambda: backend.port_path == second.device, seconds=5), backend.error
+        assert wait_cycles(backend)
+        target = vision4g.default_posture.copy()
+        target[vision4g.joint_index["RshoulderPitch"]] = -1.0
+        backend.command(target, 0.1)
+        assert wait_for(lambda: abs(second.robot.position[2] + 1.0) < 0.01)
+        assert set(read_all(terminal_master).split(b";")) <= {b"H", b""}
+    finally:
+        backend.close()
+        for server in (first, second):
+            if server is not None:
+                server.stop()
+        os.close(terminal_master)
+        os.close(terminal)
+
+
+def test_a_usb_robot_is_looked_for_by_its_serial_number_and_other_devices_are_not_opened(vision4g, monkeypatch):
+    from types import SimpleNamespace
+
+    from robot.serial import port_backend
+
+    ports = [SimpleNamespace(device="/dev/ttyUSB0", serial_number="OTHER"),
+             SimpleNamespace(device="/dev/ttyUSB3", serial_number="A9XK2")]
+    monkeypatch.setattr(port_backend.list_ports, "comports", lambda: ports)
+    opened = []
+
+    def cannot_open(path, **_):
+        opened.append(path)
+        raise port_backend.serial.SerialException("busy")
+
+    monkeypatch.setattr(port_backend.serial, "serial_for_url", cannot_open)
+    backend = AsciiSerialBackend(vision4g, "/dev/ttyUSB0")
+    backend.serial_number = "A9XK2"  # as recorded when the robot was first found on /dev/ttyUSB0
+    assert backend._candidates() == ["/dev/ttyUSB0", "/dev/ttyUSB3"]
+    backend._running = True
+    assert backend._open_robot() is None
+    assert opened == ["/dev/ttyUSB3"]  # /dev/ttyUSB0 now holds another device: never opened
+    assert "USB serial number OTHER, expected A9XK2" in backend.last_error

@@ -4,7 +4,8 @@ the positions, the skin and the IMU every cycle, and reopens the port after it i
 thread only exchanges data with it (``command``, ``set_power``, ``latest_state``).
 
 ``latest_state().time_s`` advances only with successful reads, so the SafetyLayer's watchdog
-stops the editor's commands when the robot stops answering.
+stops the editor's commands when the robot stops answering.  The robot is identified by its
+answer to ``H;`` before anything else is written (see robot.serial.port_backend).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from robot.backend import RobotState
 from robot.model import RobotModel
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply, PortLost, ReplyTimeout, RobotRefused
-from robot.serial.port_backend import PortBackend
+from robot.serial.port_backend import INPUT_ERRORS, PortBackend, drop_input
 from robot.skin import Calibration
 
 
@@ -58,12 +59,21 @@ class AsciiSerialBackend(PortBackend):
     capabilities = frozenset({"touch", "imu", "power"})
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 115200, timeout_s: float = 0.5,
-                 cycle_s: float = 0.02, touch_every: int = 1, calibration: Calibration | None = None):
-        super().__init__(robot, device, baud, timeout_s, cycle_s)
+                 cycle_s: float = 0.02, touch_every: int = 1, calibration: Calibration | None = None,
+                 find_ports=None):
+        super().__init__(robot, device, baud, timeout_s, cycle_s, find_ports)
         self.name = f"serial {device}"
         self.touch_every = max(1, touch_every)
         self.calibration = calibration or Calibration.default(robot)
         self.raw_touch = np.zeros(robot.n_sensors)
+
+    def _handshake(self, port) -> str:
+        """The robot's answer to ``H;`` (its command list), before any other byte is written."""
+        drop_input(port)
+        reply = AsciiLink(port, self.timeout_s).request(ap.help_command())
+        if reply.name != "H":
+            raise MalformedReply(f"expected 'H <commands>' in answer to H;, found {reply.name}")
+        return " ".join(reply.words)
 
     def _cycle_until_lost(self, port) -> None:
         link = AsciiLink(port, self.timeout_s)
@@ -80,7 +90,7 @@ class AsciiSerialBackend(PortBackend):
             except PortLost as exc:
                 self._fail(exc)
                 return
-            except (ReplyTimeout, MalformedReply, RobotRefused) as exc:
+            except (ReplyTimeout, MalformedReply, RobotRefused, *INPUT_ERRORS) as exc:
                 self._fail(exc)
                 link.resync()
                 continue
@@ -101,5 +111,8 @@ class AsciiSerialBackend(PortBackend):
                 posture, duration = target
                 ap.expect_ok(link.request(ap.move_all(round(1000 * duration), posture)))
                 target = None
+        except INPUT_ERRORS:
+            power = target = None  # what cannot be encoded is dropped, not retried
+            raise
         finally:
             self._put_back(power, target)

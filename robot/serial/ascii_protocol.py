@@ -101,6 +101,29 @@ class Message:
         return values
 
 
+_NAMES = sorted((name.encode() for name in COMMANDS), key=len, reverse=True)  # RS before R
+_PRINTABLE = bytes(range(0x20, 0x7F)) + b"\t\r\n"
+
+
+def _starts_command(text: bytes) -> bool:
+    return any(text.startswith(name) and text[len(name):len(name) + 1] in (b"", b" ", b"\t", b"\r", b"\n")
+               for name in _NAMES)
+
+
+def split_garbage(message: bytes) -> tuple[bytes, bytes]:
+    """(garbage, command) of one message from the host.  Bytes sent without a terminator merge
+    with the next command; the command starts at the first command name (a word of printable
+    ASCII from there on), what comes before it is garbage.  (message, b"") when no command is in it."""
+    text = message.lstrip()
+    if _starts_command(text):
+        return b"", text
+    for start in range(1, len(text)):
+        rest = text[start:]
+        if _starts_command(rest) and not rest.translate(None, _PRINTABLE):
+            return text[:start], rest
+    return message, b""
+
+
 def decode(message: bytes) -> Message:
     """One message without its terminator (bytes) -> Message; MalformedReply when not ASCII words."""
     try:

@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass
 
 from robot.description import ServoSpec
-from robot.serial.errors import ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
+from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST = 0xFE
@@ -22,6 +22,7 @@ PING, READ, WRITE, STATUS, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x55, 0x82,
 # X-series control table
 TORQUE_ENABLE, GOAL_POSITION, PRESENT_POSITION = 64, 116, 132
 TICKS_PER_TURN = 4096  # the default; robot.toml [hardware] ticks_per_turn overrides it
+MAX_PACKET_BYTES = 1024  # the ROBOTIS SDK's packet buffer: a longer length field is a damaged header
 ERRORS = {1: "result fail", 2: "instruction error", 3: "CRC error", 4: "data range error",
           5: "data length error", 6: "data limit error", 7: "access error"}
 
@@ -61,8 +62,10 @@ class Status:
 
 
 def split_packets(buffer: bytearray) -> list[bytes]:
-    """Remove and return the complete packets at the front of ``buffer`` (garbage before a header
-    is skipped)."""
+    """Remove and return the complete packets at the front of ``buffer``.  Garbage before a header
+    is skipped, and so is a damaged header: a length field too small or past MAX_PACKET_BYTES, or
+    a packet still incomplete when the next header has already arrived (byte stuffing keeps a
+    header out of a packet's body), so one corrupt length costs that packet, not the stream."""
     out = []
     while True:
         start = buffer.find(HEADER)
@@ -74,8 +77,14 @@ def split_packets(buffer: bytearray) -> list[bytes]:
             return out
         length = buffer[5] | (buffer[6] << 8)
         total = 7 + length
+        if length < 3 or total > MAX_PACKET_BYTES:
+            del buffer[:1]  # not a header after all: look for the next one
+            continue
         if len(buffer) < total:
-            return out
+            if buffer.find(HEADER, 1) < 0:
+                return out  # the rest is on its way
+            del buffer[:1]
+            continue
         out.append(bytes(buffer[:total]))
         del buffer[:total]
 
@@ -148,32 +157,61 @@ class DynamixelBus:
         self.timeout_s = timeout_s
         self._buffer = bytearray()
 
-    def _statuses(self, count: int) -> list[Status]:
-        found: list[Status] = []
+    def _statuses(self, ids: list[int]) -> dict[int, Status]:
+        """One status from each of ``ids``; MalformedReply for a status from another servo or a
+        second one from the same servo (a damaged id, or two servos sharing one)."""
+        found: dict[int, Status] = {}
         deadline = time.monotonic() + self.timeout_s
         try:
-            while len(found) < count:
+            while len(found) < len(ids):
                 if time.monotonic() > deadline:
-                    raise ReplyTimeout(f"{len(found)} of {count} status packets within {self.timeout_s:.2f} s")
+                    missing = [i for i in ids if i not in found]
+                    raise ReplyTimeout(f"no status from servo {', '.join(map(str, missing))} "
+                                       f"within {self.timeout_s:.2f} s")
                 self._buffer.extend(self.port.read(max(1, self.port.in_waiting)))
                 for raw in split_packets(self._buffer):
                     status = parse_status(raw)
+                    if status.servo_id not in ids:
+                        raise MalformedReply(f"status from servo {status.servo_id}, expected one of "
+                                             f"{', '.join(map(str, ids))}")
+                    if status.servo_id in found:
+                        raise MalformedReply(f"a second status from servo {status.servo_id}")
                     if status.error:
                         raise RobotRefused(f"servo {status.servo_id}: {ERRORS.get(status.error, status.error)}")
-                    found.append(status)
+                    found[status.servo_id] = status
         except OSError as exc:
             raise PortLost(str(exc)) from None
         return found
 
-    def send(self, data: bytes, replies: int) -> list[Status]:
+    def send(self, data: bytes, reply_ids: list[int] | None = None) -> dict[int, Status]:
+        """Write a packet and wait for the status of each of ``reply_ids`` (none: do not wait)."""
         try:
             self.port.write(data)
         except OSError as exc:
             raise PortLost(str(exc)) from None
-        return self._statuses(replies) if replies else []
+        return self._statuses(reply_ids) if reply_ids else {}
+
+    def read_positions(self, ids: list[int], size: int = 4) -> dict[int, int]:
+        """SYNC READ of the present position (``size`` bytes, signed) of ``ids``."""
+        statuses = self.send(sync_read(PRESENT_POSITION, size, ids), ids)
+        for status in statuses.values():
+            if len(status.parameters) != size:
+                raise MalformedReply(f"servo {status.servo_id}: expected {size} bytes of present position, "
+                                     f"found {len(status.parameters)}")
+        return {servo_id: int.from_bytes(s.parameters, "little", signed=True) for servo_id, s in statuses.items()}
+
+    def resync(self, quiet_s: float = 0.005) -> None:
+        """After a bad or missing reply: wait for the rest of the replies (``quiet_s``), then drop
+        everything received, so the next request's replies start clean."""
+        time.sleep(quiet_s)
+        self._buffer.clear()
+        try:
+            self.port.reset_input_buffer()
+        except PORT_ERRORS as exc:
+            raise PortLost(str(exc)) from None
 
     def ping(self, servo_id: int) -> bool:
         try:
-            return bool(self.send(ping(servo_id), 1))
+            return bool(self.send(ping(servo_id), [servo_id]))
         except ReplyTimeout:
             return False

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+try:
+    import termios
+
+    PORT_ERRORS: tuple[type[BaseException], ...] = (OSError, termios.error)  # pyserial flushes with termios
+except ImportError:  # not POSIX
+    PORT_ERRORS = (OSError,)
+
 
 class SerialError(Exception):
     """Base of everything that can go wrong on the serial line."""

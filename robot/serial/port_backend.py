@@ -1,31 +1,79 @@
 """The part every serial backend shares: one thread owns the port, opens it (so a bad path never
 blocks the caller), runs the protocol's cycle, and reopens the port after it is lost.  The
-caller's side only exchanges data under a lock: ``command``, ``set_power``, ``latest_state``."""
+caller's side only exchanges data under a lock: ``command``, ``set_power``, ``latest_state``.
+
+Before anything else is written to a port, the robot is identified: its protocol's handshake
+(ASCII ``H;``, a DYNAMIXEL PING of every servo) must answer, and once connected, answer as the
+first time, with the same USB serial number where the port has one.  So after the robot is lost,
+a terminal that now owns its old path gets at most the handshake, never a move; and the robot is
+found again under a new path: ports with its USB serial number, and those ``find_ports`` names.
+
+Nothing a caller or the robot sends ends the thread: a command that is not finite numbers is
+refused at once, and a reply the protocol code cannot use is reported; both in ``error`` (the
+current problem, "" once a cycle succeeds) and ``last_error`` (kept), counted in ``errors``.
+"""
 
 from __future__ import annotations
 
+import os
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import serial
+from serial.tools import list_ports
 
 from robot.backend import RobotState
+from robot.errors import UnsafeCommand
 from robot.model import RobotModel
-from robot.serial.errors import PortLost, SerialError
+from robot.safety import checked_command
+from robot.serial.errors import PORT_ERRORS, PortLost, SerialError
 
 RECONNECT_S = 1.0
+# what protocol code raises on input it cannot use; reported, never the end of the thread
+INPUT_ERRORS = (ValueError, OverflowError, KeyError, IndexError)
+
+
+def drop_input(port) -> None:
+    """Discard what the port has received (stale bytes before a handshake, a reply's remains)."""
+    try:
+        port.reset_input_buffer()
+    except PORT_ERRORS as exc:
+        raise PortLost(f"{port.port}: {exc}") from None
+
+
+def usb_serial_number(path: str) -> str | None:
+    """The USB serial number of the serial port at ``path`` (None: not USB, or none given)."""
+    real = os.path.realpath(path)
+    for port in list_ports.comports():
+        if os.path.realpath(port.device) == real:
+            return port.serial_number or None
+    return None
+
+
+def ports_with_serial_number(serial_number: str) -> list[str]:
+    return [port.device for port in list_ports.comports() if port.serial_number == serial_number]
 
 
 class PortBackend:
-    """Subclasses implement ``_cycle_until_lost(port)``, calling ``_take_pending`` and ``_publish``."""
+    """Subclasses implement ``_handshake(port)`` (the robot's identity, or a SerialError) and
+    ``_cycle_until_lost(port)``, calling ``_take_pending`` and ``_publish``.
+
+    ``find_ports``: where else to look for the robot after it is lost (paths; the default finds
+    it by USB serial number only)."""
 
     capabilities: frozenset[str] = frozenset({"power"})
 
-    def __init__(self, robot: RobotModel, device: str, baud: int, timeout_s: float, cycle_s: float):
+    def __init__(self, robot: RobotModel, device: str, baud: int, timeout_s: float, cycle_s: float,
+                 find_ports: Callable[[], list[str]] | None = None):
         self.robot = robot
         self.joint_names = list(robot.joint_names)
         self.device, self.baud, self.timeout_s, self.cycle_s = device, baud, timeout_s, cycle_s
+        self.find_ports = find_ports or (lambda: [])
+        self.port_path = device  # where the robot was last found
+        self.identity: str | None = None  # the handshake's answer the first time
+        self.serial_number: str | None = None
         self._lock = threading.Lock()
         self._target: tuple[np.ndarray, float] | None = None
         self._power: np.ndarray | None = None
@@ -35,6 +83,7 @@ class PortBackend:
         self._running = False
         self._thread: threading.Thread | None = None
         self.error: str = ""
+        self.last_error: str = ""
         self.errors = 0
         self.cycles = 0
 
@@ -50,13 +99,29 @@ class PortBackend:
             self._thread.join(timeout=3)
             self._thread = None
 
+    @property
+    def alive(self) -> bool:
+        """Whether the port's thread runs (it ends only with ``close``)."""
+        return self._thread is not None and self._thread.is_alive()
+
     def command(self, posture: np.ndarray, duration_s: float) -> None:
+        """Move to ``posture``; a target or duration that is not finite numbers is refused (reported
+        in ``error``), so only what the protocol can encode reaches the thread."""
+        try:
+            target, duration = checked_command(posture, duration_s, self.robot.n_joints)
+        except UnsafeCommand as exc:
+            self._fail(exc)
+            return
         with self._lock:
-            self._target = (self.robot.clamp(posture), max(0.0, float(duration_s)))
+            self._target = (self.robot.clamp(target), duration)
 
     def set_power(self, mask: np.ndarray) -> None:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.robot.n_joints,):
+            self._fail(UnsafeCommand(f"power mask: expected {self.robot.n_joints} values, found shape {mask.shape}"))
+            return
         with self._lock:
-            self._power = np.asarray(mask, dtype=bool).copy()
+            self._power = mask.copy()
 
     def latest_state(self) -> RobotState:
         with self._lock:
@@ -64,16 +129,55 @@ class PortBackend:
 
     def _run(self) -> None:
         while self._running:
-            try:
-                port = serial.serial_for_url(self.device, baudrate=self.baud, timeout=0.01, write_timeout=1.0)
-            except (serial.SerialException, OSError, ValueError) as exc:
-                self._fail(PortLost(f"{self.device}: cannot open ({exc})"))
+            port = self._open_robot()
+            if port is None:
                 time.sleep(RECONNECT_S)
                 continue
             try:
                 self._cycle_until_lost(port)
+            except (SerialError, *INPUT_ERRORS) as exc:  # what the cycle did not handle: report, reopen
+                self._fail(exc)
             finally:
                 port.close()
+
+    def _candidates(self) -> list[str]:
+        paths = [self.port_path, self.device]
+        if self.serial_number is not None:
+            paths += ports_with_serial_number(self.serial_number)
+        paths += list(self.find_ports())
+        return list(dict.fromkeys(paths))
+
+    def _open_robot(self):
+        """The open port of the robot (identified), or None after reporting why not."""
+        for path in self._candidates():
+            if not self._running:
+                return None
+            found = usb_serial_number(path)
+            if self.serial_number is not None and found != self.serial_number:
+                self._fail(PortLost(f"{path}: not the robot (USB serial number {found}, "
+                                    f"expected {self.serial_number})"))
+                continue
+            try:
+                port = serial.serial_for_url(path, baudrate=self.baud, timeout=0.01, write_timeout=1.0)
+            except (serial.SerialException, OSError, ValueError) as exc:
+                self._fail(PortLost(f"{path}: cannot open ({exc})"))
+                continue
+            try:
+                identity = self._handshake(port)
+            except SerialError as exc:
+                port.close()
+                self._fail(PortLost(f"{path}: not the robot ({type(exc).__name__}: {exc})"))
+                continue
+            if self.identity is not None and identity != self.identity:
+                port.close()
+                self._fail(PortLost(f"{path}: another device answers ({identity[:60]!r})"))
+                continue
+            self.identity, self.serial_number, self.port_path = identity, found, path
+            return port
+        return None
+
+    def _handshake(self, port) -> str:
+        raise NotImplementedError
 
     def _cycle_until_lost(self, port) -> None:
         raise NotImplementedError
@@ -98,9 +202,9 @@ class PortBackend:
         self.error = ""
         self.cycles += 1
 
-    def _fail(self, exc: SerialError) -> None:
+    def _fail(self, exc: Exception) -> None:
         self.errors += 1
-        self.error = f"{type(exc).__name__}: {exc}"
+        self.error = self.last_error = f"{type(exc).__name__}: {exc}"
 
     def _pace(self, start: float) -> None:
         time.sleep(max(0.0, self.cycle_s - (time.monotonic() - start)))
