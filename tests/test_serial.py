@@ -338,6 +338,8 @@ def test_a_usb_robot_is_looked_for_by_its_serial_number_and_other_devices_are_no
     backend.serial_number = "A9XK2"  # as recorded when the robot was first found on /dev/ttyUSB0
     assert backend._candidates() == ["/dev/ttyUSB0", "/dev/ttyUSB3"]
     backend._running = True
+    reported = []
+    backend._fail = lambda exc: reported.append(str(exc))
     assert backend._open_robot() is None
     assert opened == ["/dev/ttyUSB3"]  # /dev/ttyUSB0 now holds another device: never opened
-    assert "USB serial number OTHER, expected A9XK2" in backend.last_error
+    assert "USB serial number OTHER, expected A9XK2" in reported[0]
