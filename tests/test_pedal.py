@@ -73,3 +73,46 @@ def test_the_editor_teaches_with_the_device_pedal(qtbot, vision4g, isolated_path
     finally:
         writer.close()
         window.teach.open_pedal_device("")
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/null", "regular file", "folder"])
+def test_a_device_that_is_not_an_input_device_is_refused_at_once(tmp_path, device):
+    import resource
+
+    if device == "regular file":
+        device = tmp_path / "events"
+        device.write_bytes(key_event(KEY_B, 1) * 10)
+    elif device == "folder":
+        device = tmp_path
+    reported = []
+    cpu_before = resource.getrusage(resource.RUSAGE_SELF).ru_utime
+    pedal = EvdevPedal(str(device), lambda: None, lambda: None, on_error=reported.append).start()
+    try:
+        assert wait_for(lambda: pedal.error != "" and not pedal._thread.is_alive(), seconds=1)
+    finally:
+        pedal.stop()
+    assert "not an input device" in pedal.error and str(device) in pedal.error
+    assert reported == [pedal.error]  # the window is told once
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_utime - cpu_before < 0.5  # no busy reading
+
+
+def test_a_fifo_sending_other_than_input_events_is_dropped_with_a_message(fifo):
+    reported = []
+    pedal = EvdevPedal(str(fifo), lambda: None, lambda: None, on_error=reported.append).start()
+    writer = open(fifo, "wb", buffering=0)  # noqa: SIM115 - written while the reader runs
+    try:
+        writer.write(b"\xff" * EVENT.size)
+        assert wait_for(lambda: reported != [])
+        assert "other than input events" in reported[0]
+        assert wait_for(lambda: not pedal._thread.is_alive())
+    finally:
+        writer.close()
+        pedal.stop()
+
+
+def test_check_device_names_the_problem(tmp_path, fifo):
+    from robot.pedal import check_device
+
+    assert check_device(str(fifo)) == ""
+    assert "cannot open" in check_device(str(tmp_path / "missing"))
+    assert "not an input device" in check_device("/dev/zero")
