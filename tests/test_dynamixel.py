@@ -190,3 +190,28 @@ def test_damaged_status_packets_are_reported_and_the_backend_goes_on(vision4g, c
             assert backend.cycles >= cycles + 5, backend.error  # within a few cycles all is well again
         finally:
             backend.close()
+
+
+def test_a_device_that_does_not_answer_the_ping_gets_nothing_but_pings(vision4g):
+    import os
+    import select
+    import tty
+
+    master, slave = os.openpty()  # a terminal, say, where the bus was expected
+    tty.setraw(slave)
+    backend = DynamixelBackend(vision4g, os.ttyname(slave), timeout_s=0.05, cycle_s=0.005)
+    backend.connect()
+    try:
+        deadline = time.monotonic() + 3
+        while "not the robot" not in getattr(backend, "last_error", "") and time.monotonic() < deadline:
+            time.sleep(0.01)
+        written = bytearray()
+        while select.select([master], [], [], 0.05)[0]:
+            written += os.read(master, 4096)
+        packets = dx.split_packets(written)
+        assert packets and {dx.parse(raw)[1] for raw in packets} == {dx.PING}
+        assert "not the robot" in backend.last_error and backend.cycles == 0
+    finally:
+        backend.close()
+        os.close(master)
+        os.close(slave)

@@ -81,6 +81,7 @@ class PortBackend:
         self._state = RobotState(0.0, robot.default_posture.copy(), self._powered.copy(),
                                  np.zeros(robot.n_sensors), np.zeros(2))
         self._running = False
+        self._closing = threading.Event()  # wakes the reconnect wait
         self._thread: threading.Thread | None = None
         self.error: str = ""
         self.last_error: str = ""
@@ -90,11 +91,13 @@ class PortBackend:
     def connect(self) -> None:
         if self._thread is None:
             self._running = True
+            self._closing.clear()
             self._thread = threading.Thread(target=self._run, name=f"serial {self.device}", daemon=True)
             self._thread.start()
 
     def close(self) -> None:
         self._running = False
+        self._closing.set()
         if self._thread is not None:
             self._thread.join(timeout=3)
             self._thread = None
@@ -131,7 +134,7 @@ class PortBackend:
         while self._running:
             port = self._open_robot()
             if port is None:
-                time.sleep(RECONNECT_S)
+                self._closing.wait(RECONNECT_S)
                 continue
             try:
                 self._cycle_until_lost(port)
