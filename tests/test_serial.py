@@ -343,3 +343,12 @@ def test_a_usb_robot_is_looked_for_by_its_serial_number_and_other_devices_are_no
     assert backend._open_robot() is None
     assert opened == ["/dev/ttyUSB3"]  # /dev/ttyUSB0 now holds another device: never opened
     assert "USB serial number OTHER, expected A9XK2" in reported[0]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=60), st.sampled_from([b"D JR -1", b"RS 10 0", b"G R", b"H", b"TU", b"UC I"]))
+def test_garbage_is_cut_off_before_the_next_command_and_nothing_else_is_lost(garbage, command):
+    message = garbage + command
+    cut, rest = ap.split_garbage(message)
+    assert cut + rest in (message, message.lstrip())
+    assert rest.endswith(command)  # the command is never swallowed by the garbage
