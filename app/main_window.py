@@ -129,6 +129,8 @@ class MainWindow(QMainWindow):
         self.recorder: SessionRecorder | None = None
         if record_session:
             self._start_session(data_dir / "sessions")
+        if self.teach.pedal_device_error():
+            self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
         self._ticker = QTimer(self)
         self._ticker.setInterval(TICK_MS)
         self._ticker.timeout.connect(self._on_tick)

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QSettings
-from PySide6.QtWidgets import QDialog, QDialogButtonBox, QDoubleSpinBox, QFormLayout, QLineEdit, QWidget
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QDoubleSpinBox, QFormLayout, QLabel, QLineEdit, QWidget
 
+from robot.pedal import check_device
 from robot.touch import DEFAULT_FULL_SCALE_S, DEFAULT_IDLE_GAP_S, TouchAccumulator
 
 
@@ -37,10 +38,20 @@ class PreferencesDialog(QDialog):
         self.pedal_device.setPlaceholderText("/dev/input/by-id/…-event-kbd  (empty: the F9 key)")
         self.pedal_device.setToolTip("A foot pedal read directly from a Linux input device (evdev)")
         form.addRow("Pedal device", self.pedal_device)
+        self.pedal_problem = QLabel()
+        self.pedal_problem.setObjectName("pedal_problem")
+        self.pedal_problem.setWordWrap(True)
+        self.pedal_problem.setStyleSheet("color: #b00020")
+        form.addRow("", self.pedal_problem)
+        self.pedal_device.textChanged.connect(self._on_pedal_device_changed)
+        self._on_pedal_device_changed(self.pedal_device.text())
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def _on_pedal_device_changed(self, text: str) -> None:
+        self.pedal_problem.setText(check_device(text.strip()) if text.strip() else "")
 
     def _spin(self, value: float, tip: str) -> QDoubleSpinBox:
         spin = QDoubleSpinBox()

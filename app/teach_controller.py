@@ -36,6 +36,7 @@ def pedal_key_from_settings(settings: QSettings) -> int:
 class TeachController(QObject):
     message = Signal(str)
     _pedal_event = Signal(bool)  # from the evdev reader's thread to the GUI thread (queued)
+    _pedal_error = Signal(str)
 
     def __init__(self, window: QWidget, editor: Editor, settings: QSettings):
         super().__init__(window)
@@ -49,6 +50,7 @@ class TeachController(QObject):
         self._release.setInterval(REPEAT_GAP_MS)
         self._release.timeout.connect(self._on_key_really_released)
         self._pedal_event.connect(self._on_pedal_event)
+        self._pedal_error.connect(self._on_pedal_error)
         self.pedal_device: EvdevPedal | None = None
         self.open_pedal_device(str(settings.value("teach/pedal_device", "") or ""))
 
@@ -61,10 +63,16 @@ class TeachController(QObject):
             self.pedal_device = None
         if device:
             self.pedal_device = EvdevPedal(device, lambda: self._pedal_event.emit(True),
-                                           lambda: self._pedal_event.emit(False)).start()
+                                           lambda: self._pedal_event.emit(False),
+                                           on_error=self._pedal_error.emit).start()
+            if self.pedal_device.error:
+                self.message.emit(f"Pedal: {self.pedal_device.error}")
 
     def pedal_device_error(self) -> str:
         return self.pedal_device.error if self.pedal_device is not None else ""
+
+    def _on_pedal_error(self, text: str) -> None:
+        self.message.emit(f"Pedal: {text}")
 
     def _on_pedal_event(self, down: bool) -> None:
         if down:

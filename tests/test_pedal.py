@@ -116,3 +116,20 @@ def test_check_device_names_the_problem(tmp_path, fifo):
     assert check_device(str(fifo)) == ""
     assert "cannot open" in check_device(str(tmp_path / "missing"))
     assert "not an input device" in check_device("/dev/zero")
+
+
+def test_preferences_and_the_window_say_why_a_device_cannot_be_a_pedal(qtbot, vision4g, isolated_paths):
+    from app.preferences import PreferencesDialog
+    from gui_helpers import make_window
+    from robot.touch import TouchAccumulator
+
+    settings, _ = isolated_paths
+    dialog = PreferencesDialog(settings, TouchAccumulator(4))
+    qtbot.addWidget(dialog)
+    dialog.pedal_device.setText("/dev/zero")
+    assert "not an input device" in dialog.pedal_problem.text()
+    dialog.pedal_device.setText("")
+    assert dialog.pedal_problem.text() == ""
+    settings.setValue("teach/pedal_device", "/dev/zero")
+    window = make_window(qtbot, vision4g, lambda: 0.0, isolated_paths)
+    assert "Pedal: /dev/zero" in window.statusBar().currentMessage()

@@ -28,7 +28,7 @@ import numpy as np
 from app.core.backends import BackendError, BackendSpec, open_backend, parse_backend_spec
 from app.core.state import EditorState
 from robot.collision import SelfCollision
-from robot.errors import InputError
+from robot.errors import InputError, UnsafeCommand
 from robot.events import Event
 from robot.recording import Recording, recording_path
 from robot.safety import SafetyLayer
@@ -76,7 +76,7 @@ class RobotSession:
         self._recording: Recording | None = None
         self._dragging = False
         self._cycle, self._last_t = 0, 0.0
-        self._last_error = ""
+        self._error_count = 0
         self.requested_power = np.ones(state.robot.n_joints, dtype=bool)
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
@@ -125,9 +125,10 @@ class RobotSession:
         except (OSError, ValueError, RuntimeError) as exc:
             raise BackendError(f"{backend.name}: cannot connect ({exc})") from None
         self.safety = safety
+        self._error_count = int(getattr(backend, "errors", 0))
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
         self.state.set_recording(None)
-        self.safety.command(self.state.displayed_posture(), FOLLOW_S)  # a soft start to the pose on show
+        self._send(self.state.displayed_posture(), FOLLOW_S)  # a soft start to the pose on show
         self.connection_changed.emit(backend.name)
 
     def disconnect(self) -> None:
@@ -153,7 +154,7 @@ class RobotSession:
     def resume(self) -> None:
         if self.safety is not None:
             self.safety.resume()
-            self.safety.command(self.state.displayed_posture(), FOLLOW_S)
+            self._send(self.state.displayed_posture(), FOLLOW_S)
 
     def mark_hand_moves(self) -> None:
         """Start noting which joints get powered off (to be moved by hand): the pedal went down."""
@@ -258,18 +259,12 @@ class RobotSession:
         safety = self.safety
         if safety is None:
             return
-        error = getattr(safety.backend, "error", None)
-        if isinstance(error, BaseException) and not safety.stopped:  # the backend's thread died
-            self.emergency_stop(f"{safety.name} failed: {error}")
-        elif isinstance(error, str) and error != self._last_error:  # a serial problem: tell the user
-            self._last_error = error
-            if error:
-                self.message.emit(f"{safety.name}: {error}")
+        self._report_backend_problems()
         paused = self.can("physics") and bool(safety.backend.paused)
         if self.playing and not paused:
             safety.check()  # watchdog: the robot must keep answering while it moves
             t = self.state.cursor_s
-            safety.command(self.state.motion.sample(t), PLAY_STEP_S)
+            self._send(self.state.motion.sample(t), PLAY_STEP_S)
             if self._recording is not None:
                 period = self._recording.period_s
                 if period > 0 and t < self._last_t - period / 2:  # the loop wrapped around
@@ -281,6 +276,20 @@ class RobotSession:
             self.state.set_live(live)
         if self.can("touch") and not self.can("physics"):
             self._on_skin(live.touch, live.time_s)
+
+    def _report_backend_problems(self) -> None:
+        """A backend whose thread died is stopped; every new problem a backend reported (a refused
+        command, a damaged reply, a lost port) is told once."""
+        safety = self.safety
+        backend = safety.backend
+        failure = getattr(backend, "error", None)
+        if isinstance(failure, BaseException) and not safety.stopped:
+            self.emergency_stop(f"{safety.name} failed: {failure}")
+            return
+        count = int(getattr(backend, "errors", 0))
+        if count > self._error_count:
+            self._error_count = count
+            self.message.emit(f"{safety.name}: {getattr(backend, 'last_error', '') or failure}")
 
     def calibration(self) -> Calibration:
         """The saved skin calibration of this robot, or the default (zero offset, full range)."""
@@ -317,6 +326,16 @@ class RobotSession:
             self.message.emit(f"{limb}: powered on, holding")
         self._limp_limbs = held
 
+    def _send(self, posture: np.ndarray, duration_s: float) -> bool:
+        """Command the robot through the safety layer; a refused command is told, never raised."""
+        if self.safety is None:
+            return False
+        try:
+            return bool(self.safety.command(posture, duration_s))
+        except UnsafeCommand as exc:
+            self.message.emit(f"Not sent to the robot: {exc}")
+            return False
+
     def _on_posture_changed(self) -> None:
         """Not playing: the robot follows what the editor shows (unless a limb is moved by hand)."""
         if self.safety is None or self.playing or self._dragging or self.animating or self.state.show_recording:
@@ -325,4 +344,4 @@ class RobotSession:
         if self.state.live is not None:
             by_hand = ~self.powered() | (self.moved_by_hand if self.in_provision() else False)
             posture = np.where(by_hand, self.state.live.posture, posture)
-        self.safety.command(posture, FOLLOW_S)
+        self._send(posture, FOLLOW_S)
