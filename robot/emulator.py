@@ -27,6 +27,7 @@ from robot.model import RobotModel
 from robot.serial import ascii_protocol as ap
 from robot.serial import dynamixel as dx
 from robot.serial.errors import ChecksumError, MalformedReply
+from robot.worker import Worker
 
 SERVO_SPEED_RAD_S = math.radians(60) / 0.14
 DEFAULT_SCAN_S = 0.11
@@ -230,22 +231,17 @@ class PtyEmulator:
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line editing: bytes as on a wire
         self.device = os.ttyname(self._slave)
-        self._running = False
-        self._thread: threading.Thread | None = None
+        self._worker = Worker(self._serve, "robot-emulator", join_s=2.0)
         self._streaming = False
         self._in_garbage = False  # an E line was sent for garbage that has not ended yet
         self.errors_sent = 0
 
     def start(self) -> PtyEmulator:
-        self._running = True
-        self._thread = threading.Thread(target=self._serve, name="robot-emulator", daemon=True)
-        self._thread.start()
+        self._worker.start()
         return self
 
     def stop(self) -> None:
-        self._running = False
-        if self._thread is not None:
-            self._thread.join(timeout=2)
+        self._worker.stop()
         for fd in (self._master, self._slave):
             with contextlib.suppress(OSError):
                 os.close(fd)
@@ -264,7 +260,7 @@ class PtyEmulator:
     def _serve(self) -> None:
         reader = ap.MessageReader()
         next_stream = 0.0
-        while self._running:
+        while self._worker.running:
             ready, _, _ = select.select([self._master], [], [], 0.005)
             now = time.monotonic()
             if ready:

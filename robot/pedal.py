@@ -19,8 +19,9 @@ import os
 import select
 import stat
 import struct
-import threading
 from collections.abc import Callable
+
+from robot.worker import Worker
 
 EVENT = struct.Struct("llHHi")
 EV_KEY = 1
@@ -63,23 +64,18 @@ class EvdevPedal:
         self.key_code = key_code
         self.on_error = on_error
         self.error = ""
-        self._running = False
-        self._thread: threading.Thread | None = None
+        self._worker = Worker(self._read, "pedal", join_s=1.0)
 
     def start(self) -> EvdevPedal:
-        self._running = True
-        self._thread = threading.Thread(target=self._read, name="pedal", daemon=True)
-        self._thread.start()
+        self._worker.start()
         return self
 
     def stop(self) -> None:
-        self._running = False
-        if self._thread is not None:
-            self._thread.join(timeout=1)
+        self._worker.stop()
 
     @property
     def reading(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        return self._worker.alive
 
     def _fail(self, message: str) -> None:
         self.error = message
@@ -98,7 +94,7 @@ class EvdevPedal:
             return
         pending = b""
         try:
-            while self._running:
+            while self._worker.running:
                 ready, _, _ = select.select([fd], [], [], 0.05)
                 if not ready:
                     continue

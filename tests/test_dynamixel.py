@@ -177,7 +177,7 @@ def test_damaged_status_packets_are_reported_and_the_backend_goes_on(vision4g, c
             while (left[0] or len(postures) < 20) and time.monotonic() < deadline:
                 postures.append(backend.latest_state().posture)
                 time.sleep(0.005)
-            assert left[0] == 0 and backend._thread.is_alive()
+            assert left[0] == 0 and backend.alive
             if case == "corrupt header":  # skipped within the cycle: nothing lost to report
                 assert backend.errors == errors, backend.error
             else:

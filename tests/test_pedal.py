@@ -88,7 +88,7 @@ def test_a_device_that_is_not_an_input_device_is_refused_at_once(tmp_path, devic
     cpu_before = resource.getrusage(resource.RUSAGE_SELF).ru_utime
     pedal = EvdevPedal(str(device), lambda: None, lambda: None, on_error=reported.append).start()
     try:
-        assert wait_for(lambda: pedal.error != "" and not pedal._thread.is_alive(), seconds=1)
+        assert wait_for(lambda: pedal.error != "" and not pedal.reading, seconds=1)
     finally:
         pedal.stop()
     assert "not an input device" in pedal.error and str(device) in pedal.error
@@ -104,7 +104,7 @@ def test_a_fifo_sending_other_than_input_events_is_dropped_with_a_message(fifo):
         writer.write(b"\xff" * EVENT.size)
         assert wait_for(lambda: reported != [])
         assert "other than input events" in reported[0]
-        assert wait_for(lambda: not pedal._thread.is_alive())
+        assert wait_for(lambda: not pedal.reading)
     finally:
         writer.close()
         pedal.stop()

@@ -337,7 +337,7 @@ def test_a_usb_robot_is_looked_for_by_its_serial_number_and_other_devices_are_no
     backend = AsciiSerialBackend(vision4g, "/dev/ttyUSB0")
     backend.serial_number = "A9XK2"  # as recorded when the robot was first found on /dev/ttyUSB0
     assert backend._candidates() == ["/dev/ttyUSB0", "/dev/ttyUSB3"]
-    backend._running = True
+    backend._worker._stop.clear()  # as inside the running thread
     reported = []
     backend._fail = lambda exc: reported.append(str(exc))
     assert backend._open_robot() is None

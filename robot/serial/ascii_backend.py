@@ -78,7 +78,7 @@ class AsciiSerialBackend(PortBackend):
     def _cycle_until_lost(self, port) -> None:
         link = AsciiLink(port, self.timeout_s)
         touch = self._state.touch
-        while self._running:
+        while self._worker.running:
             start = time.monotonic()
             try:
                 self._send_pending(link)

@@ -54,7 +54,7 @@ class DynamixelBackend(PortBackend):
     def _cycle_until_lost(self, port) -> None:
         bus = dx.DynamixelBus(port, self.timeout_s)
         positions = self._state.posture.copy()
-        while self._running:
+        while self._worker.running:
             start = time.monotonic()
             power, target = self._take_pending()
             try:

@@ -29,6 +29,7 @@ from robot.errors import UnsafeCommand
 from robot.model import RobotModel
 from robot.safety import checked_command
 from robot.serial.errors import PORT_ERRORS, PortLost, SerialError
+from robot.worker import Worker
 
 RECONNECT_S = 1.0
 # what protocol code raises on input it cannot use; reported, never the end of the thread
@@ -80,32 +81,22 @@ class PortBackend:
         self._powered = np.ones(robot.n_joints, dtype=bool)
         self._state = RobotState(0.0, robot.default_posture.copy(), self._powered.copy(),
                                  np.zeros(robot.n_sensors), np.zeros(2))
-        self._running = False
-        self._closing = threading.Event()  # wakes the reconnect wait
-        self._thread: threading.Thread | None = None
+        self._worker = Worker(self._run, f"serial {device}")
         self.error: str = ""
         self.last_error: str = ""
         self.errors = 0
         self.cycles = 0
 
     def connect(self) -> None:
-        if self._thread is None:
-            self._running = True
-            self._closing.clear()
-            self._thread = threading.Thread(target=self._run, name=f"serial {self.device}", daemon=True)
-            self._thread.start()
+        self._worker.start()
 
     def close(self) -> None:
-        self._running = False
-        self._closing.set()
-        if self._thread is not None:
-            self._thread.join(timeout=3)
-            self._thread = None
+        self._worker.stop()
 
     @property
     def alive(self) -> bool:
         """Whether the port's thread runs (it ends only with ``close``)."""
-        return self._thread is not None and self._thread.is_alive()
+        return self._worker.alive
 
     def command(self, posture: np.ndarray, duration_s: float) -> None:
         """Move to ``posture``; a target or duration that is not finite numbers is refused (reported
@@ -131,10 +122,10 @@ class PortBackend:
             return self._state
 
     def _run(self) -> None:
-        while self._running:
+        while self._worker.running:
             port = self._open_robot()
             if port is None:
-                self._closing.wait(RECONNECT_S)
+                self._worker.wait(RECONNECT_S)
                 continue
             try:
                 self._cycle_until_lost(port)
@@ -153,7 +144,7 @@ class PortBackend:
     def _open_robot(self):
         """The open port of the robot (identified), or None after reporting why not."""
         for path in self._candidates():
-            if not self._running:
+            if not self._worker.running:
                 return None
             found = usb_serial_number(path)
             if self.serial_number is not None and found != self.serial_number:
