@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 from PySide6.QtWidgets import QApplication
 
+from robot.errors import InputError
 from robot.model import load_robot
 
 ORGANISATION = "touchmotion"
 APPLICATION = "touchmotion"
+
+
+def check_display() -> None:
+    """On Linux, a window needs an X or Wayland display: say so in one line instead of Qt's abort."""
+    if not sys.platform.startswith("linux") or os.environ.get("QT_QPA_PLATFORM"):
+        return
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise InputError(None, "display", "no display found (DISPLAY and WAYLAND_DISPLAY are unset): run the "
+                         "editor on a desktop, under Xvfb (xvfb-run -a .venv/bin/python main.py edit), or use "
+                         "the headless commands (screenshot, replay --headless, simulate, analyze)")
 
 
 def make_app() -> QApplication:
@@ -22,6 +34,7 @@ def make_app() -> QApplication:
 
 def run_editor(robot_spec: str, motion_path: str | None, backend: str | None = None) -> int:
     """The editor window on ``motion_path`` (or recovered work), connected to ``backend`` (a spec)."""
+    check_display()
     app = make_app()
     from PySide6.QtCore import QSettings
 

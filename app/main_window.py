@@ -30,7 +30,7 @@ from app.core.teaching import DEFAULT_USER
 from app.files import DocumentFiles
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
-from app.teach_controller import TeachController
+from app.teach_controller import TeachController, pedal_key_from_settings
 from robot.model import RobotModel
 from widgets.history_view import HistoryView
 from widgets.joint_panel import JointPanel
@@ -41,6 +41,15 @@ from widgets.touch_strip import TouchStrip
 from widgets.transport import Transport
 
 TICK_MS = 16
+STATUS_CHARS = 90
+
+
+def short_message(text: str) -> str:
+    """A status-bar line: the message up to its first detail in parentheses, or cut at a word."""
+    head = text.split(" (", 1)[0] if len(text) > STATUS_CHARS else text
+    if len(head) > STATUS_CHARS:
+        head = head[:STATUS_CHARS].rsplit(" ", 1)[0] + " …"
+    return head + (" — more in the tooltip" if head != text else "")
 
 
 def user_data_dir() -> Path:
@@ -190,7 +199,9 @@ class MainWindow(QMainWindow):
         self.timeline.show_curves([joint])
 
     def _on_message(self, text: str) -> None:
-        self.statusBar().showMessage(text, 5000)
+        """Short in the status bar (the first clause, at most STATUS_CHARS), whole in its tooltip."""
+        self.statusBar().showMessage(short_message(text), 8000 if len(text) > STATUS_CHARS else 5000)
+        self.statusBar().setToolTip(text)
 
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
@@ -235,7 +246,8 @@ class MainWindow(QMainWindow):
         if self.state.show_recording:
             labels["view"].setText("<b>View: the recorded run</b>")
         else:
-            labels["view"].setText("View: the robot live" if self.state.live is not None else "View: the motion")
+            live = self.state.live is not None and self.editor.robot_session.connected
+            labels["view"].setText("View: the robot live" if live else "View: the motion")
 
     def _on_mode_changed(self, active: bool) -> None:
         self._update_status()
@@ -319,12 +331,31 @@ class MainWindow(QMainWindow):
 
     def show_preferences(self) -> None:
         if PreferencesDialog(self.settings, self.state.touch, self).exec():
+            self.teach.set_pedal_key(pedal_key_from_settings(self.settings))
+            self.teaching_panel.set_pedal_name(QKeySequence(self.teach.pedal_key).toString())
             self.teach.open_pedal_device(str(self.settings.value("teach/pedal_device", "") or ""))
             if self.teach.pedal_device_error():
                 self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
 
     def show_shortcuts(self) -> None:
-        QMessageBox.information(self, "Keyboard shortcuts", shortcuts_html())
+        """The shortcut table in a scrolling dialog that fits a small screen."""
+        from PySide6.QtWidgets import QDialog, QDialogButtonBox, QTextBrowser
+
+        dialog = QDialog(self)
+        dialog.setObjectName("shortcuts_dialog")
+        dialog.setWindowTitle("Keyboard shortcuts")
+        column = QVBoxLayout(dialog)
+        text = QTextBrowser()
+        text.setHtml(shortcuts_html())
+        column.addWidget(text)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        buttons.rejected.connect(dialog.reject)
+        column.addWidget(buttons)
+        screen = self.screen().availableGeometry() if self.screen() else None
+        height = min(640, int(0.8 * screen.height())) if screen else 560
+        dialog.resize(560, height)
+        dialog.show()
+        self.shortcuts_dialog = dialog
 
     def show_about(self) -> None:
         QMessageBox.about(self, "About touchmotion",

@@ -3,7 +3,17 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QSettings
-from PySide6.QtWidgets import QDialog, QDialogButtonBox, QDoubleSpinBox, QFormLayout, QLabel, QLineEdit, QWidget
+from PySide6.QtGui import QKeySequence
+from PySide6.QtWidgets import (
+    QDialog,
+    QDialogButtonBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QKeySequenceEdit,
+    QLabel,
+    QLineEdit,
+    QWidget,
+)
 
 from robot.pedal import check_device
 from robot.touch import DEFAULT_FULL_SCALE_S, DEFAULT_IDLE_GAP_S, TouchAccumulator
@@ -37,6 +47,11 @@ class PreferencesDialog(QDialog):
         self.pedal_device = QLineEdit(str(settings.value("teach/pedal_device", "") or ""))
         self.pedal_device.setPlaceholderText("/dev/input/by-id/…-event-kbd  (empty: the F9 key)")
         self.pedal_device.setToolTip("A foot pedal read directly from a Linux input device (evdev)")
+        self.pedal_key = QKeySequenceEdit(QKeySequence(str(settings.value("teach/pedal_key", "F9") or "F9")))
+        self.pedal_key.setMaximumSequenceLength(1)
+        self.pedal_key.setObjectName("pedal_key")
+        self.pedal_key.setToolTip("The key the foot pedal sends (most USB pedals send a key; F9 by default)")
+        form.addRow("Pedal key", self.pedal_key)
         form.addRow("Pedal device", self.pedal_device)
         self.pedal_problem = QLabel()
         self.pedal_problem.setObjectName("pedal_problem")
@@ -67,5 +82,7 @@ class PreferencesDialog(QDialog):
         self.settings.setValue("touch/full_scale_s", self.full_scale.value())
         self.settings.setValue("touch/idle_gap_s", self.idle_gap.value())
         self.settings.setValue("teach/pedal_device", self.pedal_device.text().strip())
+        key = self.pedal_key.keySequence().toString()
+        self.settings.setValue("teach/pedal_key", key or "F9")
         load_touch_settings(self.settings, self.touch)
         super().accept()

@@ -44,6 +44,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if not duration > 0:
         raise InputError(None, "--duration", f"expected a positive number of seconds, found {duration}")
     sim = Simulation(robot, env)
+    show_progress = not args.json and sys.stderr.isatty()  # a log or a pipe gets no carriage returns
     writer = renderer = None
     on_step = None
     if args.video:
@@ -61,9 +62,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         def on_step(simulation, t):
             renderer.follow(simulation.base_qpos())
             writer.write(renderer.render(simulation.data.qpos)[:, :, ::-1])
-            if not args.json:
+            if show_progress:
                 progress(t, duration)
-    elif not args.json:
+    elif show_progress:
         def on_step(simulation, t):
             progress(t, duration)
 
@@ -74,7 +75,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if writer is not None:
             writer.release()
             renderer.close()
-    if not args.json:
+    if show_progress:
         sys.stderr.write("\n")
     report = {**result.as_dict(), "motion": str(args.motion), "env": env.describe(), "robot": robot.name}
     if args.json:

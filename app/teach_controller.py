@@ -68,6 +68,11 @@ class TeachController(QObject):
             if self.pedal_device.error:
                 self.message.emit(f"Pedal: {self.pedal_device.error}")
 
+    def set_pedal_key(self, key: int) -> None:
+        if self.key_held:
+            self._on_key_really_released()
+        self.pedal_key = key
+
     def pedal_device_error(self) -> str:
         return self.pedal_device.error if self.pedal_device is not None else ""
 

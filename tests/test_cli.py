@@ -92,3 +92,20 @@ def test_simulate_json_reports_the_walk(tmp_path):
 def test_simulate_bad_environment_is_a_clear_error():
     result = run("simulate", str(MOTIONS / "walk.json"), "--env", "moon")
     assert result.returncode == 2 and "--env moon" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_simulate_shows_progress_only_on_a_terminal():
+    result = run("simulate", str(MOTIONS / "stand.json"), "--duration", "1")
+    assert result.returncode == 0, result.stderr
+    assert "\r" not in result.stderr and "did not fall" in result.stdout
+
+
+def test_edit_without_a_display_says_so_in_one_line():
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    result = subprocess.run([sys.executable, "main.py", "edit"], cwd=ROOT, capture_output=True, text=True,
+                            timeout=60, env=env)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no display found" in lines[0] and "xvfb-run" in lines[0]

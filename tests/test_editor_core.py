@@ -24,8 +24,10 @@ class Clock:
 
 @pytest.fixture
 def editor(vision4g, tmp_path):
+    import shutil
+
     ed = Editor(vision4g, tmp_path / "meanings.sqlite", clock=Clock())
-    ed.open(MOTIONS / "kick.json")
+    ed.open(shutil.copy(MOTIONS / "kick.json", tmp_path / "kick.json"))  # a copy: nothing is written in the repo
     yield ed
     ed.close()
 
@@ -347,3 +349,28 @@ def test_a_damaged_session_names_the_line(vision4g, tmp_path):
     path.write_text(json.dumps({**header, "version": "1"}) + "\n")
     with pytest.raises(InputError, match="version"):
         read_session(path)
+
+
+def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tmp_path):
+    from robot.recording import recording_path
+
+    def record_a_run():
+        editor.robot_session.connect_backend(CountingBackend(editor.robot))
+        editor.cursor_s = 0.0
+        editor.play(now_s=50.0)
+        for k in range(1, 20):
+            editor.tick(50.0 + 0.05 * k)
+        editor.pause()
+        assert editor.state.show_recording
+
+    editor.new()  # no file of its own yet
+    editor.cursor_s = 2.0
+    editor.add_keyframe()
+    editor.history.set_clean()
+    record_a_run()
+    assert editor.dirty  # a run is work: quitting now asks
+    path = editor.save(tmp_path / "kick.json")
+    assert recording_path(path).exists() and not editor.dirty
+    recording_path(path).unlink()
+    record_a_run()  # the motion has a file: the run is written beside it at once
+    assert recording_path(path).exists() and not editor.dirty

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QDoubleSpinBox,
@@ -30,6 +30,7 @@ from PySide6.QtWidgets import (
 )
 
 from app.core.editor import Editor
+from widgets.fine_controls import AngleSpinBox, FineSlider
 from widgets.qt_utils import signals_blocked
 
 STEPS_PER_DEGREE = 10
@@ -56,7 +57,7 @@ class JointPanel(QScrollArea):
         column.addStretch(1)
         self.setWidget(body)
         self.setWidgetResizable(True)
-        self.setMinimumWidth(300)
+        self.setMinimumWidth(380)
         state.posture_changed.connect(self._on_posture_changed)
         state.live_changed.connect(self._on_live_changed)
         self._on_posture_changed()
@@ -72,16 +73,16 @@ class JointPanel(QScrollArea):
         for row, name in enumerate(names):
             joint = self.state.robot.joints[self.state.robot.joint_index[name]]
             label = QLabel(name)
-            slider = QSlider(Qt.Orientation.Horizontal)
+            slider = FineSlider()
             slider.setRange(round(math.degrees(joint.min_rad) * STEPS_PER_DEGREE),
                             round(math.degrees(joint.max_rad) * STEPS_PER_DEGREE))
             slider.setObjectName(f"slider_{name}")
-            slider.setToolTip(f"{name}: {math.degrees(joint.min_rad):.0f} .. {math.degrees(joint.max_rad):.0f} deg")
-            spin = QDoubleSpinBox()
+            slider.setSingleStep(1)  # 0.1° per arrow key or wheel notch
+            slider.setPageStep(STEPS_PER_DEGREE)  # 1° per Page Up/Down
+            slider.setToolTip(f"{name}: {math.degrees(joint.min_rad):.0f} .. {math.degrees(joint.max_rad):.0f}°; "
+                              "hold Shift while dragging for 10× finer; arrow keys 0.1°, wheel 0.3°, Page Up/Down 1°")
+            spin = AngleSpinBox()
             spin.setRange(math.degrees(joint.min_rad), math.degrees(joint.max_rad))
-            spin.setDecimals(1)
-            spin.setSuffix(" °")
-            spin.setKeyboardTracking(False)
             spin.setObjectName(f"spin_{name}")
             index = joint.index
             slider.sliderMoved.connect(lambda value, j=index: self._on_slider_moved(j, value))

@@ -57,6 +57,9 @@ class TeachingPanel(QWidget):
         teaching.user_changed.connect(self._on_user_changed)
         self._on_counts_changed()
 
+    def set_pedal_name(self, name: str) -> None:
+        self.teach.setText(f"Teach (hold {name})")
+
     def _on_counts_changed(self) -> None:
         counts = self.teaching.counts
         meanings = self.teaching.interpreter.n_examples

@@ -48,5 +48,6 @@ class TouchStrip(QLabel):
 
     def _on_touch_applied(self, pattern, delta) -> None:
         moved = int(np.count_nonzero(np.abs(delta) > 1e-6))
-        result = f"{moved} joints changed" if moved else "no change (no taught meaning matches)"
+        result = (f"{moved} joint{'s' if moved != 1 else ''} changed" if moved
+                  else "no change (no taught meaning matches)")
         self.setText(f"Last touch: {self.describe(pattern.intensities)}  →  {result}")

@@ -97,7 +97,9 @@ class Editor:
         self._transition: tuple[float, np.ndarray, np.ndarray] | None = None
         self._shown: np.ndarray | None = None
         self._was_dirty = False
+        self.run_unsaved = False  # a recorded run of a motion that has no file yet
         self.history.changed.connect(self._on_history_changed)
+        self.robot_session.run_recorded.connect(self._on_run_recorded)
 
     # -- the document ------------------------------------------------------------------------
 
@@ -111,7 +113,8 @@ class Editor:
 
     @property
     def dirty(self) -> bool:
-        return not self.history.clean
+        """Unsaved work: edits since the last save, or a recorded run not yet written."""
+        return not self.history.clean or self.run_unsaved
 
     @property
     def cursor_s(self) -> float:
@@ -155,6 +158,7 @@ class Editor:
         if target.suffix.lower() == ".json":
             self.state.path = target
             self.robot_session.save_recording(target)
+            self.run_unsaved = False
             self.history.set_clean()
             self.path_changed.emit()
         return target
@@ -165,9 +169,24 @@ class Editor:
             self.pause()
         self.state.replace_motion(motion, path)
         self.state.set_recording(None)
+        self.run_unsaved = False
         self.history.clear()
         self.edited.emit("Open" if cause == "open" else "New", cause)
         self.path_changed.emit()
+
+    def _on_run_recorded(self) -> None:
+        """A new recorded run is work: written beside the motion at once, or unsaved until it is."""
+        if self.state.path is not None:
+            try:
+                saved = self.robot_session.save_recording(self.state.path)
+            except OSError as exc:
+                self.run_unsaved = True
+                self.message.emit(f"The recorded run was not saved: {exc.strerror or exc}")
+            else:
+                self.message.emit(f"Recorded run saved as {saved.name}")
+        else:
+            self.run_unsaved = True
+        self._on_history_changed()
 
     def _on_history_changed(self) -> None:
         if self.dirty != self._was_dirty:
@@ -433,7 +452,7 @@ class Editor:
         self.robot_session.mark_hand_moves()
         self.edit("Teach: back to the posture before the touch", self.teaching.enter, cause="teach")
         self.message.emit("Show what the touch means (sliders, or move powered-off limbs by hand), "
-                          "then release the pedal")
+                          "then release the pedal (or press Teach / T again)")
         return True
 
     def pedal_up(self) -> Example | None:

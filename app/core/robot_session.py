@@ -13,6 +13,7 @@ of a limb powers it off so it can be moved by hand, and letting go powers it on 
 
 Events:
     connection_changed(str)   the backend's name, or "" when disconnected
+    run_recorded()            a run of the motion on the robot was recorded (now on show)
     stopped(str)              an emergency stop happened (the reason)
     message(str)
 """
@@ -82,6 +83,7 @@ class RobotSession:
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
         self._limp_limbs: set[str] = set()
         self.connection_changed = Event()
+        self.run_recorded = Event()
         self.stopped = Event()
         self.message = Event()
         state.posture_changed.connect(self._on_posture_changed)
@@ -201,6 +203,7 @@ class RobotSession:
         elif not playing and self.playing and self._recording is not None and len(self._recording):
             self.state.set_recording(self._recording, show=True)
             self._recording = None
+            self.run_recorded.emit()
         self.playing = playing
 
     def reset_simulation(self) -> bool:
