@@ -114,6 +114,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def entry_point() -> int:
+    """The ``touchmotion`` command that ``pip install .`` makes: what ``python main.py`` does."""
+    from sim.gl_backend import choose_gl_backend
+
+    choose_gl_backend()  # before anything imports mujoco
+    return main(sys.argv[1:])
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     command = args.command or "edit"
