@@ -203,6 +203,13 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(short_message(text), 8000 if len(text) > STATUS_CHARS else 5000)
         self.statusBar().setToolTip(text)
 
+    def set_ticking(self, on: bool) -> None:
+        """Stop (or restart) telling the core the time: a screenshot keeps a touch in progress on show."""
+        if on:
+            self._ticker.start()
+        else:
+            self._ticker.stop()
+
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
 

@@ -31,6 +31,7 @@ def take_screenshot(args: argparse.Namespace) -> int:
         state = editor.state
         window = MainWindow(editor, settings=settings, data_dir=Path(scratch), record_session=False)
         window.resize(*args.size)
+        window.set_ticking(False)  # the pressed faces stay on show, not yet applied
         window.show()
         state.set_cursor(args.time)
         now = time.monotonic()
@@ -45,7 +46,7 @@ def take_screenshot(args: argparse.Namespace) -> int:
             sensor = robot.sensor_index[name]
             state.press([sensor], now - intensity * state.touch.full_scale_s)
             state.release(now, [sensor])
-        for _ in range(3):  # no tick runs here: the pressed faces stay on show, not yet applied
+        for _ in range(3):
             app.processEvents()
         image = window.grab().toImage()
         editor.history.set_clean()

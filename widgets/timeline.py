@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import QVBoxLayout, QWidget
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from app.core.editor import Editor
 
@@ -40,8 +40,6 @@ class Timeline(QWidget):
         self.plot.setLabel("bottom", "time", units="s")
         self.plot.setLabel("left", "angle (°)")
         self.plot.getAxis("left").enableAutoSIPrefix(False)
-        self.legend = self.plot.addLegend(offset=(10, 5), brush=pg.mkBrush(255, 255, 255, 200),
-                                          labelTextSize="8pt", colCount=3)
         self.plot.getViewBox().setMouseEnabled(x=True, y=False)
         self.plot.setMinimumHeight(140)
         self.cursor = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=pg.mkPen("#e4572e", width=2),
@@ -70,15 +68,20 @@ class Timeline(QWidget):
         self._curves_due.setSingleShot(True)
         self._curves_due.setInterval(0)
         self._curves_due.timeout.connect(self._refresh)
+        self.legend = QLabel()  # beside the plot, never over a curve
+        self.legend.setObjectName("timeline_legend")
+        self.legend.setContentsMargins(6, 0, 0, 0)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
+        layout.setSpacing(0)
+        layout.addWidget(self.legend)
         layout.addWidget(self.plot)
         self.cursor.sigPositionChanged.connect(self._on_cursor_dragged)
         self.cursor.sigPositionChangeFinished.connect(self._on_cursor_released)
         self.grip.sigPositionChangeFinished.connect(self._on_grip_released)
         self.grip.sigClicked.connect(self._on_grip_clicked)
         self.plot.scene().sigMouseMoved.connect(self._on_mouse_moved)
-        self.plot.getViewBox().sigXRangeChanged.connect(self._on_x_range_changed)
+        self.plot.getViewBox().sigRangeChanged.connect(self._on_range_changed)
         state.document_changed.connect(self._on_document_changed)
         state.cursor_changed.connect(self._on_cursor_changed)
         editor.touch_applied.connect(self._on_touch_applied)
@@ -112,8 +115,8 @@ class Timeline(QWidget):
 
     def _refresh(self) -> None:
         """The labels and curves, redrawn once after any number of changes."""
-        self._update_labels()
         self._redraw_curves()
+        self._update_labels()
 
     def _on_touch_applied(self, pattern, delta, context) -> None:
         changed = [int(j) for j in np.argsort(-np.abs(delta)) if abs(delta[j]) > 1e-6][:len(CURVE_COLOURS)]
@@ -126,7 +129,7 @@ class Timeline(QWidget):
         while len(self.labels) > wanted:
             self.plot.removeItem(self.labels.pop())
         while len(self.labels) < wanted:
-            label = pg.TextItem(color=LINE_COLOUR, anchor=(0.5, 0.0))
+            label = pg.TextItem(color=LINE_COLOUR, anchor=(0.0, 0.0))  # to the right of its line
             label.setZValue(6)
             self.plot.addItem(label, ignoreBounds=True)
             self.labels.append(label)
@@ -136,7 +139,7 @@ class Timeline(QWidget):
                 label.setText(text)
         self._place_labels()
 
-    def _on_x_range_changed(self, *args) -> None:
+    def _on_range_changed(self, *args) -> None:
         self._place_labels()
 
     def _place_labels(self) -> None:
@@ -150,10 +153,10 @@ class Timeline(QWidget):
         for label, t in zip(self.labels, self._times, strict=False):
             label.setPos(float(t), y1)
             width_s = (label.boundingRect().width() + LABEL_GAP_PX) * pixel_s
-            visible = x0 <= t <= x1 and t - width_s / 2 > last_right
+            visible = x0 <= t <= x1 and t >= last_right
             label.setVisible(bool(visible))
             if visible:
-                last_right = t + width_s / 2
+                last_right = t + width_s
 
     def toggle_range(self) -> None:
         """Show (over the current view) or hide the time-range selection."""
@@ -191,20 +194,16 @@ class Timeline(QWidget):
         times = np.union1d(np.linspace(0.0, end, CURVE_POINTS), self._times[self._times <= end])
         postures = motion.sample_many(times) if self.curve_joints else None
         while len(self.curves) > len(self.curve_joints):
-            curve = self.curves.pop()
-            self.legend.removeItem(curve)
-            self.plot.removeItem(curve)
+            self.plot.removeItem(self.curves.pop())
+        entries = []
         for k, joint in enumerate(self.curve_joints):
-            name = self.state.robot.joint_names[joint]
-            pen = pg.mkPen(CURVE_COLOURS[k % len(CURVE_COLOURS)], width=2)
+            colour = CURVE_COLOURS[k % len(CURVE_COLOURS)]
             if k == len(self.curves):
-                self.curves.append(self.plot.plot([], [], pen=pen, name=name))
-            curve = self.curves[k]
-            if curve.name() != name:
-                self.legend.removeItem(curve)
-                curve.opts["name"] = name
-                self.legend.addItem(curve, name)
-            curve.setData(times, np.degrees(postures[:, joint]))
+                self.curves.append(self.plot.plot([], [], pen=pg.mkPen(colour, width=2)))
+            self.curves[k].setData(times, np.degrees(postures[:, joint]))
+            entries.append(f'<span style="color:{colour}">━ {self.state.robot.joint_names[joint]}</span>')
+        hint = '<span style="color:#777">curves: drag a slider or touch to show the joints it moves</span>'
+        self.legend.setText("&nbsp;&nbsp;".join(entries) if entries else hint)
         self._fit_angles(None if postures is None else np.degrees(postures[:, self.curve_joints]))
 
     def _fit_angles(self, degrees: np.ndarray | None) -> None:
@@ -217,7 +216,7 @@ class Timeline(QWidget):
                 middle = (high + low) / 2
                 low, high = middle - MIN_ANGLE_SPAN_DEG / 2, middle + MIN_ANGLE_SPAN_DEG / 2
         span = high - low
-        self.plot.setYRange(low - 0.08 * span, high + 0.35 * span, padding=0)  # room for the legend on top
+        self.plot.setYRange(low - 0.08 * span, high + 0.2 * span, padding=0)  # room for the labels on top
 
     # -- view -> model ----------------------------------------------------------------------
 
