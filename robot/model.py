@@ -1,6 +1,10 @@
 """RobotModel: one robot description (MJCF or URDF + robot.toml) giving joints, cuboid parts,
 touch sensors, the mirror map and kinematics through MuJoCo.  Qt-free.
 
+Any humanoid loads: bodies not made of boxes get a fitted cuboid skin (robot.skin_fit), joints
+without position servos get servos (robot.servos), both added to the compiled model only, and
+groups and mirror pairs the sidecar does not give are inferred (robot.joint_groups).
+
 Posture convention everywhere: a float array of joint angles in radians, in ``joint_names`` order
 (the order of the hinge joints in the model tree).
 """
@@ -17,6 +21,9 @@ import numpy as np
 from robot.description import ServoSpec, Sidecar, read_sidecar, validate
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
+from robot.joint_groups import infer_layout
+from robot.servos import ServoPlan, add_servos, plan_servos
+from robot.skin_fit import FittedCuboid, add_skin, plan_skin
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "resources" / "robots"
 
@@ -44,6 +51,7 @@ class Part:
     geom_id: int
     body_id: int
     half_size_m: np.ndarray
+    fitted: bool = False  # a cuboid fitted around a body's geoms (robot.skin_fit), not a box geom
 
 
 @dataclass(frozen=True)
@@ -88,14 +96,39 @@ def resolve_robot_files(spec: str | Path) -> tuple[Path, Path | None]:
     return path, sidecar if sidecar.exists() else None
 
 
+@dataclass(frozen=True)
+class ModelAdditions:
+    """What loading adds to the user's model in memory (never to the file): fitted cuboid skins
+    and position servos."""
+
+    skin: tuple[FittedCuboid, ...] = ()
+    servos: tuple[ServoPlan, ...] = ()
+
+    def apply(self, spec: mujoco.MjSpec) -> None:
+        add_skin(spec, list(self.skin))
+        add_servos(spec, list(self.servos))
+
+
+def _hinges(m: mujoco.MjModel) -> list[int]:
+    return [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+
+
+def _compile(model_file: Path, additions: ModelAdditions) -> mujoco.MjModel:
+    try:
+        spec = mujoco.MjSpec.from_file(str(model_file))
+        additions.apply(spec)
+        return spec.compile()
+    except ValueError as exc:
+        raise RobotDescriptionError(model_file, "model", str(exc).strip()) from None
+
+
 def load_robot(spec: str | Path) -> RobotModel:
     """Load a robot by bundled name (``vision4g``), folder, or model file path."""
     model_file, sidecar_file = resolve_robot_files(spec)
-    try:
-        mj_model = mujoco.MjModel.from_xml_path(str(model_file))
-    except ValueError as exc:
-        raise RobotDescriptionError(model_file, "model", str(exc).strip()) from None
-    return RobotModel(mj_model, read_sidecar(sidecar_file), model_file)
+    raw = _compile(model_file, ModelAdditions())
+    additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, _hinges(raw))))
+    mj_model = _compile(model_file, additions) if additions.skin or additions.servos else raw
+    return RobotModel(mj_model, read_sidecar(sidecar_file), model_file, additions)
 
 
 class RobotModel:
@@ -104,8 +137,10 @@ class RobotModel:
     Kinematic queries use a private ``MjData`` behind a lock, so they are safe from any thread.
     """
 
-    def __init__(self, mj_model: mujoco.MjModel, sidecar: Sidecar, model_file: Path):
+    def __init__(self, mj_model: mujoco.MjModel, sidecar: Sidecar, model_file: Path,
+                 additions: ModelAdditions | None = None):
         self.mj_model = mj_model
+        self.additions = additions or ModelAdditions()
         self.sidecar = sidecar
         self.model_file = model_file
         self.name = model_file.parent.name if model_file.name.startswith("robot.") else model_file.stem
@@ -113,7 +148,7 @@ class RobotModel:
         self._data = mujoco.MjData(mj_model)
         self._lock = threading.Lock()
 
-        hinge_ids = [j for j in range(mj_model.njnt) if mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        hinge_ids = _hinges(mj_model)
         if not hinge_ids:
             raise RobotDescriptionError(model_file, "joints", "expected at least one hinge joint")
         names = [mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in hinge_ids]
@@ -127,7 +162,17 @@ class RobotModel:
         self.parts = self._find_parts()
         validate(sidecar, names, limits, [p.name for p in self.parts])
 
-        group_of = {j: g for g, joints in sidecar.groups.items() for j in joints}
+        default_rad = dict(sidecar.default_posture_rad)
+        if not default_rad and mj_model.nkey:  # the model's first keyframe
+            default_rad = {n: float(mj_model.key_qpos[0][mj_model.jnt_qposadr[j]])
+                           for j, n in zip(hinge_ids, names, strict=True)}
+        self.layout = infer_layout(mj_model, hinge_ids, names, mj_model.key_qpos[0] if mj_model.nkey
+                                   else mj_model.qpos0)
+        self.inferred = [what for what, given in (("groups", sidecar.groups),
+                                                  ("mirror", sidecar.mirror_pairs or sidecar.mirror_negate))
+                         if not given]
+        groups = self.layout.groups if "groups" in self.inferred else sidecar.groups
+        group_of = {j: g for g, joints in groups.items() for j in joints}
         self.joints = [
             Joint(
                 name=name,
@@ -135,7 +180,7 @@ class RobotModel:
                 min_rad=limits[name][0],
                 max_rad=limits[name][1],
                 group=group_of.get(name, "other"),
-                default_rad=float(np.clip(sidecar.default_posture_rad.get(name, 0.0), *limits[name])),
+                default_rad=float(np.clip(default_rad.get(name, 0.0), *limits[name])),
                 qpos_address=int(mj_model.jnt_qposadr[j]),
                 dof_address=int(mj_model.jnt_dofadr[j]),
             )
@@ -152,14 +197,17 @@ class RobotModel:
         self._qpos_index = np.array([j.qpos_address for j in self.joints])
         self._dof_index = np.array([j.dof_address for j in self.joints])
 
+        mirror_negate = sidecar.mirror_negate
         self.mirror_pairs = list(sidecar.mirror_pairs)
+        if "mirror" in self.inferred:
+            self.mirror_pairs, mirror_negate = list(self.layout.mirror_pairs), self.layout.mirror_negate
         self._mirror_source = np.arange(len(self.joints))
         self._mirror_sign = np.ones(len(self.joints))
         for right, left, sign in self.mirror_pairs:
             r, l_ = self.joint_index[right], self.joint_index[left]
             self._mirror_source[r], self._mirror_source[l_] = l_, r
             self._mirror_sign[r] = self._mirror_sign[l_] = sign
-        for name in sidecar.mirror_negate:
+        for name in mirror_negate:
             self._mirror_sign[self.joint_index[name]] = -1
 
         self.sensors = self._make_sensors()
@@ -179,15 +227,30 @@ class RobotModel:
     def n_sensors(self) -> int:
         return len(self.sensors)
 
+    def model_spec(self) -> mujoco.MjSpec:
+        """A fresh MjSpec of the user's file with this model's additions (skin, servos) applied:
+        what a simulation builds on, so that its parts and actuators match this model.  Keyframes
+        are left out: the default posture already holds the first, and a keyframe would no longer
+        fit once a simulation welds the base (removes the free joint)."""
+        spec = mujoco.MjSpec.from_file(str(self.model_file))
+        self.additions.apply(spec)
+        for key in list(spec.keys):
+            spec.delete(key)
+        return spec
+
     def _find_parts(self) -> list[Part]:
+        """Box geoms of bodies made of boxes, and the fitted cuboid of every other body."""
         m = self.mj_model
+        skins = {c.geom_name: c.body for c in self.additions.skin}
         parts = []
         for g in range(m.ngeom):
             if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or m.geom_bodyid[g] == 0:
                 continue
             body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or f"body{m.geom_bodyid[g]}"
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"{body}Box{g}"
-            parts.append(Part(name, body, g, int(m.geom_bodyid[g]), np.array(m.geom_size[g], dtype=float)))
+            if name in skins or body not in skins.values():
+                parts.append(Part(name, body, g, int(m.geom_bodyid[g]), np.array(m.geom_size[g], dtype=float),
+                                  fitted=name in skins))
         return parts
 
     def _make_sensors(self) -> list[Sensor]:
@@ -196,7 +259,7 @@ class RobotModel:
             return [
                 Sensor(
                     id=k,
-                    name=f"{part.name}{face}",
+                    name=f"{part.body if part.fitted else part.name}{face}",
                     part=part.name,
                     face=face,
                     centre_m=face_point(face, part.half_size_m, 0.0, 0.0),
@@ -271,7 +334,8 @@ class RobotModel:
         qpos = self.qpos(posture)
         xpos, xmat = self.geom_poses(posture)
         ids = np.array([p.geom_id for p in self.parts])
-        if len(ids):
+        free_base = self.mj_model.njnt and self.mj_model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+        if len(ids) and free_base:
             corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T  # (8, 3)
             halves = np.array([p.half_size_m for p in self.parts])  # (P, 3)
             offsets = np.einsum("pij,pcj->pci", xmat[ids], corners[None] * halves[:, None])
@@ -359,10 +423,15 @@ class RobotModel:
             ],
             "groups": self.groups,
             "mirror": [[r, l_, s] for r, l_, s in self.mirror_pairs],
+            "mirror_negate": [j.name for j in self.joints if self._mirror_sign[j.index] < 0
+                              and self._mirror_source[j.index] == j.index],
+            "inferred": list(self.inferred),
+            "servos_added": [s.joint for s in self.additions.servos],
             "sensor_kind": self.sidecar.sensor_kind,
             "sensors": [{"id": s.id, "name": s.name, "part": s.part, "face": s.face} for s in self.sensors],
             "parts": [
-                {"name": p.name, "body": p.body, "size_m": [round(2 * float(h), 4) for h in p.half_size_m]}
+                {"name": p.name, "body": p.body, "size_m": [round(2 * float(h), 4) for h in p.half_size_m],
+                 "fitted": p.fitted}
                 for p in self.parts
             ],
         }

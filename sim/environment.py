@@ -72,7 +72,7 @@ def parse_environment(text: str) -> Environment:
 def build_model(robot: RobotModel, env: Environment | None = None, fixed_base: bool = False) -> mujoco.MjModel:
     """The robot's MJCF with the environment applied (and the base welded when ``fixed_base``)."""
     env = env or Environment()
-    spec = mujoco.MjSpec.from_file(str(robot.model_file))
+    spec = robot.model_spec()
     if fixed_base:
         for joint in list(spec.joints):
             if joint.type == mujoco.mjtJoint.mjJNT_FREE:

@@ -25,6 +25,7 @@ CAMERA_PRESETS: dict[str, tuple[float, float]] = {
     "perspective": (145.0, -18.0),
 }
 DEFAULT_CAMERA = "perspective"
+FRAME_MARGIN = 1.15  # camera distance over the distance at which the robot's extent just fits
 
 RED = np.array([0.95, 0.08, 0.05, 1.0], dtype=np.float32)
 PATCH = np.array([0.55, 0.75, 0.55, 1.0], dtype=np.float32)
@@ -101,11 +102,15 @@ class RobotRenderer:
     # -- camera ------------------------------------------------------------------------------
 
     def set_preset(self, name: str) -> None:
-        """Frame the whole robot from a named direction (CAMERA_PRESETS)."""
+        """Frame the whole robot from a named direction (CAMERA_PRESETS), whatever its size: the
+        sphere of the robot model's extent (MuJoCo's ``stat.extent`` around ``stat.center``) fills
+        the view's height."""
         azimuth, elevation = CAMERA_PRESETS[name]
+        stat = self.model.mj_model.stat
+        half_fov = np.radians(self.mj_model.vis.global_.fovy) / 2
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.camera.lookat[:] = (0.0, 0.0, 0.27)
-        self.camera.distance = 1.05
+        self.camera.lookat[:] = stat.center
+        self.camera.distance = FRAME_MARGIN * (float(stat.extent) / 2) / np.sin(half_fov)
         self.camera.azimuth = azimuth
         self.camera.elevation = elevation
 

@@ -181,7 +181,7 @@ def test_a_users_own_mjcf_loads_without_a_sidecar(tmp_path):
     path.write_text(TINY_MJCF)
     robot = load_robot(path)
     assert robot.joint_names == ["shoulder"]
-    assert robot.joints[0].group == "other"
+    assert robot.joints[0].group == "arm"  # inferred from the name, as no sidecar gives groups
     assert {s.name for s in robot.sensors} >= {"baseUp", "linkFront"}
 
 
