@@ -171,7 +171,14 @@ def cmd_info(args: argparse.Namespace) -> int:
     print("parts:")
     for part in info["parts"]:
         size = " x ".join(f"{100 * s:.1f}" for s in part["size_m"])
-        print(f"  {part['name']:12s} {size} cm  (body {part['body']})")
+        fitted = ", fitted around its geoms" if part["fitted"] else ""
+        print(f"  {part['name']:12s} {size} cm  (body {part['body']}{fitted})")
+    if info["servos_added"]:
+        print(f"position servos added for simulation: {', '.join(info['servos_added'])}")
+    if robot.inferred:
+        print(f"\n# {' and '.join(robot.inferred)} inferred from the joint names and the kinematic tree;")
+        print("# copy into robot.toml to keep or edit them:")
+        print(robot.layout.to_toml(), end="")
     return 0
 
 
