@@ -103,9 +103,10 @@ class ModelAdditions:
 
     skin: tuple[FittedCuboid, ...] = ()
     servos: tuple[ServoPlan, ...] = ()
+    floating: bool = False  # the robot has a free base, so its skin meets the ground
 
     def apply(self, spec: mujoco.MjSpec) -> None:
-        add_skin(spec, list(self.skin))
+        add_skin(spec, list(self.skin), self.floating)
         add_servos(spec, list(self.servos))
 
 
@@ -126,7 +127,8 @@ def load_robot(spec: str | Path) -> RobotModel:
     """Load a robot by bundled name (``vision4g``), folder, or model file path."""
     model_file, sidecar_file = resolve_robot_files(spec)
     raw = _compile(model_file, ModelAdditions())
-    additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, _hinges(raw))))
+    floating = bool(raw.njnt) and raw.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, _hinges(raw))), floating)
     mj_model = _compile(model_file, additions) if additions.skin or additions.servos else raw
     return RobotModel(mj_model, read_sidecar(sidecar_file), model_file, additions)
 

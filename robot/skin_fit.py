@@ -5,7 +5,8 @@ touchable parts; any other body (capsules, spheres, cylinders, ellipsoids, meshe
 the oriented bounding box of all its geoms, added to the compiled model as a massless,
 translucent box geom named ``<body>_skin``.  Its six faces are the sensors ``<body><Face>``.
 
-The skin box meets the ground (the world's planes and height fields) but not the robot itself,
+On a free-floating robot the skin box meets the ground (the world's planes and height fields)
+but not the robot itself,
 so the simulation's contact forces land on its faces while the robot's own geoms keep their
 physics and self-collisions.  It stands ``SKIN_PAD_M`` off its geoms, so that a ray or the
 ground meets it first.  Qt-free.
@@ -126,17 +127,20 @@ def plan_skin(m: mujoco.MjModel) -> list[FittedCuboid]:
     return cuboids
 
 
-def add_skin(spec: mujoco.MjSpec, cuboids: list[FittedCuboid]) -> None:
-    """Add the fitted cuboids to ``spec`` as box geoms that touch only the ground."""
+def add_skin(spec: mujoco.MjSpec, cuboids: list[FittedCuboid], meets_ground: bool) -> None:
+    """Add the fitted cuboids to ``spec`` as box geoms that touch only the ground, or nothing
+    (``meets_ground`` False: a robot fixed to the world, whose base would rub on the floor)."""
     if not cuboids:
         return
-    for geom in spec.worldbody.geoms:
-        if geom.type in _GROUND and (geom.contype or geom.conaffinity):
-            geom.conaffinity = geom.conaffinity | GROUND_CONAFFINITY_BIT
+    if meets_ground:
+        for geom in spec.worldbody.geoms:
+            if geom.type in _GROUND and (geom.contype or geom.conaffinity):
+                geom.conaffinity = geom.conaffinity | GROUND_CONAFFINITY_BIT
     for cuboid in cuboids:
         body = spec.body(cuboid.body) or spec.bodies[cuboid.body_id]  # an unnamed body: by its index
         body.add_geom(
             name=cuboid.geom_name, type=_GEOM.mjGEOM_BOX, size=list(cuboid.half_size_m),
             pos=list(cuboid.pos_m), quat=list(cuboid.quat), rgba=list(SKIN_RGBA),
+            # contype is never 0: a geom with no contact bits is "visual", which URDF loading discards
             contype=SKIN_CONTYPE, conaffinity=0, density=0.0, mass=0.0, group=0,
         )
