@@ -21,6 +21,8 @@ from generated_robots import (
 )
 
 from conftest import MOTIONS, ROOT
+from interpret.interpreter import TouchInterpreter
+from interpret.teachers import DirectTeacher
 from robot.faces import FACES
 from robot.model import load_robot
 from robot.motion import Keyframe, KeyframeMotion
@@ -313,3 +315,18 @@ def test_screenshot_renders_the_humanoid(tmp_path, humanoid_file):
                  "--touch", "hand_rightFront=0.8")
     assert result.returncode == 0, result.stderr
     assert out.stat().st_size > 10_000
+
+
+def test_the_interpreter_learns_touches_on_the_fitted_skin(humanoid):
+    teacher = DirectTeacher(humanoid)  # needs a sensor whose push turns each joint either way
+    interpreter = TouchInterpreter(humanoid.n_sensors, humanoid.n_joints)
+    current = humanoid.default_posture
+    context = interpreter.context(current)
+    intents = []
+    for joint in range(humanoid.n_joints):
+        target = current.copy()
+        target[joint] += 0.1 if humanoid.upper_rad[joint] - current[joint] > 0.1 else -0.1
+        intents.append(teacher.intent(current, target))
+        interpreter.add(intents[-1].touch, context, intents[-1].delta)
+    for intent in intents:
+        assert interpreter.interpret(intent.touch, context) == pytest.approx(intent.delta, abs=1e-6)
