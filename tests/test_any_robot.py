@@ -330,3 +330,18 @@ def test_the_interpreter_learns_touches_on_the_fitted_skin(humanoid):
         interpreter.add(intents[-1].touch, context, intents[-1].delta)
     for intent in intents:
         assert interpreter.interpret(intent.touch, context) == pytest.approx(intent.delta, abs=1e-6)
+
+
+def test_a_mesh_body_gets_the_box_of_its_vertices(tmp_path):
+    corners = [(x, y, z) for x in (0.0, 0.12) for y in (-0.02, 0.02) for z in (0.0, 0.03)]
+    vertices = " ".join(f"{v:g}" for corner in corners for v in corner)
+    path = write(tmp_path, "robot.xml", f"""<mujoco>
+  <asset><mesh name="wedge" vertex="{vertices}"/></asset>
+  <worldbody><body name="link" pos="0 0 0.5"><joint name="pivot" axis="0 1 0"/>
+    <geom type="mesh" mesh="wedge" pos="0.01 0 0"/></body></worldbody>
+</mujoco>""")
+    robot = load_robot(path)
+    (part,) = robot.parts
+    assert part.fitted and 2 * part.half_size_m == pytest.approx([0.124, 0.044, 0.034], abs=1e-6)
+    centre = robot.mj_model.geom_pos[part.geom_id]
+    assert centre == pytest.approx([0.07, 0.0, 0.015], abs=1e-6)
