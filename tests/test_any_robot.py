@@ -301,7 +301,8 @@ def test_simulate_plays_a_motion_on_the_humanoid_and_refuses_another_robots(tmp_
     save_motion(motion, tmp_path / "wave.json")
     result = run("simulate", str(tmp_path / "wave.json"), "--robot", str(humanoid_file), "--json")
     assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout)["sim_time_s"] == pytest.approx(2.0)
+    report = json.loads(result.stdout)
+    assert report["sim_time_s"] == pytest.approx(2.0) and report["fell"] is False  # it stands and waves
     result = run("simulate", str(MOTIONS / "stand.json"), "--robot", str(humanoid_file))
     assert result.returncode != 0
     assert "missing: abdomen_z" in result.stderr and "unknown to this robot: neck" in result.stderr
