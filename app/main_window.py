@@ -229,8 +229,12 @@ class MainWindow(QMainWindow):
         self.setWindowModified(self.editor.dirty)
         self._update_recent_menu()
 
+    def _camera_key(self) -> str:
+        """The camera is remembered per robot: a 1.5 m humanoid is not framed like a 0.5 m one."""
+        return f"camera/{self.state.robot.name}"
+
     def _on_camera_changed(self) -> None:
-        self.settings.setValue("camera", self.view.renderer.camera_state())
+        self.settings.setValue(self._camera_key(), self.view.renderer.camera_state())
 
     def _update_recent_menu(self) -> None:
         menu = next((a.menu() for a in self.menuBar().actions() if a.menu() and a.text() == "&File"), None)
@@ -377,12 +381,12 @@ class MainWindow(QMainWindow):
             self.restoreGeometry(geometry)
         if state is not None:
             self.restoreState(state)
-        camera = self.settings.value("camera")
+        camera = self.settings.value(self._camera_key())
         if isinstance(camera, dict):
             try:
                 self.view.renderer.set_camera_state(camera)
             except (KeyError, TypeError, ValueError):
-                self.settings.remove("camera")
+                self.settings.remove(self._camera_key())
 
     def closeEvent(self, event) -> None:
         if not self.files.maybe_save():

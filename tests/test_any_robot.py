@@ -346,3 +346,31 @@ def test_a_mesh_body_gets_the_box_of_its_vertices(tmp_path):
     assert part.fitted and 2 * part.half_size_m == pytest.approx([0.124, 0.044, 0.034], abs=1e-6)
     centre = robot.mj_model.geom_pos[part.geom_id]
     assert centre == pytest.approx([0.07, 0.0, 0.015], abs=1e-6)
+
+
+def test_the_editor_core_touches_teaches_mirrors_and_plays_a_capsule_humanoid(humanoid, tmp_path):
+    """What a user does in the window, through the core the window drives."""
+    from app.core import Editor
+
+    editor = Editor(humanoid, tmp_path / "m.sqlite")
+    hand = next(s.name for s in humanoid.sensors if s.name.startswith("hand_right"))
+    start = editor.posture()
+    assert np.all(editor.touch({hand: 0.6}) == 0)  # a new user: nothing yet
+    assert editor.pedal_down()
+    right, left = humanoid.mirror_pairs[0][:2]
+    r = humanoid.joint_index[right]
+    toward_middle = 1.0 if start[r] < (humanoid.lower_rad[r] + humanoid.upper_rad[r]) / 2 else -1.0
+    target = start[r] + 0.15 * toward_middle  # room for the same change once more
+    editor.set_joint(right, target)
+    example = editor.pedal_up()
+    assert example is not None and example.delta[r] == pytest.approx(target - start[r], abs=1e-6)
+    assert editor.touch({hand: 0.6})[r] != 0  # the taught meaning answers the touch
+    shown = editor.posture()
+    editor.mirror()
+    assert editor.posture() == pytest.approx(humanoid.clamp(humanoid.mirror(shown)))
+    assert editor.posture()[humanoid.joint_index[left]] != pytest.approx(shown[humanoid.joint_index[left]])
+    editor.connect("sim:flat")
+    editor.cursor_s = 0.0
+    editor.play(now_s=0.0)
+    editor.tick(0.05)
+    editor.disconnect()
