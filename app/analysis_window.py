@@ -1,5 +1,6 @@
-"""The Analysis window: runs ``main.py analyze`` on chosen sessions in a separate process (the
-editor never waits for it) and shows the plots it wrote, one tab each, with the CSV tables listed.
+"""The Analysis window: runs ``main.py analyze --report`` on chosen sessions in a separate process
+(the editor never waits for it) and shows the figures it wrote, one tab each, the report of the
+thesis's findings, and every CSV table, sortable by any column (numbers sort as numbers).
 
 Signals:
     finished(bool)   the analysis ended (successfully or not)
@@ -7,13 +8,25 @@ Signals:
 
 from __future__ import annotations
 
+import csv
 import sys
 import tempfile
 from pathlib import Path
 
 from PySide6.QtCore import QProcess, Qt, Signal
-from PySide6.QtGui import QPixmap
-from PySide6.QtWidgets import QDialog, QLabel, QListWidget, QScrollArea, QTabWidget, QVBoxLayout
+from PySide6.QtGui import QFont, QPixmap
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDialog,
+    QLabel,
+    QPlainTextEdit,
+    QScrollArea,
+    QTableWidget,
+    QTableWidgetItem,
+    QTabWidget,
+    QVBoxLayout,
+    QWidget,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -35,7 +48,7 @@ class AnalysisWindow(QDialog):
         self.process.setProcessChannelMode(QProcess.ProcessChannelMode.MergedChannels)
         self.process.finished.connect(self._on_finished)
         self.process.start(sys.executable, [str(ROOT / "main.py"), "analyze", *map(str, sessions), "--out",
-                                            str(self.out)])
+                                            str(self.out), "--report"])
 
     def _on_finished(self, code: int, status) -> None:
         output = bytes(self.process.readAll()).decode(errors="replace").strip().splitlines()
@@ -51,8 +64,50 @@ class AnalysisWindow(QDialog):
             scroll = QScrollArea()
             scroll.setWidget(label)
             self.tabs.addTab(scroll, image.stem.replace("_", " "))
-        tables = QListWidget()
-        tables.addItems(sorted(p.name for p in self.out.glob("*.csv")))
-        self.tabs.addTab(tables, "tables (CSV)")
-        self.status.setText(f"{len(images)} plots and {tables.count()} tables in {self.out}")
+        report = self.out / "report.txt"
+        if report.exists():
+            text = QPlainTextEdit(report.read_text(encoding="utf-8"))
+            text.setReadOnly(True)
+            text.setFont(QFont("monospace"))
+            text.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
+            self.tabs.addTab(text, "report")
+        self.tables = sorted(self.out.glob("*.csv"))
+        page = QWidget()
+        layout = QVBoxLayout(page)
+        self.table_choice = QComboBox()
+        self.table_choice.addItems([p.name for p in self.tables])
+        self.table = QTableWidget()
+        layout.addWidget(self.table_choice)
+        layout.addWidget(self.table, 1)
+        self.table_choice.currentIndexChanged.connect(self._on_table_chosen)
+        self.tabs.addTab(page, "tables (CSV)")
+        if self.tables:
+            self.show_table(self.tables[0])
+        self.status.setText(f"{len(images)} figures and {len(self.tables)} tables in {self.out}")
         self.finished_analysis.emit(True)
+
+    def _on_table_chosen(self, index: int) -> None:
+        self.show_table(self.tables[index])
+
+    def show_table(self, path: Path) -> None:
+        """Fill the table from a CSV file; cells holding numbers sort numerically."""
+        with path.open(encoding="utf-8", newline="") as handle:
+            rows = list(csv.reader(handle))
+        header, body = (rows[0], rows[1:]) if rows else ([], [])
+        table = self.table
+        table.setSortingEnabled(False)
+        table.clear()
+        table.setColumnCount(len(header))
+        table.setRowCount(len(body))
+        table.setHorizontalHeaderLabels(header)
+        for r, row in enumerate(body):
+            for c, cell in enumerate(row):
+                item = QTableWidgetItem()
+                try:
+                    item.setData(Qt.ItemDataRole.DisplayRole, float(cell))
+                except ValueError:
+                    item.setData(Qt.ItemDataRole.DisplayRole, cell)
+                item.setFlags(item.flags() & ~Qt.ItemFlag.ItemIsEditable)
+                table.setItem(r, c, item)
+        table.setSortingEnabled(True)
+        table.resizeColumnsToContents()

@@ -85,6 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--user", action="append", help="only these users (repeatable)")
     analyze.add_argument("--robot", help="robot description (default: the sessions')")
     analyze.add_argument("--out", required=True, help="folder for the CSV and PNG files")
+    analyze.add_argument("--report", action="store_true",
+                         help="print the thesis's findings beside the measured numbers (also report.txt)")
 
     simulate = sub.add_parser("simulate", help="run a motion in the MuJoCo simulation and measure it",
                               description="Run a motion (looping ones loop) in the MuJoCo simulation, headless "

@@ -8,7 +8,10 @@ import pytest
 from interpret.analysis.structure import (
     classical_mds,
     extract_rules,
+    group_rules,
+    online_subspace_errors,
     pca_reconstruction_error,
+    sensor_expression,
     subspace_error,
     user_distances,
 )
@@ -53,8 +56,8 @@ def test_rules_have_no_counterexample_and_are_minimal():
     touches = np.array([[1, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 1, 0]])
     deltas = np.array([[0.3, 0, 0], [0.3, 0.2, 0], [0.3, -0.2, 0], [0, -0.2, 0], [0, -0.2, 0]])
     rules = {r.sensors: r for r in extract_rules(touches, deltas)}
-    assert rules[(0,)].motors == ((0, 1),) and rules[(0,)].support == 3  # joint 1 differs: not in the rule
-    assert rules[(1,)].motors == ((1, -1),) and rules[(1,)].support == 3
+    assert rules[(0,)].motors == (0,) and rules[(0,)].support == 3  # joint 1 not moved once: not in the rule
+    assert rules[(1,)].motors == (1,) and rules[(1,)].support == 3  # unsigned: moved either way
     assert (0, 1) not in rules  # support 1
 
 
@@ -102,3 +105,125 @@ def test_c45_splits_on_the_deciding_feature_first_and_learns_the_classes():
     rates = class_error_rates(tree, x, y)
     assert all(rate == 0.0 for rate in rates.values())
     assert tree.predict(np.array([0.0, 0.9, 0.0])) == "up"
+
+
+def test_rules_report_only_what_the_smaller_sensor_sets_do_not_predict():
+    # a moves x and y; b alone moves w; a with b moves z as well: the thesis's "z (x y)"; c or d move w
+    touches = np.array([[1, 0, 0, 0]] * 2 + [[1, 1, 0, 0]] * 2 + [[0, 1, 0, 0]] * 2 + [[0, 0, 1, 0]] * 2
+                       + [[0, 0, 0, 1]] * 2, float)
+    x, y, z, w = np.eye(4)[:, None, :] * 0.2
+    deltas = np.vstack([x + y, x + y, x + y + z, x + y + z, w, w, w, w, w, w])
+    rules = {r.sensors: r for r in extract_rules(touches, deltas)}
+    assert rules[(0, 1)].motors == (0, 1, 2) and rules[(0, 1)].new_motors == (2,) and rules[(0, 1)].support == 2
+    assert rules[(0,)].motors == (0, 1) and rules[(0,)].support == 4
+    groups = group_rules(list(rules.values()), touches)
+    by_motors = {g.motors: g for g in groups}
+    assert by_motors[(2,)].implied == (0, 1)
+    assert by_motors[(3,)].sensor_sets == ((2,), (3,)) and by_motors[(3,)].support == 4  # c or d -> w
+    assert (1,) not in rules  # b alone has moved w and x y z: nothing always
+    names = ["a", "b", "c", "d"]
+    assert sensor_expression(((1,), (2,)), names) == "b ∨ c"
+    assert sensor_expression(((0, 1, 2), (0, 1, 3)), names) == "a ∧ b ∧ (c ∨ d)"
+    assert sensor_expression(((0, 2), (0, 3), (1,)), names) == "a ∧ (c ∨ d) ∨ b"
+
+
+def test_rules_of_up_to_four_sensors():
+    touches = np.array([[1, 1, 1, 1, 0]] * 2 + [[1, 1, 1, 0, 1]] * 2, float)
+    deltas = np.array([[0.3, 0.3]] * 2 + [[0.3, 0.0]] * 2)
+    rules = {r.sensors: r for r in extract_rules(touches, deltas)}
+    assert rules[(3,)].new_motors == (0, 1)  # sensor 3 is the one that says "joint 1 too"
+    assert rules[(0,)].motors == (0,) and (0, 1, 2, 3) not in rules  # not minimal
+
+
+def test_online_subspace_protocol():
+    u = np.array([1.0, 2.0, 0.0]) / math.sqrt(5)
+    t = np.array([0.1, 0.3, -0.2, 0.4, 0.25])
+    responses = t[:, None] * u
+    along = [np.outer(np.arange(e + 2), u) for e in range(5)]  # postures moving along u only
+    across = [np.outer(np.arange(e + 2), [0.0, 0.0, 1.0]) for e in range(5)]
+    on_line = online_subspace_errors(responses, along, 3)
+    # e = 2: one earlier response, no direction yet: |M_2 - M_1|; from e = 3 on, u is known
+    first = np.max(np.abs(responses[1] - responses[0]))
+    assert on_line["responses_online"][1] == pytest.approx(first / 4)
+    assert on_line["postures_online"][1] == pytest.approx(0.0, abs=1e-12)
+    assert on_line["responses_full"][1] == pytest.approx(0.0, abs=1e-12)
+    assert int(on_line["examples"]) == 4
+    off = online_subspace_errors(responses, across, 3)
+    assert off["postures_online"][1] == pytest.approx(np.mean(np.max(np.abs(responses[1:]), axis=1)))
+    assert off["postures_online"][0] == pytest.approx(off["postures_online"][3])  # no component helps
+
+
+def test_c45_pessimistic_errors_and_pruning_match_quinlans_example():
+    from interpret.analysis.tree import Node, added_errors, prune
+
+    # Quinlan (1993), the congressional voting example: U_0.25(0, 6) = 0.206, U_0.25(0, 1) = 0.750
+    assert added_errors(6, 0) / 6 == pytest.approx(0.206, abs=0.001)
+    assert added_errors(1, 0) == pytest.approx(0.750, abs=0.001)
+    assert (1 + added_errors(16, 1)) / 16 == pytest.approx(0.157, abs=0.005)  # normal approximation
+    leaves = [Node("d", cases=6), Node("d", cases=9), Node("r", cases=1)]
+    tree = Node("d", attribute=0, threshold=0.5, cases=16, errors=1, low=leaves[0],
+                high=Node("d", attribute=1, threshold=0.5, cases=10, errors=1, low=leaves[1], high=leaves[2]))
+    estimate = prune(tree)
+    assert tree.attribute is None and tree.label == "d"  # 2.5 errors as a leaf against 3.27 as a tree
+    assert estimate == pytest.approx(16 * 0.157, abs=0.1)
+
+
+def test_c45_lists_every_level_of_a_feature_and_pruning_removes_noise():
+    from interpret.analysis.tree import Node, all_attribute_levels, build_tree
+
+    leaf = Node("a")
+    tree = Node("a", 2, 0.0, Node("a", 0, 0.0, leaf, Node("a", 2, 1.0, leaf, leaf)), leaf)
+    assert all_attribute_levels(tree, 3) == [[1], [], [0, 2]]
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-1, 1, size=(80, 2))
+    y = np.where(x[:, 0] > 0, "up", "down").astype(object)
+    y[rng.choice(80, 4, replace=False)] = "noise"  # 4 stray labels C4.5 should not chase
+    grown = all_attribute_levels(build_tree(x, y, confidence=None), 2)
+    pruned = all_attribute_levels(build_tree(x, y), 2)
+    assert pruned[0] == [0] and sum(map(len, pruned)) < sum(map(len, grown))
+
+
+def test_tables_3_1_and_3_3_on_two_motions():
+    from interpret.analysis.regression import RawRidgeInterpreter, motion_tables
+    from interpret.evaluate import Dataset, mean_error, trained
+
+    touches = np.eye(2)
+    deltas = np.array([[0.16, 0.0], [0.0, -0.16]])  # 9.2 degrees: class "moved"
+    walk = Dataset("walk", touches, np.zeros((2, 4)), deltas)
+    kick = Dataset("kick", touches, np.array([[1.0, 0, 0, 0]] * 2), deltas)  # context 1 away (walk's spread: 1)
+    pairs = {(p.train, p.test): p for p in motion_tables([walk, kick])}
+    assert len(pairs) == 9 and ("combined", "combined") in pairs
+    assert pairs[("walk", "walk")].kernel_error_rad == pytest.approx(0.0)
+    # the kernel weight in the other motion is 1 / (1 + 1): half the change, 4.6 degrees, "not moved"
+    assert pairs[("walk", "kick")].kernel_error_rad == pytest.approx(0.08)
+    assert pairs[("walk", "kick")].kernel_class_error == pytest.approx(1.0)
+    assert pairs[("walk", "walk")].kernel_class_error == 0.0
+    # ridge on the raw rows [touch, context, 1], Eq. 3.4 with alpha = 0.1
+    x = np.hstack([touches, np.zeros((2, 4)), np.ones((2, 1))])
+    fit = np.linalg.solve(x.T @ x + 0.1 * np.eye(7), x.T @ deltas)
+    expected = np.mean(np.linalg.norm(x @ fit - deltas, axis=1))
+    assert pairs[("walk", "walk")].ridge_error_rad == pytest.approx(expected)
+    assert mean_error(trained(lambda n, m: RawRidgeInterpreter(n, m), walk), walk) == pytest.approx(expected)
+    assert pairs[("walk", "walk")].c45_class_error == pytest.approx(0.5)  # 2 examples: too few to split
+
+
+def test_screen_touches_count_as_pressed_at_any_intensity():
+    from interpret.analysis.usage import SENSOR_ON, sensor_threshold
+
+    assert sensor_threshold("faces") == 0.0 and sensor_threshold("skin") == SENSOR_ON == 0.2
+    touches = np.array([[0.1, 0.0], [0.5, 0.0]])
+    deltas = np.array([[0.2, 0.0], [0.2, 0.0]])
+    assert usage_matrix(touches, deltas, sensor_threshold("faces"))[0, 0] == 2
+    assert usage_matrix(touches, deltas, sensor_threshold("skin"))[0, 0] == 1
+
+
+def test_a_heatmap_is_a_paper_figure(tmp_path):
+    from interpret.analysis.figures import DPI, heatmap
+
+    heatmap(tmp_path / "m.png", np.array([[0, 3], [1, 2]]), ["bodyFront", "headUp"], ["neck", "neckYaw"],
+            title="t", row_title="touch sensor", col_title="joint", colour_label="count", integer=True)
+    data = (tmp_path / "m.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and DPI >= 150
+    width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    assert width >= 6 * DPI and height >= 4.5 * DPI
+    assert not list(tmp_path.glob("*.tmp"))

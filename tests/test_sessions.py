@@ -95,7 +95,7 @@ def test_analyze_reproduces_the_thesis_findings_on_the_teachers_sessions(tmp_pat
                              "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     for name in ("usage_all.png", "user_mds.png", "teaching_curve_direct-teacher.png", "rules_physical-teacher.csv",
-                 "nmi_sensor_motor_primitive-teacher.csv", "pca_direct-teacher.csv"):
+                 "nmi_sensor_motor_primitive-teacher.csv", "subspace_direct-teacher.csv", "table3_1.csv"):
         assert (tmp_path / name).stat().st_size > 100, name
     # the teaching ratio falls
     rows = list(csv.DictReader((tmp_path / "teaching_curve_physical-teacher.csv").open()))
@@ -133,6 +133,8 @@ def test_replay_in_the_window_steps_jumps_and_matches(qtbot, vision4g):
 
 
 def test_the_analysis_window_shows_the_plots(qtbot):
+    from PySide6.QtCore import Qt
+
     from app.analysis_window import AnalysisWindow
 
     dialog = AnalysisWindow(sorted(SESSIONS.glob("*.jsonl")))
@@ -141,7 +143,11 @@ def test_the_analysis_window_shows_the_plots(qtbot):
         pass
     assert done.args == [True], dialog.status.text()
     titles = [dialog.tabs.tabText(k) for k in range(dialog.tabs.count())]
-    assert "user mds" in titles and "usage all" in titles and titles[-1] == "tables (CSV)"
+    assert "user mds" in titles and "usage all" in titles and titles[-1] == "tables (CSV)" and "report" in titles
+    dialog.show_table(dialog.out / "table3_1.csv")  # sortable, numbers as numbers
+    dialog.table.sortItems(3, Qt.SortOrder.DescendingOrder)
+    column = [dialog.table.item(r, 3).data(Qt.ItemDataRole.DisplayRole) for r in range(dialog.table.rowCount())]
+    assert column == sorted(column, reverse=True) and isinstance(column[0], float)
 
 
 def test_analyze_a_meaning_database(tmp_path, vision4g):

@@ -7,8 +7,19 @@ import math
 
 import numpy as np
 
-SENSOR_ON = 0.2  # a sensor counts as pressed above 20 % of its range (thesis 4.1)
+SENSOR_ON = 0.2  # the real skin: a sensor counts as pressed above 20 % of its range (thesis 4.3)
+SCREEN_SENSOR_ON = 0.0  # screen touches: every face the user held counts as pressed (thesis 3.5)
 MOTOR_STEP_RAD = math.radians(5)  # a joint counts as moved beyond 5 degrees
+
+
+def sensor_threshold(sensor_kind: str) -> float:
+    """The intensity above which a sensor counts as pressed in the analyses.
+
+    The thesis discretises at 20 % of the maximum force only for the real skin's forces (4.3);
+    on the virtual skin (3.5) a sensor is pressed when it was touched at all, whatever the hold
+    time, so screen touches ("faces" robots) use intensity > 0.
+    """
+    return SCREEN_SENSOR_ON if sensor_kind == "faces" else SENSOR_ON
 
 
 def teaching_curve(taught: np.ndarray, activated: np.ndarray) -> dict[str, np.ndarray]:
@@ -44,9 +55,9 @@ def motor_classes(deltas: np.ndarray, step: float = MOTOR_STEP_RAD) -> np.ndarra
     return np.where(deltas > step, 1, np.where(deltas < -step, -1, 0))
 
 
-def usage_matrix(touches: np.ndarray, deltas: np.ndarray) -> np.ndarray:
+def usage_matrix(touches: np.ndarray, deltas: np.ndarray, sensor_on: float = SENSOR_ON) -> np.ndarray:
     """(n_sensors, n_joints) counts: examples in which the sensor was pressed and the joint moved."""
-    pressed = (np.asarray(touches) > SENSOR_ON).astype(int)
+    pressed = (np.asarray(touches) > sensor_on).astype(int)
     moved = (motor_classes(deltas) != 0).astype(int)
     return pressed.T @ moved
 
@@ -71,9 +82,9 @@ def normalised_mi(a: np.ndarray, b: np.ndarray) -> float:
     return max(0.0, _mutual_information(a, b) / math.sqrt(ha * hb))
 
 
-def sensor_motor_nmi(touches: np.ndarray, deltas: np.ndarray) -> np.ndarray:
+def sensor_motor_nmi(touches: np.ndarray, deltas: np.ndarray, sensor_on: float = SENSOR_ON) -> np.ndarray:
     """(n_sensors, n_joints) NMI between 'sensor pressed' and the joint's -1/0/+1 class."""
-    pressed = (np.asarray(touches) > SENSOR_ON).astype(int)
+    pressed = (np.asarray(touches) > sensor_on).astype(int)
     classes = motor_classes(deltas)
     return np.array([[normalised_mi(pressed[:, s], classes[:, j]) for j in range(classes.shape[1])]
                      for s in range(pressed.shape[1])])
