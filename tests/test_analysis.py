@@ -227,3 +227,20 @@ def test_a_heatmap_is_a_paper_figure(tmp_path):
     width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
     assert width >= 6 * DPI and height >= 4.5 * DPI
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_the_report_says_what_cannot_be_measured_and_what_is_not_reproduced():
+    from interpret.analysis.regression import PairResult
+    from interpret.analysis.report import findings
+
+    single = {"pairs": [PairResult("walk", "walk", 0.1, 0.2, 0, 0, 0)]}
+    text = findings({"a": single}, {"labels": ["a", "b", "c"], "distance": np.ones((3, 3)) - np.eye(3),
+                                    "across_users": {}})
+    assert "NOT measurable here: every user recorded a single motion" in text
+    assert "with 3 users any distances embed exactly in 2-D" in text
+    worse = PairResult("walk", "kick", 0.3, 0.1, 0, 0, 0)
+    two = {"pairs": [PairResult("walk", "walk", 0.05, 0.1, 0, 0, 0), worse, PairResult("combined", "walk", 0.2,
+                                                                                          0.1, 0, 0, 0)]}
+    text = findings({"a": two}, {})
+    assert "kernel better on 0 of 2 cross-dataset pairs" in text and "NOT reproduced" in text
+    assert "(0.200 vs 0.050 rad)" in text  # the evidence for the un-normalised sum

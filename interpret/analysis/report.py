@@ -30,6 +30,8 @@ def _kernel_vs_ridge(results: dict, across: dict) -> list[str]:
                   for p in cross]
         verdict = "reproduced" if better == len(cross) else "partly reproduced" if better else "NOT reproduced"
         lines.append(f"     -> {verdict}")
+        if better < len(cross):
+            lines += _why_not(result["pairs"])
     if not measured:
         lines.append("   NOT measurable here: every user recorded a single motion (one session header motion"
                      " name each), so there is no motion to test on that was not trained on.")
@@ -40,6 +42,24 @@ def _kernel_vs_ridge(results: dict, across: dict) -> list[str]:
         ratio = np.median([table[("ridge", a, b)] / max(table[("kernel", a, b)], 1e-12) for a, b in pairs])
         lines.append(f"   across users instead (kernel_vs_ridge.csv): kernel better on {better} of {len(pairs)}"
                      f" pairs, median ridge/kernel error ratio {ratio:.2f}")
+    return lines
+
+
+def _why_not(pairs: list) -> list[str]:
+    """Evidence for the two reasons the kernel can lose to ridge on these data."""
+    lines = []
+    tests = {p.test for p in pairs if p.test != "combined"}
+    own = [p.kernel_error_rad for p in pairs if p.train == p.test and p.test in tests]
+    union = [p.kernel_error_rad for p in pairs if p.train == "combined" and p.test in tests]
+    if own and union and np.mean(union) > np.mean(own):
+        lines.append(f"     why: the kernel trained on the union errs more on each motion than trained on that motion"
+                     f" alone ({np.mean(union):.3f} vs {np.mean(own):.3f} rad): its plain, un-normalised sum adds up")
+        lines.append("     every example that presses the same sensors, so more examples overshoot more; and the")
+        lines.append("     simulated teachers' meanings do not depend on the posture, the case a linear map fits")
+        lines.append("     (the thesis's ridge failed by extrapolating posture-dependent meanings to another motion).")
+    else:
+        lines.append("     why: the simulated teachers' meanings do not depend on the posture, the case a linear map"
+                     " fits; the thesis's ridge failed by extrapolating posture-dependent meanings.")
     return lines
 
 
