@@ -43,12 +43,14 @@ class UserData:
     interpreter: object
     taught: list[bool] = field(default_factory=list)
     activated: list[int] = field(default_factory=list)
-    motions: dict[str, list] = field(default_factory=dict)  # motion name -> examples, in order
+    examples: list = field(default_factory=list)  # in the order they were taught
     posture_sets: list[np.ndarray] = field(default_factory=list)  # one per example, same order
+    motions: dict[str, list] = field(default_factory=dict)  # motion name -> its examples, in order
 
-    @property
-    def examples(self) -> list:
-        return [e for examples in self.motions.values() for e in examples]
+    def add(self, motion: str, examples: list, posture_sets: list[np.ndarray]) -> None:
+        self.examples += examples
+        self.posture_sets += posture_sets
+        self.motions.setdefault(motion, []).extend(examples)
 
 
 def _postures_before_each_example(replay, examples, n_joints: int) -> list[np.ndarray]:
@@ -94,9 +96,8 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
                     for e in kept:
                         interpreter.add(e.touch, e.context, e.delta)
                     entry = users.setdefault(user, UserData(interpreter))
-                    for e in kept:
-                        entry.motions.setdefault(e.motion or path.stem, []).append(e)
-                    entry.posture_sets += _postures_from_examples(kept, robot.n_joints)
+                    for e, postures in zip(kept, _postures_from_examples(kept, robot.n_joints), strict=True):
+                        entry.add(e.motion or path.stem, [e], [postures])
             continue
         events = read_session(path)
         robot = robot or load_robot(robot_name or events[0].get("robot"))
@@ -108,8 +109,8 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
         entry = users.setdefault(user, UserData(replay.state.interpreter))
         entry.taught += replay.taught_flags
         entry.activated += replay.activated
-        entry.motions.setdefault(events[0].get("motion_name") or path.stem, []).extend(replay.result.examples)
-        entry.posture_sets += _postures_before_each_example(replay, replay.result.examples, robot.n_joints)
+        entry.add(events[0].get("motion_name") or path.stem, replay.result.examples,
+                  _postures_before_each_example(replay, replay.result.examples, robot.n_joints))
         sys.stderr.write(f"\r[{'#' * (k + 1)}{' ' * (len(sources) - k - 1)}] replayed {path.name}")
     sys.stderr.write("\n")
     if not users:

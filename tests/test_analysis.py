@@ -244,3 +244,34 @@ def test_the_report_says_what_cannot_be_measured_and_what_is_not_reproduced():
     text = findings({"a": two}, {})
     assert "kernel better on 0 of 2 cross-dataset pairs" in text and "NOT reproduced" in text
     assert "(0.200 vs 0.050 rad)" in text  # the evidence for the un-normalised sum
+
+
+def test_analyze_makes_the_thesis_tables_per_motion(tmp_path, vision4g, capsys):
+    import argparse
+    import csv
+
+    from app.analyze_cmd import cmd_analyze
+    from interpret.store import Example, MeaningStore
+
+    rng = np.random.default_rng(3)
+    with MeaningStore(tmp_path / "meanings.sqlite") as store:
+        for motion, bend in (("walk", 0.0), ("kick", 0.4)):
+            for k in range(6):
+                touch = np.zeros(vision4g.n_sensors)
+                touch[k % 3] = rng.uniform(0.3, 1.0)
+                context = np.zeros(vision4g.n_joints + 2)
+                context[9] = bend + rng.uniform(-0.05, 0.05)
+                delta = np.zeros(vision4g.n_joints)
+                delta[k % 3] = 0.2
+                store.add_example("ana", Example(touch, context, delta, "vision4g", motion))
+    out = tmp_path / "out"
+    assert cmd_analyze(argparse.Namespace(sources=[str(tmp_path / "meanings.sqlite")], robot=None, user=None,
+                                          out=str(out), report=True)) == 0
+    rows = list(csv.DictReader((out / "table3_1.csv").open()))
+    assert {(r["train"], r["test"]) for r in rows} == {(a, b) for a in ("walk", "kick", "combined")
+                                                        for b in ("walk", "kick", "combined")}
+    assert all(r["user"] == "ana" and float(r["kernel"]) >= 0 for r in rows)
+    assert len(list(csv.DictReader((out / "table3_3.csv").open()))) == 9
+    assert next(csv.reader((out / "c45_ana.csv").open())) == ["context_feature", "walk", "kick", "combined"]
+    assert (out / "subspace_ana.png").stat().st_size > 1000
+    assert "ana: kernel better on" in capsys.readouterr().out
