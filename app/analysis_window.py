@@ -13,7 +13,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from PySide6.QtCore import QProcess, Qt, Signal
+from PySide6.QtCore import QProcess, QSignalBlocker, Qt, Signal
 from PySide6.QtGui import QFont, QPixmap
 from PySide6.QtWidgets import (
     QComboBox,
@@ -69,7 +69,7 @@ class AnalysisWindow(QDialog):
             text = QPlainTextEdit(report.read_text(encoding="utf-8"))
             text.setReadOnly(True)
             text.setFont(QFont("monospace"))
-            text.setLineWrapMode(QPlainTextEdit.LineWrapMode.NoWrap)
+            text.setLineWrapMode(QPlainTextEdit.LineWrapMode.WidgetWidth)
             self.tabs.addTab(text, "report")
         self.tables = sorted(self.out.glob("*.csv"))
         page = QWidget()
@@ -90,7 +90,9 @@ class AnalysisWindow(QDialog):
         self.show_table(self.tables[index])
 
     def show_table(self, path: Path) -> None:
-        """Fill the table from a CSV file; cells holding numbers sort numerically."""
+        """Fill the table from a CSV file (one of ``self.tables``); numbers sort numerically."""
+        with QSignalBlocker(self.table_choice):
+            self.table_choice.setCurrentIndex(self.tables.index(path))
         with path.open(encoding="utf-8", newline="") as handle:
             rows = list(csv.reader(handle))
         header, body = (rows[0], rows[1:]) if rows else ([], [])
