@@ -120,7 +120,8 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
 
 def _top_rows(matrix: np.ndarray, names: list[str], groups: list[str], summed: bool):
     """The sensors used at all, at most TOP_SENSORS of them (the most used); the rest are summed
-    into one row when ``summed`` (counts), else left out.  Returns (matrix, names, groups, note)."""
+    into one row when ``summed`` (counts), else left out.  Returns (matrix, names, groups, note,
+    the sensors kept)."""
     weight = matrix.sum(axis=1) if summed else matrix.max(axis=1, initial=0)
     used = np.flatnonzero(weight > (0 if summed else 0.01))
     if len(used) == 0:
@@ -136,7 +137,7 @@ def _top_rows(matrix: np.ndarray, names: list[str], groups: list[str], summed: b
         row_groups.append("other")
     elif len(rest):
         note = f"{len(rest)} further sensors with NMI > 0.01 not shown"
-    return values, labels, row_groups, note
+    return values, labels, row_groups, note, keep
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -202,26 +203,29 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         usage = usage_matrix(touches, deltas, sensor_on)
         usage_all += usage
         _csv(out / f"usage_{tag}.csv", ["sensor", *joints], ([names[s], *usage[s]] for s in range(len(names))))
-        values, labels, groups, _ = _top_rows(usage, names, parts, summed=True)
+        values, labels, groups, _, _ = _top_rows(usage, names, parts, summed=True)
         figures.heatmap(out / f"usage_{tag}.png", values, labels, joints, title=f"Sensor → joint usage: {user}",
                         row_title="touch sensor", col_title="joint", colour_label="taught examples (count)",
-                        row_groups=groups, col_groups=joint_groups, integer=True, note=on_text + "; moved: > 5°")
+                        row_groups=groups, col_groups=joint_groups, integer=True, note=on_text + "; moved: > 5°",
+                        hide_below=0, cell_counts=values)
         nmi = sensor_motor_nmi(touches, deltas, sensor_on)
         _csv(out / f"nmi_sensor_motor_{tag}.csv", ["sensor", *joints],
              ([names[s], *np.round(nmi[s], 4)] for s in range(len(names))))
-        values, labels, groups, note = _top_rows(nmi, names, parts, summed=False)
+        values, labels, groups, note, kept = _top_rows(nmi, names, parts, summed=False)
         figures.heatmap(out / f"nmi_sensor_motor_{tag}.png", values, labels, joints,
                         title=f"Normalised mutual information, sensor – motor: {user}", row_title="touch sensor",
                         col_title="joint (change −1 / 0 / +1 at ±5°)", colour_label="NMI  I / √(H_s H_m)",
-                        row_groups=groups, col_groups=joint_groups, vmax=1.0,
-                        note="; ".join(filter(None, [on_text, "sensors with NMI > 0.01 to some joint", note])))
+                        row_groups=groups, col_groups=joint_groups, vmax=1.0, hide_below=0.01,
+                        cell_counts=usage[kept],
+                        note="; ".join(filter(None, [on_text, "values > 0.01 shown, with the examples in which the"
+                                                     " sensor was pressed and the joint moved", note])))
         mm = motor_motor_nmi(deltas)
         _csv(out / f"nmi_motor_motor_{tag}.csv", ["joint", *joints],
              ([joints[j], *np.round(mm[j], 4)] for j in range(robot.n_joints)))
         figures.heatmap(out / f"nmi_motor_motor_{tag}.png", mm, joints, joints,
                         title=f"Normalised mutual information between joints: {user}", row_title="joint",
                         col_title="joint", colour_label="NMI  I / √(H_a H_b)", row_groups=joint_groups,
-                        col_groups=joint_groups, vmax=1.0)
+                        col_groups=joint_groups, vmax=1.0, hide_below=0.01)
         rules = extract_rules(touches, deltas, sensor_on=sensor_on)
         grouped = group_rules(rules, touches, sensor_on)
         _csv(out / f"rules_{tag}.csv", ["sensors", "motors", "implied_motors", "support", "rules"],
@@ -266,10 +270,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
          ([u, p.train, p.test, round(p.linear_class_error, 4), round(p.c45_class_error, 4),
            round(p.kernel_class_error, 4)] for u, p in table_rows))
     _csv(out / "usage_all.csv", ["sensor", *joints], ([names[s], *usage_all[s]] for s in range(len(names))))
-    values, labels, groups, _ = _top_rows(usage_all, names, parts, summed=True)
+    values, labels, groups, _, _ = _top_rows(usage_all, names, parts, summed=True)
     figures.heatmap(out / "usage_all.png", values, labels, joints, title="Sensor → joint usage, all users",
                     row_title="touch sensor", col_title="joint", colour_label="taught examples (count)",
-                    row_groups=groups, col_groups=joint_groups, integer=True, note=on_text + "; moved: > 5°")
+                    row_groups=groups, col_groups=joint_groups, integer=True, note=on_text + "; moved: > 5°",
+                        hide_below=0, cell_counts=values)
     across = {}
     if len(user_sets) >= 2:
         interpreters = [users[d.name].interpreter.interpret for d in user_sets]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -43,25 +44,36 @@ def _group_edges(groups: list[str] | None) -> list[float]:
 def heatmap(path: Path, values: np.ndarray, row_labels: list[str], col_labels: list[str], *, title: str,
             row_title: str, col_title: str, colour_label: str, row_groups: list[str] | None = None,
             col_groups: list[str] | None = None, integer: bool = False, vmax: float | None = None,
-            note: str = "") -> None:
-    """A matrix with one named tick per row and column; dotted lines between body parts."""
+            note: str = "", hide_below: float | None = None, cell_counts: np.ndarray | None = None) -> None:
+    """A matrix with one named tick per row and column; dotted lines between body parts.
+
+    ``hide_below``: cells at or under it are left blank (white); ``cell_counts``: a number written
+    in each shown cell where it is above 0 (Fig. 4.19 writes the examples behind each value).
+    """
     values = np.asarray(values, float)
+    shown = values if hide_below is None else np.ma.masked_less_equal(values, hide_below)
     rows, cols = values.shape
     width = min(16.0, max(6.0, 1.8 + 0.26 * cols + 0.08 * max((len(s) for s in row_labels), default=4)))
     height = min(22.0, max(4.5, 1.9 + 0.2 * rows + 0.07 * max((len(s) for s in col_labels), default=4)))
     figure = Figure(figsize=(width, height), layout="constrained")
     axes = figure.add_subplot()
     top = vmax if vmax is not None else (float(values.max()) if values.size and values.max() > 0 else 1.0)
-    image = axes.imshow(values, aspect="auto", interpolation="nearest", cmap="viridis", vmin=0, vmax=top)
+    colours = matplotlib.colormaps["YlGnBu"].with_extremes(bad="white")
+    image = axes.imshow(shown, aspect="auto", interpolation="nearest", cmap=colours, vmin=0, vmax=top)
+    if cell_counts is not None:
+        for (r, c), count in np.ndenumerate(np.asarray(cell_counts)):
+            if count > 0 and not np.ma.is_masked(shown[r, c]):
+                axes.text(c, r, str(int(count)), ha="center", va="center", fontsize=5,
+                          color="white" if values[r, c] > 0.55 * top else "black")
     axes.set_xticks(range(cols), col_labels, rotation=90, fontsize=7)
     axes.set_yticks(range(rows), row_labels, fontsize=7)
     axes.set_xlabel(col_title)
     axes.set_ylabel(row_title)
     axes.set_title(_title(title, note, width), fontsize=9)
     for edge in _group_edges(col_groups):
-        axes.axvline(edge, color="white", linewidth=0.8, linestyle=":")
+        axes.axvline(edge, color="#777777", linewidth=0.6, linestyle=":")
     for edge in _group_edges(row_groups):
-        axes.axhline(edge, color="white", linewidth=0.8, linestyle=":")
+        axes.axhline(edge, color="#777777", linewidth=0.6, linestyle=":")
     bar = figure.colorbar(image, ax=axes, shrink=0.8)
     bar.set_label(colour_label)
     if integer:
