@@ -275,3 +275,13 @@ def test_analyze_makes_the_thesis_tables_per_motion(tmp_path, vision4g, capsys):
     assert next(csv.reader((out / "c45_ana.csv").open())) == ["context_feature", "walk", "kick", "combined"]
     assert (out / "subspace_ana.png").stat().st_size > 1000
     assert "ana: kernel better on" in capsys.readouterr().out
+
+
+def test_the_report_names_each_users_nearest_with_more_than_three_users():
+    from interpret.analysis.report import findings
+
+    pairs = np.array([[0, 0], [0.1, 0], [3, 0], [3, 0.1]])  # two pairs far apart: exactly planar
+    distance = np.linalg.norm(pairs[:, None] - pairs[None], axis=2)
+    text = findings({}, {"labels": ["a", "b", "c", "d"], "distance": distance, "across_users": {}})
+    assert "nearest to a: b" in text and "nearest to d: c" in text
+    assert "stress-1 of the map against the distances): 0.00" in text

@@ -3,7 +3,11 @@ saying plainly which are reproduced, which are not and why.  Qt-free: text from 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from interpret.analysis.structure import classical_mds
 
 # Thesis numbers (Tables 3.1 and 3.3, section 4.3, Fig. 3.25, Figs. 4.25-4.28).
 THESIS_TABLE_3_1 = {("jump", "walk"): (0.5938, 13.717), ("walk", "jump"): (1.0198, 2.0567),
@@ -102,7 +106,15 @@ def _separation(across: dict) -> list[str]:
         lines.append(f"   with {len(labels)} users any distances embed exactly in 2-D, so the MDS map adds nothing"
                      " to these distances and cannot show groups: NOT a test of the finding (more users needed).")
     else:
-        lines.append("   look at user_mds.png for groups; the map is an approximation of the distances.")
+        for a, label in enumerate(labels):
+            others = [b for b in range(len(labels)) if b != a]
+            nearest = min(others, key=lambda b: distance[a, b])
+            lines.append(f"   nearest to {label}: {labels[nearest]} ({distance[a, nearest]:.2f})")
+        points = classical_mds(distance)
+        mapped = np.linalg.norm(points[:, None] - points[None], axis=2)
+        stress = math.sqrt(float(np.sum((distance - mapped) ** 2) / max(float(np.sum(distance**2)), 1e-12)))
+        lines.append(f"   2-D MDS stress (Kruskal's stress-1 of the map against the distances): {stress:.2f};"
+                     " groups in user_mds.png")
     return lines
 
 
