@@ -197,6 +197,7 @@ def test_tables_3_1_and_3_3_on_two_motions():
     # the kernel weight in the other motion is 1 / (1 + 1): half the change, 4.6 degrees, "not moved"
     assert pairs[("walk", "kick")].kernel_error_rad == pytest.approx(0.08)
     assert pairs[("walk", "kick")].kernel_class_error == pytest.approx(1.0)
+    assert pairs[("walk", "kick")].kernel_size_ratio == pytest.approx(0.5)
     assert pairs[("walk", "walk")].kernel_class_error == 0.0
     # ridge on the raw rows [touch, context, 1], Eq. 3.4 with alpha = 0.1
     x = np.hstack([touches, np.zeros((2, 4)), np.ones((2, 1))])
@@ -239,11 +240,11 @@ def test_the_report_says_what_cannot_be_measured_and_what_is_not_reproduced():
     assert "NOT measurable here: every user recorded a single motion" in text
     assert "with 3 users any distances embed exactly in 2-D" in text
     worse = PairResult("walk", "kick", 0.3, 0.1, 0, 0, 0)
-    two = {"pairs": [PairResult("walk", "walk", 0.05, 0.1, 0, 0, 0), worse, PairResult("combined", "walk", 0.2,
-                                                                                          0.1, 0, 0, 0)]}
+    two = {"pairs": [PairResult("walk", "walk", 0.05, 0.1, 0, 0, 0, 1.1), worse,
+                     PairResult("combined", "walk", 0.2, 0.1, 0, 0, 0, 2.0)]}
     text = findings({"a": two}, {})
     assert "kernel better on 0 of 2 cross-dataset pairs" in text and "NOT reproduced" in text
-    assert "(0.200 vs 0.050 rad)" in text  # the evidence for the un-normalised sum
+    assert "(0.200 vs 0.050 rad)" in text and "|predicted|/|taught| 2.00 vs 1.10" in text  # the evidence
 
 
 def test_analyze_makes_the_thesis_tables_per_motion(tmp_path, vision4g, capsys):

@@ -48,6 +48,7 @@ class PairResult:
     linear_class_error: float
     c45_class_error: float
     kernel_class_error: float
+    kernel_size_ratio: float = float("nan")  # median |predicted| / |taught| of the kernel's changes
 
 
 def _predictions(interpreter: TouchInterpreter, test: Dataset) -> np.ndarray:
@@ -68,8 +69,10 @@ def motion_tables(datasets: list[Dataset]) -> list[PairResult]:
         for test in sets:
             true = output_classes(test.deltas)
             c45 = predict_classes(tree, np.hstack([test.touches, test.contexts]))
+            by_kernel = _predictions(kernel, test)
+            sizes = np.linalg.norm(by_kernel, axis=1) / np.maximum(np.linalg.norm(test.deltas, axis=1), 1e-12)
             out.append(PairResult(
                 train.name, test.name, mean_error(kernel, test), mean_error(ridge, test),
                 error_rate(output_classes(_predictions(ridge, test)), true), error_rate(c45, true),
-                error_rate(output_classes(_predictions(kernel, test)), true)))
+                error_rate(output_classes(by_kernel), true), float(np.median(sizes))))
     return out

@@ -32,7 +32,8 @@ def _kernel_vs_ridge(results: dict, across: dict) -> list[str]:
         lines.append(f"   {user}: kernel better on {better} of {len(cross)} cross-dataset pairs")
         lines += [f"     {p.train}->{p.test}: kernel {p.kernel_error_rad:.3f} vs ridge {p.ridge_error_rad:.3f}"
                   for p in cross]
-        verdict = "reproduced" if better == len(cross) else "partly reproduced" if better else "NOT reproduced"
+        verdict = "reproduced" if better == len(cross) else \
+            "partly reproduced" if 2 * better >= len(cross) else "NOT reproduced"
         lines.append(f"     -> {verdict}")
         if better < len(cross):
             lines += _why_not(result["pairs"])
@@ -53,14 +54,20 @@ def _why_not(pairs: list) -> list[str]:
     """Evidence for the two reasons the kernel can lose to ridge on these data."""
     lines = []
     tests = {p.test for p in pairs if p.test != "combined"}
-    own = [p.kernel_error_rad for p in pairs if p.train == p.test and p.test in tests]
-    union = [p.kernel_error_rad for p in pairs if p.train == "combined" and p.test in tests]
-    if own and union and np.mean(union) > np.mean(own):
-        lines.append(f"     why: the kernel trained on the union errs more on each motion than trained on that motion"
-                     f" alone ({np.mean(union):.3f} vs {np.mean(own):.3f} rad): its plain, un-normalised sum adds up")
-        lines.append("     every example that presses the same sensors, so more examples overshoot more; and the")
-        lines.append("     simulated teachers' meanings do not depend on the posture, the case a linear map fits")
-        lines.append("     (the thesis's ridge failed by extrapolating posture-dependent meanings to another motion).")
+    own = [p for p in pairs if p.train == p.test and p.test in tests]
+    union = [p for p in pairs if p.train == "combined" and p.test in tests]
+    own_error = np.mean([p.kernel_error_rad for p in own]) if own else np.nan
+    union_error = np.mean([p.kernel_error_rad for p in union]) if union else np.nan
+    if union_error > own_error:
+        size_own = np.median([p.kernel_size_ratio for p in own])
+        size_union = np.median([p.kernel_size_ratio for p in union])
+        lines.append(f"     why: trained on the union the kernel errs more on each motion than trained on that motion"
+                     f" alone ({union_error:.3f} vs {own_error:.3f} rad), and its changes are larger: median"
+                     f" |predicted|/|taught| {size_union:.2f} vs {size_own:.2f}.")
+        lines.append("     Its plain, un-normalised sum adds up every example that presses the same sensors, so more")
+        lines.append("     examples overshoot more; and the simulated teachers' meanings do not depend on the")
+        lines.append("     posture, the case a linear map fits (the thesis's ridge failed by extrapolating")
+        lines.append("     posture-dependent meanings to another motion).")
     else:
         lines.append("     why: the simulated teachers' meanings do not depend on the posture, the case a linear map"
                      " fits; the thesis's ridge failed by extrapolating posture-dependent meanings.")
