@@ -67,7 +67,7 @@ def test_press_hold_release_reddens_the_face_and_applies_the_touch(window, clock
     assert state.displayed_posture()[neck] == pytest.approx(neck_before)
     editor.redo()
     assert state.displayed_posture()[neck] == pytest.approx(neck_before + 0.2)
-    assert "1 joints changed" in window.touch_strip.text()
+    assert "1 joint changed" in window.touch_strip.text()
 
 
 def test_touch_between_keyframes_creates_a_keyframe(window, clock, qtbot):
@@ -235,6 +235,22 @@ def test_autosave_and_recovery(window, qtbot, vision4g, clock, isolated_paths):
     assert other.state.motion.equals(window.state.motion, atol=1e-6)
     assert other.files.dirty and not path.exists()
     other.editor.history.set_clean()
+
+
+def test_recovery_restores_the_work_of_its_file(window, qtbot, vision4g, clock, isolated_paths, tmp_path):
+    saved = tmp_path / "my walk.json"
+    assert window.files.save_to(saved)
+    window.editor.mirror()
+    path = window.files.autosave()
+    settings, data_dir = isolated_paths
+    other = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
+                       clock=clock)
+    qtbot.addWidget(other)
+    assert other.files.recover(path)
+    assert other.state.path == saved.resolve()  # not untitled
+    assert other.windowTitle().startswith("my walk.json[*]") and other.isWindowModified()
+    other.editor.history.set_clean()
+    window.editor.history.set_clean()
 
 
 def test_screenshot_command_renders_the_window(tmp_path):
