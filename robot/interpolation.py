@@ -47,20 +47,23 @@ def _end_slope(h0: float, h1: float, d0: float, d1: float) -> float:
     return slope
 
 
-def segment_value(kind: str, t0: float, t1: float, y0: float, y1: float, m0: float, m1: float,
-                  t: float) -> float:
-    """Value at ``t`` in [t0, t1] of one segment from (t0, y0) to (t1, y1); m0, m1 are the knot
-    slopes used by ``smooth``."""
+KIND_CODES = {kind: code for code, kind in enumerate(INTERPOLATIONS)}
+
+
+def segment_values(kind: np.ndarray, t0: np.ndarray, t1: np.ndarray, y0: np.ndarray, y1: np.ndarray,
+                   m0: np.ndarray, m1: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Values at ``t`` in [t0, t1] of segments from (t0, y0) to (t1, y1), element-wise; ``kind``
+    holds ``KIND_CODES``; m0, m1 are the knot slopes used by ``smooth``."""
     h = t1 - t0
-    s = 0.0 if h <= 0 else min(max((t - t0) / h, 0.0), 1.0)
-    if kind == "linear":
-        return y0 + (y1 - y0) * s
-    if kind == "minjerk":
-        return y0 + (y1 - y0) * (s**3 * (10 - 15 * s + 6 * s * s))
-    # cubic Hermite
-    s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0
-            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * m1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.where(h > 0, np.clip((t - t0) / np.where(h > 0, h, 1.0), 0.0, 1.0), 0.0)
+        linear = y0 + (y1 - y0) * s
+        # float_power computes s**3 as Python's float power does (np.power differs in the last bit)
+        minjerk = y0 + (y1 - y0) * (np.float_power(s, 3) * (10 - 15 * s + 6 * s * s))
+        s2, s3 = s * s, s * s * s
+        hermite = ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0
+                   + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * m1)
+    return np.where(kind == KIND_CODES["linear"], linear, np.where(kind == KIND_CODES["minjerk"], minjerk, hermite))
 
 
 class JointTrack:
@@ -74,7 +77,9 @@ class JointTrack:
         self.values = np.asarray(values, dtype=float)
         self.kinds = list(kinds)
         self.period = period
-        if period > 0 and len(self.times) >= 1 and self.times[-1] < self.times[0] + period - 1e-9:
+        if len(self.times) == 0:
+            raise ValueError("a joint track needs at least one knot")
+        if period > 0 and self.times[-1] < self.times[0] + period - 1e-9:
             # One knot either side, wrapped, so slopes and the closing segment are cyclic.
             ext_t = np.concatenate(([self.times[-1] - period], self.times, [self.times[0] + period]))
             ext_v = np.concatenate(([self.values[-1]], self.values, [self.values[0]]))
@@ -84,17 +89,60 @@ class JointTrack:
         self._ext_t = ext_t
         self._ext_v = ext_v
         self._slopes = pchip_slopes(ext_t, ext_v) if len(ext_t) >= 2 else np.zeros(len(ext_t))
+        self._table: TrackTable | None = None
 
     def __call__(self, t: float) -> float:
-        ext_t, ext_v = self._ext_t, self._ext_v
-        if len(ext_t) == 0:
-            raise ValueError("a joint track needs at least one knot")
-        if self.period > 0:
-            t = self.times[0] + (t - self.times[0]) % self.period
-        if t <= ext_t[0] or len(ext_t) == 1:
-            return float(ext_v[0])
-        if t >= ext_t[-1]:
-            return float(ext_v[-1])
-        k = int(np.searchsorted(ext_t, t, side="right")) - 1
-        return float(segment_value(self._ext_kinds[k], ext_t[k], ext_t[k + 1], ext_v[k], ext_v[k + 1],
-                                   self._slopes[k], self._slopes[k + 1], t))
+        if self._table is None:
+            self._table = TrackTable([self], np.zeros(1))
+        return float(self._table.sample(np.array([t], dtype=float))[0, 0])
+
+
+class TrackTable:
+    """All joints' tracks as padded arrays, so one call samples every joint at many times.
+
+    ``tracks[j]`` None means joint j is held at ``rest[j]``.  The segments (knot times, values,
+    slopes, kinds) are computed once, when the table is built.
+    """
+
+    def __init__(self, tracks: list[JointTrack | None], rest: np.ndarray):
+        n = len(tracks)
+        width = max([2] + [len(tr._ext_t) for tr in tracks if tr is not None])
+        self.knot_t = np.full((n, width), np.inf)
+        self.knot_v = np.zeros((n, width))
+        self.slope = np.zeros((n, width))
+        self.kind = np.zeros((n, width), dtype=np.int8)
+        self.count = np.ones(n, dtype=int)
+        self.origin = np.zeros(n)  # the first keyframe time, where the cyclic wrap starts
+        self.period = np.zeros(n)
+        for j, track in enumerate(tracks):
+            if track is None:
+                self.knot_t[j, 0], self.knot_v[j, :] = 0.0, rest[j]
+                continue
+            k = len(track._ext_t)
+            self.knot_t[j, :k] = track._ext_t
+            self.knot_v[j, :k], self.knot_v[j, k:] = track._ext_v, track._ext_v[-1]
+            self.slope[j, :k] = track._slopes
+            self.kind[j, :k] = [KIND_CODES[kind] for kind in track._ext_kinds]
+            self.count[j], self.origin[j] = k, track.times[0]
+            self.period[j] = track.period if track.period > 0 else 0.0
+        self._rows = np.arange(n)
+        self._first_v = self.knot_v[:, 0].copy()
+        self._last_t = self.knot_t[self._rows, self.count - 1]
+        self._last_v = self.knot_v[self._rows, self.count - 1]
+        self._cyclic = self.period > 0
+        self._safe_period = np.where(self._cyclic, self.period, 1.0)
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """Values (len(times), n_joints) at the motion times ``times`` (s)."""
+        t = np.asarray(times, dtype=float)[:, None]
+        if self._cyclic.any():
+            t = np.where(self._cyclic, self.origin + (t - self.origin) % self._safe_period, t)
+        # k = the segment's starting knot: the number of knots at or before t, less one
+        k = (self.knot_t[None, :, :] <= t[:, :, None]).sum(axis=2) - 1
+        k = np.clip(k, 0, np.maximum(self.count - 2, 0))
+        rows = self._rows
+        value = segment_values(self.kind[rows, k], self.knot_t[rows, k], self.knot_t[rows, k + 1],
+                               self.knot_v[rows, k], self.knot_v[rows, k + 1], self.slope[rows, k],
+                               self.slope[rows, k + 1], t)
+        value = np.where(t >= self._last_t, self._last_v, value)
+        return np.where((t <= self.knot_t[:, 0]) | (self.count == 1), self._first_v, value)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robot.events import Event
-from robot.interpolation import INTERPOLATIONS, JointTrack
+from robot.interpolation import INTERPOLATIONS, JointTrack, TrackTable
 
 TIME_EPS_S = 1e-3  # two keyframes closer than this are at "the same time"
 STARTS = ("standing", "prone")  # how the robot is placed when the motion starts (simulation)
@@ -96,7 +96,7 @@ class KeyframeMotion:
         if not (math.isfinite(self.speed) and self.speed > 0):
             raise ValueError(f"speed: expected a positive factor, found {self.speed!r}")
         self.changed = Event()
-        self._tracks: list[JointTrack | None] | None = None
+        self._table: TrackTable | None = None
 
     # -- queries ------------------------------------------------------------------------------
 
@@ -121,16 +121,13 @@ class KeyframeMotion:
 
     def sample(self, t: float) -> np.ndarray:
         """Posture (rad) at motion time ``t``; the Policy interface."""
-        tracks = self._build_tracks()
-        out = self.rest_posture.copy()
-        for j, track in enumerate(tracks):
-            if track is not None:
-                out[j] = track(t)
-        return out
+        return self._build_table().sample(np.array([t], dtype=float))[0]
 
     def sample_many(self, times: Sequence[float]) -> np.ndarray:
-        """Postures (len(times), n_joints) at ``times``: for curves and export."""
-        return np.array([self.sample(t) for t in times]) if len(times) else np.zeros((0, self.n_joints))
+        """Postures (len(times), n_joints) at ``times``, all joints and times in one call: for
+        curves, export and the simulation's precomputed targets."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        return self._build_table().sample(times) if len(times) else np.zeros((0, self.n_joints))
 
     def playback_time(self, elapsed_s: float) -> float:
         """Motion time after ``elapsed_s`` of wall-clock playback at ``speed``."""
@@ -258,22 +255,19 @@ class KeyframeMotion:
             raise ValueError(f"{where}.posture: expected {self.n_joints} angles, found {key.posture.shape[0]}")
 
     def _touch(self) -> None:
-        self._tracks = None
+        self._table = None
         self.changed.emit()
 
-    def _build_tracks(self) -> list[JointTrack | None]:
-        if self._tracks is not None:
-            return self._tracks
+    def _build_table(self) -> TrackTable:
+        if self._table is not None:
+            return self._table
         period = self.duration_s if self.loop and self.duration_s > 0 else 0.0
         tracks: list[JointTrack | None] = []
         for j in range(self.n_joints):
             keys = [k for k in self.keyframes if k.mask[j]]
-            if not keys:
-                tracks.append(None)
-                continue
             tracks.append(JointTrack(
                 np.array([k.time_s for k in keys]), np.array([k.posture[j] for k in keys]),
                 [k.interpolation for k in keys], period,
-            ))
-        self._tracks = tracks
-        return tracks
+            ) if keys else None)
+        self._table = TrackTable(tracks, self.rest_posture)
+        return self._table
