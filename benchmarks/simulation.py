@@ -1,12 +1,18 @@
-"""Simulation speed (issue 5): real-time factor of the 22-DOF robot walking, single thread,
-headless, on the flat floor and on the rough tiles; and the offscreen frame time at 640x480 with
-and without shadows.  Baselines in the same process: a bare mj_step loop of the same model (our
-control, sensors and IMU are the difference), and the frame without shadows.
-Target: >= 20x real time."""
+"""Simulation speed (issues 5, 17): real-time factor of the 22-DOF robot walking, single thread,
+headless, with the full sensor set (touch, IMU, centre of mass), on the flat floor and on the
+rough tiles.
+
+Baseline, in the same process: a bare loop of single ``mj_step`` calls of the same model with
+MuJoCo's sensors switched off, driven by the same precomputed servo targets (so it walks the same
+way and meets the same contacts): pure physics.  Ours is ``run_policy`` (sensors computed in C on
+the last step of each control tick, the IMU filter updated every tick), and the same loop reading
+the whole ``RobotState`` (touch, IMU, CoM) every tick, as the simulated backend does.  The machine
+is shared, so the runs alternate for ``ROUNDS`` rounds and each figure is the median.
+Targets: >= 20x real time (issue 5); >= 0.8x the bare physics loop (issue 17)."""
 
 from __future__ import annotations
 
-import os
+import copy
 import statistics
 import sys
 import time
@@ -15,29 +21,42 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sim.gl_backend import choose_gl_backend  # noqa: E402
-
-choose_gl_backend()
-
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from robot.model import load_robot  # noqa: E402
 from robot.motion_io import load_motion  # noqa: E402
 from sim.environment import parse_environment  # noqa: E402
-from sim.render import RobotRenderer  # noqa: E402
-from sim.run import run_policy  # noqa: E402
+from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
 
-SIM_SECONDS = 20.0
+SIM_SECONDS = 5.0
+ROUNDS = 5
 
 
-def bare_rtf(model: mujoco.MjModel, seconds: float) -> float:
+def bare_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> float:
+    """Wall time of the bare physics loop of ``sim``'s model (sensors off) over ``targets``."""
+    model = copy.copy(sim.model)
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
     data = mujoco.MjData(model)
-    steps = round(seconds / model.opt.timestep)
+    data.qpos[:], data.ctrl[:] = sim.data.qpos, sim.data.ctrl
+    mujoco.mj_forward(model, data)
+    actuator = sim.actuator
     start = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-    return seconds / (time.perf_counter() - start)
+    for target in targets:
+        data.ctrl[actuator] = target
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def state_every_tick_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> float:
+    start = time.perf_counter()
+    for target in targets:
+        sim.set_targets(target, clamp=False)
+        sim.step(steps)
+        sim.state()
+    return time.perf_counter() - start
 
 
 def main() -> None:
@@ -45,27 +64,22 @@ def main() -> None:
     walk = load_motion(ROOT / "resources" / "motions" / "walk.json", robot.joint_names)
     for env_name in ("flat", "rough:1"):
         sim = Simulation(robot, parse_environment(env_name))
-        result = run_policy(sim, walk, SIM_SECONDS)
-        ours = result.sim_time_s / result.wall_time_s
-        base = bare_rtf(sim.model, SIM_SECONDS / 4)
-        print(f"{env_name:8s}: {ours:5.1f}x real time walking ({result.forward_m:+.2f} m, fell={result.fell}); "
-              f"bare mj_step {base:5.1f}x; ratio {ours / base:.2f}")
-    sim = Simulation(robot)
-    sim.reset()
-    qpos = sim.data.qpos.copy()
-    times = {}
-    for shadows in (False, True):
-        renderer = RobotRenderer(robot, 640, 480, shadows=shadows, mj_model=sim.model)
-        renderer.render(qpos)
-        samples = []
-        for _ in range(20):
-            start = time.perf_counter()
-            renderer.render(qpos)
-            samples.append(time.perf_counter() - start)
-        times[shadows] = 1000 * statistics.median(samples)
-        renderer.close()
-    print(f"render 640x480 ({os.environ.get('MUJOCO_GL', 'default')}): {times[False]:.1f} ms without shadows, "
-          f"{times[True]:.1f} ms with shadows (ratio {times[True] / times[False]:.1f})")
+        steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
+        ticks = round(SIM_SECONDS / (steps * sim.timestep_s))
+        times = [walk.playback_time(k * steps * sim.timestep_s) for k in range(ticks)]
+        targets = robot.clamp(sample_postures(walk, times))
+        ours, full, bare, result = [], [], [], None
+        for _ in range(ROUNDS):
+            result = run_policy(sim, walk, SIM_SECONDS)
+            ours.append(result.sim_time_s / result.wall_time_s)
+            sim.reset(walk.sample(0.0))
+            bare.append(SIM_SECONDS / bare_seconds(sim, targets, steps))
+            full.append(SIM_SECONDS / state_every_tick_seconds(sim, targets, steps))
+        ours_x, full_x, bare_x = (statistics.median(v) for v in (ours, full, bare))
+        print(f"{env_name:8s}: run_policy {ours_x:5.1f}x real time ({result.forward_m:+.2f} m in "
+              f"{SIM_SECONDS:g} s, fell={result.fell}); with the whole RobotState every tick {full_x:5.1f}x; "
+              f"bare mj_step loop {bare_x:5.1f}x; ratios {ours_x / bare_x:.2f} and {full_x / bare_x:.2f} "
+              f"(target >= 0.8)")
 
 
 if __name__ == "__main__":

@@ -7,33 +7,25 @@ accelerometer's gravity direction slowly corrects the tilt (heading has no absol
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-
-
-def _quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vector v (body frame) by unit quaternion q (body -> world)."""
-    return _quat_multiply(_quat_multiply(q, np.concatenate(([0.0], v))), q * [1, -1, -1, -1])[1:]
 
 
 def inclination_heading(q: np.ndarray) -> np.ndarray:
     """(inclination, heading) rad of a body -> world unit quaternion."""
-    up = _rotate(q, np.array([0.0, 0.0, 1.0]))
-    forward = _rotate(q, np.array([1.0, 0.0, 0.0]))
-    inclination = float(np.arccos(np.clip(up[2], -1.0, 1.0)))
-    heading = float(np.arctan2(forward[1], forward[0]))
-    return np.array([inclination, heading])
+    w, x, y, z = np.asarray(q, dtype=float).tolist()
+    up_z = _rotate_xyz(w, x, y, z, 0.0, 0.0, 1.0)[2]
+    forward_x, forward_y, _ = _rotate_xyz(w, x, y, z, 1.0, 0.0, 0.0)
+    return np.array([math.acos(min(1.0, max(-1.0, up_z))), math.atan2(forward_y, forward_x)])
 
 
 class ComplementaryFilter:
     """Integrates gyro rates (rad/s, body frame); pulls the tilt toward the measured gravity with
-    time constant ``time_constant_s`` (so the result does not depend on how often it is updated)."""
+    time constant ``time_constant_s`` (so the result does not depend on how often it is updated).
+
+    Runs once per control tick, so it works on plain floats (numpy's per-call cost on 4-vectors
+    was most of its time)."""
 
     def __init__(self, time_constant_s: float = 0.5):
         self.time_constant_s = time_constant_s
@@ -44,21 +36,40 @@ class ComplementaryFilter:
 
     def update(self, accel: np.ndarray, gyro: np.ndarray, dt_s: float) -> np.ndarray:
         """One step; ``accel`` is the specific force (m/s^2, body frame; +g up at rest)."""
-        rate = np.asarray(gyro, float)
-        angle = np.linalg.norm(rate) * dt_s
-        if angle > 0:
-            axis = rate / np.linalg.norm(rate)
-            dq = np.concatenate(([np.cos(angle / 2)], np.sin(angle / 2) * axis))
-            self.q = _quat_multiply(self.q, dq)
-        norm = np.linalg.norm(accel)
+        w, x, y, z = self.q.tolist()
+        gx, gy, gz = np.asarray(gyro, dtype=float).tolist()
+        rate = math.sqrt(gx * gx + gy * gy + gz * gz)
+        angle = rate * dt_s
+        if angle > 0:  # q <- q * dq, dq the body-frame rotation by the gyro over dt
+            c, s = math.cos(angle / 2), math.sin(angle / 2) / rate
+            w, x, y, z = _mul(w, x, y, z, c, s * gx, s * gy, s * gz)
+        ax, ay, az = np.asarray(accel, dtype=float).tolist()
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
         if norm > 1e-6:
-            measured_up = _rotate(self.q, np.asarray(accel, float) / norm)  # where gravity says "up" is
-            correction = np.cross(measured_up, [0.0, 0.0, 1.0])
-            sin_angle = np.linalg.norm(correction)
+            # where gravity says "up" is, in the world frame: the accelerometer direction rotated by q
+            ux, uy, _ = _rotate_xyz(w, x, y, z, ax / norm, ay / norm, az / norm)
+            # correction axis = measured_up x (0, 0, 1) = (uy, -ux, 0)
+            sin_angle = math.hypot(ux, uy)
             if sin_angle > 1e-9:
                 fraction = 1.0 if self.time_constant_s <= 0 else min(1.0, dt_s / self.time_constant_s)
-                angle = fraction * np.arcsin(min(1.0, sin_angle))
-                axis = correction / sin_angle
-                self.q = _quat_multiply(np.concatenate(([np.cos(angle / 2)], np.sin(angle / 2) * axis)), self.q)
-        self.q /= np.linalg.norm(self.q)
+                half = fraction * math.asin(min(1.0, sin_angle)) / 2
+                c, s = math.cos(half), math.sin(half) / sin_angle
+                w, x, y, z = _mul(c, s * uy, -s * ux, 0.0, w, x, y, z)
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        self.q = np.array([w / norm, x / norm, y / norm, z / norm])
         return inclination_heading(self.q)
+
+
+def _mul(w1: float, x1: float, y1: float, z1: float, w2: float, x2: float, y2: float,
+         z2: float) -> tuple[float, float, float, float]:
+    """Quaternion product (w1, x1, y1, z1) * (w2, x2, y2, z2)."""
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+
+
+def _rotate_xyz(w: float, x: float, y: float, z: float, vx: float, vy: float,
+                vz: float) -> tuple[float, float, float]:
+    """Vector (vx, vy, vz) rotated by the unit quaternion (w, x, y, z)."""
+    # v + 2 r x (r x v + w v), r = (x, y, z)
+    cx, cy, cz = y * vz - z * vy + w * vx, z * vx - x * vz + w * vy, x * vy - y * vx + w * vz
+    return vx + 2 * (y * cz - z * cy), vy + 2 * (z * cx - x * cz), vz + 2 * (x * cy - y * cx)

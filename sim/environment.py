@@ -14,6 +14,7 @@ import numpy as np
 
 from robot.errors import InputError
 from robot.model import RobotModel
+from sim.sensors import add_sensors
 
 TILE_HALF_M = (0.35, 0.35, 0.07)  # 70 x 70 x 14 cm
 TILE_GRID_M = 0.5
@@ -70,13 +71,15 @@ def parse_environment(text: str) -> Environment:
 
 
 def build_model(robot: RobotModel, env: Environment | None = None, fixed_base: bool = False) -> mujoco.MjModel:
-    """The robot's MJCF with the environment applied (and the base welded when ``fixed_base``)."""
+    """The robot's MJCF with its sensors (``sim.sensors``) and the environment applied (and the
+    base welded when ``fixed_base``)."""
     env = env or Environment()
     spec = mujoco.MjSpec.from_file(str(robot.model_file))
     if fixed_base:
         for joint in list(spec.joints):
             if joint.type == mujoco.mjtJoint.mjJNT_FREE:
                 spec.delete(joint)
+    add_sensors(spec, robot)
     if env.rough_seed is not None:
         _add_tiles(spec, np.random.default_rng(env.rough_seed))
     model = spec.compile()

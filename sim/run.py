@@ -39,7 +39,9 @@ def run_policy(sim: Simulation, policy: Policy, duration_s: float, start: str = 
     """Reset at the policy's first posture, let it settle, then play it for ``duration_s``.
 
     ``on_step(sim, t)`` is called every ``frame_every_s`` of simulated time (for video and
-    progress); the run measures from the end of the settling.
+    progress); the run measures from the end of the settling.  The targets of all control ticks
+    are sampled before the run in one call (the policy is open loop), and each tick is one
+    ``Simulation.step`` of the physics steps of a control period.
     """
     sim.reset(policy.sample(0.0), start)
     steps_per_control = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
@@ -47,27 +49,44 @@ def run_policy(sim: Simulation, policy: Policy, duration_s: float, start: str = 
         sim.step(steps_per_control)
     start_xy = sim.base_qpos()[:2].copy()
     rotation0 = sim.data.xmat[sim.torso].reshape(3, 3).copy()
-    rolls, pitches = [], []
-    fell = False
-    next_frame = 0.0
-    wall = time.perf_counter()
+    tick_s = steps_per_control * sim.timestep_s
+    tick_starts = []  # the motion clock at each tick, accumulated tick by tick
     t = 0.0
     while t < duration_s - 1e-9:
-        sim.set_targets(policy.sample(policy.playback_time(t)))
+        tick_starts.append(t)
+        t += tick_s
+    targets = sim.robot.clamp(sample_postures(policy, [policy.playback_time(x) for x in tick_starts]))
+    rotations = np.empty((len(targets), 9))
+    torso_xmat = sim.data.xmat[sim.torso]
+    next_frame = 0.0
+    wall = time.perf_counter()
+    for k, target in enumerate(targets):
+        sim.set_targets(target, clamp=False)
         sim.step(steps_per_control)
-        t += steps_per_control * sim.timestep_s
-        # roll and pitch relative to the starting orientation (well defined when lying prone too)
-        relative = rotation0.T @ sim.data.xmat[sim.torso].reshape(3, 3)
-        rolls.append(math.atan2(relative[2, 1], relative[2, 2]))
-        pitches.append(math.asin(float(np.clip(-relative[2, 0], -1, 1))))
-        if math.degrees(math.acos(float(np.clip(relative[2, 2], -1, 1)))) > FALL_TILT_DEG:
-            fell = True
-        if on_step is not None and t >= next_frame - 1e-9:
-            on_step(sim, t)
-            next_frame += frame_every_s if frame_every_s > 0 else duration_s
+        rotations[k] = torso_xmat
+        if on_step is not None:
+            t = tick_starts[k] + tick_s
+            if t >= next_frame - 1e-9:
+                on_step(sim, t)
+                next_frame += frame_every_s if frame_every_s > 0 else duration_s
     wall = time.perf_counter() - wall
+    t = tick_starts[-1] + tick_s if tick_starts else 0.0
+    # roll and pitch relative to the starting orientation (well defined when lying prone too)
+    relative = rotation0.T[None] @ rotations.reshape(-1, 3, 3)
+    rolls = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
+    pitches = np.arcsin(np.clip(-relative[:, 2, 0], -1, 1))
+    fell = bool(np.any(np.degrees(np.arccos(np.clip(relative[:, 2, 2], -1, 1))) > FALL_TILT_DEG))
     moved = sim.base_qpos()[:2] - start_xy
     distance = float(np.linalg.norm(moved))
     return RunResult(t, wall, distance, float(moved[0]), distance / t if t else 0.0,
-                     math.degrees(float(np.ptp(np.unwrap(rolls)))) if rolls else 0.0,
-                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if pitches else 0.0, fell)
+                     math.degrees(float(np.ptp(np.unwrap(rolls)))) if len(rolls) else 0.0,
+                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if len(pitches) else 0.0, fell)
+
+
+def sample_postures(policy: Policy, times: list[float]) -> np.ndarray:
+    """The policy's postures (len(times), n_joints) at motion times ``times``: one vectorised call
+    when the policy has ``sample_many`` (keyframe motions), else one ``sample`` per time."""
+    sample_many = getattr(policy, "sample_many", None)
+    if sample_many is not None:
+        return np.asarray(sample_many(times), dtype=float).reshape(len(times), -1)
+    return np.array([policy.sample(x) for x in times]).reshape(len(times), -1)

@@ -3,7 +3,9 @@ told to step; ``sim.backend.MujocoBackend`` runs it on its own thread.
 
 Sensors (thesis appendix A): joint angles; touch = the normal contact force on each sensor face
 or patch, normalised by ``TOUCH_FULL_SCALE_N``; accelerometer and gyro of the torso with noise,
-and the orientation estimated from them; centre of mass and its velocity.
+and the orientation estimated from them; centre of mass and its velocity.  All but the joint
+angles are MuJoCo sensors in the model (``sim.sensors``), computed in C on the last physics step
+of each ``step`` call (the earlier ones skip them) and read from ``sensordata``.
 A joint that is powered off has no actuator torque (only its damping and friction), so it can be
 moved by a perturbation force, like a limb moved by hand.
 """
@@ -16,15 +18,16 @@ import mujoco
 import numpy as np
 
 from robot.backend import RobotState
-from robot.faces import face_facing
 from robot.imu import ComplementaryFilter, inclination_heading
 from robot.model import RobotModel
 from sim.environment import Environment, build_model
+from sim.sensors import SensorLayout
 
 TOUCH_FULL_SCALE_N = 20.0
 ACCEL_NOISE = 0.05  # m/s^2, standard deviation
 GYRO_NOISE = 0.005  # rad/s
 PRONE_HEIGHT_M = 0.065
+SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class Simulation:
@@ -47,7 +50,9 @@ class Simulation:
         self._bias = m.actuator_biasprm[self.actuator, :3].copy()
         self.powered = np.ones(robot.n_joints, dtype=bool)
         self.torso = 1  # the root body (welded to the world when fixed_base)
-        self._geom_part = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name): k for k, p in enumerate(robot.parts)}
+        self.sensors = SensorLayout(m, robot)
+        self._timestep_s = float(m.opt.timestep)
+        self._imu_noise = np.array([accel_noise] * 3 + [gyro_noise] * 3)
         self._rng = np.random.default_rng(seed)
         self.accel_noise, self.gyro_noise = accel_noise, gyro_noise
         self.imu_filter = ComplementaryFilter()
@@ -88,8 +93,9 @@ class Simulation:
 
     # -- control -----------------------------------------------------------------------------
 
-    def set_targets(self, posture: np.ndarray) -> None:
-        self.data.ctrl[self.actuator] = self.robot.clamp(posture)
+    def set_targets(self, posture: np.ndarray, clamp: bool = True) -> None:
+        """Servo targets (rad); ``clamp=False`` for a posture already within the joint limits."""
+        self.data.ctrl[self.actuator] = self.robot.clamp(posture) if clamp else posture
 
     def set_power(self, mask: np.ndarray) -> None:
         """Unpowered joints get no actuator force; powering on holds the joint where it is."""
@@ -114,10 +120,17 @@ class Simulation:
         self.data.xfrc_applied[:] = 0.0
 
     def step(self, count: int = 1) -> None:
-        for _ in range(count):
-            mujoco.mj_step(self.model, self.data)
+        """``count`` physics steps (one call into MuJoCo); the sensors are computed on the last."""
+        m, d = self.model, self.data
+        if count > 1:
+            m.opt.disableflags |= SENSOR_OFF
+            try:
+                mujoco.mj_step(m, d, count - 1)
+            finally:
+                m.opt.disableflags &= ~SENSOR_OFF
+        mujoco.mj_step(m, d)
         accel, gyro = self.imu()
-        self._orientation = self.imu_filter.update(accel, gyro, count * self.timestep_s)
+        self._orientation = self.imu_filter.update(accel, gyro, count * self._timestep_s)
 
     # -- sensors -----------------------------------------------------------------------------
 
@@ -126,48 +139,26 @@ class Simulation:
 
     def touch(self) -> np.ndarray:
         """Normal contact force on each sensor, normalised to [0, 1] (full scale 20 N)."""
-        m, d = self.model, self.data
-        force = np.zeros(self.robot.n_sensors)
-        wrench = np.zeros(6)
-        for i in range(d.ncon):
-            contact = d.contact[i]
-            normal = contact.frame[:3]  # points from geom1 to geom2
-            for geom, outward in ((contact.geom1, normal), (contact.geom2, -normal)):
-                part_index = self._geom_part.get(int(geom))
-                if part_index is None:
-                    continue
-                part = self.robot.parts[part_index]
-                rotation = d.geom_xmat[geom].reshape(3, 3)
-                local = rotation.T @ (contact.pos - d.geom_xpos[geom])
-                # the touched face is the one facing the other body (contacts sit on edges and corners)
-                face = face_facing(rotation.T @ outward)
-                # a rigid cuboid touches at its corners: the load goes to the nearest patch of the face
-                sensor = self.robot.sensor_at(part.name, face, local, reach_m=np.inf)
-                if sensor is not None:
-                    mujoco.mj_contactForce(m, d, i, wrench)
-                    force[sensor] += abs(wrench[0])
-        return np.clip(force / TOUCH_FULL_SCALE_N, 0.0, 1.0)
+        return np.minimum(self.sensors.touch_force_n(self.data.sensordata) / TOUCH_FULL_SCALE_N, 1.0)
 
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(accelerometer specific force m/s^2, gyro rad/s), torso frame, with noise."""
-        m, d = self.model, self.data
-        mujoco.mj_rnePostConstraint(m, d)
-        acc = np.zeros(6)
-        vel = np.zeros(6)
-        mujoco.mj_objectAcceleration(m, d, mujoco.mjtObj.mjOBJ_BODY, self.torso, acc, 1)
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self.torso, vel, 1)
-        # MuJoCo's body acceleration includes -gravity already, as its accelerometer reads it
-        return (acc[3:] + self._rng.normal(0, self.accel_noise, 3),
-                vel[:3] + self._rng.normal(0, self.gyro_noise, 3))
+        data, slices = self.data.sensordata, self.sensors.slices
+        noise = self._rng.standard_normal(6) * self._imu_noise
+        return data[slices["accelerometer"]] + noise[:3], data[slices["gyro"]] + noise[3:]
+
+    def torso_quat(self) -> np.ndarray:
+        """Orientation (body -> world unit quaternion) of the torso, as of the last step."""
+        return self.data.sensordata[self.sensors.slices["framequat"]].copy()
 
     def true_orientation(self) -> np.ndarray:
         """(inclination, heading) of the torso from the simulation itself (no sensor noise)."""
-        return inclination_heading(self.data.xquat[self.torso])
+        return inclination_heading(self.torso_quat())
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         """Centre of mass of the robot and its velocity (world frame)."""
-        mujoco.mj_subtreeVel(self.model, self.data)
-        return self.data.subtree_com[self.torso].copy(), self.data.subtree_linvel[self.torso].copy()
+        data, slices = self.data.sensordata, self.sensors.slices
+        return data[slices["subtreecom"]].copy(), data[slices["subtreelinvel"]].copy()
 
     def base_qpos(self) -> np.ndarray:
         if self.fixed_base:

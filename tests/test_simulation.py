@@ -141,3 +141,92 @@ def test_sample_gaits_move_forward_without_falling(vision4g, name, seconds):
 def test_other_samples_keep_the_robot_up(vision4g, name):
     motion = load_motion(MOTIONS / f"{name}.json", vision4g.joint_names)
     assert not run_policy(Simulation(vision4g), motion, motion.duration_s + 1.0, motion.start).fell
+
+
+def contact_mapped_forces(sim):
+    """The readings as computed before the MJCF touch sensors (the reference): every contact's
+    normal force goes to the face of the part facing the other body, and there to the patch
+    nearest to the contact point.  Newtons, not normalised."""
+    import mujoco
+
+    from robot.faces import face_facing
+
+    m, d, robot = sim.model, sim.data, sim.robot
+    geom_part = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name): k for k, p in enumerate(robot.parts)}
+    force, wrench = np.zeros(robot.n_sensors), np.zeros(6)
+    for i in range(d.ncon):
+        contact = d.contact[i]
+        for geom, outward in ((contact.geom1, contact.frame[:3]), (contact.geom2, -contact.frame[:3])):
+            part = geom_part.get(int(geom))
+            if part is None:
+                continue
+            rotation = d.geom_xmat[geom].reshape(3, 3)
+            local = rotation.T @ (contact.pos - d.geom_xpos[geom])
+            sensor = robot.sensor_at(robot.parts[part].name, face_facing(rotation.T @ outward), local, reach_m=np.inf)
+            if sensor is not None:
+                mujoco.mj_contactForce(m, d, i, wrench)
+                force[sensor] += abs(wrench[0])
+    return force
+
+
+def touch_runs(robot, name, seconds):
+    """(MJCF touch readings, reference readings) at every control tick of ``seconds`` of a sample
+    motion, after the 0.5 s the robot is given to settle (a prone start begins deep in the floor)."""
+    from sim.simulation import TOUCH_FULL_SCALE_N
+
+    motion = load_motion(MOTIONS / f"{name}.json", robot.joint_names)
+    sim = Simulation(robot)
+    sim.reset(motion.sample(0.0), motion.start)
+    sim.step(250)
+    ours, reference = [], []
+    for k in range(round(seconds / 0.01)):
+        sim.set_targets(motion.sample(motion.playback_time(k * 0.01)))
+        sim.step(5)
+        ours.append(sim.touch())
+        reference.append(np.clip(contact_mapped_forces(sim) / TOUCH_FULL_SCALE_N, 0, 1))
+    return np.array(ours), np.array(reference)
+
+
+TOUCH_TOLERANCE = 0.01  # of full scale (0.2 N)
+
+
+@pytest.mark.parametrize(("robot_name", "motion"), [("vision4g", "walk"), ("vision4g", "crawl"), ("neony", "walk")])
+def test_touch_sensors_agree_with_the_contact_mapping(request, robot_name, motion):
+    """Face sensors: the same face for every contact; skin patches on the feet while walking."""
+    ours, reference = touch_runs(request.getfixturevalue(robot_name), motion, 1.5)
+    assert reference.sum() > 100  # the run did touch the floor
+    assert np.abs(ours - reference).max() <= TOUCH_TOLERANCE
+
+
+def test_skin_touch_agrees_part_by_part_when_crawling(neony):
+    """On a face without patches of its own a contact goes to the part's patch nearest the zone's
+    cell rather than to the contact point, so at edges a neighbouring patch of the same part may
+    get the load; the load on each part and in total agrees."""
+    ours, reference = touch_runs(neony, "crawl", 1.5)
+    part_of = np.array([neony.part_index[s.part] for s in neony.sensors])
+
+    def per_part(readings):
+        return np.stack([np.bincount(part_of, weights=row, minlength=len(neony.parts)) for row in readings])
+
+    assert reference.sum() > 100
+    assert np.abs(per_part(ours) - per_part(reference)).max() <= 2 * TOUCH_TOLERANCE
+    assert ours.sum() == pytest.approx(reference.sum(), rel=0.01)
+
+
+def test_imu_and_centre_of_mass_come_from_the_model_sensors(vision4g):
+    import mujoco
+
+    sim = Simulation(vision4g, accel_noise=0.0, gyro_noise=0.0)
+    sim.reset()
+    sim.step(300)  # standing still
+    accel, gyro = sim.imu()
+    up_in_torso = sim.data.xmat[sim.torso].reshape(3, 3).T @ [0, 0, 9.81]
+    assert accel == pytest.approx(up_in_torso, abs=0.05)  # the specific force of gravity, torso frame
+    assert np.abs(gyro).max() < 0.02
+    com, velocity = sim.com()
+    data = mujoco.MjData(sim.model)
+    data.qpos[:], data.qvel[:] = sim.data.qpos, sim.data.qvel
+    mujoco.mj_forward(sim.model, data)
+    assert com == pytest.approx(data.subtree_com[sim.torso], abs=1e-4)
+    assert np.linalg.norm(velocity) < 0.01
+    assert sim.torso_quat() == pytest.approx(data.xquat[sim.torso], abs=1e-4)
