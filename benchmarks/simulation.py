@@ -8,11 +8,18 @@ way and meets the same contacts): pure physics.  Ours is ``run_policy`` (sensors
 the last step of each control tick, the IMU filter updated every tick), and the same loop reading
 the whole ``RobotState`` (touch, IMU, CoM) every tick, as the simulated backend does.  The machine
 is shared, so the runs alternate for ``ROUNDS`` rounds and each figure is the median.
-Targets: >= 20x real time (issue 5); >= 0.8x the bare physics loop (issue 17)."""
+
+Batched rollouts (``sim.rollouts.run_rollouts``): ``N_ROLLOUTS`` walks on rough terrain of
+different seeds on one thread and on ``THREADS`` threads, alternating, best of ``ROUNDS``; the
+figure is the speed-up of the threaded batch over the one-thread batch, printed with the load
+average (the machine's other users take cores too).
+Targets: >= 20x real time (issue 5); >= 0.8x the bare physics loop, rollouts on K threads
+>= 0.8 K times one thread (issue 17)."""
 
 from __future__ import annotations
 
 import copy
+import os
 import statistics
 import sys
 import time
@@ -27,11 +34,15 @@ import numpy as np  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from robot.motion_io import load_motion  # noqa: E402
 from sim.environment import parse_environment  # noqa: E402
+from sim.rollouts import run_rollouts  # noqa: E402
 from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
 
 SIM_SECONDS = 5.0
 ROUNDS = 5
+N_ROLLOUTS = 4
+THREADS = 2
+ROLLOUT_SECONDS = 3.0
 
 
 def bare_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> float:
@@ -80,6 +91,20 @@ def main() -> None:
               f"{SIM_SECONDS:g} s, fell={result.fell}); with the whole RobotState every tick {full_x:5.1f}x; "
               f"bare mj_step loop {bare_x:5.1f}x; ratios {ours_x / bare_x:.2f} and {full_x / bare_x:.2f} "
               f"(target >= 0.8)")
+
+    envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
+    run_rollouts(robot, walk, envs[:1], 0.1)  # warm up
+    walls: dict[int, list[float]] = {1: [], THREADS: []}
+    for _ in range(ROUNDS):
+        for threads in walls:
+            start = time.perf_counter()
+            run_rollouts(robot, walk, envs, ROLLOUT_SECONDS, threads=threads)
+            walls[threads].append(time.perf_counter() - start)
+    one, many = min(walls[1]), min(walls[THREADS])
+    print(f"rollouts: {N_ROLLOUTS} x {ROLLOUT_SECONDS:g} s walks on rough terrain in {one:.2f} s on one thread, "
+          f"{many:.2f} s on {THREADS} threads: speed-up {one / many:.2f}, ratio to {THREADS} threads "
+          f"{one / many / THREADS:.2f} (target >= 0.8; {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ moved by a perturbation force, like a limb moved by hand.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import mujoco
@@ -32,11 +33,14 @@ SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 class Simulation:
     def __init__(self, robot: RobotModel, env: Environment | None = None, fixed_base: bool = False,
-                 seed: int = 0, accel_noise: float = ACCEL_NOISE, gyro_noise: float = GYRO_NOISE):
+                 seed: int = 0, accel_noise: float = ACCEL_NOISE, gyro_noise: float = GYRO_NOISE,
+                 model: mujoco.MjModel | None = None):
+        """``model``: a copy of this model is simulated instead of building one (it must come from
+        ``build_model(robot, env, fixed_base)``; rollouts share one build per environment)."""
         self.robot = robot
         self.env = env or Environment()
         self.fixed_base = fixed_base
-        self.model = build_model(robot, self.env, fixed_base)
+        self.model = copy.copy(model) if model is not None else build_model(robot, self.env, fixed_base)
         self.data = mujoco.MjData(self.model)
         m = self.model
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in robot.joint_names]

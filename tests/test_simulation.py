@@ -230,3 +230,24 @@ def test_imu_and_centre_of_mass_come_from_the_model_sensors(vision4g):
     assert com == pytest.approx(data.subtree_com[sim.torso], abs=1e-4)
     assert np.linalg.norm(velocity) < 0.01
     assert sim.torso_quat() == pytest.approx(data.xquat[sim.torso], abs=1e-4)
+
+
+def test_rollouts_give_the_same_results_on_any_number_of_threads(vision4g):
+    from dataclasses import asdict
+
+    from sim.rollouts import run_rollouts
+
+    walk = load_motion(MOTIONS / "walk.json", vision4g.joint_names)
+    envs = [parse_environment(text) for text in ("flat", "rough:1", "friction:0.5", "rough:1")]
+
+    def measured(results):
+        return [{k: v for k, v in asdict(r).items() if k != "wall_time_s"} for r in results]
+
+    alone = measured(run_rollouts(vision4g, walk, envs, 1.0, threads=1))
+    assert measured(run_rollouts(vision4g, walk, envs, 1.0, threads=3)) == alone
+    assert alone[1] == alone[3] and alone[0] != alone[1]  # the environment decides, not the thread
+    # the physics is run_policy's: the same ground covered
+    played = run_policy(Simulation(vision4g, envs[1]), walk, 1.0)
+    assert alone[1]["distance_m"] == pytest.approx(played.distance_m, abs=1e-9)
+    assert alone[1]["roll_range_deg"] == pytest.approx(played.roll_range_deg, abs=0.5)
+    assert alone[1]["fell"] == played.fell

@@ -1,0 +1,108 @@
+"""Batched rollouts for experiments (robust playback, CPG search, interpreter evaluations): many
+independent, seeded runs of an open-loop policy, each measured as ``sim.run.run_policy`` does.
+Qt-free.
+
+A rollout is one call of ``mujoco.rollout`` (the whole run in C: settling, then the policy's
+targets held for each control period) on its own model copy and ``MjData``; MuJoCo releases the
+GIL there, so ``threads`` Python threads run that many rollouts at once.  The physics is the same
+as ``run_policy``'s (same model, start, targets and steps, no solver warm start carried over), so
+a rollout's result depends only on its robot, policy and environment (whose seed makes the rough
+terrain), never on the number of threads or on which thread ran it.  The simulated sensors are
+switched off: the measurements need only the base pose.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from robot.model import RobotModel
+from robot.policy import Policy
+from sim.environment import Environment
+from sim.run import CONTROL_PERIOD_S, FALL_TILT_DEG, RunResult, sample_postures
+from sim.simulation import Simulation
+
+STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment], duration_s: float,
+                 threads: int = 1, start: str = "standing", settle_s: float = 0.5) -> list[RunResult]:
+    """One rollout of ``policy`` per environment in ``envs``, each ``duration_s`` long after
+    ``settle_s`` of settling, on ``threads`` threads; the results in the order of ``envs``."""
+    if threads < 1:
+        raise ValueError(f"threads: expected at least 1, found {threads}")
+    models: dict[Environment, mujoco.MjModel] = {}
+    lock = threading.Lock()
+
+    def model_for(env: Environment) -> mujoco.MjModel:
+        with lock:  # one compiled model per environment; each rollout steps its own copy
+            if env not in models:
+                models[env] = Simulation(robot, env).model
+            return models[env]
+
+    def one(env: Environment) -> RunResult:
+        return _rollout(Simulation(robot, env, model=model_for(env)), policy, duration_s, start, settle_s)
+
+    if threads == 1:
+        return [one(env) for env in envs]
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="rollout") as pool:
+        return list(pool.map(one, envs))
+
+
+def _rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, settle_s: float) -> RunResult:
+    if sim.fixed_base:
+        raise ValueError("rollouts measure a free-moving robot: fixed_base is not supported")
+    m, d = sim.model, sim.data
+    sim.reset(policy.sample(0.0), start)
+    steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
+    tick_s = steps * sim.timestep_s
+    settle_ticks = round(settle_s / sim.timestep_s / steps)
+    tick_starts = []  # the motion clock at each tick, accumulated as run_policy does
+    t = 0.0
+    while t < duration_s - 1e-9:
+        tick_starts.append(t)
+        t += tick_s
+    targets = sim.robot.clamp(sample_postures(policy, [policy.playback_time(x) for x in tick_starts]))
+    control = np.repeat(d.ctrl[None], (settle_ticks + len(targets)) * steps, axis=0)
+    control[settle_ticks * steps:, sim.actuator] = np.repeat(targets, steps, axis=0)
+    initial = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
+    mujoco.mj_getState(m, d, initial, STATE_SPEC)
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    wall = time.perf_counter()
+    try:
+        states, _ = mj_rollout.rollout(m, d, initial, control[None], initial_warmstart=np.zeros((1, m.nv)))
+    finally:
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    wall = time.perf_counter() - wall
+    base = states[0, steps - 1::steps, 1:8]  # (x, y, z, quaternion) of the free base after every tick
+    settled = base[settle_ticks - 1] if settle_ticks else initial[1:8]
+    xy0, rotation0 = settled[:2], _rotation(settled[3:])[0]
+    played = base[settle_ticks:]
+    relative = rotation0.T[None] @ _rotation(played[:, 3:])
+    rolls = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
+    pitches = np.arcsin(np.clip(-relative[:, 2, 0], -1, 1))
+    fell = bool(np.any(np.degrees(np.arccos(np.clip(relative[:, 2, 2], -1, 1))) > FALL_TILT_DEG))
+    moved = played[-1, :2] - xy0 if len(played) else np.zeros(2)
+    t = tick_starts[-1] + tick_s if tick_starts else 0.0
+    distance = float(np.linalg.norm(moved))
+    return RunResult(t, wall, distance, float(moved[0]), distance / t if t else 0.0,
+                     math.degrees(float(np.ptp(np.unwrap(rolls)))) if len(rolls) else 0.0,
+                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if len(pitches) else 0.0, fell)
+
+
+def _rotation(quats: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of unit quaternions (n, 4) (w, x, y, z), normalised first."""
+    q = np.atleast_2d(quats) / np.linalg.norm(np.atleast_2d(quats), axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=1)
