@@ -28,6 +28,8 @@ DEFAULT_CAMERA = "perspective"
 
 RED = np.array([0.95, 0.08, 0.05, 1.0], dtype=np.float32)
 PATCH = np.array([0.55, 0.75, 0.55, 1.0], dtype=np.float32)
+PRESSED_BASE = np.array([1.0, 0.75, 0.7, 1.0], dtype=np.float32)  # a pressed face at low intensity
+IDENTITY = np.eye(3).reshape(9)
 COG = np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32)
 VELOCITY = np.array([0.1, 0.3, 1.0, 1.0], dtype=np.float32)
 SKIN_OFFSET_M = 0.0008
@@ -76,8 +78,6 @@ class RobotRenderer:
         self.model = model
         m = mj_model if mj_model is not None else model.mj_model
         self.mj_model = m
-        m.vis.global_.offwidth = max(int(m.vis.global_.offwidth), 2560)
-        m.vis.global_.offheight = max(int(m.vis.global_.offheight), 1600)
         if shadows and m.vis.quality.shadowsize == 0:
             m.vis.quality.shadowsize = 2048
         self._shadows = shadows
@@ -85,7 +85,7 @@ class RobotRenderer:
         self._option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
         self.width, self.height = int(width), int(height)
-        self._renderer = mujoco.Renderer(m, self.height, self.width)
+        self._renderer = self._new_renderer()
         part_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name) for p in model.parts]
         self._part_geom = np.array(part_geoms)
         self._geom_to_part = {g: k for k, g in enumerate(part_geoms)}
@@ -96,6 +96,8 @@ class RobotRenderer:
             self._sensor_half[k, u] = s.size_m[0] / 2
             self._sensor_half[k, v] = s.size_m[1] / 2
             self._sensor_half[k, 3 - u - v] = 0.0005
+        # patch centres in their part's frame, just off the face
+        self._sensor_centre = np.array([s.centre_m + s.normal * SKIN_OFFSET_M for s in model.sensors]).reshape(-1, 3)
         self.set_preset(DEFAULT_CAMERA)
 
     # -- camera ------------------------------------------------------------------------------
@@ -144,7 +146,18 @@ class RobotRenderer:
             return
         self._renderer.close()
         self.width, self.height = width, height
-        self._renderer = mujoco.Renderer(self.mj_model, height, width)
+        self._renderer = self._new_renderer()
+
+    def _new_renderer(self) -> mujoco.Renderer:
+        """A renderer whose offscreen buffer has the frame's size (clearing and resolving a larger
+        buffer costs time on software GL); the model's own buffer size is left as it was."""
+        size = self.mj_model.vis.global_
+        previous = int(size.offwidth), int(size.offheight)
+        size.offwidth, size.offheight = self.width, self.height
+        try:
+            return mujoco.Renderer(self.mj_model, self.height, self.width)
+        finally:
+            size.offwidth, size.offheight = previous
 
     def render(self, qpos: np.ndarray, overlays: Overlays | None = None) -> np.ndarray:
         """RGB frame (height, width, 3) uint8 of the robot at ``qpos``."""
@@ -180,35 +193,44 @@ class RobotRenderer:
         if scene.ngeom >= scene.maxgeom:
             return None
         geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, kind, np.asarray(size, float), np.asarray(pos, float),
-                            np.asarray(mat, float).reshape(9), np.asarray(rgba, np.float32))
+        mujoco.mjv_initGeom(geom, kind, size, pos, mat, rgba)
         geom.category = mujoco.mjtCatBit.mjCAT_DECOR
         scene.ngeom += 1
         return geom
 
     def _add_skin(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
+        """One thin box per drawn sensor: every patch of a skin, else the pressed faces; their
+        poses and colours are computed for all of them at once."""
         model = self.model
         intensities = overlays.intensities
-        pressed = np.zeros(model.n_sensors) if intensities is None else np.clip(intensities, 0, 1)
         draw_all = overlays.show_patches and model.sidecar.sensor_kind == "skin"
-        for k in np.flatnonzero(pressed > 0) if not draw_all else range(model.n_sensors):
-            sensor = model.sensors[k]
-            geom = self._sensor_geom[k]
-            rotation = self._data.geom_xmat[geom].reshape(3, 3)
-            centre = self._data.geom_xpos[geom] + rotation @ (sensor.centre_m + sensor.normal * SKIN_OFFSET_M)
-            level = float(pressed[k])
-            base = PATCH if draw_all else np.array([1.0, 0.75, 0.7, 1.0], np.float32)
-            rgba = (1 - level) * base + level * RED
-            rgba[3] = 1.0
-            self._add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, self._sensor_half[k], centre, rotation, rgba)
+        if intensities is None and not draw_all:
+            return
+        pressed = np.zeros(model.n_sensors) if intensities is None else np.clip(intensities, 0, 1)
+        drawn = np.arange(model.n_sensors) if draw_all else np.flatnonzero(pressed > 0)
+        if not len(drawn):
+            return
+        geoms = self._sensor_geom[drawn]
+        rotations = self._data.geom_xmat[geoms].reshape(-1, 3, 3)
+        centres = self._data.geom_xpos[geoms] + np.einsum("kij,kj->ki", rotations, self._sensor_centre[drawn])
+        level = pressed[drawn, None]
+        base = PATCH if draw_all else PRESSED_BASE
+        colours = ((1 - level) * base + level * RED).astype(np.float32)
+        colours[:, 3] = 1.0
+        mats = rotations.reshape(-1, 9)
+        box = mujoco.mjtGeom.mjGEOM_BOX
+        for k in range(len(drawn)):
+            if self._add_geom(scene, box, self._sensor_half[drawn[k]], centres[k], mats[k], colours[k]) is None:
+                break
 
     def _add_cog(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
         com = self._data.subtree_com[1] if self.mj_model.nbody > 1 else np.zeros(3)
         if overlays.show_cog:
-            self._add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, (0.012, 0, 0), (com[0], com[1], 0.004),
-                           np.eye(3), COG)
+            self._add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.012, 0, 0]),
+                           np.array([com[0], com[1], 0.004]), IDENTITY, COG)
         if overlays.com_velocity is not None and np.linalg.norm(overlays.com_velocity) > 1e-4:
-            geom = self._add_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, (0.01, 0.01, 0.1), com, np.eye(3), VELOCITY)
+            geom = self._add_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, np.array([0.01, 0.01, 0.1]), com, IDENTITY,
+                                  VELOCITY)
             if geom is not None:
                 tip = com + VELOCITY_ARROW_S * np.asarray(overlays.com_velocity, float)
                 mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.008, com, tip)
