@@ -6,8 +6,11 @@ Baseline, in the same process: a bare loop of single ``mj_step`` calls of the sa
 MuJoCo's sensors switched off, driven by the same precomputed servo targets (so it walks the same
 way and meets the same contacts): pure physics.  Ours is ``run_policy`` (sensors computed in C on
 the last step of each control tick, the IMU filter updated every tick), and the same loop reading
-the whole ``RobotState`` (touch, IMU, CoM) every tick, as the simulated backend does.  The machine
-is shared, so the runs alternate for ``ROUNDS`` rounds and each figure is the median.
+the whole ``RobotState`` (touch, IMU, CoM) every tick, as the simulated backend does.  Each run
+includes the 0.5 s of settling.  The machine is shared, so the runs alternate for ``ROUNDS``
+rounds, each figure is the best round (the least disturbed), and time is the process's CPU time
+(single-threaded work, so this is its cost without the waits for a core; wall-clock ratios are
+printed too).
 
 Batched rollouts (``sim.rollouts.run_rollouts``): ``N_ROLLOUTS`` walks on rough terrain of
 different seeds on one thread and on ``THREADS`` threads, alternating, best of ``ROUNDS``; the
@@ -20,7 +23,6 @@ from __future__ import annotations
 
 import copy
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -39,35 +41,43 @@ from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
 
 SIM_SECONDS = 5.0
-ROUNDS = 5
+SETTLE_S = 0.5
+ROUNDS = 7
 N_ROLLOUTS = 4
 THREADS = 2
 ROLLOUT_SECONDS = 3.0
 
 
-def bare_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> float:
-    """Wall time of the bare physics loop of ``sim``'s model (sensors off) over ``targets``."""
+def bare_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> tuple[float, float]:
+    """(CPU, wall) time of the bare physics loop of ``sim``'s model (sensors off) over ``targets``,
+    from ``sim``'s current state."""
     model = copy.copy(sim.model)
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
     data = mujoco.MjData(model)
     data.qpos[:], data.ctrl[:] = sim.data.qpos, sim.data.ctrl
     mujoco.mj_forward(model, data)
     actuator = sim.actuator
-    start = time.perf_counter()
+    cpu, wall = time.process_time(), time.perf_counter()
     for target in targets:
         data.ctrl[actuator] = target
         for _ in range(steps):
             mujoco.mj_step(model, data)
-    return time.perf_counter() - start
+    return time.process_time() - cpu, time.perf_counter() - wall
 
 
-def state_every_tick_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> float:
-    start = time.perf_counter()
+def state_every_tick_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> tuple[float, float]:
+    cpu, wall = time.process_time(), time.perf_counter()
     for target in targets:
         sim.set_targets(target, clamp=False)
         sim.step(steps)
         sim.state()
-    return time.perf_counter() - start
+    return time.process_time() - cpu, time.perf_counter() - wall
+
+
+def run_policy_seconds(sim: Simulation, policy, seconds: float) -> tuple[float, float, object]:
+    cpu, wall = time.process_time(), time.perf_counter()
+    result = run_policy(sim, policy, seconds, settle_s=SETTLE_S)
+    return time.process_time() - cpu, time.perf_counter() - wall, result
 
 
 def main() -> None:
@@ -76,21 +86,27 @@ def main() -> None:
     for env_name in ("flat", "rough:1"):
         sim = Simulation(robot, parse_environment(env_name))
         steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
-        ticks = round(SIM_SECONDS / (steps * sim.timestep_s))
-        times = [walk.playback_time(k * steps * sim.timestep_s) for k in range(ticks)]
-        targets = robot.clamp(sample_postures(walk, times))
-        ours, full, bare, result = [], [], [], None
+        tick_s = steps * sim.timestep_s
+        settle = np.repeat(robot.clamp(walk.sample(0.0))[None], round(SETTLE_S / tick_s), axis=0)
+        times = [walk.playback_time(k * tick_s) for k in range(round(SIM_SECONDS / tick_s))]
+        targets = np.concatenate((settle, robot.clamp(sample_postures(walk, times))))
+        runs: dict[str, list[tuple[float, float]]] = {"ours": [], "full": [], "bare": []}
+        result = None
         for _ in range(ROUNDS):
-            result = run_policy(sim, walk, SIM_SECONDS)
-            ours.append(result.sim_time_s / result.wall_time_s)
+            *times_s, result = run_policy_seconds(sim, walk, SIM_SECONDS)
+            runs["ours"].append(tuple(times_s))
             sim.reset(walk.sample(0.0))
-            bare.append(SIM_SECONDS / bare_seconds(sim, targets, steps))
-            full.append(SIM_SECONDS / state_every_tick_seconds(sim, targets, steps))
-        ours_x, full_x, bare_x = (statistics.median(v) for v in (ours, full, bare))
-        print(f"{env_name:8s}: run_policy {ours_x:5.1f}x real time ({result.forward_m:+.2f} m in "
-              f"{SIM_SECONDS:g} s, fell={result.fell}); with the whole RobotState every tick {full_x:5.1f}x; "
-              f"bare mj_step loop {bare_x:5.1f}x; ratios {ours_x / bare_x:.2f} and {full_x / bare_x:.2f} "
-              f"(target >= 0.8)")
+            runs["bare"].append(bare_seconds(sim, targets, steps))
+            sim.reset(walk.sample(0.0))
+            runs["full"].append(state_every_tick_seconds(sim, targets, steps))
+        simulated = SETTLE_S + SIM_SECONDS
+        cpu = {k: simulated / min(c for c, _ in v) for k, v in runs.items()}
+        wall = {k: simulated / min(w for _, w in v) for k, v in runs.items()}
+        print(f"{env_name:8s} ({result.forward_m:+.2f} m in {SIM_SECONDS:g} s, fell={result.fell}), x real time "
+              f"per CPU second: run_policy {cpu['ours']:5.1f}x, reading the whole RobotState every tick "
+              f"{cpu['full']:5.1f}x, bare mj_step loop {cpu['bare']:5.1f}x; ratios {cpu['ours'] / cpu['bare']:.2f} "
+              f"and {cpu['full'] / cpu['bare']:.2f} (target >= 0.8); wall-clock ratios "
+              f"{wall['ours'] / wall['bare']:.2f} and {wall['full'] / wall['bare']:.2f}")
 
     envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
     run_rollouts(robot, walk, envs[:1], 0.1)  # warm up

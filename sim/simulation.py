@@ -56,6 +56,12 @@ class Simulation:
         self.torso = 1  # the root body (welded to the world when fixed_base)
         self.sensors = SensorLayout(m, robot)
         self._timestep_s = float(m.opt.timestep)
+        self._option = m.opt
+        # views into sensordata (its buffer lives as long as self.data)
+        self._readings = readings = self.data.sensordata
+        self._accel, self._gyro, self._quat, self._com, self._com_velocity = (
+            readings[self.sensors.slices[name]]
+            for name in ("accelerometer", "gyro", "framequat", "subtreecom", "subtreelinvel"))
         self._imu_noise = np.array([accel_noise] * 3 + [gyro_noise] * 3)
         self._rng = np.random.default_rng(seed)
         self.accel_noise, self.gyro_noise = accel_noise, gyro_noise
@@ -125,13 +131,13 @@ class Simulation:
 
     def step(self, count: int = 1) -> None:
         """``count`` physics steps (one call into MuJoCo); the sensors are computed on the last."""
-        m, d = self.model, self.data
+        m, d, option = self.model, self.data, self._option
         if count > 1:
-            m.opt.disableflags |= SENSOR_OFF
+            option.disableflags |= SENSOR_OFF
             try:
                 mujoco.mj_step(m, d, count - 1)
             finally:
-                m.opt.disableflags &= ~SENSOR_OFF
+                option.disableflags &= ~SENSOR_OFF
         mujoco.mj_step(m, d)
         accel, gyro = self.imu()
         self._orientation = self.imu_filter.update(accel, gyro, count * self._timestep_s)
@@ -143,17 +149,16 @@ class Simulation:
 
     def touch(self) -> np.ndarray:
         """Normal contact force on each sensor, normalised to [0, 1] (full scale 20 N)."""
-        return np.minimum(self.sensors.touch_force_n(self.data.sensordata) / TOUCH_FULL_SCALE_N, 1.0)
+        return np.minimum(self.sensors.touch_force_n(self._readings) / TOUCH_FULL_SCALE_N, 1.0)
 
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(accelerometer specific force m/s^2, gyro rad/s), torso frame, with noise."""
-        data, slices = self.data.sensordata, self.sensors.slices
         noise = self._rng.standard_normal(6) * self._imu_noise
-        return data[slices["accelerometer"]] + noise[:3], data[slices["gyro"]] + noise[3:]
+        return self._accel + noise[:3], self._gyro + noise[3:]
 
     def torso_quat(self) -> np.ndarray:
         """Orientation (body -> world unit quaternion) of the torso, as of the last step."""
-        return self.data.sensordata[self.sensors.slices["framequat"]].copy()
+        return self._quat.copy()
 
     def true_orientation(self) -> np.ndarray:
         """(inclination, heading) of the torso from the simulation itself (no sensor noise)."""
@@ -161,8 +166,7 @@ class Simulation:
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         """Centre of mass of the robot and its velocity (world frame)."""
-        data, slices = self.data.sensordata, self.sensors.slices
-        return data[slices["subtreecom"]].copy(), data[slices["subtreelinvel"]].copy()
+        return self._com.copy(), self._com_velocity.copy()
 
     def base_qpos(self) -> np.ndarray:
         if self.fixed_base:
