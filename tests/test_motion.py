@@ -146,3 +146,44 @@ def test_invalid_keyframes_are_refused_with_the_field_named():
         Keyframe(0, [0, 0, 0], interpolation="cubic")
     with pytest.raises(ValueError, match="expected 3 angles"):
         KeyframeMotion(JOINTS, [Keyframe(0, [0, 0])])
+
+
+def scalar_track_value(track, t):
+    """One joint at one time, evaluated the plain scalar way (the reference for the table)."""
+    ext_t, ext_v, kinds, slopes = track._ext_t, track._ext_v, track._ext_kinds, track._slopes
+    if track.period > 0:
+        t = track.times[0] + (t - track.times[0]) % track.period
+    if t <= ext_t[0] or len(ext_t) == 1:
+        return float(ext_v[0])
+    if t >= ext_t[-1]:
+        return float(ext_v[-1])
+    k = int(np.searchsorted(ext_t, t, side="right")) - 1
+    t0, t1, y0, y1, m0, m1 = ext_t[k], ext_t[k + 1], ext_v[k], ext_v[k + 1], slopes[k], slopes[k + 1]
+    h = t1 - t0
+    s = 0.0 if h <= 0 else min(max((t - t0) / h, 0.0), 1.0)
+    if kinds[k] == "linear":
+        return y0 + (y1 - y0) * s
+    if kinds[k] == "minjerk":
+        return y0 + (y1 - y0) * (s**3 * (10 - 15 * s + 6 * s * s))
+    s2, s3 = s * s, s * s * s
+    return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * m1
+
+
+@pytest.mark.parametrize("loop", [True, False])
+def test_sampling_all_joints_at_once_gives_the_scalar_values_exactly(loop):
+    """The table samples all joints (and many times) in one call, with the very same numbers as
+    the scalar evaluation: masks, mixed kinds, a wrapped loop, before and after the keys."""
+    m = motion([(0.2, [0, 1, 2], [True, True, False], "smooth"), (0.9, [1, -1, 0], [True, False, True], "minjerk"),
+                (1.6, [0.5, 2, -1], None, "linear"), (2.1, [-1, 0, 1], [False, True, True], "smooth")],
+               loop=loop, duration_s=2.5, rest_posture=[0, 0, 0.3])
+    times = np.concatenate((np.linspace(-1, 6, 701), m.times, [2.5, 5.0]))
+    period = m.duration_s if loop else 0.0
+    tracks = []
+    for j in range(3):
+        keys = [k for k in m.keyframes if k.mask[j]]
+        tracks.append(JointTrack(np.array([k.time_s for k in keys]), np.array([k.posture[j] for k in keys]),
+                                 [k.interpolation for k in keys], period))
+    expected = np.array([[scalar_track_value(track, t) for track in tracks] for t in times])
+    assert np.array_equal(m.sample_many(times), expected)
+    assert np.array_equal(np.array([m.sample(t) for t in times]), expected)
+    assert m.sample_many([]).shape == (0, 3)

@@ -74,3 +74,14 @@ def test_frame_size_follows_resize(renderer, vision4g):
     frame = renderer.render(vision4g.grounded_qpos(vision4g.default_posture))
     assert frame.shape == (100, 200, 3)
     renderer.resize(480, 640)
+
+
+def test_the_offscreen_buffer_follows_the_frame_and_leaves_the_model_alone(vision4g):
+    size = vision4g.mj_model.vis.global_
+    before = (size.offwidth, size.offheight)
+    renderer = RobotRenderer(vision4g, 64, 48)
+    renderer.resize(2800, 90)  # wider than the model's own offscreen buffer
+    frame = renderer.render(vision4g.grounded_qpos(vision4g.default_posture))
+    renderer.close()
+    assert frame.shape == (90, 2800, 3) and frame.any()
+    assert (size.offwidth, size.offheight) == before
