@@ -96,8 +96,9 @@ class RobotRenderer:
             self._sensor_half[k, u] = s.size_m[0] / 2
             self._sensor_half[k, v] = s.size_m[1] / 2
             self._sensor_half[k, 3 - u - v] = 0.0005
-        # patch centres in their part's frame, just off the face
+        # patch centres in their part's frame, just off the face, and their outward normals
         self._sensor_centre = np.array([s.centre_m + s.normal * SKIN_OFFSET_M for s in model.sensors]).reshape(-1, 3)
+        self._sensor_normal = np.array([s.normal for s in model.sensors]).reshape(-1, 3)
         self.set_preset(DEFAULT_CAMERA)
 
     # -- camera ------------------------------------------------------------------------------
@@ -200,7 +201,8 @@ class RobotRenderer:
 
     def _add_skin(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
         """One thin box per drawn sensor: every patch of a skin, else the pressed faces; their
-        poses and colours are computed for all of them at once."""
+        poses and colours are computed for all of them at once, and those facing away from the
+        camera (hidden behind their own part) are left out: each box is a draw call."""
         model = self.model
         intensities = overlays.intensities
         draw_all = overlays.show_patches and model.sidecar.sensor_kind == "skin"
@@ -213,6 +215,9 @@ class RobotRenderer:
         geoms = self._sensor_geom[drawn]
         rotations = self._data.geom_xmat[geoms].reshape(-1, 3, 3)
         centres = self._data.geom_xpos[geoms] + np.einsum("kij,kj->ki", rotations, self._sensor_centre[drawn])
+        normals = np.einsum("kij,kj->ki", rotations, self._sensor_normal[drawn])
+        facing = np.einsum("ki,ki->k", normals, self._camera_frame()[0] - centres) > 0
+        drawn, rotations, centres = drawn[facing], rotations[facing], centres[facing]
         level = pressed[drawn, None]
         base = PATCH if draw_all else PRESSED_BASE
         colours = ((1 - level) * base + level * RED).astype(np.float32)
