@@ -25,7 +25,7 @@ from mujoco import rollout as mj_rollout
 
 from robot.model import RobotModel
 from robot.policy import Policy
-from sim.environment import Environment
+from sim.environment import Environment, build_model
 from sim.run import CONTROL_PERIOD_S, FALL_TILT_DEG, RunResult, sample_postures
 from sim.simulation import Simulation
 
@@ -44,7 +44,7 @@ def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment],
     def model_for(env: Environment) -> mujoco.MjModel:
         with lock:  # one compiled model per environment; each rollout steps its own copy
             if env not in models:
-                models[env] = Simulation(robot, env).model
+                models[env] = build_model(robot, env)
             return models[env]
 
     def one(env: Environment) -> RunResult:

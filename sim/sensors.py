@@ -107,12 +107,12 @@ def add_sensors(spec: mujoco.MjSpec, robot: RobotModel) -> None:
         pos = np.zeros(3)
         mujoco.mju_rotVecQuat(pos, centre, m.geom_quat[part.geom_id])
         name = f"{PREFIX}touch{z}"
-        spec.body(part.body).add_site(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size,
+        _body(spec, part.body, robot).add_site(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size,
                                       pos=pos + m.geom_pos[part.geom_id], quat=m.geom_quat[part.geom_id].copy(),
                                       group=SITE_GROUP, rgba=[0, 0, 0, 0])
         spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
                         objname=name)
-    torso = spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, 1))
+    torso = _body(spec, mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, 1), robot)
     torso.add_site(name=IMU_SITE, pos=m.body_ipos[1].copy(), size=[0.005, 0.005, 0.005], group=SITE_GROUP,
                    rgba=[0, 0, 0, 0])
     for name, (kind, _) in IMU_SENSORS.items():
@@ -120,6 +120,14 @@ def add_sensors(spec: mujoco.MjSpec, robot: RobotModel) -> None:
         spec.add_sensor(name=PREFIX + name, type=kind,
                         objtype=mujoco.mjtObj.mjOBJ_BODY if on_body else mujoco.mjtObj.mjOBJ_SITE,
                         objname=torso.name if on_body else IMU_SITE)
+
+
+def _body(spec: mujoco.MjSpec, name: str | None, robot: RobotModel) -> mujoco.MjsBody:
+    body = spec.body(name) if name else None
+    if body is None:
+        raise ValueError(f"{robot.model_file}: body {name!r} not found by name; the simulated sensors need the "
+                         f"robot's root body and every body with a box part to be named")
+    return body
 
 
 class SensorLayout:
