@@ -13,7 +13,7 @@ rounds, each figure is the best round (the least disturbed), and time is the pro
 printed too).
 
 Batched rollouts (``sim.rollouts.run_rollouts``): ``N_ROLLOUTS`` walks on rough terrain of
-different seeds on one thread and on ``THREADS`` threads, alternating, best of ``ROUNDS``; the
+different seeds on one thread and on ``THREADS`` threads, alternating, best of ``ROLLOUT_ROUNDS``; the
 figure is the speed-up of the threaded batch over the one-thread batch, printed with the load
 average (the machine's other users take cores too).
 Targets: >= 20x real time (issue 5); >= 0.8x the bare physics loop, rollouts on K threads
@@ -40,11 +40,12 @@ from sim.rollouts import run_rollouts  # noqa: E402
 from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
 
-SIM_SECONDS = 5.0
+SIM_SECONDS = 2.0
 SETTLE_S = 0.5
-ROUNDS = 7
+ROUNDS = 15
 N_ROLLOUTS = 4
 THREADS = 2
+ROLLOUT_ROUNDS = 5
 ROLLOUT_SECONDS = 3.0
 
 
@@ -110,17 +111,18 @@ def main() -> None:
 
     envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
     run_rollouts(robot, walk, envs[:1], 0.1)  # warm up
-    walls: dict[int, list[float]] = {1: [], THREADS: []}
-    for _ in range(ROUNDS):
+    walls: dict[int, list[tuple[float, float]]] = {1: [], THREADS: []}
+    for _ in range(ROLLOUT_ROUNDS):
         for threads in walls:
-            start = time.perf_counter()
+            wall, cpu = time.perf_counter(), time.process_time()
             run_rollouts(robot, walk, envs, ROLLOUT_SECONDS, threads=threads)
-            walls[threads].append(time.perf_counter() - start)
-    one, many = min(walls[1]), min(walls[THREADS])
+            walls[threads].append((time.perf_counter() - wall, time.process_time() - cpu))
+    (one, one_cpu), (many, many_cpu) = min(walls[1]), min(walls[THREADS])
     print(f"rollouts: {N_ROLLOUTS} x {ROLLOUT_SECONDS:g} s walks on rough terrain in {one:.2f} s on one thread, "
           f"{many:.2f} s on {THREADS} threads: speed-up {one / many:.2f}, ratio to {THREADS} threads "
-          f"{one / many / THREADS:.2f} (target >= 0.8; {os.cpu_count()} cores, load average "
-          f"{os.getloadavg()[0]:.1f})")
+          f"{one / many / THREADS:.2f} (target >= 0.8); cores this process got (CPU time / wall time): "
+          f"{one_cpu / one:.2f} on one thread, {many_cpu / many:.2f} on {THREADS} ({os.cpu_count()} cores, load "
+          f"average {os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":
