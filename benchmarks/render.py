@@ -6,14 +6,15 @@ Baseline: a plain ``mujoco.Renderer`` of a copy of the same robot model (its flo
 the same camera, ``update_scene`` + ``render``.  Ours: the robot posed at its default posture
 with a pressed face, the centre of gravity, the CoM velocity arrow, a red part and a highlighted
 part; then with no overlays; then M3-Neony with its whole skin drawn.  The renders alternate for
-``ROUNDS`` rounds (the machine is shared) and each figure is the median.
+``ROUNDS`` rounds (the machine is shared) and each figure is the best round (the least
+disturbed).  For scale, also a scene of only the robot's boxes (no floor, sky or extra lights),
+each box a static geom where the posture puts it.
 Target: <= 1.2x the bare scene."""
 
 from __future__ import annotations
 
 import copy
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -31,7 +32,7 @@ from robot.model import load_robot  # noqa: E402
 from sim.render import Overlays, RobotRenderer  # noqa: E402
 
 WIDTH, HEIGHT = 800, 600
-ROUNDS = 40
+ROUNDS = 30
 
 
 def bare_frame(robot, qpos, camera):
@@ -50,16 +51,41 @@ def bare_frame(robot, qpos, camera):
     return frame, renderer
 
 
-def medians_ms(frames: dict) -> dict:
-    samples = {name: [] for name in frames}
+def boxes_only_frame(robot, qpos, camera):
+    """Only the robot's boxes, posed, in an otherwise empty MuJoCo scene."""
+    xpos, xmat = robot.geom_poses(robot.posture_from_qpos(qpos), qpos)
+    spec = mujoco.MjSpec()
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = WIDTH, HEIGHT
+    for part in robot.parts:
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, xmat[part.geom_id].reshape(9))
+        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=part.half_size_m, pos=xpos[part.geom_id],
+                                quat=quat, rgba=robot.mj_model.geom_rgba[part.geom_id])
+    model = spec.compile()
+    renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
+    data = mujoco.MjData(model)
+
+    def frame():
+        mujoco.mj_kinematics(model, data)
+        renderer.update_scene(data, camera)
+        return renderer.render()
+
+    return frame, renderer
+
+
+def best_ms(frames: dict) -> tuple[dict, dict]:
+    """Best (wall ms, CPU ms of the whole process, GL threads included) per frame function."""
+    wall = {name: [] for name in frames}
+    cpu = {name: [] for name in frames}
     for fn in frames.values():
         fn()
     for _ in range(ROUNDS):
         for name, fn in frames.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             fn()
-            samples[name].append(time.perf_counter() - start)
-    return {name: 1000 * statistics.median(v) for name, v in samples.items()}
+            wall[name].append(time.perf_counter() - start)
+            cpu[name].append(time.process_time() - start_cpu)
+    return ({name: 1000 * min(v) for name, v in wall.items()}, {name: 1000 * min(v) for name, v in cpu.items()})
 
 
 def main() -> None:
@@ -69,20 +95,25 @@ def main() -> None:
         qpos = robot.grounded_qpos(robot.default_posture)
         ours = RobotRenderer(robot, WIDTH, HEIGHT)
         bare, bare_renderer = bare_frame(robot, qpos, ours.camera)
+        boxes, boxes_renderer = boxes_only_frame(robot, qpos, ours.camera)
         intensities = np.zeros(robot.n_sensors)
         intensities[0] = 0.7
         editor = Overlays(intensities=intensities, com_velocity=np.array([0.05, 0.01, 0.0]),
                           red_parts=frozenset({3}), highlight_part=5)
-        frames = {"bare": bare, "overlays": lambda r=ours, q=qpos, o=editor: r.render(q, o),
+        frames = {"bare": bare, "boxes": boxes, "overlays": lambda r=ours, q=qpos, o=editor: r.render(q, o),
                   "none": lambda r=ours, q=qpos: r.render(q, Overlays(show_patches=False, show_cog=False))}
-        ms = medians_ms(frames)
+        ms, cpu = best_ms(frames)
         base = ms["bare"]
         what = "whole skin, a pressed patch" if robot.sidecar.sensor_kind == "skin" else "a pressed face"
         print(f"{name}: bare scene {base:.1f} ms; ours with overlays ({what}, CoG, velocity, red and highlighted "
               f"parts) {ms['overlays']:.1f} ms, ratio {ms['overlays'] / base:.2f}; ours without overlays "
-              f"{ms['none']:.1f} ms, ratio {ms['none'] / base:.2f} (target <= 1.2)")
-        ours.close()
-        bare_renderer.close()
+              f"{ms['none']:.1f} ms, ratio {ms['none'] / base:.2f} (target <= 1.2); only the boxes "
+              f"{ms['boxes']:.1f} ms, ratio of the bare scene to it {base / ms['boxes']:.2f}")
+        print(f"  CPU ms per frame (GL threads included): bare {cpu['bare']:.1f}, with overlays {cpu['overlays']:.1f} "
+              f"(ratio {cpu['overlays'] / cpu['bare']:.2f}), without {cpu['none']:.1f} (ratio "
+              f"{cpu['none'] / cpu['bare']:.2f}), only the boxes {cpu['boxes']:.1f}")
+        for renderer in (ours, bare_renderer, boxes_renderer):
+            renderer.close()
 
 
 if __name__ == "__main__":
