@@ -72,14 +72,36 @@ def touch_zones(robot: RobotModel) -> list[TouchZone]:
             centres = np.array([robot.sensors[k].centre_m for k in on_face or on_part])
             edges_u = _cell_edges(centres[:, u], half[u])
             edges_v = _cell_edges(centres[:, v], half[v])
-            for u0, u1 in pairwise(edges_u.tolist()):
-                for v0, v1 in pairwise(edges_v.tolist()):
+            owner = np.full((len(edges_u) - 1, len(edges_v) - 1), -1)
+            for i, (u0, u1) in enumerate(pairwise(edges_u.tolist())):
+                for j, (v0, v1) in enumerate(pairwise(edges_v.tolist())):
                     point = np.zeros(3)
                     point[axis], point[u], point[v] = sign * half[axis], (u0 + u1) / 2, (v0 + v1) / 2
                     sensor = robot.sensor_at(part.name, face, point, reach_m=np.inf)
-                    if sensor is not None:
-                        zones.append(TouchZone(sensor, p, face, (u0, v0), (u1, v1)))
+                    owner[i, j] = -1 if sensor is None else sensor
+            for (i0, j0), (i1, j1), sensor in _merged_cells(owner):
+                zones.append(TouchZone(sensor, p, face, (edges_u[i0], edges_v[j0]), (edges_u[i1], edges_v[j1])))
     return zones
+
+
+def _merged_cells(owner: np.ndarray) -> list[tuple[tuple[int, int], tuple[int, int], int]]:
+    """Rectangles of neighbouring cells with the same sensor (fewer zones, the same coverage):
+    ((first u cell, first v cell), (end u, end v), sensor), greedily along v, then along u."""
+    free = owner >= 0
+    rectangles = []
+    for i0, j0 in zip(*np.nonzero(free), strict=True):
+        if not free[i0, j0]:
+            continue
+        sensor = owner[i0, j0]
+        j1 = j0 + 1
+        while j1 < owner.shape[1] and free[i0, j1] and owner[i0, j1] == sensor:
+            j1 += 1
+        i1 = i0 + 1
+        while i1 < owner.shape[0] and np.all(free[i1, j0:j1] & (owner[i1, j0:j1] == sensor)):
+            i1 += 1
+        free[i0:i1, j0:j1] = False
+        rectangles.append(((int(i0), int(j0)), (int(i1), int(j1)), int(sensor)))
+    return rectangles
 
 
 def _cell_edges(coordinates: np.ndarray, half: float) -> np.ndarray:
