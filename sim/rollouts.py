@@ -39,10 +39,15 @@ def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment],
     if threads < 1:
         raise ValueError(f"threads: expected at least 1, found {threads}")
     models: dict[Environment, mujoco.MjModel] = {}
+    locks: dict[Environment, threading.Lock] = {}
     lock = threading.Lock()
 
     def model_for(env: Environment) -> mujoco.MjModel:
-        with lock:  # one compiled model per environment; each rollout steps its own copy
+        """One compiled model per environment (each rollout steps its own copy); different
+        environments are built at the same time on different threads."""
+        with lock:
+            env_lock = locks.setdefault(env, threading.Lock())
+        with env_lock:
             if env not in models:
                 models[env] = build_model(robot, env)
             return models[env]
