@@ -1,6 +1,6 @@
-"""Batched rollouts for experiments (robust playback, CPG search, interpreter evaluations): many
-independent, seeded runs of an open-loop policy, each measured as ``sim.run.run_policy`` does.
-Qt-free.
+"""Batched rollouts for experiments (robust playback, the CPG genetic algorithm): many
+independent runs of an open-loop policy, one per environment, each measured as
+``sim.run.run_policy`` does.  Qt-free.
 
 A rollout is one call of ``mujoco.rollout`` (the whole run in C: settling, then the policy's
 targets held for each control period) on its own model copy and ``MjData``; MuJoCo releases the
