@@ -131,6 +131,8 @@ class Simulation:
 
     def step(self, count: int = 1) -> None:
         """``count`` physics steps (one call into MuJoCo); the sensors are computed on the last."""
+        if count < 1:
+            return
         m, d, option = self.model, self.data, self._option
         if count > 1:
             option.disableflags |= SENSOR_OFF
