@@ -240,7 +240,7 @@ def test_autosave_and_recovery(window, qtbot, vision4g, clock, isolated_paths):
 def test_recovery_restores_the_work_of_its_file(window, qtbot, vision4g, clock, isolated_paths, tmp_path):
     saved = tmp_path / "my walk.json"
     assert window.files.save_to(saved)
-    window.editor.mirror()
+    window.editor.set_joint("neck", 0.3)
     path = window.files.autosave()
     settings, data_dir = isolated_paths
     other = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
