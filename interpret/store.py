@@ -3,28 +3,38 @@
 One file (``meanings.sqlite`` in the user data folder) holds every user's taught examples.
 WAL journal, ``synchronous=FULL``: each example is committed before ``add_example`` returns, so a
 crash or a killed process loses nothing already taught.  The schema version lives in
-``PRAGMA user_version``; older files are migrated in place, a newer or corrupt file is reported
-and never written to.  Vectors are stored as JSON arrays together with the joint and sensor
-names of the robot they were made for.
+``PRAGMA user_version``; older files are migrated in one transaction.
+
+An existing file is first opened read-only and checked (``PRAGMA quick_check``, schema version);
+only a sound file of a version this program reads is then switched to WAL and written.  A damaged,
+newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and never
+modified; ``open_or_memory`` then gives an in-memory store, so the editor works for the session.
+
+Vectors are float64 BLOBs (little-endian).  A row that cannot be read is skipped and reported
+(``last_skipped``), never fatal.  A meaning that cannot be stored (disk full) stays ``pending``
+for ``retry_pending`` or ``export_pending``.  Import and export files: ``interpret.meaning_files``.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
+import os
 import sqlite3
+import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 
-from robot.atomic import write_atomic
 from robot.errors import InputError
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+SQLITE_HEADER = b"SQLite format 3\x00"
+VECTOR_DTYPE = np.dtype("<f8")
+LOAD_CHUNK_ROWS = 5000
 
 MIGRATIONS = {
     # version 0 -> 1: users and examples
@@ -55,11 +65,29 @@ MIGRATIONS = {
             sensors TEXT NOT NULL
         );
     """,
+    # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
+    3: """
+        CREATE TABLE examples_v3 (
+            id INTEGER PRIMARY KEY,
+            user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+            robot TEXT NOT NULL,
+            motion TEXT NOT NULL DEFAULT '',
+            keyframe_time_s REAL,
+            touch BLOB NOT NULL,
+            context BLOB NOT NULL,
+            delta BLOB NOT NULL,
+            created REAL NOT NULL
+        );
+    """,
 }
 
 
 class MeaningStoreError(InputError):
-    """A meaning database that cannot be used (corrupt, newer, or a bad import file)."""
+    """A meaning database that cannot be used (damaged, newer, locked, read-only, full, or a bad import file)."""
+
+
+class MeaningStoreReadOnly(MeaningStoreError):
+    """A sound meaning database that this program may read but not write."""
 
 
 @dataclass(frozen=True)
@@ -83,36 +111,190 @@ class Example:
             object.__setattr__(self, name, value)
 
 
-class MeaningStore:
-    """Users and their examples in one SQLite file."""
+@dataclass(frozen=True)
+class SkippedRow:
+    """An example row that could not be read, and why."""
 
-    def __init__(self, path: str | Path):
+    id: int
+    reason: str
+
+
+@dataclass
+class StoredArrays:
+    """A user's examples for one robot as arrays (one row per example, oldest first)."""
+
+    touch: np.ndarray  # (E, n_sensors)
+    context: np.ndarray  # (E, n_context)
+    delta: np.ndarray  # (E, n_joints)
+    ids: np.ndarray  # (E,) row ids
+    skipped: list[SkippedRow]
+
+
+def vector_blob(values: np.ndarray) -> bytes:
+    return np.ascontiguousarray(values, dtype=VECTOR_DTYPE).tobytes()
+
+
+def blob_vector(blob: object, name: str) -> np.ndarray:
+    """A stored vector, or ValueError saying what is wrong with it."""
+    if not isinstance(blob, bytes):
+        raise ValueError(f"{name}: expected a float64 vector, found {type(blob).__name__}")
+    if len(blob) % VECTOR_DTYPE.itemsize:
+        raise ValueError(f"{name}: {len(blob)} bytes is not a whole number of float64 values")
+    return np.frombuffer(blob, VECTOR_DTYPE)
+
+
+def _lenient_text(raw: bytes) -> str:
+    """Text columns of a damaged row still read (bad bytes become U+FFFD) instead of raising."""
+    return raw.decode("utf-8", "replace")
+
+
+def describe_sqlite_error(exc: BaseException) -> str:
+    """What went wrong, in the user's terms, with SQLite's or the system's own words."""
+    name = getattr(exc, "sqlite_errorname", "") or ""
+    if name.startswith("SQLITE_FULL") or getattr(exc, "errno", None) == 28:
+        return f"the disk is full ({exc})"
+    if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")):
+        return f"locked by another program, perhaps another touchmotion ({exc})"
+    if name.startswith("SQLITE_READONLY"):
+        return f"the file or its folder is read-only ({exc})"
+    if name.startswith(("SQLITE_CORRUPT", "SQLITE_NOTADB")) or isinstance(exc, UnicodeDecodeError):
+        return f"the file is damaged ({exc})"
+    if name.startswith(("SQLITE_CANTOPEN", "SQLITE_PERM", "SQLITE_AUTH")):
+        return f"the file cannot be opened ({exc})"
+    return str(exc)
+
+
+class MeaningStore:
+    """Users and their examples in one SQLite file (or in memory: ``persistent`` is False).
+
+    Safe to call from a worker thread (``arrays``) while the GUI thread adds examples: every
+    statement runs under one lock.
+    """
+
+    def __init__(self, path: str | Path, busy_timeout_s: float = 2.0):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.persistent = True
+        self.last_skipped: list[SkippedRow] = []
+        self._pending: list[tuple[str, Example]] = []
+        self._lock = threading.RLock()
+        self._check_path()
         if self.path.exists():
-            self._check_header()
+            self._check_existing(busy_timeout_s)
+        self._db = self._connect("rwc", busy_timeout_s)
         try:
-            self._db = sqlite3.connect(self.path, isolation_level=None)
-            self._db.execute("PRAGMA foreign_keys = ON")
-            version = self._db.execute("PRAGMA user_version").fetchone()[0]
-            if version > SCHEMA_VERSION:
-                self._db.close()
-                raise MeaningStoreError(self.path, "schema version",
-                                        f"version {version} is newer than this program reads ({SCHEMA_VERSION}); "
-                                        "update touchmotion (the file is left untouched)")
             self._db.execute("PRAGMA journal_mode = WAL")
             self._db.execute("PRAGMA synchronous = FULL")
-            self._migrate(version)
+            self._migrate(self._db.execute("PRAGMA user_version").fetchone()[0])
         except sqlite3.DatabaseError as exc:
-            raise MeaningStoreError(self.path, "file", f"not a usable meaning database ({exc}); it was not modified")\
-                from None
+            self._db.close()
+            raise MeaningStoreError(self.path, "file", f"cannot be written: {describe_sqlite_error(exc)}") from None
 
-    def _check_header(self) -> None:
-        with open(self.path, "rb") as f:
-            head = f.read(16)
-        if head and head != b"SQLite format 3\x00":
-            raise MeaningStoreError(self.path, "byte 0", "expected an SQLite database (header 'SQLite format 3'); "
-                                                         "the file was not modified")
+    @classmethod
+    def in_memory(cls, label: str | Path = ":memory:", source: sqlite3.Connection | None = None) -> MeaningStore:
+        """A store that lives for this session only; a copy of ``source`` when given."""
+        store = cls.__new__(cls)
+        store.path = Path(label)
+        store.persistent = False
+        store.last_skipped = []
+        store._pending = []
+        store._lock = threading.RLock()
+        store._db = sqlite3.connect(":memory:", isolation_level=None, check_same_thread=False)
+        store._db.text_factory = _lenient_text
+        if source is not None:
+            source.backup(store._db)
+        store._db.execute("PRAGMA foreign_keys = ON")
+        store._migrate(store._db.execute("PRAGMA user_version").fetchone()[0])
+        return store
+
+    @classmethod
+    def open_or_memory(cls, path: str | Path, busy_timeout_s: float = 2.0
+                       ) -> tuple[MeaningStore, MeaningStoreError | None]:
+        """The store at ``path``; or, when it cannot be used, (an in-memory store, the reason).
+
+        A sound file that is only read-only is copied into the memory store, so its meanings are
+        still there; the others (damaged, locked, newer, not a file) start empty.
+        """
+        try:
+            return cls(path, busy_timeout_s), None
+        except MeaningStoreError as problem:
+            source = None
+            if isinstance(problem, MeaningStoreReadOnly):
+                with suppress(sqlite3.DatabaseError, MeaningStoreError):
+                    source = cls._connect_path(Path(path), "ro", busy_timeout_s)
+            try:
+                return cls.in_memory(path, source), problem
+            except sqlite3.DatabaseError:
+                return cls.in_memory(path), problem
+            finally:
+                if source is not None:
+                    source.close()
+
+    # -- opening -----------------------------------------------------------------------------
+
+    def _error(self, where: str, expected: str) -> MeaningStoreError:
+        return MeaningStoreError(self.path, where, expected)
+
+    def _check_path(self) -> None:
+        if self.path.is_dir():
+            raise self._error("file", "is a folder; expected the meaning database file (move the folder away)")
+        folder = self.path.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise self._error("folder", f"cannot create the data folder {folder} ({exc.strerror or exc})") from None
+        if not folder.is_dir():
+            raise self._error("folder", f"{folder} is not a folder")
+
+    def _check_existing(self, busy_timeout_s: float) -> None:
+        """Read-only: the header, ``quick_check`` and the schema version.  Nothing is written."""
+        try:
+            with open(self.path, "rb") as f:
+                head = f.read(len(SQLITE_HEADER))
+        except OSError as exc:
+            raise self._error("file", f"cannot be read ({exc.strerror or exc})") from None
+        if head and head != SQLITE_HEADER:
+            raise self._error("byte 0", "expected an SQLite database (header 'SQLite format 3'); "
+                                        "the file was not modified")
+        try:
+            db = self._connect_path(self.path, "ro", busy_timeout_s)
+        except sqlite3.DatabaseError as exc:
+            raise self._error("file", f"cannot be opened: {describe_sqlite_error(exc)}") from None
+        try:
+            problems = [row[0] for row in db.execute("PRAGMA quick_check(5)")]
+            version = db.execute("PRAGMA user_version").fetchone()[0]
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:  # SQLite's message may quote damaged bytes
+            raise self._error("file", f"not usable: {describe_sqlite_error(exc)}; the file was not modified") \
+                from None
+        finally:
+            db.close()
+        if problems != ["ok"]:
+            raise self._error("file", f"the file is damaged (quick_check: {'; '.join(map(str, problems))}); "
+                                      "the file was not modified")
+        if version > SCHEMA_VERSION:
+            raise self._error("schema version", f"version {version} is newer than this program reads "
+                                                f"({SCHEMA_VERSION}); update touchmotion (the file was not modified)")
+        if not (os.access(self.path, os.W_OK) and os.access(self.path.parent, os.W_OK | os.X_OK)):
+            raise MeaningStoreReadOnly(self.path, "file", "the file or its folder is read-only; the meanings can "
+                                                          "be read but new ones cannot be saved (it was not modified)")
+
+    @staticmethod
+    def _connect_path(path: Path, mode: str, busy_timeout_s: float) -> sqlite3.Connection:
+        """``mode`` ro or rwc.  Read-only in a folder we cannot write: immutable, as SQLite could not
+        make the WAL index (-shm) there."""
+        uri = f"file:{quote(str(path.absolute()))}?mode={mode}"
+        if mode == "ro" and not os.access(path.parent, os.W_OK | os.X_OK):
+            uri += "&immutable=1"
+        db = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=busy_timeout_s, check_same_thread=False)
+        db.text_factory = _lenient_text
+        return db
+
+    def _connect(self, mode: str, busy_timeout_s: float) -> sqlite3.Connection:
+        try:
+            db = self._connect_path(self.path, mode, busy_timeout_s)
+            db.execute("PRAGMA foreign_keys = ON")
+        except sqlite3.DatabaseError as exc:
+            raise self._error("file", f"cannot be opened: {describe_sqlite_error(exc)}") from None
+        return db
 
     def _migrate(self, version: int) -> None:
         for target in range(version + 1, SCHEMA_VERSION + 1):
@@ -121,14 +303,35 @@ class MeaningStore:
                 for statement in MIGRATIONS[target].split(";"):
                     if statement.strip():
                         self._db.execute(statement)
+                if target == 3:
+                    self._vectors_to_blobs()
                 self._db.execute(f"PRAGMA user_version = {target}")
                 self._db.execute("COMMIT")
-            except sqlite3.DatabaseError:
+            except BaseException:
                 self._db.execute("ROLLBACK")
                 raise
 
+    def _vectors_to_blobs(self) -> None:
+        """Version 3: JSON text vectors become float64 BLOBs; a row that does not parse is kept as it was."""
+        import json
+
+        rows = self._db.execute("SELECT id, user_id, robot, motion, keyframe_time_s, CAST(touch AS BLOB), "
+                                "CAST(context AS BLOB), CAST(delta AS BLOB), created FROM examples ORDER BY id")
+        while chunk := rows.fetchmany(LOAD_CHUNK_ROWS):
+            batch = []
+            for row in chunk:
+                vectors = list(row[5:8])
+                with suppress(ValueError, TypeError, RecursionError, OverflowError):  # kept: skipped when loaded
+                    vectors = [vector_blob(np.array(json.loads(v), dtype=float).ravel()) for v in vectors]
+                batch.append((*row[:5], *vectors, row[8]))
+            self._db.executemany("INSERT INTO examples_v3 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", batch)
+        self._db.execute("DROP TABLE examples")
+        self._db.execute("ALTER TABLE examples_v3 RENAME TO examples")
+        self._db.execute("CREATE INDEX examples_by_user_robot ON examples(user_id, robot)")
+
     def close(self) -> None:
-        self._db.close()
+        with self._lock:
+            self._db.close()
 
     def __enter__(self) -> MeaningStore:
         return self
@@ -136,185 +339,290 @@ class MeaningStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @contextmanager
+    def _sql(self, doing: str) -> Iterator[sqlite3.Connection]:
+        """Run statements under the lock; an SQLite failure becomes a MeaningStoreError saying what failed."""
+        with self._lock:
+            try:
+                yield self._db
+            except sqlite3.IntegrityError:  # a rule of ours (a unique name): the caller says what it means
+                raise
+            except sqlite3.DatabaseError as exc:
+                raise self._error(doing, describe_sqlite_error(exc)) from None
+            except UnicodeDecodeError as exc:  # a message or name quoting damaged bytes
+                raise self._error(doing, f"the file is damaged ({exc})") from None
+
+    @contextmanager
+    def _transaction(self, doing: str) -> Iterator[sqlite3.Connection]:
+        with self._sql(doing) as db:
+            db.execute("BEGIN IMMEDIATE")
+            try:
+                yield db
+                db.execute("COMMIT")
+            except BaseException:
+                with suppress(sqlite3.DatabaseError):
+                    db.execute("ROLLBACK")
+                raise
+
     @property
     def schema_version(self) -> int:
-        return self._db.execute("PRAGMA user_version").fetchone()[0]
+        with self._sql("reading the schema version") as db:
+            return db.execute("PRAGMA user_version").fetchone()[0]
 
     # -- users -------------------------------------------------------------------------------
 
     def users(self) -> list[str]:
-        return [row[0] for row in self._db.execute("SELECT name FROM users ORDER BY id")]
+        with self._sql("reading the users") as db:
+            return [row[0] for row in db.execute("SELECT name FROM users ORDER BY id")]
 
     def create_user(self, name: str) -> None:
         name = name.strip()
         if not name:
             raise ValueError("user name: expected a non-empty name")
         try:
-            self._db.execute("INSERT INTO users(name, created) VALUES (?, ?)", (name, time.time()))
+            with self._sql("creating a user") as db:
+                db.execute("INSERT INTO users(name, created) VALUES (?, ?)", (name, time.time()))
         except sqlite3.IntegrityError:
             raise ValueError(f"user name: {name!r} exists already") from None
 
     def ensure_user(self, name: str) -> None:
-        if name not in self.users():
-            self.create_user(name)
+        with self._sql("creating a user") as db:
+            db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (name, time.time()))
 
     def rename_user(self, old: str, new: str) -> None:
         new = new.strip()
         if not new:
             raise ValueError("user name: expected a non-empty name")
         try:
-            changed = self._db.execute("UPDATE users SET name = ? WHERE name = ?", (new, old)).rowcount
+            with self._sql("renaming a user") as db:
+                changed = db.execute("UPDATE users SET name = ? WHERE name = ?", (new, old)).rowcount
         except sqlite3.IntegrityError:
             raise ValueError(f"user name: {new!r} exists already") from None
         if not changed:
             raise ValueError(f"user: no user named {old!r}")
 
     def delete_user(self, name: str) -> None:
-        if not self._db.execute("DELETE FROM users WHERE name = ?", (name,)).rowcount:
+        with self._sql("deleting a user") as db:
+            deleted = db.execute("DELETE FROM users WHERE name = ?", (name,)).rowcount
+        if not deleted:
             raise ValueError(f"user: no user named {name!r}")
 
-    def _user_id(self, name: str) -> int:
+    def _user_id(self, name: str) -> int | None:
         row = self._db.execute("SELECT id FROM users WHERE name = ?", (name,)).fetchone()
-        if row is None:
-            raise ValueError(f"user: no user named {name!r}")
-        return row[0]
+        return None if row is None else row[0]
 
     # -- robots ------------------------------------------------------------------------------
 
     def register_robot(self, name: str, joints: list[str], sensors: list[str]) -> None:
         """Remember the joint and sensor names that this robot's example vectors are in."""
-        self._db.execute("INSERT OR REPLACE INTO robots(name, joints, sensors) VALUES (?, ?, ?)",
-                         (name, json.dumps(list(joints)), json.dumps(list(sensors))))
+        import json
+
+        with self._sql("registering the robot") as db:
+            db.execute("INSERT OR REPLACE INTO robots(name, joints, sensors) VALUES (?, ?, ?)",
+                       (name, json.dumps(list(joints)), json.dumps(list(sensors))))
 
     def robot_names(self, name: str) -> tuple[list[str], list[str]] | None:
-        row = self._db.execute("SELECT joints, sensors FROM robots WHERE name = ?", (name,)).fetchone()
-        return None if row is None else (json.loads(row[0]), json.loads(row[1]))
+        import json
+
+        with self._sql("reading the robot's names") as db:
+            row = db.execute("SELECT joints, sensors FROM robots WHERE name = ?", (name,)).fetchone()
+        if row is None:
+            return None
+        try:
+            joints, sensors = json.loads(row[0]), json.loads(row[1])
+        except (ValueError, RecursionError):
+            return None
+        if not (isinstance(joints, list) and isinstance(sensors, list)):
+            return None
+        return joints, sensors
 
     # -- examples ----------------------------------------------------------------------------
 
     def add_example(self, user: str, example: Example) -> int:
-        """Store ``example`` for ``user`` (created if new); committed before this returns."""
-        self.ensure_user(user)
-        cursor = self._db.execute(
-            "INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-            (self._user_id(user), example.robot, example.motion, example.keyframe_time_s,
-             json.dumps(example.touch.tolist()), json.dumps(example.context.tolist()),
-             json.dumps(example.delta.tolist()), example.created))
-        return int(cursor.lastrowid)
+        """Store ``example`` for ``user`` (created if new); committed before this returns.
+
+        When it cannot be stored (disk full, file gone read-only), raises MeaningStoreError and keeps
+        the example in ``pending``; the store stays usable.
+        """
+        try:
+            return self._insert(user, example)
+        except MeaningStoreError:
+            self._pending.append((user, example))
+            raise
+
+    def _insert(self, user: str, example: Example) -> int:
+        with self._transaction("saving a meaning") as db:
+            db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
+            cursor = db.execute(
+                "INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (self._user_id(user), example.robot, example.motion, example.keyframe_time_s,
+                 vector_blob(example.touch), vector_blob(example.context), vector_blob(example.delta),
+                 example.created))
+            return int(cursor.lastrowid)
+
+    @property
+    def pending(self) -> list[tuple[str, Example]]:
+        """(user, example) pairs that could not be stored yet, oldest first."""
+        return list(self._pending)
+
+    def retry_pending(self) -> int:
+        """Store the pending examples in order; returns how many were stored.  On the first one that
+        still fails, raises MeaningStoreError and keeps it and the rest pending."""
+        stored = 0
+        while self._pending:
+            user, example = self._pending[0]
+            self._insert(user, example)
+            self._pending.pop(0)
+            stored += 1
+        return stored
+
+    def export_pending(self, path: str | Path) -> int:
+        """Write the pending examples to a meanings file (JSON or CSV by suffix) that ``import_user``
+        reads back; they stay pending.  Returns the count."""
+        from interpret.meaning_files import write_meanings
+
+        user = self._pending[0][0] if self._pending else ""
+        return write_meanings(path, user, [e for _, e in self._pending], {})
 
     def examples(self, user: str, robot: str | None = None) -> list[Example]:
-        """``user``'s examples (for ``robot``, or all), oldest first."""
+        """``user``'s examples (for ``robot``, or all), oldest first; unreadable rows are left out and
+        listed in ``last_skipped``."""
         query = ("SELECT e.id, e.robot, e.motion, e.keyframe_time_s, e.touch, e.context, e.delta, e.created "
                  "FROM examples e JOIN users u ON u.id = e.user_id WHERE u.name = ?")
         params: tuple = (user,)
         if robot is not None:
             query += " AND e.robot = ?"
             params += (robot,)
-        rows = self._db.execute(query + " ORDER BY e.id", params).fetchall()
-        out = []
+        out, skipped = [], []
+        with self._sql("reading the examples") as db:
+            rows = db.execute(query + " ORDER BY e.id", params).fetchall()
         for row_id, robot_name, motion, key_t, touch, context, delta, created in rows:
             try:
-                out.append(Example(np.array(json.loads(touch)), np.array(json.loads(context)),
-                                   np.array(json.loads(delta)), robot_name, motion, key_t, created, row_id))
+                if key_t is not None and not isinstance(key_t, (int, float)):
+                    raise ValueError(f"keyframe_time_s: expected a number, found {key_t!r}")
+                out.append(Example(blob_vector(touch, "touch"), blob_vector(context, "context"),
+                                   blob_vector(delta, "delta"), str(robot_name), str(motion), key_t,
+                                   float(created), row_id))
             except (ValueError, TypeError) as exc:
-                raise MeaningStoreError(self.path, f"examples row {row_id}", f"unreadable vectors ({exc})") from None
+                skipped.append(SkippedRow(row_id, str(exc)))
+        self.last_skipped = skipped
         return out
 
     def count(self, user: str, robot: str | None = None) -> int:
-        return len(self.examples(user, robot))
+        query = "SELECT count(*) FROM examples e JOIN users u ON u.id = e.user_id WHERE u.name = ?"
+        params: tuple = (user,)
+        if robot is not None:
+            query += " AND e.robot = ?"
+            params += (robot,)
+        with self._sql("counting the examples") as db:
+            return db.execute(query, params).fetchone()[0]
+
+    def arrays(self, user: str, robot: str, sizes: tuple[int, int, int] | None = None,
+               progress: Callable[[int, int], None] | None = None) -> StoredArrays:
+        """``user``'s examples for ``robot`` as arrays: the fast loader (call it on a worker thread).
+
+        Parameters
+        ----------
+        sizes : (n_sensors, n_context, n_joints) the rows must have; default the most common sizes.
+            Rows of other sizes or with unreadable or non-finite vectors are skipped and reported.
+        progress : called as ``progress(done, total)`` after each chunk of rows
+        """
+        with self._sql("reading the examples") as db:
+            user_id = self._user_id(user)
+            total = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ?",
+                               (user_id, robot)).fetchone()[0]
+            if sizes is None:
+                row = db.execute(
+                    "SELECT length(touch), length(context), length(delta) FROM examples "
+                    "WHERE user_id = ? AND robot = ? AND typeof(touch) = 'blob' AND typeof(context) = 'blob' "
+                    "AND typeof(delta) = 'blob' GROUP BY 1, 2, 3 ORDER BY count(*) DESC LIMIT 1",
+                    (user_id, robot)).fetchone()
+                sizes = (0, 0, 0) if row is None else tuple(n // VECTOR_DTYPE.itemsize for n in row)
+            widths = tuple(n * VECTOR_DTYPE.itemsize for n in sizes)
+            cursor = db.execute("SELECT id, touch, context, delta FROM examples WHERE user_id = ? AND robot = ? "
+                                "ORDER BY id", (user_id, robot))
+            ids, touches, contexts, deltas, skipped = [], [], [], [], []
+            done = 0
+            while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
+                for row_id, touch, context, delta in chunk:
+                    if (type(touch) is bytes and type(context) is bytes and type(delta) is bytes
+                            and (len(touch), len(context), len(delta)) == widths):
+                        ids.append(row_id)
+                        touches.append(touch)
+                        contexts.append(context)
+                        deltas.append(delta)
+                    else:
+                        skipped.append(SkippedRow(row_id, _size_problem((touch, context, delta), sizes)))
+                done += len(chunk)
+                if progress is not None:
+                    progress(done, total)
+        if progress is not None and total == 0:
+            progress(0, 0)
+        parts = [np.frombuffer(b"".join(blobs), VECTOR_DTYPE).reshape(len(ids), n)
+                 for blobs, n in ((touches, sizes[0]), (contexts, sizes[1]), (deltas, sizes[2]))]
+        ids_array = np.array(ids, dtype=np.int64)
+        finite = np.all(np.isfinite(parts[0]), 1) & np.all(np.isfinite(parts[1]), 1) & np.all(np.isfinite(parts[2]), 1)
+        if not finite.all():
+            skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids_array[~finite]]
+            skipped.sort(key=lambda s: s.id)
+            parts = [p[finite] for p in parts]
+            ids_array = ids_array[finite]
+        self.last_skipped = skipped
+        return StoredArrays(parts[0], parts[1], parts[2], ids_array, skipped)
 
     def delete_example(self, example_id: int) -> None:
-        self._db.execute("DELETE FROM examples WHERE id = ?", (example_id,))
+        with self._sql("deleting an example") as db:
+            db.execute("DELETE FROM examples WHERE id = ?", (example_id,))
 
     # -- export and import -------------------------------------------------------------------
 
     def export_user(self, user: str, path: str | Path) -> int:
         """Write ``user``'s examples to JSON (``.json``) or CSV (``.csv``); returns the count."""
-        path = Path(path)
+        from interpret.meaning_files import write_meanings
+
         examples = self.examples(user)
         robots = {e.robot: self.robot_names(e.robot) for e in examples}
-        if path.suffix.lower() == ".csv":
-            out = io.StringIO()
-            writer = csv.writer(out, lineterminator="\n")
-            writer.writerow(["robot", "motion", "keyframe_time_s", "created", "touch", "context", "delta"])
-            for e in examples:
-                writer.writerow([e.robot, e.motion, "" if e.keyframe_time_s is None else e.keyframe_time_s,
-                                 e.created, json.dumps(e.touch.tolist()), json.dumps(e.context.tolist()),
-                                 json.dumps(e.delta.tolist())])
-            write_atomic(path, out.getvalue())
-        else:
-            doc = {
-                "format": "touchmotion.meanings", "version": 1, "user": user,
-                "robots": {name: {"joints": names[0], "sensors": names[1]} for name, names in robots.items() if names},
-                "examples": [{"robot": e.robot, "motion": e.motion, "keyframe_time_s": e.keyframe_time_s,
-                              "created": e.created, "touch": e.touch.tolist(), "context": e.context.tolist(),
-                              "delta": e.delta.tolist()} for e in examples],
-            }
-            write_atomic(path, json.dumps(doc) + "\n")
-        return len(examples)
+        return write_meanings(path, user, examples, {name: names for name, names in robots.items() if names})
 
     def import_user(self, path: str | Path, user: str | None = None) -> tuple[str, int]:
         """Add the examples of an exported file to ``user`` (default: the file's user, or the file
-        name for CSV); returns (user, count).  All or nothing: one transaction."""
+        name for CSV); returns (user, count).  All or nothing: one transaction.  Every bad file
+        raises MeaningStoreError naming the file, the line or element, and what was expected."""
+        from interpret.meaning_files import read_meanings
+
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise MeaningStoreError(path, "file", f"cannot be read ({exc})") from None
-        rows, file_user, robots = self._parse_import(path, text)
-        user = user or file_user or path.stem
-        self._db.execute("BEGIN IMMEDIATE")
-        try:
-            if user not in self.users():
-                self._db.execute("INSERT INTO users(name, created) VALUES (?, ?)", (user, time.time()))
-            for name, names in robots.items():
-                self.register_robot(name, names["joints"], names["sensors"])
-            for example in rows:
-                self._db.execute(
-                    "INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                    (self._user_id(user), example.robot, example.motion, example.keyframe_time_s,
-                     json.dumps(example.touch.tolist()), json.dumps(example.context.tolist()),
-                     json.dumps(example.delta.tolist()), example.created))
-            self._db.execute("COMMIT")
-        except BaseException:
-            self._db.execute("ROLLBACK")
-            raise
-        return user, len(rows)
+        with self._transaction("importing meanings") as db:
+            db.execute("CREATE TEMP TABLE IF NOT EXISTS import_rows (robot TEXT, motion TEXT, keyframe_time_s REAL, "
+                       "touch BLOB, context BLOB, delta BLOB, created REAL)")
+            db.execute("DELETE FROM temp.import_rows")
 
-    def _parse_import(self, path: Path, text: str) -> tuple[list[Example], str | None, dict]:
-        def example(where: str, item: dict) -> Example:
-            try:
-                return Example(np.array(item["touch"], float), np.array(item["context"], float),
-                               np.array(item["delta"], float), str(item.get("robot", "")), str(item.get("motion", "")),
-                               None if item.get("keyframe_time_s") in (None, "") else float(item["keyframe_time_s"]),
-                               float(item.get("created") or time.time()))
-            except (KeyError, TypeError, ValueError) as exc:
-                raise MeaningStoreError(path, where, f"expected touch, context and delta number arrays ({exc})") \
-                    from None
+            def add(batch: list[Example]) -> None:
+                db.executemany("INSERT INTO temp.import_rows VALUES (?, ?, ?, ?, ?, ?, ?)",
+                               [(e.robot, e.motion, e.keyframe_time_s, vector_blob(e.touch), vector_blob(e.context),
+                                 vector_blob(e.delta), e.created) for e in batch])
 
-        if path.suffix.lower() == ".csv":
-            reader = csv.DictReader(io.StringIO(text))
-            rows = []
-            for line, item in enumerate(reader, start=2):
-                try:
-                    parsed = {k: json.loads(item[k]) for k in ("touch", "context", "delta")}
-                except (KeyError, TypeError, json.JSONDecodeError) as exc:
-                    raise MeaningStoreError(path, f"line {line}",
-                                            f"expected JSON arrays in touch, context, delta ({exc})") from None
-                rows.append(example(f"line {line}", {**item, **parsed}))
-            return rows, None, {}
+            file_user, robots, count = read_meanings(path, add)
+            user = (user or file_user or path.stem).strip()
+            if not user:
+                raise MeaningStoreError(path, "user", "expected a user name")
+            db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
+            for name, (joints, sensors) in robots.items():
+                self.register_robot(name, joints, sensors)
+            db.execute("INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
+                       "SELECT ?, robot, motion, keyframe_time_s, touch, context, delta, created "
+                       "FROM temp.import_rows ORDER BY rowid", (self._user_id(user),))
+            db.execute("DELETE FROM temp.import_rows")
+        return user, count
+
+
+def _size_problem(vectors: tuple, sizes: tuple[int, int, int]) -> str:
+    for name, blob, n in zip(("touch", "context", "delta"), vectors, sizes, strict=True):
         try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise MeaningStoreError(path, f"line {exc.lineno} column {exc.colno}", f"not valid JSON: {exc.msg}") \
-                from None
-        if not isinstance(doc, dict) or doc.get("format") != "touchmotion.meanings":
-            raise MeaningStoreError(path, "format", "expected 'touchmotion.meanings'")
-        if doc.get("version", 1) > 1:
-            raise MeaningStoreError(path, "version",
-                                    f"version {doc.get('version')} is newer than this program reads (1)")
-        items: Iterable = doc.get("examples", [])
-        return ([example(f"examples[{k}]", item) for k, item in enumerate(items)], doc.get("user"),
-                doc.get("robots", {}))
+            found = len(blob_vector(blob, name))
+        except ValueError as exc:
+            return str(exc)
+        if found != n:
+            return f"{name}: expected {n} values, found {found}"
+    return "unreadable"
+

@@ -1,0 +1,272 @@
+"""The meaning database under faults: damaged, locked, read-only, misplaced, full; bad rows; old files."""
+
+import json
+import os
+import pickle
+import sqlite3
+import stat
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from interpret.meaning_files import write_meanings
+from interpret.store import SCHEMA_VERSION, Example, MeaningStore, MeaningStoreError, MeaningStoreReadOnly
+
+
+def example(k=0.0, robot="vision4g"):
+    return Example(np.array([0.5, 0.0, k]), np.array([0.1, 0.2]), np.array([k, -k]), robot, "walk", 1.5)
+
+
+def filled(path, count=300):
+    """A database with ``count`` of ana's examples (imported: one transaction, fast)."""
+    source = path.with_name("source.json")
+    write_meanings(source, "ana", [example(k / count) for k in range(count)], {})
+    with MeaningStore(path) as store:
+        store.import_user(source)
+    source.unlink()
+    return path
+
+
+def old_v2_file(path, rows):
+    """A version-2 file as the previous release wrote it: vectors as JSON text."""
+    db = sqlite3.connect(path)
+    db.executescript("""
+        CREATE TABLE users (id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, created REAL NOT NULL);
+        CREATE TABLE examples (id INTEGER PRIMARY KEY, user_id INTEGER NOT NULL REFERENCES users(id)
+            ON DELETE CASCADE, robot TEXT NOT NULL, motion TEXT NOT NULL DEFAULT '', keyframe_time_s REAL,
+            touch TEXT NOT NULL, context TEXT NOT NULL, delta TEXT NOT NULL, created REAL NOT NULL);
+        CREATE INDEX examples_by_user_robot ON examples(user_id, robot);
+        CREATE TABLE robots (name TEXT PRIMARY KEY, joints TEXT NOT NULL, sensors TEXT NOT NULL);
+        INSERT INTO users VALUES (1, 'ana', 0);
+        PRAGMA user_version = 2;
+    """)
+    db.executemany("INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
+                   "VALUES (1, 'vision4g', '', NULL, ?, ?, ?, 0)", rows)
+    db.commit()
+    db.close()
+    return path
+
+
+def test_garbage_after_page_2_is_reported_and_the_file_never_modified(tmp_path):
+    path = filled(tmp_path / "meanings.sqlite")
+    page = 4096
+    data = bytearray(path.read_bytes())
+    assert len(data) > 4 * page
+    data[2 * page:] = np.random.default_rng(1).integers(0, 256, len(data) - 2 * page, dtype=np.uint8).tobytes()
+    path.write_bytes(bytes(data))
+    with pytest.raises(MeaningStoreError) as info:
+        MeaningStore(path)
+    message = str(info.value)
+    assert "meanings.sqlite" in message and "damaged" in message and "not modified" in message
+    assert path.read_bytes() == bytes(data)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_byte_flips_give_a_clean_error_or_a_usable_store(tmp_path, seed):
+    path = filled(tmp_path / "meanings.sqlite")
+    rng = np.random.default_rng(seed)
+    data = bytearray(path.read_bytes())
+    for offset in rng.integers(100, len(data), 40):
+        data[offset] ^= int(rng.integers(1, 256))
+    path.write_bytes(bytes(data))
+    try:
+        store = MeaningStore(path)
+    except MeaningStoreError as exc:
+        assert "meanings.sqlite" in str(exc)
+        assert path.read_bytes() == bytes(data)
+        return
+    with store:
+        kept = store.examples("ana")
+        assert len(kept) + len(store.last_skipped) <= 300
+        store.arrays("ana", "vision4g")
+
+
+def test_one_unreadable_row_is_skipped_and_reported(tmp_path):
+    path = old_v2_file(tmp_path / "m.sqlite", [("[1]", "[0]", "[0.5]"), ("[1", "[0]", "[0.5]"),
+                                              (b"\xff\xfe[1]", "[0]", "[0.5]"), ("[2]", "[0]", "[0.7]")])
+    with MeaningStore(path) as store:
+        assert store.schema_version == SCHEMA_VERSION
+        got = store.examples("ana", "vision4g")
+        assert [e.delta[0] for e in got] == pytest.approx([0.5, 0.7])
+        assert [s.id for s in store.last_skipped] == [2, 3]
+        loaded = store.arrays("ana", "vision4g")
+        assert list(loaded.ids) == [1, 4] and [s.id for s in loaded.skipped] == [2, 3]
+        assert store.count("ana") == 4  # the rows are still there, only unreadable
+
+
+def test_old_json_rows_are_migrated_to_float64_blobs_in_one_go(tmp_path):
+    rows = [(json.dumps([0.1 * k, 1.0]), json.dumps([k]), json.dumps([0.25, -k / 3])) for k in range(50)]
+    path = old_v2_file(tmp_path / "m.sqlite", rows)
+    with MeaningStore(path) as store:
+        kinds = store._db.execute("SELECT DISTINCT typeof(touch), typeof(context), typeof(delta) FROM examples")
+        assert kinds.fetchall() == [("blob", "blob", "blob")]
+        loaded = store.arrays("ana", "vision4g")
+        assert loaded.touch.shape == (50, 2) and loaded.delta[7] == pytest.approx([0.25, -7 / 3], abs=0)
+
+
+def test_locked_by_another_program(tmp_path):
+    path = filled(tmp_path / "meanings.sqlite", 3)
+    other = sqlite3.connect(path, isolation_level=None)
+    other.execute("PRAGMA locking_mode = EXCLUSIVE")
+    other.execute("BEGIN EXCLUSIVE")
+    try:
+        with pytest.raises(MeaningStoreError, match="locked by another program") as info:
+            MeaningStore(path, busy_timeout_s=0.05)
+        assert str(info.value).startswith(str(path))
+        store, problem = MeaningStore.open_or_memory(path, busy_timeout_s=0.05)
+        assert problem is not None and not store.persistent
+        store.add_example("ana", example())  # the session goes on in memory
+        assert store.count("ana") == 1
+    finally:
+        other.execute("ROLLBACK")
+        other.close()
+
+
+def test_a_folder_in_place_of_the_file(tmp_path):
+    (tmp_path / "meanings.sqlite").mkdir()
+    with pytest.raises(MeaningStoreError, match="is a folder"):
+        MeaningStore(tmp_path / "meanings.sqlite")
+    store, problem = MeaningStore.open_or_memory(tmp_path / "meanings.sqlite")
+    assert "is a folder" in str(problem) and store.users() == []
+
+
+def test_a_data_folder_that_cannot_be_made(tmp_path):
+    (tmp_path / "plain-file").write_text("")
+    with pytest.raises(MeaningStoreError, match="cannot create the data folder"):
+        MeaningStore(tmp_path / "plain-file" / "touchmotion" / "meanings.sqlite")
+
+
+def _unprivileged(function, *args):
+    """``function(*args)`` without root's power to ignore permissions: as is for another user, in a
+    child process switched to 'nobody' for root.  Returns its result or the exception it raised."""
+    if os.geteuid() != 0:
+        try:
+            return function(*args)
+        except Exception as exc:
+            return exc
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: drop root, run, send the outcome back, leave without cleanup
+        try:
+            os.setgid(65534)
+            os.setuid(65534)
+            try:
+                outcome = function(*args)
+            except Exception as exc:
+                outcome = exc
+            payload = pickle.dumps(outcome)
+        except BaseException as exc:
+            payload = pickle.dumps(RuntimeError(repr(exc)))
+        os.write(write_end, payload)
+        os._exit(0)
+    os.close(write_end)
+    with os.fdopen(read_end, "rb") as pipe:
+        payload = pipe.read()
+    os.waitpid(pid, 0)
+    return pickle.loads(payload)
+
+
+@pytest.fixture
+def shared_dir():
+    """A folder other users can enter (pytest's tmp_path is private to its owner)."""
+    folder = Path(tempfile.mkdtemp(prefix="touchmotion-test-"))
+    folder.chmod(0o755)
+    yield folder
+    for path in sorted(folder.rglob("*"), reverse=True):
+        path.chmod(0o700)
+    for path in sorted(folder.rglob("*"), reverse=True):
+        path.rmdir() if path.is_dir() else path.unlink()
+    folder.rmdir()
+
+
+def _open_and_describe(path):
+    store, problem = MeaningStore.open_or_memory(path)
+    with store:
+        return type(problem).__name__, str(problem), store.persistent, store.count("ana")
+
+
+def test_a_read_only_file_is_reported_and_its_meanings_kept_for_the_session(shared_dir):
+    path = filled(shared_dir / "meanings.sqlite", 5)
+    path.chmod(0o444)
+    before = path.read_bytes()
+    kind, message, persistent, count = _unprivileged(_open_and_describe, path)
+    assert kind == MeaningStoreReadOnly.__name__ and "read-only" in message and str(path) in message
+    assert not persistent and count == 5
+    assert path.read_bytes() == before
+
+
+def test_a_missing_data_folder_under_an_unwritable_parent(shared_dir):
+    parent = shared_dir / "locked"
+    parent.mkdir()
+    parent.chmod(stat.S_IRUSR | stat.S_IXUSR | stat.S_IRGRP | stat.S_IXGRP | stat.S_IROTH | stat.S_IXOTH)
+    kind, message, persistent, count = _unprivileged(_open_and_describe, parent / "touchmotion" / "meanings.sqlite")
+    assert kind == "MeaningStoreError" and "cannot create the data folder" in message
+    assert not persistent and count == 0
+
+
+def test_a_full_disk_keeps_the_meaning_pending_and_the_store_usable(tmp_path):
+    path = tmp_path / "meanings.sqlite"
+    with MeaningStore(path) as store:
+        store.add_example("ana", example(0.1))
+        pages = store._db.execute("PRAGMA page_count").fetchone()[0]
+        store._db.execute(f"PRAGMA max_page_count = {pages}")  # the file cannot grow: SQLITE_FULL
+        big = Example(np.zeros(20000), np.zeros(2), np.zeros(2), "vision4g")
+        with pytest.raises(MeaningStoreError, match="disk is full") as info:
+            store.add_example("ana", big)
+        assert "saving a meaning" in str(info.value) and "meanings.sqlite" in str(info.value)
+        with pytest.raises(MeaningStoreError, match="disk is full"):
+            store.add_example("ben", big)
+        assert [user for user, _ in store.pending] == ["ana", "ben"]
+        assert store.count("ana") == 1 and store.users() == ["ana"]  # still readable, nothing half-written
+        with pytest.raises(MeaningStoreError, match="disk is full"):
+            store.retry_pending()
+        assert len(store.pending) == 2
+        assert store.export_pending(tmp_path / "pending.json") == 2
+        store._db.execute("PRAGMA max_page_count = 1073741823")  # space again
+        assert store.retry_pending() == 2 and store.pending == []
+        assert store.count("ana") == 2 and store.count("ben") == 1
+    with MeaningStore(tmp_path / "other.sqlite") as other:
+        assert other.import_user(tmp_path / "pending.json") == ("ana", 2)
+
+
+def test_arrays_loads_in_chunks_with_progress(tmp_path, monkeypatch):
+    import interpret.store
+
+    monkeypatch.setattr(interpret.store, "LOAD_CHUNK_ROWS", 7)
+    path = tmp_path / "m.sqlite"
+    with MeaningStore(path) as store:
+        for k in range(20):
+            store.add_example("ana", example(k))
+        store.add_example("ana", Example(np.zeros(4), np.zeros(2), np.zeros(2), "vision4g"))  # another robot size
+        store.add_example("ana", example(1.0, robot="neony"))
+        store._db.execute("UPDATE examples SET delta = ? WHERE id = 3", (np.array([np.nan, 0]).tobytes(),))
+        calls = []
+        loaded = store.arrays("ana", "vision4g", progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(7, 21), (14, 21), (21, 21)]
+    assert loaded.touch.shape == (19, 3) and loaded.context.shape == (19, 2) and loaded.delta.shape == (19, 2)
+    assert [s.id for s in loaded.skipped] == [3, 21]
+    assert "NaN" in loaded.skipped[0].reason and "expected 3 values, found 4" in loaded.skipped[1].reason
+    assert loaded.delta[:, 0] == pytest.approx([k for k in range(20) if k != 2])
+    assert loaded.ids[0] == 1 and 3 not in loaded.ids
+
+
+def test_arrays_of_an_unknown_user_are_empty(tmp_path):
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        loaded = store.arrays("nobody", "vision4g", sizes=(3, 2, 2))
+    assert loaded.touch.shape == (0, 3) and loaded.skipped == []
+
+
+def test_a_sound_file_is_written_only_after_the_read_only_check(tmp_path, monkeypatch):
+    path = filled(tmp_path / "meanings.sqlite", 2)
+    order = []
+    connect = MeaningStore._connect_path
+
+    def spy(target, mode, timeout):
+        order.append(mode)
+        return connect(target, mode, timeout)
+
+    monkeypatch.setattr(MeaningStore, "_connect_path", staticmethod(spy))
+    MeaningStore(path).close()
+    assert order == ["ro", "rwc"]
