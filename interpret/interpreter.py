@@ -28,8 +28,7 @@ def sensor_masks(touches: np.ndarray) -> np.ndarray:
     words = max(1, (n + 63) // 64)
     bits = np.zeros((touches.shape[0], words * 64), dtype=bool)
     bits[:, :n] = touches > 0
-    weights = (np.uint64(1) << np.arange(64, dtype=np.uint64))
-    return (bits.reshape(-1, words, 64).astype(np.uint64) * weights).sum(axis=2, dtype=np.uint64)
+    return np.packbits(bits, axis=1, bitorder="little").view("<u8").astype(np.uint64, copy=False)
 
 
 class TouchInterpreter:
@@ -96,11 +95,30 @@ class TouchInterpreter:
         self._sum_sq += context**2
 
     def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
-        for touch, context, delta in zip(touches, contexts, deltas, strict=True):
-            self.add(touch, context, delta)
+        """Add the rows of the three arrays (loading a user): the checks of ``add``, vectorised."""
+        touches = np.asarray(touches, float).reshape(-1, self.n_sensors)
+        contexts = np.asarray(contexts, float).reshape(-1, self.n_context)
+        deltas = np.asarray(deltas, float).reshape(-1, self.n_joints)
+        n = touches.shape[0]
+        if contexts.shape[0] != n or deltas.shape[0] != n:
+            raise ValueError("examples: expected as many touches, contexts and deltas")
+        if not (np.all(np.isfinite(touches)) and np.all(np.isfinite(contexts)) and np.all(np.isfinite(deltas))):
+            raise ValueError("example: expected finite touch, context and delta")
+        if np.any(touches < 0) or np.any(touches > 1):
+            raise ValueError("example.touch: expected intensities in [0, 1]")
+        if not np.all(np.any(touches > 0, axis=1)):
+            raise ValueError("example.touch: expected at least one pressed sensor")
+        if self._count + n > self._touches.shape[0]:
+            self._grow(self._count + n)
+        rows = slice(self._count, self._count + n)
+        self._touches[rows], self._contexts[rows], self._deltas[rows] = touches, contexts, deltas
+        self._masks[:, rows] = sensor_masks(touches).T
+        self._count += n
+        self._sum += contexts.sum(axis=0)
+        self._sum_sq += (contexts**2).sum(axis=0)
 
-    def _grow(self) -> None:
-        size = 2 * self._touches.shape[0]
+    def _grow(self, minimum: int = 0) -> None:
+        size = max(2 * self._touches.shape[0], minimum)
         for name in ("_touches", "_contexts", "_deltas"):
             old = getattr(self, name)
             new = np.zeros((size, old.shape[1]), dtype=old.dtype)

@@ -364,6 +364,16 @@ class MeaningStore:
                     db.execute("ROLLBACK")
                 raise
 
+    @staticmethod
+    @contextmanager
+    def _snapshot(db: sqlite3.Connection) -> Iterator[None]:
+        """One read transaction: the statements inside see the same rows, whatever other programs write."""
+        db.execute("BEGIN")
+        try:
+            yield
+        finally:
+            db.execute("COMMIT")
+
     @property
     def schema_version(self) -> int:
         with self._sql("reading the schema version") as db:
@@ -527,8 +537,10 @@ class MeaningStore:
         sizes : (n_sensors, n_context, n_joints) the rows must have; default the most common sizes.
             Rows of other sizes or with unreadable or non-finite vectors are skipped and reported.
         progress : called as ``progress(done, total)`` after each chunk of rows
+
+        touch, context and delta are column slices of one (E, n_sensors + n_context + n_joints) array.
         """
-        with self._sql("reading the examples") as db:
+        with self._sql("reading the examples") as db, self._snapshot(db):
             user_id = self._user_id(user)
             total = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ?",
                                (user_id, robot)).fetchone()[0]
@@ -540,34 +552,42 @@ class MeaningStore:
                     (user_id, robot)).fetchone()
                 sizes = (0, 0, 0) if row is None else tuple(n // VECTOR_DTYPE.itemsize for n in row)
             widths = tuple(n * VECTOR_DTYPE.itemsize for n in sizes)
-            cursor = db.execute("SELECT id, touch, context, delta FROM examples WHERE user_id = ? AND robot = ? "
-                                "ORDER BY id", (user_id, robot))
-            ids, touches, contexts, deltas, skipped = [], [], [], [], []
-            done = 0
+            fits = ("typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
+                    "AND length(touch) = ? AND length(context) = ? AND length(delta) = ?")
+            where = "WHERE user_id = ? AND robot = ? AND "
+            skipped = [SkippedRow(row_id, _size_problem(vectors, sizes)) for row_id, *vectors in db.execute(
+                f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id",
+                (user_id, robot, *widths))]
+            # one bytes object per row (the three vectors joined by SQLite), copied once into one array
+            cursor = db.execute(f"SELECT id, CAST(touch || context || delta AS BLOB) FROM examples {where} {fits} "
+                                "ORDER BY id", (user_id, robot, *widths))
+            width = sum(sizes)
+            table = np.empty((total - len(skipped), width), VECTOR_DTYPE)
+            ids_array = np.empty(total - len(skipped), np.int64)
+            rows = 0
             while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
-                for row_id, touch, context, delta in chunk:
-                    if (type(touch) is bytes and type(context) is bytes and type(delta) is bytes
-                            and (len(touch), len(context), len(delta)) == widths):
-                        ids.append(row_id)
-                        touches.append(touch)
-                        contexts.append(context)
-                        deltas.append(delta)
-                    else:
-                        skipped.append(SkippedRow(row_id, _size_problem((touch, context, delta), sizes)))
-                done += len(chunk)
+                n = len(chunk)
+                ids_array[rows:rows + n] = [row[0] for row in chunk]
+                joined = b"".join([row[1] for row in chunk])
+                table[rows:rows + n] = np.frombuffer(joined, VECTOR_DTYPE).reshape(n, width)
+                rows += n
                 if progress is not None:
-                    progress(done, total)
-        if progress is not None and total == 0:
-            progress(0, 0)
-        parts = [np.frombuffer(b"".join(blobs), VECTOR_DTYPE).reshape(len(ids), n)
-                 for blobs, n in ((touches, sizes[0]), (contexts, sizes[1]), (deltas, sizes[2]))]
-        ids_array = np.array(ids, dtype=np.int64)
+                    progress(len(skipped) + rows, total)
+            if progress is not None and not rows:
+                progress(len(skipped), total)
+        table, ids_array = table[:rows], ids_array[:rows]
+        a, b = sizes[0], sizes[0] + sizes[1]
+        parts = [table[:, :a], table[:, a:b], table[:, b:]]
         finite = np.all(np.isfinite(parts[0]), 1) & np.all(np.isfinite(parts[1]), 1) & np.all(np.isfinite(parts[2]), 1)
-        if not finite.all():
+        touch_ok = np.all((parts[0] >= 0) & (parts[0] <= 1), 1) & np.any(parts[0] > 0, 1)
+        if not (finite & touch_ok).all():
             skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids_array[~finite]]
+            skipped += [SkippedRow(int(i), "touch: expected intensities in [0, 1], at least one above 0")
+                        for i in ids_array[finite & ~touch_ok]]
             skipped.sort(key=lambda s: s.id)
-            parts = [p[finite] for p in parts]
-            ids_array = ids_array[finite]
+            keep = finite & touch_ok
+            parts = [p[keep] for p in parts]
+            ids_array = ids_array[keep]
         self.last_skipped = skipped
         return StoredArrays(parts[0], parts[1], parts[2], ids_array, skipped)
 

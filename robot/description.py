@@ -74,9 +74,14 @@ def _expect(sidecar: Sidecar, value: Any, kind: type | tuple[type, ...], where: 
 
 def _number(sidecar: Sidecar, value: Any, where: str) -> float:
     _expect(sidecar, value, (int, float), where, "a number")
-    if not math.isfinite(value):
-        raise sidecar.error(where, f"expected a finite number, found {value!r}")
-    return float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # a TOML integer beyond the float range
+        number = math.inf
+    if not math.isfinite(number):
+        found = value if isinstance(value, float) else "an integer beyond the float range"
+        raise sidecar.error(where, f"expected a finite number, found {found}")
+    return number
 
 
 def read_sidecar(path: Path | None) -> Sidecar:
@@ -92,6 +97,10 @@ def read_sidecar(path: Path | None) -> Sidecar:
         raise RobotDescriptionError(path, f"byte {exc.start}", "expected UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise RobotDescriptionError(path, "TOML", str(exc)) from None
+    except RecursionError:
+        raise RobotDescriptionError(path, "TOML", "nested too deeply") from None
+    except OSError as exc:
+        raise RobotDescriptionError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
 
     known = {"robot", "groups", "mirror", "default_posture_deg", "sensors", "hardware"}
     for key in data:
@@ -165,7 +174,7 @@ def _read_sensors(sidecar: Sidecar, sensors: dict) -> None:
         sensor_id = _expect(sidecar, patch["id"], int, f"{where}.id", "an integer id")
         name = _expect(sidecar, patch["name"], str, f"{where}.name", "a name")
         face = patch["face"]
-        if face not in FACES:
+        if not isinstance(face, str) or face not in FACES:
             raise sidecar.error(f"{where}.face", f"expected one of {list(FACES)}, found {face!r}")
         at = patch.get("at", [0.0, 0.0])
         if not (isinstance(at, list) and len(at) == 2):

@@ -24,10 +24,10 @@ import numpy as np
 
 from robot.errors import MotionFileError
 from robot.motion import Keyframe, KeyframeMotion
-from robot.motion_io import match_joints
+from robot.motion_io import MAX_ANGLE_RAD, MAX_TIME_S, match_joints, shown
 
 WEBOTS_HEADER = "#WEBOTS_MOTION"
-_WEBOTS_TIME = re.compile(r"^(\d+):(\d{1,2}):(\d{1,3})$")
+_WEBOTS_TIME = re.compile(r"^(\d{1,4}):(\d{1,2}):(\d{1,3})$")
 
 
 def _rows_to_motion(path: Path, file_joints: list[str], joint_names: list[str] | None,
@@ -44,6 +44,8 @@ def _rows_to_motion(path: Path, file_joints: list[str], joint_names: list[str] |
                 mask[index[k]] = True
         if keyframes and time_s <= keyframes[-1].time_s + 1e-6:
             raise MotionFileError(path, f"line {line}", f"time {time_s:.3f} s is not after the previous row's")
+        if time_s > MAX_TIME_S:
+            raise MotionFileError(path, f"line {line}", f"expected a time up to {MAX_TIME_S:g} s, found {time_s:g}")
         keyframes.append(Keyframe(time_s, posture, mask, "linear" if path.suffix == ".motion" else "smooth", name))
     return KeyframeMotion(order, keyframes, name=path.stem)
 
@@ -55,9 +57,10 @@ def _cell_angle(cell: str, path: Path, line: int, joint: str, scale: float) -> f
     try:
         value = float(cell)
     except ValueError:
-        raise MotionFileError(path, f"line {line}, joint {joint}", f"expected an angle, found {cell!r}") from None
-    if not math.isfinite(value):
-        raise MotionFileError(path, f"line {line}, joint {joint}", f"expected a finite angle, found {cell!r}")
+        raise MotionFileError(path, f"line {line}, joint {joint}", f"expected an angle, found {shown(cell)}") from None
+    if not (math.isfinite(value) and abs(value * scale) <= MAX_ANGLE_RAD):
+        raise MotionFileError(path, f"line {line}, joint {joint}",
+                              f"expected a finite angle within ±{MAX_ANGLE_RAD:g} rad, found {shown(cell)}")
     return value * scale
 
 
@@ -80,7 +83,7 @@ def parse_webots(text: str, path: Path, joint_names: list[str] | None = None) ->
                                   f"found {len(cells)}")
         match = _WEBOTS_TIME.match(cells[0].strip())
         if not match:
-            raise MotionFileError(path, f"line {number}", f"expected a time mm:ss:mmm, found {cells[0]!r}")
+            raise MotionFileError(path, f"line {number}", f"expected a time mm:ss:mmm, found {shown(cells[0])}")
         minutes, seconds, millis = (int(g) for g in match.groups())
         time_s = minutes * 60 + seconds + millis / 1000
         values = [_cell_angle(c, path, number, j, 1.0) for c, j in zip(cells[2:], joints, strict=True)]
@@ -97,19 +100,28 @@ def format_webots(motion: KeyframeMotion) -> str:
     lines = [",".join([WEBOTS_HEADER, "V1.0", *motion.joint_names])]
     for k, key in enumerate(motion.keyframes):
         values = [f"{v:.6g}" if on else "*" for v, on in zip(key.posture, key.mask, strict=True)]
-        lines.append(",".join([_webots_time(key.time_s), key.name or f"Pose{k + 1}", *values]))
+        name = re.sub(r"[,\s]+", " ", key.name).strip() or f"Pose{k + 1}"  # one field on one line
+        lines.append(",".join([_webots_time(key.time_s), name, *values]))
     return "\n".join(lines) + "\n"
 
 
 def parse_csv(text: str, path: Path, joint_names: list[str] | None = None) -> KeyframeMotion:
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return _parse_csv_rows(reader, path, joint_names)
+    except csv.Error as exc:  # a field over the size limit, a NUL byte, an unmatched quote
+        raise MotionFileError(path, f"line {reader.line_num}", f"not valid CSV ({exc})") from None
+
+
+def _parse_csv_rows(reader, path: Path, joint_names: list[str] | None) -> KeyframeMotion:
     try:
         header = next(reader)
     except StopIteration:
         raise MotionFileError(path, "line 1", "expected a header time_s,<joint>_rad,...; the file is empty") from None
     header = [h.strip() for h in header]
     if not header or header[0] not in ("time_s", "time"):
-        raise MotionFileError(path, "line 1, column 1", f"expected 'time_s', found {header[0] if header else ''!r}")
+        raise MotionFileError(path, "line 1, column 1",
+                              f"expected 'time_s', found {shown(header[0] if header else '')}")
     joints, scales = [], []
     for column, name in enumerate(header[1:], start=2):
         if name.endswith("_rad"):
@@ -120,9 +132,10 @@ def parse_csv(text: str, path: Path, joint_names: list[str] | None = None) -> Ke
             scales.append(math.pi / 180)
         else:
             raise MotionFileError(path, f"line 1, column {column}",
-                                  f"expected <joint>_rad or <joint>_deg, found {name!r}")
+                                  f"expected <joint>_rad or <joint>_deg, found {shown(name)}")
     rows = []
-    for number, cells in enumerate(reader, start=2):
+    for cells in reader:
+        number = reader.line_num
         if not cells or all(not c.strip() for c in cells):
             continue
         if len(cells) != len(header):
@@ -131,9 +144,10 @@ def parse_csv(text: str, path: Path, joint_names: list[str] | None = None) -> Ke
             time_s = float(cells[0])
         except ValueError:
             raise MotionFileError(path, f"line {number}, column time_s",
-                                  f"expected a time in seconds, found {cells[0]!r}") from None
+                                  f"expected a time in seconds, found {shown(cells[0])}") from None
         if not (math.isfinite(time_s) and time_s >= 0):
-            raise MotionFileError(path, f"line {number}, column time_s", f"expected a time >= 0, found {cells[0]!r}")
+            raise MotionFileError(path, f"line {number}, column time_s",
+                                  f"expected a time >= 0, found {shown(cells[0])}")
         values = [_cell_angle(c, path, number, j, s) for c, j, s in zip(cells[1:], joints, scales, strict=True)]
         rows.append((number, time_s, "", values))
     return _rows_to_motion(path, joints, joint_names, rows)

@@ -21,6 +21,42 @@ from robot.motion import STARTS, Keyframe, KeyframeMotion
 
 FORMAT_NAME = "touchmotion.keyframes"
 FORMAT_VERSION = 1
+MAX_TIME_S = 24 * 3600.0  # keyframe times and durations: a day is far beyond any motion
+MAX_ANGLE_RAD = 100.0
+MAX_SPEED = 100.0
+
+
+def shown(value: Any) -> str:
+    """``repr`` for an error message: short, and never failing on huge or deeply nested values."""
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an integer with more digits than Python prints, deep nesting
+        return f"a {type(value).__name__} too large to show"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def checked_text(value: Any, path: Path, where: str, what: str) -> str:
+    """A string that can be written back as UTF-8 (JSON escapes allow unpaired surrogates)."""
+    if not isinstance(value, str):
+        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        raise MotionFileError(path, where, f"expected {what}; found an unpaired surrogate escape") from None
+    return value
+
+
+def checked_number(value: Any, path: Path, where: str, what: str, low: float, high: float) -> float:
+    """A finite number in [low, high], or a MotionFileError naming ``where``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf
+    if not (math.isfinite(number) and low <= number <= high):
+        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
+    return number
 
 
 def load_motion(path: str | Path, joint_names: list[str] | None = None) -> KeyframeMotion:
@@ -36,6 +72,8 @@ def load_motion(path: str | Path, joint_names: list[str] | None = None) -> Keyfr
         raise MotionFileError(path, "file", "not found") from None
     except IsADirectoryError:
         raise MotionFileError(path, "file", "is a folder, expected a motion file") from None
+    except OSError as exc:
+        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -59,7 +97,14 @@ def save_motion(motion: KeyframeMotion, path: str | Path) -> None:
         text = motion_formats.format_csv(motion)
     else:
         text = format_json(motion)
-    write_atomic(path, text)
+    if path.is_dir():
+        raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
+    if not path.parent.is_dir():
+        raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
+    try:
+        write_atomic(path, text)
+    except OSError as exc:
+        raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
 
 
 def match_joints(path: Path, file_joints: list[str], joint_names: list[str] | None, where: str) -> list[str]:
@@ -115,18 +160,18 @@ def _get(doc: dict, key: str, kinds: type | tuple[type, ...], path: Path, where:
         raise MotionFileError(path, f"{where}{key}", f"missing; expected {what}")
     value = doc[key]
     if isinstance(value, bool) and bool not in (kinds if isinstance(kinds, tuple) else (kinds,)):
-        raise MotionFileError(path, f"{where}{key}", f"expected {what}, found {value!r}")
+        raise MotionFileError(path, f"{where}{key}", f"expected {what}, found {shown(value)}")
     if not isinstance(value, kinds):
-        raise MotionFileError(path, f"{where}{key}", f"expected {what}, found {value!r}")
+        raise MotionFileError(path, f"{where}{key}", f"expected {what}, found {shown(value)}")
     return value
 
 
-def _angle(value: Any, path: Path, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MotionFileError(path, where, f"expected an angle in radians, found {value!r}")
-    if not math.isfinite(value):
-        raise MotionFileError(path, where, f"expected a finite angle in radians, found {value!r}")
-    return float(value)
+def _angle(value: Any, path: Path, where: str, scale: float) -> float:
+    """An angle in the file's unit (``scale`` to radians), returned in radians."""
+    angle = checked_number(value, path, where, "a finite angle", -math.inf, math.inf) * scale
+    if abs(angle) > MAX_ANGLE_RAD:
+        raise MotionFileError(path, where, f"expected an angle within ±{MAX_ANGLE_RAD:g} rad, found {shown(value)}")
+    return angle
 
 
 def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> KeyframeMotion:
@@ -136,11 +181,24 @@ def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> K
         hint = " (the file ends too early: truncated?)" if exc.pos >= len(text.rstrip()) else ""
         raise MotionFileError(path, f"line {exc.lineno} column {exc.colno}",
                               f"not valid JSON: {exc.msg}{hint}") from None
+    except ValueError as exc:  # an integer with more digits than Python converts
+        raise MotionFileError(path, "file", f"not a usable JSON motion ({exc})") from None
+    except RecursionError:
+        raise MotionFileError(path, "file", "expected a motion; this JSON is nested too deeply") from None
+    try:
+        return _motion_from_doc(doc, path, joint_names)
+    except ValueError as exc:  # a rule of KeyframeMotion the checks here did not catch first
+        if isinstance(exc, MotionFileError):
+            raise
+        raise MotionFileError(path, "motion", str(exc)) from None
+
+
+def _motion_from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> KeyframeMotion:
     if not isinstance(doc, dict):
         raise MotionFileError(path, "top level", f"expected a JSON object, found {type(doc).__name__}")
     fmt = doc.get("format")
     if fmt != FORMAT_NAME:
-        raise MotionFileError(path, "format", f"expected {FORMAT_NAME!r}, found {fmt!r}")
+        raise MotionFileError(path, "format", f"expected {FORMAT_NAME!r}, found {shown(fmt)}")
     version = _get(doc, "version", int, path, "", "an integer format version")
     if version > FORMAT_VERSION:
         raise MotionFileError(path, "version",
@@ -149,12 +207,11 @@ def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> K
         raise MotionFileError(path, "version", f"expected a version from 1 to {FORMAT_VERSION}, found {version}")
     unit = doc.get("unit", "rad")
     if unit not in ("rad", "deg"):
-        raise MotionFileError(path, "unit", f"expected 'rad' or 'deg', found {unit!r}")
+        raise MotionFileError(path, "unit", f"expected 'rad' or 'deg', found {shown(unit)}")
     scale = 1.0 if unit == "rad" else math.pi / 180
     file_joints = _get(doc, "joints", list, path, "", "a list of joint names")
     for k, name in enumerate(file_joints):
-        if not isinstance(name, str):
-            raise MotionFileError(path, f"joints[{k}]", f"expected a joint name, found {name!r}")
+        checked_text(name, path, f"joints[{k}]", "a joint name")
     order = match_joints(path, file_joints, joint_names, "joints")
     index = {j: k for k, j in enumerate(order)}
 
@@ -165,45 +222,44 @@ def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> K
     for joint, value in rest_doc.items():
         if joint not in index:
             raise MotionFileError(path, f"rest_posture.{joint}", "not a joint listed in 'joints'")
-        rest[index[joint]] = _angle(value, path, f"rest_posture.{joint}") * scale
+        rest[index[joint]] = _angle(value, path, f"rest_posture.{joint}", scale)
 
     keyframes = []
     for k, key in enumerate(_get(doc, "keyframes", list, path, "", "a list of keyframes")):
         where = f"keyframes[{k}]"
         if not isinstance(key, dict):
             raise MotionFileError(path, where, "expected an object {time_s, posture}")
-        time_s = key.get("time_s")
-        if isinstance(time_s, bool) or not isinstance(time_s, (int, float)) or not math.isfinite(time_s) or time_s < 0:
-            raise MotionFileError(path, f"{where}.time_s", f"expected a time >= 0 in seconds, found {time_s!r}")
+        time_s = checked_number(key.get("time_s"), path, f"{where}.time_s",
+                                f"a time from 0 to {MAX_TIME_S:g} seconds", 0.0, MAX_TIME_S)
         interpolation = key.get("interpolation", "smooth")
         if interpolation not in INTERPOLATIONS:
             raise MotionFileError(path, f"{where}.interpolation",
-                                  f"expected one of {', '.join(INTERPOLATIONS)}, found {interpolation!r}")
+                                  f"expected one of {', '.join(INTERPOLATIONS)}, found {shown(interpolation)}")
         posture_doc = _get(key, "posture", dict, path, f"{where}.", "an object {joint: angle}")
         posture = rest.copy()
         mask = np.zeros(len(order), dtype=bool)
         for joint, value in posture_doc.items():
             if joint not in index:
                 raise MotionFileError(path, f"{where}.posture.{joint}", "not a joint listed in 'joints'")
-            posture[index[joint]] = _angle(value, path, f"{where}.posture.{joint}") * scale
+            posture[index[joint]] = _angle(value, path, f"{where}.posture.{joint}", scale)
             mask[index[joint]] = True
         if keyframes and abs(keyframes[-1].time_s - time_s) < 1e-3:
             raise MotionFileError(path, f"{where}.time_s", f"two keyframes at {time_s} s")
-        keyframes.append(Keyframe(float(time_s), posture, mask, interpolation, str(key.get("name", ""))))
+        name = checked_text(key.get("name") or "", path, f"{where}.name", "a keyframe name")
+        keyframes.append(Keyframe(time_s, posture, mask, interpolation, name))
     if any(b.time_s < a.time_s for a, b in itertools.pairwise(keyframes)):
         raise MotionFileError(path, "keyframes", "expected keyframes in increasing time order")
 
     loop = doc.get("loop", False)
     if not isinstance(loop, bool):
-        raise MotionFileError(path, "loop", f"expected true or false, found {loop!r}")
-    duration = doc.get("duration_s", 0.0)
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration):
-        raise MotionFileError(path, "duration_s", f"expected a duration in seconds, found {duration!r}")
-    speed = doc.get("speed", 1.0)
-    if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
-        raise MotionFileError(path, "speed", f"expected a positive speed factor, found {speed!r}")
+        raise MotionFileError(path, "loop", f"expected true or false, found {shown(loop)}")
+    duration = checked_number(doc.get("duration_s", 0.0), path, "duration_s",
+                              f"a duration from 0 to {MAX_TIME_S:g} seconds", 0.0, MAX_TIME_S)
+    speed = checked_number(doc.get("speed", 1.0), path, "speed", f"a speed factor above 0, up to {MAX_SPEED:g}",
+                           1e-6, MAX_SPEED)
     start = doc.get("start", "standing")
     if start not in STARTS:
-        raise MotionFileError(path, "start", f"expected one of {', '.join(STARTS)}, found {start!r}")
-    return KeyframeMotion(order, keyframes, rest, loop, float(duration), float(speed),
-                          str(doc.get("robot", "")), str(doc.get("name", path.stem)), start)
+        raise MotionFileError(path, "start", f"expected one of {', '.join(STARTS)}, found {shown(start)}")
+    return KeyframeMotion(order, keyframes, rest, loop, duration, speed,
+                          checked_text(doc.get("robot") or "", path, "robot", "a robot name"),
+                          checked_text(doc.get("name") or path.stem, path, "name", "a motion name"), start)

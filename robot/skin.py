@@ -19,6 +19,7 @@ from robot.model import RobotModel
 from robot.touch import TouchPattern
 
 THRESHOLD_FRACTION = 0.2
+CALIBRATION_FORMAT = "touchmotion.skin-calibration"
 MIN_RANGE = 1.0
 
 
@@ -48,23 +49,45 @@ class Calibration:
         return np.where(level > self.threshold, level, 0.0)
 
     def save(self, path: Path) -> None:
-        write_atomic(path, json.dumps({"format": "touchmotion.skin-calibration", "version": 1,
+        write_atomic(path, json.dumps({"format": CALIBRATION_FORMAT, "version": 1,
                                        "threshold": self.threshold, "offset": self.offset.tolist(),
                                        "range": self.range.tolist()}) + "\n")
 
     @classmethod
     def load(cls, path: Path, n_sensors: int) -> Calibration:
+        """Read a file ``save`` wrote; every problem is an InputError naming the file and the field."""
         try:
             doc = json.loads(Path(path).read_text(encoding="utf-8"))
-            offset, span = np.array(doc["offset"], float), np.array(doc["range"], float)
-            threshold = float(doc.get("threshold", THRESHOLD_FRACTION))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise InputError(path, "file", f"not a skin calibration ({exc})") from None
-        if offset.shape != (n_sensors,) or span.shape != (n_sensors,):
-            raise InputError(path, "offset/range", f"expected {n_sensors} values each")
-        if not (np.all(np.isfinite(offset)) and np.all(span > 0)):
-            raise InputError(path, "range", "expected finite offsets and positive ranges")
-        return cls(offset, span, threshold)
+        except UnicodeDecodeError as exc:
+            raise InputError(path, f"byte {exc.start}", "expected UTF-8 text") from None
+        except (OSError, ValueError, RecursionError) as exc:  # ValueError: bad JSON, an integer of too many digits
+            detail = "nested too deeply" if isinstance(exc, RecursionError) else exc
+            raise InputError(path, "file", f"not a skin calibration ({detail})") from None
+        if not isinstance(doc, dict):
+            raise InputError(path, "top level", "expected a JSON object {offset, range, threshold}")
+        if doc.get("format", CALIBRATION_FORMAT) != CALIBRATION_FORMAT:
+            raise InputError(path, "format", f"expected {CALIBRATION_FORMAT!r}")
+        offset, span = (_sensor_values(path, doc, key, n_sensors) for key in ("offset", "range"))
+        if not np.all(span > 0):
+            raise InputError(path, "range", "expected positive ranges")
+        threshold = doc.get("threshold", THRESHOLD_FRACTION)
+        if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not 0 <= threshold < 1:
+            raise InputError(path, "threshold", "expected a fraction of the range from 0 to 1")
+        return cls(offset, span, float(threshold))
+
+
+def _sensor_values(path: Path, doc: dict, key: str, n_sensors: int) -> np.ndarray:
+    values = doc.get(key)
+    if not (isinstance(values, list) and len(values) == n_sensors
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)):
+        raise InputError(path, key, f"expected {n_sensors} values, one number per sensor")
+    try:
+        array = np.array(values, dtype=float)
+    except OverflowError:
+        array = np.array([np.inf])
+    if not np.all(np.isfinite(array)):
+        raise InputError(path, key, "expected finite numbers")
+    return array
 
 
 class TouchSegmenter:

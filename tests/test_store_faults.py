@@ -85,7 +85,7 @@ def test_random_byte_flips_give_a_clean_error_or_a_usable_store(tmp_path, seed):
 
 def test_one_unreadable_row_is_skipped_and_reported(tmp_path):
     path = old_v2_file(tmp_path / "m.sqlite", [("[1]", "[0]", "[0.5]"), ("[1", "[0]", "[0.5]"),
-                                              (b"\xff\xfe[1]", "[0]", "[0.5]"), ("[2]", "[0]", "[0.7]")])
+                                              (b"\xff\xfe[1]", "[0]", "[0.5]"), ("[0.25]", "[0]", "[0.7]")])
     with MeaningStore(path) as store:
         assert store.schema_version == SCHEMA_VERSION
         got = store.examples("ana", "vision4g")
@@ -97,7 +97,7 @@ def test_one_unreadable_row_is_skipped_and_reported(tmp_path):
 
 
 def test_old_json_rows_are_migrated_to_float64_blobs_in_one_go(tmp_path):
-    rows = [(json.dumps([0.1 * k, 1.0]), json.dumps([k]), json.dumps([0.25, -k / 3])) for k in range(50)]
+    rows = [(json.dumps([0.01 * k + 0.01, 1.0]), json.dumps([k]), json.dumps([0.25, -k / 3])) for k in range(50)]
     path = old_v2_file(tmp_path / "m.sqlite", rows)
     with MeaningStore(path) as store:
         kinds = store._db.execute("SELECT DISTINCT typeof(touch), typeof(context), typeof(delta) FROM examples")
@@ -238,17 +238,17 @@ def test_arrays_loads_in_chunks_with_progress(tmp_path, monkeypatch):
     path = tmp_path / "m.sqlite"
     with MeaningStore(path) as store:
         for k in range(20):
-            store.add_example("ana", example(k))
+            store.add_example("ana", example(k / 20))
         store.add_example("ana", Example(np.zeros(4), np.zeros(2), np.zeros(2), "vision4g"))  # another robot size
         store.add_example("ana", example(1.0, robot="neony"))
         store._db.execute("UPDATE examples SET delta = ? WHERE id = 3", (np.array([np.nan, 0]).tobytes(),))
         calls = []
         loaded = store.arrays("ana", "vision4g", progress=lambda done, total: calls.append((done, total)))
-    assert calls == [(7, 21), (14, 21), (21, 21)]
+    assert calls == [(8, 21), (15, 21), (21, 21)]  # the misfit row first, then chunks of 7
     assert loaded.touch.shape == (19, 3) and loaded.context.shape == (19, 2) and loaded.delta.shape == (19, 2)
     assert [s.id for s in loaded.skipped] == [3, 21]
     assert "NaN" in loaded.skipped[0].reason and "expected 3 values, found 4" in loaded.skipped[1].reason
-    assert loaded.delta[:, 0] == pytest.approx([k for k in range(20) if k != 2])
+    assert loaded.delta[:, 0] == pytest.approx([k / 20 for k in range(20) if k != 2])
     assert loaded.ids[0] == 1 and 3 not in loaded.ids
 
 
@@ -270,3 +270,12 @@ def test_a_sound_file_is_written_only_after_the_read_only_check(tmp_path, monkey
     monkeypatch.setattr(MeaningStore, "_connect_path", staticmethod(spy))
     MeaningStore(path).close()
     assert order == ["ro", "rwc"]
+
+
+def test_arrays_skip_touches_the_interpreter_cannot_use(tmp_path):
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        store.add_example("ana", example(0.2))
+        store.add_example("ana", Example(np.zeros(3), np.zeros(2), np.zeros(2), "vision4g"))  # nothing pressed
+        store.add_example("ana", Example(np.array([2.0, 0, 0]), np.zeros(2), np.zeros(2), "vision4g"))
+        loaded = store.arrays("ana", "vision4g")
+    assert list(loaded.ids) == [1] and [s.id for s in loaded.skipped] == [2, 3]
