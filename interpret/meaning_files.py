@@ -63,15 +63,15 @@ def read_meanings(path: Path, add: Callable[[list[Example]], None]
 
     Returns (the file's user or None, {robot: (joints, sensors)}, the number of examples).
     """
-    if path.suffix.lower() == ".csv":
-        return None, {}, _read_csv(path, add)
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise MeaningStoreError(path, f"byte {exc.start}", "expected UTF-8 text") from None
+        with open(path, encoding="utf-8", newline="") as f:
+            if path.suffix.lower() == ".csv":
+                return None, {}, _read_csv(path, f, add)
+            return _read_json(path, _JsonStream(path, f), add)
+    except UnicodeDecodeError:
+        raise MeaningStoreError(path, "file", "expected UTF-8 text") from None
     except OSError as exc:
         raise MeaningStoreError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
-    return _read_json(path, text, add)
 
 
 def _vector(path: Path, where: str, value: Any) -> np.ndarray:
@@ -136,32 +136,89 @@ def parse_example(path: Path, where: str, item: dict) -> Example:
                    _number(path, f"{where}.created", item.get("created"), None) or time.time())
 
 
-def _read_csv(path: Path, add: Callable[[list[Example]], None]) -> int:
+def _read_csv(path: Path, f, add: Callable[[list[Example]], None]) -> int:
     count, batch, line = 0, [], 1
     try:
-        with open(path, encoding="utf-8", newline="") as f:
-            reader = csv.DictReader(f)
-            if reader.fieldnames is None or not {"touch", "context", "delta"} <= set(reader.fieldnames):
-                raise MeaningStoreError(path, "line 1", "expected a header with the columns " + ",".join(CSV_COLUMNS))
-            for item in reader:
-                line = reader.line_num
-                batch.append(parse_example(path, f"line {line}", item))
-                count += 1
-                if len(batch) >= BATCH:
-                    add(batch)
-                    batch = []
+        reader = csv.DictReader(f)
+        if reader.fieldnames is None or not {"touch", "context", "delta"} <= set(reader.fieldnames):
+            raise MeaningStoreError(path, "line 1", "expected a header with the columns " + ",".join(CSV_COLUMNS))
+        for item in reader:
+            line = reader.line_num
+            batch.append(parse_example(path, f"line {line}", item))
+            count += 1
+            if len(batch) >= BATCH:
+                add(batch)
+                batch = []
     except csv.Error as exc:
         raise MeaningStoreError(path, f"line {line + 1}", f"not valid CSV ({exc})") from None
     except UnicodeDecodeError:
         raise MeaningStoreError(path, f"near line {line + 1}", "expected UTF-8 text") from None
-    except OSError as exc:
-        raise MeaningStoreError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
     if batch:
         add(batch)
     return count
 
 
-def _read_json(path: Path, text: str, add: Callable[[list[Example]], None]
+class _JsonStream:
+    """A JSON text read in pieces: one value at a time with ``json.JSONDecoder.raw_decode``, the
+    buffer refilled when a value runs past its end, so memory stays at a few megabytes."""
+
+    CHUNK = 1 << 20
+
+    def __init__(self, path: Path, f, object_hook: Callable[[dict], Any] | None = None):
+        self.path, self.f = path, f
+        self.decoder = json.JSONDecoder(object_hook=object_hook)
+        self.buf, self.pos, self.eof, self.lines_before = "", 0, False, 0
+
+    def error(self, expected: str) -> MeaningStoreError:
+        line = self.lines_before + self.buf.count("\n", 0, self.pos) + 1
+        column = self.pos - (self.buf.rfind("\n", 0, self.pos) + 1) + 1
+        return MeaningStoreError(self.path, f"line {line} column {column}", expected)
+
+    def _refill(self) -> None:
+        self.lines_before += self.buf.count("\n", 0, self.pos)
+        chunk = self.f.read(max(self.CHUNK, len(self.buf) - self.pos))  # grows: no quadratic re-parsing
+        self.buf, self.pos = self.buf[self.pos:] + chunk, 0
+        self.eof = not chunk
+
+    def peek(self) -> str:
+        """The next character after white space ('' at the end of the file)."""
+        while True:
+            while self.pos < len(self.buf) and self.buf[self.pos] in " \t\r\n":
+                self.pos += 1
+            if self.pos < len(self.buf) or self.eof:
+                return self.buf[self.pos:self.pos + 1]
+            self._refill()
+
+    def expect(self, chars: str, what: str) -> str:
+        char = self.peek()
+        if not char or char not in chars:
+            raise self.error(f"not valid JSON: expected {what}")
+        self.pos += 1
+        return char
+
+    def value(self) -> Any:
+        self.peek()
+        while True:
+            try:
+                value, end = self.decoder.raw_decode(self.buf, self.pos)
+            except json.JSONDecodeError as exc:
+                if not self.eof:
+                    self._refill()
+                    continue
+                self.pos = exc.pos
+                raise self.error(f"not valid JSON: {exc.msg}") from None
+            except RecursionError:
+                raise self.error("expected a meanings file; this JSON is nested too deeply") from None
+            except ValueError as exc:  # an integer with more digits than Python converts
+                raise self.error(f"not valid JSON ({exc})") from None
+            if end == len(self.buf) and not self.eof and self.buf[end - 1] not in '}]"':  # a number may go on
+                self._refill()
+                continue
+            self.pos = end
+            return value
+
+
+def _read_json(path: Path, stream: _JsonStream, add: Callable[[list[Example]], None]
                ) -> tuple[str | None, dict[str, tuple[list[str], list[str]]], int]:
     state = {"count": 0, "batch": []}
 
@@ -175,16 +232,28 @@ def _read_json(path: Path, text: str, add: Callable[[list[Example]], None]
             state["batch"] = []
         return _EXAMPLE
 
-    try:
-        doc = json.loads(text, object_hook=on_object)
-    except json.JSONDecodeError as exc:
-        raise MeaningStoreError(path, f"line {exc.lineno} column {exc.colno}", f"not valid JSON: {exc.msg}") \
-            from None
-    except ValueError as exc:  # e.g. an integer with more digits than Python converts
-        raise MeaningStoreError(path, "file", f"not valid JSON ({exc})") from None
-    except RecursionError:
-        raise MeaningStoreError(path, "file", "expected a meanings file; this JSON is nested too deeply") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
+    stream.decoder = json.JSONDecoder(object_hook=on_object)
+    if stream.peek() != "{":
+        raise MeaningStoreError(path, "top level", "expected a JSON object (a touchmotion.meanings file)")
+    stream.pos += 1
+    doc: dict[str, Any] = {}
+    while stream.peek() != "}":
+        key = stream.value()
+        if not isinstance(key, str):
+            raise stream.error("not valid JSON: expected a key in double quotes")
+        stream.expect(":", "':'")
+        if key == "examples":
+            if key in doc:
+                raise MeaningStoreError(path, "examples", "given twice")
+            doc[key] = _read_examples(path, stream)
+        else:
+            doc[key] = stream.value()
+        if stream.expect(",}", "',' or '}'") == "}":
+            stream.pos -= 1
+    stream.pos += 1
+    if stream.peek():
+        raise stream.error("not valid JSON: extra data after the object")
+    if doc.get("format") != FORMAT_NAME:
         raise MeaningStoreError(path, "format", f"expected {FORMAT_NAME!r}")
     version = doc.get("version", 1)
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
@@ -195,17 +264,25 @@ def _read_json(path: Path, text: str, add: Callable[[list[Example]], None]
     user = doc.get("user")
     if user is not None and not isinstance(user, str):
         raise MeaningStoreError(path, "user", f"expected a user name, found {type(user).__name__}")
-    items = doc.get("examples", [])
-    if not isinstance(items, list):
-        raise MeaningStoreError(path, "examples", "expected a list of examples")
-    for k, item in enumerate(items):
-        if item is not _EXAMPLE:
-            raise MeaningStoreError(path, f"examples[{k}]", "expected an object {touch, context, delta}")
-    if len(items) != state["count"]:
+    if doc.get("examples", 0) != state["count"]:
         raise MeaningStoreError(path, "file", "found example objects outside 'examples'")
     if state["batch"]:
         add(state["batch"])
     return _text(path, "user", user) or None, _robots(path, doc.get("robots", {})), state["count"]
+
+
+def _read_examples(path: Path, stream: _JsonStream) -> int:
+    """The 'examples' list, one element at a time; returns its length."""
+    stream.expect("[", "'[' (a list of examples)")
+    k = 0
+    while stream.peek() != "]":
+        if stream.value() is not _EXAMPLE:
+            raise MeaningStoreError(path, f"examples[{k}]", "expected an object {touch, context, delta}")
+        k += 1
+        if stream.expect(",]", "',' or ']'") == "]":
+            stream.pos -= 1
+    stream.pos += 1
+    return k
 
 
 def _robots(path: Path, robots: Any) -> dict[str, tuple[list[str], list[str]]]:

@@ -279,3 +279,70 @@ def test_arrays_skip_touches_the_interpreter_cannot_use(tmp_path):
         store.add_example("ana", Example(np.array([2.0, 0, 0]), np.zeros(2), np.zeros(2), "vision4g"))
         loaded = store.arrays("ana", "vision4g")
     assert list(loaded.ids) == [1] and [s.id for s in loaded.skipped] == [2, 3]
+
+
+GOOD_ITEM = {"touch": [0.5], "context": [0.0], "delta": [0.1]}
+BAD_IMPORTS = {  # name: (file name, text, what the message names)
+    "a string version": ("v.json", json.dumps({"format": "touchmotion.meanings", "version": "2"}), "version"),
+    "deep nesting": ("deep.json", '{"format": "touchmotion.meanings", "examples": ' + "[" * 50_000, "nested"),
+    "an integer of 5000 digits": ("digits.json", '{"format": "touchmotion.meanings", "version": 1' + "0" * 5000 + "}",
+                                  "line 1"),
+    "robots as a list": ("robots.json", json.dumps({"format": "touchmotion.meanings", "robots": ["vision4g"]}),
+                         "robots"),
+    "examples as an object": ("obj.json", json.dumps({"format": "touchmotion.meanings", "examples": {"a": 1}}),
+                              "line 1"),
+    "a huge integer in a vector": ("big.json", json.dumps({"format": "touchmotion.meanings",
+                                                          "examples": [{**GOOD_ITEM, "touch": [10**400]}]}),
+                                   "examples[0].touch"),
+    "a nested vector": ("nested.json", json.dumps({"format": "touchmotion.meanings",
+                                                   "examples": [{**GOOD_ITEM, "delta": [[1], [2]]}]}),
+                        "examples[0].delta"),
+    "NaN keyframe time": ("nan.json", json.dumps({"format": "touchmotion.meanings",
+                                                  "examples": [{**GOOD_ITEM, "keyframe_time_s": float("nan")}]}),
+                          "examples[0].keyframe_time_s"),
+    "a user that is not a name": ("user.json", json.dumps({"format": "touchmotion.meanings", "user": [1]}), "user"),
+    "a CSV field over the limit": ("field.csv", "robot,touch,context,delta\nv," + "1" * 200_000 + ",[0],[0]\n",
+                                   "line 2"),
+    "a CSV vector nested too deeply": ("deep.csv", "robot,touch,context,delta\nv," + "[" * 5000 + ",[0],[0]\n",
+                                       "line 2.touch"),
+    "a CSV created of 1e999": ("late.csv", "robot,created,touch,context,delta\nv,1e999,[1],[0],[0]\n",
+                               "line 2.created"),
+    "not UTF-8": ("latin.json", b'{"format": "touchmotion.meanings", "user": "J\xf6rg"}', "UTF-8"),
+    "a folder": ("folder.json", None, "cannot be read"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_IMPORTS)
+def test_a_bad_import_file_raises_the_store_error_only(case, tmp_path):
+    name, text, where = BAD_IMPORTS[case]
+    path = tmp_path / name
+    if text is None:
+        path.mkdir()
+    elif isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        with pytest.raises(MeaningStoreError) as info:
+            store.import_user(path, "zoe")
+        assert str(info.value).startswith(f"{path}: ") and where in str(info.value)
+        assert store.users() == [] and store._db.execute("SELECT count(*) FROM examples").fetchone()[0] == 0
+
+
+def test_a_large_import_streams(tmp_path, monkeypatch):
+    """The JSON reader works in pieces: a file read 64 characters at a time imports the same."""
+    import interpret.meaning_files as files
+
+    monkeypatch.setattr(files._JsonStream, "CHUNK", 64)
+    examples = [example(k / 40) for k in range(40)]
+    write_meanings(tmp_path / "ana.json", "ana", examples, {"vision4g": (["a", "b"], ["s0", "s1", "s2"])})
+    text = (tmp_path / "ana.json").read_text().replace(", ", ",\n  ")  # another layout, same document
+    (tmp_path / "ana.json").write_text(text)
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        assert store.import_user(tmp_path / "ana.json") == ("ana", 40)
+        assert [e.delta[0] for e in store.examples("ana")] == pytest.approx([k / 40 for k in range(40)])
+        assert store.robot_names("vision4g") == (["a", "b"], ["s0", "s1", "s2"])
+        (tmp_path / "cut.json").write_text(text[:-40])
+        with pytest.raises(MeaningStoreError, match=r"cut.json: line \d+ column \d+: not valid JSON"):
+            store.import_user(tmp_path / "cut.json", "cut")
+        assert store.users() == ["ana"]
