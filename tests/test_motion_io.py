@@ -182,3 +182,34 @@ def test_a_recording_of_a_looping_motion_shows_the_last_cycle(tmp_path, vision4g
     (tmp_path / "bad.run.json").write_text('{"format": "touchmotion.recording", "times": [0, 1], "joints": []}')
     with pytest.raises(MotionFileError.__mro__[1], match="postures"):
         Recording.load(tmp_path / "bad.run.json")
+
+
+def test_saving_keeps_the_file_mode_and_honours_the_umask(tmp_path, vision4g):
+    motion = load_motion(MOTIONS / "walk.json", vision4g.joint_names)
+    shared = tmp_path / "shared.json"
+    shared.write_text("{}")
+    shared.chmod(0o664)
+    save_motion(motion, shared)
+    assert shared.stat().st_mode & 0o777 == 0o664
+    old = os.umask(0o027)
+    try:
+        save_motion(motion, tmp_path / "new.json")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "new.json").stat().st_mode & 0o777 == 0o640
+
+
+def test_saving_writes_through_a_symlink(tmp_path, vision4g):
+    motion = load_motion(MOTIONS / "walk.json", vision4g.joint_names)
+    (tmp_path / "real").mkdir()
+    target = tmp_path / "real" / "walk.json"
+    target.write_text("old")
+    link = tmp_path / "walk.json"
+    link.symlink_to(target)
+    save_motion(motion, link)
+    assert link.is_symlink() and load_motion(target, vision4g.joint_names).equals(motion, atol=1e-6)
+    assert sorted(p.name for p in (tmp_path / "real").iterdir()) == ["walk.json"]  # no temp file left
+    dangling = tmp_path / "later.csv"
+    dangling.symlink_to(tmp_path / "real" / "later.csv")
+    save_motion(motion, dangling)
+    assert dangling.is_symlink() and (tmp_path / "real" / "later.csv").read_text().startswith("time_s,")
