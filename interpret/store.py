@@ -29,58 +29,11 @@ from urllib.parse import quote
 
 import numpy as np
 
+from interpret.store_schema import SCHEMA_VERSION, VECTOR_DTYPE, migrate, vector_blob
 from robot.errors import InputError
 
-SCHEMA_VERSION = 3
 SQLITE_HEADER = b"SQLite format 3\x00"
-VECTOR_DTYPE = np.dtype("<f8")
 LOAD_CHUNK_ROWS = 5000
-
-MIGRATIONS = {
-    # version 0 -> 1: users and examples
-    1: """
-        CREATE TABLE users (
-            id INTEGER PRIMARY KEY,
-            name TEXT NOT NULL UNIQUE,
-            created REAL NOT NULL
-        );
-        CREATE TABLE examples (
-            id INTEGER PRIMARY KEY,
-            user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
-            robot TEXT NOT NULL,
-            motion TEXT NOT NULL DEFAULT '',
-            keyframe_time_s REAL,
-            touch TEXT NOT NULL,
-            context TEXT NOT NULL,
-            delta TEXT NOT NULL,
-            created REAL NOT NULL
-        );
-        CREATE INDEX examples_by_user_robot ON examples(user_id, robot);
-    """,
-    # version 1 -> 2: the robot's joint and sensor names, so examples survive description edits
-    2: """
-        CREATE TABLE robots (
-            name TEXT PRIMARY KEY,
-            joints TEXT NOT NULL,
-            sensors TEXT NOT NULL
-        );
-    """,
-    # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
-    3: """
-        CREATE TABLE examples_v3 (
-            id INTEGER PRIMARY KEY,
-            user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
-            robot TEXT NOT NULL,
-            motion TEXT NOT NULL DEFAULT '',
-            keyframe_time_s REAL,
-            touch BLOB NOT NULL,
-            context BLOB NOT NULL,
-            delta BLOB NOT NULL,
-            created REAL NOT NULL
-        );
-    """,
-}
-
 
 class MeaningStoreError(InputError):
     """A meaning database that cannot be used (damaged, newer, locked, read-only, full, or a bad import file)."""
@@ -128,10 +81,6 @@ class StoredArrays:
     delta: np.ndarray  # (E, n_joints)
     ids: np.ndarray  # (E,) row ids
     skipped: list[SkippedRow]
-
-
-def vector_blob(values: np.ndarray) -> bytes:
-    return np.ascontiguousarray(values, dtype=VECTOR_DTYPE).tobytes()
 
 
 def blob_vector(blob: object, name: str) -> np.ndarray:
@@ -297,37 +246,7 @@ class MeaningStore:
         return db
 
     def _migrate(self, version: int) -> None:
-        for target in range(version + 1, SCHEMA_VERSION + 1):
-            self._db.execute("BEGIN IMMEDIATE")
-            try:
-                for statement in MIGRATIONS[target].split(";"):
-                    if statement.strip():
-                        self._db.execute(statement)
-                if target == 3:
-                    self._vectors_to_blobs()
-                self._db.execute(f"PRAGMA user_version = {target}")
-                self._db.execute("COMMIT")
-            except BaseException:
-                self._db.execute("ROLLBACK")
-                raise
-
-    def _vectors_to_blobs(self) -> None:
-        """Version 3: JSON text vectors become float64 BLOBs; a row that does not parse is kept as it was."""
-        import json
-
-        rows = self._db.execute("SELECT id, user_id, robot, motion, keyframe_time_s, CAST(touch AS BLOB), "
-                                "CAST(context AS BLOB), CAST(delta AS BLOB), created FROM examples ORDER BY id")
-        while chunk := rows.fetchmany(LOAD_CHUNK_ROWS):
-            batch = []
-            for row in chunk:
-                vectors = list(row[5:8])
-                with suppress(ValueError, TypeError, RecursionError, OverflowError):  # kept: skipped when loaded
-                    vectors = [vector_blob(np.array(json.loads(v), dtype=float).ravel()) for v in vectors]
-                batch.append((*row[:5], *vectors, row[8]))
-            self._db.executemany("INSERT INTO examples_v3 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", batch)
-        self._db.execute("DROP TABLE examples")
-        self._db.execute("ALTER TABLE examples_v3 RENAME TO examples")
-        self._db.execute("CREATE INDEX examples_by_user_robot ON examples(user_id, robot)")
+        migrate(self._db, version)
 
     def close(self) -> None:
         with self._lock:
