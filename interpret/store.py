@@ -35,6 +35,7 @@ from robot.errors import InputError
 SQLITE_HEADER = b"SQLite format 3\x00"
 LOAD_CHUNK_ROWS = 5000
 
+
 class MeaningStoreError(InputError):
     """A meaning database that cannot be used (damaged, newer, locked, read-only, full, or a bad import file)."""
 
@@ -315,6 +316,8 @@ class MeaningStore:
             raise ValueError(f"user name: {name!r} exists already") from None
 
     def ensure_user(self, name: str) -> None:
+        if not name.strip():
+            raise ValueError("user name: expected a non-empty name")
         with self._sql("creating a user") as db:
             db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (name, time.time()))
 
