@@ -97,6 +97,8 @@ def read_sidecar(path: Path | None) -> Sidecar:
         raise RobotDescriptionError(path, f"byte {exc.start}", "expected UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise RobotDescriptionError(path, "TOML", str(exc)) from None
+    except ValueError as exc:  # an integer with more digits than Python converts
+        raise RobotDescriptionError(path, "TOML", f"not usable ({exc})") from None
     except RecursionError:
         raise RobotDescriptionError(path, "TOML", "nested too deeply") from None
     except OSError as exc:

@@ -251,6 +251,7 @@ def test_calibration_with_random_values(folder, data):
 SIDECAR_CASES = {  # name: (TOML text appended to vision4g's robot.toml or replacing it, what the message names)
     "an integer beyond float": ("[sensors]\nraw_max = 1" + "0" * 400 + "\n", "[sensors].raw_max"),
     "deep nesting": ("x = " + "[" * 5000 + "]" * 5000 + "\n", "TOML"),
+    "an integer of 5000 digits": ("[sensors]\nraw_max = " + "9" * 5000 + "\n", "TOML"),
     "a list as a face": ('[sensors]\nkind = "skin"\nskin = [{id = 1, name = "a", part = "torso", face = ["Front"]}]\n',
                          "[sensors].skin[0].face"),
 }
