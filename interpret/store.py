@@ -477,15 +477,12 @@ class MeaningStore:
             fits = ("typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
                     "AND length(touch) = ? AND length(context) = ? AND length(delta) = ?")
             where = "WHERE user_id = ? AND robot = ? AND "
-            skipped = [SkippedRow(row_id, _size_problem(vectors, sizes)) for row_id, *vectors in db.execute(
-                f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id",
-                (user_id, robot, *widths))]
             # one bytes object per row (the three vectors joined by SQLite), copied once into one array
             cursor = db.execute(f"SELECT id, CAST(touch || context || delta AS BLOB) FROM examples {where} {fits} "
                                 "ORDER BY id", (user_id, robot, *widths))
             width = sum(sizes)
-            table = np.empty((total - len(skipped), width), VECTOR_DTYPE)
-            ids_array = np.empty(total - len(skipped), np.int64)
+            table = np.empty((total, width), VECTOR_DTYPE)
+            ids_array = np.empty(total, np.int64)
             rows = 0
             while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
                 n = len(chunk)
@@ -494,22 +491,27 @@ class MeaningStore:
                 table[rows:rows + n] = np.frombuffer(joined, VECTOR_DTYPE).reshape(n, width)
                 rows += n
                 if progress is not None:
-                    progress(len(skipped) + rows, total)
-            if progress is not None and not rows:
-                progress(len(skipped), total)
+                    progress(rows, total)
+            skipped = [] if rows == total else [  # rows of other sizes or types: rare, so read them apart
+                SkippedRow(row_id, _size_problem(vectors, sizes)) for row_id, *vectors in db.execute(
+                    f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id",
+                    (user_id, robot, *widths))]
+            if progress is not None and (rows < total or not total):
+                progress(total, total)
         table, ids_array = table[:rows], ids_array[:rows]
         a, b = sizes[0], sizes[0] + sizes[1]
-        parts = [table[:, :a], table[:, a:b], table[:, b:]]
-        finite = np.all(np.isfinite(parts[0]), 1) & np.all(np.isfinite(parts[1]), 1) & np.all(np.isfinite(parts[2]), 1)
-        touch_ok = np.all((parts[0] >= 0) & (parts[0] <= 1), 1) & np.any(parts[0] > 0, 1)
+        touch = table[:, :a]
+        finite = np.isfinite(table).all(axis=1)
+        strongest = touch.max(axis=1, initial=0.0)
+        touch_ok = (touch.min(axis=1, initial=0.0) >= 0) & (strongest > 0) & (strongest <= 1)
         if not (finite & touch_ok).all():
             skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids_array[~finite]]
             skipped += [SkippedRow(int(i), "touch: expected intensities in [0, 1], at least one above 0")
                         for i in ids_array[finite & ~touch_ok]]
-            skipped.sort(key=lambda s: s.id)
             keep = finite & touch_ok
-            parts = [p[keep] for p in parts]
-            ids_array = ids_array[keep]
+            table, ids_array = table[keep], ids_array[keep]
+        skipped.sort(key=lambda row: row.id)
+        parts = [table[:, :a], table[:, a:b], table[:, b:]]
         self.last_skipped = skipped
         return StoredArrays(parts[0], parts[1], parts[2], ids_array, skipped)
 

@@ -244,7 +244,7 @@ def test_arrays_loads_in_chunks_with_progress(tmp_path, monkeypatch):
         store._db.execute("UPDATE examples SET delta = ? WHERE id = 3", (np.array([np.nan, 0]).tobytes(),))
         calls = []
         loaded = store.arrays("ana", "vision4g", progress=lambda done, total: calls.append((done, total)))
-    assert calls == [(8, 21), (15, 21), (21, 21)]  # the misfit row first, then chunks of 7
+    assert calls == [(7, 21), (14, 21), (20, 21), (21, 21)]  # chunks of 7, then the misfit row
     assert loaded.touch.shape == (19, 3) and loaded.context.shape == (19, 2) and loaded.delta.shape == (19, 2)
     assert [s.id for s in loaded.skipped] == [3, 21]
     assert "NaN" in loaded.skipped[0].reason and "expected 3 values, found 4" in loaded.skipped[1].reason
