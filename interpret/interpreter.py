@@ -6,10 +6,12 @@ Context (thesis 3.1, 4.2): the joint angles (m), the orientation as inclination 
 Each context component is normalised by its spread in the stored examples: the population
 standard deviation, with components that do not vary (spread < 1e-6) left unscaled.
 
-Queries are fast for large databases: each example's pressed-sensor set is a bit mask (one uint64
-word per 64 sensors), so the examples the kernel gives zero weight (they need a sensor the query
-does not press) are dropped with a few integer operations before any floating-point work.
-Examples are appended to arrays grown by doubling, so adding one is O(1) amortised.
+Queries are fast for large databases: an inverted index lists, for every sensor, the examples whose
+lowest pressed sensor it is, so a query looks only at the examples filed under one of its own
+pressed sensors; each example's pressed-sensor set is a bit mask (one uint64 word per 64 sensors),
+and those that need a sensor the query does not press (the kernel gives them zero weight) are
+dropped with a few integer operations before any floating-point work. Examples are appended to
+arrays grown by doubling, so adding one is O(1) amortised; ``add_many`` adds a batch at once.
 """
 
 from __future__ import annotations
@@ -47,6 +49,9 @@ class TouchInterpreter:
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
         self._sum = np.zeros(self.n_context)
         self._sum_sq = np.zeros(self.n_context)
+        # inverted index: for each sensor, the examples whose lowest pressed sensor it is
+        self._filed = [np.zeros(4, dtype=np.int64) for _ in range(n_sensors)]
+        self._filed_count = np.zeros(n_sensors, dtype=np.int64)
 
     @property
     def n_examples(self) -> int:
@@ -74,30 +79,59 @@ class TouchInterpreter:
         return np.concatenate(parts)
 
     def add(self, touch: np.ndarray, context: np.ndarray, delta: np.ndarray) -> None:
-        """Add one example; the arrays and the normalisation are updated incrementally."""
-        touch = np.asarray(touch, float).reshape(self.n_sensors)
-        context = np.asarray(context, float).reshape(self.n_context)
-        delta = np.asarray(delta, float).reshape(self.n_joints)
-        if not (np.all(np.isfinite(touch)) and np.all(np.isfinite(context)) and np.all(np.isfinite(delta))):
-            raise ValueError("example: expected finite touch, context and delta")
-        if np.any(touch < 0) or np.any(touch > 1):
-            raise ValueError("example.touch: expected intensities in [0, 1]")
-        if not np.any(touch > 0):
-            raise ValueError("example.touch: expected at least one pressed sensor")
-        if self._count == self._touches.shape[0]:
-            self._grow()
-        k = self._count
-        self._touches[k] = touch
-        self._contexts[k] = context
-        self._deltas[k] = delta
-        self._masks[:, k] = sensor_masks(touch[None])[0]
-        self._count += 1
-        self._sum += context
-        self._sum_sq += context**2
+        """Add one example; the arrays, the index and the normalisation are updated incrementally."""
+        self.add_many(np.asarray(touch, float).reshape(1, self.n_sensors),
+                      np.asarray(context, float).reshape(1, self.n_context),
+                      np.asarray(delta, float).reshape(1, self.n_joints))
 
     def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
-        for touch, context, delta in zip(touches, contexts, deltas, strict=True):
-            self.add(touch, context, delta)
+        """Add a batch of examples (E, n), (E, c), (E, m) in one pass (the editor loads 100k at start)."""
+        touches, contexts, deltas = self._checked(touches, contexts, deltas)
+        count = touches.shape[0]
+        while self._count + count > self._touches.shape[0]:
+            self._grow()
+        rows = slice(self._count, self._count + count)
+        self._touches[rows] = touches
+        self._contexts[rows] = contexts
+        self._deltas[rows] = deltas
+        self._masks[:, rows] = sensor_masks(touches).T
+        self._sum += contexts.sum(axis=0)
+        self._sum_sq += (contexts**2).sum(axis=0)
+        lowest = np.argmax(touches > 0, axis=1)
+        order = np.argsort(lowest, kind="stable")
+        sensors, starts = np.unique(lowest[order], return_index=True)
+        for sensor, chunk in zip(sensors, np.split(order + self._count, starts[1:]), strict=True):
+            self._file(int(sensor), chunk)
+        self._count += count
+
+    def _checked(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        touches = np.asarray(touches, float).reshape(-1, self.n_sensors)
+        contexts = np.asarray(contexts, float).reshape(-1, self.n_context)
+        deltas = np.asarray(deltas, float).reshape(-1, self.n_joints)
+        if not touches.shape[0] == contexts.shape[0] == deltas.shape[0]:
+            raise ValueError(f"examples: {touches.shape[0]} touches, {contexts.shape[0]} contexts and "
+                             f"{deltas.shape[0]} deltas; expected the same number of each")
+        for name, rows in (("touch", touches), ("context", contexts), ("delta", deltas)):
+            bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
+            if len(bad):
+                raise ValueError(f"example {bad[0]}.{name}: expected finite touch, context and delta")
+        bad = np.flatnonzero(np.any((touches < 0) | (touches > 1), axis=1))
+        if len(bad):
+            raise ValueError(f"example {bad[0]}.touch: expected intensities in [0, 1]")
+        bad = np.flatnonzero(~np.any(touches > 0, axis=1))
+        if len(bad):
+            raise ValueError(f"example {bad[0]}.touch: expected at least one pressed sensor")
+        return touches, contexts, deltas
+
+    def _file(self, sensor: int, examples: np.ndarray) -> None:
+        used = self._filed_count[sensor]
+        filed = self._filed[sensor]
+        if used + len(examples) > len(filed):
+            grown = np.zeros(max(2 * len(filed), used + len(examples)), dtype=np.int64)
+            grown[:used] = filed[:used]
+            self._filed[sensor] = filed = grown
+        filed[used:used + len(examples)] = examples
+        self._filed_count[sensor] = used + len(examples)
 
     def _grow(self) -> None:
         size = 2 * self._touches.shape[0]
@@ -120,12 +154,18 @@ class TouchInterpreter:
         return np.where(std < SPREAD_FLOOR, 1.0, std)
 
     def candidates(self, touch: np.ndarray) -> np.ndarray:
-        """Indices of the examples whose pressed sensors are all pressed by ``touch``."""
-        query = sensor_masks(np.asarray(touch, float)[None])[0]
-        outside = self._masks[0, : self._count] & ~query[0]
-        for word in range(1, len(query)):  # one contiguous pass per 64 sensors
-            outside |= self._masks[word, : self._count] & ~query[word]
-        return np.flatnonzero(outside == 0)
+        """Indices (ascending) of the examples whose pressed sensors are all pressed by ``touch``."""
+        touch = np.asarray(touch, float).reshape(self.n_sensors)
+        pressed = np.flatnonzero(touch > 0)
+        if len(pressed) == 0 or self._count == 0:
+            return np.zeros(0, dtype=np.int64)
+        filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
+        index = np.concatenate(filed) if len(filed) > 1 else filed[0]
+        query = sensor_masks(touch[None])[0]
+        outside = self._masks[0, index] & ~query[0]
+        for word in range(1, len(query)):
+            outside |= self._masks[word, index] & ~query[word]
+        return np.sort(index[outside == 0])
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``."""

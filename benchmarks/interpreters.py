@@ -1,0 +1,196 @@
+"""Interpreter methods compared on every simulated teacher (issue 12), and their query speed.
+
+    python benchmarks/interpreters.py            # 300 edits per session, 80 probes, 2 seeds
+    python benchmarks/interpreters.py --quick    # 150 edits, 40 probes, 1 seed
+    python benchmarks/interpreters.py --speed    # only the query-speed part
+
+Learning: per teacher and method (interpret.protocol): taught meanings until the probe error falls
+to 50 % and 25 % of the empty interpreter's ("-" never), the final probe error (degrees), the
+taught/touch ratio in the first and last third of the session, and whether ``default`` is at or
+below the better of ``kernel`` and ``ridge`` at every scored session length.  With several seeds
+the counts are means over the seeds of the sessions that got there (a count needs every seed).
+
+Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
+and ``default``, against a dense numpy evaluation of the same formula over all examples in the
+same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from interpret.hard_teachers import hard_teachers
+from interpret.kernel import predict
+from interpret.methods import make
+from interpret.protocol import probe_set, run_session, session_targets
+from interpret.robot_options import robot_options
+from interpret.teachers import TEACHERS
+from robot.model import load_robot
+
+METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
+
+
+def teachers(robot, seed):
+    out = {name: cls(robot) for name, cls in TEACHERS.items()}
+    out.update(hard_teachers(robot, seed))
+    return out
+
+
+def learning(robot, edits, n_probes, seeds, score_every, only=None):
+    options = robot_options(robot)
+    names = list(teachers(robot, 0))
+    if only:
+        names = [n for n in names if n in only]
+    print(f"{robot.name}: {edits} edits per session, {n_probes} probes scored every {score_every} edits, "
+          f"seeds {list(seeds)}")
+    print(f"{'teacher':11s} {'method':16s} {'empty':>6s} {'to 50%':>7s} {'to 25%':>7s} {'final':>6s} "
+          f"{'first':>6s} {'last':>6s}")
+    verdicts = []
+    for name in names:
+        curves = {m: [] for m in METHOD_ORDER}
+        for seed in seeds:
+            probe_teacher = teachers(robot, 1000 + seed)[name]
+            probes = probe_set(probe_teacher, n_probes, 1000 + seed, robot.n_joints + 2)
+            for method in METHOD_ORDER:
+                teacher = teachers(robot, seed)[name]
+                targets = session_targets(teacher, edits, seed)
+                interpreter = make(method, robot.n_sensors, robot.n_joints, **options)
+                curves[method].append(run_session(teacher, interpreter, targets, probes, edits, score_every))
+        reach = {}
+        for method in METHOD_ORDER:
+            cs = curves[method]
+            reach[method] = [_mean_count([c.taught_to_reach(f) for c in cs]) for f in (0.5, 0.25)]
+            final = np.mean([c.error_deg[-1] for c in cs])
+            print(f"{name:11s} {method:16s} {np.mean([c.empty_error_deg for c in cs]):6.1f} "
+                  f"{_count(reach[method][0]):>7s} {_count(reach[method][1]):>7s} {final:6.2f} "
+                  f"{np.mean([c.taught_ratio(0) for c in cs]):6.2f} {np.mean([c.taught_ratio(2) for c in cs]):6.2f}")
+        margin = _worst_margin(curves)
+        fewer = _fewer(reach["default"][0], reach["kernel"][0])
+        verdicts.append((name, fewer, margin))
+    print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length:")
+    for name, fewer, margin in verdicts:
+        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg")
+
+
+def _mean_count(counts):
+    return None if any(c is None for c in counts) else float(np.mean(counts))
+
+
+def _count(value):
+    return "-" if value is None else f"{value:.0f}"
+
+
+def _fewer(ours, kernel):
+    if ours is None:
+        return "default never reaches 50 %"
+    if kernel is None:
+        return f"default {ours:.0f}, kernel never"
+    return f"default {ours:.0f} vs kernel {kernel:.0f} ({100 * (1 - ours / kernel):.0f} % fewer)"
+
+
+def _worst_margin(curves):
+    """Largest (default - min(kernel, ridge)) probe error over the scored lengths, mean over seeds."""
+    worst = -np.inf
+    for seed_index in range(len(curves["default"])):
+        ours = np.array(curves["default"][seed_index].error_deg)
+        best = np.minimum(curves["kernel"][seed_index].error_deg, curves["ridge"][seed_index].error_deg)
+        n = min(len(ours), len(best))
+        worst = max(worst, float(np.max(ours[1:n] - best[1:n])))  # the empty start is a tie
+    return worst
+
+
+def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
+    rng = np.random.default_rng(0)
+    touches = np.zeros((count, n_sensors))
+    for row in range(count):
+        chosen = rng.choice(n_sensors, size=int(rng.integers(1, 4)), replace=False)
+        touches[row, chosen] = rng.uniform(0.1, 1.0, len(chosen))
+    contexts = rng.normal(size=(count, n_joints + 2))
+    deltas = rng.normal(scale=0.1, size=(count, n_joints))
+    query = np.zeros(n_sensors)
+    query[rng.choice(n_sensors, size=pressed, replace=False)] = rng.uniform(0.2, 1.0, pressed)
+    context = contexts[0]
+    print(f"\nquery speed: {count:,} examples, {pressed} sensors pressed (median of {repeats})")
+    for method in ("kernel", "default"):
+        interpreter = make(method, n_sensors, n_joints)
+        start = time.perf_counter()
+        interpreter.teach_many(touches, contexts, deltas)
+        load_s = time.perf_counter() - start
+        ours_ms, answer = _median_ms(lambda i=interpreter: i.interpret(query, context), repeats)
+        dense = _dense(method, interpreter, touches, contexts, deltas)
+        dense_ms, expected = _median_ms(lambda d=dense: d(query, context), max(5, repeats // 20))
+        assert np.allclose(answer, expected), f"{method}: the fast and the dense answers disagree"
+        print(f"  {method:8s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
+              f"ratio {dense_ms / ours_ms:.0f}x; teach_many of {count:,} examples {load_s:.2f} s")
+
+
+def _dense(method, interpreter, touches, contexts, deltas):
+    """The same formula over every example with whole-array numpy, no index."""
+    scale = interpreter._store.spread() if method == "default" else interpreter.spread()
+    if method == "kernel":
+        return lambda q, c: predict(q, c / scale, touches, contexts / scale, deltas)
+    from interpret import local_meaning as lm
+
+    pressed_sets = touches > 0
+
+    def default(q, c):
+        out = np.zeros(deltas.shape[1])
+        feasible = ~np.any(pressed_sets & ~(q > 0), axis=1)
+        remaining = q > 0
+        keys = np.packbits(pressed_sets, axis=1)
+        sets, inverse, counts = np.unique(keys[feasible], axis=0, return_inverse=True, return_counts=True)
+        rows_all = np.flatnonzero(feasible)
+        sizes = np.unpackbits(sets, axis=1).sum(axis=1)
+        for k in np.lexsort((-counts, -sizes)):
+            sensors = np.flatnonzero(np.unpackbits(sets[k])[: touches.shape[1]])
+            if not np.all(remaining[sensors]):
+                continue
+            remaining[sensors] = False
+            rows = rows_all[inverse.ravel() == k]
+            ratio = q[sensors].sum() / touches[np.ix_(rows, sensors)].sum(axis=1)
+            d2 = np.sum((contexts[rows] / scale - c / scale) ** 2, axis=1)
+            prior = np.exp(-np.log(ratio) ** 2 / (2 * lm.INTENSITY_SIGMA**2))
+            h2 = max(lm.MIN_BANDWIDTH**2, float(np.sort(d2)[min(lm.NEIGHBOURS, len(d2)) - 1]))
+            w = prior * np.exp(-(d2 - d2.min()) / (2 * h2))
+            out += (w * ratio) @ deltas[rows] / w.sum()
+        return out
+
+    return default
+
+
+def _median_ms(call, repeats):
+    answer = call()
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        samples.append(time.perf_counter() - start)
+    return 1000 * statistics.median(samples), answer
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="150 edits, 40 probes, one seed")
+    parser.add_argument("--speed", action="store_true", help="only the query-speed part")
+    parser.add_argument("--teachers", nargs="*", help="only these teachers")
+    parser.add_argument("--robot", default="vision4g")
+    args = parser.parse_args()
+    if not args.speed:
+        robot = load_robot(args.robot)
+        if args.quick:
+            learning(robot, 150, 40, [0], 10, args.teachers)
+        else:
+            learning(robot, 300, 80, [0, 1], 10, args.teachers)
+    speed()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""LocalMeaning: the project's own touch interpreter (``make("default", ...)``).  Qt-free.
+
+What it changes from the thesis kernel, each kept because it measured better
+(benchmarks/interpreters.py):
+
+1. Normalised, not summed, within one pressed-sensor set.  The kernel adds every matching example,
+   so the more often a touch is taught the larger its answer grows; here the examples that press
+   exactly the same sensors are averaged (Nadaraya-Watson), each scaled by the intensity ratio so
+   a harder push still means a larger change (the thesis's second criterion).
+2. Superposition without halving.  A touch is split greedily into the largest taught sensor sets
+   it contains; their answers add up, so two faces taught apart and pressed together give the
+   whole of both changes (the kernel gives about half of each).
+3. Local where dense, broad where sparse.  The context weight is a Gaussian whose bandwidth is the
+   distance to the ``NEIGHBOURS``-th nearest example of the same set (at least ``MIN_BANDWIDTH``,
+   in units of the context's spread): meanings that depend on the posture are followed where the
+   user taught many, a lone example still answers everywhere.
+4. Intensity closeness.  Examples pressed about as hard as the query weigh more, which follows
+   meanings that do not grow in proportion to the press.
+5. Left-right symmetry (option ``mirror``): every example is also stored mirrored, at weight
+   ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right.
+
+Confidence: the share of the pressed intensity covered by taught sets, each share times its
+support 1 - exp(-sum_i k_i), with k_i a fixed-bandwidth (``CONFIDENCE_BANDWIDTH``) context and
+intensity closeness of example i (mirrored ones at ``MIRROR_WEIGHT``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from interpret.interpreter import TouchInterpreter, sensor_masks
+
+NEIGHBOURS = 3
+MIN_BANDWIDTH = 1.0
+INTENSITY_SIGMA = 0.5  # in log intensity ratio
+MIRROR_WEIGHT = 0.3
+MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
+LIGHT = 0.1
+SYMMETRY_CHECKS = 256  # examples of a batch compared with the other side's mirror image
+SYMMETRY_TRUST = 0.3  # mean cosine
+SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
+CONFIDENCE_BANDWIDTH = 1.5
+
+
+class LocalMeaning:
+    """Examples (touch, context, delta) answered set by set with a local normalised kernel."""
+
+    name = "local-meaning"
+
+    def __init__(self, n_sensors: int, n_joints: int, mirror: tuple | None = None,
+                 sensor_joints: np.ndarray | None = None):
+        self.n_sensors = n_sensors
+        self.n_joints = n_joints
+        self._store = TouchInterpreter(n_sensors, n_joints)
+        self.n_context = self._store.n_context
+        self._mirror = None if mirror is None else self._checked_mirror(mirror)
+        self._real = np.zeros(16, dtype=bool)
+        self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
+        self._set_ids: dict[bytes, int] = {}
+        self._set_sensors: list[np.ndarray] = []
+        self._count = 0
+        self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
+
+    def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        sensor_perm, joint_perm, joint_sign = (np.asarray(a) for a in mirror)
+        for name, perm, size in (("sensor_perm", sensor_perm, self.n_sensors),
+                                 ("joint_perm", joint_perm, self.n_joints)):
+            if perm.shape != (size,) or sorted(perm.tolist()) != list(range(size)):
+                raise ValueError(f"mirror.{name}: expected a permutation of {size} indices")
+        if joint_sign.shape != (self.n_joints,) or not np.all(np.isin(joint_sign, (-1, 1))):
+            raise ValueError(f"mirror.joint_sign: expected {self.n_joints} signs (+1 or -1)")
+        return sensor_perm.astype(np.int64), joint_perm.astype(np.int64), joint_sign.astype(float)
+
+    @property
+    def n_examples(self) -> int:
+        """Examples taught (mirror images not counted)."""
+        return int(self._real[: self._count].sum())
+
+    def context(self, posture: np.ndarray, orientation: np.ndarray | None = None) -> np.ndarray:
+        """The raw context vector: posture (rad) and (inclination, heading)."""
+        return self._store.context(posture, orientation)
+
+    # -- teaching -----------------------------------------------------------------------------
+
+    def teach(self, touch: np.ndarray, context: np.ndarray, delta: np.ndarray) -> None:
+        self.teach_many(np.asarray(touch, float)[None], np.asarray(context, float)[None],
+                        np.asarray(delta, float)[None])
+
+    add = teach
+
+    def teach_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
+        """Add a batch of taught examples (and their mirror images) in one pass."""
+        touches, contexts, deltas = self._store._checked(touches, contexts, deltas)
+        touches = firm(touches)
+        first = self._count
+        self._append(touches, contexts, deltas, real=True)
+        if self._mirror is None:
+            return
+        sensor_perm, joint_perm, joint_sign = self._mirror
+        mirrored = touches[:, sensor_perm]
+        differs = np.any((mirrored > 0) != (touches > 0), axis=1)  # a set that is its own mirror: skip
+        m = self.n_joints
+        contexts_m = np.hstack([joint_sign * contexts[:, :m][:, joint_perm], contexts[:, m:m + 1],
+                                -contexts[:, m + 1:]])
+        self._append(mirrored[differs], contexts_m[differs], (joint_sign * deltas[:, joint_perm])[differs],
+                     real=False)
+        checked = np.unique(np.linspace(0, len(touches) - 1, min(len(touches), SYMMETRY_CHECKS)).astype(int))
+        for k in checked:
+            self._check_symmetry(first + int(k))
+
+    add_many = teach_many
+
+    def _append(self, touches, contexts, deltas, real: bool) -> None:
+        count = touches.shape[0]
+        if count == 0:
+            return
+        self._store.add_many(touches, contexts, deltas)
+        while self._count + count > len(self._real):
+            self._real = np.concatenate([self._real, np.zeros_like(self._real)])
+            self._set_of = np.concatenate([self._set_of, np.zeros_like(self._set_of)])
+        rows = slice(self._count, self._count + count)
+        self._real[rows] = real
+        keys = sensor_masks(touches)
+        for k, key in enumerate(keys):
+            raw = key.tobytes()
+            if raw not in self._set_ids:
+                self._set_ids[raw] = len(self._set_sensors)
+                self._set_sensors.append(np.flatnonzero(touches[k] > 0))
+            self._set_of[self._count + k] = self._set_ids[raw]
+        self._count += count
+
+    def _check_symmetry(self, row: int) -> None:
+        """Compare taught example ``row`` with the mirror image of the other side's examples."""
+        touch, context = self._store._touches[row], self._store._contexts[row]
+        index = self._store.candidates(touch)
+        rows = index[(self._set_of[index] == self._set_of[row]) & ~self._real[index]]
+        if len(rows) == 0:
+            return
+        guess = self._local_answer(touch, context, self._set_sensors[self._set_of[row]], rows, use_mirror=True)
+        wanted = self._store._deltas[row]
+        sizes = float(np.linalg.norm(wanted) * np.linalg.norm(guess))
+        self._symmetry[0] += float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
+        self._symmetry[1] += 1
+
+    @property
+    def symmetric(self) -> bool:
+        """Whether mirror images are used: while the mean cosine between what the user taught and
+        the mirror image of what they taught on the other side is at least ``SYMMETRY_TRUST``
+        (with ``SYMMETRY_PRIOR`` pseudo-comparisons).  Only taught examples are compared, and a
+        touch is taught because its answer was wrong, so a symmetric user whose meanings depend on
+        the posture still disagrees in size; an asymmetric one is at chance (mean cosine near 0)."""
+        total, count = self._symmetry
+        prior_cosine, prior_count = SYMMETRY_PRIOR
+        trust = (total + prior_cosine * prior_count) / (count + prior_count)
+        return self._mirror is not None and trust >= SYMMETRY_TRUST
+
+    # -- answering ----------------------------------------------------------------------------
+
+    def _weights(self, touch, context, sensors, rows, use_mirror: bool):
+        """(intensity ratio, context d2, prior) of ``rows`` (examples of one set) for the query."""
+        scale = self._store.spread()
+        ratio = touch[sensors].sum() / self._store._touches[np.ix_(rows, sensors)].sum(axis=1)
+        ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
+        d2 = np.sum(((self._store._contexts[rows] - context) / scale) ** 2, axis=1)
+        side = np.where(self._real[rows], 1.0, MIRROR_WEIGHT if use_mirror else 0.0)
+        prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
+        return ratio, d2, prior
+
+    def _local_answer(self, touch, context, sensors, rows, use_mirror: bool) -> np.ndarray:
+        ratio, d2, prior = self._weights(touch, context, sensors, rows, use_mirror)
+        return self._combine(rows, ratio, d2, prior)
+
+    def _combine(self, rows, ratio, d2, prior) -> np.ndarray:
+        usable = prior > 0
+        if not usable.any():
+            return np.zeros(self.n_joints)
+        k = min(NEIGHBOURS, int(usable.sum())) - 1
+        h2 = max(MIN_BANDWIDTH**2, float(np.partition(d2[usable], k)[k]))
+        w = prior * np.exp(-(d2 - d2[usable].min()) / (2 * h2))
+        return (w * ratio) @ self._store._deltas[rows] / w.sum()
+
+    def _parts(self, touch: np.ndarray, context: np.ndarray):
+        """For each taught set chosen to cover the touch: (sensors, rows, ratio, context d2, prior)."""
+        touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
+        context = np.asarray(context, float).reshape(self.n_context)
+        index = self._store.candidates(touch)
+        if len(index) == 0:
+            return touch, []
+        use_mirror = self.symmetric
+        if not use_mirror:
+            index = index[self._real[index]]
+        sets = self._set_of[index]
+        ids, counts = np.unique(sets, return_counts=True)
+        sizes = np.array([len(self._set_sensors[i]) for i in ids])
+        remaining = touch > 0
+        parts = []
+        for k in np.lexsort((-counts, -sizes)):  # largest sets first, the best taught among equals
+            sensors = self._set_sensors[ids[k]]
+            if not np.all(remaining[sensors]):
+                continue
+            remaining[sensors] = False
+            rows = index[sets == ids[k]]
+            parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror)))
+            if not remaining.any():
+                break
+        return touch, parts
+
+    def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
+        """Posture change (rad, n_joints): the sum over the covering sets of their local answers."""
+        _, parts = self._parts(touch, context)
+        out = np.zeros(self.n_joints)
+        for _, rows, ratio, d2, prior in parts:
+            out += self._combine(rows, ratio, d2, prior)
+        return out
+
+    def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
+        """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
+        touch, parts = self._parts(touch, context)
+        total = float(touch.sum())
+        if total <= 0:
+            return 0.0
+        covered = 0.0
+        for sensors, _, _, d2, prior in parts:
+            support = 1 - np.exp(-np.sum(prior * np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2))))
+            covered += float(touch[sensors].sum()) * support
+        return covered / total
+
+
+def firm(touches: np.ndarray) -> np.ndarray:
+    """Touches (E, n) without their light contacts (intensity <= ``LIGHT``) where a firmer press
+    is part of the same touch: a brush of another face while pressing is taken as accidental."""
+    touches = np.array(touches, dtype=float)
+    strong = touches > LIGHT
+    has_strong = strong.any(axis=1, keepdims=True)
+    touches[has_strong & ~strong] = 0.0
+    return touches
