@@ -11,13 +11,14 @@ below the better of ``kernel`` and ``ridge`` at every scored session length.  Wi
 the counts are means over the seeds of the sessions that got there (a count needs every seed).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
-and ``default``, against a dense numpy evaluation of the same formula over all examples in the
-same run.
+and ``default``, against a dense numpy evaluation over all examples in the same run (``kernel``:
+interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import statistics
 import sys
 import time
@@ -133,37 +134,16 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
 
 
 def _dense(method, interpreter, touches, contexts, deltas):
-    """The same formula over every example with whole-array numpy, no index."""
-    scale = interpreter._store.spread() if method == "default" else interpreter.spread()
+    """The same answer with whole-array numpy over every example, no index: for ``kernel`` the
+    formula of interpret.kernel; for ``default`` its candidate examples found by a full scan."""
     if method == "kernel":
+        scale = interpreter.spread()
         return lambda q, c: predict(q, c / scale, touches, contexts / scale, deltas)
-    from interpret import local_meaning as lm
-
-    pressed_sets = touches > 0
-
-    def default(q, c):
-        out = np.zeros(deltas.shape[1])
-        feasible = ~np.any(pressed_sets & ~(q > 0), axis=1)
-        remaining = q > 0
-        keys = np.packbits(pressed_sets, axis=1)
-        sets, inverse, counts = np.unique(keys[feasible], axis=0, return_inverse=True, return_counts=True)
-        rows_all = np.flatnonzero(feasible)
-        sizes = np.unpackbits(sets, axis=1).sum(axis=1)
-        for k in np.lexsort((-counts, -sizes)):
-            sensors = np.flatnonzero(np.unpackbits(sets[k])[: touches.shape[1]])
-            if not np.all(remaining[sensors]):
-                continue
-            remaining[sensors] = False
-            rows = rows_all[inverse.ravel() == k]
-            ratio = q[sensors].sum() / touches[np.ix_(rows, sensors)].sum(axis=1)
-            d2 = np.sum((contexts[rows] / scale - c / scale) ** 2, axis=1)
-            prior = np.exp(-np.log(ratio) ** 2 / (2 * lm.INTENSITY_SIGMA**2))
-            h2 = max(lm.MIN_BANDWIDTH**2, float(np.sort(d2)[min(lm.NEIGHBOURS, len(d2)) - 1]))
-            w = prior * np.exp(-(d2 - d2.min()) / (2 * h2))
-            out += (w * ratio) @ deltas[rows] / w.sum()
-        return out
-
-    return default
+    pressed = touches > 0
+    dense = copy.copy(interpreter)
+    dense._store = copy.copy(interpreter._store)
+    dense._store.candidates = lambda q: np.flatnonzero(~np.any(pressed & ~(q > 0), axis=1))
+    return dense.interpret
 
 
 def _median_ms(call, repeats):

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from interpret.kernel import omega
-
 SPREAD_FLOOR = 1e-6
 
 
@@ -46,6 +44,7 @@ class TouchInterpreter:
         self._touches = np.zeros((16, n_sensors))
         self._contexts = np.zeros((16, self.n_context))
         self._deltas = np.zeros((16, n_joints))
+        self._products = np.ones(16)  # product of each example's pressed intensities
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
         self._sum = np.zeros(self.n_context)
         self._sum_sq = np.zeros(self.n_context)
@@ -95,6 +94,7 @@ class TouchInterpreter:
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
         self._masks[:, rows] = sensor_masks(touches).T
+        self._products[rows] = np.where(touches > 0, touches, 1.0).prod(axis=1)
         self._sum += contexts.sum(axis=0)
         self._sum_sq += (contexts**2).sum(axis=0)
         lowest = np.argmax(touches > 0, axis=1)
@@ -140,6 +140,9 @@ class TouchInterpreter:
             new = np.zeros((size, old.shape[1]), dtype=old.dtype)
             new[: old.shape[0]] = old
             setattr(self, name, new)
+        products = np.ones(size)
+        products[: len(self._products)] = self._products
+        self._products = products
         masks = np.zeros((self._masks.shape[0], size), dtype=np.uint64)
         masks[:, : self._masks.shape[1]] = self._masks
         self._masks = masks
@@ -162,23 +165,31 @@ class TouchInterpreter:
         filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
         index = np.concatenate(filed) if len(filed) > 1 else filed[0]
         query = sensor_masks(touch[None])[0]
-        outside = self._masks[0, index] & ~query[0]
+        outside = self._masks[0].take(index) & ~query[0]
         for word in range(1, len(query)):
-            outside |= self._masks[word, index] & ~query[word]
+            outside |= self._masks[word].take(index) & ~query[word]
         return np.sort(index[outside == 0])
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``."""
-        touch = np.asarray(touch, float)
+        """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``.
+
+        The kernel of interpret.kernel.omega restricted to the candidates: each presses only
+        sensors the query presses, so the ratio runs over the query's pressed columns and the
+        unexplained part is the query's total squared intensity minus that of the shared sensors."""
+        touch = np.asarray(touch, float).reshape(self.n_sensors)
         index = self.candidates(touch)
         if len(index) == 0:
             return index, np.zeros(0)
-        scale = self.spread()
-        # Every candidate presses only sensors the query presses, so the kernel over the query's
-        # pressed columns equals the kernel over all of them (the others are 0 in both).
         columns = np.flatnonzero(touch > 0)
-        return index, omega(touch[columns], np.asarray(context, float) / scale,
-                            self._touches[np.ix_(index, columns)], self._contexts[index] / scale)
+        query = touch[columns]
+        width = self._touches.shape[1]
+        shared = self._touches.ravel().take((index[:, None] * width + columns).ravel()).reshape(len(index), -1)
+        pressed = shared > 0
+        ratio = np.where(pressed, query, 1.0).prod(axis=1) / self._products.take(index)
+        unexplained = np.maximum(float(query @ query) - pressed @ (query * query), 0.0)
+        offset = self._contexts.take(index, axis=0) - np.asarray(context, float).reshape(self.n_context)
+        distance2 = (offset * offset) @ (1.0 / self.spread() ** 2)
+        return index, ratio / (1.0 + np.sqrt(distance2 + unexplained))
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints) for a touch in a raw context; zeros with no examples."""

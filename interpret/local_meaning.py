@@ -31,7 +31,9 @@ import numpy as np
 from interpret.interpreter import TouchInterpreter, sensor_masks
 
 NEIGHBOURS = 3
-MIN_BANDWIDTH = 1.0
+MIN_BANDWIDTH = 0.5
+ADDITIVE = True
+ADDITIVE_ALPHA = 0.1
 INTENSITY_SIGMA = 0.5  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
 MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
@@ -59,6 +61,9 @@ class LocalMeaning:
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors: list[np.ndarray] = []
         self._count = 0
+        self._gram = np.zeros((n_sensors, n_sensors))  # touches^T touches of the taught examples
+        self._cross = np.zeros((n_sensors, n_joints))
+        self._additive: np.ndarray | None = None
         self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -94,6 +99,9 @@ class LocalMeaning:
         touches = firm(touches)
         first = self._count
         self._append(touches, contexts, deltas, real=True)
+        self._gram += touches.T @ touches
+        self._cross += touches.T @ deltas
+        self._additive = None
         if self._mirror is None:
             return
         sensor_perm, joint_perm, joint_sign = self._mirror
@@ -184,15 +192,15 @@ class LocalMeaning:
         touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
         context = np.asarray(context, float).reshape(self.n_context)
         index = self._store.candidates(touch)
+        remaining = touch > 0
         if len(index) == 0:
-            return touch, []
+            return touch, [], remaining
         use_mirror = self.symmetric
         if not use_mirror:
             index = index[self._real[index]]
         sets = self._set_of[index]
         ids, counts = np.unique(sets, return_counts=True)
         sizes = np.array([len(self._set_sensors[i]) for i in ids])
-        remaining = touch > 0
         parts = []
         for k in np.lexsort((-counts, -sizes)):  # largest sets first, the best taught among equals
             sensors = self._set_sensors[ids[k]]
@@ -203,19 +211,28 @@ class LocalMeaning:
             parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror)))
             if not remaining.any():
                 break
-        return touch, parts
+        return touch, parts, remaining
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers."""
-        _, parts = self._parts(touch, context)
+        touch, parts, uncovered = self._parts(touch, context)
         out = np.zeros(self.n_joints)
         for _, rows, ratio, d2, prior in parts:
             out += self._combine(rows, ratio, d2, prior)
+        if ADDITIVE and uncovered.any() and self._count:
+            out += touch[uncovered] @ self._additive_map()[uncovered]
         return out
+
+    def _additive_map(self) -> np.ndarray:
+        """(n_sensors, n_joints): ridge regression of the taught changes on the touches alone."""
+        if self._additive is None:
+            gram = self._gram + ADDITIVE_ALPHA * np.eye(self.n_sensors)
+            self._additive = np.linalg.solve(gram, self._cross)
+        return self._additive
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
-        touch, parts = self._parts(touch, context)
+        touch, parts, _ = self._parts(touch, context)
         total = float(touch.sum())
         if total <= 0:
             return 0.0

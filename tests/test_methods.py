@@ -1,0 +1,177 @@
+"""Interpreter methods by name (interpret.methods) and the comparison protocol."""
+
+import math
+
+import numpy as np
+import pytest
+
+from interpret.hard_teachers import hard_teachers
+from interpret.local_meaning import LIGHT, firm
+from interpret.methods import METHODS, make
+from interpret.protocol import probe_set, run_session, session_targets
+from interpret.robot_options import robot_options
+from interpret.teachers import DirectTeacher
+
+
+def _random_examples(rng, count, n_sensors=7, n_joints=3):
+    touches = np.zeros((count, n_sensors))
+    for row in range(count):
+        pressed = rng.choice(n_sensors, size=int(rng.integers(1, 4)), replace=False)
+        touches[row, pressed] = rng.choice([0.1, 0.3, 0.6, 1.0], size=len(pressed))
+    contexts = rng.normal(size=(count, n_joints + 2))
+    deltas = rng.normal(scale=0.2, size=(count, n_joints))
+    return touches, contexts, deltas
+
+
+@pytest.mark.parametrize("name", list(METHODS))
+def test_every_method_has_the_api(name):
+    rng = np.random.default_rng(0)
+    touches, contexts, deltas = _random_examples(rng, 30)
+    one = make(name, 7, 3)
+    assert one.n_examples == 0
+    assert one.interpret(touches[0], contexts[0]) == pytest.approx(np.zeros(3))
+    assert one.confidence(touches[0], contexts[0]) == 0.0
+    for t, c, d in zip(touches, contexts, deltas, strict=True):
+        one.teach(t, c, d)
+    batch = make(name, 7, 3)
+    batch.teach_many(touches, contexts, deltas)
+    assert one.n_examples == batch.n_examples == 30
+    assert one.context(np.zeros(3)).shape == (5,)
+    for t, c in zip(touches[:10], contexts[:10], strict=True):
+        answer = one.interpret(t, c)
+        assert answer.shape == (3,) and np.all(np.isfinite(answer))
+        assert batch.interpret(t, c) == pytest.approx(answer)
+        assert 0.0 <= one.confidence(t, c) <= 1.0
+
+
+def test_make_names_what_it_expected():
+    with pytest.raises(ValueError, match="method 'lwr': expected one of default, kernel"):
+        make("lwr", 3, 2)
+    with pytest.raises(ValueError, match="option 'mirrors'"):
+        make("default", 3, 2, mirrors=None)
+    with pytest.raises(ValueError, match=r"mirror\.sensor_perm: expected a permutation of 3"):
+        make("default", 3, 2, mirror=([0, 0, 1], [1, 0], [1, 1]))
+    interpreter = make("default", 3, 2)
+    with pytest.raises(ValueError, match=r"example 1\.touch: expected intensities in \[0, 1\]"):
+        interpreter.teach_many(np.array([[0.5, 0, 0], [1.5, 0, 0]]), np.zeros((2, 4)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="2 touches, 1 contexts and 2 deltas"):
+        interpreter.teach_many(np.ones((2, 3)), np.zeros((1, 4)), np.zeros((2, 2)))
+    assert interpreter.n_examples == 0
+
+
+def test_kernel_method_is_the_thesis_formula_example_by_example():
+    rng = np.random.default_rng(1)
+    touches, contexts, deltas = _random_examples(rng, 60)
+    kernel = make("kernel", 7, 3)
+    kernel.teach_many(touches, contexts, deltas)
+    spread = contexts.std(axis=0)
+    for _ in range(20):
+        query = np.where(rng.random(7) < 0.5, rng.choice([0.2, 0.5, 1.0], 7), 0.0)
+        query[rng.integers(7)] = 0.7
+        context = rng.normal(size=5)
+        expected = np.zeros(3)
+        for touch, ctx, delta in zip(touches, contexts, deltas, strict=True):
+            pressed = [s for s in range(7) if touch[s] > 0]
+            if any(query[s] <= 0 for s in pressed):
+                continue
+            ratio = math.prod(query[s] / touch[s] for s in pressed)
+            rest = sum(query[s] ** 2 for s in range(7) if s not in pressed)
+            distance2 = float(np.sum(((ctx - context) / spread) ** 2))
+            expected += ratio / (1 + math.sqrt(distance2 + rest)) * delta
+        assert kernel.interpret(query, context) == pytest.approx(expected, abs=1e-12)
+
+
+def test_ridge_is_eq_3_4_on_the_raw_input():
+    rng = np.random.default_rng(2)
+    touches, contexts, deltas = _random_examples(rng, 40)
+    ridge = make("ridge", 7, 3)
+    ridge.teach_many(touches[:25], contexts[:25], deltas[:25])
+    ridge.interpret(touches[0], contexts[0])  # solved once, then more examples arrive
+    ridge.teach_many(touches[25:], contexts[25:], deltas[25:])
+    x = np.hstack([touches, contexts])
+    expected = np.linalg.solve(x.T @ x + 0.1 * np.eye(x.shape[1]), x.T @ deltas)
+    query = np.concatenate([touches[3], contexts[7]])
+    assert ridge.interpret(touches[3], contexts[7]) == pytest.approx(query @ expected)
+
+
+def test_default_superposes_two_faces_taught_apart_without_halving():
+    chin, cheek = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    context = np.zeros(4)
+    for name, share in (("default", 1.0), ("kernel", 0.5)):
+        interpreter = make(name, 3, 2)
+        interpreter.teach(chin, context, [0.2, 0.0])
+        interpreter.teach(cheek, context, [0.0, -0.3])
+        both = interpreter.interpret(chin + cheek, context)
+        assert both == pytest.approx([0.2 * share, -0.3 * share]), name
+
+
+def test_default_averages_a_touch_taught_twice_and_scales_with_the_push():
+    interpreter = make("default", 2, 1)
+    interpreter.teach([0.5, 0], np.zeros(3), [0.1])
+    interpreter.teach([0.5, 0], np.zeros(3), [0.1])
+    assert interpreter.interpret(np.array([0.5, 0]), np.zeros(3)) == pytest.approx([0.1])  # the kernel: 0.2
+    assert interpreter.interpret(np.array([1.0, 0]), np.zeros(3)) == pytest.approx([0.2])
+
+
+def test_default_follows_meanings_that_depend_on_the_posture():
+    """Taught as +0.2 with the joint at -1 rad and -0.2 at +1 rad: each posture gets its own."""
+    interpreter = make("default", 1, 1)
+    for angle, meant in ((-1.0, 0.2), (1.0, -0.2)):
+        for jitter in (-0.05, 0.0, 0.05):
+            interpreter.teach([1.0], [angle + jitter, 0, 0], [meant])
+    assert interpreter.interpret(np.array([1.0]), np.array([-1.0, 0, 0]))[0] == pytest.approx(0.2, abs=0.02)
+    assert interpreter.interpret(np.array([1.0]), np.array([1.0, 0, 0]))[0] == pytest.approx(-0.2, abs=0.02)
+
+
+def test_a_light_brush_beside_a_firm_press_is_taken_as_accidental():
+    assert firm(np.array([[0.6, LIGHT, 0.0], [LIGHT, LIGHT, 0.0]])).tolist() == [[0.6, 0, 0], [LIGHT, LIGHT, 0]]
+    interpreter = make("default", 3, 1)
+    interpreter.teach([0.6, 0.1, 0.0], np.zeros(3), [0.3])
+    assert interpreter.interpret(np.array([0.6, 0, 0]), np.zeros(3)) == pytest.approx([0.3])
+    assert interpreter.interpret(np.array([0.6, 0, 0.1]), np.zeros(3)) == pytest.approx([0.3])
+
+
+def test_mirror_transfers_a_meaning_to_the_other_side_until_the_user_proves_asymmetric():
+    # sensors 0 and 1 mirror each other, 2 is on the plane; joints 0 and 1 mirror with sign -1
+    mirror = (np.array([1, 0, 2]), np.array([1, 0]), np.array([-1.0, -1.0]))
+    interpreter = make("default", 3, 2, mirror=mirror)
+    interpreter.teach([0.5, 0, 0], [0.1, 0.0, 0, 0], [0.2, 0.0])
+    assert interpreter.n_examples == 1
+    assert interpreter.interpret(np.array([0, 0.5, 0]), np.array([0.0, -0.1, 0, 0])) == pytest.approx([0.0, -0.2])
+    assert interpreter.confidence(np.array([0, 0.5, 0]), np.zeros(4)) < interpreter.confidence(
+        np.array([0.5, 0, 0]), np.zeros(4))
+    assert interpreter.symmetric
+    for _ in range(4):  # the other side means the opposite of the mirror image, again and again
+        interpreter.teach([0, 0.5, 0], [0.0, -0.1, 0, 0], [0.0, 0.2])
+        interpreter.teach([0.5, 0, 0], [0.1, 0.0, 0, 0], [0.2, 0.0])
+    assert not interpreter.symmetric
+    assert interpreter.interpret(np.array([0, 0.5, 0]), np.zeros(4)) == pytest.approx([0.0, 0.2])
+
+
+def test_confidence_grows_with_support_and_is_zero_for_an_untaught_face():
+    interpreter = make("default", 2, 1)
+    touch, context = np.array([0.5, 0.0]), np.zeros(3)
+    interpreter.teach(touch, context, [0.1])
+    one = interpreter.confidence(touch, context)
+    interpreter.teach(touch, context, [0.1])
+    assert 0.5 < one < interpreter.confidence(touch, context) <= 1.0
+    assert interpreter.confidence(np.array([0.0, 0.5]), context) == 0.0
+    assert interpreter.confidence(np.array([0.5, 0.5]), context) == pytest.approx(
+        interpreter.confidence(touch, context) / 2)
+
+
+def test_default_beats_kernel_on_a_short_session_of_two_kinds_of_teacher(vision4g):
+    options = robot_options(vision4g)
+    for name, teacher_of in (("direct", lambda seed: DirectTeacher(vision4g)),
+                             ("cases", lambda seed: hard_teachers(vision4g, seed)["cases"])):
+        probes = probe_set(teacher_of(1000), 25, 1000, vision4g.n_joints + 2)
+        result = {}
+        for method in ("kernel", "default"):
+            teacher = teacher_of(0)
+            interpreter = make(method, vision4g.n_sensors, vision4g.n_joints, **options)
+            result[method] = run_session(teacher, interpreter, session_targets(teacher, 80, 0), probes, 80, 10)
+        kernel_reach = result["kernel"].taught_to_reach(0.5)
+        ours = result["default"].taught_to_reach(0.5)
+        assert ours is not None, name
+        assert kernel_reach is None or ours <= 0.7 * kernel_reach, name
+        assert result["default"].error_deg[-1] < 0.6 * result["kernel"].error_deg[-1], name
