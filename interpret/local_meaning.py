@@ -179,13 +179,34 @@ class LocalMeaning:
         return self._combine(rows, ratio, d2, prior)
 
     def _combine(self, rows, ratio, d2, prior) -> np.ndarray:
+        w = self._normalised(d2, prior)
+        return (w * ratio) @ self._store._deltas[rows] if len(w) else np.zeros(self.n_joints)
+
+    @staticmethod
+    def _normalised(d2, prior) -> np.ndarray:
+        """Weights (summing to 1) of one set's examples: Gaussian in the context distance with the
+        bandwidth of the NEIGHBOURS-th nearest, times the prior; empty when no example is usable."""
         usable = prior > 0
         if not usable.any():
-            return np.zeros(self.n_joints)
+            return np.zeros(0)
         k = min(NEIGHBOURS, int(usable.sum())) - 1
         h2 = max(MIN_BANDWIDTH**2, float(np.partition(d2[usable], k)[k]))
         w = prior * np.exp(-(d2 - d2[usable].min()) / (2 * h2))
-        return (w * ratio) @ self._store._deltas[rows] / w.sum()
+        return w / w.sum()
+
+    def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(indices, weights) of the taught examples that answer ``touch`` (mirror images left out;
+        indices count taught examples in the order taught, as the meaning store does)."""
+        _, parts, _ = self._parts(touch, context)
+        taught_index = np.cumsum(self._real[: self._count]) - 1
+        indices, weights = [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
+        for _, rows, _, d2, prior in parts:
+            w = self._normalised(d2, prior)
+            if len(w):
+                keep = self._real[rows] & (w > 0)
+                indices.append(taught_index[rows[keep]])
+                weights.append(w[keep])
+        return np.concatenate(indices), np.concatenate(weights)
 
     def _parts(self, touch: np.ndarray, context: np.ndarray):
         """For each taught set chosen to cover the touch: (sensors, rows, ratio, context d2, prior)."""

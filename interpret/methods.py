@@ -56,6 +56,16 @@ class NadarayaWatsonMethod(_Teachable, GaussianKernelInterpreter):
 
     name = "nadaraya-watson"
 
+    def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """All examples and their normalised Gaussian weights."""
+        if self.n_examples == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
+        scale = self.spread()
+        d2 = (np.sum((self.touches - np.asarray(touch, float)) ** 2, axis=1)
+              + np.sum(((self.contexts - np.asarray(context, float)) / scale) ** 2, axis=1))
+        k = np.exp(-(d2 - d2.min()) / (2 * self.bandwidth**2))
+        return np.arange(self.n_examples), k / k.sum()
+
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         if self.n_examples == 0:
             return 0.0
@@ -98,6 +108,10 @@ class RidgeMethod(_Teachable, TouchInterpreter):
         x = np.concatenate([np.asarray(touch, float).reshape(self.n_sensors),
                             np.asarray(context, float).reshape(self.n_context)])
         return x @ self._map
+
+    def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every taught example shapes the linear map: all indices, weight 1."""
+        return np.arange(self.n_examples), np.ones(self.n_examples)
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         touch = np.asarray(touch, float)

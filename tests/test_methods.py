@@ -175,3 +175,13 @@ def test_default_beats_kernel_on_a_short_session_of_two_kinds_of_teacher(vision4
         assert ours is not None, name
         assert kernel_reach is None or ours <= 0.7 * kernel_reach, name
         assert result["default"].error_deg[-1] < 0.6 * result["kernel"].error_deg[-1], name
+
+
+@pytest.mark.parametrize("name", list(METHODS))
+def test_weights_name_the_taught_examples_that_answer(name):
+    interpreter = make(name, 3, 1, mirror=(np.array([1, 0, 2]), np.array([0]), np.array([1.0])))
+    interpreter.teach([0.5, 0, 0], np.zeros(3), [0.1])
+    interpreter.teach([0, 0, 0.5], np.zeros(3), [0.2])
+    index, weights = interpreter.weights(np.array([0.5, 0, 0]), np.zeros(3))
+    assert len(index) == len(weights) and set(index.tolist()) <= {0, 1}
+    assert 0 in index[weights > 0].tolist()
