@@ -5,8 +5,9 @@ What it changes from the thesis kernel, each kept because it measured better
 
 1. Normalised, not summed, within one pressed-sensor set.  The kernel adds every matching example,
    so the more often a touch is taught the larger its answer grows; here the examples that press
-   exactly the same sensors are averaged (Nadaraya-Watson), each scaled by the intensity ratio so
-   a harder push still means a larger change (the thesis's second criterion).
+   exactly the same sensors are averaged (Nadaraya-Watson), each scaled by the intensity ratio
+   (capped at ``MAX_RATIO``) so a harder push still means a larger change (the thesis's second
+   criterion).
 2. Superposition without halving.  A touch is split greedily into the largest taught sensor sets
    it contains; their answers add up, so two faces taught apart and pressed together give the
    whole of both changes (the kernel gives about half of each).
@@ -16,8 +17,14 @@ What it changes from the thesis kernel, each kept because it measured better
    user taught many, a lone example still answers everywhere.
 4. Intensity closeness.  Examples pressed about as hard as the query weigh more, which follows
    meanings that do not grow in proportion to the press.
-5. Left-right symmetry (option ``mirror``): every example is also stored mirrored, at weight
-   ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right.
+5. Light contacts (intensity <= ``LIGHT``) beside a firmer press are dropped, from examples and
+   queries alike: a brushed neighbouring face does not make a new, never-taught touch.
+6. Left-right symmetry (option ``mirror``): every example is also stored mirrored, at weight
+   ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right,
+   as long as the user's two sides agree (``symmetric``).
+7. Where no taught set covers a pressed sensor, ridge regression (Eq. 3.4) on [touch, context]
+   answers for it (its touch coefficients; the whole of it when nothing is covered), so a touch
+   never taught still gets the linear guess, and a low confidence.
 
 Confidence: the share of the pressed intensity covered by taught sets, each share times its
 support 1 - exp(-sum_i k_i), with k_i a fixed-bandwidth (``CONFIDENCE_BANDWIDTH``) context and
@@ -32,8 +39,8 @@ from interpret.interpreter import TouchInterpreter, sensor_masks
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
-ADDITIVE = True
-ADDITIVE_ALPHA = 0.1
+RIDGE_ALPHA = 0.1
+RIDGE_CONTEXT = True
 INTENSITY_SIGMA = 0.5  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
 MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
@@ -61,9 +68,10 @@ class LocalMeaning:
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors: list[np.ndarray] = []
         self._count = 0
-        self._gram = np.zeros((n_sensors, n_sensors))  # touches^T touches of the taught examples
-        self._cross = np.zeros((n_sensors, n_joints))
-        self._additive: np.ndarray | None = None
+        size = n_sensors + self.n_context  # X^T X and X^T Y of ridge regression on X = [touch, context]
+        self._gram = np.zeros((size, size))
+        self._cross = np.zeros((size, n_joints))
+        self._ridge: np.ndarray | None = None
         self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -99,9 +107,10 @@ class LocalMeaning:
         touches = firm(touches)
         first = self._count
         self._append(touches, contexts, deltas, real=True)
-        self._gram += touches.T @ touches
-        self._cross += touches.T @ deltas
-        self._additive = None
+        x = np.hstack([touches, contexts])
+        self._gram += x.T @ x
+        self._cross += x.T @ deltas
+        self._ridge = None
         if self._mirror is None:
             return
         sensor_perm, joint_perm, joint_sign = self._mirror
@@ -240,16 +249,19 @@ class LocalMeaning:
         out = np.zeros(self.n_joints)
         for _, rows, ratio, d2, prior in parts:
             out += self._combine(rows, ratio, d2, prior)
-        if ADDITIVE and uncovered.any() and self._count:
-            out += touch[uncovered] @ self._additive_map()[uncovered]
+        if uncovered.any() and self._count:
+            ridge = self._ridge_map()
+            out += touch[uncovered] @ ridge[: self.n_sensors][uncovered]
+            if not parts and RIDGE_CONTEXT:
+                out += np.asarray(context, float).reshape(self.n_context) @ ridge[self.n_sensors:]
         return out
 
-    def _additive_map(self) -> np.ndarray:
-        """(n_sensors, n_joints): ridge regression of the taught changes on the touches alone."""
-        if self._additive is None:
-            gram = self._gram + ADDITIVE_ALPHA * np.eye(self.n_sensors)
-            self._additive = np.linalg.solve(gram, self._cross)
-        return self._additive
+    def _ridge_map(self) -> np.ndarray:
+        """(n_sensors + n_context, n_joints): ridge regression (Eq. 3.4) of the taught changes on
+        [touch, context], the fallback for sensors no taught set covers."""
+        if self._ridge is None:
+            self._ridge = np.linalg.solve(self._gram + RIDGE_ALPHA * np.eye(len(self._gram)), self._cross)
+        return self._ridge
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
