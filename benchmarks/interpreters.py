@@ -19,22 +19,26 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import statistics
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # small solves: threads only contend (30 s instead of 3 on 2 loaded cores)
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from interpret.hard_teachers import hard_teachers
-from interpret.kernel import predict
-from interpret.methods import make
-from interpret.protocol import probe_set, run_session, session_targets
-from interpret.robot_options import robot_options
-from interpret.teachers import TEACHERS
-from robot.model import load_robot
+from interpret.hard_teachers import hard_teachers  # noqa: E402
+from interpret.kernel import predict  # noqa: E402
+from interpret.methods import NOT_SURE_BELOW, make  # noqa: E402
+from interpret.protocol import probe_set, run_session, session_targets  # noqa: E402
+from interpret.robot_options import robot_options  # noqa: E402
+from interpret.teachers import TEACHERS  # noqa: E402
+from robot.model import load_robot  # noqa: E402
 
 METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
 
@@ -55,6 +59,7 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
     print(f"{'teacher':11s} {'method':16s} {'empty':>6s} {'to 50%':>7s} {'to 25%':>7s} {'final':>6s} "
           f"{'first':>6s} {'last':>6s}")
     verdicts = []
+    calibration = []  # (confidence, accepted) of every touch answered by default
     for name in names:
         curves = {m: [] for m in METHOD_ORDER}
         for seed in seeds:
@@ -64,7 +69,9 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
                 teacher = teachers(robot, seed)[name]
                 targets = session_targets(teacher, edits, seed)
                 interpreter = make(method, robot.n_sensors, robot.n_joints, **options)
-                curves[method].append(run_session(teacher, interpreter, targets, probes, edits, score_every))
+                log = calibration.append if method == "default" else None
+                curves[method].append(run_session(teacher, interpreter, targets, probes, edits, score_every,
+                                                  on_touch=log and (lambda t, c, ok, conf, log=log: log((conf, ok)))))
         reach = {}
         for method in METHOD_ORDER:
             cs = curves[method]
@@ -79,6 +86,14 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
     print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length:")
     for name, fewer, margin in verdicts:
         print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg")
+    confidence = np.array([c for c, _ in calibration])
+    accepted = np.array([ok for _, ok in calibration], dtype=bool)
+    print("\ndefault's confidence against the judges' verdicts, all teachers:")
+    for low, high in ((0.0, NOT_SURE_BELOW), (NOT_SURE_BELOW, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)):
+        inside = (confidence >= low) & (confidence < high)
+        if inside.any():
+            print(f"  confidence {low:.2f}-{min(high, 1):.2f}: {inside.sum():5d} touches, "
+                  f"{accepted[inside].mean():.0%} accepted")
 
 
 def _mean_count(counts):

@@ -27,8 +27,10 @@ What it changes from the thesis kernel, each kept because it measured better
    never taught still gets the linear guess, and a low confidence.
 
 Confidence: the share of the pressed intensity covered by taught sets, each share times its
-support 1 - exp(-sum_i k_i), with k_i a fixed-bandwidth (``CONFIDENCE_BANDWIDTH``) context and
-intensity closeness of example i (mirrored ones at ``MIRROR_WEIGHT``).
+support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
+distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a typical
+component two spreads away gives e^-1/2), prior_i its intensity closeness (and ``MIRROR_WEIGHT``
+for mirror images).  One example of the same touch in the same posture gives 0.63.
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ LIGHT = 0.1
 SYMMETRY_CHECKS = 256  # examples of a batch compared with the other side's mirror image
 SYMMETRY_TRUST = 0.3  # mean cosine
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
-CONFIDENCE_BANDWIDTH = 1.5
+CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 
 
 class LocalMeaning:
@@ -271,7 +273,7 @@ class LocalMeaning:
             return 0.0
         covered = 0.0
         for sensors, _, _, d2, prior in parts:
-            support = 1 - np.exp(-np.sum(prior * np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2))))
+            support = 1 - np.exp(-np.sum(prior * np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))))
             covered += float(touch[sensors].sum()) * support
         return covered / total
 

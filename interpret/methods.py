@@ -5,8 +5,10 @@ context, delta)`` (``teach_many`` for a batch from the meaning store), with ``to
 intensities in [0, 1], ``context`` (n_joints + 2,) = posture (rad) + (inclination, heading) as
 built by ``context(posture, orientation)``, and ``delta`` (n_joints,) rad.  ``confidence(touch,
 context)`` in [0, 1] says how well the taught examples cover the touch: 0 when nothing taught
-applies, about 0.6 for one taught example of the same touch in the same posture, towards 1 with
-several; the editor asks the user to show the meaning ("not sure: show me") below 0.5.
+applies, 0.63 for one taught example of the same touch in the same posture, towards 1 with
+several.  The editor asks the user to show the meaning ("not sure: show me") below
+``NOT_SURE_BELOW``: on the simulated teachers 3 % of default's answers below it were accepted by
+the teacher's judge, about 85 % above it (benchmarks/interpreters.py prints the table).
 
 - ``kernel``: the thesis kernel (Eq. 3.3 with its omega), exactly (interpret.interpreter).
 - ``ridge``: ridge regression L = (X^T X + alpha I)^-1 X^T Y, alpha = 0.1 (Eq. 3.4), on the raw
@@ -28,6 +30,7 @@ from interpret.interpreter import TouchInterpreter
 from interpret.local_meaning import LocalMeaning
 
 RIDGE_ALPHA = 0.1
+NOT_SURE_BELOW = 0.05
 OPTIONS = ("mirror", "sensor_joints")
 
 
