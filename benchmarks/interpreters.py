@@ -43,8 +43,18 @@ from robot.model import load_robot  # noqa: E402
 METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
 
 
+_MISSING: set[str] = set()
+
+
 def teachers(robot, seed):
-    out = {name: cls(robot) for name, cls in TEACHERS.items()}
+    out = {}
+    for name, cls in TEACHERS.items():
+        try:
+            out[name] = cls(robot)
+        except ValueError as error:  # the primitive teacher needs sensors only some robots have
+            if name not in _MISSING:
+                _MISSING.add(name)
+                print(f"(no {name} teacher: {error})")
     out.update(hard_teachers(robot, seed))
     return out
 
