@@ -196,4 +196,4 @@ class TouchInterpreter:
         index, w = self.weights(touch, context)
         if len(index) == 0:
             return np.zeros(self.n_joints)
-        return w @ self._deltas[index]
+        return w @ self._deltas.take(index, axis=0)

@@ -69,6 +69,8 @@ class LocalMeaning:
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors: list[np.ndarray] = []
+        self._set_bits: list[int] = []  # the same sets as Python integers, bit s for sensor s
+        self._set_size = np.zeros(16, dtype=np.int64)
         self._count = 0
         size = n_sensors + self.n_context  # X^T X and X^T Y of ridge regression on X = [touch, context]
         self._gram = np.zeros((size, size))
@@ -139,14 +141,23 @@ class LocalMeaning:
             self._set_of = np.concatenate([self._set_of, np.zeros_like(self._set_of)])
         rows = slice(self._count, self._count + count)
         self._real[rows] = real
-        keys = sensor_masks(touches)
-        for k, key in enumerate(keys):
+        keys, first, inverse = np.unique(sensor_masks(touches), axis=0, return_index=True, return_inverse=True)
+        ids = np.empty(len(keys), dtype=np.int64)
+        for k, (key, row) in enumerate(zip(keys, first, strict=True)):
             raw = key.tobytes()
             if raw not in self._set_ids:
-                self._set_ids[raw] = len(self._set_sensors)
-                self._set_sensors.append(np.flatnonzero(touches[k] > 0))
-            self._set_of[self._count + k] = self._set_ids[raw]
+                self._new_set(raw, np.flatnonzero(touches[row] > 0))
+            ids[k] = self._set_ids[raw]
+        self._set_of[rows] = ids[inverse.ravel()]
         self._count += count
+
+    def _new_set(self, raw: bytes, sensors: np.ndarray) -> None:
+        self._set_ids[raw] = len(self._set_sensors)
+        self._set_sensors.append(sensors)
+        self._set_bits.append(sum(1 << int(s) for s in sensors))
+        if len(self._set_sensors) > len(self._set_size):
+            self._set_size = np.concatenate([self._set_size, np.zeros_like(self._set_size)])
+        self._set_size[len(self._set_sensors) - 1] = len(sensors)
 
     def _check_symmetry(self, row: int) -> None:
         """Compare taught example ``row`` with the mirror image of the other side's examples."""
@@ -180,7 +191,8 @@ class LocalMeaning:
         scale = self._store.spread()
         ratio = touch[sensors].sum() / self._store._touches[np.ix_(rows, sensors)].sum(axis=1)
         ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
-        d2 = np.sum(((self._store._contexts[rows] - context) / scale) ** 2, axis=1)
+        offset = self._store._contexts.take(rows, axis=0) - context
+        d2 = (offset * offset) @ (1.0 / scale**2)
         side = np.where(self._real[rows], 1.0, MIRROR_WEIGHT if use_mirror else 0.0)
         prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
         return ratio, d2, prior
@@ -191,7 +203,7 @@ class LocalMeaning:
 
     def _combine(self, rows, ratio, d2, prior) -> np.ndarray:
         w = self._normalised(d2, prior)
-        return (w * ratio) @ self._store._deltas[rows] if len(w) else np.zeros(self.n_joints)
+        return (w * ratio) @ self._store._deltas.take(rows, axis=0) if len(w) else np.zeros(self.n_joints)
 
     @staticmethod
     def _normalised(d2, prior) -> np.ndarray:
@@ -232,16 +244,20 @@ class LocalMeaning:
             index = index[self._real[index]]
         sets = self._set_of[index]
         ids, counts = np.unique(sets, return_counts=True)
-        sizes = np.array([len(self._set_sensors[i]) for i in ids])
+        sizes = self._set_size[ids]
+        bits = self._set_bits
+        used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
         parts = []
-        for k in np.lexsort((-counts, -sizes)):  # largest sets first, the best taught among equals
-            sensors = self._set_sensors[ids[k]]
-            if not np.all(remaining[sensors]):
+        for k in np.lexsort((-counts, -sizes)).tolist():  # largest sets first, the best taught among equals
+            set_id = int(ids[k])
+            if bits[set_id] & used:
                 continue
+            used |= bits[set_id]
+            sensors = self._set_sensors[set_id]
             remaining[sensors] = False
-            rows = index[sets == ids[k]]
+            rows = index[sets == set_id]
             parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror)))
-            if not remaining.any():
+            if used == wanted:
                 break
         return touch, parts, remaining
 
