@@ -15,18 +15,21 @@ import numpy as np
 from robot.model import RobotModel
 
 MATCH_TOLERANCE_M = 0.01
+PROBE_RAD = 1e-4
 
 
 def joint_mirror(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """(joint_perm, joint_sign) from the robot's mirror pairs and its negated centre joints."""
-    perm = np.arange(robot.n_joints)
-    sign = np.ones(robot.n_joints)
-    for right, left, pair_sign in robot.mirror_pairs:
-        r, left_index = robot.joint_index[right], robot.joint_index[left]
-        perm[r], perm[left_index] = left_index, r
-        sign[r] = sign[left_index] = pair_sign
-    for name in robot.sidecar.mirror_negate:
-        sign[robot.joint_index[name]] = -1
+    """(joint_perm, joint_sign) read off ``robot.mirror``: the mirror of a posture whose joints
+    have distinct small angles shows where each angle goes and with which sign (a joint whose
+    range keeps the probe from passing unclipped maps to itself)."""
+    probe = np.arange(1, robot.n_joints + 1) * PROBE_RAD
+    mirrored = robot.mirror(probe)
+    perm = np.rint(np.abs(mirrored) / PROBE_RAD).astype(int) - 1
+    exact = (perm >= 0) & (perm < robot.n_joints) & np.isclose(np.abs(mirrored), (perm + 1) * PROBE_RAD)
+    perm = np.where(exact, perm, np.arange(robot.n_joints))
+    sign = np.where(exact & (mirrored < 0), -1.0, 1.0)
+    if sorted(perm.tolist()) != list(range(robot.n_joints)):
+        return np.arange(robot.n_joints), np.ones(robot.n_joints)
     return perm, sign
 
 
