@@ -45,6 +45,7 @@ class TouchInterpreter:
         self._contexts = np.zeros((16, self.n_context))
         self._deltas = np.zeros((16, n_joints))
         self._products = np.ones(16)  # product of each example's pressed intensities
+        self._norms: np.ndarray | None = None  # cached |c_i / spread|^2 (see _scaled_norms)
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
         self._sum = np.zeros(self.n_context)
         self._sum_sq = np.zeros(self.n_context)
@@ -184,12 +185,21 @@ class TouchInterpreter:
         query = touch[columns]
         width = self._touches.shape[1]
         shared = self._touches.ravel().take((index[:, None] * width + columns).ravel()).reshape(len(index), -1)
-        pressed = shared > 0
-        ratio = np.where(pressed, query, 1.0).prod(axis=1) / self._products.take(index)
+        pressed = (shared > 0).astype(float)
+        ratio = np.exp(pressed @ np.log(query)) / self._products.take(index)
         unexplained = np.maximum(float(query @ query) - pressed @ (query * query), 0.0)
-        offset = self._contexts.take(index, axis=0) - np.asarray(context, float).reshape(self.n_context)
-        distance2 = (offset * offset) @ (1.0 / self.spread() ** 2)
+        # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached
+        scaled_query = np.asarray(context, float).reshape(self.n_context) / self.spread() ** 2
+        cross = self._contexts.take(index, axis=0) @ scaled_query
+        distance2 = np.maximum(self._scaled_norms().take(index) - 2 * cross
+                               + float(np.asarray(context, float).reshape(-1) @ scaled_query), 0.0)
         return index, ratio / (1.0 + np.sqrt(distance2 + unexplained))
+
+    def _scaled_norms(self) -> np.ndarray:
+        """|c_i / spread|^2 of every example, recomputed when examples were added since."""
+        if self._norms is None or len(self._norms) != self._count:
+            self._norms = (self.contexts**2) @ (1.0 / self.spread() ** 2)
+        return self._norms
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints) for a touch in a raw context; zeros with no examples."""
