@@ -1,0 +1,73 @@
+"""What the interpreters may know about the body, as plain numpy arrays (``make(..., **options)``).
+
+Qt-free.  The interpreters themselves never see a RobotModel: the editor calls
+``robot_options(robot)`` once and passes the result to ``interpret.methods.make``.
+
+- ``mirror``: (sensor_perm (n,), joint_perm (m,), joint_sign (m,)): the left/right mirror image of
+  a touch is ``touch[sensor_perm]``, of a posture or a posture change ``joint_sign * x[joint_perm]``.
+- ``sensor_joints``: (n, m) bool, the joints whose rotation moves each sensor's part.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot.model import RobotModel
+
+MATCH_TOLERANCE_M = 0.01
+PROBE_RAD = 1e-4
+
+
+def joint_mirror(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    """(joint_perm, joint_sign) read off ``robot.mirror``: the mirror of a posture whose joints
+    have distinct small angles shows where each angle goes and with which sign (a joint whose
+    range keeps the probe from passing unclipped maps to itself)."""
+    probe = np.arange(1, robot.n_joints + 1) * PROBE_RAD
+    mirrored = robot.mirror(probe)
+    perm = np.rint(np.abs(mirrored) / PROBE_RAD).astype(int) - 1
+    exact = (perm >= 0) & (perm < robot.n_joints) & np.isclose(np.abs(mirrored), (perm + 1) * PROBE_RAD)
+    perm = np.where(exact, perm, np.arange(robot.n_joints))
+    sign = np.where(exact & (mirrored < 0), -1.0, 1.0)
+    if sorted(perm.tolist()) != list(range(robot.n_joints)):
+        return np.arange(robot.n_joints), np.ones(robot.n_joints)
+    return perm, sign
+
+
+def sensor_mirror(robot: RobotModel) -> np.ndarray:
+    """sensor_perm: each sensor's mirror image (itself when it has none), found geometrically.
+
+    The symmetry plane is the one through the torso normal to the axis along which mirroring the
+    sensors in the default posture matches them best; a sensor maps to the sensor whose centre and
+    normal are the mirror image of its own within 1 cm."""
+    centres, normals, _ = robot.sensor_jacobians(robot.default_posture)
+    best = None
+    for axis in range(3):
+        flip = np.ones(3)
+        flip[axis] = -1
+        origin = np.median(centres[:, axis])
+        mirrored = centres.copy()
+        mirrored[:, axis] = 2 * origin - centres[:, axis]
+        distance = np.linalg.norm(mirrored[:, None] - centres[None], axis=2)
+        facing = (normals * flip) @ normals.T > 0.9
+        distance = np.where(facing, distance, np.inf)
+        perm = np.argmin(distance, axis=1)
+        found = distance[np.arange(len(perm)), perm] < MATCH_TOLERANCE_M
+        perm = np.where(found, perm, np.arange(len(perm)))
+        score = int(found.sum())
+        if best is None or score > best[0]:
+            best = (score, perm)
+    return best[1]
+
+
+def sensor_joints(robot: RobotModel) -> np.ndarray:
+    """(n_sensors, n_joints) bool: the joints that move each sensor's part."""
+    out = np.zeros((robot.n_sensors, robot.n_joints), dtype=bool)
+    for k, sensor in enumerate(robot.sensors):
+        out[k, robot.joints_moving_part[robot.part_index[sensor.part]]] = True
+    return out
+
+
+def robot_options(robot: RobotModel) -> dict:
+    """The keyword arguments of ``interpret.methods.make`` that describe ``robot``."""
+    perm, sign = joint_mirror(robot)
+    return {"mirror": (sensor_mirror(robot), perm, sign), "sensor_joints": sensor_joints(robot)}
