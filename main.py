@@ -1,6 +1,9 @@
 """touchmotion: teaching-by-touching motion editor.  ``python main.py --help`` lists the commands."""
 
+import os
 import sys
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small solves (ridge) are ~10x slower with BLAS threads
 
 from sim.gl_backend import choose_gl_backend
 

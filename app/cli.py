@@ -118,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def entry_point() -> int:
     """The ``touchmotion`` command that ``pip install .`` makes: what ``python main.py`` does."""
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: small solves are slower with threads
     from sim.gl_backend import choose_gl_backend
 
     choose_gl_backend()  # before anything imports mujoco

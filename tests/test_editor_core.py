@@ -261,42 +261,34 @@ def test_connect_opens_backends_through_the_factory(editor):
     assert not editor.robot_session.connected
 
 
-class FullDiskStore:
-    """A store whose disk is full until ``space`` is set."""
-
-    def __init__(self, path):
-        self.inner = MeaningStore(path)
-        self.space = False
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-    def add_example(self, user, example):
-        if not self.space:
-            raise MeaningStoreError(None, "database", "database or disk is full")
-        return self.inner.add_example(user, example)
-
-
 def test_a_meaning_the_disk_cannot_take_is_kept_told_and_retried(vision4g, tmp_path):
-    store = FullDiskStore(tmp_path / "m.sqlite")
-    editor = Editor(vision4g, store=store, clock=Clock())
+    editor = Editor(vision4g, tmp_path / "m.sqlite", clock=Clock())
+    store = editor.teaching.store
     messages = []
     editor.message.connect(messages.append)
-    editor.touch({"bodyFront": 0.5})
+    editor.touch({"bodyFront": 0.5})  # a user and the robot are in the database now
+    full = MeaningStoreError(store.path, "saving a meaning", "the disk is full (database or disk is full)")
+    insert = store._insert  # the store's disk-full handling is tested in test_store_faults.py
+
+    def no_space(user, example):
+        raise full
+
+    store._insert = no_space
     editor.pedal_down()
     editor.set_joint("neck", 0.3)
     example = editor.pedal_up()
     assert example is not None and not editor.teaching.active  # the mode is left, and says so
-    assert any("not saved" in m.lower() for m in messages)
+    assert any("not saved" in m.lower() and "disk is full" in m for m in messages)
+    assert any("NOT saved yet" in m for m in messages)
     assert editor.interpreter.n_examples == 1  # used at once
     assert len(editor.teaching.pending) == 1
-    store.space = True
+    store._insert = insert  # space again
     editor.touch({"headFront": 0.5})
     editor.pedal_down()
     editor.set_joint("neckYaw", 0.2)
     editor.pedal_up()
     assert editor.teaching.pending == []
-    assert len(store.inner.examples("default", "vision4g")) == 2
+    assert store.count("default", "vision4g") == 2
 
 
 def test_the_session_log_turns_itself_off_with_one_warning(editor, tmp_path):

@@ -32,9 +32,10 @@ from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
 from app.core.state import EditorState, new_motion
-from app.core.teaching import DEFAULT_USER, LastTouch, Teaching
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
-from interpret.store import Example, MeaningStore, MeaningStoreError
+from interpret.methods import NOT_SURE_BELOW
+from interpret.store import Example, MeaningStore
 from robot.events import Event
 from robot.model import RobotModel, load_robot
 from robot.motion import KeyframeMotion
@@ -44,14 +45,13 @@ from robot.touch import TouchPattern
 TRANSITION_S = 0.25  # the on-screen animation of a touch's change
 
 
-def open_store(path: Path | None) -> tuple[MeaningStore | None, str | None]:
-    """The meaning store at ``path``, or (None, the reason) when the file cannot be used."""
+def open_store(path: Path | None) -> tuple[MeaningStore, str | None]:
+    """The meaning store at ``path``; a store in memory for this session when there is no path, or
+    (in memory, the reason) when the file cannot be used (damaged, locked, read-only, a folder)."""
     if path is None:
-        return None, None
-    try:
-        return MeaningStore(path), None
-    except MeaningStoreError as exc:
-        return None, str(exc)
+        return MeaningStore.in_memory("this session"), None
+    store, problem = MeaningStore.open_or_memory(path)
+    return store, None if problem is None else str(problem)
 
 
 class Editor:
@@ -63,12 +63,15 @@ class Editor:
     robot : a bundled robot name, a path to a robot folder or model file, or a RobotModel
     store_path : the meaning database (SQLite); None keeps meanings for this session only
     user : whose meanings interpret the touches
+    method : how touches are interpreted (``interpret.methods.METHODS``; "default" is ours)
     clock : the monotonic clock for ``play`` and for touches pressed without a time
+    load_user : load the user's meanings now (the window loads them on a worker thread instead)
     """
 
     def __init__(self, robot: str | Path | RobotModel, store_path: str | Path | None = None,
-                 user: str = DEFAULT_USER, *, clock: Callable[[], float] = time.monotonic,
-                 calibration_path: Path | None = None, store: MeaningStore | None = None):
+                 user: str = DEFAULT_USER, *, method: str = DEFAULT_METHOD,
+                 clock: Callable[[], float] = time.monotonic, calibration_path: Path | None = None,
+                 store: MeaningStore | None = None, load_user: bool = True):
         self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
         self.clock = clock
         self.state = EditorState(self.robot)
@@ -87,8 +90,13 @@ class Editor:
             store, self.store_problem = open_store(Path(store_path) if store_path is not None else None)
         else:
             self.store_problem = None
-        self.teaching = Teaching(self.state, store, user, apply_posture=lambda p: self.touch_target.apply(p))
+        self.teaching = Teaching(self.state, store, user, method,
+                                 apply_posture=lambda p: self.touch_target.apply(p), load=False)
         self.teaching.message.connect(self.message.emit)
+        if load_user:
+            self.teaching.select_user(user)
+        self.ask_when_unsure = False  # enter provision by itself when the interpreter is not sure
+        self.last_confidence: float | None = None
         self.robot_session = RobotSession(self.state, in_provision=lambda: self.teaching.active,
                                           on_touch=self.apply_touch, calibration_path=calibration_path,
                                           clock=clock)
@@ -391,7 +399,9 @@ class Editor:
         self.finish_transition()
         context = self.context() if context is None else np.asarray(context, float)
         before = self.touch_target.posture()
-        delta = self.teaching.interpreter.interpret(pattern.intensities, context)
+        interpreter = self.teaching.interpreter
+        delta = interpreter.interpret(pattern.intensities, context)
+        self.last_confidence = float(interpreter.confidence(pattern.intensities, context))
         after = self.robot.clamp(before + delta)
         names = ", ".join(self.robot.sensors[k].name for k in pattern.pressed)
         self.edit(f"Touch {names}", lambda: self.touch_target.apply(after), cause="touch")
@@ -406,6 +416,10 @@ class Editor:
             self.robot_session.animating = True
             self.state.set_preview(before)
             self._shown = self.state.preview
+        if interpreter.n_examples and self.last_confidence < NOT_SURE_BELOW:
+            self.message.emit("Not sure what this touch means: show me (hold the pedal, or T)")
+            if self.ask_when_unsure:
+                self.pedal_down()
         return change
 
     def finish_transition(self) -> None:
@@ -494,7 +508,7 @@ class Editor:
             self.message.emit("Nothing taught: the posture was not changed")
             return
         teaching = self.teaching
-        if teaching.store is None:
+        if not teaching.available:
             where = " (this session only: the meaning database is unavailable)"
         elif teaching.pending:
             where = f" (NOT saved yet: {len(teaching.pending)} kept in memory)"
@@ -507,6 +521,12 @@ class Editor:
             self.pedal_up()
         self.teaching.select_user(user)
         self.message.emit(f"User {user}: {self.teaching.interpreter.n_examples} meanings")
+
+    def set_method(self, method: str) -> None:
+        """How the current user's touches are interpreted (rebuilt from the same examples)."""
+        if self.teaching.active:
+            self.pedal_up()
+        self.teaching.set_method(method)
 
     # -- playback ----------------------------------------------------------------------------
 
@@ -585,5 +605,4 @@ class Editor:
         self.pedal_up()
         self.pause()
         self.disconnect()
-        if self.teaching.store is not None:
-            self.teaching.flush()
+        self.teaching.flush()

@@ -20,6 +20,8 @@ from typing import IO
 import numpy as np
 
 from app.core.editor import Editor
+from app.core.teaching import LoadedUser
+from interpret.methods import METHODS
 from interpret.store import Example
 from robot.errors import InputError
 from robot.model import RobotModel
@@ -29,6 +31,7 @@ from robot.touch import TouchPattern
 
 FORMAT_NAME = "touchmotion.session"
 VERSION = 1
+OLDEST_METHOD = "kernel"  # sessions written before the header named the method used the thesis kernel
 MAX_LINE_CHARS = 10_000_000
 
 
@@ -51,7 +54,7 @@ class SessionRecorder:
         self._seq = 0
         self._last_doc = format_json(editor.motion)
         self.write("header", format=FORMAT_NAME, version=VERSION, robot=self.robot.name,
-                   user=editor.teaching.user, motion_name=editor.motion.name,
+                   user=editor.teaching.user, method=editor.teaching.method, motion_name=editor.motion.name,
                    motion=json.loads(self._last_doc), started=time.time(), software="touchmotion 0.1.0")
         state, teaching = editor.state, editor.teaching
         self._connections = [
@@ -132,7 +135,7 @@ class SessionRecorder:
                    via=self.editor.teaching.via)
 
     def _on_user(self, user: str) -> None:
-        self.write("user", user=user)
+        self.write("user", user=user, method=self.editor.teaching.method)
 
     def _on_backend(self, name: str) -> None:
         self.write("backend", name=name)
@@ -257,8 +260,14 @@ class Replayer:
         if header.get("robot") != robot.name:
             raise InputError(path, "line 1: robot", f"the session is for {header.get('robot')!r}, not {robot.name!r}")
         motion = _motion(robot, header["motion"], path, "line 1: motion")
-        self.editor = editor if editor is not None else Editor(robot, None, str(header.get("user") or "replay"))
-        self.editor.teaching.select_user(self.editor.teaching.user)  # a new, empty interpreter
+        method = header.get("method", OLDEST_METHOD)
+        if method not in METHODS:
+            raise InputError(path, "line 1: method", f"expected one of {', '.join(METHODS)}, found {method!r}")
+        if editor is None:
+            editor = Editor(robot, None, str(header.get("user") or "replay"), method=method)
+        self.editor = editor
+        editor.teaching.use_user(LoadedUser(editor.teaching.user, method, editor.teaching.make_interpreter(method),
+                                            []))  # a new, empty interpreter, as when it was recorded
         self.editor.restore_document(motion)
         self.editor.history.clear()
         self.result = ReplayResult(events=len(events))
@@ -329,6 +338,8 @@ class Replayer:
                 self.taught_flags[-1] = True
             if event.get("via") == "remember":  # taught with Remember, not the pedal
                 editor.remember()
+        elif kind == "user" and event.get("method") in METHODS and event.get("method") != editor.teaching.method:
+            editor.set_method(event["method"])  # the same examples, interpreted another way from here on
         elif kind == "end":
             self.final_doc = event["motion"]
 

@@ -7,12 +7,15 @@ example (that touch, its context, shown posture - posture before) is committed t
 the shown posture stays as the keyframe (thesis footnote 3).  ``remember`` (the thesis RecPoint)
 stores the same example without the mode.
 
-A meaning the store cannot take (a full disk, a read-only or damaged database) is kept in memory,
-used at once, and retried with every later teaching (``pending``); the user is told.
+A meaning the store cannot take (a full disk, a database gone read-only) is used at once, kept by
+the store as pending, and retried with every later teaching; the user is told.  A database that
+cannot be used at all gives a store in memory: meanings last for the session (``available`` is
+False).  Each user's interpreter method (``interpret.methods``) is built from the stored examples,
+so switching the method is immediate.
 
 Events:
     mode_changed(bool)      provision mode entered (True) or left
-    user_changed(str)
+    user_changed(str)       another user, or the same user with another method
     counts_changed()        touches or taught examples changed
     taught(example)         a meaning was taught (stored, or pending when the store failed)
     message(str)            something to tell the user
@@ -20,19 +23,21 @@ Events:
 
 from __future__ import annotations
 
-import sqlite3
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from app.core.state import EditorState
-from interpret.interpreter import TouchInterpreter
-from interpret.store import Example, MeaningStore, MeaningStoreError
+from interpret.methods import METHODS, make
+from interpret.robot_options import robot_options
+from interpret.store import Example, MeaningStore, MeaningStoreError, SkippedRow
 from robot.events import Event
 from robot.touch import TouchPattern
 
 DEFAULT_USER = "default"
+DEFAULT_METHOD = "default"
 
 
 @dataclass
@@ -58,66 +63,117 @@ class LastTouch:
     delta: np.ndarray  # the change it made
 
 
+@dataclass
+class LoadedUser:
+    """A user's interpreter built from the store (``Teaching.load_user``, any thread)."""
+
+    user: str
+    method: str
+    interpreter: object
+    skipped: list[SkippedRow]
+    problem: str | None = None
+
+
 class Teaching:
     """The user's meanings for the editor's robot, and provision mode."""
 
-    def __init__(self, state: EditorState, store: MeaningStore | None, user: str = DEFAULT_USER,
-                 make_interpreter: Callable[[int, int], object] | None = None,
-                 apply_posture: Callable[[np.ndarray], None] | None = None):
+    def __init__(self, state: EditorState, store: MeaningStore, user: str = DEFAULT_USER,
+                 method: str = DEFAULT_METHOD, apply_posture: Callable[[np.ndarray], None] | None = None,
+                 load: bool = True):
+        if method not in METHODS:
+            raise ValueError(f"interpreter method {method!r}: expected one of {', '.join(METHODS)}")
         self.state = state
-        self._apply_posture = apply_posture or state.set_posture_at_cursor
         self.store = store
         self.user = user
+        self.method = method
         self.active = False
         self.counts = TeachingCounts()
         self.last: LastTouch | None = None
-        self.pending: list[Example] = []  # taught but not yet in the store
         self.via = "pedal"  # how the last meaning was taught: "pedal" (provision mode) or "remember"
         self.mode_changed = Event()
         self.user_changed = Event()
         self.counts_changed = Event()
         self.taught = Event()
         self.message = Event()
-        self._make = make_interpreter or (lambda n_sensors, n_joints: TouchInterpreter(n_sensors, n_joints))
-        self.interpreter = self._make(state.robot.n_sensors, state.robot.n_joints)
-        if store is not None:
-            robot = state.robot
-            try:
-                store.register_robot(robot.name, robot.joint_names, [s.name for s in robot.sensors])
-            except MeaningStoreError as exc:
-                self.message.emit(f"Meaning database: {exc}")
-        self.select_user(user)
+        self._apply_posture = apply_posture or state.set_posture_at_cursor
+        self._options = robot_options(state.robot)
+        self.interpreter = self.make_interpreter(method)
+        robot = state.robot
+        try:
+            store.register_robot(robot.name, robot.joint_names, [s.name for s in robot.sensors])
+        except MeaningStoreError as exc:
+            self.message.emit(f"Meaning database: {exc}")
+        if load:
+            self.select_user(user)
 
     @property
     def available(self) -> bool:
-        return self.store is not None
+        """Whether taught meanings are saved (False: a session-only store in memory)."""
+        return bool(getattr(self.store, "persistent", True))
+
+    @property
+    def pending(self) -> list[Example]:
+        """Meanings taught but not yet in the database (it refused them), oldest first."""
+        return [example for _, example in self.store.pending]
+
+    def make_interpreter(self, method: str | None = None):
+        robot = self.state.robot
+        return make(method or self.method, robot.n_sensors, robot.n_joints, **self._options)
 
     def users(self) -> list[str]:
-        if self.store is None:
-            return [self.user]
         try:
-            return self.store.users()
+            return self.store.users() or [self.user]
         except MeaningStoreError as exc:
             self.message.emit(f"Meaning database: {exc}")
             return [self.user]
 
-    def select_user(self, user: str) -> None:
-        """Make ``user`` current (created if new) and load their examples into a new interpreter."""
+    # -- users and methods -------------------------------------------------------------------
+
+    def load_user(self, user: str, method: str | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> LoadedUser:
+        """``user``'s interpreter of ``method`` built from the store: slow for 100k examples, so the
+        window calls it on a worker thread; nothing of the editor is touched here."""
+        method = method or self.method
+        interpreter = self.make_interpreter(method)
         robot = self.state.robot
-        interpreter = self._make(robot.n_sensors, robot.n_joints)
-        if self.store is not None:
-            try:
-                self.store.ensure_user(user)
-                for example in self.store.examples(user, robot.name):
-                    if example.touch.shape == (robot.n_sensors,) and example.delta.shape == (robot.n_joints,) \
-                            and example.context.shape == (interpreter.n_context,):
-                        interpreter.add(example.touch, example.context, example.delta)
-            except MeaningStoreError as exc:
-                self.message.emit(f"Meaning database: {exc}")
-        self.user = user
-        self.pending = []
-        self.interpreter = interpreter
-        self.user_changed.emit(user)
+        try:
+            arrays = self.store.arrays(user, robot.name, (robot.n_sensors, interpreter.n_context, robot.n_joints),
+                                       progress)
+        except MeaningStoreError as exc:
+            return LoadedUser(user, method, interpreter, [], str(exc))
+        if len(arrays.touch):
+            interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
+        return LoadedUser(user, method, interpreter, arrays.skipped)
+
+    def use_user(self, loaded: LoadedUser) -> None:
+        """Make a loaded user current (on the editor's thread)."""
+        if self.active:
+            self.leave()
+        try:
+            self.store.ensure_user(loaded.user)
+        except (MeaningStoreError, ValueError) as exc:
+            self.message.emit(f"User {loaded.user!r}: {exc}")
+            return
+        self.user, self.method, self.interpreter = loaded.user, loaded.method, loaded.interpreter
+        self.last = None
+        if loaded.problem:
+            self.message.emit(f"Meaning database: {loaded.problem}")
+        if loaded.skipped:
+            first = loaded.skipped[0]
+            self.message.emit(f"{len(loaded.skipped)} stored meanings of {loaded.user} could not be read and are "
+                              f"left out (row {first.id}: {first.reason})")
+        self.user_changed.emit(loaded.user)
+
+    def select_user(self, user: str) -> None:
+        """Make ``user`` current (created if new) with their examples, loaded now."""
+        self.use_user(self.load_user(user))
+
+    def set_method(self, method: str) -> None:
+        """Interpret the current user's touches with ``method`` (built from the same examples)."""
+        if method not in METHODS:
+            raise ValueError(f"interpreter method {method!r}: expected one of {', '.join(METHODS)}")
+        if method != self.method:
+            self.use_user(self.load_user(self.user, method))
 
     def note_touch(self, last: LastTouch) -> None:
         """A touch was applied: it is what a teaching would explain."""
@@ -175,9 +231,8 @@ class Teaching:
             return None  # no change shown: a zero example would add nothing to the kernel sum
         example = Example(last.pattern.intensities, last.context, delta, state.robot.name,
                           state.motion.name, last.time_s)
-        self.interpreter.add(example.touch, example.context, example.delta)
-        self.pending.append(example)
-        self.flush()
+        self.interpreter.teach(example.touch, example.context, example.delta)
+        self._store(example)
         self.counts.taught += 1
         self.counts.history.append((self.counts.touches, self.counts.taught))
         self.last = None  # taught: a second pedal press needs a new touch
@@ -185,17 +240,25 @@ class Teaching:
         self.taught.emit(example)
         return example
 
+    def _store(self, example: Example) -> None:
+        """Commit ``example`` (after any meanings still pending); a refusal is told, and the store
+        keeps the meaning pending."""
+        if self.store.pending:
+            with contextlib.suppress(MeaningStoreError):  # still refused: the new one joins them below
+                self.store.retry_pending()
+        try:
+            self.store.add_example(self.user, example)
+        except MeaningStoreError as exc:
+            self.message.emit(f"Meaning not saved ({exc}); {len(self.store.pending)} kept for this session and "
+                              "retried with the next one (Users → Export meanings saves them elsewhere)")
+
     def flush(self) -> bool:
-        """Store the pending meanings, oldest first; True when none is left.  Each is committed
-        before the next is tried, so a failure part way keeps the rest pending."""
-        if self.store is None:
-            return not self.pending
-        while self.pending:
-            try:
-                self.store.add_example(self.user, self.pending[0])
-            except (MeaningStoreError, sqlite3.Error, OSError) as exc:
-                self.message.emit(f"Meaning not saved ({exc}); {len(self.pending)} kept for this session "
-                                  "and retried with the next one (Users → Export meanings saves them elsewhere)")
-                return False
-            self.pending.pop(0)
+        """Try the pending meanings again; True when none is left."""
+        if not self.store.pending:
+            return True
+        try:
+            self.store.retry_pending()
+        except MeaningStoreError as exc:
+            self.message.emit(f"{len(self.store.pending)} meanings still not saved: {exc}")
+            return False
         return True
