@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMenu,
     QMessageBox,
+    QProgressBar,
     QVBoxLayout,
     QWidget,
 )
@@ -30,7 +31,7 @@ from app.core.teaching import DEFAULT_USER
 from app.files import DocumentFiles
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
-from app.teach_controller import TeachController, pedal_key_from_settings
+from app.teach_controller import TeachController, method_from_settings, pedal_key_from_settings
 from robot.model import RobotModel
 from widgets.history_view import HistoryView
 from widgets.joint_panel import JointPanel
@@ -61,10 +62,12 @@ def user_data_dir() -> Path:
 
 def make_editor(robot: RobotModel, settings: QSettings, data_dir: Path,
                 clock: Callable[[], float] = time.monotonic) -> Editor:
-    """The editor core of a window: the user's meaning database and remembered user."""
+    """The editor core of a window: the user's meaning database, remembered user and their method;
+    their meanings are loaded by the window, on a worker thread."""
     user = str(settings.value("teach/user", DEFAULT_USER) or DEFAULT_USER)
-    editor = Editor(robot, data_dir / "meanings.sqlite", user, clock=clock,
-                    calibration_path=data_dir / f"skin-{robot.name}.json")
+    editor = Editor(robot, data_dir / "meanings.sqlite", user, method=method_from_settings(settings, user),
+                    clock=clock, calibration_path=data_dir / f"skin-{robot.name}.json", load_user=False)
+    editor.ask_when_unsure = settings.value("teach/ask_when_unsure", False) in (True, "true")
     load_touch_settings(settings, editor.state.touch)
     return editor
 
@@ -114,6 +117,12 @@ class MainWindow(QMainWindow):
 
         self.actions = build_actions(self, self._handlers())
         self._status_labels = {key: QLabel() for key in ("view", "robot", "user", "mode", "backend")}
+        self.load_progress = QProgressBar()
+        self.load_progress.setObjectName("load_progress")
+        self.load_progress.setMaximumWidth(160)
+        self.load_progress.setFormat("meanings %p%")
+        self.load_progress.setVisible(False)
+        self.statusBar().addPermanentWidget(self.load_progress)
         for label in self._status_labels.values():
             self.statusBar().addPermanentWidget(label)
 
@@ -127,6 +136,7 @@ class MainWindow(QMainWindow):
         self.teaching_panel.teach_toggled.connect(self.teach.set_teach)
         self.teaching_panel.remember_clicked.connect(self.editor.remember)
         self.teach.message.connect(self._on_message)
+        self.teach.loading.connect(self._on_loading)
         editor.teaching.mode_changed.connect(self._on_mode_changed)
         editor.teaching.user_changed.connect(self._on_user_changed)
         QApplication.instance().installEventFilter(self.teach)
@@ -140,6 +150,8 @@ class MainWindow(QMainWindow):
             self._start_session(data_dir / "sessions")
         if self.teach.pedal_device_error():
             self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
+        if editor.teaching.interpreter.n_examples == 0:
+            self.teach.load_user(editor.teaching.user, editor.teaching.method)
         self._ticker = QTimer(self)
         self._ticker.setInterval(TICK_MS)
         self._ticker.timeout.connect(self._on_tick)
@@ -213,6 +225,14 @@ class MainWindow(QMainWindow):
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
 
+    def _on_loading(self, done: int, total: int) -> None:
+        """The user's meanings being loaded: a bar in the status bar until they are in."""
+        self.load_progress.setVisible(total > 0)
+        if total > 0:
+            self.load_progress.setMaximum(total)
+            self.load_progress.setValue(done)
+        self._update_status()
+
     def _on_dirty_changed(self, dirty: bool) -> None:
         self.setWindowModified(dirty)
 
@@ -249,7 +269,11 @@ class MainWindow(QMainWindow):
     def _update_status(self) -> None:
         labels = self._status_labels
         labels["robot"].setText(f"Robot: {self.state.robot.name}")
-        labels["user"].setText(f"User: {self.editor.teaching.user}")
+        teaching = self.editor.teaching
+        loading = " (loading…)" if teaching.loading else ""
+        labels["user"].setText(f"User: {teaching.user}{loading}")
+        labels["user"].setToolTip(f"{teaching.user}: {teaching.interpreter.n_examples} meanings, interpreted by the "
+                                  f"{teaching.method} method (Edit → Preferences)")
         provision = self.editor.teaching.active
         labels["mode"].setText("Mode: <b>touch-meaning provision</b>" if provision else "Mode: motion development")
         session = self.editor.robot_session
@@ -341,7 +365,10 @@ class MainWindow(QMainWindow):
             AnalysisWindow([Path(n) for n in names], self).show()
 
     def show_preferences(self) -> None:
-        if PreferencesDialog(self.settings, self.state.touch, self).exec():
+        dialog = PreferencesDialog(self.settings, self.state.touch, self, method=self.editor.teaching.method)
+        if dialog.exec():
+            self.teach.set_method(dialog.chosen_method())
+            self.editor.ask_when_unsure = dialog.ask_when_unsure.isChecked()
             self.teach.set_pedal_key(pedal_key_from_settings(self.settings))
             self.teaching_panel.set_pedal_name(QKeySequence(self.teach.pedal_key).toString())
             self.teach.open_pedal_device(str(self.settings.value("teach/pedal_device", "") or ""))

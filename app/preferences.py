@@ -1,10 +1,13 @@
-"""Preferences: the virtual skin's full-scale hold time and idle gap, kept in QSettings."""
+"""Preferences: the virtual skin's full-scale hold time and idle gap, the pedal key and device, and
+the current user's interpreter method, kept in QSettings."""
 
 from __future__ import annotations
 
 from PySide6.QtCore import QSettings
 from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
     QDialog,
     QDialogButtonBox,
     QDoubleSpinBox,
@@ -15,8 +18,17 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from app.core.teaching import DEFAULT_METHOD
+from interpret.methods import METHODS
 from robot.pedal import check_device
 from robot.touch import DEFAULT_FULL_SCALE_S, DEFAULT_IDLE_GAP_S, TouchAccumulator
+
+METHOD_TITLES = {
+    "default": "default (ours: local meanings, superposition, symmetry)",
+    "kernel": "kernel (the thesis)",
+    "ridge": "ridge regression (the thesis's baseline)",
+    "nadaraya-watson": "Nadaraya-Watson (Gaussian average)",
+}
 
 
 def load_touch_settings(settings: QSettings, touch: TouchAccumulator) -> None:
@@ -34,7 +46,8 @@ def _positive(value, default: float) -> float:
 
 
 class PreferencesDialog(QDialog):
-    def __init__(self, settings: QSettings, touch: TouchAccumulator, parent: QWidget | None = None):
+    def __init__(self, settings: QSettings, touch: TouchAccumulator, parent: QWidget | None = None,
+                 method: str = DEFAULT_METHOD):
         super().__init__(parent)
         self.setWindowTitle("Preferences")
         self.settings = settings
@@ -44,6 +57,17 @@ class PreferencesDialog(QDialog):
         self.idle_gap = self._spin(touch.idle_gap_s, "time with nothing pressed after which a touch is applied")
         form.addRow("Touch full scale", self.full_scale)
         form.addRow("Touch idle gap", self.idle_gap)
+        self.method = QComboBox()
+        self.method.setObjectName("interpreter_method")
+        for name in METHODS:
+            self.method.addItem(METHOD_TITLES.get(name, name), name)
+        self.method.setCurrentIndex(max(0, self.method.findData(method)))
+        self.method.setToolTip("How this user's touches are interpreted; the same taught meanings serve every "
+                               "method, so switching is immediate")
+        form.addRow("Interpreter (this user)", self.method)
+        self.ask_when_unsure = QCheckBox("When the interpreter is not sure, enter teach mode by itself")
+        self.ask_when_unsure.setChecked(settings.value("teach/ask_when_unsure", False) in (True, "true"))
+        form.addRow("", self.ask_when_unsure)
         self.pedal_device = QLineEdit(str(settings.value("teach/pedal_device", "") or ""))
         self.pedal_device.setPlaceholderText("/dev/input/by-id/…-event-kbd  (empty: the F9 key)")
         self.pedal_device.setToolTip("A foot pedal read directly from a Linux input device (evdev)")
@@ -65,6 +89,9 @@ class PreferencesDialog(QDialog):
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
 
+    def chosen_method(self) -> str:
+        return str(self.method.currentData())
+
     def _on_pedal_device_changed(self, text: str) -> None:
         self.pedal_problem.setText(check_device(text.strip()) if text.strip() else "")
 
@@ -82,6 +109,7 @@ class PreferencesDialog(QDialog):
         self.settings.setValue("touch/full_scale_s", self.full_scale.value())
         self.settings.setValue("touch/idle_gap_s", self.idle_gap.value())
         self.settings.setValue("teach/pedal_device", self.pedal_device.text().strip())
+        self.settings.setValue("teach/ask_when_unsure", self.ask_when_unsure.isChecked())
         key = self.pedal_key.keySequence().toString()
         self.settings.setValue("teach/pedal_key", key or "F9")
         load_touch_settings(self.settings, self.touch)

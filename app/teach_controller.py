@@ -7,12 +7,17 @@ filter, so it works whichever widget has the focus.  A held key auto-repeats, an
 some repeats as repeats: a release followed by a press within ``REPEAT_GAP_MS`` is the key still
 held, so the pedal goes up only when the key has stayed up that long.
 
+A user's meanings (up to 100k examples) are loaded on a worker thread, with the progress in the
+status bar; the pedal waits until they are in.
+
 Signals:
     message(str)
+    loading(int, int)   meanings loaded so far and in all (0, 0 when done)
 """
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from PySide6.QtCore import QEvent, QObject, QSettings, QTimer, Signal
@@ -20,7 +25,8 @@ from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
-from app.core.teaching import DEFAULT_USER
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER
+from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
 from robot.pedal import EvdevPedal
 
@@ -33,10 +39,22 @@ def pedal_key_from_settings(settings: QSettings) -> int:
     return key[0].key() if key.count() else QKeySequence(DEFAULT_PEDAL_KEY)[0].key()
 
 
+def method_key(user: str) -> str:
+    return f"teach/method/{user}"
+
+
+def method_from_settings(settings: QSettings, user: str) -> str:
+    method = str(settings.value(method_key(user), DEFAULT_METHOD) or DEFAULT_METHOD)
+    return method if method in METHODS else DEFAULT_METHOD
+
+
 class TeachController(QObject):
     message = Signal(str)
+    loading = Signal(int, int)
     _pedal_event = Signal(bool)  # from the evdev reader's thread to the GUI thread (queued)
     _pedal_error = Signal(str)
+    _loaded = Signal(object)  # (token, LoadedUser) from the loader thread
+    _progress = Signal(int, int)
 
     def __init__(self, window: QWidget, editor: Editor, settings: QSettings):
         super().__init__(window)
@@ -51,6 +69,9 @@ class TeachController(QObject):
         self._release.timeout.connect(self._on_key_really_released)
         self._pedal_event.connect(self._on_pedal_event)
         self._pedal_error.connect(self._on_pedal_error)
+        self._loaded.connect(self._on_loaded)
+        self._progress.connect(self.loading.emit)
+        self._load_token = 0
         self.pedal_device: EvdevPedal | None = None
         self.open_pedal_device(str(settings.value("teach/pedal_device", "") or ""))
 
@@ -114,9 +135,43 @@ class TeachController(QObject):
 
     # -- users -------------------------------------------------------------------------------
 
+    def load_user(self, user: str, method: str | None = None) -> None:
+        """Load ``user``'s meanings (with ``method``, else the one remembered for them) on a worker
+        thread; the editor switches to them when they are in."""
+        if self.editor.teaching.active:
+            self.editor.pedal_up()
+        self._load_token += 1
+        token, teaching = self._load_token, self.editor.teaching
+        method = method or method_from_settings(self.settings, user)
+        teaching.loading = True
+        self.loading.emit(0, 1)
+
+        def run() -> None:
+            loaded = teaching.load_user(user, method, progress=self._progress.emit)
+            self._loaded.emit((token, loaded))
+
+        threading.Thread(target=run, name="load meanings", daemon=True).start()
+
+    def _on_loaded(self, payload) -> None:
+        token, loaded = payload
+        if token != self._load_token:
+            return  # a later choice superseded this load
+        teaching = self.editor.teaching
+        teaching.loading = False
+        teaching.use_user(loaded)
+        self.loading.emit(0, 0)
+        self.message.emit(f"User {loaded.user}: {loaded.interpreter.n_examples} meanings ({loaded.method} interpreter)")
+
     def select_user(self, user: str) -> None:
-        self.editor.select_user(user)
         self.settings.setValue("teach/user", user)
+        self.load_user(user)
+
+    def set_method(self, method: str) -> None:
+        """The current user's interpreter method, remembered for them."""
+        user = self.editor.teaching.user
+        self.settings.setValue(method_key(user), method)
+        if method != self.editor.teaching.method:
+            self.load_user(user, method)
 
     def new_user(self) -> None:
         name, ok = QInputDialog.getText(self.window, "New user", "Name of the new user:")

@@ -45,6 +45,7 @@ def make_window(qtbot, robot, clock, isolated_paths, motion="kick.json"):
     win.resize(1280, 800)
     win.show()
     qtbot.waitExposed(win)
+    qtbot.waitUntil(lambda: not win.editor.teaching.loading, timeout=10000)  # the user's meanings are in
     return win
 
 

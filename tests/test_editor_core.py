@@ -366,3 +366,33 @@ def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tm
     recording_path(path).unlink()
     record_a_run()  # the motion has a file: the run is written beside it at once
     assert recording_path(path).exists() and not editor.dirty
+
+
+def test_an_unsure_interpreter_asks_to_be_shown(editor):
+    messages = []
+    editor.message.connect(messages.append)
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("neck", 0.3)
+    editor.pedal_up()
+    editor.touch({"bodyFront": 0.5})  # taught: sure enough
+    assert editor.last_confidence >= 0.05 and not any("Not sure" in m for m in messages)
+    editor.touch({"LfootUp": 0.5})  # nothing taught covers this
+    assert editor.last_confidence < 0.05 and "Not sure" in messages[-1]
+    editor.ask_when_unsure = True
+    editor.touch({"LfootUp": 0.5})
+    assert editor.teaching.active  # provision entered by itself: show the meaning
+    editor.set_joint("LanklePitch", 0.2)
+    assert editor.pedal_up() is not None
+
+
+def test_switching_the_method_keeps_the_meanings(editor):
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("neck", 0.3)
+    editor.pedal_up()
+    for method in ("kernel", "ridge", "nadaraya-watson", "default"):
+        editor.set_method(method)
+        assert editor.teaching.method == method and editor.interpreter.n_examples == 1
+    with pytest.raises(ValueError, match="expected one of"):
+        editor.set_method("magic")

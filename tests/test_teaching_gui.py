@@ -133,15 +133,17 @@ def test_remember_stores_the_shown_posture_without_the_pedal(window, clock, isol
     assert window.editor.interpreter.n_examples == 1
 
 
-def test_each_user_has_their_own_meanings(window, clock, isolated_paths):
+def test_each_user_has_their_own_meanings(window, clock, isolated_paths, qtbot):
     touch(window, clock)
     pedal(window, True)
     set_slider(window, "neck", 20.0)
     pedal(window, False)
-    window.teach.select_user("bea")
+    window.teach.select_user("bea")  # loaded on a worker thread
+    qtbot.waitUntil(lambda: window.editor.teaching.user == "bea" and not window.editor.teaching.loading)
     assert window.editor.interpreter.n_examples == 0  # a new user starts empty
     assert "User: bea" in window._status_labels["user"].text()
     window.teach.select_user("default")
+    qtbot.waitUntil(lambda: window.editor.teaching.user == "default" and not window.editor.teaching.loading)
     assert window.editor.interpreter.n_examples == 1  # reloaded from the database
     assert window.settings.value("teach/user") == "default"
 
@@ -186,3 +188,21 @@ def test_a_held_pedal_key_with_unmarked_repeats_stays_one_provision(window, cloc
     robot = window.state.robot
     assert examples[0].delta[robot.joint_index["neck"]] != 0
     assert examples[0].delta[robot.joint_index["RshoulderPitch"]] != 0
+
+
+def test_a_user_s_method_is_chosen_in_preferences_and_remembered(window, clock, isolated_paths, qtbot):
+    from app.preferences import PreferencesDialog
+
+    touch(window, clock)
+    pedal(window, True)
+    set_slider(window, "neck", 20.0)
+    pedal(window, False)
+    assert window.editor.teaching.method == "default"  # a new user gets ours
+    dialog = PreferencesDialog(window.settings, window.state.touch, window, method=window.editor.teaching.method)
+    qtbot.addWidget(dialog)
+    dialog.method.setCurrentIndex(dialog.method.findData("kernel"))
+    window.teach.set_method(dialog.chosen_method())
+    qtbot.waitUntil(lambda: window.editor.teaching.method == "kernel" and not window.editor.teaching.loading)
+    assert window.editor.interpreter.n_examples == 1  # the same meanings, interpreted by the thesis kernel
+    assert window.settings.value("teach/method/default") == "kernel"
+    assert "kernel" in window._status_labels["user"].toolTip()

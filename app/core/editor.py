@@ -460,6 +460,9 @@ class Editor:
         meaning (set_joint, or limbs moved by hand), then ``pedal_up``.  False with nothing to teach."""
         if self.teaching.active:
             return True
+        if self.teaching.loading:
+            self.message.emit("Your meanings are still loading: teach in a moment")
+            return False
         if not self.teaching.can_teach():
             self.message.emit("Touch the robot first: the pedal teaches what the last touch should have done")
             return False

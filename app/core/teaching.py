@@ -87,6 +87,7 @@ class Teaching:
         self.user = user
         self.method = method
         self.active = False
+        self.loading = False  # the user's meanings are being loaded (elsewhere): no teaching until then
         self.counts = TeachingCounts()
         self.last: LastTouch | None = None
         self.via = "pedal"  # how the last meaning was taught: "pedal" (provision mode) or "remember"
@@ -185,7 +186,7 @@ class Teaching:
     # -- provision mode ----------------------------------------------------------------------
 
     def can_teach(self) -> bool:
-        return self.last is not None
+        return self.last is not None and not self.loading
 
     def enter(self) -> bool:
         """Pedal down: back to the posture before the last touch.  False if there is nothing to
