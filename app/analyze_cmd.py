@@ -111,8 +111,10 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
         entry.activated += replay.activated
         entry.add(events[0].get("motion_name") or path.stem, replay.result.examples,
                   _postures_before_each_example(replay, replay.result.examples, robot.n_joints))
-        sys.stderr.write(f"\r[{'#' * (k + 1)}{' ' * (len(sources) - k - 1)}] replayed {path.name}")
-    sys.stderr.write("\n")
+        if sys.stderr.isatty():  # a log or a pipe gets no carriage returns
+            sys.stderr.write(f"\r[{'#' * (k + 1)}{' ' * (len(sources) - k - 1)}] replayed {path.name}")
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
     if not users:
         raise InputError(None, "sessions", "no session of the chosen users")
     return robot, users

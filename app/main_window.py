@@ -150,7 +150,7 @@ class MainWindow(QMainWindow):
             self._start_session(data_dir / "sessions")
         if self.teach.pedal_device_error():
             self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
-        if editor.teaching.interpreter.n_examples == 0:
+        if not editor.teaching.loaded:  # made by make_editor: the meanings come on a worker thread
             self.teach.load_user(editor.teaching.user, editor.teaching.method)
         self._ticker = QTimer(self)
         self._ticker.setInterval(TICK_MS)

@@ -126,7 +126,13 @@ def match_joints(path: Path, file_joints: list[str], joint_names: list[str] | No
     return list(joint_names)
 
 
-def format_json(motion: KeyframeMotion) -> str:
+def format_json(motion: KeyframeMotion, digits: int | None = 6) -> str:
+    """The JSON motion file; numbers rounded to ``digits`` decimals (None: every digit, as the
+    session log keeps them so that a replay is exact)."""
+
+    def r(value: float) -> float:
+        return float(value) if digits is None else round(float(value), digits)
+
     doc = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
@@ -135,18 +141,17 @@ def format_json(motion: KeyframeMotion) -> str:
         "unit": "rad",
         "joints": motion.joint_names,
         "loop": motion.loop,
-        "duration_s": round(motion.duration_s, 6),
+        "duration_s": r(motion.duration_s),
         "speed": motion.speed,
         **({"start": motion.start} if motion.start != "standing" else {}),
-        "rest_posture": {j: round(float(v), 6) for j, v in zip(motion.joint_names, motion.rest_posture, strict=True)},
+        "rest_posture": {j: r(v) for j, v in zip(motion.joint_names, motion.rest_posture, strict=True)},
         "keyframes": [
             {
-                "time_s": round(key.time_s, 6),
+                "time_s": r(key.time_s),
                 "interpolation": key.interpolation,
                 **({"name": key.name} if key.name else {}),
                 "posture": {
-                    j: round(float(v), 6)
-                    for j, v, on in zip(motion.joint_names, key.posture, key.mask, strict=True) if on
+                    j: r(v) for j, v, on in zip(motion.joint_names, key.posture, key.mask, strict=True) if on
                 },
             }
             for key in motion.keyframes

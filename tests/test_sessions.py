@@ -14,9 +14,10 @@ from interpret.teachers import DirectTeacher, motion_targets
 from robot.errors import InputError
 
 SESSIONS = ROOT / "resources" / "sessions"
+SHORT = [SESSIONS / f"{name}-teacher.jsonl" for name in ("direct", "physical", "primitive")]  # quick to analyse
 
 
-@pytest.mark.parametrize("name", ["direct", "physical", "primitive"])
+@pytest.mark.parametrize("name", ["direct", "physical", "primitive", "cases", "loose", "pairs"])
 def test_the_shipped_sessions_replay_to_the_recorded_result(vision4g, name):
     events = read_session(SESSIONS / f"{name}-teacher.jsonl")
     result = Replayer(events, vision4g).run()
@@ -89,7 +90,7 @@ def test_a_changed_interpreter_is_detected(vision4g, tmp_path):
 def test_analyze_reproduces_the_thesis_findings_on_the_teachers_sessions(tmp_path):
     import csv
 
-    result = subprocess.run([sys.executable, "main.py", "analyze", *(str(p) for p in sorted(SESSIONS.glob("*.jsonl"))),
+    result = subprocess.run([sys.executable, "main.py", "analyze", *(str(p) for p in SHORT),
                              "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     for name in ("usage_all.png", "user_mds.png", "teaching_curve_direct-teacher.png", "rules_physical-teacher.csv",
@@ -135,7 +136,7 @@ def test_the_analysis_window_shows_the_plots(qtbot):
 
     from app.analysis_window import AnalysisWindow
 
-    dialog = AnalysisWindow(sorted(SESSIONS.glob("*.jsonl")))
+    dialog = AnalysisWindow(SHORT)
     qtbot.addWidget(dialog)
     with qtbot.waitSignal(dialog.finished_analysis, timeout=120000) as done:
         pass

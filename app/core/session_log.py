@@ -1,6 +1,9 @@
 """Sessions: every step of an editing session as JSONL (one event per line, flushed as it happens),
 and its replay through the same editor core.  Qt-free.
 
+What a touch was and what it did (intensities, cursor, context, change) is written with every digit
+(JSON numbers round-trip exactly), so its replay gives the very same answers.
+
 A killed process leaves a readable file up to its last complete line.  A session log that cannot
 be written (a full disk, a vanished folder) turns itself off with one warning: editing goes on.
 Format: docs/sessions.md.
@@ -36,7 +39,7 @@ MAX_LINE_CHARS = 10_000_000
 
 
 def _named(robot: RobotModel, values: np.ndarray) -> dict[str, float]:
-    return {robot.sensors[k].name: round(float(values[k]), 6) for k in np.flatnonzero(values > 0)}
+    return {robot.sensors[k].name: float(values[k]) for k in np.flatnonzero(values > 0)}
 
 
 class SessionRecorder:
@@ -52,7 +55,7 @@ class SessionRecorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held open, closed in close()
         self._seq = 0
-        self._last_doc = format_json(editor.motion)
+        self._last_doc = format_json(editor.motion, digits=None)
         self.write("header", format=FORMAT_NAME, version=VERSION, robot=self.robot.name,
                    user=editor.teaching.user, method=editor.teaching.method, motion_name=editor.motion.name,
                    motion=json.loads(self._last_doc), started=time.time(), software="touchmotion 0.1.0")
@@ -94,7 +97,7 @@ class SessionRecorder:
 
     def close(self) -> None:
         if not self._file.closed:
-            self.write("end", motion=json.loads(format_json(self.editor.motion)))
+            self.write("end", motion=json.loads(format_json(self.editor.motion, digits=None)))
             if not self._file.closed:
                 try:
                     self._file.close()
@@ -108,17 +111,17 @@ class SessionRecorder:
         self.write(kind, t=round(t, 4), sensors=[self.robot.sensors[k].name for k in sensors])
 
     def _on_touch_applied(self, pattern: TouchPattern, delta: np.ndarray, context: np.ndarray) -> None:
-        self.write("touch", cursor_s=round(self.editor.cursor_s, 6),
+        self.write("touch", cursor_s=float(self.editor.cursor_s),
                    intensities=_named(self.robot, pattern.intensities),
                    started_s=round(pattern.started_s, 4), ended_s=round(pattern.ended_s, 4),
-                   context=np.round(context, 6).tolist(), delta=np.round(delta, 6).tolist())
+                   context=np.asarray(context, float).tolist(), delta=np.asarray(delta, float).tolist())
 
     def _on_edited(self, label: str, cause: str) -> None:
         """Edits other than touches and teaching are logged as the motion they produced (replay
         does them again); touches and teaching are re-done by the replayed core itself."""
         if cause in ("touch", "teach"):
             return
-        doc = format_json(self.editor.motion)
+        doc = format_json(self.editor.motion, digits=None)
         if doc != self._last_doc:
             self._last_doc = doc
             self.write("motion", cause=cause, label=label, motion=json.loads(doc))
@@ -130,8 +133,8 @@ class SessionRecorder:
         self.write("mode", provision=bool(on))
 
     def _on_taught(self, example: Example) -> None:
-        self.write("taught", touch=_named(self.robot, example.touch), context=np.round(example.context, 6).tolist(),
-                   delta=np.round(example.delta, 6).tolist(), keyframe_time_s=example.keyframe_time_s,
+        self.write("taught", touch=_named(self.robot, example.touch), context=example.context.tolist(),
+                   delta=example.delta.tolist(), keyframe_time_s=example.keyframe_time_s,
                    via=self.editor.teaching.via)
 
     def _on_user(self, user: str) -> None:

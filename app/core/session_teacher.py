@@ -18,11 +18,15 @@ KEYFRAME_GAP_S = 0.5
 
 
 def teach_in_editor(teacher: Teacher, editor: Editor, targets: Sequence[np.ndarray],
-                    max_touches_per_target: int = 12, tolerance_rad: float = math.radians(4)) -> tuple[int, int]:
-    """Build a motion with one keyframe per target; returns (touches, meanings taught)."""
+                    max_touches_per_target: int = 12, tolerance_rad: float = math.radians(4),
+                    max_total_touches: int | None = None) -> tuple[int, int]:
+    """Build a motion with one keyframe per target (until ``max_total_touches``); returns
+    (touches, meanings taught)."""
     touches = taught = 0
     clock = 0.0
     for k, target in enumerate(targets):
+        if max_total_touches is not None and touches >= max_total_touches:
+            break
         editor.cursor_s = k * KEYFRAME_GAP_S
         target = editor.robot.clamp(target)
         for _ in range(max_touches_per_target):

@@ -88,6 +88,7 @@ class Teaching:
         self.method = method
         self.active = False
         self.loading = False  # the user's meanings are being loaded (elsewhere): no teaching until then
+        self.loaded = False  # the current user's meanings are in the interpreter
         self.counts = TeachingCounts()
         self.last: LastTouch | None = None
         self.via = "pedal"  # how the last meaning was taught: "pedal" (provision mode) or "remember"
@@ -156,6 +157,7 @@ class Teaching:
             self.message.emit(f"User {loaded.user!r}: {exc}")
             return
         self.user, self.method, self.interpreter = loaded.user, loaded.method, loaded.interpreter
+        self.loaded = True
         self.last = None
         if loaded.problem:
             self.message.emit(f"Meaning database: {loaded.problem}")
