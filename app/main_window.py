@@ -116,7 +116,8 @@ class MainWindow(QMainWindow):
         self.findChild(QDockWidget, "dock_Joints").raise_()
 
         self.actions = build_actions(self, self._handlers())
-        self._status_labels = {key: QLabel() for key in ("view", "robot", "user", "mode", "backend")}
+        self._status_labels = {key: QLabel() for key in ("pedal", "view", "robot", "user", "mode", "backend")}
+        self._status_labels["pedal"].setStyleSheet("color: #b00020")
         self.load_progress = QProgressBar()
         self.load_progress.setObjectName("load_progress")
         self.load_progress.setMaximumWidth(160)
@@ -148,8 +149,8 @@ class MainWindow(QMainWindow):
         self.recorder: SessionRecorder | None = None
         if record_session:
             self._start_session(data_dir / "sessions")
-        if self.teach.pedal_device_error():
-            self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
+        self.teach.pedal_problem.connect(self._on_pedal_problem)
+        self._on_pedal_problem(self.teach.pedal_device_error())
         if not editor.teaching.loaded:  # made by make_editor: the meanings come on a worker thread
             self.teach.load_user(editor.teaching.user, editor.teaching.method)
         self._ticker = QTimer(self)
@@ -224,6 +225,13 @@ class MainWindow(QMainWindow):
 
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
+
+    def _on_pedal_problem(self, text: str) -> None:
+        """A pedal device that cannot be read stays said in the status bar until it is fixed."""
+        label = self._status_labels["pedal"]
+        label.setText(f"Pedal: {short_message(text)}" if text else "")
+        label.setToolTip(text)
+        label.setVisible(bool(text))
 
     def _on_loading(self, done: int, total: int) -> None:
         """The user's meanings being loaded: a bar in the status bar until they are in."""
@@ -372,8 +380,6 @@ class MainWindow(QMainWindow):
             self.teach.set_pedal_key(pedal_key_from_settings(self.settings))
             self.teaching_panel.set_pedal_name(QKeySequence(self.teach.pedal_key).toString())
             self.teach.open_pedal_device(str(self.settings.value("teach/pedal_device", "") or ""))
-            if self.teach.pedal_device_error():
-                self._on_message(f"Pedal: {self.teach.pedal_device_error()}")
 
     def show_shortcuts(self) -> None:
         """The shortcut table in a scrolling dialog that fits a small screen."""

@@ -51,6 +51,7 @@ def method_from_settings(settings: QSettings, user: str) -> str:
 class TeachController(QObject):
     message = Signal(str)
     loading = Signal(int, int)
+    pedal_problem = Signal(str)  # why the pedal device cannot be read ("" when it can, or none is set)
     _pedal_event = Signal(bool)  # from the evdev reader's thread to the GUI thread (queued)
     _pedal_error = Signal(str)
     _loaded = Signal(object)  # (token, LoadedUser) from the loader thread
@@ -82,12 +83,13 @@ class TeachController(QObject):
         if self.pedal_device is not None:
             self.pedal_device.stop()
             self.pedal_device = None
+        self.pedal_problem.emit("")
         if device:
             self.pedal_device = EvdevPedal(device, lambda: self._pedal_event.emit(True),
                                            lambda: self._pedal_event.emit(False),
                                            on_error=self._pedal_error.emit).start()
             if self.pedal_device.error:
-                self.message.emit(f"Pedal: {self.pedal_device.error}")
+                self.pedal_problem.emit(self.pedal_device.error)
 
     def set_pedal_key(self, key: int) -> None:
         if self.key_held:
@@ -99,6 +101,7 @@ class TeachController(QObject):
 
     def _on_pedal_error(self, text: str) -> None:
         self.message.emit(f"Pedal: {text}")
+        self.pedal_problem.emit(text)
 
     def _on_pedal_event(self, down: bool) -> None:
         if down:

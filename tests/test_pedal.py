@@ -132,4 +132,5 @@ def test_preferences_and_the_window_say_why_a_device_cannot_be_a_pedal(qtbot, vi
     assert dialog.pedal_problem.text() == ""
     settings.setValue("teach/pedal_device", "/dev/zero")
     window = make_window(qtbot, vision4g, lambda: 0.0, isolated_paths)
-    assert "Pedal: /dev/zero" in window.statusBar().currentMessage()
+    label = window._status_labels["pedal"]
+    assert "Pedal: /dev/zero" in label.text() and "not an input device" in label.toolTip()
