@@ -12,6 +12,7 @@ import numpy as np
 
 from robot.backend import RobotState
 from robot.model import RobotModel
+from robot.worker import Worker
 from sim.environment import Environment
 from sim.simulation import Simulation
 
@@ -31,8 +32,7 @@ class MujocoBackend:
         self.speed = speed
         self.start = start
         self._lock = threading.Lock()
-        self._thread: threading.Thread | None = None
-        self._running = False
+        self._worker = Worker(self._loop, "mujoco-backend", join_s=5.0)
         self._paused = False
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
         self._pushes: tuple[str, np.ndarray, np.ndarray] | None = None
@@ -43,42 +43,35 @@ class MujocoBackend:
     # -- lifecycle ---------------------------------------------------------------------------
 
     def connect(self) -> None:
-        if self._thread is not None:
-            return
-        self._running = True
-        self._thread = threading.Thread(target=self._loop, name="mujoco-backend", daemon=True)
-        self._thread.start()
+        self._worker.start()
 
     def close(self) -> None:
-        self._running = False
-        if self._thread is not None:
-            self._thread.join(timeout=5)
-            self._thread = None
+        self._worker.stop()
 
     @property
     def connected(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        return self._worker.alive
 
     def _loop(self) -> None:
         steps = max(1, round(CONTROL_PERIOD_S / self.sim.timestep_s))
         wall_origin = time.perf_counter()
         sim_origin = self.sim.time_s
         try:
-            while self._running:
+            while self._worker.running:
                 if self._paused:
-                    time.sleep(0.01)
+                    self._worker.wait(0.01)
                     wall_origin, sim_origin = time.perf_counter(), self.sim.time_s
                     continue
                 sim_elapsed = self._tick(steps) - sim_origin
                 if self.realtime:
                     ahead = sim_elapsed / self.speed - (time.perf_counter() - wall_origin)
                     if ahead > 0:
-                        time.sleep(ahead)
+                        self._worker.wait(ahead)
                     elif ahead < -0.25:  # fell behind (slow machine): do not try to catch up
                         wall_origin, sim_origin = time.perf_counter(), self.sim.time_s
-        except BaseException as exc:
+        except BaseException as exc:  # the thread ends; the editor reads it and stops the robot
             self.error = exc
-            self._running = False
+            self._worker.end_here()
 
     def _tick(self, steps: int) -> float:
         """One control period: targets, pushes, physics, published state; returns the sim time."""
