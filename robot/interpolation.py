@@ -26,13 +26,12 @@ def pchip_slopes(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     delta = np.diff(values) / h
     if n == 2:
         return np.array([delta[0], delta[0]])
-    for k in range(1, n - 1):
-        if delta[k - 1] * delta[k] <= 0:
-            slopes[k] = 0.0
-        else:
-            w1 = 2 * h[k] + h[k - 1]
-            w2 = h[k] + 2 * h[k - 1]
-            slopes[k] = (w1 + w2) / (w1 / delta[k - 1] + w2 / delta[k])
+    d0, d1, h0, h1 = delta[:-1], delta[1:], h[:-1], h[1:]
+    w1 = 2 * h1 + h0
+    w2 = h1 + 2 * h0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        interior = (w1 + w2) / (w1 / d0 + w2 / d1)
+    slopes[1:-1] = np.where(d0 * d1 <= 0, 0.0, interior)
     slopes[0] = _end_slope(h[0], h[1], delta[0], delta[1])
     slopes[-1] = _end_slope(h[-1], h[-2], delta[-1], delta[-2])
     return slopes

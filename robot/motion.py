@@ -12,7 +12,6 @@ Events: ``changed`` is emitted with no arguments after every edit.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -53,6 +52,13 @@ class Keyframe:
             raise ValueError(f"posture[{bad[0]}]: expected a finite angle, found {self.posture[bad[0]]!r}")
         if self.interpolation not in INTERPOLATIONS:
             raise ValueError(f"interpolation: expected one of {INTERPOLATIONS}, found {self.interpolation!r}")
+
+    def copy(self) -> Keyframe:
+        """An independent copy (fast: no checks, the values are known good)."""
+        key = object.__new__(Keyframe)
+        key.time_s, key.posture, key.mask = self.time_s, self.posture.copy(), self.mask.copy()
+        key.interpolation, key.name = self.interpolation, self.name
+        return key
 
 
 @dataclass
@@ -97,6 +103,7 @@ class KeyframeMotion:
             raise ValueError(f"speed: expected a positive factor, found {self.speed!r}")
         self.changed = Event()
         self._table: TrackTable | None = None
+        self.revision = 0  # counts the changes made through the methods (undo snapshots use it)
 
     # -- queries ------------------------------------------------------------------------------
 
@@ -224,12 +231,13 @@ class KeyframeMotion:
         if not (math.isfinite(speed) and speed > 0):
             raise ValueError(f"speed: expected a positive factor, found {speed!r}")
         self.speed = float(speed)
+        self.revision += 1
         self.changed.emit()
 
     def copy(self) -> KeyframeMotion:
         """A deep copy (without the connected callbacks)."""
         return KeyframeMotion(
-            self.joint_names, [copy.deepcopy(k) for k in self.keyframes], self.rest_posture.copy(),
+            self.joint_names, [k.copy() for k in self.keyframes], self.rest_posture.copy(),
             self.loop, self.duration_s, self.speed, self.robot, self.name, self.start,
         )
 
@@ -239,14 +247,22 @@ class KeyframeMotion:
             return False
         if self.loop != other.loop or abs(self.duration_s - other.duration_s) > 1e-6:
             return False
-        for a, b in zip(self.keyframes, other.keyframes, strict=True):
-            if abs(a.time_s - b.time_s) > 1e-6 or a.interpolation != b.interpolation:
-                return False
-            if not np.array_equal(a.mask, b.mask):
-                return False
-            if not np.allclose(a.posture[a.mask], b.posture[b.mask], atol=atol):
-                return False
-        return True
+        if not self.keyframes:
+            return True
+        if any(a.interpolation != b.interpolation for a, b in zip(self.keyframes, other.keyframes, strict=True)):
+            return False
+        times, postures, masks = self._arrays()
+        other_times, other_postures, other_masks = other._arrays()
+        if np.any(np.abs(times - other_times) > 1e-6) or not np.array_equal(masks, other_masks):
+            return False
+        mine, theirs = postures[masks], other_postures[masks]
+        return bool(np.all(np.abs(mine - theirs) <= atol + 1e-5 * np.abs(theirs)))  # np.allclose's rule
+
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times (K,), postures (K, J), masks (K, J)) of the keyframes, in order."""
+        keys = self.keyframes
+        return (np.fromiter((k.time_s for k in keys), float, len(keys)), np.stack([k.posture for k in keys]),
+                np.stack([k.mask for k in keys]))
 
     # -- internals ------------------------------------------------------------------------------
 
@@ -256,6 +272,7 @@ class KeyframeMotion:
 
     def _touch(self) -> None:
         self._table = None
+        self.revision += 1
         self.changed.emit()
 
     def _build_table(self) -> TrackTable:
@@ -263,11 +280,12 @@ class KeyframeMotion:
             return self._table
         period = self.duration_s if self.loop and self.duration_s > 0 else 0.0
         tracks: list[JointTrack | None] = []
+        if self.keyframes:
+            times, postures, masks = self._arrays()
+            kinds = np.array([k.interpolation for k in self.keyframes], dtype=object)
         for j in range(self.n_joints):
-            keys = [k for k in self.keyframes if k.mask[j]]
-            tracks.append(JointTrack(
-                np.array([k.time_s for k in keys]), np.array([k.posture[j] for k in keys]),
-                [k.interpolation for k in keys], period,
-            ) if keys else None)
+            chosen = masks[:, j] if self.keyframes else None
+            tracks.append(JointTrack(times[chosen], postures[chosen, j], list(kinds[chosen]), period)
+                          if chosen is not None and chosen.any() else None)
         self._table = TrackTable(tracks, self.rest_posture)
         return self._table

@@ -31,7 +31,7 @@ from app.core.backends import BackendSpec
 from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
-from app.core.state import EditorState, new_motion
+from app.core.state import EditorState, Snapshot, new_motion
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
@@ -104,6 +104,7 @@ class Editor:
         self.playing_changed.connect(self.robot_session.on_playing_changed)
         self._transition: tuple[float, np.ndarray, np.ndarray] | None = None
         self._shown: np.ndarray | None = None
+        self._snapshot_cache: tuple[tuple[int, int], Snapshot] | None = None
         self._was_dirty = False
         self.run_unsaved = False  # a recorded run of a motion that has no file yet
         self.history.changed.connect(self._on_history_changed)
@@ -207,7 +208,8 @@ class Editor:
         """Run ``change`` on the state as one undo step (none if nothing changed); a ValueError
         it raises is told to the user and undoes nothing.  Returns what ``change`` returned."""
         self.finish_transition()
-        before = self.state.snapshot()
+        before = self._snapshot()
+        revision = self.state.motion.revision
         try:
             with self.state.caused_by(cause):
                 result = change()
@@ -215,11 +217,22 @@ class Editor:
             self.state.restore(before)
             self.message.emit(str(exc))
             return None
-        after = self.state.snapshot()
+        if self.state.motion.revision == revision:
+            return result  # nothing was changed: no step
+        after = self._snapshot()
         if not before.same_as(after):
             self.history.push(Step(label, before, after))
             self.edited.emit(label, cause)
         return result
+
+    def _snapshot(self) -> Snapshot:
+        """The motion as it is now; the copy made after the last edit is reused while nothing changed
+        since (so an edit of a long motion copies it once, not twice)."""
+        motion = self.state.motion
+        key = (id(motion), motion.revision)
+        if self._snapshot_cache is None or self._snapshot_cache[0] != key:
+            self._snapshot_cache = (key, self.state.snapshot())
+        return self._snapshot_cache[1]
 
     def undo(self) -> bool:
         self.finish_transition()
@@ -243,8 +256,6 @@ class Editor:
 
     def replay_motion(self, motion: KeyframeMotion) -> None:
         """A logged edit's result, done again (session replay): one undo step."""
-        from app.core.state import Snapshot
-
         self.edit("Replayed edit", lambda: self.state.restore(Snapshot(motion)))
 
     # -- edits -------------------------------------------------------------------------------

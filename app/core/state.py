@@ -19,7 +19,6 @@ for the session log and its replay.
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -141,7 +140,7 @@ class EditorState:
     def restore(self, snapshot: Snapshot) -> None:
         """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed)."""
         source = snapshot.motion
-        self.motion.keyframes = [copy.deepcopy(k) for k in source.keyframes]
+        self.motion.keyframes = [k.copy() for k in source.keyframes]
         self.motion.loop = source.loop
         self.motion.duration_s = source.duration_s
         self.motion.speed = source.speed
