@@ -310,7 +310,7 @@ class MainWindow(QMainWindow):
             self._on_message(f"Not recording this session: {exc.strerror or exc}")
 
     def _on_robot_stopped(self, reason: str) -> None:
-        self._on_message(f"Robot stopped: {reason}. Robot → Resume")
+        self._on_message(f"Robot stopped: {reason}. Robot → Resume after a stop")
 
     def _on_escape(self) -> None:
         """Esc: discard the touch in progress; with none, stop the robot (emergency stop)."""

@@ -9,10 +9,8 @@ Each figure is printed with a baseline measured in the same process:
 
 from __future__ import annotations
 
-import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -22,25 +20,16 @@ sys.path.insert(0, str(ROOT / "tests"))
 import mujoco  # noqa: E402
 from generated_robots import capsule_humanoid_xml, write  # noqa: E402
 
+from benchmarks.timing import median_ms  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
-
-
-def median_ms(fn, repeat=7):
-    fn()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - start)
-    return 1000 * statistics.median(samples)
 
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = write(Path(folder), "humanoid.xml", capsule_humanoid_xml())
-        load = median_ms(lambda: load_robot(path))
-        compile_only = median_ms(lambda: mujoco.MjModel.from_xml_path(str(path)))
+        load = median_ms(lambda: load_robot(path), repeat=7)
+        compile_only = median_ms(lambda: mujoco.MjModel.from_xml_path(str(path)), repeat=7)
         print(f"load the capsule humanoid: {load:.1f} ms; MuJoCo compile alone {compile_only:.1f} ms; "
               f"ratio {load / compile_only:.1f}x")
 

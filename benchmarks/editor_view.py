@@ -14,7 +14,6 @@ opening 10,000 keyframes <= 2 s.
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -29,18 +28,9 @@ choose_gl_backend()
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from benchmarks.timing import median_ms  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from sim.render import Overlays, RobotRenderer  # noqa: E402
-
-
-def median_ms(fn, repeat=30):
-    fn()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - start)
-    return 1000 * statistics.median(samples)
 
 
 def plain_render_ms(robot, width, height, qpos):

@@ -26,7 +26,7 @@ from mujoco import rollout as mj_rollout
 from robot.model import RobotModel
 from robot.policy import Policy
 from sim.environment import Environment, build_model
-from sim.run import CONTROL_PERIOD_S, FALL_TILT_DEG, RunResult, sample_postures
+from sim.run import CONTROL_PERIOD_S, FALL_TILT_DEG, RunResult, tick_targets
 from sim.simulation import Simulation
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -69,12 +69,7 @@ def _rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, set
     steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
     tick_s = steps * sim.timestep_s
     settle_ticks = round(settle_s / sim.timestep_s / steps)
-    tick_starts = []  # the motion clock at each tick, accumulated as run_policy does
-    t = 0.0
-    while t < duration_s - 1e-9:
-        tick_starts.append(t)
-        t += tick_s
-    targets = sim.robot.clamp(sample_postures(policy, [policy.playback_time(x) for x in tick_starts]))
+    tick_starts, targets = tick_targets(sim, policy, duration_s, tick_s)  # as run_policy does
     control = np.repeat(d.ctrl[None], (settle_ticks + len(targets)) * steps, axis=0)
     control[settle_ticks * steps:, sim.actuator] = np.repeat(targets, steps, axis=0)
     initial = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))

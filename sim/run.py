@@ -33,6 +33,17 @@ class RunResult:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
 
 
+def tick_targets(sim: Simulation, policy: Policy, duration_s: float, tick_s: float) -> tuple[list[float], np.ndarray]:
+    """(the motion clock at each control tick, accumulated tick by tick; the clamped targets of all
+    ticks, sampled in one call): the open-loop run of ``policy`` for ``duration_s``."""
+    tick_starts = []
+    t = 0.0
+    while t < duration_s - 1e-9:
+        tick_starts.append(t)
+        t += tick_s
+    return tick_starts, sim.robot.clamp(sample_postures(policy, [policy.playback_time(x) for x in tick_starts]))
+
+
 def run_policy(sim: Simulation, policy: Policy, duration_s: float, start: str = "standing",
                settle_s: float = 0.5, on_step: Callable[[Simulation, float], None] | None = None,
                frame_every_s: float = 0.0) -> RunResult:
@@ -50,12 +61,7 @@ def run_policy(sim: Simulation, policy: Policy, duration_s: float, start: str = 
     start_xy = sim.base_qpos()[:2].copy()
     rotation0 = sim.data.xmat[sim.torso].reshape(3, 3).copy()
     tick_s = steps_per_control * sim.timestep_s
-    tick_starts = []  # the motion clock at each tick, accumulated tick by tick
-    t = 0.0
-    while t < duration_s - 1e-9:
-        tick_starts.append(t)
-        t += tick_s
-    targets = sim.robot.clamp(sample_postures(policy, [policy.playback_time(x) for x in tick_starts]))
+    tick_starts, targets = tick_targets(sim, policy, duration_s, tick_s)
     rotations = np.empty((len(targets), 9))
     torso_xmat = sim.data.xmat[sim.torso]
     next_frame = 0.0

@@ -64,3 +64,16 @@ def test_shift_drag_moves_a_slider_ten_times_finer(window, qtbot):
     assert fine > 0
     assert fine == pytest.approx(coarse / 10, abs=1.0)
     assert np.isfinite(window.editor.posture()).all()
+
+
+def test_return_in_the_speed_box_applies_it_as_one_undo_step(window, qtbot):
+    speed = window.transport.speed
+    speed.setFocus()
+    qtbot.waitUntil(speed.hasFocus)
+    speed.lineEdit().selectAll()
+    QTest.keyClicks(speed, "0.5")
+    QTest.keyClick(speed, Qt.Key.Key_Return)
+    assert window.editor.motion.speed == pytest.approx(0.5)
+    assert window.editor.history.labels()[-1] == "Speed 0.50×"
+    window.editor.undo()
+    assert window.editor.motion.speed == pytest.approx(1.0)

@@ -1,6 +1,7 @@
-"""Joint controls precise enough to show a meaning: a slider that moves ten times finer while
-Shift is held (the wheel and the arrow keys step 0.1°, Page Up/Down 1°), and an angle spin box that
-takes Return for itself (applying the typed value) but lets letter shortcuts (T: teach) through."""
+"""Controls precise enough to show a meaning: a slider that moves ten times finer while Shift is
+held (the arrow keys step 0.1°, Page Up/Down 1°), and number boxes (joint angles, playback speed)
+that take Return for themselves (applying the typed value) but let letter shortcuts (T: teach)
+through."""
 
 from __future__ import annotations
 
@@ -40,15 +41,12 @@ class FineSlider(QSlider):
         super().mouseReleaseEvent(event)
 
 
-class AngleSpinBox(QDoubleSpinBox):
-    """Degrees with one decimal; Return applies the typed value (the window's Return shortcut does
-    not take it), letters stay the window's shortcuts."""
+class NumberBox(QDoubleSpinBox):
+    """A number box whose Return applies the typed value (the window's Return shortcut, "apply the
+    touch", does not take it) and whose letters stay the window's shortcuts (T, K, M, …)."""
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self.setDecimals(1)
-        self.setSingleStep(0.1)
-        self.setSuffix(" °")
         self.setKeyboardTracking(False)
 
     def event(self, event) -> bool:
@@ -61,3 +59,13 @@ class AngleSpinBox(QDoubleSpinBox):
                 event.ignore()  # not a number: the window's shortcut (T, K, M, …)
                 return False
         return super().event(event)
+
+
+class AngleSpinBox(NumberBox):
+    """A joint angle in degrees with one decimal."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setDecimals(1)
+        self.setSingleStep(0.1)
+        self.setSuffix(" °")

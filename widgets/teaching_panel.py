@@ -65,7 +65,7 @@ class TeachingPanel(QWidget):
         meanings = self.teaching.interpreter.n_examples
         stored = "" if self.teaching.available else " — meaning database unavailable, nothing is saved"
         self.summary.setText(
-            f"<b>{self.teaching.user}</b>: {meanings} meanings known{stored}<br>"
+            f"<b>{self.teaching.user}</b>: {meanings} meaning{'' if meanings == 1 else 's'} known{stored}<br>"
             f"This session: {counts.touches} touches, {counts.taught} taught"
             + (f" ({100 * counts.ratio():.0f} %)" if counts.touches else ""))
         if counts.history:

@@ -3,9 +3,10 @@ readout.  Each control calls the editor core; loop and speed changes are undo st
 
 from __future__ import annotations
 
-from PySide6.QtWidgets import QCheckBox, QDoubleSpinBox, QHBoxLayout, QLabel, QStyle, QToolButton, QWidget
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QStyle, QToolButton, QWidget
 
 from app.core.editor import Editor
+from widgets.fine_controls import NumberBox
 from widgets.qt_utils import signals_blocked
 
 
@@ -28,12 +29,11 @@ class Transport(QWidget):
         self.loop.toggled.connect(self._on_loop_toggled)
         row.addWidget(self.loop)
         row.addWidget(QLabel("Speed"))
-        self.speed = QDoubleSpinBox()
+        self.speed = NumberBox()
         self.speed.setRange(0.1, 2.0)
         self.speed.setSingleStep(0.1)
         self.speed.setDecimals(2)
         self.speed.setSuffix("×")
-        self.speed.setKeyboardTracking(False)
         self.speed.valueChanged.connect(self._on_speed_value_changed)
         row.addWidget(self.speed)
         self.readout = QLabel()
