@@ -22,8 +22,8 @@ def pchip_slopes(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     slopes = np.zeros(n)
     if n < 2:
         return slopes
-    h = np.diff(times)
-    delta = np.diff(values) / h
+    h = times[1:] - times[:-1]
+    delta = (values[1:] - values[:-1]) / h
     if n == 2:
         return np.array([delta[0], delta[0]])
     d0, d1, h0, h1 = delta[:-1], delta[1:], h[:-1], h[1:]
@@ -32,16 +32,21 @@ def pchip_slopes(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         interior = (w1 + w2) / (w1 / d0 + w2 / d1)
     slopes[1:-1] = np.where(d0 * d1 <= 0, 0.0, interior)
-    slopes[0] = _end_slope(h[0], h[1], delta[0], delta[1])
-    slopes[-1] = _end_slope(h[-1], h[-2], delta[-1], delta[-2])
+    ends = h[[0, -1, 1, -2]].tolist(), delta[[0, -1, 1, -2]].tolist()
+    slopes[0] = _end_slope(ends[0][0], ends[0][2], ends[1][0], ends[1][2])
+    slopes[-1] = _end_slope(ends[0][1], ends[0][3], ends[1][1], ends[1][3])
     return slopes
+
+
+def _sign(x: float) -> int:
+    return (x > 0) - (x < 0)
 
 
 def _end_slope(h0: float, h1: float, d0: float, d1: float) -> float:
     slope = ((2 * h0 + h1) * d0 - h0 * d1) / (h0 + h1)
-    if np.sign(slope) != np.sign(d0):
+    if _sign(slope) != _sign(d0):
         return 0.0
-    if np.sign(d0) != np.sign(d1) and abs(slope) > abs(3 * d0):
+    if _sign(d0) != _sign(d1) and abs(slope) > abs(3 * d0):
         return 3 * d0
     return slope
 
@@ -71,10 +76,14 @@ class JointTrack:
     ``period`` > 0 makes the track cyclic: the knot list wraps to its first knot at ``period``.
     """
 
-    def __init__(self, times: np.ndarray, values: np.ndarray, kinds: list[str], period: float = 0.0):
+    def __init__(self, times: np.ndarray, values: np.ndarray, kinds, period: float = 0.0):
+        """``kinds``: the interpolation of each knot's segment, names or ``KIND_CODES`` values."""
         self.times = np.asarray(times, dtype=float)
         self.values = np.asarray(values, dtype=float)
-        self.kinds = list(kinds)
+        codes = np.asarray(kinds)
+        if codes.dtype.kind not in "iu":
+            codes = np.fromiter((KIND_CODES[kind] for kind in kinds), np.int8, len(codes))
+        self.codes = codes.astype(np.int8, copy=False)
         self.period = period
         if len(self.times) == 0:
             raise ValueError("a joint track needs at least one knot")
@@ -82,9 +91,9 @@ class JointTrack:
             # One knot either side, wrapped, so slopes and the closing segment are cyclic.
             ext_t = np.concatenate(([self.times[-1] - period], self.times, [self.times[0] + period]))
             ext_v = np.concatenate(([self.values[-1]], self.values, [self.values[0]]))
-            self._ext_kinds = [self.kinds[-1], *self.kinds, self.kinds[0]]
+            self._ext_codes = np.concatenate((self.codes[-1:], self.codes, self.codes[:1]))
         else:
-            ext_t, ext_v, self._ext_kinds = self.times, self.values, self.kinds
+            ext_t, ext_v, self._ext_codes = self.times, self.values, self.codes
         self._ext_t = ext_t
         self._ext_v = ext_v
         self._slopes = pchip_slopes(ext_t, ext_v) if len(ext_t) >= 2 else np.zeros(len(ext_t))
@@ -121,7 +130,7 @@ class TrackTable:
             self.knot_t[j, :k] = track._ext_t
             self.knot_v[j, :k], self.knot_v[j, k:] = track._ext_v, track._ext_v[-1]
             self.slope[j, :k] = track._slopes
-            self.kind[j, :k] = [KIND_CODES[kind] for kind in track._ext_kinds]
+            self.kind[j, :k] = track._ext_codes
             self.count[j], self.origin[j] = k, track.times[0]
             self.period[j] = track.period if track.period > 0 else 0.0
         self._rows = np.arange(n)
@@ -136,8 +145,12 @@ class TrackTable:
         t = np.asarray(times, dtype=float)[:, None]
         if self._cyclic.any():
             t = np.where(self._cyclic, self.origin + (t - self.origin) % self._safe_period, t)
-        # k = the segment's starting knot: the number of knots at or before t, less one
-        k = (self.knot_t[None, :, :] <= t[:, :, None]).sum(axis=2) - 1
+        # k = the segment's starting knot: the number of knots at or before t, less one (each row of
+        # knot_t is sorted, padded with inf)
+        t = np.broadcast_to(t, (t.shape[0], len(self._rows)))
+        k = np.empty(t.shape, dtype=np.intp)
+        for j in self._rows:
+            k[:, j] = np.searchsorted(self.knot_t[j], t[:, j], side="right") - 1
         k = np.clip(k, 0, np.maximum(self.count - 2, 0))
         rows = self._rows
         value = segment_values(self.kind[rows, k], self.knot_t[rows, k], self.knot_t[rows, k + 1],

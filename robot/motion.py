@@ -12,6 +12,7 @@ Events: ``changed`` is emitted with no arguments after every edit.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,8 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robot.events import Event
-from robot.interpolation import INTERPOLATIONS, JointTrack, TrackTable
+from robot.interpolation import INTERPOLATIONS, KIND_CODES, JointTrack, TrackTable
 
+ARRAY_PATCH_LIMIT = 16  # keyframes replaced since the last arrays: patched in; more: built again
 TIME_EPS_S = 1e-3  # two keyframes closer than this are at "the same time"
 STARTS = ("standing", "prone")  # how the robot is placed when the motion starts (simulation)
 
@@ -120,10 +122,11 @@ class KeyframeMotion:
         return np.array([k.time_s for k in self.keyframes])
 
     def index_at(self, time_s: float, tolerance_s: float = TIME_EPS_S) -> int | None:
-        """Index of the keyframe at ``time_s`` (within ``tolerance_s``), or None."""
-        for k, key in enumerate(self.keyframes):
-            if abs(key.time_s - time_s) <= tolerance_s:
-                return k
+        """Index of the keyframe at ``time_s`` (within ``tolerance_s``), or None (the keyframes are
+        sorted by time: a binary search)."""
+        k = bisect.bisect_left(self.keyframes, time_s - tolerance_s, key=lambda key: key.time_s)
+        if k < len(self.keyframes) and abs(self.keyframes[k].time_s - time_s) <= tolerance_s:
+            return k
         return None
 
     def sample(self, t: float) -> np.ndarray:
@@ -169,8 +172,9 @@ class KeyframeMotion:
             raise ValueError(f"time_s: a keyframe already exists at {self.keyframes[other].time_s:.3f} s")
         if not (math.isfinite(time_s) and time_s >= 0):
             raise ValueError(f"time_s: expected a finite time >= 0 s, found {time_s!r}")
-        key = self.keyframes[index]
+        key = self.keyframes[index].copy()  # keyframes are replaced, never changed in place
         key.time_s = float(time_s)
+        self.keyframes[index] = key
         self.keyframes.sort(key=lambda k: k.time_s)
         self.duration_s = max(self.duration_s, key.time_s)
         self._touch()
@@ -183,11 +187,13 @@ class KeyframeMotion:
             raise ValueError("retime: expected start_s < end_s and start_s < new_end_s")
         scale = (new_end_s - start_s) / (end_s - start_s)
         shift = new_end_s - end_s
-        for key in self.keyframes:
-            if start_s <= key.time_s <= end_s:
-                key.time_s = start_s + (key.time_s - start_s) * scale
-            elif key.time_s > end_s:
-                key.time_s += shift
+        for k, key in enumerate(self.keyframes):
+            if key.time_s >= start_s:
+                key = self.keyframes[k] = key.copy()
+                if key.time_s <= end_s:
+                    key.time_s = start_s + (key.time_s - start_s) * scale
+                else:
+                    key.time_s += shift
         if self.duration_s >= end_s:
             self.duration_s = max(self.duration_s + shift, self.last_time_s)
         self.keyframes.sort(key=lambda k: k.time_s)
@@ -198,13 +204,14 @@ class KeyframeMotion:
         key = self.keyframes[index]
         new = Keyframe(key.time_s, posture, key.mask if mask is None else mask, key.interpolation, key.name)
         self._check(new, f"keyframes[{index}]")
-        key.posture, key.mask = new.posture, new.mask
+        self.keyframes[index] = new
         self._touch()
 
     def set_interpolation(self, index: int, kind: str) -> None:
         if kind not in INTERPOLATIONS:
             raise ValueError(f"interpolation: expected one of {INTERPOLATIONS}, found {kind!r}")
-        self.keyframes[index].interpolation = kind
+        key = self.keyframes[index] = self.keyframes[index].copy()
+        key.interpolation = kind
         self._touch()
 
     def mirror(self, index: int, mirror_posture, mirror_mask) -> None:
@@ -234,6 +241,16 @@ class KeyframeMotion:
         self.revision += 1
         self.changed.emit()
 
+    def shared_copy(self) -> KeyframeMotion:
+        """A copy that shares the keyframe objects (they are replaced on change, never changed in
+        place): what an undo snapshot holds, made in a few microseconds whatever the length."""
+        new = object.__new__(KeyframeMotion)
+        new.__dict__.update(self.__dict__)
+        new.keyframes = list(self.keyframes)
+        new.rest_posture = self.rest_posture.copy()
+        new.changed = Event()
+        return new
+
     def copy(self) -> KeyframeMotion:
         """A deep copy (without the connected callbacks)."""
         return KeyframeMotion(
@@ -259,10 +276,24 @@ class KeyframeMotion:
         return bool(np.all(np.abs(mine - theirs) <= atol + 1e-5 * np.abs(theirs)))  # np.allclose's rule
 
     def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(times (K,), postures (K, J), masks (K, J)) of the keyframes, in order."""
+        """(times (K,), postures (K, J), masks (K, J)) of the keyframes, in order; read-only.  After
+        an edit that replaced a few keyframes only their rows are made again."""
         keys = self.keyframes
-        return (np.fromiter((k.time_s for k in keys), float, len(keys)), np.stack([k.posture for k in keys]),
-                np.stack([k.mask for k in keys]))
+        cache = getattr(self, "_array_cache", None)
+        if cache is not None and len(cache[0]) == len(keys):
+            old, times, postures, masks = cache
+            changed = [k for k, (a, b) in enumerate(zip(old, keys, strict=True)) if a is not b]
+            if len(changed) <= ARRAY_PATCH_LIMIT:
+                if changed:
+                    times, postures, masks = times.copy(), postures.copy(), masks.copy()
+                    for k in changed:
+                        times[k], postures[k], masks[k] = keys[k].time_s, keys[k].posture, keys[k].mask
+                self._array_cache = (list(keys), times, postures, masks)
+                return times, postures, masks
+        times = np.fromiter((k.time_s for k in keys), float, len(keys))
+        postures, masks = np.stack([k.posture for k in keys]), np.stack([k.mask for k in keys])
+        self._array_cache = (list(keys), times, postures, masks)
+        return times, postures, masks
 
     # -- internals ------------------------------------------------------------------------------
 
@@ -282,10 +313,11 @@ class KeyframeMotion:
         tracks: list[JointTrack | None] = []
         if self.keyframes:
             times, postures, masks = self._arrays()
-            kinds = np.array([k.interpolation for k in self.keyframes], dtype=object)
+            kinds = np.fromiter((KIND_CODES[k.interpolation] for k in self.keyframes), np.int8,
+                                len(self.keyframes))
         for j in range(self.n_joints):
             chosen = masks[:, j] if self.keyframes else None
-            tracks.append(JointTrack(times[chosen], postures[chosen, j], list(kinds[chosen]), period)
+            tracks.append(JointTrack(times[chosen], postures[chosen, j], kinds[chosen], period)
                           if chosen is not None and chosen.any() else None)
         self._table = TrackTable(tracks, self.rest_posture)
         return self._table

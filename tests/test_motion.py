@@ -150,7 +150,10 @@ def test_invalid_keyframes_are_refused_with_the_field_named():
 
 def scalar_track_value(track, t):
     """One joint at one time, evaluated the plain scalar way (the reference for the table)."""
-    ext_t, ext_v, kinds, slopes = track._ext_t, track._ext_v, track._ext_kinds, track._slopes
+    from robot.interpolation import INTERPOLATIONS
+
+    ext_t, ext_v, slopes = track._ext_t, track._ext_v, track._slopes
+    kinds = [INTERPOLATIONS[code] for code in track._ext_codes]
     if track.period > 0:
         t = track.times[0] + (t - track.times[0]) % track.period
     if t <= ext_t[0] or len(ext_t) == 1:

@@ -43,7 +43,15 @@ class Snapshot:
 
     def same_as(self, other: Snapshot) -> bool:
         a, b = self.motion, other.motion
-        return a.equals(b, atol=0.0) and a.speed == b.speed and a.start == b.start
+        if (a.loop, a.speed, a.start, len(a.keyframes)) != (b.loop, b.speed, b.start, len(b.keyframes)):
+            return False
+        if abs(a.duration_s - b.duration_s) > 1e-6:
+            return False
+        changed = [k for k, (x, y) in enumerate(zip(a.keyframes, b.keyframes, strict=True)) if x is not y]
+        if not changed:
+            return True  # the same keyframe objects: nothing to compare
+        return KeyframeMotion(a.joint_names, [a.keyframes[k] for k in changed], a.rest_posture).equals(
+            KeyframeMotion(b.joint_names, [b.keyframes[k] for k in changed], b.rest_posture), atol=0.0)
 
 
 def new_motion(robot: RobotModel) -> KeyframeMotion:
@@ -135,12 +143,12 @@ class EditorState:
         self.posture_changed.emit()
 
     def snapshot(self) -> Snapshot:
-        return Snapshot(self.motion.copy())
+        return Snapshot(self.motion.shared_copy())
 
     def restore(self, snapshot: Snapshot) -> None:
         """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed)."""
         source = snapshot.motion
-        self.motion.keyframes = [k.copy() for k in source.keyframes]
+        self.motion.keyframes = list(source.keyframes)  # shared: keyframes are replaced, never changed
         self.motion.loop = source.loop
         self.motion.duration_s = source.duration_s
         self.motion.speed = source.speed
