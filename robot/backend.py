@@ -17,6 +17,17 @@ import numpy as np
 from robot.model import RobotModel
 
 
+class BackendError(Exception):
+    """The one error type of the backends: a backend that cannot be opened, a spec that names
+    none, or a problem a running backend reports (a refused command, a damaged reply, a lost
+    port).  ``fatal``: the backend stopped (its thread ended) and the robot must be stopped."""
+
+    def __init__(self, message: str, backend: str = "", fatal: bool = False):
+        super().__init__(message)
+        self.backend = backend
+        self.fatal = fatal
+
+
 @dataclass(frozen=True)
 class RobotState:
     """What a backend last observed.
@@ -46,11 +57,17 @@ class RobotState:
 
 @runtime_checkable
 class RobotBackend(Protocol):
-    """capabilities: a subset of {"physics", "touch", "imu", "power", "base_pose"}."""
+    """capabilities: a subset of {"physics", "touch", "calibrate", "imu", "power", "base_pose"}.
+
+    problems / last_problem: how many problems the backend has reported, and the last one (a
+    BackendError; ``fatal`` when the backend stopped).  The editor tells each new one once.
+    """
 
     name: str
     capabilities: frozenset[str]
     joint_names: list[str]
+    problems: int
+    last_problem: BackendError | None
 
     def connect(self) -> None: ...
 
@@ -72,6 +89,8 @@ class ModelOnlyBackend:
 
     name = "model only"
     capabilities = frozenset({"power"})
+    problems = 0
+    last_problem = None
 
     def __init__(self, robot: RobotModel, clock: Callable[[], float] = time.monotonic):
         self.robot = robot

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from robot.backend import RobotState
+from robot.backend import BackendError, RobotState
 from robot.model import RobotModel
 from robot.worker import Worker
 from sim.environment import Environment
@@ -39,6 +39,8 @@ class MujocoBackend:
         self.sim.reset(robot.default_posture, start)
         self._state = self.sim.state()
         self.error: BaseException | None = None
+        self.problems = 0
+        self.last_problem: BackendError | None = None
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -71,6 +73,8 @@ class MujocoBackend:
                         wall_origin, sim_origin = time.perf_counter(), self.sim.time_s
         except BaseException as exc:  # the thread ends; the editor reads it and stops the robot
             self.error = exc
+            self.last_problem = BackendError(f"{type(exc).__name__}: {exc}", self.name, fatal=True)
+            self.problems += 1
             self._worker.end_here()
 
     def _tick(self, steps: int) -> float:

@@ -396,3 +396,21 @@ def test_switching_the_method_keeps_the_meanings(editor):
         assert editor.teaching.method == method and editor.interpreter.n_examples == 1
     with pytest.raises(ValueError, match="expected one of"):
         editor.set_method("magic")
+
+
+def test_backend_problems_are_told_once_and_a_fatal_one_stops_the_robot(editor):
+    from robot.backend import BackendError
+
+    backend = CountingBackend(editor.robot)
+    editor.robot_session.connect_backend(backend)
+    messages, stops = [], []
+    editor.message.connect(messages.append)
+    editor.robot_session.stopped.connect(stops.append)
+    backend.problems, backend.last_problem = 1, BackendError("ReplyTimeout: no answer", backend.name)
+    editor.tick(editor.clock())
+    editor.tick(editor.clock())
+    assert [m for m in messages if "ReplyTimeout" in m] == ["model only: ReplyTimeout: no answer"]
+    assert not stops
+    backend.problems, backend.last_problem = 2, BackendError("RuntimeError: physics", backend.name, fatal=True)
+    editor.tick(editor.clock())
+    assert stops and "RuntimeError: physics" in stops[0] and editor.robot_session.safety.stopped

@@ -13,21 +13,22 @@ Capabilities a backend declares (``backend.capabilities``):
     touch      it reports touch intensities (a skin, or simulated contact forces)
     calibrate  it reports the raw skin readings (``raw_touch``) for the skin calibration
     imu        it reports the orientation (inclination, heading)
+
+Errors: one type, ``robot.backend.BackendError``, for a spec that names no backend, a backend
+that cannot be opened, and every problem a running backend reports (``problems``, ``last_problem``;
+``fatal`` when it stopped).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from robot.backend import BackendError
 from robot.errors import InputError
 from robot.model import RobotModel
 from robot.skin import Calibration
 
 DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000}
-
-
-class BackendError(ValueError):
-    """A backend could not be opened or failed: the message says which and why."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,7 @@ def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "stand
         try:
             return DynamixelBackend(robot, spec.device, spec.baud)
         except ValueError as exc:
-            raise BackendError(f"{spec.device}: {exc}") from None
+            raise BackendError(f"{spec.device}: {exc}", "dynamixel") from None
     from robot.serial.ascii_backend import AsciiSerialBackend
 
     return AsciiSerialBackend(robot, spec.device, spec.baud, calibration=calibration)

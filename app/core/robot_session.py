@@ -26,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from app.core.backends import BackendError, BackendSpec, open_backend, parse_backend_spec
+from app.core.backends import BackendSpec, open_backend, parse_backend_spec
 from app.core.state import EditorState
+from robot.backend import BackendError
 from robot.collision import SelfCollision
 from robot.errors import InputError, UnsafeCommand
 from robot.events import Event
@@ -127,7 +128,7 @@ class RobotSession:
         except (OSError, ValueError, RuntimeError) as exc:
             raise BackendError(f"{backend.name}: cannot connect ({exc})") from None
         self.safety = safety
-        self._error_count = int(getattr(backend, "errors", 0))
+        self._error_count = backend.problems
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
         self.state.set_recording(None)
         self._send(self.state.displayed_posture(), FOLLOW_S)  # a soft start to the pose on show
@@ -285,14 +286,15 @@ class RobotSession:
         command, a damaged reply, a lost port) is told once."""
         safety = self.safety
         backend = safety.backend
-        failure = getattr(backend, "error", None)
-        if isinstance(failure, BaseException) and not safety.stopped:
-            self.emergency_stop(f"{safety.name} failed: {failure}")
+        if backend.problems <= self._error_count:
             return
-        count = int(getattr(backend, "errors", 0))
-        if count > self._error_count:
-            self._error_count = count
-            self.message.emit(f"{safety.name}: {getattr(backend, 'last_error', '') or failure}")
+        self._error_count = backend.problems
+        problem = backend.last_problem
+        if problem is not None and problem.fatal:
+            if not safety.stopped:
+                self.emergency_stop(f"{safety.name} failed: {problem}")
+        else:
+            self.message.emit(f"{safety.name}: {problem}")
 
     def calibration(self) -> Calibration:
         """The saved skin calibration of this robot, or the default (zero offset, full range)."""

@@ -24,7 +24,7 @@ import numpy as np
 import serial
 from serial.tools import list_ports
 
-from robot.backend import RobotState
+from robot.backend import BackendError, RobotState
 from robot.errors import UnsafeCommand
 from robot.model import RobotModel
 from robot.safety import checked_command
@@ -84,6 +84,8 @@ class PortBackend:
         self._worker = Worker(self._run, f"serial {device}")
         self.error: str = ""
         self.last_error: str = ""
+        self.problems = 0
+        self.last_problem: BackendError | None = None
         self.errors = 0
         self.cycles = 0
 
@@ -199,6 +201,8 @@ class PortBackend:
     def _fail(self, exc: Exception) -> None:
         self.errors += 1
         self.error = self.last_error = f"{type(exc).__name__}: {exc}"
+        self.last_problem = BackendError(self.last_error, self.name)
+        self.problems += 1
 
     def _pace(self, start: float) -> None:
         time.sleep(max(0.0, self.cycle_s - (time.monotonic() - start)))
