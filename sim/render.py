@@ -1,5 +1,5 @@
 """Offscreen rendering of a robot with MuJoCo: camera presets and moves, face picking, and the
-overlays of the touch editor (pressed faces tinted red, skin patches, the centre of gravity on
+overlays of the touch editor (pressed faces turning yellow, skin patches, the centre of gravity on
 the floor, the centre-of-mass velocity arrow, parts drawn red).  Qt-free: frames are numpy RGB.
 
 A ``RobotRenderer`` owns a GL context: create and use it on one thread.
@@ -29,7 +29,8 @@ FRAME_MARGIN = 1.15  # camera distance over the distance at which the robot's ex
 
 RED = np.array([0.95, 0.08, 0.05, 1.0], dtype=np.float32)
 PATCH = np.array([0.55, 0.75, 0.55, 1.0], dtype=np.float32)
-PRESSED_BASE = np.array([1.0, 0.75, 0.7, 1.0], dtype=np.float32)  # a pressed face at low intensity
+PRESSED_BASE = np.array([1.0, 0.97, 0.6, 1.0], dtype=np.float32)  # a pressed face at low intensity
+TOUCH = np.array([1.0, 0.85, 0.05, 1.0], dtype=np.float32)  # fully pressed: a colour no part has
 IDENTITY = np.eye(3).reshape(9)
 COG = np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32)
 VELOCITY = np.array([0.1, 0.3, 1.0, 1.0], dtype=np.float32)
@@ -53,7 +54,8 @@ class Overlays:
 
     Parameters
     ----------
-    intensities : (n_sensors,) touch intensity in [0, 1]; pressed sensors turn redder
+    intensities : (n_sensors,) touch intensity in [0, 1]; pressed sensors turn yellower (a colour
+        neither side of the robot has)
     show_patches : draw every skin patch (robots with a numbered skin)
     show_cog : orange sphere at the floor projection of the centre of gravity
     com_velocity : (3,) m/s, drawn as a blue arrow from the centre of mass; None = off
@@ -225,7 +227,7 @@ class RobotRenderer:
         drawn, rotations, centres = drawn[facing], rotations[facing], centres[facing]
         level = pressed[drawn, None]
         base = PATCH if draw_all else PRESSED_BASE
-        colours = ((1 - level) * base + level * RED).astype(np.float32)
+        colours = ((1 - level) * base + level * TOUCH).astype(np.float32)
         colours[:, 3] = 1.0
         mats = rotations.reshape(-1, 9)
         box = mujoco.mjtGeom.mjGEOM_BOX

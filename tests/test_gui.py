@@ -34,7 +34,7 @@ def teach_neck_nod(win, sensor_name, intensity=0.5, delta_rad=0.2):
     win.editor.interpreter.add(touch, win.editor.context(), delta)
 
 
-def test_press_hold_release_reddens_the_face_and_applies_the_touch(window, clock, qtbot):
+def test_press_hold_release_colours_the_face_and_applies_the_touch(window, clock, qtbot):
     state = window.state
     window.view.set_preset("front")
     state.set_cursor(key_time(window, "weight left"))

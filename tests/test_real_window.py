@@ -53,7 +53,7 @@ def display(tmp_path):
     server.wait(timeout=10)
 
 
-def test_editor_window_on_xvfb_reddens_a_clicked_face(display, tmp_path):
+def test_editor_window_on_xvfb_colours_a_clicked_face(display, tmp_path):
     env = dict(os.environ, DISPLAY=display, QT_QPA_PLATFORM="xcb", HOME=str(tmp_path),
                XDG_CONFIG_HOME=str(tmp_path / "config"), XDG_DATA_HOME=str(tmp_path / "data"),
                XDG_RUNTIME_DIR=str(tmp_path))
@@ -76,7 +76,7 @@ def test_editor_window_on_xvfb_reddens_a_clicked_face(display, tmp_path):
         # The torso sits at the middle of the 3D view, the upper left area of the default layout.
         x, y = left + round(width * 0.36), top + round(height * 0.33)
         subprocess.run(["xdotool", "mousemove", str(x), str(y), "mousedown", "1"], env=env, check=True)
-        time.sleep(1.2)  # hold: the face turns red
+        time.sleep(1.2)  # hold: the face turns yellow (the touch colour)
         shot = tmp_path / "xvfb.png"
         grabbed = subprocess.run([sys.executable, "-c", GRAB, str(shot), str(x), str(y)], env=env,
                                  capture_output=True, text=True, timeout=60)
@@ -84,7 +84,7 @@ def test_editor_window_on_xvfb_reddens_a_clicked_face(display, tmp_path):
         assert grabbed.returncode == 0, grabbed.stderr
         red, green, blue = (int(v) for v in grabbed.stdout.split()[-3:])
         assert shot.exists() and shot.stat().st_size > 10_000
-        assert red > green + 60 and red > blue + 60, f"pixel under the mouse is {red, green, blue}, not red"
+        assert red > blue + 60 and green > blue + 60, f"pixel under the mouse is {red, green, blue}, not yellow"
         assert editor.poll() is None, editor.stdout.read().decode()
     finally:
         editor.terminate()

@@ -20,13 +20,16 @@ from collections.abc import Callable
 
 import numpy as np
 from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
-from PySide6.QtGui import QImage, QPainter
+from PySide6.QtGui import QColor, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from app.core.editor import Editor
 from sim.render import DEFAULT_CAMERA, Overlays, Pick, RobotRenderer
 
 TOUCH_REFRESH_MS = 33
+LEGEND = [((64, 115, 217), "right side"), ((217, 89, 64), "left side"), ((255, 217, 13), "pressed"),
+          ((242, 20, 13), "would collide")]
+LEGEND_ROW_PX = 16
 SPRING_N_PER_M = 60.0
 MAX_PULL_N = 10.0
 
@@ -102,7 +105,17 @@ class RobotView(QWidget):
             self.render_frame()
         painter = QPainter(self)
         painter.drawImage(0, 0, self._image)
+        self._draw_legend(painter)
         painter.end()
+
+    def _draw_legend(self, painter: QPainter) -> None:
+        """What the colours mean, in the view's lower left corner."""
+        x, y = 8, self.height() - 8 - LEGEND_ROW_PX * len(LEGEND)
+        painter.setPen(QColor(40, 40, 40))
+        for k, (rgb, text) in enumerate(LEGEND):
+            top = y + k * LEGEND_ROW_PX
+            painter.fillRect(x, top + 3, 10, 10, QColor(*rgb))
+            painter.drawText(x + 16, top + 12, text)
 
     def resizeEvent(self, event) -> None:
         self._dirty = True
