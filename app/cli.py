@@ -54,9 +54,11 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("robot", help="bundled robot name (vision4g, neony) or a path to a folder, MJCF or URDF")
     info.add_argument("--json", action="store_true", help="print one JSON object")
 
-    convert = sub.add_parser("convert", help="convert a motion between JSON, Webots .motion and CSV",
-                             description="Read a motion file and write it in the format of OUT's suffix "
-                                         "(.json, .motion, .csv), checking it against the robot's joints.")
+    convert = sub.add_parser("convert", help="convert a motion between JSON, Webots .motion, CSV, MuJoCo keyframes "
+                                             "and ROS 2 YAML",
+                             description="Read a motion file (.json, .motion, .csv, .xml MuJoCo <key> keyframes) and "
+                                         "write it in the format of OUT's suffix (.json, .motion, .csv, .xml, .yaml "
+                                         "for ROS 2 play_motion2), checking it against the robot's joints.")
     convert.add_argument("input", help="motion file to read")
     convert.add_argument("output", help="file to write")
     convert.add_argument("--robot", default=DEFAULT_ROBOT, help="robot whose joints the motion must use")
@@ -213,9 +215,9 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from robot.motion_io import load_motion, save_motion
 
     robot = load_robot(args.robot)
-    motion = load_motion(args.input, robot.joint_names)
+    motion = load_motion(args.input, robot.joint_names, robot)
     motion.robot = motion.robot or robot.name
-    save_motion(motion, args.output)
+    save_motion(motion, args.output, robot)
     print(f"wrote {Path(args.output)}: {len(motion.keyframes)} keyframes, {motion.duration_s:.3f} s")
     return 0
 

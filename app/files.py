@@ -23,8 +23,11 @@ from robot.motion_io import load_motion, save_motion
 
 AUTOSAVE_MS = 60_000
 MAX_RECENT = 10
-MOTION_FILTER = "Motions (*.json);;Webots motions (*.motion);;CSV (*.csv);;All files (*)"
-EXPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv)"
+MOTION_FILTER = ("Motions (*.json);;Webots motions (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml);;"
+                 "All files (*)")
+EXPORT_FILTER = ("Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml);;"
+                 "ROS 2 play_motion2 (*.yaml)")
+IMPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml)"
 
 
 class DocumentFiles(QObject):
@@ -121,21 +124,22 @@ class DocumentFiles(QObject):
     def import_dialog(self) -> None:
         if not self.maybe_save():
             return
-        name, _ = QFileDialog.getOpenFileName(self.window, "Import motion", self._last_dir(), EXPORT_FILTER)
+        name, _ = QFileDialog.getOpenFileName(self.window, "Import motion", self._last_dir(), IMPORT_FILTER)
         if name:
             self.open_path(Path(name))
 
     def export_dialog(self) -> None:
         name, chosen = QFileDialog.getSaveFileName(self.window, "Export motion", self._last_dir(), EXPORT_FILTER)
         if name:
-            suffix = ".csv" if "csv" in chosen.lower() else ".motion"
+            suffix = next((s for key, s in ((".csv", ".csv"), ("keyframes", ".xml"), ("ros", ".yaml"))
+                           if key in chosen.lower()), ".motion")
             self.export_to(Path(name) if Path(name).suffix else Path(name + suffix))
 
     def export_to(self, path: Path) -> bool:
         try:
-            save_motion(self.state.motion, path)
-        except OSError as exc:
-            self._error(f"{path}: could not export: {exc.strerror or exc}")
+            save_motion(self.state.motion, path, self.state.robot)
+        except (OSError, InputError) as exc:
+            self._error(f"{path}: could not export: {getattr(exc, 'strerror', None) or exc}")
             return False
         return True
 
@@ -199,7 +203,7 @@ class DocumentFiles(QObject):
 
     def recover(self, path: Path) -> bool:
         try:
-            motion = load_motion(path, self.state.robot.joint_names)
+            motion = load_motion(path, self.state.robot.joint_names, self.state.robot)
         except InputError as exc:
             self._error(f"Could not recover: {exc}")
             return False

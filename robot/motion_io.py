@@ -59,9 +59,10 @@ def checked_number(value: Any, path: Path, where: str, what: str, low: float, hi
     return number
 
 
-def load_motion(path: str | Path, joint_names: list[str] | None = None) -> KeyframeMotion:
-    """Read a motion file (.json, .motion, .csv).  With ``joint_names`` (the robot's joints), the
-    file must name exactly those joints, and the motion comes back in that joint order."""
+def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=None) -> KeyframeMotion:
+    """Read a motion file (.json, .motion, .csv, or .xml: MuJoCo ``<key>`` keyframes of ``robot``).
+    With ``joint_names`` (the robot's joints), the file must name exactly those joints, and the
+    motion comes back in that joint order."""
     from robot import motion_formats
 
     path = Path(path)
@@ -82,12 +83,19 @@ def load_motion(path: str | Path, joint_names: list[str] | None = None) -> Keyfr
         return motion_formats.parse_webots(text, path, joint_names)
     if suffix == ".csv":
         return motion_formats.parse_csv(text, path, joint_names)
+    if suffix == ".xml":
+        from robot.motion_exchange import parse_mjcf_keys
+
+        if robot is None:
+            raise MotionFileError(path, "file", "MuJoCo keyframes are read for a robot (--robot)")
+        return parse_mjcf_keys(text, path, robot)
     return parse_json(text, path, joint_names)
 
 
-def save_motion(motion: KeyframeMotion, path: str | Path) -> None:
-    """Write ``motion`` atomically in the format its suffix names (.json, .motion, .csv)."""
-    from robot import motion_formats
+def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
+    """Write ``motion`` atomically in the format its suffix names (.json, .motion, .csv, .xml:
+    MuJoCo ``<key>`` keyframes of ``robot``, .yaml: a ROS 2 play_motion2 motion)."""
+    from robot import motion_exchange, motion_formats
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -95,6 +103,12 @@ def save_motion(motion: KeyframeMotion, path: str | Path) -> None:
         text = motion_formats.format_webots(motion)
     elif suffix == ".csv":
         text = motion_formats.format_csv(motion)
+    elif suffix in (".yaml", ".yml"):
+        text = motion_exchange.format_ros2_yaml(motion)
+    elif suffix == ".xml":
+        if robot is None:
+            raise MotionFileError(path, "file", "MuJoCo keyframes are written for a robot (--robot)")
+        text = motion_exchange.format_mjcf_keys(motion, robot)
     else:
         text = format_json(motion)
     if path.is_dir():

@@ -147,7 +147,7 @@ class Editor:
         """Open a motion (.json, or .motion / .csv imported as a new document); InputError when the
         file is not a motion for this robot.  Its recorded run, if saved beside it, comes along."""
         path = Path(path)
-        motion = load_motion(path, self.robot.joint_names)
+        motion = load_motion(path, self.robot.joint_names, self.robot)
         motion.robot = motion.robot or self.robot.name
         self._set_document(motion, path if path.suffix.lower() == ".json" else None, "open")
         if self.state.path is not None:
