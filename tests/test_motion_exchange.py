@@ -1,7 +1,9 @@
 """MuJoCo <key> keyframes and ROS 2 play_motion2 YAML: what other tools read and write."""
 
+import itertools
 import subprocess
 import sys
+import xml.etree.ElementTree as ElementTree
 
 import mujoco
 import numpy as np
@@ -23,7 +25,7 @@ def test_mjcf_keys_round_trip_and_load_into_the_robot_model(vision4g, tmp_path):
         assert b.name.startswith(a.name)
     # the keys are MuJoCo's own: the robot's MJCF with them included compiles, one key per keyframe
     spec = mujoco.MjSpec.from_file(str(vision4g.model_file))
-    for element in __import__("xml.etree.ElementTree").etree.ElementTree.parse(keys).getroot().iter("key"):
+    for element in ElementTree.parse(keys).getroot().iter("key"):
         key = spec.add_key()
         key.name, key.time = element.get("name"), float(element.get("time"))
         key.qpos = [float(v) for v in element.get("qpos").split()]
@@ -43,7 +45,7 @@ def test_ros2_yaml_has_the_play_motion2_layout(vision4g, tmp_path):
     times = [float(v) for v in body["times_from_start"].strip("[]").split(", ")]
     assert joints == vision4g.joint_names
     assert len(positions) == len(joints) * len(times) == len(joints) * len(walk.keyframes)
-    assert all(b > a for a, b in zip(times, times[1:], strict=False)) and times[0] > 0
+    assert all(b > a for a, b in itertools.pairwise(times)) and times[0] > 0
 
 
 @pytest.mark.parametrize("text, expected", [
