@@ -41,7 +41,8 @@ def test_picking_the_background_finds_nothing(renderer, vision4g):
     assert renderer.pick(5, 5, vision4g.grounded_qpos(vision4g.default_posture)) is None
 
 
-def test_a_pressed_face_turns_redder(renderer, vision4g):
+def test_a_pressed_face_turns_yellower(renderer, vision4g):
+    """The touch colour is one no part has: yellow (blue is the right side, red the left)."""
     renderer.set_preset("front")
     qpos = vision4g.grounded_qpos(vision4g.default_posture)
     x, y = (round(v) for v in renderer.project(world_centre(vision4g, "bodyFront")))
@@ -52,11 +53,11 @@ def test_a_pressed_face_turns_redder(renderer, vision4g):
     intensities[vision4g.sensor_index["bodyFront"]] = 1.0
     full = renderer.render(qpos, Overlays(intensities=intensities))[y, x].astype(int)
 
-    def redness(rgb):
-        return rgb[0] - (rgb[1] + rgb[2]) / 2
+    def yellowness(rgb):
+        return (rgb[0] + rgb[1]) / 2 - rgb[2]
 
-    assert redness(plain) < redness(light) < redness(full)
-    assert full[0] > 150 and full[1] < 80
+    assert yellowness(plain) < yellowness(light) < yellowness(full)
+    assert full[0] > 150 and full[1] > 120 and full[2] < 80
 
 
 def test_skin_patches_are_drawn_on_neony(neony):
