@@ -150,6 +150,7 @@ class MainWindow(QMainWindow):
         if record_session:
             self._start_session(data_dir / "sessions")
         self.teach.pedal_problem.connect(self._on_pedal_problem)
+        self._show_pedal_key()
         self._on_pedal_problem(self.teach.pedal_device_error())
         if not editor.teaching.loaded:  # made by make_editor: the meanings come on a worker thread
             self.teach.load_user(editor.teaching.user, editor.teaching.method)
@@ -225,6 +226,12 @@ class MainWindow(QMainWindow):
 
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
+
+    def _show_pedal_key(self) -> None:
+        """Every place that names the pedal key names the one set in Preferences."""
+        name = QKeySequence(self.teach.pedal_key).toString()
+        self.teaching_panel.set_pedal_name(name)
+        self.actions["teach"].setText(f"&Teach: show what the last touch meant (or hold the pedal, {name})")
 
     def _on_pedal_problem(self, text: str) -> None:
         """A pedal device that cannot be read stays said in the status bar until it is fixed."""
@@ -378,7 +385,7 @@ class MainWindow(QMainWindow):
             self.teach.set_method(dialog.chosen_method())
             self.editor.ask_when_unsure = dialog.ask_when_unsure.isChecked()
             self.teach.set_pedal_key(pedal_key_from_settings(self.settings))
-            self.teaching_panel.set_pedal_name(QKeySequence(self.teach.pedal_key).toString())
+            self._show_pedal_key()
             self.teach.open_pedal_device(str(self.settings.value("teach/pedal_device", "") or ""))
 
     def show_shortcuts(self) -> None:
