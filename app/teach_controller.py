@@ -68,7 +68,7 @@ class TeachController(QObject):
         self._release.setSingleShot(True)
         self._release.setInterval(REPEAT_GAP_MS)
         self._release.timeout.connect(self._on_key_really_released)
-        self._pedal_event.connect(self._on_pedal_event)
+        self._pedal_event.connect(self.set_teach)
         self._pedal_error.connect(self._on_pedal_error)
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
@@ -103,12 +103,6 @@ class TeachController(QObject):
         self.message.emit(f"Pedal: {text}")
         self.pedal_problem.emit(text)
 
-    def _on_pedal_event(self, down: bool) -> None:
-        if down:
-            self.editor.pedal_down()
-        else:
-            self.editor.pedal_up()
-
     def eventFilter(self, watched, event) -> bool:
         kind = event.type()
         if kind in (QEvent.Type.KeyPress, QEvent.Type.KeyRelease) and event.key() == self.pedal_key:
@@ -127,7 +121,7 @@ class TeachController(QObject):
         self.editor.pedal_up()
 
     def set_teach(self, on: bool) -> None:
-        """The Teach toggle: the pedal for people without one."""
+        """Pedal down (True) or up: the Teach toggle, and the evdev pedal's events."""
         if on:
             self.editor.pedal_down()
         else:

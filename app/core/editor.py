@@ -235,23 +235,20 @@ class Editor:
         return self._snapshot_cache[1]
 
     def undo(self) -> bool:
-        self.finish_transition()
-        step = self.history.undo()
-        if step is None:
-            return False
-        with self.state.caused_by("undo"):
-            self.state.restore(step.before)
-        self.edited.emit(f"Undo {step.label}", "undo")
-        return True
+        return self._move_in_history("undo")
 
     def redo(self) -> bool:
+        return self._move_in_history("redo")
+
+    def _move_in_history(self, cause: str) -> bool:
+        """Undo or redo one step: the motion as it was before (undo) or after (redo) that step."""
         self.finish_transition()
-        step = self.history.redo()
+        step = self.history.undo() if cause == "undo" else self.history.redo()
         if step is None:
             return False
-        with self.state.caused_by("redo"):
-            self.state.restore(step.after)
-        self.edited.emit(f"Redo {step.label}", "redo")
+        with self.state.caused_by(cause):
+            self.state.restore(step.before if cause == "undo" else step.after)
+        self.edited.emit(f"{cause.capitalize()} {step.label}", cause)
         return True
 
     def replay_motion(self, motion: KeyframeMotion) -> None:

@@ -72,7 +72,6 @@ class RobotSession:
         self.on_touch = on_touch
         self.calibration_path = calibration_path
         self.safety: SafetyLayer | None = None
-        self.spec: BackendSpec | None = None
         self.playing = False
         self.animating = False  # the editor is drawing a touch's transition: do not send it
         self._recording: Recording | None = None
@@ -116,7 +115,6 @@ class RobotSession:
         calibration = self.calibration() if spec.kind == "serial" else None
         backend = open_backend(spec, self.state.robot, start=self.state.motion.start, calibration=calibration)
         self.connect_backend(backend)
-        self.spec = spec
         return backend.name
 
     def connect_backend(self, backend) -> None:
@@ -139,7 +137,6 @@ class RobotSession:
             return
         self.safety.close()
         self.safety = None
-        self.spec = None
         self.playing = False
         self.state.set_live(None)
         self.connection_changed.emit("")
@@ -176,10 +173,6 @@ class RobotSession:
 
     def power_on(self) -> None:
         self.set_power(np.ones(self.state.robot.n_joints, dtype=bool))
-
-    def powered(self) -> np.ndarray:
-        """The torque state asked for (the robot reports it back in its state)."""
-        return self.requested_power
 
     def reading(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(measured posture, joints NOT moved by hand since the pedal went down), or None."""
@@ -347,6 +340,6 @@ class RobotSession:
             return
         posture = self.state.displayed_posture()
         if self.state.live is not None:
-            by_hand = ~self.powered() | (self.moved_by_hand if self.in_provision() else False)
+            by_hand = ~self.requested_power | (self.moved_by_hand if self.in_provision() else False)
             posture = np.where(by_hand, self.state.live.posture, posture)
         self._send(posture, FOLLOW_S)
