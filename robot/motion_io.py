@@ -140,9 +140,9 @@ def match_joints(path: Path, file_joints: list[str], joint_names: list[str] | No
     return list(joint_names)
 
 
-def format_json(motion: KeyframeMotion, digits: int | None = 6) -> str:
-    """The JSON motion file; numbers rounded to ``digits`` decimals (None: every digit, as the
-    session log keeps them so that a replay is exact)."""
+def motion_document(motion: KeyframeMotion, digits: int | None = 6) -> dict:
+    """The JSON motion file's content; numbers rounded to ``digits`` decimals (None: every digit,
+    as the session log keeps them so that a replay is exact)."""
 
     def r(value: float) -> float:
         return float(value) if digits is None else round(float(value), digits)
@@ -171,7 +171,12 @@ def format_json(motion: KeyframeMotion, digits: int | None = 6) -> str:
             for key in motion.keyframes
         ],
     }
-    return json.dumps(doc, indent=1) + "\n"
+    return doc
+
+
+def format_json(motion: KeyframeMotion, digits: int | None = 6) -> str:
+    """The JSON motion file (``motion_document`` as text)."""
+    return json.dumps(motion_document(motion, digits), indent=1) + "\n"
 
 
 def _get(doc: dict, key: str, kinds: type | tuple[type, ...], path: Path, where: str, what: str) -> Any:

@@ -414,3 +414,18 @@ def test_backend_problems_are_told_once_and_a_fatal_one_stops_the_robot(editor):
     backend.problems, backend.last_problem = 2, BackendError("RuntimeError: physics", backend.name, fatal=True)
     editor.tick(editor.clock())
     assert stops and "RuntimeError: physics" in stops[0] and editor.robot_session.safety.stopped
+
+
+def test_a_session_ending_in_the_undo_of_a_touch_replays_to_the_same_motion(editor, tmp_path):
+    recorder = SessionRecorder(tmp_path / "s.jsonl", editor)
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.set_joint("neck", 0.3)
+    editor.pedal_up()  # taught in the session: the replay's interpreter knows it too
+    editor.set_loop(True)  # logged: the motion after it
+    editor.cursor_s = editor.motion.keyframes[2].time_s
+    assert np.any(editor.touch({"bodyFront": 0.5}) != 0)  # re-done by the replay itself
+    editor.undo()  # back to the motion logged last: logged again, or the replay keeps the touch
+    recorder.close()
+    result = Replayer(read_session(tmp_path / "s.jsonl"), editor.robot, tmp_path / "s.jsonl").run()
+    assert result.matches_recording, result.mismatches

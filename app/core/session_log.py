@@ -29,7 +29,7 @@ from interpret.store import Example
 from robot.errors import InputError
 from robot.model import RobotModel
 from robot.motion import KeyframeMotion
-from robot.motion_io import format_json, parse_json
+from robot.motion_io import motion_document, parse_json
 from robot.touch import TouchPattern
 
 FORMAT_NAME = "touchmotion.session"
@@ -55,10 +55,10 @@ class SessionRecorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[str] = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - held open, closed in close()
         self._seq = 0
-        self._last_doc = format_json(editor.motion, digits=None)
         self.write("header", format=FORMAT_NAME, version=VERSION, robot=self.robot.name,
                    user=editor.teaching.user, method=editor.teaching.method, motion_name=editor.motion.name,
-                   motion=json.loads(self._last_doc), started=time.time(), software="touchmotion 0.1.0")
+                   motion=motion_document(editor.motion, digits=None), started=time.time(),
+                   software="touchmotion 0.1.0")
         state, teaching = editor.state, editor.teaching
         self._connections = [
             (state.touch_event, self._on_touch_event),
@@ -97,7 +97,7 @@ class SessionRecorder:
 
     def close(self) -> None:
         if not self._file.closed:
-            self.write("end", motion=json.loads(format_json(self.editor.motion, digits=None)))
+            self.write("end", motion=motion_document(self.editor.motion, digits=None))
             if not self._file.closed:
                 try:
                     self._file.close()
@@ -118,13 +118,12 @@ class SessionRecorder:
 
     def _on_edited(self, label: str, cause: str) -> None:
         """Edits other than touches and teaching are logged as the motion they produced (replay
-        does them again); touches and teaching are re-done by the replayed core itself."""
+        does them again); touches and teaching are re-done by the replayed core itself.  The edit
+        path reports only real changes, so each is logged (an undo back to an earlier logged motion
+        too), serialised once."""
         if cause in ("touch", "teach"):
             return
-        doc = format_json(self.editor.motion, digits=None)
-        if doc != self._last_doc:
-            self._last_doc = doc
-            self.write("motion", cause=cause, label=label, motion=json.loads(doc))
+        self.write("motion", cause=cause, label=label, motion=motion_document(self.editor.motion, digits=None))
 
     def _on_playing(self, playing: bool) -> None:
         self.write("play" if playing else "pause", cursor_s=round(self.editor.cursor_s, 4))
