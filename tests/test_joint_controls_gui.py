@@ -77,3 +77,17 @@ def test_return_in_the_speed_box_applies_it_as_one_undo_step(window, qtbot):
     assert window.editor.history.labels()[-1] == "Speed 0.50×"
     window.editor.undo()
     assert window.editor.motion.speed == pytest.approx(1.0)
+
+
+def test_the_history_list_follows_edits_undo_and_a_click(window):
+    view, editor = window.history_view, window.editor
+    editor.cursor_s = editor.motion.keyframes[1].time_s
+    editor.set_joint("neck", 0.2)
+    editor.set_joint("neck", 0.3)
+    assert [view.item(k).text() for k in range(view.count())] == ["<opened>", "Set neck", "Set neck"]
+    editor.undo()
+    assert view.count() == 3 and view.currentRow() == 1
+    view.setCurrentRow(0)  # a click on the first row undoes everything
+    assert editor.history.index == 0 and not editor.dirty
+    editor.set_joint("neck", 0.1)  # a new step drops the undone ones
+    assert [view.item(k).text() for k in range(view.count())] == ["<opened>", "Set neck"]

@@ -19,20 +19,20 @@ class HistoryView(QListWidget):
         self._on_history_changed()
 
     def _on_history_changed(self) -> None:
+        """Only the rows that changed are made again (a new step: one row; undo: colours)."""
         history = self.editor.history
+        labels = ["<opened>", *history.labels()]
         with signals_blocked(self):
-            labels = ["<opened>", *history.labels()]
-            if self.count() != len(labels) or any(self.item(k).text() != text for k, text in enumerate(labels)):
-                self.clear()
-                for k, text in enumerate(labels):
-                    item = QListWidgetItem(text)
-                    if k > history.index:
-                        item.setForeground(self.palette().placeholderText())  # undone: can be redone
-                    self.addItem(item)
-            else:
-                for k in range(self.count()):
-                    brush = self.palette().placeholderText() if k > history.index else self.palette().text()
-                    self.item(k).setForeground(brush)
+            same = 0
+            while same < min(self.count(), len(labels)) and self.item(same).text() == labels[same]:
+                same += 1
+            while self.count() > same:
+                self.takeItem(self.count() - 1)
+            for text in labels[same:]:
+                self.addItem(QListWidgetItem(text))
+            for k in range(self.count()):
+                brush = self.palette().placeholderText() if k > history.index else self.palette().text()
+                self.item(k).setForeground(brush)  # undone steps greyed: they can be redone
             self.setCurrentRow(history.index)
 
     def _on_row_chosen(self, row: int) -> None:
