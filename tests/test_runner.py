@@ -1,0 +1,57 @@
+"""The experiment runner gives the same results in order whether it runs the tasks here, on a local
+process pool or on a Dask cluster (a LocalCluster on loopback), and stops when cancelled."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.runner import Cancelled, RunnerError, run_tasks
+
+
+def draw(seed: int) -> float:
+    """A task whose result depends only on its seed, as a rollout's does."""
+    return float(np.random.default_rng(seed).normal())
+
+
+def fail(seed: int) -> float:
+    if seed == 2:
+        raise ValueError("task 2 failed")
+    return float(seed)
+
+
+SEEDS = list(range(6))
+EXPECTED = [draw(s) for s in SEEDS]
+
+
+def test_in_process_and_on_a_pool_agree_in_order():
+    seen = []
+    assert run_tasks(draw, SEEDS, workers=1, progress=lambda done, total: seen.append((done, total))) == EXPECTED
+    assert seen[-1] == (6, 6)
+    assert run_tasks(draw, SEEDS, workers=2) == EXPECTED
+    assert run_tasks(draw, [], workers=2) == []
+
+
+def test_a_failed_task_fails_the_run_with_its_own_error():
+    with pytest.raises(ValueError, match="task 2 failed"):
+        run_tasks(fail, SEEDS, workers=2)
+
+
+def test_cancel_stops_the_run():
+    with pytest.raises(Cancelled):
+        run_tasks(draw, SEEDS, workers=1, cancelled=lambda: True)
+
+
+def test_on_a_local_dask_cluster_the_results_are_the_same():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
+                                  dashboard_address=None) as cluster:
+        seen = []
+        assert run_tasks(draw, SEEDS, scheduler=cluster.scheduler_address,
+                         progress=lambda done, total: seen.append(done)) == EXPECTED
+        assert seen[-1] == 6
+
+
+def test_an_unreachable_scheduler_is_one_clear_error():
+    with pytest.raises(RunnerError, match=r"tcp://127\.0\.0\.1:9"):
+        run_tasks(draw, SEEDS, scheduler="tcp://127.0.0.1:9", timeout_s=1.0)
