@@ -106,6 +106,10 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--video", metavar="OUT.mp4", help="write the rendering (640x480, 30 fps, mp4v)")
     simulate.add_argument("--json", action="store_true", help="print one JSON line")
 
+    from app.experiment_cmd import add_experiment_parser
+
+    add_experiment_parser(sub)
+
     shot = sub.add_parser("screenshot", help="render the editor window offscreen to a PNG",
                           description="Render the whole editor window offscreen to a PNG.")
     shot.add_argument("output", help="PNG file to write")
@@ -149,6 +153,10 @@ def main(argv: list[str] | None = None) -> int:
             from app.simulate_cmd import cmd_simulate
 
             return cmd_simulate(args)
+        if command == "experiment":
+            from app.experiment_cmd import cmd_experiment
+
+            return cmd_experiment(args)
         if command == "screenshot":
             from app.screenshot import take_screenshot
 

@@ -1,0 +1,54 @@
+"""``main.py experiment NAME ...``: the thesis's experiments, each in a module of its own that
+registers its subcommand here.  No Qt.
+
+An experiment module has ``add_parser(sub, common)``, which adds its subcommand to ``sub`` with
+``parents=[common]`` (the options every experiment shares: ``--workers``, ``--scheduler``,
+``--seed``, ``--json``) and sets ``func`` to the function that runs it and returns the exit status.
+Its rollouts go through ``sim.runner.run_tasks(fn, tasks, workers=args.workers,
+scheduler=args.scheduler)``.  Modules are imported when the parser is built, so they import
+MuJoCo and the simulation inside ``func``, not at module level.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+# one line per experiment module
+EXPERIMENT_MODULES: list[str] = []
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of worker processes >= 1, found {text!r}")
+    return value
+
+
+def common_options() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--workers", type=_workers, metavar="K",
+                        help="local worker processes for the rollouts (default: the CPU count; 1 runs them here)")
+    common.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run the rollouts on this Dask cluster instead (see README, Experiments)")
+    common.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s): the same seed "
+                                                            "gives the same results however the rollouts run")
+    common.add_argument("--json", action="store_true", help="print JSON lines instead of a table")
+    return common
+
+
+def add_experiment_parser(sub: argparse._SubParsersAction) -> None:
+    experiment = sub.add_parser("experiment", help="run one of the thesis's experiments (many rollouts)",
+                                description="Run one of the thesis's experiments; the rollouts run on a local "
+                                            "process pool or, with --scheduler, on a Dask cluster.")
+    names = experiment.add_subparsers(dest="experiment", metavar="NAME", required=True)
+    common = common_options()
+    for module in EXPERIMENT_MODULES:
+        importlib.import_module(module).add_parser(names, common)
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    return args.func(args)
