@@ -25,8 +25,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from interpret.interpreter import TouchInterpreter  # noqa: E402
 from interpret.meaning_files import write_meanings  # noqa: E402
+from interpret.methods import make  # noqa: E402
 from interpret.store import Example, MeaningStore  # noqa: E402
 
 N_SENSORS, N_CONTEXT, N_JOINTS = 90, 24, 22
@@ -115,14 +115,16 @@ def main() -> None:
         load_s, loaded = timed(lambda: store.arrays("ana", "vision4g", (N_SENSORS, N_CONTEXT, N_JOINTS)))
         assert loaded.touch.shape == (count, N_SENSORS) and not loaded.skipped
 
-        def switch() -> TouchInterpreter:
+        def switch(method: str):
             store.ensure_user("ana")
             arrays = store.arrays("ana", "vision4g", (N_SENSORS, N_CONTEXT, N_JOINTS))
-            interpreter = TouchInterpreter(N_SENSORS, N_JOINTS)
-            interpreter.add_many(arrays.touch, arrays.context, arrays.delta)
+            interpreter = make(method, N_SENSORS, N_JOINTS)
+            interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
             return interpreter
 
-        switch_s, interpreter = timed(switch)
+        switch_s, interpreter = timed(lambda: switch("kernel"))
+        assert interpreter.n_examples == count
+        default_s, interpreter = timed(lambda: switch("default"))
         assert interpreter.n_examples == count
         store.close()
 
@@ -145,8 +147,10 @@ def main() -> None:
     print(f"open (quick_check, start)         {open_s * 1000:8.1f} ms  ratio {open_s / bare_s:5.2f}  target <= 2 s")
     print(f"count()                           {count_s * 1000:8.1f} ms  ratio {count_s / bare_s:5.2f}")
     print(f"arrays() load                     {load_s * 1000:8.1f} ms  ratio {load_s / bare_s:5.2f}")
-    print(f"switch user (load + interpreter)  {switch_s * 1000:8.1f} ms  ratio {switch_s / bare_s:5.2f}"
+    print(f"switch user (load + kernel)       {switch_s * 1000:8.1f} ms  ratio {switch_s / bare_s:5.2f}"
           "  target <= 0.5 s")
+    print(f"switch user (load + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
+          "  target <= 0.5 s (the editor's method)")
     print(f"old JSON rows load (reference)    {old_s * 1000:8.1f} ms  ratio {old_s / bare_s:5.2f}")
     print(f"peak memory: modules only {base_mb:.0f} MB; 100k import JSON {json_mb:.0f} MB "
           f"(ratio {json_mb / base_mb:.2f}), CSV {csv_mb:.0f} MB (ratio {csv_mb / base_mb:.2f}); target <= 300 MB")

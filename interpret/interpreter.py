@@ -21,14 +21,27 @@ import numpy as np
 SPREAD_FLOOR = 1e-6
 
 
-def sensor_masks(touches: np.ndarray) -> np.ndarray:
-    """Bit masks (E, words) of the pressed sensors (intensity > 0) of each row of ``touches``."""
+def sensor_masks(touches: np.ndarray, pressed: np.ndarray | None = None) -> np.ndarray:
+    """Bit masks (E, words) of the pressed sensors (intensity > 0) of each row of ``touches``
+    (``pressed``: ``touches > 0`` when the caller has it already)."""
     touches = np.atleast_2d(touches)
     n = touches.shape[1]
     words = max(1, (n + 63) // 64)
     bits = np.zeros((touches.shape[0], words * 64), dtype=bool)
-    bits[:, :n] = touches > 0
+    bits[:, :n] = touches > 0 if pressed is None else pressed
     return np.packbits(bits, axis=1, bitorder="little").view("<u8").astype(np.uint64, copy=False)
+
+
+def pressed_products(touches: np.ndarray, pressed: np.ndarray) -> np.ndarray:
+    """The product of each row's pressed intensities (1 for a row with none), over the pressed
+    entries only: touches are sparse, so this is one pass over the few nonzero values."""
+    rows, _ = np.nonzero(pressed)
+    values = touches[pressed]
+    products = np.ones(touches.shape[0])
+    if len(values):
+        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+        products[rows[starts]] = np.multiply.reduceat(values, starts)
+    return products
 
 
 class TouchInterpreter:
@@ -83,21 +96,24 @@ class TouchInterpreter:
                       np.asarray(context, float).reshape(1, self.n_context),
                       np.asarray(delta, float).reshape(1, self.n_joints))
 
-    def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
-        """Add a batch of examples (E, n), (E, c), (E, m) in one pass (the editor loads 100k at start)."""
-        touches, contexts, deltas = self._checked(touches, contexts, deltas)
+    def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, checked: bool = False) -> None:
+        """Add a batch of examples (E, n), (E, c), (E, m) in one pass (the editor loads 100k at start);
+        ``checked``: the caller has already passed them through ``_checked``."""
+        if not checked:
+            touches, contexts, deltas = self._checked(touches, contexts, deltas)
         count = touches.shape[0]
-        while self._count + count > self._touches.shape[0]:
-            self._grow()
+        if self._count + count > self._touches.shape[0]:
+            self._grow(self._count + count)
         rows = slice(self._count, self._count + count)
         self._touches[rows] = touches
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
-        self._masks[:, rows] = sensor_masks(touches).T
-        self._products[rows] = np.where(touches > 0, touches, 1.0).prod(axis=1)
+        pressed = touches > 0
+        self._masks[:, rows] = sensor_masks(touches, pressed).T
+        self._products[rows] = pressed_products(touches, pressed)
         self._sum += contexts.sum(axis=0)
-        self._sum_sq += (contexts**2).sum(axis=0)
-        lowest = np.argmax(touches > 0, axis=1)
+        self._sum_sq += np.einsum("ij,ij->j", contexts, contexts)
+        lowest = np.argmax(pressed, axis=1)
         order = np.argsort(lowest, kind="stable")
         sensors, starts = np.unique(lowest[order], return_index=True)
         for sensor, chunk in zip(sensors, np.split(order + self._count, starts[1:]), strict=True):
@@ -112,14 +128,16 @@ class TouchInterpreter:
             raise ValueError(f"examples: {touches.shape[0]} touches, {contexts.shape[0]} contexts and "
                              f"{deltas.shape[0]} deltas; expected the same number of each")
         for name, rows in (("touch", touches), ("context", contexts), ("delta", deltas)):
+            if np.isfinite(rows.sum()):  # one pass when all are finite (an inf - inf or NaN sum is not)
+                continue
             bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
             if len(bad):
                 raise ValueError(f"example {bad[0]}.{name}: expected finite touch, context and delta")
-        bad = np.flatnonzero(np.any((touches < 0) | (touches > 1), axis=1))
-        if len(bad):
+        if touches.size and not (touches.min() >= 0 and touches.max() <= 1):
+            bad = np.flatnonzero(np.any((touches < 0) | (touches > 1), axis=1))
             raise ValueError(f"example {bad[0]}.touch: expected intensities in [0, 1]")
-        bad = np.flatnonzero(~np.any(touches > 0, axis=1))
-        if len(bad):
+        if touches.size and not touches.max(axis=1).all():
+            bad = np.flatnonzero(~np.any(touches > 0, axis=1))
             raise ValueError(f"example {bad[0]}.touch: expected at least one pressed sensor")
         return touches, contexts, deltas
 

@@ -35,6 +35,8 @@ for mirror images).  One example of the same touch in the same posture gives 0.6
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 
 from interpret.interpreter import TouchInterpreter, sensor_masks
@@ -135,29 +137,36 @@ class LocalMeaning:
         count = touches.shape[0]
         if count == 0:
             return
-        self._store.add_many(touches, contexts, deltas)
+        self._store.add_many(touches, contexts, deltas, checked=True)
         while self._count + count > len(self._real):
             self._real = np.concatenate([self._real, np.zeros_like(self._real)])
             self._set_of = np.concatenate([self._set_of, np.zeros_like(self._set_of)])
         rows = slice(self._count, self._count + count)
         self._real[rows] = real
-        keys, first, inverse = np.unique(sensor_masks(touches), axis=0, return_index=True, return_inverse=True)
-        ids = np.empty(len(keys), dtype=np.int64)
-        for k, (key, row) in enumerate(zip(keys, first, strict=True)):
-            raw = key.tobytes()
-            if raw not in self._set_ids:
-                self._new_set(raw, np.flatnonzero(touches[row] > 0))
-            ids[k] = self._set_ids[raw]
+        keys, inverse = unique_rows(sensor_masks(touches))
+        raws = [key.tobytes() for key in keys]
+        fresh = [k for k, raw in enumerate(raws) if raw not in self._set_ids]
+        if fresh:
+            self._new_sets([raws[k] for k in fresh], keys[fresh])
+        ids = np.array([self._set_ids[raw] for raw in raws], dtype=np.int64)
         self._set_of[rows] = ids[inverse.ravel()]
         self._count += count
 
-    def _new_set(self, raw: bytes, sensors: np.ndarray) -> None:
-        self._set_ids[raw] = len(self._set_sensors)
-        self._set_sensors.append(sensors)
-        self._set_bits.append(sum(1 << int(s) for s in sensors))
-        if len(self._set_sensors) > len(self._set_size):
+    def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> None:
+        """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set) in one pass."""
+        keys = np.ascontiguousarray(keys, dtype="<u8")  # bit s of the little-endian words is sensor s
+        bits = np.unpackbits(keys.view(np.uint8), axis=1, bitorder="little")[:, :self.n_sensors]
+        set_rows, sensors = np.nonzero(bits)
+        first = len(self._set_sensors)
+        sizes = np.bincount(set_rows, minlength=len(keys))
+        sensors = sensors.astype(np.int64)
+        bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+        self._set_sensors.extend(sensors[a:b] for a, b in pairwise(bounds))
+        self._set_bits.extend(int.from_bytes(key.tobytes(), "little") for key in keys)
+        self._set_ids.update((raw, first + k) for k, raw in enumerate(raws))
+        while len(self._set_sensors) > len(self._set_size):
             self._set_size = np.concatenate([self._set_size, np.zeros_like(self._set_size)])
-        self._set_size[len(self._set_sensors) - 1] = len(sensors)
+        self._set_size[first:first + len(keys)] = sizes
 
     def _check_symmetry(self, row: int) -> None:
         """Compare taught example ``row`` with the mirror image of the other side's examples."""
@@ -294,11 +303,29 @@ class LocalMeaning:
         return covered / total
 
 
+def unique_rows(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(the distinct rows of the integer array ``masks`` in lexicographic order, the index of each
+    row's one among them): ``np.unique(masks, axis=0, return_inverse=True)`` without its slow
+    structured sort."""
+    order = np.lexsort(masks.T[::-1])
+    ordered = masks[order]
+    starts = np.r_[True, np.any(ordered[1:] != ordered[:-1], axis=1)] if len(masks) else np.zeros(0, bool)
+    inverse = np.empty(len(masks), dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return ordered[starts], inverse
+
+
 def firm(touches: np.ndarray) -> np.ndarray:
     """Touches (E, n) without their light contacts (intensity <= ``LIGHT``) where a firmer press
-    is part of the same touch: a brush of another face while pressing is taken as accidental."""
-    touches = np.array(touches, dtype=float)
-    strong = touches > LIGHT
-    has_strong = strong.any(axis=1, keepdims=True)
-    touches[has_strong & ~strong] = 0.0
+    is part of the same touch: a brush of another face while pressing is taken as accidental.
+    Returns ``touches`` itself (as floats) when there is nothing to drop."""
+    touches = np.asarray(touches, dtype=float)
+    light = (touches > 0) & (touches <= LIGHT)
+    rows = np.flatnonzero(light.any(axis=1))
+    if len(rows) == 0:
+        return touches
+    part = touches[rows]
+    part[light[rows] & (part > LIGHT).any(axis=1, keepdims=True)] = 0.0
+    touches = touches.copy()
+    touches[rows] = part
     return touches

@@ -10,7 +10,9 @@ only a sound file of a version this program reads is then switched to WAL and wr
 newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and never
 modified; ``open_or_memory`` then gives an in-memory store, so the editor works for the session.
 
-Vectors are float64 BLOBs (little-endian).  A row that cannot be read is skipped and reported
+Vectors are float64 BLOBs (little-endian); a touch is stored sparse, its pressed sensors only
+(``interpret.store_schema.touch_blob``), since a touch presses a few of many sensors.  A row that
+cannot be read is skipped and reported
 (``last_skipped``), never fatal.  A meaning that cannot be stored (disk full) stays ``pending``
 for ``retry_pending`` or ``export_pending``.  Import and export files: ``interpret.meaning_files``.
 """
@@ -29,7 +31,16 @@ from urllib.parse import quote
 
 import numpy as np
 
-from interpret.store_schema import SCHEMA_VERSION, VECTOR_DTYPE, migrate, vector_blob
+from interpret.store_schema import (
+    SCHEMA_VERSION,
+    SPARSE_MARK,
+    SPARSE_PAIR,
+    VECTOR_DTYPE,
+    migrate,
+    sparse_touch,
+    touch_blob,
+    vector_blob,
+)
 from robot.errors import InputError
 
 SQLITE_HEADER = b"SQLite format 3\x00"
@@ -88,6 +99,12 @@ def blob_vector(blob: object, name: str) -> np.ndarray:
     """A stored vector, or ValueError saying what is wrong with it."""
     if not isinstance(blob, bytes):
         raise ValueError(f"{name}: expected a float64 vector, found {type(blob).__name__}")
+    sparse = sparse_touch(blob) if name == "touch" else None
+    if sparse is not None:
+        n, sensors, values = sparse
+        vector = np.zeros(n)
+        vector[sensors] = values
+        return vector
     if len(blob) % VECTOR_DTYPE.itemsize:
         raise ValueError(f"{name}: {len(blob)} bytes is not a whole number of float64 values")
     return np.frombuffer(blob, VECTOR_DTYPE)
@@ -389,7 +406,7 @@ class MeaningStore:
                 "INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                 (self._user_id(user), example.robot, example.motion, example.keyframe_time_s,
-                 vector_blob(example.touch), vector_blob(example.context), vector_blob(example.delta),
+                 touch_blob(example.touch), vector_blob(example.context), vector_blob(example.delta),
                  example.created))
             return int(cursor.lastrowid)
 
@@ -467,38 +484,42 @@ class MeaningStore:
             total = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ?",
                                (user_id, robot)).fetchone()[0]
             if sizes is None:
-                row = db.execute(
-                    "SELECT length(touch), length(context), length(delta) FROM examples "
-                    "WHERE user_id = ? AND robot = ? AND typeof(touch) = 'blob' AND typeof(context) = 'blob' "
-                    "AND typeof(delta) = 'blob' GROUP BY 1, 2, 3 ORDER BY count(*) DESC LIMIT 1",
-                    (user_id, robot)).fetchone()
-                sizes = (0, 0, 0) if row is None else tuple(n // VECTOR_DTYPE.itemsize for n in row)
-            widths = tuple(n * VECTOR_DTYPE.itemsize for n in sizes)
+                sizes = self._common_sizes(db, user_id, robot)
+            n = sizes[0]
+            widths = tuple(k * VECTOR_DTYPE.itemsize for k in sizes)
+            header = SPARSE_MARK + int(min(n, 0xFFFF)).to_bytes(2, "little")
             fits = ("typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
-                    "AND length(touch) = ? AND length(context) = ? AND length(delta) = ?")
+                    "AND (length(touch) = ? OR (substr(touch, 1, 3) = ? AND (length(touch) - 3) % 10 = 0)) "
+                    "AND length(context) = ? AND length(delta) = ?")
             where = "WHERE user_id = ? AND robot = ? AND "
-            # one bytes object per row (the three vectors joined by SQLite), copied once into one array
-            cursor = db.execute(f"SELECT id, CAST(touch || context || delta AS BLOB) FROM examples {where} {fits} "
-                                "ORDER BY id", (user_id, robot, *widths))
+            params = (user_id, robot, widths[0], header, widths[1], widths[2])
+            # one bytes object for the joined context and delta of a row, copied once into one array
+            cursor = db.execute(f"SELECT id, touch, CAST(context || delta AS BLOB) FROM examples {where} {fits} "
+                                "ORDER BY id", params)
             width = sum(sizes)
-            table = np.empty((total, width), VECTOR_DTYPE)
+            table = np.zeros((total, width), VECTOR_DTYPE)
             ids_array = np.empty(total, np.int64)
+            damaged = np.zeros(total, bool)
             rows = 0
             while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
-                n = len(chunk)
-                ids_array[rows:rows + n] = [row[0] for row in chunk]
-                joined = b"".join([row[1] for row in chunk])
-                table[rows:rows + n] = np.frombuffer(joined, VECTOR_DTYPE).reshape(n, width)
-                rows += n
+                k = len(chunk)
+                ids_array[rows:rows + k] = [row[0] for row in chunk]
+                joined = b"".join([row[2] for row in chunk])
+                table[rows:rows + k, n:] = np.frombuffer(joined, VECTOR_DTYPE).reshape(k, width - n)
+                damaged[rows:rows + k] = _fill_touches(table[rows:rows + k, :n], [row[1] for row in chunk])
+                rows += k
                 if progress is not None:
                     progress(rows, total)
             skipped = [] if rows == total else [  # rows of other sizes or types: rare, so read them apart
                 SkippedRow(row_id, _size_problem(vectors, sizes)) for row_id, *vectors in db.execute(
-                    f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id",
-                    (user_id, robot, *widths))]
+                    f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id", params)]
             if progress is not None and (rows < total or not total):
                 progress(total, total)
-        table, ids_array = table[:rows], ids_array[:rows]
+        table, ids_array, damaged = table[:rows], ids_array[:rows], damaged[:rows]
+        if damaged.any():
+            skipped += [SkippedRow(int(i), "touch: sparse sensor numbers must rise and stay below the sensor count")
+                        for i in ids_array[damaged]]
+            table, ids_array = table[~damaged], ids_array[~damaged]
         a, b = sizes[0], sizes[0] + sizes[1]
         touch = table[:, :a]
         finite = np.isfinite(table).all(axis=1)
@@ -514,6 +535,24 @@ class MeaningStore:
         parts = [table[:, :a], table[:, a:b], table[:, b:]]
         self.last_skipped = skipped
         return StoredArrays(parts[0], parts[1], parts[2], ids_array, skipped)
+
+    @staticmethod
+    def _common_sizes(db: sqlite3.Connection, user_id: int, robot: str) -> tuple[int, int, int]:
+        """The (n_sensors, n_context, n_joints) most of ``user``'s rows for ``robot`` have."""
+        row = db.execute(
+            "SELECT CASE WHEN length(touch) % 8 = 0 THEN length(touch) ELSE hex(substr(touch, 1, 3)) END, "
+            "length(context), length(delta) FROM examples WHERE user_id = ? AND robot = ? "
+            "AND typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
+            "GROUP BY 1, 2, 3 ORDER BY count(*) DESC LIMIT 1", (user_id, robot)).fetchone()
+        if row is None:
+            return 0, 0, 0
+        touch, context, delta = row
+        if isinstance(touch, int):
+            n = touch // VECTOR_DTYPE.itemsize
+        else:
+            head = bytes.fromhex(touch)
+            n = int.from_bytes(head[1:3], "little") if head[:1] == SPARSE_MARK and len(head) == 3 else 0
+        return n, context // VECTOR_DTYPE.itemsize, delta // VECTOR_DTYPE.itemsize
 
     def delete_example(self, example_id: int) -> None:
         with self._sql("deleting an example") as db:
@@ -543,7 +582,7 @@ class MeaningStore:
 
             def add(batch: list[Example]) -> None:
                 db.executemany("INSERT INTO temp.import_rows VALUES (?, ?, ?, ?, ?, ?, ?)",
-                               [(e.robot, e.motion, e.keyframe_time_s, vector_blob(e.touch), vector_blob(e.context),
+                               [(e.robot, e.motion, e.keyframe_time_s, touch_blob(e.touch), vector_blob(e.context),
                                  vector_blob(e.delta), e.created) for e in batch])
 
             file_user, robots, count = read_meanings(path, add)
@@ -558,6 +597,31 @@ class MeaningStore:
                        "FROM temp.import_rows ORDER BY rowid", (self._user_id(user),))
             db.execute("DELETE FROM temp.import_rows")
         return user, count
+
+
+def _fill_touches(out: np.ndarray, blobs: list[bytes]) -> np.ndarray:
+    """Write the touches ``blobs`` (each dense float64 of the right size, or sparse with the right
+    sensor count: the loader's query has checked both) into the zeroed rows ``out``; returns the
+    rows whose sparse sensor numbers do not rise or overflow (damaged)."""
+    rows, n = out.shape
+    lengths = np.fromiter(map(len, blobs), np.int64, rows)
+    damaged = np.zeros(rows, bool)
+    dense = lengths == n * VECTOR_DTYPE.itemsize
+    if dense.any():
+        out[dense] = np.frombuffer(b"".join([b for b, d in zip(blobs, dense, strict=True) if d]),
+                                   VECTOR_DTYPE).reshape(-1, n)
+    if dense.all():
+        return damaged
+    sparse = np.flatnonzero(~dense)
+    pairs = np.frombuffer(b"".join([blobs[i][3:] for i in sparse]), SPARSE_PAIR)
+    owner = np.repeat(sparse, (lengths[sparse] - 3) // SPARSE_PAIR.itemsize)
+    sensor = pairs["sensor"].astype(np.int64)
+    bad = sensor >= n
+    bad[1:] |= (owner[1:] == owner[:-1]) & (sensor[1:] <= sensor[:-1])
+    damaged[owner[bad]] = True
+    ok = ~bad
+    out[owner[ok], sensor[ok]] = pairs["value"][ok]
+    return damaged
 
 
 def _size_problem(vectors: tuple, sizes: tuple[int, int, int]) -> str:

@@ -8,9 +8,14 @@ from contextlib import suppress
 
 import numpy as np
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 VECTOR_DTYPE = np.dtype("<f8")
 MIGRATION_CHUNK_ROWS = 5000
+# A touch is stored sparse (version 4): b"S", the number of sensors (uint16), then one
+# (sensor uint16, intensity float64) pair per pressed sensor, little-endian: 3 + 10 k bytes, never a
+# multiple of 8, so a dense float64 touch (versions 3 and older) is still told apart and read.
+SPARSE_MARK = b"S"
+SPARSE_PAIR = np.dtype([("sensor", "<u2"), ("value", "<f8")])
 
 MIGRATIONS = {
     # version 0 -> 1: users and examples
@@ -41,6 +46,8 @@ MIGRATIONS = {
             sensors TEXT NOT NULL
         );
     """,
+    # version 3 -> 4: touches stored sparse (converted by _sparse_touches); no table changes
+    4: "",
     # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
     3: """
         CREATE TABLE examples_v3 (
@@ -64,6 +71,31 @@ def vector_blob(values: np.ndarray) -> bytes:
     return np.ascontiguousarray(values, dtype=VECTOR_DTYPE).tobytes()
 
 
+def touch_blob(values: np.ndarray) -> bytes:
+    """A touch as stored: sparse (see SPARSE_MARK); intensities are kept exactly."""
+    values = np.ascontiguousarray(values, dtype=VECTOR_DTYPE).ravel()
+    if len(values) > 0xFFFF:
+        raise ValueError(f"touch: {len(values)} sensors; at most 65535 can be stored")
+    pressed = np.flatnonzero(values)
+    pairs = np.empty(len(pressed), SPARSE_PAIR)
+    pairs["sensor"], pairs["value"] = pressed, values[pressed]
+    return SPARSE_MARK + np.uint16(len(values)).astype("<u2").tobytes() + pairs.tobytes()
+
+
+def sparse_touch(blob: bytes) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """(sensor count, pressed sensors, intensities) of a sparse touch blob, None when it is not one;
+    ValueError when it is damaged."""
+    if len(blob) % VECTOR_DTYPE.itemsize == 0 or not blob.startswith(SPARSE_MARK):
+        return None
+    if len(blob) < 3 or (len(blob) - 3) % SPARSE_PAIR.itemsize:
+        raise ValueError(f"touch: a sparse touch of {len(blob)} bytes; expected 3 + 10 per pressed sensor")
+    n = int(np.frombuffer(blob, "<u2", 1, 1)[0])
+    pairs = np.frombuffer(blob, SPARSE_PAIR, offset=3)
+    if len(pairs) and (pairs["sensor"].max() >= n or np.any(np.diff(pairs["sensor"].astype(int)) <= 0)):
+        raise ValueError(f"touch: sparse sensor numbers must rise and stay below the sensor count {n}")
+    return n, pairs["sensor"].astype(np.int64), pairs["value"]
+
+
 def migrate(db: sqlite3.Connection, version: int) -> None:
     """Bring a database of schema ``version`` to SCHEMA_VERSION; each step commits or leaves no trace."""
     for target in range(version + 1, SCHEMA_VERSION + 1):
@@ -74,6 +106,8 @@ def migrate(db: sqlite3.Connection, version: int) -> None:
                     db.execute(statement)
             if target == 3:
                 _vectors_to_blobs(db)
+            if target == 4:
+                _sparse_touches(db)
             db.execute(f"PRAGMA user_version = {target}")
             db.execute("COMMIT")
         except BaseException:
@@ -96,3 +130,13 @@ def _vectors_to_blobs(db: sqlite3.Connection) -> None:
     db.execute("DROP TABLE examples")
     db.execute("ALTER TABLE examples_v3 RENAME TO examples")
     db.execute("CREATE INDEX examples_by_user_robot ON examples(user_id, robot)")
+
+
+def _sparse_touches(db: sqlite3.Connection) -> None:
+    """Version 4: dense float64 touches become sparse; a row that is not a dense vector is kept."""
+    last = -1
+    while chunk := db.execute("SELECT id, touch FROM examples WHERE id > ? AND typeof(touch) = 'blob' "
+                              "AND length(touch) % 8 = 0 ORDER BY id LIMIT ?", (last, MIGRATION_CHUNK_ROWS)).fetchall():
+        db.executemany("UPDATE examples SET touch = ? WHERE id = ?",
+                       [(touch_blob(np.frombuffer(touch, VECTOR_DTYPE)), row_id) for row_id, touch in chunk])
+        last = chunk[-1][0]

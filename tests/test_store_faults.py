@@ -212,7 +212,7 @@ def test_a_full_disk_keeps_the_meaning_pending_and_the_store_usable(tmp_path):
         store.add_example("ana", example(0.1))
         pages = store._db.execute("PRAGMA page_count").fetchone()[0]
         store._db.execute(f"PRAGMA max_page_count = {pages}")  # the file cannot grow: SQLITE_FULL
-        big = Example(np.zeros(20000), np.zeros(2), np.zeros(2), "vision4g")
+        big = Example(np.zeros(2), np.zeros(20000), np.zeros(2), "vision4g")  # larger than the free pages
         with pytest.raises(MeaningStoreError, match="disk is full") as info:
             store.add_example("ana", big)
         assert "saving a meaning" in str(info.value) and "meanings.sqlite" in str(info.value)
@@ -346,3 +346,44 @@ def test_a_large_import_streams(tmp_path, monkeypatch):
         with pytest.raises(MeaningStoreError, match=r"cut.json: line \d+ column \d+: not valid JSON"):
             store.import_user(tmp_path / "cut.json", "cut")
         assert store.users() == ["ana"]
+
+
+def test_touches_are_stored_sparse_and_old_dense_rows_still_load_exactly(tmp_path):
+    """Version 4 stores a touch's pressed sensors only; a version-3 file's dense touches are
+    converted when it is opened, and a dense row written by an older program still loads."""
+    rng = np.random.default_rng(3)
+    touches = np.zeros((40, 30))
+    for row in touches:
+        row[rng.choice(30, 2, replace=False)] = rng.uniform(0.05, 1.0, 2)
+    contexts, deltas = rng.normal(size=(40, 4)), rng.normal(size=(40, 2))
+    path = old_v2_file(tmp_path / "m.sqlite", [(json.dumps(t.tolist()), json.dumps(c.tolist()), json.dumps(d.tolist()))
+                                               for t, c, d in zip(touches, contexts, deltas, strict=True)])
+    with MeaningStore(path) as store:
+        assert store.schema_version == SCHEMA_VERSION
+        lengths = {n for (n,) in store._db.execute("SELECT length(touch) FROM examples")}
+        assert lengths == {3 + 2 * 10}  # two pressed sensors of 30: 23 bytes, not 240
+        dense = store._db.execute("SELECT id FROM examples ORDER BY id LIMIT 1").fetchone()[0]
+        store._db.execute("UPDATE examples SET touch = ? WHERE id = ?", (touches[0].astype("<f8").tobytes(), dense))
+        loaded = store.arrays("ana", "vision4g")
+        assert not loaded.skipped
+        assert np.array_equal(loaded.touch, touches) and np.array_equal(loaded.context, contexts)
+        assert np.array_equal(store.examples("ana")[5].touch, touches[5])
+
+
+def test_a_damaged_sparse_touch_skips_only_its_row(tmp_path):
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        for k in range(4):
+            store.add_example("ana", example(0.1 * (k + 1)))
+        first = store._db.execute("SELECT touch FROM examples ORDER BY id LIMIT 1").fetchone()[0]
+        n = int.from_bytes(first[1:3], "little")
+        pair = np.zeros(2, [("sensor", "<u2"), ("value", "<f8")])
+        pair["sensor"], pair["value"] = [1, 1], [0.5, 0.5]  # the same sensor twice
+        store._db.execute("UPDATE examples SET touch = ? WHERE id = 2", (first[:3] + pair.tobytes(),))
+        pair["sensor"] = [0, n]  # a sensor beyond the count
+        store._db.execute("UPDATE examples SET touch = ? WHERE id = 3", (first[:3] + pair.tobytes(),))
+        store._db.execute("UPDATE examples SET touch = ? WHERE id = 4", (first[:3] + b"\x00",))  # cut short
+        loaded = store.arrays("ana", "vision4g")
+        assert list(loaded.ids) == [1]
+        assert {row.id: row.reason.startswith("touch:") for row in loaded.skipped} == \
+            {2: True, 3: True, 4: True}
+        assert [e.id for e in store.examples("ana")] == [1] and len(store.last_skipped) == 3
