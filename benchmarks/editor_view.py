@@ -106,12 +106,18 @@ def main() -> None:
 
         def touch_to_redraw():
             editor.apply_touch(TouchPattern(touch, 0.0, 1.0))
-            window.view.render_frame()
+            window.view.repaint()  # as the window draws a change: a fast frame (no multisampling)
+            editor.undo()
+
+        def touch_to_fine_redraw():
+            editor.apply_touch(TouchPattern(touch, 0.0, 1.0))
+            window.view.render_frame()  # the multisampled frame the view draws once still
             editor.undo()
 
         ours = median_ms(touch_to_redraw)
+        fine = median_ms(touch_to_fine_redraw)
         print(f"touch completion to redrawn view: {ours:.2f} ms (bare frame {bare:.2f} ms, ratio "
-              f"{ours / bare:.2f}; target < 50 ms)")
+              f"{ours / bare:.2f}; target <= 35 ms); to the multisampled frame drawn once still {fine:.2f} ms")
 
         rng = np.random.default_rng(0)
 

@@ -9,6 +9,8 @@ part; then with no overlays; then M3-Neony with its whole skin drawn.  The rende
 ``ROUNDS`` rounds (the machine is shared) and each figure is the best round (the least
 disturbed).  For scale, also a scene of only the robot's boxes (no floor, sky or extra lights),
 each box a static geom where the posture puts it.
+While something moves (playing, dragging, touching) the view draws fast frames, without
+multisampling, and the multisampled frame once things are still; both are printed.
 Target: <= 1.2x the bare scene."""
 
 from __future__ import annotations
@@ -101,7 +103,8 @@ def main() -> None:
         editor = Overlays(intensities=intensities, com_velocity=np.array([0.05, 0.01, 0.0]),
                           red_parts=frozenset({3}), highlight_part=5)
         frames = {"bare": bare, "boxes": boxes, "overlays": lambda r=ours, q=qpos, o=editor: r.render(q, o),
-                  "none": lambda r=ours, q=qpos: r.render(q, Overlays(show_patches=False, show_cog=False))}
+                  "none": lambda r=ours, q=qpos: r.render(q, Overlays(show_patches=False, show_cog=False)),
+                  "fast": lambda r=ours, q=qpos, o=editor: r.render(q, o, fast=True)}
         ms, cpu = best_ms(frames)
         base = ms["bare"]
         what = "whole skin, a pressed patch" if robot.sidecar.sensor_kind == "skin" else "a pressed face"
@@ -109,6 +112,9 @@ def main() -> None:
               f"parts) {ms['overlays']:.1f} ms, ratio {ms['overlays'] / base:.2f}; ours without overlays "
               f"{ms['none']:.1f} ms, ratio {ms['none'] / base:.2f} (target <= 1.2); only the boxes "
               f"{ms['boxes']:.1f} ms, ratio of the bare scene to it {base / ms['boxes']:.2f}")
+        print(f"  while something moves the view draws fast frames (no multisampling; the multisampled one "
+              f"follows once still): with overlays {ms['fast']:.1f} ms, ratio {ms['fast'] / base:.2f} to the bare "
+              f"scene, {ms['fast'] / ms['boxes']:.2f} to only the boxes (target <= 1.2)")
         print(f"  CPU ms per frame (GL threads included): bare {cpu['bare']:.1f}, with overlays {cpu['overlays']:.1f} "
               f"(ratio {cpu['overlays'] / cpu['bare']:.2f}), without {cpu['none']:.1f} (ratio "
               f"{cpu['none'] / cpu['bare']:.2f}), only the boxes {cpu['boxes']:.1f}")

@@ -89,6 +89,7 @@ class RobotRenderer:
         self.camera = mujoco.MjvCamera()
         self.width, self.height = int(width), int(height)
         self._renderer = self._new_renderer()
+        self._fast_renderer: mujoco.Renderer | None = None  # made when a fast frame is first asked for
         part_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name) for p in model.parts]
         self._part_geom = np.array(part_geoms)
         self._geom_to_part = {g: k for k, g in enumerate(part_geoms)}
@@ -152,36 +153,46 @@ class RobotRenderer:
         width, height = max(16, int(width)), max(16, int(height))
         if (width, height) == (self.width, self.height):
             return
-        self._renderer.close()
+        self.close()
         self.width, self.height = width, height
         self._renderer = self._new_renderer()
 
-    def _new_renderer(self) -> mujoco.Renderer:
+    def _new_renderer(self, multisample: bool = True) -> mujoco.Renderer:
         """A renderer whose offscreen buffer has the frame's size (clearing and resolving a larger
-        buffer costs time on software GL); the model's own buffer size is left as it was."""
-        size = self.mj_model.vis.global_
-        previous = int(size.offwidth), int(size.offheight)
+        buffer costs time on software GL), multisampled as the model says or not at all; the
+        model's own settings are left as they were."""
+        size, quality = self.mj_model.vis.global_, self.mj_model.vis.quality
+        previous = int(size.offwidth), int(size.offheight), int(quality.offsamples)
         size.offwidth, size.offheight = self.width, self.height
+        if not multisample:
+            quality.offsamples = 0
         try:
             return mujoco.Renderer(self.mj_model, self.height, self.width)
         finally:
-            size.offwidth, size.offheight = previous
+            size.offwidth, size.offheight, quality.offsamples = previous
 
-    def render(self, qpos: np.ndarray, overlays: Overlays | None = None) -> np.ndarray:
-        """RGB frame (height, width, 3) uint8 of the robot at ``qpos``."""
+    def render(self, qpos: np.ndarray, overlays: Overlays | None = None, fast: bool = False) -> np.ndarray:
+        """RGB frame (height, width, 3) uint8 of the robot at ``qpos``.  ``fast``: without
+        multisampling, for frames while something moves (on software GL the multisampled buffer
+        is most of a frame's cost); the view draws the multisampled frame once things are still."""
         overlays = overlays or Overlays()
         m = self.mj_model
         self._data.qpos[:] = qpos
         mujoco.mj_kinematics(m, self._data)
         mujoco.mj_comPos(m, self._data)
-        self._renderer.update_scene(self._data, self.camera, self._option)
-        scene = self._renderer.scene
+        renderer = self._renderer
+        if fast and m.vis.quality.offsamples > 0:
+            if self._fast_renderer is None:
+                self._fast_renderer = self._new_renderer(multisample=False)
+            renderer = self._fast_renderer
+        renderer.update_scene(self._data, self.camera, self._option)
+        scene = renderer.scene
         if not self._shadows:
             scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         self._tint_parts(scene, overlays)
         self._add_skin(scene, overlays)
         self._add_cog(scene, overlays)
-        return self._renderer.render()
+        return renderer.render()
 
     def _tint_parts(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
         if not overlays.red_parts and overlays.highlight_part is None:
@@ -300,3 +311,6 @@ class RobotRenderer:
 
     def close(self) -> None:
         self._renderer.close()
+        if self._fast_renderer is not None:
+            self._fast_renderer.close()
+            self._fast_renderer = None

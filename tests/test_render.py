@@ -86,3 +86,25 @@ def test_the_offscreen_buffer_follows_the_frame_and_leaves_the_model_alone(visio
     renderer.close()
     assert frame.shape == (90, 2800, 3) and frame.any()
     assert (size.offwidth, size.offheight) == before
+
+
+def test_a_fast_frame_is_the_same_picture_without_multisampling(vision4g):
+    """Fast frames (while something moves) skip multisampling: the same picture, with hard edges,
+    so fewer distinct colours; the model's own setting is left as it was."""
+    samples = vision4g.mj_model.vis.quality.offsamples
+    assert samples > 0
+    renderer = RobotRenderer(vision4g, 320, 240)
+    qpos = vision4g.grounded_qpos(vision4g.default_posture)
+    fine, fast = renderer.render(qpos), renderer.render(qpos, fast=True)
+    renderer.resize(160, 120)
+    small = renderer.render(qpos, fast=True)
+    renderer.close()
+    assert fine.shape == fast.shape and small.shape == (120, 160, 3)
+    same = np.all(np.abs(fine.astype(int) - fast.astype(int)) <= 8, axis=2).mean()
+    assert same > 0.9  # edges differ, the rest is the same picture
+
+    def colours(frame):
+        return len(np.unique(frame.reshape(-1, 3), axis=0))
+
+    assert colours(fast) < colours(fine)
+    assert vision4g.mj_model.vis.quality.offsamples == samples

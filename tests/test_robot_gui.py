@@ -113,3 +113,14 @@ def test_play_replays_the_recording_while_it_is_on_show(window, qtbot):
     assert window.editor.robot_session.reset_simulation()
     assert window.editor.robot_session.toggle_physics_pause() is True
     assert window.editor.robot_session.toggle_physics_pause() is False
+
+
+def test_the_view_draws_fast_frames_while_things_change_and_a_fine_one_when_still(window, qtbot):
+    view = window.view
+    view.schedule_redraw()
+    view.repaint()
+    assert not view._fine  # drawn while the change is fresh: no multisampling
+    qtbot.waitUntil(lambda: view._fine, timeout=3000)  # still for a moment: drawn again, multisampled
+    window.editor.cursor_s = 0.5
+    view.repaint()
+    assert not view._fine

@@ -27,6 +27,7 @@ from app.core.editor import Editor
 from sim.render import DEFAULT_CAMERA, Overlays, Pick, RobotRenderer
 
 TOUCH_REFRESH_MS = 33
+REFINE_MS = 200  # still this long after a change: the frame is drawn again, multisampled
 LEGEND = [((64, 115, 217), "right side"), ((217, 89, 64), "left side"), ((255, 217, 13), "pressed"),
           ((242, 20, 13), "would collide")]
 LEGEND_ROW_PX = 16
@@ -59,6 +60,11 @@ class RobotView(QWidget):
         self._hover_part: int | None = None
         self._grab: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None  # part, local, plane point, normal
         self.last_frame_s = 0.0
+        self._refine = QTimer(self)  # progressive: fast frames while things move, a fine one when still
+        self._refine.setSingleShot(True)
+        self._refine.setInterval(REFINE_MS)
+        self._refine.timeout.connect(self._draw_fine)
+        self._fine = False
         self._refresh = QTimer(self)
         self._refresh.setInterval(TOUCH_REFRESH_MS)
         self._refresh.timeout.connect(self._on_refresh_tick)
@@ -71,13 +77,20 @@ class RobotView(QWidget):
 
     def schedule_redraw(self) -> None:
         self._dirty = True
+        self._refine.start()
         self.update()
+
+    def _draw_fine(self) -> None:
+        if not self._fine:
+            self.render_frame()
+            self.update()
 
     def qpos(self) -> np.ndarray:
         return self.state.display()[0]
 
-    def render_frame(self) -> np.ndarray:
-        """Render the current state now; returns the RGB frame (also kept for painting)."""
+    def render_frame(self, fast: bool = False) -> np.ndarray:
+        """Render the current state now; returns the RGB frame (also kept for painting).  ``fast``:
+        without multisampling (the frames drawn while something changes)."""
         start = time.perf_counter()
         ratio = self.devicePixelRatioF()
         self.renderer.resize(int(self.width() * ratio), int(self.height() * ratio))
@@ -92,7 +105,8 @@ class RobotView(QWidget):
             red_parts=self.red_parts,
             highlight_part=self._hover_part,
         )
-        frame = self.renderer.render(qpos, overlays)
+        frame = self.renderer.render(qpos, overlays, fast=fast)
+        self._fine = not fast
         height, width, _ = frame.shape
         self._image = QImage(frame.data, width, height, 3 * width, QImage.Format.Format_RGB888).copy()
         self._image.setDevicePixelRatio(ratio)
@@ -102,7 +116,7 @@ class RobotView(QWidget):
 
     def paintEvent(self, event) -> None:
         if self._dirty or self._image is None:
-            self.render_frame()
+            self.render_frame(fast=self._refine.isActive())
         painter = QPainter(self)
         painter.drawImage(0, 0, self._image)
         self._draw_legend(painter)
@@ -119,6 +133,7 @@ class RobotView(QWidget):
 
     def resizeEvent(self, event) -> None:
         self._dirty = True
+        self._refine.start()
         super().resizeEvent(event)
 
     # -- camera ------------------------------------------------------------------------------
