@@ -63,6 +63,7 @@ class SafetyLayer:
         self.clock = clock
         self.self_collision = self_collision
         self.last_collision: frozenset[int] = frozenset()
+        self.last_command: tuple[np.ndarray, float] | None = None  # (target, duration_s) last sent
         self.stopped = False
         self.stop_reason = ""
         self._started = False
@@ -119,6 +120,7 @@ class SafetyLayer:
             return False
         target, duration = self.safe_duration(posture, duration_s)
         self.backend.command(target, duration)
+        self.last_command = (target, duration)
         self._started = True
         return True
 

@@ -144,6 +144,11 @@ class MujocoBackend:
             self._pushes = None
             self.sim.release_pushes()
 
+    def with_sim(self, use):
+        """``use(simulation)`` between two physics steps (under the lock); returns what it returns."""
+        with self._lock:
+            return use(self.sim)
+
     def run_for(self, seconds: float) -> None:
         """Headless: step ``seconds`` of simulated time now, on the caller's thread (not connected)."""
         if self.connected:

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from app.core.backends import BackendSpec
+from app.core.call_queue import CallQueue
 from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
@@ -86,6 +87,7 @@ class Editor:
         self.dirty_changed = Event()
         self.path_changed = Event()
         self.message = Event()
+        self.calls = CallQueue()  # calls from other threads (the TCP server), run by tick
         if store is None:
             store, self.store_problem = open_store(Path(store_path) if store_path is not None else None)
         else:
@@ -583,6 +585,7 @@ class Editor:
     def tick(self, now_s: float | None = None) -> None:
         """Advance to ``now_s``: complete a touch whose idle gap passed, animate, play, poll the robot."""
         now_s = self.clock() if now_s is None else float(now_s)
+        self.calls.drain()
         if self.state.touch.active:
             pattern = self.state.poll_touch(now_s)
             if pattern is not None:

@@ -300,16 +300,16 @@ class RobotSession:
 
     def _on_skin(self, touch: np.ndarray, t: float) -> None:
         if self.in_provision():
-            self._hold_limbs(touch > 0)
+            self.hold_limbs(touch > 0)
             self.segmenter.feed(np.zeros_like(touch), t)  # touches while teaching are not touches
             return
         if self._limp_limbs:
-            self._hold_limbs(np.zeros_like(touch, dtype=bool))
+            self.hold_limbs(np.zeros_like(touch, dtype=bool))
         pattern = self.segmenter.feed(touch, t)
         if pattern is not None and len(pattern.pressed):
             self.on_touch(pattern)
 
-    def _hold_limbs(self, pressed: np.ndarray) -> None:
+    def hold_limbs(self, pressed: np.ndarray) -> None:
         """Both sides of a limb pressed: power it off; let go: power it on (it holds the pose)."""
         held = set(limbs_held(self.state.robot, pressed))
         for limb in held - self._limp_limbs:

@@ -137,12 +137,21 @@ def decode(message: bytes) -> Message:
 
 
 class MessageReader:
-    """Splits a byte stream into messages at ``;``; a run of more than MAX_MESSAGE_BYTES without a
-    terminator is dropped (the next message still comes through)."""
+    """Splits a byte stream into messages at ``;``; a run of more than ``max_bytes`` without a
+    terminator is dropped (the next message still comes through).
 
-    def __init__(self) -> None:
+    ``skip_rest``: after such a run, the bytes up to the next ``;`` are dropped too (the whole
+    over-long line goes; the TCP server), instead of reaching the next message as garbage that
+    ``split_garbage`` cuts off (the serial emulator).  ``overflows`` counts the runs dropped.
+    """
+
+    def __init__(self, max_bytes: int = MAX_MESSAGE_BYTES, skip_rest: bool = False) -> None:
         self._buffer = bytearray()
+        self.max_bytes = max_bytes
+        self.skip_rest = skip_rest
+        self._skipping = False
         self.dropped = 0
+        self.overflows = 0
 
     def feed(self, data: bytes) -> list[bytes]:
         self._buffer.extend(data)
@@ -151,11 +160,18 @@ class MessageReader:
             end = self._buffer.find(TERMINATOR)
             if end < 0:
                 break
-            out.append(bytes(self._buffer[:end]))
+            if self._skipping:
+                self.dropped += end
+                self._skipping = False
+            else:
+                out.append(bytes(self._buffer[:end]))
             del self._buffer[: end + 1]
-        if len(self._buffer) > MAX_MESSAGE_BYTES:
+        if len(self._buffer) > self.max_bytes:
+            if not self._skipping:
+                self.overflows += 1
             self.dropped += len(self._buffer)
             self._buffer.clear()
+            self._skipping = self.skip_rest
         return out
 
 
