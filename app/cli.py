@@ -115,6 +115,10 @@ def build_parser() -> argparse.ArgumentParser:
     shot.add_argument("--size", type=_size, default=(1280, 800), help="window size WxH (default 1280x800)")
     shot.add_argument("--touch", action="append", default=[], metavar="SENSOR=INTENSITY",
                       help="show a pressed sensor, e.g. bodyFront=0.8 (repeatable)")
+
+    from app.serve_cmd import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
@@ -149,6 +153,10 @@ def main(argv: list[str] | None = None) -> int:
             from app.simulate_cmd import cmd_simulate
 
             return cmd_simulate(args)
+        if command == "serve":
+            from app.serve_cmd import cmd_serve
+
+            return cmd_serve(args)
         if command == "screenshot":
             from app.screenshot import take_screenshot
 

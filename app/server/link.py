@@ -1,0 +1,132 @@
+"""The server's one way to the editor and its robot session.  Qt-free.
+
+Every call that changes something (a move, the power, an edit) runs on the editor's thread
+through ``Editor.calls`` (drained by ``Editor.tick``: the window's timer, or the headless server's
+own tick); reading the robot's latest state is safe from any thread (backends lock it).  Every
+move goes through the session's SafetyLayer: clamped, speed limited, soft start, non-finite input
+refused, paths checked for self-collision.
+"""
+
+from __future__ import annotations
+
+import asyncio
+
+import numpy as np
+
+from app.core.editor import Editor
+from app.server.parsing import CommandError, NotSupported
+from robot.backend import RobotState
+from robot.errors import UnsafeCommand
+
+SETTLE_S = 0.005  # a move's reply waits for its duration plus this
+
+
+def reply(*words: object) -> bytes:
+    """One reply line: numbers formatted as the serial protocol does, text made ASCII without ``;``."""
+    from robot.serial import ascii_protocol as ap
+
+    safe = [" ".join(w.replace(";", ",").split()).encode("ascii", "replace").decode() if isinstance(w, str) else w
+            for w in words]
+    return ap.encode(*safe)
+
+
+def error(exc: BaseException | str) -> bytes:
+    return reply("E", str(exc) or type(exc).__name__)
+
+
+class RobotLink:
+    def __init__(self, editor: Editor):
+        self.editor = editor
+        self.robot = editor.robot
+        self.session = editor.robot_session
+
+    async def call(self, function, *args):
+        """``function(*args)`` on the editor's thread; its result (or the exception it raised)."""
+        future = self.editor.calls.submit(lambda: function(*args))
+        if future.done():
+            return future.result()
+        return await asyncio.wrap_future(future)
+
+    # -- the robot ---------------------------------------------------------------------------
+
+    def safety(self):
+        safety = self.session.safety
+        if safety is None:
+            raise CommandError("no robot connected (ZED CONNECT <backend>)")
+        return safety
+
+    @property
+    def backend_name(self) -> str:
+        safety = self.session.safety
+        return "no robot" if safety is None else safety.name
+
+    def require(self, capability: str):
+        """The backend, or NotSupported when it lacks ``capability``."""
+        safety = self.safety()
+        if capability not in safety.capabilities:
+            raise NotSupported(safety.name)
+        return safety.backend
+
+    def state(self) -> RobotState:
+        return self.safety().latest_state()
+
+    def joint(self, word: str, allow_all: bool = True) -> int:
+        """A joint by index or name; -1 (all) when allowed."""
+        names = self.robot.joint_index
+        if word in names:
+            return names[word]
+        try:
+            index = int(word)
+        except ValueError:
+            raise CommandError(f"joint {word[:40]!r}: expected 0 .. {self.robot.n_joints - 1}, -1 (all) "
+                               f"or a name ({', '.join(self.robot.joint_names[:3])}, ...)") from None
+        if not (0 <= index < self.robot.n_joints or (allow_all and index == -1)):
+            raise CommandError(f"joint {index}: expected 0 .. {self.robot.n_joints - 1}"
+                               + (" or -1 (all)" if allow_all else ""))
+        return index
+
+    def last_target(self) -> np.ndarray:
+        """What the robot was last told to reach (its measured posture before any command)."""
+        safety = self.safety()
+        if safety.last_command is not None:
+            return safety.last_command[0].copy()
+        return np.asarray(safety.latest_state().posture, float).copy()
+
+    def _command(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float, frozenset]:
+        safety = self.safety()
+        try:
+            sent = safety.command(posture, duration_s)
+        except UnsafeCommand as exc:
+            raise CommandError(str(exc)) from None
+        if not sent:
+            raise CommandError(f"the robot is stopped ({safety.stop_reason}): ZMO RESUME first")
+        target, duration = safety.last_command
+        return target, duration, safety.last_collision
+
+    async def command(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float, frozenset]:
+        """Send a move through the safety layer; (target sent, its duration, colliding parts)."""
+        return await self.call(self._command, np.asarray(posture, float), float(duration_s))
+
+    async def move(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, frozenset]:
+        """A move that answers when it is done; cancelled (the client went, or ``K``), it holds
+        the robot where it is, through the safety layer."""
+        target, duration, collision = await self.command(posture, duration_s)
+        try:
+            await asyncio.sleep(duration + SETTLE_S)
+        except asyncio.CancelledError:
+            self.hold()
+            raise
+        return target, collision
+
+    def hold(self) -> None:
+        """Stop moving: the measured posture becomes the target (on the editor's thread, not waited for)."""
+        def stop() -> None:
+            safety = self.session.safety
+            if safety is not None and not safety.stopped:
+                safety.command(safety.latest_state().posture, 0.0)
+        self.editor.calls.submit(stop)
+
+    def collision_words(self, parts: frozenset) -> list[str]:
+        if not parts:
+            return []
+        return ["collision", *(self.robot.parts[k].name for k in sorted(parts))]

@@ -1,0 +1,117 @@
+"""Command syntax of the thesis's AsciiServer (appendix A.3.4): ``Z<parser> <action> <params…>;``, or
+``<action> <params…>;`` for the actions a parser exports to the shortcut mode.  A trailing ``&``
+runs the command asynchronously.  The words come from robot.serial.ascii_protocol.decode, the
+same as the serial protocol's.  Qt-free.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+
+from robot.serial import ascii_protocol as ap
+
+
+class CommandError(ValueError):
+    """A command that cannot be done; the client gets ``E <message>;``."""
+
+
+class NotSupported(CommandError):
+    def __init__(self, backend: str):
+        super().__init__(f"not supported by {backend}")
+
+
+@dataclass(frozen=True)
+class Command:
+    """One action of a parser: ``run(context, words)`` answers one reply (bytes, ``encode``d) or,
+    for a ``stream``, returns an async iterator of replies (continuous readings)."""
+
+    action: str
+    run: Callable[..., Awaitable]
+    usage: str
+    shortcut: bool = False
+    stream: Callable[[tuple[str, ...]], bool] = field(default=lambda words: False)
+    kind: str = ""  # what a stream reads ("position", "touch", "imu"): TD, TU and TG stop them
+
+
+class CommandParser:
+    """A named set of commands (thesis: ``CommandParser``); ``name`` without the Z (``MO`` for ZMO)."""
+
+    def __init__(self, name: str, title: str):
+        self.name = name.upper()
+        self.title = title
+        self.commands: dict[str, Command] = {}
+
+    def add(self, action: str, run, usage: str, shortcut: bool = False, stream=None, kind: str = "") -> None:
+        self.commands[action.upper()] = Command(action.upper(), run, usage, shortcut,
+                                                stream or (lambda words: False), kind)
+
+
+@dataclass(frozen=True)
+class Request:
+    parser: CommandParser
+    command: Command
+    words: tuple[str, ...]
+    text: str  # the command as received (for HP)
+    background: bool  # ``&``: answer the process id at once
+
+    @property
+    def streams(self) -> bool:
+        return self.command.stream(self.words)
+
+
+def parse_request(message: bytes, parsers: list[CommandParser]) -> Request:
+    """The parser and command one message names; CommandError (or MalformedReply for bytes that
+    are not ASCII words) naming what was expected."""
+    decoded = ap.decode(message)
+    words = [decoded.name, *decoded.words]
+    background = False
+    if words[-1] == "&":
+        words.pop()
+        background = True
+    elif words[-1].endswith("&"):
+        words[-1] = words[-1][:-1]
+        background = True
+    if not words:
+        raise CommandError("expected a command before &")
+    text = " ".join(words)
+    first = words[0].upper()
+    by_name = {f"Z{p.name}": p for p in parsers}
+    if first in by_name:
+        parser = by_name[first]
+        if len(words) < 2:
+            raise CommandError(f"{first}: expected an action ({', '.join(parser.commands)})")
+        action = words[1].upper()
+        if action not in parser.commands:
+            raise CommandError(f"{first}: unknown action {words[1]!r}; expected one of {', '.join(parser.commands)}")
+        return Request(parser, parser.commands[action], tuple(words[2:]), text, background)
+    for parser in parsers:  # the shortcut mode: the first parser (by priority) that exports it
+        command = parser.commands.get(first)
+        if command is not None and command.shortcut:
+            return Request(parser, command, tuple(words[1:]), text, background)
+    raise CommandError(f"unknown command {words[0][:40]!r}; H lists the commands")
+
+
+def integer(words: tuple[str, ...], k: int, what: str) -> int:
+    try:
+        return int(words[k])
+    except IndexError:
+        raise CommandError(f"expected {what}") from None
+    except ValueError:
+        raise CommandError(f"{what}: expected a whole number, found {words[k][:40]!r}") from None
+
+
+def number(words: tuple[str, ...], k: int, what: str) -> float:
+    try:
+        value = float(words[k])
+    except IndexError:
+        raise CommandError(f"expected {what}") from None
+    except ValueError:
+        raise CommandError(f"{what}: expected a number, found {words[k][:40]!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise CommandError(f"{what}: expected a finite number, found {words[k][:40]!r}")
+    return value
+
+
+def numbers(words: tuple[str, ...], what: str) -> list[float]:
+    return [number(words, k, f"{what} {k}") for k in range(len(words))]

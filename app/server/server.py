@@ -1,0 +1,428 @@
+"""AsciiServer: the multi-client TCP server of the thesis's pplayer (appendix A.3.4).  Qt-free.
+
+Replies: one line per command, ending with ``;`` (and a newline, for telnet); errors are
+``E <message>;``.  A command ending with ``&`` (and every continuous reading) runs as a process:
+the reply at once is ``& <pid>;``, and the process's lines come tagged ``&<pid> <reply>;`` — a
+command's one reply when it ends (``&<pid> E killed;`` when killed), or a stream's readings and
+then ``&<pid> END <why>;``.  Untagged lines answer the client's commands in order.
+
+Robustness: every client has its own reader, its own command runner and its own write queue of at
+most ``max_queued`` lines; a client that does not read its replies is disconnected when its queue
+is full, so it never holds up the others, the editor or the robot loop.  A line longer than
+``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and dropped up to its ``;``.
+At most ``max_clients`` at once.  With a token, a client's first command must be
+``ZSRV AUTH <token>;`` (within ``auth_timeout_s``).  A client that goes away has its processes
+killed: moves and plays it started hold the robot where it is (through the safety layer).
+
+The loop: ``serve`` runs in the caller's asyncio loop and, with ``tick_editor``, ticks the editor
+every ``tick_s`` (``main.py serve``); ``start_in_thread`` runs it on its own thread and leaves the
+ticking to the window's timer, which drains the calls the server hands to the editor.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import hmac
+import itertools
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass
+
+from app.core.editor import Editor
+from app.server.editor_commands import editor_parser
+from app.server.link import RobotLink, error, reply
+from app.server.parsing import CommandError, CommandParser, Request, parse_request
+from app.server.play_commands import Playing, play_parser, superseding_parser
+from app.server.robot_commands import imu_parser, motor_parser, raw_parser, touch_parser
+from app.server.sim_commands import sim_parser
+from robot.serial import ascii_protocol as ap
+from robot.serial.errors import MalformedReply
+
+READ_CHUNK = 65536
+LINGER_S = 2.0  # a client that closed its side: how long its last commands may still run
+
+
+@dataclass(frozen=True)
+class ServerConfig:
+    host: str = "127.0.0.1"
+    port: int = 0
+    token: str | None = None
+    max_clients: int = 16
+    max_line_bytes: int = 65536
+    max_queued: int = 1000  # replies waiting for a client; more and it is disconnected
+    max_pending: int = 64  # commands received but not yet run, per client
+    stream_period_s: float = 0.02
+    tick_s: float = 0.016
+    auth_timeout_s: float = 10.0
+
+
+@dataclass
+class Process:
+    pid: int
+    client: Client
+    text: str
+    kind: str
+    stream: bool
+    task: asyncio.Task | None = None
+
+
+@dataclass
+class Context:
+    """What a command's handler gets: the server, the client asking, and the way to the robot."""
+
+    server: AsciiServer
+    client: Client
+    link: RobotLink
+
+
+class Client:
+    def __init__(self, server: AsciiServer, number: int, writer: asyncio.StreamWriter):
+        self.server = server
+        self.name = f"c{number}"
+        self.writer = writer
+        self.authenticated = server.config.token is None
+        self.force_rotate = False
+        self.closed = False
+        self.finishing = False  # its last line is queued: nothing more is sent or read
+        self.close_reason = ""
+        self.lines: asyncio.Queue[bytes | None] = asyncio.Queue(server.config.max_queued)
+        # ("run", message) or ("say", reply line); None: the client sent its last byte
+        self.pending: asyncio.Queue[tuple[str, bytes] | None] = asyncio.Queue(server.config.max_pending)
+        self.tasks: list[asyncio.Task] = []
+
+    def send(self, line: bytes) -> None:
+        if self.closed or self.finishing:
+            return
+        try:
+            self.lines.put_nowait(line)
+        except asyncio.QueueFull:
+            self.close(f"it did not read its replies ({self.lines.maxsize} waiting)")
+
+    def finish(self, line: bytes, reason: str) -> None:
+        """Send ``line`` (and what is queued before it), then disconnect."""
+        self.send(line)
+        self.finishing = True
+        with contextlib.suppress(asyncio.QueueFull):
+            self.lines.put_nowait(None)
+        self.close_reason = reason
+
+    async def write_loop(self) -> None:
+        try:
+            while (line := await self.lines.get()) is not None:
+                self.writer.write(line + b"\n")
+                await self.writer.drain()
+        except ConnectionError:
+            pass
+        self.close(self.close_reason or "the connection broke")
+
+    def close(self, reason: str = "") -> None:
+        """Disconnect now: its processes and its command in progress are cancelled (moves hold)."""
+        if self.closed:
+            return
+        self.closed = True
+        self.close_reason = reason
+        self.server.client_gone(self)
+        for task in self.tasks:
+            if task is not asyncio.current_task():
+                task.cancel()
+        self.writer.transport.abort()
+
+
+class AsciiServer:
+    def __init__(self, editor: Editor, config: ServerConfig | None = None, tick_editor: bool = True,
+                 log=None):
+        self.editor = editor
+        self.config = config or ServerConfig()
+        self.tick_editor = tick_editor
+        self.link = RobotLink(editor)
+        self.playing = Playing()
+        self.log = log or (lambda text: print(text, file=sys.stderr, flush=True))
+        self.parsers: list[CommandParser] = []
+        self.clients: list[Client] = []
+        self.processes: dict[int, Process] = {}
+        self._pids = itertools.count(1)
+        self._client_numbers = itertools.count(1)
+        self._server: asyncio.base_events.Server | None = None
+        self.address: tuple[str, int] | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+        self._stopped: asyncio.Event | None = None
+        self.register_parser(server_parser(self))
+        for parser in (motor_parser(), raw_parser(), touch_parser(), imu_parser(), play_parser(),
+                       superseding_parser(), sim_parser(), editor_parser()):
+            self.register_parser(parser)
+
+    def register_parser(self, parser: CommandParser, priority: int | None = None) -> None:
+        """Add a parser to the chain; earlier parsers win a shortcut both export (thesis A.3.4)."""
+        if any(p.name == parser.name for p in self.parsers):
+            raise ValueError(f"a parser named Z{parser.name} is registered already")
+        self.parsers.insert(len(self.parsers) if priority is None else priority, parser)
+
+    # -- running -------------------------------------------------------------------------------
+
+    async def start(self) -> tuple[str, int]:
+        config = self.config
+        self._loop = asyncio.get_running_loop()
+        self._stopped = asyncio.Event()
+        self._server = await asyncio.start_server(self._on_connect, config.host, config.port, limit=READ_CHUNK)
+        host, port = self._server.sockets[0].getsockname()[:2]
+        self.address = (host, port)
+        if self.tick_editor:
+            self._ticker = asyncio.create_task(self._tick_loop())
+        return self.address
+
+    async def serve(self, on_listening=None) -> None:
+        """Start, tell ``on_listening(host, port)``, and serve until ``stop``."""
+        address = await self.start()
+        if on_listening is not None:
+            on_listening(*address)
+        try:
+            await self._stopped.wait()
+        finally:
+            await self._shutdown()
+
+    def stop(self) -> None:
+        """From any thread: end ``serve``."""
+        if self._loop is not None and self._stopped is not None:
+            self._loop.call_soon_threadsafe(self._stopped.set)
+
+    async def _shutdown(self) -> None:
+        for client in list(self.clients):
+            client.close("the server stops")
+        if self.tick_editor:
+            self._ticker.cancel()
+        self._server.close()
+        with contextlib.suppress(asyncio.TimeoutError):
+            await asyncio.wait_for(self._server.wait_closed(), 1.0)
+        await asyncio.sleep(0)  # let the cancelled processes hold the robot
+
+    def start_in_thread(self, timeout_s: float = 5.0) -> tuple[str, int]:
+        """Serve on a thread of its own (the editor window); returns (host, port) once listening.
+        OSError when the address cannot be bound."""
+        ready = threading.Event()
+        failure: list[BaseException] = []
+
+        def run() -> None:
+            async def main() -> None:
+                try:
+                    await self.serve(lambda host, port: ready.set())
+                except OSError as exc:
+                    failure.append(exc)
+                    ready.set()
+            asyncio.run(main())
+
+        self._thread = threading.Thread(target=run, name="ascii-server", daemon=True)
+        self._thread.start()
+        if not ready.wait(timeout_s):
+            raise OSError("the server did not start")
+        if failure:
+            raise failure[0]
+        return self.address
+
+    def stop_thread(self) -> None:
+        self.stop()
+        if self._thread is not None:
+            self._thread.join(timeout=3.0)
+            self._thread = None
+
+    async def _tick_loop(self) -> None:
+        while True:
+            try:
+                self.editor.tick(time.monotonic())
+            except Exception:  # told, and the robot loop goes on
+                self.log("editor tick failed:\n" + traceback.format_exc())
+            await asyncio.sleep(self.config.tick_s)
+
+    # -- clients ---------------------------------------------------------------------------------
+
+    async def _on_connect(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        if len(self.clients) >= self.config.max_clients:
+            writer.write(error(f"too many clients (at most {self.config.max_clients})") + b"\n")
+            with contextlib.suppress(ConnectionError, TimeoutError):
+                await asyncio.wait_for(writer.drain(), 1.0)
+            writer.transport.abort()
+            return
+        client = Client(self, next(self._client_numbers), writer)
+        self.clients.append(client)
+        runner = asyncio.create_task(self._run_commands(client))
+        client.tasks = [asyncio.create_task(client.write_loop()), runner]
+        try:
+            await self._read(client, reader)
+        except ConnectionError:
+            client.close("the connection broke")
+        except TimeoutError:
+            client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate in time")
+        if client.closed:
+            return
+        # the client sent its last byte: answer what it sent before (at most LINGER_S), then close
+        with contextlib.suppress(asyncio.QueueFull):
+            client.pending.put_nowait(None)
+        with contextlib.suppress(asyncio.CancelledError, TimeoutError):
+            await asyncio.wait_for(asyncio.shield(runner), LINGER_S)
+        with contextlib.suppress(asyncio.QueueFull):
+            client.lines.put_nowait(None)
+        await asyncio.sleep(0)
+        client.close("it went away")
+
+    async def _read(self, client: Client, reader: asyncio.StreamReader) -> None:
+        messages = ap.MessageReader(self.config.max_line_bytes, skip_rest=True)
+        while not (client.closed or client.finishing):
+            if client.authenticated:
+                data = await reader.read(READ_CHUNK)
+            else:
+                data = await asyncio.wait_for(reader.read(READ_CHUNK), self.config.auth_timeout_s)
+            if not data:
+                return
+            overflows = messages.overflows
+            for message in messages.feed(data):
+                await client.pending.put(("run", message))
+            if messages.overflows > overflows:
+                await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
+                                                       "bytes without ;), dropped")))
+
+    async def _run_commands(self, client: Client) -> None:
+        """The client's commands, one after the other (replies in order)."""
+        while (item := await client.pending.get()) is not None:
+            what, data = item
+            if what == "say":
+                client.send(data)
+            else:
+                await self._handle(client, data)
+
+    async def _handle(self, client: Client, message: bytes) -> None:
+        try:
+            request = parse_request(message, self.parsers)
+        except (CommandError, MalformedReply) as exc:
+            if client.authenticated:
+                client.send(error(exc))
+            else:
+                client.finish(error(f"{exc}; authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
+            return
+        if not client.authenticated and request.command.action != "AUTH":
+            client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
+            return
+        if request.background:
+            process = self._start_process(client, request)
+            client.send(reply("&", process.pid))
+            return
+        answer = await self._run(client, request)
+        if request.streams and answer is not None and not isinstance(answer, bytes):
+            process = self._start_process(client, request, answer)  # checked: now it streams
+            client.send(reply("&", process.pid))
+            return
+        if answer is not None:
+            client.send(answer)
+
+    async def _run(self, client: Client, request: Request):
+        """The command's reply (bytes) or, for a stream, its async iterator of replies."""
+        try:
+            return await request.command.run(Context(self, client, self.link), request.words)
+        except asyncio.CancelledError:
+            raise
+        except ValueError as exc:  # CommandError, NotSupported, InputError, UnsafeCommand ...
+            return error(exc)
+        except Exception as exc:  # a server outlives a failing command; it is told
+            self.log(f"{client.name} {request.text[:80]!r} failed:\n{traceback.format_exc()}")
+            return error(f"internal error: {type(exc).__name__}: {exc}")
+
+    # -- processes -------------------------------------------------------------------------------
+
+    def _start_process(self, client: Client, request: Request, stream=None) -> Process:
+        """A process running ``request`` (or the ``stream`` its command already returned)."""
+        process = Process(next(self._pids), client, request.text, request.command.kind, request.streams)
+        self.processes[process.pid] = process
+        process.task = asyncio.create_task(self._process(process, request, stream))
+        client.tasks.append(process.task)
+        return process
+
+    async def _process(self, process: Process, request: Request, stream=None) -> None:
+        tag = b"&%d " % process.pid
+        client = process.client
+        ending = b"END done;"
+        try:
+            result = stream if stream is not None else await self._run(client, request)
+            if isinstance(result, bytes):
+                client.send(tag + result)
+                return
+            try:
+                async for line in result:
+                    client.send(tag + line)
+            except ValueError as exc:
+                ending = b"END " + error(exc)
+            except Exception as exc:  # the stream ends; the client is told why
+                self.log(f"{client.name} stream {request.text[:80]!r} failed:\n{traceback.format_exc()}")
+                ending = b"END " + error(f"internal error: {type(exc).__name__}: {exc}")
+            client.send(tag + ending)
+        except asyncio.CancelledError:
+            client.send(tag + (b"END killed;" if process.stream else b"E killed;"))
+        finally:
+            self.processes.pop(process.pid, None)
+            with contextlib.suppress(ValueError):
+                client.tasks.remove(process.task)
+
+    def kill(self, pid: int) -> bool:
+        process = self.processes.get(pid)
+        if process is None or process.task is None:
+            return False
+        process.task.cancel()
+        return True
+
+    def stop_streams(self, client: Client, kind: str) -> int:
+        """End the client's continuous readings of ``kind`` ("position", "touch", "imu")."""
+        chosen = [p for p in self.processes.values() if p.client is client and p.stream and p.kind == kind]
+        for process in chosen:
+            process.task.cancel()
+        return len(chosen)
+
+    def client_gone(self, client: Client) -> None:
+        with contextlib.suppress(ValueError):
+            self.clients.remove(client)
+        if client.close_reason and client.close_reason != "it went away":
+            self.log(f"{client.name} disconnected: {client.close_reason}")
+
+
+# -- the server's own commands: H, HP, K, AUTH -------------------------------------------------------
+
+def server_parser(server: AsciiServer) -> CommandParser:
+    zsrv = CommandParser("SRV", "the server")
+
+    async def help_text(ctx, words):
+        chosen = [p for p in server.parsers if not words or f"Z{p.name}" == words[0].upper()]
+        if not chosen:
+            raise CommandError(f"H: no parser {words[0][:20]!r}; expected one of "
+                               f"{', '.join('Z' + p.name for p in server.parsers)}")
+        entries = [f"Z{p.name} ({p.title}): " + " | ".join(c.usage for c in p.commands.values() if c.usage)
+                   for p in chosen]
+        return reply("H", " || ".join(entries))
+
+    async def processes(ctx, words):
+        listing = ", ".join(f"{p.pid} {p.client.name} {p.text}" for p in server.processes.values())
+        return reply("HP", listing) if listing else reply("HP")
+
+    async def kill(ctx, words):
+        try:
+            pid = int(words[0])
+        except (IndexError, ValueError):
+            raise CommandError("expected K <pid> (HP lists them)") from None
+        if not server.kill(pid):
+            raise CommandError(f"no process {pid} (HP lists them)")
+        return reply("OK")
+
+    async def authenticate(ctx, words):
+        token = server.config.token
+        if token is None:
+            return reply("OK")
+        if len(words) == 1 and hmac.compare_digest(words[0].encode(), token.encode()):
+            ctx.client.authenticated = True
+            return reply("OK")
+        ctx.client.finish(error("wrong token"), "wrong token")
+        return None
+
+    zsrv.add("H", help_text, "H [Z<parser>]: this summary", shortcut=True)
+    zsrv.add("HP", processes, "HP: the running processes (<pid> <client> <command>, ...)", shortcut=True)
+    zsrv.add("K", kill, "K <pid>: kill a process", shortcut=True)
+    zsrv.add("AUTH", authenticate, "ZSRV AUTH <token>: the first command when the server has a token")
+    return zsrv
