@@ -15,7 +15,7 @@ class BlockQt(importlib.abc.MetaPathFinder):
         return None
 sys.meta_path.insert(0, BlockQt())
 imported = []
-for package in ("robot", "interpret", "sim", "app.core"):
+for package in ("robot", "interpret", "sim", "app.core", "app.server"):
     module = importlib.import_module(package)
     imported.append(package)
     for info in pkgutil.walk_packages(module.__path__, package + "."):
@@ -32,12 +32,12 @@ def test_core_packages_import_without_qt():
     count, names = result.stdout.split(" ", 1)
     assert int(count) >= 10, names
     for module in ("robot.model", "robot.motion", "interpret.kernel", "sim.render", "app.core.editor",
-                   "app.core.session_log", "app.core.robot_session"):
+                   "app.core.session_log", "app.core.robot_session", "app.server.server", "app.server.client"):
         assert module in names.split()
 
 
 def test_the_blocker_really_blocks_qt():
-    script = BLOCK_QT.replace('for package in ("robot", "interpret", "sim", "app.core"):',
+    script = BLOCK_QT.replace('for package in ("robot", "interpret", "sim", "app.core", "app.server"):',
                               'for package in ("widgets",):')
     result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120,
                             env={"MUJOCO_GL": "disable", "PATH": "/usr/bin:/bin"})
@@ -64,6 +64,10 @@ def test_arrows_run_one_way():
     for path, module in _imports("widgets"):
         if module.startswith("app"):
             assert module.startswith("app.core"), f"{path.name} imports {module} (the Qt half of app/)"
+    for path, module in _imports("app/server"):
+        assert not module.startswith("widgets"), f"{path.name} imports {module}"
+        if module.startswith("app."):
+            assert module.startswith(("app.core", "app.server")), f"{path.name} imports {module} (the Qt half of app/)"
     for path, module in _imports("app/core"):
         assert not module.startswith("widgets"), f"{path.name} imports {module}"
         if module.startswith("app."):

@@ -19,6 +19,10 @@ class CallQueue:
         self.owner = threading.get_ident()
         self._calls: queue.SimpleQueue[tuple[Future, Callable[[], object]]] = queue.SimpleQueue()
 
+    def adopt(self) -> None:
+        """The calling thread drives the editor from now on (a server that ticks it on its own thread)."""
+        self.owner = threading.get_ident()
+
     def submit(self, call: Callable[[], object]) -> Future:
         """Run ``call`` on the owner thread; the future holds its result or the exception it raised."""
         future: Future = Future()

@@ -171,6 +171,7 @@ class AsciiServer:
         host, port = self._server.sockets[0].getsockname()[:2]
         self.address = (host, port)
         if self.tick_editor:
+            self.editor.calls.adopt()  # this loop's thread is the editor's from now on
             self._ticker = asyncio.create_task(self._tick_loop())
         return self.address
 
@@ -378,8 +379,11 @@ class AsciiServer:
         return len(chosen)
 
     def client_gone(self, client: Client) -> None:
+        """A client closed: it and its processes (being cancelled) are no longer listed."""
         with contextlib.suppress(ValueError):
             self.clients.remove(client)
+        for pid in [pid for pid, process in self.processes.items() if process.client is client]:
+            del self.processes[pid]
         if client.close_reason and client.close_reason != "it went away":
             self.log(f"{client.name} disconnected: {client.close_reason}")
 
