@@ -34,6 +34,10 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     menu.addAction("&Pause / resume physics", session.toggle_physics_pause)
     menu.addAction("&Calibrate the skin…", lambda: calibrate_skin(window, editor))
     menu.addSeparator()
+    from app.serve_action import ServeAction
+
+    menu.serve = ServeAction(window, editor, menu)
+    menu.addSeparator()
     stop = menu.addAction("&Emergency stop (Esc)", session.emergency_stop)
     stop.setObjectName("action_emergency_stop")
     menu.addAction("&Resume after a stop", session.resume)
