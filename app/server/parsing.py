@@ -60,7 +60,8 @@ class Request:
         return self.command.stream(self.words)
 
 
-def parse_request(message: bytes, parsers: list[CommandParser]) -> Request:
+def parse_request(message: bytes, parsers: list[CommandParser],
+                  by_name: dict[str, CommandParser] | None = None) -> Request:
     """The parser and command one message names; CommandError (or MalformedReply for bytes that
     are not ASCII words) naming what was expected."""
     decoded = ap.decode(message)
@@ -76,7 +77,7 @@ def parse_request(message: bytes, parsers: list[CommandParser]) -> Request:
         raise CommandError("expected a command before &")
     text = " ".join(words)
     first = words[0].upper()
-    by_name = {f"Z{p.name}": p for p in parsers}
+    by_name = by_name if by_name is not None else {f"Z{p.name}": p for p in parsers}
     if first in by_name:
         parser = by_name[first]
         if len(words) < 2:

@@ -42,6 +42,7 @@ from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
 
 READ_CHUNK = 65536
+QUIET_ENDS = ("it went away", "the connection broke", "the server stops")  # not worth a log line
 LINGER_S = 2.0  # a client that closed its side: how long its last commands may still run
 
 
@@ -160,6 +161,7 @@ class AsciiServer:
         if any(p.name == parser.name for p in self.parsers):
             raise ValueError(f"a parser named Z{parser.name} is registered already")
         self.parsers.insert(len(self.parsers) if priority is None else priority, parser)
+        self._by_name = {f"Z{p.name}": p for p in self.parsers}
 
     # -- running -------------------------------------------------------------------------------
 
@@ -263,6 +265,7 @@ class AsciiServer:
             client.pending.put_nowait(None)
         with contextlib.suppress(asyncio.CancelledError, TimeoutError):
             await asyncio.wait_for(asyncio.shield(runner), LINGER_S)
+        client.close_reason = "it went away"
         with contextlib.suppress(asyncio.QueueFull):
             client.lines.put_nowait(None)
         await asyncio.sleep(0)
@@ -295,7 +298,7 @@ class AsciiServer:
 
     async def _handle(self, client: Client, message: bytes) -> None:
         try:
-            request = parse_request(message, self.parsers)
+            request = parse_request(message, self.parsers, self._by_name)
         except (CommandError, MalformedReply) as exc:
             if client.authenticated:
                 client.send(error(exc))
@@ -384,7 +387,7 @@ class AsciiServer:
             self.clients.remove(client)
         for pid in [pid for pid, process in self.processes.items() if process.client is client]:
             del self.processes[pid]
-        if client.close_reason and client.close_reason != "it went away":
+        if client.close_reason not in QUIET_ENDS:
             self.log(f"{client.name} disconnected: {client.close_reason}")
 
 
