@@ -122,6 +122,10 @@ MODEL_TABLE = [
     ("R JR 99 0;", "E joint 99"),
     (f"RS 50 {ZEROS} 1;", "E expected RS <ms>"),
     ("ZXX H;", "E unknown command 'ZXX'"),
+    (f"RS 1e300 {ZEROS};", "E expected durations from 0 to 600000 ms"),
+    ("S 0 1e308 0.1;", "E time-position: expected times from 0 to 3600 s"),
+    ("ZED NEW;", "OK"),
+    ("ZED UNDO;", "E nothing to undo"),
     ("ZMO NOPE;", "E ZMO: unknown action"),
 ]
 
@@ -245,6 +249,15 @@ def test_random_bytes_get_error_lines_and_the_server_goes_on(model_server, data)
     still_answers(model_server)
 
 
+def test_a_client_has_at_most_max_processes():
+    with serving("model", max_processes=3) as server, client_of(server) as client:
+        pids = [client.submit("D", "JR", -1, -1) for _ in range(3)]
+        with pytest.raises(ServerError, match="too many processes"):
+            client.stream("D", "JR", 0, -1)
+        client.kill(pids[0])
+        client.stream("D", "JR", 0, -1).stop()
+
+
 def test_a_client_that_does_not_read_is_dropped_and_others_go_on():
     with serving("model", max_queued=50, stream_period_s=0.001) as server:
         slow = socket.socket()
@@ -357,3 +370,17 @@ def test_main_py_serve_prints_its_address_and_refuses_an_open_host_without_token
     finally:
         process.terminate()
         assert process.wait(timeout=10) == 0
+
+
+def test_the_readme_client_example_runs(model_server, tmp_path):
+    from conftest import ROOT
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("<!-- section: server (issue 16) -->", 1)[1]
+    code = section.split("```python", 1)[1].split("```", 1)[0]
+    code = code.replace("port=7650", f"port={model_server.address[1]}")
+    code = code.replace('"taught.json"', repr(str(tmp_path / "taught.json")))
+    with client_of(model_server) as client:
+        client.editor("NEW")
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "taught.json").exists()

@@ -92,11 +92,15 @@ def _cursor(editor, words):
 
 
 def _undo(editor, words):
-    return ("OK",) if editor.undo() else None
+    if not editor.undo():
+        raise CommandError("nothing to undo")
+    return ("OK",)
 
 
 def _redo(editor, words):
-    return ("OK",) if editor.redo() else None
+    if not editor.redo():
+        raise CommandError("nothing to redo")
+    return ("OK",)
 
 
 def _open(editor, words):

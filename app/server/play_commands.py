@@ -19,6 +19,8 @@ from app.server.parsing import CommandError, CommandParser, integer, number, num
 from robot.sine_policy import SinePolicy
 
 PLAY_STEP_S = 0.02  # each posture of a played policy is one command this long
+MAX_MOVE_S = 600.0  # a slow move longer than ten minutes is a typing error
+MAX_FRAME_S = 3600.0  # S: frame times up to an hour (the editor's cursor reaches them all)
 
 
 class Playing:
@@ -131,8 +133,8 @@ async def frames(ctx, words):
     if not values or len(values) % 2:
         raise CommandError("expected S <joint> <time_s> <angle_rad> [<time_s> <angle_rad> ...]")
     pairs = list(zip(values[::2], values[1::2], strict=True))
-    if any(t < 0 for t, _ in pairs):
-        raise CommandError("time-position: expected times of 0 s or later")
+    if any(not 0 <= t <= MAX_FRAME_S for t, _ in pairs):
+        raise CommandError(f"time-position: expected times from 0 to {MAX_FRAME_S:g} s")
     editor = link.editor
 
     def change() -> None:
@@ -156,8 +158,8 @@ async def slow_move(ctx, words, via_zero: bool = False):
         usage = "RSZ <ms> <ms2>" if via_zero else "RS <ms>"
         raise CommandError(f"expected {usage} <{n} target angles> [<{n} start angles>], found {len(values)} numbers")
     durations = [v / 1000 for v in values[:times]]
-    if any(d < 0 for d in durations):
-        raise CommandError("expected durations of 0 ms or more")
+    if any(not 0 <= d <= MAX_MOVE_S for d in durations):
+        raise CommandError(f"expected durations from 0 to {MAX_MOVE_S * 1000:g} ms")
     target = np.array(rest[:n])
     collisions = frozenset()
     if len(rest) == 2 * n:
@@ -181,8 +183,8 @@ async def superseding_move(ctx, words):
     duration_s = number(words, 0, "ms") / 1000
     move_id = words[1]
     target = np.array(numbers(words[2:], "angle"))
-    if duration_s < 0:
-        raise CommandError("expected a duration of 0 ms or more")
+    if not 0 <= duration_s <= MAX_MOVE_S:
+        raise CommandError(f"expected a duration from 0 to {MAX_MOVE_S * 1000:g} ms")
     if playing.slow_move is not None:
         playing.slow_move[0].set()
     superseded = asyncio.Event()

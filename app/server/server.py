@@ -55,6 +55,7 @@ class ServerConfig:
     max_line_bytes: int = 65536
     max_queued: int = 1000  # replies waiting for a client; more and it is disconnected
     max_pending: int = 64  # commands received but not yet run, per client
+    max_processes: int = 32  # background commands and streams, per client
     stream_period_s: float = 0.02
     tick_s: float = 0.016
     auth_timeout_s: float = 10.0
@@ -308,6 +309,9 @@ class AsciiServer:
         if not client.authenticated and request.command.action != "AUTH":
             client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
             return
+        if (request.background or request.streams) and self._too_many_processes(client):
+            client.send(error(f"too many processes (at most {self.config.max_processes} a client): K one of HP"))
+            return
         if request.background:
             process = self._start_process(client, request)
             client.send(reply("&", process.pid))
@@ -367,11 +371,15 @@ class AsciiServer:
             with contextlib.suppress(ValueError):
                 client.tasks.remove(process.task)
 
+    def _too_many_processes(self, client: Client) -> bool:
+        return sum(p.client is client for p in self.processes.values()) >= self.config.max_processes
+
     def kill(self, pid: int) -> bool:
         process = self.processes.get(pid)
         if process is None or process.task is None:
             return False
         process.task.cancel()
+        del self.processes[pid]  # no longer listed (nor counted) while it is being cancelled
         return True
 
     def stop_streams(self, client: Client, kind: str) -> int:
