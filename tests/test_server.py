@@ -53,14 +53,18 @@ def raw(server, data: bytes, lines: int, timeout_s: float = 5.0) -> list[str]:
         return read_lines(sock, lines)
 
 
-def read_lines(sock, lines: int) -> list[str]:
-    buffer = b""
-    while buffer.count(b";\n") < lines:
+def read_lines(sock, lines: int, untagged: bool = False) -> list[str]:
+    """The next ``lines`` reply lines (only the untagged ones: not a process's ``&<pid>`` lines)."""
+    buffer, got = b"", []
+    while len(got) < lines:
         chunk = sock.recv(65536)
         if not chunk:
             break
         buffer += chunk
-    return [line.decode() for line in buffer.split(b"\n") if line][:lines]
+        *complete, buffer = buffer.split(b"\n")
+        got += [line.decode() for line in complete
+                if line and not (untagged and line[:1] == b"&" and line[1:2].isdigit())]
+    return got[:lines]
 
 
 def still_answers(server) -> None:
@@ -135,6 +139,22 @@ def test_every_command_of_the_table_against_the_model(model_server):
     replies = raw(model_server, sent, len(MODEL_TABLE), timeout_s=20)
     assert len(replies) == len(MODEL_TABLE)
     for (command, expected), got in zip(MODEL_TABLE, replies, strict=True):
+        assert got.startswith(expected), (command, got)
+
+
+SIM_DIFFERENT = {  # what the simulated robot answers where the model-only backend cannot
+    "UI;": "U 0 0", "UNC;": "& ", "GR;": "G ", "GIC;": "& ", "VG MU;": "V MU 0.9", "VS MU 0.5;": "OK",
+}
+
+
+def test_every_command_of_the_table_against_the_simulation():
+    table = [(command, SIM_DIFFERENT.get(command, expected.replace("model only", "simulation")))
+             for command, expected in MODEL_TABLE]
+    with serving("sim:flat,stand") as server, socket.create_connection(server.address, timeout=30) as sock:
+        sock.sendall("".join(command for command, _ in table).encode())
+        replies = read_lines(sock, len(table), untagged=True)
+    assert len(replies) == len(table)
+    for (command, expected), got in zip(table, replies, strict=True):
         assert got.startswith(expected), (command, got)
 
 

@@ -309,8 +309,9 @@ class RobotSession:
         if pattern is not None and len(pattern.pressed):
             self.on_touch(pattern)
 
-    def hold_limbs(self, pressed: np.ndarray) -> None:
-        """Both sides of a limb pressed: power it off; let go: power it on (it holds the pose)."""
+    def hold_limbs(self, pressed: np.ndarray) -> list[str]:
+        """Both sides of a limb pressed: power it off; let go: power it on (it holds the pose).
+        Returns the limbs powered off now."""
         held = set(limbs_held(self.state.robot, pressed))
         for limb in held - self._limp_limbs:
             mask = self.requested_power.copy()
@@ -323,6 +324,7 @@ class RobotSession:
             self.set_power(mask)
             self.message.emit(f"{limb}: powered on, holding")
         self._limp_limbs = held
+        return sorted(held)
 
     def _send(self, posture: np.ndarray, duration_s: float) -> bool:
         """Command the robot through the safety layer; a refused command is told, never raised."""

@@ -188,8 +188,7 @@ async def _touch_reading(link, mode: str, ids: np.ndarray) -> bytes:
         return reply("U", *(w for k in pressed for w in (int(k), float(touch[k]))))
     mask = np.zeros(link.robot.n_sensors, dtype=bool)
     mask[pressed] = True
-    await link.call(link.session.hold_limbs, mask)
-    return reply("U", "P", *sorted(link.session._limp_limbs))
+    return reply("U", "P", *await link.call(link.session.hold_limbs, mask))
 
 
 def touch_command(action: str):
