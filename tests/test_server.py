@@ -404,3 +404,26 @@ def test_the_readme_client_example_runs(model_server, tmp_path):
         client.editor("NEW")
     exec(compile(code, "README.md", "exec"), {})
     assert (tmp_path / "taught.json").exists()
+
+
+def test_a_command_that_blocks_its_client_is_listed_and_killed_by_another(model_server):
+    with client_of(model_server) as player, client_of(model_server) as other:
+        player.call("Y", "SS")
+        player.call("Y", "PS", -1, 0.1, 1)
+        player.send("L", 0, 1, -1)  # forever, and synchronous: this client waits
+        deadline = time.monotonic() + 5
+        while not other.processes() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        [(pid, name, command)] = other.processes()
+        assert command == "L 0 1 -1" and name != "c0"
+        other.kill(pid)
+        with pytest.raises(ServerError, match="killed"):
+            _checked_reply(player)
+        player.call("Y", "SF")
+        assert other.processes() == []
+
+
+def _checked_reply(client):
+    from app.server.client import _checked
+
+    return _checked(client.reply())

@@ -32,6 +32,7 @@ class Command:
     shortcut: bool = False
     stream: Callable[[tuple[str, ...]], bool] = field(default=lambda words: False)
     kind: str = ""  # what a stream reads ("position", "touch", "imu"): TD, TU and TG stop them
+    listed: bool = True  # HP lists it while it runs (not the server's own H, HP, K, AUTH)
 
 
 class CommandParser:
@@ -42,9 +43,10 @@ class CommandParser:
         self.title = title
         self.commands: dict[str, Command] = {}
 
-    def add(self, action: str, run, usage: str, shortcut: bool = False, stream=None, kind: str = "") -> None:
+    def add(self, action: str, run, usage: str, shortcut: bool = False, stream=None, kind: str = "",
+            listed: bool = True) -> None:
         self.commands[action.upper()] = Command(action.upper(), run, usage, shortcut,
-                                                stream or (lambda words: False), kind)
+                                                stream or (lambda words: False), kind, listed)
 
 
 @dataclass(frozen=True)

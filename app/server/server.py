@@ -4,7 +4,8 @@ Replies: one line per command, ending with ``;`` (and a newline, for telnet); er
 ``E <message>;``.  A command ending with ``&`` (and every continuous reading) runs as a process:
 the reply at once is ``& <pid>;``, and the process's lines come tagged ``&<pid> <reply>;`` — a
 command's one reply when it ends (``&<pid> E killed;`` when killed), or a stream's readings and
-then ``&<pid> END <why>;``.  Untagged lines answer the client's commands in order.
+then ``&<pid> END <why>;``.  Untagged lines answer the client's commands in order.  HP lists
+every command running (its client waiting, or in the background); K kills one.
 
 Robustness: every client has its own reader, its own command runner and its own write queue of at
 most ``max_queued`` lines; a client that does not read its replies is disconnected when its queue
@@ -294,8 +295,14 @@ class AsciiServer:
             what, data = item
             if what == "say":
                 client.send(data)
-            else:
+                continue
+            try:
                 await self._handle(client, data)
+            except asyncio.CancelledError:
+                if client.closed or self._stopped.is_set():
+                    raise
+                asyncio.current_task().uncancel()  # K killed the command in progress, not the client
+                client.send(error("killed"))
 
     async def _handle(self, client: Client, message: bytes) -> None:
         try:
@@ -316,13 +323,27 @@ class AsciiServer:
             process = self._start_process(client, request)
             client.send(reply("&", process.pid))
             return
-        answer = await self._run(client, request)
+        if request.command.listed:
+            answer = await self._run_listed(client, request)
+        else:
+            answer = await self._run(client, request)
         if request.streams and answer is not None and not isinstance(answer, bytes):
             process = self._start_process(client, request, answer)  # checked: now it streams
             client.send(reply("&", process.pid))
             return
         if answer is not None:
             client.send(answer)
+
+    async def _run_listed(self, client: Client, request: Request):
+        """``_run``, listed by HP while it runs; K cancels the client's runner task, which answers
+        ``E killed`` and goes on with the next command (``_run_commands``)."""
+        process = Process(next(self._pids), client, request.text, request.command.kind, False,
+                          asyncio.current_task())
+        self.processes[process.pid] = process
+        try:
+            return await self._run(client, request)
+        finally:
+            self.processes.pop(process.pid, None)
 
     async def _run(self, client: Client, request: Request):
         """The command's reply (bytes) or, for a stream, its async iterator of replies."""
@@ -436,8 +457,10 @@ def server_parser(server: AsciiServer) -> CommandParser:
         ctx.client.finish(error("wrong token"), "wrong token")
         return None
 
-    zsrv.add("H", help_text, "H [Z<parser>]: this summary", shortcut=True)
-    zsrv.add("HP", processes, "HP: the running processes (<pid> <client> <command>, ...)", shortcut=True)
-    zsrv.add("K", kill, "K <pid>: kill a process", shortcut=True)
-    zsrv.add("AUTH", authenticate, "ZSRV AUTH <token>: the first command when the server has a token")
+    zsrv.add("H", help_text, "H [Z<parser>]: this summary", shortcut=True, listed=False)
+    zsrv.add("HP", processes, "HP: the running commands and processes (<pid> <client> <command>, ...)",
+             shortcut=True, listed=False)
+    zsrv.add("K", kill, "K <pid>: kill a command or process", shortcut=True, listed=False)
+    zsrv.add("AUTH", authenticate, "ZSRV AUTH <token>: the first command when the server has a token",
+             listed=False)
     return zsrv
