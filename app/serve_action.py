@@ -28,7 +28,7 @@ class ServeAction:
         self.label = QLabel("")
         window.statusBar().addPermanentWidget(self.label)
         self.label.hide()
-        window.destroyed.connect(self.stop)
+        window.destroyed.connect(self._stop_server)
 
     def _on_toggled(self, on: bool) -> None:
         if on:
@@ -55,7 +55,11 @@ class ServeAction:
         self.action.setChecked(False)
 
     def stop(self) -> None:
+        self._stop_server()
+        self.label.hide()
+
+    def _stop_server(self) -> None:
+        """(Also when the window is gone, with its widgets.)"""
         server, self.server = self.server, None
         if server is not None:
             server.stop_thread()
-        self.label.hide()
