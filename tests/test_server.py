@@ -427,3 +427,11 @@ def _checked_reply(client):
     from app.server.client import _checked
 
     return _checked(client.reply())
+
+
+def test_a_client_that_closes_its_side_still_gets_its_replies(model_server):
+    with socket.create_connection(model_server.address, timeout=10) as sock:
+        sock.sendall(b"D JR -1;" * 50 + b"ZED STATE;")
+        sock.shutdown(socket.SHUT_WR)  # e.g. `printf '...' | nc -N`
+        replies = read_lines(sock, 52)
+    assert len(replies) == 51 and replies[-1].startswith("STATE keyframes")

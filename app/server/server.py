@@ -269,8 +269,9 @@ class AsciiServer:
             await asyncio.wait_for(asyncio.shield(runner), LINGER_S)
         client.close_reason = "it went away"
         with contextlib.suppress(asyncio.QueueFull):
-            client.lines.put_nowait(None)
-        await asyncio.sleep(0)
+            client.lines.put_nowait(None)  # the write loop sends what is queued, then closes
+        with contextlib.suppress(asyncio.CancelledError, TimeoutError):
+            await asyncio.wait_for(asyncio.shield(client.tasks[0]), LINGER_S)
         client.close("it went away")
 
     async def _read(self, client: Client, reader: asyncio.StreamReader) -> None:
