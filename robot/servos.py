@@ -2,23 +2,37 @@
 simulation and playback need to hold and follow a posture.  Added to the compiled model, never
 to the user's file.  Qt-free.
 
-Gain rule (docs/robot-description.md): a servo on joint j is a critically damped spring on the
-inertia the joint meets.  With I = 1 / (M^-1)[j, j], the joint's effective inertia at the model's
-reference pose (M the joint-space inertia matrix, armature included; with a free base this is
-the inertia of the two sides of the joint turning against each other),
+The rule (docs/robot-description.md), with ``M(q)`` the joint-space inertia matrix at posture
+``q`` (armature included) and ``S`` the servoed joints:
 
-    omega = min(2 pi * SERVO_BANDWIDTH_HZ, SERVO_OMEGA_TIMESTEP / (timestep * sqrt(c)))
-    kp = I * omega**2                      (N m / rad)
-    kv = 2 * DAMPING_RATIO * I * omega     (N m s / rad)
+1. Armature.  The servo brings the reflected inertia of a geared servo's rotor: a servoed
+   joint's armature is raised (never lowered) to ``SERVO_ARMATURE_FRACTION * L_j``, with
+   ``L_j = 1 / (M^-1)[j, j]`` of the links alone (no armature) at the reference pose.  Without
+   it the inertia a light distal joint meets changes a hundred fold between postures (a forearm
+   folded or outstretched, the base free), and no single gain is stable over all of them at the
+   model's timestep; with it the stiffest mode varies ~2-5 fold.
+2. Gains: a spring on the inertia the joint meets at the reference pose, ``I_j = 1 /
+   (M^-1)[j, j]`` (armature included; with a free base, the two sides of the joint turning
+   against each other), damped critically for the largest inertia it meets, ``H_j`` (over the
+   postures below, the base free and welded: a waist servo swinging both legs of a robot held
+   by its torso), so it never rings:
 
-where c >= 1 is the largest eigenvalue of (M^-1 diag(I)) over the servoed joints, with the base
-free and with it welded: how much faster the stiffest mode of all the servos together is than a
-single one.  The bound on omega * timestep so keeps the servos stable at the model's timestep;
-a model on the Euler integrator is switched to ``implicitfast``, which integrates the servos'
-damping implicitly (Euler would need a far smaller omega).  The torque
-is limited only where the model says so for the joint (``actuatorfrcrange``, which MuJoCo also
-fills from a URDF's ``effort``): a motor's gear scales a control signal, it is not a servo's
-stall torque, so the replaced motors' ranges are not used.
+       omega = min(2 pi * SERVO_BANDWIDTH_HZ, SERVO_OMEGA_TIMESTEP / (timestep * sqrt(c)))
+       kp = I_j * omega**2                          (N m / rad)
+       kv = 2 * DAMPING_RATIO * sqrt(kp * H_j)      (N m s / rad; = 2 I_j omega when H_j = I_j)
+
+   where ``c >= 1`` is the largest eigenvalue of ``M(q)^-1 diag(I)`` over ``S``, with the base
+   free and with it welded, and over the reference pose and ``POSTURE_SAMPLES`` postures drawn
+   (seeded) within the joint ranges: how much faster the stiffest mode of all the servos
+   together, in the worst posture found, is than one servo at the reference pose.  So
+   ``omega * timestep <= 1`` for every mode: half the explicit stability limit (2) of the spring.
+3. Integration.  A model on an explicit integrator (Euler, RK4) is switched to
+   ``implicitfast``, which integrates the servos' damping implicitly (explicitly it would need a
+   far smaller omega).
+
+The torque is limited only where the model says so for the joint (``actuatorfrcrange``, which
+MuJoCo also fills from a URDF's ``effort``): a motor's gear scales a control signal, it is not a
+servo's stall torque, so the replaced motors' ranges are not used.
 """
 
 from __future__ import annotations
@@ -30,18 +44,23 @@ import mujoco
 import numpy as np
 
 SERVO_BANDWIDTH_HZ = 25.0
-SERVO_OMEGA_TIMESTEP = 1.0  # half the explicit limit (2) of the stiffness term
+SERVO_OMEGA_TIMESTEP = 1.5  # below the limit (2) of an explicit spring even without its damping
 DAMPING_RATIO = 1.0
+SERVO_ARMATURE_FRACTION = 0.3  # added rotor inertia, as a fraction of the link inertia the joint meets
+POSTURE_SAMPLES = 48  # postures within the joint ranges searched for the stiffest mode
+IMPLICIT_INTEGRATORS = (mujoco.mjtIntegrator.mjINT_IMPLICIT, mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
 
 
 @dataclass(frozen=True)
 class ServoPlan:
-    """A position servo to add on ``joint``, replacing the actuators named in ``replaces``."""
+    """A position servo to add on ``joint``, replacing the actuators named in ``replaces``;
+    ``armature_kg_m2``: the armature added to the joint's own (rule 1 of the module docstring)."""
 
     joint: str
     kp: float
     kv: float
     replaces: tuple[str, ...]
+    armature_kg_m2: float = 0.0
 
 
 def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
@@ -49,6 +68,40 @@ def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
             and m.actuator_biastype[actuator] == mujoco.mjtBias.mjBIAS_AFFINE
             and m.actuator_gainprm[actuator, 0] > 0
             and math.isclose(m.actuator_biasprm[actuator, 1], -m.actuator_gainprm[actuator, 0], rel_tol=1e-6))
+
+
+def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> list[np.ndarray]:
+    """M at the reference pose, then at ``POSTURE_SAMPLES`` seeded postures of ``joints``."""
+    data = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    limited = m.jnt_limited[joints].astype(bool)
+    low = np.where(limited, m.jnt_range[joints, 0], -math.pi)
+    high = np.where(limited, m.jnt_range[joints, 1], math.pi)
+    matrices = []
+    for k in range(POSTURE_SAMPLES + 1):
+        data.qpos[:] = m.qpos0
+        if k:
+            data.qpos[m.jnt_qposadr[joints]] = rng.uniform(low, high)
+        mujoco.mj_kinematics(m, data)
+        mujoco.mj_comPos(m, data)
+        mujoco.mj_crb(m, data)
+        inertia = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, data, inertia)
+        matrices.append(inertia)
+    return matrices
+
+
+def _modes(matrices: list[np.ndarray], dofs: np.ndarray, moved: np.ndarray) -> tuple[float, np.ndarray]:
+    """(the largest eigenvalue of M^-1 diag(moved) over ``dofs``, the largest inertia each joint
+    meets), with the base free and welded, over all ``matrices``."""
+    worst, heaviest = 1.0, moved.copy()
+    for inertia in matrices:
+        free = np.linalg.inv(inertia)[np.ix_(dofs, dofs)]
+        welded = np.linalg.inv(inertia[np.ix_(dofs, dofs)])
+        for block in (free, welded):
+            worst = max(worst, float(np.max(np.linalg.eigvals(block * moved).real)))
+            heaviest = np.maximum(heaviest, 1.0 / np.diag(block))
+    return worst, heaviest
 
 
 def plan_servos(m: mujoco.MjModel, joints: list[int]) -> list[ServoPlan]:
@@ -68,30 +121,31 @@ def plan_servos(m: mujoco.MjModel, joints: list[int]) -> list[ServoPlan]:
             missing.append((j, name, actuators))
     if not missing:
         return []
-    data = mujoco.MjData(m)
-    mujoco.mj_forward(m, data)
-    inertia = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, data, inertia)
-    mobility = np.linalg.inv(inertia)  # joint-space inverse inertia
-    dofs = np.array([m.jnt_dofadr[j] for j, _, _ in missing])
-    moved = 1.0 / np.diag(mobility)[dofs]
-    # the stiffest mode of all the servos together, with the base free and with it welded
-    fixed_mobility = np.linalg.inv(inertia[np.ix_(dofs, dofs)])
-    coupling = max(float(np.max(np.linalg.eigvals(block * moved).real))
-                   for block in (mobility[np.ix_(dofs, dofs)], fixed_mobility))
+    joint_ids = np.array([j for j, _, _ in missing])
+    dofs = m.jnt_dofadr[joint_ids]
+    matrices = _inertia_matrices(m, joint_ids)
+    link_inertia = 1.0 / np.diag(np.linalg.inv(matrices[0] - np.diag(m.dof_armature)))[dofs]  # links alone
+    armature = np.maximum(SERVO_ARMATURE_FRACTION * link_inertia - m.dof_armature[dofs], 0.0)
+    added = np.zeros(m.nv)
+    added[dofs] = armature
+    matrices = [inertia + np.diag(added) for inertia in matrices]  # MuJoCo adds armature to M's diagonal
+    moved = 1.0 / np.diag(np.linalg.inv(matrices[0]))[dofs]
+    coupling, heaviest = _modes(matrices, dofs, moved)
     omega = min(2 * math.pi * SERVO_BANDWIDTH_HZ,
-                SERVO_OMEGA_TIMESTEP / (float(m.opt.timestep) * math.sqrt(max(coupling, 1.0))))
-    plans = []
-    for (_, name, actuators), inertia_j in zip(missing, moved, strict=True):
-        plans.append(ServoPlan(
-            joint=name, kp=inertia_j * omega**2, kv=2 * DAMPING_RATIO * inertia_j * omega,
-            replaces=tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or "" for a in actuators),
-        ))
-    return plans
+                SERVO_OMEGA_TIMESTEP / (float(m.opt.timestep) * math.sqrt(coupling)))
+    kp = moved * omega**2
+    kv = 2 * DAMPING_RATIO * np.sqrt(kp * heaviest)  # critical on the heaviest side, over-damped elsewhere
+    return [
+        ServoPlan(joint=name, kp=float(kp_j), kv=float(kv_j),
+                  replaces=tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or "" for a in actuators),
+                  armature_kg_m2=float(added_j))
+        for (_, name, actuators), kp_j, kv_j, added_j in zip(missing, kp, kv, armature, strict=True)
+    ]
 
 
 def add_servos(spec: mujoco.MjSpec, plans: list[ServoPlan]) -> None:
-    """Replace the planned joints' actuators in ``spec`` by position servos named after the joints."""
+    """Replace the planned joints' actuators in ``spec`` by position servos named after the joints
+    (and add the planned armature to the joints')."""
     replaced = {name for plan in plans for name in plan.replaces if name}
     targets = {plan.joint for plan in plans}
     for actuator in list(spec.actuators):
@@ -99,8 +153,10 @@ def add_servos(spec: mujoco.MjSpec, plans: list[ServoPlan]) -> None:
             spec.delete(actuator)
     for key in spec.keys:  # a keyframe's controls were those of the replaced actuators
         key.ctrl = []
-    if plans and spec.option.integrator == mujoco.mjtIntegrator.mjINT_EULER:
+    if plans and spec.option.integrator not in IMPLICIT_INTEGRATORS:
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # servo damping, implicitly
     for plan in plans:
+        if plan.armature_kg_m2 > 0:
+            spec.joint(plan.joint).armature += plan.armature_kg_m2
         actuator = spec.add_actuator(name=plan.joint, target=plan.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         actuator.set_to_position(kp=plan.kp, kv=plan.kv)  # targets are clipped to the joint range upstream

@@ -57,8 +57,14 @@ def _side(template: str, side: str) -> str:
     return text
 
 
-def capsule_humanoid_xml(with_keyframe: bool = False) -> str:
-    """A 1.5 m humanoid of capsules and spheres, 21 hinges, torque motors, optionally a keyframe."""
+def capsule_humanoid_xml(with_keyframe: bool = False, scale: float = 1.0, density: float = 1000.0,
+                         limb_density: float | None = None, armature: float = 0.01, damping: float = 0.5,
+                         timestep: float = 0.005) -> str:
+    """A 1.5 m humanoid of capsules and spheres, 21 hinges, torque motors, optionally a keyframe.
+
+    Variants: ``scale`` multiplies every length (0.35 gives a 0.5 m robot), ``density`` (kg/m^3)
+    is that of every geom, ``limb_density`` that of the arms' and legs' geoms (lighter limbs);
+    ``armature`` (kg m^2) and ``damping`` (N m s/rad) are every joint's, 0 for none."""
     motors = "\n".join(
         f'    <motor name="{j}" joint="{j}" gear="{100 if j.startswith(("hip", "knee")) else 40}"/>'
         for j in HUMANOID_JOINTS
@@ -72,13 +78,13 @@ def capsule_humanoid_xml(with_keyframe: bool = False) -> str:
         keyframe = f'<keyframe><key name="crouch" qpos="{" ".join(qpos)}"/></keyframe>'
     legs = _side(_HUMANOID_LEG, "right") + _side(_HUMANOID_LEG, "left")
     arms = _side(_HUMANOID_ARM, "right") + _side(_HUMANOID_ARM, "left")
-    return f"""<mujoco model="capsule_humanoid">
+    text = f"""<mujoco model="capsule_humanoid">
   <compiler angle="degree"/>
-  <option timestep="0.005"/>
+  <option timestep="{timestep:g}"/>
   <default>
     <motor ctrlrange="-1 1" ctrllimited="true"/>
-    <joint damping="0.5" armature="0.01" limited="true"/>
-    <geom type="capsule" condim="3" friction="0.7"/>
+    <joint damping="{damping:g}" armature="{armature:g}" limited="true"/>
+    <geom type="capsule" condim="3" friction="0.7" density="{density:g}"/>
   </default>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 0.05"/>
@@ -106,6 +112,24 @@ def capsule_humanoid_xml(with_keyframe: bool = False) -> str:
   {keyframe}
 </mujoco>
 """
+    if limb_density is not None:
+        text = re.sub(r'(<geom name="(?:thigh|shin|foot\d|upper_arm|lower_arm|hand)_\w+")',
+                      rf'\1 density="{limb_density:g}"', text)
+    return _scaled(text, scale) if scale != 1.0 else text
+
+
+def _scaled(text: str, scale: float) -> str:
+    """``text`` with every length of the bodies, geoms and joints (and the keyframe's base
+    height) multiplied by ``scale``."""
+
+    def times(found: re.Match) -> str:
+        values = " ".join(f"{scale * float(v):g}" for v in found.group(2).split())
+        return f'{found.group(1)}="{values}"'
+
+    body = text[text.index("<body"):text.index("</worldbody>")]
+    text = text.replace(body, re.sub(r'\b(pos|fromto|size)="([^"]*)"', times, body))
+    return re.sub(r'(<key name="crouch" qpos=")(\S+) (\S+) (\S+)',
+                  lambda f: f"{f.group(1)}{f.group(2)} {f.group(3)} {scale * float(f.group(4)):g}", text)
 
 
 ARM_JOINTS = ["base_yaw", "shoulder", "elbow", "wrist"]
