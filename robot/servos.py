@@ -25,7 +25,8 @@ The rule (docs/robot-description.md), with ``M(q)`` the joint-space inertia matr
    free and with it welded, and over the reference pose and ``POSTURE_SAMPLES`` postures drawn
    (seeded) within the joint ranges: how much faster the stiffest mode of all the servos
    together, in the worst posture found, is than one servo at the reference pose.  So
-   ``omega * timestep <= 1`` for every mode: half the explicit stability limit (2) of the spring.
+   ``omega * timestep <= 1.5`` for every mode: below the stability limit of an explicit spring
+   even with no damping (2; with critical damping integrated implicitly it is 2 + 2 sqrt 2).
 3. Integration.  A model on an explicit integrator (Euler, RK4) is switched to
    ``implicitfast``, which integrates the servos' damping implicitly (explicitly it would need a
    far smaller omega).
