@@ -1,6 +1,10 @@
 """MujocoBackend: the simulated robot behind the RobotBackend interface.  Physics runs on the
 backend's own thread (real time, scaled by ``speed``, or as fast as possible); every public method
 only exchanges data under a lock, so the GUI thread never waits on physics.
+
+A simulation that goes unstable (``Simulation`` puts the robot back at rest) or warns is reported
+through ``problems`` / ``last_problem`` (not fatal: the simulation goes on from rest, the move
+under way is dropped), so the editor tells it in the status bar.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ class MujocoBackend:
         self.error: BaseException | None = None
         self.problems = 0
         self.last_problem: BackendError | None = None
+        self._physics_problems = self.sim.problems
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -84,8 +89,20 @@ class MujocoBackend:
             if self._pushes is not None:
                 self.sim.push(*self._pushes)
             self.sim.step(steps)
+            if self.sim.problems != self._physics_problems:
+                self._report_physics_problem()
             self._state = self.sim.state()
             return self.sim.time_s
+
+    def _report_physics_problem(self) -> None:
+        self._physics_problems = self.sim.problems
+        problem = self.sim.last_problem
+        if problem.diverged:  # the robot is back at rest: do not drive or push it on from there
+            self._ramp = None
+            self._pushes = None
+            self.sim.release_pushes()
+        self.last_problem = BackendError(problem.message, self.name)
+        self.problems += 1
 
     def _apply_ramp(self) -> None:
         if self._ramp is None:

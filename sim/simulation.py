@@ -8,12 +8,20 @@ angles are MuJoCo sensors in the model (``sim.sensors``), computed in C on the l
 of each ``step`` call (the earlier ones skip them) and read from ``sensordata``.
 A joint that is powered off has no actuator torque (only its damping and friction), so it can be
 moved by a perturbation force, like a limb moved by hand.
+
+Divergence: after every ``step`` call the simulation checks MuJoCo's warnings (``data.warning``)
+and that the state is finite.  A NaN, infinite or huge acceleration, velocity or position
+(MuJoCo resets such a state to the model's reference pose on its own, silently for the caller)
+puts the robot back at rest where it last started (``reset``), keeping the clock, and is
+counted in ``problems`` with ``last_problem`` saying what and where; any other new MuJoCo
+warning (contact buffer full, ...) is counted and told the same way without a reset.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -29,6 +37,19 @@ ACCEL_NOISE = 0.05  # m/s^2, standard deviation
 GYRO_NOISE = 0.005  # rad/s
 PRONE_HEIGHT_M = 0.065
 SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+DIVERGED = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                  mujoco.mjtWarning.mjWARN_BADQPOS))
+N_WARNINGS = int(mujoco.mjtWarning.mjNWARNING)
+
+
+@dataclass(frozen=True)
+class PhysicsProblem:
+    """A MuJoCo warning in a step; ``diverged``: the state was unusable and the robot was put
+    back at rest."""
+
+    time_s: float
+    message: str
+    diverged: bool
 
 
 class Simulation:
@@ -67,6 +88,10 @@ class Simulation:
         self.accel_noise, self.gyro_noise = accel_noise, gyro_noise
         self.imu_filter = ComplementaryFilter()
         self._orientation = np.zeros(2)
+        self.problems = 0
+        self.last_problem: PhysicsProblem | None = None
+        self._warnings_seen = np.zeros(N_WARNINGS, dtype=int)
+        self._rest: tuple[np.ndarray, str] = (robot.default_posture, "standing")
         self.reset()
 
     @property
@@ -82,7 +107,9 @@ class Simulation:
     def reset(self, posture: np.ndarray | None = None, start: str = "standing") -> None:
         """Put the robot at rest at ``posture``: standing on its feet, or ``prone`` (on its belly)."""
         posture = self.robot.default_posture if posture is None else self.robot.clamp(posture)
+        self._rest = (posture, start)
         mujoco.mj_resetData(self.model, self.data)
+        self._warnings_seen[:] = 0  # mj_resetData clears the warnings
         if self.fixed_base:
             self.data.qpos[self.qpos_index] = posture
         else:
@@ -134,6 +161,7 @@ class Simulation:
         if count < 1:
             return
         m, d, option = self.model, self.data, self._option
+        end_s = float(d.time) + count * self._timestep_s  # MuJoCo's own reset of a diverged state zeroes d.time
         if count > 1:
             option.disableflags |= SENSOR_OFF
             try:
@@ -141,8 +169,37 @@ class Simulation:
             finally:
                 option.disableflags &= ~SENSOR_OFF
         mujoco.mj_step(m, d)
+        self._check_health(end_s)
         accel, gyro = self.imu()
         self._orientation = self.imu_filter.update(accel, gyro, count * self._timestep_s)
+
+    def _check_health(self, end_s: float) -> None:
+        """Count new MuJoCo warnings; put a diverged robot back at rest (module docstring)."""
+        d = self.data
+        counts = np.array([d.warning[k].number for k in range(N_WARNINGS)])
+        new = np.flatnonzero(counts > self._warnings_seen)
+        finite = bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+        if not len(new) and finite:
+            return
+        self._warnings_seen = counts
+        diverged = not finite or any(k in DIVERGED for k in new)
+        what = [self._warning_text(int(k)) for k in new] or ["the state is not finite"]
+        if diverged:
+            self.reset(*self._rest)
+            d.time = end_s
+            message = f"simulation unstable at {end_s:.2f} s ({'; '.join(what)}); the robot is put back at rest"
+        else:
+            message = f"simulation warning at {end_s:.2f} s: {'; '.join(what)}"
+        self.problems += 1
+        self.last_problem = PhysicsProblem(end_s, message, diverged)
+
+    def _warning_text(self, kind: int) -> str:
+        info = int(self.data.warning[kind].lastinfo)
+        text = mujoco.mju_warningText(kind, info).split(". ")[0].removesuffix(".")
+        if kind in DIVERGED and 0 <= info < self.model.nv:
+            joint = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, int(self.model.dof_jntid[info]))
+            text += f" (joint {joint})" if joint else ""
+        return text
 
     # -- sensors -----------------------------------------------------------------------------
 
