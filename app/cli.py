@@ -187,6 +187,8 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(info))
         return 0
     print(f"{robot.name}: {robot.title}")
+    print(f"  model {robot.model_name!r} in {robot.model_file}" if robot.model_name else
+          f"  unnamed model in {robot.model_file}")
     print(f"  {len(robot.joints)} joints, {robot.n_sensors} touch sensors ({info['sensor_kind']}), "
           f"{len(robot.parts)} parts, {info['mass_kg']} kg")
     print("joints:")

@@ -96,6 +96,17 @@ def resolve_robot_files(spec: str | Path) -> tuple[Path, Path | None]:
     return path, sidecar if sidecar.exists() else None
 
 
+def model_name(m: mujoco.MjModel) -> str:
+    """The name the file gives its model (``<mujoco model="...">``, a URDF's ``<robot name>``), or
+    "" when it gives none (MuJoCo then says "MuJoCo Model")."""
+    names = bytes(m.names)  # the model's name comes first in MuJoCo's name buffer
+    name = names[:names.index(b"\0")].decode("utf-8", "replace") if b"\0" in names else ""
+    return "" if name == UNNAMED_MODEL else name
+
+
+UNNAMED_MODEL = "MuJoCo Model"
+
+
 @dataclass(frozen=True)
 class ModelAdditions:
     """What loading adds to the user's model in memory (never to the file): fitted cuboid skins
@@ -146,7 +157,8 @@ class RobotModel:
         self.sidecar = sidecar
         self.model_file = model_file
         self.name = model_file.parent.name if model_file.name.startswith("robot.") else model_file.stem
-        self.title = sidecar.title or self.name
+        self.model_name = model_name(mj_model)
+        self.title = sidecar.title or self.model_name or self.name
         self._data = mujoco.MjData(mj_model)
         self._lock = threading.Lock()
 
@@ -415,6 +427,7 @@ class RobotModel:
         """A plain dict of joints, sensors and parts (what ``main.py info --json`` prints)."""
         return {
             "robot": self.name,
+            "model_name": self.model_name,
             "title": self.title,
             "model_file": str(self.model_file),
             "mass_kg": round(self.total_mass_kg(), 3),

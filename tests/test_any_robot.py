@@ -292,6 +292,17 @@ def test_info_json_describes_a_capsule_humanoid(humanoid_file):
     assert len(info["sensors"]) == 6 * len(HUMANOID_BODIES)
     assert info["inferred"] == ["groups", "mirror"] and info["servos_added"] == HUMANOID_JOINTS
     assert all(p["fitted"] for p in info["parts"])
+    assert info["model_name"] == "capsule_humanoid" and info["title"] == "capsule_humanoid"
+
+
+def test_info_names_the_model_the_file_names(humanoid_file, biped, tmp_path):
+    result = run("info", str(humanoid_file))
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[:2] == ["humanoid: capsule_humanoid", f"  model 'capsule_humanoid' in {humanoid_file}"]
+    assert biped.model_name == "biped"  # a URDF's <robot name>
+    unnamed = write(tmp_path, "plain.xml", mesh_free_arm_xml().replace('<mujoco model="arm">', "<mujoco>"))
+    assert load_robot(unnamed).model_name == "" and load_robot(unnamed).title == "plain"
 
 
 def test_simulate_plays_a_motion_on_the_humanoid_and_refuses_another_robots(tmp_path, humanoid_file, humanoid):
