@@ -23,7 +23,7 @@ from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
 from robot.joint_groups import infer_layout
 from robot.servos import ServoPlan, add_servos, plan_servos
-from robot.skin_fit import FittedCuboid, add_skin, plan_skin
+from robot.skin_fit import FittedCuboid, add_skin, lowest_z, plan_skin
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "resources" / "robots"
 
@@ -342,18 +342,21 @@ class RobotModel:
             qpos[:7] = base_qpos
         return qpos
 
-    def grounded_qpos(self, posture: np.ndarray) -> np.ndarray:
-        """qpos for ``posture`` with the base upright and lowered or raised so that the lowest
-        cuboid corner touches the floor (z = 0): how the robot would stand in that posture."""
+    def grounded_qpos(self, posture: np.ndarray, base_quat: np.ndarray | None = None) -> np.ndarray:
+        """qpos for ``posture`` with the base upright (or turned to ``base_quat``, w x y z) and
+        lowered or raised so that the lowest point of its cuboids and collision geoms touches the
+        floor (z = 0): how the robot would stand (or lie) in that posture, whatever its size."""
         qpos = self.qpos(posture)
-        xpos, xmat = self.geom_poses(posture)
-        ids = np.array([p.geom_id for p in self.parts])
-        free_base = self.mj_model.njnt and self.mj_model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-        if len(ids) and free_base:
-            corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T  # (8, 3)
-            halves = np.array([p.half_size_m for p in self.parts])  # (P, 3)
-            offsets = np.einsum("pij,pcj->pci", xmat[ids], corners[None] * halves[:, None])
-            qpos[2] -= float((xpos[ids][:, None, :] + offsets)[..., 2].min())
+        m = self.mj_model
+        if not (m.njnt and m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE):
+            return qpos
+        if base_quat is not None:
+            qpos[3:7] = base_quat
+        geoms = np.union1d([p.geom_id for p in self.parts],
+                           np.flatnonzero((m.geom_bodyid != 0) & ((m.geom_contype | m.geom_conaffinity) != 0)))
+        if len(geoms):
+            xpos, xmat = self.geom_poses(posture, qpos)
+            qpos[2] -= lowest_z(m, geoms.astype(int), xpos, xmat)
         return qpos
 
     def posture_from_qpos(self, qpos: np.ndarray) -> np.ndarray:

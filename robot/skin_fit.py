@@ -46,30 +46,39 @@ class FittedCuboid:
         return self.body + SKIN_SUFFIX
 
 
-def geom_reach(m: mujoco.MjModel, geom: int, directions: np.ndarray) -> np.ndarray:
-    """How far geom ``geom`` reaches along each unit direction (k, 3) of its body frame."""
-    centre = m.geom_pos[geom]
-    rotation = np.zeros(9)
-    mujoco.mju_quat2Mat(rotation, m.geom_quat[geom])
-    rotation = rotation.reshape(3, 3)
-    local = directions @ rotation  # directions in the geom frame
+def geom_support(m: mujoco.MjModel, geom: int, local: np.ndarray) -> np.ndarray:
+    """How far geom ``geom`` reaches from its centre along each unit direction (k, 3) of its own
+    frame."""
     size = m.geom_size[geom]
     kind = m.geom_type[geom]
-    reach = directions @ centre
     if kind == _GEOM.mjGEOM_SPHERE:
-        return reach + size[0]
+        return np.full(len(local), size[0])
     if kind == _GEOM.mjGEOM_CAPSULE:
-        return reach + size[1] * np.abs(local[:, 2]) + size[0]
+        return size[1] * np.abs(local[:, 2]) + size[0]
     if kind == _GEOM.mjGEOM_CYLINDER:
-        return reach + size[1] * np.abs(local[:, 2]) + size[0] * np.sqrt(np.clip(1 - local[:, 2] ** 2, 0, 1))
+        return size[1] * np.abs(local[:, 2]) + size[0] * np.sqrt(np.clip(1 - local[:, 2] ** 2, 0, 1))
     if kind == _GEOM.mjGEOM_ELLIPSOID:
-        return reach + np.linalg.norm(local * size, axis=1)
+        return np.linalg.norm(local * size, axis=1)
     if kind == _GEOM.mjGEOM_BOX:
-        return reach + np.abs(local) @ size
-    mesh = int(m.geom_dataid[geom])
-    start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
-    vertices = m.mesh_vert[start:start + count] @ rotation.T + centre
-    return (directions @ vertices.T).max(axis=1)
+        return np.abs(local) @ size
+    if kind == _GEOM.mjGEOM_MESH:
+        mesh = int(m.geom_dataid[geom])
+        start, count = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        return (local @ m.mesh_vert[start:start + count].T).max(axis=1)
+    return np.full(len(local), float(m.geom_rbound[geom]))  # any other kind: its bounding sphere
+
+
+def geom_reach(m: mujoco.MjModel, geom: int, directions: np.ndarray) -> np.ndarray:
+    """How far geom ``geom`` reaches along each unit direction (k, 3) of its body frame."""
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, m.geom_quat[geom])
+    return directions @ m.geom_pos[geom] + geom_support(m, geom, directions @ rotation.reshape(3, 3))
+
+
+def lowest_z(m: mujoco.MjModel, geoms: np.ndarray, xpos: np.ndarray, xmat: np.ndarray) -> float:
+    """The lowest world z reached by ``geoms`` placed at ``xpos`` (ngeom, 3), ``xmat`` (ngeom, 3, 3)."""
+    down = np.array([[0.0, 0.0, -1.0]])
+    return min(float(xpos[g, 2] - geom_support(m, g, down @ xmat[g])[0]) for g in geoms)
 
 
 def _align_to_body_axes(frame: np.ndarray) -> np.ndarray:

@@ -95,10 +95,14 @@ def build_model(robot: RobotModel, env: Environment | None = None, fixed_base: b
 
 
 def _add_tiles(spec: mujoco.MjSpec, rng: np.random.Generator) -> None:
-    """Rough terrain: tiles on a grid, each shifted and tilted at random; tops near z = 0."""
+    """Rough terrain: tiles on a grid, each shifted and tilted at random; tops near z = 0.  The
+    tiles are ground as the floor is: they take its contact bits (those a fitted skin meets,
+    ``robot.skin_fit``), so the robot touches them with what it touches the floor with."""
+    contact_bits = {"contype": 1, "conaffinity": 1}
     for floor in list(spec.geoms):
         if floor.type == mujoco.mjtGeom.mjGEOM_PLANE:
             floor.pos = [floor.pos[0], floor.pos[1], -2 * TILE_HALF_M[2]]
+            contact_bits = {"contype": floor.contype, "conaffinity": floor.conaffinity}
     (x0, x1), (y0, y1) = TILE_AREA_M
     for i, x in enumerate(np.arange(x0, x1 + 1e-9, TILE_GRID_M)):
         for j, y in enumerate(np.arange(y0, y1 + 1e-9, TILE_GRID_M)):
@@ -111,4 +115,4 @@ def _add_tiles(spec: mujoco.MjSpec, rng: np.random.Generator) -> None:
             spec.worldbody.add_geom(
                 name=f"tile_{i}_{j}", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TILE_HALF_M),
                 pos=[x + shift * math.cos(direction), y + shift * math.sin(direction), -TILE_HALF_M[2]],
-                quat=list(quat), rgba=[grey, grey * 0.95, grey * 0.9, 1.0])
+                quat=list(quat), rgba=[grey, grey * 0.95, grey * 0.9, 1.0], **contact_bits)

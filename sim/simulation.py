@@ -35,7 +35,8 @@ from sim.sensors import SensorLayout
 TOUCH_FULL_SCALE_N = 20.0
 ACCEL_NOISE = 0.05  # m/s^2, standard deviation
 GYRO_NOISE = 0.005  # rad/s
-PRONE_HEIGHT_M = 0.065
+GROUND_CLEARANCE_M = 1e-4  # a start this deep in the ground is left as it is
+PRONE_QUAT = np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0])  # x (front) turned down
 SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 DIVERGED = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                                   mujoco.mjtWarning.mjWARN_BADQPOS))
@@ -105,7 +106,9 @@ class Simulation:
     # -- set-up ------------------------------------------------------------------------------
 
     def reset(self, posture: np.ndarray | None = None, start: str = "standing") -> None:
-        """Put the robot at rest at ``posture``: standing on its feet, or ``prone`` (on its belly)."""
+        """Put the robot at rest at ``posture``: standing on its feet, or ``prone`` (on its belly),
+        its lowest point on the floor (``RobotModel.grounded_qpos``) and lifted clear of any
+        ground it would start in (a tile of the rough terrain)."""
         posture = self.robot.default_posture if posture is None else self.robot.clamp(posture)
         self._rest = (posture, start)
         mujoco.mj_resetData(self.model, self.data)
@@ -113,20 +116,29 @@ class Simulation:
         if self.fixed_base:
             self.data.qpos[self.qpos_index] = posture
         else:
-            qpos = self.robot.grounded_qpos(posture)
-            if start == "prone":
-                quat = np.zeros(4)
-                mujoco.mju_axisAngle2Quat(quat, np.array([0.0, 1.0, 0.0]), math.pi / 2)
-                qpos[2], qpos[3:7] = PRONE_HEIGHT_M, quat
-            elif start != "standing":
+            if start not in ("standing", "prone"):
                 raise ValueError(f"start: expected 'standing' or 'prone', found {start!r}")
+            qpos = self.robot.grounded_qpos(posture, PRONE_QUAT if start == "prone" else None)
             self.data.qpos[:7] = qpos[:7]
             self.data.qpos[self.qpos_index] = posture
         self.data.ctrl[self.actuator] = posture
         self.set_power(np.ones(self.robot.n_joints, dtype=bool))
         mujoco.mj_forward(self.model, self.data)
+        if not self.fixed_base:
+            self._lift_clear_of_ground()
         self.imu_filter.reset(self.data.xquat[self.torso].copy())
         self._orientation = self.imu_filter.update(np.zeros(3), np.zeros(3), 0.0)
+
+    def _lift_clear_of_ground(self) -> None:
+        """Raise the base by the deepest penetration of the robot into the world's geoms."""
+        m, d = self.model, self.data
+        for _ in range(3):
+            depth = max((-float(c.dist) for c in d.contact[:d.ncon]
+                         if (m.geom_bodyid[c.geom1] == 0) != (m.geom_bodyid[c.geom2] == 0)), default=0.0)
+            if depth <= GROUND_CLEARANCE_M:
+                return
+            d.qpos[2] += depth
+            mujoco.mj_forward(m, d)
 
     # -- control -----------------------------------------------------------------------------
 

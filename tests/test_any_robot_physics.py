@@ -136,3 +136,55 @@ def test_the_simulated_backend_reports_the_divergence_to_the_editor(small_humano
         assert any("simulation unstable" in m for m in told), told
     finally:
         editor.disconnect()
+
+
+# -- start heights from the geometry ---------------------------------------------------------------
+
+def ground_contacts(sim):
+    m, d = sim.model, sim.data
+    return [c for c in d.contact[:d.ncon] if (m.geom_bodyid[c.geom1] == 0) != (m.geom_bodyid[c.geom2] == 0)]
+
+
+@pytest.mark.parametrize("scale", [0.35, 1.0, 1.3])
+@pytest.mark.parametrize("start", ["standing", "prone"])
+def test_a_robot_of_any_size_starts_on_the_floor_neither_above_nor_in_it(tmp_path, scale, start):
+    robot = load_robot(humanoid_file(tmp_path, scale=scale))
+    sim = Simulation(robot)
+    sim.reset(None, start)
+    m, floor = sim.model, mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    solid = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.geom_contype[g] | m.geom_conaffinity[g]]
+    gap = min(mujoco.mj_geomDistance(m, sim.data, g, floor, 0.5, None) for g in solid)
+    assert abs(gap) < 0.001  # its lowest point on the floor: not above it, not in it
+    start_z = sim.data.qpos[2]
+    heights = []
+    for _ in range(30):
+        sim.step(round(0.01 / sim.timestep_s))
+        heights.append(sim.data.qpos[2])
+    assert np.ptp([start_z, *heights]) < 0.03 * 1.5 * scale  # it neither drops nor is thrown up
+    assert sim.problems == 0
+    down = sim.data.xmat[sim.torso].reshape(3, 3)[:, 0 if start == "prone" else 2]  # front down / up up
+    assert down[2] == pytest.approx(-1.0 if start == "prone" else 1.0, abs=0.15)
+
+
+# -- fitted skins on the rough tiles ---------------------------------------------------------------
+
+@pytest.mark.parametrize("scale", [0.35, 1.0])
+def test_lying_on_the_tiles_presses_the_fitted_faces_that_touch_them(tmp_path, scale):
+    from sim.environment import Environment
+
+    robot = load_robot(humanoid_file(tmp_path, scale=scale))
+    sim = Simulation(robot, Environment(rough_seed=0))
+    for start in ("standing", "prone"):  # tilted tiles stand proud of z = 0: the start is lifted clear
+        sim.reset(None, start)
+        assert min((c.dist for c in ground_contacts(sim)), default=0.0) > -0.001, start
+    sim.step(round(0.5 / sim.timestep_s))
+    touch = sim.touch()
+    on = {face: {robot.sensors[k].name for k in np.flatnonzero(touch > 0.01) if robot.sensors[k].face == face}
+          for face in ("Front", "Back")}
+    assert len(on["Front"]) >= 3, on  # it lies on its front (hands and toes under it) ...
+    assert on["Back"] == set()  # ... and nothing presses its back
+    names = {mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or ""
+             for c in ground_contacts(sim) for g in (c.geom1, c.geom2)}
+    assert any(n.startswith("tile_") for n in names) and not {n for n in names if n.endswith("_skin")} - {
+        f"{b}_skin" for b in (p.body for p in robot.parts)}
+    assert any(n.endswith("_skin") for n in names)  # the skins themselves lie on the tiles
