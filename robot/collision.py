@@ -7,10 +7,19 @@ space, so the straight segment is sampled in steps of at most ``PATH_STEP_RAD`` 
 and the move stops short of the first sample in contact (refined by bisection between the last
 free sample and it).  The thesis steps 3 degrees; 1 degree is stricter: at 3 degrees an arm
 grazing the body over a 2 degree window was missed in 2 of 3 random moves through it, at 1 degree
-in none of 9 (each check is ~15 us, so a 135 degree jump costs ~2 ms).  Qt-free."""
+in none of 9 (each check is ~15 us, so a 135 degree jump costs ~2 ms).
+
+The parts are the robot's cuboids: its box geoms, or on any other body the cuboid fitted around
+its geoms (``robot.skin_fit``), enlarged by ``MARGIN_M`` on every side (thesis 5.4: "slightly
+bigger cuboids").  The check runs on a private copy of the model in which only the parts collide
+(a fitted cuboid, which in the simulation meets only the ground, meets the other parts here;
+the body's own capsules or meshes are left out), and parts of the same body or of a parent and
+its child (neighbours joined by one joint, which touch at the joint by construction) never count,
+whatever the model's ``filterparent`` flag says.  Qt-free."""
 
 from __future__ import annotations
 
+import copy
 import math
 import threading
 from dataclasses import dataclass
@@ -19,6 +28,7 @@ import mujoco
 import numpy as np
 
 from robot.model import RobotModel
+from robot.skin_fit import SKIN_CONTYPE
 
 MARGIN_M = 0.003  # parts count as colliding a little before they touch (slightly larger cuboids)
 PATH_STEP_RAD = math.radians(1.0)  # no joint moves further than this between two checked postures
@@ -43,32 +53,51 @@ class Sweep:
     checks: int
 
 
+def collision_model(robot: RobotModel) -> mujoco.MjModel:
+    """A copy of ``robot``'s model in which only its parts collide, each ``MARGIN_M`` early."""
+    model = copy.copy(robot.mj_model)
+    parts = np.array([p.geom_id for p in robot.parts], dtype=int)
+    others = np.setdiff1d(np.arange(model.ngeom), parts)
+    model.geom_contype[others] = 0
+    model.geom_conaffinity[others] = 0
+    fitted = np.array([p.geom_id for p in robot.parts if p.fitted], dtype=int)
+    model.geom_conaffinity[fitted] |= SKIN_CONTYPE  # fitted cuboids meet each other (and the boxes)
+    model.geom_contype[fitted] |= 1
+    model.geom_margin[:] = MARGIN_M
+    return model
+
+
 class SelfCollision:
     def __init__(self, robot: RobotModel):
         self.robot = robot
-        self.model = robot.mj_model
+        self.model = collision_model(robot)
         self._data = mujoco.MjData(self.model)
         self._lock = threading.Lock()
         self._geom_part = {p.geom_id: k for k, p in enumerate(robot.parts)}
-        self._margin = self.model.geom_margin.copy()
+        self.neighbours = self._neighbour_pairs()
         self.baseline = self._pairs(robot.default_posture)
+
+    def _neighbour_pairs(self) -> set[tuple[int, int]]:
+        """Pairs of parts on one rigid body, or on a parent and its child (MuJoCo's weld bodies:
+        bodies fixed to each other without a joint count as one)."""
+        m = self.model
+        weld = [int(m.body_weldid[p.body_id]) for p in self.robot.parts]
+        parent = [int(m.body_weldid[m.body_parentid[w]]) for w in weld]
+        return {(a, b) for a in range(len(weld)) for b in range(a + 1, len(weld))
+                if weld[a] == weld[b] or parent[a] == weld[b] or parent[b] == weld[a]}
 
     def _pairs(self, posture: np.ndarray) -> set[tuple[int, int]]:
         with self._lock:
-            self.model.geom_margin[:] = MARGIN_M
-            try:
-                self._data.qpos[:] = self.robot.qpos(posture)
-                mujoco.mj_kinematics(self.model, self._data)
-                mujoco.mj_collision(self.model, self._data)
-                pairs = set()
-                for i in range(self._data.ncon):
-                    contact = self._data.contact[i]
-                    a, b = self._geom_part.get(int(contact.geom1)), self._geom_part.get(int(contact.geom2))
-                    if a is not None and b is not None and contact.dist < MARGIN_M:
-                        pairs.add((min(a, b), max(a, b)))
-                return pairs
-            finally:
-                self.model.geom_margin[:] = self._margin
+            self._data.qpos[:] = self.robot.qpos(posture)
+            mujoco.mj_kinematics(self.model, self._data)
+            mujoco.mj_collision(self.model, self._data)
+            pairs = set()
+            for i in range(self._data.ncon):
+                contact = self._data.contact[i]
+                a, b = self._geom_part.get(int(contact.geom1)), self._geom_part.get(int(contact.geom2))
+                if a is not None and b is not None and a != b and contact.dist < MARGIN_M:
+                    pairs.add((min(a, b), max(a, b)))
+            return pairs - self.neighbours
 
     def colliding(self, posture: np.ndarray) -> set[tuple[int, int]]:
         """Pairs of part indices that would collide at ``posture`` (beyond the baseline)."""

@@ -106,3 +106,61 @@ def test_the_safety_layer_stops_a_swing_through_the_body(vision4g, checker):
         seen.append(inner.latest_state().posture)
     assert all(checker.colliding(p) == set() for p in seen)
     assert "body" in {vision4g.parts[p].name for p in layer.last_collision}
+
+
+# -- a robot of fitted cuboids (capsules, no box geoms) ---------------------------------------------
+
+@pytest.fixture(scope="module")
+def capsule_humanoid(tmp_path_factory):
+    from generated_robots import capsule_humanoid_xml, write
+
+    from robot.model import load_robot
+
+    return load_robot(write(tmp_path_factory.mktemp("capsules"), "humanoid.xml", capsule_humanoid_xml()))
+
+
+def right_arm_swing(robot):
+    """Two free postures of the right arm whose straight path takes the hand through the torso."""
+    arm = [robot.joint_index[n] for n in ("shoulder1_right", "shoulder2_right", "elbow_right")]
+    start, end = robot.default_posture.copy(), robot.default_posture.copy()
+    start[arm] = np.radians([36.0, -85.0, 33.0])
+    end[arm] = np.radians([40.0, -46.0, 4.0])
+    return start, end
+
+
+def test_fitted_cuboids_collide_with_each_other_but_not_with_their_neighbours(capsule_humanoid):
+    robot = capsule_humanoid
+    checker = SelfCollision(robot)
+    bodies = {robot.parts[p].body: p for p in range(len(robot.parts))}
+    assert checker.baseline == set()  # the default posture is free, though parent and child overlap
+    assert (bodies["torso"], bodies["upper_arm_right"]) in checker.neighbours
+    assert (bodies["lower_arm_right"], bodies["hand_right"]) in checker.neighbours  # welded: one body
+    assert (bodies["torso"], bodies["pelvis"]) not in checker.neighbours  # two joints apart
+    start, end = right_arm_swing(robot)
+    assert checker.colliding(start) == set() and checker.colliding(end) == set()
+    through = {tuple(sorted(robot.parts[p].body for p in pair)) for pair in checker.colliding((start + end) / 2)}
+    assert ("hand_right", "torso") in through
+    assert robot.mj_model.geom_margin.max() == 0  # the robot's own model is not touched
+
+
+def test_an_arm_of_capsules_swung_through_the_torso_is_stopped_short(capsule_humanoid):
+    robot = capsule_humanoid
+    checker = SelfCollision(robot)
+    start, end = right_arm_swing(robot)
+    found = checker.sweep(start, end)
+    assert not found.free
+    assert {robot.parts[p].body for p in found.parts} >= {"torso", "hand_right"}
+    assert checker.colliding(found.posture) == set()
+    assert path_contacts(checker, start, found.posture) == []
+    reached = np.max(np.abs(found.posture - start)) / np.max(np.abs(end - start))
+    assert 0 < reached < 0.5  # short of the torso, which the path meets before its middle
+    clock = type("C", (), {"now": 0.0, "__call__": lambda self: self.now})()
+    inner = ModelOnlyBackend(robot, clock)
+    inner.command(start, 0.0)
+    layer = SafetyLayer(inner, robot, clock=clock, self_collision=checker)
+    layer.connect()
+    layer.command(end, 0.5)
+    for _ in range(20):
+        clock.now += 0.05
+        assert checker.colliding(inner.latest_state().posture) == set()
+    assert "torso" in {robot.parts[p].body for p in layer.last_collision}
