@@ -73,7 +73,8 @@ class SelfCollision:
         self.model = collision_model(robot)
         self._data = mujoco.MjData(self.model)
         self._lock = threading.Lock()
-        self._geom_part = {p.geom_id: k for k, p in enumerate(robot.parts)}
+        self._geom_part = np.full(self.model.ngeom, -1)
+        self._geom_part[[p.geom_id for p in robot.parts]] = np.arange(len(robot.parts))
         self.neighbours = self._neighbour_pairs()
         self.baseline = self._pairs(robot.default_posture)
 
@@ -91,13 +92,11 @@ class SelfCollision:
             self._data.qpos[:] = self.robot.qpos(posture)
             mujoco.mj_kinematics(self.model, self._data)
             mujoco.mj_collision(self.model, self._data)
-            pairs = set()
-            for i in range(self._data.ncon):
-                contact = self._data.contact[i]
-                a, b = self._geom_part.get(int(contact.geom1)), self._geom_part.get(int(contact.geom2))
-                if a is not None and b is not None and a != b and contact.dist < MARGIN_M:
-                    pairs.add((min(a, b), max(a, b)))
-            return pairs - self.neighbours
+            contacts = self._data.contact  # all contacts as arrays
+            parts = self._geom_part[contacts.geom.reshape(-1, 2)]
+            keep = (parts.min(axis=1) >= 0) & (parts[:, 0] != parts[:, 1]) & (contacts.dist < MARGIN_M)
+            parts = np.sort(parts[keep], axis=1)
+            return set(zip(parts[:, 0].tolist(), parts[:, 1].tolist(), strict=True)) - self.neighbours
 
     def colliding(self, posture: np.ndarray) -> set[tuple[int, int]]:
         """Pairs of part indices that would collide at ``posture`` (beyond the baseline)."""
