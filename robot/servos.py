@@ -71,14 +71,14 @@ def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
             and math.isclose(m.actuator_biasprm[actuator, 1], -m.actuator_gainprm[actuator, 0], rel_tol=1e-6))
 
 
-def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> list[np.ndarray]:
-    """M at the reference pose, then at ``POSTURE_SAMPLES`` seeded postures of ``joints``."""
+def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> np.ndarray:
+    """M (k, nv, nv) at the reference pose, then at ``POSTURE_SAMPLES`` seeded postures of ``joints``."""
     data = mujoco.MjData(m)
     rng = np.random.default_rng(0)
     limited = m.jnt_limited[joints].astype(bool)
     low = np.where(limited, m.jnt_range[joints, 0], -math.pi)
     high = np.where(limited, m.jnt_range[joints, 1], math.pi)
-    matrices = []
+    matrices = np.zeros((POSTURE_SAMPLES + 1, m.nv, m.nv))
     for k in range(POSTURE_SAMPLES + 1):
         data.qpos[:] = m.qpos0
         if k:
@@ -86,22 +86,21 @@ def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> list[np.ndarray]
         mujoco.mj_kinematics(m, data)
         mujoco.mj_comPos(m, data)
         mujoco.mj_crb(m, data)
-        inertia = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, data, inertia)
-        matrices.append(inertia)
+        mujoco.mj_fullM(m, data, matrices[k])
     return matrices
 
 
-def _modes(matrices: list[np.ndarray], dofs: np.ndarray, moved: np.ndarray) -> tuple[float, np.ndarray]:
+def _modes(matrices: np.ndarray, dofs: np.ndarray, moved: np.ndarray) -> tuple[float, np.ndarray]:
     """(the largest eigenvalue of M^-1 diag(moved) over ``dofs``, the largest inertia each joint
-    meets), with the base free and welded, over all ``matrices``."""
+    meets), with the base free and welded, over all ``matrices`` (k, nv, nv)."""
+    free = np.linalg.inv(matrices)[:, dofs][:, :, dofs]
+    welded = np.linalg.inv(matrices[:, dofs][:, :, dofs])
+    scale = np.sqrt(moved)
     worst, heaviest = 1.0, moved.copy()
-    for inertia in matrices:
-        free = np.linalg.inv(inertia)[np.ix_(dofs, dofs)]
-        welded = np.linalg.inv(inertia[np.ix_(dofs, dofs)])
-        for block in (free, welded):
-            worst = max(worst, float(np.max(np.linalg.eigvals(block * moved).real)))
-            heaviest = np.maximum(heaviest, 1.0 / np.diag(block))
+    for mobility in (free, welded):
+        # M^-1 diag(I) has the eigenvalues of the symmetric diag(sqrt I) M^-1 diag(sqrt I)
+        worst = max(worst, float(np.linalg.eigvalsh(scale[:, None] * mobility * scale[None, :]).max()))
+        heaviest = np.maximum(heaviest, (1.0 / np.diagonal(mobility, axis1=1, axis2=2)).max(axis=0))
     return worst, heaviest
 
 
@@ -129,7 +128,7 @@ def plan_servos(m: mujoco.MjModel, joints: list[int]) -> list[ServoPlan]:
     armature = np.maximum(SERVO_ARMATURE_FRACTION * link_inertia - m.dof_armature[dofs], 0.0)
     added = np.zeros(m.nv)
     added[dofs] = armature
-    matrices = [inertia + np.diag(added) for inertia in matrices]  # MuJoCo adds armature to M's diagonal
+    matrices = matrices + np.diag(added)  # MuJoCo adds armature to M's diagonal
     moved = 1.0 / np.diag(np.linalg.inv(matrices[0]))[dofs]
     coupling, heaviest = _modes(matrices, dofs, moved)
     omega = min(2 * math.pi * SERVO_BANDWIDTH_HZ,
