@@ -30,10 +30,14 @@ The rule (docs/robot-description.md), with ``M(q)`` the joint-space inertia matr
 3. Integration.  A model on an explicit integrator (Euler, RK4) is switched to
    ``implicitfast``, which integrates the servos' damping implicitly (explicitly it would need a
    far smaller omega).
-
-The torque is limited only where the model says so for the joint (``actuatorfrcrange``, which
-MuJoCo also fills from a URDF's ``effort``): a motor's gear scales a control signal, it is not a
-servo's stall torque, so the replaced motors' ranges are not used.
+4. Stall torque.  ``SERVO_TORQUE_FACTOR`` times the largest torque gravity can put on the joint:
+   the weight of either side of it (its subtree, or the rest of the robot) times the distance of
+   that side's centre of mass from the joint at the reference pose.  Enough to hold and move any
+   limb; without it a servo whose armature dwarfs its links (0.01 kg m^2 on a 0.3 kg robot) has
+   the gain to throw the robot at thousands of g into the floor or itself, which no contact
+   survives at the timestep.  The joint's own ``actuatorfrcrange`` (MuJoCo also fills it from a
+   URDF's ``effort``) still applies on top; the replaced motors' ranges are not used (a motor's
+   gear scales a control signal, it is not a servo's stall torque).
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ import numpy as np
 SERVO_BANDWIDTH_HZ = 25.0
 SERVO_OMEGA_TIMESTEP = 1.5  # below the limit (2) of an explicit spring even without its damping
 DAMPING_RATIO = 1.0
+SERVO_TORQUE_FACTOR = 3.0  # stall torque, in multiples of the largest gravity torque on the joint
 SERVO_ARMATURE_FRACTION = 0.3  # added rotor inertia, as a fraction of the link inertia the joint meets
 POSTURE_SAMPLES = 48  # postures within the joint ranges searched for the stiffest mode
 IMPLICIT_INTEGRATORS = (mujoco.mjtIntegrator.mjINT_IMPLICIT, mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
@@ -62,6 +67,7 @@ class ServoPlan:
     kv: float
     replaces: tuple[str, ...]
     armature_kg_m2: float = 0.0
+    torque_limit_nm: float = math.inf
 
 
 def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
@@ -88,6 +94,29 @@ def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> np.ndarray:
         mujoco.mj_crb(m, data)
         mujoco.mj_fullM(m, data, matrices[k])
     return matrices
+
+
+def _holding_torques(m: mujoco.MjModel, joints: np.ndarray) -> np.ndarray:
+    """For each joint, the largest torque gravity can put on it in any posture: the weight of
+    either side of it (its subtree, or the rest of the robot) times the distance of that side's
+    centre of mass from the joint at the reference pose."""
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    g = float(np.linalg.norm(m.opt.gravity))
+    roots = np.flatnonzero(m.body_parentid == 0)[1:]  # the bodies on the world (the world is its own parent)
+    total_mass = float(m.body_subtreemass[roots].sum())
+    total_moment = m.body_subtreemass[roots] @ data.subtree_com[roots]
+    torques = np.zeros(len(joints))
+    for k, j in enumerate(joints):
+        body = int(m.jnt_bodyid[j])
+        anchor = data.xanchor[j]
+        child_mass = float(m.body_subtreemass[body])
+        child_com = data.subtree_com[body]
+        rest_mass = total_mass - child_mass
+        rest_com = (total_moment - child_mass * child_com) / rest_mass if rest_mass > 1e-9 else anchor
+        torques[k] = g * max(child_mass * np.linalg.norm(child_com - anchor),
+                             rest_mass * np.linalg.norm(rest_com - anchor))
+    return torques
 
 
 def _modes(matrices: np.ndarray, dofs: np.ndarray, moved: np.ndarray) -> tuple[float, np.ndarray]:
@@ -135,11 +164,12 @@ def plan_servos(m: mujoco.MjModel, joints: list[int]) -> list[ServoPlan]:
                 SERVO_OMEGA_TIMESTEP / (float(m.opt.timestep) * math.sqrt(coupling)))
     kp = moved * omega**2
     kv = 2 * DAMPING_RATIO * np.sqrt(kp * heaviest)  # critical on the heaviest side, over-damped elsewhere
+    torque = SERVO_TORQUE_FACTOR * _holding_torques(m, joint_ids)
     return [
         ServoPlan(joint=name, kp=float(kp_j), kv=float(kv_j),
                   replaces=tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or "" for a in actuators),
-                  armature_kg_m2=float(added_j))
-        for (_, name, actuators), kp_j, kv_j, added_j in zip(missing, kp, kv, armature, strict=True)
+                  armature_kg_m2=float(added_j), torque_limit_nm=float(torque_j) if torque_j > 0 else math.inf)
+        for (_, name, actuators), kp_j, kv_j, added_j, torque_j in zip(missing, kp, kv, armature, torque, strict=True)
     ]
 
 
@@ -160,3 +190,6 @@ def add_servos(spec: mujoco.MjSpec, plans: list[ServoPlan]) -> None:
             spec.joint(plan.joint).armature += plan.armature_kg_m2
         actuator = spec.add_actuator(name=plan.joint, target=plan.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         actuator.set_to_position(kp=plan.kp, kv=plan.kv)  # targets are clipped to the joint range upstream
+        if math.isfinite(plan.torque_limit_nm):
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = [-plan.torque_limit_nm, plan.torque_limit_nm]

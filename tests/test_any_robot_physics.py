@@ -20,6 +20,7 @@ VARIANTS = {  # name -> capsule_humanoid_xml arguments
     "1.5 m": {},
     "0.5 m": {"scale": 0.35},
     "0.3 m, no armature": {"scale": 0.2, "armature": 0},
+    "0.3 m, its own armature dwarfing its links": {"scale": 0.2},
     "heavier": {"density": 4000},
     "lighter limbs": {"limb_density": 50},
     "0.5 m, light limbs, no armature or damping": {"scale": 0.35, "limb_density": 30, "armature": 0, "damping": 0},
