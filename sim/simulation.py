@@ -133,8 +133,9 @@ class Simulation:
         """Raise the base by the deepest penetration of the robot into the world's geoms."""
         m, d = self.model, self.data
         for _ in range(3):
-            depth = max((-float(c.dist) for c in d.contact[:d.ncon]
-                         if (m.geom_bodyid[c.geom1] == 0) != (m.geom_bodyid[c.geom2] == 0)), default=0.0)
+            on_world = m.geom_bodyid[d.contact.geom.reshape(-1, 2)] == 0
+            ground = on_world[:, 0] != on_world[:, 1]
+            depth = float(-d.contact.dist[ground].min()) if ground.any() else 0.0
             if depth <= GROUND_CLEARANCE_M:
                 return
             d.qpos[2] += depth
