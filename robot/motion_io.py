@@ -59,14 +59,19 @@ def checked_number(value: Any, path: Path, where: str, what: str, low: float, hi
     return number
 
 
-def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=None) -> KeyframeMotion:
-    """Read a motion file (.json, .motion, .csv, or .xml: MuJoCo ``<key>`` keyframes of ``robot``).
+def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=None):
+    """Read a motion file (.json, .motion, .csv, or .xml: MuJoCo ``<key>`` keyframes of ``robot``;
+    .cpg.json: a periodic ``CpgMotion``, robot/cpg.py).
     With ``joint_names`` (the robot's joints), the file must name exactly those joints, and the
     motion comes back in that joint order."""
     from robot import motion_formats
 
     path = Path(path)
     suffix = path.suffix.lower()
+    if path.name.lower().endswith(".cpg.json"):  # a periodic motion (robot/cpg.py), not keyframes
+        from robot.cpg import load_cpg
+
+        return load_cpg(path, joint_names)
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
@@ -96,9 +101,15 @@ def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
     """Write ``motion`` atomically in the format its suffix names (.json, .motion, .csv, .xml:
     MuJoCo ``<key>`` keyframes of ``robot``, .yaml: a ROS 2 play_motion2 motion)."""
     from robot import motion_exchange, motion_formats
+    from robot.cpg import CpgMotion, save_cpg
 
     path = Path(path)
     suffix = path.suffix.lower()
+    if isinstance(motion, CpgMotion):  # a periodic motion has one format: .cpg.json
+        if not path.name.lower().endswith(".cpg.json"):
+            raise MotionFileError(path, "file", "a CPG motion is saved as a .cpg.json file")
+        save_cpg(motion, path)
+        return
     if suffix == ".motion":
         text = motion_formats.format_webots(motion)
     elif suffix == ".csv":

@@ -1,0 +1,112 @@
+"""Reading ``.cpg.json`` files (docs/cpg-format.md): every bad field is a ``MotionFileError``
+naming the file and the field (``oscillators.RkneePitch1.multiple``) and what was expected."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from robot.cpg import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    MAX_AMPLITUDE,
+    MAX_ANGLE_RAD,
+    MAX_BASE_FREQUENCY,
+    MAX_MULTIPLE,
+    MAX_SPEED,
+    STARTS,
+    CpgMotion,
+    Oscillator,
+)
+from robot.errors import MotionFileError
+from robot.motion_io import checked_number, checked_text, match_joints, shown
+
+FIELDS = ("offset_rad", "amplitude", "phase_rad", "multiple")
+
+
+def read_cpg(path: Path, joint_names: list[str] | None) -> CpgMotion:
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise MotionFileError(path, "file", "not found") from None
+    except IsADirectoryError:
+        raise MotionFileError(path, "file", "is a folder, expected a .cpg.json file") from None
+    except OSError as exc:
+        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
+    return parse_cpg(text, path, joint_names)
+
+
+def parse_cpg(text: str, path: Path, joint_names: list[str] | None = None) -> CpgMotion:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        hint = " (the file ends too early: truncated?)" if exc.pos >= len(text.rstrip()) else ""
+        raise MotionFileError(path, f"line {exc.lineno} column {exc.colno}",
+                              f"not valid JSON: {exc.msg}{hint}") from None
+    except (ValueError, RecursionError) as exc:
+        raise MotionFileError(path, "file", f"not a usable CPG motion ({type(exc).__name__})") from None
+    return _from_doc(doc, path, joint_names)
+
+
+def _from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> CpgMotion:
+    if not isinstance(doc, dict):
+        raise MotionFileError(path, "top level", f"expected a JSON object, found {type(doc).__name__}")
+    if doc.get("format") != FORMAT_NAME:
+        raise MotionFileError(path, "format", f"expected {FORMAT_NAME!r}, found {shown(doc.get('format'))}")
+    version = doc.get("version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise MotionFileError(path, "version", f"expected an integer format version, found {shown(version)}")
+    if version > FORMAT_VERSION:
+        raise MotionFileError(path, "version",
+                              f"version {version} is newer than this program reads ({FORMAT_VERSION}); update it")
+    if version < 1:
+        raise MotionFileError(path, "version", f"expected a version from 1 to {FORMAT_VERSION}, found {version}")
+    file_joints = doc.get("joints")
+    if not isinstance(file_joints, list) or not file_joints:
+        raise MotionFileError(path, "joints", f"expected a non-empty list of joint names, found {shown(file_joints)}")
+    for k, name in enumerate(file_joints):
+        checked_text(name, path, f"joints[{k}]", "a joint name")
+    order = match_joints(path, file_joints, joint_names, "joints")
+    base = checked_number(doc.get("base_frequency_rad_s"), path, "base_frequency_rad_s",
+                          f"a base frequency above 0, up to {MAX_BASE_FREQUENCY:g} rad/s", 1e-6, MAX_BASE_FREQUENCY)
+    speed = checked_number(doc.get("speed", 1.0), path, "speed", f"a speed factor above 0, up to {MAX_SPEED:g}",
+                           1e-6, MAX_SPEED)
+    start = doc.get("start", "standing")
+    if start not in STARTS:
+        raise MotionFileError(path, "start", f"expected one of {', '.join(STARTS)}, found {shown(start)}")
+    table = doc.get("oscillators", {})
+    if not isinstance(table, dict):
+        raise MotionFileError(path, "oscillators", "expected an object {joint: {offset_rad, amplitude, "
+                                                   "phase_rad, multiple}}")
+    for joint in table:
+        if joint not in order:
+            raise MotionFileError(path, f"oscillators.{joint}", "not a joint listed in 'joints'")
+    oscillators = tuple(_oscillator(table.get(joint, {}), path, f"oscillators.{joint}") for joint in order)
+    return CpgMotion(tuple(order), oscillators, base, speed,
+                     checked_text(doc.get("robot") or "", path, "robot", "a robot name"),
+                     checked_text(doc.get("name") or path.name.removesuffix(".cpg.json"), path, "name",
+                                  "a motion name"), start)
+
+
+def _oscillator(entry: Any, path: Path, where: str) -> Oscillator:
+    if not isinstance(entry, dict):
+        raise MotionFileError(path, where, f"expected an object {{{', '.join(FIELDS)}}}, found {shown(entry)}")
+    unknown = [key for key in entry if key not in FIELDS]
+    if unknown:
+        raise MotionFileError(path, f"{where}.{unknown[0]}", f"unknown field; expected one of {', '.join(FIELDS)}")
+    offset = checked_number(entry.get("offset_rad", 0.0), path, f"{where}.offset_rad",
+                            f"an angle within ±{MAX_ANGLE_RAD:g} rad", -MAX_ANGLE_RAD, MAX_ANGLE_RAD)
+    amplitude = checked_number(entry.get("amplitude", 0.0), path, f"{where}.amplitude",
+                               f"mu, the squared radius, from 0 to {MAX_AMPLITUDE:g} rad^2", 0.0, MAX_AMPLITUDE)
+    phase = checked_number(entry.get("phase_rad", 0.0), path, f"{where}.phase_rad", "a finite phase (rad)",
+                           -1e6, 1e6)
+    multiple = entry.get("multiple", 1)
+    if isinstance(multiple, bool) or not isinstance(multiple, int) or not 1 <= multiple <= MAX_MULTIPLE:
+        raise MotionFileError(path, f"{where}.multiple",
+                              f"expected a whole number from 1 to {MAX_MULTIPLE}, found {shown(multiple)}")
+    return Oscillator(offset, amplitude, phase, multiple)
