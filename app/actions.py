@@ -13,6 +13,7 @@ from sim.render import CAMERA_PRESETS
 # (menu, key, text, shortcut); shortcut "" = none.  One table for menus, help and README.
 ACTIONS: list[tuple[str, str, str, str]] = [
     ("File", "new", "&New", "Ctrl+N"),
+    ("File", "new_cpg", "New &CPG motion (periodic, edited by touches while it runs)", "Ctrl+Shift+N"),
     ("File", "open", "&Open…", "Ctrl+O"),
     ("File", "save", "&Save", "Ctrl+S"),
     ("File", "save_as", "Save &As…", "Ctrl+Shift+S"),
@@ -55,6 +56,12 @@ ACTIONS: list[tuple[str, str, str, str]] = [
     ("Help", "about", "&About", ""),
 ]
 
+# what a CPG document has no use for (it has no keyframes; its touches are read by the fixed protocol)
+KEYFRAME_ACTIONS = ("add_keyframe", "delete_keyframe", "duplicate_keyframe", "paste_posture", "paste_joint",
+                    "mirror", "reset_posture", "interpolation_linear", "interpolation_smooth",
+                    "interpolation_minjerk", "select_range", "stretch_range", "previous_keyframe",
+                    "next_keyframe", "teach", "remember", "complete_touch", "export")
+
 MOUSE_HELP = [
     ("Left press on the robot", "press that face (hold longer = press harder)"),
     ("Left drag elsewhere", "orbit the camera"),
@@ -64,6 +71,8 @@ MOUSE_HELP = [
     ("Drag a keyframe line", "retime the keyframe"),
     ("Drag the yellow range (Ctrl+G)", "select a time range to stretch (Ctrl+T)"),
     ("Drag a slider", "preview the joint; release commits one undo step"),
+    ("Press a face while a CPG runs", "long (over half a cycle of its joint): offset; medium: amplitude; "
+     "tap: phase; two taps: frequency multiple (on the torso: base frequency)"),
 ]
 
 assert set(CAMERA_PRESETS) >= {k.removeprefix("camera_") for _, k, _, _ in ACTIONS if k.startswith("camera_")}

@@ -16,6 +16,7 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QSettings, QTimer
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
+from app.core.documents import CPG_SUFFIX
 from app.core.editor import Editor
 from robot.atomic import write_atomic
 from robot.errors import InputError
@@ -78,6 +79,12 @@ class DocumentFiles(QObject):
             self.remove_autosave()
             self.editor.new()
 
+    def new_cpg(self) -> None:
+        """File → New CPG motion: the resting network of the robot, to be shaped by touches."""
+        if self.maybe_save():
+            self.remove_autosave()
+            self.editor.new_cpg()
+
     def open_dialog(self) -> None:
         if not self.maybe_save():
             return
@@ -103,9 +110,13 @@ class DocumentFiles(QObject):
         return self.save_to(self.state.path)
 
     def save_as(self) -> bool:
-        name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self._last_dir(), "Motions (*.json)")
+        suffix, kind = (CPG_SUFFIX, "CPG motions") if self.state.is_cpg else (".json", "Motions")
+        name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self._last_dir(), f"{kind} (*{suffix})")
         if not name:
             return False
+        if self.state.is_cpg:
+            name = name.removesuffix(".json")
+            name = name if name.endswith(".cpg") else name + ".cpg"
         path = Path(name) if name.endswith(".json") else Path(name + ".json")
         return self.save_to(path)
 
@@ -113,8 +124,8 @@ class DocumentFiles(QObject):
         previous = self.autosave_path()
         try:
             self.editor.save(path)
-        except OSError as exc:
-            self._error(f"{path}: could not save: {exc.strerror or exc}")
+        except (OSError, InputError) as exc:  # a CPG's writer names the file in an InputError
+            self._error(f"{path}: could not save: {getattr(exc, 'strerror', None) or exc}")
             return False
         previous.unlink(missing_ok=True)
         self.remove_autosave()
@@ -161,6 +172,8 @@ class DocumentFiles(QObject):
     # -- autosave and recovery ---------------------------------------------------------------
 
     def autosave_path(self) -> Path:
+        if self.state.is_cpg:  # the suffix says which kind it is when it is recovered
+            return self.autosave_dir / (self.state.path.name if self.state.path else f"untitled{CPG_SUFFIX}")
         stem = self.state.path.stem if self.state.path else "untitled"
         return self.autosave_dir / f"{stem}.json"
 
@@ -174,7 +187,7 @@ class DocumentFiles(QObject):
             save_motion(self.state.motion, path)
             if self.state.path is not None:  # where the work belongs, for the recovery
                 write_atomic(path.with_suffix(".origin"), str(self.state.path.resolve()) + "\n")
-        except OSError as exc:
+        except (OSError, InputError) as exc:
             self.window.statusBar().showMessage(f"Autosave failed: {exc.strerror or exc}", 8000)
             return None
         return path

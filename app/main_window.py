@@ -20,11 +20,12 @@ from PySide6.QtWidgets import (
     QMenu,
     QMessageBox,
     QProgressBar,
+    QStackedWidget,
     QVBoxLayout,
     QWidget,
 )
 
-from app.actions import build_actions, shortcuts_html
+from app.actions import KEYFRAME_ACTIONS, build_actions, shortcuts_html
 from app.core.editor import Editor
 from app.core.session_log import SessionRecorder
 from app.core.teaching import DEFAULT_USER
@@ -33,6 +34,7 @@ from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
 from app.teach_controller import TeachController, method_from_settings, pedal_key_from_settings
 from robot.model import RobotModel
+from widgets.cpg_panel import CpgPanel
 from widgets.history_view import HistoryView
 from widgets.joint_panel import JointPanel
 from widgets.robot_view import RobotView
@@ -98,7 +100,11 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(centre)
 
         self.joint_panel = JointPanel(editor)
-        self._dock("Joints", self.joint_panel, Qt.DockWidgetArea.RightDockWidgetArea)
+        self.cpg_panel = CpgPanel(editor)  # a CPG document's oscillators instead of joint angles
+        self.joint_stack = QStackedWidget()
+        self.joint_stack.addWidget(self.joint_panel)
+        self.joint_stack.addWidget(self.cpg_panel)
+        self._dock("Joints", self.joint_stack, Qt.DockWidgetArea.RightDockWidgetArea)
         timeline_box = QWidget()
         timeline_column = QVBoxLayout(timeline_box)
         timeline_column.setContentsMargins(0, 0, 0, 0)
@@ -116,6 +122,8 @@ class MainWindow(QMainWindow):
         self.findChild(QDockWidget, "dock_Joints").raise_()
 
         self.actions = build_actions(self, self._handlers())
+        state.document_changed.connect(self._on_document_kind)
+        self._on_document_kind()
         self._status_labels = {key: QLabel() for key in ("pedal", "view", "robot", "user", "mode", "backend")}
         self._status_labels["pedal"].setStyleSheet("color: #b00020")
         self.load_progress = QProgressBar()
@@ -178,7 +186,7 @@ class MainWindow(QMainWindow):
     def _handlers(self) -> dict[str, Callable[[], None]]:
         c, f = self.editor, self.files
         handlers = {
-            "new": f.new, "open": f.open_dialog, "save": f.save, "save_as": f.save_as,
+            "new": f.new, "new_cpg": f.new_cpg, "open": f.open_dialog, "save": f.save, "save_as": f.save_as,
             "import": f.import_dialog, "export": f.export_dialog, "quit": self.close,
             "undo": c.undo, "redo": c.redo,
             "add_keyframe": c.add_keyframe, "delete_keyframe": c.delete_keyframe,
@@ -211,6 +219,13 @@ class MainWindow(QMainWindow):
     def _on_joint_selected(self, joint: int) -> None:
         self.selected_joint = joint
         self.timeline.show_curves([joint])
+
+    def _on_document_kind(self) -> None:
+        """A CPG document: its oscillators in the joint dock, and no keyframe actions."""
+        cpg = self.state.is_cpg
+        self.joint_stack.setCurrentWidget(self.cpg_panel if cpg else self.joint_panel)
+        for key in KEYFRAME_ACTIONS:
+            self.actions[key].setEnabled(not cpg)
 
     def _on_message(self, text: str) -> None:
         """Short in the status bar (the first clause, at most STATUS_CHARS), whole in its tooltip."""

@@ -7,6 +7,9 @@ that keyframe (one undo step in the editor core), clicking it jumps the cursor t
 labels are shown while they do not overlap at the current zoom.  The curves follow the joints the
 last touch or slider changed.  A time range can be selected (``toggle_range``) for stretching or
 compressing.  Mouse wheel zooms time, dragging the background pans.
+
+A CPG document has no keyframes: the timeline shows one period of its joints' outputs instead
+(widgets/cpg_timeline.py), and the cursor is the running network's phase.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from app.core.editor import Editor
+from app.core.state import is_keyframes
+from widgets.cpg_timeline import CpgPeriodView
 
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
@@ -74,8 +79,10 @@ class Timeline(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
+        self.legend.setWordWrap(True)
         layout.addWidget(self.legend)
         layout.addWidget(self.plot)
+        self.period_view = CpgPeriodView(self.plot, self.legend, state.robot.joint_names)
         self.cursor.sigPositionChanged.connect(self._on_cursor_dragged)
         self.cursor.sigPositionChangeFinished.connect(self._on_cursor_released)
         self.grip.sigPositionChangeFinished.connect(self._on_grip_released)
@@ -101,6 +108,12 @@ class Timeline(QWidget):
 
     def _on_document_changed(self) -> None:
         motion = self.state.motion
+        if self.state.is_cpg:
+            self._show_period(motion)
+            return
+        if self._motion is not None and not is_keyframes(self._motion):  # a CPG was on show
+            self.period_view.hide()
+            self._motion = None
         if motion is not self._motion:  # a new document: fit it and pick its curves
             self._motion = motion
             self.curve_joints = self.most_moving_joints()
@@ -113,12 +126,32 @@ class Timeline(QWidget):
             self._hide_grip()
         self._curves_due.start()
 
+    def _show_period(self, motion) -> None:
+        """A CPG document: its period's curves, no keyframes (fitted when the period changes)."""
+        refit = self._motion is None or getattr(self._motion, "period_s", None) != motion.period_s
+        self._motion = motion
+        self._times = np.zeros(0)
+        self.lines.setData([], [])
+        self._hide_grip()
+        self.range.setVisible(False)
+        while self.labels:
+            self.plot.removeItem(self.labels.pop())
+        while self.curves:
+            self.plot.removeItem(self.curves.pop())
+        self._fit_angles(self.period_view.show(motion))
+        if refit:
+            self.fit()
+
     def _refresh(self) -> None:
         """The labels and curves, redrawn once after any number of changes."""
+        if self.state.is_cpg:
+            return
         self._redraw_curves()
         self._update_labels()
 
     def _on_touch_applied(self, pattern, delta, context) -> None:
+        if self.state.is_cpg:
+            return
         changed = [int(j) for j in np.argsort(-np.abs(delta)) if abs(delta[j]) > 1e-6][:len(CURVE_COLOURS)]
         if changed:
             self.show_curves(changed)
@@ -160,7 +193,7 @@ class Timeline(QWidget):
 
     def toggle_range(self) -> None:
         """Show (over the current view) or hide the time-range selection."""
-        if self.range.isVisible():
+        if self.range.isVisible() or self.state.is_cpg:
             self.range.setVisible(False)
             return
         (x0, x1), _ = self.plot.getViewBox().viewRange()
@@ -184,6 +217,8 @@ class Timeline(QWidget):
         return [int(j) for j in np.argsort(-spread)[:count] if spread[j] > 1e-6]
 
     def show_curves(self, joints: list[int]) -> None:
+        if self.state.is_cpg:
+            return
         if list(joints) != self.curve_joints:
             self.curve_joints = list(joints)
             self._curves_due.start()

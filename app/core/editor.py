@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from app.core.backends import BackendSpec
+from app.core.cpg_editor import CpgEditor
+from app.core.documents import new_cpg_motion, with_robot_name
 from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
@@ -102,6 +104,7 @@ class Editor:
                                           clock=clock)
         self.robot_session.message.connect(self.message.emit)
         self.playing_changed.connect(self.robot_session.on_playing_changed)
+        self.cpg = CpgEditor(self)  # a CPG document: its running network, touches and oscillators
         self._transition: tuple[float, np.ndarray, np.ndarray] | None = None
         self._shown: np.ndarray | None = None
         self._snapshot_cache: tuple[tuple[int, int], Snapshot] | None = None
@@ -143,12 +146,16 @@ class Editor:
     def new(self) -> None:
         self._set_document(new_motion(self.robot), None, "new")
 
+    def new_cpg(self) -> None:
+        """A new CPG motion: the resting network of this robot (File → New CPG motion)."""
+        self._set_document(new_cpg_motion(self.robot), None, "new")
+
     def open(self, path: str | Path) -> None:
-        """Open a motion (.json, or .motion / .csv imported as a new document); InputError when the
-        file is not a motion for this robot.  Its recorded run, if saved beside it, comes along."""
+        """Open a motion (.json, a CPG's .cpg.json, or .motion / .csv imported as a new document);
+        InputError when the file is not a motion for this robot.  Its recorded run, if saved beside
+        it, comes along."""
         path = Path(path)
-        motion = load_motion(path, self.robot.joint_names, self.robot)
-        motion.robot = motion.robot or self.robot.name
+        motion = with_robot_name(load_motion(path, self.robot.joint_names, self.robot), self.robot)
         self._set_document(motion, path if path.suffix.lower() == ".json" else None, "open")
         if self.state.path is not None:
             self.robot_session.load_recording(self.state.path)
@@ -176,6 +183,7 @@ class Editor:
         self.finish_transition()
         if self.player.playing:
             self.pause()
+        self.cpg.reset()
         self.state.replace_motion(motion, path)
         self.state.set_recording(None)
         self.run_unsaved = False
@@ -209,7 +217,7 @@ class Editor:
         it raises is told to the user and undoes nothing.  Returns what ``change`` returned."""
         self.finish_transition()
         before = self._snapshot()
-        revision = self.state.motion.revision
+        revision = self.state.revision
         try:
             with self.state.caused_by(cause):
                 result = change()
@@ -217,7 +225,7 @@ class Editor:
             self.state.restore(before)
             self.message.emit(str(exc))
             return None
-        if self.state.motion.revision == revision:
+        if self.state.revision == revision:
             return result  # nothing was changed: no step
         after = self._snapshot()
         if not before.same_as(after):
@@ -229,7 +237,7 @@ class Editor:
         """The motion as it is now; the copy made after the last edit is reused while nothing changed
         since (so an edit of a long motion copies it once, not twice)."""
         motion = self.state.motion
-        key = (id(motion), motion.revision)
+        key = (id(motion), self.state.revision)
         if self._snapshot_cache is None or self._snapshot_cache[0] != key:
             self._snapshot_cache = (key, self.state.snapshot())
         return self._snapshot_cache[1]
@@ -377,6 +385,9 @@ class Editor:
             vector[self.robot.sensor_index[name]] = value
         if not np.any(vector > 0):
             raise ValueError("a touch presses at least one sensor harder than 0")
+        if self.state.is_cpg:
+            raise ValueError("a CPG motion is touched by presses and releases (press, release): "
+                             "their lengths are read as phase advances")
         now = self.clock()
         delta = self.apply_touch(TouchPattern(vector, now, now))
         return np.zeros(self.robot.n_joints) if delta is None else delta
@@ -400,8 +411,8 @@ class Editor:
     def apply_touch(self, pattern: TouchPattern, context: np.ndarray | None = None) -> np.ndarray | None:
         """Interpret a completed touch and apply it through the touch target (one undo step).
         ``context`` replaces the one built from what is shown (a replayed session's)."""
-        if self.teaching.active or not self.state.touch_allowed:
-            return None
+        if self.teaching.active or not self.state.touch_allowed or self.state.is_cpg:
+            return None  # a CPG's touches are read by its protocol (self.cpg) from presses and releases
         if self.player.playing:
             self.pause()
         self.finish_transition()
@@ -553,13 +564,17 @@ class Editor:
         if not motion.loop and start >= motion.duration_s - 1e-6:
             start = 0.0
         self.finish_transition()
-        self.player.play(self.clock() if now_s is None else now_s, start)
+        now_s = self.clock() if now_s is None else now_s
+        if self.state.is_cpg:
+            self.cpg.play(now_s)
+        self.player.play(now_s, start)
         self.playing_changed.emit(True)
 
     def pause(self) -> None:
         if not self.player.playing:
             return
         self.player.pause()
+        self.cpg.pause()
         self.playing_changed.emit(False)
 
     def toggle_play(self) -> None:
@@ -570,10 +585,13 @@ class Editor:
 
     def stop(self) -> None:
         self.pause()
+        self.cpg.reset()  # a CPG starts again from its resting network
         self.state.set_cursor(0.0)
 
     def step(self, direction: int) -> None:
         """To the next (direction > 0) or previous keyframe."""
+        if self.state.is_cpg:
+            return
         times = self.state.motion.times
         t = self.state.cursor_s
         candidates = times[times > t + 1e-6] if direction > 0 else times[times < t - 1e-6]
@@ -588,7 +606,9 @@ class Editor:
             if pattern is not None:
                 self.apply_touch(pattern)
         self._animate(now_s)
-        if self.player.playing:
+        if self.state.is_cpg:
+            self.cpg.tick(now_s)  # the running network, and a tap waiting for its second
+        elif self.player.playing:
             t = self.player.tick(now_s, self.state.motion)
             self.state.set_cursor(t)
             if not self.player.playing:

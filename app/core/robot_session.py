@@ -261,7 +261,8 @@ class RobotSession:
         if self.playing and not paused:
             safety.check()  # watchdog: the robot must keep answering while it moves
             t = self.state.cursor_s
-            self._send(self.state.motion.sample(t), PLAY_STEP_S)
+            running = self.state.running  # a CPG's network output, collision-checked
+            self._send(self.state.motion.sample(t) if running is None else running, PLAY_STEP_S)
             if self._recording is not None:
                 period = self._recording.period_s
                 if period > 0 and t < self._last_t - period / 2:  # the loop wrapped around

@@ -22,14 +22,15 @@ from typing import IO
 
 import numpy as np
 
+from app.core.cpg_editing import CompletedTouch
+from app.core.documents import document_of, parse_document, same_motion
 from app.core.editor import Editor
+from app.core.state import is_keyframes
 from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
 from interpret.store import Example
 from robot.errors import InputError
 from robot.model import RobotModel
-from robot.motion import KeyframeMotion
-from robot.motion_io import motion_document, parse_json
 from robot.touch import TouchPattern
 
 FORMAT_NAME = "touchmotion.session"
@@ -57,7 +58,7 @@ class SessionRecorder:
         self._seq = 0
         self.write("header", format=FORMAT_NAME, version=VERSION, robot=self.robot.name,
                    user=editor.teaching.user, method=editor.teaching.method, motion_name=editor.motion.name,
-                   motion=motion_document(editor.motion, digits=None), started=time.time(),
+                   motion=document_of(editor.motion), started=time.time(),
                    software="touchmotion 0.1.0")
         state, teaching = editor.state, editor.teaching
         self._connections = [
@@ -70,6 +71,7 @@ class SessionRecorder:
             (teaching.user_changed, self._on_user),
             (editor.robot_session.connection_changed, self._on_backend),
             (editor.robot_session.stopped, self._on_stop),
+            (editor.cpg.touched, self._on_cpg_touch),
         ]
         for event, callback in self._connections:
             event.connect(callback)
@@ -97,7 +99,7 @@ class SessionRecorder:
 
     def close(self) -> None:
         if not self._file.closed:
-            self.write("end", motion=motion_document(self.editor.motion, digits=None))
+            self.write("end", motion=document_of(self.editor.motion))
             if not self._file.closed:
                 try:
                     self._file.close()
@@ -123,7 +125,16 @@ class SessionRecorder:
         too), serialised once."""
         if cause in ("touch", "teach"):
             return
-        self.write("motion", cause=cause, label=label, motion=motion_document(self.editor.motion, digits=None))
+        self.write("motion", cause=cause, label=label, motion=document_of(self.editor.motion))
+
+    def _on_cpg_touch(self, done: CompletedTouch, description: str) -> None:
+        """A CPG touch as the protocol read it, with what its push saw (posture, network), so that
+        its replay applies the very same change; and the motion it made."""
+        touch, network = done.touch, done.touch.push_state
+        self.write("cpg_touch", sensor=touch.sensor, phase_advance=touch.phase_advance,
+                   second_tap_advance=touch.second_tap_advance, posture=np.asarray(done.posture, float).tolist(),
+                   clock_phase=network.clock_phase, z=[[v.real, v.imag] for v in network.z.tolist()],
+                   description=description, motion=document_of(self.editor.motion))
 
     def _on_playing(self, playing: bool) -> None:
         self.write("play" if playing else "pause", cursor_s=round(self.editor.cursor_s, 4))
@@ -222,10 +233,25 @@ def _array(value, length: int, path: Path, where: str, name: str) -> np.ndarray:
     return array
 
 
-def _motion(robot: RobotModel, doc, path: Path, where: str) -> KeyframeMotion:
-    if not isinstance(doc, dict):
-        raise InputError(path, where, "expected the motion as a JSON object")
-    return parse_json(json.dumps(doc), path, robot.joint_names)
+def _motion(robot: RobotModel, doc, path: Path, where: str):
+    return parse_document(robot, doc, path, where)
+
+
+def _cpg_touch(robot: RobotModel, event: dict, path: Path, where: str) -> tuple:
+    """(sensor, phase advance, second tap's or None, posture at the push, clock phase, z) of a
+    logged CPG touch."""
+    sensor = event["sensor"]
+    if sensor not in robot.sensor_index:
+        raise InputError(path, where, f"sensor {sensor!r} is not a sensor of {robot.name}")
+    second = event.get("second_tap_advance")
+    advance = _number(path, where, event["phase_advance"], "phase_advance")
+    second = None if second is None else _number(path, where, second, "second_tap_advance")
+    posture = _array(event["posture"], robot.n_joints, path, where, "posture")
+    z = np.asarray(event["z"], dtype=float) if isinstance(event["z"], list) else None
+    if z is None or z.shape != (robot.n_joints, 2) or not np.all(np.isfinite(z)):
+        raise InputError(path, where, f"z: expected {robot.n_joints} [real, imaginary] pairs")
+    return (sensor, advance, second, posture, _number(path, where, event["clock_phase"], "clock_phase"),
+            z[:, 0] + 1j * z[:, 1])
 
 
 @dataclass
@@ -326,6 +352,11 @@ class Replayer:
             expected = _array(event["delta"], self.robot.n_joints, path, where, "delta")
             if change is None or not np.allclose(change, expected, atol=1e-5):
                 self.result.mismatches.append(f"{where}: the touch was interpreted differently")
+        elif kind == "cpg_touch":
+            editor.cpg.replay_touch(*_cpg_touch(self.robot, event, path, where))
+            self.result.touches += 1
+            if not same_motion(editor.motion, _motion(self.robot, event["motion"], path, where)):
+                self.result.mismatches.append(f"{where}: the CPG touch changed the motion differently")
         elif kind == "mode":
             if event["provision"]:
                 editor.pedal_down()
@@ -357,9 +388,9 @@ class Replayer:
     def finish(self) -> ReplayResult:
         result = self.result
         expected = _motion(self.robot, self.final_doc, self.path, "end: motion")
-        result.keyframes = len(self.editor.motion.keyframes)
-        result.motion_matches = self.editor.motion.equals(expected, atol=1e-5) and \
-            abs(self.editor.motion.speed - expected.speed) < 1e-9
+        motion = self.editor.motion
+        result.keyframes = len(motion.keyframes) if is_keyframes(motion) else 0
+        result.motion_matches = same_motion(motion, expected)
         if not result.motion_matches:
             result.mismatches.append("the final motion differs from the recording")
         result.recorded_examples = len(self.recorded)

@@ -15,6 +15,10 @@ Events (``robot.events.Event``):
 
 ``cause`` says why the motion is changing ("touch", "teach", or "edit" for the user's own edits),
 for the session log and its replay.
+
+The document is a keyframe motion or a CPG motion (``robot.cpg.CpgMotion``, immutable: an edit
+replaces it).  The keyframe edits here refuse a CPG document with a ValueError (the editor tells
+the user); while a CPG runs, the posture on show is its network's output (``show_running``).
 """
 
 from __future__ import annotations
@@ -34,15 +38,22 @@ from robot.recording import Recording
 from robot.touch import TouchAccumulator, TouchPattern
 
 
+def is_keyframes(motion) -> bool:
+    """Whether the document ``motion`` is a keyframe motion (else it is a CPG motion)."""
+    return isinstance(motion, KeyframeMotion)
+
+
 @dataclass(frozen=True)
 class Snapshot:
     """Everything an undo step restores: a private copy of the whole motion (keyframes, loop,
-    duration, speed)."""
+    duration, speed); a CPG motion is immutable, so its snapshot is the motion itself."""
 
     motion: KeyframeMotion
 
     def same_as(self, other: Snapshot) -> bool:
         a, b = self.motion, other.motion
+        if not (is_keyframes(a) and is_keyframes(b)):
+            return a is b or (type(a) is type(b) and a == b)
         if (a.loop, a.speed, a.start, len(a.keyframes)) != (b.loop, b.speed, b.start, len(b.keyframes)):
             return False
         if abs(a.duration_s - b.duration_s) > 1e-6:
@@ -83,12 +94,37 @@ class EditorState:
         self.live_changed = Event()
         self.touch_event = Event()
         self.cause = "edit"
+        self.running: np.ndarray | None = None  # a running CPG's commanded posture, on show
+        self._replacements = 0  # documents put in whole (a CPG is replaced by each edit, not changed)
+
+    @property
+    def is_cpg(self) -> bool:
+        return not is_keyframes(self.motion)
+
+    @property
+    def revision(self) -> tuple[int, int]:
+        """Changes whenever the document changes (an edit in place, or a CPG replaced)."""
+        return (self._replacements, getattr(self.motion, "revision", 0))
+
+    def _keyframe_motion(self) -> KeyframeMotion:
+        """The keyframe document, or a ValueError saying a CPG has none (told to the user)."""
+        if self.is_cpg:
+            raise ValueError("A CPG motion has no keyframes: touch the robot while it runs, or set "
+                             "its oscillators in the joint panel")
+        return self.motion
 
     # -- what is on show ---------------------------------------------------------------------
 
     def displayed_posture(self) -> np.ndarray:
-        """The preview while dragging, else the motion's posture at the cursor."""
-        return self.preview.copy() if self.preview is not None else self.motion.sample(self.cursor_s)
+        """The preview while dragging, else a running CPG's posture, else the motion's posture at
+        the cursor."""
+        if self.preview is not None:
+            return self.preview.copy()
+        if self.running is not None:
+            return self.running.copy()
+        if self.is_cpg:  # the settled network at the cursor's phase (the timeline's one period)
+            return self.robot.clamp(self.motion.steady_output([self.cursor_s * self.motion.base_frequency])[0])
+        return self.motion.sample(self.cursor_s)
 
     def display(self) -> tuple[np.ndarray, np.ndarray | None]:
         """(qpos to draw, CoM velocity to draw or None): the recording at the cursor when it is on
@@ -112,13 +148,22 @@ class EditorState:
         self.live_changed.emit()
 
     def keyframe_at_cursor(self) -> int | None:
-        return self.motion.index_at(self.cursor_s)
+        return None if self.is_cpg else self.motion.index_at(self.cursor_s)
 
     def set_cursor(self, t: float) -> None:
         t = float(min(max(t, 0.0), max(self.motion.duration_s, 0.0) + 3600))
         self.cursor_s = t
         self.preview = None
+        self.running = None
         self.cursor_changed.emit(t)
+        self.posture_changed.emit()
+
+    def show_running(self, posture: np.ndarray, cursor_s: float) -> None:
+        """A running CPG's commanded posture, and its phase as a time in the period, on show."""
+        self.cursor_s = float(cursor_s)
+        self.preview = None
+        self.running = np.array(posture, float)
+        self.cursor_changed.emit(self.cursor_s)
         self.posture_changed.emit()
 
     def set_preview(self, posture: np.ndarray | None) -> None:
@@ -137,17 +182,23 @@ class EditorState:
         self.motion = motion
         self.path = path
         self.preview = None
+        self.running = None
+        self._replacements += 1
         self.cursor_s = min(self.cursor_s, motion.duration_s)
         self.document_changed.emit()
         self.cursor_changed.emit(self.cursor_s)
         self.posture_changed.emit()
 
     def snapshot(self) -> Snapshot:
-        return Snapshot(self.motion.shared_copy())
+        return Snapshot(self.motion) if self.is_cpg else Snapshot(self.motion.shared_copy())
 
     def restore(self, snapshot: Snapshot) -> None:
-        """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed)."""
+        """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed; a CPG
+        motion whole)."""
         source = snapshot.motion
+        if self.is_cpg:
+            self.set_cpg(source)
+            return
         self.motion.keyframes = list(source.keyframes)  # shared: keyframes are replaced, never changed
         self.motion.loop = source.loop
         self.motion.duration_s = source.duration_s
@@ -162,11 +213,23 @@ class EditorState:
         self.document_changed.emit()
         self.posture_changed.emit()
 
+    def set_cpg(self, motion) -> None:
+        """Make the CPG motion ``motion`` the document (an edit of a CPG replaces it whole); a
+        running network keeps running, with the new parameters."""
+        if is_keyframes(motion):
+            raise ValueError("set_cpg: expected a CPG motion, found a keyframe motion")
+        if motion is self.motion:
+            return
+        self.motion = motion
+        self._replacements += 1
+        self._edited()
+
     # -- edits at the cursor (wrapped in undo steps by the Qt layer) ------------------------
 
     def set_posture_at_cursor(self, posture: np.ndarray) -> int:
         """Store ``posture`` (clamped) at the cursor, creating a keyframe there if none; returns
         the keyframe index."""
+        self._keyframe_motion()
         posture = self.robot.clamp(posture)
         index = self.keyframe_at_cursor()
         if index is None:
@@ -189,30 +252,35 @@ class EditorState:
 
     def add_keyframe_at_cursor(self) -> int:
         """A keyframe at the cursor holding the posture on show (no-op if one is there)."""
+        self._keyframe_motion()
         index = self.keyframe_at_cursor()
         if index is not None:
             return index
         return self.set_posture_at_cursor(self.displayed_posture())
 
     def delete_keyframe(self, index: int) -> None:
+        self._keyframe_motion()
         if len(self.motion.keyframes) <= 1:
             raise ValueError("a motion keeps at least one keyframe")
         self.motion.remove(index)
         self._edited()
 
     def duplicate_keyframe(self, index: int, time_s: float) -> int:
+        self._keyframe_motion()
         key = self.motion.keyframes[index]
         new = self.motion.add(Keyframe(time_s, key.posture.copy(), key.mask.copy(), key.interpolation))
         self._edited()
         return new
 
     def move_keyframe(self, index: int, time_s: float) -> int:
+        self._keyframe_motion()
         new = self.motion.move(index, max(0.0, time_s))
         self._edited()
         return new
 
     def set_interpolation_at_cursor(self, kind: str) -> None:
         """How the segment that starts at the keyframe under the cursor is interpolated."""
+        self._keyframe_motion()
         index = self.keyframe_at_cursor()
         if index is None:
             raise ValueError("No keyframe at the cursor: its segment's interpolation cannot be set")
@@ -220,14 +288,19 @@ class EditorState:
         self._edited()
 
     def retime(self, start_s: float, end_s: float, new_end_s: float) -> None:
+        self._keyframe_motion()
         self.motion.retime(start_s, end_s, new_end_s)
         self._edited()
 
     def set_loop(self, loop: bool) -> None:
+        self._keyframe_motion()
         self.motion.set_loop(loop)
         self._edited()
 
     def set_speed(self, speed: float) -> None:
+        if self.is_cpg:  # its network runs this much faster than the wall clock
+            self.set_cpg(self.motion.with_speed(speed))
+            return
         self.motion.set_speed(speed)
         self._edited()
 
