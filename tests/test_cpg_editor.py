@@ -68,20 +68,33 @@ def oscillator(editor, joint):
     return editor.motion.oscillators[editor.robot.joint_index[joint]]
 
 
+def changed(before, after):
+    """{(joint, field): (old, new)} of the oscillator parameters that differ."""
+    return {(j, field): (getattr(a, field), getattr(b, field))
+            for j, (a, b) in enumerate(zip(before.oscillators, after.oscillators, strict=True))
+            for field in ("offset", "amplitude", "phase", "multiple") if getattr(a, field) != getattr(b, field)}
+
+
 def touch_each_parameter(editor):
     """Long, medium, tap, double tap on the right arm and a double tap on the torso: offset,
     amplitude, phase, multiple and base frequency each change (one undo step each)."""
     period = editor.motion.period_s  # a press's length is the phase its joint advances: s * 2 pi / period
-    start = oscillator(editor, "RshoulderPitch")
+    before = editor.motion
     hold(editor, "RarmFront", 0.6 * period)  # > pi: the offset
-    assert abs(oscillator(editor, "RshoulderPitch").offset - start.offset) == pytest.approx(DELTA_O)
-    hold(editor, "RarmFront", 0.25 * period)  # pi/6 .. pi: the amplitude
-    assert abs(oscillator(editor, "RshoulderPitch").amplitude - start.amplitude) == pytest.approx(DELTA_A)
+    ((_, field), (old, new)), = changed(before, editor.motion).items()
+    assert field == "offset" and abs(new - old) == pytest.approx(DELTA_O)
+    before = editor.motion
+    hold(editor, "RarmFront", 0.25 * period)  # pi/6 .. pi: the amplitude (mu stays >= 0)
+    ((_, field), (old, new)), = changed(before, editor.motion).items()
+    assert field == "amplitude" and (abs(new - old) == pytest.approx(DELTA_A) or new == 0)
+    before = editor.motion
     hold(editor, "RarmFront", 0.04 * period, after_s=0.4 * period)  # a tap, then no second: the phase
-    assert oscillator(editor, "RshoulderPitch").phase != pytest.approx(start.phase)
+    assert [field for _, field in changed(before, editor.motion)] == ["phase"]
+    before = editor.motion
     hold(editor, "RarmFront", 0.04 * period, after_s=0.1 * period)  # two taps, the second longer: multiple + 1
     hold(editor, "RarmFront", 0.2 * period, after_s=0.05 * period)
-    assert oscillator(editor, "RshoulderPitch").multiple == start.multiple + 1
+    ((_, field), (old, new)), = changed(before, editor.motion).items()
+    assert field == "multiple" and new == old + 1
     base = editor.motion.base_frequency
     hold(editor, "bodyFront", 0.04 * period, after_s=0.1 * period)  # two taps on the torso: base frequency
     hold(editor, "bodyFront", 0.2 * period, after_s=0.05 * period)
