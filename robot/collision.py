@@ -110,3 +110,45 @@ class SelfCollision:
         whether the whole move is free."""
         found = self.sweep(current, target)
         return found.posture, found.free
+
+
+@dataclass(frozen=True)
+class GuardedStep:
+    """One control tick through ``CollisionGuard``.
+
+    Parameters
+    ----------
+    posture : what to command: the target when the path to it is free, else the furthest free
+        posture along the way
+    free : whether the target was reached
+    parts : the parts that would collide if the target were commanded (drawn red), empty when free
+    """
+
+    posture: np.ndarray
+    free: bool
+    parts: frozenset[int]
+
+
+class CollisionGuard:
+    """Self-collision prevention for a running periodic motion (thesis 5.4): each tick, the move
+    from the posture last commanded to the motion's new output is checked along its path
+    (``SelfCollision.sweep``), and only the free part of it is commanded.  Not thread-safe: one
+    owner (the player); the ``SelfCollision`` it holds may be shared."""
+
+    def __init__(self, checker: SelfCollision, current: np.ndarray | None = None):
+        self.checker = checker
+        self.current = None if current is None else np.asarray(current, dtype=float).copy()
+
+    def reset(self, posture: np.ndarray) -> None:
+        """Start from ``posture`` (where the robot is), e.g. after a jump of the playhead."""
+        self.current = np.asarray(posture, dtype=float).copy()
+
+    def step(self, target: np.ndarray) -> GuardedStep:
+        """current -> target: the safe posture reached (also the new current) and what collides."""
+        target = np.asarray(target, dtype=float)
+        if self.current is None:
+            self.current = self.checker.robot.default_posture.copy()
+        found = self.checker.sweep(self.current, target)
+        parts = frozenset() if found.free else (self.checker.colliding_parts(target) or found.parts)
+        self.current = np.array(found.posture, dtype=float)
+        return GuardedStep(self.current.copy(), found.free, parts)

@@ -234,6 +234,10 @@ class CpgMotion:
             raise ValueError(f"start: expected one of {', '.join(STARTS)}, found {self.start!r}")
         self._cache["lock"] = threading.Lock()
 
+    def __reduce__(self):  # the sample cache (and its lock) stays behind
+        return (CpgMotion, (self.joint_names, self.oscillators, self.base_frequency, self.speed, self.robot,
+                            self.name, self.start))
+
     @classmethod
     def resting(cls, joint_names: Sequence[str], base_frequency: float = DEFAULT_BASE_FREQUENCY,
                 **fields: Any) -> CpgMotion:
