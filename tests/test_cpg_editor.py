@@ -233,5 +233,6 @@ def test_a_swing_through_the_torso_is_stopped_short_and_the_parts_are_flagged(vi
             assert run.would_collide
             flagged |= {names[k] for k in editor.cpg.would_collide}
     assert collided_outputs > 5  # the output did swing into the body ...
+    assert editor.cpg.run.stopped_short >= collided_outputs  # ... was not commanded whole ...
     assert {"Rarm", "body"} <= flagged  # ... and the parts it would have hit were flagged (drawn red)
     editor.close()

@@ -3,8 +3,8 @@
 ``CpgRun`` is the running network (``robot.cpg.CpgState``), told the time by ``Editor.tick``: it
 steps the network with the document's parameters of the moment (an edit changes them without a
 restart), and every commanded posture goes through the self-collision check along its path
-(``robot.collision.SelfCollision.sweep``): the robot is never commanded into a collision, and the
-parts that would collide are flagged (drawn red).
+(``robot.collision.CollisionGuard``, thesis 5.4): the robot is never commanded into a collision,
+and the parts that would collide are flagged (drawn red).
 
 ``CpgTouchProtocol`` reads presses and releases by the thesis's fixed protocol, not the learned
 interpreter: the press of a sensor is measured as the phase its joint (``robot.cpg_touch.
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.collision import SelfCollision
+from robot.collision import CollisionGuard, SelfCollision
 from robot.cpg import CpgMotion, CpgState
 from robot.cpg_touch import CpgTouch, PressTimer, apply_cpg_touch, touched_joint
 from robot.model import RobotModel
@@ -46,6 +46,7 @@ class CpgRun:
     def __init__(self, robot: RobotModel, collisions: SelfCollision):
         self.robot = robot
         self.collisions = collisions
+        self.guard = CollisionGuard(collisions)
         self.network: CpgState | None = None
         self.output: np.ndarray | None = None
         self.commanded: np.ndarray | None = None
@@ -62,7 +63,8 @@ class CpgRun:
         if self.network is None:
             self.network = CpgState(motion)
         if self.commanded is None:  # from the posture on show, or short of it where that collides
-            self.commanded = self.collisions.sweep(self.robot.default_posture, self.robot.clamp(posture)).posture
+            self.guard.reset(self.robot.default_posture)
+            self.commanded = self.guard.step(self.robot.clamp(posture)).posture
         self._last_s = float(now_s)
 
     def pause(self) -> None:
@@ -91,10 +93,10 @@ class CpgRun:
 
     def _command(self, target: np.ndarray) -> None:
         """The output, as far along the path from the last command as no two parts collide."""
-        found = self.collisions.sweep(self.commanded, target)
-        self.commanded = found.posture
-        self.would_collide = frozenset() if found.free else found.parts | self.collisions.colliding_parts(target)
-        self.stopped_short += 0 if found.free else 1
+        step = self.guard.step(target)
+        self.commanded = step.posture
+        self.would_collide = step.parts
+        self.stopped_short += 0 if step.free else 1
 
     def cursor_s(self, motion: CpgMotion) -> float:
         """The clock's phase as a time in one period (the timeline's phase cursor)."""
