@@ -1,4 +1,5 @@
-"""TouchStrip: the touch in progress (or the last one), as sensor names with intensity bars."""
+"""TouchStrip: the touch in progress (or the last one), as sensor names with intensity bars; for a
+CPG document, the pressed faces and what the length of a press does."""
 
 from __future__ import annotations
 
@@ -10,6 +11,12 @@ from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QLabel
 
 from app.core.state import EditorState
+
+CPG_HINT = "long press: offset, medium: amplitude, tap: phase, two taps: frequency"
+CPG_TIP = ("A press is timed by its joint's running oscillator: longer than half a cycle moves the offset, "
+           "longer than 1/12 cycle changes the amplitude, a tap moves the phase; a second tap within a third "
+           "of a cycle changes the frequency multiple (up when the second is the longer), on the torso the "
+           "base frequency")
 
 
 class TouchStrip(QLabel):
@@ -40,6 +47,14 @@ class TouchStrip(QLabel):
         self._on_tick()
 
     def _on_tick(self) -> None:
+        if self.state.is_cpg:  # read by the fixed protocol: the press's length, not its intensity
+            now = self.state.touch_intensities(self.clock()) if self.state.touch.pressing else np.zeros(1)
+            pressed = [self.state.robot.sensors[k].name for k in np.flatnonzero(now > 0)]
+            self.setText(f"Touch: {', '.join(pressed)} pressed ({CPG_HINT})" if pressed else
+                         f"Touch (CPG): play it, then press a face ({CPG_HINT})")
+            self.setToolTip(CPG_TIP)
+            return
+        self.setToolTip("")
         if self.state.touch.active:
             self.setText("Touch: " + self.describe(self.state.touch_intensities(self.clock()))
                          + "   (Enter: apply now, Esc: discard)")
