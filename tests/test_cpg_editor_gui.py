@@ -111,3 +111,15 @@ def test_parts_a_running_cpg_would_collide_are_drawn_red(window, clock):
             red = True
             assert editor.cpg.would_collide <= window.view.red_parts
     assert red
+
+
+def test_unsaved_cpg_work_is_autosaved_as_a_cpg_and_recovered(window, tmp_path):
+    editor = window.editor
+    editor.cpg.set_base_frequency(2.5)
+    saved = window.files.autosave()
+    assert saved is not None and saved.name.endswith(".cpg.json")
+    edited = editor.motion
+    editor.new()  # the work is gone from the window ...
+    assert window.files.recover(saved)  # ... and back, unsaved
+    assert editor.motion == edited and editor.dirty
+    assert window.joint_stack.currentWidget() is window.cpg_panel
