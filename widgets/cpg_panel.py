@@ -4,16 +4,12 @@ frequency, and per joint its oscillator's offset (°), amplitude (mu, rad²: the
 
 Each value typed (Return or leaving the box) or stepped (arrow keys, wheel) is one change through
 ``editor.cpg`` (one undo step); the boxes follow the document, touches and undo included.
-
-Signals:
-    joint_selected(int)   the user focused a joint's row
 """
 
 from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QScrollArea, QSpinBox, QVBoxLayout, QWidget
 
 from app.core.editor import Editor
@@ -37,8 +33,6 @@ def _box(low: float, high: float, decimals: int, step: float, suffix: str = "") 
 
 
 class CpgPanel(QScrollArea):
-    joint_selected = Signal(int)
-
     def __init__(self, editor: Editor, parent=None):
         super().__init__(parent)
         self.editor = editor
@@ -96,7 +90,6 @@ class CpgPanel(QScrollArea):
         self._on_document_changed()
 
     def _on_value_changed(self, joint: int, field: str, value: float) -> None:
-        self.joint_selected.emit(joint)
         self.editor.cpg.set_oscillator(joint, **{field: self._to_model(field, value)})
 
     def _on_base_frequency_changed(self, value: float) -> None:

@@ -54,10 +54,15 @@ class CpgEditor:
     # -- the running network (told the time by Editor.tick) ----------------------------------------
 
     def play(self, now_s: float) -> None:
-        self.run.start(self.motion(), now_s, self.state.displayed_posture())
+        """Run the network from where it was; its (collision-checked) posture is on show at once."""
+        motion = self.motion()
+        self.run.start(motion, now_s, self.state.displayed_posture())
+        self.state.show_running(self.run.commanded, self.run.cursor_s(motion))
 
     def pause(self) -> None:
+        """The network stops where it is (shown there); a touch under way is dropped."""
         self.run.pause()
+        self.protocol.clear()
 
     def reset(self) -> None:
         """A new document, or Stop: the network rests and no touch is under way."""
