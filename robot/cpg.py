@@ -140,12 +140,11 @@ class CpgState:
         self.clock_phase = 0.0  # theta_0, unwrapped; z_0 = exp(i theta_0)
         self.z = np.zeros(n, dtype=complex)  # the resting state
         self._joint_phase = np.zeros(n)  # unwrapped angle of each z_j
-        self._y_angle = np.zeros(n)  # angle of z_j in the frame turning with its forcing
 
     def copy(self) -> CpgState:
         other = CpgState.__new__(CpgState)
         other.time_s, other.clock_phase = self.time_s, self.clock_phase
-        other.z, other._joint_phase, other._y_angle = self.z.copy(), self._joint_phase.copy(), self._y_angle.copy()
+        other.z, other._joint_phase = self.z.copy(), self._joint_phase.copy()
         return other
 
     def step(self, motion: CpgMotion, dt: float) -> np.ndarray:
@@ -164,11 +163,11 @@ class CpgState:
         size = np.abs(b)
         rho = _cubic_root(dt * GAMMA, 1.0 - dt * GAMMA * mu, size, np.abs(y))
         y_new = np.where(size > 0, b * (rho / np.where(size > 0, size, 1.0)), 0.0)
-        new_angle = np.angle(y_new)
-        turned = np.angle(np.exp(1j * (new_angle - self._y_angle)))
+        # the angle of z_j advances by p_j times the clock's plus its (small) turn in the turning frame,
+        # both frames taken with the p_j of this step, so a changed multiple does not jump the phase
+        turned = np.angle(np.where(y != 0, y_new * np.conj(y), y_new))  # from rest: the first angle
         advance = motion.base_frequency * dt
         self._joint_phase += p * advance + turned
-        self._y_angle = new_angle
         self.clock_phase = theta + advance
         self.z = y_new * np.exp(1j * p * self.clock_phase)
         self.time_s += dt

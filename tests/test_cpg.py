@@ -50,6 +50,10 @@ def test_parameters_change_while_it_runs():
     for _ in range(1000):
         state.step(motion, 0.01)
     edited = motion.with_oscillator(1, amplitude=0.0, offset=0.0).with_base_frequency(5.0)
+    doubled = motion.with_oscillator(1, multiple=3)
+    before = state.phase(1)
+    state.step(doubled, 0.01)
+    assert 0 < state.phase(1) - before < 0.2  # a changed multiple does not jump the measured phase
     for _ in range(3000):
         out = state.step(edited, 0.01)
     assert np.allclose(out, edited.steady_output([state.clock_phase])[0], atol=1e-6)
