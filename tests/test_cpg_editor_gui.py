@@ -58,6 +58,11 @@ def test_the_joint_dock_shows_the_oscillators_and_each_typed_value_is_an_undo_st
     assert window.isWindowModified()
     window.editor.undo()
     assert box.value() == motion.oscillators[arm].multiple  # the box follows the document
+    assert "CPG" in window.touch_strip.text()
+    window.files.new()  # a keyframe document again: joint sliders, keyframe actions, its touch hint
+    assert window.joint_stack.currentWidget() is window.joint_panel
+    assert window.actions["add_keyframe"].isEnabled()
+    assert "hold longer to press harder" in window.touch_strip.text()
 
 
 def test_the_timeline_shows_one_period_and_the_phase_cursor_runs(window, clock):

@@ -12,6 +12,7 @@ from PySide6.QtWidgets import QLabel
 
 from app.core.state import EditorState
 
+KEYFRAME_HINT = "Touch: press a face of the robot; hold longer to press harder"
 CPG_HINT = "long press: offset, medium: amplitude, tap: phase, two taps: frequency"
 CPG_TIP = ("A press is timed by its joint's running oscillator: longer than half a cycle moves the offset, "
            "longer than 1/12 cycle changes the amplitude, a tap moves the phase; a second tap within a third "
@@ -26,11 +27,13 @@ class TouchStrip(QLabel):
         self.clock = clock
         self.setObjectName("touch_strip")
         self.setMinimumHeight(22)
+        self._showing_cpg = False
         self._timer = QTimer(self)
         self._timer.setInterval(50)
         self._timer.timeout.connect(self._on_tick)
         state.touch_changed.connect(self._on_touch_changed)
         state.touch_applied.connect(self._on_touch_applied)
+        state.document_changed.connect(self._on_document_changed)
         self._on_touch_changed()
 
     def describe(self, intensities: np.ndarray) -> str:
@@ -38,6 +41,12 @@ class TouchStrip(QLabel):
         pressed = np.flatnonzero(intensities > 0)
         return "  ".join(f"{names[k].name} {'▮' * max(1, round(intensities[k] * 10))} {intensities[k]:.2f}"
                          for k in pressed)
+
+    def _on_document_changed(self) -> None:
+        if self.state.is_cpg != self._showing_cpg:  # the other kind of document: its hint
+            if not self.state.is_cpg:
+                self.setText(KEYFRAME_HINT)
+            self._on_tick()
 
     def _on_touch_changed(self) -> None:
         if self.state.touch.pressing:
@@ -47,6 +56,7 @@ class TouchStrip(QLabel):
         self._on_tick()
 
     def _on_tick(self) -> None:
+        self._showing_cpg = self.state.is_cpg
         if self.state.is_cpg:  # read by the fixed protocol: the press's length, not its intensity
             now = self.state.touch_intensities(self.clock()) if self.state.touch.pressing else np.zeros(1)
             pressed = [self.state.robot.sensors[k].name for k in np.flatnonzero(now > 0)]
@@ -59,7 +69,7 @@ class TouchStrip(QLabel):
             self.setText("Touch: " + self.describe(self.state.touch_intensities(self.clock()))
                          + "   (Enter: apply now, Esc: discard)")
         elif self.state.last_touch is None:
-            self.setText("Touch: press a face of the robot; hold longer to press harder")
+            self.setText(KEYFRAME_HINT)
 
     def _on_touch_applied(self, pattern, delta) -> None:
         moved = int(np.count_nonzero(np.abs(delta) > 1e-6))
