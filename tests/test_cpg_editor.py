@@ -13,6 +13,7 @@ from app.core import Editor
 from app.core.documents import new_cpg_motion, same_motion
 from app.core.session_log import Replayer, SessionRecorder, read_session
 from conftest import MOTIONS
+from robot.backend import ModelOnlyBackend, RobotState
 from robot.cpg import CpgMotion
 from robot.cpg_touch import DELTA_A, DELTA_O, DELTA_OMEGA0
 from robot.motion_io import load_motion, save_motion
@@ -236,3 +237,32 @@ def test_a_swing_through_the_torso_is_stopped_short_and_the_parts_are_flagged(vi
     assert editor.cpg.run.stopped_short >= collided_outputs  # ... was not commanded whole ...
     assert {"Rarm", "body"} <= flagged  # ... and the parts it would have hit were flagged (drawn red)
     editor.close()
+
+
+class SkinBackend(ModelOnlyBackend):
+    """No robot, but a skin whose sensors the test presses (a robot with the "touch" capability)."""
+
+    capabilities = frozenset({"power", "touch"})
+
+    def __init__(self, robot, clock):
+        super().__init__(robot, clock=clock)
+        self.touch = np.zeros(robot.n_sensors)
+
+    def latest_state(self):
+        state = super().latest_state()
+        return RobotState(state.time_s, state.posture, state.powered, self.touch.copy(), state.orientation)
+
+
+def test_a_real_skin_s_presses_are_read_by_the_protocol(editor):
+    skin = SkinBackend(editor.robot, editor.clock)
+    editor.robot_session.connect_backend(skin)
+    editor.play()
+    run_for(editor, 0.5)
+    before = editor.motion
+    sensor = editor.robot.sensor_index["RarmFront"]
+    skin.touch[sensor] = 0.6  # held for 0.25 of a period: a medium press, as with the mouse
+    run_for(editor, 0.25 * editor.motion.period_s)
+    skin.touch[sensor] = 0.0
+    run_for(editor, 0.1)
+    assert [field for _, field in changed(before, editor.motion)] == ["amplitude"]
+    assert "amplitude" in editor.history.labels()[-1]

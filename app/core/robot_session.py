@@ -8,8 +8,10 @@ did (the augmented-reality loop, thesis Fig. 3.7); otherwise the robot follows t
 animation that shows a touch's change is drawn, not sent: the robot gets each posture once.
 
 A robot with a skin ("touch" capability, not simulated) is touched for real: its frames are
-segmented into touches and handed to ``on_touch``; in touch-meaning provision, holding both sides
-of a limb powers it off so it can be moved by hand, and letting go powers it on to hold the pose.
+segmented into touches and handed to ``on_touch`` (for a CPG document, each sensor going down or up
+is a press or release of the editor's state, which the CPG's protocol times); in touch-meaning
+provision, holding both sides of a limb powers it off so it can be moved by hand, and letting go
+powers it on to hold the pose.
 
 Events:
     connection_changed(str)   the backend's name, or "" when disconnected
@@ -81,6 +83,7 @@ class RobotSession:
         self.requested_power = np.ones(state.robot.n_joints, dtype=bool)
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
+        self._skin_pressed = np.zeros(state.robot.n_sensors, dtype=bool)  # a CPG's skin presses under way
         self._limp_limbs: set[str] = set()
         self.connection_changed = Event()
         self.run_recorded = Event()
@@ -306,9 +309,24 @@ class RobotSession:
             return
         if self._limp_limbs:
             self._hold_limbs(np.zeros_like(touch, dtype=bool))
+        if self.state.is_cpg:  # a CPG reads each press and release (timed by its oscillators), not patterns
+            self._skin_edges(touch > 0)
+            return
         pattern = self.segmenter.feed(touch, t)
         if pattern is not None and len(pattern.pressed):
             self.on_touch(pattern)
+
+    def _skin_edges(self, pressed: np.ndarray) -> None:
+        """Sensors of the skin that went down or up since the last frame, pressed or released now
+        (the editor's clock, which the running CPG is told)."""
+        now = self.clock()
+        down = np.flatnonzero(pressed & ~self._skin_pressed)
+        up = np.flatnonzero(self._skin_pressed & ~pressed)
+        self._skin_pressed = pressed.copy()
+        if len(down):
+            self.state.press([int(k) for k in down], now)
+        if len(up):
+            self.state.release(now, [int(k) for k in up])
 
     def _hold_limbs(self, pressed: np.ndarray) -> None:
         """Both sides of a limb pressed: power it off; let go: power it on (it holds the pose)."""
