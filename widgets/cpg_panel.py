@@ -1,6 +1,6 @@
 """CpgPanel: the slider view of a CPG motion, the joint panel of a CPG document: the base
 frequency, and per joint its oscillator's offset (°), amplitude (mu, rad²: the joint swings about
-√mu either side), phase (°) and frequency multiple.
+√mu either side), phase (°) and frequency multiple (× the base frequency ω0).
 
 Each value typed (Return or leaving the box) or stepped (arrow keys, wheel) is one change through
 ``editor.cpg`` (one undo step); the boxes follow the document, touches and undo included.
@@ -18,7 +18,9 @@ from widgets.fine_controls import NumberBox
 from widgets.qt_utils import signals_blocked
 
 COLUMNS = ("offset", "amplitude", "phase", "multiple")
-HEADERS = ("offset °", "amplitude μ", "phase °", "multiple")
+HEADERS = ("offset °", "μ", "phase °", "× ω0")
+HEADER_TIPS = ("the angle the joint oscillates around", "amplitude μ (rad²): the joint swings about √μ either side",
+               "the joint's lead over the clock", "frequency multiple: the joint runs at this many times ω0")
 
 
 def _box(low: float, high: float, decimals: int, step: float, suffix: str = "") -> NumberBox:
@@ -28,7 +30,7 @@ def _box(low: float, high: float, decimals: int, step: float, suffix: str = "") 
     box.setSingleStep(step)
     box.setSuffix(suffix)
     box.setButtonSymbols(NumberBox.ButtonSymbols.NoButtons)  # arrow keys and the wheel still step
-    box.setMaximumWidth(80)
+    box.setMaximumWidth(64)
     return box
 
 
@@ -44,6 +46,7 @@ class CpgPanel(QScrollArea):
         clock = QGroupBox("Clock")
         row = QGridLayout(clock)
         self.base_frequency = _box(0.05, MAX_BASE_FREQUENCY, 3, 0.1, " rad/s")
+        self.base_frequency.setMaximumWidth(100)
         self.base_frequency.setObjectName("cpg_base_frequency")
         self.base_frequency.setToolTip("ω0, the base frequency every joint's multiple multiplies; a double "
                                        "tap on the torso changes it by 1 rad/s")
@@ -56,8 +59,11 @@ class CpgPanel(QScrollArea):
         joints = QGroupBox("Oscillators")
         grid = QGridLayout(joints)
         grid.setVerticalSpacing(2)
-        for k, text in enumerate(HEADERS):
-            grid.addWidget(QLabel(f"<b>{text}</b>"), 0, k + 1)
+        grid.setHorizontalSpacing(4)
+        for k, (text, tip) in enumerate(zip(HEADERS, HEADER_TIPS, strict=True)):
+            header = QLabel(f"<b>{text}</b>")
+            header.setToolTip(tip)
+            grid.addWidget(header, 0, k + 1)
         self.boxes: dict[tuple[int, str], NumberBox | QSpinBox] = {}
         for j, name in enumerate(robot.joint_names):
             grid.addWidget(QLabel(name), j + 1, 0)
@@ -72,7 +78,7 @@ class CpgPanel(QScrollArea):
             multiple = QSpinBox()
             multiple.setRange(1, MAX_MULTIPLE)
             multiple.setKeyboardTracking(False)
-            multiple.setMaximumWidth(60)
+            multiple.setMaximumWidth(52)
             multiple.setToolTip(f"{name}: it oscillates at this many times the base frequency; a double tap "
                                 "changes it by one")
             for k, (field, box) in enumerate(zip(COLUMNS, (offset, amplitude, phase, multiple), strict=True)):
