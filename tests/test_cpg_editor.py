@@ -266,3 +266,21 @@ def test_a_real_skin_s_presses_are_read_by_the_protocol(editor):
     run_for(editor, 0.1)
     assert [field for _, field in changed(before, editor.motion)] == ["amplitude"]
     assert "amplitude" in editor.history.labels()[-1]
+
+
+def test_a_session_that_opens_a_cpg_over_keyframes_replays(vision4g, tmp_path):
+    editor = Editor(vision4g, None, clock=Clock())
+    editor.open(MOTIONS / "kick.json")
+    log = tmp_path / "session.jsonl"
+    recorder = SessionRecorder(log, editor)
+    path = tmp_path / "arms.cpg.json"
+    save_motion(sample_cpg(vision4g), path)
+    editor.open(path)
+    editor.play()
+    run_for(editor, 0.5)
+    hold(editor, "RarmFront", 0.6 * editor.motion.period_s)
+    editor.pause()
+    recorder.close()
+    editor.close()
+    result = Replayer(read_session(log), vision4g, log).run()
+    assert result.touches == 1 and result.matches_recording, result.mismatches

@@ -33,7 +33,7 @@ from app.core.documents import new_cpg_motion, with_robot_name
 from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
-from app.core.state import EditorState, Snapshot, new_motion
+from app.core.state import EditorState, Snapshot, is_keyframes, new_motion
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
@@ -260,7 +260,11 @@ class Editor:
         return True
 
     def replay_motion(self, motion: KeyframeMotion) -> None:
-        """A logged edit's result, done again (session replay): one undo step."""
+        """A logged edit's result, done again (session replay): one undo step; a document of the
+        other kind (a CPG opened over keyframes, or back) is opened, as it was."""
+        if is_keyframes(motion) != is_keyframes(self.state.motion):
+            self._set_document(motion, None, "open")
+            return
         self.edit("Replayed edit", lambda: self.state.restore(Snapshot(motion)))
 
     # -- edits -------------------------------------------------------------------------------

@@ -196,7 +196,7 @@ class EditorState:
         """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed; a CPG
         motion whole)."""
         source = snapshot.motion
-        if self.is_cpg:
+        if self.is_cpg or not is_keyframes(source):  # a CPG is replaced whole
             self.set_cpg(source)
             return
         self.motion.keyframes = list(source.keyframes)  # shared: keyframes are replaced, never changed
