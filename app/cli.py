@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     edit = sub.add_parser("edit", help="open the editor window (the default)",
                           description="Open the editor window.")
-    edit.add_argument("motion", nargs="?", help="motion file to open (.json, .motion, .csv)")
+    edit.add_argument("motion", nargs="?", help="motion file to open (.json, .cpg.json, .motion, .csv)")
     edit.add_argument("--robot", default=DEFAULT_ROBOT,
                       help="bundled robot name or path (default: %(default)s); serial:DEVICE connects the "
                            "skin robot (neony) on DEVICE, as --robot neony --port DEVICE")

@@ -161,6 +161,12 @@ def test_slider_view_edits_are_undo_steps_and_bad_values_are_told(editor):
     assert same_motion(editor.motion, sample_cpg(editor.robot))
     with pytest.raises(ValueError, match="speed"):
         editor.cpg.set_oscillator("neck", speed=2)
+    editor.set_speed(1.5)  # the transport's speed: the network runs 1.5 times the wall clock
+    assert editor.motion.speed == 1.5 and editor.history.labels()[-1] == "Speed 1.50×"
+    editor.play()
+    clock_phase = editor.cpg.run.network.phase(-1)
+    run_for(editor, 1.0)
+    assert editor.cpg.run.network.phase(-1) - clock_phase == pytest.approx(1.5 * editor.motion.base_frequency)
 
 
 def test_keyframe_edits_are_refused_on_a_cpg_with_a_message(editor):
