@@ -1,7 +1,10 @@
 """Playing policies and slow moves (Table A.1: ZPP L, T, Y, S, RS, RSZ and ZMP R).  Qt-free.
 
 The frame policy (``Y SF``, the default) is the editor's document: ``S`` sets frames of one of its
-joints as one undo step, and ``L`` plays a copy of it taken when it starts.  The sine policy
+joints as one undo step, and ``L`` plays a copy of it taken when it starts.  The CPG policy
+(``Y SC [<file>]``) makes the document a CPG motion (a file's, or the robot's resting network) and
+``Y PC`` sets its oscillators, each one undo step; ``L`` plays the network on from rest (its motion
+time does not wrap: the network runs on).  The sine policy
 (``Y SS``, ``Y PS``) moves joints by sine waves around the posture the robot had when it was
 selected.  Every posture played goes through the safety layer (RobotLink.command).
 """
@@ -14,6 +17,7 @@ import time
 
 import numpy as np
 
+from app.core.state import is_keyframes
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
 from robot.sine_policy import SinePolicy
@@ -57,8 +61,9 @@ async def play(ctx, words):
     if iterations == 0 or iterations < -1:
         raise CommandError(f"iterations: expected 1 or more, or -1 (forever), found {iterations}")
     link.safety()
-    policy = playing.sine if playing.sine is not None else await link.call(lambda: link.editor.motion.copy())
+    policy = playing.sine if playing.sine is not None else await link.call(_document_policy, link.editor)
     duration = float(policy.duration_s)
+    runs_on = not is_keyframes(policy)  # a CPG: its network runs on, no wrap-around
     if not 0 <= start_s <= max(duration, 0.0) + 1e-9:
         raise CommandError(f"start time: expected 0 to {duration:g} s, found {start_s:g}")
     playing.stop()  # one play at a time: the new one takes over
@@ -69,7 +74,8 @@ async def play(ctx, words):
         while True:
             tau = start_s + (time.monotonic() - origin) * speed
             done = tau >= end
-            await link.command(policy.sample(_motion_time(min(tau, end), duration, iterations)), PLAY_STEP_S)
+            t = min(tau, end) if runs_on else _motion_time(min(tau, end), duration, iterations)
+            await link.command(policy.sample(t), PLAY_STEP_S)
             if done:
                 return reply("OK")
             try:
@@ -84,6 +90,12 @@ async def play(ctx, words):
     finally:
         if playing.stop_requested is stop:
             playing.stop_requested = None
+
+
+def _document_policy(editor):
+    """What L plays of the document: a copy of a keyframe motion, or the (immutable) CPG motion."""
+    motion = editor.motion
+    return motion.copy() if is_keyframes(motion) else motion
 
 
 async def stop_playing(ctx, words):
@@ -117,12 +129,45 @@ async def policy(ctx, words):
             raise CommandError("expected Y PF <motion file> (opened as the document: the frame policy)")
         await link.call(link.editor.open, words[1])
         return reply("OK")
-    if choice in ("SC", "PC"):
-        raise CommandError("no CPG policy in this build (frame F and sine S are)")
+    if choice == "SC":
+        if len(words) > 2:
+            raise CommandError("expected Y SC [<file.cpg.json>] (a CPG motion as the document)")
+        playing.sine = None
+        await link.call(link.editor.open if len(words) == 2 else link.editor.new_cpg, *words[1:])
+        return reply("OK")
+    if choice == "PC":
+        return await _cpg_parameters(link, words[1:])
     if choice == "G":
-        return reply("Y", "S" if playing.sine is not None else "F")
-    raise CommandError("expected Y SF, Y SS (select frames or sines), Y PS <joint> <amp> <freq> [<phase>], "
-                       "Y PF <motion file> or Y G (which is selected)")
+        if playing.sine is not None:
+            return reply("Y", "S")
+        return reply("Y", "C" if await link.call(lambda: link.editor.state.is_cpg) else "F")
+    raise CommandError("expected Y SF, Y SS, Y SC [<file>] (select frames, sines or a CPG), "
+                       "Y PS <joint> <amp> <freq> [<phase>], Y PC <joint> <offset> <amplitude> <phase> <multiple>, "
+                       "Y PC W <rad_s>, Y PF <motion file> or Y G (which is selected)")
+
+
+async def _cpg_parameters(link, words):
+    """Y PC <joint> <offset_rad> <amplitude> <phase_rad> <multiple>, or Y PC W <base frequency rad/s>."""
+    editor = link.editor
+    if not await link.call(lambda: editor.state.is_cpg):
+        raise CommandError("Y PC: the document is not a CPG motion (select one with Y SC)")
+    if words and words[0].upper() == "W":
+        rad_s = number(words, 1, "base frequency (rad/s)") if len(words) == 2 else math.nan
+        if not rad_s > 0:
+            raise CommandError("expected Y PC W <base frequency rad/s above 0>")
+        await link.call(editor.cpg.set_base_frequency, rad_s)
+        return reply("OK")
+    if len(words) != 5:
+        raise CommandError("expected Y PC <joint> <offset_rad> <amplitude> <phase_rad> <multiple>")
+    joint = link.joint(words[0], allow_all=False)
+    offset, amplitude, phase = numbers(words[1:4], "oscillator")
+    multiple = integer(words, 4, "frequency multiple")
+    try:
+        await link.call(lambda: editor.cpg.set_oscillator(joint, offset=offset, amplitude=amplitude, phase=phase,
+                                                          multiple=multiple))
+    except ValueError as exc:
+        raise CommandError(str(exc)) from None
+    return reply("OK")
 
 
 async def frames(ctx, words):
