@@ -104,8 +104,11 @@ def build_actions(window: QMainWindow, handlers: dict[str, Callable[[], None]]) 
     return actions
 
 
-def shortcuts_html() -> str:
-    rows = "".join(f"<tr><td><b>{QKeySequence(s).toString()}</b></td><td>{t.replace('&', '')}</td></tr>"
+def shortcuts_html(pedal_key: str = "F9") -> str:
+    """The shortcut table; ``pedal_key``: the key set in Preferences, named where the pedal is."""
+    rows = "".join(f"<tr><td><b>{QKeySequence(s).toString()}</b></td>"
+                   f"<td>{t.replace('&', '').replace('pedal, F9', f'pedal, {pedal_key}')}</td></tr>"
                    for _, _, t, s in ACTIONS if s)
+    rows += f"<tr><td><b>{pedal_key} (held)</b></td><td>the pedal: hold to show what a touch meant</td></tr>"
     mouse = "".join(f"<tr><td><b>{a}</b></td><td>{b}</td></tr>" for a, b in MOUSE_HELP)
     return f"<h3>Keyboard</h3><table>{rows}</table><h3>Mouse</h3><table>{mouse}</table>"

@@ -412,7 +412,7 @@ class MainWindow(QMainWindow):
         dialog.setWindowTitle("Keyboard shortcuts")
         column = QVBoxLayout(dialog)
         text = QTextBrowser()
-        text.setHtml(shortcuts_html())
+        text.setHtml(shortcuts_html(QKeySequence(self.teach.pedal_key).toString()))
         column.addWidget(text)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
         buttons.rejected.connect(dialog.reject)

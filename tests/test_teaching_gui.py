@@ -206,3 +206,16 @@ def test_a_user_s_method_is_chosen_in_preferences_and_remembered(window, clock, 
     assert window.editor.interpreter.n_examples == 1  # the same meanings, interpreted by the thesis kernel
     assert window.settings.value("teach/method/default") == "kernel"
     assert "kernel" in window._status_labels["user"].toolTip()
+
+
+def test_the_shortcuts_dialog_names_the_pedal_key_set_in_preferences(window):
+    from PySide6.QtGui import QKeySequence
+    from PySide6.QtWidgets import QTextBrowser
+
+    window.settings.setValue("teach/pedal_key", "F8")
+    window.teach.set_pedal_key(QKeySequence("F8")[0].key())
+    window._show_pedal_key()
+    window.show_shortcuts()
+    html = window.shortcuts_dialog.findChild(QTextBrowser).toPlainText()
+    assert "pedal, F8" in html and "F8 (held)" in html and "F9" not in html
+    window.shortcuts_dialog.close()
