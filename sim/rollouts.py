@@ -8,25 +8,32 @@ GIL there, so ``threads`` Python threads run that many rollouts at once.  The ph
 as ``run_policy``'s (same model, start, targets and steps, no solver warm start carried over), so
 a rollout's result depends only on its robot, policy and environment (whose seed makes the rough
 terrain), never on the number of threads or on which thread ran it.  The simulated sensors are
-switched off: the measurements need only the base pose.
+switched off: the measurements need only the base pose.  A reactive policy (closed loop) cannot
+be batched this way and is refused; ``rollout_task`` runs any policy, open or closed loop, as one
+picklable task for ``sim.runner.run_tasks``.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from robot.model import RobotModel
-from robot.policy import Policy
+from robot.model import RobotModel, load_robot
+from robot.motion_graph_noise import with_noise
+from robot.motion_io import load_motion
+from robot.policy import Policy, is_reactive
 from sim.environment import Environment, build_model
-from sim.run import CONTROL_PERIOD_S, FALL_TILT_DEG, RunResult, tick_targets
+from sim.run import CONTROL_PERIOD_S, RunResult, measure, run_policy, tick_targets
 from sim.simulation import Simulation
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -38,6 +45,10 @@ def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment],
     ``settle_s`` of settling, on ``threads`` threads; the results in the order of ``envs``."""
     if threads < 1:
         raise ValueError(f"threads: expected at least 1, found {threads}")
+    if is_reactive(policy):
+        raise ValueError(f"run_rollouts: {type(policy).__name__} is a reactive policy (it acts on the sensed "
+                         f"state each tick), and a batched rollout runs open loop in C; run it with "
+                         f"sim.run.run_policy, or as sim.rollouts.rollout_task tasks through sim.runner.run_tasks")
     models: dict[Environment, mujoco.MjModel] = {}
     locks: dict[Environment, threading.Lock] = {}
     lock = threading.Lock()
@@ -85,16 +96,9 @@ def _rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, set
     settled = base[settle_ticks - 1] if settle_ticks else initial[1:8]
     xy0, rotation0 = settled[:2], _rotation(settled[3:])[0]
     played = base[settle_ticks:]
-    relative = rotation0.T[None] @ _rotation(played[:, 3:])
-    rolls = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
-    pitches = np.arcsin(np.clip(-relative[:, 2, 0], -1, 1))
-    fell = bool(np.any(np.degrees(np.arccos(np.clip(relative[:, 2, 2], -1, 1))) > FALL_TILT_DEG))
     moved = played[-1, :2] - xy0 if len(played) else np.zeros(2)
     t = tick_starts[-1] + tick_s if tick_starts else 0.0
-    distance = float(np.linalg.norm(moved))
-    return RunResult(t, wall, distance, float(moved[0]), distance / t if t else 0.0,
-                     math.degrees(float(np.ptp(np.unwrap(rolls)))) if len(rolls) else 0.0,
-                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if len(pitches) else 0.0, fell)
+    return measure(t, wall, moved, rotation0, _rotation(played[:, 3:]) if len(played) else np.zeros((0, 3, 3)))
 
 
 def _rotation(quats: np.ndarray) -> np.ndarray:
@@ -106,3 +110,62 @@ def _rotation(quats: np.ndarray) -> np.ndarray:
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
         np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
     ], axis=1)
+
+
+@dataclass(frozen=True)
+class RolloutTask:
+    """One seeded rollout for ``sim.runner.run_tasks``: picklable, and its result depends on
+    nothing else (the same on any worker, process or machine).
+
+    Parameters
+    ----------
+    robot : a bundled robot's name or a robot folder/file path (``robot.model.load_robot``)
+    motion : a motion file path, or a picklable policy (open loop or reactive, e.g. the graph player)
+    env : the environment
+    duration_s : played time after the settling
+    start : "standing" or "prone"; None: the motion's own (``KeyframeMotion.start``), else standing
+    noise : play with the speed-dependent noise of thesis 6.1.4.3, drawn from ``seed``
+    seed : the run's seed (the noise, the simulated IMU's noise)
+    settle_s : settling time before the run
+    """
+
+    robot: str
+    motion: Any
+    env: Environment = field(default_factory=Environment)
+    duration_s: float = 10.0
+    start: str | None = None
+    noise: bool = False
+    seed: int = 0
+    settle_s: float = 0.5
+
+
+def rollout_task(task: RolloutTask) -> RunResult:
+    """Run ``task`` (``sim.run.run_policy``, open or closed loop) and measure it."""
+    sim, policy, start = prepared(task)
+    return run_policy(sim, policy, task.duration_s, start, task.settle_s)
+
+
+def prepared(task: RolloutTask) -> tuple[Simulation, Any, str]:
+    """(the simulation, the policy to play, the start) of ``task``; the robot, its compiled model
+    per environment and the motion files are loaded once per process."""
+    robot = _robot(str(task.robot))
+    policy = _motion(str(task.motion), robot) if isinstance(task.motion, str | Path) else task.motion
+    start = task.start or getattr(policy, "start", None) or "standing"
+    if task.noise:
+        policy = with_noise(policy, task.seed)
+    return Simulation(robot, task.env, seed=task.seed, model=_model(str(task.robot), task.env)), policy, start
+
+
+@lru_cache(maxsize=8)
+def _robot(spec: str) -> RobotModel:
+    return load_robot(spec)
+
+
+@lru_cache(maxsize=32)
+def _model(spec: str, env: Environment) -> mujoco.MjModel:
+    return build_model(_robot(spec), env)
+
+
+@lru_cache(maxsize=32)
+def _motion(path: str, robot: RobotModel):
+    return load_motion(path, robot.joint_names)
