@@ -121,6 +121,13 @@ class NoisyOpenLoop:
     def loop(self) -> bool:
         return self.policy.loop
 
+    @property
+    def start(self) -> str:
+        return getattr(self.policy, "start", "standing")
+
+    def playback_time(self, elapsed_s: float) -> float:
+        return self.policy.playback_time(elapsed_s)
+
     def reset(self) -> None:
         self._rng = np.random.default_rng(self.seed)
         self.meter.reset()

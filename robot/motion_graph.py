@@ -1,0 +1,330 @@
+"""The motion graph of thesis 6.1: a motion stored as the transitions between the sensory states
+its open-loop runs went through.  Qt-free, and built from arrays of sensed states, so the runs of
+the simulated robot and the recorded runs of a real one give a graph the same way.
+
+A node is a hypercube (infinity-norm distance <= ``delta``) around a state ``[joint angles, touch
+intensities, time in the cycle]``, each component divided by its scale (6.1.2: angles and forces
+by 3 standard deviations of their sensor error, time by 50 ms).  An edge A -> B counts how often
+a run went from A to B and keeps a histogram of the time spent on A before (in sampling ticks).
+Building is the algorithm of 6.1.2, run after run: a state farther than ``delta`` from the current
+node moves to the nearest node within ``delta``, or to a new node centred on it.
+
+Saved as JSON beside its motion (``walk.json`` -> ``walk.graph.json``), written atomically, read
+back with a clear ``InputError`` for a damaged or foreign file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from robot.atomic import write_atomic
+from robot.errors import InputError
+
+FORMAT = "touchmotion.motion_graph"
+VERSION = 1
+DELTA = 2.0  # the thesis's node size (normalised units)
+# 3 standard deviations of the sensor errors we assume: 1 degree for a hobby servo's potentiometer,
+# 10 % of full scale for a force-sensing resistor (the simulation's own readings are exact)
+ANGLE_SCALE_RAD = 0.05
+TOUCH_SCALE = 0.3
+TIME_SCALE_S = 0.05  # 50 ms (6.1.2)
+
+
+@dataclass
+class Edge:
+    """A transition: ``weight`` runs took it; ``dwell_ticks[k]`` of them after k ticks on its tail."""
+
+    weight: int = 0
+    dwell_ticks: dict[int, int] = field(default_factory=dict)
+
+    def mode_ticks(self) -> int:
+        """The most frequent time on the tail before the transition (the shorter one on a tie)."""
+        return min(self.dwell_ticks, key=lambda k: (-self.dwell_ticks[k], k)) if self.dwell_ticks else 1
+
+
+@dataclass
+class MotionGraph:
+    """Nodes (their centres: ``angles`` (P, m) rad, ``touch`` (P, n), ``times_s`` (P,)) and edges
+    keyed by (tail, head) node index.
+
+    Parameters
+    ----------
+    joint_names : joint order of ``angles`` (the robot's)
+    period_s : the motion's period (the time in the cycle runs from 0 to it)
+    tick_s : the sampling period of the runs (the unit of the dwell histograms)
+    delta : node half-size, normalised units
+    angle_scale_rad, touch_scale, time_scale_s : the normalisation of each component
+    start : how the robot is placed at the start ("standing" or "prone")
+    motion_digest : sha256 of the motion it was built from (``motion_digest``), "" if unknown
+    runs : how many runs went into it
+    """
+
+    joint_names: list[str]
+    n_touch: int
+    period_s: float
+    tick_s: float
+    delta: float = DELTA
+    angle_scale_rad: float = ANGLE_SCALE_RAD
+    touch_scale: float = TOUCH_SCALE
+    time_scale_s: float = TIME_SCALE_S
+    start: str = "standing"
+    motion_digest: str = ""
+    runs: int = 0
+    angles: np.ndarray = None
+    touch: np.ndarray = None
+    times_s: np.ndarray = None
+    edges: dict[tuple[int, int], Edge] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        m, n = len(self.joint_names), self.n_touch
+        self.angles = np.zeros((0, m)) if self.angles is None else np.asarray(self.angles, float).reshape(-1, m)
+        self.touch = np.zeros((0, n)) if self.touch is None else np.asarray(self.touch, float).reshape(-1, n)
+        self.times_s = np.zeros(0) if self.times_s is None else np.asarray(self.times_s, float).reshape(-1)
+        if not len(self.angles) == len(self.touch) == len(self.times_s):
+            raise ValueError(f"nodes: {len(self.angles)} angle rows, {len(self.touch)} touch rows and "
+                             f"{len(self.times_s)} times; expected one of each per node")
+        for name in ("period_s", "tick_s", "delta", "angle_scale_rad", "touch_scale", "time_scale_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: expected a positive number, found {value!r}")
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.times_s)
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.edges)
+
+    def scale(self) -> np.ndarray:
+        """The divisor of each component of a state vector [angles, touch, time]."""
+        m, n = len(self.joint_names), self.n_touch
+        return np.concatenate((np.full(m, self.angle_scale_rad), np.full(n, self.touch_scale), [self.time_scale_s]))
+
+    def normalised_nodes(self) -> np.ndarray:
+        """The node centres (P, m + n + 1) in normalised units."""
+        return np.hstack((self.angles, self.touch, self.times_s[:, None])) / self.scale()
+
+    def best_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The pruned graph (6.1.3): for each node the head of its heaviest outgoing edge (-1: none)
+        and that edge's transition time (s, the mode of its histogram)."""
+        heads = np.full(self.n_nodes, -1)
+        weights = np.zeros(self.n_nodes, dtype=int)
+        durations = np.zeros(self.n_nodes)
+        for (tail, head), edge in sorted(self.edges.items()):
+            if edge.weight > weights[tail]:
+                heads[tail], weights[tail] = head, edge.weight
+                durations[tail] = edge.mode_ticks() * self.tick_s
+        return heads, durations
+
+
+class GraphBuilder:
+    """Builds a ``MotionGraph`` from runs, one after the other (6.1.2)."""
+
+    def __init__(self, graph: MotionGraph):
+        self.graph = graph
+        self._scale = graph.scale()
+        nodes = graph.normalised_nodes()
+        self._count = len(nodes)
+        self._nodes = np.zeros((max(64, 2 * self._count), nodes.shape[1]))  # grows by doubling
+        self._nodes[:self._count] = nodes
+        self._angles, self._touch, self._times = list(graph.angles), list(graph.touch), list(graph.times_s)
+
+    def add_run(self, times_s: np.ndarray, postures: np.ndarray, touch: np.ndarray) -> None:
+        """One run's sensed states, sample by sample: ``times_s`` (T,) time in the cycle,
+        ``postures`` (T, m) joint angles (rad), ``touch`` (T, n) touch intensities."""
+        times_s = np.asarray(times_s, float).reshape(-1)
+        postures = np.asarray(postures, float).reshape(len(times_s), -1)
+        touch = np.asarray(touch, float).reshape(len(times_s), -1)
+        if postures.shape[1] != len(self.graph.joint_names) or touch.shape[1] != self.graph.n_touch:
+            raise ValueError(f"run: expected {len(self.graph.joint_names)} joint angles and {self.graph.n_touch} "
+                             f"touch values per sample, found {postures.shape[1]} and {touch.shape[1]}")
+        if not len(times_s):
+            return
+        states = np.hstack((postures, touch, times_s[:, None])) / self._scale
+        delta = self.graph.delta
+        current = self._node_for(states[0], postures[0], touch[0], times_s[0])
+        dwell = 0
+        for k in range(1, len(states)):
+            dwell += 1
+            if np.max(np.abs(self._nodes[current] - states[k])) <= delta:
+                continue
+            head = self._node_for(states[k], postures[k], touch[k], times_s[k])
+            edge = self.graph.edges.setdefault((current, head), Edge())
+            edge.weight += 1
+            edge.dwell_ticks[dwell] = edge.dwell_ticks.get(dwell, 0) + 1
+            current, dwell = head, 0
+        self.graph.runs += 1
+
+    def _node_for(self, state: np.ndarray, posture: np.ndarray, touch: np.ndarray, time_s: float) -> int:
+        """The nearest node within ``delta`` of ``state``, or a new node centred on it."""
+        if self._count:
+            distances = np.max(np.abs(self._nodes[:self._count] - state), axis=1)
+            nearest = int(np.argmin(distances))
+            if distances[nearest] <= self.graph.delta:
+                return nearest
+        if self._count == len(self._nodes):
+            self._nodes = np.vstack((self._nodes, np.zeros_like(self._nodes)))
+        self._nodes[self._count] = state
+        self._count += 1
+        self._angles.append(posture)
+        self._touch.append(touch)
+        self._times.append(float(time_s))
+        return self._count - 1
+
+    def finish(self) -> MotionGraph:
+        g = self.graph
+        g.angles = np.asarray(self._angles, float).reshape(-1, len(g.joint_names))
+        g.touch = np.asarray(self._touch, float).reshape(-1, g.n_touch)
+        g.times_s = np.asarray(self._times, float)
+        return g
+
+
+def build_graph(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], joint_names: list[str], n_touch: int,
+                period_s: float, tick_s: float, **options) -> MotionGraph:
+    """The motion graph of ``runs``, each (times in the cycle (T,), joint angles (T, m), touch
+    (T, n)); ``options`` are the other ``MotionGraph`` fields (delta, scales, start, ...)."""
+    builder = GraphBuilder(MotionGraph(list(joint_names), n_touch, period_s, tick_s, **options))
+    for times_s, postures, touch in runs:
+        builder.add_run(times_s, postures, touch)
+    return builder.finish()
+
+
+# -- files -----------------------------------------------------------------------------------------
+
+def graph_path(motion_path: str | Path) -> Path:
+    """Where the graph of a motion file lives: ``walk.json`` -> ``walk.graph.json``."""
+    motion_path = Path(motion_path)
+    return motion_path.with_name(motion_path.stem + ".graph.json")
+
+
+def motion_digest(document: dict) -> str:
+    """sha256 of a motion document (``robot.motion_io.motion_document``): tells a graph built from
+    another version of the motion."""
+    return hashlib.sha256(json.dumps(document, sort_keys=True).encode()).hexdigest()
+
+
+def graph_document(graph: MotionGraph, digits: int = 5) -> dict:
+    def rows(array: np.ndarray) -> list:
+        return np.round(array, digits).tolist()
+
+    return {
+        "format": FORMAT, "version": VERSION, "joints": list(graph.joint_names), "n_touch": graph.n_touch,
+        "period_s": graph.period_s, "tick_s": graph.tick_s, "delta": graph.delta,
+        "scales": {"angle_rad": graph.angle_scale_rad, "touch": graph.touch_scale, "time_s": graph.time_scale_s},
+        "start": graph.start, "motion_sha256": graph.motion_digest, "runs": graph.runs,
+        "nodes": {"angles_rad": rows(graph.angles), "touch": rows(graph.touch), "time_s": rows(graph.times_s)},
+        "edges": [{"from": a, "to": b, "weight": e.weight,
+                   "dwell_ticks": {str(k): v for k, v in sorted(e.dwell_ticks.items())}}
+                  for (a, b), e in sorted(graph.edges.items())],
+    }
+
+
+def save_graph(graph: MotionGraph, path: str | Path) -> None:
+    write_atomic(path, json.dumps(graph_document(graph), separators=(",", ":")) + "\n")
+
+
+def load_graph(path: str | Path, joint_names: list[str] | None = None) -> MotionGraph:
+    """Read a graph file; with ``joint_names`` (the robot's) it must be of exactly those joints."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(path, "file", "not found (build the motion graph first)") from None
+    except OSError as exc:
+        raise InputError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError(path, f"byte {exc.start}", "expected UTF-8 JSON text") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(path, f"line {exc.lineno} column {exc.colno}", f"expected JSON ({exc.msg})") from None
+    return parse_graph(doc, path, joint_names)
+
+
+def parse_graph(doc, path: Path, joint_names: list[str] | None = None) -> MotionGraph:
+    def get(where: str, kinds, container=None, key=None):
+        container = doc if container is None else container
+        key = where if key is None else key
+        if not isinstance(container, dict) or key not in container:
+            raise InputError(path, where, "missing")
+        value = container[key]
+        if isinstance(value, bool) or not isinstance(value, kinds):
+            raise InputError(path, where, f"expected {_kind_names(kinds)}, found {type(value).__name__}")
+        return value
+
+    if not isinstance(doc, dict):
+        raise InputError(path, "file", f"expected a JSON object, found {type(doc).__name__}")
+    if doc.get("format") != FORMAT:
+        raise InputError(path, "format", f"expected {FORMAT!r}, found {doc.get('format')!r}")
+    version = get("version", int)
+    if version != VERSION:
+        raise InputError(path, "version", f"expected {VERSION} (this program's), found {version}")
+    joints = get("joints", list)
+    if not all(isinstance(j, str) for j in joints):
+        raise InputError(path, "joints", "expected a list of joint names")
+    if joint_names is not None and list(joint_names) != joints:
+        raise InputError(path, "joints", f"expected this robot's {len(joint_names)} joints in its order "
+                                         f"({', '.join(joint_names[:3])}, ...), found {', '.join(joints[:3])}, ...")
+    n_touch = get("n_touch", int)
+    scales = get("scales", dict)
+    nodes = get("nodes", dict)
+    try:
+        angles = _array(path, "nodes.angles_rad", get("nodes.angles_rad", list, nodes, "angles_rad"), len(joints))
+        touch = _array(path, "nodes.touch", get("nodes.touch", list, nodes, "touch"), n_touch)
+        times = _array(path, "nodes.time_s", get("nodes.time_s", list, nodes, "time_s"), None)
+        number = (int, float)
+        graph = MotionGraph(joints, n_touch, float(get("period_s", number)), float(get("tick_s", number)),
+                            float(get("delta", number)), float(get("scales.angle_rad", number, scales, "angle_rad")),
+                            float(get("scales.touch", number, scales, "touch")),
+                            float(get("scales.time_s", number, scales, "time_s")),
+                            get("start", str), get("motion_sha256", str), get("runs", int), angles, touch, times)
+    except ValueError as exc:
+        if isinstance(exc, InputError):
+            raise
+        where, _, expected = str(exc).partition(": ")
+        raise InputError(path, where, expected) from None
+    for k, item in enumerate(get("edges", list)):
+        where = f"edges[{k}]"
+        tail, head = get(f"{where}.from", int, item, "from"), get(f"{where}.to", int, item, "to")
+        if not (0 <= tail < graph.n_nodes and 0 <= head < graph.n_nodes) or tail == head:
+            raise InputError(path, where, f"expected two different node indices below {graph.n_nodes}, "
+                                          f"found {tail} -> {head}")
+        if (tail, head) in graph.edges:
+            raise InputError(path, where, f"the edge {tail} -> {head} is listed twice")
+        weight = get(f"{where}.weight", int, item, "weight")
+        dwell = get(f"{where}.dwell_ticks", dict, item, "dwell_ticks")
+        try:
+            histogram = {int(ticks): count for ticks, count in dwell.items()}
+        except ValueError:
+            raise InputError(path, f"{where}.dwell_ticks", "expected whole numbers of ticks as keys") from None
+        bad_count = any(not isinstance(c, int) or isinstance(c, bool) or c < 1 or t < 1 for t, c in histogram.items())
+        if weight < 1 or bad_count:
+            raise InputError(path, where, "expected a weight >= 1 and positive tick counts")
+        graph.edges[(tail, head)] = Edge(weight, histogram)
+    return graph
+
+
+def _array(path: Path, where: str, rows: list, width: int | None) -> np.ndarray:
+    try:
+        array = np.array(rows, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(path, where, "expected rows of numbers of one length") from None
+    expected = (len(rows),) if width is None else (len(rows), width)
+    if array.shape != expected and not (len(rows) == 0):
+        raise InputError(path, where, f"expected shape {expected}, found {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(path, where, "expected finite numbers")
+    return array
+
+
+def _kind_names(kinds) -> str:
+    names = {int: "a whole number", float: "a number", str: "text", list: "a list", dict: "an object"}
+    return " or ".join(names.get(k, k.__name__) for k in (kinds if isinstance(kinds, tuple) else (kinds,)))

@@ -1,0 +1,85 @@
+"""The offline phase of thesis 6.1 in simulation: N open-loop runs of a motion (with the noise of
+6.1.4.3 by default, so that the runs differ), their sensed states recorded at every control tick,
+and the motion graph built from them (``robot.motion_graph``).  Qt-free; the runs are tasks of
+``sim.runner.run_tasks`` (in process, on a process pool or on a Dask cluster).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from robot.motion_graph import MotionGraph, build_graph, motion_digest
+from robot.motion_io import load_motion, motion_document
+from sim.environment import Environment
+from sim.rollouts import RolloutTask, prepared
+from sim.run import RunResult, run_policy
+from sim.runner import run_tasks
+
+GRAPH_RUNS = 30
+GRAPH_RUN_S = 10.0
+
+
+@dataclass(frozen=True)
+class RecordedRun:
+    """One run's measurement and its sensed states after every control tick: ``cycle_times_s``
+    (T,) the motion time in the cycle, ``postures`` (T, m) rad and ``touch`` (T, n)."""
+
+    result: RunResult
+    cycle_times_s: np.ndarray
+    postures: np.ndarray
+    touch: np.ndarray
+
+
+def recorded_rollout(task: RolloutTask) -> RecordedRun:
+    """Run ``task`` (an open-loop motion, with or without noise) and record what it sensed."""
+    sim, policy, start = prepared(task)
+    times, postures, touch = [], [], []
+
+    def record(simulation, t):
+        times.append(policy.playback_time(t))
+        postures.append(simulation.posture())
+        touch.append(simulation.touch())
+
+    tick_s = max(1, round(0.01 / sim.timestep_s)) * sim.timestep_s
+    result = run_policy(sim, policy, task.duration_s, start, task.settle_s, on_step=record, frame_every_s=tick_s)
+    return RecordedRun(result, np.array(times), np.array(postures, dtype=np.float32),
+                       np.array(touch, dtype=np.float32))
+
+
+def graph_tasks(robot: str, motion_path: str | Path, env: Environment, runs: int, duration_s: float, seed: int,
+                noise: bool = True) -> list[RolloutTask]:
+    """The ``runs`` recorded runs of the offline phase, seeds ``seed``, ``seed + 1``, ..."""
+    base = RolloutTask(robot, str(motion_path), env, duration_s, noise=noise)
+    return [replace(base, seed=seed + k) for k in range(runs)]
+
+
+def build_motion_graph(robot, motion_path: str | Path, env: Environment | None = None, runs: int = GRAPH_RUNS,
+                       duration_s: float = GRAPH_RUN_S, seed: int = 0, noise: bool = True, workers: int | None = None,
+                       scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
+                       cancelled: Callable[[], bool] | None = None, **options) -> MotionGraph:
+    """The motion graph of the motion file ``motion_path`` for ``robot`` (a ``RobotModel``; its
+    name or folder is what the workers load) from ``runs`` recorded runs of ``duration_s`` on
+    ``env`` (the reference floor by default), through ``run_tasks``.  ``options``: delta and the
+    scales of ``MotionGraph``."""
+    motion = load_motion(motion_path, robot.joint_names)
+    spec = robot_spec(robot)
+    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise)
+    recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
+                         cancelled=cancelled)
+    return build_graph([(r.cycle_times_s, r.postures, r.touch) for r in recorded], robot.joint_names,
+                       robot.n_sensors, motion.duration_s, 0.01, start=motion.start,
+                       motion_digest=motion_digest(motion_document(motion)), **options)
+
+
+def robot_spec(robot) -> str:
+    """What a worker process loads ``robot`` from: its bundled name (the same on every machine of a
+    cluster), or its model file."""
+    from robot.model import bundled_robots, resolve_robot_files
+
+    if robot.name in bundled_robots() and resolve_robot_files(robot.name)[0] == Path(robot.model_file):
+        return robot.name
+    return str(robot.model_file)

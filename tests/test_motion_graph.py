@@ -1,0 +1,189 @@
+"""The motion graph (thesis 6.1): building from recorded runs (nodes, edges, time histograms) on
+synthetic data, Algorithm 1 of the graph player, and the graph file (round trip, damaged files)."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from robot.errors import InputError
+from robot.motion_graph import Edge, MotionGraph, build_graph, graph_path, load_graph, save_graph
+from robot.motion_graph_noise import SpeedNoise
+from robot.motion_graph_player import GraphPlayer
+
+JOINTS = ["a", "b"]
+SCALES = {"angle_scale_rad": 0.1, "touch_scale": 0.5, "time_scale_s": 0.05}  # delta 2: 0.2 rad, 1.0, 0.1 s
+
+
+def run(angles_a, touch=None, tick_s=0.01, start_s=0.0):
+    """A synthetic run: joint a follows ``angles_a``, joint b stays at 0, one touch sensor."""
+    angles_a = np.asarray(angles_a, float)
+    times = start_s + tick_s * np.arange(len(angles_a))
+    postures = np.column_stack((angles_a, np.zeros(len(angles_a))))
+    touch = np.zeros((len(angles_a), 1)) if touch is None else np.asarray(touch, float).reshape(-1, 1)
+    return times, postures, touch
+
+
+def test_nodes_are_hypercubes_and_edges_count_transitions_with_dwell_histograms():
+    # joint a: 0 for 5 ticks, then 0.5 for 3 ticks, then 1.0 for 2 ticks (time stays within 0.1 s)
+    first = run([0.0] * 5 + [0.5] * 3 + [1.0] * 2, tick_s=0.001)
+    second = run([0.05] * 4 + [0.55] * 3 + [1.0] * 3, tick_s=0.001)  # within delta of the same nodes
+    graph = build_graph([first, second], JOINTS, 1, period_s=1.0, tick_s=0.001, **SCALES)
+    assert graph.n_nodes == 3 and graph.runs == 2
+    assert graph.angles[:, 0] == pytest.approx([0.0, 0.5, 1.0])  # centred on the state that made them
+    assert set(graph.edges) == {(0, 1), (1, 2)}
+    assert graph.edges[(0, 1)].weight == 2
+    assert graph.edges[(0, 1)].dwell_ticks == {5: 1, 4: 1}
+    assert graph.edges[(1, 2)].dwell_ticks == {3: 2}
+    heads, durations = graph.best_edges()
+    assert heads.tolist() == [1, 2, -1]
+    assert durations[:2] == pytest.approx([0.004, 0.003])  # the mode (the shorter one on a tie)
+
+
+def test_a_state_farther_than_delta_makes_a_new_node_and_a_return_is_an_edge_back():
+    # the same posture, but samples 0.25 s apart in the cycle are more than delta (0.1 s) apart
+    times = np.array([0.0, 0.05, 0.3, 0.35, 0.0])
+    postures = np.zeros((5, 2))
+    graph = build_graph([(times, postures, np.zeros((5, 1)))], JOINTS, 1, 1.0, 0.05, **SCALES)
+    assert graph.n_nodes == 2
+    assert graph.times_s.tolist() == [0.0, 0.3]
+    assert graph.edges[(0, 1)].weight == 1 and graph.edges[(1, 0)].weight == 1
+    assert graph.edges[(0, 1)].dwell_ticks == {2: 1}
+    assert not any(a == b for a, b in graph.edges)  # no self loops
+    with pytest.raises(ValueError, match="expected 2 joint angles and 1 touch"):
+        build_graph([(times, np.zeros((5, 3)), np.zeros((5, 1)))], JOINTS, 1, 1.0, 0.05)
+
+
+def chain_graph(period_s=1.0):
+    """Five nodes along joint a (0, 0.5, 1.0, 1.5, 2.0 rad) at times 0, 0.2, ..., 0.8 s, each to
+    the next, and the last back to the first; dwell modes 0.03 s (3 ticks of 10 ms)."""
+    graph = MotionGraph(JOINTS, 1, period_s, 0.01, **SCALES,
+                        angles=np.column_stack((np.arange(5) * 0.5, np.zeros(5))),
+                        touch=np.zeros((5, 1)), times_s=np.arange(5) * 0.2)
+    for k in range(5):
+        graph.edges[(k, (k + 1) % 5)] = Edge(3, {3: 2, 7: 1})
+    graph.edges[(1, 3)] = Edge(1, {5: 1})  # a lighter edge: never taken
+    return graph
+
+
+def sensed(angle_a, touch=0.0, com=None):
+    return SimpleNamespace(posture=np.array([angle_a, 0.0]), touch=np.array([touch]), com=com)
+
+
+def tracking(player, times, posture=None):
+    """Play ``player`` on a robot that reaches each target by the next tick; the targets."""
+    posture = np.zeros(2) if posture is None else np.asarray(posture, float)
+    targets = []
+    for t in times:
+        posture = player.act(t, SimpleNamespace(posture=posture, touch=np.zeros(1), com=np.zeros(3)))
+        targets.append(posture)
+    return np.array(targets)
+
+
+def test_on_a_known_node_the_player_moves_linearly_to_the_head_over_the_mode():
+    player = GraphPlayer(chain_graph())
+    assert player.start_posture.tolist() == [0.0, 0.0]
+    targets = tracking(player, [0.0, 0.01, 0.02])
+    assert targets[:, 0] == pytest.approx([0.0, 0.5 / 3, 1.0 / 3])  # node 0 -> node 1 over the mode, 30 ms
+    assert player.aim == 1 and player.virtual_time_s == pytest.approx(0.2) and player.unknown_commands == 0
+    assert player.clock_s == pytest.approx(0.2 * 2 / 3)  # the state's time moves to t* over the command
+    # on node 1 the next command is node 1's heaviest edge (to node 2, not the lighter one to node 3)
+    assert player.act(0.03, sensed(0.5))[0] == pytest.approx(0.5)
+    assert player.known and player.aim == 2 and player.virtual_time_s == pytest.approx(0.4)
+    assert player.act(0.045, sensed(0.5))[0] == pytest.approx(0.75)
+
+
+def test_toward_an_unknown_state_the_player_goes_to_the_closest_later_node_over_t_c():
+    player = GraphPlayer(chain_graph())
+    player.act(0.0, sensed(0.0))  # node 0 -> node 1, t* = 0.2 s, until 0.03 s
+    # far from every node (joint b pushed away): the nearest node later than now (0.2 s) is node 2
+    state = SimpleNamespace(posture=np.array([0.9, 0.6]), touch=np.array([0.0]), com=None)
+    assert player.act(0.03, state) == pytest.approx([0.9, 0.6])  # from the sensed angles ...
+    assert not player.known and player.aim == 2 and player.unknown_commands == 1
+    assert player.act(0.055, state) == pytest.approx([0.95, 0.3])  # ... halfway after 25 ms ...
+    assert player.act(0.075, state) == pytest.approx([0.99, 0.06])  # ... near node 2 at 45 of T_C = 50 ms
+    assert player.virtual_time_s == pytest.approx(0.4) and player.clock_s == pytest.approx(0.38)
+    assert player.commands == 2  # a state that is unknown during a command does not interrupt it
+    player.act(0.08, state)  # the command is over and the state still unknown: the next aim
+    assert player.commands == 3 and player.aim == 3
+
+
+def test_past_theta_of_the_period_the_player_restarts_the_cycle():
+    far = SimpleNamespace(posture=np.array([2.0, 0.3]), touch=np.array([0.0]), com=None)  # nearest: node 4
+
+    def unknown_at(clock_s):
+        player = GraphPlayer(chain_graph())
+        player._command, player.virtual_time_s = (0.0, np.zeros(2), np.zeros(2), 0.0), clock_s
+        player.act(0.0, far)
+        assert not player.known and player.clock_s == pytest.approx(clock_s)
+        return player.aim
+
+    assert unknown_at(0.85) == 4  # no node later, node 0 only 0.85 s earlier: nothing qualifies, the nearest
+    assert unknown_at(0.95) == 0  # node 0 is more than Theta = 0.9 s earlier: the cycle restarts
+    player = GraphPlayer(chain_graph())
+    player._command, player.virtual_time_s = (0.0, np.zeros(2), np.zeros(2), 0.0), 0.8
+    player.act(0.0, sensed(2.0))  # on node 4: its edge goes back to node 0, and t* to its time
+    assert player.known and player.aim == 0 and player.virtual_time_s == 0.0
+
+
+def test_the_noise_perturbs_each_command_with_eta_of_the_speed():
+    quiet = GraphPlayer(chain_graph())
+    noisy = quiet.with_noise(seed=3)
+    assert noisy.noise == SpeedNoise() and quiet.noise is None
+    times = [0.0, 0.01, 0.02]
+    plain, a = tracking(quiet, times), tracking(noisy, times)
+    noisy.reset()
+    assert tracking(noisy, times) == pytest.approx(a)  # the same seed, the same noise
+    difference = np.abs(a - plain).max()
+    assert 0 < difference < 5 * 0.035  # eta at rest (no speed): alpha = 0.035 rad
+
+
+def test_a_graph_file_round_trips_and_sits_beside_its_motion(tmp_path):
+    graph = chain_graph()
+    graph.start, graph.motion_digest, graph.runs = "prone", "ab" * 32, 7
+    path = graph_path(tmp_path / "walk.json")
+    assert path == tmp_path / "walk.graph.json"
+    save_graph(graph, path)
+    back = load_graph(path, JOINTS)
+    assert back.angles == pytest.approx(graph.angles) and back.times_s == pytest.approx(graph.times_s)
+    assert back.edges == graph.edges
+    assert (back.start, back.motion_digest, back.runs, back.delta) == ("prone", "ab" * 32, 7, 2.0)
+    assert back.angle_scale_rad == 0.1 and back.best_edges()[0].tolist() == graph.best_edges()[0].tolist()
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    (lambda doc: b"\xff\xfe", r"byte 0: expected UTF-8"),
+    (lambda doc: b'{"format": ', r"line 1 column \d+: expected JSON"),
+    (lambda doc: {**doc, "format": "touchmotion.keyframes"}, r"format: expected 'touchmotion.motion_graph'"),
+    (lambda doc: {**doc, "version": 9}, r"version: expected 1 \(this program's\), found 9"),
+    (lambda doc: {k: v for k, v in doc.items() if k != "tick_s"}, r"tick_s: missing"),
+    (lambda doc: {**doc, "delta": "2"}, r"delta: expected a whole number or a number, found str"),
+    (lambda doc: {**doc, "delta": -1}, r"delta: expected a positive number"),
+    (lambda doc: {**doc, "nodes": {**doc["nodes"], "touch": [[0.0]] * 4}},
+     r"nodes: 5 angle rows, 4 touch rows and 5 times"),
+    (lambda doc: {**doc, "nodes": {**doc["nodes"], "angles_rad": [[0, "x"]] * 5}}, r"nodes\.angles_rad: expected rows"),
+    (lambda doc: {**doc, "edges": [{"from": 0, "to": 9, "weight": 1, "dwell_ticks": {"1": 1}}]},
+     r"edges\[0\]: expected two different node indices below 5, found 0 -> 9"),
+    (lambda doc: {**doc, "edges": [{"from": 0, "to": 1, "weight": 1, "dwell_ticks": {"x": 1}}]},
+     r"edges\[0\]\.dwell_ticks: expected whole numbers"),
+    (lambda doc: {**doc, "edges": [{"from": 0, "to": 1, "weight": 0, "dwell_ticks": {"1": 1}}]},
+     r"edges\[0\]: expected a weight >= 1"),
+    (lambda doc: {**doc, "edges": doc["edges"][:1] * 2}, r"edges\[1\]: the edge 0 -> 1 is listed twice"),
+    (lambda doc: {**doc, "joints": ["b", "a"]}, r"joints: expected this robot's 2 joints"),
+])
+def test_a_damaged_graph_file_is_one_clear_error(tmp_path, damage, message):
+    path = tmp_path / "walk.graph.json"
+    save_graph(chain_graph(), path)
+    damaged = damage(json.loads(path.read_text()))
+    path.write_bytes(damaged if isinstance(damaged, bytes) else json.dumps(damaged).encode())
+    with pytest.raises(InputError, match=message) as error:
+        load_graph(path, JOINTS)
+    assert str(path) in str(error.value)
+
+
+def test_a_missing_graph_file_says_to_build_it(tmp_path):
+    with pytest.raises(InputError, match="not found \\(build the motion graph first\\)"):
+        load_graph(tmp_path / "walk.graph.json")
