@@ -15,7 +15,7 @@ import argparse
 import importlib
 
 # one line per experiment module
-EXPERIMENT_MODULES: list[str] = []
+EXPERIMENT_MODULES: list[str] = ["app.experiment_robust"]
 
 
 def _workers(text: str) -> int:

@@ -1,0 +1,62 @@
+"""``main.py experiment robust``: one JSON line per environment, the same for a seed whether the
+rollouts run in this process, on two worker processes or on a Dask cluster; clear errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+from conftest import MOTIONS
+
+TINY = ["experiment", "robust", "--motion", str(MOTIONS / "crawl.json"), "--env", "flat,rough", "--runs", "2",
+        "--graph-runs", "2", "--duration", "0.3", "--graph-duration", "0.6", "--seed", "4", "--json"]
+
+
+def lines(capsys, *extra):
+    assert main([*TINY, *extra]) == 0
+    return [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+
+
+def test_the_experiment_prints_one_line_per_environment_the_same_however_it_runs(capsys):
+    here = lines(capsys, "--workers", "1")
+    assert [row["env"] for row in here] == ["flat", "rough"]
+    for row in here:
+        assert {"env", "open_loop_speed_m_s", "graph_speed_m_s", "ratio", "open_loop_falls", "graph_falls",
+                "runs"} <= set(row)
+        assert row["runs"] == 2 and row["open_loop_speed_m_s"] > 0 and row["graph_speed_m_s"] > 0
+        assert row["ratio"] == pytest.approx(row["graph_speed_m_s"] / row["open_loop_speed_m_s"], rel=1e-3)
+    # rough without a seed: every run its own terrain, so the two open-loop runs differ
+    assert here[1]["open_loop_speed_sd_m_s"] > 0
+    assert lines(capsys, "--workers", "2") == here
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
+                                  dashboard_address=None) as cluster:
+        assert lines(capsys, "--scheduler", cluster.scheduler_address) == here
+    other_seed = [*TINY[:-3], "--seed", "5", "--json", "--workers", "1"]
+    assert main(other_seed) == 0
+    assert [json.loads(line) for line in capsys.readouterr().out.splitlines()] != here
+
+
+def test_the_table_for_people_and_a_saved_graph(tmp_path, capsys, vision4g):
+    from robot.motion_graph import save_graph
+    from sim.motion_graph_runs import build_motion_graph
+
+    graph = build_motion_graph(vision4g, MOTIONS / "crawl.json", runs=1, duration_s=0.3, workers=1)
+    save_graph(graph, tmp_path / "crawl.graph.json")
+    args = [a for a in TINY if a != "--json"]
+    assert main([*args, "--workers", "1", "--graph", str(tmp_path / "crawl.graph.json"), "--env", "flat"]) == 0
+    out = capsys.readouterr().out
+    assert f"graph of {graph.n_nodes} nodes" in out and "reference floor (flat)" in out
+    assert "environment" in out and "flat" in out.splitlines()[-1]
+
+
+def test_bad_input_is_a_clear_error(tmp_path, capsys):
+    assert main([*TINY, "--env", "flat,icy"]) == 2
+    assert "--env icy" in capsys.readouterr().err
+    (tmp_path / "bad.graph.json").write_text("{}")
+    assert main([*TINY, "--graph", str(tmp_path / "bad.graph.json")]) == 2
+    assert "bad.graph.json: format: expected 'touchmotion.motion_graph'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*TINY, "--runs", "0"])
