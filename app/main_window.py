@@ -31,6 +31,7 @@ from app.core.teaching import DEFAULT_USER
 from app.files import DocumentFiles
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
+from app.robust_controller import RobustController
 from app.teach_controller import TeachController, method_from_settings, pedal_key_from_settings
 from robot.model import RobotModel
 from widgets.history_view import HistoryView
@@ -115,6 +116,7 @@ class MainWindow(QMainWindow):
         self.tabifyDockWidget(self.findChild(QDockWidget, "dock_Joints"), history)
         self.findChild(QDockWidget, "dock_Joints").raise_()
 
+        self.robust = RobustController(self, editor)  # Robot → Build motion graph, Play → Robust playback
         self.actions = build_actions(self, self._handlers())
         self._status_labels = {key: QLabel() for key in ("pedal", "view", "robot", "user", "mode", "backend")}
         self._status_labels["pedal"].setStyleSheet("color: #b00020")
@@ -189,7 +191,7 @@ class MainWindow(QMainWindow):
             "preferences": self.show_preferences,
             "teach": self.teach.toggle_teach, "remember": c.remember,
             "complete_touch": c.complete_touch, "discard_touch": self._on_escape,
-            "play": c.toggle_play, "stop": c.stop,
+            "play": c.toggle_play, "stop": c.stop, "robust_playback": self.robust.toggle_robust,
             "previous_keyframe": lambda: c.step(-1), "next_keyframe": lambda: c.step(1),
             "fit_timeline": self.timeline.fit, "shortcuts": self.show_shortcuts, "about": self.show_about,
             "analysis": self.show_analysis,

@@ -33,6 +33,10 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     menu.addAction("Reset the simulated robot (back on its feet)", session.reset_simulation)
     menu.addAction("&Pause / resume physics", session.toggle_physics_pause)
     menu.addAction("&Calibrate the skin…", lambda: calibrate_skin(window, editor))
+    robust = getattr(window, "robust", None)  # app.robust_controller.RobustController
+    if robust is not None:
+        build = menu.addAction("Build &motion graph (for robust playback)…", robust.build_graph)
+        build.setObjectName("action_build_motion_graph")
     menu.addSeparator()
     stop = menu.addAction("&Emergency stop (Esc)", session.emergency_stop)
     stop.setObjectName("action_emergency_stop")

@@ -1,6 +1,7 @@
 """MujocoBackend: the simulated robot behind the RobotBackend interface.  Physics runs on the
 backend's own thread (real time, scaled by ``speed``, or as fast as possible); every public method
-only exchanges data under a lock, so the GUI thread never waits on physics.
+only exchanges data under a lock, so the GUI thread never waits on physics.  A reactive policy
+(robust playback) can be ticked on that thread at every control period (``play_reactive``).
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ class MujocoBackend:
         self._worker = Worker(self._loop, "mujoco-backend", join_s=5.0)
         self._paused = False
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
+        self._policy = None  # a ReactivePolicy ticked on the physics thread (play_reactive)
+        self._policy_origin_s = 0.0
         self._pushes: tuple[str, np.ndarray, np.ndarray] | None = None
         self.sim.reset(robot.default_posture, start)
         self._state = self.sim.state()
@@ -80,7 +83,10 @@ class MujocoBackend:
     def _tick(self, steps: int) -> float:
         """One control period: targets, pushes, physics, published state; returns the sim time."""
         with self._lock:
-            self._apply_ramp()
+            if self._policy is not None:  # closed loop, as sim.run.run_policy: told the state sensed last
+                self.sim.set_targets(self._policy.act(self.sim.time_s - self._policy_origin_s, self._state))
+            else:
+                self._apply_ramp()
             if self._pushes is not None:
                 self.sim.push(*self._pushes)
             self.sim.step(steps)
@@ -99,7 +105,10 @@ class MujocoBackend:
     # -- RobotBackend ------------------------------------------------------------------------
 
     def command(self, posture: np.ndarray, duration_s: float) -> None:
+        """Move to ``posture`` over ``duration_s``; a reactive policy playing stops (a command,
+        e.g. the safety layer's emergency stop, always takes over)."""
         with self._lock:
+            self._policy = None
             origin = self.sim.data.ctrl[self.sim.actuator].copy()
             self._ramp = (self.sim.time_s, origin, self.robot.clamp(posture), max(0.0, float(duration_s)))
 
@@ -107,6 +116,21 @@ class MujocoBackend:
         with self._lock:
             self.sim.set_power(mask)
             self._state = self.sim.state()
+
+    def play_reactive(self, policy) -> None:
+        """Tick ``policy`` (a ``robot.policy.ReactivePolicy``, reset here) at every control period
+        on the physics thread, from the state sensed at the end of the previous one, as
+        ``sim.run.run_policy`` does; None stops it (the robot holds its last targets)."""
+        with self._lock:
+            self._ramp = None
+            if policy is not None:
+                policy.reset()
+                self._policy_origin_s = self.sim.time_s
+            self._policy = policy
+
+    @property
+    def reactive_policy(self):
+        return self._policy
 
     def latest_state(self) -> RobotState:
         with self._lock:
@@ -117,6 +141,7 @@ class MujocoBackend:
     def reset(self, posture: np.ndarray | None = None, start: str | None = None) -> None:
         with self._lock:
             self._ramp = None
+            self._policy = None
             self._pushes = None
             self.sim.reset(posture, start or self.start)
             self._state = self.sim.state()

@@ -82,6 +82,8 @@ class RobotSession:
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
         self._limp_limbs: set[str] = set()
+        self.reactive = None  # a ReactivePolicy playing on the robot (robust playback), or None
+        self._reactive_origin_s = 0.0
         self.connection_changed = Event()
         self.run_recorded = Event()
         self.stopped = Event()
@@ -138,6 +140,7 @@ class RobotSession:
         self.safety.close()
         self.safety = None
         self.playing = False
+        self.reactive = None
         self.state.set_live(None)
         self.connection_changed.emit("")
 
@@ -147,6 +150,7 @@ class RobotSession:
         """True when there was a robot to stop."""
         if self.safety is None:
             return False
+        self.stop_reactive()
         self.safety.emergency_stop(reason)
         self.stopped.emit(reason)
         return True
@@ -180,6 +184,29 @@ class RobotSession:
         return None if live is None else (live.posture.copy(), ~self.moved_by_hand)
 
     # -- playing and recording -----------------------------------------------------------------
+
+    def play_reactive(self, policy) -> None:
+        """Play a ``ReactivePolicy`` (robust playback) on the robot, told what the robot senses:
+        the simulated robot ticks it on its physics thread at every control period; any other
+        robot is ticked here, from its latest readings, through the safety layer."""
+        if self.safety is None:
+            raise BackendError("connect a robot first (Robot menu)")
+        self.stop_reactive()
+        backend = self.safety.backend
+        if callable(getattr(backend, "play_reactive", None)):
+            backend.play_reactive(policy)
+        else:
+            policy.reset()
+            self._reactive_origin_s = self.clock()
+        self.reactive = policy
+
+    def stop_reactive(self) -> None:
+        if self.reactive is None:
+            return
+        self.reactive = None
+        backend = self.backend
+        if callable(getattr(backend, "play_reactive", None)):
+            backend.play_reactive(None)
 
     def on_playing_changed(self, playing: bool) -> None:
         """The editor started or stopped playing: record the run on the robot."""
@@ -258,7 +285,13 @@ class RobotSession:
             return
         self._report_backend_problems()
         paused = self.can("physics") and bool(safety.backend.paused)
-        if self.playing and not paused:
+        simulated = self.can("physics")
+        if self.reactive is not None and simulated and getattr(safety.backend, "reactive_policy", 0) is None:
+            self.reactive = None  # a command took over (a stop, a reset)
+        if self.reactive is not None and not simulated:  # the simulation ticks it itself
+            safety.check()
+            self._send(self.reactive.act(now_s - self._reactive_origin_s, safety.latest_state()), PLAY_STEP_S)
+        elif self.playing and not paused:
             safety.check()  # watchdog: the robot must keep answering while it moves
             t = self.state.cursor_s
             self._send(self.state.motion.sample(t), PLAY_STEP_S)
@@ -336,7 +369,8 @@ class RobotSession:
 
     def _on_posture_changed(self) -> None:
         """Not playing: the robot follows what the editor shows (unless a limb is moved by hand)."""
-        if self.safety is None or self.playing or self._dragging or self.animating or self.state.show_recording:
+        if (self.safety is None or self.playing or self.reactive is not None or self._dragging or self.animating
+                or self.state.show_recording):
             return
         posture = self.state.displayed_posture()
         if self.state.live is not None:
