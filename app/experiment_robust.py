@@ -120,11 +120,13 @@ def cmd_robust(args: argparse.Namespace) -> int:
     print(f"{motion.name or args.motion}: graph of {graph.n_nodes} nodes, {graph.n_edges} edges from {graph.runs} "
           f"runs on the reference floor (flat); {args.runs} runs of {args.duration:g} s per player and environment"
           f"{', with noise' if args.noise else ''}; {time.perf_counter() - started:.0f} s")
-    print(f"{'environment':<16}{'open loop cm/s':>16}{'graph cm/s':>12}{'ratio':>8}{'falls (open/graph)':>20}")
+    print(f"{'environment':<16}{'open loop cm/s':>16}{'graph cm/s':>12}{'ratio':>8}{'falls (open/graph)':>20}"
+          f"{'along +x cm/s (open/graph)':>30}")
     for row in rows:
         ratio = "-" if row["ratio"] is None else f"{row['ratio']:.0%}"
         print(f"{row['env']:<16}{100 * row['open_loop_speed_m_s']:>16.2f}{100 * row['graph_speed_m_s']:>12.2f}"
-              f"{ratio:>8}{row['open_loop_falls']:>11d} / {row['graph_falls']:<6d}")
+              f"{ratio:>8}{row['open_loop_falls']:>11d} / {row['graph_falls']:<6d}"
+              f"{100 * row['open_loop_forward_m_s']:>20.2f} / {100 * row['graph_forward_m_s']:<7.2f}")
     return 0
 
 
@@ -143,6 +145,9 @@ def summarise(envs, results, runs: int) -> list[dict]:
             "runs": runs,
             "open_loop_speed_sd_m_s": round(statistics.pstdev(r.mean_speed_m_s for r in open_loop), 5),
             "graph_speed_sd_m_s": round(statistics.pstdev(r.mean_speed_m_s for r in graph), 5),
+            # the speed along +x (uphill on a slope), which sliding back down does not count as
+            "open_loop_forward_m_s": round(statistics.fmean(r.forward_m / r.sim_time_s for r in open_loop), 5),
+            "graph_forward_m_s": round(statistics.fmean(r.forward_m / r.sim_time_s for r in graph), 5),
         })
     return rows
 

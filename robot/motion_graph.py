@@ -52,7 +52,8 @@ class Edge:
 @dataclass
 class MotionGraph:
     """Nodes (their centres: ``angles`` (P, m) rad, ``touch`` (P, n), ``times_s`` (P,)) and edges
-    keyed by (tail, head) node index.
+    keyed by (tail, head) node index; ``commands`` (P, m) rad, when the runs gave them: the servo
+    targets the open loop sent when the node's centre was sensed.
 
     Parameters
     ----------
@@ -81,9 +82,14 @@ class MotionGraph:
     touch: np.ndarray = None
     times_s: np.ndarray = None
     edges: dict[tuple[int, int], Edge] = field(default_factory=dict)
+    commands: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         m, n = len(self.joint_names), self.n_touch
+        if self.commands is not None:
+            self.commands = np.asarray(self.commands, float).reshape(-1, m)
+            if len(self.commands) != len(self.times_s if self.times_s is not None else []):
+                raise ValueError(f"nodes: {len(self.commands)} command rows for {len(self.times_s)} nodes")
         self.angles = np.zeros((0, m)) if self.angles is None else np.asarray(self.angles, float).reshape(-1, m)
         self.touch = np.zeros((0, n)) if self.touch is None else np.asarray(self.touch, float).reshape(-1, n)
         self.times_s = np.zeros(0) if self.times_s is None else np.asarray(self.times_s, float).reshape(-1)
@@ -136,10 +142,13 @@ class GraphBuilder:
         self._nodes = np.zeros((max(64, 2 * self._count), nodes.shape[1]))  # grows by doubling
         self._nodes[:self._count] = nodes
         self._angles, self._touch, self._times = list(graph.angles), list(graph.touch), list(graph.times_s)
+        self._commands = None if graph.commands is None else list(graph.commands)
 
-    def add_run(self, times_s: np.ndarray, postures: np.ndarray, touch: np.ndarray) -> None:
+    def add_run(self, times_s: np.ndarray, postures: np.ndarray, touch: np.ndarray,
+                commands: np.ndarray | None = None) -> None:
         """One run's sensed states, sample by sample: ``times_s`` (T,) time in the cycle,
-        ``postures`` (T, m) joint angles (rad), ``touch`` (T, n) touch intensities."""
+        ``postures`` (T, m) joint angles (rad), ``touch`` (T, n) touch intensities; ``commands``
+        (T, m) the servo targets sent then (every run gives them, or none)."""
         times_s = np.asarray(times_s, float).reshape(-1)
         postures = np.asarray(postures, float).reshape(len(times_s), -1)
         touch = np.asarray(touch, float).reshape(len(times_s), -1)
@@ -148,23 +157,28 @@ class GraphBuilder:
                              f"touch values per sample, found {postures.shape[1]} and {touch.shape[1]}")
         if not len(times_s):
             return
+        if (commands is None) != (self._commands is None):
+            raise ValueError("run: expected servo targets with every run or with none")
+        commands = None if commands is None else np.asarray(commands, float).reshape(postures.shape)
         states = np.hstack((postures, touch, times_s[:, None])) / self._scale
         delta = self.graph.delta
-        current = self._node_for(states[0], postures[0], touch[0], times_s[0])
+        sample = 0, states, postures, touch, times_s, commands
+        current = self._node_for(*sample)
         dwell = 0
         for k in range(1, len(states)):
             dwell += 1
             if np.max(np.abs(self._nodes[current] - states[k])) <= delta:
                 continue
-            head = self._node_for(states[k], postures[k], touch[k], times_s[k])
+            head = self._node_for(k, states, postures, touch, times_s, commands)
             edge = self.graph.edges.setdefault((current, head), Edge())
             edge.weight += 1
             edge.dwell_ticks[dwell] = edge.dwell_ticks.get(dwell, 0) + 1
             current, dwell = head, 0
         self.graph.runs += 1
 
-    def _node_for(self, state: np.ndarray, posture: np.ndarray, touch: np.ndarray, time_s: float) -> int:
-        """The nearest node within ``delta`` of ``state``, or a new node centred on it."""
+    def _node_for(self, k: int, states, postures, touch, times_s, commands) -> int:
+        """The nearest node within ``delta`` of sample ``k``, or a new node centred on it."""
+        state = states[k]
         if self._count:
             distances = np.max(np.abs(self._nodes[:self._count] - state), axis=1)
             nearest = int(np.argmin(distances))
@@ -174,9 +188,11 @@ class GraphBuilder:
             self._nodes = np.vstack((self._nodes, np.zeros_like(self._nodes)))
         self._nodes[self._count] = state
         self._count += 1
-        self._angles.append(posture)
-        self._touch.append(touch)
-        self._times.append(float(time_s))
+        self._angles.append(postures[k])
+        self._touch.append(touch[k])
+        self._times.append(float(times_s[k]))
+        if commands is not None:
+            self._commands.append(commands[k])
         return self._count - 1
 
     def finish(self) -> MotionGraph:
@@ -184,16 +200,22 @@ class GraphBuilder:
         g.angles = np.asarray(self._angles, float).reshape(-1, len(g.joint_names))
         g.touch = np.asarray(self._touch, float).reshape(-1, g.n_touch)
         g.times_s = np.asarray(self._times, float)
+        if self._commands is not None:
+            g.commands = np.asarray(self._commands, float).reshape(-1, len(g.joint_names))
         return g
 
 
 def build_graph(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], joint_names: list[str], n_touch: int,
                 period_s: float, tick_s: float, **options) -> MotionGraph:
     """The motion graph of ``runs``, each (times in the cycle (T,), joint angles (T, m), touch
-    (T, n)); ``options`` are the other ``MotionGraph`` fields (delta, scales, start, ...)."""
-    builder = GraphBuilder(MotionGraph(list(joint_names), n_touch, period_s, tick_s, **options))
-    for times_s, postures, touch in runs:
-        builder.add_run(times_s, postures, touch)
+    (T, n)[, servo targets (T, m)]); ``options`` are the other ``MotionGraph`` fields (delta,
+    scales, start, ...)."""
+    runs = list(runs)
+    with_commands = bool(runs) and len(runs[0]) > 3
+    builder = GraphBuilder(MotionGraph(list(joint_names), n_touch, period_s, tick_s, **options,
+                                       commands=np.zeros((0, len(joint_names))) if with_commands else None))
+    for run in runs:
+        builder.add_run(*run)
     return builder.finish()
 
 
@@ -220,7 +242,8 @@ def graph_document(graph: MotionGraph, digits: int = 5) -> dict:
         "period_s": graph.period_s, "tick_s": graph.tick_s, "delta": graph.delta,
         "scales": {"angle_rad": graph.angle_scale_rad, "touch": graph.touch_scale, "time_s": graph.time_scale_s},
         "start": graph.start, "motion_sha256": graph.motion_digest, "runs": graph.runs,
-        "nodes": {"angles_rad": rows(graph.angles), "touch": rows(graph.touch), "time_s": rows(graph.times_s)},
+        "nodes": {"angles_rad": rows(graph.angles), "touch": rows(graph.touch), "time_s": rows(graph.times_s),
+                  **({} if graph.commands is None else {"commands_rad": rows(graph.commands)})},
         "edges": [{"from": a, "to": b, "weight": e.weight,
                    "dwell_ticks": {str(k): v for k, v in sorted(e.dwell_ticks.items())}}
                   for (a, b), e in sorted(graph.edges.items())],
@@ -280,12 +303,15 @@ def parse_graph(doc, path: Path, joint_names: list[str] | None = None) -> Motion
         angles = _array(path, "nodes.angles_rad", get("nodes.angles_rad", list, nodes, "angles_rad"), len(joints))
         touch = _array(path, "nodes.touch", get("nodes.touch", list, nodes, "touch"), n_touch)
         times = _array(path, "nodes.time_s", get("nodes.time_s", list, nodes, "time_s"), None)
+        commands = None if "commands_rad" not in nodes else _array(
+            path, "nodes.commands_rad", get("nodes.commands_rad", list, nodes, "commands_rad"), len(joints))
         number = (int, float)
         graph = MotionGraph(joints, n_touch, float(get("period_s", number)), float(get("tick_s", number)),
                             float(get("delta", number)), float(get("scales.angle_rad", number, scales, "angle_rad")),
                             float(get("scales.touch", number, scales, "touch")),
                             float(get("scales.time_s", number, scales, "time_s")),
-                            get("start", str), get("motion_sha256", str), get("runs", int), angles, touch, times)
+                            get("start", str), get("motion_sha256", str), get("runs", int), angles, touch, times,
+                            commands=commands)
     except ValueError as exc:
         if isinstance(exc, InputError):
             raise

@@ -12,6 +12,10 @@ node it is still on before it could move.)
 
 - within ``delta`` of its nearest node c: take c's heaviest edge c -> b, the targets move
   linearly from c's angles to b's over the mode of that edge's time histogram, and t* = b's time;
+  (with ``targets="commands"``, the default when the graph has them, a node's angles here are the
+  servo targets the open loop sent when its centre was sensed: our simulated servos, like real
+  ones, sag under load, so commanding the sensed angles plays a weaker motion than the one that
+  made the graph; ``targets="angles"`` is the thesis's literal choice);
 - else (an unknown state): aim at the nearest node d later than now (or much earlier: more than
   Theta = 90 % of the period, a restart of the cycle); the targets move linearly from the sensed
   angles to d's over T_C = 50 ms, and t* = d's time.
@@ -42,7 +46,8 @@ class GraphPlayer:
     drawn from ``seed``.  ``status()`` says what it is doing (for the status bar)."""
 
     def __init__(self, graph: MotionGraph, noise: SpeedNoise | None = None, seed: int = 0,
-                 transition_s: float = UNKNOWN_TRANSITION_S, restart_fraction: float = RESTART_FRACTION):
+                 transition_s: float = UNKNOWN_TRANSITION_S, restart_fraction: float = RESTART_FRACTION,
+                 targets: str = "commands"):
         if graph.n_nodes == 0:
             raise ValueError("GraphPlayer: the motion graph has no nodes")
         self.graph = graph
@@ -55,12 +60,16 @@ class GraphPlayer:
         self._nodes = graph.normalised_nodes()
         self._scale = graph.scale()
         self._heads, self._durations = graph.best_edges()
+        if targets not in ("commands", "angles"):
+            raise ValueError(f"targets: expected 'commands' or 'angles', found {targets!r}")
+        self.targets = "commands" if targets == "commands" and graph.commands is not None else "angles"
+        self._goals = graph.commands if self.targets == "commands" else graph.angles
         self._meter = SpeedMeter()
         self.reset()
 
     @property
     def start_posture(self) -> np.ndarray:
-        return self.graph.angles[0].copy()
+        return self._goals[0].copy()
 
     @property
     def duration_s(self) -> float:
@@ -78,6 +87,7 @@ class GraphPlayer:
         self.virtual_time_s = 0.0  # t*: the time of the node last aimed at
         self.clock_s = 0.0  # the time component of the sensed state
         self._clock_from = 0.0
+        self._sent: np.ndarray | None = None
         self._rng = np.random.default_rng(self.seed)
         self._meter.reset()
         self._command: tuple[float, np.ndarray, np.ndarray, float] | None = None  # (start, from, to, duration)
@@ -103,7 +113,8 @@ class GraphPlayer:
                 self._decide(t_s, state, distances, nearest)
         start, origin, target, duration = self._command
         s = min(1.0, max(0.0, (t_s - start) / duration)) if duration > 0 else 1.0
-        return origin + s * (target - origin)
+        self._sent = origin + s * (target - origin)
+        return self._sent
 
     def _clock(self, t_s: float) -> float:
         """The time component of the sensed state at ``t_s``: from its value when the command was
@@ -120,15 +131,18 @@ class GraphPlayer:
     def _decide(self, t_s: float, state, distances: np.ndarray, nearest: int) -> None:
         head = int(self._heads[nearest]) if self.known else -1
         if head >= 0:  # a known state: its heaviest edge
-            origin, duration, self._tail = self.graph.angles[nearest], float(self._durations[nearest]), nearest
+            origin, duration, self._tail = self._goals[nearest], float(self._durations[nearest]), nearest
         else:  # an unknown state (or a node no run left): toward the nearest node later in time
             times, now = self.graph.times_s, self.clock_s
             later = (times > now + 1e-9) | (times - now < -self.restart_s)
             candidates = np.where(later, distances, np.inf)
             head = int(np.argmin(candidates)) if np.isfinite(candidates).any() else nearest
-            origin, duration, self._tail = np.asarray(state.posture, float), self.transition_s, None
+            # from the current angles (the thesis), or from the targets last sent when the graph
+            # holds the servo targets (the sensed angles sag under load: starting there would jerk)
+            origin = np.asarray(state.posture, float) if self._sent is None or self.targets == "angles" else self._sent
+            duration, self._tail = self.transition_s, None
             self.unknown_commands += 1
-        target = self.graph.angles[head]
+        target = self._goals[head]
         if self.noise is not None:
             target = target + self._rng.standard_normal(len(target)) * self.noise.std_rad(self._meter.speed_m_s())
         self._command = (t_s, origin.copy(), target, duration)

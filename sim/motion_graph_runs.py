@@ -26,28 +26,31 @@ GRAPH_RUN_S = 10.0
 @dataclass(frozen=True)
 class RecordedRun:
     """One run's measurement and its sensed states after every control tick: ``cycle_times_s``
-    (T,) the motion time in the cycle, ``postures`` (T, m) rad and ``touch`` (T, n)."""
+    (T,) the motion time in the cycle, ``postures`` (T, m) rad and ``touch`` (T, n); ``commands``
+    (T, m) rad, the servo targets of those ticks."""
 
     result: RunResult
     cycle_times_s: np.ndarray
     postures: np.ndarray
     touch: np.ndarray
+    commands: np.ndarray
 
 
 def recorded_rollout(task: RolloutTask) -> RecordedRun:
     """Run ``task`` (an open-loop motion, with or without noise) and record what it sensed."""
     sim, policy, start = prepared(task)
-    times, postures, touch = [], [], []
+    times, postures, touch, commands = [], [], [], []
 
     def record(simulation, t):
         times.append(policy.playback_time(t))
         postures.append(simulation.posture())
         touch.append(simulation.touch())
+        commands.append(simulation.data.ctrl[simulation.actuator])
 
     tick_s = max(1, round(0.01 / sim.timestep_s)) * sim.timestep_s
     result = run_policy(sim, policy, task.duration_s, start, task.settle_s, on_step=record, frame_every_s=tick_s)
     return RecordedRun(result, np.array(times), np.array(postures, dtype=np.float32),
-                       np.array(touch, dtype=np.float32))
+                       np.array(touch, dtype=np.float32), np.array(commands, dtype=np.float32))
 
 
 def graph_tasks(robot: str, motion_path: str | Path, env: Environment, runs: int, duration_s: float, seed: int,
@@ -70,7 +73,7 @@ def build_motion_graph(robot, motion_path: str | Path, env: Environment | None =
     tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise)
     recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
                          cancelled=cancelled)
-    return build_graph([(r.cycle_times_s, r.postures, r.touch) for r in recorded], robot.joint_names,
+    return build_graph([(r.cycle_times_s, r.postures, r.touch, r.commands) for r in recorded], robot.joint_names,
                        robot.n_sensors, motion.duration_s, 0.01, start=motion.start,
                        motion_digest=motion_digest(motion_document(motion)), **options)
 

@@ -187,3 +187,19 @@ def test_a_damaged_graph_file_is_one_clear_error(tmp_path, damage, message):
 def test_a_missing_graph_file_says_to_build_it(tmp_path):
     with pytest.raises(InputError, match="not found \\(build the motion graph first\\)"):
         load_graph(tmp_path / "walk.graph.json")
+
+
+def test_the_servo_targets_of_the_runs_are_kept_per_node_and_played(tmp_path):
+    times, postures, touch = run([0.0] * 3 + [0.5] * 3, tick_s=0.001)
+    commands = postures + 0.1  # the open loop commanded 0.1 rad more than the servos reached
+    graph = build_graph([(times, postures, touch, commands)], JOINTS, 1, 1.0, 0.001, **SCALES)
+    assert graph.commands[:, 0] == pytest.approx([0.1, 0.6])
+    save_graph(graph, tmp_path / "g.graph.json")
+    back = load_graph(tmp_path / "g.graph.json", JOINTS)
+    assert back.commands == pytest.approx(graph.commands)
+    player = GraphPlayer(back)
+    assert player.targets == "commands" and player.start_posture[0] == pytest.approx(0.1)
+    assert player.act(0.0, sensed(0.0))[0] == pytest.approx(0.1)  # node 0's target, toward node 1's
+    assert GraphPlayer(back, targets="angles").start_posture[0] == pytest.approx(0.0)  # the thesis's choice
+    with pytest.raises(ValueError, match="servo targets with every run or with none"):
+        build_graph([(times, postures, touch, commands), (times, postures, touch)], JOINTS, 1, 1.0, 0.001)

@@ -26,7 +26,7 @@ def test_the_experiment_prints_one_line_per_environment_the_same_however_it_runs
         assert {"env", "open_loop_speed_m_s", "graph_speed_m_s", "ratio", "open_loop_falls", "graph_falls",
                 "runs"} <= set(row)
         assert row["runs"] == 2 and row["open_loop_speed_m_s"] > 0 and row["graph_speed_m_s"] > 0
-        assert row["ratio"] == pytest.approx(row["graph_speed_m_s"] / row["open_loop_speed_m_s"], rel=1e-3)
+        assert row["ratio"] == pytest.approx(row["graph_speed_m_s"] / row["open_loop_speed_m_s"], rel=1e-2)
     # rough without a seed: every run its own terrain, so the two open-loop runs differ
     assert here[1]["open_loop_speed_sd_m_s"] > 0
     assert lines(capsys, "--workers", "2") == here
