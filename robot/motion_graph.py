@@ -30,9 +30,10 @@ from robot.errors import InputError
 FORMAT = "touchmotion.motion_graph"
 VERSION = 1
 DELTA = 2.0  # the thesis's node size (normalised units)
-# 3 standard deviations of the sensor errors we assume: 1 degree for a hobby servo's potentiometer,
-# 10 % of full scale for a force-sensing resistor (the simulation's own readings are exact)
-ANGLE_SCALE_RAD = 0.05
+# 3 standard deviations of the sensor errors we assume: 2 degrees for a hobby servo's potentiometer
+# and dead band, 10 % of full scale for a force-sensing resistor (the simulation's own readings are
+# exact).  With delta 2 the crawl's graph from 20 runs has 70 nodes (the thesis's: 66).
+ANGLE_SCALE_RAD = 0.1
 TOUCH_SCALE = 0.3
 TIME_SCALE_S = 0.05  # 50 ms (6.1.2)
 
