@@ -17,6 +17,7 @@ import importlib
 # one line per experiment module
 EXPERIMENT_MODULES: list[str] = [
     "app.experiment_cpg",
+    "app.experiment_robust",
 ]
 
 

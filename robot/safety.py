@@ -10,6 +10,11 @@
 - a target or a duration that is not a finite number, ``None`` or a posture of the wrong length
   raises ``robot.errors.UnsafeCommand`` and nothing reaches the backend.
 After a stop, commands are refused until ``resume``.
+
+A reacting player that a backend ticks itself (robust playback on the simulated robot, on its
+physics thread) gets the same rules through ``guarded(policy)``: each tick's target is checked,
+clamped, swept for self-collision from the last target, limited to the speed limit over the time
+since the last tick (softly after a start), and held after an emergency stop.
 """
 
 from __future__ import annotations
@@ -124,6 +129,10 @@ class SafetyLayer:
         self._started = True
         return True
 
+    def guarded(self, policy) -> GuardedPolicy:
+        """``policy``, a reacting player the backend ticks itself, under this layer's rules."""
+        return GuardedPolicy(self, policy)
+
     def emergency_stop(self, reason: str = "emergency stop") -> None:
         self.stopped = True
         self.stop_reason = reason
@@ -148,3 +157,48 @@ class SafetyLayer:
         elif now - self._last_change > self.watchdog_s and not self.stopped:
             self.emergency_stop(f"{self.backend.name} stopped answering for {now - self._last_change:.1f} s")
         return not self.stopped
+
+
+class GuardedPolicy:
+    """``policy`` (a ``robot.policy.ReactivePolicy``) with the safety layer's rules applied to every
+    target it answers; made by ``SafetyLayer.guarded``."""
+
+    def __init__(self, safety: SafetyLayer, policy):
+        self.safety = safety
+        self.policy = policy
+        self.joint_names = policy.joint_names
+        self.last_collision: frozenset[int] = frozenset()
+        self._last: np.ndarray | None = None
+        self._last_t = 0.0
+        self._speed = safety.max_speed_rad_s
+
+    def __getattr__(self, name: str):  # what the player reports (its mode, its commands) reads through
+        return getattr(self.__dict__["policy"], name)
+
+    @property
+    def start_posture(self) -> np.ndarray:
+        return self.safety.robot.clamp(np.asarray(self.policy.start_posture, dtype=float))
+
+    def reset(self) -> None:
+        self.policy.reset()
+        self._last = None
+
+    def act(self, t_s: float, state: RobotState) -> np.ndarray:
+        safety = self.safety
+        if self._last is None:  # from what the robot senses now, softly
+            self._last, self._last_t = np.asarray(state.posture, dtype=float).copy(), t_s
+            self._speed = safety.max_speed_rad_s * 0.25 if not safety._started else safety.max_speed_rad_s
+        if safety.stopped:
+            return self._last
+        target, _ = checked_command(self.policy.act(t_s, state), 0.0, safety.robot.n_joints)
+        target = safety.robot.clamp(target)
+        if safety.self_collision is not None:
+            found = safety.self_collision.sweep(self._last, target)
+            target, self.last_collision = found.posture, found.parts
+        dt = max(t_s - self._last_t, 1e-3)
+        step = np.clip(target - self._last, -self._speed * dt, self._speed * dt)
+        ramp = safety.max_speed_rad_s * dt / max(safety.soft_start_s, dt)  # up to full speed over the soft start
+        self._speed = min(safety.max_speed_rad_s, self._speed + ramp)
+        self._last, self._last_t = self._last + step, t_s
+        safety._started = True
+        return self._last
