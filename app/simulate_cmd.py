@@ -77,7 +77,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             renderer.close()
     if show_progress:
         sys.stderr.write("\n")
-    report = {**result.as_dict(), "motion": str(args.motion), "env": env.describe(), "robot": robot.name}
+    report = {**result.as_dict(), "motion": str(args.motion), "env": env.describe(), "robot": robot.name,
+              "physics_problems": sim.problems}
+    if sim.last_problem is not None:  # the run is not to be trusted: say so, on stderr too
+        problem = sim.last_problem
+        report["last_physics_problem"] = f"at {problem.time_s:.2f} s: {problem.message}"
+        print(f"warning: {args.motion}: the simulation warned {sim.problems} time(s)"
+              f"{' and diverged (the robot was put back at rest)' if problem.diverged else ''}; last at "
+              f"{problem.time_s:.2f} s: {problem.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(report))
     else:

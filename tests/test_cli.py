@@ -82,6 +82,7 @@ def test_simulate_json_reports_the_walk(tmp_path):
                            "pitch_range_deg", "fell"}
     assert report["sim_time_s"] == pytest.approx(3.0, abs=0.02)
     assert report["fell"] is False and report["distance_m"] > 0.05
+    assert report["physics_problems"] == 0 and "last_physics_problem" not in report and not result.stderr.strip()
     import cv2
 
     capture = cv2.VideoCapture(str(video))
@@ -109,3 +110,26 @@ def test_edit_without_a_display_says_so_in_one_line():
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "no display found" in lines[0] and "xvfb-run" in lines[0]
+
+
+def test_simulate_says_when_the_simulation_diverged(monkeypatch, capsys):
+    """A run whose physics blew up (the robot put back at rest) is not a result: the JSON says how
+    often and what, and a warning on stderr names the motion."""
+    from app.cli import main
+    from sim.simulation import Simulation
+
+    step = Simulation.step
+    calls = []
+
+    def unstable_once(self, count=1):
+        calls.append(count)
+        if len(calls) == 80:  # during the run: what an unstable step leaves
+            self.data.qvel[:] = 1e12
+        step(self, count)
+
+    monkeypatch.setattr(Simulation, "step", unstable_once)
+    assert main(["simulate", str(MOTIONS / "walk.json"), "--duration", "1", "--json"]) == 0
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert report["physics_problems"] >= 1 and "unstable" in report["last_physics_problem"]
+    assert "walk.json" in err and "diverged" in err
