@@ -69,6 +69,7 @@ MOUSE_HELP = [
     ("Right/middle drag, Shift+left drag", "pan the camera"),
     ("Wheel on the robot view", "zoom"),
     ("Drag the red cursor", "preview the motion; release selects the time"),
+    ("Click the timeline", "put the cursor there (on a keyframe when near one)"),
     ("Drag a keyframe line", "retime the keyframe"),
     ("Drag the yellow range (Ctrl+G)", "select a time range to stretch (Ctrl+T)"),
     ("Drag a slider", "preview the joint; release commits one undo step"),

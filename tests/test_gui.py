@@ -153,6 +153,30 @@ def test_timeline_cursor_drag_previews_and_snaps(window):
     assert "keyframe 3/7" in window.transport.readout.text()
 
 
+def test_a_click_in_the_timeline_moves_the_cursor_there_snapping_to_keyframes(window, qtbot):
+    import pyqtgraph as pg
+
+    from widgets.timeline import SNAP_PX
+
+    state, timeline = window.state, window.timeline
+    view = timeline.plot.getViewBox()
+    chamber = key_time(window, "chamber")
+    (_, _), (y0, y1) = view.viewRange()
+
+    def click_at(t):
+        scene = view.mapViewToScene(pg.Point(t, (y0 + y1) / 2))
+        point = timeline.plot.mapFromScene(scene)
+        QTest.mouseClick(timeline.plot.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
+                         QPoint(int(point.x()), int(point.y())))
+
+    between = (state.motion.times[0] + state.motion.times[1]) / 2
+    click_at(between)
+    qtbot.waitUntil(lambda: state.cursor_s == pytest.approx(between, abs=0.05))
+    click_at(chamber + 0.3 * SNAP_PX * timeline._pixel_s())
+    qtbot.waitUntil(lambda: state.cursor_s == pytest.approx(chamber))  # near a keyframe: on it
+    assert not window.editor.history.steps  # moving the cursor is not an edit
+
+
 def test_dragging_a_keyframe_marker_retimes_it(window):
     state = window.state
     marker = window.timeline.grab_keyframe(2)  # what hovering near its line does

@@ -88,6 +88,7 @@ class Timeline(QWidget):
         self.grip.sigPositionChangeFinished.connect(self._on_grip_released)
         self.grip.sigClicked.connect(self._on_grip_clicked)
         self.plot.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.plot.scene().sigMouseClicked.connect(self._on_clicked)
         self.plot.getViewBox().sigRangeChanged.connect(self._on_range_changed)
         state.document_changed.connect(self._on_document_changed)
         state.cursor_changed.connect(self._on_cursor_changed)
@@ -293,6 +294,13 @@ class Timeline(QWidget):
                 self._hide_grip()
         elif index != self.grip_index:
             self.grab_keyframe(index)
+
+    def _on_clicked(self, event) -> None:
+        """A click in the plot puts the cursor there (on a keyframe within SNAP_PX of it)."""
+        view = self.plot.getViewBox()
+        if event.button() != Qt.MouseButton.LeftButton or not view.sceneBoundingRect().contains(event.scenePos()):
+            return
+        self.state.set_cursor(self.snap(view.mapSceneToView(event.scenePos()).x()))
 
     def _on_cursor_dragged(self) -> None:
         self.state.set_cursor(max(0.0, self.cursor.value()))
