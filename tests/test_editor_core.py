@@ -368,6 +368,26 @@ def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tm
     assert recording_path(path).exists() and not editor.dirty
 
 
+def test_an_edit_takes_an_outdated_recorded_run_off_show(editor):
+    messages = []
+    editor.message.connect(messages.append)
+    editor.robot_session.connect_backend(CountingBackend(editor.robot))
+    editor.cursor_s = 0.0
+    editor.play(now_s=50.0)
+    for k in range(1, 20):
+        editor.tick(50.0 + 0.05 * k)
+    editor.pause()
+    assert editor.state.show_recording and editor.state.recording is not None
+    editor.cursor_s = 0.4
+    editor.set_joint("neck", 0.3)
+    assert not editor.state.show_recording  # the run was of the motion before the edit
+    assert editor.state.recording is not None  # still there to show again
+    assert any("recorded run" in m for m in messages)
+    editor.state.set_recording(editor.state.recording, show=True)
+    editor.undo()
+    assert not editor.state.show_recording
+
+
 def test_an_unsure_interpreter_asks_to_be_shown(editor):
     messages = []
     editor.message.connect(messages.append)

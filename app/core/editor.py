@@ -232,8 +232,16 @@ class Editor:
         after = self._snapshot()
         if not before.same_as(after):
             self.history.push(Step(label, before, after))
+            self._recorded_run_outdated()
             self.edited.emit(label, cause)
         return result
+
+    def _recorded_run_outdated(self) -> None:
+        """The document changed: a recorded run on show is of the motion before, so the view goes
+        back to the motion (the run stays, Robot → Show the recorded run shows it again)."""
+        if self.state.show_recording:
+            self.state.set_recording(self.state.recording, show=False)
+            self.message.emit("The recorded run is of the motion before this change: showing the motion")
 
     def _snapshot(self) -> Snapshot:
         """The motion as it is now; the copy made after the last edit is reused while nothing changed
@@ -258,6 +266,7 @@ class Editor:
             return False
         with self.state.caused_by(cause):
             self.state.restore(step.before if cause == "undo" else step.after)
+        self._recorded_run_outdated()
         self.edited.emit(f"{cause.capitalize()} {step.label}", cause)
         return True
 
