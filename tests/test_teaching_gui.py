@@ -219,3 +219,12 @@ def test_the_shortcuts_dialog_names_the_pedal_key_set_in_preferences(window):
     html = window.shortcuts_dialog.findChild(QTextBrowser).toPlainText()
     assert "pedal, F8" in html and "F8 (held)" in html and "F9" not in html
     window.shortcuts_dialog.close()
+
+
+def test_the_teaching_chart_shows_whole_touches_from_zero_even_after_one(window, clock):
+    panel = window.teaching_panel
+    touch(window, clock)
+    (x0, x1), _ = panel.plot.getViewBox().viewRange()
+    assert x0 <= 0 and x1 >= 10  # not an axis zoomed around the one point
+    xs, _ = panel.curve.getData()
+    assert len(xs) == 1 and xs[0] == 1

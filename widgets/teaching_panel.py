@@ -16,6 +16,8 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWi
 from app.core.editor import Editor
 from widgets.qt_utils import signals_blocked
 
+MIN_TOUCHES_SHOWN = 10
+
 
 class TeachingPanel(QWidget):
     teach_toggled = Signal(bool)
@@ -50,7 +52,9 @@ class TeachingPanel(QWidget):
         self.plot.setLabel("bottom", "touches")
         self.plot.setLabel("left", "taught / touches")
         self.plot.setYRange(0, 1)
-        self.curve = self.plot.plot([], [], pen=pg.mkPen("#d62728", width=2))
+        self.plot.setXRange(0, MIN_TOUCHES_SHOWN, padding=0)
+        self.curve = self.plot.plot([], [], pen=pg.mkPen("#d62728", width=2), symbol="o", symbolSize=4,
+                                    symbolPen=None, symbolBrush="#d62728")
         column.addWidget(self.plot, 1)
         teaching.counts_changed.connect(self._on_counts_changed)
         teaching.mode_changed.connect(self._on_mode_changed)
@@ -74,6 +78,9 @@ class TeachingPanel(QWidget):
             self.curve.setData(history[:, 0], history[:, 1] / touches)
         else:
             self.curve.setData([], [])
+        # whole touches from 0, at least MIN_TOUCHES_SHOWN wide: one touch is a point, not a zoomed axis
+        last = float(counts.history[-1][0]) if counts.history else 0.0
+        self.plot.setXRange(0, max(MIN_TOUCHES_SHOWN, last), padding=0.02)
 
     def _on_mode_changed(self, active: bool) -> None:
         with signals_blocked(self.teach):
