@@ -10,6 +10,7 @@ under way is dropped), so the editor tells it in the status bar.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -19,6 +20,7 @@ from robot.backend import BackendError, RobotState
 from robot.model import RobotModel
 from robot.worker import Worker
 from sim.environment import Environment
+from sim.run import FALL_TILT_DEG
 from sim.simulation import Simulation
 
 CONTROL_PERIOD_S = 0.01
@@ -49,6 +51,8 @@ class MujocoBackend:
         self.problems = 0
         self.last_problem: BackendError | None = None
         self._physics_problems = self.sim.problems
+        self._upright = self._torso_rotation()  # the torso's orientation at the start (prone for a crawl)
+        self.fallen = False
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -97,8 +101,25 @@ class MujocoBackend:
             self.sim.step(steps)
             if self.sim.problems != self._physics_problems:
                 self._report_physics_problem()
+            self._watch_fall()
             self._state = self.sim.state()
             return self.sim.time_s
+
+    def _torso_rotation(self) -> np.ndarray:
+        return self.sim.data.xmat[self.sim.torso].reshape(3, 3).copy()
+
+    def _watch_fall(self) -> None:
+        """The torso tilted more than FALL_TILT_DEG from how it started: said once (not fatal; the
+        robot lies there until it is reset or gets up), and again after it was upright again."""
+        relative = self._upright.T @ self.sim.data.xmat[self.sim.torso].reshape(3, 3)
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(relative[2, 2])))))
+        if tilt > FALL_TILT_DEG and not self.fallen:
+            self.fallen = True
+            self.last_problem = BackendError(f"the robot fell (torso tilted {tilt:.0f} degrees); "
+                                             "Robot → Reset the simulated robot stands it up again", self.name)
+            self.problems += 1
+        elif tilt < FALL_TILT_DEG / 2:
+            self.fallen = False
 
     def _report_physics_problem(self) -> None:
         self._physics_problems = self.sim.problems
@@ -163,6 +184,7 @@ class MujocoBackend:
             self._pushes = None
             self.sim.reset(posture, start or self.start)
             self._state = self.sim.state()
+            self._upright, self.fallen = self._torso_rotation(), False
 
     def pause(self) -> None:
         self._paused = True

@@ -204,3 +204,21 @@ def test_non_finite_or_misshapen_commands_are_refused_before_the_backend(vision4
     jump = np.max(np.abs(vision4g.clamp(far) - inner.latest_state().posture))
     layer.command(far, 0.01)  # and the layer goes on: the next good command is slowed as always
     assert sent[0][1] == pytest.approx(layer.soft_start_s if first else jump / layer.max_speed_rad_s)
+
+
+def test_the_simulated_robot_says_once_when_it_falls_and_again_after_it_was_up(vision4g):
+    backend = MujocoBackend(vision4g, realtime=False)
+    backend.run_for(0.3)
+    assert backend.problems == 0 and not backend.fallen  # standing
+
+    def topple(sim):  # on its side, a little above the floor: what a fall leaves
+        sim.data.qpos[2] += 0.1
+        sim.data.qpos[3:7] = [np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0]
+    backend.with_sim(topple)
+    backend.run_for(1.0)
+    assert backend.fallen and backend.problems == 1  # once, not at every tick on the floor
+    assert "fell" in str(backend.last_problem) and not backend.last_problem.fatal
+    backend.reset()
+    assert not backend.fallen
+    backend.run_for(0.2)
+    assert backend.problems == 1
