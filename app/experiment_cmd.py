@@ -15,7 +15,9 @@ import argparse
 import importlib
 
 # one line per experiment module
-EXPERIMENT_MODULES: list[str] = []
+EXPERIMENT_MODULES: list[str] = [
+    "app.experiment_chemotaxis",
+]
 
 
 def _workers(text: str) -> int:

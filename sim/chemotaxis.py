@@ -17,10 +17,14 @@ Both keep ``u`` inside the command space box ``[low, high]^m`` (the wheels' and 
 ``ChemotaxisPlayer`` plays a motion ``M(t)`` this way (6.2.7): the goal is the motion subsampled
 every ``T_q = 2^k * 3 ms`` (``M̄(t, T_q) = M(q T_q)`` for ``(q-1) T_q <= t < q T_q``), the distance
 ``A = |x(t) - M̄(t, T_q)|`` is measured on the sensed joint angles ``x(t)``, and ``ΔA`` is its
-decrease between two control ticks.  The thesis does not say what the humanoid's ``u`` is; here it
-is a joint velocity command, as in its particle test just before (``x_{t+1} = x_t + s u_t``): ``u``
-in ``[-1, 1]^n`` moves the servo targets by ``u * max_speed_rad_s * dt`` per tick, within the joint
-limits.  The servos hold the targets, so the robot keeps its posture where ``u`` is zero.
+decrease between two control ticks.  The thesis does not say what the humanoid's ``u`` is.  We
+tried two readings on the crawl: ``u`` = the servo targets, redrawn uniformly over the joint ranges
+when ``A`` grows, thrashes (half the ticks redraw, ``A`` about 2.2 rad against 0.3 open loop); ``u``
+= a joint velocity command (its particle test ``x_{t+1} = x_t + s u_t``) cannot keep up with the
+crawl in 22 dimensions (``A`` grew past the distance of the held first posture).  So here ``u`` is
+an offset on the motion's own targets, in the box
+``[-offset_range_rad, offset_range_rad]^n``: the servos get ``M(t) + u`` (within the joint limits),
+``u = 0`` is open-loop playback, and the walk bends the motion toward the subsampled goals.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from robot.policy import Policy
 
 DELTA_0 = 1.1  # Eq. 6.3
 CONTROL_TICK_S = 0.003  # Δ_T of 6.2.7: T_q = 2^k Δ_T
-MAX_SPEED_RAD_S = 4.0  # the servo speed limit of robot.safety
+OFFSET_RANGE_RAD = 0.1  # the command space of the humanoid player: offsets of at most this much
 ALPHA_OVER_BETA = 3.0  # v1: the best ratio for the undamaged robot (6.2.3)
 
 
@@ -97,61 +101,46 @@ def subsampled_goal_time(elapsed_s: float, period_s: float) -> float:
 
 
 class ChemotaxisPlayer:
-    """A reactive player of ``motion`` (6.2.7): each control tick ``act(t_s, state)`` measures
-    ``A = |x(t) - M̄(t, T_q)|`` on the sensed posture, updates the command ``u`` by the chosen
-    rule, and returns the servo targets moved by ``u`` (``version`` 1 or 2; ``k`` sets
-    ``T_q = 2^k * 3 ms``; ``eta`` is v2's fixed or initial noise, and v1's ``beta``).
+    """A reactive player (``robot.policy.ReactivePolicy``) of ``motion`` (6.2.7): each control
+    tick ``act(t_s, state)`` measures ``A = |x(t) - M̄(t, T_q)|`` on the sensed posture, updates
+    the offset ``u`` by the chosen rule, and returns the servo targets ``M(t) + u`` (``version`` 1
+    or 2; ``k`` sets ``T_q = 2^k * 3 ms``; ``eta`` (rad) is v2's fixed or initial noise, and v1's
+    ``beta`` with ``alpha = alpha_over_beta * beta``).  The walk starts at ``u = 0``.
 
     ``seed`` makes the random walk; ``reset()`` starts it again from the same seed.
     """
 
     def __init__(self, motion: Policy, lower_rad: np.ndarray, upper_rad: np.ndarray, version: int = 2,
                  k: int = 6, eta: float = 0.005, seed: int = 0, adapt_eta: bool = False,
-                 max_speed_rad_s: float = MAX_SPEED_RAD_S, alpha_over_beta: float = ALPHA_OVER_BETA):
+                 offset_range_rad: float = OFFSET_RANGE_RAD, alpha_over_beta: float = ALPHA_OVER_BETA):
         if version not in (1, 2):
             raise ValueError(f"version: expected 1 or 2, found {version}")
         if not 0 <= k <= 16:
             raise ValueError(f"k: expected a whole number 0..16 (T_q = 2^k * 3 ms), found {k}")
-        if not eta >= 0 or not max_speed_rad_s > 0:
-            raise ValueError(f"eta, max_speed_rad_s: expected eta >= 0 and a positive speed, found {eta}, "
-                             f"{max_speed_rad_s}")
+        if not eta >= 0 or not offset_range_rad > 0:
+            raise ValueError(f"eta, offset_range_rad: expected eta >= 0 and a positive range, found {eta}, "
+                             f"{offset_range_rad}")
         self.motion = motion
         self.joint_names = list(motion.joint_names)
         self.lower_rad, self.upper_rad = np.asarray(lower_rad, float), np.asarray(upper_rad, float)
         self.version, self.k, self.eta, self.seed = version, k, float(eta), seed
-        self.adapt_eta, self.max_speed_rad_s, self.alpha_over_beta = adapt_eta, max_speed_rad_s, alpha_over_beta
+        self.adapt_eta, self.offset_range_rad, self.alpha_over_beta = adapt_eta, offset_range_rad, alpha_over_beta
         self.period_s = (2 ** k) * CONTROL_TICK_S
         self.reset()
 
-    # the open-loop side of a policy: where the run starts
-    speed = 1.0
-
     @property
-    def duration_s(self) -> float:
-        return self.motion.duration_s
-
-    @property
-    def loop(self) -> bool:
-        return self.motion.loop
-
-    def sample(self, t: float) -> np.ndarray:
-        return self.motion.sample(t)
-
-    def playback_time(self, elapsed_s: float) -> float:
-        return self.motion.playback_time(elapsed_s)
+    def start_posture(self) -> np.ndarray:
+        return np.clip(self.motion.sample(0.0), self.lower_rad, self.upper_rad)
 
     def reset(self) -> None:
         self._rng = np.random.default_rng(self.seed)
-        n = len(self.joint_names)
-        u0 = self._rng.uniform(-1.0, 1.0, n)
+        u0, bound = np.zeros(len(self.joint_names)), self.offset_range_rad
         if self.version == 1:
             self.rule: ChemotaxisV1 | ChemotaxisV2 = ChemotaxisV1(
-                u0, self.alpha_over_beta * self.eta, self.eta, self._rng)
+                u0, self.alpha_over_beta * self.eta, self.eta, self._rng, -bound, bound)
         else:
-            self.rule = ChemotaxisV2(u0, self.eta, self._rng, adapt_eta=self.adapt_eta)
-        self.target = np.clip(self.motion.sample(0.0), self.lower_rad, self.upper_rad)
+            self.rule = ChemotaxisV2(u0, self.eta, self._rng, -bound, bound, adapt_eta=self.adapt_eta)
         self._distance: float | None = None
-        self._last_t: float | None = None
 
     def goal(self, t_s: float) -> np.ndarray:
         """M̄(t, T_q): the motion's posture at the next subsampling instant."""
@@ -161,7 +150,6 @@ class ChemotaxisPlayer:
         distance = float(np.linalg.norm(np.asarray(state.posture, float) - self.goal(t_s)))
         if self._distance is not None:
             self.rule.step(self._distance - distance)  # ΔA: how much closer the robot got
-        dt = 0.0 if self._last_t is None else max(0.0, t_s - self._last_t)
-        self._distance, self._last_t = distance, t_s
-        self.target = np.clip(self.target + self.rule.u * self.max_speed_rad_s * dt, self.lower_rad, self.upper_rad)
-        return self.target.copy()
+        self._distance = distance
+        reference = self.motion.sample(self.motion.playback_time(t_s))
+        return np.clip(reference + self.rule.u, self.lower_rad, self.upper_rad)

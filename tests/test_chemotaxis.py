@@ -146,21 +146,19 @@ def test_subsampled_goal_is_the_next_sample():
     assert ChemotaxisPlayer(Ramp(), [-5.0], [5.0], k=0).goal(0.1)[0] == pytest.approx(0.102)
 
 
-def test_player_moves_the_targets_by_u_and_redraws_when_the_distance_grows():
-    player = ChemotaxisPlayer(Ramp(), [-0.05], [5.0], version=2, k=6, eta=0.0, seed=4, max_speed_rad_s=2.0)
-    u0 = player.rule.u.copy()
-    first = player.act(0.0, state([0.0]))
-    np.testing.assert_allclose(first, [0.0])  # M(0); no time has passed
-    # closer to the goal 0.192: u kept, target moved by u * 2 rad/s * 0.01 s
-    second = player.act(0.01, state([0.05], 0.01))
-    np.testing.assert_allclose(player.rule.u, u0)
-    np.testing.assert_allclose(second, np.clip(u0 * 0.02, -0.05, 5.0))
-    # farther: a new u
-    player.act(0.02, state([-0.3], 0.02))
-    assert not np.allclose(player.rule.u, u0)
-    # reset starts the same walk again
+def test_player_offsets_the_motion_by_u_and_redraws_when_the_distance_grows():
+    player = ChemotaxisPlayer(Ramp(), [-0.05], [5.0], version=2, k=6, eta=0.0, seed=4, offset_range_rad=0.1)
+    np.testing.assert_allclose(player.start_posture, [0.0])
+    np.testing.assert_allclose(player.act(0.0, state([0.0])), [0.0])  # M(0) + 0: the walk starts at u = 0
+    np.testing.assert_allclose(player.act(0.5, state([0.45], 0.5)), [0.5])  # closer to 0.576: u = 0 kept
+    player.act(0.51, state([-0.3], 0.51))  # farther: a new u in [-0.1, 0.1]
+    u = player.rule.u.copy()
+    assert u[0] != 0.0 and abs(u[0]) <= 0.1
+    np.testing.assert_allclose(player.act(0.52, state([0.5], 0.52)), 0.52 + u)  # closer again: kept
+    limited = ChemotaxisPlayer(Ramp(), [0.2], [5.0])
+    np.testing.assert_allclose(limited.act(0.0, state([0.2])), [0.2])  # within the joint limits
     player.reset()
-    np.testing.assert_allclose(player.rule.u, u0)
+    np.testing.assert_allclose(player.rule.u, [0.0])
 
 
 def test_player_validates_its_settings():
@@ -170,3 +168,5 @@ def test_player_validates_its_settings():
         ChemotaxisPlayer(Ramp(), [-1.0], [1.0], k=-1)
     with pytest.raises(ValueError, match="eta"):
         ChemotaxisPlayer(Ramp(), [-1.0], [1.0], eta=-0.1)
+    with pytest.raises(ValueError, match="range"):
+        ChemotaxisPlayer(Ramp(), [-1.0], [1.0], offset_range_rad=0.0)
