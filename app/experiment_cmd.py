@@ -16,6 +16,7 @@ import importlib
 
 # one line per experiment module
 EXPERIMENT_MODULES: list[str] = [
+    "app.experiment_robust",
     "app.experiment_chemotaxis",
 ]
 
