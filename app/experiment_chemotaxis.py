@@ -122,7 +122,7 @@ def run_chemotaxis(args: argparse.Namespace) -> int:
         return 2
     if show_progress:
         sys.stderr.write("\n")
-    rows = summarise(configs, results, args.runs, args.duration)
+    rows = summarise(configs, results, args.runs, args.duration, thesis_motion=motion.stem == "crawl")
     if args.json:
         for row in rows:
             print(json.dumps(row))

@@ -99,10 +99,11 @@ def environment_of(env: str, terrain_seed: int):
     return parse_environment(env)
 
 
-def summarise(configs: list[Configuration], results: list, runs: int, duration_s: float) -> list[dict]:
+def summarise(configs: list[Configuration], results: list, runs: int, duration_s: float,
+              thesis_motion: bool = True) -> list[dict]:
     """One row per configuration (results in the order of ``tasks_for``): the mean and spread of
-    the distance, the falls, the thesis's figure where it reports one, and the ratio to open loop
-    on the same environment."""
+    the distance, the falls, the ratio to open loop on the same environment, and the thesis's
+    figures where it reports them (``thesis_motion``: the motion is its crawl)."""
     rows = []
     open_loop: dict[str, float] = {}
     for index, config in enumerate(configs):
@@ -112,7 +113,7 @@ def summarise(configs: list[Configuration], results: list, runs: int, duration_s
         if config.player == OPEN_LOOP:
             open_loop[config.env] = mean
         base = open_loop.get(config.env)
-        row = {**{key: value for key, value in asdict(config).items()},
+        row = {**asdict(config),
                "t_q_ms": None if config.k is None else round(3.0 * 2 ** config.k, 3),
                "runs": runs, "duration_s": duration_s,
                "mean_distance_m": round(mean, 4),
@@ -120,7 +121,7 @@ def summarise(configs: list[Configuration], results: list, runs: int, duration_s
                "mean_forward_m": round(float(np.mean([r["forward_m"] for r in chunk])), 4),
                "falls": int(sum(r["fell"] for r in chunk)),
                "ratio_to_open_loop": round(mean / base, 4) if base else None,
-               "thesis_distance_m": config.thesis_distance_m(),
-               "thesis_ratio_to_open_loop": config.thesis_ratio_to_open_loop()}
+               "thesis_distance_m": config.thesis_distance_m() if thesis_motion else None,
+               "thesis_ratio_to_open_loop": config.thesis_ratio_to_open_loop() if thesis_motion else None}
         rows.append(row)
     return rows
