@@ -18,6 +18,7 @@ import importlib
 EXPERIMENT_MODULES: list[str] = [
     "app.experiment_cpg",
     "app.experiment_robust",
+    "app.experiment_chemotaxis",
 ]
 
 
