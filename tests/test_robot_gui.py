@@ -30,8 +30,10 @@ def test_playing_on_the_simulation_records_a_run_to_watch_and_save(window, qtbot
     connect_sim(window, qtbot)
     assert "simulation" in window._status_labels["backend"].text()
     assert window.joint_panel.power[0].isVisible()
+    start_s = state.live.time_s
     window.editor.play()
-    qtbot.wait(2500)
+    # 2 s of the robot's own time (a loaded machine runs the simulation slower than the wall clock)
+    qtbot.waitUntil(lambda: state.live.time_s - start_s > 2.0, timeout=30000)
     window.editor.pause()
     recording = state.recording
     assert recording is not None and len(recording) > 10  # one sample per tick of the editor
