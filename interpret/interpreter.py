@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 SPREAD_FLOOR = 1e-6
+WORD = (1 << 64) - 1
 
 
 def sensor_masks(touches: np.ndarray, pressed: np.ndarray | None = None) -> np.ndarray:
@@ -58,6 +59,7 @@ class TouchInterpreter:
         self._deltas = np.zeros((16, n_joints))
         self._products = np.ones(16)  # product of each example's pressed intensities
         self._norms: np.ndarray | None = None  # cached |c_i / spread|^2 (see _scaled_norms)
+        self._spread2: np.ndarray | None = None  # cached spread()^2, dropped when examples are added
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
         self._sum = np.zeros(self.n_context)
         self._sum_sq = np.zeros(self.n_context)
@@ -112,6 +114,7 @@ class TouchInterpreter:
         self._masks[:, rows] = sensor_masks(touches, pressed).T
         self._products[rows] = pressed_products(touches, pressed)
         self._sum += contexts.sum(axis=0)
+        self._spread2 = None
         self._sum_sq += np.einsum("ij,ij->j", contexts, contexts)
         lowest = np.argmax(pressed, axis=1)
         order = np.argsort(lowest, kind="stable")
@@ -177,15 +180,21 @@ class TouchInterpreter:
     def candidates(self, touch: np.ndarray) -> np.ndarray:
         """Indices (ascending) of the examples whose pressed sensors are all pressed by ``touch``."""
         touch = np.asarray(touch, float).reshape(self.n_sensors)
-        pressed = np.flatnonzero(touch > 0)
+        return self._candidates(np.flatnonzero(touch > 0))
+
+    def _candidates(self, pressed: np.ndarray) -> np.ndarray:
+        """``candidates`` for the query's pressed sensors ``pressed`` (ascending indices)."""
         if len(pressed) == 0 or self._count == 0:
             return np.zeros(0, dtype=np.int64)
+        pressed = pressed.tolist()
         filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
         index = np.concatenate(filed) if len(filed) > 1 else filed[0]
-        query = sensor_masks(touch[None])[0]
-        outside = self._masks[0].take(index) & ~query[0]
+        query = [0] * self._masks.shape[0]  # the query's bit mask as Python integers, one per word
+        for s in pressed:
+            query[s >> 6] |= 1 << (s & 63)
+        outside = self._masks[0].take(index) & np.uint64(~query[0] & WORD)
         for word in range(1, len(query)):
-            outside |= self._masks[word].take(index) & ~query[word]
+            outside |= self._masks[word].take(index) & np.uint64(~query[word] & WORD)
         return np.sort(index[outside == 0])
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -195,10 +204,10 @@ class TouchInterpreter:
         sensors the query presses, so the ratio runs over the query's pressed columns and the
         unexplained part is the query's total squared intensity minus that of the shared sensors."""
         touch = np.asarray(touch, float).reshape(self.n_sensors)
-        index = self.candidates(touch)
+        columns = np.flatnonzero(touch > 0)
+        index = self._candidates(columns)
         if len(index) == 0:
             return index, np.zeros(0)
-        columns = np.flatnonzero(touch > 0)
         query = touch[columns]
         width = self._touches.shape[1]
         shared = self._touches.ravel().take((index[:, None] * width + columns).ravel()).reshape(len(index), -1)
@@ -206,16 +215,22 @@ class TouchInterpreter:
         ratio = np.exp(pressed @ np.log(query)) / self._products.take(index)
         unexplained = np.maximum(float(query @ query) - pressed @ (query * query), 0.0)
         # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached
-        scaled_query = np.asarray(context, float).reshape(self.n_context) / self.spread() ** 2
+        context = np.asarray(context, float).reshape(self.n_context)
+        scaled_query = context / self._squared_spread()
         cross = self._contexts.take(index, axis=0) @ scaled_query
-        distance2 = np.maximum(self._scaled_norms().take(index) - 2 * cross
-                               + float(np.asarray(context, float).reshape(-1) @ scaled_query), 0.0)
+        distance2 = np.maximum(self._scaled_norms().take(index) - 2 * cross + float(context @ scaled_query), 0.0)
         return index, ratio / (1.0 + np.sqrt(distance2 + unexplained))
+
+    def _squared_spread(self) -> np.ndarray:
+        """``spread() ** 2``, kept until examples are added."""
+        if self._spread2 is None:
+            self._spread2 = self.spread() ** 2
+        return self._spread2
 
     def _scaled_norms(self) -> np.ndarray:
         """|c_i / spread|^2 of every example, recomputed when examples were added since."""
         if self._norms is None or len(self._norms) != self._count:
-            self._norms = (self.contexts**2) @ (1.0 / self.spread() ** 2)
+            self._norms = (self.contexts**2) @ (1.0 / self._squared_spread())
         return self._norms
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
