@@ -41,8 +41,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                        help="at most this many rounds of trying touches (default %(default)s)")
     touch.add_argument("--candidates", type=_positive(int), default=16,
                        help="touches the user tries per round (default %(default)s)")
-    touch.add_argument("--trial-seconds", type=_positive(float), default=4.0,
-                       help="seconds the user watches each try (default %(default)s)")
+    touch.add_argument("--trial-seconds", type=_positive(float),
+                       help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
     touch.add_argument("--check-seconds", type=_positive(float), default=15.0,
                        help="seconds the user watches the result at the end (default %(default)s)")
     touch.add_argument("--out", metavar="FILE.cpg.json", help="write the motion made")
@@ -54,7 +54,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     ga.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
     ga.add_argument("--population", type=_positive(int), default=20, help="default %(default)s")
     ga.add_argument("--generations", type=_positive(int), default=60, help="default %(default)s")
-    ga.add_argument("--trial-seconds", type=_positive(float), default=6.0,
+    ga.add_argument("--trial-seconds", type=_positive(float), default=10.0,
                     help="seconds of simulation per fitness evaluation (default %(default)s)")
     ga.add_argument("--check-seconds", type=_positive(float), default=15.0,
                     help="seconds the best crawl is measured for at the end (default %(default)s)")

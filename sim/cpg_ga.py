@@ -37,7 +37,7 @@ FALL_COST_M_S = 1.0
 class GaSettings:
     population: int = 20
     generations: int = 60
-    trial_s: float = 6.0
+    trial_s: float = 10.0
     seed: int = 0
     start: str = "prone"  # the thesis's GA made a crawl
 

@@ -48,6 +48,8 @@ class Goal:
     joints : the joints whose parts the user touches
     smoothness : cm/s of speed the user gives up for one degree less of roll plus pitch range,
         beyond ``wobble_deg`` of roll plus pitch range that the user does not mind
+    trial_s : how long the user watches each try (a gait on its feet needs longer to show where
+        it goes than a crawl)
     """
 
     name: str
@@ -56,6 +58,7 @@ class Goal:
     joints: tuple[str, ...]
     smoothness: float
     wobble_deg: float
+    trial_s: float = 4.0
     torso_taps: bool = True
 
 
@@ -64,8 +67,8 @@ LEGS = ("RhipPitch", "RhipRoll", "RkneePitch2", "RankleRoll", "RanklePitch",
         "LhipPitch", "LhipRoll", "LkneePitch2", "LankleRoll", "LanklePitch")
 GOALS = {
     "crawl": Goal("crawl", "prone", "forward", ARMS + LEGS + ("neck",), 0.1, 25.0),
-    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.1, 15.0),
-    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.1, 15.0),
+    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.1, 15.0, 8.0),
+    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.1, 15.0, 8.0),
 }
 
 
@@ -193,11 +196,12 @@ def _kind(description: str) -> str:
 
 
 def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, patience: int = 6,
-            trial_s: float = 4.0, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
+            trial_s: float | None = None, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
             scheduler: str | None = None, start_from: CpgMotion | None = None,
             progress: Callable[[int, Development], None] | None = None) -> Development:
     """Develop ``goal`` from the resting CPG (or ``start_from``) by touches; see the module docstring."""
     goal = GOALS[goal] if isinstance(goal, str) else goal
+    trial_s = goal.trial_s if trial_s is None else trial_s
     rng = np.random.default_rng(seed)
     sensors = sensors_for(robot, goal)
     motion = start_from or CpgMotion.resting(robot.joint_names, robot=robot.name, name=goal.name, start=goal.start)

@@ -23,8 +23,8 @@ from sim.cpg_user import develop  # noqa: E402
 
 SETTINGS = {
     "crawl": {"rounds": 40, "candidates": 16, "seed": 0},
-    "sidestep": {"rounds": 40, "candidates": 12, "seed": 0},
-    "walk": {"rounds": 40, "candidates": 12, "seed": 0},
+    "sidestep": {"rounds": 30, "candidates": 10, "seed": 0},
+    "walk": {"rounds": 30, "candidates": 10, "seed": 0},
 }
 TOUCH_LOG = HERE / "cpg_touches.txt"
 
