@@ -67,8 +67,8 @@ LEGS = ("RhipPitch", "RhipRoll", "RkneePitch2", "RankleRoll", "RanklePitch",
         "LhipPitch", "LhipRoll", "LkneePitch2", "LankleRoll", "LanklePitch")
 GOALS = {
     "crawl": Goal("crawl", "prone", "forward", ARMS + LEGS + ("neck",), 0.1, 25.0),
-    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.1, 15.0, 8.0),
-    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.1, 15.0, 8.0),
+    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.05, 30.0, 8.0),
+    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.05, 30.0, 8.0),
 }
 
 
@@ -99,7 +99,8 @@ class Development:
 
     def as_dict(self) -> dict:
         return {"motion": self.goal.name, "touches": len(self.touches), "tried": self.tried,
-                **self.trial.as_dict(), "touch_kinds": dict(self.kinds), "score": round(self.score, 3)}
+                **self.trial.as_dict(), "touch_kinds": dict(self.kinds), "score": round(self.score, 3),
+                "undone_at_check": self.undone_at_check}
 
 
 def score(trial: Trial, goal: Goal) -> float:
