@@ -7,9 +7,10 @@ the way to push it, and how: a long press, a medium press or a tap at some momen
 double tap; double taps on the torso), try each and watch again, undo all but the one that looked
 best, and keep it if it looked better than before.  "Better" is speed along the goal's direction
 minus a smoothness price per degree of roll and pitch range beyond what the user minds (a person
-finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).  The user stops after a number
-of rounds without progress or at a touch budget, then watches the result for longer and undoes
-the last touches while it falls there.  ``touches`` counts the touches kept; ``tried`` every
+finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).  The
+user stops after a number of rounds without progress or at a touch budget, then watches the
+result for longer and undoes the last touches while it falls, collides or makes no way there.
+``touches`` counts the touches kept; ``tried`` every
 touch tried (a person would have undone those).
 
 The trials of one round run through ``sim.runner.run_tasks``; the user's choices come from a
@@ -241,10 +242,10 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
             idle += 1
         if progress is not None:
             progress(round_index + 1, dev)
-    # watch for longer; undo the last touches while the motion falls or collides there
+    # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
     while True:
         long_trial = trials([dev.motion], check_s)[0]
-        if not (long_trial.result.fell or long_trial.colliding) or not history:
+        if not (long_trial.result.fell or long_trial.colliding or long_trial.speed_m_s <= 0) or not history:
             break
         dev.motion, dev.trial, dev.score, _ = history.pop()
         dev.undone_at_check += 1
