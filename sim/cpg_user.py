@@ -243,12 +243,25 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
         if progress is not None:
             progress(round_index + 1, dev)
     # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
+    # (if every earlier state goes nowhere too, go back to the latest one that neither falls nor collides)
+    undone: list[tuple[CpgMotion, Trial, float, list[str]]] = []
+    fallback = None
     while True:
         long_trial = trials([dev.motion], check_s)[0]
-        if not (long_trial.result.fell or long_trial.colliding or long_trial.speed_m_s <= 0) or not history:
+        safe = not (long_trial.result.fell or long_trial.colliding)
+        if safe and fallback is None:
+            fallback = (len(undone), long_trial)
+        if (safe and long_trial.speed_m_s > 0) or not history:
             break
+        undone.append((dev.motion, dev.trial, dev.score, history[-1][3]))
         dev.motion, dev.trial, dev.score, _ = history.pop()
-        dev.undone_at_check += 1
+    if not (safe and long_trial.speed_m_s > 0) and fallback is not None:
+        depth, long_trial = fallback
+        while len(undone) > depth:
+            motion_, trial_, score_, texts = undone.pop()
+            history.append((dev.motion, dev.trial, dev.score, texts))
+            dev.motion, dev.trial, dev.score = motion_, trial_, score_
+    dev.undone_at_check = len(undone)
     dev.trial = long_trial
     dev.score = score(long_trial, goal)
     dev.touches = [text for *_, texts in history for text in texts]
