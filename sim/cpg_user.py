@@ -7,9 +7,10 @@ the way to push it, and how: a long press, a medium press or a tap at some momen
 double tap; double taps on the torso), try each and watch again, undo all but the one that looked
 best, and keep it if it looked better than before.  "Better" is speed along the goal's direction
 minus a smoothness price per degree of roll and pitch range beyond what the user minds (a person
-finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).  The user stops after a number
-of rounds without progress or at a touch budget, then watches the result for longer and undoes
-the last touches while it falls there.  ``touches`` counts the touches kept; ``tried`` every
+finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).  The
+user stops after a number of rounds without progress or at a touch budget, then watches the
+result for longer and undoes the last touches while it falls, collides or makes no way there.
+``touches`` counts the touches kept; ``tried`` every
 touch tried (a person would have undone those).
 
 The trials of one round run through ``sim.runner.run_tasks``; the user's choices come from a
@@ -48,6 +49,8 @@ class Goal:
     joints : the joints whose parts the user touches
     smoothness : cm/s of speed the user gives up for one degree less of roll plus pitch range,
         beyond ``wobble_deg`` of roll plus pitch range that the user does not mind
+    trial_s : how long the user watches each try (a gait on its feet needs longer to show where
+        it goes than a crawl)
     """
 
     name: str
@@ -56,6 +59,7 @@ class Goal:
     joints: tuple[str, ...]
     smoothness: float
     wobble_deg: float
+    trial_s: float = 4.0
     torso_taps: bool = True
 
 
@@ -64,8 +68,8 @@ LEGS = ("RhipPitch", "RhipRoll", "RkneePitch2", "RankleRoll", "RanklePitch",
         "LhipPitch", "LhipRoll", "LkneePitch2", "LankleRoll", "LanklePitch")
 GOALS = {
     "crawl": Goal("crawl", "prone", "forward", ARMS + LEGS + ("neck",), 0.1, 25.0),
-    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.1, 15.0),
-    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.1, 15.0),
+    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.05, 30.0, 8.0),
+    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.05, 30.0, 8.0),
 }
 
 
@@ -96,7 +100,8 @@ class Development:
 
     def as_dict(self) -> dict:
         return {"motion": self.goal.name, "touches": len(self.touches), "tried": self.tried,
-                **self.trial.as_dict(), "touch_kinds": dict(self.kinds), "score": round(self.score, 3)}
+                **self.trial.as_dict(), "touch_kinds": dict(self.kinds), "score": round(self.score, 3),
+                "undone_at_check": self.undone_at_check}
 
 
 def score(trial: Trial, goal: Goal) -> float:
@@ -193,11 +198,12 @@ def _kind(description: str) -> str:
 
 
 def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, patience: int = 6,
-            trial_s: float = 4.0, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
+            trial_s: float | None = None, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
             scheduler: str | None = None, start_from: CpgMotion | None = None,
             progress: Callable[[int, Development], None] | None = None) -> Development:
     """Develop ``goal`` from the resting CPG (or ``start_from``) by touches; see the module docstring."""
     goal = GOALS[goal] if isinstance(goal, str) else goal
+    trial_s = goal.trial_s if trial_s is None else trial_s
     rng = np.random.default_rng(seed)
     sensors = sensors_for(robot, goal)
     motion = start_from or CpgMotion.resting(robot.joint_names, robot=robot.name, name=goal.name, start=goal.start)
@@ -236,13 +242,26 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
             idle += 1
         if progress is not None:
             progress(round_index + 1, dev)
-    # watch for longer; undo the last touches while the motion falls or collides there
+    # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
+    # (if every earlier state goes nowhere too, go back to the latest one that neither falls nor collides)
+    undone: list[tuple[CpgMotion, Trial, float, list[str]]] = []
+    fallback = None
     while True:
         long_trial = trials([dev.motion], check_s)[0]
-        if not (long_trial.result.fell or long_trial.colliding) or not history:
+        safe = not (long_trial.result.fell or long_trial.colliding)
+        if safe and fallback is None:
+            fallback = (len(undone), long_trial)
+        if (safe and long_trial.speed_m_s > 0) or not history:
             break
+        undone.append((dev.motion, dev.trial, dev.score, history[-1][3]))
         dev.motion, dev.trial, dev.score, _ = history.pop()
-        dev.undone_at_check += 1
+    if not (safe and long_trial.speed_m_s > 0) and fallback is not None:
+        depth, long_trial = fallback
+        while len(undone) > depth:
+            motion_, trial_, score_, texts = undone.pop()
+            history.append((dev.motion, dev.trial, dev.score, texts))
+            dev.motion, dev.trial, dev.score = motion_, trial_, score_
+    dev.undone_at_check = len(undone)
     dev.trial = long_trial
     dev.score = score(long_trial, goal)
     dev.touches = [text for *_, texts in history for text in texts]
