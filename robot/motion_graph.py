@@ -54,7 +54,7 @@ class Edge:
 class MotionGraph:
     """Nodes (their centres: ``angles`` (P, m) rad, ``touch`` (P, n), ``times_s`` (P,)) and edges
     keyed by (tail, head) node index; ``commands`` (P, m) rad, when the runs gave them: the servo
-    targets the open loop sent when the node's centre was sensed.
+    targets of the motion (without the noise of the runs) at the node's time.
 
     Parameters
     ----------
@@ -120,14 +120,23 @@ class MotionGraph:
         return np.hstack((self.angles, self.touch, self.times_s[:, None])) / self.scale()
 
     def best_edges(self) -> tuple[np.ndarray, np.ndarray]:
-        """The pruned graph (6.1.3): for each node the head of its heaviest outgoing edge (-1: none)
-        and that edge's transition time (s, the mode of its histogram)."""
+        """The pruned graph (6.1.3): for each node the head of its heaviest outgoing edge forward in
+        time (-1: none) and that edge's transition time (s, the mode of its histogram).
+
+        Forward: the head is less than half a period later in the cycle (modulo the period, so
+        the end of the cycle goes on to its start).  The runs also chatter back and forth across
+        the border of two neighbouring nodes (a tick on one, a tick on the other): such an edge
+        back can be the heaviest, and replaying it plays the motion backwards (the crawl's graph
+        went 2 -> 3 -> 2 -> ... for ever), so a node keeps its heaviest edge back only when it has
+        no edge forward."""
         heads = np.full(self.n_nodes, -1)
-        weights = np.zeros(self.n_nodes, dtype=int)
+        keys = np.zeros((self.n_nodes, 2), dtype=int)  # (forward, weight) of the edge kept
         durations = np.zeros(self.n_nodes)
         for (tail, head), edge in sorted(self.edges.items()):
-            if edge.weight > weights[tail]:
-                heads[tail], weights[tail] = head, edge.weight
+            gap = (self.times_s[head] - self.times_s[tail]) % self.period_s
+            key = (int(1e-9 < gap < self.period_s / 2), edge.weight)
+            if heads[tail] < 0 or key > tuple(keys[tail]):
+                heads[tail], keys[tail] = head, key
                 durations[tail] = edge.mode_ticks() * self.tick_s
         return heads, durations
 

@@ -13,8 +13,8 @@ node it is still on before it could move.)
 - within ``delta`` of its nearest node c: take c's heaviest edge c -> b, the targets move
   linearly from c's angles to b's over the mode of that edge's time histogram, and t* = b's time;
   (with ``targets="commands"``, the default when the graph has them, a node's angles here are the
-  servo targets the open loop sent when its centre was sensed: our simulated servos, like real
-  ones, sag under load, so commanding the sensed angles plays a weaker motion than the one that
+  servo targets of the motion at its centre's time, without the noise of the runs: our simulated
+  servos, like real ones, sag under load, so commanding the sensed angles plays a weaker motion than the one that
   made the graph; ``targets="angles"`` is the thesis's literal choice);
 - else (an unknown state): aim at the nearest node d later than now (or much earlier: more than
   Theta = 90 % of the period, a restart of the cycle); the targets move linearly from the sensed

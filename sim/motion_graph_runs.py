@@ -27,7 +27,7 @@ GRAPH_RUN_S = 10.0
 class RecordedRun:
     """One run's measurement and its sensed states after every control tick: ``cycle_times_s``
     (T,) the motion time in the cycle, ``postures`` (T, m) rad and ``touch`` (T, n); ``commands``
-    (T, m) rad, the servo targets of those ticks."""
+    (T, m) rad, the servo targets of the motion (without the noise) at those times."""
 
     result: RunResult
     cycle_times_s: np.ndarray
@@ -41,11 +41,16 @@ def recorded_rollout(task: RolloutTask) -> RecordedRun:
     sim, policy, start = prepared(task)
     times, postures, touch, commands = [], [], [], []
 
+    # the servo target of the motion itself at the recorded time, without the noise that makes
+    # the runs differ: a node's command is then the motion's, not one run's noisy draw frozen in
+    nominal = getattr(policy, "policy", policy)
+
     def record(simulation, t):
-        times.append(policy.playback_time(t))
+        motion_time = policy.playback_time(t)
+        times.append(motion_time)
         postures.append(simulation.posture())
         touch.append(simulation.touch())
-        commands.append(simulation.data.ctrl[simulation.actuator])
+        commands.append(simulation.robot.clamp(nominal.sample(motion_time)))
 
     tick_s = max(1, round(0.01 / sim.timestep_s)) * sim.timestep_s
     result = run_policy(sim, policy, task.duration_s, start, task.settle_s, on_step=record, frame_every_s=tick_s)

@@ -203,3 +203,14 @@ def test_the_servo_targets_of_the_runs_are_kept_per_node_and_played(tmp_path):
     assert GraphPlayer(back, targets="angles").start_posture[0] == pytest.approx(0.0)  # the thesis's choice
     with pytest.raises(ValueError, match="servo targets with every run or with none"):
         build_graph([(times, postures, touch, commands), (times, postures, touch)], JOINTS, 1, 1.0, 0.001)
+
+
+def test_the_pruned_graph_goes_forward_in_time_past_a_heavier_chatter_edge_back():
+    graph = chain_graph()
+    graph.edges[(2, 1)] = Edge(9, {1: 9})  # the runs chattered across the border of nodes 1 and 2
+    graph.edges[(4, 3)] = Edge(9, {1: 9})
+    heads, durations = graph.best_edges()
+    assert heads.tolist() == [1, 2, 3, 4, 0]  # 4 -> 0 is forward: on to the next cycle
+    assert durations == pytest.approx([0.03] * 5)
+    del graph.edges[(2, 3)]  # a node with only an edge back keeps it
+    assert graph.best_edges()[0][2] == 1

@@ -100,3 +100,16 @@ def test_the_noise_follows_the_speed_and_is_the_same_for_a_seed(vision4g):
     walk = load_motion(walk_path, vision4g.joint_names)
     with pytest.raises(ValueError, match="expected an open-loop policy"):
         NoisyOpenLoop(Replay(walk))
+
+
+def test_a_recorded_run_keeps_the_motions_targets_without_the_noise(vision4g):
+    from sim.motion_graph_runs import recorded_rollout
+
+    walk_path = str(MOTIONS / "walk.json")
+    walk = load_motion(walk_path, vision4g.joint_names)
+    noisy = recorded_rollout(RolloutTask("vision4g", walk_path, duration_s=0.3, noise=True, seed=3))
+    plain = recorded_rollout(RolloutTask("vision4g", walk_path, duration_s=0.3))
+    nominal = np.array([vision4g.clamp(walk.sample(t)) for t in noisy.cycle_times_s])
+    assert noisy.commands == pytest.approx(nominal, abs=1e-6)  # what the runs differ by is not kept
+    assert noisy.commands == pytest.approx(plain.commands, abs=1e-6)
+    assert np.abs(noisy.postures - plain.postures).max() > 1e-3  # but the noise was played
