@@ -297,6 +297,19 @@ class KeyframeMotion:
 
     # -- internals ------------------------------------------------------------------------------
 
+    def _changed_joints(self, source) -> np.ndarray:
+        """Which joints' tracks differ from those built last (all when the times, kinds, loop or
+        the number of keyframes differ)."""
+        last = getattr(self, "_track_source", None)
+        if source is None or last is None or len(getattr(self, "_tracks", ())) != self.n_joints:
+            return np.ones(self.n_joints, dtype=bool)
+        times, postures, masks, kinds, period = source
+        old_times, old_postures, old_masks, old_kinds, old_period = last
+        if (period != old_period or times.shape != old_times.shape or not np.array_equal(times, old_times)
+                or not np.array_equal(kinds, old_kinds)):
+            return np.ones(self.n_joints, dtype=bool)
+        return np.any(postures != old_postures, axis=0) | np.any(masks != old_masks, axis=0)
+
     def _check(self, key: Keyframe, where: str) -> None:
         if key.posture.shape != (self.n_joints,):
             raise ValueError(f"{where}.posture: expected {self.n_joints} angles, found {key.posture.shape[0]}")
@@ -307,17 +320,27 @@ class KeyframeMotion:
         self.changed.emit()
 
     def _build_table(self) -> TrackTable:
+        """The sampling table; after an edit only the tracks of joints whose keyframe values or
+        masks changed are made again (an edit of one joint of a long motion rebuilds one track)."""
         if self._table is not None:
             return self._table
         period = self.duration_s if self.loop and self.duration_s > 0 else 0.0
         tracks: list[JointTrack | None] = []
+        source = None
         if self.keyframes:
             times, postures, masks = self._arrays()
             kinds = np.fromiter((KIND_CODES[k.interpolation] for k in self.keyframes), np.int8,
                                 len(self.keyframes))
+            source = (times, postures, masks, kinds, period)
+        changed = self._changed_joints(source)
+        previous = getattr(self, "_tracks", None)
         for j in range(self.n_joints):
+            if not changed[j]:
+                tracks.append(previous[j])
+                continue
             chosen = masks[:, j] if self.keyframes else None
             tracks.append(JointTrack(times[chosen], postures[chosen, j], kinds[chosen], period)
                           if chosen is not None and chosen.any() else None)
+        self._tracks, self._track_source = tracks, source
         self._table = TrackTable(tracks, self.rest_posture)
         return self._table

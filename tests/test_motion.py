@@ -190,3 +190,26 @@ def test_sampling_all_joints_at_once_gives_the_scalar_values_exactly(loop):
     assert np.array_equal(m.sample_many(times), expected)
     assert np.array_equal(np.array([m.sample(t) for t in times]), expected)
     assert m.sample_many([]).shape == (0, 3)
+
+
+def test_an_edit_of_one_joint_rebuilds_only_its_track_and_samples_as_a_fresh_motion():
+    rng = np.random.default_rng(4)
+    keys = [Keyframe(0.1 * k, rng.normal(0, 0.3, 4), interpolation="smooth") for k in range(30)]
+    motion = KeyframeMotion(["a", "b", "c", "d"], keys)
+    times = np.linspace(0, 3, 97)
+    motion.sample_many(times)
+    before = list(motion._tracks)
+    posture = motion.keyframes[10].posture.copy()
+    posture[2] += 0.4
+    motion.set_posture(10, posture)
+    got = motion.sample_many(times)
+    after = motion._tracks
+    assert [a is b for a, b in zip(before, after, strict=True)] == [True, True, False, True]
+    fresh = KeyframeMotion(["a", "b", "c", "d"], [Keyframe(k.time_s, k.posture, k.mask, k.interpolation)
+                                                  for k in motion.keyframes])
+    assert np.array_equal(got, fresh.sample_many(times))
+    motion.set_loop(True)  # the period changes every track
+    looped = motion.sample_many(times)
+    assert all(a is not b for a, b in zip(after, motion._tracks, strict=True))
+    fresh.set_loop(True)
+    assert np.array_equal(looped, fresh.sample_many(times))
