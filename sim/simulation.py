@@ -189,9 +189,9 @@ class Simulation:
     def _check_health(self, end_s: float) -> None:
         """Count new MuJoCo warnings; put a diverged robot back at rest (module docstring)."""
         d = self.data
-        counts = np.array([d.warning[k].number for k in range(N_WARNINGS)])
+        counts = d.warning.number.copy()  # every kind at once (a per-kind loop cost 12 us a step)
         new = np.flatnonzero(counts > self._warnings_seen)
-        finite = bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+        finite = math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))  # NaN, inf or overflow: not finite
         if not len(new) and finite:
             return
         self._warnings_seen = counts
