@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from app.experiment_cmd import positive
 from robot.errors import InputError
 
 DEFAULT_MOTION = Path(__file__).resolve().parent.parent / "resources" / "motions" / "crawl.json"
@@ -45,18 +46,6 @@ def _etas(text: str) -> list[float]:
     return values
 
 
-def _positive(kind):
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            value = 0
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"expected a positive number, found {text!r}")
-        return value
-    return parse
-
-
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     parser = sub.add_parser(
         "chemotaxis", parents=[common], help="chemotaxis playback of a motion vs open loop (thesis 6.2.7)",
@@ -71,9 +60,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     parser.add_argument("--env", default="flat,rough",
                         help="comma-separated environments (default %(default)s): flat, friction:F, mass:M, "
                              "slope:DEG, rough (new tiles for each run: seed + run) or rough:SEED")
-    parser.add_argument("--runs", type=_positive(int), default=THESIS_RUNS,
+    parser.add_argument("--runs", type=positive(int, "whole number"), default=THESIS_RUNS,
                         help="runs per configuration (default %(default)s, as the thesis)")
-    parser.add_argument("--duration", type=_positive(float), default=THESIS_DURATION_S,
+    parser.add_argument("--duration", type=positive(float), default=THESIS_DURATION_S,
                         help="seconds per run after settling (default %(default)s, as the thesis)")
     parser.add_argument("--k", type=_whole_numbers, default=[6], metavar="K",
                         help="motion subsampling T_q = 2^K * 3 ms; a list (4,6,8) or range (0-9) sweeps it "
@@ -81,7 +70,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     parser.add_argument("--eta", type=_etas, default=[0.005], metavar="E",
                         help="noise level: v2's eta (fixed, as the thesis's humanoid runs) and v1's beta "
                              "(alpha = 3 beta); a list sweeps it (default 0.005)")
-    parser.add_argument("--offset-range", type=_positive(float), default=0.1, metavar="RAD",
+    parser.add_argument("--offset-range", type=positive(float), default=0.1, metavar="RAD",
                         help="the player's command space: offsets of the motion's targets within ±RAD "
                              "(default %(default)s; the thesis does not say, see sim/chemotaxis.py)")
     parser.add_argument("--adapt-eta", action="store_true",

@@ -22,19 +22,22 @@ EXPERIMENT_MODULES: list[str] = [
 ]
 
 
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of worker processes >= 1, found {text!r}")
-    return value
+def positive(kind: type = float, what: str = "number"):
+    """An argparse type: a ``kind`` (int or float) above 0, or a message naming ``what`` was expected."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = 0
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"expected a positive {what}, found {text!r}")
+        return value
+    return parse
 
 
 def common_options() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--workers", type=_workers, metavar="K",
+    common.add_argument("--workers", type=positive(int, "whole number of worker processes"), metavar="K",
                         help="local worker processes for the rollouts (default: the CPU count; 1 runs them here)")
     common.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="run the rollouts on this Dask cluster instead (see README, Experiments)")

@@ -10,6 +10,7 @@ import argparse
 import json
 import sys
 
+from app.experiment_cmd import positive
 from robot.errors import InputError
 
 DEFAULT_ROBOT = "vision4g"
@@ -19,31 +20,19 @@ THESIS = {"touch": {"roll_range_deg": 15.4, "pitch_range_deg": 14.5, "touches": 
 THESIS_TOUCHES = {"crawl": 120, "sidestep": 109, "walk": 235}  # amplitude + phase + offset + frequency changes
 
 
-def _positive(kind):
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            value = 0
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"expected a positive {kind.__name__}, found {text!r}")
-        return value
-    return parse
-
-
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     touch = sub.add_parser("cpg-touch", parents=[common], help="a simulated user makes a CPG motion by touches",
                            description="A simulated user develops a crawl, side step or walk from the resting CPG "
                                        "by touches only (thesis 5.5) and reports the touches it needed.")
     touch.add_argument("--motion", choices=("crawl", "sidestep", "walk"), default="crawl")
     touch.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
-    touch.add_argument("--rounds", type=_positive(int), default=60,
+    touch.add_argument("--rounds", type=positive(int, "whole number"), default=60,
                        help="at most this many rounds of trying touches (default %(default)s)")
-    touch.add_argument("--candidates", type=_positive(int), default=16,
+    touch.add_argument("--candidates", type=positive(int, "whole number"), default=16,
                        help="touches the user tries per round (default %(default)s)")
-    touch.add_argument("--trial-seconds", type=_positive(float),
+    touch.add_argument("--trial-seconds", type=positive(float),
                        help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
-    touch.add_argument("--check-seconds", type=_positive(float), default=15.0,
+    touch.add_argument("--check-seconds", type=positive(float), default=15.0,
                        help="seconds the user watches the result at the end (default %(default)s)")
     touch.add_argument("--out", metavar="FILE.cpg.json", help="write the motion made")
     touch.set_defaults(func=cmd_cpg_touch)
@@ -52,11 +41,11 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         description="A genetic algorithm over the CPG parameters with forward speed as fitness "
                                     "(population 20, 60 generations, roulette selection; thesis 5.5).")
     ga.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
-    ga.add_argument("--population", type=_positive(int), default=20, help="default %(default)s")
-    ga.add_argument("--generations", type=_positive(int), default=60, help="default %(default)s")
-    ga.add_argument("--trial-seconds", type=_positive(float), default=10.0,
+    ga.add_argument("--population", type=positive(int, "whole number"), default=20, help="default %(default)s")
+    ga.add_argument("--generations", type=positive(int, "whole number"), default=60, help="default %(default)s")
+    ga.add_argument("--trial-seconds", type=positive(float), default=10.0,
                     help="seconds of simulation per fitness evaluation (default %(default)s)")
-    ga.add_argument("--check-seconds", type=_positive(float), default=15.0,
+    ga.add_argument("--check-seconds", type=positive(float), default=15.0,
                     help="seconds the best crawl is measured for at the end (default %(default)s)")
     ga.add_argument("--out", metavar="FILE.cpg.json", help="write the best motion")
     ga.set_defaults(func=cmd_cpg_ga)

@@ -18,6 +18,7 @@ import sys
 import time
 from dataclasses import replace
 
+from app.experiment_cmd import positive
 from robot.errors import InputError
 
 DEFAULT_ENVS = "flat,friction:0.1,mass:0.5,slope:20,rough"
@@ -31,37 +32,18 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     parser.add_argument("--robot", help="robot name or folder (default: the motion's robot, else vision4g)")
     parser.add_argument("--env", default=DEFAULT_ENVS, metavar="ENV,ENV,...",
                         help="environments, comma separated (default %(default)s; see simulate --env)")
-    parser.add_argument("--runs", type=_positive_int, default=10, metavar="N", help="runs per player and environment")
-    parser.add_argument("--graph-runs", type=_positive_int, default=30, metavar="M",
+    parser.add_argument("--runs", type=positive(int, "whole number"), default=10, metavar="N",
+                        help="runs per player and environment")
+    parser.add_argument("--graph-runs", type=positive(int, "whole number"), default=30, metavar="M",
                         help="open-loop runs the graph is built from (default %(default)s)")
-    parser.add_argument("--duration", type=_positive_float, default=20.0, metavar="S",
+    parser.add_argument("--duration", type=positive(float, "number of seconds"), default=20.0, metavar="S",
                         help="seconds per run (default %(default)s)")
-    parser.add_argument("--graph-duration", type=_positive_float, default=10.0, metavar="S",
+    parser.add_argument("--graph-duration", type=positive(float, "number of seconds"), default=10.0, metavar="S",
                         help="seconds per graph-building run (default %(default)s)")
     parser.add_argument("--graph", metavar="FILE", help="use this motion graph instead of building one")
     parser.add_argument("--noise", action="store_true",
                         help="play both players with the speed-dependent servo noise of thesis 6.1.4.3")
     parser.set_defaults(func=cmd_robust)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, found {text!r}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = 0.0
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, found {text!r}")
-    return value
 
 
 def run_seed(seed: int, env_index: int, run: int) -> int:

@@ -20,25 +20,13 @@ from robot.cpg import (
     Oscillator,
 )
 from robot.errors import MotionFileError
-from robot.motion_io import checked_number, checked_text, match_joints, shown
+from robot.motion_io import checked_number, checked_text, match_joints, read_text, shown
 
 FIELDS = ("offset_rad", "amplitude", "phase_rad", "multiple")
 
 
 def read_cpg(path: Path, joint_names: list[str] | None) -> CpgMotion:
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise MotionFileError(path, "file", "not found") from None
-    except IsADirectoryError:
-        raise MotionFileError(path, "file", "is a folder, expected a .cpg.json file") from None
-    except OSError as exc:
-        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
-    return parse_cpg(text, path, joint_names)
+    return parse_cpg(read_text(path, "a .cpg.json file"), path, joint_names)
 
 
 def parse_cpg(text: str, path: Path, joint_names: list[str] | None = None) -> CpgMotion:

@@ -59,6 +59,23 @@ def checked_number(value: Any, path: Path, where: str, what: str, low: float, hi
     return number
 
 
+def read_text(path: Path, what: str) -> str:
+    """The UTF-8 text of ``path``, or MotionFileError naming the file (not found, a folder, not
+    readable) or the first byte that is not UTF-8; ``what`` the file was expected to be."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise MotionFileError(path, "file", "not found") from None
+    except IsADirectoryError:
+        raise MotionFileError(path, "file", f"is a folder, expected {what}") from None
+    except OSError as exc:
+        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
+
+
 def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=None):
     """Read a motion file (.json, .motion, .csv, or .xml: MuJoCo ``<key>`` keyframes of ``robot``;
     .cpg.json: a periodic ``CpgMotion``, robot/cpg.py).
@@ -72,18 +89,7 @@ def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=No
         from robot.cpg import load_cpg
 
         return load_cpg(path, joint_names)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise MotionFileError(path, "file", "not found") from None
-    except IsADirectoryError:
-        raise MotionFileError(path, "file", "is a folder, expected a motion file") from None
-    except OSError as exc:
-        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
+    text = read_text(path, "a motion file")
     if suffix == ".motion":
         return motion_formats.parse_webots(text, path, joint_names)
     if suffix == ".csv":
