@@ -83,7 +83,9 @@ def main() -> None:
         window = MainWindow(editor, settings=settings, data_dir=Path(scratch), record_session=False)
         window.resize(1280, 800)
         window.show()
-        editor.open(ROOT / "resources" / "motions" / "walk.json")
+        walk = Path(scratch) / "walk.json"  # a copy: the run recorded on the robot is saved beside it
+        walk.write_bytes((ROOT / "resources" / "motions" / "walk.json").read_bytes())
+        editor.open(walk)
         base_ticks, _ = play(app, window, 3.0)
         editor.connect("sim:flat")
         time.sleep(0.5)
