@@ -3,7 +3,6 @@ naming the file and the field (``oscillators.RkneePitch1.multiple``) and what wa
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +19,7 @@ from robot.cpg import (
     Oscillator,
 )
 from robot.errors import MotionFileError
-from robot.motion_io import checked_number, checked_text, match_joints, read_text, shown
+from robot.motion_io import checked_number, checked_text, json_document, match_joints, read_text, shown
 
 FIELDS = ("offset_rad", "amplitude", "phase_rad", "multiple")
 
@@ -30,15 +29,7 @@ def read_cpg(path: Path, joint_names: list[str] | None) -> CpgMotion:
 
 
 def parse_cpg(text: str, path: Path, joint_names: list[str] | None = None) -> CpgMotion:
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        hint = " (the file ends too early: truncated?)" if exc.pos >= len(text.rstrip()) else ""
-        raise MotionFileError(path, f"line {exc.lineno} column {exc.colno}",
-                              f"not valid JSON: {exc.msg}{hint}") from None
-    except (ValueError, RecursionError) as exc:
-        raise MotionFileError(path, "file", f"not a usable CPG motion ({type(exc).__name__})") from None
-    return _from_doc(doc, path, joint_names)
+    return _from_doc(json_document(text, path, "CPG motion"), path, joint_names)
 
 
 def _from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> CpgMotion:

@@ -215,17 +215,23 @@ def _angle(value: Any, path: Path, where: str, scale: float) -> float:
     return angle
 
 
-def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> KeyframeMotion:
+def json_document(text: str, path: Path, what: str) -> Any:
+    """The JSON value of ``text``, or MotionFileError naming the line and column of bad JSON, a
+    number too long to convert or nesting too deep for ``what`` (the kind of file expected)."""
     try:
-        doc = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         hint = " (the file ends too early: truncated?)" if exc.pos >= len(text.rstrip()) else ""
         raise MotionFileError(path, f"line {exc.lineno} column {exc.colno}",
                               f"not valid JSON: {exc.msg}{hint}") from None
     except ValueError as exc:  # an integer with more digits than Python converts
-        raise MotionFileError(path, "file", f"not a usable JSON motion ({exc})") from None
+        raise MotionFileError(path, "file", f"not a usable {what} ({exc})") from None
     except RecursionError:
-        raise MotionFileError(path, "file", "expected a motion; this JSON is nested too deeply") from None
+        raise MotionFileError(path, "file", f"expected {what}; this JSON is nested too deeply") from None
+
+
+def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> KeyframeMotion:
+    doc = json_document(text, path, "JSON motion")
     try:
         return _motion_from_doc(doc, path, joint_names)
     except ValueError as exc:  # a rule of KeyframeMotion the checks here did not catch first
