@@ -10,7 +10,6 @@ under way is dropped), so the editor tells it in the status bar.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 
@@ -20,7 +19,7 @@ from robot.backend import BackendError, RobotState
 from robot.model import RobotModel
 from robot.worker import Worker
 from sim.environment import Environment
-from sim.run import FALL_TILT_DEG
+from sim.run import FALL_TILT_DEG, tilt_deg
 from sim.simulation import Simulation
 
 CONTROL_PERIOD_S = 0.01
@@ -111,8 +110,7 @@ class MujocoBackend:
     def _watch_fall(self) -> None:
         """The torso tilted more than FALL_TILT_DEG from how it started: said once (not fatal; the
         robot lies there until it is reset or gets up), and again after it was upright again."""
-        relative = self._upright.T @ self.sim.data.xmat[self.sim.torso].reshape(3, 3)
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(relative[2, 2])))))
+        tilt = float(tilt_deg(self._upright.T @ self.sim.data.xmat[self.sim.torso].reshape(3, 3)))
         if tilt > FALL_TILT_DEG and not self.fallen:
             self.fallen = True
             self.last_problem = BackendError(f"the robot fell (torso tilted {tilt:.0f} degrees); "

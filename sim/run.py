@@ -99,6 +99,12 @@ def run_policy(sim: Simulation, policy: Policy | ReactivePolicy, duration_s: flo
     return measure(t, wall, sim.base_qpos()[:2] - start_xy, rotation0, rotations.reshape(-1, 3, 3))
 
 
+def tilt_deg(relative: np.ndarray) -> np.ndarray:
+    """How far (degrees) the torso's up axis has turned, from rotations (..., 3, 3) relative to
+    its starting orientation: past ``FALL_TILT_DEG`` the robot fell."""
+    return np.degrees(np.arccos(np.clip(relative[..., 2, 2], -1, 1)))
+
+
 def measure(t: float, wall_s: float, moved_xy: np.ndarray, rotation0: np.ndarray, rotations: np.ndarray) -> RunResult:
     """The ``RunResult`` of a run of ``t`` s that moved the base by ``moved_xy`` with the torso
     orientations ``rotations`` (n, 3, 3) at its ticks: roll and pitch relative to the starting
@@ -106,7 +112,7 @@ def measure(t: float, wall_s: float, moved_xy: np.ndarray, rotation0: np.ndarray
     relative = rotation0.T[None] @ rotations
     rolls = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
     pitches = np.arcsin(np.clip(-relative[:, 2, 0], -1, 1))
-    fell = bool(np.any(np.degrees(np.arccos(np.clip(relative[:, 2, 2], -1, 1))) > FALL_TILT_DEG))
+    fell = bool(np.any(tilt_deg(relative) > FALL_TILT_DEG))
     distance = float(np.linalg.norm(moved_xy))
     return RunResult(t, wall_s, distance, float(moved_xy[0]), distance / t if t else 0.0,
                      math.degrees(float(np.ptp(np.unwrap(rolls)))) if len(rolls) else 0.0,
