@@ -39,7 +39,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from interpret.interpreter import TouchInterpreter, sensor_masks
+from interpret.interpreter import TouchInterpreter
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
@@ -138,12 +138,13 @@ class LocalMeaning:
         if count == 0:
             return
         self._store.add_many(touches, contexts, deltas, checked=True)
-        while self._count + count > len(self._real):
-            self._real = np.concatenate([self._real, np.zeros_like(self._real)])
-            self._set_of = np.concatenate([self._set_of, np.zeros_like(self._set_of)])
+        if self._count + count > len(self._real):  # grown once to fit the batch
+            size = max(2 * len(self._real), self._count + count)
+            self._real = np.concatenate([self._real, np.zeros(size - len(self._real), bool)])
+            self._set_of = np.concatenate([self._set_of, np.zeros(size - len(self._set_of), np.int64)])
         rows = slice(self._count, self._count + count)
         self._real[rows] = real
-        keys, inverse = unique_rows(sensor_masks(touches))
+        keys, inverse = unique_rows(self._store._masks[:, rows].T)  # the store has just made them
         raws = [key.tobytes() for key in keys]
         fresh = [k for k, raw in enumerate(raws) if raw not in self._set_ids]
         if fresh:
