@@ -7,7 +7,6 @@ First line on stdout: ``listening on HOST:PORT`` (flushed), so a script can star
 from __future__ import annotations
 
 import argparse
-import asyncio
 import ipaddress
 import signal
 import sys
@@ -41,6 +40,8 @@ def _is_loopback(host: str) -> bool:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    import asyncio  # here, not at the top: every command builds this parser, only serve needs asyncio
+
     from app.core.backends import BackendError
     from app.core.editor import Editor
     from app.server.server import AsciiServer, ServerConfig
