@@ -71,7 +71,7 @@ class SafetyLayer:
         self.last_command: tuple[np.ndarray, float] | None = None  # (target, duration_s) last sent
         self.stopped = False
         self.stop_reason = ""
-        self._started = False
+        self.started = False  # a command went out since connecting or resuming (else: the soft start)
         self._last_time: float | None = None
         self._last_change = clock()
 
@@ -89,7 +89,7 @@ class SafetyLayer:
 
     def connect(self) -> None:
         self.backend.connect()
-        self._started = False
+        self.started = False
         self._last_change = self.clock()
 
     def close(self) -> None:
@@ -114,7 +114,7 @@ class SafetyLayer:
             found = self.self_collision.sweep(current, target)
             target, self.last_collision = found.posture, found.parts
         duration = max(duration, float(np.max(np.abs(target - current), initial=0.0)) / self.max_speed_rad_s)
-        if not self._started:
+        if not self.started:
             duration = max(duration, self.soft_start_s)
         return target, duration
 
@@ -126,7 +126,7 @@ class SafetyLayer:
         target, duration = self.safe_duration(posture, duration_s)
         self.backend.command(target, duration)
         self.last_command = (target, duration)
-        self._started = True
+        self.started = True
         return True
 
     def guarded(self, policy) -> GuardedPolicy:
@@ -144,7 +144,7 @@ class SafetyLayer:
     def resume(self) -> None:
         self.stopped = False
         self.stop_reason = ""
-        self._started = False  # move softly again
+        self.started = False  # move softly again
         self._last_change = self.clock()
 
     def check(self) -> bool:
@@ -187,7 +187,7 @@ class GuardedPolicy:
         safety = self.safety
         if self._last is None:  # from what the robot senses now, softly
             self._last, self._last_t = np.asarray(state.posture, dtype=float).copy(), t_s
-            self._speed = safety.max_speed_rad_s * 0.25 if not safety._started else safety.max_speed_rad_s
+            self._speed = safety.max_speed_rad_s * 0.25 if not safety.started else safety.max_speed_rad_s
         if safety.stopped:
             return self._last
         target, _ = checked_command(self.policy.act(t_s, state), 0.0, safety.robot.n_joints)
@@ -200,5 +200,5 @@ class GuardedPolicy:
         ramp = safety.max_speed_rad_s * dt / max(safety.soft_start_s, dt)  # up to full speed over the soft start
         self._speed = min(safety.max_speed_rad_s, self._speed + ramp)
         self._last, self._last_t = self._last + step, t_s
-        safety._started = True
+        safety.started = True
         return self._last
