@@ -343,41 +343,38 @@ def test_a_damaged_session_names_the_line(vision4g, tmp_path):
         read_session(path)
 
 
-def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tmp_path):
-    from robot.recording import recording_path
-
-    def record_a_run():
-        editor.robot_session.connect_backend(CountingBackend(editor.robot))
-        editor.cursor_s = 0.0
-        editor.play(now_s=50.0)
-        for k in range(1, 20):
-            editor.tick(50.0 + 0.05 * k)
-        editor.pause()
-        assert editor.state.show_recording
-
-    editor.new()  # no file of its own yet
-    editor.cursor_s = 2.0
-    editor.add_keyframe()
-    editor.history.set_clean()
-    record_a_run()
-    assert editor.dirty  # a run is work: quitting now asks
-    path = editor.save(tmp_path / "kick.json")
-    assert recording_path(path).exists() and not editor.dirty
-    recording_path(path).unlink()
-    record_a_run()  # the motion has a file: the run is written beside it at once
-    assert recording_path(path).exists() and not editor.dirty
-
-
-def test_an_edit_takes_an_outdated_recorded_run_off_show(editor):
-    messages = []
-    editor.message.connect(messages.append)
+def record_a_run(editor) -> None:
+    """Play the motion on a robot for about a second (told the time) and pause: the run is on show."""
     editor.robot_session.connect_backend(CountingBackend(editor.robot))
     editor.cursor_s = 0.0
     editor.play(now_s=50.0)
     for k in range(1, 20):
         editor.tick(50.0 + 0.05 * k)
     editor.pause()
-    assert editor.state.show_recording and editor.state.recording is not None
+    assert editor.state.show_recording
+
+
+def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tmp_path):
+    from robot.recording import recording_path
+
+    editor.new()  # no file of its own yet
+    editor.cursor_s = 2.0
+    editor.add_keyframe()
+    editor.history.set_clean()
+    record_a_run(editor)
+    assert editor.dirty  # a run is work: quitting now asks
+    path = editor.save(tmp_path / "kick.json")
+    assert recording_path(path).exists() and not editor.dirty
+    recording_path(path).unlink()
+    record_a_run(editor)  # the motion has a file: the run is written beside it at once
+    assert recording_path(path).exists() and not editor.dirty
+
+
+def test_an_edit_takes_an_outdated_recorded_run_off_show(editor):
+    messages = []
+    editor.message.connect(messages.append)
+    record_a_run(editor)
+    assert editor.state.recording is not None
     editor.cursor_s = 0.4
     editor.set_joint("neck", 0.3)
     assert not editor.state.show_recording  # the run was of the motion before the edit
