@@ -1,9 +1,10 @@
 """The meaning store at 100k examples (n = 90 sensors, 24 context values, m = 22 joints).
 
-Prints: opening the file (the read-only quick_check included), count(), the array loader, switching
-user (loader + interpreter), each with its ratio to a bare sqlite read of the same rows run in the
-same process; the old JSON-row loading for reference; and the peak memory of a 100k import (JSON
-and CSV) in a fresh process against that of a process that only imports the modules.
+Prints: opening the file (the read-only quick_check included), count(), the array loader from the
+rows (which then writes the pack) and from the pack, switching user (loader + interpreter), each
+with its ratio to a bare sqlite read of the same rows run in the same process; the old JSON-row
+loading for reference; and the peak memory of a 100k import (JSON and CSV) in a fresh process
+against that of a process that only imports the modules.
 Targets (issue 11): start <= 2 s, switch <= 0.5 s, a 100k import <= 300 MB.
 
     .venv/bin/python benchmarks/store.py [--examples 100000]
@@ -112,12 +113,21 @@ def main() -> None:
         store = MeaningStore(path)
         count_s, counted = timed(lambda: store.count("ana", "vision4g"))
         assert counted == count
-        load_s, loaded = timed(lambda: store.arrays("ana", "vision4g", (N_SENSORS, N_CONTEXT, N_JOINTS)))
-        assert loaded.touch.shape == (count, N_SENSORS) and not loaded.skipped
+        sizes = (N_SENSORS, N_CONTEXT, N_JOINTS)
 
-        def switch(method: str):
+        def from_rows():
+            store._db.execute("DELETE FROM example_packs")  # as after 1,000 or more new examples
+            return store.arrays("ana", "vision4g", sizes)
+
+        rows_s, loaded = timed(from_rows)  # reads every row, then writes the pack
+        assert loaded.touch.shape == (count, N_SENSORS) and not loaded.skipped
+        packed_mb = path.stat().st_size / 1e6
+        load_s, packed = timed(lambda: store.arrays("ana", "vision4g", sizes))
+        assert np.array_equal(packed.touch, loaded.touch) and np.array_equal(packed.delta, loaded.delta)
+
+        def switch(method: str, load=lambda: store.arrays("ana", "vision4g", sizes)):
             store.ensure_user("ana")
-            arrays = store.arrays("ana", "vision4g", (N_SENSORS, N_CONTEXT, N_JOINTS))
+            arrays = load()
             interpreter = make(method, N_SENSORS, N_JOINTS)
             interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
             return interpreter
@@ -125,6 +135,8 @@ def main() -> None:
         switch_s, interpreter = timed(lambda: switch("kernel"))
         assert interpreter.n_examples == count
         default_s, interpreter = timed(lambda: switch("default"))
+        assert interpreter.n_examples == count
+        first_s, interpreter = timed(lambda: switch("default", from_rows))
         assert interpreter.n_examples == count
         store.close()
 
@@ -146,11 +158,15 @@ def main() -> None:
     print(f"bare sqlite read of the rows      {bare_s * 1000:8.1f} ms  (baseline)")
     print(f"open (quick_check, start)         {open_s * 1000:8.1f} ms  ratio {open_s / bare_s:5.2f}  target <= 2 s")
     print(f"count()                           {count_s * 1000:8.1f} ms  ratio {count_s / bare_s:5.2f}")
-    print(f"arrays() load                     {load_s * 1000:8.1f} ms  ratio {load_s / bare_s:5.2f}")
-    print(f"switch user (load + kernel)       {switch_s * 1000:8.1f} ms  ratio {switch_s / bare_s:5.2f}"
+    print(f"arrays() from the rows (+ pack)   {rows_s * 1000:8.1f} ms  ratio {rows_s / bare_s:5.2f}"
+          f"  (after 1,000+ new examples; database then {packed_mb:.0f} MB)")
+    print(f"arrays() from the pack            {load_s * 1000:8.1f} ms  ratio {load_s / bare_s:5.2f}")
+    print(f"switch user (pack + kernel)       {switch_s * 1000:8.1f} ms  ratio {switch_s / bare_s:5.2f}"
           "  target <= 0.5 s")
-    print(f"switch user (load + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
+    print(f"switch user (pack + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
           "  target <= 0.5 s (the editor's method)")
+    print(f"switch user (rows + default)      {first_s * 1000:8.1f} ms  ratio {first_s / bare_s:5.2f}"
+          "  (the first switch after 1,000+ new examples)")
     print(f"old JSON rows load (reference)    {old_s * 1000:8.1f} ms  ratio {old_s / bare_s:5.2f}")
     print(f"peak memory: modules only {base_mb:.0f} MB; 100k import JSON {json_mb:.0f} MB "
           f"(ratio {json_mb / base_mb:.2f}), CSV {csv_mb:.0f} MB (ratio {csv_mb / base_mb:.2f}); target <= 300 MB")

@@ -16,33 +16,109 @@ arrays grown by doubling, so adding one is O(1) amortised; ``add_many`` adds a b
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 SPREAD_FLOOR = 1e-6
 WORD = (1 << 64) - 1
+SPARSE_PAIRS = 32
 
 
-def sensor_masks(touches: np.ndarray, pressed: np.ndarray | None = None) -> np.ndarray:
-    """Bit masks (E, words) of the pressed sensors (intensity > 0) of each row of ``touches``
-    (``pressed``: ``touches > 0`` when the caller has it already)."""
+class Pressed(NamedTuple):
+    """The pressed entries (intensity > 0) of a batch of touches (E, n), in row-major order: touches
+    are sparse (a few of 90-140 sensors), so a batch's masks, products and moments are computed
+    from these few entries, not from the dense rows."""
+
+    rows: np.ndarray  # (P,) the row of each entry, ascending
+    sensors: np.ndarray  # (P,) its sensor, ascending within a row
+    values: np.ndarray  # (P,) its intensity
+    starts: np.ndarray  # (E + 1,) row r's entries are [starts[r], starts[r + 1])
+
+    @classmethod
+    def of(cls, touches: np.ndarray) -> Pressed:
+        touches = np.atleast_2d(touches)
+        rows, sensors = np.nonzero(touches > 0)
+        return cls.from_entries(rows, sensors, touches[rows, sensors], touches.shape[0])
+
+    @classmethod
+    def from_entries(cls, rows, sensors, values, n_rows: int) -> Pressed:
+        return cls(rows, sensors, values, np.searchsorted(rows, np.arange(n_rows + 1)))
+
+    def counts(self) -> np.ndarray:
+        """(E,) the number of pressed sensors of each row."""
+        return np.diff(self.starts)
+
+    def subset(self, keep_entries: np.ndarray | None = None, keep_rows: np.ndarray | None = None) -> Pressed:
+        """The entries ``keep_entries`` (bool, P) of the rows ``keep_rows`` (bool, E), rows renumbered."""
+        n_rows = len(self.starts) - 1
+        keep = np.ones(len(self.rows), bool) if keep_entries is None else keep_entries.copy()
+        renumber = np.arange(n_rows)
+        if keep_rows is not None:
+            keep &= keep_rows[self.rows]
+            renumber = np.cumsum(keep_rows) - 1
+            n_rows = int(keep_rows.sum())
+        return Pressed.from_entries(renumber[self.rows[keep]], self.sensors[keep], self.values[keep], n_rows)
+
+    def row_max(self) -> np.ndarray:
+        """(E,) the strongest intensity of each row (0 for a row with none)."""
+        strongest = np.zeros(len(self.starts) - 1)
+        np.maximum.at(strongest, self.rows, self.values)
+        return strongest
+
+    def masks(self, n_sensors: int) -> np.ndarray:
+        """Bit masks (E, words) of the pressed sensors, bit s of word s // 64 for sensor s."""
+        words = max(1, (n_sensors + 63) // 64)
+        masks = np.zeros((len(self.starts) - 1, words), dtype=np.uint64)
+        if len(self.rows):
+            bits = np.left_shift(np.uint64(1), (self.sensors & 63).astype(np.uint64))
+            cell = self.rows * words + (self.sensors >> 6)  # ascending: one run per (row, word)
+            first = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]])
+            masks.ravel()[cell[first]] = np.bitwise_or.reduceat(bits, first)
+        return masks
+
+    def products(self) -> np.ndarray:
+        """(E,) the product of each row's pressed intensities (1 for a row with none)."""
+        products = np.ones(len(self.starts) - 1)
+        filled = self.counts() > 0
+        if filled.any():
+            products[filled] = np.multiply.reduceat(self.values, self.starts[:-1][filled])
+        return products
+
+    def lowest(self) -> np.ndarray:
+        """(E,) each row's lowest pressed sensor (rows must press one)."""
+        return self.sensors[self.starts[:-1]]
+
+
+def sensor_masks(touches: np.ndarray) -> np.ndarray:
+    """Bit masks (E, words) of the pressed sensors (intensity > 0) of each row of ``touches``."""
     touches = np.atleast_2d(touches)
+    return Pressed.of(touches).masks(touches.shape[1])
+
+
+def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, pressed: Pressed | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(X^T X, X^T Y) of ridge regression on X = [touch, context], Y = deltas, block by block
+    (building X would copy every row).  With the touches' ``pressed`` entries, the touch block sums
+    the products of the pairs of entries of each row: a few per touch, against n^2 for the dense
+    product; touches pressing many sensors each (over ``SPARSE_PAIRS`` pairs a row) take the dense one."""
     n = touches.shape[1]
-    words = max(1, (n + 63) // 64)
-    bits = np.zeros((touches.shape[0], words * 64), dtype=bool)
-    bits[:, :n] = touches > 0 if pressed is None else pressed
-    return np.packbits(bits, axis=1, bitorder="little").view("<u8").astype(np.uint64, copy=False)
-
-
-def pressed_products(touches: np.ndarray, pressed: np.ndarray) -> np.ndarray:
-    """The product of each row's pressed intensities (1 for a row with none), over the pressed
-    entries only: touches are sparse, so this is one pass over the few nonzero values."""
-    rows, _ = np.nonzero(pressed)
-    values = touches[pressed]
-    products = np.ones(touches.shape[0])
-    if len(values):
-        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
-        products[rows[starts]] = np.multiply.reduceat(values, starts)
-    return products
+    gram = np.empty((n + contexts.shape[1],) * 2)
+    counts = None if pressed is None else pressed.counts()
+    if counts is not None and counts @ counts <= SPARSE_PAIRS * len(counts):
+        rows, sensors, values = pressed.rows, pressed.sensors, pressed.values
+        per_entry = counts[rows]  # entry p pairs with the per_entry[p] entries of its row, its own included
+        first = np.repeat(np.arange(len(rows)), per_entry)
+        block = np.repeat(np.cumsum(per_entry) - per_entry, per_entry)
+        second = pressed.starts[rows[first]] + np.arange(len(first)) - block
+        gram[:n, :n] = np.bincount(sensors[first] * n + sensors[second], values[first] * values[second],
+                                   n * n).reshape(n, n)
+    else:
+        gram[:n, :n] = touches.T @ touches
+    gram[:n, n:] = touches.T @ contexts
+    gram[n:, :n] = gram[:n, n:].T
+    gram[n:, n:] = contexts.T @ contexts
+    return gram, np.vstack([touches.T @ deltas, contexts.T @ deltas])
 
 
 class TouchInterpreter:
@@ -98,11 +174,14 @@ class TouchInterpreter:
                       np.asarray(context, float).reshape(1, self.n_context),
                       np.asarray(delta, float).reshape(1, self.n_joints))
 
-    def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, checked: bool = False) -> None:
+    def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, checked: bool = False,
+                 pressed: Pressed | None = None) -> None:
         """Add a batch of examples (E, n), (E, c), (E, m) in one pass (the editor loads 100k at start);
-        ``checked``: the caller has already passed them through ``_checked``."""
+        ``checked``: the caller has already passed them through ``_validated``, which gave ``pressed``."""
         if not checked:
-            touches, contexts, deltas = self._checked(touches, contexts, deltas)
+            touches, contexts, deltas, pressed = self._validated(touches, contexts, deltas)
+        elif pressed is None:
+            pressed = Pressed.of(touches)
         count = touches.shape[0]
         if self._count + count > self._touches.shape[0]:
             self._grow(self._count + count)
@@ -110,13 +189,12 @@ class TouchInterpreter:
         self._touches[rows] = touches
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
-        pressed = touches > 0
-        self._masks[:, rows] = sensor_masks(touches, pressed).T
-        self._products[rows] = pressed_products(touches, pressed)
+        self._masks[:, rows] = pressed.masks(self.n_sensors).T
+        self._products[rows] = pressed.products()
         self._sum += contexts.sum(axis=0)
         self._spread2 = None
         self._sum_sq += np.einsum("ij,ij->j", contexts, contexts)
-        lowest = np.argmax(pressed, axis=1)
+        lowest = pressed.lowest()
         order = np.argsort(lowest, kind="stable")
         sensors, starts = np.unique(lowest[order], return_index=True)
         for sensor, chunk in zip(sensors, np.split(order + self._count, starts[1:]), strict=True):
@@ -124,6 +202,11 @@ class TouchInterpreter:
         self._count += count
 
     def _checked(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._validated(touches, contexts, deltas)[:3]
+
+    def _validated(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray, Pressed]:
+        """The batch as float arrays of the right widths, and the touches' pressed entries; raises
+        ValueError naming the first bad example and field."""
         touches = np.asarray(touches, float).reshape(-1, self.n_sensors)
         contexts = np.asarray(contexts, float).reshape(-1, self.n_context)
         deltas = np.asarray(deltas, float).reshape(-1, self.n_joints)
@@ -136,13 +219,14 @@ class TouchInterpreter:
             bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=1))
             if len(bad):
                 raise ValueError(f"example {bad[0]}.{name}: expected finite touch, context and delta")
-        if touches.size and not (touches.min() >= 0 and touches.max() <= 1):
+        pressed = Pressed.of(touches)
+        if touches.size and not (touches.min() >= 0 and (pressed.values.max(initial=0.0) <= 1)):
             bad = np.flatnonzero(np.any((touches < 0) | (touches > 1), axis=1))
             raise ValueError(f"example {bad[0]}.touch: expected intensities in [0, 1]")
-        if touches.size and not touches.max(axis=1).all():
-            bad = np.flatnonzero(~np.any(touches > 0, axis=1))
-            raise ValueError(f"example {bad[0]}.touch: expected at least one pressed sensor")
-        return touches, contexts, deltas
+        if touches.shape[0] and not pressed.counts().all():
+            raise ValueError(f"example {np.flatnonzero(pressed.counts() == 0)[0]}.touch: expected at least one "
+                             "pressed sensor")
+        return touches, contexts, deltas, pressed
 
     def _file(self, sensor: int, examples: np.ndarray) -> None:
         used = self._filed_count[sensor]

@@ -35,11 +35,9 @@ for mirror images).  One example of the same touch in the same posture gives 0.6
 
 from __future__ import annotations
 
-from itertools import pairwise
-
 import numpy as np
 
-from interpret.interpreter import TouchInterpreter
+from interpret.interpreter import Pressed, TouchInterpreter, ridge_moments
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
@@ -70,7 +68,7 @@ class LocalMeaning:
         self._real = np.zeros(16, dtype=bool)
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._set_ids: dict[bytes, int] = {}
-        self._set_sensors: list[np.ndarray] = []
+        self._set_sensors = SetSensors()
         self._set_bits: list[int] = []  # the same sets as Python integers, bit s for sensor s
         self._set_size = np.zeros(16, dtype=np.int64)
         self._count = 0
@@ -109,35 +107,43 @@ class LocalMeaning:
 
     def teach_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
         """Add a batch of taught examples (and their mirror images) in one pass."""
-        touches, contexts, deltas = self._store._checked(touches, contexts, deltas)
-        touches = firm(touches)
+        touches, contexts, deltas, pressed = self._store._validated(touches, contexts, deltas)
+        touches, pressed = firm_pressed(touches, pressed)
         first = self._count
-        self._append(touches, contexts, deltas, real=True)
-        x = np.hstack([touches, contexts])
-        self._gram += x.T @ x
-        self._cross += x.T @ deltas
+        self._append(touches, contexts, deltas, pressed, real=True)
+        rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
+        gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
+                                     pressed)
+        self._gram += gram
+        self._cross += cross
         self._ridge = None
         if self._mirror is None:
             return
         sensor_perm, joint_perm, joint_sign = self._mirror
-        mirrored = touches[:, sensor_perm]
-        differs = np.any((mirrored > 0) != (touches > 0), axis=1)  # a set that is its own mirror: skip
+        # the mirror image presses sensor j where the example pressed sensor_perm[j]
+        mirrored_sensor = np.argsort(sensor_perm)[pressed.sensors]
+        order = np.lexsort((mirrored_sensor, pressed.rows))
+        mirrored = Pressed(pressed.rows, mirrored_sensor[order], pressed.values[order], pressed.starts)
+        changed = mirrored.sensors != pressed.sensors
+        differs = np.zeros(len(touches), bool)  # a set that is its own mirror: skip
+        differs[pressed.rows[changed]] = True
         m = self.n_joints
-        contexts_m = np.hstack([joint_sign * contexts[:, :m][:, joint_perm], contexts[:, m:m + 1],
-                                -contexts[:, m + 1:]])
-        self._append(mirrored[differs], contexts_m[differs], (joint_sign * deltas[:, joint_perm])[differs],
-                     real=False)
+        rows = np.flatnonzero(differs)
+        contexts_m = np.hstack([joint_sign * contexts[rows][:, joint_perm], contexts[rows, m:m + 1],
+                                -contexts[rows, m + 1:]])
+        self._append(touches[rows][:, sensor_perm], contexts_m, joint_sign * deltas[rows][:, joint_perm],
+                     mirrored.subset(keep_rows=differs), real=False)
         checked = np.unique(np.linspace(0, len(touches) - 1, min(len(touches), SYMMETRY_CHECKS)).astype(int))
         for k in checked:
             self._check_symmetry(first + int(k))
 
     add_many = teach_many
 
-    def _append(self, touches, contexts, deltas, real: bool) -> None:
+    def _append(self, touches, contexts, deltas, pressed: Pressed, real: bool) -> None:
         count = touches.shape[0]
         if count == 0:
             return
-        self._store.add_many(touches, contexts, deltas, checked=True)
+        self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed)
         if self._count + count > len(self._real):  # grown once to fit the batch
             size = max(2 * len(self._real), self._count + count)
             self._real = np.concatenate([self._real, np.zeros(size - len(self._real), bool)])
@@ -145,29 +151,31 @@ class LocalMeaning:
         rows = slice(self._count, self._count + count)
         self._real[rows] = real
         keys, inverse = unique_rows(self._store._masks[:, rows].T)  # the store has just made them
-        raws = [key.tobytes() for key in keys]
-        fresh = [k for k, raw in enumerate(raws) if raw not in self._set_ids]
-        if fresh:
-            self._new_sets([raws[k] for k in fresh], keys[fresh])
-        ids = np.array([self._set_ids[raw] for raw in raws], dtype=np.int64)
+        raws = np.ascontiguousarray(keys).view(np.dtype((np.void, keys.shape[1] * keys.itemsize))).ravel().tolist()
+        ids = np.array([self._set_ids.get(raw, -1) for raw in raws] if self._set_ids else [-1] * len(raws),
+                       dtype=np.int64)
+        fresh = np.flatnonzero(ids < 0)
+        if len(fresh):
+            ids[fresh] = self._new_sets([raws[k] for k in fresh.tolist()], keys[fresh])
         self._set_of[rows] = ids[inverse.ravel()]
         self._count += count
 
-    def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> None:
-        """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set) in one pass."""
+    def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> np.ndarray:
+        """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set; ``raws`` their bytes)
+        in one pass; returns their ids."""
         keys = np.ascontiguousarray(keys, dtype="<u8")  # bit s of the little-endian words is sensor s
         bits = np.unpackbits(keys.view(np.uint8), axis=1, bitorder="little")[:, :self.n_sensors]
         set_rows, sensors = np.nonzero(bits)
         first = len(self._set_sensors)
         sizes = np.bincount(set_rows, minlength=len(keys))
-        sensors = sensors.astype(np.int64)
-        bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
-        self._set_sensors.extend(sensors[a:b] for a, b in pairwise(bounds))
-        self._set_bits.extend(int.from_bytes(key.tobytes(), "little") for key in keys)
-        self._set_ids.update((raw, first + k) for k, raw in enumerate(raws))
+        self._set_sensors.extend(sensors.astype(np.int64), sizes)
+        self._set_bits.extend(int.from_bytes(raw, "little") for raw in raws)
+        ids = np.arange(first, first + len(keys))
+        self._set_ids.update(zip(raws, ids.tolist(), strict=True))
         while len(self._set_sensors) > len(self._set_size):
             self._set_size = np.concatenate([self._set_size, np.zeros_like(self._set_size)])
         self._set_size[first:first + len(keys)] = sizes
+        return ids
 
     def _check_symmetry(self, row: int) -> None:
         """Compare taught example ``row`` with the mirror image of the other side's examples."""
@@ -304,6 +312,35 @@ class LocalMeaning:
         return covered / total
 
 
+class SetSensors:
+    """The sensors of each pressed-sensor set (``sets[i]``, rising), all in one array: a list of
+    30k small arrays costs more to build than the rest of a 100k-example load."""
+
+    def __init__(self):
+        self._flat = np.zeros(16, dtype=np.int64)
+        self._start = np.zeros(17, dtype=np.int64)
+        self._count = 0
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __getitem__(self, index: int) -> np.ndarray:
+        if not 0 <= index < self._count:
+            raise IndexError(f"set {index}: {self._count} sets")
+        return self._flat[self._start[index]:self._start[index + 1]]
+
+    def extend(self, sensors: np.ndarray, sizes: np.ndarray) -> None:
+        """Append ``len(sizes)`` sets: the first ``sizes[0]`` of ``sensors``, then the next ``sizes[1]``..."""
+        used = int(self._start[self._count])
+        if used + len(sensors) > len(self._flat):
+            self._flat = np.concatenate([self._flat, np.zeros(max(len(self._flat), len(sensors)), np.int64)])
+        if self._count + len(sizes) + 1 > len(self._start):
+            self._start = np.concatenate([self._start, np.zeros(max(len(self._start), len(sizes)), np.int64)])
+        self._flat[used:used + len(sensors)] = sensors
+        self._start[self._count + 1:self._count + len(sizes) + 1] = used + np.cumsum(sizes)
+        self._count += len(sizes)
+
+
 def unique_rows(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(the distinct rows of the integer array ``masks`` in lexicographic order, the index of each
     row's one among them): ``np.unique(masks, axis=0, return_inverse=True)`` without its slow
@@ -320,13 +357,18 @@ def firm(touches: np.ndarray) -> np.ndarray:
     """Touches (E, n) without their light contacts (intensity <= ``LIGHT``) where a firmer press
     is part of the same touch: a brush of another face while pressing is taken as accidental.
     Returns ``touches`` itself (as floats) when there is nothing to drop."""
-    touches = np.asarray(touches, dtype=float)
-    light = (touches > 0) & (touches <= LIGHT)
-    rows = np.flatnonzero(light.any(axis=1))
-    if len(rows) == 0:
-        return touches
-    part = touches[rows]
-    part[light[rows] & (part > LIGHT).any(axis=1, keepdims=True)] = 0.0
+    touches = np.atleast_2d(np.asarray(touches, dtype=float))
+    return firm_pressed(touches, Pressed.of(touches))[0]
+
+
+def firm_pressed(touches: np.ndarray, pressed: Pressed) -> tuple[np.ndarray, Pressed]:
+    """``firm`` of touches whose pressed entries are ``pressed``: (touches, their pressed entries)."""
+    light = pressed.values <= LIGHT
+    if not light.any():
+        return touches, pressed
+    drop = light & (pressed.row_max()[pressed.rows] > LIGHT)
+    if not drop.any():
+        return touches, pressed
     touches = touches.copy()
-    touches[rows] = part
-    return touches
+    touches[pressed.rows[drop], pressed.sensors[drop]] = 0.0
+    return touches, pressed.subset(keep_entries=~drop)

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from interpret.baselines import GaussianKernelInterpreter
-from interpret.interpreter import TouchInterpreter
+from interpret.interpreter import TouchInterpreter, ridge_moments
 from interpret.local_meaning import LocalMeaning
 
 RIDGE_ALPHA = 0.1
@@ -96,12 +96,14 @@ class RidgeMethod(_Teachable, TouchInterpreter):
         self._map: np.ndarray | None = None
 
     def add_many(self, touches, contexts, deltas) -> None:
-        touches, contexts, deltas = self._checked(touches, contexts, deltas)
-        super().add_many(touches, contexts, deltas)
-        x = np.hstack([touches, contexts])
-        self._gram += x.T @ x
-        self._cross += x.T @ deltas
-        self._seen |= np.any(touches > 0, axis=0)
+        touches, contexts, deltas, pressed = self._validated(touches, contexts, deltas)
+        first = self.n_examples
+        super().add_many(touches, contexts, deltas, checked=True, pressed=pressed)
+        rows = slice(first, self.n_examples)  # the stored contiguous copies multiply fastest
+        gram, cross = ridge_moments(self._touches[rows], self._contexts[rows], self._deltas[rows], pressed)
+        self._gram += gram
+        self._cross += cross
+        self._seen[pressed.sensors] = True
         self._map = None
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:

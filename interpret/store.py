@@ -31,6 +31,7 @@ from urllib.parse import quote
 
 import numpy as np
 
+from interpret.store_packs import PACK_MIN_ROWS, read_pack, write_pack
 from interpret.store_schema import (
     SCHEMA_VERSION,
     SPARSE_MARK,
@@ -477,64 +478,98 @@ class MeaningStore:
             Rows of other sizes or with unreadable or non-finite vectors are skipped and reported.
         progress : called as ``progress(done, total)`` after each chunk of rows
 
-        touch, context and delta are column slices of one (E, n_sensors + n_context + n_joints) array.
+        touch, context and delta are separate C-contiguous arrays.
         """
-        with self._sql("reading the examples") as db, self._snapshot(db):
-            user_id = self._user_id(user)
-            total = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ?",
-                               (user_id, robot)).fetchone()[0]
-            if sizes is None:
-                sizes = self._common_sizes(db, user_id, robot)
-            n = sizes[0]
-            widths = tuple(k * VECTOR_DTYPE.itemsize for k in sizes)
-            header = SPARSE_MARK + int(min(n, 0xFFFF)).to_bytes(2, "little")
-            fits = ("typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
-                    "AND (length(touch) = ? OR (substr(touch, 1, 3) = ? AND (length(touch) - 3) % 10 = 0)) "
-                    "AND length(context) = ? AND length(delta) = ?")
-            where = "WHERE user_id = ? AND robot = ? AND "
-            params = (user_id, robot, widths[0], header, widths[1], widths[2])
-            # one bytes object for the joined context and delta of a row, copied once into one array
-            cursor = db.execute(f"SELECT id, touch, CAST(context || delta AS BLOB) FROM examples {where} {fits} "
-                                "ORDER BY id", params)
-            width = sum(sizes)
-            table = np.zeros((total, width), VECTOR_DTYPE)
-            ids_array = np.empty(total, np.int64)
-            damaged = np.zeros(total, bool)
-            rows = 0
-            while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
-                k = len(chunk)
-                ids_array[rows:rows + k] = [row[0] for row in chunk]
-                joined = b"".join([row[2] for row in chunk])
-                table[rows:rows + k, n:] = np.frombuffer(joined, VECTOR_DTYPE).reshape(k, width - n)
-                damaged[rows:rows + k] = _fill_touches(table[rows:rows + k, :n], [row[1] for row in chunk])
-                rows += k
-                if progress is not None:
-                    progress(rows, total)
-            skipped = [] if rows == total else [  # rows of other sizes or types: rare, so read them apart
-                SkippedRow(row_id, _size_problem(vectors, sizes)) for row_id, *vectors in db.execute(
-                    f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id", params)]
-            if progress is not None and (rows < total or not total):
-                progress(total, total)
-        table, ids_array, damaged = table[:rows], ids_array[:rows], damaged[:rows]
+        with self._lock:  # the pack written below holds what was read: no write of ours in between
+            with self._sql("reading the examples") as db, self._snapshot(db):
+                user_id = self._user_id(user)
+                if sizes is None:
+                    sizes = self._common_sizes(db, user_id, robot)
+                pack = read_pack(db, user_id, robot, sizes) if user_id is not None else None
+                after = -1 if pack is None else pack.last_id
+                ids, touch, vectors, skipped = self._read_rows(db, user_id, robot, sizes, after, progress)
+                last_id = db.execute("SELECT max(id) FROM examples WHERE user_id = ? AND robot = ?",
+                                     (user_id, robot)).fetchone()[0]
+                version = db.execute("PRAGMA data_version").fetchone()[0]
+            if pack is not None:
+                skipped = [SkippedRow(i, reason) for i, reason in pack.skipped] + skipped
+                if len(ids):
+                    ids, touch, vectors = (np.concatenate(pair) for pair in
+                                           ((pack.ids, ids), (pack.touch, touch), (pack.vectors, vectors)))
+                else:
+                    ids, touch, vectors = pack.ids, pack.touch, pack.vectors
+            read = len(ids) + len(skipped) - (0 if pack is None else len(pack.ids) + len(pack.skipped))
+            if self.persistent and user_id is not None and read >= PACK_MIN_ROWS:
+                self._write_pack(user_id, robot, sizes, last_id, version, ids, touch, vectors, skipped)
+        context = np.ascontiguousarray(vectors[:, :sizes[1]])
+        delta = np.ascontiguousarray(vectors[:, sizes[1]:])
+        self.last_skipped = skipped
+        return StoredArrays(touch, context, delta, ids, skipped)
+
+    def _write_pack(self, user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int, version: int,
+                    ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray, skipped: list[SkippedRow]) -> None:
+        """Pack what was just read, unless another program has written since (its change may not be
+        in it); a pack is only a cache, so a failure to write it (a full disk) changes nothing."""
+        with suppress(MeaningStoreError), self._transaction("packing the examples") as db:
+            if db.execute("PRAGMA data_version").fetchone()[0] == version:
+                write_pack(db, user_id, robot, sizes, last_id, ids, touch, vectors,
+                           [(row.id, row.reason) for row in skipped])
+
+    def _read_rows(self, db: sqlite3.Connection, user_id: int | None, robot: str, sizes: tuple[int, int, int],
+                   after: int, progress: Callable[[int, int], None] | None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[SkippedRow]]:
+        """(ids, touch, context and delta side by side, skipped rows) of the rows with id > ``after``."""
+        total = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ? AND id > ?",
+                           (user_id, robot, after)).fetchone()[0]
+        n = sizes[0]
+        widths = tuple(k * VECTOR_DTYPE.itemsize for k in sizes)
+        header = SPARSE_MARK + int(min(n, 0xFFFF)).to_bytes(2, "little")
+        fits = ("typeof(touch) = 'blob' AND typeof(context) = 'blob' AND typeof(delta) = 'blob' "
+                "AND (length(touch) = ? OR (substr(touch, 1, 3) = ? AND (length(touch) - 3) % 10 = 0)) "
+                "AND length(context) = ? AND length(delta) = ?")
+        where = "WHERE user_id = ? AND robot = ? AND id > ? AND "
+        params = (user_id, robot, after, widths[0], header, widths[1], widths[2])
+        # one bytes object for the joined context and delta of a row, copied once into one array
+        cursor = db.execute(f"SELECT id, touch, CAST(context || delta AS BLOB) FROM examples {where} {fits} "
+                            "ORDER BY id", params)
+        rest = sizes[1] + sizes[2]
+        touch = np.zeros((total, n), VECTOR_DTYPE)  # separate, contiguous arrays: the interpreters'
+        vectors = np.empty((total, rest), VECTOR_DTYPE)  # passes over them run several times faster
+        ids = np.empty(total, np.int64)
+        damaged = np.zeros(total, bool)
+        rows = 0
+        while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
+            k = len(chunk)
+            ids[rows:rows + k] = [row[0] for row in chunk]
+            joined = b"".join([row[2] for row in chunk])
+            vectors[rows:rows + k] = np.frombuffer(joined, VECTOR_DTYPE).reshape(k, rest)
+            damaged[rows:rows + k] = _fill_touches(touch[rows:rows + k], [row[1] for row in chunk])
+            rows += k
+            if progress is not None:
+                progress(rows, total)
+        skipped = [] if rows == total else [  # rows of other sizes or types: rare, so read them apart
+            SkippedRow(row_id, _size_problem(blobs, sizes)) for row_id, *blobs in db.execute(
+                f"SELECT id, touch, context, delta FROM examples {where} NOT ({fits}) ORDER BY id", params)]
+        if progress is not None and (rows < total or not total):
+            progress(total, total)
+        touch, vectors, ids, damaged = touch[:rows], vectors[:rows], ids[:rows], damaged[:rows]
         if damaged.any():
             skipped += [SkippedRow(int(i), "touch: sparse sensor numbers must rise and stay below the sensor count")
-                        for i in ids_array[damaged]]
-            table, ids_array = table[~damaged], ids_array[~damaged]
-        a, b = sizes[0], sizes[0] + sizes[1]
-        touch = table[:, :a]
-        finite = np.isfinite(table).all(axis=1)
+                        for i in ids[damaged]]
+            touch, vectors, ids = touch[~damaged], vectors[~damaged], ids[~damaged]
+        finite = np.isfinite(vectors.sum(axis=1)) & np.isfinite(touch.sum(axis=1))  # one pass; rows that
+        if not finite.all():  # fail it are looked at value by value (huge finite values can sum to inf)
+            finite[~finite] = np.isfinite(vectors[~finite]).all(axis=1) & np.isfinite(touch[~finite]).all(axis=1)
         strongest = touch.max(axis=1, initial=0.0)
         touch_ok = (touch.min(axis=1, initial=0.0) >= 0) & (strongest > 0) & (strongest <= 1)
         if not (finite & touch_ok).all():
-            skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids_array[~finite]]
+            skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids[~finite]]
             skipped += [SkippedRow(int(i), "touch: expected intensities in [0, 1], at least one above 0")
-                        for i in ids_array[finite & ~touch_ok]]
+                        for i in ids[finite & ~touch_ok]]
             keep = finite & touch_ok
-            table, ids_array = table[keep], ids_array[keep]
+            touch, vectors, ids = touch[keep], vectors[keep], ids[keep]
         skipped.sort(key=lambda row: row.id)
-        parts = [table[:, :a], table[:, a:b], table[:, b:]]
-        self.last_skipped = skipped
-        return StoredArrays(parts[0], parts[1], parts[2], ids_array, skipped)
+        return ids, touch, vectors, skipped
 
     @staticmethod
     def _common_sizes(db: sqlite3.Connection, user_id: int, robot: str) -> tuple[int, int, int]:

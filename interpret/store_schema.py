@@ -8,7 +8,7 @@ from contextlib import suppress
 
 import numpy as np
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 VECTOR_DTYPE = np.dtype("<f8")
 MIGRATION_CHUNK_ROWS = 5000
 # A touch is stored sparse (version 4): b"S", the number of sensors (uint16), then one
@@ -16,6 +16,36 @@ MIGRATION_CHUNK_ROWS = 5000
 # multiple of 8, so a dense float64 touch (versions 3 and older) is still told apart and read.
 SPARSE_MARK = b"S"
 SPARSE_PAIR = np.dtype([("sensor", "<u2"), ("value", "<f8")])
+
+# The packs of version 5 (see interpret/store_packs.py) and the triggers that drop a stale one
+PACK_SCHEMA = (
+    """CREATE TABLE example_packs (
+        user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+        robot TEXT NOT NULL,
+        n_sensors INTEGER NOT NULL,
+        n_context INTEGER NOT NULL,
+        n_joints INTEGER NOT NULL,
+        last_id INTEGER NOT NULL,
+        rows INTEGER NOT NULL,
+        ids BLOB NOT NULL,
+        counts BLOB NOT NULL,
+        sensors BLOB NOT NULL,
+        touch_values BLOB NOT NULL,
+        vectors BLOB NOT NULL,
+        skipped TEXT NOT NULL,
+        PRIMARY KEY (user_id, robot)
+    )""",
+    """CREATE TRIGGER example_packs_stale_on_delete AFTER DELETE ON examples BEGIN
+        DELETE FROM example_packs WHERE user_id = OLD.user_id AND robot = OLD.robot AND OLD.id <= last_id;
+    END""",
+    """CREATE TRIGGER example_packs_stale_on_update AFTER UPDATE ON examples BEGIN
+        DELETE FROM example_packs WHERE (user_id = OLD.user_id AND robot = OLD.robot)
+                                     OR (user_id = NEW.user_id AND robot = NEW.robot);
+    END""",
+    """CREATE TRIGGER example_packs_stale_on_insert AFTER INSERT ON examples BEGIN
+        DELETE FROM example_packs WHERE user_id = NEW.user_id AND robot = NEW.robot AND NEW.id <= last_id;
+    END""",
+)
 
 MIGRATIONS = {
     # version 0 -> 1: users and examples
@@ -48,6 +78,8 @@ MIGRATIONS = {
     """,
     # version 3 -> 4: touches stored sparse (converted by _sparse_touches); no table changes
     4: "",
+    # version 4 -> 5: packs (interpret/store_packs.py), made by _create_packs: triggers hold ";"
+    5: "",
     # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
     3: """
         CREATE TABLE examples_v3 (
@@ -108,6 +140,9 @@ def migrate(db: sqlite3.Connection, version: int) -> None:
                 _vectors_to_blobs(db)
             if target == 4:
                 _sparse_touches(db)
+            if target == 5:
+                for statement in PACK_SCHEMA:
+                    db.execute(statement)
             db.execute(f"PRAGMA user_version = {target}")
             db.execute("COMMIT")
         except BaseException:

@@ -185,3 +185,39 @@ def test_weights_name_the_taught_examples_that_answer(name):
     index, weights = interpreter.weights(np.array([0.5, 0, 0]), np.zeros(3))
     assert len(index) == len(weights) and set(index.tolist()) <= {0, 1}
     assert 0 in index[weights > 0].tolist()
+
+
+def test_a_batch_stores_firm_touches_their_mirror_images_and_the_ridge_moments():
+    """The batch path works on the pressed entries only; this is what it must equal, densely."""
+    rng = np.random.default_rng(4)
+    touches, contexts, deltas = _random_examples(rng, 60)
+    touches[::5, 6] = LIGHT  # light brushes beside firmer presses are dropped
+    mirror = (np.array([1, 0, 3, 2, 4, 6, 5]), np.array([1, 0, 2]), np.array([-1.0, -1.0, 1.0]))
+    interpreter = make("default", 7, 3, mirror=mirror)
+    interpreter.teach_many(touches, contexts, deltas)
+    light = (touches > 0) & (touches <= LIGHT) & (touches > LIGHT).any(axis=1, keepdims=True)
+    firm_touches = np.where(light, 0.0, touches)
+    mirrored = firm_touches[:, mirror[0]]
+    differs = np.any((mirrored > 0) != (firm_touches > 0), axis=1)
+    stored = interpreter._store
+    assert np.array_equal(stored.touches, np.vstack([firm_touches, mirrored[differs]]))
+    assert np.array_equal(stored.deltas[60:], (mirror[2] * deltas[:, mirror[1]])[differs])
+    assert np.array_equal(stored.contexts[60:, 3], contexts[differs, 3])
+    assert np.array_equal(stored.contexts[60:, 4], -contexts[differs, 4])
+    x = np.hstack([firm_touches, contexts])
+    assert interpreter._gram == pytest.approx(x.T @ x, abs=1e-12)
+    assert interpreter._cross == pytest.approx(x.T @ deltas, abs=1e-12)
+
+
+@pytest.mark.parametrize("pressed_per_row", [2, 12])
+def test_ridge_moments_sparse_and_dense_agree(pressed_per_row):
+    from interpret.interpreter import Pressed, ridge_moments
+
+    rng = np.random.default_rng(5)
+    touches = np.zeros((50, 20))
+    for row in touches:
+        row[rng.choice(20, pressed_per_row, replace=False)] = rng.uniform(0.05, 1.0, pressed_per_row)
+    contexts, deltas = rng.normal(size=(50, 4)), rng.normal(size=(50, 3))
+    gram, cross = ridge_moments(touches, contexts, deltas, Pressed.of(touches))  # 12 a row: the dense product
+    x = np.hstack([touches, contexts])
+    assert gram == pytest.approx(x.T @ x, abs=1e-12) and cross == pytest.approx(x.T @ deltas, abs=1e-12)
