@@ -31,6 +31,7 @@ from robot.model import RobotModel
 from robot.skin_fit import SKIN_CONTYPE
 
 MARGIN_M = 0.003  # parts count as colliding a little before they touch (slightly larger cuboids)
+RECENT = 8  # postures whose collision answer is kept
 PATH_STEP_RAD = math.radians(1.0)  # no joint moves further than this between two checked postures
 REFINE_STEPS = 5  # bisection between the last free sample and the first contact (1 deg / 32)
 
@@ -77,6 +78,7 @@ class SelfCollision:
         self._geom_part[[p.geom_id for p in robot.parts]] = np.arange(len(robot.parts))
         self.neighbours = self._neighbour_pairs()
         self.baseline = self._pairs(robot.default_posture)
+        self._recent: dict[bytes, frozenset[tuple[int, int]]] = {}
 
     def _neighbour_pairs(self) -> set[tuple[int, int]]:
         """Pairs of parts on one rigid body, or on a parent and its child (MuJoCo's weld bodies:
@@ -99,8 +101,19 @@ class SelfCollision:
             return set(zip(parts[:, 0].tolist(), parts[:, 1].tolist(), strict=True)) - self.neighbours
 
     def colliding(self, posture: np.ndarray) -> set[tuple[int, int]]:
-        """Pairs of part indices that would collide at ``posture`` (beyond the baseline)."""
-        return self._pairs(posture) - self.baseline
+        """Pairs of part indices that would collide at ``posture`` (beyond the baseline).  The last
+        ``RECENT`` postures' answers are kept, keyed by their exact values: each tick's move starts
+        where the last one was checked to end."""
+        key = np.asarray(posture, dtype=float).tobytes()
+        with self._lock:
+            found = self._recent.get(key)
+        if found is None:
+            found = frozenset(self._pairs(posture) - self.baseline)
+            with self._lock:
+                self._recent[key] = found
+                if len(self._recent) > RECENT:
+                    del self._recent[next(iter(self._recent))]  # the oldest (dicts keep their order)
+        return set(found)
 
     def colliding_parts(self, posture: np.ndarray) -> frozenset[int]:
         return self._parts(self.colliding(posture))

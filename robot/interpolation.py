@@ -11,9 +11,12 @@ Three kinds, chosen per segment (by the keyframe that starts it):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 INTERPOLATIONS = ("linear", "smooth", "minjerk")
+COUNT_CELLS = 1 << 16  # times x joints x knots up to which a sample counts the knots before t at once
 
 
 def pchip_slopes(times: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -139,6 +142,15 @@ class TrackTable:
         self._last_v = self.knot_v[self._rows, self.count - 1]
         self._cyclic = self.period > 0
         self._safe_period = np.where(self._cyclic, self.period, 1.0)
+        self._last_time, self._last_value = math.nan, np.zeros(n)
+
+    def sample_at(self, t: float) -> np.ndarray:
+        """``sample([t])[0]``, kept for the last ``t``: one tick of the editor samples the same moment
+        for the robot and for the view."""
+        if t != self._last_time:  # a NaN is never equal: sampled again
+            self._last_value = self.sample(np.array([t], dtype=float))[0]
+            self._last_time = t
+        return self._last_value.copy()
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         """Values (len(times), n_joints) at the motion times ``times`` (s)."""
@@ -148,9 +160,12 @@ class TrackTable:
         # k = the segment's starting knot: the number of knots at or before t, less one (each row of
         # knot_t is sorted, padded with inf)
         t = np.broadcast_to(t, (t.shape[0], len(self._rows)))
-        k = np.empty(t.shape, dtype=np.intp)
-        for j in self._rows:
-            k[:, j] = np.searchsorted(self.knot_t[j], t[:, j], side="right") - 1
+        if t.size * self.knot_t.shape[1] <= COUNT_CELLS:  # a few times (the editor's tick): count at once
+            k = np.count_nonzero(self.knot_t[None, :, :] <= t[:, :, None], axis=2) - 1
+        else:
+            k = np.empty(t.shape, dtype=np.intp)
+            for j in self._rows:
+                k[:, j] = np.searchsorted(self.knot_t[j], t[:, j], side="right") - 1
         k = np.clip(k, 0, np.maximum(self.count - 2, 0))
         rows = self._rows
         value = segment_values(self.kind[rows, k], self.knot_t[rows, k], self.knot_t[rows, k + 1],

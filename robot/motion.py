@@ -131,7 +131,7 @@ class KeyframeMotion:
 
     def sample(self, t: float) -> np.ndarray:
         """Posture (rad) at motion time ``t``; the Policy interface."""
-        return self._build_table().sample(np.array([t], dtype=float))[0]
+        return self._build_table().sample_at(float(t))
 
     def sample_many(self, times: Sequence[float]) -> np.ndarray:
         """Postures (len(times), n_joints) at ``times``, all joints and times in one call: for

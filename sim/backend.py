@@ -1,7 +1,10 @@
 """MujocoBackend: the simulated robot behind the RobotBackend interface.  Physics runs on the
-backend's own thread (real time, scaled by ``speed``, or as fast as possible); every public method
-only exchanges data under a lock, so the GUI thread never waits on physics.  A reactive policy
-(robust playback) can be ticked on that thread at every control period (``play_reactive``).
+backend's own thread (real time, scaled by ``speed``, or as fast as possible).  Two locks: the
+physics thread holds ``_sim_lock`` while it steps; commands, pushes and the published state pass
+under ``_lock``, which is never held across a step, so the GUI thread's commands and reads never
+wait on physics (only the rare calls that need the simulation itself, a reset, the power of the
+joints, ``with_sim``, wait for the step under way to end).  A reactive policy (robust playback)
+can be ticked on that thread at every control period (``play_reactive``).
 
 A simulation that goes unstable (``Simulation`` puts the robot back at rest) or warns is reported
 through ``problems`` / ``last_problem`` (not fatal: the simulation goes on from rest, the move
@@ -37,13 +40,18 @@ class MujocoBackend:
         self.realtime = realtime
         self.speed = speed
         self.start = start
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the exchange: _command, _policy, _pushes, _release, _state
+        self._sim_lock = threading.Lock()  # self.sim, _ramp, _running (the physics thread's own)
         self._worker = Worker(self._loop, "mujoco-backend", join_s=5.0)
         self._paused = False
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
+        self._command: tuple[np.ndarray, float] | None = None  # the latest command, not yet begun
         self._policy = None  # a ReactivePolicy ticked on the physics thread (play_reactive)
+        self._running = None  # the policy the physics thread has reset and ticks
         self._policy_origin_s = 0.0
         self._pushes: tuple[str, np.ndarray, np.ndarray] | None = None
+        self._release = False
+        self._restart = False  # play_reactive was called: the policy starts (again) at the next period
         self.sim.reset(robot.default_posture, start)
         self._state = self.sim.state()
         self.error: BaseException | None = None
@@ -90,19 +98,36 @@ class MujocoBackend:
 
     def _tick(self, steps: int) -> float:
         """One control period: targets, pushes, physics, published state; returns the sim time."""
-        with self._lock:
-            if self._policy is not None:  # closed loop, as sim.run.run_policy: told the state sensed last
-                self.sim.set_targets(self._policy.act(self.sim.time_s - self._policy_origin_s, self._state))
+        with self._sim_lock:
+            with self._lock:
+                command, self._command = self._command, None
+                policy, pushes, release, self._release = self._policy, self._pushes, self._release, False
+                restart, self._restart = self._restart, False
+            sim = self.sim
+            if release:
+                sim.release_pushes()
+            if command is not None:
+                self._ramp = (sim.time_s, sim.data.ctrl[sim.actuator].copy(), *command)
+            if restart or policy is not self._running:  # a new reacting player (or none): it starts here
+                self._running = policy
+                if policy is not None:
+                    self._ramp = None
+                    policy.reset()
+                    self._policy_origin_s = sim.time_s
+            if policy is not None:  # closed loop, as sim.run.run_policy: told the state sensed last
+                sim.set_targets(policy.act(sim.time_s - self._policy_origin_s, self._state))
             else:
                 self._apply_ramp()
-            if self._pushes is not None:
-                self.sim.push(*self._pushes)
-            self.sim.step(steps)
-            if self.sim.problems != self._physics_problems:
+            if pushes is not None:
+                sim.push(*pushes)
+            sim.step(steps)
+            if sim.problems != self._physics_problems:
                 self._report_physics_problem()
             self._watch_fall()
-            self._state = self.sim.state()
-            return self.sim.time_s
+            state = sim.state()
+            with self._lock:
+                self._state = state
+            return sim.time_s
 
     def _torso_rotation(self) -> np.ndarray:
         return self.sim.data.xmat[self.sim.torso].reshape(3, 3).copy()
@@ -124,8 +149,9 @@ class MujocoBackend:
         problem = self.sim.last_problem
         if problem.diverged:  # the robot is back at rest: do not drive or push it on from there
             self._ramp = None
-            self._policy = None
-            self._pushes = None
+            with self._lock:
+                self._command = self._policy = self._pushes = None
+            self._running = None
             self.sim.release_pushes()
         self.last_problem = BackendError(problem.message, self.name)
         self.problems += 1
@@ -142,28 +168,29 @@ class MujocoBackend:
     # -- RobotBackend ------------------------------------------------------------------------
 
     def command(self, posture: np.ndarray, duration_s: float) -> None:
-        """Move to ``posture`` over ``duration_s``; a reactive policy playing stops (a command,
-        e.g. the safety layer's emergency stop, always takes over)."""
+        """Move to ``posture`` over ``duration_s``, from where the motors are driven when the next
+        control period begins; a reactive policy playing stops (a command, e.g. the safety layer's
+        emergency stop, always takes over)."""
+        target = self.robot.clamp(posture)
         with self._lock:
             self._policy = None
-            origin = self.sim.data.ctrl[self.sim.actuator].copy()
-            self._ramp = (self.sim.time_s, origin, self.robot.clamp(posture), max(0.0, float(duration_s)))
+            self._command = (target, max(0.0, float(duration_s)))
 
     def set_power(self, mask: np.ndarray) -> None:
-        with self._lock:
+        with self._sim_lock:
             self.sim.set_power(mask)
-            self._state = self.sim.state()
+            state = self.sim.state()
+            with self._lock:
+                self._state = state
 
     def play_reactive(self, policy) -> None:
-        """Tick ``policy`` (a ``robot.policy.ReactivePolicy``, reset here) at every control period
-        on the physics thread, from the state sensed at the end of the previous one, as
+        """Tick ``policy`` (a ``robot.policy.ReactivePolicy``, reset when it starts) at every control
+        period on the physics thread, from the state sensed at the end of the previous one, as
         ``sim.run.run_policy`` does; None stops it (the robot holds its last targets)."""
         with self._lock:
-            self._ramp = None
-            if policy is not None:
-                policy.reset()
-                self._policy_origin_s = self.sim.time_s
+            self._command = None
             self._policy = policy
+            self._restart = True
 
     @property
     def reactive_policy(self):
@@ -176,12 +203,14 @@ class MujocoBackend:
     # -- simulation controls -----------------------------------------------------------------
 
     def reset(self, posture: np.ndarray | None = None, start: str | None = None) -> None:
-        with self._lock:
-            self._ramp = None
-            self._policy = None
-            self._pushes = None
+        with self._sim_lock:
+            self._ramp = self._running = None
             self.sim.reset(posture, start or self.start)
-            self._state = self.sim.state()
+            state = self.sim.state()
+            with self._lock:
+                self._command = self._policy = self._pushes = None
+                self._release = self._restart = False
+                self._state = state
             self._upright, self.fallen = self._torso_rotation(), False
 
     def pause(self) -> None:
@@ -205,11 +234,11 @@ class MujocoBackend:
     def release(self) -> None:
         with self._lock:
             self._pushes = None
-            self.sim.release_pushes()
+            self._release = True  # the physics thread lets go at its next control period
 
     def with_sim(self, use):
-        """``use(simulation)`` between two physics steps (under the lock); returns what it returns."""
-        with self._lock:
+        """``use(simulation)`` between two physics steps; returns what it returns."""
+        with self._sim_lock:
             return use(self.sim)
 
     def run_for(self, seconds: float) -> None:

@@ -172,10 +172,12 @@ def scalar_track_value(track, t):
     return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * m1
 
 
+@pytest.mark.parametrize("cells", [0, 1 << 16])  # the knots searched joint by joint, or counted at once
 @pytest.mark.parametrize("loop", [True, False])
-def test_sampling_all_joints_at_once_gives_the_scalar_values_exactly(loop):
+def test_sampling_all_joints_at_once_gives_the_scalar_values_exactly(loop, cells, monkeypatch):
     """The table samples all joints (and many times) in one call, with the very same numbers as
     the scalar evaluation: masks, mixed kinds, a wrapped loop, before and after the keys."""
+    monkeypatch.setattr("robot.interpolation.COUNT_CELLS", cells)
     m = motion([(0.2, [0, 1, 2], [True, True, False], "smooth"), (0.9, [1, -1, 0], [True, False, True], "minjerk"),
                 (1.6, [0.5, 2, -1], None, "linear"), (2.1, [-1, 0, 1], [False, True, True], "smooth")],
                loop=loop, duration_s=2.5, rest_posture=[0, 0, 0.3])

@@ -49,6 +49,7 @@ class JointPanel(QScrollArea):
         self.spins: dict[int, QDoubleSpinBox] = {}
         self.boxes: dict[str, QGroupBox] = {}
         self.power: dict[int, QCheckBox] = {}
+        self._showing = False
         body = QWidget()
         column = QVBoxLayout(body)
         column.setContentsMargins(4, 4, 4, 4)
@@ -132,17 +133,25 @@ class JointPanel(QScrollArea):
         self.editor.set_joint(joint, self._to_rad(self.sliders[joint].value()))
 
     def _on_slider_value_changed(self, joint: int, value: int) -> None:
-        if not self.sliders[joint].isSliderDown():  # keyboard / page steps: commit at once
+        if not self._showing and not self.sliders[joint].isSliderDown():  # keyboard / page steps: commit at once
             self.editor.set_joint(joint, self._to_rad(value))
 
     def _on_spin_finished(self, joint: int) -> None:
         self.editor.set_joint(joint, math.radians(self.spins[joint].value()))
 
     def _on_posture_changed(self) -> None:
+        """Show the posture; only the rows whose shown value changes are touched (this runs every
+        tick while a motion plays, and a spin box's setValue costs more than the comparison)."""
         posture = self.state.displayed_posture()
-        for joint, slider in self.sliders.items():
-            degrees = math.degrees(posture[joint])
-            with signals_blocked(slider), signals_blocked(self.spins[joint]):
-                if not slider.isSliderDown():
-                    slider.setValue(round(degrees * STEPS_PER_DEGREE))
-                self.spins[joint].setValue(degrees)
+        self._showing = True  # the sliders' valueChanged is ours, not the user's
+        try:
+            for joint, slider in self.sliders.items():
+                degrees = math.degrees(posture[joint])
+                steps = round(degrees * STEPS_PER_DEGREE)
+                if steps != slider.value() and not slider.isSliderDown():
+                    slider.setValue(steps)
+                spin = self.spins[joint]
+                if round(degrees, 1) != spin.value():  # the spin box keeps one decimal
+                    spin.setValue(degrees)
+        finally:
+            self._showing = False
