@@ -119,6 +119,41 @@ def test_the_threaded_simulation_runs_in_real_time_without_blocking(vision4g):
     assert backend.error is None
 
 
+def test_commands_and_the_state_pass_while_a_physics_step_is_under_way(vision4g):
+    """The physics thread is held inside a step; the GUI thread's calls must still return."""
+    import threading
+
+    backend = MujocoBackend(vision4g, realtime=False, fixed_base=True)
+    stepping, finish, done = threading.Event(), threading.Event(), threading.Event()
+    step = backend.sim.step
+
+    def held_step(steps):
+        stepping.set()
+        finish.wait(10)
+        step(steps)
+
+    backend.sim.step = held_step
+    backend.connect()
+    try:
+        assert stepping.wait(10)
+
+        def gui():
+            backend.latest_state()
+            backend.command(vision4g.default_posture + 0.1, 0.2)
+            backend.push(vision4g.parts[0].name, np.zeros(3), np.array([0.0, 0.0, 1.0]))
+            backend.release()
+            backend.play_reactive(None)
+            done.set()
+
+        threading.Thread(target=gui, daemon=True).start()
+        assert done.wait(5), "a command or the state waited for the physics step"
+    finally:
+        finish.set()
+        backend.sim.step = step
+        backend.close()
+    assert backend.error is None
+
+
 # -- safety ---------------------------------------------------------------------------------------
 
 def safety(robot, **kwargs):
