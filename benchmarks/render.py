@@ -7,8 +7,10 @@ the same camera, ``update_scene`` + ``render``.  Ours: the robot posed at its de
 with a pressed face, the centre of gravity, the CoM velocity arrow, a red part and a highlighted
 part; then with no overlays; then M3-Neony with its whole skin drawn.  The renders alternate for
 ``ROUNDS`` rounds (the machine is shared) and each figure is the best round (the least
-disturbed).  For scale, also a scene of only the robot's boxes (no floor, sky or extra lights),
-each box a static geom where the posture puts it.
+disturbed; RENDER_ROUNDS sets how many).  For scale, also a scene of only the robot's boxes (no
+floor, sky or extra lights), each box a static geom where the posture puts it.  For a robot with a
+skin, also the bare scene with every patch a box geom of its part: plain MuJoCo drawing the same
+boxes as the view with its whole skin (the skin's own baseline).
 While something moves (playing, dragging, touching) the view draws fast frames, without
 multisampling, and the multisampled frame once things are still; both are printed.
 Target: <= 1.2x the bare scene."""
@@ -31,10 +33,10 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from robot.model import load_robot  # noqa: E402
-from sim.render import Overlays, RobotRenderer  # noqa: E402
+from sim.render import PATCH, Overlays, RobotRenderer  # noqa: E402
 
 WIDTH, HEIGHT = 800, 600
-ROUNDS = 30
+ROUNDS = int(os.environ.get("RENDER_ROUNDS", "30"))
 
 
 def bare_frame(robot, qpos, camera):
@@ -75,6 +77,33 @@ def boxes_only_frame(robot, qpos, camera):
     return frame, renderer
 
 
+def bare_skin_frame(robot, qpos, camera, ours: RobotRenderer):
+    """The bare scene with every skin patch a box geom of its part's body, where and as large as
+    the view draws it: plain MuJoCo drawing the same boxes as the view with its whole skin."""
+    spec = robot.model_spec()
+    m = robot.mj_model
+    for k, sensor in enumerate(robot.sensors):
+        geom = robot.parts[robot.part_index[sensor.part]].geom_id
+        rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(rotation, m.geom_quat[geom])
+        body = spec.body(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[geom])))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=ours._sensor_half[k], quat=m.geom_quat[geom],
+                      pos=m.geom_pos[geom] + rotation.reshape(3, 3) @ ours._sensor_centre[k], rgba=PATCH,
+                      contype=0, conaffinity=0)
+    model = spec.compile()
+    model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH, HEIGHT
+    renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+
+    def frame():
+        mujoco.mj_kinematics(model, data)
+        renderer.update_scene(data, camera)
+        return renderer.render()
+
+    return frame, renderer
+
+
 def best_ms(frames: dict) -> tuple[dict, dict]:
     """Best (wall ms, CPU ms of the whole process, GL threads included) per frame function."""
     wall = {name: [] for name in frames}
@@ -105,6 +134,9 @@ def main() -> None:
         frames = {"bare": bare, "boxes": boxes, "overlays": lambda r=ours, q=qpos, o=editor: r.render(q, o),
                   "none": lambda r=ours, q=qpos: r.render(q, Overlays(show_patches=False, show_cog=False)),
                   "fast": lambda r=ours, q=qpos, o=editor: r.render(q, o, fast=True)}
+        skin = robot.sidecar.sensor_kind == "skin"
+        if skin:
+            frames["bare skin"], skin_renderer = bare_skin_frame(robot, qpos, ours.camera, ours)
         ms, cpu = best_ms(frames)
         base = ms["bare"]
         what = "whole skin, a pressed patch" if robot.sidecar.sensor_kind == "skin" else "a pressed face"
@@ -118,6 +150,12 @@ def main() -> None:
         print(f"  CPU ms per frame (GL threads included): bare {cpu['bare']:.1f}, with overlays {cpu['overlays']:.1f} "
               f"(ratio {cpu['overlays'] / cpu['bare']:.2f}), without {cpu['none']:.1f} (ratio "
               f"{cpu['none'] / cpu['bare']:.2f}), only the boxes {cpu['boxes']:.1f}")
+        if skin:
+            print(f"  the same boxes as ours with its whole skin, drawn by plain MuJoCo (every patch a box geom): "
+                  f"{ms['bare skin']:.1f} ms; ours with overlays {ms['overlays']:.1f} ms, ratio "
+                  f"{ms['overlays'] / ms['bare skin']:.2f} (target <= 1.2); fast frames ratio "
+                  f"{ms['fast'] / ms['bare skin']:.2f}")
+            skin_renderer.close()
         for renderer in (ours, bare_renderer, boxes_renderer):
             renderer.close()
 
