@@ -39,13 +39,13 @@ WIDTH, HEIGHT = 800, 600
 ROUNDS = int(os.environ.get("RENDER_ROUNDS", "30"))
 
 
-def bare_frame(robot, qpos, camera):
-    """A plain MuJoCo renderer of the robot's boxes: the baseline frame function."""
-    model = copy.copy(robot.mj_model)
+def plain_frame(model: mujoco.MjModel, qpos: np.ndarray | None, camera):
+    """(a frame function drawing ``model`` at ``qpos`` with a plain ``mujoco.Renderer``, the renderer)."""
     model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH, HEIGHT
     renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
     data = mujoco.MjData(model)
-    data.qpos[:] = qpos
+    if qpos is not None:
+        data.qpos[:] = qpos
 
     def frame():
         mujoco.mj_kinematics(model, data)
@@ -53,28 +53,23 @@ def bare_frame(robot, qpos, camera):
         return renderer.render()
 
     return frame, renderer
+
+
+def bare_frame(robot, qpos, camera):
+    """A plain MuJoCo renderer of the robot's boxes: the baseline frame function."""
+    return plain_frame(copy.copy(robot.mj_model), qpos, camera)
 
 
 def boxes_only_frame(robot, qpos, camera):
     """Only the robot's boxes, posed, in an otherwise empty MuJoCo scene."""
     xpos, xmat = robot.geom_poses(robot.posture_from_qpos(qpos), qpos)
     spec = mujoco.MjSpec()
-    spec.visual.global_.offwidth, spec.visual.global_.offheight = WIDTH, HEIGHT
     for part in robot.parts:
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, xmat[part.geom_id].reshape(9))
         spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=part.half_size_m, pos=xpos[part.geom_id],
                                 quat=quat, rgba=robot.mj_model.geom_rgba[part.geom_id])
-    model = spec.compile()
-    renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
-    data = mujoco.MjData(model)
-
-    def frame():
-        mujoco.mj_kinematics(model, data)
-        renderer.update_scene(data, camera)
-        return renderer.render()
-
-    return frame, renderer
+    return plain_frame(spec.compile(), None, camera)
 
 
 def bare_skin_frame(robot, qpos, camera, ours: RobotRenderer):
@@ -90,18 +85,7 @@ def bare_skin_frame(robot, qpos, camera, ours: RobotRenderer):
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=ours._sensor_half[k], quat=m.geom_quat[geom],
                       pos=m.geom_pos[geom] + rotation.reshape(3, 3) @ ours._sensor_centre[k], rgba=PATCH,
                       contype=0, conaffinity=0)
-    model = spec.compile()
-    model.vis.global_.offwidth, model.vis.global_.offheight = WIDTH, HEIGHT
-    renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
-    data = mujoco.MjData(model)
-    data.qpos[:] = qpos
-
-    def frame():
-        mujoco.mj_kinematics(model, data)
-        renderer.update_scene(data, camera)
-        return renderer.render()
-
-    return frame, renderer
+    return plain_frame(spec.compile(), qpos, camera)
 
 
 def best_ms(frames: dict) -> tuple[dict, dict]:
