@@ -21,7 +21,9 @@ What it changes from the thesis kernel, each kept because it measured better
    queries alike: a brushed neighbouring face does not make a new, never-taught touch.
 6. Left-right symmetry (option ``mirror``): every example is also stored mirrored, at weight
    ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right,
-   as long as the user's two sides agree (``symmetric``).
+   as long as the user's two sides agree: decided per pair of mirror-image sets from the
+   comparisons of that pair, with the user's overall agreement (``symmetric``) as the prior, so
+   one asymmetric pair does not switch the mirror off (or on) everywhere.
 7. Where no taught set covers a pressed sensor, ridge regression (Eq. 3.4) on [touch, context]
    answers for it (its touch coefficients; the whole of it when nothing is covered), so a touch
    never taught still gets the linear guess, and a low confidence.
@@ -79,6 +81,7 @@ class LocalMeaning:
         self._cross = np.zeros((size, n_joints))
         self._ridge: np.ndarray | None = None
         self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
+        self._pair_symmetry: dict[int, list] = {}  # the same per pair of mirror-image sets (_pair_key)
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         sensor_perm, joint_perm, joint_sign = (np.asarray(a) for a in mirror)
@@ -179,20 +182,51 @@ class LocalMeaning:
         guess = self._local_answer(touch, context, self._set_sensors[self._set_of[row]], rows, use_mirror=True)
         wanted = self._store._deltas[row]
         sizes = float(np.linalg.norm(wanted) * np.linalg.norm(guess))
-        self._symmetry[0] += float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
+        cosine = float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
+        self._symmetry[0] += cosine
         self._symmetry[1] += 1
+        pair = self._pair_symmetry.setdefault(self._pair_key(int(self._set_of[row])), [0.0, 0])
+        pair[0] += cosine
+        pair[1] += 1
+
+    def _pair_key(self, set_id: int) -> int:
+        """The bits of set ``set_id`` or of its mirror image, whichever is smaller: one key for both
+        (remembered per set: a set's sensors never change)."""
+        keys = self.__dict__.setdefault("_pair_keys", {})
+        if set_id not in keys:
+            inverse = np.argsort(self._mirror[0])
+            mirrored = sum(1 << int(s) for s in inverse[self._set_sensors[set_id]])
+            keys[set_id] = min(self._set_bits[set_id], mirrored)
+        return keys[set_id]
 
     @property
     def symmetric(self) -> bool:
-        """Whether mirror images are used: while the mean cosine between what the user taught and
-        the mirror image of what they taught on the other side is at least ``SYMMETRY_TRUST``
-        (with ``SYMMETRY_PRIOR`` pseudo-comparisons).  Only taught examples are compared, and a
-        touch is taught because its answer was wrong, so a symmetric user whose meanings depend on
-        the posture still disagrees in size; an asymmetric one is at chance (mean cosine near 0)."""
+        """Whether the user is symmetric overall: the mean cosine between what they taught and the
+        mirror image of what they taught on the other side is at least ``SYMMETRY_TRUST`` (with
+        ``SYMMETRY_PRIOR`` pseudo-comparisons).  Only taught examples are compared, and a touch is
+        taught because its answer was wrong, so a symmetric user whose meanings depend on the
+        posture still disagrees in size; an asymmetric one is at chance (mean cosine near 0).
+        Which mirror images answer is decided per pair of sets (``_mirror_trusted``), with this
+        overall trust as the prior."""
+        return self._mirror is not None and self._trust() >= SYMMETRY_TRUST
+
+    def _trust(self) -> float:
         total, count = self._symmetry
         prior_cosine, prior_count = SYMMETRY_PRIOR
-        trust = (total + prior_cosine * prior_count) / (count + prior_count)
-        return self._mirror is not None and trust >= SYMMETRY_TRUST
+        return (total + prior_cosine * prior_count) / (count + prior_count)
+
+    def _mirror_trusted(self, set_ids: np.ndarray) -> np.ndarray:
+        """Per set: whether its mirror images answer.  The comparisons of that set and its mirror
+        image decide, with ``SYMMETRY_PRIOR[1]`` pseudo-comparisons at the user's overall trust, so
+        a user symmetric in most places but not in one pair keeps the mirror everywhere else."""
+        if self._mirror is None:
+            return np.zeros(len(set_ids), dtype=bool)
+        overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
+        out = np.empty(len(set_ids), dtype=bool)
+        for k, set_id in enumerate(set_ids.tolist()):
+            total, count = self._pair_symmetry.get(self._pair_key(set_id), (0.0, 0))
+            out[k] = (total + overall * prior_count) / (count + prior_count) >= SYMMETRY_TRUST
+        return out
 
     # -- answering ----------------------------------------------------------------------------
 
@@ -249,9 +283,12 @@ class LocalMeaning:
         remaining = touch > 0
         if len(index) == 0:
             return touch, [], remaining
-        use_mirror = self.symmetric
-        if not use_mirror:
-            index = index[self._real[index]]
+        real = self._real[index]
+        if not real.all():
+            mirrored = np.unique(self._set_of[index[~real]])
+            index = index[real | np.isin(self._set_of[index], mirrored[self._mirror_trusted(mirrored)])]
+        if len(index) == 0:
+            return touch, [], remaining
         sets = self._set_of[index]
         ids, counts = np.unique(sets, return_counts=True)
         sizes = self._set_size[ids]
@@ -266,7 +303,7 @@ class LocalMeaning:
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
             rows = index[sets == set_id]
-            parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror)))
+            parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror=True)))
             if used == wanted:
                 break
         return touch, parts, remaining

@@ -148,6 +148,30 @@ def test_mirror_transfers_a_meaning_to_the_other_side_until_the_user_proves_asym
     assert interpreter.interpret(np.array([0, 0.5, 0]), np.zeros(4)) == pytest.approx([0.0, 0.2])
 
 
+def test_one_asymmetric_pair_of_faces_keeps_its_own_meaning_and_the_mirror_elsewhere():
+    # sensor pairs (0, 1), (3, 4), (5, 6) mirror each other, 2 is on the plane; joints 0 and 1 mirror
+    mirror = (np.array([1, 0, 2, 4, 3, 6, 5]), np.array([1, 0]), np.array([-1.0, -1.0]))
+    interpreter = make("default", 7, 2, mirror=mirror)
+    context = np.zeros(4)
+
+    def touch(sensor):
+        out = np.zeros(7)
+        out[sensor] = 0.5
+        return out
+
+    for _ in range(6):  # the user's faces 5 and 6 mean mirror images of each other
+        interpreter.teach(touch(5), context, [0.1, 0.0])
+        interpreter.teach(touch(6), context, [0.0, -0.1])
+    for _ in range(2):  # but face 4 means the opposite of face 3's mirror image
+        interpreter.teach(touch(3), context, [0.2, 0.0])
+        interpreter.teach(touch(4), context, [0.0, 0.2])
+    interpreter.teach(touch(0), context, [0.2, 0.0])
+    assert interpreter.symmetric
+    assert interpreter.interpret(touch(4), context) == pytest.approx([0.0, 0.2])  # its own meaning only
+    assert interpreter.interpret(touch(3), context) == pytest.approx([0.2, 0.0])
+    assert interpreter.interpret(touch(1), context) == pytest.approx([0.0, -0.2])  # face 0's mirror image
+
+
 def test_confidence_grows_with_support_and_is_zero_for_an_untaught_face():
     interpreter = make("default", 2, 1)
     touch, context = np.array([0.5, 0.0]), np.zeros(3)
