@@ -7,8 +7,10 @@
 Learning: per teacher and method (interpret.protocol): taught meanings until the probe error falls
 to 50 % and 25 % of the empty interpreter's ("-" never), the final probe error (degrees), the
 taught/touch ratio in the first and last third of the session, and whether ``default`` is at or
-below the better of ``kernel`` and ``ridge`` at every scored session length.  With several seeds
-the counts are means over the seeds of the sessions that got there (a count needs every seed).
+below the better of ``kernel`` and ``ridge`` at every scored session length: in touches, and at
+every number of taught meanings (a method that is wrong more often is taught more per touch, so
+at equal touches it has learnt from more examples).  With several seeds the counts are means over
+the seeds of the sessions that got there (a count needs every seed).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
 and ``default``, against a dense numpy evaluation over all examples in the same run (``kernel``:
@@ -92,10 +94,12 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
                   f"{np.mean([c.taught_ratio(0) for c in cs]):6.2f} {np.mean([c.taught_ratio(2) for c in cs]):6.2f}")
         margin = _worst_margin(curves)
         fewer = _fewer(reach["default"][0], reach["kernel"][0])
-        verdicts.append((name, fewer, margin))
-    print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length:")
-    for name, fewer, margin in verdicts:
-        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg")
+        verdicts.append((name, fewer, margin, _worst_margin_at_equal_teaching(curves)))
+    print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length"
+          "\n(in touches; and, last column, at every number of taught meanings):")
+    for name, fewer, margin, equal in verdicts:
+        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg;"
+              f" at equal teaching {equal:+.2f} deg")
     confidence = np.array([c for c, _ in calibration])
     accepted = np.array([ok for _, ok in calibration], dtype=bool)
     print("\ndefault's confidence against the judges' verdicts, all teachers:")
@@ -123,13 +127,32 @@ def _fewer(ours, kernel):
 
 
 def _worst_margin(curves):
-    """Largest (default - min(kernel, ridge)) probe error over the scored lengths, mean over seeds."""
+    """Largest (default - min(kernel, ridge)) probe error over the scored lengths and the seeds."""
     worst = -np.inf
     for seed_index in range(len(curves["default"])):
         ours = np.array(curves["default"][seed_index].error_deg)
         best = np.minimum(curves["kernel"][seed_index].error_deg, curves["ridge"][seed_index].error_deg)
         n = min(len(ours), len(best))
         worst = max(worst, float(np.max(ours[1:n] - best[1:n])))  # the empty start is a tie
+    return worst
+
+
+def _worst_margin_at_equal_teaching(curves):
+    """Largest (default - min(kernel, ridge)) probe error, each of default's scores against the
+    others' first score with at least as many taught meanings (a method whose answers are wrong
+    more often is taught more per touch, so at equal touches it has had more examples), the
+    worst over the seeds; scores the other methods never reached with as many are left out."""
+    worst = -np.inf
+    for seed_index, ours in enumerate(curves["default"]):
+        for taught, error in zip(ours.taught[1:], ours.error_deg[1:], strict=True):
+            others = []
+            for method in ("kernel", "ridge"):
+                theirs = curves[method][seed_index]
+                reached = [e for t, e in zip(theirs.taught, theirs.error_deg, strict=True) if t >= taught]
+                if reached:
+                    others.append(reached[0])
+            if others:
+                worst = max(worst, error - min(others))
     return worst
 
 
