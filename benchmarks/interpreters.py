@@ -13,7 +13,8 @@ at equal touches it has learnt from more examples).  With several seeds the coun
 the seeds of the sessions that got there (a count needs every seed).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
-and ``default``, against a dense numpy evaluation over all examples in the same run (``kernel``:
+and ``default`` (also with the ``mirror`` option the editor passes, which stores every example
+twice), against a dense numpy evaluation over all examples in the same run (``kernel``:
 interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan).
 """
 
@@ -167,9 +168,12 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
     query = np.zeros(n_sensors)
     query[rng.choice(n_sensors, size=pressed, replace=False)] = rng.uniform(0.2, 1.0, pressed)
     context = contexts[0]
+    # left-right pairs of sensors and of joints, as the editor passes for a symmetric robot
+    mirror = (np.arange(n_sensors).reshape(-1, 2)[:, ::-1].ravel(), np.arange(n_joints).reshape(-1, 2)[:, ::-1].ravel(),
+              -np.ones(n_joints))
     print(f"\nquery speed: {count:,} examples, {pressed} sensors pressed (median of {repeats})")
-    for method in ("kernel", "default"):
-        interpreter = make(method, n_sensors, n_joints)
+    for method, options in (("kernel", {}), ("default", {}), ("default", {"mirror": mirror})):
+        interpreter = make(method, n_sensors, n_joints, **options)
         start = time.perf_counter()
         interpreter.teach_many(touches, contexts, deltas)
         load_s = time.perf_counter() - start
@@ -177,17 +181,19 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
         dense = _dense(method, interpreter, touches, contexts, deltas)
         dense_ms, expected = _median_ms(lambda d=dense: d(query, context), max(5, repeats // 20))
         assert np.allclose(answer, expected), f"{method}: the fast and the dense answers disagree"
-        print(f"  {method:8s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
+        label = method + (" (mirror)" if options else "")
+        print(f"  {label:18s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
               f"ratio {dense_ms / ours_ms:.0f}x; teach_many of {count:,} examples {load_s:.2f} s")
 
 
 def _dense(method, interpreter, touches, contexts, deltas):
     """The same answer with whole-array numpy over every example, no index: for ``kernel`` the
-    formula of interpret.kernel; for ``default`` its candidate examples found by a full scan."""
+    formula of interpret.kernel; for ``default`` its candidate examples (mirror images too) found
+    by a full scan."""
     if method == "kernel":
         scale = interpreter.spread()
         return lambda q, c: predict(q, c / scale, touches, contexts / scale, deltas)
-    pressed = touches > 0
+    pressed = interpreter._store._touches[: interpreter._store._count] > 0  # with the mirror images
     dense = copy.copy(interpreter)
     dense._store = copy.copy(interpreter._store)
     dense._store.candidates = lambda q: np.flatnonzero(~np.any(pressed & ~(q > 0), axis=1))
