@@ -140,21 +140,26 @@ def _worst_margin(curves):
 
 def _worst_margin_at_equal_teaching(curves):
     """Largest (default - min(kernel, ridge)) probe error, each of default's scores against the
-    others' first score with at least as many taught meanings (a method whose answers are wrong
-    more often is taught more per touch, so at equal touches it has had more examples), the
-    worst over the seeds; scores the other methods never reached with as many are left out."""
+    others' errors at the same number of taught meanings (interpolated linearly between their
+    scores): a method whose answers are wrong more often is taught more per touch, so at equal
+    touches it has had more examples.  The worst over the seeds; numbers of taught meanings the
+    other methods never reached are left out."""
     worst = -np.inf
     for seed_index, ours in enumerate(curves["default"]):
         for taught, error in zip(ours.taught[1:], ours.error_deg[1:], strict=True):
-            others = []
-            for method in ("kernel", "ridge"):
-                theirs = curves[method][seed_index]
-                reached = [e for t, e in zip(theirs.taught, theirs.error_deg, strict=True) if t >= taught]
-                if reached:
-                    others.append(reached[0])
+            others = [_error_at_taught(curves[method][seed_index], taught) for method in ("kernel", "ridge")]
+            others = [e for e in others if e is not None]
             if others:
                 worst = max(worst, error - min(others))
     return worst
+
+
+def _error_at_taught(curve, taught):
+    """The probe error of ``curve`` when it had taught ``taught`` meanings (linear between its
+    scores; the last score of a number scored several times), None beyond its session."""
+    counts, last = np.unique(np.array(curve.taught)[::-1], return_index=True)
+    errors = np.array(curve.error_deg)[::-1][last]
+    return float(np.interp(taught, counts, errors)) if taught <= counts[-1] else None
 
 
 def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
