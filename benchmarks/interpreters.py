@@ -7,11 +7,14 @@
 Learning: per teacher and method (interpret.protocol): taught meanings until the probe error falls
 to 50 % and 25 % of the empty interpreter's ("-" never), the final probe error (degrees), the
 taught/touch ratio in the first and last third of the session, and whether ``default`` is at or
-below the better of ``kernel`` and ``ridge`` at every scored session length.  With several seeds
-the counts are means over the seeds of the sessions that got there (a count needs every seed).
+below the better of ``kernel`` and ``ridge`` at every scored session length: in touches, and at
+every number of taught meanings (a method that is wrong more often is taught more per touch, so
+at equal touches it has learnt from more examples).  With several seeds the counts are means over
+the seeds of the sessions that got there (a count needs every seed).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
-and ``default``, against a dense numpy evaluation over all examples in the same run (``kernel``:
+and ``default`` (also with the ``mirror`` option the editor passes, which stores every example
+twice), against a dense numpy evaluation over all examples in the same run (``kernel``:
 interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan).
 """
 
@@ -92,10 +95,12 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
                   f"{np.mean([c.taught_ratio(0) for c in cs]):6.2f} {np.mean([c.taught_ratio(2) for c in cs]):6.2f}")
         margin = _worst_margin(curves)
         fewer = _fewer(reach["default"][0], reach["kernel"][0])
-        verdicts.append((name, fewer, margin))
-    print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length:")
-    for name, fewer, margin in verdicts:
-        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg")
+        verdicts.append((name, fewer, margin, _worst_margin_at_equal_teaching(curves)))
+    print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length"
+          "\n(in touches; and, last column, at every number of taught meanings):")
+    for name, fewer, margin, equal in verdicts:
+        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg;"
+              f" at equal teaching {equal:+.2f} deg")
     confidence = np.array([c for c, _ in calibration])
     accepted = np.array([ok for _, ok in calibration], dtype=bool)
     print("\ndefault's confidence against the judges' verdicts, all teachers:")
@@ -123,7 +128,7 @@ def _fewer(ours, kernel):
 
 
 def _worst_margin(curves):
-    """Largest (default - min(kernel, ridge)) probe error over the scored lengths, mean over seeds."""
+    """Largest (default - min(kernel, ridge)) probe error over the scored lengths and the seeds."""
     worst = -np.inf
     for seed_index in range(len(curves["default"])):
         ours = np.array(curves["default"][seed_index].error_deg)
@@ -131,6 +136,30 @@ def _worst_margin(curves):
         n = min(len(ours), len(best))
         worst = max(worst, float(np.max(ours[1:n] - best[1:n])))  # the empty start is a tie
     return worst
+
+
+def _worst_margin_at_equal_teaching(curves):
+    """Largest (default - min(kernel, ridge)) probe error, each of default's scores against the
+    others' errors at the same number of taught meanings (interpolated linearly between their
+    scores): a method whose answers are wrong more often is taught more per touch, so at equal
+    touches it has had more examples.  The worst over the seeds; numbers of taught meanings the
+    other methods never reached are left out."""
+    worst = -np.inf
+    for seed_index, ours in enumerate(curves["default"]):
+        for taught, error in zip(ours.taught[1:], ours.error_deg[1:], strict=True):
+            others = [_error_at_taught(curves[method][seed_index], taught) for method in ("kernel", "ridge")]
+            others = [e for e in others if e is not None]
+            if others:
+                worst = max(worst, error - min(others))
+    return worst
+
+
+def _error_at_taught(curve, taught):
+    """The probe error of ``curve`` when it had taught ``taught`` meanings (linear between its
+    scores; the last score of a number scored several times), None beyond its session."""
+    counts, last = np.unique(np.array(curve.taught)[::-1], return_index=True)
+    errors = np.array(curve.error_deg)[::-1][last]
+    return float(np.interp(taught, counts, errors)) if taught <= counts[-1] else None
 
 
 def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
@@ -144,9 +173,12 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
     query = np.zeros(n_sensors)
     query[rng.choice(n_sensors, size=pressed, replace=False)] = rng.uniform(0.2, 1.0, pressed)
     context = contexts[0]
+    # left-right pairs of sensors and of joints, as the editor passes for a symmetric robot
+    mirror = (np.arange(n_sensors).reshape(-1, 2)[:, ::-1].ravel(), np.arange(n_joints).reshape(-1, 2)[:, ::-1].ravel(),
+              -np.ones(n_joints))
     print(f"\nquery speed: {count:,} examples, {pressed} sensors pressed (median of {repeats})")
-    for method in ("kernel", "default"):
-        interpreter = make(method, n_sensors, n_joints)
+    for method, options in (("kernel", {}), ("default", {}), ("default", {"mirror": mirror})):
+        interpreter = make(method, n_sensors, n_joints, **options)
         start = time.perf_counter()
         interpreter.teach_many(touches, contexts, deltas)
         load_s = time.perf_counter() - start
@@ -154,17 +186,19 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
         dense = _dense(method, interpreter, touches, contexts, deltas)
         dense_ms, expected = _median_ms(lambda d=dense: d(query, context), max(5, repeats // 20))
         assert np.allclose(answer, expected), f"{method}: the fast and the dense answers disagree"
-        print(f"  {method:8s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
+        label = method + (" (mirror)" if options else "")
+        print(f"  {label:18s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
               f"ratio {dense_ms / ours_ms:.0f}x; teach_many of {count:,} examples {load_s:.2f} s")
 
 
 def _dense(method, interpreter, touches, contexts, deltas):
     """The same answer with whole-array numpy over every example, no index: for ``kernel`` the
-    formula of interpret.kernel; for ``default`` its candidate examples found by a full scan."""
+    formula of interpret.kernel; for ``default`` its candidate examples (mirror images too) found
+    by a full scan."""
     if method == "kernel":
         scale = interpreter.spread()
         return lambda q, c: predict(q, c / scale, touches, contexts / scale, deltas)
-    pressed = touches > 0
+    pressed = interpreter._store._touches[: interpreter._store._count] > 0  # with the mirror images
     dense = copy.copy(interpreter)
     dense._store = copy.copy(interpreter._store)
     dense._store.candidates = lambda q: np.flatnonzero(~np.any(pressed & ~(q > 0), axis=1))
