@@ -26,10 +26,11 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                                        "by touches only (thesis 5.5) and reports the touches it needed.")
     touch.add_argument("--motion", choices=("crawl", "sidestep", "walk"), default="crawl")
     touch.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
-    touch.add_argument("--rounds", type=positive(int, "whole number"), default=60,
-                       help="at most this many rounds of trying touches (default %(default)s)")
-    touch.add_argument("--candidates", type=positive(int, "whole number"), default=16,
-                       help="touches the user tries per round (default %(default)s)")
+    touch.add_argument("--rounds", type=positive(int, "whole number"),
+                       help="at most this many rounds of trying touches (default: as for the sample motions, "
+                            "40 for the crawl, 30 on its feet)")
+    touch.add_argument("--candidates", type=positive(int, "whole number"),
+                       help="touches the user tries per round (default: 16 for the crawl, 12 on its feet)")
     touch.add_argument("--trial-seconds", type=positive(float),
                        help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
     touch.add_argument("--check-seconds", type=positive(float), default=15.0,
@@ -68,17 +69,19 @@ def _print(report: dict, rows: list[tuple[str, str]], as_json: bool) -> None:
 def cmd_cpg_touch(args: argparse.Namespace) -> int:
     from robot.cpg import save_cpg
     from robot.model import load_robot
-    from sim.cpg_user import develop
+    from sim.cpg_user import SETTINGS, develop
 
     _check_out(args.out)
     robot = load_robot(args.robot)
+    rounds = args.rounds or SETTINGS[args.motion]["rounds"]
+    candidates = args.candidates or SETTINGS[args.motion]["candidates"]
 
     def progress(round_index, dev):
         if not args.json:
-            sys.stderr.write(f"\rround {round_index}/{args.rounds}: score {dev.score:.3f}")
+            sys.stderr.write(f"\rround {round_index}/{rounds}: score {dev.score:.3f}")
             sys.stderr.flush()
 
-    dev = develop(robot, args.motion, rounds=args.rounds, candidates=args.candidates, trial_s=args.trial_seconds,
+    dev = develop(robot, args.motion, rounds=rounds, candidates=candidates, trial_s=args.trial_seconds,
                   check_s=args.check_seconds, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                   progress=progress if sys.stderr.isatty() else None)
     if not args.json and sys.stderr.isatty():

@@ -7,7 +7,15 @@ the way to push it, and how: a long press, a medium press or a tap at some momen
 double tap; double taps on the torso), try each and watch again, undo all but the one that looked
 best, and keep it if it looked better than before.  "Better" is speed along the goal's direction
 minus a smoothness price per degree of roll and pitch range beyond what the user minds (a person
-finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).  The
+finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).
+
+On its feet (the side step, the walk) the user knows two things a person learns at once: the
+resting network's small swing of every joint tips the standing robot over, so it first makes the
+robot stand steady (presses and taps on the legs' pitch joints, watched for the least sway,
+until it stands within ``STEADY_DEG``); and a slow swing of the protocol's amplitude step (mu
+pi/12: about 29 degrees either side) throws it over too, while a quick one does not, so it may
+double-tap a part a few times (a higher frequency multiple) before the medium press that makes
+it swing (a ``quick`` plan).  The
 user stops after a number of rounds without progress or at a touch budget, then watches the
 result for longer and undoes the last touches while it falls, collides or makes no way there.
 ``touches`` counts the touches kept; ``tried`` every
@@ -19,6 +27,7 @@ seeded generator, so a seed gives the same motion however the trials run.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -61,16 +70,32 @@ class Goal:
     wobble_deg: float
     trial_s: float = 4.0
     torso_taps: bool = True
+    steady_first: bool = False  # on its feet: first make it stand steady (see ``steady``)
+    quick_steps: int = 0  # up to this many frequency-multiple taps before an amplitude press (``quick``)
 
 
 ARMS = ("RshoulderPitch", "RshoulderRoll", "RelbowRoll", "LshoulderPitch", "LshoulderRoll", "LelbowRoll")
 LEGS = ("RhipPitch", "RhipRoll", "RkneePitch2", "RankleRoll", "RanklePitch",
         "LhipPitch", "LhipRoll", "LkneePitch2", "LankleRoll", "LanklePitch")
+KNEES = ("RkneePitch1", "LkneePitch1")
 GOALS = {
     "crawl": Goal("crawl", "prone", "forward", ARMS + LEGS + ("neck",), 0.1, 25.0),
-    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + ("RshoulderRoll", "LshoulderRoll"), 0.05, 30.0, 8.0),
-    "walk": Goal("walk", "standing", "forward", LEGS + ("RshoulderPitch", "LshoulderPitch"), 0.05, 30.0, 8.0),
+    "sidestep": Goal("sidestep", "standing", "sideways", LEGS + KNEES + ("RshoulderRoll", "LshoulderRoll"),
+                     0.05, 30.0, 8.0, steady_first=True, quick_steps=8),
+    "walk": Goal("walk", "standing", "forward", LEGS + KNEES + ("RshoulderPitch", "LshoulderPitch"),
+                 0.05, 30.0, 8.0, steady_first=True, quick_steps=8),
 }
+# how long each user goes on (rounds of ``candidates`` touches tried): the sample motions in
+# resources/motions/ and ``main.py experiment cpg-touch`` both use these
+SETTINGS = {
+    "crawl": {"rounds": 40, "candidates": 16},
+    "sidestep": {"rounds": 30, "candidates": 12},
+    "walk": {"rounds": 30, "candidates": 12},
+}
+STEADY_DEG = 6.0  # roll plus pitch range (deg) of a stance the user calls steady
+STEADY_ROUNDS = 12
+STEADY_JOINTS = ("RhipPitch", "RkneePitch1", "RkneePitch2", "RanklePitch",
+                 "LhipPitch", "LkneePitch1", "LkneePitch2", "LanklePitch")
 
 
 @dataclass(frozen=True)
@@ -78,7 +103,10 @@ class TouchPlan:
     """Touches the user means at once: press ``sensor`` in ``kind`` (long, medium, tap, double-up,
     double-down) starting at ``moment`` (a fraction of the settled cycle), ``repeats`` times
     ("more of that"), and with ``mirror`` the same on the mirrored part, at the same moment
-    (``same``) or half a cycle later (``opposite``).  Each press counts as one touch."""
+    (``same``) or half a cycle later (``opposite``).  Each press counts as one touch.  ``quick``:
+    ``repeats`` double taps that raise the joint's frequency multiple, then one medium press that
+    changes its amplitude (a small quick swing: a standing robot falls over a slow swing of the
+    protocol's amplitude step, but not over a quick one the servos only partly follow)."""
 
     sensor: str
     kind: str
@@ -164,9 +192,10 @@ def perform(robot, motion: CpgMotion, plan: TouchPlan) -> tuple[CpgMotion, list[
     other = mirrored_sensor(robot, plan.sensor) if plan.mirror else None
     if other is not None:
         presses.append((other, plan.moment + (0.5 if plan.mirror == "opposite" else 0.0)))
+    kinds = ["double-up"] * plan.repeats + ["medium"] if plan.kind == "quick" else [plan.kind] * plan.repeats
     for sensor, moment in presses:
-        for _ in range(plan.repeats):
-            edited, text = press(robot, motion, sensor, plan.kind, moment)
+        for kind in kinds:
+            edited, text = press(robot, motion, sensor, kind, moment)
             if edited is not motion:
                 motion = edited
                 texts.append(text)
@@ -176,6 +205,8 @@ def perform(robot, motion: CpgMotion, plan: TouchPlan) -> tuple[CpgMotion, list[
 def candidate_plans(robot, goal: Goal, sensors: dict, rng: np.random.Generator, count: int) -> list[TouchPlan]:
     keys = sorted(sensors)
     kinds = ("long", "long", "medium", "medium", "tap", "tap", "double-up", "double-down")
+    if goal.quick_steps:
+        return _plans_on_its_feet(goal, sensors, keys, kinds + ("quick", "quick", "quick"), rng, count)
     plans = []
     for _ in range(count):
         moment = int(rng.integers(PUSH_MOMENTS)) / PUSH_MOMENTS
@@ -188,6 +219,33 @@ def candidate_plans(robot, goal: Goal, sensors: dict, rng: np.random.Generator, 
         mirror = ("", "same", "opposite")[int(rng.integers(3))]
         plans.append(TouchPlan(sensors[joint_sign], kind, moment, repeats, mirror))
     return plans
+
+
+def _plans_on_its_feet(goal: Goal, sensors: dict, keys: list, kinds: tuple[str, ...], rng: np.random.Generator,
+                       count: int) -> list[TouchPlan]:
+    plans = []
+    for _ in range(count):
+        moment = int(rng.integers(PUSH_MOMENTS)) / PUSH_MOMENTS
+        if goal.torso_taps and rng.random() < 0.06:
+            plans.append(TouchPlan("bodyBack", "double-up" if rng.random() < 0.5 else "double-down", moment))
+            continue
+        joint_sign = keys[int(rng.integers(len(keys)))]
+        kind = kinds[int(rng.integers(len(kinds)))]
+        if kind == "quick":
+            repeats = int(rng.integers(1, goal.quick_steps + 1))
+        elif kind in ("long", "medium", "double-up"):
+            repeats = int(rng.integers(1, 4))
+        else:
+            repeats = 1
+        mirror = ("", "same", "opposite")[int(rng.integers(3))]
+        plans.append(TouchPlan(sensors[joint_sign], kind, moment, repeats, mirror))
+    return plans
+
+
+def steady_score(trial: Trial) -> float:
+    """How steadily the robot stands: minus its roll plus pitch range, a fall or a collision far worse."""
+    r = trial.result
+    return -(r.roll_range_deg + r.pitch_range_deg) - FALL_PENALTY * r.fell - COLLISION_PENALTY * trial.colliding
 
 
 def _kind(description: str) -> str:
@@ -215,33 +273,19 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
     trial = trials([motion], trial_s)[0]
     dev = Development(goal, motion, trial, score(trial, goal))
     history: list[tuple[CpgMotion, Trial, float, list[str]]] = []
-    idle = 0
-    for round_index in range(rounds):
-        if idle >= patience:
-            break
-        seen: dict[CpgMotion, list[str]] = {}
-        for plan in candidate_plans(robot, goal, sensors, rng, candidates):
-            edited, texts = perform(robot, dev.motion, plan)
-            if texts and edited not in seen:
-                seen[edited] = texts
-        options = list(seen)
-        dev.tried += sum(len(texts) for texts in seen.values())
-        if not options:
-            idle += 1
-            continue
-        results = trials(options, trial_s)
-        # the best improvement per touch it takes (a person prefers the smaller change)
-        scores = [score(t, goal) for t in results]
-        gains = [(value - dev.score) / len(seen[m]) for value, m in zip(scores, options, strict=True)]
-        best = int(np.argmax(gains))
-        if scores[best] > dev.score + 1e-6:
-            history.append((dev.motion, dev.trial, dev.score, seen[options[best]]))
-            dev.motion, dev.trial, dev.score = options[best], results[best], scores[best]
-            idle = 0
-        else:
-            idle += 1
-        if progress is not None:
-            progress(round_index + 1, dev)
+    done_rounds = 0
+    if goal.steady_first:
+        # first make it stand steady: presses and taps on the legs' pitch joints, watched for sway
+        stance = dataclasses.replace(goal, joints=STEADY_JOINTS, torso_taps=False, quick_steps=0)
+        stance_sensors = sensors_for(robot, stance)
+        dev.score = steady_score(dev.trial)
+        done_rounds = _improve(robot, dev, history,
+                               lambda: candidate_plans(robot, stance, stance_sensors, rng, candidates),
+                               trials, steady_score, trial_s, min(STEADY_ROUNDS, rounds), patience,
+                               lambda d: d.score >= -STEADY_DEG, progress, 0)
+        dev.score = score(dev.trial, goal)
+    _improve(robot, dev, history, lambda: candidate_plans(robot, goal, sensors, rng, candidates), trials,
+             lambda t: score(t, goal), trial_s, rounds - done_rounds, patience, None, progress, done_rounds)
     # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
     # (if every earlier state goes nowhere too, go back to the latest one that neither falls nor collides)
     undone: list[tuple[CpgMotion, Trial, float, list[str]]] = []
@@ -269,6 +313,41 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
     for text in dev.touches:
         dev.kinds[_kind(text)] = dev.kinds.get(_kind(text), 0) + 1
     return dev
+
+
+def _improve(robot, dev: Development, history: list, make_plans: Callable[[], list[TouchPlan]], trials, value,
+             trial_s: float, rounds: int, patience: int, done: Callable[[Development], bool] | None,
+             progress, first_round: int) -> int:
+    """Rounds of trying touches, keeping the one that raises ``value`` most per touch; the rounds run."""
+    idle = 0
+    round_index = 0
+    for round_index in range(rounds):
+        if idle >= patience or (done is not None and done(dev)):
+            return round_index
+        seen: dict[CpgMotion, list[str]] = {}
+        for plan in make_plans():
+            edited, texts = perform(robot, dev.motion, plan)
+            if texts and edited not in seen:
+                seen[edited] = texts
+        options = list(seen)
+        dev.tried += sum(len(texts) for texts in seen.values())
+        if not options:
+            idle += 1
+            continue
+        results = trials(options, trial_s)
+        # the best improvement per touch it takes (a person prefers the smaller change)
+        scores = [value(t) for t in results]
+        gains = [(v - dev.score) / len(seen[m]) for v, m in zip(scores, options, strict=True)]
+        best = int(np.argmax(gains))
+        if scores[best] > dev.score + 1e-6:
+            history.append((dev.motion, dev.trial, dev.score, seen[options[best]]))
+            dev.motion, dev.trial, dev.score = options[best], results[best], scores[best]
+            idle = 0
+        else:
+            idle += 1
+        if progress is not None:
+            progress(first_round + round_index + 1, dev)
+    return rounds
 
 
 def resting_trial(robot, goal: Goal | str, seconds: float = 4.0) -> Trial:

@@ -1,6 +1,7 @@
 """Make the sample CPG motions for vision4g (crawl, sidestep, walk) by touches: the simulated user
 of ``sim/cpg_user.py`` develops each from the resting CPG, every touch through the thesis's
-protocol, and the result is written with the touches it took (``cpg_touches.txt``).
+protocol, with the settings of ``sim.cpg_user.SETTINGS`` (``main.py experiment cpg-touch`` uses
+them too), and the result is written with the touches it took (``cpg_touches.txt``).
 
 This runs the simulation for many minutes (hundreds of trials), so no test runs it; the result
 for a name and its settings below is the same whatever ``--workers``.  Run
@@ -19,13 +20,10 @@ sys.path.insert(0, str(HERE.parent.parent))
 
 from robot.cpg import save_cpg  # noqa: E402
 from robot.model import load_robot  # noqa: E402
+from sim.cpg_user import SETTINGS as USER_SETTINGS  # noqa: E402
 from sim.cpg_user import develop  # noqa: E402
 
-SETTINGS = {
-    "crawl": {"rounds": 40, "candidates": 16, "seed": 0},
-    "sidestep": {"rounds": 30, "candidates": 10, "seed": 0},
-    "walk": {"rounds": 30, "candidates": 10, "seed": 0},
-}
+SETTINGS = {name: {**settings, "seed": 0} for name, settings in USER_SETTINGS.items()}
 TOUCH_LOG = HERE / "cpg_touches.txt"
 
 
