@@ -27,10 +27,11 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     touch.add_argument("--motion", choices=("crawl", "sidestep", "walk"), default="crawl")
     touch.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
     touch.add_argument("--rounds", type=positive(int, "whole number"),
-                       help="at most this many rounds of trying touches (default: as for the sample motions, "
-                            "40 for the crawl, 30 on its feet)")
+                       help="at most this many rounds of trying touches (default: as for the sample motion: "
+                            "40 for the crawl, 30 for the side step, 60 for the walk)")
     touch.add_argument("--candidates", type=positive(int, "whole number"),
-                       help="touches the user tries per round (default: 16 for the crawl, 12 on its feet)")
+                       help="touches the user tries per round (default: as for the sample motion: 16, "
+                            "12 for the side step)")
     touch.add_argument("--trial-seconds", type=positive(float),
                        help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
     touch.add_argument("--check-seconds", type=positive(float), default=15.0,

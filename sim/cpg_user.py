@@ -70,7 +70,7 @@ class Goal:
     wobble_deg: float
     trial_s: float = 4.0
     torso_taps: bool = True
-    steady_first: bool = False  # on its feet: first make it stand steady (see ``steady``)
+    steady_first: bool = False  # on its feet: first make it stand steady (``steady_score``)
     quick_steps: int = 0  # up to this many frequency-multiple taps before an amplitude press (``quick``)
 
 
@@ -90,7 +90,7 @@ GOALS = {
 SETTINGS = {
     "crawl": {"rounds": 40, "candidates": 16},
     "sidestep": {"rounds": 30, "candidates": 12},
-    "walk": {"rounds": 30, "candidates": 12},
+    "walk": {"rounds": 60, "candidates": 16},
 }
 STEADY_DEG = 6.0  # roll plus pitch range (deg) of a stance the user calls steady
 STEADY_ROUNDS = 12

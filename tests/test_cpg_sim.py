@@ -27,13 +27,12 @@ def run(*args, timeout=300):
 
 
 @pytest.mark.parametrize("name", SAMPLES)
-def test_the_sample_cpg_motions_run_without_falling_or_colliding(vision4g, name):
+def test_the_sample_cpg_motions_make_way_without_falling_or_colliding(vision4g, name):
     motion = load_cpg(MOTIONS / f"{name}.cpg.json", vision4g.joint_names)
     assert motion.start == GOALS[name].start
     trial = run_trial(TrialSpec(vision4g.name, motion, 6.0, GOALS[name].direction))
     assert not trial.result.fell and not trial.colliding
-    if name == "crawl":
-        assert trial.speed_m_s > 0.01  # it crawls forward: more than 1 cm/s
+    assert trial.speed_m_s > 0.01  # it makes way (forward, or sideways for the side step): more than 1 cm/s
 
 
 def test_the_guard_never_commands_a_collision_and_names_the_parts(vision4g):
