@@ -28,7 +28,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     touch.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
     touch.add_argument("--rounds", type=positive(int, "whole number"),
                        help="at most this many rounds of trying touches (default: as for the sample motion: "
-                            "40 for the crawl, 30 for the side step, 60 for the walk)")
+                            "40 for the crawl, 50 for the side step, 60 for the walk)")
     touch.add_argument("--candidates", type=positive(int, "whole number"),
                        help="touches the user tries per round (default: as for the sample motion: 16, "
                             "12 for the side step)")

@@ -37,6 +37,7 @@ class Trial:
     result: RunResult
     speed_m_s: float  # along the spec's direction (m/s of motion time)
     colliding: bool
+    across_m_s: float = 0.0  # across it (sideways for forward, forward or back for sideways)
 
     def as_dict(self) -> dict:
         return {"speed_m_s": round(self.speed_m_s, 4), "roll_range_deg": round(self.result.roll_range_deg, 2),
@@ -67,12 +68,13 @@ def run_trial(spec: TrialSpec) -> Trial:
     _, sim, _ = _tools(spec.robot)
     result = run_policy(sim, spec.motion, spec.duration_s, spec.motion.start)
     forward = result.forward_m
+    lateral = math.sqrt(max(result.distance_m ** 2 - forward ** 2, 0.0))
     if spec.direction == "forward":
-        along = forward
+        along, across = forward, lateral
     elif spec.direction == "sideways":
-        along = math.sqrt(max(result.distance_m ** 2 - forward ** 2, 0.0))
+        along, across = lateral, abs(forward)
     else:
         raise ValueError(f"direction: expected 'forward' or 'sideways', found {spec.direction!r}")
-    speed = along / result.sim_time_s if result.sim_time_s else 0.0
+    speed, drift = ((along / result.sim_time_s, across / result.sim_time_s) if result.sim_time_s else (0.0, 0.0))
     colliding = settled_collision(spec.robot, spec.motion) if spec.check_collisions else False
-    return Trial(result, float(np.round(speed, 12)), colliding)
+    return Trial(result, float(np.round(speed, 12)), colliding, float(np.round(drift, 12)))

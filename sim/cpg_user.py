@@ -6,6 +6,7 @@ direction, roll and pitch ranges, a fall, parts drawn red), think of a few touch
 the way to push it, and how: a long press, a medium press or a tap at some moment of the cycle, a
 double tap; double taps on the torso), try each and watch again, undo all but the one that looked
 best, and keep it if it looked better than before.  "Better" is speed along the goal's direction
+(for the side step less any speed forward or back: a step askew is not a side step)
 minus a smoothness price per degree of roll and pitch range beyond what the user minds (a person
 finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).
 
@@ -70,6 +71,7 @@ class Goal:
     wobble_deg: float
     trial_s: float = 4.0
     torso_taps: bool = True
+    drift_price: float = 0.0  # cm/s of speed the user gives up for 1 cm/s less across the direction
     steady_first: bool = False  # on its feet: first make it stand steady (``steady_score``)
     quick_steps: int = 0  # up to this many frequency-multiple taps before an amplitude press (``quick``)
 
@@ -81,7 +83,7 @@ KNEES = ("RkneePitch1", "LkneePitch1")
 GOALS = {
     "crawl": Goal("crawl", "prone", "forward", ARMS + LEGS + ("neck",), 0.1, 25.0),
     "sidestep": Goal("sidestep", "standing", "sideways", LEGS + KNEES + ("RshoulderRoll", "LshoulderRoll"),
-                     0.05, 30.0, 8.0, steady_first=True, quick_steps=8),
+                     0.05, 30.0, 8.0, drift_price=1.0, steady_first=True, quick_steps=8),
     "walk": Goal("walk", "standing", "forward", LEGS + KNEES + ("RshoulderPitch", "LshoulderPitch"),
                  0.05, 30.0, 8.0, steady_first=True, quick_steps=8),
 }
@@ -89,7 +91,7 @@ GOALS = {
 # resources/motions/ and ``main.py experiment cpg-touch`` both use these
 SETTINGS = {
     "crawl": {"rounds": 40, "candidates": 16},
-    "sidestep": {"rounds": 30, "candidates": 12},
+    "sidestep": {"rounds": 50, "candidates": 12},
     "walk": {"rounds": 60, "candidates": 16},
 }
 STEADY_DEG = 6.0  # roll plus pitch range (deg) of a stance the user calls steady
@@ -135,7 +137,7 @@ class Development:
 def score(trial: Trial, goal: Goal) -> float:
     r = trial.result
     wobble = max(0.0, r.roll_range_deg + r.pitch_range_deg - goal.wobble_deg)
-    value = 100 * trial.speed_m_s - goal.smoothness * wobble
+    value = 100 * (trial.speed_m_s - goal.drift_price * trial.across_m_s) - goal.smoothness * wobble
     return value - FALL_PENALTY * r.fell - COLLISION_PENALTY * trial.colliding
 
 
