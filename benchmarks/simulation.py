@@ -102,12 +102,15 @@ def main() -> None:
             runs["full"].append(state_every_tick_seconds(sim, targets, steps))
         simulated = SETTLE_S + SIM_SECONDS
         cpu = {k: simulated / min(c for c, _ in v) for k, v in runs.items()}
-        wall = {k: simulated / min(w for _, w in v) for k, v in runs.items()}
+        # each round's runs follow one another, so they share the machine's state: the median of the
+        # rounds' ratios is steadier on a shared machine than the ratio of the best runs
+        paired = {k: float(np.median([b[0] / o[0] for o, b in zip(runs[k], runs["bare"], strict=True)]))
+                  for k in ("ours", "full")}
         print(f"{env_name:8s} ({result.forward_m:+.2f} m in {SIM_SECONDS:g} s, fell={result.fell}), x real time "
-              f"per CPU second: run_policy {cpu['ours']:5.1f}x, reading the whole RobotState every tick "
-              f"{cpu['full']:5.1f}x, bare mj_step loop {cpu['bare']:5.1f}x; ratios {cpu['ours'] / cpu['bare']:.2f} "
-              f"and {cpu['full'] / cpu['bare']:.2f} (target >= 0.8); wall-clock ratios "
-              f"{wall['ours'] / wall['bare']:.2f} and {wall['full'] / wall['bare']:.2f}")
+              f"per CPU second (best of {ROUNDS}): run_policy {cpu['ours']:5.1f}x, reading the whole RobotState "
+              f"every tick {cpu['full']:5.1f}x, bare mj_step loop {cpu['bare']:5.1f}x; ratios to bare, median of "
+              f"the rounds: {paired['ours']:.2f} and {paired['full']:.2f} (target >= 0.8); of the best runs "
+              f"{cpu['ours'] / cpu['bare']:.2f} and {cpu['full'] / cpu['bare']:.2f}")
 
     envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
     run_rollouts(robot, walk, envs[:1], 0.1)  # warm up

@@ -34,8 +34,9 @@ class ComplementaryFilter:
     def reset(self, q: np.ndarray | None = None) -> None:
         self.q = np.array([1.0, 0.0, 0.0, 0.0]) if q is None else np.asarray(q, float) / np.linalg.norm(q)
 
-    def update(self, accel: np.ndarray, gyro: np.ndarray, dt_s: float) -> np.ndarray:
-        """One step; ``accel`` is the specific force (m/s^2, body frame; +g up at rest)."""
+    def update(self, accel: np.ndarray, gyro: np.ndarray, dt_s: float) -> None:
+        """One step; ``accel`` is the specific force (m/s^2, body frame; +g up at rest).  The
+        orientation is worked out when asked for (``orientation``), not at every step."""
         w, x, y, z = self.q.tolist()
         gx, gy, gz = np.asarray(gyro, dtype=float).tolist()
         rate = math.sqrt(gx * gx + gy * gy + gz * gz)
@@ -57,6 +58,9 @@ class ComplementaryFilter:
                 w, x, y, z = _mul(c, s * uy, -s * ux, 0.0, w, x, y, z)
         norm = math.sqrt(w * w + x * x + y * y + z * z)
         self.q = np.array([w / norm, x / norm, y / norm, z / norm])
+
+    def orientation(self) -> np.ndarray:
+        """(inclination, heading) rad of the current estimate."""
         return inclination_heading(self.q)
 
 

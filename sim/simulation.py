@@ -41,6 +41,7 @@ SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 DIVERGED = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                                   mujoco.mjtWarning.mjWARN_BADQPOS))
 N_WARNINGS = int(mujoco.mjtWarning.mjNWARNING)
+IMU_BACKLOG = 4096  # IMU readings kept unfiltered at most (an open-loop run reads no orientation)
 
 
 @dataclass(frozen=True)
@@ -88,10 +89,11 @@ class Simulation:
         self._rng = np.random.default_rng(seed)
         self.accel_noise, self.gyro_noise = accel_noise, gyro_noise
         self.imu_filter = ComplementaryFilter()
-        self._orientation = np.zeros(2)
+        self._imu_backlog: list[tuple[np.ndarray, np.ndarray, float]] = []  # readings not yet filtered
         self.problems = 0
         self.last_problem: PhysicsProblem | None = None
         self._warnings_seen = np.zeros(N_WARNINGS, dtype=int)
+        self._warnings_total = 0
         self._rest: tuple[np.ndarray, str] = (robot.default_posture, "standing")
         self.reset()
 
@@ -113,6 +115,7 @@ class Simulation:
         self._rest = (posture, start)
         mujoco.mj_resetData(self.model, self.data)
         self._warnings_seen[:] = 0  # mj_resetData clears the warnings
+        self._warnings_total = 0
         if self.fixed_base:
             self.data.qpos[self.qpos_index] = posture
         else:
@@ -127,7 +130,7 @@ class Simulation:
         if not self.fixed_base:
             self._lift_clear_of_ground()
         self.imu_filter.reset(self.data.xquat[self.torso].copy())
-        self._orientation = self.imu_filter.update(np.zeros(3), np.zeros(3), 0.0)
+        self._imu_backlog.clear()
 
     def _lift_clear_of_ground(self) -> None:
         """Raise the base by the deepest penetration of the robot into the world's geoms."""
@@ -183,18 +186,31 @@ class Simulation:
                 option.disableflags &= ~SENSOR_OFF
         mujoco.mj_step(m, d)
         self._check_health(end_s)
-        accel, gyro = self.imu()
-        self._orientation = self.imu_filter.update(accel, gyro, count * self._timestep_s)
+        self._imu_backlog.append((*self.imu(), count * self._timestep_s))
+        if len(self._imu_backlog) >= IMU_BACKLOG:
+            self._filtered()
+
+    def _filtered(self) -> np.ndarray:
+        """The IMU filter's (inclination, heading), every reading since the last call filtered in
+        order: an open-loop run that never reads the orientation does not pay for the filter at
+        every step, and one that does gets the very same estimate."""
+        update = self.imu_filter.update
+        for accel, gyro, dt_s in self._imu_backlog:
+            update(accel, gyro, dt_s)
+        self._imu_backlog.clear()
+        return self.imu_filter.orientation()
 
     def _check_health(self, end_s: float) -> None:
         """Count new MuJoCo warnings; put a diverged robot back at rest (module docstring)."""
         d = self.data
-        counts = d.warning.number.copy()  # every kind at once (a per-kind loop cost 12 us a step)
-        new = np.flatnonzero(counts > self._warnings_seen)
-        finite = math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))  # NaN, inf or overflow: not finite
-        if not len(new) and finite:
+        counts = d.warning.number  # every kind at once (a per-kind loop cost 12 us a step)
+        q, v = d.qpos, d.qvel
+        finite = math.isfinite(np.dot(q, q) + np.dot(v, v))  # NaN, inf or overflow (huge values): not finite
+        if finite and int(counts.sum()) == self._warnings_total:
             return
-        self._warnings_seen = counts
+        # MuJoCo's own reset of a diverged state clears the counts before it counts its warning
+        new = np.flatnonzero(counts > self._warnings_seen if (counts >= self._warnings_seen).all() else counts)
+        self._warnings_seen, self._warnings_total = counts.copy(), int(counts.sum())
         diverged = not finite or any(k in DIVERGED for k in new)
         what = [self._warning_text(int(k)) for k in new] or ["the state is not finite"]
         if diverged:
@@ -248,4 +264,4 @@ class Simulation:
     def state(self) -> RobotState:
         com, com_velocity = self.com()
         return RobotState(self.time_s, self.posture(), self.powered.copy(), self.touch(),
-                          self._orientation.copy(), None, self.base_qpos(), com, com_velocity)
+                          self._filtered(), None, self.base_qpos(), com, com_velocity)

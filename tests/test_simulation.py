@@ -124,8 +124,27 @@ def test_imu_follows_a_falling_robot(vision4g):
 def test_complementary_filter_integrates_the_gyro():
     imu = ComplementaryFilter(time_constant_s=1e9)  # gyro only
     for _ in range(100):
-        heading = imu.update(np.array([0, 0, 9.81]), np.array([0, 0, 0.5]), 0.01)[1]
-    assert heading == pytest.approx(0.5, abs=1e-3)
+        imu.update(np.array([0, 0, 9.81]), np.array([0, 0, 0.5]), 0.01)
+    assert imu.orientation()[1] == pytest.approx(0.5, abs=1e-3)
+
+
+def test_the_orientation_is_the_same_whether_read_every_tick_or_once(vision4g, monkeypatch):
+    """The IMU readings are filtered when the orientation is read: every one, in order."""
+    import sim.simulation
+
+    monkeypatch.setattr(sim.simulation, "IMU_BACKLOG", 37)  # also filtered when the backlog is full
+    motion = load_motion(MOTIONS / "walk.json", vision4g.joint_names)
+    every, once = Simulation(vision4g), Simulation(vision4g)
+    read = []
+    for simulation in (every, once):
+        simulation.reset(motion.sample(0.0))
+        for k in range(150):
+            simulation.set_targets(motion.sample(0.01 * k))
+            simulation.step(5)
+            if simulation is every:
+                read.append(simulation.state().orientation)
+    assert np.array_equal(once.state().orientation, read[-1])
+    assert len(set(np.round(np.array(read)[:, 0], 6))) > 10  # it did change over the walk
 
 
 @pytest.mark.parametrize(("name", "seconds"), [("walk", 12.0), ("crawl", 12.0)])
