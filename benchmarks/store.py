@@ -125,16 +125,22 @@ def main() -> None:
         load_s, packed = timed(lambda: store.arrays("ana", "vision4g", sizes))
         assert np.array_equal(packed.touch, loaded.touch) and np.array_equal(packed.delta, loaded.delta)
 
-        def switch(method: str, load=lambda: store.arrays("ana", "vision4g", sizes)):
+        # the option the editor passes for a robot with two sides: sensors and joints swapped in pairs
+        mirror = (np.arange(N_SENSORS).reshape(-1, 2)[:, ::-1].ravel(),
+                  np.arange(N_JOINTS).reshape(-1, 2)[:, ::-1].ravel(), np.ones(N_JOINTS))
+
+        def switch(method: str, load=lambda: store.arrays("ana", "vision4g", sizes), **options):
             store.ensure_user("ana")
             arrays = load()
-            interpreter = make(method, N_SENSORS, N_JOINTS)
+            interpreter = make(method, N_SENSORS, N_JOINTS, **options)
             interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
             return interpreter
 
         switch_s, interpreter = timed(lambda: switch("kernel"))
         assert interpreter.n_examples == count
         default_s, interpreter = timed(lambda: switch("default"))
+        assert interpreter.n_examples == count
+        mirror_s, interpreter = timed(lambda: switch("default", mirror=mirror))
         assert interpreter.n_examples == count
         first_s, interpreter = timed(lambda: switch("default", from_rows))
         assert interpreter.n_examples == count
@@ -165,6 +171,8 @@ def main() -> None:
           "  target <= 0.5 s")
     print(f"switch user (pack + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
           "  target <= 0.5 s (the editor's method)")
+    print(f"switch user (pack + default, mirror) {mirror_s * 1000:5.1f} ms  ratio {mirror_s / bare_s:5.2f}"
+          "  target <= 0.5 s (as the editor runs a two-sided robot: every example also stored mirrored)")
     print(f"switch user (rows + default)      {first_s * 1000:8.1f} ms  ratio {first_s / bare_s:5.2f}"
           "  (the first switch after 1,000+ new examples)")
     print(f"old JSON rows load (reference)    {old_s * 1000:8.1f} ms  ratio {old_s / bare_s:5.2f}")

@@ -238,6 +238,11 @@ class TouchInterpreter:
         filed[used:used + len(examples)] = examples
         self._filed_count[sensor] = used + len(examples)
 
+    def reserve(self, count: int) -> None:
+        """Make room for ``count`` examples in all (a batch and its mirror images grow the arrays once)."""
+        if count > self._touches.shape[0]:
+            self._grow(count)
+
     def _grow(self, minimum: int = 0) -> None:
         size = max(2 * self._touches.shape[0], minimum)
         for name in ("_touches", "_contexts", "_deltas"):

@@ -113,6 +113,7 @@ class LocalMeaning:
         touches, contexts, deltas, pressed = self._store._validated(touches, contexts, deltas)
         touches, pressed = firm_pressed(touches, pressed)
         first = self._count
+        self._store.reserve(first + len(touches) * (1 if self._mirror is None else 2))  # grown once, not twice
         self._append(touches, contexts, deltas, pressed, real=True)
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
         gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
@@ -134,7 +135,7 @@ class LocalMeaning:
         rows = np.flatnonzero(differs)
         contexts_m = np.hstack([joint_sign * contexts[rows][:, joint_perm], contexts[rows, m:m + 1],
                                 -contexts[rows, m + 1:]])
-        self._append(touches[rows][:, sensor_perm], contexts_m, joint_sign * deltas[rows][:, joint_perm],
+        self._append(touches[np.ix_(rows, sensor_perm)], contexts_m, joint_sign * deltas[np.ix_(rows, joint_perm)],
                      mirrored.subset(keep_rows=differs), real=False)
         checked = np.unique(np.linspace(0, len(touches) - 1, min(len(touches), SYMMETRY_CHECKS)).astype(int))
         for k in checked:
