@@ -205,26 +205,13 @@ def perform(robot, motion: CpgMotion, plan: TouchPlan) -> tuple[CpgMotion, list[
 
 
 def candidate_plans(robot, goal: Goal, sensors: dict, rng: np.random.Generator, count: int) -> list[TouchPlan]:
+    """``count`` touches to try; on its feet (``goal.quick_steps``) also quick ones (double taps
+    before the press) and repeated double taps."""
     keys = sorted(sensors)
     kinds = ("long", "long", "medium", "medium", "tap", "tap", "double-up", "double-down")
+    repeated = ("long", "medium")
     if goal.quick_steps:
-        return _plans_on_its_feet(goal, sensors, keys, kinds + ("quick", "quick", "quick"), rng, count)
-    plans = []
-    for _ in range(count):
-        moment = int(rng.integers(PUSH_MOMENTS)) / PUSH_MOMENTS
-        if goal.torso_taps and rng.random() < 0.06:
-            plans.append(TouchPlan("bodyBack", "double-up" if rng.random() < 0.5 else "double-down", moment))
-            continue
-        joint_sign = keys[int(rng.integers(len(keys)))]
-        kind = kinds[int(rng.integers(len(kinds)))]
-        repeats = int(rng.integers(1, 4)) if kind in ("long", "medium") else 1
-        mirror = ("", "same", "opposite")[int(rng.integers(3))]
-        plans.append(TouchPlan(sensors[joint_sign], kind, moment, repeats, mirror))
-    return plans
-
-
-def _plans_on_its_feet(goal: Goal, sensors: dict, keys: list, kinds: tuple[str, ...], rng: np.random.Generator,
-                       count: int) -> list[TouchPlan]:
+        kinds, repeated = kinds + ("quick", "quick", "quick"), repeated + ("double-up",)
     plans = []
     for _ in range(count):
         moment = int(rng.integers(PUSH_MOMENTS)) / PUSH_MOMENTS
@@ -235,7 +222,7 @@ def _plans_on_its_feet(goal: Goal, sensors: dict, keys: list, kinds: tuple[str, 
         kind = kinds[int(rng.integers(len(kinds)))]
         if kind == "quick":
             repeats = int(rng.integers(1, goal.quick_steps + 1))
-        elif kind in ("long", "medium", "double-up"):
+        elif kind in repeated:
             repeats = int(rng.integers(1, 4))
         else:
             repeats = 1
