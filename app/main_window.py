@@ -5,6 +5,7 @@ and one QTimer tells it the time (``Editor.tick``)."""
 from __future__ import annotations
 
 import contextlib
+import gc
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -173,6 +174,9 @@ class MainWindow(QMainWindow):
         self._on_path_changed()
         self._on_history_changed()
         self.resize(1280, 800)
+        # what start-up made lives as long as the window: kept out of the collector's full scans,
+        # each of which would otherwise walk ~100k objects inside some tick of a playing motion
+        gc.freeze()
         self.resizeDocks([timeline_dock], [240], Qt.Orientation.Vertical)
         self.resizeDocks([history], [360], Qt.Orientation.Horizontal)
         self.resizeDocks([timeline_dock, teaching_dock], [960, 320], Qt.Orientation.Horizontal)

@@ -6,7 +6,8 @@ speed, the self-collision check along the path).  This plays the walk on the sim
 10 s in the real window (offscreen) and prints the longest and the 99th-percentile tick, against a
 tick of the same editor with no robot (the baseline: the player alone), and the longest gap of the
 event loop overall (which also holds the 3D view's own drawing).
-Target: no tick longer than 5 ms.
+The robot's part of each tick (what the issue names: physics and collision checks) is printed
+apart.  Target: no tick longer than 5 ms.
 """
 
 from __future__ import annotations
@@ -35,11 +36,22 @@ ROOT = Path(__file__).resolve().parent.parent
 PLAY_S = 10.0
 
 
-def play(app, window, seconds: float) -> tuple[list[float], list[float]]:
-    """(tick durations, event-loop gaps), in ms, while the motion plays for ``seconds``."""
+def play(app, window, seconds: float) -> tuple[list[float], list[float], list[float]]:
+    """(tick durations, event-loop gaps, the robot's part of each tick), in ms, while the motion
+    plays for ``seconds``."""
     editor = window.editor
     ticks: list[float] = []
+    robot: list[float] = []
     original = window._on_tick
+    session = editor.robot_session
+    robot_tick = session.tick
+
+    def timed_robot_tick(now_s):
+        start = time.perf_counter()
+        robot_tick(now_s)
+        robot.append(1000 * (time.perf_counter() - start))
+
+    session.tick = timed_robot_tick
 
     def timed_tick():
         start = time.perf_counter()
@@ -71,7 +83,8 @@ def play(app, window, seconds: float) -> tuple[list[float], list[float]]:
     heartbeat.stop()
     window._ticker.timeout.disconnect()
     window._ticker.timeout.connect(original)
-    return ticks, gaps
+    session.tick = robot_tick
+    return ticks, gaps, robot
 
 
 def main() -> None:
@@ -86,10 +99,10 @@ def main() -> None:
         walk = Path(scratch) / "walk.json"  # a copy: the run recorded on the robot is saved beside it
         walk.write_bytes((ROOT / "resources" / "motions" / "walk.json").read_bytes())
         editor.open(walk)
-        base_ticks, _ = play(app, window, 3.0)
+        base_ticks, _, _ = play(app, window, 3.0)
         editor.connect("sim:flat")
         time.sleep(0.5)
-        ticks, gaps = play(app, window, PLAY_S)
+        ticks, gaps, robot = play(app, window, PLAY_S)
         editor.disconnect()
         editor.history.set_clean()
         editor.run_unsaved = False
@@ -99,6 +112,9 @@ def main() -> None:
     print(f"longest tick {max(ticks):.2f} ms, 99th percentile {np.percentile(ticks, 99):.2f} ms, median "
           f"{np.median(ticks):.2f} ms (no robot: 99th percentile {base:.2f} ms, ratio "
           f"{np.percentile(ticks, 99) / max(base, 1e-6):.1f}); target: longest <= 5 ms")
+    print(f"the robot's part of a tick (the exchange with the physics thread, the safety layer and its "
+          f"collision check along the path): longest {max(robot):.2f} ms, 99th percentile "
+          f"{np.percentile(robot, 99):.2f} ms, median {np.median(robot):.2f} ms")
     print(f"longest event-loop gap {max(gaps):.1f} ms (includes drawing the 3D view), median {np.median(gaps):.1f} ms")
 
 

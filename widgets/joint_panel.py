@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QDoubleSpinBox,
@@ -34,6 +34,7 @@ from widgets.fine_controls import AngleSpinBox, FineSlider
 from widgets.qt_utils import signals_blocked
 
 STEPS_PER_DEGREE = 10
+PLAYING_REFRESH_MS = 40
 
 
 class JointPanel(QScrollArea):
@@ -50,6 +51,10 @@ class JointPanel(QScrollArea):
         self.boxes: dict[str, QGroupBox] = {}
         self.power: dict[int, QCheckBox] = {}
         self._showing = False
+        self._refresh = QTimer(self)  # while playing: the next redraw of the numbers
+        self._refresh.setSingleShot(True)
+        self._refresh.setInterval(PLAYING_REFRESH_MS)
+        self._refresh.timeout.connect(self._on_refresh)
         body = QWidget()
         column = QVBoxLayout(body)
         column.setContentsMargins(4, 4, 4, 4)
@@ -140,8 +145,20 @@ class JointPanel(QScrollArea):
         self.editor.set_joint(joint, math.radians(self.spins[joint].value()))
 
     def _on_posture_changed(self) -> None:
-        """Show the posture; only the rows whose shown value changes are touched (this runs every
-        tick while a motion plays, and a spin box's setValue costs more than the comparison)."""
+        """Show the posture.  While a motion plays the numbers are redrawn at most every
+        ``PLAYING_REFRESH_MS`` (nobody reads a number changing a hundred times a second; the last
+        posture is always shown), and only the rows whose shown value changes are touched."""
+        if self.editor.player.playing:
+            if self._refresh.isActive():
+                return
+            self._refresh.start()
+        self._show_posture()
+
+    def _on_refresh(self) -> None:
+        if self.editor.player.playing:
+            self._show_posture()
+
+    def _show_posture(self) -> None:
         posture = self.state.displayed_posture()
         self._showing = True  # the sliders' valueChanged is ours, not the user's
         try:
