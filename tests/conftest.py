@@ -18,8 +18,10 @@ from sim.gl_backend import choose_gl_backend  # noqa: E402
 
 choose_gl_backend()
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from robot.backend import ModelOnlyBackend  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 
 MOTIONS = ROOT / "resources" / "motions"
@@ -48,3 +50,16 @@ def isolated_paths(tmp_path, monkeypatch):
     QStandardPaths.setTestModeEnabled(True)
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
     return settings, tmp_path / "data"
+
+
+
+class CountingBackend(ModelOnlyBackend):
+    """No robot (the state is the commanded posture), keeping every posture it is sent in ``sent``."""
+
+    def __init__(self, robot):
+        super().__init__(robot)
+        self.sent = []
+
+    def command(self, posture, duration_s):
+        self.sent.append(np.array(posture))
+        super().command(posture, duration_s)

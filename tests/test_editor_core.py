@@ -9,9 +9,9 @@ import pytest
 from app.core import BackendError, Editor
 from app.core.backends import parse_backend_spec
 from app.core.session_log import Replayer, SessionRecorder, read_session
-from conftest import MOTIONS
+from conftest import MOTIONS, CountingBackend
 from interpret.store import MeaningStore, MeaningStoreError
-from robot.backend import ModelOnlyBackend, RobotState
+from robot.backend import RobotState
 
 
 class Clock:
@@ -185,18 +185,10 @@ def test_play_is_told_the_time(editor):
     assert not editor.playing and editor.cursor_s == pytest.approx(editor.motion.duration_s)
 
 
-class CountingBackend(ModelOnlyBackend):
+class TiltedCountingBackend(CountingBackend):
     """No robot, counting the postures it is sent, with a tilted IMU."""
 
     capabilities = frozenset({"power", "imu"})
-
-    def __init__(self, robot):
-        super().__init__(robot)
-        self.sent = []
-
-    def command(self, posture, duration_s):
-        self.sent.append(np.array(posture))
-        super().command(posture, duration_s)
 
     def latest_state(self):
         state = super().latest_state()
@@ -205,7 +197,7 @@ class CountingBackend(ModelOnlyBackend):
 
 def test_a_touch_sends_the_robot_its_posture_once(editor):
     editor.animate_touches = True
-    backend = CountingBackend(editor.robot)
+    backend = TiltedCountingBackend(editor.robot)
     editor.robot_session.connect_backend(backend)
     editor.tick(editor.clock())
     sensor = editor.robot.sensor_index["bodyFront"]
@@ -222,7 +214,7 @@ def test_a_touch_sends_the_robot_its_posture_once(editor):
 
 def test_the_context_has_the_measured_orientation_of_a_connected_robot(editor):
     assert editor.context()[-2:] == pytest.approx([0, 0])
-    editor.robot_session.connect_backend(CountingBackend(editor.robot))
+    editor.robot_session.connect_backend(TiltedCountingBackend(editor.robot))
     editor.tick(editor.clock())
     assert editor.context()[-2:] == pytest.approx([0.2, -0.1])
     assert editor.context()[:-2] == pytest.approx(editor.posture())
@@ -345,7 +337,7 @@ def test_a_damaged_session_names_the_line(vision4g, tmp_path):
 
 def record_a_run(editor) -> None:
     """Play the motion on a robot for about a second (told the time) and pause: the run is on show."""
-    editor.robot_session.connect_backend(CountingBackend(editor.robot))
+    editor.robot_session.connect_backend(TiltedCountingBackend(editor.robot))
     editor.cursor_s = 0.0
     editor.play(now_s=50.0)
     for k in range(1, 20):
@@ -418,7 +410,7 @@ def test_switching_the_method_keeps_the_meanings(editor):
 def test_backend_problems_are_told_once_and_a_fatal_one_stops_the_robot(editor):
     from robot.backend import BackendError
 
-    backend = CountingBackend(editor.robot)
+    backend = TiltedCountingBackend(editor.robot)
     editor.robot_session.connect_backend(backend)
     messages, stops = [], []
     editor.message.connect(messages.append)

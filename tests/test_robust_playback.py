@@ -13,8 +13,7 @@ import pytest
 
 from app.core.editor import Editor
 from app.core.robust_playback import RobustPlayback
-from conftest import MOTIONS
-from robot.backend import ModelOnlyBackend
+from conftest import MOTIONS, CountingBackend
 from robot.errors import InputError
 from robot.motion_graph import graph_path
 from sim.backend import MujocoBackend
@@ -26,18 +25,6 @@ def saved_walk(tmp_path, vision4g):
     editor.open(MOTIONS / "walk.json")
     editor.save(tmp_path / "walk.json")
     return editor
-
-
-class Counting(ModelOnlyBackend):
-    """No robot (the state is the commanded posture), counting the commands."""
-
-    def __init__(self, robot):
-        super().__init__(robot)
-        self.sent = []
-
-    def command(self, posture, duration_s):
-        self.sent.append(np.array(posture))
-        super().command(posture, duration_s)
 
 
 def test_the_graph_is_built_beside_the_motion_and_played_on_the_simulated_robot(saved_walk, vision4g):
@@ -69,7 +56,7 @@ def test_a_robot_without_physics_is_ticked_from_its_readings_until_a_stop(saved_
     editor = saved_walk
     robust = RobustPlayback(editor.robot_session, vision4g, runs=1, run_s=0.3, workers=1)
     robust.build(editor.path)
-    backend = Counting(vision4g)
+    backend = CountingBackend(vision4g)
     editor.robot_session.connect_backend(backend)
     robust.start(editor.path, editor.motion)
     backend.sent.clear()
