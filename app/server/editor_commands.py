@@ -120,29 +120,12 @@ def _save(editor, words):
     return ("OK", str(path))
 
 
-def _new(editor, words):
-    editor.new()
-    return ("OK",)
-
-
-def _key(editor, words):
-    editor.add_keyframe()
-    return ("OK",)
-
-
-def _play(editor, words):
-    editor.play()
-    return ("OK",)
-
-
-def _pause(editor, words):
-    editor.pause()
-    return ("OK",)
-
-
-def _stop(editor, words):
-    editor.stop()
-    return ("OK",)
+def _call(method: str):
+    """A command that only calls ``editor.<method>()`` and answers OK."""
+    def body(editor, words):
+        getattr(editor, method)()
+        return ("OK",)
+    return body
 
 
 def _state(editor, words):
@@ -173,16 +156,16 @@ def editor_parser() -> CommandParser:
         ("REMEMBER", _remember, ": what is on show is what the last touch should have done"),
         ("SET", _set_joint, "<joint> <angle_rad>: a joint at the cursor"),
         ("POSTURE", _posture, "[<angles>]: the posture at the cursor (set it when given)"),
-        ("KEY", _key, ": a keyframe at the cursor"),
+        ("KEY", _call("add_keyframe"), ": a keyframe at the cursor"),
         ("CURSOR", _cursor, "[<t_s>]: the cursor (move it when given)"),
         ("UNDO", _undo, ": undo one step"),
         ("REDO", _redo, ": redo one step"),
-        ("NEW", _new, ": a new motion"),
+        ("NEW", _call("new"), ": a new motion"),
         ("OPEN", _open, "<file>: open a motion"),
         ("SAVE", _save, "[<file>]: save the motion (to its own file, or this one)"),
-        ("PLAY", _play, ": play the motion from the cursor"),
-        ("PAUSE", _pause, ": pause"),
-        ("STOP", _stop, ": stop and go back to 0 s"),
+        ("PLAY", _call("play"), ": play the motion from the cursor"),
+        ("PAUSE", _call("pause"), ": pause"),
+        ("STOP", _call("stop"), ": stop and go back to 0 s"),
         ("STATE", _state, ": keyframes, duration, cursor, unsaved, teaching, playing, path"),
         ("USER", _user, "<name>: whose meanings interpret the touches"),
         ("CONNECT", _connect, "<backend>: connect another robot backend"),
