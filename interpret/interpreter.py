@@ -90,12 +90,6 @@ class Pressed(NamedTuple):
         return self.sensors[self.starts[:-1]]
 
 
-def sensor_masks(touches: np.ndarray) -> np.ndarray:
-    """Bit masks (E, words) of the pressed sensors (intensity > 0) of each row of ``touches``."""
-    touches = np.atleast_2d(touches)
-    return Pressed.of(touches).masks(touches.shape[1])
-
-
 def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, pressed: Pressed | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:
     """(X^T X, X^T Y) of ridge regression on X = [touch, context], Y = deltas, block by block

@@ -72,7 +72,6 @@ class LocalMeaning:
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
         self._set_bits: list[int] = []  # the same sets as Python integers, bit s for sensor s
-        self._set_size = np.zeros(16, dtype=np.int64)
         self._count = 0
         size = n_sensors + self.n_context  # X^T X and X^T Y of ridge regression on X = [touch, context]
         self._gram = np.zeros((size, size))
@@ -176,9 +175,6 @@ class LocalMeaning:
         self._set_bits.extend(int.from_bytes(raw, "little") for raw in raws)
         ids = np.arange(first, first + len(keys))
         self._set_ids.update(zip(raws, ids.tolist(), strict=True))
-        while len(self._set_sensors) > len(self._set_size):
-            self._set_size = np.concatenate([self._set_size, np.zeros_like(self._set_size)])
-        self._set_size[first:first + len(keys)] = sizes
         return ids
 
     def _check_symmetry(self, row: int) -> None:
@@ -300,7 +296,7 @@ class LocalMeaning:
             return touch, [], remaining
         sets = self._set_of[index]
         ids, counts = np.unique(sets, return_counts=True)
-        sizes = self._set_size[ids]
+        sizes = self._set_sensors.sizes(ids)
         bits = self._set_bits
         used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
         parts = []
@@ -366,6 +362,10 @@ class SetSensors:
         if not 0 <= index < self._count:
             raise IndexError(f"set {index}: {self._count} sets")
         return self._flat[self._start[index]:self._start[index + 1]]
+
+    def sizes(self, indices: np.ndarray) -> np.ndarray:
+        """How many sensors each of the sets ``indices`` presses."""
+        return self._start[indices + 1] - self._start[indices]
 
     def extend(self, sensors: np.ndarray, sizes: np.ndarray) -> None:
         """Append ``len(sizes)`` sets: the first ``sizes[0]`` of ``sensors``, then the next ``sizes[1]``..."""

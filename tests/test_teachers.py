@@ -16,7 +16,7 @@ from interpret.hard_teachers import (
     hard_teachers,
     strictly_accepts,
 )
-from interpret.interpreter import TouchInterpreter, sensor_masks
+from interpret.interpreter import Pressed, TouchInterpreter
 from interpret.kernel import predict
 from interpret.methods import make
 from interpret.protocol import probe_set, run_session, session_targets
@@ -109,7 +109,7 @@ def test_bit_masks_prefilter_exactly_the_infeasible_examples():
     scale = interpreter.spread()
     expected = predict(query, contexts[0] / scale, touches, contexts / scale, deltas)
     assert interpreter.interpret(query, contexts[0]) == pytest.approx(expected)
-    assert sensor_masks(np.eye(90)[[0, 63, 64, 89]]).tolist() == [[1, 0], [1 << 63, 0], [0, 1], [0, 1 << 25]]
+    assert Pressed.of(np.eye(90)[[0, 63, 64, 89]]).masks(90).tolist() == [[1, 0], [1 << 63, 0], [0, 1], [0, 1 << 25]]
 
 
 def _linear_dataset(name, rng, n=40, offset=0.0):
