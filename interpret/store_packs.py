@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from interpret.interpreter import Pressed
 from interpret.store_schema import VECTOR_DTYPE
 
 PACK_MIN_ROWS = 1000  # rows read one by one that make the loader write a new pack
@@ -92,10 +93,9 @@ def _decoded(last_id, rows, blobs, skipped_text, sizes) -> Pack:
 def write_pack(db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int,
                ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray, skipped: list[tuple[int, str]]) -> None:
     """Replace the pack of (``user_id``, ``robot``) by these examples (inside the caller's transaction)."""
-    owner, sensors = np.nonzero(touch)
-    counts = np.bincount(owner, minlength=len(ids))
+    pressed = Pressed.of(touch)  # the loaded touches: intensities in (0, 1], every one pressing a sensor
     db.execute("INSERT OR REPLACE INTO example_packs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                (user_id, robot, *sizes, int(last_id), len(ids), np.asarray(ids, IDS).tobytes(),
-                counts.astype(COUNTS).tobytes(), sensors.astype(SENSORS).tobytes(),
-                np.ascontiguousarray(touch[owner, sensors], VECTOR_DTYPE).tobytes(),
+                pressed.counts().astype(COUNTS).tobytes(), pressed.sensors.astype(SENSORS).tobytes(),
+                np.ascontiguousarray(pressed.values, VECTOR_DTYPE).tobytes(),
                 np.ascontiguousarray(vectors, VECTOR_DTYPE).tobytes(), json.dumps(skipped)))
