@@ -41,13 +41,12 @@ class MujocoBackend:
         self.speed = speed
         self.start = start
         self._lock = threading.Lock()  # the exchange: _command, _policy, _pushes, _release, _state
-        self._sim_lock = threading.Lock()  # self.sim, _ramp, _running (the physics thread's own)
+        self._sim_lock = threading.Lock()  # self.sim and _ramp (the physics thread's own)
         self._worker = Worker(self._loop, "mujoco-backend", join_s=5.0)
         self._paused = False
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
         self._command: tuple[np.ndarray, float] | None = None  # the latest command, not yet begun
         self._policy = None  # a ReactivePolicy ticked on the physics thread (play_reactive)
-        self._running = None  # the policy the physics thread has reset and ticks
         self._policy_origin_s = 0.0
         self._pushes: tuple[str, np.ndarray, np.ndarray] | None = None
         self._release = False
@@ -108,12 +107,10 @@ class MujocoBackend:
                 sim.release_pushes()
             if command is not None:
                 self._ramp = (sim.time_s, sim.data.ctrl[sim.actuator].copy(), *command)
-            if restart or policy is not self._running:  # a new reacting player (or none): it starts here
-                self._running = policy
-                if policy is not None:
-                    self._ramp = None
-                    policy.reset()
-                    self._policy_origin_s = sim.time_s
+            if restart and policy is not None:  # a reacting player starts here
+                self._ramp = None
+                policy.reset()
+                self._policy_origin_s = sim.time_s
             if policy is not None:  # closed loop, as sim.run.run_policy: told the state sensed last
                 sim.set_targets(policy.act(sim.time_s - self._policy_origin_s, self._state))
             else:
@@ -151,7 +148,6 @@ class MujocoBackend:
             self._ramp = None
             with self._lock:
                 self._command = self._policy = self._pushes = None
-            self._running = None
             self.sim.release_pushes()
         self.last_problem = BackendError(problem.message, self.name)
         self.problems += 1
@@ -204,7 +200,7 @@ class MujocoBackend:
 
     def reset(self, posture: np.ndarray | None = None, start: str | None = None) -> None:
         with self._sim_lock:
-            self._ramp = self._running = None
+            self._ramp = None
             self.sim.reset(posture, start or self.start)
             state = self.sim.state()
             with self._lock:
