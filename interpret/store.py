@@ -488,6 +488,7 @@ class MeaningStore:
                 pack = read_pack(db, user_id, robot, sizes) if user_id is not None else None
                 after = -1 if pack is None else pack.last_id
                 ids, touch, vectors, skipped = self._read_rows(db, user_id, robot, sizes, after, progress)
+                read = len(ids) + len(skipped)  # rows read one by one
                 last_id = db.execute("SELECT max(id) FROM examples WHERE user_id = ? AND robot = ?",
                                      (user_id, robot)).fetchone()[0]
                 version = db.execute("PRAGMA data_version").fetchone()[0]
@@ -498,7 +499,6 @@ class MeaningStore:
                                            ((pack.ids, ids), (pack.touch, touch), (pack.vectors, vectors)))
                 else:
                     ids, touch, vectors = pack.ids, pack.touch, pack.vectors
-            read = len(ids) + len(skipped) - (0 if pack is None else len(pack.ids) + len(pack.skipped))
             if self.persistent and user_id is not None and read >= PACK_MIN_ROWS:
                 self._write_pack(user_id, robot, sizes, last_id, version, ids, touch, vectors, skipped)
         context = np.ascontiguousarray(vectors[:, :sizes[1]])
