@@ -13,8 +13,8 @@ at equal touches it has learnt from more examples).  With several seeds the coun
 the seeds of the sessions that got there (a count needs every seed).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
-and ``default`` (also with the ``mirror`` option the editor passes, which stores every example
-twice), against a dense numpy evaluation over all examples in the same run (``kernel``:
+and ``default`` (also with the ``mirror`` option the editor passes, which also looks up the
+mirror image of the query's sensors), against a dense numpy evaluation over all examples in the same run (``kernel``:
 interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan).
 """
 
@@ -193,15 +193,21 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
 
 def _dense(method, interpreter, touches, contexts, deltas):
     """The same answer with whole-array numpy over every example, no index: for ``kernel`` the
-    formula of interpret.kernel; for ``default`` its candidate examples (mirror images too) found
-    by a full scan."""
+    formula of interpret.kernel; for ``default`` its candidate examples (for the query and its
+    mirror image) found by a full scan."""
     if method == "kernel":
         scale = interpreter.spread()
         return lambda q, c: predict(q, c / scale, touches, contexts / scale, deltas)
-    pressed = interpreter._store._touches[: interpreter._store._count] > 0  # with the mirror images
+    pressed = interpreter._store.touches > 0
     dense = copy.copy(interpreter)
     dense._store = copy.copy(interpreter._store)
-    dense._store.candidates = lambda q: np.flatnonzero(~np.any(pressed & ~(q > 0), axis=1))
+
+    def scanned(sensors):  # the examples pressing only ``sensors``, by a full scan
+        allowed = np.zeros(pressed.shape[1], bool)
+        allowed[sensors] = True
+        return np.flatnonzero(~np.any(pressed & ~allowed, axis=1))
+
+    dense._store._candidates = scanned
     return dense.interpret
 
 

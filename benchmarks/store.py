@@ -172,7 +172,7 @@ def main() -> None:
     print(f"switch user (pack + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
           "  target <= 0.5 s (the editor's method)")
     print(f"switch user (pack + default, mirror) {mirror_s * 1000:5.1f} ms  ratio {mirror_s / bare_s:5.2f}"
-          "  target <= 0.5 s (as the editor runs a two-sided robot: every example also stored mirrored)")
+          "  target <= 0.5 s (as the editor runs a two-sided robot: every example also answers mirrored)")
     print(f"switch user (rows + default)      {first_s * 1000:8.1f} ms  ratio {first_s / bare_s:5.2f}"
           "  (the first switch after 1,000+ new examples)")
     print(f"old JSON rows load (reference)    {old_s * 1000:8.1f} ms  ratio {old_s / bare_s:5.2f}")

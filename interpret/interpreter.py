@@ -115,6 +115,16 @@ def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray,
     return gram, np.vstack([touches.T @ deltas, contexts.T @ deltas])
 
 
+def spread_of(count: int, total: np.ndarray, squares: np.ndarray) -> np.ndarray:
+    """Population standard deviation of each component from ``count`` vectors' sum and sum of
+    squares; 1 for a component that does not vary (below ``SPREAD_FLOOR``) and when there are none."""
+    if count == 0:
+        return np.ones(len(total))
+    mean = total / count
+    std = np.sqrt(np.maximum(squares / count - mean**2, 0.0))
+    return np.where(std < SPREAD_FLOOR, 1.0, std)
+
+
 class TouchInterpreter:
     """Examples (touch, context, delta) and the kernel prediction of a posture change."""
 
@@ -253,12 +263,7 @@ class TouchInterpreter:
 
     def spread(self) -> np.ndarray:
         """Population standard deviation of each context component over the stored examples."""
-        if self._count == 0:
-            return np.ones(self.n_context)
-        mean = self._sum / self._count
-        var = np.maximum(self._sum_sq / self._count - mean**2, 0.0)
-        std = np.sqrt(var)
-        return np.where(std < SPREAD_FLOOR, 1.0, std)
+        return spread_of(self._count, self._sum, self._sum_sq)
 
     def candidates(self, touch: np.ndarray) -> np.ndarray:
         """Indices (ascending) of the examples whose pressed sensors are all pressed by ``touch``."""

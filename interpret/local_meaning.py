@@ -19,11 +19,13 @@ What it changes from the thesis kernel, each kept because it measured better
    meanings that do not grow in proportion to the press.
 5. Light contacts (intensity <= ``LIGHT``) beside a firmer press are dropped, from examples and
    queries alike: a brushed neighbouring face does not make a new, never-taught touch.
-6. Left-right symmetry (option ``mirror``): every example is also stored mirrored, at weight
-   ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right,
+6. Left-right symmetry (option ``mirror``): every example also answers as its mirror image, at
+   weight ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right,
    as long as the user's two sides agree: decided per pair of mirror-image sets from the
    comparisons of that pair, with the user's overall agreement (``symmetric``) as the prior, so
-   one asymmetric pair does not switch the mirror off (or on) everywhere.
+   one asymmetric pair does not switch the mirror off (or on) everywhere.  Mirror images are not
+   stored: a query also looks up the examples of the mirror image of its pressed sensors and
+   mirrors their contexts and changes (the context spread counts them as if they were stored).
 7. Where no taught set covers a pressed sensor, ridge regression (Eq. 3.4) on [touch, context]
    answers for it (its touch coefficients; the whole of it when nothing is covered), so a touch
    never taught still gets the linear guess, and a low confidence.
@@ -39,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from interpret.interpreter import Pressed, TouchInterpreter, ridge_moments
+from interpret.interpreter import Pressed, TouchInterpreter, ridge_moments, spread_of
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
@@ -67,8 +69,11 @@ class LocalMeaning:
         self._store = TouchInterpreter(n_sensors, n_joints)
         self.n_context = self._store.n_context
         self._mirror = None if mirror is None else self._checked_mirror(mirror)
-        self._real = np.zeros(16, dtype=bool)
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
+        self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
+        self._mirrored = [0, np.zeros(self.n_context), np.zeros(self.n_context)]  # mirror images' contexts:
+        # count, sum and sum of squares (they are not stored, but count in the spread as if they were)
+        self._scale: np.ndarray | None = None  # the context spread, dropped when examples are added
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
         self._set_bits: list[int] = []  # the same sets as Python integers, bit s for sensor s
@@ -88,12 +93,16 @@ class LocalMeaning:
                 raise ValueError(f"mirror.{name}: expected a permutation of {size} indices")
         if joint_sign.shape != (self.n_joints,) or not np.all(np.isin(joint_sign, (-1, 1))):
             raise ValueError(f"mirror.joint_sign: expected {self.n_joints} signs (+1 or -1)")
+        m = self.n_joints  # a mirror image's context: the joints mirrored, the inclination kept, the heading negated
+        self._context_perm = np.r_[joint_perm, np.arange(m, self.n_context)].astype(np.int64)
+        self._context_sign = np.r_[joint_sign, 1.0, -np.ones(self.n_context - m - 1)]
+        self._inverse_sensor_perm = np.argsort(sensor_perm).astype(np.int64)
         return sensor_perm.astype(np.int64), joint_perm.astype(np.int64), joint_sign.astype(float)
 
     @property
     def n_examples(self) -> int:
-        """Examples taught (mirror images not counted)."""
-        return int(self._real[: self._count].sum())
+        """Examples taught (mirror images are not stored)."""
+        return self._count
 
     def context(self, posture: np.ndarray, orientation: np.ndarray | None = None) -> np.ndarray:
         """The raw context vector: posture (rad) and (inclination, heading)."""
@@ -108,60 +117,53 @@ class LocalMeaning:
     add = teach
 
     def teach_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
-        """Add a batch of taught examples (and their mirror images) in one pass."""
+        """Add a batch of taught examples in one pass."""
         touches, contexts, deltas, pressed = self._store._validated(touches, contexts, deltas)
         touches, pressed = firm_pressed(touches, pressed)
         first = self._count
-        self._store.reserve(first + len(touches) * (1 if self._mirror is None else 2))  # grown once, not twice
-        self._append(touches, contexts, deltas, pressed, real=True)
+        self._append(touches, contexts, deltas, pressed)
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
         gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
                                      pressed)
         self._gram += gram
         self._cross += cross
         self._ridge = None
-        if self._mirror is None:
+        if self._mirror is None or len(touches) == 0:
             return
-        sensor_perm, joint_perm, joint_sign = self._mirror
-        # the mirror image presses sensor j where the example pressed sensor_perm[j]
-        mirrored_sensor = np.argsort(sensor_perm)[pressed.sensors]
-        order = np.lexsort((mirrored_sensor, pressed.rows))
-        mirrored = Pressed(pressed.rows, mirrored_sensor[order], pressed.values[order], pressed.starts)
-        changed = mirrored.sensors != pressed.sensors
-        differs = np.zeros(len(touches), bool)  # a set that is its own mirror: skip
-        differs[pressed.rows[changed]] = True
-        m = self.n_joints
-        rows = np.flatnonzero(differs)
-        contexts_m = np.hstack([joint_sign * contexts[rows][:, joint_perm], contexts[rows, m:m + 1],
-                                -contexts[rows, m + 1:]])
-        self._append(touches[np.ix_(rows, sensor_perm)], contexts_m, joint_sign * deltas[np.ix_(rows, joint_perm)],
-                     mirrored.subset(keep_rows=differs), real=False)
+        sets = self._set_of[rows]
+        has_mirror = (self._mirror_set[sets] != sets).astype(float)  # a set that is its own mirror: none
+        count, total, squares = self._mirrored
+        perm = self._context_perm
+        self._mirrored = [count + int(has_mirror.sum()), total + self._context_sign * (has_mirror @ contexts)[perm],
+                          squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
+        self._scale = None
         checked = np.unique(np.linspace(0, len(touches) - 1, min(len(touches), SYMMETRY_CHECKS)).astype(int))
         for k in checked:
             self._check_symmetry(first + int(k))
 
     add_many = teach_many
 
-    def _append(self, touches, contexts, deltas, pressed: Pressed, real: bool) -> None:
+    def _append(self, touches, contexts, deltas, pressed: Pressed) -> None:
         count = touches.shape[0]
         if count == 0:
             return
         self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed)
-        if self._count + count > len(self._real):  # grown once to fit the batch
-            size = max(2 * len(self._real), self._count + count)
-            self._real = np.concatenate([self._real, np.zeros(size - len(self._real), bool)])
-            self._set_of = np.concatenate([self._set_of, np.zeros(size - len(self._set_of), np.int64)])
+        self._scale = None
+        self._set_of = _fitted(self._set_of, self._count + count)
         rows = slice(self._count, self._count + count)
-        self._real[rows] = real
         keys, inverse = unique_rows(self._store._masks[:, rows].T)  # the store has just made them
+        self._set_of[rows] = self._set_ids_of(keys)[inverse.ravel()]
+        self._count += count
+
+    def _set_ids_of(self, keys: np.ndarray) -> np.ndarray:
+        """The ids of the distinct pressed-sensor sets ``keys`` (bit masks, one row a set), new ones numbered."""
         raws = np.ascontiguousarray(keys).view(np.dtype((np.void, keys.shape[1] * keys.itemsize))).ravel().tolist()
         ids = np.array([self._set_ids.get(raw, -1) for raw in raws] if self._set_ids else [-1] * len(raws),
                        dtype=np.int64)
         fresh = np.flatnonzero(ids < 0)
         if len(fresh):
             ids[fresh] = self._new_sets([raws[k] for k in fresh.tolist()], keys[fresh])
-        self._set_of[rows] = ids[inverse.ravel()]
-        self._count += count
+        return ids
 
     def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> np.ndarray:
         """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set; ``raws`` their bytes)
@@ -175,34 +177,36 @@ class LocalMeaning:
         self._set_bits.extend(int.from_bytes(raw, "little") for raw in raws)
         ids = np.arange(first, first + len(keys))
         self._set_ids.update(zip(raws, ids.tolist(), strict=True))
+        self._mirror_set = _fitted(self._mirror_set, len(self._set_sensors))
+        self._mirror_set[ids] = ids
+        if self._mirror is not None:  # number the mirror images too (a mirror image's mirror is the set itself)
+            mirrored = self._inverse_sensor_perm[sensors]
+            order = np.lexsort((mirrored, set_rows))
+            masks = Pressed.from_entries(set_rows[order], mirrored[order], np.ones(len(order)), len(keys))
+            self._mirror_set[ids] = self._set_ids_of(masks.masks(self.n_sensors))
         return ids
 
     def _check_symmetry(self, row: int) -> None:
         """Compare taught example ``row`` with the mirror image of the other side's examples."""
-        touch, context = self._store._touches[row], self._store._contexts[row]
-        index = self._store.candidates(touch)
-        rows = index[(self._set_of[index] == self._set_of[row]) & ~self._real[index]]
+        set_id = int(self._set_of[row])
+        other = int(self._mirror_set[set_id])
+        if other == set_id:
+            return
+        index = self._store._candidates(self._set_sensors[other])
+        rows = index[self._set_of[index] == other]
         if len(rows) == 0:
             return
-        guess = self._local_answer(touch, context, self._set_sensors[self._set_of[row]], rows, use_mirror=True)
+        touch, context = self._store._touches[row], self._store._contexts[row]
+        sensors = self._set_sensors[set_id]
+        guess = self._combine(rows, 0, *self._weights(touch, context, sensors, rows[:0], rows))
         wanted = self._store._deltas[row]
         sizes = float(np.linalg.norm(wanted) * np.linalg.norm(guess))
         cosine = float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
         self._symmetry[0] += cosine
         self._symmetry[1] += 1
-        pair = self._pair_symmetry.setdefault(self._pair_key(int(self._set_of[row])), [0.0, 0])
+        pair = self._pair_symmetry.setdefault(min(set_id, other), [0.0, 0])
         pair[0] += cosine
         pair[1] += 1
-
-    def _pair_key(self, set_id: int) -> int:
-        """The bits of set ``set_id`` or of its mirror image, whichever is smaller: one key for both
-        (remembered per set: a set's sensors never change)."""
-        keys = self.__dict__.setdefault("_pair_keys", {})
-        if set_id not in keys:
-            inverse = np.argsort(self._mirror[0])
-            mirrored = sum(1 << int(s) for s in inverse[self._set_sensors[set_id]])
-            keys[set_id] = min(self._set_bits[set_id], mirrored)
-        return keys[set_id]
 
     @property
     def symmetric(self) -> bool:
@@ -229,30 +233,51 @@ class LocalMeaning:
         overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
         out = np.empty(len(set_ids), dtype=bool)
         for k, set_id in enumerate(set_ids.tolist()):
-            total, count = self._pair_symmetry.get(self._pair_key(set_id), (0.0, 0))
+            total, count = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), (0.0, 0))
             out[k] = (total + overall * prior_count) / (count + prior_count) >= SYMMETRY_TRUST
         return out
 
     # -- answering ----------------------------------------------------------------------------
 
-    def _weights(self, touch, context, sensors, rows, use_mirror: bool):
-        """(intensity ratio, context d2, prior) of ``rows`` (examples of one set) for the query."""
-        scale = self._store.spread()
-        ratio = touch[sensors].sum() / self._store._touches[np.ix_(rows, sensors)].sum(axis=1)
+    def _spread(self) -> np.ndarray:
+        """The context spread over the examples and their mirror images."""
+        if self._scale is None:
+            store = self._store
+            count, total, squares = self._mirrored
+            self._scale = spread_of(self._count + count, store._sum + total, store._sum_sq + squares)
+        return self._scale
+
+    def _weights(self, touch, context, sensors, rows, mirror_rows):
+        """(intensity ratio, context d2, prior) for the query of ``rows`` (examples of one set) then
+        ``mirror_rows`` (examples whose mirror image presses that set)."""
+        store = self._store
+        pressed = touch[sensors].sum()
+        ratio = [pressed / store._touches[np.ix_(rows, sensors)].sum(axis=1)]
+        offset = [store._contexts.take(rows, axis=0) - context]
+        if len(mirror_rows):
+            ratio.append(pressed / store._touches[np.ix_(mirror_rows, self._mirror[0][sensors])].sum(axis=1))
+            offset.append(store._contexts.take(mirror_rows, axis=0)[:, self._context_perm] * self._context_sign
+                          - context)
+            ratio, offset = np.concatenate(ratio), np.concatenate(offset)
+        else:
+            ratio, offset = ratio[0], offset[0]
         ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
-        offset = self._store._contexts.take(rows, axis=0) - context
-        d2 = (offset * offset) @ (1.0 / scale**2)
-        side = np.where(self._real[rows], 1.0, MIRROR_WEIGHT if use_mirror else 0.0)
+        d2 = (offset * offset) @ (1.0 / self._spread() ** 2)
+        side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT)]
         prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
         return ratio, d2, prior
 
-    def _local_answer(self, touch, context, sensors, rows, use_mirror: bool) -> np.ndarray:
-        ratio, d2, prior = self._weights(touch, context, sensors, rows, use_mirror)
-        return self._combine(rows, ratio, d2, prior)
-
-    def _combine(self, rows, ratio, d2, prior) -> np.ndarray:
+    def _combine(self, rows, n_real, ratio, d2, prior) -> np.ndarray:
+        """The answer of ``rows``: their first ``n_real`` as taught, the rest as mirror images."""
         w = self._normalised(d2, prior)
-        return (w * ratio) @ self._store._deltas.take(rows, axis=0) if len(w) else np.zeros(self.n_joints)
+        if not len(w):
+            return np.zeros(self.n_joints)
+        scaled = w * ratio
+        out = scaled[:n_real] @ self._store._deltas.take(rows[:n_real], axis=0)
+        if n_real < len(rows):
+            _, joint_perm, joint_sign = self._mirror
+            out = out + joint_sign * (scaled[n_real:] @ self._store._deltas.take(rows[n_real:], axis=0))[joint_perm]
+        return out
 
     @staticmethod
     def _normalised(d2, prior) -> np.ndarray:
@@ -267,35 +292,41 @@ class LocalMeaning:
         return w / w.sum()
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(indices, weights) of the taught examples that answer ``touch`` (mirror images left out;
+        """(indices, weights) of the taught examples that answer ``touch`` (as mirror images left out;
         indices count taught examples in the order taught, as the meaning store does)."""
         _, parts, _ = self._parts(touch, context)
-        taught_index = np.cumsum(self._real[: self._count]) - 1
         indices, weights = [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        for _, rows, _, d2, prior in parts:
+        for _, rows, n_real, _, d2, prior in parts:
             w = self._normalised(d2, prior)
             if len(w):
-                keep = self._real[rows] & (w > 0)
-                indices.append(taught_index[rows[keep]])
-                weights.append(w[keep])
+                keep = w[:n_real] > 0
+                indices.append(rows[:n_real][keep])
+                weights.append(w[:n_real][keep])
         return np.concatenate(indices), np.concatenate(weights)
 
     def _parts(self, touch: np.ndarray, context: np.ndarray):
-        """For each taught set chosen to cover the touch: (sensors, rows, ratio, context d2, prior)."""
+        """For each taught set chosen to cover the touch: (sensors, rows, n_real, ratio, context d2,
+        prior), ``rows`` the examples of the set then the ``len(rows) - n_real`` whose mirror image
+        is of the set."""
         touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
         context = np.asarray(context, float).reshape(self.n_context)
-        index = self._store.candidates(touch)
         remaining = touch > 0
-        if len(index) == 0:
-            return touch, [], remaining
-        real = self._real[index]
-        if not real.all():
-            mirrored = np.unique(self._set_of[index[~real]])
-            index = index[real | np.isin(self._set_of[index], mirrored[self._mirror_trusted(mirrored)])]
-        if len(index) == 0:
-            return touch, [], remaining
+        index = self._store._candidates(np.flatnonzero(remaining))
         sets = self._set_of[index]
-        ids, counts = np.unique(sets, return_counts=True)
+        mirror_index, mirror_sets = index[:0], sets[:0]
+        if self._mirror is not None and remaining.any():
+            # an example's mirror image presses only sensors the touch presses iff the example presses
+            # only the mirror images of those
+            mirror_index = self._store._candidates(np.sort(self._mirror[0][np.flatnonzero(remaining)]))
+            own = self._set_of[mirror_index]
+            mirror_sets = self._mirror_set[own]
+            keep = mirror_sets != own  # a set that is its own mirror image has no other
+            trusted = np.unique(mirror_sets[keep])
+            keep &= np.isin(mirror_sets, trusted[self._mirror_trusted(trusted)])
+            mirror_index, mirror_sets = mirror_index[keep], mirror_sets[keep]
+        if len(index) + len(mirror_index) == 0:
+            return touch, [], remaining
+        ids, counts = np.unique(np.concatenate([sets, mirror_sets]), return_counts=True)
         sizes = self._set_sensors.sizes(ids)
         bits = self._set_bits
         used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
@@ -307,8 +338,9 @@ class LocalMeaning:
             used |= bits[set_id]
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
-            rows = index[sets == set_id]
-            parts.append((sensors, rows, *self._weights(touch, context, sensors, rows, use_mirror=True)))
+            rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]
+            parts.append((sensors, np.concatenate([rows, mirror_rows]), len(rows),
+                          *self._weights(touch, context, sensors, rows, mirror_rows)))
             if used == wanted:
                 break
         return touch, parts, remaining
@@ -317,8 +349,8 @@ class LocalMeaning:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers."""
         touch, parts, uncovered = self._parts(touch, context)
         out = np.zeros(self.n_joints)
-        for _, rows, ratio, d2, prior in parts:
-            out += self._combine(rows, ratio, d2, prior)
+        for _, rows, n_real, ratio, d2, prior in parts:
+            out += self._combine(rows, n_real, ratio, d2, prior)
         if uncovered.any() and self._count:
             ridge = self._ridge_map()
             out += touch[uncovered] @ ridge[: self.n_sensors][uncovered]
@@ -340,7 +372,7 @@ class LocalMeaning:
         if total <= 0:
             return 0.0
         covered = 0.0
-        for sensors, _, _, d2, prior in parts:
+        for sensors, _, _, _, d2, prior in parts:
             support = 1 - np.exp(-np.sum(prior * np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))))
             covered += float(touch[sensors].sum()) * support
         return covered / total
@@ -377,6 +409,13 @@ class SetSensors:
         self._flat[used:used + len(sensors)] = sensors
         self._start[self._count + 1:self._count + len(sizes) + 1] = used + np.cumsum(sizes)
         self._count += len(sizes)
+
+
+def _fitted(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` itself when it holds ``size`` entries, else grown (doubling) with zeros."""
+    if size <= len(array):
+        return array
+    return np.concatenate([array, np.zeros(max(len(array), size - len(array)), array.dtype)])
 
 
 def unique_rows(masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -211,8 +211,9 @@ def test_weights_name_the_taught_examples_that_answer(name):
     assert 0 in index[weights > 0].tolist()
 
 
-def test_a_batch_stores_firm_touches_their_mirror_images_and_the_ridge_moments():
-    """The batch path works on the pressed entries only; this is what it must equal, densely."""
+def test_a_batch_stores_firm_touches_and_the_ridge_moments_and_spreads_over_mirror_images():
+    """The batch path works on the pressed entries only; this is what it must equal, densely.  Mirror
+    images are not stored, but the context spread counts them as if they were."""
     rng = np.random.default_rng(4)
     touches, contexts, deltas = _random_examples(rng, 60)
     touches[::5, 6] = LIGHT  # light brushes beside firmer presses are dropped
@@ -223,14 +224,25 @@ def test_a_batch_stores_firm_touches_their_mirror_images_and_the_ridge_moments()
     firm_touches = np.where(light, 0.0, touches)
     mirrored = firm_touches[:, mirror[0]]
     differs = np.any((mirrored > 0) != (firm_touches > 0), axis=1)
-    stored = interpreter._store
-    assert np.array_equal(stored.touches, np.vstack([firm_touches, mirrored[differs]]))
-    assert np.array_equal(stored.deltas[60:], (mirror[2] * deltas[:, mirror[1]])[differs])
-    assert np.array_equal(stored.contexts[60:, 3], contexts[differs, 3])
-    assert np.array_equal(stored.contexts[60:, 4], -contexts[differs, 4])
+    assert 0 < differs.sum() < 60
+    assert np.array_equal(interpreter._store.touches, firm_touches) and interpreter.n_examples == 60
+    mirrored_contexts = np.hstack([mirror[2] * contexts[:, mirror[1]], contexts[:, 3:4], -contexts[:, 4:]])[differs]
+    assert interpreter._spread() == pytest.approx(np.vstack([contexts, mirrored_contexts]).std(axis=0), rel=1e-9)
     x = np.hstack([firm_touches, contexts])
     assert interpreter._gram == pytest.approx(x.T @ x, abs=1e-12)
     assert interpreter._cross == pytest.approx(x.T @ deltas, abs=1e-12)
+
+
+def test_a_mirror_image_answers_with_the_mirrored_change_in_the_mirrored_posture():
+    mirror = (np.array([1, 0, 2]), np.array([1, 0, 2]), np.array([1.0, 1.0, -1.0]))
+    interpreter = make("default", 3, 3, mirror=mirror)
+    context = np.array([0.3, -0.1, 0.2, 0.05, 0.4])
+    interpreter.teach(np.array([0.5, 0.0, 0.0]), context, np.array([0.2, 0.0, 0.1]))
+    interpreter.teach(np.array([0.0, 0.0, 0.5]), context, np.array([0.0, 0.0, 0.3]))  # its own mirror image
+    mirrored_context = np.array([-0.1, 0.3, -0.2, 0.05, -0.4])
+    assert interpreter.interpret(np.array([0.0, 0.5, 0.0]), mirrored_context) == pytest.approx([0.0, 0.2, -0.1])
+    assert interpreter.weights(np.array([0.0, 0.5, 0.0]), mirrored_context)[0].size == 0  # no taught example of it
+    assert interpreter.interpret(np.array([0.0, 0.0, 0.5]), context) == pytest.approx([0.0, 0.0, 0.3])
 
 
 @pytest.mark.parametrize("pressed_per_row", [2, 12])
