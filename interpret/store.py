@@ -24,7 +24,7 @@ import sqlite3
 import threading
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager, suppress
+from contextlib import contextmanager, nullcontext, suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import quote
@@ -136,7 +136,9 @@ class MeaningStore:
     """Users and their examples in one SQLite file (or in memory: ``persistent`` is False).
 
     Safe to call from a worker thread (``arrays``) while the GUI thread adds examples: every
-    statement runs under one lock.
+    statement on the store's connection runs under one lock, and ``arrays`` reads a file through a
+    connection of its own (WAL lets it read while the other writes), so teaching never waits for a
+    load.
     """
 
     def __init__(self, path: str | Path, busy_timeout_s: float = 2.0):
@@ -145,6 +147,7 @@ class MeaningStore:
         self.last_skipped: list[SkippedRow] = []
         self._pending: list[tuple[str, Example]] = []
         self._lock = threading.RLock()
+        self._busy_timeout_s = busy_timeout_s
         self._check_path()
         if self.path.exists():
             self._check_existing(busy_timeout_s)
@@ -278,11 +281,13 @@ class MeaningStore:
         self.close()
 
     @contextmanager
-    def _sql(self, doing: str) -> Iterator[sqlite3.Connection]:
-        """Run statements under the lock; an SQLite failure becomes a MeaningStoreError saying what failed."""
-        with self._lock:
+    def _sql(self, doing: str, db: sqlite3.Connection | None = None) -> Iterator[sqlite3.Connection]:
+        """Run statements on the store's connection under the lock (or on ``db``, a connection of the
+        caller's own); an SQLite failure becomes a MeaningStoreError saying what failed."""
+        shared = db is None or db is self._db
+        with self._lock if shared else nullcontext():
             try:
-                yield self._db
+                yield self._db if shared else db
             except sqlite3.IntegrityError:  # a rule of ours (a unique name): the caller says what it means
                 raise
             except sqlite3.DatabaseError as exc:
@@ -291,8 +296,8 @@ class MeaningStore:
                 raise self._error(doing, f"the file is damaged ({exc})") from None
 
     @contextmanager
-    def _transaction(self, doing: str) -> Iterator[sqlite3.Connection]:
-        with self._sql(doing) as db:
+    def _transaction(self, doing: str, db: sqlite3.Connection | None = None) -> Iterator[sqlite3.Connection]:
+        with self._sql(doing, db) as db:
             db.execute("BEGIN IMMEDIATE")
             try:
                 yield db
@@ -357,8 +362,8 @@ class MeaningStore:
         if not deleted:
             raise ValueError(f"user: no user named {name!r}")
 
-    def _user_id(self, name: str) -> int | None:
-        row = self._db.execute("SELECT id FROM users WHERE name = ?", (name,)).fetchone()
+    def _user_id(self, name: str, db: sqlite3.Connection | None = None) -> int | None:
+        row = (db or self._db).execute("SELECT id FROM users WHERE name = ?", (name,)).fetchone()
         return None if row is None else row[0]
 
     # -- robots ------------------------------------------------------------------------------
@@ -480,37 +485,53 @@ class MeaningStore:
 
         touch, context and delta are separate C-contiguous arrays.
         """
-        with self._lock:  # the pack written below holds what was read: no write of ours in between
-            with self._sql("reading the examples") as db, self._snapshot(db):
-                user_id = self._user_id(user)
-                if sizes is None:
-                    sizes = self._common_sizes(db, user_id, robot)
-                pack = read_pack(db, user_id, robot, sizes) if user_id is not None else None
-                after = -1 if pack is None else pack.last_id
-                ids, touch, vectors, skipped = self._read_rows(db, user_id, robot, sizes, after, progress)
-                read = len(ids) + len(skipped)  # rows read one by one
-                last_id = db.execute("SELECT max(id) FROM examples WHERE user_id = ? AND robot = ?",
-                                     (user_id, robot)).fetchone()[0]
-                version = db.execute("PRAGMA data_version").fetchone()[0]
-            if pack is not None:
-                skipped = [SkippedRow(i, reason) for i, reason in pack.skipped] + skipped
-                if len(ids):
-                    ids, touch, vectors = (np.concatenate(pair) for pair in
-                                           ((pack.ids, ids), (pack.touch, touch), (pack.vectors, vectors)))
-                else:
-                    ids, touch, vectors = pack.ids, pack.touch, pack.vectors
-            if self.persistent and user_id is not None and read >= PACK_MIN_ROWS:
-                self._write_pack(user_id, robot, sizes, last_id, version, ids, touch, vectors, skipped)
+        reader = None
+        if self.persistent:  # a connection of its own: teaching goes on meanwhile
+            with suppress(MeaningStoreError):
+                reader = self._connect("rw", self._busy_timeout_s)
+        if reader is None:
+            with self._lock:  # the pack written below holds what was read: no write of ours in between
+                return self._arrays(self._db, user, robot, sizes, progress)
+        try:
+            return self._arrays(reader, user, robot, sizes, progress)
+        finally:
+            reader.close()
+
+    def _arrays(self, db: sqlite3.Connection, user: str, robot: str, sizes: tuple[int, int, int] | None,
+                progress: Callable[[int, int], None] | None) -> StoredArrays:
+        """``arrays`` read through ``db``: the store's connection (its lock held) or the loader's own."""
+        with self._sql("reading the examples", db), self._snapshot(db):
+            user_id = self._user_id(user, db)
+            if sizes is None:
+                sizes = self._common_sizes(db, user_id, robot)
+            pack = read_pack(db, user_id, robot, sizes) if user_id is not None else None
+            after = -1 if pack is None else pack.last_id
+            ids, touch, vectors, skipped = self._read_rows(db, user_id, robot, sizes, after, progress)
+            read = len(ids) + len(skipped)  # rows read one by one
+            last_id = db.execute("SELECT max(id) FROM examples WHERE user_id = ? AND robot = ?",
+                                 (user_id, robot)).fetchone()[0]
+            version = db.execute("PRAGMA data_version").fetchone()[0]
+        if pack is not None:
+            skipped = [SkippedRow(i, reason) for i, reason in pack.skipped] + skipped
+            if len(ids):
+                ids, touch, vectors = (np.concatenate(pair) for pair in
+                                       ((pack.ids, ids), (pack.touch, touch), (pack.vectors, vectors)))
+            else:
+                ids, touch, vectors = pack.ids, pack.touch, pack.vectors
+        if self.persistent and user_id is not None and read >= PACK_MIN_ROWS:
+            self._write_pack(db, user_id, robot, sizes, last_id, version, ids, touch, vectors, skipped)
         context = np.ascontiguousarray(vectors[:, :sizes[1]])
         delta = np.ascontiguousarray(vectors[:, sizes[1]:])
         self.last_skipped = skipped
         return StoredArrays(touch, context, delta, ids, skipped)
 
-    def _write_pack(self, user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int, version: int,
-                    ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray, skipped: list[SkippedRow]) -> None:
-        """Pack what was just read, unless another program has written since (its change may not be
-        in it); a pack is only a cache, so a failure to write it (a full disk) changes nothing."""
-        with suppress(MeaningStoreError), self._transaction("packing the examples") as db:
+    def _write_pack(self, db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int],
+                    last_id: int, version: int, ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray,
+                    skipped: list[SkippedRow]) -> None:
+        """Pack what was just read through ``db``, unless another connection (another program, or
+        this store teaching meanwhile) has written since: its change may not be in it.  A pack is
+        only a cache, so a failure to write it (a full disk) changes nothing."""
+        with suppress(MeaningStoreError), self._transaction("packing the examples", db) as db:
             if db.execute("PRAGMA data_version").fetchone()[0] == version:
                 write_pack(db, user_id, robot, sizes, last_id, ids, touch, vectors,
                            [(row.id, row.reason) for row in skipped])

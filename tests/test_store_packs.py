@@ -134,3 +134,24 @@ def test_a_pack_of_other_sizes_or_a_session_store_is_not_used(store, tmp_path):
     memory.arrays("ana", "vision4g", SIZES)
     assert packs(memory) == []
 
+
+
+def test_teaching_during_a_load_does_not_wait_for_it_and_leaves_no_pack_without_it(store):
+    """The loader reads through a connection of its own: a meaning taught from another thread while
+    it reads is committed at once (not after the load), and the pack is not written, since it could
+    not hold that meaning; the next load packs all of them."""
+    import threading
+
+    taught = []
+
+    def teach_meanwhile(done, total):
+        if not taught:
+            teacher = threading.Thread(target=lambda: taught.append(store.add_example("ana", example(99))))
+            teacher.start()
+            teacher.join(timeout=10)
+            assert not teacher.is_alive(), "teaching waited for the load"
+
+    loaded = store.arrays("ana", "vision4g", SIZES, progress=teach_meanwhile)
+    assert len(taught) == 1 and len(loaded.ids) == 30  # read in one snapshot, before the new row
+    assert packs(store) == []
+    assert len(store.arrays("ana", "vision4g", SIZES).ids) == 31 and packs(store) == [(1, "vision4g", 31, 31)]
