@@ -270,38 +270,47 @@ class TouchInterpreter:
         touch = np.asarray(touch, float).reshape(self.n_sensors)
         return self._candidates(np.flatnonzero(touch > 0))
 
-    def _candidates(self, pressed: np.ndarray) -> np.ndarray:
-        """``candidates`` for the query's pressed sensors ``pressed`` (ascending indices)."""
+    def _candidates(self, pressed: np.ndarray, with_masks: bool = False):
+        """``candidates`` for the query's pressed sensors ``pressed`` (ascending indices); with
+        ``with_masks``, (those, their bit masks (words, len)), gathered to filter them anyway."""
+        words = self._masks.shape[0]
         if len(pressed) == 0 or self._count == 0:
-            return np.zeros(0, dtype=np.int64)
+            index = np.zeros(0, dtype=np.int64)
+            return (index, np.zeros((words, 0), dtype=np.uint64)) if with_masks else index
         pressed = pressed.tolist()
         filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
         index = np.concatenate(filed) if len(filed) > 1 else filed[0]
-        query = [0] * self._masks.shape[0]  # the query's bit mask as Python integers, one per word
+        query = [0] * words  # the query's bit mask as Python integers, one per word
         for s in pressed:
             query[s >> 6] |= 1 << (s & 63)
-        outside = self._masks[0].take(index) & np.uint64(~query[0] & WORD)
-        for word in range(1, len(query)):
-            outside |= self._masks[word].take(index) & np.uint64(~query[word] & WORD)
-        return np.sort(index[outside == 0])
+        masks = [self._masks[0].take(index)]
+        outside = masks[0] & np.uint64(~query[0] & WORD)
+        for word in range(1, words):
+            masks.append(self._masks[word].take(index))
+            outside |= masks[word] & np.uint64(~query[word] & WORD)
+        if not with_masks:
+            return np.sort(index[outside == 0])
+        inside = np.flatnonzero(outside == 0)
+        order = inside[np.argsort(index[inside])]
+        return index[order], np.stack([m[order] for m in masks])
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``.
 
         The kernel of interpret.kernel.omega restricted to the candidates: each presses only
-        sensors the query presses, so the ratio runs over the query's pressed columns and the
-        unexplained part is the query's total squared intensity minus that of the shared sensors."""
+        sensors the query presses, so the ratio runs over the query's pressed columns (which of
+        them a candidate presses is read from its bit mask) and the unexplained part is the
+        query's total squared intensity minus that of the shared sensors."""
         touch = np.asarray(touch, float).reshape(self.n_sensors)
         columns = np.flatnonzero(touch > 0)
-        index = self._candidates(columns)
+        index, masks = self._candidates(columns, with_masks=True)
         if len(index) == 0:
             return index, np.zeros(0)
         query = touch[columns]
-        width = self._touches.shape[1]
-        shared = self._touches.ravel().take((index[:, None] * width + columns).ravel()).reshape(len(index), -1)
-        pressed = (shared > 0).astype(float)
-        ratio = np.exp(pressed @ np.log(query)) / self._products.take(index)
-        unexplained = np.maximum(float(query @ query) - pressed @ (query * query), 0.0)
+        bits = masks[columns >> 6] >> (columns & 63).astype(np.uint64)[:, None]  # (columns, candidates)
+        pressed = (bits & np.uint64(1)).astype(float)
+        ratio = np.exp(np.log(query) @ pressed) / self._products.take(index)
+        unexplained = np.maximum(float(query @ query) - (query * query) @ pressed, 0.0)
         # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached
         context = np.asarray(context, float).reshape(self.n_context)
         scaled_query = context / self._squared_spread()
