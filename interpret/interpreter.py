@@ -308,15 +308,16 @@ class TouchInterpreter:
             return index, np.zeros(0)
         query = touch[columns]
         bits = masks[columns >> 6] >> (columns & 63).astype(np.uint64)[:, None]  # (columns, candidates)
-        pressed = (bits & np.uint64(1)).astype(float)
-        ratio = np.exp(np.log(query) @ pressed) / self._products.take(index)
-        unexplained = np.maximum(float(query @ query) - (query * query) @ pressed, 0.0)
-        # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached
+        # the log intensity ratio's numerator and the shared squared intensity, in one product
+        logs, shared = np.array([np.log(query), query * query]) @ (bits & np.uint64(1)).astype(float)
+        # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached,
+        # plus the unexplained part |q|^2 - shared: both >= 0, so one floor at 0 takes rounding off both
         context = np.asarray(context, float).reshape(self.n_context)
         scaled_query = context / self._squared_spread()
-        cross = self._contexts.take(index, axis=0) @ scaled_query
-        distance2 = np.maximum(self._scaled_norms().take(index) - 2 * cross + float(context @ scaled_query), 0.0)
-        return index, ratio / (1.0 + np.sqrt(distance2 + unexplained))
+        distance2 = self._scaled_norms().take(index) - shared
+        distance2 -= 2 * (self._contexts.take(index, axis=0) @ scaled_query)
+        distance2 += float(context @ scaled_query) + float(query @ query)
+        return index, np.exp(logs) / self._products.take(index) / (1.0 + np.sqrt(np.maximum(distance2, 0.0)))
 
     def _squared_spread(self) -> np.ndarray:
         """``spread() ** 2``, kept until examples are added."""
