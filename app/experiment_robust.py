@@ -1,8 +1,9 @@
 """``main.py experiment robust``: open loop against the motion-graph player (thesis 6.1.4) over
 environments.  No Qt.
 
-The graph is built once, on the reference floor (flat), from ``--graph-runs`` open-loop runs with
-the noise of 6.1.4.3, as the thesis builds it on the floor it was made for; then both players run
+The graph is built once, on the reference floor (flat; ``--graph-env`` another, ``rough``: tiles of
+its own per run) from ``--graph-runs`` open-loop runs with the noise of 6.1.4.3, as the thesis
+builds it on the floor it was made for; then both players run
 ``--runs`` times on every environment, all through ``sim.runner.run_tasks`` (the same results on
 one process, a local pool or a Dask cluster).  Run k of an environment has the same seed for both
 players (``rough`` without a seed gets a terrain of its own per run, the same for both), and the
@@ -40,6 +41,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         help="seconds per run (default %(default)s)")
     parser.add_argument("--graph-duration", type=positive(float, "number of seconds"), default=10.0, metavar="S",
                         help="seconds per graph-building run (default %(default)s)")
+    parser.add_argument("--graph-env", default="flat", metavar="ENV",
+                        help="the environment the graph is built on (default %(default)s, the reference floor; "
+                             "rough: tiles of its own for each run, none of them a test run's)")
     parser.add_argument("--graph", metavar="FILE", help="use this motion graph instead of building one")
     parser.add_argument("--noise", action="store_true",
                         help="play both players with the speed-dependent servo noise of thesis 6.1.4.3")
@@ -51,6 +55,11 @@ def run_seed(seed: int, env_index: int, run: int) -> int:
     import numpy as np
 
     return int(np.random.SeedSequence([seed, env_index, run]).generate_state(1)[0])
+
+
+def fresh_rough(text: str) -> bool:
+    """Whether the environment ``text`` is ``rough`` without a seed: new tiles for every run."""
+    return "rough" in [item.strip() for item in text.split("+")]
 
 
 def cmd_robust(args: argparse.Namespace) -> int:
@@ -75,17 +84,17 @@ def cmd_robust(args: argparse.Namespace) -> int:
         if args.graph:
             graph = load_graph(args.graph, robot.joint_names)
         else:
-            graph = build_motion_graph(robot, args.motion, runs=args.graph_runs, duration_s=args.graph_duration,
-                                       seed=args.seed, workers=args.workers, scheduler=args.scheduler,
-                                       progress=progress)
+            graph = build_motion_graph(robot, args.motion, parse_environment(args.graph_env), runs=args.graph_runs,
+                                       duration_s=args.graph_duration, seed=args.seed, workers=args.workers,
+                                       scheduler=args.scheduler, progress=progress,
+                                       fresh_terrain=fresh_rough(args.graph_env))
         player = GraphPlayer(graph)
         spec = robot_spec(robot)
         tasks = []
         for e, (_, env) in enumerate(envs):
             for k in range(args.runs):
                 seed = run_seed(args.seed, e, k)
-                fresh = "rough" in [item.strip() for item in envs[e][0].split("+")]  # rough without a seed
-                env_k = replace(env, rough_seed=seed % 2**31) if fresh else env
+                env_k = replace(env, rough_seed=seed % 2**31) if fresh_rough(envs[e][0]) else env
                 base = RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise, seed)
                 tasks += [base, replace(base, motion=player, start=graph.start)]
         results = run_tasks(rollout_task, tasks, workers=args.workers, scheduler=args.scheduler, progress=progress)
@@ -99,8 +108,9 @@ def cmd_robust(args: argparse.Namespace) -> int:
         for row in rows:
             print(json.dumps(row))
         return 0
+    built_on = "the reference floor (flat)" if args.graph_env == "flat" else args.graph_env
     print(f"{motion.name or args.motion}: graph of {graph.n_nodes} nodes, {graph.n_edges} edges from {graph.runs} "
-          f"runs on the reference floor (flat); {args.runs} runs of {args.duration:g} s per player and environment"
+          f"runs on {built_on}; {args.runs} runs of {args.duration:g} s per player and environment"
           f"{', with noise' if args.noise else ''}; {time.perf_counter() - started:.0f} s")
     print(f"{'environment':<16}{'open loop cm/s':>16}{'graph cm/s':>12}{'ratio':>8}{'falls (open/graph)':>20}"
           f"{'along +x cm/s (open/graph)':>30}")

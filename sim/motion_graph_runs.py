@@ -58,24 +58,35 @@ def recorded_rollout(task: RolloutTask) -> RecordedRun:
                        np.array(touch, dtype=np.float32), np.array(commands, dtype=np.float32))
 
 
+GRAPH_TERRAIN_TAG = 6143  # keeps the terrains of the graph's runs apart from those of the runs it is tested on
+
+
 def graph_tasks(robot: str, motion_path: str | Path, env: Environment, runs: int, duration_s: float, seed: int,
-                noise: bool = True) -> list[RolloutTask]:
-    """The ``runs`` recorded runs of the offline phase, seeds ``seed``, ``seed + 1``, ..."""
+                noise: bool = True, fresh_terrain: bool = False) -> list[RolloutTask]:
+    """The ``runs`` recorded runs of the offline phase, seeds ``seed``, ``seed + 1``, ...;
+    ``fresh_terrain``: each run on rough tiles of its own (``terrain_seed``)."""
     base = RolloutTask(robot, str(motion_path), env, duration_s, noise=noise)
-    return [replace(base, seed=seed + k) for k in range(runs)]
+    return [replace(base, seed=seed + k, env=replace(env, rough_seed=terrain_seed(seed, k)) if fresh_terrain else env)
+            for k in range(runs)]
+
+
+def terrain_seed(seed: int, run: int) -> int:
+    """The rough terrain of the graph's run ``run`` (from the experiment's ``seed`` alone)."""
+    return int(np.random.SeedSequence([seed, GRAPH_TERRAIN_TAG, run]).generate_state(1)[0]) % 2**31
 
 
 def build_motion_graph(robot, motion_path: str | Path, env: Environment | None = None, runs: int = GRAPH_RUNS,
                        duration_s: float = GRAPH_RUN_S, seed: int = 0, noise: bool = True, workers: int | None = None,
                        scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
-                       cancelled: Callable[[], bool] | None = None, **options) -> MotionGraph:
+                       cancelled: Callable[[], bool] | None = None, fresh_terrain: bool = False,
+                       **options) -> MotionGraph:
     """The motion graph of the motion file ``motion_path`` for ``robot`` (a ``RobotModel``; its
     name or folder is what the workers load) from ``runs`` recorded runs of ``duration_s`` on
-    ``env`` (the reference floor by default), through ``run_tasks``.  ``options``: delta and the
-    scales of ``MotionGraph``."""
+    ``env`` (the reference floor by default; ``fresh_terrain``: rough tiles of its own for each
+    run), through ``run_tasks``.  ``options``: delta and the scales of ``MotionGraph``."""
     motion = load_motion(motion_path, robot.joint_names)
     spec = robot_spec(robot)
-    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise)
+    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise, fresh_terrain)
     recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
                          cancelled=cancelled)
     return build_graph([(r.cycle_times_s, r.postures, r.touch, r.commands) for r in recorded], robot.joint_names,

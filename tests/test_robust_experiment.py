@@ -60,3 +60,19 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "bad.graph.json: format: expected 'touchmotion.motion_graph'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main([*TINY, "--runs", "0"])
+
+
+def test_a_graph_built_on_rough_tiles_lays_new_tiles_for_each_run_none_a_test_runs(capsys):
+    from app.experiment_robust import run_seed
+    from sim.environment import Environment
+    from sim.motion_graph_runs import graph_tasks
+
+    tasks = graph_tasks("vision4g", MOTIONS / "crawl.json", Environment(rough_seed=0), 4, 0.3, seed=4,
+                        fresh_terrain=True)
+    terrains = {task.env.rough_seed for task in tasks}
+    assert len(terrains) == 4 and not terrains & {run_seed(4, 0, k) % 2**31 for k in range(4)}
+    assert {t.env for t in graph_tasks("vision4g", MOTIONS / "crawl.json", Environment(), 3, 0.3, 4)} == {
+        Environment()}  # the reference floor: the same floor for every run
+    args = [a for a in TINY if a != "--json"]
+    assert main([*args, "--workers", "1", "--env", "flat", "--graph-env", "rough"]) == 0
+    assert "runs on rough;" in capsys.readouterr().out
