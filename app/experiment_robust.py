@@ -113,12 +113,13 @@ def cmd_robust(args: argparse.Namespace) -> int:
           f"runs on {built_on}; {args.runs} runs of {args.duration:g} s per player and environment"
           f"{', with noise' if args.noise else ''}; {time.perf_counter() - started:.0f} s")
     print(f"{'environment':<16}{'open loop cm/s':>16}{'graph cm/s':>12}{'ratio':>8}{'falls (open/graph)':>20}"
-          f"{'along +x cm/s (open/graph)':>30}")
+          f"{'along +x cm/s (open/graph)':>30}{'up for s (open/graph)':>24}")
     for row in rows:
         ratio = "-" if row["ratio"] is None else f"{row['ratio']:.0%}"
         print(f"{row['env']:<16}{100 * row['open_loop_speed_m_s']:>16.2f}{100 * row['graph_speed_m_s']:>12.2f}"
               f"{ratio:>8}{row['open_loop_falls']:>11d} / {row['graph_falls']:<6d}"
-              f"{100 * row['open_loop_forward_m_s']:>20.2f} / {100 * row['graph_forward_m_s']:<7.2f}")
+              f"{100 * row['open_loop_forward_m_s']:>20.2f} / {100 * row['graph_forward_m_s']:<7.2f}"
+              f"{row['open_loop_upright_s']:>14.1f} / {row['graph_upright_s']:<7.1f}")
     return 0
 
 
@@ -140,8 +141,19 @@ def summarise(envs, results, runs: int) -> list[dict]:
             # the speed along +x (uphill on a slope), which sliding back down does not count as
             "open_loop_forward_m_s": round(statistics.fmean(r.forward_m / r.sim_time_s for r in open_loop), 5),
             "graph_forward_m_s": round(statistics.fmean(r.forward_m / r.sim_time_s for r in graph), 5),
+            # how long the robot kept going before it fell (the whole run when it did not), and in
+            # how many runs the graph player was the faster on the same seed and terrain
+            "open_loop_upright_s": round(statistics.fmean(upright_s(r) for r in open_loop), 3),
+            "graph_upright_s": round(statistics.fmean(upright_s(r) for r in graph), 3),
+            "graph_faster_runs": sum(g.mean_speed_m_s > o.mean_speed_m_s
+                                     for o, g in zip(open_loop, graph, strict=True)),
         })
     return rows
+
+
+def upright_s(result) -> float:
+    """Seconds a run went on before the robot fell (all of it when it did not)."""
+    return result.fall_time_s if result.fell else result.sim_time_s
 
 
 _last = [-1]

@@ -30,6 +30,7 @@ class RunResult:
     roll_range_deg: float
     pitch_range_deg: float
     fell: bool
+    fall_time_s: float | None = None  # when the torso first turned past FALL_TILT_DEG (None: it did not)
 
     def as_dict(self) -> dict:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -108,15 +109,18 @@ def tilt_deg(relative: np.ndarray) -> np.ndarray:
 def measure(t: float, wall_s: float, moved_xy: np.ndarray, rotation0: np.ndarray, rotations: np.ndarray) -> RunResult:
     """The ``RunResult`` of a run of ``t`` s that moved the base by ``moved_xy`` with the torso
     orientations ``rotations`` (n, 3, 3) at its ticks: roll and pitch relative to the starting
-    orientation ``rotation0`` (well defined when lying prone too), a fall past ``FALL_TILT_DEG``."""
+    orientation ``rotation0`` (well defined when lying prone too), a fall past ``FALL_TILT_DEG`` and
+    when it came (the end of the first tick past it; the ticks are evenly spread over ``t``)."""
     relative = rotation0.T[None] @ rotations
     rolls = np.arctan2(relative[:, 2, 1], relative[:, 2, 2])
     pitches = np.arcsin(np.clip(-relative[:, 2, 0], -1, 1))
-    fell = bool(np.any(tilt_deg(relative) > FALL_TILT_DEG))
+    past = np.flatnonzero(tilt_deg(relative) > FALL_TILT_DEG)
+    fell = bool(len(past))
+    fall_time_s = float((past[0] + 1) * t / len(relative)) if fell else None
     distance = float(np.linalg.norm(moved_xy))
     return RunResult(t, wall_s, distance, float(moved_xy[0]), distance / t if t else 0.0,
                      math.degrees(float(np.ptp(np.unwrap(rolls)))) if len(rolls) else 0.0,
-                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if len(pitches) else 0.0, fell)
+                     math.degrees(float(np.ptp(np.unwrap(pitches)))) if len(pitches) else 0.0, fell, fall_time_s)
 
 
 def sample_postures(policy: Policy, times: list[float]) -> np.ndarray:

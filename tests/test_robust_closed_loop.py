@@ -113,3 +113,21 @@ def test_a_recorded_run_keeps_the_motions_targets_without_the_noise(vision4g):
     assert noisy.commands == pytest.approx(nominal, abs=1e-6)  # what the runs differ by is not kept
     assert noisy.commands == pytest.approx(plain.commands, abs=1e-6)
     assert np.abs(noisy.postures - plain.postures).max() > 1e-3  # but the noise was played
+
+
+def test_a_fall_is_timed_at_the_first_tick_past_the_limit_open_or_closed_loop(vision4g):
+    from sim.environment import parse_environment
+    from sim.run import FALL_TILT_DEG, measure
+
+    turned = np.radians([0.0, 30.0, FALL_TILT_DEG + 1, 80.0])  # about x, one tick of 0.25 s each
+    rotations = np.array([[[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]] for a in turned])
+    fallen = measure(1.0, 0.0, np.zeros(2), np.eye(3), rotations)
+    assert fallen.fell and fallen.fall_time_s == pytest.approx(0.75)
+    upright = measure(0.5, 0.0, np.zeros(2), np.eye(3), rotations[:2])
+    assert not upright.fell and upright.fall_time_s is None
+    walk = load_motion(MOTIONS / "walk.json", vision4g.joint_names)
+    steep = parse_environment("slope:40")  # the standing walk topples over at once
+    batched = run_rollouts(vision4g, walk, [steep], 1.5)[0]
+    played = run_policy(Simulation(vision4g, steep), Replay(walk), 1.5)
+    assert batched.fell and played.fell and 0 < batched.fall_time_s < 1.5
+    assert played.fall_time_s == pytest.approx(batched.fall_time_s, abs=0.05)

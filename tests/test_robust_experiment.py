@@ -27,6 +27,8 @@ def test_the_experiment_prints_one_line_per_environment_the_same_however_it_runs
                 "runs"} <= set(row)
         assert row["runs"] == 2 and row["open_loop_speed_m_s"] > 0 and row["graph_speed_m_s"] > 0
         assert row["ratio"] == pytest.approx(row["graph_speed_m_s"] / row["open_loop_speed_m_s"], rel=1e-2)
+        assert 0 <= row["graph_faster_runs"] <= 2
+        assert 0 < row["open_loop_upright_s"] <= 0.3 + 1e-9 and 0 < row["graph_upright_s"] <= 0.3 + 1e-9
     # rough without a seed: every run its own terrain, so the two open-loop runs differ
     assert here[1]["open_loop_speed_sd_m_s"] > 0
     assert lines(capsys, "--workers", "2") == here
