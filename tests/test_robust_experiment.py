@@ -27,6 +27,8 @@ def test_the_experiment_prints_one_line_per_environment_the_same_however_it_runs
                 "runs"} <= set(row)
         assert row["runs"] == 2 and row["open_loop_speed_m_s"] > 0 and row["graph_speed_m_s"] > 0
         assert row["ratio"] == pytest.approx(row["graph_speed_m_s"] / row["open_loop_speed_m_s"], rel=1e-2)
+        assert 0 <= row["graph_faster_runs"] <= 2
+        assert 0 < row["open_loop_upright_s"] <= 0.3 + 1e-9 and 0 < row["graph_upright_s"] <= 0.3 + 1e-9
     # rough without a seed: every run its own terrain, so the two open-loop runs differ
     assert here[1]["open_loop_speed_sd_m_s"] > 0
     assert lines(capsys, "--workers", "2") == here
@@ -60,3 +62,19 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "bad.graph.json: format: expected 'touchmotion.motion_graph'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main([*TINY, "--runs", "0"])
+
+
+def test_a_graph_built_on_rough_tiles_lays_new_tiles_for_each_run_none_a_test_runs(capsys):
+    from app.experiment_robust import run_seed
+    from sim.environment import Environment
+    from sim.motion_graph_runs import graph_tasks
+
+    tasks = graph_tasks("vision4g", MOTIONS / "crawl.json", Environment(rough_seed=0), 4, 0.3, seed=4,
+                        fresh_terrain=True)
+    terrains = {task.env.rough_seed for task in tasks}
+    assert len(terrains) == 4 and not terrains & {run_seed(4, 0, k) % 2**31 for k in range(4)}
+    assert {t.env for t in graph_tasks("vision4g", MOTIONS / "crawl.json", Environment(), 3, 0.3, 4)} == {
+        Environment()}  # the reference floor: the same floor for every run
+    args = [a for a in TINY if a != "--json"]
+    assert main([*args, "--workers", "1", "--env", "flat", "--graph-env", "rough"]) == 0
+    assert "runs on rough;" in capsys.readouterr().out
