@@ -187,6 +187,8 @@ class TouchInterpreter:
         elif pressed is None:
             pressed = Pressed.of(touches)
         count = touches.shape[0]
+        if count == 0:
+            return
         if self._count + count > self._touches.shape[0]:
             self._grow(self._count + count)
         rows = slice(self._count, self._count + count)
