@@ -77,13 +77,14 @@ class Pressed(NamedTuple):
             masks.ravel()[cell[first]] = np.bitwise_or.reduceat(bits, first)
         return masks
 
-    def products(self) -> np.ndarray:
-        """(E,) the product of each row's pressed intensities (1 for a row with none)."""
-        products = np.ones(len(self.starts) - 1)
+    def log_products(self) -> np.ndarray:
+        """(E,) the log of the product of each row's pressed intensities (0 for a row with none): a
+        sum of logs, since the product of many light presses underflows to 0."""
+        logs = np.zeros(len(self.starts) - 1)
         filled = self.counts() > 0
         if filled.any():
-            products[filled] = np.multiply.reduceat(self.values, self.starts[:-1][filled])
-        return products
+            logs[filled] = np.add.reduceat(np.log(self.values), self.starts[:-1][filled])
+        return logs
 
     def lowest(self) -> np.ndarray:
         """(E,) each row's lowest pressed sensor (rows must press one)."""
@@ -137,7 +138,7 @@ class TouchInterpreter:
         self._touches = np.zeros((16, n_sensors))
         self._contexts = np.zeros((16, self.n_context))
         self._deltas = np.zeros((16, n_joints))
-        self._products = np.ones(16)  # product of each example's pressed intensities
+        self._log_products = np.zeros(16)  # log of the product of each example's pressed intensities
         self._norms: np.ndarray | None = None  # cached |c_i / spread|^2 (see _scaled_norms)
         self._spread2: np.ndarray | None = None  # cached spread()^2, dropped when examples are added
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
@@ -196,7 +197,7 @@ class TouchInterpreter:
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
         self._masks[:, rows] = pressed.masks(self.n_sensors).T
-        self._products[rows] = pressed.products()
+        self._log_products[rows] = pressed.log_products()
         self._sum += contexts.sum(axis=0)
         self._spread2 = None
         self._sum_sq += np.einsum("ij,ij->j", contexts, contexts)
@@ -256,9 +257,9 @@ class TouchInterpreter:
             new = np.zeros((size, old.shape[1]), dtype=old.dtype)
             new[: old.shape[0]] = old
             setattr(self, name, new)
-        products = np.ones(size)
-        products[: len(self._products)] = self._products
-        self._products = products
+        log_products = np.zeros(size)
+        log_products[: len(self._log_products)] = self._log_products
+        self._log_products = log_products
         masks = np.zeros((self._masks.shape[0], size), dtype=np.uint64)
         masks[:, : self._masks.shape[1]] = self._masks
         self._masks = masks
@@ -311,7 +312,7 @@ class TouchInterpreter:
         query = touch[columns]
         bits = masks[columns >> 6] >> (columns & 63).astype(np.uint64)[:, None]  # (columns, candidates)
         pressed = (bits & np.uint64(1)).astype(float)
-        ratio = np.exp(np.log(query) @ pressed) / self._products.take(index)
+        ratio = np.exp(np.log(query) @ pressed - self._log_products.take(index))  # in logs: no underflow
         unexplained = np.maximum(float(query @ query) - (query * query) @ pressed, 0.0)
         # ||(c_i - c*) / s||^2 = |c_i / s|^2 - 2 c_i . c* / s^2 + |c* / s|^2, with |c_i / s|^2 cached
         context = np.asarray(context, float).reshape(self.n_context)

@@ -15,3 +15,25 @@ def test_an_empty_batch_teaches_nothing_and_breaks_nothing(name):
     interpreter.teach_many(np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 2)))
     assert interpreter.n_examples == 1
     assert np.all(np.isfinite(interpreter.interpret(np.array([0.5, 0.0, 0.0]), np.zeros(4))))
+
+
+def test_the_kernel_of_many_light_presses_is_the_formula_not_nan():
+    """140 sensors pressed at 0.004: their product (1e-336) underflows to 0, the ratio of products
+    gave 0 / 0; the formula's product of ratios is finite."""
+    from interpret.kernel import predict
+
+    rng = np.random.default_rng(7)
+    n, m = 140, 2
+    touches = np.zeros((3, n))
+    touches[0] = 0.004  # all sensors, lightly (a robot lying on its skin)
+    touches[1, :70] = 0.003
+    touches[2, 5] = 0.5
+    contexts, deltas = rng.normal(size=(3, m + 2)), rng.normal(size=(3, m))
+    kernel = make("kernel", n, m)
+    kernel.teach_many(touches, contexts, deltas)
+    spread = contexts.std(axis=0)
+    for query in (np.full(n, 0.004), np.full(n, 0.005), touches[1] + (touches[1] == 0) * 0.01):
+        context = rng.normal(size=m + 2)
+        expected = predict(query, context / spread, touches, contexts / spread, deltas)
+        assert np.all(np.isfinite(expected))
+        assert kernel.interpret(query, context) == pytest.approx(expected, rel=1e-9)
