@@ -331,8 +331,10 @@ class LocalMeaning:
         bits = self._set_bits
         used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
         parts = []
-        for k in np.lexsort((-counts, -sizes)).tolist():  # largest sets first, the best taught among equals
-            set_id = int(ids[k])
+        # largest sets first, the best taught among equals, then the lower sensors: an order of what
+        # the sets are, not of how they were numbered (teaching one by one and loading a batch differ)
+        for set_id, _, _ in sorted(zip(ids.tolist(), (-sizes).tolist(), (-counts).tolist(), strict=True),
+                                   key=lambda entry: (entry[1], entry[2], bits[entry[0]])):
             if bits[set_id] & used:
                 continue
             used |= bits[set_id]

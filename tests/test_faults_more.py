@@ -37,3 +37,20 @@ def test_the_kernel_of_many_light_presses_is_the_formula_not_nan():
         expected = predict(query, context / spread, touches, contexts / spread, deltas)
         assert np.all(np.isfinite(expected))
         assert kernel.interpret(query, context) == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_taught_one_by_one_or_loaded_in_one_batch_the_answers_are_the_same(mirror):
+    """Two overlapping sets, equally taught, both fit the touch: which one answers was decided by
+    the order the sets were numbered in, which differs between teaching one by one (the session)
+    and one batch (the next start, from the store), so a restart changed the answers."""
+    options = {"mirror": (np.array([0, 1, 2, 4, 3]), np.array([0, 1]), np.array([1.0, 1.0]))} if mirror else {}
+    touches = np.array([[0, 0.6, 0.6, 0, 0], [0.6, 0.6, 0, 0, 0]])  # {1, 2} taught first, then {0, 1}
+    contexts, deltas = np.zeros((2, 4)), np.array([[0.3, 0.0], [0.0, -0.2]])
+    one_by_one, batch = make("default", 5, 2, **options), make("default", 5, 2, **options)
+    for touch, context, delta in zip(touches, contexts, deltas, strict=True):
+        one_by_one.teach(touch, context, delta)
+    batch.teach_many(touches, contexts, deltas)
+    query = np.array([0.6, 0.6, 0.6, 0, 0])
+    assert one_by_one.interpret(query, np.zeros(4)) == pytest.approx(batch.interpret(query, np.zeros(4)))
+    assert one_by_one.confidence(query, np.zeros(4)) == pytest.approx(batch.confidence(query, np.zeros(4)))
