@@ -193,7 +193,8 @@ class LocalMeaning:
         if other == set_id:
             return
         index = self._store._candidates(self._set_sensors[other])
-        rows = index[self._set_of[index] == other]
+        rows = index[(self._set_of[index] == other) & (index < row)]  # those taught before it, as when
+        # taught one by one: a batch (the store's load at the next start) compares the same pairs
         if len(rows) == 0:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]

@@ -54,3 +54,18 @@ def test_taught_one_by_one_or_loaded_in_one_batch_the_answers_are_the_same(mirro
     query = np.array([0.6, 0.6, 0.6, 0, 0])
     assert one_by_one.interpret(query, np.zeros(4)) == pytest.approx(batch.interpret(query, np.zeros(4)))
     assert one_by_one.confidence(query, np.zeros(4)) == pytest.approx(batch.confidence(query, np.zeros(4)))
+
+
+def test_the_symmetry_a_batch_measures_is_the_one_teaching_one_by_one_measured():
+    """A batch compared each example with the other side's examples taught after it too, so the
+    store's load at the next start counted each pair twice and could switch the mirror off."""
+    mirror = (np.array([1, 0]), np.array([0, 1]), np.array([1.0, 1.0]))
+    touches = np.array([[0.5, 0.0], [0.0, 0.5]])  # one face, then its mirror image
+    deltas = np.array([[1.0, 0.0], [-0.4, np.sqrt(1 - 0.16)]])  # mirror images disagree a little (cosine -0.4)
+    one_by_one, batch = make("default", 2, 2, mirror=mirror), make("default", 2, 2, mirror=mirror)
+    for touch, delta in zip(touches, deltas, strict=True):
+        one_by_one.teach(touch, np.zeros(4), delta)
+    batch.teach_many(touches, np.zeros((2, 4)), deltas)
+    assert one_by_one.symmetric == batch.symmetric
+    for touch in touches:
+        assert one_by_one.interpret(touch, np.zeros(4)) == pytest.approx(batch.interpret(touch, np.zeros(4)))
