@@ -159,6 +159,8 @@ class MeaningStore:
         except sqlite3.DatabaseError as exc:
             self._db.close()
             raise MeaningStoreError(self.path, "file", f"cannot be written: {describe_sqlite_error(exc)}") from None
+        self._identity = self._file_identity()
+        self.kept: Path | None = None  # where the file's content went when it was deleted or replaced while open
 
     @classmethod
     def in_memory(cls, label: str | Path = ":memory:", source: sqlite3.Connection | None = None) -> MeaningStore:
@@ -166,6 +168,8 @@ class MeaningStore:
         store = cls.__new__(cls)
         store.path = Path(label)
         store.persistent = False
+        store._identity = None
+        store.kept = None
         store.last_skipped = []
         store._pending = []
         store._lock = threading.RLock()
@@ -259,6 +263,14 @@ class MeaningStore:
         db.text_factory = _lenient_text
         return db
 
+    def _file_identity(self) -> tuple[int, int] | None:
+        """(device, inode) of the file at ``path`` now; None when there is none."""
+        try:
+            info = os.stat(self.path)
+        except OSError:
+            return None
+        return info.st_dev, info.st_ino
+
     def _connect(self, mode: str, busy_timeout_s: float) -> sqlite3.Connection:
         try:
             db = self._connect_path(self.path, mode, busy_timeout_s)
@@ -272,7 +284,34 @@ class MeaningStore:
 
     def close(self) -> None:
         with self._lock:
+            if self._moved():
+                self._let_go()
             self._db.close()
+
+    def _moved(self) -> bool:
+        """Whether the file at ``path`` is no longer the one open (deleted, moved or replaced)."""
+        return self.persistent and self._identity is not None and self._file_identity() != self._identity
+
+    def _let_go(self) -> None:
+        """The open file was deleted or replaced: copy what it holds beside ``path`` (``kept``), close
+        it, and remove its write-ahead log and index, which SQLite leaves under ``path``'s names: the
+        next program to open a file there would read that file through them."""
+        with self._lock:
+            if self._identity is None:
+                return
+            self._identity = None
+            kept = self.path.with_name(f"{self.path.name}.kept-{time.strftime('%Y%m%d-%H%M%S')}")
+            with suppress(sqlite3.DatabaseError, OSError):
+                copy = sqlite3.connect(kept)
+                try:
+                    self._db.backup(copy)
+                finally:
+                    copy.close()
+                self.kept = kept
+            self._db.close()
+            for suffix in ("-wal", "-shm"):
+                with suppress(OSError):
+                    os.unlink(f"{self.path}{suffix}")
 
     def __enter__(self) -> MeaningStore:
         return self
@@ -286,6 +325,13 @@ class MeaningStore:
         caller's own); an SQLite failure becomes a MeaningStoreError saying what failed."""
         shared = db is None or db is self._db
         with self._lock if shared else nullcontext():
+            if self.persistent and (self._identity is None or self._moved()):  # SQLite would write to the
+                # old file (lost at exit), or read the new one through the old one's write-ahead log
+                self._let_go()
+                kept = f"; what it held is copied to {self.kept}" if self.kept else ""
+                raise self._error(doing, "the file was deleted, moved or replaced by another program while it "
+                                         f"was open{kept}; nothing more is read from it or written to it "
+                                         "(export the meanings kept for this session, then restart)")
             try:
                 yield self._db if shared else db
             except sqlite3.IntegrityError:  # a rule of ours (a unique name): the caller says what it means

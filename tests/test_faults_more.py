@@ -1,5 +1,7 @@
 """Faults and bad input found by a second hostile pass: each test failed before its fix."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -69,3 +71,45 @@ def test_the_symmetry_a_batch_measures_is_the_one_teaching_one_by_one_measured()
     assert one_by_one.symmetric == batch.symmetric
     for touch in touches:
         assert one_by_one.interpret(touch, np.zeros(4)) == pytest.approx(batch.interpret(touch, np.zeros(4)))
+
+
+def _example(k):
+    from interpret.store import Example
+
+    return Example(np.array([0.5, 0.0, 0.2]), np.array([0.1, float(k)]), np.array([0.01 * k, 0.0]), "vision4g")
+
+
+@pytest.mark.parametrize("how", ["replaced", "deleted"])
+def test_a_database_replaced_or_deleted_while_open_is_told_and_never_written(tmp_path, how):
+    """Another program (a sync tool, a restore) renames a file over the open database, or deletes
+    it: the store went on writing to the old file (lost at exit) beside the new file's journal names,
+    and its loader opened the new file and read it with the old write-ahead log (wrong rows) and
+    wrote a pack into it."""
+    from interpret.store import MeaningStore, MeaningStoreError
+
+    path, other = tmp_path / "meanings.sqlite", tmp_path / "backup.sqlite"
+    with MeaningStore(other) as backup:
+        backup.add_example("ana", _example(99))
+    backup_bytes = other.read_bytes()
+    from interpret.meaning_files import write_meanings
+
+    write_meanings(tmp_path / "ana.json", "ana", [_example(k) for k in range(1100)], {})  # a pack's worth
+    store = MeaningStore(path)
+    store.import_user(tmp_path / "ana.json")
+    if how == "replaced":
+        os.replace(other, path)
+    else:
+        path.unlink()
+    with pytest.raises(MeaningStoreError, match="while it was open"):
+        store.add_example("ana", _example(2000))
+    assert len(store.pending) == 1  # kept for retry or export
+    with pytest.raises(MeaningStoreError, match="while it was open"):
+        store.arrays("ana", "vision4g", (3, 2, 2))
+    assert store.export_pending(tmp_path / "kept.json") == 1
+    store.close()
+    with MeaningStore(store.kept) as kept:  # what the open file held is not lost with it
+        assert kept.count("ana") == 1100
+    if how == "replaced":
+        assert path.read_bytes() == backup_bytes  # the new file is not touched
+        with MeaningStore(path) as reopened:
+            assert reopened.count("ana") == 1
