@@ -25,6 +25,7 @@ import numpy as np
 
 from interpret.store import Example, MeaningStoreError
 from robot.atomic import write_atomic
+from robot.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.meanings"
 FORMAT_VERSION = 1
@@ -64,7 +65,7 @@ def read_meanings(path: Path, add: Callable[[list[Example]], None]
     Returns (the file's user or None, {robot: (joints, sensors)}, the number of examples).
     """
     try:
-        with open(path, encoding="utf-8", newline="") as f:
+        with open_regular(path, "r", encoding="utf-8", newline="") as f:
             if path.suffix.lower() == ".csv":
                 return None, {}, _read_csv(path, f, add)
             return _read_json(path, _JsonStream(path, f), add)

@@ -43,6 +43,7 @@ from interpret.store_schema import (
     vector_blob,
 )
 from robot.errors import InputError
+from robot.regular_files import check_regular
 
 SQLITE_HEADER = b"SQLite format 3\x00"
 LOAD_CHUNK_ROWS = 5000
@@ -212,6 +213,10 @@ class MeaningStore:
     def _check_path(self) -> None:
         if self.path.is_dir():
             raise self._error("file", "is a folder; expected the meaning database file (move the folder away)")
+        try:
+            check_regular(self.path)  # SQLite would wait on a pipe, or read a device without end
+        except OSError as exc:
+            raise self._error("file", f"{exc.strerror}; expected the meaning database file") from None
         folder = self.path.parent
         try:
             folder.mkdir(parents=True, exist_ok=True)

@@ -14,6 +14,7 @@ from typing import Any
 
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES
+from robot.regular_files import open_regular
 
 SUPPORTED_FORMAT_VERSION = 1
 SENSOR_KINDS = ("faces", "skin")
@@ -90,7 +91,8 @@ def read_sidecar(path: Path | None) -> Sidecar:
     if path is None:
         return sidecar
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        with open_regular(path, "r", encoding="utf-8") as f:
+            data = tomllib.loads(f.read())
     except FileNotFoundError:
         raise RobotDescriptionError(path, "file", "not found") from None
     except UnicodeDecodeError as exc:

@@ -22,6 +22,7 @@ from robot.description import ServoSpec, Sidecar, read_sidecar, validate
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
 from robot.joint_groups import infer_layout
+from robot.regular_files import check_regular
 from robot.servos import ServoPlan, add_servos, plan_servos
 from robot.skin_fit import FittedCuboid, add_skin, lowest_z, plan_skin
 
@@ -137,6 +138,10 @@ def _compile(model_file: Path, additions: ModelAdditions) -> mujoco.MjModel:
 def load_robot(spec: str | Path) -> RobotModel:
     """Load a robot by bundled name (``vision4g``), folder, or model file path."""
     model_file, sidecar_file = resolve_robot_files(spec)
+    try:
+        check_regular(model_file)  # MuJoCo would wait on a pipe
+    except OSError as exc:
+        raise RobotDescriptionError(model_file, "file", f"cannot be read ({exc.strerror})") from None
     raw = _compile(model_file, ModelAdditions())
     floating = bool(raw.njnt) and raw.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
     additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, _hinges(raw))), floating)

@@ -18,6 +18,7 @@ from robot.atomic import write_atomic
 from robot.errors import MotionFileError
 from robot.interpolation import INTERPOLATIONS
 from robot.motion import STARTS, Keyframe, KeyframeMotion
+from robot.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.keyframes"
 FORMAT_VERSION = 1
@@ -63,7 +64,8 @@ def read_text(path: Path, what: str) -> str:
     """The UTF-8 text of ``path``, or MotionFileError naming the file (not found, a folder, not
     readable) or the first byte that is not UTF-8; ``what`` the file was expected to be."""
     try:
-        raw = path.read_bytes()
+        with open_regular(path) as f:
+            raw = f.read()
     except FileNotFoundError:
         raise MotionFileError(path, "file", "not found") from None
     except IsADirectoryError:

@@ -17,6 +17,7 @@ import numpy as np
 from robot.atomic import write_atomic
 from robot.backend import RobotState
 from robot.errors import InputError
+from robot.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.recording"
 
@@ -94,7 +95,8 @@ class Recording:
     def load(cls, path: str | Path, joint_names: list[str] | None = None) -> Recording:
         path = Path(path)
         try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
+            with open_regular(path, "r", encoding="utf-8") as f:
+                doc = json.loads(f.read())
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(path, "file", f"cannot be read ({exc})") from None
         except json.JSONDecodeError as exc:

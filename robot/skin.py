@@ -16,6 +16,7 @@ import numpy as np
 from robot.atomic import write_atomic
 from robot.errors import InputError
 from robot.model import RobotModel
+from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
 THRESHOLD_FRACTION = 0.2
@@ -57,7 +58,8 @@ class Calibration:
     def load(cls, path: Path, n_sensors: int) -> Calibration:
         """Read a file ``save`` wrote; every problem is an InputError naming the file and the field."""
         try:
-            doc = json.loads(Path(path).read_text(encoding="utf-8"))
+            with open_regular(path, "r", encoding="utf-8") as f:
+                doc = json.loads(f.read())
         except UnicodeDecodeError as exc:
             raise InputError(path, f"byte {exc.start}", "expected UTF-8 text") from None
         except (OSError, ValueError, RecursionError) as exc:  # ValueError: bad JSON, an integer of too many digits

@@ -113,3 +113,60 @@ def test_a_database_replaced_or_deleted_while_open_is_told_and_never_written(tmp
         assert path.read_bytes() == backup_bytes  # the new file is not touched
         with MeaningStore(path) as reopened:
             assert reopened.count("ana") == 1
+
+
+def _loaders():
+    """(name, what the loader is given, the clean error it may raise) for every file loader."""
+    from app.core.session_log import read_session
+    from interpret.store import MeaningStore, MeaningStoreError
+    from robot.description import read_sidecar
+    from robot.errors import InputError, MotionFileError, RobotDescriptionError
+    from robot.model import load_robot
+    from robot.motion_io import load_motion
+    from robot.recording import Recording
+    from robot.skin import Calibration
+
+    return [
+        ("motion.json", lambda p: load_motion(p), MotionFileError),
+        ("motion.motion", lambda p: load_motion(p), MotionFileError),
+        ("motion.csv", lambda p: load_motion(p), MotionFileError),
+        ("walk.cpg.json", lambda p: load_motion(p), MotionFileError),
+        ("session.jsonl", read_session, InputError),
+        ("robot.toml", read_sidecar, RobotDescriptionError),
+        ("robot.xml", load_robot, RobotDescriptionError),
+        ("skin.json", lambda p: Calibration.load(p, 4), InputError),
+        ("run.json", Recording.load, InputError),
+        ("meanings.json", lambda p: MeaningStore.in_memory().import_user(p), MeaningStoreError),
+        ("meanings.csv", lambda p: MeaningStore.in_memory().import_user(p), MeaningStoreError),
+        ("meanings.sqlite", MeaningStore, MeaningStoreError),
+    ]
+
+
+@pytest.mark.parametrize("index", range(12))
+def test_a_pipe_in_place_of_a_file_is_refused_at_once(tmp_path, index):
+    """A FIFO (or a device: /dev/zero) where a file is expected: every loader blocked for ever on
+    the open, or read without end until memory ran out (MemoryError)."""
+    import threading
+
+    name, load, error = _loaders()[index]
+    fifo = tmp_path / name
+    os.mkfifo(fifo)
+    outcome = []
+
+    def run():
+        try:
+            load(fifo)
+            outcome.append("loaded")
+        except error as exc:
+            outcome.append(str(exc))
+        except Exception as exc:
+            outcome.append(f"{type(exc).__name__}: {exc}")
+
+    worker = threading.Thread(target=run, daemon=True)
+    worker.start()
+    worker.join(5)
+    if worker.is_alive():  # release the blocked open, then fail
+        os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+        worker.join(10)
+        pytest.fail(f"{name}: the loader waited on the pipe")
+    assert len(outcome) == 1 and "not a regular file" in outcome[0], outcome

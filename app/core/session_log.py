@@ -31,6 +31,7 @@ from interpret.methods import METHODS
 from interpret.store import Example
 from robot.errors import InputError
 from robot.model import RobotModel
+from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
 FORMAT_NAME = "touchmotion.session"
@@ -165,7 +166,8 @@ def read_session(path: Path) -> list[dict]:
     InputError naming the line and what was expected for anything else."""
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        with open_regular(path, "r", encoding="utf-8") as f:
+            lines = f.read().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(path, "file", f"cannot be read ({exc})") from None
     events = []
