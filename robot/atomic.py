@@ -2,15 +2,19 @@
 
 The one writer every save goes through.  It writes through a symbolic link to the file it points
 to (the link stays a link), keeps an existing file's permission bits, and gives a new file the
-permissions the umask allows (as ``open`` would), not mkstemp's 0600.
+permissions the umask allows (as ``open`` would), not mkstemp's 0600.  It never replaces what is
+not a regular file (a device, a pipe: OSError).
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import tempfile
 from pathlib import Path
+
+from robot.regular_files import check_regular
 
 
 def current_umask() -> int:
@@ -33,9 +37,14 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     target = Path(os.path.realpath(path))  # through symlinks (also dangling ones) to the real file
     directory = target.parent
     try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
+        info = os.stat(target)
     except FileNotFoundError:
         mode = 0o666 & ~current_umask()
+    else:
+        if not stat.S_ISREG(info.st_mode):  # a device or a pipe the rename would destroy (a folder: IsADirectoryError)
+            check_regular(target)
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+        mode = stat.S_IMODE(info.st_mode)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "wb") as tmp:

@@ -170,3 +170,22 @@ def test_a_pipe_in_place_of_a_file_is_refused_at_once(tmp_path, index):
         worker.join(10)
         pytest.fail(f"{name}: the loader waited on the pipe")
     assert len(outcome) == 1 and "not a regular file" in outcome[0], outcome
+
+
+def test_saving_over_a_pipe_or_a_device_refuses_and_leaves_it_in_place(tmp_path, capsys):
+    """``convert walk.json /dev/full`` (run as root) replaced the device node by a regular file;
+    a FIFO given as the output was replaced the same way."""
+    import stat
+
+    from app.cli import main
+    from conftest import MOTIONS
+    from robot.atomic import write_atomic
+
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="not a regular file"):
+        write_atomic(fifo, "{}")
+    assert main(["convert", str(MOTIONS / "kick.json"), str(fifo)]) == 2
+    assert "not a regular file" in capsys.readouterr().err
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]  # no temporary file left
