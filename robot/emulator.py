@@ -94,7 +94,7 @@ class EmulatedRobot:
                 return self._answer(command, now)
             except MalformedReply as exc:
                 return ap.encode("E", str(exc).replace(";", ",")), 0.0
-            except (ValueError, IndexError) as exc:
+            except (ValueError, IndexError, OverflowError) as exc:  # OverflowError: a number beyond the float range
                 return ap.encode("E", f"bad arguments: {exc}".replace(";", ",")), 0.0
 
     def _joint(self, word: str, allow_all: bool = False) -> int:

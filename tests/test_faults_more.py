@@ -189,3 +189,20 @@ def test_saving_over_a_pipe_or_a_device_refuses_and_leaves_it_in_place(tmp_path,
     assert "not a regular file" in capsys.readouterr().err
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]  # no temporary file left
+
+
+@pytest.mark.parametrize("digits", [320, 400])
+def test_the_emulator_answers_an_error_to_a_duration_beyond_the_float_range(digits):
+    """``RS 1000…0 <angles>;``: the duration in ms divided by 1000 raised OverflowError out of
+    ``answer``, which ended the emulator's serving thread: silent for good."""
+    from robot.emulator import EmulatedRobot
+    from robot.model import load_robot
+
+    robot = load_robot("neony")
+    emulator = EmulatedRobot(robot)
+    angles = b" ".join([b"0"] * robot.n_joints)
+    for duration in (b"1" + b"0" * digits, b"-9" + b"9" * digits):
+        reply, _ = emulator.answer(b"RS " + duration + b" " + angles, 1.0)  # as the reader cuts it
+        assert reply.startswith(b"E")
+    reply, _ = emulator.answer(b"RS 500 " + angles, 1.0)
+    assert reply == b"OK;"
