@@ -146,7 +146,8 @@ def migrate(db: sqlite3.Connection, version: int) -> None:
             db.execute(f"PRAGMA user_version = {target}")
             db.execute("COMMIT")
         except BaseException:
-            db.execute("ROLLBACK")
+            with suppress(sqlite3.DatabaseError):  # SQLite has rolled back itself after some errors (a full disk)
+                db.execute("ROLLBACK")
             raise
 
 

@@ -206,3 +206,25 @@ def test_the_emulator_answers_an_error_to_a_duration_beyond_the_float_range(digi
         assert reply.startswith(b"E")
     reply, _ = emulator.answer(b"RS 500 " + angles, 1.0)
     assert reply == b"OK;"
+
+
+def test_a_full_disk_during_a_migration_is_reported_as_a_full_disk():
+    """A disk that fills while a new or old file is brought to the current schema: SQLite rolls
+    the transaction back itself, so the ROLLBACK that followed raised "cannot rollback - no
+    transaction is active", and that replaced the disk-full error in the message the user saw."""
+    import sqlite3
+
+    from interpret.store_schema import migrate
+
+    class FullAtCommit:  # what SQLite does when the commit's write fails: rolls back, says why
+        def __init__(self):
+            self.db = sqlite3.connect(":memory:", isolation_level=None)
+
+        def execute(self, sql, *args):
+            if sql == "COMMIT":
+                self.db.execute("ROLLBACK")
+                raise sqlite3.OperationalError("database or disk is full")
+            return self.db.execute(sql, *args)
+
+    with pytest.raises(sqlite3.OperationalError, match="disk is full"):
+        migrate(FullAtCommit(), 0)
