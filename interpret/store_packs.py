@@ -51,8 +51,8 @@ def read_pack(db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int
     last_id, rows, *blobs, skipped_text = row
     try:
         pack = _decoded(last_id, rows, blobs, skipped_text, sizes)
-    except (ValueError, TypeError, KeyError, IndexError):
-        return None
+    except (ValueError, TypeError, KeyError, IndexError, RecursionError, OverflowError):  # the last two: the
+        return None  # list of skipped rows nested too deeply, or a row id beyond the integers
     stored = db.execute("SELECT count(*) FROM examples WHERE user_id = ? AND robot = ? AND id <= ?",
                         (user_id, robot, last_id)).fetchone()[0]
     return pack if stored == len(pack.ids) + len(pack.skipped) else None

@@ -228,3 +228,39 @@ def test_a_full_disk_during_a_migration_is_reported_as_a_full_disk():
 
     with pytest.raises(sqlite3.OperationalError, match="disk is full"):
         migrate(FullAtCommit(), 0)
+
+
+def _packed_store(tmp_path):
+    """A database of 1100 examples of ana's whose loader has written a pack, and what it loads."""
+    from interpret.meaning_files import write_meanings
+    from interpret.store import MeaningStore
+
+    path = tmp_path / "meanings.sqlite"
+    write_meanings(tmp_path / "ana.json", "ana", [_example(k) for k in range(1100)], {})
+    with MeaningStore(path) as store:
+        store.import_user(tmp_path / "ana.json")
+        loaded = store.arrays("ana", "vision4g", (3, 2, 2))
+        with store._sql("checking") as db:
+            assert db.execute("SELECT count(*) FROM example_packs").fetchone()[0] == 1
+    return path, loaded
+
+
+def _damage_pack(path, column, value):
+    import sqlite3
+
+    db = sqlite3.connect(path, isolation_level=None)
+    db.execute(f"UPDATE example_packs SET {column} = ?", (value,))
+    db.close()
+
+
+@pytest.mark.parametrize("skipped", ["[" * 50000, '[[1e400, "x"]]'])
+def test_a_damaged_pack_list_of_skipped_rows_falls_back_to_the_rows(tmp_path, skipped):
+    """The pack's list of skipped rows nested too deeply (RecursionError) or holding a row id of
+    1e400 (OverflowError) escaped the loader: the user could not be loaded at all."""
+    from interpret.store import MeaningStore
+
+    path, loaded = _packed_store(tmp_path)
+    _damage_pack(path, "skipped", skipped)
+    with MeaningStore(path) as store:
+        again = store.arrays("ana", "vision4g", (3, 2, 2))
+    assert np.array_equal(again.ids, loaded.ids) and np.array_equal(again.delta, loaded.delta)
