@@ -5,8 +5,9 @@ The examples table stays the truth: each taught example is still its own row, co
 taught; a pack is a cache of the rows with ``id <= last_id`` as the loader read them (the rows it
 skipped are listed, with the reason, in ``skipped``).  Triggers drop the pack of a (user, robot)
 whenever one of its rows with ``id <= last_id`` is deleted, changed or inserted, and the loader
-checks a pack before using it (its row count against the table, every length, sensor number and
-value), so a stale or damaged pack is never used: its rows are read again and the pack rewritten.
+checks a pack before using it (a CRC-32 of its columns, its row count against the table, every
+length, sensor number and value), so a stale or damaged pack is never used: its rows are read again
+and the pack rewritten.
 
 Columns: ``ids`` int64 per example; ``counts`` uint16 pressed sensors per example; ``sensors``
 uint16 and ``touch_values`` float64 per pressed sensor, example after example, sensors rising;
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,12 +45,15 @@ class Pack:
 def read_pack(db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int]) -> Pack | None:
     """The pack of ``user_id``'s examples for ``robot`` with rows of ``sizes``; None when there is
     none, or it is stale, damaged or of other sizes (the caller then reads the rows)."""
-    row = db.execute("SELECT last_id, rows, ids, counts, sensors, touch_values, vectors, skipped FROM example_packs "
-                     "WHERE user_id = ? AND robot = ? AND n_sensors = ? AND n_context = ? AND n_joints = ?",
+    row = db.execute("SELECT last_id, rows, ids, counts, sensors, touch_values, vectors, skipped, crc "
+                     "FROM example_packs WHERE user_id = ? AND robot = ? "
+                     "AND n_sensors = ? AND n_context = ? AND n_joints = ?",
                      (user_id, robot, *sizes)).fetchone()
     if row is None:
         return None
-    last_id, rows, *blobs, skipped_text = row
+    last_id, rows, *blobs, skipped_text, crc = row
+    if crc != _crc(last_id, rows, blobs, skipped_text):  # a value changed (damaged): finite but wrong
+        return None
     try:
         pack = _decoded(last_id, rows, blobs, skipped_text, sizes)
     except (ValueError, TypeError, KeyError, IndexError, RecursionError, OverflowError):  # the last two: the
@@ -90,12 +95,25 @@ def _decoded(last_id, rows, blobs, skipped_text, sizes) -> Pack:
     return Pack(int(last_id), ids.copy(), touch, vectors.copy(), skipped)
 
 
+def _crc(last_id, rows, blobs, skipped_text) -> int:
+    """CRC-32 of a pack's columns (-2, which no pack holds, when one is not of its type)."""
+    if not (isinstance(last_id, int) and isinstance(rows, int) and isinstance(skipped_text, str)
+            and all(isinstance(b, bytes) for b in blobs)):
+        return -2
+    crc = zlib.crc32(f"{last_id} {rows} {' '.join(str(len(b)) for b in blobs)} {skipped_text}".encode())
+    for blob in blobs:
+        crc = zlib.crc32(blob, crc)
+    return crc
+
+
 def write_pack(db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int,
                ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray, skipped: list[tuple[int, str]]) -> None:
     """Replace the pack of (``user_id``, ``robot``) by these examples (inside the caller's transaction)."""
     pressed = Pressed.of(touch)  # the loaded touches: intensities in (0, 1], every one pressing a sensor
-    db.execute("INSERT OR REPLACE INTO example_packs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-               (user_id, robot, *sizes, int(last_id), len(ids), np.asarray(ids, IDS).tobytes(),
-                pressed.counts().astype(COUNTS).tobytes(), pressed.sensors.astype(SENSORS).tobytes(),
-                np.ascontiguousarray(pressed.values, VECTOR_DTYPE).tobytes(),
-                np.ascontiguousarray(vectors, VECTOR_DTYPE).tobytes(), json.dumps(skipped)))
+    blobs = [np.asarray(ids, IDS).tobytes(), pressed.counts().astype(COUNTS).tobytes(),
+             pressed.sensors.astype(SENSORS).tobytes(), np.ascontiguousarray(pressed.values, VECTOR_DTYPE).tobytes(),
+             np.ascontiguousarray(vectors, VECTOR_DTYPE).tobytes()]
+    skipped_text = json.dumps(skipped)
+    db.execute("INSERT OR REPLACE INTO example_packs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+               (user_id, robot, *sizes, int(last_id), len(ids), *blobs, skipped_text,
+                _crc(int(last_id), len(ids), blobs, skipped_text)))

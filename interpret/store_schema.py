@@ -8,7 +8,7 @@ from contextlib import suppress
 
 import numpy as np
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 VECTOR_DTYPE = np.dtype("<f8")
 MIGRATION_CHUNK_ROWS = 5000
 # A touch is stored sparse (version 4): b"S", the number of sensors (uint16), then one
@@ -80,6 +80,11 @@ MIGRATIONS = {
     4: "",
     # version 4 -> 5: packs (interpret/store_packs.py), made by _create_packs: triggers hold ";"
     5: "",
+    # version 5 -> 6: a CRC-32 of each pack's columns (the packs of version 5 are dropped: a cache)
+    6: """
+        DELETE FROM example_packs;
+        ALTER TABLE example_packs ADD COLUMN crc INTEGER NOT NULL DEFAULT -1;
+    """,
     # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
     3: """
         CREATE TABLE examples_v3 (

@@ -264,3 +264,22 @@ def test_a_damaged_pack_list_of_skipped_rows_falls_back_to_the_rows(tmp_path, sk
     with MeaningStore(path) as store:
         again = store.arrays("ana", "vision4g", (3, 2, 2))
     assert np.array_equal(again.ids, loaded.ids) and np.array_equal(again.delta, loaded.delta)
+
+
+def test_a_pack_with_a_changed_value_is_not_used(tmp_path):
+    """One byte of a pack's contexts and changes flipped (the disk, another program): the loader
+    checked the lengths, the sensors and that values are finite, so it loaded a different,
+    finite, wrong meaning; the rows, the truth, were never read."""
+    import sqlite3
+
+    from interpret.store import MeaningStore
+
+    path, loaded = _packed_store(tmp_path)
+    db = sqlite3.connect(path, isolation_level=None)
+    vectors = bytearray(db.execute("SELECT vectors FROM example_packs").fetchone()[0])
+    db.close()
+    vectors[8 * 5 + 7] ^= 0x01  # the sign-and-exponent byte of one value: still finite, now wrong
+    _damage_pack(path, "vectors", bytes(vectors))
+    with MeaningStore(path) as store:
+        again = store.arrays("ana", "vision4g", (3, 2, 2))
+    assert np.array_equal(again.context, loaded.context) and np.array_equal(again.delta, loaded.delta)
