@@ -283,3 +283,40 @@ def test_a_pack_with_a_changed_value_is_not_used(tmp_path):
     with MeaningStore(path) as store:
         again = store.arrays("ana", "vision4g", (3, 2, 2))
     assert np.array_equal(again.context, loaded.context) and np.array_equal(again.delta, loaded.delta)
+
+
+def _damaged_session(tmp_path, change):
+    """The shipped direct-teacher session with ``change(events)`` applied, written as JSONL."""
+    import json
+
+    from conftest import ROOT
+
+    lines = (ROOT / "resources" / "sessions" / "direct-teacher.jsonl").read_text().splitlines()[:40]
+    events = [json.loads(line) for line in lines]
+    change(events)
+    path = tmp_path / "damaged.jsonl"
+    path.write_text("".join(json.dumps(event) + "\n" for event in events))
+    return path
+
+
+def _taught(events):
+    return next(e for e in events if e["type"] == "taught")
+
+
+@pytest.mark.parametrize("change, where", [
+    (lambda events: _taught(events).pop("delta"), "line 7"),
+    (lambda events: _taught(events).update(delta={"neck": 0.1}), "line 7"),
+    (lambda events: _taught(events).update(touch=[0.5]), "line 7"),
+    (lambda events: next(e for e in events if e["type"] == "touch").update(cursor_s=10**400), "cursor_s"),
+    (lambda events: events[0].update(method=["default"]), "line 1: method"),
+])
+def test_a_damaged_session_replays_to_a_clear_error(tmp_path, vision4g, change, where):
+    """Found by mutating the shipped sessions (150 inputs, 3 tracebacks): a taught event without its
+    change or with a change that is not numbers (KeyError, TypeError when the result is compared), a
+    number beyond the float range (OverflowError), a method that is not a name (TypeError)."""
+    from app.core.session_log import Replayer, read_session
+    from robot.errors import InputError
+
+    path = _damaged_session(tmp_path, change)
+    with pytest.raises(InputError, match=where):
+        Replayer(read_session(path), vision4g, path).run()

@@ -206,9 +206,13 @@ def read_session(path: Path) -> list[dict]:
 
 
 def _number(path: Path, where: str, value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(path, where, f"{name}: expected a finite number, found {value!r}")
-    return float(value)
+    try:
+        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf
+    if not math.isfinite(number):
+        raise InputError(path, where, f"{name}: expected a finite number, found {value!r:.40}")
+    return number
 
 
 def _vector(robot: RobotModel, named, path: Path, where: str) -> np.ndarray:
@@ -291,7 +295,7 @@ class Replayer:
             raise InputError(path, "line 1: robot", f"the session is for {header.get('robot')!r}, not {robot.name!r}")
         motion = _motion(robot, header["motion"], path, "line 1: motion")
         method = header.get("method", OLDEST_METHOD)
-        if method not in METHODS:
+        if not isinstance(method, str) or method not in METHODS:
             raise InputError(path, "line 1: method", f"expected one of {', '.join(METHODS)}, found {method!r}")
         if editor is None:
             editor = Editor(robot, None, str(header.get("user") or "replay"), method=method)
@@ -304,7 +308,7 @@ class Replayer:
         self.editor.teaching.taught.connect(self.result.examples.append)
         self.index = 1
         self.final_doc = header["motion"]
-        self.recorded: list[dict] = []
+        self.recorded: list[tuple[np.ndarray, np.ndarray]] = []  # (touch, delta) of each taught event
         self.activated: list[int] = []  # per touch: taught instructions it activated (weight > 0)
         self.taught_flags: list[bool] = []  # per touch: it was followed by teaching
         self.postures: list[np.ndarray] = []  # the keyframe postures the touches produced
@@ -367,8 +371,9 @@ class Replayer:
         elif kind == "motion":
             if event.get("cause", "edit") not in ("touch", "teach"):  # the user's own change: do it again
                 editor.replay_motion(_motion(self.robot, event["motion"], path, where))
-        elif kind == "taught":
-            self.recorded.append(event)
+        elif kind == "taught":  # what it taught, read now so that a damaged one names its line
+            self.recorded.append((_vector(self.robot, event["touch"], path, where),
+                                  _array(event["delta"], self.robot.n_joints, path, where, "delta")))
             if self.taught_flags:
                 self.taught_flags[-1] = True
             if event.get("via") == "remember":  # taught with Remember, not the pedal
@@ -397,9 +402,8 @@ class Replayer:
             result.mismatches.append("the final motion differs from the recording")
         result.recorded_examples = len(self.recorded)
         result.examples_match = len(self.recorded) == len(result.examples) and all(
-            np.allclose(_vector(self.robot, rec["touch"], self.path, "taught"), ex.touch, atol=1e-5)
-            and np.allclose(rec["delta"], ex.delta, atol=1e-5)
-            for rec, ex in zip(self.recorded, result.examples, strict=False))
+            np.allclose(touch, ex.touch, atol=1e-5) and np.allclose(delta, ex.delta, atol=1e-5)
+            for (touch, delta), ex in zip(self.recorded, result.examples, strict=False))
         if not result.examples_match:
             result.mismatches.append(f"{len(result.examples)} examples taught, {len(self.recorded)} recorded")
         return result
