@@ -91,8 +91,15 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
                     if (only and user not in only) or not examples:
                         continue
                     robot = robot or load_robot(robot_name or examples[0].robot)
-                    kept = [e for e in examples if e.robot == robot.name]
                     interpreter = TouchInterpreter(robot.n_sensors, robot.n_joints)
+                    sizes = (robot.n_sensors, interpreter.n_context, robot.n_joints)
+                    mine = [e for e in examples if e.robot == robot.name]
+                    kept = [e for e in mine if (len(e.touch), len(e.context), len(e.delta)) == sizes]
+                    if len(kept) < len(mine):  # taught with another description of the robot
+                        print(f"{path}: {len(mine) - len(kept)} of {user}'s meanings do not fit {robot.name}'s "
+                              "sensors and joints; left out", file=sys.stderr)
+                    if not kept:
+                        continue
                     for e in kept:
                         interpreter.add(e.touch, e.context, e.delta)
                     entry = users.setdefault(user, UserData(interpreter))

@@ -320,3 +320,34 @@ def test_a_damaged_session_replays_to_a_clear_error(tmp_path, vision4g, change, 
     path = _damaged_session(tmp_path, change)
     with pytest.raises(InputError, match=where):
         Replayer(read_session(path), vision4g, path).run()
+
+
+def _analysed_examples(path):
+    from app.analyze_cmd import load_users
+    from robot.errors import InputError
+
+    try:
+        _, users = load_users([str(path)], "vision4g", None)
+    except InputError as exc:  # sent back as text: an InputError is not rebuilt from a pickle
+        return f"{type(exc).__name__}: {exc}"
+    return sum(len(data.examples) for data in users.values())
+
+
+def _meanings_of_both_sizes(path):
+    """ana's database: 4 examples that fit vision4g (138 sensors, 22 joints), 3 that do not."""
+    from interpret.meaning_files import write_meanings
+    from interpret.store import Example, MeaningStore
+
+    fitting = [Example(np.eye(138)[k] * 0.5, np.zeros(24), np.full(22, 0.01 * k), "vision4g") for k in range(4)]
+    source = path.with_name("ana.json")
+    write_meanings(source, "ana", fitting + [_example(k) for k in range(3)], {})
+    with MeaningStore(path) as store:
+        store.import_user(source)
+    source.unlink()
+    return path
+
+
+def test_analyze_leaves_out_meanings_that_do_not_fit_the_robot(tmp_path):
+    """A database of examples of another size (an older description of the robot): analyze
+    ended in a traceback (ValueError: cannot reshape array of size 3 into shape (1,138))."""
+    assert _analysed_examples(_meanings_of_both_sizes(tmp_path / "meanings.sqlite")) == 4
