@@ -351,3 +351,30 @@ def test_analyze_leaves_out_meanings_that_do_not_fit_the_robot(tmp_path):
     """A database of examples of another size (an older description of the robot): analyze
     ended in a traceback (ValueError: cannot reshape array of size 3 into shape (1,138))."""
     assert _analysed_examples(_meanings_of_both_sizes(tmp_path / "meanings.sqlite")) == 4
+
+
+def test_analyze_reads_a_read_only_meaning_database():
+    """``analyze meanings.sqlite`` only reads, yet a read-only file (a shared folder, a CD, chmod
+    444) ended in exit 2: "the file or its folder is read-only"."""
+    import importlib
+    import tempfile
+    from pathlib import Path
+
+    from test_store_faults import _unprivileged
+
+    for module in ("app.analyze_cmd", "app.core.session_log"):  # now: the unprivileged child cannot read them
+        importlib.import_module(module)
+
+    folder = Path(tempfile.mkdtemp(prefix="touchmotion-test-"))
+    folder.chmod(0o755)
+    try:
+        path = _meanings_of_both_sizes(folder / "meanings.sqlite")
+        path.chmod(0o444)
+        before = path.read_bytes()
+        outcome = _unprivileged(_analysed_examples, path)
+        assert outcome == 4, outcome
+        assert path.read_bytes() == before
+    finally:
+        for item in folder.iterdir():
+            item.unlink()
+        folder.rmdir()
