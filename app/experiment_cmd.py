@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 
 # one line per experiment module
 EXPERIMENT_MODULES: list[str] = [
@@ -22,15 +23,20 @@ EXPERIMENT_MODULES: list[str] = [
 ]
 
 
-def positive(kind: type = float, what: str = "number"):
-    """An argparse type: a ``kind`` (int or float) above 0, or a message naming ``what`` was expected."""
+MAX_SIMULATED_S = 3600.0  # a run's control ticks are laid out in memory beforehand: an hour is 360k of them
+
+
+def positive(kind: type = float, what: str = "number", most: float = math.inf):
+    """An argparse type: a finite ``kind`` (int or float) above 0 and at most ``most``, or a message
+    naming ``what`` was expected."""
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             value = 0
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"expected a positive {what}, found {text!r}")
+        if not (value > 0 and math.isfinite(value) and value <= most):
+            limit = f" up to {most:g}" if math.isfinite(most) else ""
+            raise argparse.ArgumentTypeError(f"expected a positive {what}{limit}, found {text!r}")
         return value
     return parse
 

@@ -378,3 +378,23 @@ def test_analyze_reads_a_read_only_meaning_database():
         for item in folder.iterdir():
             item.unlink()
         folder.rmdir()
+
+
+@pytest.mark.parametrize("args", [
+    ["experiment", "chemotaxis", "--runs", "1", "--duration", "inf"],
+    ["experiment", "chemotaxis", "--runs", "1", "--duration", "1e300"],
+    ["simulate", "MOTION", "--duration", "1e300"],
+])
+def test_a_simulated_duration_beyond_what_can_be_run_is_refused(args, capsys):
+    """``--duration inf`` passed the "positive number" check, and 1e300 s was accepted: both ended
+    in MemoryError after allocating the run's control ticks."""
+    from app.cli import main
+    from conftest import MOTIONS
+
+    args = [str(MOTIONS / "kick.json") if a == "MOTION" else a for a in args]
+    try:
+        status = main(args)
+    except SystemExit as exit_:  # argparse's refusal
+        status = exit_.code
+    assert status == 2
+    assert "--duration" in capsys.readouterr().err
