@@ -77,7 +77,7 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
     """Replays sessions and reads meaning databases; returns (robot, {user: UserData})."""
     from app.core.session_log import Replayer, read_session
     from interpret.interpreter import TouchInterpreter
-    from interpret.store import MeaningStore
+    from interpret.store import MeaningStore, MeaningStoreReadOnly
     from robot.model import load_robot
 
     users: dict[str, UserData] = {}
@@ -85,14 +85,25 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
     for k, name in enumerate(sources):
         path = Path(name)
         if path.suffix == ".sqlite":  # a meaning database: every user's taught examples (no touch history)
-            with MeaningStore(path) as store:
+            store, problem = MeaningStore.open_or_memory(path)  # read-only is enough: its copy in memory
+            if problem is not None and not isinstance(problem, MeaningStoreReadOnly):
+                store.close()
+                raise problem
+            with store:
                 for user in store.users():
                     examples = store.examples(user)
                     if (only and user not in only) or not examples:
                         continue
                     robot = robot or load_robot(robot_name or examples[0].robot)
-                    kept = [e for e in examples if e.robot == robot.name]
                     interpreter = TouchInterpreter(robot.n_sensors, robot.n_joints)
+                    sizes = (robot.n_sensors, interpreter.n_context, robot.n_joints)
+                    mine = [e for e in examples if e.robot == robot.name]
+                    kept = [e for e in mine if (len(e.touch), len(e.context), len(e.delta)) == sizes]
+                    if len(kept) < len(mine):  # taught with another description of the robot
+                        print(f"{path}: {len(mine) - len(kept)} of {user}'s meanings do not fit {robot.name}'s "
+                              "sensors and joints; left out", file=sys.stderr)
+                    if not kept:
+                        continue
                     for e in kept:
                         interpreter.add(e.touch, e.context, e.delta)
                     entry = users.setdefault(user, UserData(interpreter))

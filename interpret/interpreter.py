@@ -77,13 +77,14 @@ class Pressed(NamedTuple):
             masks.ravel()[cell[first]] = np.bitwise_or.reduceat(bits, first)
         return masks
 
-    def products(self) -> np.ndarray:
-        """(E,) the product of each row's pressed intensities (1 for a row with none)."""
-        products = np.ones(len(self.starts) - 1)
+    def log_products(self) -> np.ndarray:
+        """(E,) the log of the product of each row's pressed intensities (0 for a row with none): a
+        sum of logs, since the product of many light presses underflows to 0."""
+        logs = np.zeros(len(self.starts) - 1)
         filled = self.counts() > 0
         if filled.any():
-            products[filled] = np.multiply.reduceat(self.values, self.starts[:-1][filled])
-        return products
+            logs[filled] = np.add.reduceat(np.log(self.values), self.starts[:-1][filled])
+        return logs
 
     def lowest(self) -> np.ndarray:
         """(E,) each row's lowest pressed sensor (rows must press one)."""
@@ -137,7 +138,7 @@ class TouchInterpreter:
         self._touches = np.zeros((16, n_sensors))
         self._contexts = np.zeros((16, self.n_context))
         self._deltas = np.zeros((16, n_joints))
-        self._products = np.ones(16)  # product of each example's pressed intensities
+        self._log_products = np.zeros(16)  # log of the product of each example's pressed intensities
         self._norms: np.ndarray | None = None  # cached |c_i / spread|^2 (see _scaled_norms)
         self._spread2: np.ndarray | None = None  # cached spread()^2, dropped when examples are added
         self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
@@ -187,6 +188,8 @@ class TouchInterpreter:
         elif pressed is None:
             pressed = Pressed.of(touches)
         count = touches.shape[0]
+        if count == 0:
+            return
         if self._count + count > self._touches.shape[0]:
             self._grow(self._count + count)
         rows = slice(self._count, self._count + count)
@@ -194,7 +197,7 @@ class TouchInterpreter:
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
         self._masks[:, rows] = pressed.masks(self.n_sensors).T
-        self._products[rows] = pressed.products()
+        self._log_products[rows] = pressed.log_products()
         self._sum += contexts.sum(axis=0)
         self._spread2 = None
         self._sum_sq += np.einsum("ij,ij->j", contexts, contexts)
@@ -254,9 +257,9 @@ class TouchInterpreter:
             new = np.zeros((size, old.shape[1]), dtype=old.dtype)
             new[: old.shape[0]] = old
             setattr(self, name, new)
-        products = np.ones(size)
-        products[: len(self._products)] = self._products
-        self._products = products
+        log_products = np.zeros(size)
+        log_products[: len(self._log_products)] = self._log_products
+        self._log_products = log_products
         masks = np.zeros((self._masks.shape[0], size), dtype=np.uint64)
         masks[:, : self._masks.shape[1]] = self._masks
         self._masks = masks
@@ -317,7 +320,8 @@ class TouchInterpreter:
         distance2 = self._scaled_norms().take(index) - shared
         distance2 -= 2 * (self._contexts.take(index, axis=0) @ scaled_query)
         distance2 += float(context @ scaled_query) + float(query @ query)
-        return index, np.exp(logs) / self._products.take(index) / (1.0 + np.sqrt(np.maximum(distance2, 0.0)))
+        ratio = np.exp(logs - self._log_products.take(index))  # in logs: many light presses do not underflow
+        return index, ratio / (1.0 + np.sqrt(np.maximum(distance2, 0.0)))
 
     def _squared_spread(self) -> np.ndarray:
         """``spread() ** 2``, kept until examples are added."""
