@@ -26,6 +26,7 @@ import numpy as np
 
 from robot.atomic import write_atomic
 from robot.errors import InputError
+from robot.regular_files import open_regular
 
 FORMAT = "touchmotion.motion_graph"
 VERSION = 1
@@ -268,7 +269,8 @@ def load_graph(path: str | Path, joint_names: list[str] | None = None) -> Motion
     """Read a graph file; with ``joint_names`` (the robot's) it must be of exactly those joints."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        with open_regular(path) as f:
+            raw = f.read()
     except FileNotFoundError:
         raise InputError(path, "file", "not found (build the motion graph first)") from None
     except OSError as exc:

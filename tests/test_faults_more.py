@@ -122,6 +122,7 @@ def _loaders():
     from robot.description import read_sidecar
     from robot.errors import InputError, MotionFileError, RobotDescriptionError
     from robot.model import load_robot
+    from robot.motion_graph import load_graph
     from robot.motion_io import load_motion
     from robot.recording import Recording
     from robot.skin import Calibration
@@ -139,10 +140,11 @@ def _loaders():
         ("meanings.json", lambda p: MeaningStore.in_memory().import_user(p), MeaningStoreError),
         ("meanings.csv", lambda p: MeaningStore.in_memory().import_user(p), MeaningStoreError),
         ("meanings.sqlite", MeaningStore, MeaningStoreError),
+        ("walk.graph.json", load_graph, InputError),
     ]
 
 
-@pytest.mark.parametrize("index", range(12))
+@pytest.mark.parametrize("index", range(13))
 def test_a_pipe_in_place_of_a_file_is_refused_at_once(tmp_path, index):
     """A FIFO (or a device: /dev/zero) where a file is expected: every loader blocked for ever on
     the open, or read without end until memory ran out (MemoryError)."""
@@ -380,10 +382,29 @@ def test_analyze_reads_a_read_only_meaning_database():
         folder.rmdir()
 
 
+def test_analyze_does_not_write_to_a_writable_meaning_database(tmp_path):
+    """It only reads: it used to open the file as the editor does, migrating an older one and
+    switching it to WAL (a file written, a -wal beside it)."""
+    import sqlite3
+
+    path = _meanings_of_both_sizes(tmp_path / "meanings.sqlite")
+    db = sqlite3.connect(path)
+    db.execute("PRAGMA journal_mode = DELETE")  # as a file from elsewhere may be
+    db.close()
+    before = path.read_bytes()
+    assert _analysed_examples(path) == 4
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["meanings.sqlite"]
+
+
 @pytest.mark.parametrize("args", [
     ["experiment", "chemotaxis", "--runs", "1", "--duration", "inf"],
     ["experiment", "chemotaxis", "--runs", "1", "--duration", "1e300"],
     ["simulate", "MOTION", "--duration", "1e300"],
+    ["experiment", "robust", "--motion", "MOTION", "--runs", "1", "--duration", "1e300"],
+    ["experiment", "robust", "--motion", "MOTION", "--runs", "1", "--graph-duration", "inf"],
+    ["experiment", "cpg-ga", "--trial-seconds", "1e300"],
+    ["experiment", "cpg-touch", "--check-seconds", "1e300"],
 ])
 def test_a_simulated_duration_beyond_what_can_be_run_is_refused(args, capsys):
     """``--duration inf`` passed the "positive number" check, and 1e300 s was accepted: both ended
@@ -397,4 +418,4 @@ def test_a_simulated_duration_beyond_what_can_be_run_is_refused(args, capsys):
     except SystemExit as exit_:  # argparse's refusal
         status = exit_.code
     assert status == 2
-    assert "--duration" in capsys.readouterr().err
+    assert next(a for a in args if a.endswith(("duration", "seconds"))) in capsys.readouterr().err
