@@ -31,7 +31,7 @@ from urllib.parse import quote
 
 import numpy as np
 
-from interpret.store_packs import PACK_MIN_ROWS, read_pack, write_pack
+from interpret.store_packs import PACK_MIN_ROWS, pack_row, read_pack, write_pack
 from interpret.store_schema import (
     SCHEMA_VERSION,
     SPARSE_MARK,
@@ -204,6 +204,34 @@ class MeaningStore:
             finally:
                 if source is not None:
                     source.close()
+
+    @classmethod
+    def read_copy(cls, path: str | Path, busy_timeout_s: float = 2.0) -> MeaningStore:
+        """A session-only copy of the sound database at ``path``, read without writing to it (no
+        migration, no WAL switch): for reading only, as the analyses do.  Raises MeaningStoreError
+        when it is missing, damaged, newer or not a file."""
+        probe = cls.__new__(cls)
+        probe.path = Path(path)
+        if not probe.path.exists():
+            raise probe._error("file", "not found; expected a meaning database")
+        if probe.path.is_dir():
+            raise probe._error("file", "is a folder; expected the meaning database file")
+        try:
+            check_regular(probe.path)
+        except OSError as exc:
+            raise probe._error("file", f"{exc.strerror}; expected the meaning database file") from None
+        with suppress(MeaningStoreReadOnly):  # reading is all it does
+            probe._check_existing(busy_timeout_s)
+        try:
+            source = cls._connect_path(probe.path, "ro", busy_timeout_s)
+        except sqlite3.DatabaseError as exc:
+            raise probe._error("file", f"cannot be opened: {describe_sqlite_error(exc)}") from None
+        try:
+            return cls.in_memory(path, source)
+        except sqlite3.DatabaseError as exc:
+            raise probe._error("file", f"cannot be read: {describe_sqlite_error(exc)}") from None
+        finally:
+            source.close()
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -581,11 +609,12 @@ class MeaningStore:
                     skipped: list[SkippedRow]) -> None:
         """Pack what was just read through ``db``, unless another connection (another program, or
         this store teaching meanwhile) has written since: its change may not be in it.  A pack is
-        only a cache, so a failure to write it (a full disk) changes nothing."""
+        only a cache, so a failure to write it (a full disk) changes nothing.  It is encoded before
+        the write lock is taken: teaching waits for the write alone."""
+        packed = pack_row(user_id, robot, sizes, last_id, ids, touch, vectors, [(s.id, s.reason) for s in skipped])
         with suppress(MeaningStoreError), self._transaction("packing the examples", db) as db:
             if db.execute("PRAGMA data_version").fetchone()[0] == version:
-                write_pack(db, user_id, robot, sizes, last_id, ids, touch, vectors,
-                           [(row.id, row.reason) for row in skipped])
+                write_pack(db, packed)
 
     def _read_rows(self, db: sqlite3.Connection, user_id: int | None, robot: str, sizes: tuple[int, int, int],
                    after: int, progress: Callable[[int, int], None] | None

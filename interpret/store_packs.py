@@ -106,14 +106,18 @@ def _crc(last_id, rows, blobs, skipped_text) -> int:
     return crc
 
 
-def write_pack(db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int,
-               ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray, skipped: list[tuple[int, str]]) -> None:
-    """Replace the pack of (``user_id``, ``robot``) by these examples (inside the caller's transaction)."""
+def pack_row(user_id: int, robot: str, sizes: tuple[int, int, int], last_id: int, ids: np.ndarray,
+             touch: np.ndarray, vectors: np.ndarray, skipped: list[tuple[int, str]]) -> tuple:
+    """The ``example_packs`` row of these examples, encoded (before any lock is taken)."""
     pressed = Pressed.of(touch)  # the loaded touches: intensities in (0, 1], every one pressing a sensor
     blobs = [np.asarray(ids, IDS).tobytes(), pressed.counts().astype(COUNTS).tobytes(),
              pressed.sensors.astype(SENSORS).tobytes(), np.ascontiguousarray(pressed.values, VECTOR_DTYPE).tobytes(),
              np.ascontiguousarray(vectors, VECTOR_DTYPE).tobytes()]
     skipped_text = json.dumps(skipped)
-    db.execute("INSERT OR REPLACE INTO example_packs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-               (user_id, robot, *sizes, int(last_id), len(ids), *blobs, skipped_text,
-                _crc(int(last_id), len(ids), blobs, skipped_text)))
+    return (user_id, robot, *sizes, int(last_id), len(ids), *blobs, skipped_text,
+            _crc(int(last_id), len(ids), blobs, skipped_text))
+
+
+def write_pack(db: sqlite3.Connection, row: tuple) -> None:
+    """Replace the pack of the row's (user, robot) by ``row`` (``pack_row``; inside the caller's transaction)."""
+    db.execute("INSERT OR REPLACE INTO example_packs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
