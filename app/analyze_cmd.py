@@ -77,7 +77,7 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
     """Replays sessions and reads meaning databases; returns (robot, {user: UserData})."""
     from app.core.session_log import Replayer, read_session
     from interpret.interpreter import TouchInterpreter
-    from interpret.store import MeaningStore, MeaningStoreReadOnly
+    from interpret.store import MeaningStore
     from robot.model import load_robot
 
     users: dict[str, UserData] = {}
@@ -85,11 +85,7 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
     for k, name in enumerate(sources):
         path = Path(name)
         if path.suffix == ".sqlite":  # a meaning database: every user's taught examples (no touch history)
-            store, problem = MeaningStore.open_or_memory(path)  # read-only is enough: its copy in memory
-            if problem is not None and not isinstance(problem, MeaningStoreReadOnly):
-                store.close()
-                raise problem
-            with store:
+            with MeaningStore.read_copy(path) as store:  # a copy in memory: the file is only read
                 for user in store.users():
                     examples = store.examples(user)
                     if (only and user not in only) or not examples:
