@@ -51,7 +51,8 @@ INTENSITY_SIGMA = 0.5  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
 MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
 LIGHT = 0.1
-SYMMETRY_CHECKS = 256  # examples of a batch compared with the other side's mirror image
+SYMMETRY_ALL = 256  # the first taught examples are each compared with the other side's mirror image,
+SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
 SYMMETRY_TRUST = 0.3  # mean cosine
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
@@ -137,9 +138,8 @@ class LocalMeaning:
         self._mirrored = [count + int(has_mirror.sum()), total + self._context_sign * (has_mirror @ contexts)[perm],
                           squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
         self._scale = None
-        checked = np.unique(np.linspace(0, len(touches) - 1, min(len(touches), SYMMETRY_CHECKS)).astype(int))
-        for k in checked:
-            self._check_symmetry(first + int(k))
+        for row in symmetry_checked(first, self._count).tolist():
+            self._check_symmetry(row)
 
     add_many = teach_many
 
@@ -412,6 +412,20 @@ class SetSensors:
         self._flat[used:used + len(sensors)] = sensors
         self._start[self._count + 1:self._count + len(sizes) + 1] = used + np.cumsum(sizes)
         self._count += len(sizes)
+
+
+def symmetry_checked(first: int, end: int) -> np.ndarray:
+    """The taught examples among ``first .. end - 1`` (numbered in the order taught) that are
+    compared with the other side: all of the first ``SYMMETRY_ALL``, then ``SYMMETRY_PER_DOUBLING``
+    evenly spaced ones of each doubling after them.  The same examples whether they were taught one
+    by one or loaded in one batch (so a restart measures the symmetry the session measured), and a
+    load of 100k examples compares about 530, not 100k."""
+    rows = np.arange(first, end)
+    bands = np.zeros(len(rows), dtype=np.int64)  # row in [ALL * 2^band, ALL * 2^(band + 1))
+    later = rows >= SYMMETRY_ALL
+    bands[later] = np.floor(np.log2(rows[later] // SYMMETRY_ALL)).astype(np.int64)
+    steps = np.maximum(1, (SYMMETRY_ALL << bands) // SYMMETRY_PER_DOUBLING)
+    return rows[~later | (rows % steps == 0)]
 
 
 def _fitted(array: np.ndarray, size: int) -> np.ndarray:

@@ -419,3 +419,39 @@ def test_a_simulated_duration_beyond_what_can_be_run_is_refused(args, capsys):
         status = exit_.code
     assert status == 2
     assert next(a for a in args if a.endswith(("duration", "seconds"))) in capsys.readouterr().err
+
+
+def test_a_user_of_many_examples_measures_the_same_symmetry_after_a_restart():
+    """A load of more than 256 examples compared 256 evenly spaced ones with the other side, while
+    teaching one by one compared every one: a restart of a user with many examples measured other
+    pairs, so mirror images could answer differently.  Both now compare the same examples."""
+    from interpret.local_meaning import SYMMETRY_ALL
+
+    rng = np.random.default_rng(11)
+    n, m, count = 8, 4, 3 * SYMMETRY_ALL
+    mirror = (np.array([1, 0, 3, 2, 5, 4, 7, 6]), np.array([1, 0, 3, 2]), np.ones(4))
+    touches = np.zeros((count, n))
+    for row in touches:
+        row[rng.choice(n, int(rng.integers(1, 3)), replace=False)] = rng.uniform(0.2, 1.0)
+    contexts = rng.normal(size=(count, m + 2))
+    deltas = rng.normal(scale=0.1, size=(count, m))
+    # every other example the mirror image of the one before, with a little disagreement
+    touches[1::2], contexts[1::2, :m] = touches[::2][:, mirror[0]], contexts[::2][:, mirror[1]]
+    deltas[1::2] = deltas[::2][:, mirror[1]] + rng.normal(scale=0.03, size=(count // 2, m))
+    one_by_one, batch = make("default", n, m, mirror=mirror), make("default", n, m, mirror=mirror)
+    for touch, context, delta in zip(touches, contexts, deltas, strict=True):
+        one_by_one.teach(touch, context, delta)
+    batch.teach_many(touches, contexts, deltas)
+    assert one_by_one._symmetry[1] == batch._symmetry[1] > SYMMETRY_ALL // 2
+
+    def counts_by_pair(interpreter):  # set numbers differ with the teaching order: keyed by the sensors
+        bits, pairs = interpreter._set_bits, interpreter._pair_symmetry
+        return {min(bits[k], bits[int(interpreter._mirror_set[k])]): v[1] for k, v in pairs.items()}
+
+    assert counts_by_pair(one_by_one) == counts_by_pair(batch)
+    assert one_by_one._trust() == pytest.approx(batch._trust(), abs=0.02)  # the spread then and now differ a little
+    for _ in range(200):
+        query = np.zeros(n)
+        query[rng.choice(n, int(rng.integers(1, 4)), replace=False)] = rng.uniform(0.2, 1.0)
+        context = rng.normal(size=m + 2)
+        assert one_by_one.interpret(query, context) == pytest.approx(batch.interpret(query, context), abs=1e-6)
