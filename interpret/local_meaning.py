@@ -77,7 +77,7 @@ class LocalMeaning:
         self._scale: np.ndarray | None = None  # the context spread, dropped when examples are added
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
-        self._set_bits: list[int] = []  # the same sets as Python integers, bit s for sensor s
+        self._set_bits: dict[int, int] = {}  # the sets asked for, as Python integers (bit s for sensor s)
         self._count = 0
         size = n_sensors + self.n_context  # X^T X and X^T Y of ridge regression on X = [touch, context]
         self._gram = np.zeros((size, size))
@@ -138,8 +138,10 @@ class LocalMeaning:
         self._mirrored = [count + int(has_mirror.sum()), total + self._context_sign * (has_mirror @ contexts)[perm],
                           squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
         self._scale = None
-        for row in symmetry_checked(first, self._count).tolist():
-            self._check_symmetry(row)
+        checked = symmetry_checked(first, self._count)
+        by_set = self._rows_by_set() if len(checked) > 16 else None  # a load: the rows of every set at once
+        for row in checked.tolist():
+            self._check_symmetry(row, by_set)
 
     add_many = teach_many
 
@@ -174,7 +176,6 @@ class LocalMeaning:
         first = len(self._set_sensors)
         sizes = np.bincount(set_rows, minlength=len(keys))
         self._set_sensors.extend(sensors.astype(np.int64), sizes)
-        self._set_bits.extend(int.from_bytes(raw, "little") for raw in raws)
         ids = np.arange(first, first + len(keys))
         self._set_ids.update(zip(raws, ids.tolist(), strict=True))
         self._mirror_set = _fitted(self._mirror_set, len(self._set_sensors))
@@ -186,15 +187,33 @@ class LocalMeaning:
             self._mirror_set[ids] = self._set_ids_of(masks.masks(self.n_sensors))
         return ids
 
-    def _check_symmetry(self, row: int) -> None:
-        """Compare taught example ``row`` with the mirror image of the other side's examples."""
+    def _bits(self, set_id: int) -> int:
+        """Set ``set_id`` as a Python integer, bit s for sensor s (made when first asked for)."""
+        bits = self._set_bits.get(set_id)
+        if bits is None:
+            bits = self._set_bits[set_id] = sum(1 << int(s) for s in self._set_sensors[set_id])
+        return bits
+
+    def _rows_by_set(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the examples ordered by set, rising within one; where each set's run starts and ends)."""
+        order = np.argsort(self._set_of[: self._count], kind="stable")
+        return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
+
+    def _check_symmetry(self, row: int, by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Compare taught example ``row`` with the mirror image of the other side's examples
+        (``by_set``: ``_rows_by_set``, when many are compared at once)."""
         set_id = int(self._set_of[row])
         other = int(self._mirror_set[set_id])
         if other == set_id:
             return
-        index = self._store._candidates(self._set_sensors[other])
-        rows = index[(self._set_of[index] == other) & (index < row)]  # those taught before it, as when
-        # taught one by one: a batch (the store's load at the next start) compares the same pairs
+        if by_set is None:
+            index = self._store._candidates(self._set_sensors[other])
+            index = index[self._set_of[index] == other]
+        else:
+            order, bounds = by_set
+            index = order[bounds[other]:bounds[other + 1]]
+        rows = index[index < row]  # those taught before it, as when taught one by one: a batch (the
+        # store's load at the next start) compares the same pairs
         if len(rows) == 0:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]
@@ -329,16 +348,15 @@ class LocalMeaning:
             return touch, [], remaining
         ids, counts = np.unique(np.concatenate([sets, mirror_sets]), return_counts=True)
         sizes = self._set_sensors.sizes(ids)
-        bits = self._set_bits
         used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
         parts = []
         # largest sets first, the best taught among equals, then the lower sensors: an order of what
         # the sets are, not of how they were numbered (teaching one by one and loading a batch differ)
         for set_id, _, _ in sorted(zip(ids.tolist(), (-sizes).tolist(), (-counts).tolist(), strict=True),
-                                   key=lambda entry: (entry[1], entry[2], bits[entry[0]])):
-            if bits[set_id] & used:
+                                   key=lambda entry: (entry[1], entry[2], self._bits(entry[0]))):
+            if self._bits(set_id) & used:
                 continue
-            used |= bits[set_id]
+            used |= self._bits(set_id)
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
             rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]

@@ -445,8 +445,8 @@ def test_a_user_of_many_examples_measures_the_same_symmetry_after_a_restart():
     assert one_by_one._symmetry[1] == batch._symmetry[1] > SYMMETRY_ALL // 2
 
     def counts_by_pair(interpreter):  # set numbers differ with the teaching order: keyed by the sensors
-        bits, pairs = interpreter._set_bits, interpreter._pair_symmetry
-        return {min(bits[k], bits[int(interpreter._mirror_set[k])]): v[1] for k, v in pairs.items()}
+        bits, pairs = interpreter._bits, interpreter._pair_symmetry
+        return {min(bits(k), bits(int(interpreter._mirror_set[k]))): v[1] for k, v in pairs.items()}
 
     assert counts_by_pair(one_by_one) == counts_by_pair(batch)
     assert one_by_one._trust() == pytest.approx(batch._trust(), abs=0.02)  # the spread then and now differ a little
