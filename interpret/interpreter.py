@@ -208,9 +208,6 @@ class TouchInterpreter:
             self._file(int(sensor), chunk)
         self._count += count
 
-    def _checked(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self._validated(touches, contexts, deltas)[:3]
-
     def _validated(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray, Pressed]:
         """The batch as float arrays of the right widths, and the touches' pressed entries; raises
         ValueError naming the first bad example and field."""
@@ -244,11 +241,6 @@ class TouchInterpreter:
             self._filed[sensor] = filed = grown
         filed[used:used + len(examples)] = examples
         self._filed_count[sensor] = used + len(examples)
-
-    def reserve(self, count: int) -> None:
-        """Make room for ``count`` examples in all (a batch and its mirror images grow the arrays once)."""
-        if count > self._touches.shape[0]:
-            self._grow(count)
 
     def _grow(self, minimum: int = 0) -> None:
         size = max(2 * self._touches.shape[0], minimum)

@@ -84,7 +84,7 @@ class LocalMeaning:
         self._cross = np.zeros((size, n_joints))
         self._ridge: np.ndarray | None = None
         self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
-        self._pair_symmetry: dict[int, list] = {}  # the same per pair of mirror-image sets (_pair_key)
+        self._pair_symmetry: dict[int, list] = {}  # the same per pair of mirror-image sets (the lower set id)
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         sensor_perm, joint_perm, joint_sign = (np.asarray(a) for a in mirror)
