@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.experiment_cmd import MAX_SIMULATED_S, positive
+from app.experiment_cmd import positive, simulated_seconds
 from robot.errors import InputError
 
 DEFAULT_MOTION = Path(__file__).resolve().parent.parent / "resources" / "motions" / "crawl.json"
@@ -62,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                              "slope:DEG, rough (new tiles for each run: seed + run) or rough:SEED")
     parser.add_argument("--runs", type=positive(int, "whole number"), default=THESIS_RUNS,
                         help="runs per configuration (default %(default)s, as the thesis)")
-    parser.add_argument("--duration", type=positive(float, "number of seconds", MAX_SIMULATED_S),
+    parser.add_argument("--duration", type=simulated_seconds,
                         default=THESIS_DURATION_S,
                         help="seconds per run after settling (default %(default)s, as the thesis)")
     parser.add_argument("--k", type=_whole_numbers, default=[6], metavar="K",

@@ -41,6 +41,9 @@ def positive(kind: type = float, what: str = "number", most: float = math.inf):
     return parse
 
 
+simulated_seconds = positive(float, "number of seconds", MAX_SIMULATED_S)  # a simulated run's length
+
+
 def common_options() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--workers", type=positive(int, "whole number of worker processes"), metavar="K",

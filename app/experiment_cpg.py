@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 
-from app.experiment_cmd import MAX_SIMULATED_S, positive
+from app.experiment_cmd import positive, simulated_seconds
 from robot.errors import InputError
 
 DEFAULT_ROBOT = "vision4g"
@@ -32,9 +32,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     touch.add_argument("--candidates", type=positive(int, "whole number"),
                        help="touches the user tries per round (default: as for the sample motion: 16, "
                             "12 for the side step)")
-    touch.add_argument("--trial-seconds", type=positive(float, "number of seconds", MAX_SIMULATED_S),
+    touch.add_argument("--trial-seconds", type=simulated_seconds,
                        help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
-    touch.add_argument("--check-seconds", type=positive(float, "number of seconds", MAX_SIMULATED_S), default=15.0,
+    touch.add_argument("--check-seconds", type=simulated_seconds, default=15.0,
                        help="seconds the user watches the result at the end (default %(default)s)")
     touch.add_argument("--out", metavar="FILE.cpg.json", help="write the motion made")
     touch.set_defaults(func=cmd_cpg_touch)
@@ -45,9 +45,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     ga.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
     ga.add_argument("--population", type=positive(int, "whole number"), default=20, help="default %(default)s")
     ga.add_argument("--generations", type=positive(int, "whole number"), default=60, help="default %(default)s")
-    ga.add_argument("--trial-seconds", type=positive(float, "number of seconds", MAX_SIMULATED_S), default=10.0,
+    ga.add_argument("--trial-seconds", type=simulated_seconds, default=10.0,
                     help="seconds of simulation per fitness evaluation (default %(default)s)")
-    ga.add_argument("--check-seconds", type=positive(float, "number of seconds", MAX_SIMULATED_S), default=15.0,
+    ga.add_argument("--check-seconds", type=simulated_seconds, default=15.0,
                     help="seconds the best crawl is measured for at the end (default %(default)s)")
     ga.add_argument("--out", metavar="FILE.cpg.json", help="write the best motion")
     ga.set_defaults(func=cmd_cpg_ga)

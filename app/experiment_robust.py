@@ -19,7 +19,7 @@ import sys
 import time
 from dataclasses import replace
 
-from app.experiment_cmd import MAX_SIMULATED_S, positive
+from app.experiment_cmd import positive, simulated_seconds
 from robot.errors import InputError
 
 DEFAULT_ENVS = "flat,friction:0.1,mass:0.5,slope:20,rough"
@@ -37,10 +37,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         help="runs per player and environment")
     parser.add_argument("--graph-runs", type=positive(int, "whole number"), default=30, metavar="M",
                         help="open-loop runs the graph is built from (default %(default)s)")
-    seconds = positive(float, "number of seconds", MAX_SIMULATED_S)
-    parser.add_argument("--duration", type=seconds, default=20.0, metavar="S",
+    parser.add_argument("--duration", type=simulated_seconds, default=20.0, metavar="S",
                         help="seconds per run (default %(default)s)")
-    parser.add_argument("--graph-duration", type=seconds, default=10.0, metavar="S",
+    parser.add_argument("--graph-duration", type=simulated_seconds, default=10.0, metavar="S",
                         help="seconds per graph-building run (default %(default)s)")
     parser.add_argument("--graph-env", default="flat", metavar="ENV",
                         help="the environment the graph is built on (default %(default)s, the reference floor; "
