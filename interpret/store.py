@@ -214,12 +214,7 @@ class MeaningStore:
         probe.path = Path(path)
         if not probe.path.exists():
             raise probe._error("file", "not found; expected a meaning database")
-        if probe.path.is_dir():
-            raise probe._error("file", "is a folder; expected the meaning database file")
-        try:
-            check_regular(probe.path)
-        except OSError as exc:
-            raise probe._error("file", f"{exc.strerror}; expected the meaning database file") from None
+        probe._check_file()
         with suppress(MeaningStoreReadOnly):  # reading is all it does
             probe._check_existing(busy_timeout_s)
         try:
@@ -238,13 +233,18 @@ class MeaningStore:
     def _error(self, where: str, expected: str) -> MeaningStoreError:
         return MeaningStoreError(self.path, where, expected)
 
-    def _check_path(self) -> None:
+    def _check_file(self) -> None:
+        """``path`` is not a folder, a pipe or a device (SQLite would wait on a pipe, or read a
+        device without end)."""
         if self.path.is_dir():
             raise self._error("file", "is a folder; expected the meaning database file (move the folder away)")
         try:
-            check_regular(self.path)  # SQLite would wait on a pipe, or read a device without end
+            check_regular(self.path)
         except OSError as exc:
             raise self._error("file", f"{exc.strerror}; expected the meaning database file") from None
+
+    def _check_path(self) -> None:
+        self._check_file()
         folder = self.path.parent
         try:
             folder.mkdir(parents=True, exist_ok=True)
