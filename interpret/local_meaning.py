@@ -19,25 +19,33 @@ What it changes from the thesis kernel, each kept because it measured better
    meanings that do not grow in proportion to the press.
 5. Light contacts (intensity <= ``LIGHT``) beside a firmer press are dropped, from examples and
    queries alike: a brushed neighbouring face does not make a new, never-taught touch.
-6. Left-right symmetry (option ``mirror``): every example also answers as its mirror image, at
-   weight ``MIRROR_WEIGHT`` against real ones, so a meaning taught on the left arm answers on the right,
-   as long as the user's two sides agree: decided per pair of mirror-image sets from the
-   comparisons of that pair, with the user's overall agreement (``symmetric``) as the prior, so
-   one asymmetric pair does not switch the mirror off (or on) everywhere.  Mirror images are not
-   stored: a query also looks up the examples of the mirror image of its pressed sensors and
-   mirrors their contexts and changes (the context spread counts them as if they were stored).
+6. Left-right symmetry (option ``mirror``): every example also answers as its mirror image, so a
+   meaning taught on the left arm answers on the right, as far as the user's two sides agree:
+   each pair of mirror-image sets has a trust in [0, 1] from the comparisons of that pair, with
+   the user's overall agreement (``symmetric``) as the prior, so one asymmetric pair does not
+   switch the mirror off (or on) everywhere.  Against real examples of a set, mirror images weigh
+   ``MIRROR_WEIGHT`` times the trust squared; a set taught only on the other side answers with
+   its mirror images' answer times the trust, the rest by ridge (item 7).  The trust is soft, so an
+   estimate wavering near the bar changes answers a little, not all at once (a hard switch cost
+   one session 4 degrees of probe error at one length and gave it back at the next).  Mirror
+   images are not stored: a query also looks up the examples of the mirror image of its pressed
+   sensors and mirrors their contexts and changes (the context spread counts them as if they
+   were stored).
 7. Where no taught set covers a pressed sensor, ridge regression (Eq. 3.4) on [touch, context]
-   answers for it (its touch coefficients; the whole of it when nothing is covered), so a touch
-   never taught still gets the linear guess, and a low confidence.
+   answers for it (its touch coefficients; the whole of it when nothing is covered, and the
+   untrusted share of a set answered by mirror images alone), so a touch never taught still gets
+   the linear guess, and a low confidence.
 
 Confidence: the share of the pressed intensity covered by taught sets, each share times its
 support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
 distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a typical
-component two spreads away gives e^-1/2), prior_i its intensity closeness (and ``MIRROR_WEIGHT``
-for mirror images).  One example of the same touch in the same posture gives 0.63.
+component two spreads away gives e^-1/2), prior_i its intensity closeness (times the mirror images'
+weight of item 6 for them).  One example of the same touch in the same posture gives 0.63.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,7 +61,7 @@ MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
 LIGHT = 0.1
 SYMMETRY_ALL = 256  # the first taught examples are each compared with the other side's mirror image,
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
-SYMMETRY_TRUST = 0.3  # mean cosine
+SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 
@@ -122,6 +130,7 @@ class LocalMeaning:
         touches, contexts, deltas, pressed = self._store._validated(touches, contexts, deltas)
         touches, pressed = firm_pressed(touches, pressed)
         first = self._count
+        before = (self._store._sum.copy(), self._store._sum_sq.copy(), list(self._mirrored))
         self._append(touches, contexts, deltas, pressed)
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
         gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
@@ -139,9 +148,12 @@ class LocalMeaning:
                           squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
         self._scale = None
         checked = symmetry_checked(first, self._count)
+        if len(checked) == 0:
+            return
+        spreads = self._spreads_at(checked - first, before, contexts, has_mirror)
         by_set = self._rows_by_set() if len(checked) > 16 else None  # a load: the rows of every set at once
-        for row in checked.tolist():
-            self._check_symmetry(row, by_set)
+        for row, spread in zip(checked.tolist(), spreads, strict=True):
+            self._check_symmetry(row, spread, by_set)
 
     add_many = teach_many
 
@@ -199,9 +211,29 @@ class LocalMeaning:
         order = np.argsort(self._set_of[: self._count], kind="stable")
         return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
 
-    def _check_symmetry(self, row: int, by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        """Compare taught example ``row`` with the mirror image of the other side's examples
-        (``by_set``: ``_rows_by_set``, when many are compared at once)."""
+    def _spreads_at(self, rows: np.ndarray, before: tuple, contexts: np.ndarray,
+                    has_mirror: np.ndarray) -> np.ndarray:
+        """(len(rows), n_context): the context spread as it was when each of ``rows`` (indices into
+        the batch ``contexts``) had just been taught, had the batch been taught one by one:
+        ``before`` is (sum, sum of squares, mirrored moments) before the batch."""
+        total, squares, (count, mirror_total, mirror_squares) = before
+        perm, sign = self._context_perm, self._context_sign
+        used = contexts[: rows[-1] + 1]
+        weighted = has_mirror[: len(used), None] * used
+        starts = np.r_[0, rows[:-1] + 1]
+
+        def upto(values):  # the sums of values[: row + 1] for each of the rising rows
+            return np.cumsum(np.add.reduceat(values, starts, axis=0), axis=0)
+
+        sums = total + upto(used) + mirror_total + sign * upto(weighted)[:, perm]
+        sums_sq = squares + upto(used * used) + mirror_squares + upto(weighted * used)[:, perm]
+        counts = self._count - len(contexts) + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
+        return np.array([spread_of(int(n), t, q) for n, t, q in zip(counts, sums, sums_sq, strict=True)])
+
+    def _check_symmetry(self, row: int, spread: np.ndarray,
+                        by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Compare taught example ``row`` with the mirror image of the other side's examples, with
+        the context ``spread`` of then (``by_set``: ``_rows_by_set``, when many are compared at once)."""
         set_id = int(self._set_of[row])
         other = int(self._mirror_set[set_id])
         if other == set_id:
@@ -218,7 +250,7 @@ class LocalMeaning:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]
         sensors = self._set_sensors[set_id]
-        guess = self._combine(rows, 0, *self._weights(touch, context, sensors, rows[:0], rows))
+        guess = self._combine(rows, 0, *self._weights(touch, context, sensors, rows[:0], rows, spread=spread))
         wanted = self._store._deltas[row]
         sizes = float(np.linalg.norm(wanted) * np.linalg.norm(guess))
         cosine = float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
@@ -235,7 +267,7 @@ class LocalMeaning:
         ``SYMMETRY_PRIOR`` pseudo-comparisons).  Only taught examples are compared, and a touch is
         taught because its answer was wrong, so a symmetric user whose meanings depend on the
         posture still disagrees in size; an asymmetric one is at chance (mean cosine near 0).
-        Which mirror images answer is decided per pair of sets (``_mirror_trusted``), with this
+        How far mirror images answer is decided per pair of sets (``_mirror_trust``), with this
         overall trust as the prior."""
         return self._mirror is not None and self._trust() >= SYMMETRY_TRUST
 
@@ -244,18 +276,21 @@ class LocalMeaning:
         prior_cosine, prior_count = SYMMETRY_PRIOR
         return (total + prior_cosine * prior_count) / (count + prior_count)
 
-    def _mirror_trusted(self, set_ids: np.ndarray) -> np.ndarray:
-        """Per set: whether its mirror images answer.  The comparisons of that set and its mirror
-        image decide, with ``SYMMETRY_PRIOR[1]`` pseudo-comparisons at the user's overall trust, so
-        a user symmetric in most places but not in one pair keeps the mirror everywhere else."""
+    def _mirror_trust(self, set_ids: np.ndarray) -> np.ndarray:
+        """Per set, in [0, 1]: how far its mirror images answer.  The comparisons of that set and
+        its mirror image decide, with ``SYMMETRY_PRIOR[1]`` pseudo-comparisons at the user's overall
+        trust, so a user symmetric in most places but not in one pair keeps the mirror everywhere
+        else; a mean cosine of ``SYMMETRY_TRUST`` or more trusts them fully, and below it the trust
+        falls in proportion to 0 at chance, so an estimate wavering near the bar changes the
+        answers a little, not all at once."""
         if self._mirror is None:
-            return np.zeros(len(set_ids), dtype=bool)
+            return np.zeros(len(set_ids))
         overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
-        out = np.empty(len(set_ids), dtype=bool)
+        out = np.empty(len(set_ids))
         for k, set_id in enumerate(set_ids.tolist()):
             total, count = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), (0.0, 0))
-            out[k] = (total + overall * prior_count) / (count + prior_count) >= SYMMETRY_TRUST
-        return out
+            out[k] = (total + overall * prior_count) / (count + prior_count) / SYMMETRY_TRUST
+        return np.clip(out, 0.0, 1.0)
 
     # -- answering ----------------------------------------------------------------------------
 
@@ -267,9 +302,10 @@ class LocalMeaning:
             self._scale = spread_of(self._count + count, store._sum + total, store._sum_sq + squares)
         return self._scale
 
-    def _weights(self, touch, context, sensors, rows, mirror_rows):
+    def _weights(self, touch, context, sensors, rows, mirror_rows, mirror_trust: float = 1.0, spread=None):
         """(intensity ratio, context d2, prior) for the query of ``rows`` (examples of one set) then
-        ``mirror_rows`` (examples whose mirror image presses that set)."""
+        ``mirror_rows`` (examples whose mirror image presses that set, weighing ``MIRROR_WEIGHT``
+        times ``mirror_trust`` against real ones)."""
         store = self._store
         pressed = touch[sensors].sum()
         ratio = [pressed / store._touches[np.ix_(rows, sensors)].sum(axis=1)]
@@ -282,8 +318,8 @@ class LocalMeaning:
         else:
             ratio, offset = ratio[0], offset[0]
         ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
-        d2 = (offset * offset) @ (1.0 / self._spread() ** 2)
-        side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT)]
+        d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
+        side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
         prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
         return ratio, d2, prior
 
@@ -316,18 +352,18 @@ class LocalMeaning:
         indices count taught examples in the order taught, as the meaning store does)."""
         _, parts, _ = self._parts(touch, context)
         indices, weights = [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        for _, rows, n_real, _, d2, prior in parts:
-            w = self._normalised(d2, prior)
+        for part in parts:
+            n_real = part.n_real
+            w = self._normalised(part.d2, part.prior)
             if len(w):
                 keep = w[:n_real] > 0
-                indices.append(rows[:n_real][keep])
+                indices.append(part.rows[:n_real][keep])
                 weights.append(w[:n_real][keep])
         return np.concatenate(indices), np.concatenate(weights)
 
     def _parts(self, touch: np.ndarray, context: np.ndarray):
-        """For each taught set chosen to cover the touch: (sensors, rows, n_real, ratio, context d2,
-        prior), ``rows`` the examples of the set then the ``len(rows) - n_real`` whose mirror image
-        is of the set."""
+        """(the touch without its light contacts, a ``Part`` for each taught set chosen to cover
+        it, the pressed sensors left uncovered)."""
         touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
         context = np.asarray(context, float).reshape(self.n_context)
         remaining = touch > 0
@@ -341,8 +377,10 @@ class LocalMeaning:
             own = self._set_of[mirror_index]
             mirror_sets = self._mirror_set[own]
             keep = mirror_sets != own  # a set that is its own mirror image has no other
-            trusted = np.unique(mirror_sets[keep])
-            keep &= np.isin(mirror_sets, trusted[self._mirror_trusted(trusted)])
+            candidates = np.unique(mirror_sets[keep])
+            trust = self._mirror_trust(candidates)
+            trust_of = dict(zip(candidates.tolist(), trust.tolist(), strict=True))
+            keep &= np.isin(mirror_sets, candidates[trust > 0])
             mirror_index, mirror_sets = mirror_index[keep], mirror_sets[keep]
         if len(index) + len(mirror_index) == 0:
             return touch, [], remaining
@@ -360,23 +398,29 @@ class LocalMeaning:
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
             rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]
-            parts.append((sensors, np.concatenate([rows, mirror_rows]), len(rows),
-                          *self._weights(touch, context, sensors, rows, mirror_rows)))
+            trust = trust_of.get(set_id, 0.0) if len(mirror_rows) else 0.0
+            parts.append(Part(sensors, np.concatenate([rows, mirror_rows]), len(rows), 1.0 if len(rows) else trust,
+                              *self._weights(touch, context, sensors, rows, mirror_rows,
+                                            trust**2 if len(rows) else trust)))
             if used == wanted:
                 break
         return touch, parts, remaining
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
-        """Posture change (rad, n_joints): the sum over the covering sets of their local answers."""
+        """Posture change (rad, n_joints): the sum over the covering sets of their local answers
+        (a set answered by mirror images alone: as far as they are trusted, the rest by ridge)."""
         touch, parts, uncovered = self._parts(touch, context)
         out = np.zeros(self.n_joints)
-        for _, rows, n_real, ratio, d2, prior in parts:
-            out += self._combine(rows, n_real, ratio, d2, prior)
-        if uncovered.any() and self._count:
+        by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
+        for part in parts:
+            out += part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
+            by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
+        if by_ridge.any() and self._count:
             ridge = self._ridge_map()
-            out += touch[uncovered] @ ridge[: self.n_sensors][uncovered]
-            if not parts and RIDGE_CONTEXT:
-                out += np.asarray(context, float).reshape(self.n_context) @ ridge[self.n_sensors:]
+            out += by_ridge @ ridge[: self.n_sensors]
+            untrusted = float(np.prod([1 - part.share for part in parts]))  # 1 when nothing taught covers it
+            if untrusted > 0 and RIDGE_CONTEXT:
+                out += untrusted * (np.asarray(context, float).reshape(self.n_context) @ ridge[self.n_sensors:])
         return out
 
     def _ridge_map(self) -> np.ndarray:
@@ -393,10 +437,26 @@ class LocalMeaning:
         if total <= 0:
             return 0.0
         covered = 0.0
-        for sensors, _, _, _, d2, prior in parts:
-            support = 1 - np.exp(-np.sum(prior * np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))))
-            covered += float(touch[sensors].sum()) * support
+        for part in parts:
+            kernel = np.exp(-part.d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
+            support = 1 - np.exp(-np.sum(part.prior * kernel))
+            covered += float(touch[part.sensors].sum()) * support
         return covered / total
+
+
+class Part(NamedTuple):
+    """One taught set covering part of a touch: its ``sensors``; ``rows``, the examples of the set
+    then the ``len(rows) - n_real`` whose mirror image is of the set; ``share``, how far their answer
+    counts (1 with real examples, the mirror trust without); and per row the intensity ``ratio``,
+    the context distance ``d2`` and the ``prior``."""
+
+    sensors: np.ndarray
+    rows: np.ndarray
+    n_real: int
+    share: float
+    ratio: np.ndarray
+    d2: np.ndarray
+    prior: np.ndarray
 
 
 class SetSensors:

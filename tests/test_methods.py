@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from interpret.hard_teachers import hard_teachers
-from interpret.local_meaning import LIGHT, firm
+from interpret.local_meaning import LIGHT, SYMMETRY_TRUST, firm
 from interpret.methods import METHODS, make
 from interpret.protocol import probe_set, run_session, session_targets
 from interpret.robot_options import robot_options
@@ -257,3 +257,30 @@ def test_ridge_moments_sparse_and_dense_agree(pressed_per_row):
     gram, cross = ridge_moments(touches, contexts, deltas, Pressed.of(touches))  # 12 a row: the dense product
     x = np.hstack([touches, contexts])
     assert gram == pytest.approx(x.T @ x, abs=1e-12) and cross == pytest.approx(x.T @ deltas, abs=1e-12)
+
+
+def test_mirror_trust_near_the_bar_changes_the_mirrored_answer_a_little_not_all_at_once():
+    # a session's overall trust wavered around the bar: with a hard switch every face taught only on
+    # the other side lost its answer at once (probe error 5.9 -> 9.8 degrees) and got it back later
+    mirror = (np.array([1, 0, 3, 2, 4]), np.array([1, 0]), np.array([-1.0, -1.0]))
+    context = np.zeros(4)
+    cosine = 0.2  # faces 2 and 3 mean changes at this cosine to each other's mirror image
+
+    def touch(sensor):
+        out = np.zeros(5)
+        out[sensor] = 0.5
+        return out
+
+    interpreter = make("default", 5, 2, mirror=mirror)
+    interpreter.teach(touch(0), context, [0.2, 0.0])  # face 1 is never taught: it answers as face 0's mirror
+    answers, trusts = [], []
+    for _ in range(12):
+        interpreter.teach(touch(2), context, [0.1, 0.0])
+        interpreter.teach(touch(3), context, [0.1 * np.sqrt(1 - cosine**2), -0.1 * cosine])
+        answers.append(-interpreter.interpret(touch(1), context)[1])
+        trusts.append(interpreter._trust())
+    assert trusts[0] > SYMMETRY_TRUST > trusts[-1] > cosine  # the overall trust crossed the bar
+    assert answers[0] == pytest.approx(0.2)  # trusted: the whole mirror image
+    assert np.all(np.diff(answers) <= 1e-12)  # less and less of it, never more
+    assert np.max(-np.diff(answers)) < 0.1 * 0.2  # no one comparison takes a tenth of it away
+    assert answers[-1] == pytest.approx(0.2 * trusts[-1] / SYMMETRY_TRUST)  # as far as it is trusted
