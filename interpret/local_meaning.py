@@ -369,7 +369,7 @@ class LocalMeaning:
         remaining = touch > 0
         index = self._store._candidates(np.flatnonzero(remaining))
         sets = self._set_of[index]
-        mirror_index, mirror_sets = index[:0], sets[:0]
+        mirror_index, mirror_sets, trust_of = index[:0], sets[:0], {}
         if self._mirror is not None and remaining.any():
             # an example's mirror image presses only sensors the touch presses iff the example presses
             # only the mirror images of those
