@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 import time
@@ -45,6 +46,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         help="the environment the graph is built on (default %(default)s, the reference floor; "
                              "rough: tiles of its own for each run, none of them a test run's)")
     parser.add_argument("--graph", metavar="FILE", help="use this motion graph instead of building one")
+    parser.add_argument("--fall-risk", action="store_true",
+                        help="the graph also counts where its runs fell (build it on rough to have falls), and the "
+                             "graph player slows down where falls begin")
     parser.add_argument("--noise", action="store_true",
                         help="play both players with the speed-dependent servo noise of thesis 6.1.4.3")
     parser.set_defaults(func=cmd_robust)
@@ -87,7 +91,7 @@ def cmd_robust(args: argparse.Namespace) -> int:
             graph = build_motion_graph(robot, args.motion, parse_environment(args.graph_env), runs=args.graph_runs,
                                        duration_s=args.graph_duration, seed=args.seed, workers=args.workers,
                                        scheduler=args.scheduler, progress=progress,
-                                       fresh_terrain=fresh_rough(args.graph_env))
+                                       fresh_terrain=fresh_rough(args.graph_env), fall_statistics=args.fall_risk)
         player = GraphPlayer(graph)
         spec = robot_spec(robot)
         tasks = []
@@ -109,8 +113,12 @@ def cmd_robust(args: argparse.Namespace) -> int:
             print(json.dumps(row))
         return 0
     built_on = "the reference floor (flat)" if args.graph_env == "flat" else args.graph_env
+    risk = ""
+    if graph.has_fall_statistics:
+        risk = (f", {int((graph.fall_risk() > player.max_risk).sum())} risky nodes, risky from "
+                f"{math.degrees(player.risky_inclination_rad):.0f} deg of inclination")
     print(f"{motion.name or args.motion}: graph of {graph.n_nodes} nodes, {graph.n_edges} edges from {graph.runs} "
-          f"runs on {built_on}; {args.runs} runs of {args.duration:g} s per player and environment"
+          f"runs on {built_on}{risk}; {args.runs} runs of {args.duration:g} s per player and environment"
           f"{', with noise' if args.noise else ''}; {time.perf_counter() - started:.0f} s")
     print(f"{'environment':<16}{'open loop cm/s':>16}{'graph cm/s':>12}{'ratio':>8}{'falls (open/graph)':>20}"
           f"{'along +x cm/s (open/graph)':>30}{'up for s (open/graph)':>24}")

@@ -9,6 +9,17 @@ a run went from A to B and keeps a histogram of the time spent on A before (in s
 Building is the algorithm of 6.1.2, run after run: a state farther than ``delta`` from the current
 node moves to the nearest node within ``delta``, or to a new node centred on it.
 
+A graph may also know where falls begin (version 2 of the file): for every node, how many times
+the building runs passed through it (``visits``), how many of those passes a fall (torso turned
+past 60 degrees) followed within ``fall_horizon_s`` of leaving the node, or met on it or after it
+(``falls``); and the
+same over the torso's inclination (from the vertical, as its IMU estimates it) in bins of one
+degree: how many samples of the runs were that inclined (``inclination_visits``) and how many of
+those a fall followed within the horizon (``inclination_falls``).  Falls begin on a slope of
+that curve: on rough tiles the walk's samples inclined by 6 degrees fell within a second four
+times as often as upright ones.  The player steers clear of risky nodes and slows down where the
+inclination is risky (``robot.motion_graph_player``).
+
 Saved as JSON beside its motion (``walk.json`` -> ``walk.graph.json``), written atomically, read
 back with a clear ``InputError`` for a damaged or foreign file.
 """
@@ -29,7 +40,8 @@ from robot.errors import InputError
 from robot.regular_files import open_regular
 
 FORMAT = "touchmotion.motion_graph"
-VERSION = 1
+VERSION = 2  # 2: optional fall statistics; version 1 files (without them) are read too
+READ_VERSIONS = (1, 2)
 DELTA = 2.0  # the thesis's node size (normalised units)
 # 3 standard deviations of the sensor errors we assume: 2 degrees for a hobby servo's potentiometer
 # and dead band, 10 % of full scale for a force-sensing resistor (the simulation's own readings are
@@ -37,6 +49,9 @@ DELTA = 2.0  # the thesis's node size (normalised units)
 ANGLE_SCALE_RAD = 0.1
 TOUCH_SCALE = 0.3
 TIME_SCALE_S = 0.05  # 50 ms (6.1.2)
+FALL_HORIZON_S = 1.0  # a pass is risky when the run fell within this after it (the walk's falls take ~0.5 s)
+INCLINATION_BIN_RAD = math.radians(1.0)
+INCLINATION_BINS = 90  # 0 to 90 degrees
 
 
 @dataclass
@@ -67,6 +82,8 @@ class MotionGraph:
     start : how the robot is placed at the start ("standing" or "prone")
     motion_digest : sha256 of the motion it was built from (``motion_digest``), "" if unknown
     runs : how many runs went into it
+    fall_horizon_s, visits, falls, inclination_visits, inclination_falls : the fall statistics
+        (module docstring; None: the runs gave no inclinations, as in a version-1 file)
     """
 
     joint_names: list[str]
@@ -85,9 +102,28 @@ class MotionGraph:
     times_s: np.ndarray = None
     edges: dict[tuple[int, int], Edge] = field(default_factory=dict)
     commands: np.ndarray | None = None
+    fall_horizon_s: float = FALL_HORIZON_S
+    visits: np.ndarray | None = None
+    falls: np.ndarray | None = None
+    inclination_visits: np.ndarray | None = None
+    inclination_falls: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         m, n = len(self.joint_names), self.n_touch
+        names = ("visits", "falls", "inclination_visits", "inclination_falls")
+        stats = [getattr(self, name) for name in names]
+        if any(x is not None for x in stats):
+            if any(x is None for x in stats):
+                raise ValueError(f"fall_statistics: expected {', '.join(names)} together")
+            count = len(self.times_s if self.times_s is not None else [])
+            for name, size in zip(names, (count, count, INCLINATION_BINS, INCLINATION_BINS), strict=True):
+                value = np.asarray(getattr(self, name), dtype=np.int64).reshape(-1)
+                if len(value) != size:
+                    raise ValueError(f"fall_statistics.{name}: expected {size} counts, found {len(value)}")
+                setattr(self, name, value)
+            for visits, falls in ((self.visits, self.falls), (self.inclination_visits, self.inclination_falls)):
+                if (falls < 0).any() or (falls > visits).any():
+                    raise ValueError("fall_statistics: expected 0 <= falls <= visits")
         if self.commands is not None:
             self.commands = np.asarray(self.commands, float).reshape(-1, m)
             if len(self.commands) != len(self.times_s if self.times_s is not None else []):
@@ -98,7 +134,7 @@ class MotionGraph:
         if not len(self.angles) == len(self.touch) == len(self.times_s):
             raise ValueError(f"nodes: {len(self.angles)} angle rows, {len(self.touch)} touch rows and "
                              f"{len(self.times_s)} times; expected one of each per node")
-        for name in ("period_s", "tick_s", "delta", "angle_scale_rad", "touch_scale", "time_scale_s"):
+        for name in ("period_s", "tick_s", "delta", "angle_scale_rad", "touch_scale", "time_scale_s", "fall_horizon_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: expected a positive number, found {value!r}")
@@ -110,6 +146,26 @@ class MotionGraph:
     @property
     def n_edges(self) -> int:
         return len(self.edges)
+
+    @property
+    def has_fall_statistics(self) -> bool:
+        return self.visits is not None
+
+    def fall_risk(self) -> np.ndarray:
+        """Per node, the fraction of the runs' passes through it that a fall followed within
+        ``fall_horizon_s`` of leaving it, or met on it (0 for a node never passed, or without
+        statistics)."""
+        if self.visits is None:
+            return np.zeros(self.n_nodes)
+        return self.falls / np.maximum(self.visits, 1)
+
+    def inclination_risk(self, min_samples: int = 50) -> np.ndarray:
+        """Per degree of inclination (bin k: k to k + 1 degrees), the fraction of the runs' samples
+        that a fall followed within ``fall_horizon_s``; NaN where fewer than ``min_samples``."""
+        if self.inclination_visits is None:
+            return np.full(INCLINATION_BINS, np.nan)
+        visits = self.inclination_visits
+        return np.where(visits >= min_samples, self.inclination_falls / np.maximum(visits, 1), np.nan)
 
     def scale(self) -> np.ndarray:
         """The divisor of each component of a state vector [angles, touch, time]."""
@@ -154,12 +210,17 @@ class GraphBuilder:
         self._nodes[:self._count] = nodes
         self._angles, self._touch, self._times = list(graph.angles), list(graph.touch), list(graph.times_s)
         self._commands = None if graph.commands is None else list(graph.commands)
+        self._stats = None if graph.visits is None else [
+            list(graph.visits), list(graph.falls), graph.inclination_visits.copy(), graph.inclination_falls.copy()]
 
     def add_run(self, times_s: np.ndarray, postures: np.ndarray, touch: np.ndarray,
-                commands: np.ndarray | None = None) -> None:
+                commands: np.ndarray | None = None, inclination_rad: np.ndarray | None = None,
+                fall_index: int | None = None) -> None:
         """One run's sensed states, sample by sample: ``times_s`` (T,) time in the cycle,
         ``postures`` (T, m) joint angles (rad), ``touch`` (T, n) touch intensities; ``commands``
-        (T, m) the servo targets sent then (every run gives them, or none)."""
+        (T, m) the servo targets sent then (every run gives them, or none); ``inclination_rad``
+        (T,) the torso's inclination from the vertical and ``fall_index`` the first sample past the
+        fall (None: it did not fall), for the fall statistics (every run gives them, or none)."""
         times_s = np.asarray(times_s, float).reshape(-1)
         postures = np.asarray(postures, float).reshape(len(times_s), -1)
         touch = np.asarray(touch, float).reshape(len(times_s), -1)
@@ -171,10 +232,16 @@ class GraphBuilder:
         if (commands is None) != (self._commands is None):
             raise ValueError("run: expected servo targets with every run or with none")
         commands = None if commands is None else np.asarray(commands, float).reshape(postures.shape)
+        if self.graph.runs and (inclination_rad is None) != (self._stats is None):
+            raise ValueError("run: expected the inclinations with every run or with none")
+        if inclination_rad is not None and self._stats is None:
+            self._stats = [[0] * self._count, [0] * self._count, np.zeros(INCLINATION_BINS, np.int64),
+                           np.zeros(INCLINATION_BINS, np.int64)]
         states = np.hstack((postures, touch, times_s[:, None])) / self._scale
         delta = self.graph.delta
         sample = 0, states, postures, touch, times_s, commands
         current = self._node_for(*sample)
+        passes = [(current, 0)]  # (node, its first sample) of each pass
         dwell = 0
         for k in range(1, len(states)):
             dwell += 1
@@ -185,7 +252,26 @@ class GraphBuilder:
             edge.weight += 1
             edge.dwell_ticks[dwell] = edge.dwell_ticks.get(dwell, 0) + 1
             current, dwell = head, 0
+            passes.append((current, k))
+        if inclination_rad is not None:
+            self._count_falls(passes, np.asarray(inclination_rad, float).reshape(len(times_s)), fall_index)
         self.graph.runs += 1
+
+    def _count_falls(self, passes: list[tuple[int, int]], inclination_rad: np.ndarray, fall_index: int | None) -> None:
+        """Add one run to the fall statistics: a pass (a sample) is risky when the fall came within
+        the horizon after its last sample (after it), or during it, or before it."""
+        visits, falls, inclination_visits, inclination_falls = self._stats
+        horizon = round(self.graph.fall_horizon_s / self.graph.tick_s)
+        lasts = [first - 1 for _, first in passes[1:]] + [len(inclination_rad) - 1]
+        for (node, _), last in zip(passes, lasts, strict=True):
+            visits[node] += 1
+            if fall_index is not None and fall_index - last <= horizon:
+                falls[node] += 1
+        bins = np.clip((inclination_rad / INCLINATION_BIN_RAD).astype(int), 0, INCLINATION_BINS - 1)
+        np.add.at(inclination_visits, bins, 1)
+        if fall_index is not None:
+            risky = fall_index - np.arange(len(bins)) <= horizon
+            np.add.at(inclination_falls, bins[risky], 1)
 
     def _node_for(self, k: int, states, postures, touch, times_s, commands) -> int:
         """The nearest node within ``delta`` of sample ``k``, or a new node centred on it."""
@@ -204,6 +290,9 @@ class GraphBuilder:
         self._times.append(float(times_s[k]))
         if commands is not None:
             self._commands.append(commands[k])
+        if self._stats is not None:
+            self._stats[0].append(0)
+            self._stats[1].append(0)
         return self._count - 1
 
     def finish(self) -> MotionGraph:
@@ -213,14 +302,17 @@ class GraphBuilder:
         g.times_s = np.asarray(self._times, float)
         if self._commands is not None:
             g.commands = np.asarray(self._commands, float).reshape(-1, len(g.joint_names))
+        if self._stats is not None:
+            g.visits, g.falls = np.asarray(self._stats[0], np.int64), np.asarray(self._stats[1], np.int64)
+            g.inclination_visits, g.inclination_falls = self._stats[2].copy(), self._stats[3].copy()
         return g
 
 
-def build_graph(runs: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], joint_names: list[str], n_touch: int,
+def build_graph(runs: Sequence[tuple], joint_names: list[str], n_touch: int,
                 period_s: float, tick_s: float, **options) -> MotionGraph:
     """The motion graph of ``runs``, each (times in the cycle (T,), joint angles (T, m), touch
-    (T, n)[, servo targets (T, m)]); ``options`` are the other ``MotionGraph`` fields (delta,
-    scales, start, ...)."""
+    (T, n)[, servo targets (T, m)[, inclinations (T,), fall index]]) (``GraphBuilder.add_run``);
+    ``options`` are the other ``MotionGraph`` fields (delta, scales, start, ...)."""
     runs = list(runs)
     with_commands = bool(runs) and len(runs[0]) > 3
     builder = GraphBuilder(MotionGraph(list(joint_names), n_touch, period_s, tick_s, **options,
@@ -255,6 +347,10 @@ def graph_document(graph: MotionGraph, digits: int = 5) -> dict:
         "start": graph.start, "motion_sha256": graph.motion_digest, "runs": graph.runs,
         "nodes": {"angles_rad": rows(graph.angles), "touch": rows(graph.touch), "time_s": rows(graph.times_s),
                   **({} if graph.commands is None else {"commands_rad": rows(graph.commands)})},
+        **({} if graph.visits is None else {"fall_statistics": {
+            "horizon_s": graph.fall_horizon_s, "visits": graph.visits.tolist(), "falls": graph.falls.tolist(),
+            "inclination_bin_deg": 1, "inclination_visits": graph.inclination_visits.tolist(),
+            "inclination_falls": graph.inclination_falls.tolist()}}),
         "edges": [{"from": a, "to": b, "weight": e.weight,
                    "dwell_ticks": {str(k): v for k, v in sorted(e.dwell_ticks.items())}}
                   for (a, b), e in sorted(graph.edges.items())],
@@ -300,8 +396,8 @@ def parse_graph(doc, path: Path, joint_names: list[str] | None = None) -> Motion
     if doc.get("format") != FORMAT:
         raise InputError(path, "format", f"expected {FORMAT!r}, found {doc.get('format')!r}")
     version = get("version", int)
-    if version != VERSION:
-        raise InputError(path, "version", f"expected {VERSION} (this program's), found {version}")
+    if version not in READ_VERSIONS:
+        raise InputError(path, "version", f"expected 1 or {VERSION} (this program's), found {version}")
     joints = get("joints", list)
     if not all(isinstance(j, str) for j in joints):
         raise InputError(path, "joints", "expected a list of joint names")
@@ -318,12 +414,23 @@ def parse_graph(doc, path: Path, joint_names: list[str] | None = None) -> Motion
         commands = None if "commands_rad" not in nodes else _array(
             path, "nodes.commands_rad", get("nodes.commands_rad", list, nodes, "commands_rad"), len(joints))
         number = (int, float)
+        stats = {}
+        if version >= 2 and "fall_statistics" in doc:
+            raw = get("fall_statistics", dict)
+            stats = {"fall_horizon_s": float(get("fall_statistics.horizon_s", number, raw, "horizon_s"))}
+            if get("fall_statistics.inclination_bin_deg", number, raw, "inclination_bin_deg") != 1:
+                raise InputError(path, "fall_statistics.inclination_bin_deg", "expected 1 (degree)")
+            for name in ("visits", "falls", "inclination_visits", "inclination_falls"):
+                where = f"fall_statistics.{name}"
+                stats[name] = _array(path, where, get(where, list, raw, name), None)
+                if not np.array_equal(stats[name], np.round(stats[name])):
+                    raise InputError(path, where, "expected whole numbers")
         graph = MotionGraph(joints, n_touch, float(get("period_s", number)), float(get("tick_s", number)),
                             float(get("delta", number)), float(get("scales.angle_rad", number, scales, "angle_rad")),
                             float(get("scales.touch", number, scales, "touch")),
                             float(get("scales.time_s", number, scales, "time_s")),
                             get("start", str), get("motion_sha256", str), get("runs", int), angles, touch, times,
-                            commands=commands)
+                            commands=commands, **stats)
     except ValueError as exc:
         if isinstance(exc, InputError):
             raise

@@ -26,28 +26,47 @@ next one is chosen as soon as it leaves it, for the known node it reached (the h
 one: a shortcut, 6.1.4.1) or toward an unknown state's aim.  A command toward an unknown state's
 aim runs to its end unless the robot reaches a known node first.  With
 noise (6.1.4.3) each command's end posture gets Gaussian noise of standard deviation eta(v).
+
+Caution (an extension, on by default when the graph has fall statistics, ``robot.motion_graph``):
+where falls begin, the player slows down.  When the robot is near a risky node (a fall followed
+more than ``max_risk`` of the building runs' passes) or its torso is inclined as far as where
+the building runs fell within a second in more than ``caution_risk`` of their samples, the
+player's own time (the command's progress, the state's time, t*) runs at ``slow_tempo`` of the
+clock (0: it holds still), until ``caution_s`` after the last such tick; an unknown state's aim
+skips risky nodes.  On rough tiles an open-loop walk played at half its tempo fell in 5 of 20
+runs where at full tempo it fell in 15, and holding still after the torso tipped came too late
+(a fall takes about half a second from there), so the player slows down for long on the first
+sign of risk.  (The graph walk on the tiles fell in 11, 9, 1 and 0 of 20 runs at 50, 45, 40 and
+35 % tempo: below about 45 % the walk no longer throws itself forward; ``SLOW_TEMPO`` is 40 %.)
 """
 
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
-from robot.motion_graph import MotionGraph
+from robot.motion_graph import INCLINATION_BIN_RAD, MotionGraph
 from robot.motion_graph_noise import SpeedMeter, SpeedNoise
 
 UNKNOWN_TRANSITION_S = 0.05  # T_C
 RESTART_FRACTION = 0.9  # Theta, of the period
+MAX_RISK = 0.5  # a node whose passes fell more often than this is risky
+CAUTION_RISK = 0.05  # an inclination whose samples fell (within the horizon) more often than this is risky
+SLOW_TEMPO = 0.4
+CAUTION_S = 10.0
 
 
 class GraphPlayer:
     """Plays ``graph`` (a ``ReactivePolicy``).  ``noise``: the eta(v) of 6.1.4.3 (None: none),
-    drawn from ``seed``.  ``status()`` says what it is doing (for the status bar)."""
+    drawn from ``seed``.  ``caution``: slow down where falls begin (module docstring; None: when
+    the graph has fall statistics).  ``status()`` says what it is doing (for the status bar)."""
 
     def __init__(self, graph: MotionGraph, noise: SpeedNoise | None = None, seed: int = 0,
                  transition_s: float = UNKNOWN_TRANSITION_S, restart_fraction: float = RESTART_FRACTION,
-                 targets: str = "commands"):
+                 targets: str = "commands", caution: bool | None = None, max_risk: float = MAX_RISK,
+                 caution_risk: float = CAUTION_RISK, slow_tempo: float = SLOW_TEMPO, caution_s: float = CAUTION_S):
         if graph.n_nodes == 0:
             raise ValueError("GraphPlayer: the motion graph has no nodes")
         self.graph = graph
@@ -64,6 +83,16 @@ class GraphPlayer:
             raise ValueError(f"targets: expected 'commands' or 'angles', found {targets!r}")
         self.targets = "commands" if targets == "commands" and graph.commands is not None else "angles"
         self._goals = graph.commands if self.targets == "commands" else graph.angles
+        if caution and not graph.has_fall_statistics:
+            raise ValueError("caution: the motion graph has no fall statistics (build it with them)")
+        if not 0 <= slow_tempo <= 1:
+            raise ValueError(f"slow_tempo: expected a number from 0 to 1, found {slow_tempo!r}")
+        self.caution = graph.has_fall_statistics if caution is None else bool(caution)
+        self.max_risk, self.caution_risk = max_risk, caution_risk
+        self.slow_tempo, self.caution_s = slow_tempo, caution_s
+        self._risky = graph.fall_risk() > max_risk
+        risky_bins = np.flatnonzero(graph.inclination_risk() > caution_risk)  # NaN (too few samples) is not
+        self.risky_inclination_rad = float(risky_bins[0] * INCLINATION_BIN_RAD) if len(risky_bins) else math.inf
         self._meter = SpeedMeter()
         self.reset()
 
@@ -96,12 +125,23 @@ class GraphPlayer:
         self.known = False  # whether the last sensed state was in a known node
         self.commands = 0
         self.unknown_commands = 0
+        self._lag_s = 0.0  # how far the player's own time is behind the clock (it slowed or stopped)
+        self._careful_until = -math.inf
+        self._last_t: float | None = None
+        self.cautions = 0  # times the player began to slow down
+        self.careful_ticks = 0
 
     def act(self, t_s: float, state) -> np.ndarray:
         self._meter.add(t_s, state.com)
+        tick_s, self._last_t = (0.0 if self._last_t is None else t_s - self._last_t), t_s
+        if self.caution and self._careful(t_s, state):
+            self._lag_s += tick_s * (1.0 - self.slow_tempo)
+            self.careful_ticks += 1
+            if self.slow_tempo == 0:
+                return self._sent
+        t_s -= self._lag_s  # the player's own time: slowed or stopped where falls begin
         self.clock_s = self._clock(t_s)
-        sensed = np.concatenate((np.asarray(state.posture, float), np.asarray(state.touch, float),
-                                 [self.clock_s])) / self._scale
+        sensed = self._sensed(state)
         delta = self.graph.delta
         if self._tail is not None and np.max(np.abs(self._nodes[self._tail] - sensed)) <= delta:
             self.known = True  # still on the node the command left: the command goes on (or holds its end)
@@ -115,6 +155,23 @@ class GraphPlayer:
         s = min(1.0, max(0.0, (t_s - start) / duration)) if duration > 0 else 1.0
         self._sent = origin + s * (target - origin)
         return self._sent
+
+    def _sensed(self, state) -> np.ndarray:
+        return np.concatenate((np.asarray(state.posture, float), np.asarray(state.touch, float),
+                               [self.clock_s])) / self._scale
+
+    def _careful(self, t_s: float, state) -> bool:
+        """Whether to go slowly at ``t_s``: near a risky node or at a risky inclination (a robot
+        without an IMU reports none: the nodes alone), or within ``caution_s`` after that."""
+        if self._sent is None:
+            return False
+        orientation = getattr(state, "orientation", None)
+        inclined = orientation is not None and len(orientation) and orientation[0] >= self.risky_inclination_rad
+        if inclined or self._risky[int(np.argmin(np.max(np.abs(self._nodes - self._sensed(state)), axis=1)))]:
+            if t_s >= self._careful_until:
+                self.cautions += 1
+            self._careful_until = t_s + self.caution_s
+        return t_s < self._careful_until
 
     def _clock(self, t_s: float) -> float:
         """The time component of the sensed state at ``t_s``: from its value when the command was
@@ -135,6 +192,8 @@ class GraphPlayer:
         else:  # an unknown state (or a node no run left): toward the nearest node later in time
             times, now = self.graph.times_s, self.clock_s
             later = (times > now + 1e-9) | (times - now < -self.restart_s)
+            if self.caution and (later & ~self._risky).any():
+                later &= ~self._risky  # toward the nearest safe node
             candidates = np.where(later, distances, np.inf)
             head = int(np.argmin(candidates)) if np.isfinite(candidates).any() else nearest
             # from the current angles (the thesis), or from the targets last sent when the graph
@@ -153,5 +212,7 @@ class GraphPlayer:
 
     def status(self) -> str:
         where = f"node {self._tail}" if self._tail is not None else "an unknown state"
-        return (f"graph player: from {where} toward node {self.aim}, t* {self.virtual_time_s:.2f} s "
+        careful = self._last_t is not None and self._last_t < self._careful_until
+        slow = f", at {self.slow_tempo:.0%} tempo where falls begin" if careful else ""
+        return (f"graph player: from {where} toward node {self.aim}, t* {self.virtual_time_s:.2f} s{slow} "
                 f"({self.graph.n_nodes} nodes)")

@@ -27,19 +27,27 @@ GRAPH_RUN_S = 10.0
 class RecordedRun:
     """One run's measurement and its sensed states after every control tick: ``cycle_times_s``
     (T,) the motion time in the cycle, ``postures`` (T, m) rad and ``touch`` (T, n); ``commands``
-    (T, m) rad, the servo targets of the motion (without the noise) at those times."""
+    (T, m) rad, the servo targets of the motion (without the noise) at those times; ``inclination_rad``
+    (T,) the torso's inclination from the vertical, as its IMU estimates it."""
 
     result: RunResult
     cycle_times_s: np.ndarray
     postures: np.ndarray
     touch: np.ndarray
     commands: np.ndarray
+    inclination_rad: np.ndarray
+
+    def fall_index(self) -> int | None:
+        """The first sample past the fall (None: the run did not fall); samples are one per tick."""
+        if not self.result.fell:
+            return None
+        return max(0, round(self.result.fall_time_s / self.result.sim_time_s * len(self.cycle_times_s)) - 1)
 
 
 def recorded_rollout(task: RolloutTask) -> RecordedRun:
     """Run ``task`` (an open-loop motion, with or without noise) and record what it sensed."""
     sim, policy, start = prepared(task)
-    times, postures, touch, commands = [], [], [], []
+    times, postures, touch, commands, inclinations = [], [], [], [], []
 
     # the servo target of the motion itself at the recorded time, without the noise that makes
     # the runs differ: a node's command is then the motion's, not one run's noisy draw frozen in
@@ -51,11 +59,13 @@ def recorded_rollout(task: RolloutTask) -> RecordedRun:
         postures.append(simulation.posture())
         touch.append(simulation.touch())
         commands.append(simulation.robot.clamp(nominal.sample(motion_time)))
+        inclinations.append(simulation.state().orientation[0])
 
     tick_s = max(1, round(0.01 / sim.timestep_s)) * sim.timestep_s
     result = run_policy(sim, policy, task.duration_s, start, task.settle_s, on_step=record, frame_every_s=tick_s)
     return RecordedRun(result, np.array(times), np.array(postures, dtype=np.float32),
-                       np.array(touch, dtype=np.float32), np.array(commands, dtype=np.float32))
+                       np.array(touch, dtype=np.float32), np.array(commands, dtype=np.float32),
+                       np.array(inclinations, dtype=np.float32))
 
 
 GRAPH_TERRAIN_TAG = 6143  # keeps the terrains of the graph's runs apart from those of the runs it is tested on
@@ -79,17 +89,20 @@ def build_motion_graph(robot, motion_path: str | Path, env: Environment | None =
                        duration_s: float = GRAPH_RUN_S, seed: int = 0, noise: bool = True, workers: int | None = None,
                        scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
                        cancelled: Callable[[], bool] | None = None, fresh_terrain: bool = False,
-                       **options) -> MotionGraph:
+                       fall_statistics: bool = False, **options) -> MotionGraph:
     """The motion graph of the motion file ``motion_path`` for ``robot`` (a ``RobotModel``; its
     name or folder is what the workers load) from ``runs`` recorded runs of ``duration_s`` on
     ``env`` (the reference floor by default; ``fresh_terrain``: rough tiles of its own for each
-    run), through ``run_tasks``.  ``options``: delta and the scales of ``MotionGraph``."""
+    run), through ``run_tasks``; ``fall_statistics``: with the runs' inclinations and falls, so that the
+    graph knows where falls begin (version 2).  ``options``: delta and the scales of ``MotionGraph``."""
     motion = load_motion(motion_path, robot.joint_names)
     spec = robot_spec(robot)
     tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise, fresh_terrain)
     recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
                          cancelled=cancelled)
-    return build_graph([(r.cycle_times_s, r.postures, r.touch, r.commands) for r in recorded], robot.joint_names,
+    falls = [(r.inclination_rad, r.fall_index()) if fall_statistics else () for r in recorded]
+    samples = [(r.cycle_times_s, r.postures, r.touch, r.commands, *f) for r, f in zip(recorded, falls, strict=True)]
+    return build_graph(samples, robot.joint_names,
                        robot.n_sensors, motion.duration_s, 0.01, start=motion.start,
                        motion_digest=motion_digest(motion_document(motion)), **options)
 

@@ -158,7 +158,7 @@ def test_a_graph_file_round_trips_and_sits_beside_its_motion(tmp_path):
     (lambda doc: b"\xff\xfe", r"byte 0: expected UTF-8"),
     (lambda doc: b'{"format": ', r"line 1 column \d+: expected JSON"),
     (lambda doc: {**doc, "format": "touchmotion.keyframes"}, r"format: expected 'touchmotion.motion_graph'"),
-    (lambda doc: {**doc, "version": 9}, r"version: expected 1 \(this program's\), found 9"),
+    (lambda doc: {**doc, "version": 9}, r"version: expected 1 or 2 \(this program's\), found 9"),
     (lambda doc: {k: v for k, v in doc.items() if k != "tick_s"}, r"tick_s: missing"),
     (lambda doc: {**doc, "delta": "2"}, r"delta: expected a whole number or a number, found str"),
     (lambda doc: {**doc, "delta": -1}, r"delta: expected a positive number"),
@@ -214,3 +214,121 @@ def test_the_pruned_graph_goes_forward_in_time_past_a_heavier_chatter_edge_back(
     assert durations == pytest.approx([0.03] * 5)
     del graph.edges[(2, 3)]  # a node with only an edge back keeps it
     assert graph.best_edges()[0][2] == 1
+
+
+# -- fall statistics (version 2) -------------------------------------------------------------------
+
+def test_the_graph_counts_where_its_runs_fell_per_node_and_per_degree_of_inclination(tmp_path):
+    # joint a: 0 for 50 ticks (node 0), then 0.5 for 150 ticks (node 1); 10 ms ticks, horizon 1 s
+    times, postures, touch = run([0.0] * 50 + [0.5] * 150, tick_s=0.01)
+    times = times % 0.1  # both nodes within one 0.1 s of the cycle: only joint a tells them apart
+    upright = np.radians(np.full(200, 2.5))
+    tipping = np.radians(np.r_[np.full(100, 2.5), np.linspace(3, 80, 100)])
+    graph = build_graph([(times, postures, touch, postures, upright, None),
+                         (times, postures, touch, postures, tipping, 180)], JOINTS, 1, 1.0, 0.01, **SCALES)
+    assert graph.has_fall_statistics and graph.n_nodes == 2
+    assert graph.visits.tolist() == [2, 2] and graph.falls.tolist() == [0, 1]  # node 0 left 1.8 s before the fall
+    assert graph.fall_risk() == pytest.approx([0.0, 0.5])
+    # per degree: the upright run's 200 samples and the tipping run's first 100 at 2.5 degrees; of
+    # those the 20 within 1 s of the fall (samples 80..99) were followed by it; the rest all tipping
+    assert graph.inclination_visits[2] == 300 and graph.inclination_falls[2] == 20
+    assert graph.inclination_visits.sum() == 400 and graph.inclination_falls.sum() == 120
+    risk = graph.inclination_risk(min_samples=50)
+    assert risk[2] == pytest.approx(20 / 300) and np.isnan(risk[40])  # too few samples at 40 degrees
+    save_graph(graph, tmp_path / "g.graph.json")
+    doc = json.loads((tmp_path / "g.graph.json").read_text())
+    assert doc["version"] == 2 and doc["fall_statistics"]["falls"] == [0, 1]
+    back = load_graph(tmp_path / "g.graph.json", JOINTS)
+    assert back.visits.tolist() == [2, 2] and back.inclination_falls.tolist() == graph.inclination_falls.tolist()
+    with pytest.raises(ValueError, match="inclinations with every run or with none"):
+        build_graph([(times, postures, touch, postures, upright, None), (times, postures, touch, postures)],
+                    JOINTS, 1, 1.0, 0.01)
+
+
+def test_a_version_1_graph_file_is_still_read_and_has_no_fall_statistics(tmp_path):
+    path = tmp_path / "walk.graph.json"
+    save_graph(chain_graph(), path)
+    doc = json.loads(path.read_text())
+    assert "fall_statistics" not in doc
+    path.write_text(json.dumps({**doc, "version": 1}))
+    graph = load_graph(path, JOINTS)
+    assert not graph.has_fall_statistics and graph.fall_risk().tolist() == [0.0] * 5
+    assert not GraphPlayer(graph).caution
+    with pytest.raises(ValueError, match="no fall statistics"):
+        GraphPlayer(graph, caution=True)
+
+
+def with_falls(graph, risky_from_deg=6, risky_nodes=()):
+    """``graph`` with fall statistics: inclinations from ``risky_from_deg`` fell within the horizon
+    in 1 of 10 samples (fewer below), and the nodes ``risky_nodes`` fell after every pass."""
+    visits = np.full(graph.n_nodes, 10)
+    graph.visits, graph.falls = visits, np.where(np.isin(np.arange(graph.n_nodes), risky_nodes), 10, 0)
+    graph.inclination_visits = np.full(90, 100)
+    graph.inclination_falls = np.where(np.arange(90) >= risky_from_deg, 10, 1)
+    graph.__post_init__()
+    return graph
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    (lambda stats: {**stats, "falls": [20, 0, 0, 0, 0]}, r"fall_statistics: expected 0 <= falls <= visits"),
+    (lambda stats: {**stats, "visits": [10] * 4}, r"fall_statistics\.visits: expected 5 counts, found 4"),
+    (lambda stats: {**stats, "inclination_falls": [0.5] * 90}, r"fall_statistics\.inclination_falls: expected whole"),
+    (lambda stats: {**stats, "inclination_bin_deg": 2}, r"fall_statistics\.inclination_bin_deg: expected 1"),
+    (lambda stats: {k: v for k, v in stats.items() if k != "horizon_s"}, r"fall_statistics\.horizon_s: missing"),
+])
+def test_damaged_fall_statistics_are_one_clear_error(tmp_path, damage, message):
+    path = tmp_path / "walk.graph.json"
+    save_graph(with_falls(chain_graph()), path)
+    doc = json.loads(path.read_text())
+    path.write_text(json.dumps({**doc, "fall_statistics": damage(doc["fall_statistics"])}))
+    with pytest.raises(InputError, match=message) as error:
+        load_graph(path, JOINTS)
+    assert str(path) in str(error.value)
+
+
+def inclined(angle_a, inclination_deg):
+    return SimpleNamespace(posture=np.array([angle_a, 0.0]), touch=np.array([0.0]), com=None,
+                           orientation=np.array([np.radians(inclination_deg), 0.0]))
+
+
+def test_where_falls_begin_the_player_slows_its_own_time_for_a_while():
+    graph = with_falls(chain_graph(), risky_from_deg=6)
+    player = GraphPlayer(graph, slow_tempo=0.5, caution_s=0.05)
+    assert player.caution and player.risky_inclination_rad == pytest.approx(np.radians(6))
+    plain = GraphPlayer(graph, caution=False)
+    for p in (player, plain):
+        p.act(0.0, inclined(0.0, 2))  # node 0 -> node 1 over 30 ms
+    assert player.act(0.01, inclined(0.0, 3))[0] == pytest.approx(plain.act(0.01, inclined(0.0, 3))[0])
+    # inclined past 6 degrees: from the next tick the command runs at half the clock's pace
+    assert player.act(0.02, inclined(0.0, 7))[0] == pytest.approx(0.5 * 1.5 / 3)
+    assert plain.act(0.02, inclined(0.0, 7))[0] == pytest.approx(1.0 / 3)
+    assert player.cautions == 1 and "tempo where falls begin" in player.status()
+    # upright again: still slow for caution_s (50 ms) after the last risky tick (its own time falls
+    # behind by half of each of those ticks), then at the clock's pace
+    lags = []
+    for t in (0.03, 0.04, 0.05, 0.06, 0.07, 0.08):
+        player.act(t, inclined(0.0, 2))
+        lags.append(player._lag_s)
+    assert lags == pytest.approx([0.01, 0.015, 0.02, 0.025, 0.025, 0.025])
+    assert player.cautions == 1 and player.careful_ticks == 5 and "tempo" not in player.status()
+    holding = GraphPlayer(graph, slow_tempo=0.0, caution_s=0.05)
+    holding.act(0.0, inclined(0.0, 2))
+    first = holding.act(0.01, inclined(0.0, 7)).copy()
+    assert holding.act(0.02, inclined(0.0, 7)) == pytest.approx(first)  # tempo 0: it holds still
+    with pytest.raises(ValueError, match="slow_tempo: expected a number from 0 to 1"):
+        GraphPlayer(graph, slow_tempo=2)
+
+
+def test_a_robot_without_an_imu_and_the_unknown_aims_skip_risky_nodes():
+    graph = with_falls(chain_graph(), risky_from_deg=6, risky_nodes=[2])
+    player = GraphPlayer(graph)
+    player.act(0.0, sensed(0.0))  # no orientation: the inclination is not looked at
+    assert player.cautions == 0
+    far = SimpleNamespace(posture=np.array([0.9, 0.6]), touch=np.array([0.0]), com=None)
+    player.act(0.03, far)  # unknown: the nearest later node is node 2, a risky one; node 3 is the safe one
+    assert not player.known and player.aim == 3
+    assert GraphPlayer(graph, caution=False).aim is None
+    plain = GraphPlayer(graph, caution=False)
+    plain.act(0.0, sensed(0.0))
+    plain.act(0.03, far)
+    assert plain.aim == 2

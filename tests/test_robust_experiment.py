@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from app.cli import main
@@ -78,3 +79,19 @@ def test_a_graph_built_on_rough_tiles_lays_new_tiles_for_each_run_none_a_test_ru
     args = [a for a in TINY if a != "--json"]
     assert main([*args, "--workers", "1", "--env", "flat", "--graph-env", "rough"]) == 0
     assert "runs on rough;" in capsys.readouterr().out
+
+
+def test_a_graph_that_knows_where_falls_begin_the_same_however_it_runs(capsys, vision4g):
+    from sim.motion_graph_runs import build_motion_graph
+
+    walk = ["--motion", str(MOTIONS / "walk.json"), "--graph-env", "rough", "--fall-risk"]
+    here = lines(capsys, *walk, "--workers", "1")
+    assert lines(capsys, *walk, "--workers", "2") == here
+    args = [a for a in TINY if a != "--json"]
+    assert main([*args, *walk, "--workers", "1", "--env", "flat"]) == 0
+    assert "risky nodes, risky from" in capsys.readouterr().out
+    graph = build_motion_graph(vision4g, MOTIONS / "walk.json", runs=2, duration_s=0.3, workers=1,
+                               fall_statistics=True)
+    assert graph.visits.sum() >= graph.n_nodes and graph.falls.sum() == 0  # two short walks on the floor
+    assert graph.inclination_visits.sum() == 2 * 30  # a sample per 10 ms tick
+    assert np.argmax(graph.inclination_visits) < 10  # standing: within a few degrees of upright
