@@ -8,6 +8,8 @@ builds it on the floor it was made for; then both players run
 one process, a local pool or a Dask cluster).  Run k of an environment has the same seed for both
 players (``rough`` without a seed gets a terrain of its own per run, the same for both), and the
 seeds come from ``--seed`` alone.  One JSON line per environment with ``--json``, else a table.
+``--fall-risk``: the graph also counts where its runs fell, and its player slows down there
+(``robot.motion_graph``, ``robot.motion_graph_player``).
 """
 
 from __future__ import annotations

@@ -16,9 +16,9 @@ past 60 degrees) followed within ``fall_horizon_s`` of leaving the node, or met 
 same over the torso's inclination (from the vertical, as its IMU estimates it) in bins of one
 degree: how many samples of the runs were that inclined (``inclination_visits``) and how many of
 those a fall followed within the horizon (``inclination_falls``).  Falls begin on a slope of
-that curve: on rough tiles the walk's samples inclined by 6 degrees fell within a second four
-times as often as upright ones.  The player steers clear of risky nodes and slows down where the
-inclination is risky (``robot.motion_graph_player``).
+that curve: on rough tiles a fall followed 6.4 % of the walk's samples inclined by 6 to 7 degrees
+within a second, 0.7 to 2 % of those within 3 degrees of upright.  The player steers clear of
+risky nodes and slows down where the inclination is risky (``robot.motion_graph_player``).
 
 Saved as JSON beside its motion (``walk.json`` -> ``walk.graph.json``), written atomically, read
 back with a clear ``InputError`` for a damaged or foreign file.
