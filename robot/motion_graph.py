@@ -12,9 +12,8 @@ node moves to the nearest node within ``delta``, or to a new node centred on it.
 A graph may also know where falls begin (version 2 of the file): for every node, how many times
 the building runs passed through it (``visits``), how many of those passes a fall (torso turned
 past 60 degrees) followed within ``fall_horizon_s`` of leaving the node, or met on it or after it
-(``falls``); and the
-same over the torso's inclination (from the vertical, as its IMU estimates it) in bins of one
-degree: how many samples of the runs were that inclined (``inclination_visits``) and how many of
+(``falls``); and the same over the torso's inclination (from the vertical, as its IMU estimates
+it) in bins of one degree: how many samples of the runs were that inclined (``inclination_visits``) and how many of
 those a fall followed within the horizon (``inclination_falls``).  Falls begin on a slope of
 that curve: on rough tiles a fall followed 6.4 % of the walk's samples inclined by 6 to 7 degrees
 within a second, 0.7 to 2 % of those within 3 degrees of upright.  The player steers clear of
