@@ -35,6 +35,17 @@ What it changes from the thesis kernel, each kept because it measured better
    answers for it (its touch coefficients; the whole of it when nothing is covered, and the
    untrusted share of a set answered by mirror images alone), so a touch never taught still gets
    the linear guess, and a low confidence.
+8. The body's push response (option ``push_response``): how the joints of a compliant body would
+   turn under an inward push on each face, in the query's posture.  Each taught example (the
+   same ones as item 6 compares) is compared with the push response of its touch in its posture:
+   the scale is the median over them of <delta, r> / |r|^2, and the response counts as far as it
+   explains the taught changes (from ``PUSH_EXPLAINED[0]`` of their squared size, fully from
+   ``PUSH_EXPLAINED[1]``), times n / (n + ``PUSH_EVIDENCE``) for n examples compared.  A user who
+   moves limbs the way they yield then gets answers on faces never taught (the scaled response)
+   and, on taught ones, the local answer drawn toward the response, as one example of that
+   support would be; a user whose meanings are other (the direct, posture-dependent, loose and
+   paired teachers explain 0-56 % of their changes this way, the physical ones 87-100 %) is
+   answered as without it.
 
 Confidence: the share of the pressed intensity covered by taught sets, each share times its
 support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
@@ -63,6 +74,9 @@ SYMMETRY_ALL = 256  # the first taught examples are each compared with the other
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
 SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
+PUSH_EXPLAINED = (0.6, 0.9)  # share of the taught changes the push response explains: from where it
+# starts to count to where it counts fully
+PUSH_EVIDENCE = 10  # measured examples at which the push response counts half as much as it will
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 
 
@@ -72,12 +86,19 @@ class LocalMeaning:
     name = "local-meaning"
 
     def __init__(self, n_sensors: int, n_joints: int, mirror: tuple | None = None,
-                 sensor_joints: np.ndarray | None = None):
+                 sensor_joints: np.ndarray | None = None, push_response=None):
         self.n_sensors = n_sensors
         self.n_joints = n_joints
         self._store = TouchInterpreter(n_sensors, n_joints)
         self.n_context = self._store.n_context
         self._mirror = None if mirror is None else self._checked_mirror(mirror)
+        if push_response is not None and not callable(push_response):
+            raise ValueError("push_response: expected a function (posture, sensors) -> responses")
+        self._push = push_response
+        self._push_scales: list[float] = []  # per measured example: the scale <delta, r> / |r|^2 (r its push response)
+        self._push_sums = np.zeros(3)  # over the measured examples: sums of |delta|^2, <r, delta>, |r|^2
+        self._push_fit: tuple[float, float] | None = None  # (scale, weight), dropped when examples are added
+        self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
         self._mirrored = [0, np.zeros(self.n_context), np.zeros(self.n_context)]  # mirror images' contexts:
@@ -138,6 +159,11 @@ class LocalMeaning:
         self._gram += gram
         self._cross += cross
         self._ridge = None
+        self._seen[pressed.sensors] = True
+        checked = symmetry_checked(first, self._count)
+        if self._push is not None:
+            for row in checked.tolist():
+                self._measure_push(row)
         if self._mirror is None or len(touches) == 0:
             return
         sets = self._set_of[rows]
@@ -147,7 +173,6 @@ class LocalMeaning:
         self._mirrored = [count + int(has_mirror.sum()), total + self._context_sign * (has_mirror @ contexts)[perm],
                           squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
         self._scale = None
-        checked = symmetry_checked(first, self._count)
         if len(checked) == 0:
             return
         spreads = self._spreads_at(checked - first, before, contexts, has_mirror)
@@ -210,6 +235,43 @@ class LocalMeaning:
         """(the examples ordered by set, rising within one; where each set's run starts and ends)."""
         order = np.argsort(self._set_of[: self._count], kind="stable")
         return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
+
+    def _push_of(self, posture: np.ndarray, sensors: np.ndarray) -> np.ndarray | None:
+        """The push responses (len(sensors), n_joints) of ``sensors`` at ``posture``; None when the
+        function gives no finite answer of that shape."""
+        responses = np.asarray(self._push(np.asarray(posture, float), sensors), dtype=float)
+        if responses.shape != (len(sensors), self.n_joints) or not np.all(np.isfinite(responses)):
+            return None
+        return responses
+
+    def _measure_push(self, row: int) -> None:
+        """Compare taught example ``row`` with the push response of its touch in its posture."""
+        touch = self._store._touches[row]
+        sensors = np.flatnonzero(touch)
+        responses = self._push_of(self._store._contexts[row, : self.n_joints], sensors) if len(sensors) else None
+        if responses is None:
+            return
+        along, wanted = touch[sensors] @ responses, self._store._deltas[row]
+        power, size = float(along @ along), float(wanted @ wanted)
+        if power <= 1e-18 or size <= 1e-18:
+            return
+        self._push_scales.append(float(along @ wanted) / power)
+        self._push_sums += [size, float(along @ wanted), power]
+        self._push_fit = None
+
+    def _push_weight(self) -> tuple[float, float]:
+        """(scale, weight) of the push response as a prior (item 8 of the module docstring)."""
+        if self._push_fit is None:
+            scale, weight = 0.0, 0.0
+            if self._push_scales:
+                scale = max(0.0, float(np.median(self._push_scales)))
+                size, along, power = self._push_sums
+                explained = 1 - (size - 2 * scale * along + scale**2 * power) / size
+                low, high = PUSH_EXPLAINED
+                count = len(self._push_scales)
+                weight = float(np.clip((explained - low) / (high - low), 0.0, 1.0)) * count / (count + PUSH_EVIDENCE)
+            self._push_fit = (scale, weight)
+        return self._push_fit
 
     def _spreads_at(self, rows: np.ndarray, before: tuple, contexts: np.ndarray,
                     has_mirror: np.ndarray) -> np.ndarray:
@@ -408,20 +470,51 @@ class LocalMeaning:
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers
-        (a set answered by mirror images alone: as far as they are trusted, the rest by ridge)."""
+        (a set answered by mirror images alone: as far as they are trusted, the rest by ridge),
+        each drawn toward the body's push response as far as the user's meanings follow it."""
         touch, parts, uncovered = self._parts(touch, context)
+        context = np.asarray(context, float).reshape(self.n_context)
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
+        push = self._push_answers(touch, context)
         for part in parts:
-            out += part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
+            answer = part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
             by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
+            if push is not None:
+                support = float(np.sum(part.prior * self._closeness(part.d2)))
+                weight = push[0]
+                answer = (support * answer + weight * push[1][part.sensors].sum(axis=0)) / (support + weight)
+            out += answer
+        if push is not None:
+            never = uncovered & ~self._seen
+            out += push[0] * push[1][never].sum(axis=0)
         if by_ridge.any() and self._count:
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
             untrusted = float(np.prod([1 - part.share for part in parts]))  # 1 when nothing taught covers it
             if untrusted > 0 and RIDGE_CONTEXT:
-                out += untrusted * (np.asarray(context, float).reshape(self.n_context) @ ridge[self.n_sensors:])
+                out += untrusted * (context @ ridge[self.n_sensors:])
         return out
+
+    def _push_answers(self, touch: np.ndarray, context: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """(weight, (n_sensors, n_joints) the push response's answer for each pressed sensor), or
+        None when the push response does not count for this user (yet)."""
+        if self._push is None or not self._count:
+            return None
+        scale, weight = self._push_weight()
+        sensors = np.flatnonzero(touch)
+        if weight <= 0 or not len(sensors):
+            return None
+        responses = self._push_of(context[: self.n_joints], sensors)
+        if responses is None:
+            return None
+        answers = np.zeros((self.n_sensors, self.n_joints))
+        answers[sensors] = scale * touch[sensors, None] * responses
+        return weight, answers
+
+    def _closeness(self, d2: np.ndarray) -> np.ndarray:
+        """The confidence kernel of context distances ``d2`` (module docstring)."""
+        return np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
 
     def _ridge_map(self) -> np.ndarray:
         """(n_sensors + n_context, n_joints): ridge regression (Eq. 3.4) of the taught changes on
@@ -438,8 +531,7 @@ class LocalMeaning:
             return 0.0
         covered = 0.0
         for part in parts:
-            kernel = np.exp(-part.d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
-            support = 1 - np.exp(-np.sum(part.prior * kernel))
+            support = 1 - np.exp(-np.sum(part.prior * self._closeness(part.d2)))
             covered += float(touch[part.sensors].sum()) * support
         return covered / total
 

@@ -1,4 +1,5 @@
-"""What the interpreters may know about the body, as plain numpy arrays (``make(..., **options)``).
+"""What the interpreters may know about the body (``make(..., **options)``): plain numpy arrays and
+one function of the kinematics.
 
 Qt-free.  The interpreters themselves never see a RobotModel: the editor calls
 ``robot_options(robot)`` once and passes the result to ``interpret.methods.make``.
@@ -6,6 +7,9 @@ Qt-free.  The interpreters themselves never see a RobotModel: the editor calls
 - ``mirror``: (sensor_perm (n,), joint_perm (m,), joint_sign (m,)): the left/right mirror image of
   a touch is ``touch[sensor_perm]``, of a posture or a posture change ``joint_sign * x[joint_perm]``.
 - ``sensor_joints``: (n, m) bool, the joints whose rotation moves each sensor's part.
+- ``push_response``: a function ``(posture (m,), sensors (k,)) -> (k, m)``, how the joints of a
+  compliant body would turn per unit inward push on each of the sensors in that posture (the
+  one option that is not an array: it runs the robot's kinematics).
 """
 
 from __future__ import annotations
@@ -70,4 +74,5 @@ def sensor_joints(robot: RobotModel) -> np.ndarray:
 def robot_options(robot: RobotModel) -> dict:
     """The keyword arguments of ``interpret.methods.make`` that describe ``robot``."""
     perm, sign = joint_mirror(robot)
-    return {"mirror": (sensor_mirror(robot), perm, sign), "sensor_joints": sensor_joints(robot)}
+    return {"mirror": (sensor_mirror(robot), perm, sign), "sensor_joints": sensor_joints(robot),
+            "push_response": robot.push_responses}

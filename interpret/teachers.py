@@ -141,8 +141,7 @@ class PhysicalTeacher(Teacher):
 
     def responses(self, posture: np.ndarray) -> np.ndarray:
         """(n_sensors, n_joints): joint motion per unit inward push on each sensor (before k)."""
-        _, normals, jacobians = self.robot.sensor_jacobians(posture)
-        return np.einsum("nij,ni->nj", jacobians, -normals)
+        return self.robot.push_responses(posture)
 
     def intent(self, current, target):
         error = target - current

@@ -407,26 +407,35 @@ class RobotModel:
             mujoco.mj_jac(self.mj_model, self._data, jacp, None, point, p.body_id)
         return jacp[:, self._dof_index]
 
-    def sensor_jacobians(self, posture: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sensor_jacobians(self, posture: np.ndarray, sensors=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World centres (n, 3), normals (n, 3) and positional Jacobians (n, 3, n_joints) of every
-        sensor centre at ``posture``, from one kinematics pass."""
+        sensor centre at ``posture`` (or of the sensors indexed by ``sensors``), from one
+        kinematics pass."""
         m = self.mj_model
-        centres = np.empty((self.n_sensors, 3))
-        normals = np.empty((self.n_sensors, 3))
-        jacobians = np.empty((self.n_sensors, 3, self.n_joints))
+        indices = range(self.n_sensors) if sensors is None else [int(k) for k in sensors]
+        centres = np.empty((len(indices), 3))
+        normals = np.empty((len(indices), 3))
+        jacobians = np.empty((len(indices), 3, self.n_joints))
         jacp = np.zeros((3, m.nv))
         with self._lock:
             self._data.qpos[:] = self.qpos(posture)
             mujoco.mj_kinematics(m, self._data)
             mujoco.mj_comPos(m, self._data)
-            for k, sensor in enumerate(self.sensors):
+            for row, k in enumerate(indices):
+                sensor = self.sensors[k]
                 part = self.parts[self.part_index[sensor.part]]
                 xmat = self._data.geom_xmat[part.geom_id].reshape(3, 3)
-                centres[k] = self._data.geom_xpos[part.geom_id] + xmat @ sensor.centre_m
-                normals[k] = xmat @ sensor.normal
-                mujoco.mj_jac(m, self._data, jacp, None, centres[k], part.body_id)
-                jacobians[k] = jacp[:, self._dof_index]
+                centres[row] = self._data.geom_xpos[part.geom_id] + xmat @ sensor.centre_m
+                normals[row] = xmat @ sensor.normal
+                mujoco.mj_jac(m, self._data, jacp, None, centres[row], part.body_id)
+                jacobians[row] = jacp[:, self._dof_index]
         return centres, normals, jacobians
+
+    def push_responses(self, posture: np.ndarray, sensors=None) -> np.ndarray:
+        """(len(sensors), n_joints): how the joints of a compliant body would turn per unit inward
+        push on each of ``sensors`` (None: all) at ``posture``, J^T (-normal)."""
+        _, normals, jacobians = self.sensor_jacobians(posture, sensors)
+        return np.einsum("nij,ni->nj", jacobians, -normals)
 
     def total_mass_kg(self) -> float:
         return float(np.sum(self.mj_model.body_mass))

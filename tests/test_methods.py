@@ -10,7 +10,7 @@ from interpret.local_meaning import LIGHT, SYMMETRY_TRUST, firm
 from interpret.methods import METHODS, make
 from interpret.protocol import probe_set, run_session, session_targets
 from interpret.robot_options import robot_options
-from interpret.teachers import DirectTeacher
+from interpret.teachers import DirectTeacher, PhysicalTeacher
 
 
 def _random_examples(rng, count, n_sensors=7, n_joints=3):
@@ -284,3 +284,92 @@ def test_mirror_trust_near_the_bar_changes_the_mirrored_answer_a_little_not_all_
     assert np.all(np.diff(answers) <= 1e-12)  # less and less of it, never more
     assert np.max(-np.diff(answers)) < 0.1 * 0.2  # no one comparison takes a tenth of it away
     assert answers[-1] == pytest.approx(0.2 * trusts[-1] / SYMMETRY_TRUST)  # as far as it is trusted
+
+
+def _pushing_user(n=6, m=3, seed=0):
+    """A fake body whose push responses are a fixed matrix, and a function giving them."""
+    responses = np.random.default_rng(seed).normal(size=(n, m))
+    return responses, (lambda posture, sensors: responses[np.asarray(sensors, dtype=int)])
+
+
+def test_a_user_who_moves_limbs_as_they_yield_is_answered_on_faces_never_taught():
+    responses, push = _pushing_user()
+    interpreter, without = make("default", 6, 3, push_response=push), make("default", 6, 3)
+    context = np.zeros(5)
+    for _ in range(10):  # the user taught faces 0-2, each meaning 0.4 x its push response
+        for sensor in range(3):
+            touch = np.zeros(6)
+            touch[sensor] = 0.5
+            interpreter.teach(touch, context, 0.4 * 0.5 * responses[sensor])
+            without.teach(touch, context, 0.4 * 0.5 * responses[sensor])
+    touch = np.zeros(6)
+    touch[4] = 0.8  # never taught
+    meant = 0.4 * 0.8 * responses[4]
+    error = np.max(np.abs(interpreter.interpret(touch, context) - meant))
+    assert error < 0.4 * np.max(np.abs(meant))  # most of the way there after 30 examples
+    assert error < 0.5 * np.max(np.abs(without.interpret(touch, context) - meant))
+
+
+def test_a_user_whose_meanings_do_not_follow_the_push_is_answered_as_without_it():
+    _, push = _pushing_user()
+    rng = np.random.default_rng(1)
+    interpreter, without = make("default", 6, 3, push_response=push), make("default", 6, 3)
+    for _ in range(30):
+        touch = np.zeros(6)
+        touch[rng.integers(6)] = rng.uniform(0.2, 1.0)
+        context, delta = rng.normal(size=5), rng.normal(scale=0.2, size=3)
+        interpreter.teach(touch, context, delta)
+        without.teach(touch, context, delta)
+    for _ in range(20):
+        touch = np.zeros(6)
+        touch[rng.choice(6, 2, replace=False)] = rng.uniform(0.2, 1.0, 2)
+        context = rng.normal(size=5)
+        assert interpreter.interpret(touch, context) == pytest.approx(without.interpret(touch, context))
+
+
+def test_the_push_prior_is_the_same_after_a_restart_and_ignores_a_broken_body():
+    responses, push = _pushing_user()
+    rng = np.random.default_rng(2)
+    touches = np.zeros((40, 6))
+    touches[np.arange(40), rng.integers(4, size=40)] = rng.uniform(0.2, 1.0, 40)
+    contexts = rng.normal(size=(40, 5))
+    deltas = 0.3 * touches @ responses + rng.normal(scale=0.01, size=(40, 3))
+    one_by_one, batch = make("default", 6, 3, push_response=push), make("default", 6, 3, push_response=push)
+    for touch, context, delta in zip(touches, contexts, deltas, strict=True):
+        one_by_one.teach(touch, context, delta)
+    batch.teach_many(touches, contexts, deltas)
+    query = np.zeros(6)
+    query[[1, 5]] = [0.6, 0.7]
+    assert one_by_one.interpret(query, contexts[0]) == pytest.approx(batch.interpret(query, contexts[0]))
+    broken = make("default", 6, 3, push_response=lambda posture, sensors: np.full((len(sensors), 3), np.nan))
+    broken.teach_many(touches, contexts, deltas)
+    assert np.all(np.isfinite(broken.interpret(query, contexts[0])))
+    with pytest.raises(ValueError, match="push_response"):
+        make("default", 6, 3, push_response=np.zeros((6, 3)))
+
+
+def test_the_physical_teacher_is_answered_on_a_face_never_taught(vision4g):
+    options = robot_options(vision4g)
+    teacher = PhysicalTeacher(vision4g)
+    interpreter = make("default", vision4g.n_sensors, vision4g.n_joints, **options)
+    without = make("default", vision4g.n_sensors, vision4g.n_joints, mirror=options["mirror"])
+    rng = np.random.default_rng(3)
+    posture = vision4g.default_posture
+    taught = set()
+    while interpreter.n_examples < 30:
+        target = vision4g.clamp(posture + rng.normal(scale=0.3, size=vision4g.n_joints))
+        intent = teacher.intent(posture, target)
+        if intent is not None:
+            interpreter.teach(intent.touch, interpreter.context(posture), intent.delta)
+            without.teach(intent.touch, interpreter.context(posture), intent.delta)
+            taught.update(np.flatnonzero(intent.touch).tolist())
+            taught.update(options["mirror"][0][np.flatnonzero(intent.touch)].tolist())
+    responses = teacher.compliance * teacher.responses(posture)
+    strong = [s for s in np.argsort(-np.max(np.abs(responses), axis=1)) if s not in taught][:5]
+    for sensor in strong:
+        touch = np.zeros(vision4g.n_sensors)
+        touch[sensor] = 1.0
+        meant = responses[sensor]
+        error = np.max(np.abs(interpreter.interpret(touch, interpreter.context(posture)) - meant))
+        assert error < 0.35 * np.max(np.abs(meant)), vision4g.sensors[sensor].name
+        assert error < 0.5 * np.max(np.abs(without.interpret(touch, interpreter.context(posture)) - meant))
