@@ -47,11 +47,12 @@ What it changes from the thesis kernel, each kept because it measured better
    paired teachers explain 0-56 % of their changes this way, the physical ones 87-100 %) is
    answered as without it.
 
-Confidence: the share of the pressed intensity covered by taught sets, each share times its
-support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
-distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a typical
-component two spreads away gives e^-1/2), prior_i its intensity closeness (times the mirror images'
-weight of item 6 for them).  One example of the same touch in the same posture gives 0.63.
+Confidence: the share of the pressed intensity covered by taught sets (and by the push response
+of item 8 on faces never taught, times its weight), each share times its support
+1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
+distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a
+typical component two spreads away gives e^-1/2), prior_i its intensity closeness (times the
+mirror images' weight of item 6 for them).  One example of the same touch in the same posture gives 0.63.
 """
 
 from __future__ import annotations
@@ -525,7 +526,7 @@ class LocalMeaning:
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
-        touch, parts, _ = self._parts(touch, context)
+        touch, parts, uncovered = self._parts(touch, context)
         total = float(touch.sum())
         if total <= 0:
             return 0.0
@@ -533,6 +534,8 @@ class LocalMeaning:
         for part in parts:
             support = 1 - np.exp(-np.sum(part.prior * self._closeness(part.d2)))
             covered += float(touch[part.sensors].sum()) * support
+        if self._push is not None and self._count:  # faces never taught, answered by the push response
+            covered += float(touch[uncovered & ~self._seen].sum()) * self._push_weight()[1]
         return covered / total
 
 
