@@ -35,17 +35,12 @@ What it changes from the thesis kernel, each kept because it measured better
    answers for it (its touch coefficients; the whole of it when nothing is covered, and the
    untrusted share of a set answered by mirror images alone), so a touch never taught still gets
    the linear guess, and a low confidence.
-8. The body's push response (option ``push_response``): how the joints of a compliant body would
-   turn under an inward push on each face, in the query's posture.  Each taught example (the
-   same ones as item 6 compares) is compared with the push response of its touch in its posture:
-   the scale is the median over them of <delta, r> / |r|^2, and the response counts as far as it
-   explains the taught changes (from ``PUSH_EXPLAINED[0]`` of their squared size, fully from
-   ``PUSH_EXPLAINED[1]``), times n / (n + ``PUSH_EVIDENCE``) for n examples compared.  A user who
+8. The body's push response (option ``push_response``, interpret.push_prior): how the joints of a
+   compliant body would turn under an inward push on each face, in the query's posture, counting
+   as far as it explains what the user taught (the same examples as item 6 compares).  A user who
    moves limbs the way they yield then gets answers on faces never taught (the scaled response)
    and, on taught ones, the local answer drawn toward the response, as one example of that
-   support would be; a user whose meanings are other (the direct, posture-dependent, loose and
-   paired teachers explain 0-56 % of their changes this way, the physical ones 87-100 %) is
-   answered as without it.
+   support would be; a user whose meanings are other is answered as without it.
 
 Confidence: the share of the pressed intensity covered by taught sets (and by the push response
 of item 8 on faces never taught, times its weight), each share times its support
@@ -62,6 +57,7 @@ from typing import NamedTuple
 import numpy as np
 
 from interpret.interpreter import Pressed, TouchInterpreter, ridge_moments, spread_of
+from interpret.push_prior import PushPrior
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
@@ -75,9 +71,6 @@ SYMMETRY_ALL = 256  # the first taught examples are each compared with the other
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
 SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
-PUSH_EXPLAINED = (0.6, 0.9)  # share of the taught changes the push response explains: from where it
-# starts to count to where it counts fully
-PUSH_EVIDENCE = 10  # measured examples at which the push response counts half as much as it will
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 
 
@@ -93,12 +86,7 @@ class LocalMeaning:
         self._store = TouchInterpreter(n_sensors, n_joints)
         self.n_context = self._store.n_context
         self._mirror = None if mirror is None else self._checked_mirror(mirror)
-        if push_response is not None and not callable(push_response):
-            raise ValueError("push_response: expected a function (posture, sensors) -> responses")
-        self._push = push_response
-        self._push_scales: list[float] = []  # per measured example: the scale <delta, r> / |r|^2 (r its push response)
-        self._push_sums = np.zeros(3)  # over the measured examples: sums of |delta|^2, <r, delta>, |r|^2
-        self._push_fit: tuple[float, float] | None = None  # (scale, weight), dropped when examples are added
+        self._push = None if push_response is None else PushPrior(push_response, n_joints)
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
@@ -164,7 +152,8 @@ class LocalMeaning:
         checked = symmetry_checked(first, self._count)
         if self._push is not None:
             for row in checked.tolist():
-                self._measure_push(row)
+                self._push.compare(self._store._touches[row], self._store._contexts[row, : self.n_joints],
+                                   self._store._deltas[row])
         if self._mirror is None or len(touches) == 0:
             return
         sets = self._set_of[rows]
@@ -236,43 +225,6 @@ class LocalMeaning:
         """(the examples ordered by set, rising within one; where each set's run starts and ends)."""
         order = np.argsort(self._set_of[: self._count], kind="stable")
         return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
-
-    def _push_of(self, posture: np.ndarray, sensors: np.ndarray) -> np.ndarray | None:
-        """The push responses (len(sensors), n_joints) of ``sensors`` at ``posture``; None when the
-        function gives no finite answer of that shape."""
-        responses = np.asarray(self._push(np.asarray(posture, float), sensors), dtype=float)
-        if responses.shape != (len(sensors), self.n_joints) or not np.all(np.isfinite(responses)):
-            return None
-        return responses
-
-    def _measure_push(self, row: int) -> None:
-        """Compare taught example ``row`` with the push response of its touch in its posture."""
-        touch = self._store._touches[row]
-        sensors = np.flatnonzero(touch)
-        responses = self._push_of(self._store._contexts[row, : self.n_joints], sensors) if len(sensors) else None
-        if responses is None:
-            return
-        along, wanted = touch[sensors] @ responses, self._store._deltas[row]
-        power, size = float(along @ along), float(wanted @ wanted)
-        if power <= 1e-18 or size <= 1e-18:
-            return
-        self._push_scales.append(float(along @ wanted) / power)
-        self._push_sums += [size, float(along @ wanted), power]
-        self._push_fit = None
-
-    def _push_weight(self) -> tuple[float, float]:
-        """(scale, weight) of the push response as a prior (item 8 of the module docstring)."""
-        if self._push_fit is None:
-            scale, weight = 0.0, 0.0
-            if self._push_scales:
-                scale = max(0.0, float(np.median(self._push_scales)))
-                size, along, power = self._push_sums
-                explained = 1 - (size - 2 * scale * along + scale**2 * power) / size
-                low, high = PUSH_EXPLAINED
-                count = len(self._push_scales)
-                weight = float(np.clip((explained - low) / (high - low), 0.0, 1.0)) * count / (count + PUSH_EVIDENCE)
-            self._push_fit = (scale, weight)
-        return self._push_fit
 
     def _spreads_at(self, rows: np.ndarray, before: tuple, contexts: np.ndarray,
                     has_mirror: np.ndarray) -> np.ndarray:
@@ -477,7 +429,7 @@ class LocalMeaning:
         context = np.asarray(context, float).reshape(self.n_context)
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
-        push = self._push_answers(touch, context)
+        push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
         for part in parts:
             answer = part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
             by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
@@ -496,22 +448,6 @@ class LocalMeaning:
             if untrusted > 0 and RIDGE_CONTEXT:
                 out += untrusted * (context @ ridge[self.n_sensors:])
         return out
-
-    def _push_answers(self, touch: np.ndarray, context: np.ndarray) -> tuple[float, np.ndarray] | None:
-        """(weight, (n_sensors, n_joints) the push response's answer for each pressed sensor), or
-        None when the push response does not count for this user (yet)."""
-        if self._push is None or not self._count:
-            return None
-        scale, weight = self._push_weight()
-        sensors = np.flatnonzero(touch)
-        if weight <= 0 or not len(sensors):
-            return None
-        responses = self._push_of(context[: self.n_joints], sensors)
-        if responses is None:
-            return None
-        answers = np.zeros((self.n_sensors, self.n_joints))
-        answers[sensors] = scale * touch[sensors, None] * responses
-        return weight, answers
 
     def _closeness(self, d2: np.ndarray) -> np.ndarray:
         """The confidence kernel of context distances ``d2`` (module docstring)."""
@@ -535,7 +471,7 @@ class LocalMeaning:
             support = 1 - np.exp(-np.sum(part.prior * self._closeness(part.d2)))
             covered += float(touch[part.sensors].sum()) * support
         if self._push is not None and self._count:  # faces never taught, answered by the push response
-            covered += float(touch[uncovered & ~self._seen].sum()) * self._push_weight()[1]
+            covered += float(touch[uncovered & ~self._seen].sum()) * self._push.fit()[1]
         return covered / total
 
 
@@ -589,9 +525,10 @@ class SetSensors:
 
 def symmetry_checked(first: int, end: int) -> np.ndarray:
     """The taught examples among ``first .. end - 1`` (numbered in the order taught) that are
-    compared with the other side: all of the first ``SYMMETRY_ALL``, then ``SYMMETRY_PER_DOUBLING``
-    evenly spaced ones of each doubling after them.  The same examples whether they were taught one
-    by one or loaded in one batch (so a restart measures the symmetry the session measured), and a
+    compared with the other side (and with the push response): all of the first ``SYMMETRY_ALL``,
+    then ``SYMMETRY_PER_DOUBLING`` evenly spaced ones of each doubling after them.  The same
+    examples whether they were taught one by one or loaded in one batch (so a restart measures
+    the symmetry the session measured), and a
     load of 100k examples compares about 530, not 100k."""
     rows = np.arange(first, end)
     bands = np.zeros(len(rows), dtype=np.int64)  # row in [ALL * 2^band, ALL * 2^(band + 1))

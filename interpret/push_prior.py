@@ -1,0 +1,81 @@
+"""PushPrior: the body's push response as a prior for a touch interpreter.  Qt-free.
+
+``push(posture, sensors) -> (len(sensors), n_joints)`` says how the joints of a compliant body
+would turn per unit inward push on each sensor in that posture (``RobotModel.push_responses``).
+Taught examples are compared with the push response r of their touch in their posture: the
+scale is the median over them of <delta, r> / |r|^2, and the response counts (``weight``) as far
+as it explains the taught changes, from ``EXPLAINED[0]`` of their squared size to fully from
+``EXPLAINED[1]``, times n / (n + ``EVIDENCE``) for n examples compared.  Over the simulated
+teachers the direct, posture-dependent, loose and paired ones explain 0-56 % of their changes
+this way and the physical ones 87-100 %, so it counts for nothing for the first and fully for the
+second.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+EXPLAINED = (0.6, 0.9)  # share of the taught changes the push response explains: from where it counts to fully
+EVIDENCE = 10  # examples compared at which it counts half as much as it will
+
+
+class PushPrior:
+    """Compares taught examples with the push response and answers touches with it."""
+
+    def __init__(self, push, n_joints: int):
+        if not callable(push):
+            raise ValueError("push_response: expected a function (posture, sensors) -> responses")
+        self._push = push
+        self.n_joints = n_joints
+        self._scales: list[float] = []  # per example compared: <delta, r> / |r|^2
+        self._sums = np.zeros(3)  # over them: sums of |delta|^2, <r, delta>, |r|^2
+        self._fit: tuple[float, float] | None = None  # (scale, weight), dropped when an example is added
+
+    def responses(self, posture: np.ndarray, sensors: np.ndarray) -> np.ndarray | None:
+        """(len(sensors), n_joints), or None when the function gives no finite answer of that shape."""
+        responses = np.asarray(self._push(np.asarray(posture, float), sensors), dtype=float)
+        if responses.shape != (len(sensors), self.n_joints) or not np.all(np.isfinite(responses)):
+            return None
+        return responses
+
+    def compare(self, touch: np.ndarray, posture: np.ndarray, delta: np.ndarray) -> None:
+        """Compare one taught example (touch (n_sensors,), its posture, its change) with the response."""
+        sensors = np.flatnonzero(touch)
+        responses = self.responses(posture, sensors) if len(sensors) else None
+        if responses is None:
+            return
+        along = touch[sensors] @ responses
+        power, size = float(along @ along), float(delta @ delta)
+        if power <= 1e-18 or size <= 1e-18:
+            return
+        self._scales.append(float(along @ delta) / power)
+        self._sums += [size, float(along @ delta), power]
+        self._fit = None
+
+    def fit(self) -> tuple[float, float]:
+        """(scale, weight in [0, 1])."""
+        if self._fit is None:
+            scale, weight = 0.0, 0.0
+            if self._scales:
+                scale = max(0.0, float(np.median(self._scales)))
+                size, along, power = self._sums
+                explained = 1 - (size - 2 * scale * along + scale**2 * power) / size
+                low, high = EXPLAINED
+                count = len(self._scales)
+                weight = float(np.clip((explained - low) / (high - low), 0.0, 1.0)) * count / (count + EVIDENCE)
+            self._fit = (scale, weight)
+        return self._fit
+
+    def answers(self, touch: np.ndarray, posture: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """(weight, (n_sensors, n_joints): the scaled response to each pressed sensor of ``touch``),
+        or None when the response does not count (yet)."""
+        scale, weight = self.fit()
+        sensors = np.flatnonzero(touch)
+        if weight <= 0 or not len(sensors):
+            return None
+        responses = self.responses(posture, sensors)
+        if responses is None:
+            return None
+        out = np.zeros((len(touch), self.n_joints))
+        out[sensors] = scale * touch[sensors, None] * responses
+        return weight, out
