@@ -528,8 +528,7 @@ def symmetry_checked(first: int, end: int) -> np.ndarray:
     compared with the other side (and with the push response): all of the first ``SYMMETRY_ALL``,
     then ``SYMMETRY_PER_DOUBLING`` evenly spaced ones of each doubling after them.  The same
     examples whether they were taught one by one or loaded in one batch (so a restart measures
-    the symmetry the session measured), and a
-    load of 100k examples compares about 530, not 100k."""
+    the symmetry the session measured), and a load of 100k examples compares about 530, not 100k."""
     rows = np.arange(first, end)
     bands = np.zeros(len(rows), dtype=np.int64)  # row in [ALL * 2^band, ALL * 2^(band + 1))
     later = rows >= SYMMETRY_ALL
