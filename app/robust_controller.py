@@ -38,6 +38,7 @@ class RobustController(QObject):
         self._progress.connect(self._on_progress)
         self._finished.connect(self._on_finished)
         self.robust.changed.connect(self._on_changed)
+        self.robust.follow(editor)  # Stop (or Play) stops it
         editor.robot_session.connection_changed.connect(lambda name: self._on_changed(self.robust.status()))
         editor.robot_session.stopped.connect(lambda reason: self._on_changed(self.robust.status()))
 
@@ -102,7 +103,8 @@ class RobustController(QObject):
         if self.editor.player.playing:
             self.editor.pause()
         try:
-            self._say(self.robust.start(self.editor.path, self.editor.motion))
+            self.robust.start(self.editor.path, self.editor.motion)  # the status bar's label says which player
+            self._say(f"Robust playback on {self.editor.robot_session.name} (Stop or Play ends it)")
         except (InputError, BackendError) as exc:
             self._say(f"Robust playback: {exc}")
 

@@ -16,6 +16,7 @@ from app.core.robust_playback import RobustPlayback
 from conftest import MOTIONS, CountingBackend
 from robot.errors import InputError
 from robot.motion_graph import graph_path
+from robot.recording import Recording
 from sim.backend import MujocoBackend
 
 
@@ -104,6 +105,16 @@ def test_build_runs_on_a_worker_and_the_status_bar_names_the_player(qtbot, visio
                     timeout=5000)
     win.findChild(QAction, "action_robust_playback").trigger()
     assert win.robust.label.text() == "Player: keyframes" and backend.reactive_policy is None
+    # the view shows the robot the player drives, not a recorded run; Stop and Play end it
+    recorded = Recording(list(vision4g.joint_names), times=[0.0], postures=[vision4g.default_posture])
+    for stop in (win.transport.stop.click, win.editor.toggle_play):
+        win.editor.state.set_recording(recorded, show=True)  # watching a recorded run
+        win.findChild(QAction, "action_robust_playback").trigger()
+        assert not win.editor.state.show_recording
+        assert win.robust.label.text().startswith("Player: robust") and backend.reactive_policy is not None
+        stop()
+        assert win.robust.label.text() == "Player: keyframes" and backend.reactive_policy is None
+        win.editor.pause()
 
     # a long build is cancelled from its dialog
     robust.runs = 200

@@ -89,6 +89,7 @@ class Editor:
         self.dirty_changed = Event()
         self.path_changed = Event()
         self.message = Event()
+        self.stopped = Event()  # Stop: back to the start (a reacting player on the robot stops too)
         self.calls = CallQueue()  # calls from other threads (the TCP server), run by tick
         if store is None:
             store, self.store_problem = open_store(Path(store_path) if store_path is not None else None)
@@ -602,6 +603,7 @@ class Editor:
         self.pause()
         self.cpg.reset()  # a CPG starts again from its resting network
         self.state.set_cursor(0.0)
+        self.stopped.emit()
 
     def step(self, direction: int) -> None:
         """To the next (direction > 0) or previous keyframe."""

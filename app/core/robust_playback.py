@@ -40,6 +40,12 @@ class RobustPlayback:
         self.player: GraphPlayer | None = None
         self.changed = Event()
 
+    def follow(self, editor) -> None:
+        """Stop when ``editor`` (app.core.editor.Editor) stops or starts playing its keyframes:
+        one player drives the robot at a time."""
+        editor.stopped.connect(self.stop)
+        editor.playing_changed.connect(lambda playing: self.stop() if playing else None)
+
     @property
     def running(self) -> bool:
         return self.player is not None and self.session.reactive is self.player
@@ -73,6 +79,9 @@ class RobustPlayback:
             raise InputError(None, "motion", "save the motion and build its motion graph first (Robot menu)")
         graph = self.graph_for(motion_path, motion)
         self.stop()
+        state = self.session.state
+        if state.show_recording:  # the view shows the robot the player drives, not a recorded run
+            state.set_recording(state.recording, show=False)
         player = GraphPlayer(graph)
         if self.session.can("physics"):
             self.session.backend.reset(player.start_posture, graph.start)
