@@ -25,7 +25,7 @@ from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, meanings
 from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
 from robot.pedal import EvdevPedal
@@ -157,7 +157,8 @@ class TeachController(QObject):
         teaching.loading = False
         teaching.use_user(loaded)
         self.loading.emit(0, 0)
-        self.message.emit(f"User {loaded.user}: {loaded.interpreter.n_examples} meanings ({loaded.method} interpreter)")
+        known = meanings(loaded.interpreter.n_examples)
+        self.message.emit(f"User {loaded.user}: {known} ({loaded.method} interpreter)")
 
     def select_user(self, user: str) -> None:
         self.settings.setValue("teach/user", user)

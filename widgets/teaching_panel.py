@@ -14,6 +14,7 @@ from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from app.core.editor import Editor
+from app.core.teaching import meanings
 from widgets.qt_utils import signals_blocked
 
 MIN_TOUCHES_SHOWN = 10
@@ -66,10 +67,10 @@ class TeachingPanel(QWidget):
 
     def _on_counts_changed(self) -> None:
         counts = self.teaching.counts
-        meanings = self.teaching.interpreter.n_examples
+        known = meanings(self.teaching.interpreter.n_examples)
         stored = "" if self.teaching.available else " — meaning database unavailable, nothing is saved"
         self.summary.setText(
-            f"<b>{self.teaching.user}</b>: {meanings} meaning{'' if meanings == 1 else 's'} known{stored}<br>"
+            f"<b>{self.teaching.user}</b>: {known} known{stored}<br>"
             f"This session: {counts.touches} touches, {counts.taught} taught"
             + (f" ({100 * counts.ratio():.0f} %)" if counts.touches else ""))
         if counts.history:

@@ -35,7 +35,7 @@ from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession
 from app.core.state import EditorState, Snapshot, is_keyframes, new_motion
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching, meanings
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
 from interpret.store import Example, MeaningStore
@@ -558,7 +558,7 @@ class Editor:
         if self.teaching.active:
             self.pedal_up()
         self.teaching.select_user(user)
-        self.message.emit(f"User {user}: {self.teaching.interpreter.n_examples} meanings")
+        self.message.emit(f"User {user}: {meanings(self.teaching.interpreter.n_examples)}")
 
     def set_method(self, method: str) -> None:
         """How the current user's touches are interpreted (rebuilt from the same examples)."""
