@@ -42,7 +42,7 @@ ACTIONS: list[tuple[str, str, str, str]] = [
     ("Touch", "remember", "&Remember the posture as the last touch's meaning", "Ctrl+Return"),
     ("Play", "play", "&Play / pause", "Space"),
     ("Play", "stop", "&Stop", "Ctrl+."),
-    ("Play", "robust_playback", "&Robust playback on the robot (motion graph; again to stop)", ""),
+    ("Play", "robust_playback", "&Robust playback on the robot (motion graph; again, Stop or Play ends it)", ""),
     ("Play", "previous_keyframe", "P&revious keyframe", "PgUp"),
     ("Play", "next_keyframe", "&Next keyframe", "PgDown"),
     ("View", "camera_perspective", "&Perspective camera", "0"),
