@@ -59,7 +59,7 @@ def recorded_rollout(task: RolloutTask) -> RecordedRun:
         postures.append(simulation.posture())
         touch.append(simulation.touch())
         commands.append(simulation.robot.clamp(nominal.sample(motion_time)))
-        inclinations.append(simulation.state().orientation[0])
+        inclinations.append(simulation.orientation()[0])  # the IMU estimate alone
 
     tick_s = max(1, round(0.01 / sim.timestep_s)) * sim.timestep_s
     result = run_policy(sim, policy, task.duration_s, start, task.settle_s, on_step=record, frame_every_s=tick_s)

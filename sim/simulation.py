@@ -190,6 +190,10 @@ class Simulation:
         if len(self._imu_backlog) >= IMU_BACKLOG:
             self._filtered()
 
+    def orientation(self) -> np.ndarray:
+        """(inclination, heading) of the torso as its IMU estimates it (``RobotState.orientation``)."""
+        return self._filtered()
+
     def _filtered(self) -> np.ndarray:
         """The IMU filter's (inclination, heading), every reading since the last call filtered in
         order: an open-loop run that never reads the orientation does not pay for the filter at
