@@ -91,6 +91,7 @@ class GraphPlayer:
         self.max_risk, self.caution_risk = max_risk, caution_risk
         self.slow_tempo, self.caution_s = slow_tempo, caution_s
         self._risky = graph.fall_risk() > max_risk
+        self._any_risky = bool(self._risky.any())  # else the nearest node need not be found for the caution
         risky_bins = np.flatnonzero(graph.inclination_risk() > caution_risk)  # NaN (too few samples) is not
         self.risky_inclination_rad = float(risky_bins[0] * INCLINATION_BIN_RAD) if len(risky_bins) else math.inf
         self._meter = SpeedMeter()
@@ -167,7 +168,8 @@ class GraphPlayer:
             return False
         orientation = getattr(state, "orientation", None)
         inclined = orientation is not None and len(orientation) and orientation[0] >= self.risky_inclination_rad
-        if inclined or self._risky[int(np.argmin(np.max(np.abs(self._nodes - self._sensed(state)), axis=1)))]:
+        if inclined or (self._any_risky
+                        and self._risky[int(np.argmin(np.max(np.abs(self._nodes - self._sensed(state)), axis=1)))]):
             if t_s >= self._careful_until:
                 self.cautions += 1
             self._careful_until = t_s + self.caution_s
