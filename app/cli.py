@@ -264,6 +264,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from app.core.session_log import Replayer, read_session
+    from app.core.teaching import meanings
     from robot.model import load_robot
 
     path = Path(args.session)
@@ -283,7 +284,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result.as_dict()))
     else:
-        print(f"{path.name}: {result.events} events, {result.touches} touches, {len(result.examples)} meanings "
+        print(f"{path.name}: {result.events} events, {result.touches} touches, {meanings(len(result.examples))} "
               f"taught, {result.keyframes} keyframes")
         print("  matches the recording" if result.matches_recording else "  DIFFERS from the recording: "
               + "; ".join(result.mismatches[:5]))

@@ -29,7 +29,7 @@ from PySide6.QtWidgets import (
 from app.actions import KEYFRAME_ACTIONS, build_actions, shortcuts_html
 from app.core.editor import Editor
 from app.core.session_log import SessionRecorder
-from app.core.teaching import DEFAULT_USER
+from app.core.teaching import DEFAULT_USER, meanings
 from app.files import DocumentFiles
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
@@ -308,7 +308,7 @@ class MainWindow(QMainWindow):
         teaching = self.editor.teaching
         loading = " (loading…)" if teaching.loading else ""
         labels["user"].setText(f"User: {teaching.user}{loading}")
-        labels["user"].setToolTip(f"{teaching.user}: {teaching.interpreter.n_examples} meanings, interpreted by the "
+        labels["user"].setToolTip(f"{teaching.user}: {meanings(teaching.interpreter.n_examples)}, interpreted by the "
                                   f"{teaching.method} method (Edit → Preferences)")
         provision = self.editor.teaching.active
         labels["mode"].setText("Mode: <b>touch-meaning provision</b>" if provision else "Mode: motion development")

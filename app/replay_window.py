@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QDockWidget, QDoubleSpinBox, QHBoxLayout, QLabel, 
 
 from app.core.editor import Editor
 from app.core.session_log import Replayer
+from app.core.teaching import meanings
 from app.main_window import MainWindow
 from robot.model import RobotModel
 
@@ -58,7 +59,7 @@ class ReplayBar(QWidget):
         if self.replayer.done:
             self.play.setChecked(False)
             result = self.replayer.finish()
-            self.label.setText(f"end: {result.touches} touches, {len(result.examples)} meanings; "
+            self.label.setText(f"end: {result.touches} touches, {meanings(len(result.examples))}; "
                                + ("matches the recording" if result.matches_recording else
                                   "DIFFERS: " + "; ".join(result.mismatches[:2])))
             self.finished.emit(result.matches_recording)
