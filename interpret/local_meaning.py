@@ -430,17 +430,16 @@ class LocalMeaning:
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
+        push_weight, pushed = push if push is not None else (0.0, None)
         for part in parts:
             answer = part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
             by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
-            if push is not None:
+            if push is not None:  # drawn toward the push response, as one example of that support would be
                 support = float(np.sum(part.prior * self._closeness(part.d2)))
-                weight = push[0]
-                answer = (support * answer + weight * push[1][part.sensors].sum(axis=0)) / (support + weight)
+                answer = (support * answer + push_weight * pushed[part.sensors].sum(axis=0)) / (support + push_weight)
             out += answer
-        if push is not None:
-            never = uncovered & ~self._seen
-            out += push[0] * push[1][never].sum(axis=0)
+        if push is not None:  # faces never taught
+            out += push_weight * pushed[uncovered & ~self._seen].sum(axis=0)
         if by_ridge.any() and self._count:
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
