@@ -51,6 +51,7 @@ TIME_SCALE_S = 0.05  # 50 ms (6.1.2)
 FALL_HORIZON_S = 1.0  # a pass is risky when the run fell within this after it (the walk's falls take ~0.5 s)
 INCLINATION_BIN_RAD = math.radians(1.0)
 INCLINATION_BINS = 90  # 0 to 90 degrees
+MAX_COUNT = 2**53  # a count a file may hold (exact as a JSON number, and as an int64)
 
 
 @dataclass
@@ -424,6 +425,8 @@ def parse_graph(doc, path: Path, joint_names: list[str] | None = None) -> Motion
                 stats[name] = _array(path, where, get(where, list, raw, name), None)
                 if not np.array_equal(stats[name], np.round(stats[name])):
                     raise InputError(path, where, "expected whole numbers")
+                if len(stats[name]) and not 0 <= stats[name].min() <= stats[name].max() <= MAX_COUNT:
+                    raise InputError(path, where, f"expected counts from 0 to {MAX_COUNT}")
         graph = MotionGraph(joints, n_touch, float(get("period_s", number)), float(get("tick_s", number)),
                             float(get("delta", number)), float(get("scales.angle_rad", number, scales, "angle_rad")),
                             float(get("scales.touch", number, scales, "touch")),

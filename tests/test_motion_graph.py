@@ -274,6 +274,8 @@ def with_falls(graph, risky_from_deg=6, risky_nodes=()):
     (lambda stats: {**stats, "visits": [10] * 4}, r"fall_statistics\.visits: expected 5 counts, found 4"),
     (lambda stats: {**stats, "inclination_falls": [0.5] * 90}, r"fall_statistics\.inclination_falls: expected whole"),
     (lambda stats: {**stats, "inclination_bin_deg": 2}, r"fall_statistics\.inclination_bin_deg: expected 1"),
+    (lambda stats: {**stats, "inclination_visits": [1e300] * 90}, r"inclination_visits: expected counts"),
+    (lambda stats: {**stats, "falls": [-1] * 5}, r"fall_statistics\.falls: expected counts from 0"),
     (lambda stats: {k: v for k, v in stats.items() if k != "horizon_s"}, r"fall_statistics\.horizon_s: missing"),
 ])
 def test_damaged_fall_statistics_are_one_clear_error(tmp_path, damage, message):
