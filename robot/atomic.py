@@ -8,13 +8,12 @@ not a regular file (a device, a pipe: OSError).
 
 from __future__ import annotations
 
-import errno
 import os
 import stat
 import tempfile
 from pathlib import Path
 
-from robot.regular_files import check_regular
+from robot.regular_files import refuse_irregular
 
 
 def current_umask() -> int:
@@ -41,9 +40,7 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     except FileNotFoundError:
         mode = 0o666 & ~current_umask()
     else:
-        if not stat.S_ISREG(info.st_mode):  # a device or a pipe the rename would destroy (a folder: IsADirectoryError)
-            check_regular(target)
-            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+        refuse_irregular(info.st_mode, target)  # a device or a pipe the rename would destroy, or a folder
         mode = stat.S_IMODE(info.st_mode)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:

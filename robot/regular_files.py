@@ -17,16 +17,21 @@ def open_regular(path: str | Path, mode: str = "rb", **options):
     OSError (IsADirectoryError for a folder) at once: a FIFO is opened without waiting for a writer."""
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     try:
-        kind = os.fstat(fd).st_mode
-        if stat.S_ISDIR(kind):
-            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
-        if not stat.S_ISREG(kind):
-            raise OSError(errno.EINVAL, NOT_REGULAR, str(path))
+        refuse_irregular(os.fstat(fd).st_mode, path)
         os.set_blocking(fd, True)
         return open(fd, mode, **options)
     except BaseException:
         os.close(fd)
         raise
+
+
+def refuse_irregular(kind: int, path: str | Path) -> None:
+    """For the file type ``kind`` (``st_mode``) of ``path``: IsADirectoryError for a folder, OSError
+    for what is neither a folder nor a regular file."""
+    if stat.S_ISDIR(kind):
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    if not stat.S_ISREG(kind):
+        raise OSError(errno.EINVAL, NOT_REGULAR, str(path))
 
 
 def check_regular(path: str | Path) -> None:
