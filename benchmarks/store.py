@@ -128,6 +128,7 @@ def main() -> None:
         # the option the editor passes for a robot with two sides: sensors and joints swapped in pairs
         mirror = (np.arange(N_SENSORS).reshape(-1, 2)[:, ::-1].ravel(),
                   np.arange(N_JOINTS).reshape(-1, 2)[:, ::-1].ravel(), np.ones(N_JOINTS))
+        opposite = (np.arange(N_SENSORS) + N_SENSORS // 2) % N_SENSORS  # and opposite faces: another pairing
 
         def switch(method: str, load=lambda: store.arrays("ana", "vision4g", sizes), **options):
             store.ensure_user("ana")
@@ -140,7 +141,7 @@ def main() -> None:
         assert interpreter.n_examples == count
         default_s, interpreter = timed(lambda: switch("default"))
         assert interpreter.n_examples == count
-        mirror_s, interpreter = timed(lambda: switch("default", mirror=mirror))
+        mirror_s, interpreter = timed(lambda: switch("default", mirror=mirror, opposite=opposite))
         assert interpreter.n_examples == count
         first_s, interpreter = timed(lambda: switch("default", from_rows))
         assert interpreter.n_examples == count
@@ -172,7 +173,8 @@ def main() -> None:
     print(f"switch user (pack + default)      {default_s * 1000:8.1f} ms  ratio {default_s / bare_s:5.2f}"
           "  target <= 0.5 s (the editor's method)")
     print(f"switch user (pack + default, mirror) {mirror_s * 1000:5.1f} ms  ratio {mirror_s / bare_s:5.2f}"
-          "  target <= 0.5 s (as the editor runs a two-sided robot: every example also answers mirrored)")
+          "  target <= 0.5 s (as the editor runs a two-sided robot: every example also answers mirrored,"
+          " and opposite faces are compared)")
     print(f"switch user (rows + default)      {first_s * 1000:8.1f} ms  ratio {first_s / bare_s:5.2f}"
           "  (the first switch after 1,000+ new examples)")
     print(f"old JSON rows load (reference)    {old_s * 1000:8.1f} ms  ratio {old_s / bare_s:5.2f}")

@@ -41,9 +41,18 @@ What it changes from the thesis kernel, each kept because it measured better
    moves limbs the way they yield then gets answers on faces never taught (the scaled response)
    and, on taught ones, the local answer drawn toward the response, as one example of that
    support would be; a user whose meanings are other is answered as without it.
+9. Opposite faces (option ``opposite``): a face never taught answers the reverse of what its
+   opposite face on the same part was taught (pressed as hard, in this posture, with the mirror
+   of item 6), times a trust in [0, 1]: the mean cosine of the comparisons of a taught change
+   with that reverse (the same examples as item 6 compares, with ``OPPOSITE_PRIOR``
+   pseudo-comparisons), full from ``SYMMETRY_TRUST``, and times 1 - the push response's weight
+   (item 8 answers those faces where it explains the user).  It counts only on faces never
+   taught: over 8 seeds of the simulated teachers it cut the meanings taught before the probe
+   error halved by a quarter and the mean probe error by 2 %; used on every face a taught set
+   does not cover, it answered from far postures where the meaning had changed.
 
-Confidence: the share of the pressed intensity covered by taught sets (and by the push response
-of item 8 on faces never taught, times its weight), each share times its support
+Confidence: the share of the pressed intensity covered by taught sets (those of item 9 times
+their trust, and the push response of item 8 on faces never taught times its weight), each share times its support
 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
 distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a
 typical component two spreads away gives e^-1/2), prior_i its intensity closeness (times the
@@ -71,6 +80,7 @@ SYMMETRY_ALL = 256  # the first taught examples are each compared with the other
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
 SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
+OPPOSITE_PRIOR = (0.3, 3)  # the same for opposite faces
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 
 
@@ -80,13 +90,16 @@ class LocalMeaning:
     name = "local-meaning"
 
     def __init__(self, n_sensors: int, n_joints: int, mirror: tuple | None = None,
-                 sensor_joints: np.ndarray | None = None, push_response=None):
+                 sensor_joints: np.ndarray | None = None, push_response=None,
+                 opposite: np.ndarray | None = None):
         self.n_sensors = n_sensors
         self.n_joints = n_joints
         self._store = TouchInterpreter(n_sensors, n_joints)
         self.n_context = self._store.n_context
         self._mirror = None if mirror is None else self._checked_mirror(mirror)
         self._push = None if push_response is None else PushPrior(push_response, n_joints)
+        self._opposite = None if opposite is None else self._checked_opposite(opposite)
+        self._opposition = [0.0, 0]  # (sum of cosines, count) comparing opposite faces
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
@@ -117,6 +130,15 @@ class LocalMeaning:
         self._context_sign = np.r_[joint_sign, 1.0, -np.ones(self.n_context - m - 1)]
         self._inverse_sensor_perm = np.argsort(sensor_perm).astype(np.int64)
         return sensor_perm.astype(np.int64), joint_perm.astype(np.int64), joint_sign.astype(float)
+
+    def _checked_opposite(self, opposite) -> np.ndarray:
+        opposite = np.asarray(opposite)
+        own = np.arange(self.n_sensors)
+        if (opposite.shape != (self.n_sensors,) or not np.issubdtype(opposite.dtype, np.integer)
+                or np.any((opposite < 0) | (opposite >= self.n_sensors)) or np.any(opposite[opposite] != own)):
+            raise ValueError(f"opposite: expected {self.n_sensors} sensor indices, each sensor's opposite's "
+                             "opposite the sensor itself")
+        return opposite.astype(np.int64)
 
     @property
     def n_examples(self) -> int:
@@ -154,21 +176,27 @@ class LocalMeaning:
             for row in checked.tolist():
                 self._push.compare(self._store._touches[row], self._store._contexts[row, : self.n_joints],
                                    self._store._deltas[row])
-        if self._mirror is None or len(touches) == 0:
+        if len(touches) == 0:
             return
         sets = self._set_of[rows]
-        has_mirror = (self._mirror_set[sets] != sets).astype(float)  # a set that is its own mirror: none
-        count, total, squares = self._mirrored
-        perm = self._context_perm
-        self._mirrored = [count + int(has_mirror.sum()), total + self._context_sign * (has_mirror @ contexts)[perm],
-                          squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
-        self._scale = None
-        if len(checked) == 0:
+        has_mirror = np.zeros(len(touches))
+        if self._mirror is not None:
+            has_mirror = (self._mirror_set[sets] != sets).astype(float)  # a set that is its own mirror: none
+            count, total, squares = self._mirrored
+            perm = self._context_perm
+            self._mirrored = [count + int(has_mirror.sum()),
+                              total + self._context_sign * (has_mirror @ contexts)[perm],
+                              squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
+            self._scale = None
+        if len(checked) == 0 or (self._mirror is None and self._opposite is None):
             return
         spreads = self._spreads_at(checked - first, before, contexts, has_mirror)
         by_set = self._rows_by_set() if len(checked) > 16 else None  # a load: the rows of every set at once
         for row, spread in zip(checked.tolist(), spreads, strict=True):
-            self._check_symmetry(row, spread, by_set)
+            if self._mirror is not None:
+                self._check_symmetry(row, spread, by_set)
+            if self._opposite is not None:
+                self._check_opposite(row, spread, by_set)
 
     add_many = teach_many
 
@@ -232,7 +260,6 @@ class LocalMeaning:
         the batch ``contexts``) had just been taught, had the batch been taught one by one:
         ``before`` is (sum, sum of squares, mirrored moments) before the batch."""
         total, squares, (count, mirror_total, mirror_squares) = before
-        perm, sign = self._context_perm, self._context_sign
         used = contexts[: rows[-1] + 1]
         weighted = has_mirror[: len(used), None] * used
         starts = np.r_[0, rows[:-1] + 1]
@@ -240,8 +267,12 @@ class LocalMeaning:
         def upto(values):  # the sums of values[: row + 1] for each of the rising rows
             return np.cumsum(np.add.reduceat(values, starts, axis=0), axis=0)
 
-        sums = total + upto(used) + mirror_total + sign * upto(weighted)[:, perm]
-        sums_sq = squares + upto(used * used) + mirror_squares + upto(weighted * used)[:, perm]
+        sums = total + upto(used) + mirror_total
+        sums_sq = squares + upto(used * used) + mirror_squares
+        if self._mirror is not None:
+            perm = self._context_perm
+            sums = sums + self._context_sign * upto(weighted)[:, perm]
+            sums_sq = sums_sq + upto(weighted * used)[:, perm]
         counts = self._count - len(contexts) + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
         return np.array([spread_of(int(n), t, q) for n, t, q in zip(counts, sums, sums_sq, strict=True)])
 
@@ -253,27 +284,69 @@ class LocalMeaning:
         other = int(self._mirror_set[set_id])
         if other == set_id:
             return
-        if by_set is None:
-            index = self._store._candidates(self._set_sensors[other])
-            index = index[self._set_of[index] == other]
-        else:
-            order, bounds = by_set
-            index = order[bounds[other]:bounds[other + 1]]
-        rows = index[index < row]  # those taught before it, as when taught one by one: a batch (the
-        # store's load at the next start) compares the same pairs
+        rows = self._rows_before(other, row, by_set)
         if len(rows) == 0:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]
         sensors = self._set_sensors[set_id]
         guess = self._combine(rows, 0, *self._weights(touch, context, sensors, rows[:0], rows, spread=spread))
-        wanted = self._store._deltas[row]
-        sizes = float(np.linalg.norm(wanted) * np.linalg.norm(guess))
-        cosine = float(wanted @ guess) / sizes if sizes > 1e-12 else 0.0
+        cosine = _cosine(self._store._deltas[row], guess)
         self._symmetry[0] += cosine
         self._symmetry[1] += 1
         pair = self._pair_symmetry.setdefault(min(set_id, other), [0.0, 0])
         pair[0] += cosine
         pair[1] += 1
+
+    def _rows_before(self, set_id: int, row: int, by_set: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+        """The examples of set ``set_id`` taught before example ``row``, as when taught one by one: a
+        batch (the store's load at the next start) compares the same pairs."""
+        if by_set is None:
+            index = self._store._candidates(self._set_sensors[set_id])
+            index = index[self._set_of[index] == set_id]
+        else:
+            order, bounds = by_set
+            index = order[bounds[set_id]:bounds[set_id + 1]]
+        return index[index < row]
+
+    def _check_opposite(self, row: int, spread: np.ndarray,
+                        by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Compare taught example ``row`` with the reverse of what the opposite faces, pressed as
+        hard, were taught to mean before it, in its context (``spread``, ``by_set``: as
+        ``_check_symmetry``)."""
+        sensors = self._set_sensors[int(self._set_of[row])]
+        flipped_sensors = self._opposite[sensors]
+        if set(flipped_sensors.tolist()) & set(sensors.tolist()):
+            return  # a face without an opposite (its own), or a touch pressing both sides
+        order = np.argsort(flipped_sensors)
+        other = self._set_id_of(flipped_sensors[order].tolist())
+        if other is None:
+            return
+        rows = self._rows_before(other, row, by_set)
+        if len(rows) == 0:
+            return
+        touch, context = self._store._touches[row], self._store._contexts[row]
+        flipped = np.zeros(self.n_sensors)
+        flipped[flipped_sensors] = touch[sensors]
+        guess = -self._combine(rows, len(rows), *self._weights(flipped, context, flipped_sensors[order], rows,
+                                                                rows[:0], spread=spread))
+        self._opposition[0] += _cosine(self._store._deltas[row], guess)
+        self._opposition[1] += 1
+
+    def _set_id_of(self, sensors: list[int]) -> int | None:
+        """The id of the set pressing exactly ``sensors``, None when none was numbered."""
+        words = [0] * self._store._masks.shape[0]  # its bit mask, as the store keeps it
+        for sensor in sensors:
+            words[sensor >> 6] |= 1 << (sensor & 63)
+        return self._set_ids.get(np.array(words, dtype=np.uint64).tobytes())
+
+    def _opposite_trust(self) -> float:
+        """In [0, 1]: how far a face answers as the reverse of its opposite face's taught meaning,
+        from the comparisons of the two (``_check_opposite``) with ``OPPOSITE_PRIOR``
+        pseudo-comparisons, full from a mean cosine of ``SYMMETRY_TRUST``."""
+        total, count = self._opposition
+        prior_cosine, prior_count = OPPOSITE_PRIOR
+        mean = (total + prior_cosine * prior_count) / (count + prior_count)
+        return float(np.clip(mean / SYMMETRY_TRUST, 0.0, 1.0))
 
     @property
     def symmetric(self) -> bool:
@@ -378,7 +451,29 @@ class LocalMeaning:
 
     def _parts(self, touch: np.ndarray, context: np.ndarray):
         """(the touch without its light contacts, a ``Part`` for each taught set chosen to cover
-        it, the pressed sensors left uncovered)."""
+        it, the pressed sensors left uncovered).  Sensors that no taught set (or its mirror image)
+        covers are then looked up on their opposite faces (option ``opposite``): those parts
+        answer the reverse, as far as the user's opposite faces have meant reverse changes."""
+        touch, parts, remaining = self._cover(touch, context)
+        if self._opposite is None or not remaining.any():
+            return touch, parts, remaining
+        movable = remaining & ~self._seen & (self._opposite != np.arange(self.n_sensors))
+        trust = self._opposite_trust() if movable.any() else 0.0
+        if self._push is not None and self._count:  # where the push response explains the user, it answers
+            trust *= 1 - self._push.fit()[1]
+        if trust <= 0:
+            return touch, parts, remaining
+        flipped = np.zeros(self.n_sensors)
+        flipped[self._opposite[movable]] = touch[movable]
+        for part in self._cover(flipped, context)[1]:
+            sensors = self._opposite[part.sensors]
+            remaining[sensors] = False
+            parts.append(part._replace(sensors=sensors, share=part.share * trust, prior=part.prior * trust,
+                                       sign=-part.sign))
+        return touch, parts, remaining
+
+    def _cover(self, touch: np.ndarray, context: np.ndarray):
+        """``_parts`` without the opposite faces."""
         touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
         context = np.asarray(context, float).reshape(self.n_context)
         remaining = touch > 0
@@ -432,7 +527,7 @@ class LocalMeaning:
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
         push_weight, pushed = push if push is not None else (0.0, None)
         for part in parts:
-            answer = part.share * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
+            answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
             by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
             if push is not None:  # drawn toward the push response, as one example of that support would be
                 support = float(np.sum(part.prior * self._closeness(part.d2)))
@@ -477,8 +572,9 @@ class LocalMeaning:
 class Part(NamedTuple):
     """One taught set covering part of a touch: its ``sensors``; ``rows``, the examples of the set
     then the ``len(rows) - n_real`` whose mirror image is of the set; ``share``, how far their answer
-    counts (1 with real examples, the mirror trust without); and per row the intensity ``ratio``,
-    the context distance ``d2`` and the ``prior``."""
+    counts (1 with real examples, the mirror trust without); per row the intensity ``ratio``,
+    the context distance ``d2`` and the ``prior``; and ``sign``, -1 for a part answered by the
+    examples of the opposite faces."""
 
     sensors: np.ndarray
     rows: np.ndarray
@@ -487,6 +583,7 @@ class Part(NamedTuple):
     ratio: np.ndarray
     d2: np.ndarray
     prior: np.ndarray
+    sign: float = 1.0
 
 
 class SetSensors:
@@ -534,6 +631,11 @@ def symmetry_checked(first: int, end: int) -> np.ndarray:
     bands[later] = np.floor(np.log2(rows[later] // SYMMETRY_ALL)).astype(np.int64)
     steps = np.maximum(1, (SYMMETRY_ALL << bands) // SYMMETRY_PER_DOUBLING)
     return rows[~later | (rows % steps == 0)]
+
+
+def _cosine(a: np.ndarray, b: np.ndarray) -> float:
+    sizes = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b) / sizes if sizes > 1e-12 else 0.0
 
 
 def _fitted(array: np.ndarray, size: int) -> np.ndarray:

@@ -32,7 +32,7 @@ from interpret.local_meaning import LocalMeaning
 
 RIDGE_ALPHA = 0.1
 NOT_SURE_BELOW = 0.05
-OPTIONS = ("mirror", "sensor_joints", "push_response")
+OPTIONS = ("mirror", "opposite", "sensor_joints", "push_response")
 
 
 class _Teachable:
@@ -137,7 +137,8 @@ def make(name: str, n_sensors: int, n_joints: int, **options):
     """A new, empty interpreter of method ``name`` (one of ``METHODS``).
 
     Options (all optional; ``interpret.robot_options.robot_options(robot)`` builds them):
-    ``mirror=(sensor_perm, joint_perm, joint_sign)``, ``sensor_joints`` (n_sensors, n_joints)
+    ``mirror=(sensor_perm, joint_perm, joint_sign)``, ``opposite`` (n_sensors,) the opposite face
+    of each sensor, ``sensor_joints`` (n_sensors, n_joints)
     bool, ``push_response(posture, sensors) -> (len(sensors), n_joints)``.  Methods that cannot
     use an option ignore it; an unknown option is an error.
     """

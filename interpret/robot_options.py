@@ -6,6 +6,8 @@ Qt-free.  The interpreters themselves never see a RobotModel: the editor calls
 
 - ``mirror``: (sensor_perm (n,), joint_perm (m,), joint_sign (m,)): the left/right mirror image of
   a touch is ``touch[sensor_perm]``, of a posture or a posture change ``joint_sign * x[joint_perm]``.
+- ``opposite``: (n,) each sensor's opposite face on its part (itself when it has none): the face
+  whose inward push is the reverse of its own.
 - ``sensor_joints``: (n, m) bool, the joints whose rotation moves each sensor's part.
 - ``push_response``: a function ``(posture (m,), sensors (k,)) -> (k, m)``, how the joints of a
   compliant body would turn per unit inward push on each of the sensors in that posture (the
@@ -63,6 +65,22 @@ def sensor_mirror(robot: RobotModel) -> np.ndarray:
     return best[1]
 
 
+def sensor_opposite(robot: RobotModel) -> np.ndarray:
+    """Each sensor's opposite face (itself when it has none), found geometrically: the sensor of
+    the same part whose normal is reversed and whose centre lies across the part from its own
+    (within 1 cm, seen along the normal), each the other's."""
+    centres, normals, _ = robot.sensor_jacobians(robot.default_posture)
+    parts = np.array([robot.part_index[s.part] for s in robot.sensors])
+    across = centres - np.einsum("ij,ij->i", centres, normals)[:, None] * normals  # seen along the normal
+    distance = np.linalg.norm(across[:, None] - across[None], axis=2)
+    facing = (normals @ normals.T < -0.9) & (parts[:, None] == parts[None])
+    distance = np.where(facing, distance, np.inf)
+    nearest = np.argmin(distance, axis=1) if len(distance) else np.zeros(0, dtype=int)
+    own = np.arange(robot.n_sensors)
+    found = (distance[own, nearest] < MATCH_TOLERANCE_M) & (nearest[nearest] == own)
+    return np.where(found, nearest, own)
+
+
 def sensor_joints(robot: RobotModel) -> np.ndarray:
     """(n_sensors, n_joints) bool: the joints that move each sensor's part."""
     out = np.zeros((robot.n_sensors, robot.n_joints), dtype=bool)
@@ -74,5 +92,5 @@ def sensor_joints(robot: RobotModel) -> np.ndarray:
 def robot_options(robot: RobotModel) -> dict:
     """The keyword arguments of ``interpret.methods.make`` that describe ``robot``."""
     perm, sign = joint_mirror(robot)
-    return {"mirror": (sensor_mirror(robot), perm, sign), "sensor_joints": sensor_joints(robot),
-            "push_response": robot.push_responses}
+    return {"mirror": (sensor_mirror(robot), perm, sign), "opposite": sensor_opposite(robot),
+            "sensor_joints": sensor_joints(robot), "push_response": robot.push_responses}

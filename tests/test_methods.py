@@ -373,3 +373,44 @@ def test_the_physical_teacher_is_answered_on_a_face_never_taught(vision4g):
         error = np.max(np.abs(interpreter.interpret(touch, interpreter.context(posture)) - meant))
         assert error < 0.35 * np.max(np.abs(meant)), vision4g.sensors[sensor].name
         assert error < 0.5 * np.max(np.abs(without.interpret(touch, interpreter.context(posture)) - meant))
+
+
+def test_a_face_never_taught_answers_the_reverse_of_its_opposite_face_while_the_user_agrees():
+    opposite = np.array([1, 0, 3, 2, 4])  # faces 0 / 1 and 2 / 3 are opposite each other; 4 has none
+    interpreter, without = make("default", 5, 2, opposite=opposite), make("default", 5, 2)
+    for one in (interpreter, without):
+        one.teach([0.5, 0, 0, 0, 0], np.zeros(4), [0.2, 0.0])
+    assert interpreter.interpret(np.array([0, 1.0, 0, 0, 0]), np.zeros(4)) == pytest.approx([-0.4, 0.0])
+    assert without.interpret(np.array([0, 1.0, 0, 0, 0]), np.zeros(4)) == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert interpreter.confidence(np.array([0, 0.5, 0, 0, 0]), np.zeros(4)) > 0.3
+    assert interpreter.interpret(np.array([0, 0, 0, 0, 0.5]), np.zeros(4)) == pytest.approx([0.0, 0.0], abs=1e-9)
+    for _ in range(4):  # a user whose opposite faces mean the same change, not the reverse
+        interpreter.teach([0, 0, 0.5, 0, 0], np.zeros(4), [0.0, 0.2])
+        interpreter.teach([0, 0, 0, 0.5, 0], np.zeros(4), [0.0, 0.2])
+    assert interpreter._opposite_trust() == 0.0
+    assert interpreter.interpret(np.array([0, 1.0, 0, 0, 0]), np.zeros(4))[0] == pytest.approx(0.0, abs=0.05)
+    with pytest.raises(ValueError, match="opposite: expected 5 sensor indices"):
+        make("default", 5, 2, opposite=[1, 2, 0, 3, 4])
+
+
+def test_opposite_faces_are_found_on_every_cuboid_and_compared_the_same_after_a_restart(vision4g):
+    options = robot_options(vision4g)
+    opposite = options["opposite"]
+    normals = vision4g.sensor_jacobians(vision4g.default_posture)[1]
+    paired = np.flatnonzero(opposite != np.arange(vision4g.n_sensors))
+    assert len(paired) == vision4g.n_sensors and np.all(opposite[opposite] == np.arange(vision4g.n_sensors))
+    assert np.all(np.einsum("ij,ij->i", normals[paired], normals[opposite[paired]]) < -0.9)
+    assert all(vision4g.sensors[s].part == vision4g.sensors[opposite[s]].part for s in paired)
+    trusts = {}
+    for name in ("cases", "loose"):  # opposite faces mean reverse changes, and a fixed random mix each
+        teacher = hard_teachers(vision4g, 0)[name]
+        interpreter = make("default", vision4g.n_sensors, vision4g.n_joints, **options)
+        run_session(teacher, interpreter, session_targets(teacher, 60, 0),
+                    probe_set(hard_teachers(vision4g, 1)[name], 5, 1, vision4g.n_joints + 2), 60, 30)
+        store = interpreter._store
+        batch = make("default", vision4g.n_sensors, vision4g.n_joints, **options)
+        batch.teach_many(store.touches, store.contexts, store.deltas)
+        assert interpreter._opposition[1] > 0
+        assert batch._opposition == pytest.approx(interpreter._opposition)
+        trusts[name] = interpreter._opposite_trust()
+    assert trusts["cases"] > 0.75 > trusts["loose"]
