@@ -202,7 +202,7 @@ def _dense(method, interpreter, touches, contexts, deltas):
     dense = copy.copy(interpreter)
     dense._store = copy.copy(interpreter._store)
 
-    def scanned(sensors):  # the examples pressing only ``sensors``, by a full scan
+    def scanned(sensors, ordered=True):  # the examples pressing only ``sensors``, by a full scan (rising)
         allowed = np.zeros(pressed.shape[1], bool)
         allowed[sensors] = True
         return np.flatnonzero(~np.any(pressed & ~allowed, axis=1))

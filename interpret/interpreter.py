@@ -265,9 +265,12 @@ class TouchInterpreter:
         touch = np.asarray(touch, float).reshape(self.n_sensors)
         return self._candidates(np.flatnonzero(touch > 0))
 
-    def _candidates(self, pressed: np.ndarray, with_masks: bool = False):
+    def _candidates(self, pressed: np.ndarray, with_masks: bool = False, ordered: bool = True):
         """``candidates`` for the query's pressed sensors ``pressed`` (ascending indices); with
-        ``with_masks``, (those, their bit masks (words, len)), gathered to filter them anyway."""
+        ``with_masks``, (those, their bit masks (words, len)), gathered to filter them anyway.
+        Not ``ordered``: rising within the examples of each pressed sensor's file (so within the
+        examples of one pressed-sensor set, all filed under its lowest sensor), not overall, which
+        saves a sort that costs a third of a query."""
         words = self._masks.shape[0]
         if len(pressed) == 0 or self._count == 0:
             index = np.zeros(0, dtype=np.int64)
@@ -284,9 +287,9 @@ class TouchInterpreter:
             masks.append(self._masks[word].take(index))
             outside |= masks[word] & np.uint64(~query[word] & WORD)
         if not with_masks:
-            return np.sort(index[outside == 0])
+            return np.sort(index[outside == 0]) if ordered else index[outside == 0]
         inside = np.flatnonzero(outside == 0)
-        order = inside[np.argsort(index[inside])]
+        order = inside[np.argsort(index[inside])] if ordered else inside
         return index[order], np.stack([m[order] for m in masks])
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -296,9 +299,13 @@ class TouchInterpreter:
         sensors the query presses, so the ratio runs over the query's pressed columns (which of
         them a candidate presses is read from its bit mask) and the unexplained part is the
         query's total squared intensity minus that of the shared sensors."""
+        return self._kernel_weights(touch, context, ordered=True)
+
+    def _kernel_weights(self, touch: np.ndarray, context: np.ndarray, ordered: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``weights``, the indices ascending only if ``ordered`` (``_candidates``)."""
         touch = np.asarray(touch, float).reshape(self.n_sensors)
         columns = np.flatnonzero(touch > 0)
-        index, masks = self._candidates(columns, with_masks=True)
+        index, masks = self._candidates(columns, with_masks=True, ordered=ordered)
         if len(index) == 0:
             return index, np.zeros(0)
         query = touch[columns]
@@ -329,7 +336,7 @@ class TouchInterpreter:
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints) for a touch in a raw context; zeros with no examples."""
-        index, w = self.weights(touch, context)
+        index, w = self._kernel_weights(touch, context, ordered=False)  # a sum: any order
         if len(index) == 0:
             return np.zeros(self.n_joints)
         return w @ self._deltas.take(index, axis=0)

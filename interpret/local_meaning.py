@@ -477,13 +477,13 @@ class LocalMeaning:
         touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
         context = np.asarray(context, float).reshape(self.n_context)
         remaining = touch > 0
-        index = self._store._candidates(np.flatnonzero(remaining))
+        index = self._store._candidates(np.flatnonzero(remaining), ordered=False)  # rising within a set
         sets = self._set_of[index]
         mirror_index, mirror_sets, trust_of = index[:0], sets[:0], {}
         if self._mirror is not None and remaining.any():
             # an example's mirror image presses only sensors the touch presses iff the example presses
             # only the mirror images of those
-            mirror_index = self._store._candidates(np.sort(self._mirror[0][np.flatnonzero(remaining)]))
+            mirror_index = self._store._candidates(np.sort(self._mirror[0][np.flatnonzero(remaining)]), ordered=False)
             own = self._set_of[mirror_index]
             mirror_sets = self._mirror_set[own]
             keep = mirror_sets != own  # a set that is its own mirror image has no other
