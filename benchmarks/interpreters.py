@@ -1,6 +1,7 @@
 """Interpreter methods compared on every simulated teacher (issue 12), and their query speed.
 
     python benchmarks/interpreters.py            # 300 edits per session, 80 probes, 2 seeds
+    python benchmarks/interpreters.py --seeds 8  # the same over seeds 0-7
     python benchmarks/interpreters.py --quick    # 150 edits, 40 probes, 1 seed
     python benchmarks/interpreters.py --speed    # only the query-speed part
 
@@ -10,7 +11,9 @@ taught/touch ratio in the first and last third of the session, and whether ``def
 below the better of ``kernel`` and ``ridge`` at every scored session length: in touches, and at
 every number of taught meanings (a method that is wrong more often is taught more per touch, so
 at equal touches it has learnt from more examples).  With several seeds the counts are means over
-the seeds of the sessions that got there (a count needs every seed).
+the seeds of the sessions that got there (a count needs every seed); the worst excess is taken
+per seed (the harshest reading: one unlucky session decides) and on the curves averaged over
+the seeds (the expected error at each session length).
 
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
 and ``default`` (also with the ``mirror`` option the editor passes, which also looks up the
@@ -95,12 +98,13 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
                   f"{np.mean([c.taught_ratio(0) for c in cs]):6.2f} {np.mean([c.taught_ratio(2) for c in cs]):6.2f}")
         margin = _worst_margin(curves)
         fewer = _fewer(reach["default"][0], reach["kernel"][0])
-        verdicts.append((name, fewer, margin, _worst_margin_at_equal_teaching(curves)))
+        verdicts.append((name, fewer, margin, _worst_margin_of_means(curves), _worst_margin_at_equal_teaching(curves)))
     print("\ndefault vs kernel (taught meanings to reach 50 %) and vs min(kernel, ridge) at every session length"
-          "\n(in touches; and, last column, at every number of taught meanings):")
-    for name, fewer, margin, equal in verdicts:
-        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg;"
-              f" at equal teaching {equal:+.2f} deg")
+          "\n(in touches, per seed and of the seeds' mean curves; and, last column, at every number of taught"
+          " meanings):")
+    for name, fewer, margin, of_means, equal in verdicts:
+        print(f"  {name:11s} {fewer:>32s}; worst excess over the better of kernel and ridge {margin:+.2f} deg,"
+              f" of the mean curves {of_means:+.2f} deg; at equal teaching {equal:+.2f} deg")
     confidence = np.array([c for c, _ in calibration])
     accepted = np.array([ok for _, ok in calibration], dtype=bool)
     print("\ndefault's confidence against the judges' verdicts, all teachers:")
@@ -136,6 +140,15 @@ def _worst_margin(curves):
         n = min(len(ours), len(best))
         worst = max(worst, float(np.max(ours[1:n] - best[1:n])))  # the empty start is a tie
     return worst
+
+
+def _worst_margin_of_means(curves):
+    """Largest (default - min(kernel, ridge)) over the scored lengths of the curves averaged over
+    the seeds: kernel and ridge each averaged first, as the better method, not the better session."""
+    methods = ("default", "kernel", "ridge")
+    n = min(len(c.error_deg) for method in methods for c in curves[method])
+    mean = {method: np.mean([c.error_deg[:n] for c in curves[method]], axis=0) for method in methods}
+    return float(np.max(mean["default"][1:] - np.minimum(mean["kernel"], mean["ridge"])[1:]))
 
 
 def _worst_margin_at_equal_teaching(curves):
@@ -226,6 +239,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="150 edits, 40 probes, one seed")
     parser.add_argument("--speed", action="store_true", help="only the query-speed part")
     parser.add_argument("--teachers", nargs="*", help="only these teachers")
+    parser.add_argument("--seeds", type=int, default=2, help="seeds 0 .. N-1 (default 2)")
     parser.add_argument("--robot", default="vision4g")
     args = parser.parse_args()
     if not args.speed:
@@ -233,7 +247,7 @@ def main() -> None:
         if args.quick:
             learning(robot, 150, 40, [0], 10, args.teachers)
         else:
-            learning(robot, 300, 80, [0, 1], 10, args.teachers)
+            learning(robot, 300, 80, list(range(args.seeds)), 10, args.teachers)
     speed()
 
 
