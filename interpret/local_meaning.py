@@ -16,7 +16,11 @@ What it changes from the thesis kernel, each kept because it measured better
    in units of the context's spread): meanings that depend on the posture are followed where the
    user taught many, a lone example still answers everywhere.
 4. Intensity closeness.  Examples pressed about as hard as the query weigh more, which follows
-   meanings that do not grow in proportion to the press.
+   meanings that do not grow in proportion to the press: Gaussian in the log intensity ratio with
+   sigma ``INTENSITY_SIGMA`` (0.25: an example pressed 0.6 answers a press of 0.5 at 0.77 of the
+   weight of one pressed 0.5, one pressed 0.3 at 0.12).  Over 12 seeds of the simulated teachers,
+   0.25 lowered the mean probe error by 4 % from 0.5, on the seeds it was chosen on and on four
+   it was not (loose and pairs 0.1 degrees worse on the first eight, the rest better).
 5. Light contacts (intensity <= ``LIGHT``) beside a firmer press are dropped, from examples and
    queries alike: a brushed neighbouring face does not make a new, never-taught touch.
 6. Left-right symmetry (option ``mirror``): every example also answers as its mirror image, so a
@@ -72,7 +76,7 @@ NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
 RIDGE_ALPHA = 0.1
 RIDGE_CONTEXT = True
-INTENSITY_SIGMA = 0.5  # in log intensity ratio
+INTENSITY_SIGMA = 0.25  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
 MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
 LIGHT = 0.1
