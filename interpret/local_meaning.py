@@ -56,11 +56,14 @@ What it changes from the thesis kernel, each kept because it measured better
    does not cover, it answered from far postures where the meaning had changed.
 
 Confidence: the share of the pressed intensity covered by taught sets (those of item 9 times
-their trust, and the push response of item 8 on faces never taught times its weight), each share times its support
-1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised context
-distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH`` (so a
-typical component two spreads away gives e^-1/2), prior_i its intensity closeness (times the
-mirror images' weight of item 6 for them).  One example of the same touch in the same posture gives 0.63.
+their trust, and the push response of item 8 on faces never taught times its weight), each
+share times its support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the
+normalised context distance of example i, c the number of context components, b =
+``CONFIDENCE_BANDWIDTH`` (so a typical component two spreads away gives e^-1/2), prior_i its
+intensity closeness at the broader ``CONFIDENCE_INTENSITY_SIGMA`` (times the mirror images'
+weight of item 6 for them): with item 4's sigma a press at twice the taught intensity counted as
+untaught, and "not sure" came on 36 % of the touches, 76 % of whose answers the judges accepted.
+One example of the same touch in the same posture gives 0.63.
 """
 
 from __future__ import annotations
@@ -86,6 +89,7 @@ SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
 SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
 OPPOSITE_PRIOR = (0.3, 3)  # the same for opposite faces
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
+CONFIDENCE_INTENSITY_SIGMA = 0.5  # the intensity closeness confidence counts (in log intensity ratio)
 
 
 class LocalMeaning:
@@ -566,7 +570,10 @@ class LocalMeaning:
             return 0.0
         covered = 0.0
         for part in parts:
-            support = 1 - np.exp(-np.sum(part.prior * self._closeness(part.d2)))
+            # the intensity closeness at CONFIDENCE_INTENSITY_SIGMA in place of INTENSITY_SIGMA
+            logs = np.log(part.ratio) ** 2
+            prior = part.prior * np.exp(logs / (2 * INTENSITY_SIGMA**2) - logs / (2 * CONFIDENCE_INTENSITY_SIGMA**2))
+            support = 1 - np.exp(-np.sum(prior * self._closeness(part.d2)))
             covered += float(touch[part.sensors].sum()) * support
         if self._push is not None and self._count:  # faces never taught, answered by the push response
             covered += float(touch[uncovered & ~self._seen].sum()) * self._push.fit()[1]
