@@ -39,13 +39,20 @@ def joint_mirror(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     return perm, sign
 
 
-def sensor_mirror(robot: RobotModel) -> np.ndarray:
-    """sensor_perm: each sensor's mirror image (itself when it has none), found geometrically.
+def sensor_geometry(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    """(world centres (n, 3), normals (n, 3)) of the sensors in the default posture."""
+    centres, normals, _ = robot.sensor_jacobians(robot.default_posture)
+    return centres, normals
+
+
+def sensor_mirror(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """sensor_perm: each sensor's mirror image (itself when it has none), found geometrically
+    (``geometry``: ``sensor_geometry(robot)``, when already at hand).
 
     The symmetry plane is the one through the torso normal to the axis along which mirroring the
     sensors in the default posture matches them best; a sensor maps to the sensor whose centre and
     normal are the mirror image of its own within 1 cm."""
-    centres, normals, _ = robot.sensor_jacobians(robot.default_posture)
+    centres, normals = sensor_geometry(robot) if geometry is None else geometry
     best = None
     for axis in range(3):
         flip = np.ones(3)
@@ -65,11 +72,11 @@ def sensor_mirror(robot: RobotModel) -> np.ndarray:
     return best[1]
 
 
-def sensor_opposite(robot: RobotModel) -> np.ndarray:
+def sensor_opposite(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Each sensor's opposite face (itself when it has none), found geometrically: the sensor of
     the same part whose normal is reversed and whose centre lies across the part from its own
-    (within 1 cm, seen along the normal), each the other's."""
-    centres, normals, _ = robot.sensor_jacobians(robot.default_posture)
+    (within 1 cm, seen along the normal), each the other's (``geometry``: as ``sensor_mirror``)."""
+    centres, normals = sensor_geometry(robot) if geometry is None else geometry
     parts = np.array([robot.part_index[s.part] for s in robot.sensors])
     across = centres - np.einsum("ij,ij->i", centres, normals)[:, None] * normals  # seen along the normal
     distance = np.linalg.norm(across[:, None] - across[None], axis=2)
@@ -92,5 +99,6 @@ def sensor_joints(robot: RobotModel) -> np.ndarray:
 def robot_options(robot: RobotModel) -> dict:
     """The keyword arguments of ``interpret.methods.make`` that describe ``robot``."""
     perm, sign = joint_mirror(robot)
-    return {"mirror": (sensor_mirror(robot), perm, sign), "opposite": sensor_opposite(robot),
+    geometry = sensor_geometry(robot)  # one kinematics pass for both
+    return {"mirror": (sensor_mirror(robot, geometry), perm, sign), "opposite": sensor_opposite(robot, geometry),
             "sensor_joints": sensor_joints(robot), "push_response": robot.push_responses}
