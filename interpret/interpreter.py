@@ -116,6 +116,15 @@ def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray,
     return gram, np.vstack([touches.T @ deltas, contexts.T @ deltas])
 
 
+def mask_words(sensors, words: int) -> list[int]:
+    """The bit mask of ``sensors`` (ints) as ``words`` Python integers, bit s % 64 of word s // 64,
+    as the store keeps the examples' masks."""
+    out = [0] * words
+    for sensor in sensors:
+        out[sensor >> 6] |= 1 << (sensor & 63)
+    return out
+
+
 def spread_of(count: int, total: np.ndarray, squares: np.ndarray) -> np.ndarray:
     """Population standard deviation of each component from ``count`` vectors' sum and sum of
     squares; 1 for a component that does not vary (below ``SPREAD_FLOOR``) and when there are none."""
@@ -278,9 +287,7 @@ class TouchInterpreter:
         pressed = pressed.tolist()
         filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
         index = np.concatenate(filed) if len(filed) > 1 else filed[0]
-        query = [0] * words  # the query's bit mask as Python integers, one per word
-        for s in pressed:
-            query[s >> 6] |= 1 << (s & 63)
+        query = mask_words(pressed, words)
         masks = [self._masks[0].take(index)]
         outside = masks[0] & np.uint64(~query[0] & WORD)
         for word in range(1, words):

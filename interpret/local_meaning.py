@@ -72,7 +72,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from interpret.interpreter import Pressed, TouchInterpreter, ridge_moments, spread_of
+from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of
 from interpret.push_prior import PushPrior
 
 NEIGHBOURS = 3
@@ -342,9 +342,7 @@ class LocalMeaning:
 
     def _set_id_of(self, sensors: list[int]) -> int | None:
         """The id of the set pressing exactly ``sensors``, None when none was numbered."""
-        words = [0] * self._store._masks.shape[0]  # its bit mask, as the store keeps it
-        for sensor in sensors:
-            words[sensor >> 6] |= 1 << (sensor & 63)
+        words = mask_words(sensors, self._store._masks.shape[0])
         return self._set_ids.get(np.array(words, dtype=np.uint64).tobytes())
 
     def _opposite_trust(self) -> float:
