@@ -349,10 +349,7 @@ class LocalMeaning:
         """In [0, 1]: how far a face answers as the reverse of its opposite face's taught meaning,
         from the comparisons of the two (``_check_opposite``) with ``OPPOSITE_PRIOR``
         pseudo-comparisons, full from a mean cosine of ``SYMMETRY_TRUST``."""
-        total, count = self._opposition
-        prior_cosine, prior_count = OPPOSITE_PRIOR
-        mean = (total + prior_cosine * prior_count) / (count + prior_count)
-        return float(np.clip(mean / SYMMETRY_TRUST, 0.0, 1.0))
+        return float(np.clip(_mean_cosine(self._opposition, *OPPOSITE_PRIOR) / SYMMETRY_TRUST, 0.0, 1.0))
 
     @property
     def symmetric(self) -> bool:
@@ -366,9 +363,7 @@ class LocalMeaning:
         return self._mirror is not None and self._trust() >= SYMMETRY_TRUST
 
     def _trust(self) -> float:
-        total, count = self._symmetry
-        prior_cosine, prior_count = SYMMETRY_PRIOR
-        return (total + prior_cosine * prior_count) / (count + prior_count)
+        return _mean_cosine(self._symmetry, *SYMMETRY_PRIOR)
 
     def _mirror_trust(self, set_ids: np.ndarray) -> np.ndarray:
         """Per set, in [0, 1]: how far its mirror images answer.  The comparisons of that set and
@@ -382,8 +377,8 @@ class LocalMeaning:
         overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
         out = np.empty(len(set_ids))
         for k, set_id in enumerate(set_ids.tolist()):
-            total, count = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), (0.0, 0))
-            out[k] = (total + overall * prior_count) / (count + prior_count) / SYMMETRY_TRUST
+            pair = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), (0.0, 0))
+            out[k] = _mean_cosine(pair, overall, prior_count) / SYMMETRY_TRUST
         return np.clip(out, 0.0, 1.0)
 
     # -- answering ----------------------------------------------------------------------------
@@ -640,6 +635,13 @@ def symmetry_checked(first: int, end: int) -> np.ndarray:
     bands[later] = np.floor(np.log2(rows[later] // SYMMETRY_ALL)).astype(np.int64)
     steps = np.maximum(1, (SYMMETRY_ALL << bands) // SYMMETRY_PER_DOUBLING)
     return rows[~later | (rows % steps == 0)]
+
+
+def _mean_cosine(comparisons, prior_cosine: float, prior_count: int) -> float:
+    """The mean of the cosines of ``comparisons`` (sum, count) with ``prior_count`` pseudo-comparisons
+    at ``prior_cosine``."""
+    total, count = comparisons
+    return (total + prior_cosine * prior_count) / (count + prior_count)
 
 
 def _cosine(a: np.ndarray, b: np.ndarray) -> float:
