@@ -9,8 +9,9 @@ standard deviation, with components that do not vary (spread < 1e-6) left unscal
 Queries are fast for large databases: an inverted index lists, for every sensor, the examples whose
 lowest pressed sensor it is, so a query looks only at the examples filed under one of its own
 pressed sensors; each example's pressed-sensor set is a bit mask (one uint64 word per 64 sensors),
-and those that need a sensor the query does not press (the kernel gives them zero weight) are
-dropped with a few integer operations before any floating-point work. Examples are appended to
+filed beside it so that a query reads its sensors' masks as a few contiguous blocks, and those
+that need a sensor the query does not press (the kernel gives them zero weight) are dropped with a
+few integer operations before any floating-point work. Examples are appended to
 arrays grown by doubling, so adding one is O(1) amortised; ``add_many`` adds a batch at once.
 """
 
@@ -150,11 +151,13 @@ class TouchInterpreter:
         self._log_products = np.zeros(16)  # log of the product of each example's pressed intensities
         self._norms: np.ndarray | None = None  # cached |c_i / spread|^2 (see _scaled_norms)
         self._spread2: np.ndarray | None = None  # cached spread()^2, dropped when examples are added
-        self._masks = np.zeros((max(1, (n_sensors + 63) // 64), 16), dtype=np.uint64)  # (words, capacity)
         self._sum = np.zeros(self.n_context)
         self._sum_sq = np.zeros(self.n_context)
-        # inverted index: for each sensor, the examples whose lowest pressed sensor it is
+        # inverted index: for each sensor, the examples whose lowest pressed sensor it is, and their
+        # bit masks (words, capacity)
+        self._words = max(1, (n_sensors + 63) // 64)
         self._filed = [np.zeros(4, dtype=np.int64) for _ in range(n_sensors)]
+        self._filed_masks = [np.zeros((self._words, 4), dtype=np.uint64) for _ in range(n_sensors)]
         self._filed_count = np.zeros(n_sensors, dtype=np.int64)
 
     @property
@@ -205,7 +208,6 @@ class TouchInterpreter:
         self._touches[rows] = touches
         self._contexts[rows] = contexts
         self._deltas[rows] = deltas
-        self._masks[:, rows] = pressed.masks(self.n_sensors).T
         self._log_products[rows] = pressed.log_products()
         self._sum += contexts.sum(axis=0)
         self._spread2 = None
@@ -213,8 +215,9 @@ class TouchInterpreter:
         lowest = pressed.lowest()
         order = np.argsort(lowest, kind="stable")
         sensors, starts = np.unique(lowest[order], return_index=True)
-        for sensor, chunk in zip(sensors, np.split(order + self._count, starts[1:]), strict=True):
-            self._file(int(sensor), chunk)
+        masks = pressed.masks(self.n_sensors).T  # (words, count)
+        for sensor, chunk in zip(sensors, np.split(order, starts[1:]), strict=True):
+            self._file(int(sensor), chunk + self._count, masks[:, chunk])
         self._count += count
 
     def _validated(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray, Pressed]:
@@ -241,14 +244,19 @@ class TouchInterpreter:
                              "pressed sensor")
         return touches, contexts, deltas, pressed
 
-    def _file(self, sensor: int, examples: np.ndarray) -> None:
+    def _file(self, sensor: int, examples: np.ndarray, masks: np.ndarray) -> None:
+        """File ``examples`` (ids) and their bit ``masks`` (words, len) under ``sensor``."""
         used = self._filed_count[sensor]
-        filed = self._filed[sensor]
+        filed, filed_masks = self._filed[sensor], self._filed_masks[sensor]
         if used + len(examples) > len(filed):
-            grown = np.zeros(max(2 * len(filed), used + len(examples)), dtype=np.int64)
-            grown[:used] = filed[:used]
-            self._filed[sensor] = filed = grown
+            size = max(2 * len(filed), used + len(examples))
+            self._filed[sensor] = np.zeros(size, dtype=np.int64)
+            self._filed[sensor][:used] = filed[:used]
+            self._filed_masks[sensor] = np.zeros((self._words, size), dtype=np.uint64)
+            self._filed_masks[sensor][:, :used] = filed_masks[:, :used]
+            filed, filed_masks = self._filed[sensor], self._filed_masks[sensor]
         filed[used:used + len(examples)] = examples
+        filed_masks[:, used:used + len(examples)] = masks
         self._filed_count[sensor] = used + len(examples)
 
     def _grow(self, minimum: int = 0) -> None:
@@ -261,9 +269,6 @@ class TouchInterpreter:
         log_products = np.zeros(size)
         log_products[: len(self._log_products)] = self._log_products
         self._log_products = log_products
-        masks = np.zeros((self._masks.shape[0], size), dtype=np.uint64)
-        masks[:, : self._masks.shape[1]] = self._masks
-        self._masks = masks
 
     def spread(self) -> np.ndarray:
         """Population standard deviation of each context component over the stored examples."""
@@ -280,24 +285,26 @@ class TouchInterpreter:
         Not ``ordered``: rising within the examples of each pressed sensor's file (so within the
         examples of one pressed-sensor set, all filed under its lowest sensor), not overall, which
         saves a sort that costs a third of a query."""
-        words = self._masks.shape[0]
+        words = self._words
         if len(pressed) == 0 or self._count == 0:
             index = np.zeros(0, dtype=np.int64)
             return (index, np.zeros((words, 0), dtype=np.uint64)) if with_masks else index
         pressed = pressed.tolist()
-        filed = [self._filed[s][: self._filed_count[s]] for s in pressed]
-        index = np.concatenate(filed) if len(filed) > 1 else filed[0]
+        counts = self._filed_count
+        if len(pressed) > 1:
+            index = np.concatenate([self._filed[s][: counts[s]] for s in pressed])
+            masks = np.concatenate([self._filed_masks[s][:, : counts[s]] for s in pressed], axis=1)
+        else:
+            only = pressed[0]
+            index, masks = self._filed[only][: counts[only]], self._filed_masks[only][:, : counts[only]]
         query = mask_words(pressed, words)
-        masks = [self._masks[0].take(index)]
         outside = masks[0] & np.uint64(~query[0] & WORD)
         for word in range(1, words):
-            masks.append(self._masks[word].take(index))
             outside |= masks[word] & np.uint64(~query[word] & WORD)
-        if not with_masks:
-            return np.sort(index[outside == 0]) if ordered else index[outside == 0]
         inside = np.flatnonzero(outside == 0)
-        order = inside[np.argsort(index[inside])] if ordered else inside
-        return index[order], np.stack([m[order] for m in masks])
+        if ordered:
+            inside = inside[np.argsort(index.take(inside))]
+        return (index.take(inside), masks.take(inside, axis=1)) if with_masks else index.take(inside)
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``.

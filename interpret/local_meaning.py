@@ -216,7 +216,7 @@ class LocalMeaning:
         self._scale = None
         self._set_of = _fitted(self._set_of, self._count + count)
         rows = slice(self._count, self._count + count)
-        keys, inverse = unique_rows(self._store._masks[:, rows].T)  # the store has just made them
+        keys, inverse = unique_rows(pressed.masks(self._store.n_sensors))
         self._set_of[rows] = self._set_ids_of(keys)[inverse.ravel()]
         self._count += count
 
@@ -342,7 +342,7 @@ class LocalMeaning:
 
     def _set_id_of(self, sensors: list[int]) -> int | None:
         """The id of the set pressing exactly ``sensors``, None when none was numbered."""
-        words = mask_words(sensors, self._store._masks.shape[0])
+        words = mask_words(sensors, self._store._words)
         return self._set_ids.get(np.array(words, dtype=np.uint64).tobytes())
 
     def _opposite_trust(self) -> float:
