@@ -113,6 +113,18 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
         if inside.any():
             print(f"  confidence {low:.2f}-{min(high, 1):.2f}: {inside.sum():5d} touches, "
                   f"{accepted[inside].mean():.0%} accepted")
+    if accepted.any() and not accepted.all():
+        print(f"  chance that an accepted answer had a higher confidence than a refused one (AUC): "
+              f"{_ranking_score(confidence, accepted):.3f}")
+
+
+def _ranking_score(scores: np.ndarray, positive: np.ndarray) -> float:
+    """The probability that a random positive scores above a random negative, ties counting half
+    (the area under the ROC curve, by the Mann-Whitney rank sum)."""
+    _, inverse, counts = np.unique(scores, return_inverse=True, return_counts=True)
+    mid_ranks = np.cumsum(counts) - (counts - 1) / 2  # the mean rank of each tied group (from 1)
+    n_pos, n_neg = int(positive.sum()), int((~positive).sum())
+    return float((mid_ranks[inverse][positive].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
 
 
 def _mean_count(counts):

@@ -55,14 +55,24 @@ What it changes from the thesis kernel, each kept because it measured better
    error halved by a quarter and the mean probe error by 2 %; used on every face a taught set
    does not cover, it answered from far postures where the meaning had changed.
 
-Confidence: the share of the pressed intensity covered by taught sets (those of item 9 times
-their trust, and the push response of item 8 on faces never taught times its weight), each
-share times its support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the
-normalised context distance of example i, c the number of context components, b =
-``CONFIDENCE_BANDWIDTH`` (so a typical component two spreads away gives e^-1/2), prior_i its
-intensity closeness at the broader ``CONFIDENCE_INTENSITY_SIGMA`` (times the mirror images'
-weight of item 6 for them): with item 4's sigma a press at twice the taught intensity counted as
-untaught, and "not sure" came on 36 % of the touches, 76 % of whose answers the judges accepted.
+Confidence: the share of the pressed intensity that the answer has grounds for, face by face.
+A taught set (those of item 9 times their trust) counts as sure as S = support * agreement:
+support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised
+context distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH``
+(so a typical component two spreads away gives e^-1/2), prior_i its intensity closeness at the
+broader ``CONFIDENCE_INTENSITY_SIGMA`` (times the mirror images' weight of item 6 for them): with
+item 4's sigma a press at twice the taught intensity counted as untaught, and "not sure" came on
+36 % of the touches, 76 % of whose answers the judges accepted.  The agreement is 1 - the RMS
+spread of the examples' changes (times their intensity ratios, weighted by k_i) about their
+mean, over the mean's length, so a face taught often because its meaning keeps changing (with
+the posture, say) is not the surest of all.  Where the push response of item 8 counts with
+weight p, a taught set counts 1 - (1 - S)(1 - p) (its answer is drawn toward the response, and
+is right if either is) and a face never taught p.  Over the simulated teachers (2 seeds), the
+agreement and the push response took the chance that an accepted answer had a higher
+confidence than a refused one from 0.63 to 0.72; before them the answers at 0.75 and above were
+the least accepted (49 % of 144 touches) and "not sure" came on 18 % of the touches with 64 %
+of those answers accepted (users whose limbs move as they yield were asked about answers the
+push response had right), now on 13 % with 48 % accepted, and 86-92 % above 0.05.
 One example of the same touch in the same posture gives 0.63.
 """
 
@@ -417,12 +427,16 @@ class LocalMeaning:
         w = self._normalised(d2, prior)
         if not len(w):
             return np.zeros(self.n_joints)
-        scaled = w * ratio
-        out = scaled[:n_real] @ self._store._deltas.take(rows[:n_real], axis=0)
+        return w @ self._changes(rows, n_real, ratio)
+
+    def _changes(self, rows, n_real, ratio) -> np.ndarray:
+        """(len(rows), n_joints): each example's change times its intensity ratio, the first
+        ``n_real`` as taught, the rest mirrored."""
+        changes = self._store._deltas.take(rows, axis=0) * ratio[:, None]
         if n_real < len(rows):
             _, joint_perm, joint_sign = self._mirror
-            out = out + joint_sign * (scaled[n_real:] @ self._store._deltas.take(rows[n_real:], axis=0))[joint_perm]
-        return out
+            changes[n_real:] = joint_sign * changes[n_real:][:, joint_perm]
+        return changes
 
     @staticmethod
     def _normalised(d2, prior) -> np.ndarray:
@@ -544,6 +558,22 @@ class LocalMeaning:
                 out += untrusted * (context @ ridge[self.n_sensors:])
         return out
 
+    def _agreement(self, part: Part, kernel: np.ndarray) -> float:
+        """In [0, 1]: how far the examples of ``part`` that confidence counts (weights ``kernel``)
+        agree: 1 - the weighted RMS spread of their changes (times their intensity ratios) about
+        their weighted mean, over the mean's length; 1 for a single example."""
+        total = float(kernel.sum())
+        if len(kernel) < 2 or total <= 0:
+            return 1.0
+        changes = self._changes(part.rows, part.n_real, part.ratio)
+        w = kernel / total
+        mean = w @ changes
+        size = float(np.linalg.norm(mean))
+        if size <= 1e-12:
+            return 0.0
+        spread = float(np.sqrt(w @ np.sum((changes - mean) ** 2, axis=1)))
+        return max(0.0, 1.0 - spread / size)
+
     def _closeness(self, d2: np.ndarray) -> np.ndarray:
         """The confidence kernel of context distances ``d2`` (module docstring)."""
         return np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
@@ -562,14 +592,17 @@ class LocalMeaning:
         if total <= 0:
             return 0.0
         covered = 0.0
+        push_weight = self._push.fit()[1] if self._push is not None and self._count else 0.0
         for part in parts:
             # the intensity closeness at CONFIDENCE_INTENSITY_SIGMA in place of INTENSITY_SIGMA
             logs = np.log(part.ratio) ** 2
             prior = part.prior * np.exp(logs / (2 * INTENSITY_SIGMA**2) - logs / (2 * CONFIDENCE_INTENSITY_SIGMA**2))
-            support = 1 - np.exp(-np.sum(prior * self._closeness(part.d2)))
-            covered += float(touch[part.sensors].sum()) * support
-        if self._push is not None and self._count:  # faces never taught, answered by the push response
-            covered += float(touch[uncovered & ~self._seen].sum()) * self._push.fit()[1]
+            kernel = prior * self._closeness(part.d2)
+            sure = (1 - np.exp(-np.sum(kernel))) * self._agreement(part, kernel)
+            # the answer is drawn toward the push response: sure unless both the examples and it fail
+            covered += float(touch[part.sensors].sum()) * (1 - (1 - sure) * (1 - push_weight))
+        # faces never taught, answered by the push response
+        covered += float(touch[uncovered & ~self._seen].sum()) * push_weight
         return covered / total
 
 

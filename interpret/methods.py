@@ -7,8 +7,8 @@ built by ``context(posture, orientation)``, and ``delta`` (n_joints,) rad.  ``co
 context)`` in [0, 1] says how well the taught examples cover the touch: 0 when nothing taught
 applies, 0.63 for one taught example of the same touch in the same posture, towards 1 with
 several.  The editor asks the user to show the meaning ("not sure: show me") below
-``NOT_SURE_BELOW``: over the simulated teachers 64 % of default's answers below it were accepted
-by the teacher's judge, about 90 % of those between it and 0.75 (benchmarks/interpreters.py
+``NOT_SURE_BELOW``: over the simulated teachers (13 % of the touches) 48 % of default's answers
+below it were accepted by the teacher's judge, 86-92 % of those above it (benchmarks/interpreters.py
 prints the table).
 
 - ``kernel``: the thesis kernel (Eq. 3.3 with its omega), exactly (interpret.interpreter).

@@ -184,6 +184,20 @@ def test_confidence_grows_with_support_and_is_zero_for_an_untaught_face():
         interpreter.confidence(touch, context) / 2)
 
 
+def test_confidence_is_lower_where_the_taught_examples_disagree():
+    touch, context = np.array([0.5, 0.0]), np.zeros(4)
+    agreeing, disagreeing, reversed_ = make("default", 2, 2), make("default", 2, 2), make("default", 2, 2)
+    for delta in ([0.1, 0.0], [0.1, 0.01], [0.09, 0.0]):
+        agreeing.teach(touch, context, delta)
+    for delta in ([0.1, 0.0], [0.0, 0.1], [0.1, 0.1]):
+        disagreeing.teach(touch, context, delta)
+    for delta in ([0.1, 0.0], [-0.1, 0.0]):
+        reversed_.teach(touch, context, delta)
+    sure, unsure = agreeing.confidence(touch, context), disagreeing.confidence(touch, context)
+    assert 0.8 < sure <= 1.0 and 0.2 < unsure < 0.6 * sure  # the same support, 3 examples each
+    assert reversed_.confidence(touch, context) == 0.0  # taught both ways: nothing to be sure of
+
+
 def test_default_beats_kernel_on_a_short_session_of_two_kinds_of_teacher(vision4g):
     options = robot_options(vision4g)
     for name, teacher_of in (("direct", lambda seed: DirectTeacher(vision4g)),
@@ -308,6 +322,12 @@ def test_a_user_who_moves_limbs_as_they_yield_is_answered_on_faces_never_taught(
     error = np.max(np.abs(interpreter.interpret(touch, context) - meant))
     assert error < 0.4 * np.max(np.abs(meant))  # most of the way there after 30 examples
     assert error < 0.5 * np.max(np.abs(without.interpret(touch, context) - meant))
+    weight = interpreter._push.fit()[1]
+    assert 0.5 < weight < 1 and interpreter.confidence(touch, context) == pytest.approx(weight)
+    assert without.confidence(touch, context) == 0.0
+    taught, far = np.eye(6)[0] * 0.5, np.full(5, 5.0)  # a taught face, far from where it was taught
+    unsure = without.confidence(taught, far)
+    assert 0 < unsure < 0.5 and interpreter.confidence(taught, far) == pytest.approx(1 - (1 - unsure) * (1 - weight))
 
 
 def test_a_user_whose_meanings_do_not_follow_the_push_is_answered_as_without_it():
