@@ -335,7 +335,8 @@ class TouchInterpreter:
         distance2 = self._scaled_norms().take(index) - shared
         distance2 -= 2 * (self._contexts.take(index, axis=0) @ scaled_query)
         distance2 += float(context @ scaled_query) + float(query @ query)
-        ratio = np.exp(logs - self._log_products.take(index))  # in logs: many light presses do not underflow
+        with np.errstate(over="ignore"):  # a ratio past 1e308 (an example pressed at 1e-310) is inf, as it is
+            ratio = np.exp(logs - self._log_products.take(index))  # in logs: many light presses do not underflow
         return index, ratio / (1.0 + np.sqrt(np.maximum(distance2, 0.0)))
 
     def _squared_spread(self) -> np.ndarray:
@@ -355,4 +356,5 @@ class TouchInterpreter:
         index, w = self._kernel_weights(touch, context, ordered=False)  # a sum: any order
         if len(index) == 0:
             return np.zeros(self.n_joints)
-        return w @ self._deltas.take(index, axis=0)
+        with np.errstate(invalid="ignore", over="ignore"):  # an infinite weight gives inf or NaN: the caller refuses it
+            return w @ self._deltas.take(index, axis=0)

@@ -395,6 +395,20 @@ def test_an_unsure_interpreter_asks_to_be_shown(editor):
     assert editor.pedal_up() is not None
 
 
+def test_a_non_finite_answer_moves_nothing(editor):
+    messages = []
+    editor.message.connect(messages.append)
+    editor.set_method("kernel")
+    editor.touch({"bodyFront": 1e-310})  # a legal, if absurd, intensity
+    editor.pedal_down()
+    editor.set_joint("neck", 0.3)
+    editor.pedal_up()
+    before, steps = editor.posture(), editor.history.labels()
+    assert np.all(editor.touch({"bodyFront": 1.0}) == 0)  # the kernel's ratio 1e310 overflows: inf * 0 = NaN
+    assert editor.posture() == pytest.approx(before) and editor.history.labels() == steps
+    assert "no finite change" in messages[-1] and "kernel" in messages[-1]
+
+
 def test_switching_the_method_keeps_the_meanings(editor):
     editor.touch({"bodyFront": 0.5})
     editor.pedal_down()

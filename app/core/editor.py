@@ -435,7 +435,12 @@ class Editor:
         context = self.context() if context is None else np.asarray(context, float)
         before = self.touch_target.posture()
         interpreter = self.teaching.interpreter
-        delta = interpreter.interpret(pattern.intensities, context)
+        delta = np.asarray(interpreter.interpret(pattern.intensities, context), float)
+        if delta.shape != (self.robot.n_joints,) or not np.all(np.isfinite(delta)):
+            # e.g. the thesis kernel's intensity ratio overflowing on an example pressed at 1e-310
+            self.message.emit(f"Touch: the {self.teaching.method} interpreter gave no finite change for this "
+                              "touch; nothing moved")
+            return None
         self.last_confidence = float(interpreter.confidence(pattern.intensities, context))
         after = self.robot.clamp(before + delta)
         names = ", ".join(self.robot.sensors[k].name for k in pattern.pressed)
