@@ -222,6 +222,18 @@ def test_the_context_has_the_measured_orientation_of_a_connected_robot(editor):
     assert editor.teaching.last.context[-2:] == pytest.approx([0.2, -0.1])
 
 
+@pytest.mark.parametrize("orientation", [[np.nan, 0.0], [1e150, 0.0], [0.2, -7.0], [-0.5, 0.0], [0.2, np.inf]])
+def test_an_orientation_that_is_none_counts_as_unknown(editor, orientation):
+    class Broken(TiltedCountingBackend):
+        def latest_state(self):
+            state = super().latest_state()
+            return RobotState(state.time_s, state.posture, state.powered, state.touch, np.array(orientation))
+
+    editor.robot_session.connect_backend(Broken(editor.robot))
+    editor.tick(editor.clock())
+    assert editor.context()[-2:] == pytest.approx([0, 0])
+
+
 @pytest.mark.parametrize("text, kind, detail", [
     ("model", "model", {}),
     ("sim", "sim", {"env": "flat", "stand": False}),

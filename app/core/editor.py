@@ -46,6 +46,7 @@ from robot.motion_io import load_motion, save_motion
 from robot.touch import TouchPattern
 
 TRANSITION_S = 0.25  # the on-screen animation of a touch's change
+ANGLE_SLACK = 1e-6  # rounding allowed outside an inclination in [0, pi] and a heading in [-pi, pi]
 
 
 def open_store(path: Path | None) -> tuple[MeaningStore, str | None]:
@@ -383,8 +384,10 @@ class Editor:
             orientation = state.recording.orientation_at(state.cursor_s)
         elif state.live is not None and self.robot_session.can("imu"):
             orientation = np.asarray(state.live.orientation, float).reshape(2)
-        if not np.all(np.isfinite(orientation)):
-            orientation = np.zeros(2)
+        inclination, heading = orientation
+        if not (math.isfinite(inclination) and math.isfinite(heading) and -ANGLE_SLACK <= inclination <= math.pi
+                + ANGLE_SLACK and abs(heading) <= math.pi + ANGLE_SLACK):
+            orientation = np.zeros(2)  # unknown: not measured, or not an orientation (a damaged recording)
         return self.teaching.interpreter.context(posture, orientation)
 
     def touch(self, intensities: Mapping[str, float]) -> np.ndarray:
