@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from interpret.store import Example, MeaningStoreError
+from interpret.store import Example, MeaningStoreError, magnitude_problem
 from robot.atomic import write_atomic
 from robot.regular_files import open_regular
 
@@ -131,6 +131,9 @@ def parse_example(path: Path, where: str, item: dict) -> Example:
         if item.get(name) is None:
             raise MeaningStoreError(path, f"{where}.{name}", "missing; expected an array of numbers")
         vectors.append(_vector(path, f"{where}.{name}", item[name]))
+        problem = magnitude_problem(vectors[-1]) if name != "touch" else None
+        if problem:
+            raise MeaningStoreError(path, f"{where}.{name}", problem)
     return Example(*vectors, _text(path, f"{where}.robot", item.get("robot")),
                    _text(path, f"{where}.motion", item.get("motion")),
                    _number(path, f"{where}.keyframe_time_s", item.get("keyframe_time_s"), None),

@@ -47,6 +47,7 @@ from robot.regular_files import check_regular
 
 SQLITE_HEADER = b"SQLite format 3\x00"
 LOAD_CHUNK_ROWS = 5000
+MAGNITUDE_LIMIT = 100.0  # rad (and m/s): no angle, posture change or speed of a small humanoid comes near
 
 
 class MeaningStoreError(InputError):
@@ -75,7 +76,19 @@ class Example:
             value = np.asarray(getattr(self, name), dtype=float)
             if value.ndim != 1 or not np.all(np.isfinite(value)):
                 raise ValueError(f"example.{name}: expected a 1-D array of finite numbers")
+            problem = magnitude_problem(value) if name != "touch" else None
+            if problem:
+                raise ValueError(f"example.{name}: {problem}")
             object.__setattr__(self, name, value)
+
+
+def magnitude_problem(values: np.ndarray) -> str | None:
+    """What is wrong with a context or posture change whose values reach beyond
+    ``MAGNITUDE_LIMIT`` (damage, not a posture), or None."""
+    largest = float(np.max(np.abs(values), initial=0.0))
+    if largest <= MAGNITUDE_LIMIT:
+        return None
+    return f"expected angles in radians (and speeds in m/s) within ±{MAGNITUDE_LIMIT:g}, found {largest:.3g}"
 
 
 @dataclass(frozen=True)
@@ -658,13 +671,15 @@ class MeaningStore:
             skipped += [SkippedRow(int(i), "touch: sparse sensor numbers must rise and stay below the sensor count")
                         for i in ids[damaged]]
             touch, vectors, ids = touch[~damaged], vectors[~damaged], ids[~damaged]
-        finite = np.isfinite(vectors.sum(axis=1)) & np.isfinite(touch.sum(axis=1))  # one pass; rows that
-        if not finite.all():  # fail it are looked at value by value (huge finite values can sum to inf)
-            finite[~finite] = np.isfinite(vectors[~finite]).all(axis=1) & np.isfinite(touch[~finite]).all(axis=1)
+        # context and delta within +-MAGNITUDE_LIMIT (a NaN fails both comparisons); the touch's own
+        # range is checked below, which a NaN fails too
+        finite = (vectors.max(axis=1, initial=0.0) <= MAGNITUDE_LIMIT) & (vectors.min(axis=1, initial=0.0)
+                                                                         >= -MAGNITUDE_LIMIT)
         strongest = touch.max(axis=1, initial=0.0)
         touch_ok = (touch.min(axis=1, initial=0.0) >= 0) & (strongest > 0) & (strongest <= 1)
         if not (finite & touch_ok).all():
-            skipped += [SkippedRow(int(i), "a vector holds NaN or infinite values") for i in ids[~finite]]
+            skipped += [SkippedRow(int(i), "a vector holds NaN, infinite or implausible values (context and delta "
+                                   f"are angles in radians within ±{MAGNITUDE_LIMIT:g})") for i in ids[~finite]]
             skipped += [SkippedRow(int(i), "touch: expected intensities in [0, 1], at least one above 0")
                         for i in ids[finite & ~touch_ok]]
             keep = finite & touch_ok

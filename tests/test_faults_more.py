@@ -76,7 +76,7 @@ def test_the_symmetry_a_batch_measures_is_the_one_teaching_one_by_one_measured()
 def _example(k):
     from interpret.store import Example
 
-    return Example(np.array([0.5, 0.0, 0.2]), np.array([0.1, float(k)]), np.array([0.01 * k, 0.0]), "vision4g")
+    return Example(np.array([0.5, 0.0, 0.2]), np.array([0.1, 0.001 * k]), np.array([0.01 * k, 0.0]), "vision4g")
 
 
 @pytest.mark.parametrize("how", ["replaced", "deleted"])

@@ -252,6 +252,18 @@ def test_arrays_loads_in_chunks_with_progress(tmp_path, monkeypatch):
     assert loaded.ids[0] == 1 and 3 not in loaded.ids
 
 
+def test_a_stored_row_of_implausible_numbers_is_skipped_and_named(tmp_path):
+    with MeaningStore(tmp_path / "m.sqlite") as store:
+        for k in range(3):
+            store.add_example("ana", example(k / 10))
+        store._db.execute("UPDATE examples SET context = ? WHERE id = 2", (np.array([1e150, 0]).tobytes(),))
+        loaded = store.arrays("ana", "vision4g")
+    assert list(loaded.ids) == [1, 3] and [s.id for s in loaded.skipped] == [2]
+    assert "implausible" in loaded.skipped[0].reason and "radians" in loaded.skipped[0].reason
+    with pytest.raises(ValueError, match=r"example\.delta: expected angles in radians .* found 1e\+03"):
+        Example(np.ones(1), np.zeros(2), np.array([0.0, -1000.0]))
+
+
 def test_arrays_of_an_unknown_user_are_empty(tmp_path):
     with MeaningStore(tmp_path / "m.sqlite") as store:
         loaded = store.arrays("nobody", "vision4g", sizes=(3, 2, 2))
@@ -300,6 +312,10 @@ BAD_IMPORTS = {  # name: (file name, text, what the message names)
     "NaN keyframe time": ("nan.json", json.dumps({"format": "touchmotion.meanings",
                                                   "examples": [{**GOOD_ITEM, "keyframe_time_s": float("nan")}]}),
                           "examples[0].keyframe_time_s"),
+    "a posture change of 1e300 rad": ("huge.json", json.dumps({"format": "touchmotion.meanings",
+                                                               "examples": [{**GOOD_ITEM, "delta": [1e300]}]}),
+                                      "examples[0].delta"),
+    "a CSV context of 1e6 rad": ("huge.csv", "robot,touch,context,delta\nv,[1],[1e6],[0]\n", "line 2.context"),
     "a user that is not a name": ("user.json", json.dumps({"format": "touchmotion.meanings", "user": [1]}), "user"),
     "a CSV field over the limit": ("field.csv", "robot,touch,context,delta\nv," + "1" * 200_000 + ",[0],[0]\n",
                                    "line 2"),
