@@ -15,6 +15,10 @@ the seeds of the sessions that got there (a count needs every seed); the worst e
 per seed (the harshest reading: one unlucky session decides) and on the curves averaged over
 the seeds (the expected error at each session length).
 
+Confidence: ``default``'s confidence of every touch against the judge's verdict on its answer,
+in bins (below ``NOT_SURE_BELOW`` the editor says "not sure: show me"), and the chance that an
+accepted answer had a higher confidence than a refused one (AUC; 0.5 would be no better than chance).
+
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
 and ``default`` (also with the ``mirror`` option the editor passes, which also looks up the
 mirror image of the query's sensors), against a dense numpy evaluation over all examples in the same run (``kernel``:
