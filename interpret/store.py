@@ -673,16 +673,16 @@ class MeaningStore:
             touch, vectors, ids = touch[~damaged], vectors[~damaged], ids[~damaged]
         # context and delta within +-MAGNITUDE_LIMIT (a NaN fails both comparisons); the touch's own
         # range is checked below, which a NaN fails too
-        finite = (vectors.max(axis=1, initial=0.0) <= MAGNITUDE_LIMIT) & (vectors.min(axis=1, initial=0.0)
+        plausible = (vectors.max(axis=1, initial=0.0) <= MAGNITUDE_LIMIT) & (vectors.min(axis=1, initial=0.0)
                                                                          >= -MAGNITUDE_LIMIT)
         strongest = touch.max(axis=1, initial=0.0)
         touch_ok = (touch.min(axis=1, initial=0.0) >= 0) & (strongest > 0) & (strongest <= 1)
-        if not (finite & touch_ok).all():
+        if not (plausible & touch_ok).all():
             skipped += [SkippedRow(int(i), "a vector holds NaN, infinite or implausible values (context and delta "
-                                   f"are angles in radians within ±{MAGNITUDE_LIMIT:g})") for i in ids[~finite]]
+                                   f"are angles in radians within ±{MAGNITUDE_LIMIT:g})") for i in ids[~plausible]]
             skipped += [SkippedRow(int(i), "touch: expected intensities in [0, 1], at least one above 0")
-                        for i in ids[finite & ~touch_ok]]
-            keep = finite & touch_ok
+                        for i in ids[plausible & ~touch_ok]]
+            keep = plausible & touch_ok
             touch, vectors, ids = touch[keep], vectors[keep], ids[keep]
         skipped.sort(key=lambda row: row.id)
         return ids, touch, vectors, skipped
