@@ -188,16 +188,13 @@ class Simulation:
         self._check_health(end_s)
         self._imu_backlog.append((*self.imu(), count * self._timestep_s))
         if len(self._imu_backlog) >= IMU_BACKLOG:
-            self._filtered()
+            self.orientation()
 
     def orientation(self) -> np.ndarray:
-        """(inclination, heading) of the torso as its IMU estimates it (``RobotState.orientation``)."""
-        return self._filtered()
-
-    def _filtered(self) -> np.ndarray:
-        """The IMU filter's (inclination, heading), every reading since the last call filtered in
-        order: an open-loop run that never reads the orientation does not pay for the filter at
-        every step, and one that does gets the very same estimate."""
+        """(inclination, heading) of the torso as its IMU estimates it (``RobotState.orientation``):
+        the filter's, every reading since the last call filtered in order, so an open-loop run that
+        never reads the orientation does not pay for the filter at every step, and one that does
+        gets the very same estimate."""
         update = self.imu_filter.update
         for accel, gyro, dt_s in self._imu_backlog:
             update(accel, gyro, dt_s)
@@ -268,4 +265,4 @@ class Simulation:
     def state(self) -> RobotState:
         com, com_velocity = self.com()
         return RobotState(self.time_s, self.posture(), self.powered.copy(), self.touch(),
-                          self._filtered(), None, self.base_qpos(), com, com_velocity)
+                          self.orientation(), None, self.base_qpos(), com, com_velocity)
