@@ -11,6 +11,19 @@ import math
 
 import numpy as np
 
+ANGLE_SLACK = 1e-6  # rounding allowed outside an inclination in [0, pi] and a heading in [-pi, pi]
+
+
+def known_orientation(orientation) -> np.ndarray:
+    """``orientation`` as (inclination, heading) floats when it is one (inclination in [0, pi],
+    heading in [-pi, pi], as ``inclination_heading`` gives them), else zeros, the orientation
+    unknown: NaN, or numbers no IMU gives (a damaged recording, a broken sensor)."""
+    inclination, heading = np.asarray(orientation, float).reshape(2).tolist()
+    if (math.isfinite(inclination) and math.isfinite(heading) and -ANGLE_SLACK <= inclination <= math.pi
+            + ANGLE_SLACK and abs(heading) <= math.pi + ANGLE_SLACK):
+        return np.array([inclination, heading])
+    return np.zeros(2)
+
 
 def inclination_heading(q: np.ndarray) -> np.ndarray:
     """(inclination, heading) rad of a body -> world unit quaternion."""

@@ -40,13 +40,13 @@ from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
 from interpret.store import Example, MeaningStore
 from robot.events import Event
+from robot.imu import known_orientation
 from robot.model import RobotModel, load_robot
 from robot.motion import KeyframeMotion
 from robot.motion_io import load_motion, save_motion
 from robot.touch import TouchPattern
 
 TRANSITION_S = 0.25  # the on-screen animation of a touch's change
-ANGLE_SLACK = 1e-6  # rounding allowed outside an inclination in [0, pi] and a heading in [-pi, pi]
 
 
 def open_store(path: Path | None) -> tuple[MeaningStore, str | None]:
@@ -383,12 +383,8 @@ class Editor:
             posture = state.recording.sample(state.cursor_s)[0].copy()
             orientation = state.recording.orientation_at(state.cursor_s)
         elif state.live is not None and self.robot_session.can("imu"):
-            orientation = np.asarray(state.live.orientation, float).reshape(2)
-        inclination, heading = orientation
-        if not (math.isfinite(inclination) and math.isfinite(heading) and -ANGLE_SLACK <= inclination <= math.pi
-                + ANGLE_SLACK and abs(heading) <= math.pi + ANGLE_SLACK):
-            orientation = np.zeros(2)  # unknown: not measured, or not an orientation (a damaged recording)
-        return self.teaching.interpreter.context(posture, orientation)
+            orientation = state.live.orientation
+        return self.teaching.interpreter.context(posture, known_orientation(orientation))
 
     def touch(self, intensities: Mapping[str, float]) -> np.ndarray:
         """A completed touch, {sensor name: intensity in [0, 1]}: interpreted and applied at the
