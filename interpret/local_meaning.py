@@ -474,8 +474,7 @@ class LocalMeaning:
             return touch, parts, remaining
         movable = remaining & ~self._seen & (self._opposite != np.arange(self.n_sensors))
         trust = self._opposite_trust() if movable.any() else 0.0
-        if self._push is not None and self._count:  # where the push response explains the user, it answers
-            trust *= 1 - self._push.fit()[1]
+        trust *= 1 - self._push_weight()  # where the push response explains the user, it answers
         if trust <= 0:
             return touch, parts, remaining
         flipped = np.zeros(self.n_sensors)
@@ -535,7 +534,17 @@ class LocalMeaning:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers
         (a set answered by mirror images alone: as far as they are trusted, the rest by ridge),
         each drawn toward the body's push response as far as the user's meanings follow it."""
-        touch, parts, uncovered = self._parts(touch, context)
+        return self._answer(context, *self._parts(touch, context))
+
+    def interpret_with_confidence(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, float]:
+        """(``interpret``, ``confidence``) from one look-up of the taught sets that cover the touch:
+        the editor asks both of every touch."""
+        covered = self._parts(touch, context)
+        return self._answer(context, *covered), self._confidence(*covered)
+
+    def _answer(self, context: np.ndarray, touch: np.ndarray, parts: list[Part], uncovered: np.ndarray
+                ) -> np.ndarray:
+        """``interpret`` of a touch covered (``_parts``) by ``parts``, ``uncovered`` left over."""
         context = np.asarray(context, float).reshape(self.n_context)
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
@@ -574,6 +583,10 @@ class LocalMeaning:
         spread = float(np.sqrt(w @ np.sum((changes - mean) ** 2, axis=1)))
         return max(0.0, 1.0 - spread / size)
 
+    def _push_weight(self) -> float:
+        """In [0, 1]: how far the body's push response explains what the user taught (0 without it)."""
+        return self._push.fit()[1] if self._push is not None and self._count else 0.0
+
     def _closeness(self, d2: np.ndarray) -> np.ndarray:
         """The confidence kernel of context distances ``d2`` (module docstring)."""
         return np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
@@ -587,12 +600,15 @@ class LocalMeaning:
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
         """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
-        touch, parts, uncovered = self._parts(touch, context)
+        return self._confidence(*self._parts(touch, context))
+
+    def _confidence(self, touch: np.ndarray, parts: list[Part], uncovered: np.ndarray) -> float:
+        """``confidence`` of a touch covered (``_parts``) by ``parts``, ``uncovered`` left over."""
         total = float(touch.sum())
         if total <= 0:
             return 0.0
         covered = 0.0
-        push_weight = self._push.fit()[1] if self._push is not None and self._count else 0.0
+        push_weight = self._push_weight()
         for part in parts:
             # the intensity closeness at CONFIDENCE_INTENSITY_SIGMA in place of INTENSITY_SIGMA
             logs = np.log(part.ratio) ** 2

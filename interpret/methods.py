@@ -36,13 +36,16 @@ OPTIONS = ("mirror", "opposite", "sensor_joints", "push_response")
 
 
 class _Teachable:
-    """``teach`` / ``teach_many`` / ``confidence`` on top of a TouchInterpreter's storage."""
+    """``teach`` / ``teach_many`` / ``interpret_with_confidence`` on top of a TouchInterpreter's storage."""
 
     def teach(self, touch: np.ndarray, context: np.ndarray, delta: np.ndarray) -> None:
         self.add(touch, context, delta)
 
     def teach_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray) -> None:
         self.add_many(touches, contexts, deltas)
+
+    def interpret_with_confidence(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, float]:
+        return self.interpret(touch, context), self.confidence(touch, context)
 
 
 class KernelMethod(_Teachable, TouchInterpreter):

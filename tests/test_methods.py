@@ -434,3 +434,22 @@ def test_opposite_faces_are_found_on_every_cuboid_and_compared_the_same_after_a_
         assert batch._opposition == pytest.approx(interpreter._opposition)
         trusts[name] = interpreter._opposite_trust()
     assert trusts["cases"] > 0.75 > trusts["loose"]
+
+
+def test_interpret_with_confidence_is_both_answers_from_one_look_up(vision4g):
+    options = robot_options(vision4g)
+    rng = np.random.default_rng(2)
+    for name in METHODS:
+        interpreter = make(name, vision4g.n_sensors, vision4g.n_joints, **options)
+        for _ in range(60):
+            touch = np.zeros(vision4g.n_sensors)
+            touch[rng.choice(vision4g.n_sensors, rng.integers(1, 3), replace=False)] = rng.uniform(0.1, 1)
+            interpreter.teach(touch, rng.normal(scale=0.3, size=vision4g.n_joints + 2),
+                              rng.normal(scale=0.2, size=vision4g.n_joints))
+        for _ in range(30):
+            touch = np.zeros(vision4g.n_sensors)
+            touch[rng.choice(vision4g.n_sensors, rng.integers(1, 4), replace=False)] = rng.uniform(0.1, 1)
+            context = rng.normal(scale=0.3, size=vision4g.n_joints + 2)
+            answer, confidence = interpreter.interpret_with_confidence(touch, context)
+            assert np.array_equal(answer, interpreter.interpret(touch, context)), name
+            assert confidence == interpreter.confidence(touch, context), name

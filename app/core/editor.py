@@ -434,13 +434,14 @@ class Editor:
         context = self.context() if context is None else np.asarray(context, float)
         before = self.touch_target.posture()
         interpreter = self.teaching.interpreter
-        delta = np.asarray(interpreter.interpret(pattern.intensities, context), float)
+        delta, confidence = interpreter.interpret_with_confidence(pattern.intensities, context)
+        delta = np.asarray(delta, float)
         if delta.shape != (self.robot.n_joints,) or not np.all(np.isfinite(delta)):
             # e.g. the thesis kernel's intensity ratio overflowing on an example pressed at 1e-310
             self.message.emit(f"Touch: the {self.teaching.method} interpreter gave no finite change for this "
                               "touch; nothing moved")
             return None
-        self.last_confidence = float(interpreter.confidence(pattern.intensities, context))
+        self.last_confidence = float(confidence)
         after = self.robot.clamp(before + delta)
         names = ", ".join(self.robot.sensors[k].name for k in pattern.pressed)
         self.edit(f"Touch {names}", lambda: self.touch_target.apply(after), cause="touch")
