@@ -194,16 +194,17 @@ class TouchInterpreter:
                       np.asarray(delta, float).reshape(1, self.n_joints))
 
     def add_many(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, checked: bool = False,
-                 pressed: Pressed | None = None) -> None:
+                 pressed: Pressed | None = None) -> np.ndarray:
         """Add a batch of examples (E, n), (E, c), (E, m) in one pass (the editor loads 100k at start);
-        ``checked``: the caller has already passed them through ``_validated``, which gave ``pressed``."""
+        ``checked``: the caller has already passed them through ``_validated``, which gave ``pressed``.
+        Returns the batch's bit masks (E, words), made for the index anyway."""
         if not checked:
             touches, contexts, deltas, pressed = self._validated(touches, contexts, deltas)
         elif pressed is None:
             pressed = Pressed.of(touches)
         count = touches.shape[0]
         if count == 0:
-            return
+            return np.zeros((0, self._words), dtype=np.uint64)
         if self._count + count > self._touches.shape[0]:
             self._grow(self._count + count)
         rows = slice(self._count, self._count + count)
@@ -221,6 +222,7 @@ class TouchInterpreter:
         for sensor, chunk in zip(sensors, np.split(order, starts[1:]), strict=True):
             self._file(int(sensor), chunk + self._count, masks[:, chunk])
         self._count += count
+        return masks.T
 
     def _validated(self, touches, contexts, deltas) -> tuple[np.ndarray, np.ndarray, np.ndarray, Pressed]:
         """The batch as float arrays of the right widths, and the touches' pressed entries; raises

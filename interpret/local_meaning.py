@@ -222,11 +222,11 @@ class LocalMeaning:
         count = touches.shape[0]
         if count == 0:
             return
-        self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed)
+        masks = self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed)
         self._scale = None
         self._set_of = _fitted(self._set_of, self._count + count)
         rows = slice(self._count, self._count + count)
-        keys, inverse = unique_rows(pressed.masks(self._store.n_sensors))
+        keys, inverse = unique_rows(masks)
         self._set_of[rows] = self._set_ids_of(keys)[inverse.ravel()]
         self._count += count
 

@@ -98,16 +98,17 @@ class RidgeMethod(_Teachable, TouchInterpreter):
         self._seen = np.zeros(n_sensors, dtype=bool)
         self._map: np.ndarray | None = None
 
-    def add_many(self, touches, contexts, deltas) -> None:
+    def add_many(self, touches, contexts, deltas) -> np.ndarray:
         touches, contexts, deltas, pressed = self._validated(touches, contexts, deltas)
         first = self.n_examples
-        super().add_many(touches, contexts, deltas, checked=True, pressed=pressed)
+        masks = super().add_many(touches, contexts, deltas, checked=True, pressed=pressed)
         rows = slice(first, self.n_examples)  # the stored contiguous copies multiply fastest
         gram, cross = ridge_moments(self._touches[rows], self._contexts[rows], self._deltas[rows], pressed)
         self._gram += gram
         self._cross += cross
         self._seen[pressed.sensors] = True
         self._map = None
+        return masks
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         if self.n_examples == 0:
