@@ -306,9 +306,11 @@ class TouchInterpreter:
         for word in range(1, words):
             outside |= masks[word] & np.uint64(~query[word] & WORD)
         inside = np.flatnonzero(outside == 0)
+        chosen = index.take(inside)
         if ordered:
-            inside = inside[np.argsort(index.take(inside))]
-        return (index.take(inside), masks.take(inside, axis=1)) if with_masks else index.take(inside)
+            order = np.argsort(chosen)
+            inside, chosen = inside[order], chosen[order]
+        return (chosen, masks.take(inside, axis=1)) if with_masks else chosen
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(indices, kernel weights) of the examples that can answer ``touch`` in ``context``.
