@@ -5,6 +5,10 @@
     python benchmarks/interpreters.py --quick    # 150 edits, 40 probes, 1 seed
     python benchmarks/interpreters.py --speed    # only the query-speed part
 
+The sessions run through sim.runner: a local process pool (``--workers K``, default the CPU
+count) or a Dask cluster (``--scheduler tcp://HOST:PORT``); every session carries its own seed,
+so the figures are the same however they run.
+
 Learning: per teacher and method (interpret.protocol): taught meanings until the probe error falls
 to 50 % and 25 % of the empty interpreter's ("-" never), the final probe error (degrees), the
 taught/touch ratio in the first and last third of the session, and whether ``default`` is at or
@@ -29,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import functools
 import os
 import statistics
 import sys
@@ -42,6 +47,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from app.experiment_cmd import positive  # noqa: E402
 from interpret.hard_teachers import hard_teachers  # noqa: E402
 from interpret.kernel import predict  # noqa: E402
 from interpret.methods import NOT_SURE_BELOW, make  # noqa: E402
@@ -49,6 +55,7 @@ from interpret.protocol import probe_set, run_session, session_targets  # noqa: 
 from interpret.robot_options import robot_options  # noqa: E402
 from interpret.teachers import TEACHERS  # noqa: E402
 from robot.model import load_robot  # noqa: E402
+from sim.runner import run_tasks  # noqa: E402
 
 METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
 
@@ -56,21 +63,42 @@ METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
 _MISSING: set[str] = set()
 
 
-def teachers(robot, seed):
+def teachers(robot, seed, quiet=False):
     out = {}
     for name, cls in TEACHERS.items():
         try:
             out[name] = cls(robot)
         except ValueError as error:  # the primitive teacher needs sensors only some robots have
-            if name not in _MISSING:
+            if name not in _MISSING and not quiet:
                 _MISSING.add(name)
                 print(f"(no {name} teacher: {error})")
     out.update(hard_teachers(robot, seed))
     return out
 
 
-def learning(robot, edits, n_probes, seeds, score_every, only=None):
-    options = robot_options(robot)
+def session(task):
+    """One seeded session (a runner task): (robot name, teacher name, seed, method, edits, probes,
+    score every) -> (its Curve, the (confidence, accepted) of each touch when the method is default)."""
+    spec, name, seed, method, edits, n_probes, score_every = task
+    robot = _robot(spec)
+    probes = probe_set(teachers(robot, 1000 + seed, quiet=True)[name], n_probes, 1000 + seed, robot.n_joints + 2)
+    teacher = teachers(robot, seed, quiet=True)[name]
+    interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
+    calibration = []
+    log = (lambda t, c, ok, conf: calibration.append((conf, ok))) if method == "default" else None
+    curve = run_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits, score_every,
+                        on_touch=log)
+    return curve, calibration
+
+
+@functools.lru_cache(maxsize=4)
+def _robot(spec):
+    """The robot ``spec`` (a name, folder or file) names, loaded once per process."""
+    return load_robot(spec)
+
+
+def learning(spec, edits, n_probes, seeds, score_every, only=None, workers=None, scheduler=None):
+    robot = _robot(spec)
     names = list(teachers(robot, 0))
     if only:
         names = [n for n in names if n in only]
@@ -78,20 +106,18 @@ def learning(robot, edits, n_probes, seeds, score_every, only=None):
           f"seeds {list(seeds)}")
     print(f"{'teacher':11s} {'method':16s} {'empty':>6s} {'to 50%':>7s} {'to 25%':>7s} {'final':>6s} "
           f"{'first':>6s} {'last':>6s}")
+    tasks = [(spec, name, seed, method, edits, n_probes, score_every)
+             for name in names for seed in seeds for method in METHOD_ORDER]
+    results = dict(zip(tasks, run_tasks(session, tasks, workers=workers, scheduler=scheduler), strict=True))
     verdicts = []
     calibration = []  # (confidence, accepted) of every touch answered by default
     for name in names:
         curves = {m: [] for m in METHOD_ORDER}
         for seed in seeds:
-            probe_teacher = teachers(robot, 1000 + seed)[name]
-            probes = probe_set(probe_teacher, n_probes, 1000 + seed, robot.n_joints + 2)
             for method in METHOD_ORDER:
-                teacher = teachers(robot, seed)[name]
-                targets = session_targets(teacher, edits, seed)
-                interpreter = make(method, robot.n_sensors, robot.n_joints, **options)
-                log = calibration.append if method == "default" else None
-                curves[method].append(run_session(teacher, interpreter, targets, probes, edits, score_every,
-                                                  on_touch=log and (lambda t, c, ok, conf, log=log: log((conf, ok)))))
+                curve, touches = results[(spec, name, seed, method, edits, n_probes, score_every)]
+                curves[method].append(curve)
+                calibration.extend(touches)
         reach = {}
         for method in METHOD_ORDER:
             cs = curves[method]
@@ -257,13 +283,15 @@ def main() -> None:
     parser.add_argument("--teachers", nargs="*", help="only these teachers")
     parser.add_argument("--seeds", type=int, default=2, help="seeds 0 .. N-1 (default 2)")
     parser.add_argument("--robot", default="vision4g")
+    parser.add_argument("--workers", type=positive(int, "whole number of worker processes"), metavar="K",
+                        help="local worker processes for the sessions (default: the CPU count; 1 runs them here)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the sessions on this Dask cluster")
     args = parser.parse_args()
     if not args.speed:
-        robot = load_robot(args.robot)
         if args.quick:
-            learning(robot, 150, 40, [0], 10, args.teachers)
+            learning(args.robot, 150, 40, [0], 10, args.teachers, args.workers, args.scheduler)
         else:
-            learning(robot, 300, 80, list(range(args.seeds)), 10, args.teachers)
+            learning(args.robot, 300, 80, list(range(args.seeds)), 10, args.teachers, args.workers, args.scheduler)
     speed()
 
 
