@@ -26,7 +26,9 @@ accepted answer had a higher confidence than a refused one (AUC; 0.5 would be no
 Speed: a query at 100k examples (1-3 of 90 sensors each) with 6 sensors pressed, for ``kernel``
 and ``default`` (also with the ``mirror`` option the editor passes, which also looks up the
 mirror image of the query's sensors), against a dense numpy evaluation over all examples in the same run (``kernel``:
-interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan).
+interpret.kernel.predict; ``default``: the same method with its index replaced by a full scan);
+and for ``default``, a query of one face that examples pressed only together with others (item 10
+of interpret.local_meaning: the answers to their other faces are taken off their changes).
 """
 
 from __future__ import annotations
@@ -231,17 +233,25 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
     # left-right pairs of sensors and of joints, as the editor passes for a symmetric robot
     mirror = (np.arange(n_sensors).reshape(-1, 2)[:, ::-1].ravel(), np.arange(n_joints).reshape(-1, 2)[:, ::-1].ravel(),
               -np.ones(n_joints))
+    # a face pressed only together with others, never alone: answered by what those examples leave
+    paired = touches.copy()
+    alone = (paired[:, 0] > 0) & ((paired > 0).sum(axis=1) == 1)
+    paired[alone, 1] = 0.5
+    lone = np.zeros(n_sensors)
+    lone[0] = 0.6
     print(f"\nquery speed: {count:,} examples, {pressed} sensors pressed (median of {repeats})")
-    for method, options in (("kernel", {}), ("default", {}), ("default", {"mirror": mirror})):
+    for label, method, options, examples, touch in (
+            ("kernel", "kernel", {}, touches, query), ("default", "default", {}, touches, query),
+            ("default (mirror)", "default", {"mirror": mirror}, touches, query),
+            ("default, 1 face taught only with others", "default", {}, paired, lone)):
         interpreter = make(method, n_sensors, n_joints, **options)
         start = time.perf_counter()
-        interpreter.teach_many(touches, contexts, deltas)
+        interpreter.teach_many(examples, contexts, deltas)
         load_s = time.perf_counter() - start
-        ours_ms, answer = _median_ms(lambda i=interpreter: i.interpret(query, context), repeats)
-        dense = _dense(method, interpreter, touches, contexts, deltas)
-        dense_ms, expected = _median_ms(lambda d=dense: d(query, context), max(5, repeats // 20))
-        assert np.allclose(answer, expected), f"{method}: the fast and the dense answers disagree"
-        label = method + (" (mirror)" if options else "")
+        ours_ms, answer = _median_ms(lambda i=interpreter, t=touch: i.interpret(t, context), repeats)
+        dense = _dense(method, interpreter, examples, contexts, deltas)
+        dense_ms, expected = _median_ms(lambda d=dense, t=touch: d(t, context), max(5, repeats // 20))
+        assert np.allclose(answer, expected), f"{label}: the fast and the dense answers disagree"
         print(f"  {label:18s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
               f"ratio {dense_ms / ours_ms:.0f}x; teach_many of {count:,} examples {load_s:.2f} s")
 

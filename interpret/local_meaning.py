@@ -54,6 +54,18 @@ What it changes from the thesis kernel, each kept because it measured better
    taught: over 8 seeds of the simulated teachers it cut the meanings taught before the probe
    error halved by a quarter and the mean probe error by 2 %; used on every face a taught set
    does not cover, it answered from far postures where the meaning had changed.
+10. Faces taught only together with others: a pressed face that no taught set covers, but that
+   taught examples pressed with other faces, answers what those examples leave once the answer to
+   their other faces (in their own context, where taught sets cover them all) is taken off: a
+   user who showed the hand and the elbow pressed together has shown the elbow's part too
+   (superposition read backwards).  It needs ``RESIDUAL_MIN`` such examples (one leftover
+   carries all the error of the answer it is taken from), and the ``RESIDUAL_MAX`` nearest
+   answer.  On the same taught examples (8 sessions taught without it), it lowered the pairs
+   teacher's probe error by 0.11-0.27 degrees at each length scored (50 to 300 edits), on no
+   seed raising it, and moved the mixed teacher's by -0.01 to +0.05; with one such example
+   pairs gained 0.4-0.9 degrees but mixed lost up to 0.29 (one seed 1.4).  Over 12 whole
+   sessions, pairs' mean probe error fell from 2.96 to 2.80 degrees; on neony (2 seeds), from
+   5.22 to 4.89, its final error from 4.45 to 3.02, below ridge's 3.66.
 
 Confidence: the share of the pressed intensity that the answer has grounds for, face by face.
 A taught set (those of item 9 times their trust) counts as sure as S = support * agreement:
@@ -100,6 +112,8 @@ SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
 OPPOSITE_PRIOR = (0.3, 3)  # the same for opposite faces
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 CONFIDENCE_INTENSITY_SIGMA = 0.5  # the intensity closeness confidence counts (in log intensity ratio)
+RESIDUAL_MIN = 2  # examples a face taught only with others needs before what they leave answers for it
+RESIDUAL_MAX = 6  # the most of them (the nearest) that answer, of at most 4 x as many tried
 
 
 class LocalMeaning:
@@ -422,17 +436,21 @@ class LocalMeaning:
         prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
         return ratio, d2, prior
 
-    def _combine(self, rows, n_real, ratio, d2, prior) -> np.ndarray:
-        """The answer of ``rows``: their first ``n_real`` as taught, the rest as mirror images."""
+    def _combine(self, rows, n_real, ratio, d2, prior, explained=None) -> np.ndarray:
+        """The answer of ``rows``: their first ``n_real`` as taught, the rest as mirror images
+        (``explained``: what of each row's change its other faces explain, taken off first)."""
         w = self._normalised(d2, prior)
         if not len(w):
             return np.zeros(self.n_joints)
-        return w @ self._changes(rows, n_real, ratio)
+        return w @ self._changes(rows, n_real, ratio, explained)
 
-    def _changes(self, rows, n_real, ratio) -> np.ndarray:
-        """(len(rows), n_joints): each example's change times its intensity ratio, the first
-        ``n_real`` as taught, the rest mirrored."""
-        changes = self._store._deltas.take(rows, axis=0) * ratio[:, None]
+    def _changes(self, rows, n_real, ratio, explained=None) -> np.ndarray:
+        """(len(rows), n_joints): each example's change (less ``explained``, when given) times its
+        intensity ratio, the first ``n_real`` as taught, the rest mirrored."""
+        changes = self._store._deltas.take(rows, axis=0)
+        if explained is not None:
+            changes = changes - explained
+        changes = changes * ratio[:, None]
         if n_real < len(rows):
             _, joint_perm, joint_sign = self._mirror
             changes[n_real:] = joint_sign * changes[n_real:][:, joint_perm]
@@ -470,6 +488,11 @@ class LocalMeaning:
         covers are then looked up on their opposite faces (option ``opposite``): those parts
         answer the reverse, as far as the user's opposite faces have meant reverse changes."""
         touch, parts, remaining = self._cover(touch, context)
+        for sensor in np.flatnonzero(remaining & self._seen).tolist():  # taught only with other faces
+            part = self._residual_part(touch, context, sensor)
+            if part is not None:
+                remaining[sensor] = False
+                parts.append(part)
         if self._opposite is None or not remaining.any():
             return touch, parts, remaining
         movable = remaining & ~self._seen & (self._opposite != np.arange(self.n_sensors))
@@ -485,6 +508,40 @@ class LocalMeaning:
             parts.append(part._replace(sensors=sensors, share=part.share * trust, prior=part.prior * trust,
                                        sign=-part.sign))
         return touch, parts, remaining
+
+    def _residual_part(self, touch: np.ndarray, context: np.ndarray, sensor: int) -> Part | None:
+        """The part of ``touch`` on ``sensor``, a face no taught set covers but pressed with others
+        in taught examples: each such example's change less the answer, in its own context, to its
+        other faces (covered by taught sets), scaled and weighed as a set's examples are; the
+        ``RESIDUAL_MAX`` nearest of those whose other faces are covered, None with fewer than
+        ``RESIDUAL_MIN`` (item 10 of the module docstring)."""
+        sets = self._set_sensors.containing(sensor)
+        sets = sets[self._set_sensors.sizes(sets) > 1]
+        if not len(sets):
+            return None
+        member = np.zeros(len(self._set_sensors), dtype=bool)
+        member[sets] = True
+        rows = np.flatnonzero(member[self._set_of[: self._count]])  # in the order taught
+        sensors = np.array([sensor])
+        ratio, d2, prior = self._weights(touch, context, sensors, rows, rows[:0])
+        usable = np.flatnonzero(prior > 0)
+        nearest = usable[np.argsort(d2[usable] - 2 * np.log(prior[usable]), kind="stable")]
+        chosen, explained = [], []
+        for k in nearest[: 4 * RESIDUAL_MAX].tolist():
+            row = int(rows[k])
+            rest = self._store._touches[row].copy()
+            rest[sensor] = 0.0
+            own_context = self._store._contexts[row]
+            covered = self._cover(rest, own_context)
+            if covered[1] and not covered[2].any():
+                chosen.append(k)
+                explained.append(self._answer(own_context, *covered))
+                if len(chosen) == RESIDUAL_MAX:
+                    break
+        if len(chosen) < RESIDUAL_MIN:
+            return None
+        return Part(sensors, rows[chosen], len(chosen), 1.0, ratio[chosen], d2[chosen], prior[chosen],
+                    explained=np.array(explained))
 
     def _cover(self, touch: np.ndarray, context: np.ndarray):
         """``_parts`` without the opposite faces."""
@@ -551,7 +608,8 @@ class LocalMeaning:
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
         push_weight, pushed = push if push is not None else (0.0, None)
         for part in parts:
-            answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior)
+            answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior,
+                                                            part.explained)
             by_ridge[part.sensors] = (1 - part.share) * touch[part.sensors]
             if push is not None:  # drawn toward the push response, as one example of that support would be
                 support = float(np.sum(part.prior * self._closeness(part.d2)))
@@ -574,7 +632,7 @@ class LocalMeaning:
         total = float(kernel.sum())
         if len(kernel) < 2 or total <= 0:
             return 1.0
-        changes = self._changes(part.rows, part.n_real, part.ratio)
+        changes = self._changes(part.rows, part.n_real, part.ratio, part.explained)
         w = kernel / total
         mean = w @ changes
         size = float(np.linalg.norm(mean))
@@ -627,7 +685,8 @@ class Part(NamedTuple):
     then the ``len(rows) - n_real`` whose mirror image is of the set; ``share``, how far their answer
     counts (1 with real examples, the mirror trust without); per row the intensity ``ratio``,
     the context distance ``d2`` and the ``prior``; and ``sign``, -1 for a part answered by the
-    examples of the opposite faces."""
+    examples of the opposite faces; ``explained``, for a part answered by examples that also press
+    other faces, what of each example's change those faces explain (``_residual_part``)."""
 
     sensors: np.ndarray
     rows: np.ndarray
@@ -637,6 +696,7 @@ class Part(NamedTuple):
     d2: np.ndarray
     prior: np.ndarray
     sign: float = 1.0
+    explained: np.ndarray | None = None
 
 
 class SetSensors:
@@ -655,6 +715,11 @@ class SetSensors:
         if not 0 <= index < self._count:
             raise IndexError(f"set {index}: {self._count} sets")
         return self._flat[self._start[index]:self._start[index + 1]]
+
+    def containing(self, sensor: int) -> np.ndarray:
+        """The ids (rising) of the sets that press ``sensor``."""
+        hits = np.flatnonzero(self._flat[: self._start[self._count]] == sensor)
+        return np.searchsorted(self._start[1: self._count + 1], hits, side="right")
 
     def sizes(self, indices: np.ndarray) -> np.ndarray:
         """How many sensors each of the sets ``indices`` presses."""

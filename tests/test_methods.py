@@ -105,6 +105,31 @@ def test_default_superposes_two_faces_taught_apart_without_halving():
         assert both == pytest.approx([0.2 * share, -0.3 * share]), name
 
 
+def test_a_face_taught_only_with_another_answers_what_those_examples_leave():
+    """Hand taught alone, hand and elbow together: the elbow alone gets the rest of the pair's
+    change, from two such examples (one is not enough; ridge guesses then), and a batch load
+    answers as teaching one by one does."""
+    hand, elbow = np.array([0.5, 0, 0]), np.array([0, 0.5, 0])
+    contexts = np.array([[0.0, 0, 0, 0, 0], [0.1, 0, 0, 0, 0], [-0.1, 0, 0, 0, 0]])
+    taught = [(hand, contexts[0], [0.2, 0.0, 0.0]), (hand, contexts[1], [0.2, 0.0, 0.0]),
+              (hand + elbow, contexts[1], [0.2, 0.3, 0.0]), (hand + elbow, contexts[2], [0.2, 0.3, 0.0])]
+    one_by_one = make("default", 3, 3)
+    for touch, context, delta in taught[:3]:
+        one_by_one.teach(touch, context, delta)
+    index, _ = one_by_one.weights(elbow, contexts[0])
+    assert len(index) == 0 and not np.allclose(one_by_one.interpret(elbow, contexts[0]), [0.0, 0.3, 0.0], atol=0.03)
+    one_by_one.teach(*taught[3])
+    answer = one_by_one.interpret(elbow, contexts[0])
+    assert answer == pytest.approx([0.0, 0.3, 0.0], abs=1e-9)
+    assert one_by_one.interpret(elbow / 2, contexts[0]) == pytest.approx([0.0, 0.15, 0.0], abs=1e-9)
+    index, weights = one_by_one.weights(elbow, contexts[0])
+    assert sorted(index.tolist()) == [2, 3] and weights.sum() == pytest.approx(1.0)
+    assert one_by_one.confidence(elbow, contexts[0]) > 0.5
+    batch = make("default", 3, 3)
+    batch.teach_many(*(np.array(column) for column in zip(*taught, strict=True)))
+    assert batch.interpret(elbow, contexts[0]) == pytest.approx(answer, abs=1e-12)
+
+
 def test_default_averages_a_touch_taught_twice_and_scales_with_the_push():
     interpreter = make("default", 2, 1)
     interpreter.teach([0.5, 0], np.zeros(3), [0.1])
