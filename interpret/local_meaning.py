@@ -28,7 +28,13 @@ What it changes from the thesis kernel, each kept because it measured better
    each pair of mirror-image sets has a trust in [0, 1] from the comparisons of that pair, with
    the user's overall agreement (``symmetric``) as the prior, so one asymmetric pair does not
    switch the mirror off (or on) everywhere.  Against real examples of a set, mirror images weigh
-   ``MIRROR_WEIGHT`` times the trust squared; a set taught only on the other side answers with
+   ``MIRROR_WEIGHT`` times the trust squared, and where they were pressed closer to the query's
+   intensity than any real example, that closeness counts only as far as they are trusted (to
+   the power 1 - trust squared): a lone real example pressed lightly kept losing a hard press to
+   an untrusted mirror image of another meaning (on neony, whose simulated direct teacher is not
+   symmetric in the legs, this took the mean probe error over 2 seeds from 5.24 to 5.16 degrees,
+   and on the same taught examples 0.1-0.6 degrees off eight of nine teachers; on vision4g, whose
+   users are symmetric, it changes little); a set taught only on the other side answers with
    its mirror images' answer times the trust, the rest by ridge (item 7).  The trust is soft, so an
    estimate wavering near the bar changes answers a little, not all at once (a hard switch cost
    one session 4 degrees of probe error at one length and gave it back at the next).  Mirror
@@ -418,7 +424,7 @@ class LocalMeaning:
     def _weights(self, touch, context, sensors, rows, mirror_rows, mirror_trust: float = 1.0, spread=None):
         """(intensity ratio, context d2, prior) for the query of ``rows`` (examples of one set) then
         ``mirror_rows`` (examples whose mirror image presses that set, weighing ``MIRROR_WEIGHT``
-        times ``mirror_trust`` against real ones)."""
+        times ``mirror_trust`` against real ones, their intensity closeness capped as item 6 says)."""
         store = self._store
         pressed = touch[sensors].sum()
         ratio = [pressed / store._touches[np.ix_(rows, sensors)].sum(axis=1)]
@@ -433,7 +439,12 @@ class LocalMeaning:
         ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
         d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
         side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
-        prior = side * np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
+        closeness = np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
+        if len(rows) and len(mirror_rows):  # mirror images pressed closer to the query than any real example:
+            best_real, best_mirror = closeness[: len(rows)].max(), closeness[len(rows):].max()
+            if best_mirror > best_real:  # that counts only as far as they are trusted
+                closeness[len(rows):] *= (best_real / best_mirror) ** (1 - mirror_trust)
+        prior = side * closeness
         return ratio, d2, prior
 
     def _combine(self, rows, n_real, ratio, d2, prior, explained=None) -> np.ndarray:

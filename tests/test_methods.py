@@ -105,6 +105,20 @@ def test_default_superposes_two_faces_taught_apart_without_halving():
         assert both == pytest.approx([0.2 * share, -0.3 * share]), name
 
 
+def test_an_untrusted_mirror_image_pressed_as_hard_as_the_query_does_not_outweigh_a_real_example():
+    """One real example pressed lightly (0.2) and one mirror image pressed as hard as the query
+    (1.0): the mirror image's closeness in intensity counts as far as the pair is trusted."""
+    interpreter = make("default", 2, 2, mirror=(np.array([1, 0]), np.array([1, 0]), np.array([1.0, 1.0])))
+    interpreter.teach([0.2, 0], np.zeros(4), [0.1, 0.0])
+    interpreter.teach([0, 1.0], np.zeros(4), [0.3, 0.0])  # its mirror image presses sensor 0, meaning joint 1
+    real, mirrored = np.array([0]), np.array([1])
+    for trust, real_wins in ((0.1, True), (0.25, True), (1.0, False)):  # trust: the mirror trust squared
+        _, _, prior = interpreter._weights(np.array([1.0, 0]), np.zeros(4), np.array([0]), real, mirrored, trust)
+        assert (prior[0] > prior[1]) == real_wins, trust
+    _, _, full = interpreter._weights(np.array([1.0, 0]), np.zeros(4), np.array([0]), real, mirrored, 1.0)
+    assert full[1] == pytest.approx(0.3)  # fully trusted: MIRROR_WEIGHT, its intensity as close as can be
+
+
 def test_a_face_taught_only_with_another_answers_what_those_examples_leave():
     """Hand taught alone, hand and elbow together: the elbow alone gets the rest of the pair's
     change, from two such examples (one is not enough; ridge guesses then), and a batch load
