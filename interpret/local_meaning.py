@@ -6,8 +6,20 @@ What it changes from the thesis kernel, each kept because it measured better
 1. Normalised, not summed, within one pressed-sensor set.  The kernel adds every matching example,
    so the more often a touch is taught the larger its answer grows; here the examples that press
    exactly the same sensors are averaged (Nadaraya-Watson), each scaled by the intensity ratio
-   (capped at ``MAX_RATIO``) so a harder push still means a larger change (the thesis's second
-   criterion).
+   to a power learnt from the user (the scale capped at ``MAX_RATIO``), so a harder push still
+   means a larger change (the thesis's second criterion), as much larger as this user's own
+   examples show: taught examples of one set whose changes point the same way (cosine at least
+   ``GROWTH_AGREE``) are compared, the log of their sizes' ratio against the log of their
+   intensities' ratio (weighted by closeness in posture, as confidence weighs), and the power
+   is the slope through the origin, with ``GROWTH_PRIOR`` pseudo-evidence at 1 (the thesis's
+   proportional change until the user shows otherwise; kept in [0, 1.5]).  A user whose light
+   press already means most of the change, or whose hold times are noisy (so the registered
+   intensity says less than it seems), gets a power below 1.  On the same taught examples (6
+   sessions each, 50 to 300 edits) it lowered the mixed teacher's probe error by 0.6-1.2
+   degrees and the saturating teacher's by 0.3-0.5, on every seed; over 12 whole sessions the
+   mean over all teachers fell from 4.27 to 4.21 degrees, and on neony (2 seeds) from 5.16 to
+   5.04.  Applied to the capped ratio instead of capping the scale, it had cost the saturating
+   teacher 0.3 degrees late in the session: the cap had already stood for saturation.
 2. Superposition without halving.  A touch is split greedily into the largest taught sensor sets
    it contains; their answers add up, so two faces taught apart and pressed together give the
    whole of both changes (the kernel gives about half of each).
@@ -109,7 +121,7 @@ RIDGE_ALPHA = 0.1
 RIDGE_CONTEXT = True
 INTENSITY_SIGMA = 0.25  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
-MAX_RATIO = 3.0  # intensity ratios beyond this are taken as this
+MAX_RATIO = 3.0  # a change is scaled by at most this (at least its inverse); the intensity closeness caps ratios so
 LIGHT = 0.1
 SYMMETRY_ALL = 256  # the first taught examples are each compared with the other side's mirror image,
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
@@ -118,6 +130,8 @@ SYMMETRY_PRIOR = (0.6, 3)  # (cosine, count) of the pseudo-comparisons
 OPPOSITE_PRIOR = (0.3, 3)  # the same for opposite faces
 CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 CONFIDENCE_INTENSITY_SIGMA = 0.5  # the intensity closeness confidence counts (in log intensity ratio)
+GROWTH_PRIOR = 1.0  # pseudo-evidence (squared log intensity ratios) for changes in proportion to the press
+GROWTH_AGREE = 0.7  # two changes compared for their sizes must point this close (cosine)
 RESIDUAL_MIN = 2  # examples a face taught only with others needs before what they leave answers for it
 RESIDUAL_MAX = 6  # the most of them (the nearest) that answer, of at most 4 x as many tried
 
@@ -138,6 +152,7 @@ class LocalMeaning:
         self._push = None if push_response is None else PushPrior(push_response, n_joints)
         self._opposite = None if opposite is None else self._checked_opposite(opposite)
         self._opposition = [0.0, 0]  # (sum of cosines, count) comparing opposite faces
+        self._growth = [0.0, 0.0]  # (sum of w x y, sum of w x^2): log size ratio y on log intensity ratio x
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
@@ -226,11 +241,12 @@ class LocalMeaning:
                               total + self._context_sign * (has_mirror @ contexts)[perm],
                               squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
             self._scale = None
-        if len(checked) == 0 or (self._mirror is None and self._opposite is None):
+        if len(checked) == 0:
             return
         spreads = self._spreads_at(checked - first, before, contexts, has_mirror)
         by_set = self._rows_by_set() if len(checked) > 16 else None  # a load: the rows of every set at once
         for row, spread in zip(checked.tolist(), spreads, strict=True):
+            self._check_growth(row, spread, by_set)
             if self._mirror is not None:
                 self._check_symmetry(row, spread, by_set)
             if self._opposite is not None:
@@ -370,6 +386,40 @@ class LocalMeaning:
         self._opposition[0] += _cosine(self._store._deltas[row], guess)
         self._opposition[1] += 1
 
+    def _check_growth(self, row: int, spread: np.ndarray,
+                      by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Compare the size of taught example ``row``'s change with those of the same set's earlier
+        examples that point the same way, against how much harder it was pressed (``spread``,
+        ``by_set``: as ``_check_symmetry``)."""
+        set_id = int(self._set_of[row])
+        rows = self._rows_before(set_id, row, by_set)
+        if len(rows) == 0:
+            return
+        store = self._store
+        sensors = self._set_sensors[set_id]
+        delta = store._deltas[row]
+        size = float(np.linalg.norm(delta))
+        sizes = np.linalg.norm(store._deltas[rows], axis=1)
+        if size <= 1e-9:
+            return
+        agree = (store._deltas[rows] @ delta) >= GROWTH_AGREE * size * np.maximum(sizes, 1e-300)
+        agree &= sizes > 1e-9
+        if not agree.any():
+            return
+        rows, sizes = rows[agree], sizes[agree]
+        x = np.log(store._touches[row, sensors].sum() / store._touches[np.ix_(rows, sensors)].sum(axis=1))
+        y = np.log(size / sizes)
+        offset = store._contexts.take(rows, axis=0) - store._contexts[row]
+        w = self._closeness((offset * offset) @ (1.0 / spread**2))
+        self._growth[0] += float(np.sum(w * x * y))
+        self._growth[1] += float(np.sum(w * x * x))
+
+    def _growth_power(self) -> float:
+        """How a change grows with the press: an example answers a press ``r`` times as hard with
+        ``r ** power`` times its change; 1 (the thesis) until the user's examples say otherwise."""
+        xy, xx = self._growth
+        return float(np.clip((xy + GROWTH_PRIOR) / (xx + GROWTH_PRIOR), 0.0, 1.5))
+
     def _set_id_of(self, sensors: list[int]) -> int | None:
         """The id of the set pressing exactly ``sensors``, None when none was numbered."""
         words = mask_words(sensors, self._store._words)
@@ -422,7 +472,7 @@ class LocalMeaning:
         return self._scale
 
     def _weights(self, touch, context, sensors, rows, mirror_rows, mirror_trust: float = 1.0, spread=None):
-        """(intensity ratio, context d2, prior) for the query of ``rows`` (examples of one set) then
+        """(intensity ratio (uncapped), context d2, prior) for the query of ``rows`` (examples of one set) then
         ``mirror_rows`` (examples whose mirror image presses that set, weighing ``MIRROR_WEIGHT``
         times ``mirror_trust`` against real ones, their intensity closeness capped as item 6 says)."""
         store = self._store
@@ -436,10 +486,9 @@ class LocalMeaning:
             ratio, offset = np.concatenate(ratio), np.concatenate(offset)
         else:
             ratio, offset = ratio[0], offset[0]
-        ratio = np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)
         d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
         side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
-        closeness = np.exp(-np.log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
+        closeness = np.exp(-np.log(np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)) ** 2 / (2 * INTENSITY_SIGMA**2))
         if len(rows) and len(mirror_rows):  # mirror images pressed closer to the query than any real example:
             best_real, best_mirror = closeness[: len(rows)].max(), closeness[len(rows):].max()
             if best_mirror > best_real:  # that counts only as far as they are trusted
@@ -461,7 +510,7 @@ class LocalMeaning:
         changes = self._store._deltas.take(rows, axis=0)
         if explained is not None:
             changes = changes - explained
-        changes = changes * ratio[:, None]
+        changes = changes * np.clip(ratio ** self._growth_power(), 1 / MAX_RATIO, MAX_RATIO)[:, None]
         if n_real < len(rows):
             _, joint_perm, joint_sign = self._mirror
             changes[n_real:] = joint_sign * changes[n_real:][:, joint_perm]
@@ -680,7 +729,7 @@ class LocalMeaning:
         push_weight = self._push_weight()
         for part in parts:
             # the intensity closeness at CONFIDENCE_INTENSITY_SIGMA in place of INTENSITY_SIGMA
-            logs = np.log(part.ratio) ** 2
+            logs = np.log(np.clip(part.ratio, 1 / MAX_RATIO, MAX_RATIO)) ** 2
             prior = part.prior * np.exp(logs / (2 * INTENSITY_SIGMA**2) - logs / (2 * CONFIDENCE_INTENSITY_SIGMA**2))
             kernel = prior * self._closeness(part.d2)
             sure = (1 - np.exp(-np.sum(kernel))) * self._agreement(part, kernel)

@@ -152,6 +152,28 @@ def test_default_averages_a_touch_taught_twice_and_scales_with_the_push():
     assert interpreter.interpret(np.array([1.0, 0]), np.zeros(3)) == pytest.approx([0.2])
 
 
+def test_how_much_more_a_harder_press_means_is_learnt_from_the_user():
+    """A user whose change grows as the square root of the press is answered so, after a few
+    examples; one whose change is proportional keeps the thesis's proportion; with no example
+    taught twice the power is 1."""
+    def taught(power):
+        interpreter = make("default", 1, 1)
+        for k, intensity in enumerate((0.2, 0.4, 0.8, 0.3, 0.6, 1.0)):
+            interpreter.teach([intensity], [0.01 * k, 0, 0], [0.3 * intensity**power])
+        return interpreter
+
+    root, proportional = taught(0.5), taught(1.0)
+    assert 0.5 <= root._growth_power() < 0.75 and proportional._growth_power() == pytest.approx(1.0)
+    # a press of 0.1, lighter than any taught: the root user means 0.3 * 0.1 ** 0.5 = 0.095
+    light = root.interpret(np.array([0.1]), np.zeros(3))[0]
+    assert abs(light - 0.3 * 0.1**0.5) < abs(0.3 * 0.1 / 0.2 * 0.2**0.5 - 0.3 * 0.1**0.5)  # closer than in proportion
+    assert proportional.interpret(np.array([0.1]), np.zeros(3))[0] == pytest.approx(0.03, rel=0.05)
+    once = make("default", 2, 1)
+    once.teach([0.2, 0], np.zeros(3), [0.1])
+    once.teach([0, 0.8], np.zeros(3), [0.1])
+    assert once._growth_power() == 1.0
+
+
 def test_default_follows_meanings_that_depend_on_the_posture():
     """Taught as +0.2 with the joint at -1 rad and -0.2 at +1 rad: each posture gets its own."""
     interpreter = make("default", 1, 1)
