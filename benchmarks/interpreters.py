@@ -1,7 +1,7 @@
 """Interpreter methods compared on every simulated teacher (issue 12), and their query speed.
 
-    python benchmarks/interpreters.py            # 300 edits per session, 80 probes, 2 seeds
-    python benchmarks/interpreters.py --seeds 8  # the same over seeds 0-7
+    python benchmarks/interpreters.py            # 300 edits per session, 80 probes, seeds 0-5
+    python benchmarks/interpreters.py --seeds 12 # the same over seeds 0-11
     python benchmarks/interpreters.py --quick    # 150 edits, 40 probes, 1 seed
     python benchmarks/interpreters.py --speed    # only the query-speed part
 
@@ -291,7 +291,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="150 edits, 40 probes, one seed")
     parser.add_argument("--speed", action="store_true", help="only the query-speed part")
     parser.add_argument("--teachers", nargs="*", help="only these teachers")
-    parser.add_argument("--seeds", type=int, default=2, help="seeds 0 .. N-1 (default 2)")
+    parser.add_argument("--seeds", type=positive(int, "whole number of seeds"), default=6,
+                        help="seeds 0 .. N-1 (default 6: the expected error at a session length is a mean over "
+                             "sessions, and one session's error jumps with what it happened to be taught)")
     parser.add_argument("--robot", default="vision4g")
     parser.add_argument("--workers", type=positive(int, "whole number of worker processes"), metavar="K",
                         help="local worker processes for the sessions (default: the CPU count; 1 runs them here)")
