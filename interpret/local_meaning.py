@@ -407,7 +407,7 @@ class LocalMeaning:
         if not agree.any():
             return
         rows, sizes = rows[agree], sizes[agree]
-        x = np.log(store._touches[row, sensors].sum() / store._touches[np.ix_(rows, sensors)].sum(axis=1))
+        x = np.log(store._touches[row, sensors].sum()) - np.log(store._touches[np.ix_(rows, sensors)].sum(axis=1))
         y = np.log(size / sizes)
         offset = store._contexts.take(rows, axis=0) - store._contexts[row]
         w = self._closeness((offset * offset) @ (1.0 / spread**2))
@@ -477,15 +477,17 @@ class LocalMeaning:
         times ``mirror_trust`` against real ones, their intensity closeness capped as item 6 says)."""
         store = self._store
         pressed = touch[sensors].sum()
-        ratio = [pressed / store._touches[np.ix_(rows, sensors)].sum(axis=1)]
+        ratio = [store._touches[np.ix_(rows, sensors)].sum(axis=1)]
         offset = [store._contexts.take(rows, axis=0) - context]
         if len(mirror_rows):
-            ratio.append(pressed / store._touches[np.ix_(mirror_rows, self._mirror[0][sensors])].sum(axis=1))
+            ratio.append(store._touches[np.ix_(mirror_rows, self._mirror[0][sensors])].sum(axis=1))
             offset.append(store._contexts.take(mirror_rows, axis=0)[:, self._context_perm] * self._context_sign
                           - context)
             ratio, offset = np.concatenate(ratio), np.concatenate(offset)
         else:
             ratio, offset = ratio[0], offset[0]
+        with np.errstate(over="ignore"):  # an example pressed at 1e-310: an infinite ratio, capped where used
+            ratio = pressed / ratio
         d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
         side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
         closeness = np.exp(-np.log(np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)) ** 2 / (2 * INTENSITY_SIGMA**2))
@@ -510,7 +512,9 @@ class LocalMeaning:
         changes = self._store._deltas.take(rows, axis=0)
         if explained is not None:
             changes = changes - explained
-        changes = changes * np.clip(ratio ** self._growth_power(), 1 / MAX_RATIO, MAX_RATIO)[:, None]
+        cap = np.log(MAX_RATIO)  # the scale ratio ** power, capped, in logs: an infinite ratio stays finite
+        logs = np.clip(np.log(ratio), -1e3, 1e3) * self._growth_power()
+        changes = changes * np.exp(np.clip(logs, -cap, cap))[:, None]
         if n_real < len(rows):
             _, joint_perm, joint_sign = self._mirror
             changes[n_real:] = joint_sign * changes[n_real:][:, joint_perm]

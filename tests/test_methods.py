@@ -1,6 +1,7 @@
 """Interpreter methods by name (interpret.methods) and the comparison protocol."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -172,6 +173,21 @@ def test_how_much_more_a_harder_press_means_is_learnt_from_the_user():
     once.teach([0.2, 0], np.zeros(3), [0.1])
     once.teach([0, 0.8], np.zeros(3), [0.1])
     assert once._growth_power() == 1.0
+
+
+def test_default_answers_finitely_and_quietly_beside_an_example_pressed_absurdly_lightly():
+    """A press of 1e-310 is a legal intensity: its intensity ratio to a real press overflows, and
+    the capped scale and the learnt power must not turn that into a warning, inf or NaN."""
+    interpreter = make("default", 2, 2, mirror=(np.array([1, 0]), np.array([1, 0]), np.array([1.0, 1.0])))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for k, intensity in enumerate((1e-310, 1.0, 1e-310, 0.5)):
+            interpreter.teach([intensity, 0], [0.1 * k, 0, 0, 0], [0.2, 0.0])
+        interpreter.teach([0, 1e-310], np.zeros(4), [0.0, 0.1])
+        for touch in ([1.0, 0], [1e-310, 0], [0, 1.0], [1.0, 1.0]):
+            answer, confidence = interpreter.interpret_with_confidence(np.array(touch), np.zeros(4))
+            assert np.all(np.isfinite(answer)) and 0 <= confidence <= 1
+    assert 0 <= interpreter._growth_power() <= 1.5
 
 
 def test_default_follows_meanings_that_depend_on_the_posture():
