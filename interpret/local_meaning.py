@@ -9,8 +9,10 @@ What it changes from the thesis kernel, each kept because it measured better
    to a power learnt from the user (the scale capped at ``MAX_RATIO``), so a harder push still
    means a larger change (the thesis's second criterion), as much larger as this user's own
    examples show: taught examples of one set whose changes point the same way (cosine at least
-   ``GROWTH_AGREE``) are compared, the log of their sizes' ratio against the log of their
-   intensities' ratio (weighted by closeness in posture, as confidence weighs), and the power
+   ``GROWTH_AGREE``) are compared (the examples ``symmetry_checked`` picks, each with at most
+   ``GROWTH_COMPARED`` earlier ones), the log of their sizes' ratio against the log of their
+   intensities' ratio (each within +-log ``MAX_RATIO``^2, so one pair far apart weighs no more
+   than a few; weighted by closeness in posture, as confidence weighs), and the power
    is the slope through the origin, with ``GROWTH_PRIOR`` pseudo-evidence at 1 (the thesis's
    proportional change until the user shows otherwise; kept in [0, 1.5]).  A user whose light
    press already means most of the change, or whose hold times are noisy (so the registered
@@ -40,9 +42,10 @@ What it changes from the thesis kernel, each kept because it measured better
    each pair of mirror-image sets has a trust in [0, 1] from the comparisons of that pair, with
    the user's overall agreement (``symmetric``) as the prior, so one asymmetric pair does not
    switch the mirror off (or on) everywhere.  Against real examples of a set, mirror images weigh
-   ``MIRROR_WEIGHT`` times the trust squared, and where they were pressed closer to the query's
-   intensity than any real example, that closeness counts only as far as they are trusted (to
-   the power 1 - trust squared): a lone real example pressed lightly kept losing a hard press to
+   ``MIRROR_WEIGHT`` times the trust squared, and where the closest of them in intensity was
+   pressed closer to the query than any real example, their intensity closeness is scaled by
+   (the best real one's / the best mirror image's) to the power 1 - trust squared, so that lead
+   counts only as far as they are trusted: a lone real example pressed lightly kept losing a hard press to
    an untrusted mirror image of another meaning (on neony, whose simulated direct teacher is not
    symmetric in the legs, this took the mean probe error over 2 seeds from 5.24 to 5.16 degrees,
    and on the same taught examples 0.1-0.6 degrees off eight of nine teachers; on vision4g, whose
@@ -93,7 +96,7 @@ context distance of example i, c the number of context components, b = ``CONFIDE
 broader ``CONFIDENCE_INTENSITY_SIGMA`` (times the mirror images' weight of item 6 for them): with
 item 4's sigma a press at twice the taught intensity counted as untaught, and "not sure" came on
 36 % of the touches, 76 % of whose answers the judges accepted.  The agreement is 1 - the RMS
-spread of the examples' changes (times their intensity ratios, weighted by k_i) about their
+spread of the examples' changes (scaled as they answer, item 1; weighted by k_i) about their
 mean, over the mean's length, so a face taught often because its meaning keeps changing (with
 the posture, say) is not the surest of all.  Where the push response of item 8 counts with
 weight p, a taught set counts 1 - (1 - S)(1 - p) (its answer is drawn toward the response, and
@@ -132,8 +135,9 @@ CONFIDENCE_BANDWIDTH = 2.0  # per context component, in units of its spread
 CONFIDENCE_INTENSITY_SIGMA = 0.5  # the intensity closeness confidence counts (in log intensity ratio)
 GROWTH_PRIOR = 1.0  # pseudo-evidence (squared log intensity ratios) for changes in proportion to the press
 GROWTH_AGREE = 0.7  # two changes compared for their sizes must point this close (cosine)
+GROWTH_COMPARED = 64  # a taught example's size is compared with at most this many earlier ones of its set
 RESIDUAL_MIN = 2  # examples a face taught only with others needs before what they leave answers for it
-RESIDUAL_MAX = 6  # the most of them (the nearest) that answer, of at most 4 x as many tried
+RESIDUAL_MAX = 6  # the most of them (the nearest) that answer; the search stops after as many whose rest is uncovered
 
 
 class LocalMeaning:
@@ -388,29 +392,27 @@ class LocalMeaning:
 
     def _check_growth(self, row: int, spread: np.ndarray,
                       by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        """Compare the size of taught example ``row``'s change with those of the same set's earlier
-        examples that point the same way, against how much harder it was pressed (``spread``,
-        ``by_set``: as ``_check_symmetry``)."""
+        """Compare the size of taught example ``row``'s change with those of the last
+        ``GROWTH_COMPARED`` earlier examples of its set that point the same way, against how much
+        harder it was pressed (``spread``, ``by_set``: as ``_check_symmetry``)."""
         set_id = int(self._set_of[row])
-        rows = self._rows_before(set_id, row, by_set)
-        if len(rows) == 0:
-            return
+        rows = self._rows_before(set_id, row, by_set)[-GROWTH_COMPARED:]
         store = self._store
-        sensors = self._set_sensors[set_id]
         delta = store._deltas[row]
         size = float(np.linalg.norm(delta))
+        if len(rows) == 0 or size <= 1e-9:
+            return
+        ratio, d2, _ = self._weights(store._touches[row], store._contexts[row], self._set_sensors[set_id], rows,
+                                     rows[:0], spread=spread)
         sizes = np.linalg.norm(store._deltas[rows], axis=1)
-        if size <= 1e-9:
-            return
-        agree = (store._deltas[rows] @ delta) >= GROWTH_AGREE * size * np.maximum(sizes, 1e-300)
-        agree &= sizes > 1e-9
-        if not agree.any():
-            return
-        rows, sizes = rows[agree], sizes[agree]
-        x = np.log(store._touches[row, sensors].sum()) - np.log(store._touches[np.ix_(rows, sensors)].sum(axis=1))
-        y = np.log(size / sizes)
-        offset = store._contexts.take(rows, axis=0) - store._contexts[row]
-        w = self._closeness((offset * offset) @ (1.0 / spread**2))
+        with np.errstate(divide="ignore"):  # a change of 0 is no size to compare
+            x, y = np.log(ratio), np.log(size / sizes)
+        usable = (store._deltas[rows] @ delta) >= GROWTH_AGREE * size * sizes
+        # one pair far apart (a press of 0.001, a change of 1e-6) has the leverage of a few: both logs
+        # are taken within +-log(MAX_RATIO^2), which leaves a proportional pair proportional
+        bound = 2 * np.log(MAX_RATIO)
+        x, y = np.clip(x[usable], -bound, bound), np.clip(y[usable], -bound, bound)
+        w = self._closeness(d2[usable])
         self._growth[0] += float(np.sum(w * x * y))
         self._growth[1] += float(np.sum(w * x * x))
 
@@ -490,7 +492,7 @@ class LocalMeaning:
             ratio = pressed / ratio
         d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
         side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
-        closeness = np.exp(-np.log(np.clip(ratio, 1 / MAX_RATIO, MAX_RATIO)) ** 2 / (2 * INTENSITY_SIGMA**2))
+        closeness = np.exp(-capped_log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
         if len(rows) and len(mirror_rows):  # mirror images pressed closer to the query than any real example:
             best_real, best_mirror = closeness[: len(rows)].max(), closeness[len(rows):].max()
             if best_mirror > best_real:  # that counts only as far as they are trusted
@@ -508,13 +510,12 @@ class LocalMeaning:
 
     def _changes(self, rows, n_real, ratio, explained=None) -> np.ndarray:
         """(len(rows), n_joints): each example's change (less ``explained``, when given) times its
-        intensity ratio, the first ``n_real`` as taught, the rest mirrored."""
+        intensity ratio to the learnt power, capped (item 1), the first ``n_real`` as taught, the
+        rest mirrored."""
         changes = self._store._deltas.take(rows, axis=0)
         if explained is not None:
             changes = changes - explained
-        cap = np.log(MAX_RATIO)  # the scale ratio ** power, capped, in logs: an infinite ratio stays finite
-        logs = np.clip(np.log(ratio), -1e3, 1e3) * self._growth_power()
-        changes = changes * np.exp(np.clip(logs, -cap, cap))[:, None]
+        changes = changes * np.exp(capped_log(ratio, self._growth_power()))[:, None]  # ratio ** power, capped
         if n_real < len(rows):
             _, joint_perm, joint_sign = self._mirror
             changes[n_real:] = joint_sign * changes[n_real:][:, joint_perm]
@@ -548,9 +549,11 @@ class LocalMeaning:
 
     def _parts(self, touch: np.ndarray, context: np.ndarray):
         """(the touch without its light contacts, a ``Part`` for each taught set chosen to cover
-        it, the pressed sensors left uncovered).  Sensors that no taught set (or its mirror image)
-        covers are then looked up on their opposite faces (option ``opposite``): those parts
-        answer the reverse, as far as the user's opposite faces have meant reverse changes."""
+        it, the pressed sensors left uncovered).  A sensor that no taught set (or its mirror image)
+        covers but taught examples pressed with others is answered by what those leave
+        (``_residual_part``); sensors never taught are then looked up on their opposite faces
+        (option ``opposite``): those parts answer the reverse, as far as the user's opposite faces
+        have meant reverse changes."""
         touch, parts, remaining = self._cover(touch, context)
         for sensor in np.flatnonzero(remaining & self._seen).tolist():  # taught only with other faces
             part = self._residual_part(touch, context, sensor)
@@ -577,8 +580,9 @@ class LocalMeaning:
         """The part of ``touch`` on ``sensor``, a face no taught set covers but pressed with others
         in taught examples: each such example's change less the answer, in its own context, to its
         other faces (covered by taught sets), scaled and weighed as a set's examples are; the
-        ``RESIDUAL_MAX`` nearest of those whose other faces are covered, None with fewer than
-        ``RESIDUAL_MIN`` (item 10 of the module docstring)."""
+        ``RESIDUAL_MAX`` nearest of those whose other faces are covered (the search gives up after
+        ``RESIDUAL_MAX`` whose are not), None with fewer than ``RESIDUAL_MIN`` (item 10 of the
+        module docstring)."""
         sets = self._set_sensors.containing(sensor)
         sets = sets[self._set_sensors.sizes(sets) > 1]
         if not len(sets):
@@ -590,8 +594,8 @@ class LocalMeaning:
         ratio, d2, prior = self._weights(touch, context, sensors, rows, rows[:0])
         usable = np.flatnonzero(prior > 0)
         nearest = usable[np.argsort(d2[usable] - 2 * np.log(prior[usable]), kind="stable")]
-        chosen, explained = [], []
-        for k in nearest[: 4 * RESIDUAL_MAX].tolist():
+        chosen, explained, failed = [], [], 0
+        for k in nearest.tolist():
             row = int(rows[k])
             rest = self._store._touches[row].copy()
             rest[sensor] = 0.0
@@ -600,8 +604,10 @@ class LocalMeaning:
             if covered[1] and not covered[2].any():
                 chosen.append(k)
                 explained.append(self._answer(own_context, *covered))
-                if len(chosen) == RESIDUAL_MAX:
-                    break
+            else:
+                failed += 1
+            if len(chosen) == RESIDUAL_MAX or failed == RESIDUAL_MAX:
+                break
         if len(chosen) < RESIDUAL_MIN:
             return None
         return Part(sensors, rows[chosen], len(chosen), 1.0, ratio[chosen], d2[chosen], prior[chosen],
@@ -691,7 +697,7 @@ class LocalMeaning:
 
     def _agreement(self, part: Part, kernel: np.ndarray) -> float:
         """In [0, 1]: how far the examples of ``part`` that confidence counts (weights ``kernel``)
-        agree: 1 - the weighted RMS spread of their changes (times their intensity ratios) about
+        agree: 1 - the weighted RMS spread of their changes (scaled as they answer) about
         their weighted mean, over the mean's length; 1 for a single example."""
         total = float(kernel.sum())
         if len(kernel) < 2 or total <= 0:
@@ -733,7 +739,7 @@ class LocalMeaning:
         push_weight = self._push_weight()
         for part in parts:
             # the intensity closeness at CONFIDENCE_INTENSITY_SIGMA in place of INTENSITY_SIGMA
-            logs = np.log(np.clip(part.ratio, 1 / MAX_RATIO, MAX_RATIO)) ** 2
+            logs = capped_log(part.ratio) ** 2
             prior = part.prior * np.exp(logs / (2 * INTENSITY_SIGMA**2) - logs / (2 * CONFIDENCE_INTENSITY_SIGMA**2))
             kernel = prior * self._closeness(part.d2)
             sure = (1 - np.exp(-np.sum(kernel))) * self._agreement(part, kernel)
@@ -747,7 +753,7 @@ class LocalMeaning:
 class Part(NamedTuple):
     """One taught set covering part of a touch: its ``sensors``; ``rows``, the examples of the set
     then the ``len(rows) - n_real`` whose mirror image is of the set; ``share``, how far their answer
-    counts (1 with real examples, the mirror trust without); per row the intensity ``ratio``,
+    counts (1 with real examples, the mirror trust without); per row the intensity ``ratio`` (uncapped),
     the context distance ``d2`` and the ``prior``; and ``sign``, -1 for a part answered by the
     examples of the opposite faces; ``explained``, for a part answered by examples that also press
     other faces, what of each example's change those faces explain (``_residual_part``)."""
@@ -803,7 +809,8 @@ class SetSensors:
 
 def symmetry_checked(first: int, end: int) -> np.ndarray:
     """The taught examples among ``first .. end - 1`` (numbered in the order taught) that are
-    compared with the other side (and with the push response): all of the first ``SYMMETRY_ALL``,
+    compared with the other side, with the push response and with the earlier examples of their
+    set for the growth of item 1: all of the first ``SYMMETRY_ALL``,
     then ``SYMMETRY_PER_DOUBLING`` evenly spaced ones of each doubling after them.  The same
     examples whether they were taught one by one or loaded in one batch (so a restart measures
     the symmetry the session measured), and a load of 100k examples compares about 530, not 100k."""
@@ -813,6 +820,15 @@ def symmetry_checked(first: int, end: int) -> np.ndarray:
     bands[later] = np.floor(np.log2(rows[later] // SYMMETRY_ALL)).astype(np.int64)
     steps = np.maximum(1, (SYMMETRY_ALL << bands) // SYMMETRY_PER_DOUBLING)
     return rows[~later | (rows % steps == 0)]
+
+
+def capped_log(ratio: np.ndarray, power: float = 1.0) -> np.ndarray:
+    """log(ratio ** power) within +-log(``MAX_RATIO``), finite for an infinite ratio (an example
+    pressed at 1e-310) and for a power of 0."""
+    with np.errstate(divide="ignore"):
+        logs = np.clip(np.log(ratio), -1e3, 1e3)
+    cap = np.log(MAX_RATIO)
+    return np.clip(logs * power, -cap, cap)
 
 
 def _mean_cosine(comparisons, prior_cosine: float, prior_count: int) -> float:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from interpret.hard_teachers import hard_teachers
-from interpret.local_meaning import LIGHT, SYMMETRY_TRUST, firm
+from interpret.local_meaning import LIGHT, MAX_RATIO, SYMMETRY_TRUST, firm
 from interpret.methods import METHODS, make
 from interpret.protocol import probe_set, run_session, session_targets
 from interpret.robot_options import robot_options
@@ -173,6 +173,20 @@ def test_how_much_more_a_harder_press_means_is_learnt_from_the_user():
     once.teach([0.2, 0], np.zeros(3), [0.1])
     once.teach([0, 0.8], np.zeros(3), [0.1])
     assert once._growth_power() == 1.0
+
+
+def test_the_learnt_power_scales_the_whole_intensity_ratio_and_the_scale_is_capped():
+    """Face 0 teaches the power (a change growing as the square root of the press); face 1, taught
+    once at 0.1, answers a press of 0.5 with 5 ** power of its change (not 3 ** power: the cap is
+    on the scale, not on the ratio) and a press of 1.0 with at most MAX_RATIO of it."""
+    interpreter = make("default", 2, 2)
+    for k, intensity in enumerate((0.2, 0.4, 0.8, 0.3, 0.6, 1.0)):
+        interpreter.teach([intensity, 0], [0.01 * k, 0, 0, 0], [0.3 * intensity**0.5, 0.0])
+    interpreter.teach([0, 0.1], np.zeros(4), [0.0, 0.1])
+    power = interpreter._growth_power()
+    assert 0.5 <= power < 0.75
+    assert interpreter.interpret(np.array([0, 0.5]), np.zeros(4))[1] == pytest.approx(0.1 * 5**power)
+    assert interpreter.interpret(np.array([0, 1.0]), np.zeros(4))[1] == pytest.approx(0.1 * min(10**power, MAX_RATIO))
 
 
 def test_default_answers_finitely_and_quietly_beside_an_example_pressed_absurdly_lightly():
