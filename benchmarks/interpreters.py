@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import functools
 import os
 import statistics
 import sys
@@ -50,57 +49,18 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from app.experiment_cmd import positive  # noqa: E402
-from interpret.hard_teachers import hard_teachers  # noqa: E402
+from interpret.compared_sessions import robot_of, session, teachers  # noqa: E402
 from interpret.kernel import predict  # noqa: E402
 from interpret.methods import NOT_SURE_BELOW, make  # noqa: E402
-from interpret.protocol import probe_set, run_session, session_targets  # noqa: E402
-from interpret.robot_options import robot_options  # noqa: E402
-from interpret.teachers import TEACHERS  # noqa: E402
-from robot.model import load_robot  # noqa: E402
 from sim.runner import run_tasks  # noqa: E402
 
 METHOD_ORDER = ("kernel", "ridge", "nadaraya-watson", "default")
 
 
-_MISSING: set[str] = set()
-
-
-def teachers(robot, seed, quiet=False):
-    out = {}
-    for name, cls in TEACHERS.items():
-        try:
-            out[name] = cls(robot)
-        except ValueError as error:  # the primitive teacher needs sensors only some robots have
-            if name not in _MISSING and not quiet:
-                _MISSING.add(name)
-                print(f"(no {name} teacher: {error})")
-    out.update(hard_teachers(robot, seed))
-    return out
-
-
-def session(task):
-    """One seeded session (a runner task): (robot name, teacher name, seed, method, edits, probes,
-    score every) -> (its Curve, the (confidence, accepted) of each touch when the method is default)."""
-    spec, name, seed, method, edits, n_probes, score_every = task
-    robot = _robot(spec)
-    probes = probe_set(teachers(robot, 1000 + seed, quiet=True)[name], n_probes, 1000 + seed, robot.n_joints + 2)
-    teacher = teachers(robot, seed, quiet=True)[name]
-    interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
-    calibration = []
-    log = (lambda t, c, ok, conf: calibration.append((conf, ok))) if method == "default" else None
-    curve = run_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits, score_every,
-                        on_touch=log)
-    return curve, calibration
-
-
-@functools.lru_cache(maxsize=4)
-def _robot(spec):
-    """The robot ``spec`` (a name, folder or file) names, loaded once per process."""
-    return load_robot(spec)
-
-
 def learning(spec, edits, n_probes, seeds, score_every, only=None, workers=None, scheduler=None):
-    robot = _robot(spec)
+    if Path(spec).exists():  # a folder or file: the same one for a worker on another machine
+        spec = str(Path(spec).resolve())
+    robot = robot_of(spec)
     names = list(teachers(robot, 0))
     if only:
         names = [n for n in names if n in only]
@@ -243,7 +203,7 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
     for label, method, options, examples, touch in (
             ("kernel", "kernel", {}, touches, query), ("default", "default", {}, touches, query),
             ("default (mirror)", "default", {"mirror": mirror}, touches, query),
-            ("default, 1 face taught only with others", "default", {}, paired, lone)):
+            ("default (paired face)", "default", {}, paired, lone)):
         interpreter = make(method, n_sensors, n_joints, **options)
         start = time.perf_counter()
         interpreter.teach_many(examples, contexts, deltas)
@@ -252,7 +212,7 @@ def speed(count=100_000, n_sensors=90, n_joints=22, pressed=6, repeats=200):
         dense = _dense(method, interpreter, examples, contexts, deltas)
         dense_ms, expected = _median_ms(lambda d=dense, t=touch: d(t, context), max(5, repeats // 20))
         assert np.allclose(answer, expected), f"{label}: the fast and the dense answers disagree"
-        print(f"  {label:18s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
+        print(f"  {label:21s} {ours_ms:.3f} ms per query; dense numpy {dense_ms:.2f} ms; "
               f"ratio {dense_ms / ours_ms:.0f}x; teach_many of {count:,} examples {load_s:.2f} s")
 
 

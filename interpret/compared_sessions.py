@@ -1,0 +1,54 @@
+"""The sessions benchmarks/interpreters.py compares the interpreters on, as runner tasks.  Qt-free.
+
+A task names everything a session needs, so it runs the same in this process, in a local worker
+process or on a Dask worker (which imports this module from the project; the robot is loaded there).
+"""
+
+from __future__ import annotations
+
+import functools
+
+from interpret.hard_teachers import hard_teachers
+from interpret.methods import make
+from interpret.protocol import Curve, probe_set, run_session, session_targets
+from interpret.robot_options import robot_options
+from interpret.teachers import TEACHERS
+from robot.model import RobotModel, load_robot
+
+_MISSING: set[str] = set()
+
+
+def teachers(robot: RobotModel, seed: int, quiet: bool = False) -> dict:
+    """Every simulated teacher the robot has the sensors for, by name (the hard ones seeded)."""
+    out = {}
+    for name, cls in TEACHERS.items():
+        try:
+            out[name] = cls(robot)
+        except ValueError as error:  # the primitive teacher needs sensors only some robots have
+            if name not in _MISSING and not quiet:
+                _MISSING.add(name)
+                print(f"(no {name} teacher: {error})")
+    out.update(hard_teachers(robot, seed))
+    return out
+
+
+def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
+    """One seeded session: (robot, teacher name, seed, method, edits, probes, score every) ->
+    (its Curve, the (confidence, accepted) of each touch when the method is default).  The robot
+    is a bundled name or an absolute path, so a worker elsewhere finds the same one."""
+    spec, name, seed, method, edits, n_probes, score_every = task
+    robot = robot_of(spec)
+    probes = probe_set(teachers(robot, 1000 + seed, quiet=True)[name], n_probes, 1000 + seed, robot.n_joints + 2)
+    teacher = teachers(robot, seed, quiet=True)[name]
+    interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
+    calibration: list[tuple[float, bool]] = []
+    log = (lambda t, c, ok, conf: calibration.append((conf, ok))) if method == "default" else None
+    curve = run_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits, score_every,
+                        on_touch=log)
+    return curve, calibration
+
+
+@functools.lru_cache(maxsize=4)
+def robot_of(spec: str) -> RobotModel:
+    """The robot ``spec`` (a bundled name, folder or file) names, loaded once per process."""
+    return load_robot(spec)
