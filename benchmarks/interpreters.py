@@ -61,7 +61,10 @@ def learning(spec, edits, n_probes, seeds, score_every, only=None, workers=None,
     if Path(spec).exists():  # a folder or file: the same one for a worker on another machine
         spec = str(Path(spec).resolve())
     robot = robot_of(spec)
-    names = list(teachers(robot, 0))
+    skipped: dict[str, str] = {}
+    names = list(teachers(robot, 0, skipped))
+    for name, why in skipped.items():
+        print(f"(no {name} teacher: {why})")
     if only:
         names = [n for n in names if n in only]
     print(f"{robot.name}: {edits} edits per session, {n_probes} probes scored every {score_every} edits, "

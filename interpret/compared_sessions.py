@@ -15,19 +15,17 @@ from interpret.robot_options import robot_options
 from interpret.teachers import TEACHERS
 from robot.model import RobotModel, load_robot
 
-_MISSING: set[str] = set()
 
-
-def teachers(robot: RobotModel, seed: int, quiet: bool = False) -> dict:
-    """Every simulated teacher the robot has the sensors for, by name (the hard ones seeded)."""
+def teachers(robot: RobotModel, seed: int, skipped: dict[str, str] | None = None) -> dict:
+    """Every simulated teacher the robot has the sensors for, by name (the hard ones seeded);
+    ``skipped`` gets the name of each one it has not, and why."""
     out = {}
     for name, cls in TEACHERS.items():
         try:
             out[name] = cls(robot)
         except ValueError as error:  # the primitive teacher needs sensors only some robots have
-            if name not in _MISSING and not quiet:
-                _MISSING.add(name)
-                print(f"(no {name} teacher: {error})")
+            if skipped is not None:
+                skipped[name] = str(error)
     out.update(hard_teachers(robot, seed))
     return out
 
@@ -38,8 +36,8 @@ def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
     is a bundled name or an absolute path, so a worker elsewhere finds the same one."""
     spec, name, seed, method, edits, n_probes, score_every = task
     robot = robot_of(spec)
-    probes = probe_set(teachers(robot, 1000 + seed, quiet=True)[name], n_probes, 1000 + seed, robot.n_joints + 2)
-    teacher = teachers(robot, seed, quiet=True)[name]
+    probes = probe_set(teachers(robot, 1000 + seed)[name], n_probes, 1000 + seed, robot.n_joints + 2)
+    teacher = teachers(robot, seed)[name]
     interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
     calibration: list[tuple[float, bool]] = []
     log = (lambda t, c, ok, conf: calibration.append((conf, ok))) if method == "default" else None
