@@ -404,10 +404,11 @@ class LocalMeaning:
             return
         ratio, d2, _ = self._weights(store._touches[row], store._contexts[row], self._set_sensors[set_id], rows,
                                      rows[:0], spread=spread)
-        sizes = np.linalg.norm(store._deltas[rows], axis=1)
+        changes = store._deltas[rows]
+        sizes = np.linalg.norm(changes, axis=1)
         with np.errstate(divide="ignore"):  # a change of 0 is no size to compare
             x, y = np.log(ratio), np.log(size / sizes)
-        usable = (store._deltas[rows] @ delta) >= GROWTH_AGREE * size * sizes
+        usable = (changes @ delta) >= GROWTH_AGREE * size * sizes
         # one pair far apart (a press of 0.001, a change of 1e-6) has the leverage of a few: both logs
         # are taken within +-log(MAX_RATIO^2), which leaves a proportional pair proportional
         bound = 2 * np.log(MAX_RATIO)
