@@ -30,13 +30,17 @@ sysdeps:
 
 venv: $(STAMP)
 
-# Re-created only when pyproject.toml changes (or the venv is missing).
-$(STAMP): pyproject.toml scripts/system-deps.sh scripts/requirements.py
+# Re-created only when pyproject.toml or this set-up changes (or the venv is missing).
+# The editable install (`pip install -e .`, no copies: the checkout's own files) makes the project
+# importable by every program of the venv, wherever it runs: `.venv/bin/dask scheduler` and
+# `.venv/bin/dask worker` unpickle the experiments' tasks, which name sim/, robot/, interpret/.
+$(STAMP): pyproject.toml Makefile scripts/system-deps.sh scripts/requirements.py
 	@PYTHON=$(PYTHON) sh scripts/system-deps.sh
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
 	$(PY) scripts/requirements.py > $(VENV)/requirements.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check -r $(VENV)/requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --editable .
 	@touch $(STAMP)
 
 clean:
