@@ -1,14 +1,19 @@
 """Recording: the robot's state over time while a motion played on a backend (thesis Fig. 3.7),
 to watch on the model afterwards (pause, slow play, scrub) and touch at a chosen time.  Qt-free.
 
-Saved as JSON next to the motion (``walk.json`` -> ``walk.run.json``), written atomically.
+Saved as JSON next to the motion (``walk.json`` -> ``walk.run.json``), written atomically; the run
+of a bundled motion (under ``resources/``, which is the program's, tracked in git) or of a motion in
+a folder the user cannot write goes to the user's data folder instead (``user_runs_dir``).
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -89,6 +94,7 @@ class Recording:
                "com": np.round(np.array(self.com), 5).tolist() if self.com else [],
                "com_velocity": np.round(np.array(self.com_velocity), 5).tolist() if self.com_velocity else [],
                "orientation": np.round(np.array(self.orientation), 5).tolist() if self.orientation else []}
+        Path(path).parent.mkdir(parents=True, exist_ok=True)  # the user's runs folder, on the first run
         write_atomic(Path(path), json.dumps(doc) + "\n")
 
     @classmethod
@@ -125,6 +131,38 @@ class Recording:
                    list(orientation) if orientation.size else [])
 
 
-def recording_path(motion_path: Path) -> Path:
-    """Where the recording of a motion file lives: ``walk.json`` -> ``walk.run.json``."""
-    return motion_path.with_name(motion_path.stem + ".run.json")
+BUNDLED_DIR = Path(__file__).resolve().parent.parent / "resources"
+APP_FOLDER = Path("touchmotion", "touchmotion")  # organisation / application, as the window names them
+
+
+def user_runs_dir() -> Path:
+    """The user's folder for recorded runs: ``runs/`` in the application's data folder, the one Qt's
+    ``QStandardPaths.AppDataLocation`` gives the window (``$XDG_DATA_HOME`` or ``~/.local/share`` on
+    Linux, ``~/Library/Application Support`` on macOS, ``%APPDATA%`` on Windows)."""
+    if sys.platform == "win32":
+        base = Path(os.environ.get("APPDATA") or Path.home() / "AppData" / "Roaming")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
+    return base / APP_FOLDER / "runs"
+
+
+def is_bundled(path: Path) -> bool:
+    """A file the program ships (``resources/``), not the user's."""
+    return Path(path).resolve().is_relative_to(BUNDLED_DIR)
+
+
+def recording_path(motion_path: Path, runs_dir: Path | None = None) -> Path:
+    """Where the recording of a motion file lives: beside it (``walk.json`` -> ``walk.run.json``)
+    when it is the user's to write; for a bundled motion, or one whose folder or run the user cannot
+    write, in ``runs_dir`` (default ``user_runs_dir()``), named after the motion and a digest of its
+    folder, so two ``walk.json`` of different folders keep their own runs."""
+    motion_path = Path(motion_path)
+    beside = motion_path.with_name(motion_path.stem + ".run.json")
+    writable = os.access(beside if beside.exists() else motion_path.parent, os.W_OK)
+    if writable and not is_bundled(motion_path):
+        return beside
+    folder = str(motion_path.resolve().parent).encode("utf-8", "surrogateescape")
+    digest = hashlib.sha1(folder, usedforsecurity=False).hexdigest()[:8]
+    return (runs_dir or user_runs_dir()) / f"{motion_path.stem}-{digest}.run.json"

@@ -27,6 +27,15 @@ from robot.model import load_robot  # noqa: E402
 MOTIONS = ROOT / "resources" / "motions"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _scratch_user_data_home(tmp_path_factory):
+    """Recorded runs of bundled motions go to the user's data folder (robot/recording.py): a scratch
+    one for the tests, never the real home's."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_DATA_HOME", str(tmp_path_factory.mktemp("data-home")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def vision4g():
     return load_robot("vision4g")
