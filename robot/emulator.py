@@ -1,4 +1,5 @@
-"""A robot on a pseudo-terminal that speaks the project's ASCII protocol (or DYNAMIXEL 2.0), so the real serial code
+"""A robot on a pseudo-terminal that speaks the project's ASCII protocol or a bus servo protocol
+(``PROTOCOLS``; the servos' side lives in ``robot/emulated_<protocol>.py``), so the real serial code
 is what the tests (and a user without hardware) run.  Qt-free.
 
 Servos follow their targets at the VS-SV410's no-load speed (60 deg in 0.14 s); a powered-off
@@ -25,8 +26,7 @@ import numpy as np
 
 from robot.model import RobotModel
 from robot.serial import ascii_protocol as ap
-from robot.serial import dynamixel as dx
-from robot.serial.errors import ChecksumError, MalformedReply
+from robot.serial.errors import MalformedReply
 from robot.worker import Worker
 
 SERVO_SPEED_RAD_S = math.radians(60) / 0.14
@@ -50,6 +50,8 @@ class EmulatedRobot:
         self.pressure = np.zeros(self.n_sensors)
         self.orientation = np.zeros(3)
         self.scan_s = scan_s
+        self.full_speed_rad_s = SERVO_SPEED_RAD_S
+        self.speed_rad_s = np.full(self.n_joints, SERVO_SPEED_RAD_S)  # a bus servo's own speed setting
         self._last = time.monotonic()
         self.lock = threading.Lock()
 
@@ -64,7 +66,7 @@ class EmulatedRobot:
             self.target = origin + s * (goal - origin)
             if s >= 1.0:
                 self._ramp = None
-        step = np.clip(self.target - self.position, -SERVO_SPEED_RAD_S * dt, SERVO_SPEED_RAD_S * dt)
+        step = np.clip(self.target - self.position, -self.speed_rad_s * dt, self.speed_rad_s * dt)
         self.position = np.where(self.powered, self.position + step, self.position)
 
     def by_hand(self, joint: int, angle_rad: float) -> None:
@@ -148,86 +150,28 @@ class EmulatedRobot:
         raise ValueError(f"unknown command {name!r}; H lists them")
 
 
-class DynamixelResponder:
-    """The same robot as a bus of DYNAMIXEL X-series servos (Protocol 2.0, ids from robot.toml):
-    PING, WRITE torque enable and goal position, SYNC WRITE goals, SYNC READ present positions."""
+PROTOCOLS = ("ascii", "dynamixel")
 
-    MODEL_NUMBER = 1060  # XL430-W250
 
-    def __init__(self, robot: EmulatedRobot):
-        self.robot = robot
-        names = robot.robot.joint_names
-        self.servos = [robot.robot.servos[j] for j in names]
-        self.joint_of = {s.id: k for k, s in enumerate(self.servos)}
-        self.ticks = robot.robot.sidecar.ticks_per_turn
-        self._buffer = bytearray()
+def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
+    """The servo bus that answers ``protocol``'s packets (None for the ASCII protocol)."""
+    if protocol == "dynamixel":
+        from robot.emulated_dynamixel import DynamixelResponder
 
-    def _status(self, servo_id: int, error: int = 0, data: bytes = b"") -> bytes:
-        return dx.packet(servo_id, dx.STATUS, bytes([error]) + data)
-
-    def feed(self, data: bytes, now: float) -> list[bytes]:
-        self._buffer.extend(data)
-        replies = []
-        for raw in dx.split_packets(self._buffer):
-            try:
-                servo_id, instruction, params = dx.parse(raw)
-            except ChecksumError:
-                replies.append(self._status(raw[4], error=3))
-                continue
-            except MalformedReply:
-                continue
-            with self.robot.lock:
-                self.robot.advance(now)
-                replies.extend(self._answer(servo_id, instruction, params))
-        return replies
-
-    def _goal(self, joint: int, ticks: int) -> None:
-        robot = self.robot
-        robot._ramp = None
-        robot.target[joint] = robot._clamp_joint(joint, dx.from_ticks(ticks, self.servos[joint], self.ticks))
-
-    def _answer(self, servo_id: int, instruction: int, params: bytes) -> list[bytes]:
-        robot = self.robot
-        if instruction == dx.PING and servo_id in self.joint_of:
-            return [self._status(servo_id, 0, self.MODEL_NUMBER.to_bytes(2, "little") + bytes([0x2D]))]
-        if instruction == dx.WRITE and servo_id in self.joint_of and len(params) >= 3:
-            joint, address = self.joint_of[servo_id], int.from_bytes(params[:2], "little")
-            if address == dx.TORQUE_ENABLE:
-                robot.powered[joint] = bool(params[2])
-                robot.target[joint] = robot.position[joint]
-            elif address == dx.GOAL_POSITION and len(params) >= 6:
-                self._goal(joint, dx.signed32(params[2:6]))
-            else:
-                return [self._status(servo_id, error=7)]
-            return [self._status(servo_id)]
-        if instruction == dx.SYNC_WRITE and len(params) >= 4:
-            address, size = int.from_bytes(params[:2], "little"), int.from_bytes(params[2:4], "little")
-            for k in range(4, len(params) - size, size + 1):
-                joint = self.joint_of.get(params[k])
-                if joint is not None and address == dx.GOAL_POSITION and robot.powered[joint]:
-                    self._goal(joint, dx.signed32(params[k + 1:k + 1 + size]))
-            return []
-        if instruction == dx.SYNC_READ and len(params) >= 4:
-            address = int.from_bytes(params[:2], "little")
-            out = []
-            for sid in params[4:]:
-                joint = self.joint_of.get(sid)
-                if joint is not None and address == dx.PRESENT_POSITION:
-                    ticks = dx.to_ticks(robot.position[joint], self.servos[joint], self.ticks)
-                    out.append(self._status(sid, 0, ticks.to_bytes(4, "little", signed=True)))
-            return out
-        return [self._status(servo_id, error=2)] if servo_id in self.joint_of else []
+        return DynamixelResponder(robot, baud)
+    return None
 
 
 class PtyEmulator:
     """Serves an EmulatedRobot on a pseudo-terminal; ``device`` is the path a client opens."""
 
     def __init__(self, robot: EmulatedRobot, baud: int | None = None, protocol: str = "ascii"):
-        if protocol not in ("ascii", "dynamixel"):
-            raise ValueError(f"protocol: expected ascii or dynamixel, found {protocol!r}")
+        if protocol not in PROTOCOLS:
+            raise ValueError(f"protocol: expected one of {', '.join(PROTOCOLS)}, found {protocol!r}")
         self.robot = robot
         self.baud = baud
-        self.dynamixel = DynamixelResponder(robot) if protocol == "dynamixel" else None
+        self.protocol = protocol
+        self.bus = bus_responder(protocol, robot, baud)  # None: the ASCII protocol
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line editing: bytes as on a wire
         self.device = os.ttyname(self._slave)
@@ -257,6 +201,24 @@ class PtyEmulator:
             time.sleep(len(data) * 10 / self.baud)
         os.write(self._master, data)
 
+    def _send_on_time(self, replies: list[tuple[float, bytes]]) -> None:
+        """Bus replies one after another, each once its servo's return delay and (with ``baud``)
+        its wire time have passed after the one before; replies already due go out in one write,
+        so a thread that was scheduled late catches up instead of adding its lateness to each."""
+        ready = time.monotonic()
+        pending = b""
+        for delay_s, reply in replies:
+            ready += delay_s + (len(reply) * 10 / self.baud if self.baud else 0.0)
+            wait = ready - time.monotonic()
+            if wait > 1e-4:
+                if pending:
+                    os.write(self._master, pending)
+                    pending = b""
+                time.sleep(wait)
+            pending += reply
+        if pending:
+            os.write(self._master, pending)
+
     def _serve(self) -> None:
         reader = ap.MessageReader()
         next_stream = 0.0
@@ -271,9 +233,8 @@ class PtyEmulator:
                     continue
                 if self.baud:
                     time.sleep(len(data) * 10 / self.baud)
-                if self.dynamixel is not None:
-                    for reply in self.dynamixel.feed(data, time.monotonic()):
-                        self._send(reply)
+                if self.bus is not None:
+                    self._send_on_time(self.bus.feed(data, time.monotonic()))
                     continue
                 dropped = reader.dropped
                 messages = reader.feed(data)

@@ -138,7 +138,7 @@ def start_backend(vision4g, server):
 
 def damage_sync_reads(server, damage, times=3):
     """The next ``times`` SYNC READ replies of the emulated bus pass through ``damage``."""
-    answer, left = server.dynamixel._answer, [times]
+    answer, left = server.bus._answer, [times]
 
     def damaged(servo_id, instruction, params):
         replies = answer(servo_id, instruction, params)
@@ -147,7 +147,7 @@ def damage_sync_reads(server, damage, times=3):
             return damage(replies)
         return replies
 
-    server.dynamixel._answer = damaged
+    server.bus._answer = damaged
     return left
 
 
@@ -215,3 +215,198 @@ def test_a_device_that_does_not_answer_the_ping_gets_nothing_but_pings(vision4g)
         backend.close()
         os.close(master)
         os.close(slave)
+
+
+# -- ROBOTIS's own dynamixel-sdk as the client: byte for byte, and over a pty ----------------------
+
+sdk = pytest.importorskip("dynamixel_sdk")
+
+
+class CapturePort:
+    """A port for the SDK's packet handler that keeps what it writes."""
+
+    def __init__(self):
+        self.is_using, self.written = False, []
+        self.baudrate = 1_000_000
+
+    def clearPort(self):  # the SDK names its methods so
+        pass
+
+    def writePort(self, packet):
+        self.written.append(bytes(packet))
+        self.is_using = False
+        return len(packet)
+
+    def setPacketTimeout(self, length):
+        pass
+
+    def readPort(self, length):  # nothing answers: a ping times out
+        return b""
+
+    def isPacketTimeout(self):
+        return True
+
+
+def sdk_bytes(send) -> bytes:
+    port = CapturePort()
+    send(sdk.PacketHandler(2.0), port)
+    assert len(port.written) == 1
+    return port.written[0]
+
+
+def test_our_packets_are_the_sdks_byte_for_byte():
+    assert dx.ping(3) == sdk_bytes(lambda ph, port: ph.ping(port, 3))
+    assert dx.read(3, 132, 4) == sdk_bytes(lambda ph, port: ph.readTx(port, 3, 132, 4))
+    assert dx.torque(7, False) == sdk_bytes(lambda ph, port: ph.write1ByteTxOnly(port, 7, 64, 0))
+    assert dx.write(1, 116, (2100).to_bytes(4, "little")) == sdk_bytes(
+        lambda ph, port: ph.write4ByteTxOnly(port, 1, 116, 2100))
+    assert dx.sync_read(132, 4, [1, 2, 5]) == sdk_bytes(
+        lambda ph, port: ph.syncReadTx(port, 132, 4, [1, 2, 5], 3, False))
+    values = {1: 150, 2: 4095, 9: 0}
+    params = [b for sid, v in values.items() for b in [sid, *v.to_bytes(4, "little")]]
+    assert dx.sync_write(116, 4, values) == sdk_bytes(
+        lambda ph, port: ph.syncWriteTxOnly(port, 116, 4, params, len(params)))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 252), st.integers(0, 700), st.binary(min_size=1, max_size=30))
+def test_any_write_is_the_sdks_packet(servo_id, address, data):
+    data = data.replace(b"\xff\xff\xfd", b"\xff\xfe\xfd")
+    assert dx.write(servo_id, address, data) == sdk_bytes(
+        lambda ph, port: ph.writeTxOnly(port, servo_id, address, len(data), list(data)))
+
+
+def test_a_header_in_the_data_is_stuffed_where_sdk_4_1_0_sends_it_bare():
+    """The SDK's addStuffing returns the stuffed packet, but its txPacket drops the return value,
+    so FF FF FD in a write goes out unstuffed; ours follows the e-manual (FF FF FD FD)."""
+    data = b"\xff\xff\xfd\x00\x01"
+    ours = dx.write(1, 224, data)
+    theirs = sdk_bytes(lambda ph, port: ph.writeTxOnly(port, 1, 224, len(data), list(data)))
+    assert ours[7:-2] == b"\x03\xe0\x00\xff\xff\xfd\xfd\x00\x01"
+    assert theirs[7:-2] == ours[7:-2].replace(b"\xff\xff\xfd\xfd", b"\xff\xff\xfd")
+    assert dx.parse(ours) == (1, dx.WRITE, b"\xe0\x00" + data)
+
+
+@contextlib.contextmanager
+def emulate(*args: str):
+    """``main.py emulate ARGS`` in its own process (a client busy-polling the port in this one
+    would starve an emulator thread of the GIL); yields the pty path it prints first."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    main = Path(__file__).resolve().parent.parent / "main.py"
+    process = subprocess.Popen([sys.executable, str(main), "emulate", *args], stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+    try:
+        device = process.stdout.readline().strip()
+        assert device.startswith("/dev/"), f"emulate printed {device!r}"
+        yield device
+    finally:
+        process.terminate()
+        process.wait(10)
+
+
+@pytest.fixture()
+def sdk_bus():
+    """(SDK port, SDK packet handler) on ``main.py emulate --protocol dynamixel`` at 1 Mbaud."""
+    with emulate("--protocol", "dynamixel", "--robot", "vision4g") as device:
+        port = sdk.PortHandler(device)
+        assert port.openPort() and port.setBaudRate(1_000_000)
+        try:
+            yield port, sdk.PacketHandler(2.0)
+        finally:
+            port.closePort()
+
+
+def ok(result):
+    """The value of an SDK ...TxRx call that must succeed (comm result 0, error byte 0)."""
+    *value, comm, error = result if isinstance(result, tuple) else (result,)
+    assert (comm, error) == (sdk.COMM_SUCCESS, 0), (comm, error)
+    return value[0] if value else None
+
+
+def test_the_sdk_pings_and_reads_any_item_of_the_control_table(sdk_bus, vision4g):
+    port, ph = sdk_bus
+    ids = [vision4g.servos[j].id for j in vision4g.joint_names]
+    for servo_id in ids:
+        assert ok(ph.ping(port, servo_id)) == 1020  # XM430-W350
+    assert ph.ping(port, 99)[1] == sdk.COMM_RX_TIMEOUT  # no servo 99: nothing answers
+    assert sorted(ph.broadcastPing(port)[0]) == sorted(ids)
+    servo = vision4g.servos[vision4g.joint_names[3]]
+    expected = dx.to_ticks(vision4g.default_posture[3], servo)
+    assert ok(ph.read4ByteTxRx(port, servo.id, 132)) == expected
+    assert ok(ph.read4ByteTxRx(port, servo.id, 116)) == expected  # the goal is where it stands
+    assert ok(ph.read2ByteTxRx(port, servo.id, 0)) == 1020
+    assert ok(ph.read1ByteTxRx(port, servo.id, 7)) == servo.id
+    assert ok(ph.read1ByteTxRx(port, servo.id, 64)) == 1
+    assert ok(ph.read1ByteTxRx(port, servo.id, 9)) == 250  # return delay time, the factory default
+    assert ok(ph.read2ByteTxRx(port, servo.id, 144)) == 120  # 12.0 V
+    data = ok(ph.readTxRx(port, servo.id, 0, 147))  # the whole table in one READ
+    assert len(data) == 147 and data[7] == servo.id
+    assert int.from_bytes(bytes(data[132:136]), "little") == expected
+
+
+def test_the_sdk_gets_the_servos_error_numbers(sdk_bus, vision4g):
+    port, ph = sdk_bus
+    servo_id = vision4g.servos[vision4g.joint_names[2]].id
+    assert ph.write4ByteTxRx(port, servo_id, 132, 100) == (sdk.COMM_SUCCESS, 7)  # read only: access error
+    assert ph.write1ByteTxRx(port, servo_id, 9, 0) == (sdk.COMM_SUCCESS, 7)  # EEPROM with torque on
+    assert ph.write2ByteTxRx(port, servo_id, 116, 0) == (sdk.COMM_SUCCESS, 5)  # half of goal position
+    assert ph.write1ByteTxRx(port, servo_id, 68, 3) == (sdk.COMM_SUCCESS, 4)  # status return level 0..2
+    assert ph.readTxRx(port, servo_id, 660, 4)[1:] == (sdk.COMM_SUCCESS, 7)  # past the end of the table
+    ok(ph.write1ByteTxRx(port, servo_id, 64, 0))
+    assert ok(ph.read1ByteTxRx(port, servo_id, 64)) == 0
+    ok(ph.write1ByteTxRx(port, servo_id, 9, 0))  # EEPROM with torque off
+    ok(ph.write4ByteTxRx(port, servo_id, 48, 3000))  # max position limit
+    assert ok(ph.read1ByteTxRx(port, servo_id, 9)) == 0
+    ok(ph.write1ByteTxRx(port, servo_id, 64, 1))
+    assert ph.write4ByteTxRx(port, servo_id, 116, 3500) == (sdk.COMM_SUCCESS, 6)  # beyond the limit
+
+
+def test_a_write_moves_the_servo_at_its_profile_velocity(sdk_bus, vision4g):
+    port, ph = sdk_bus
+    servo = vision4g.servos["LshoulderPitch"]
+    goal = dx.to_ticks(-0.6, servo)
+    ok(ph.write4ByteTxRx(port, servo.id, 112, 100))  # 100 x 0.229 rev/min = 2.4 rad/s
+    ok(ph.write4ByteTxRx(port, servo.id, 116, goal))
+    assert ok(ph.read1ByteTxRx(port, servo.id, 122)) == 1  # moving
+    velocity = ok(ph.read4ByteTxRx(port, servo.id, 128))
+    assert abs(int.from_bytes(velocity.to_bytes(4, "little"), "little", signed=True)) == 100
+    deadline = time.monotonic() + 3
+    while ok(ph.read4ByteTxRx(port, servo.id, 132)) != goal and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert ok(ph.read4ByteTxRx(port, servo.id, 132)) == goal
+    assert ok(ph.read1ByteTxRx(port, servo.id, 122)) == 0
+    assert ok(ph.read4ByteTxRx(port, servo.id, 116)) == goal
+
+
+def test_the_sdks_group_sync_and_bulk_read_and_write(sdk_bus, vision4g):
+    port, ph = sdk_bus
+    servos = [vision4g.servos[j] for j in vision4g.joint_names]
+    goals = {s.id: dx.to_ticks(a + 0.2, s) for s, a in zip(servos, vision4g.clamp(vision4g.default_posture - 0.2),
+                                                            strict=True)}
+    writer = sdk.GroupSyncWrite(port, ph, 116, 4)
+    for servo_id, ticks in goals.items():
+        assert writer.addParam(servo_id, list(ticks.to_bytes(4, "little")))
+    assert writer.txPacket() == sdk.COMM_SUCCESS
+    reader = sdk.GroupSyncRead(port, ph, 116, 4)
+    for servo_id in goals:
+        assert reader.addParam(servo_id)
+    assert reader.txRxPacket() == sdk.COMM_SUCCESS
+    assert {i: reader.getData(i, 116, 4) for i in goals} == goals
+    positions = sdk.GroupSyncRead(port, ph, 132, 4)
+    for servo_id in goals:
+        positions.addParam(servo_id)
+    deadline = time.monotonic() + 3
+    while time.monotonic() < deadline:
+        assert positions.txRxPacket() == sdk.COMM_SUCCESS
+        if {i: positions.getData(i, 132, 4) for i in goals} == goals:
+            break
+        time.sleep(0.01)
+    assert {i: positions.getData(i, 132, 4) for i in goals} == goals
+    bulk = sdk.GroupBulkRead(port, ph)
+    first, second = servos[0].id, servos[1].id
+    assert bulk.addParam(first, 0, 2) and bulk.addParam(second, 132, 4)
+    assert bulk.txRxPacket() == sdk.COMM_SUCCESS
+    assert bulk.getData(first, 0, 2) == 1020 and bulk.getData(second, 132, 4) == goals[second]

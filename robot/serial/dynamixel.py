@@ -115,6 +115,10 @@ def ping(servo_id: int) -> bytes:
     return packet(servo_id, PING)
 
 
+def read(servo_id: int, address: int, length: int) -> bytes:
+    return packet(servo_id, READ, address.to_bytes(2, "little") + length.to_bytes(2, "little"))
+
+
 def write(servo_id: int, address: int, data: bytes) -> bytes:
     return packet(servo_id, WRITE, address.to_bytes(2, "little") + data)
 
