@@ -76,6 +76,7 @@ def _postures_from_examples(examples, n_joints: int) -> list[np.ndarray]:
 def load_users(sources: list[str], robot_name: str | None, only: list[str] | None):
     """Replays sessions and reads meaning databases; returns (robot, {user: UserData})."""
     from app.core.session_log import Replayer, read_session
+    from app.core.session_log import robot_name as named_robot
     from interpret.interpreter import TouchInterpreter
     from interpret.store import MeaningStore
     from robot.model import load_robot
@@ -90,7 +91,8 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
                     examples = store.examples(user)
                     if (only and user not in only) or not examples:
                         continue
-                    robot = robot or load_robot(robot_name or examples[0].robot)
+                    robot = robot or load_robot(robot_name or named_robot(examples[0].robot, path,
+                                                                          f"user {user}: robot"))
                     interpreter = TouchInterpreter(robot.n_sensors, robot.n_joints)
                     sizes = (robot.n_sensors, interpreter.n_context, robot.n_joints)
                     mine = [e for e in examples if e.robot == robot.name]
@@ -107,7 +109,7 @@ def load_users(sources: list[str], robot_name: str | None, only: list[str] | Non
                         entry.add(e.motion or path.stem, [e], [postures])
             continue
         events = read_session(path)
-        robot = robot or load_robot(robot_name or events[0].get("robot"))
+        robot = robot or load_robot(robot_name or named_robot(events[0]["robot"], path, "line 1: robot"))
         user = events[0].get("user") or path.stem
         if only and user not in only:
             continue

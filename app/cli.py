@@ -263,13 +263,13 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.core.session_log import Replayer, read_session
+    from app.core.session_log import Replayer, read_session, robot_name
     from app.core.teaching import meanings
     from robot.model import load_robot
 
     path = Path(args.session)
     events = read_session(path)
-    robot = load_robot(args.robot or events[0].get("robot", DEFAULT_ROBOT))
+    robot = load_robot(args.robot or robot_name(events[0]["robot"], path, "line 1: robot"))
     if not (args.headless or args.json):
         from app.launch import make_app
         from app.replay_window import open_replay_window

@@ -5,6 +5,7 @@ end the status bar says whether the result matches the recording.
 
 Signals:
     finished(bool)   the replay reached the end (matches the recording or not)
+    failed(str)      a damaged event stopped the replay (the message names the file, line and field)
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from app.core.editor import Editor
 from app.core.session_log import Replayer
 from app.core.teaching import meanings
 from app.main_window import MainWindow
+from robot.errors import InputError
 from robot.model import RobotModel
 
 MAX_GAP_S = 1.0  # long pauses in the recording are shortened to this
@@ -26,11 +28,13 @@ MAX_GAP_S = 1.0  # long pauses in the recording are shortened to this
 
 class ReplayBar(QWidget):
     finished = Signal(bool)
+    failed = Signal(str)
 
     def __init__(self, events: list[dict], robot: RobotModel, path: Path, editor: Editor, parent=None):
         super().__init__(parent)
         self.events, self.robot, self.path = events, robot, path
         self.replayer = Replayer(events, robot, path, editor)
+        self.error: str | None = None  # what stopped the replay: a damaged event (file, line, field)
         row = QHBoxLayout(self)
         self.play = QPushButton("Play")
         self.play.setCheckable(True)
@@ -51,7 +55,12 @@ class ReplayBar(QWidget):
         self._update_label()
 
     def step(self) -> None:
-        event = self.replayer.step()
+        """Replay the next event; a damaged one stops the replay and says which line of which file."""
+        try:
+            event = self.replayer.step()
+        except InputError as exc:
+            self._stop(exc)
+            return
         self.slider.blockSignals(True)
         self.slider.setValue(self.replayer.index)
         self.slider.blockSignals(False)
@@ -84,14 +93,25 @@ class ReplayBar(QWidget):
         self._timer.stop()
         self.replayer.close()
         self.replayer = Replayer(self.events, self.robot, self.path, self.replayer.editor)
-        while self.replayer.index < index and not self.replayer.done:
-            self.replayer.step()
+        try:
+            while self.replayer.index < index and not self.replayer.done:
+                self.replayer.step()
+        except InputError as exc:
+            self._stop(exc)
+            return
         self.slider.blockSignals(True)
         self.slider.setValue(self.replayer.index)
         self.slider.blockSignals(False)
         self._update_label()
         if self.play.isChecked():
             self._timer.start(0)
+
+    def _stop(self, problem: InputError) -> None:
+        self._timer.stop()
+        self.play.setChecked(False)
+        self.error = str(problem)
+        self.label.setText(f"stopped: {problem}")
+        self.failed.emit(str(problem))
 
     def _on_jump(self) -> None:
         self.jump(self.slider.value())
@@ -116,4 +136,5 @@ def open_replay_window(events: list[dict], robot: RobotModel, path: Path) -> tup
     window.addDockWidget(Qt.DockWidgetArea.TopDockWidgetArea, dock)
     bar.finished.connect(lambda ok: window.statusBar().showMessage(
         "Replay matches the recording" if ok else "Replay DIFFERS from the recording", 0))
+    bar.failed.connect(lambda message: window.statusBar().showMessage(f"Replay stopped: {message}", 0))
     return window, bar

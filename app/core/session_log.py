@@ -14,6 +14,8 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import re
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,9 +30,10 @@ from app.core.editor import Editor
 from app.core.state import is_keyframes
 from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
-from interpret.store import Example
+from interpret.store import Example, magnitude_problem
 from robot.errors import InputError
-from robot.model import RobotModel
+from robot.model import RobotModel, bundled_robots
+from robot.motion_io import checked_text, shown
 from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
@@ -38,6 +41,7 @@ FORMAT_NAME = "touchmotion.session"
 VERSION = 1
 OLDEST_METHOD = "kernel"  # sessions written before the header named the method used the thesis kernel
 MAX_LINE_CHARS = 10_000_000
+LONGEST_INTEGER_DIGITS = sys.get_int_max_str_digits() or sys.int_info.default_max_str_digits
 
 
 def _named(robot: RobotModel, values: np.ndarray) -> dict[str, float]:
@@ -181,13 +185,19 @@ def read_session(path: Path) -> list[dict]:
         except json.JSONDecodeError as exc:
             if number == len(lines):
                 break  # the last line was being written when the process died
-            raise InputError(path, f"line {number}", f"not valid JSON: {exc.msg}") from None
+            raise InputError(path, f"line {number} column {exc.colno}", f"not valid JSON: {exc.msg}") from None
         except RecursionError:
             raise InputError(path, f"line {number}", "nested too deeply") from None
+        except ValueError:  # an integer with more digits than Python converts (json raises nothing finer)
+            raise InputError(path, _long_number_place(line, number),
+                             f"expected a number; found one of more than {LONGEST_INTEGER_DIGITS} digits") from None
         if not isinstance(event, dict):
             raise InputError(path, f"line {number}", f"expected a JSON object, found {type(event).__name__}")
         if not isinstance(event.get("type"), str):
             raise InputError(path, f"line {number}", "expected a \"type\" string")
+        for name in ("i", "wall_s"):
+            if name in event:
+                _number(path, f"line {number}: {name}", event[name], "a sequence number or a time")
         event["_line"] = number
         events.append(event)
     if not events or events[0].get("type") != "header" or events[0].get("format") != FORMAT_NAME:
@@ -199,10 +209,40 @@ def read_session(path: Path) -> list[dict]:
     if version > VERSION:
         raise InputError(path, "line 1: version", f"version {version} is newer than this program reads ({VERSION})")
     if not isinstance(header.get("robot"), str):
-        raise InputError(path, "line 1: robot", "expected the robot's name")
+        raise InputError(path, "line 1: robot", f"expected the robot's name, found {shown(header.get('robot'))}")
+    for name in ("user", "motion_name"):
+        if header.get(name) is not None:
+            checked_text(header[name], path, f"line 1: {name}", "a name (text)")
     if not isinstance(header.get("motion"), dict):
         raise InputError(path, "line 1: motion", "expected the motion at the start, as a JSON object")
     return events
+
+
+def _long_number_place(line: str, number: int) -> str:
+    """Where on ``line`` (line ``number`` of the file) the first integer too long to convert
+    is, with the field it is the value of when it is one."""
+    found = re.search(rf"\d{{{LONGEST_INTEGER_DIGITS + 1},}}", line)
+    if found is None:
+        return f"line {number}"
+    field = re.search(r'"((?:[^"\\]|\\.)*)"\s*:\s*-?$', line[:found.start()])
+    place = f"line {number} column {found.start() + 1}"
+    return f"{place}: {field.group(1)}" if field else place
+
+
+def robot_name(value, path: Path, where: str) -> str:
+    """The robot a file names (a session's header, a meaning database's row): a bundled robot's
+    name, and nothing else.  A file never names a path to follow (``../../etc``, ``/dev``): a
+    robot of one's own is given on the command line (``--robot FOLDER``), and must then bear the
+    name the file gives.  InputError naming ``where`` otherwise."""
+    bundled = bundled_robots()
+    if not isinstance(value, str) or not value:
+        raise InputError(path, where, f"expected the robot's name (bundled: {', '.join(bundled)}), "
+                                      f"found {shown(value)}")
+    if value not in bundled:
+        kind = "a path" if any(mark in value for mark in ("/", "\\", "\0")) or value.startswith(".") else "a name"
+        raise InputError(path, where, f"{shown(value)} is {kind}, not a bundled robot ({', '.join(bundled)}); "
+                                      "give --robot with the robot's folder to use a robot of your own")
+    return value
 
 
 def _number(path: Path, where: str, value, name: str) -> float:
@@ -230,17 +270,32 @@ def _vector(robot: RobotModel, named, path: Path, where: str) -> np.ndarray:
 
 
 def _array(value, length: int, path: Path, where: str, name: str) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        array = None
+    array = _floats(value)
     if array is None or array.shape != (length,) or not np.all(np.isfinite(array)):
         raise InputError(path, where, f"{name}: expected {length} finite numbers")
     return array
 
 
+def _floats(value) -> np.ndarray | None:
+    """``value`` as an array of floats; None when it is not numbers (text, an integer beyond the
+    float range, ragged lists)."""
+    if not isinstance(value, list):
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
 def _motion(robot: RobotModel, doc, path: Path, where: str):
-    return parse_document(robot, doc, path, where)
+    """The motion of an event, or InputError naming the session file, the event's line and the
+    field inside the motion (``line 3 (motion): motion: keyframes[0].time_s``)."""
+    try:
+        return parse_document(robot, doc, path, where)
+    except InputError as exc:
+        if exc.where == where:
+            raise
+        raise InputError(path, f"{where}: {exc.where}", exc.expected) from None
 
 
 def _cpg_touch(robot: RobotModel, event: dict, path: Path, where: str) -> tuple:
@@ -253,7 +308,7 @@ def _cpg_touch(robot: RobotModel, event: dict, path: Path, where: str) -> tuple:
     advance = _number(path, where, event["phase_advance"], "phase_advance")
     second = None if second is None else _number(path, where, second, "second_tap_advance")
     posture = _array(event["posture"], robot.n_joints, path, where, "posture")
-    z = np.asarray(event["z"], dtype=float) if isinstance(event["z"], list) else None
+    z = _floats(event["z"])
     if z is None or z.shape != (robot.n_joints, 2) or not np.all(np.isfinite(z)):
         raise InputError(path, where, f"z: expected {robot.n_joints} [real, imaginary] pairs")
     return (sensor, advance, second, posture, _number(path, where, event["clock_phase"], "clock_phase"),
@@ -308,6 +363,7 @@ class Replayer:
         self.editor.teaching.taught.connect(self.result.examples.append)
         self.index = 1
         self.final_doc = header["motion"]
+        self.final_where = "line 1: motion"  # where final_doc was read
         self.recorded: list[tuple[np.ndarray, np.ndarray]] = []  # (touch, delta) of each taught event
         self.activated: list[int] = []  # per touch: taught instructions it activated (weight > 0)
         self.taught_flags: list[bool] = []  # per touch: it was followed by teaching
@@ -346,9 +402,13 @@ class Replayer:
             pattern = TouchPattern(_vector(self.robot, event["intensities"], path, where),
                                    _number(path, where, event.get("started_s", 0), "started_s"),
                                    _number(path, where, event.get("ended_s", 0), "ended_s"))
+            if not pattern.intensities.any():
+                raise InputError(path, where, "intensities: expected at least one pressed sensor")
             context = editor.context()
             if "context" in event:
                 context = _array(event["context"], len(context), path, where, "context")
+                if problem := magnitude_problem(context):  # a taught example could not hold it
+                    raise InputError(path, where, f"context: {problem}")
             _, weights = editor.interpreter.weights(pattern.intensities, context)
             self.activated.append(int(np.count_nonzero(weights > 0)))
             self.taught_flags.append(False)
@@ -361,7 +421,7 @@ class Replayer:
         elif kind == "cpg_touch":
             editor.cpg.replay_touch(*_cpg_touch(self.robot, event, path, where))
             self.result.touches += 1
-            if not same_motion(editor.motion, _motion(self.robot, event["motion"], path, where)):
+            if not same_motion(editor.motion, _motion(self.robot, event["motion"], path, f"{where}: motion")):
                 self.result.mismatches.append(f"{where}: the CPG touch changed the motion differently")
         elif kind == "mode":
             if event["provision"]:
@@ -370,7 +430,7 @@ class Replayer:
                 editor.pedal_up()
         elif kind == "motion":
             if event.get("cause", "edit") not in ("touch", "teach"):  # the user's own change: do it again
-                editor.replay_motion(_motion(self.robot, event["motion"], path, where))
+                editor.replay_motion(_motion(self.robot, event["motion"], path, f"{where}: motion"))
         elif kind == "taught":  # what it taught, read now so that a damaged one names its line
             self.recorded.append((_vector(self.robot, event["touch"], path, where),
                                   _array(event["delta"], self.robot.n_joints, path, where, "delta")))
@@ -381,7 +441,7 @@ class Replayer:
         elif kind == "user" and event.get("method") in METHODS and event.get("method") != editor.teaching.method:
             editor.set_method(event["method"])  # the same examples, interpreted another way from here on
         elif kind == "end":
-            self.final_doc = event["motion"]
+            self.final_doc, self.final_where = event["motion"], f"{where}: motion"
 
     def close(self) -> None:
         """Stop listening to the editor (before another replay into the same editor)."""
@@ -394,7 +454,7 @@ class Replayer:
 
     def finish(self) -> ReplayResult:
         result = self.result
-        expected = _motion(self.robot, self.final_doc, self.path, "end: motion")
+        expected = _motion(self.robot, self.final_doc, self.path, self.final_where)
         motion = self.editor.motion
         result.keyframes = len(motion.keyframes) if is_keyframes(motion) else 0
         result.motion_matches = same_motion(motion, expected)
