@@ -9,11 +9,11 @@ everything before the CRC.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
 from robot.description import ServoSpec
+from robot.serial import ticks
 from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
 
 HEADER = b"\xff\xff\xfd\x00"
@@ -140,13 +140,11 @@ def torque(servo_id: int, on: bool) -> bytes:
 
 def to_ticks(angle_rad: float, servo: ServoSpec, ticks_per_turn: int = TICKS_PER_TURN) -> int:
     """Model angle -> goal position ticks (0 rad at half a turn), with offset and direction."""
-    servo_angle = servo.direction * angle_rad + servo.offset_rad
-    return round(ticks_per_turn // 2 + servo_angle * ticks_per_turn / (2 * math.pi))
+    return ticks.to_ticks(angle_rad, servo, ticks_per_turn)
 
 
-def from_ticks(ticks: int, servo: ServoSpec, ticks_per_turn: int = TICKS_PER_TURN) -> float:
-    servo_angle = (ticks - ticks_per_turn // 2) * 2 * math.pi / ticks_per_turn
-    return servo.direction * (servo_angle - servo.offset_rad)
+def from_ticks(position: int, servo: ServoSpec, ticks_per_turn: int = TICKS_PER_TURN) -> float:
+    return ticks.from_ticks(position, servo, ticks_per_turn)
 
 
 def signed32(data: bytes) -> int:

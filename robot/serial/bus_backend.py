@@ -1,0 +1,127 @@
+"""The part every bus servo backend shares (DYNAMIXEL, FEETECH, Hiwonder): one servo per joint
+with its id, offset and direction from robot.toml ``[hardware.servos]``, identified at connection
+by the model of every servo, and one cycle: torque changes, the goals, the present positions.
+
+A command's duration is ramped by the host (a goal each cycle, as DYNAMIXEL and FEETECH goals take
+effect at once), unless the servo moves with a time of its own (``servo_ramps``: Hiwonder's
+MOVE_TIME_WRITE), when the target goes out once with the time left.  The port, the thread,
+reconnection and the identity check are ``PortBackend``'s; safety is the caller's (the editor's
+safety layer sits in front of every backend).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from robot.backend import RobotState
+from robot.model import RobotModel
+from robot.serial.errors import ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
+from robot.serial.port_backend import INPUT_ERRORS, PortBackend, drop_input
+
+
+class BusServoBackend(PortBackend):
+    """Subclasses give ``protocol`` and implement ``_bus(port)``, ``_model(bus, id)``,
+    ``_torque(bus, id, on)``, ``_write_goals(bus, ticks_by_id, duration_s)``, ``_read_ticks(bus)``
+    and the tick conversions ``_to_ticks`` / ``_from_ticks``."""
+
+    capabilities = frozenset({"power"})
+    protocol = ""
+    servo_ramps = False
+
+    def __init__(self, robot: RobotModel, device: str, baud: int, timeout_s: float, cycle_s: float,
+                 find_ports=None):
+        super().__init__(robot, device, baud, timeout_s, cycle_s, find_ports)
+        missing = [j for j in robot.joint_names if j not in robot.servos]
+        if missing:
+            raise ValueError(f"{robot.name}: robot.toml [hardware.servos] has no servo for {', '.join(missing)}")
+        self.name = f"{self.protocol} {device}"
+        self.servos = [robot.servos[j] for j in robot.joint_names]
+        self.ids = [s.id for s in self.servos]
+        self.ticks = robot.sidecar.ticks_per_turn
+        self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
+
+    # -- what a protocol supplies ------------------------------------------------------------
+
+    def _bus(self, port):
+        raise NotImplementedError
+
+    def _model(self, bus, servo_id: int) -> int:
+        raise NotImplementedError
+
+    def _torque(self, bus, servo_id: int, on: bool) -> None:
+        raise NotImplementedError
+
+    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
+        raise NotImplementedError
+
+    def _read_ticks(self, bus) -> dict[int, int]:
+        raise NotImplementedError
+
+    def _to_ticks(self, angle_rad: float, servo) -> int:
+        raise NotImplementedError
+
+    def _from_ticks(self, ticks: int, servo) -> float:
+        raise NotImplementedError
+
+    def _report(self, bus) -> None:
+        """After a good cycle: report what the servos flagged (fault bits), if the protocol has any."""
+
+    # -- the cycle -----------------------------------------------------------------------------
+
+    def _goal(self, now: float) -> tuple[np.ndarray, float] | None:
+        """The goal to write now and the time the servo has to reach it (host ramp: 0)."""
+        if self._ramp is None:
+            return None
+        start, origin, goal, duration = self._ramp
+        if self.servo_ramps:
+            self._ramp = None
+            return goal, max(0.0, duration - (now - start))
+        s = 1.0 if duration <= 0 else min(1.0, (now - start) / duration)
+        if s >= 1.0:
+            self._ramp = None
+        return origin + s * (goal - origin), 0.0
+
+    def _handshake(self, port) -> str:
+        """The model number of every servo, before any other packet is written."""
+        drop_input(port)
+        bus = self._bus(port)
+        return " ".join(f"{servo_id}:{self._model(bus, servo_id)}" for servo_id in self.ids)
+
+    def _cycle_until_lost(self, port) -> None:
+        bus = self._bus(port)
+        positions = self._state.posture.copy()
+        while self._worker.running:
+            start = time.monotonic()
+            power, target = self._take_pending()
+            try:
+                if power is not None:
+                    for joint in np.flatnonzero(power != self._powered):
+                        self._torque(bus, self.ids[joint], bool(power[joint]))
+                        self._powered[joint] = power[joint]
+                    power = None
+                if target is not None:
+                    self._ramp = (start, positions.copy(), target[0], target[1])
+                    target = None
+                goal = self._goal(start)
+                if goal is not None:
+                    angles, duration_s = goal
+                    ticks = {s.id: self._to_ticks(a, s)
+                             for s, a, on in zip(self.servos, angles, self._powered, strict=True) if on}
+                    if ticks:
+                        self._write_goals(bus, ticks, duration_s)
+                ticks_by_id = self._read_ticks(bus)
+                positions = np.array([self._from_ticks(ticks_by_id[s.id], s) for s in self.servos])
+            except PortLost as exc:
+                self._fail(exc)
+                return
+            except (ReplyTimeout, MalformedReply, ChecksumError, RobotRefused, *INPUT_ERRORS) as exc:
+                self._fail(exc)
+                self._put_back(power, target)
+                bus.resync()
+                continue
+            self._publish(RobotState(time.monotonic(), positions, self._powered.copy(),
+                                     np.zeros(self.robot.n_sensors), np.zeros(2)))
+            self._report(bus)
+            self._pace(start)
