@@ -2,8 +2,11 @@
 touch sensors, the mirror map and kinematics through MuJoCo.  Qt-free.
 
 Any humanoid loads: bodies not made of boxes get a fitted cuboid skin (robot.skin_fit), joints
-without position servos get servos (robot.servos), both added to the compiled model only, and
-groups and mirror pairs the sidecar does not give are inferred (robot.joint_groups).
+without position servos get servos (robot.servos), a file without a floor, lights or sky gets the
+editor's (robot.scenery), all added to the compiled model only, and groups and mirror pairs the
+sidecar does not give are inferred (robot.joint_groups).  A position actuator on a joint is that
+joint's servo whatever its name (Menagerie's ``*_act``): it is kept, gains and force range as the
+file gives them, and named after its joint in the compiled model, as the simulation finds servos.
 
 Posture convention everywhere: a float array of joint angles in radians, in ``joint_names`` order
 (the order of the hinge joints in the model tree).
@@ -12,7 +15,7 @@ Posture convention everywhere: a float array of joint angles in radians, in ``jo
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -23,7 +26,8 @@ from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
 from robot.joint_groups import infer_layout
 from robot.regular_files import check_regular
-from robot.servos import ServoPlan, add_servos, plan_servos
+from robot.scenery import Scenery, add_scenery, plan_scenery
+from robot.servos import ServoPlan, add_servos, is_joint_servo, plan_servos
 from robot.skin_fit import FittedCuboid, add_skin, lowest_z, plan_skin
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "resources" / "robots"
@@ -110,16 +114,49 @@ UNNAMED_MODEL = "MuJoCo Model"
 
 @dataclass(frozen=True)
 class ModelAdditions:
-    """What loading adds to the user's model in memory (never to the file): fitted cuboid skins
-    and position servos."""
+    """What loading adds to the user's model in memory (never to the file): fitted cuboid skins,
+    position servos, the names of the file's own servos, and a floor, lights and sky."""
 
     skin: tuple[FittedCuboid, ...] = ()
     servos: tuple[ServoPlan, ...] = ()
     floating: bool = False  # the robot has a free base, so its skin meets the ground
+    servo_names: tuple[tuple[int, str], ...] = ()  # (actuator index, its joint's name): the file's servos
+    scenery: Scenery = field(default_factory=Scenery)
+
+    def __bool__(self) -> bool:
+        return bool(self.skin or self.servos or self.servo_names or self.scenery)
 
     def apply(self, spec: mujoco.MjSpec) -> None:
+        _name_servos_after_joints(spec, self.servo_names)
+        add_scenery(spec, self.scenery)  # before the skin, which makes the ground meet it
         add_skin(spec, list(self.skin), self.floating)
         add_servos(spec, list(self.servos))
+
+
+def _servos_named_otherwise(m: mujoco.MjModel, joints: list[int]) -> dict[int, tuple[int, str]]:
+    """{joint id: (actuator index, joint name)} for each named hinge whose position servo (the
+    first, with unit gear) has another name and no other actuator has the joint's name."""
+    found: dict[int, tuple[int, str]] = {}
+    actuator_names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu)}
+    for j in joints:
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if not name or name in actuator_names:
+            continue
+        servo = next((a for a in range(m.nu) if is_joint_servo(m, a, j)), None)
+        if servo is not None:
+            found[j] = (servo, name)
+    return found
+
+
+def _name_servos_after_joints(spec: mujoco.MjSpec, renames: tuple[tuple[int, str], ...]) -> None:
+    """Rename the file's servos after their joints, and the sensors that name them with them."""
+    actuators = list(spec.actuators)
+    for index, joint in renames:
+        actuator = actuators[index]
+        for sensor in spec.sensors:
+            if sensor.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR and sensor.objname == actuator.name:
+                sensor.objname = joint
+        actuator.name = joint
 
 
 def _hinges(m: mujoco.MjModel) -> list[int]:
@@ -144,8 +181,11 @@ def load_robot(spec: str | Path) -> RobotModel:
         raise RobotDescriptionError(model_file, "file", f"cannot be read ({exc.strerror})") from None
     raw = _compile(model_file, ModelAdditions())
     floating = bool(raw.njnt) and raw.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-    additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, _hinges(raw))), floating)
-    mj_model = _compile(model_file, additions) if additions.skin or additions.servos else raw
+    own_servos = _servos_named_otherwise(raw, _hinges(raw))
+    unservoed = [j for j in _hinges(raw) if j not in own_servos]
+    additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, unservoed)), floating,
+                               tuple(own_servos.values()), plan_scenery(raw, floating))
+    mj_model = _compile(model_file, additions) if additions else raw
     return RobotModel(mj_model, read_sidecar(sidecar_file), model_file, additions)
 
 
@@ -161,7 +201,8 @@ class RobotModel:
         self.additions = additions or ModelAdditions()
         self.sidecar = sidecar
         self.model_file = model_file
-        self.name = model_file.parent.name if model_file.name.startswith("robot.") else model_file.stem
+        # robot.xml and a Menagerie-style scene.xml (which includes the robot) take their folder's name
+        self.name = model_file.parent.name if model_file.stem in ("robot", "scene") else model_file.stem
         self.model_name = model_name(mj_model)
         self.title = sidecar.title or self.model_name or self.name
         self._data = mujoco.MjData(mj_model)

@@ -77,6 +77,12 @@ def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
             and math.isclose(m.actuator_biasprm[actuator, 1], -m.actuator_gainprm[actuator, 0], rel_tol=1e-6))
 
 
+def is_joint_servo(m: mujoco.MjModel, actuator: int, joint: int) -> bool:
+    """``actuator`` is a position servo turning ``joint`` one for one (a unit gear), whatever its name."""
+    return (m.actuator_trntype[actuator] == mujoco.mjtTrn.mjTRN_JOINT and int(m.actuator_trnid[actuator, 0]) == joint
+            and math.isclose(m.actuator_gear[actuator, 0], 1.0) and _is_position_servo(m, actuator))
+
+
 def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> np.ndarray:
     """M (k, nv, nv) at the reference pose, then at ``POSTURE_SAMPLES`` seeded postures of ``joints``."""
     data = mujoco.MjData(m)

@@ -35,6 +35,13 @@ IDENTITY = np.eye(3).reshape(9)
 COG = np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32)
 VELOCITY = np.array([0.1, 0.3, 1.0, 1.0], dtype=np.float32)
 SKIN_OFFSET_M = 0.0008
+# A fitted skin (robot.skin_fit: a cuboid around a body that is not made of boxes) is drawn in the
+# colours of the view's legend, right side blue and left side orange (the robot faces +x, its right
+# is -y), half see-through over the robot's own meshes, whatever colour those are.
+SKIN_RIGHT = np.array([64 / 255, 115 / 255, 217 / 255, 0.5], dtype=np.float32)
+SKIN_LEFT = np.array([217 / 255, 89 / 255, 64 / 255, 0.5], dtype=np.float32)
+SKIN_MIDDLE = np.array([0.82, 0.84, 0.88, 0.5], dtype=np.float32)
+SKIN_MIDDLE_FRACTION = 0.04  # of the robot's extent: parts this near the middle plane are neither side
 VELOCITY_ARROW_S = 3.0  # the CoM velocity arrow shows where the CoM would be in 3 s
 
 
@@ -103,7 +110,27 @@ class RobotRenderer:
         # patch centres in their part's frame, just off the face, and their outward normals
         self._sensor_centre = np.array([s.centre_m + s.normal * SKIN_OFFSET_M for s in model.sensors]).reshape(-1, 3)
         self._sensor_normal = np.array([s.normal for s in model.sensors]).reshape(-1, 3)
+        self._skin_colours = self._side_colours()
         self.set_preset(DEFAULT_CAMERA)
+
+    def _side_colours(self) -> dict[int, np.ndarray]:
+        """{geom id: colour} of each fitted skin cuboid, by the side of the robot it is on in the
+        default posture (in the frame of the robot's root body)."""
+        model, data = self.model, self._data
+        fitted = [(k, part) for k, part in enumerate(model.parts) if part.fitted and self._part_geom[k] >= 0]
+        if not fitted or self.mj_model.nbody < 2:
+            return {}
+        if self.mj_model.nq == model.mj_model.nq:  # else (a simulation's welded base) its reference pose
+            data.qpos[:] = model.qpos(model.default_posture)
+        mujoco.mj_kinematics(self.mj_model, data)
+        root = 1  # the robot's root body, the first below the world
+        middle = SKIN_MIDDLE_FRACTION * float(model.mj_model.stat.extent)
+        colours = {}
+        for k, _ in fitted:
+            geom = int(self._part_geom[k])
+            y = (data.xmat[root].reshape(3, 3).T @ (data.geom_xpos[geom] - data.xpos[root]))[1]
+            colours[geom] = SKIN_RIGHT if y < -middle else SKIN_LEFT if y > middle else SKIN_MIDDLE
+        return colours
 
     # -- camera ------------------------------------------------------------------------------
 
@@ -195,14 +222,17 @@ class RobotRenderer:
         return renderer.render()
 
     def _tint_parts(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
-        if not overlays.red_parts and overlays.highlight_part is None:
+        if not overlays.red_parts and overlays.highlight_part is None and not self._skin_colours:
             return
+        skin = self._skin_colours
         red_geoms = {int(self._part_geom[p]) for p in overlays.red_parts}
         hover = None if overlays.highlight_part is None else int(self._part_geom[overlays.highlight_part])
         for i in range(scene.ngeom):
             geom = scene.geoms[i]
             if geom.objtype != mujoco.mjtObj.mjOBJ_GEOM:
                 continue
+            if geom.objid in skin:
+                geom.rgba[:] = skin[geom.objid]
             if geom.objid in red_geoms:
                 geom.rgba[:] = RED
             elif geom.objid == hover:
