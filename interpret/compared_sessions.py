@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import functools
 
+from interpret.action_sessions import ActionCurve, run_action_session
+from interpret.everyday_teachers import everyday_teachers
 from interpret.hard_teachers import hard_teachers
 from interpret.methods import make
 from interpret.protocol import Curve, probe_set, run_session, session_targets
@@ -27,7 +29,17 @@ def teachers(robot: RobotModel, seed: int, skipped: dict[str, str] | None = None
             if skipped is not None:
                 skipped[name] = str(error)
     out.update(hard_teachers(robot, seed))
+    out.update(everyday_teachers(robot, seed))
     return out
+
+
+def probes_of(robot: RobotModel, name: str, seed: int, n_probes: int):
+    """The never-taught probes of teacher ``name`` for session ``seed``: its final meanings (a
+    teacher who changes their mind is asked after the change)."""
+    teacher = teachers(robot, 1000 + seed)[name]
+    if hasattr(teacher, "settle"):
+        teacher.settle()
+    return probe_set(teacher, n_probes, 1000 + seed, robot.n_joints + 2)
 
 
 def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
@@ -36,7 +48,7 @@ def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
     is a bundled name or an absolute path, so a worker elsewhere finds the same one."""
     spec, name, seed, method, edits, n_probes, score_every = task
     robot = robot_of(spec)
-    probes = probe_set(teachers(robot, 1000 + seed)[name], n_probes, 1000 + seed, robot.n_joints + 2)
+    probes = probes_of(robot, name, seed, n_probes)
     teacher = teachers(robot, seed)[name]
     interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
     calibration: list[tuple[float, bool]] = []
@@ -44,6 +56,18 @@ def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
     curve = run_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits, score_every,
                         on_touch=log)
     return curve, calibration
+
+
+def action_session(task: tuple) -> ActionCurve:
+    """One seeded session counting the user's actions (interpret.action_sessions): (robot, teacher
+    name, seed, method, edits, probes, score every, picks) -> its ActionCurve."""
+    spec, name, seed, method, edits, n_probes, score_every, picks = task
+    robot = robot_of(spec)
+    probes = probes_of(robot, name, seed, n_probes)
+    teacher = teachers(robot, seed)[name]
+    interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
+    return run_action_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits,
+                              score_every, picks)
 
 
 @functools.lru_cache(maxsize=4)
