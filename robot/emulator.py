@@ -150,7 +150,7 @@ class EmulatedRobot:
         raise ValueError(f"unknown command {name!r}; H lists them")
 
 
-PROTOCOLS = ("ascii", "dynamixel")
+PROTOCOLS = ("ascii", "dynamixel", "feetech")
 
 
 def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
@@ -159,6 +159,10 @@ def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
         from robot.emulated_dynamixel import DynamixelResponder
 
         return DynamixelResponder(robot, baud)
+    if protocol == "feetech":
+        from robot.emulated_feetech import FeetechResponder
+
+        return FeetechResponder(robot, baud)
     return None
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from servo_clients import emulate, first_packet
 
 from robot.emulator import EmulatedRobot, PtyEmulator
 from robot.serial import dynamixel as dx
@@ -222,36 +223,8 @@ def test_a_device_that_does_not_answer_the_ping_gets_nothing_but_pings(vision4g)
 sdk = pytest.importorskip("dynamixel_sdk")
 
 
-class CapturePort:
-    """A port for the SDK's packet handler that keeps what it writes."""
-
-    def __init__(self):
-        self.is_using, self.written = False, []
-        self.baudrate = 1_000_000
-
-    def clearPort(self):  # the SDK names its methods so
-        pass
-
-    def writePort(self, packet):
-        self.written.append(bytes(packet))
-        self.is_using = False
-        return len(packet)
-
-    def setPacketTimeout(self, length):
-        pass
-
-    def readPort(self, length):  # nothing answers: a ping times out
-        return b""
-
-    def isPacketTimeout(self):
-        return True
-
-
 def sdk_bytes(send) -> bytes:
-    port = CapturePort()
-    send(sdk.PacketHandler(2.0), port)
-    assert len(port.written) == 1
-    return port.written[0]
+    return first_packet(sdk.PacketHandler(2.0), send)
 
 
 def test_our_packets_are_the_sdks_byte_for_byte():
@@ -285,26 +258,6 @@ def test_a_header_in_the_data_is_stuffed_where_sdk_4_1_0_sends_it_bare():
     assert ours[7:-2] == b"\x03\xe0\x00\xff\xff\xfd\xfd\x00\x01"
     assert theirs[7:-2] == ours[7:-2].replace(b"\xff\xff\xfd\xfd", b"\xff\xff\xfd")
     assert dx.parse(ours) == (1, dx.WRITE, b"\xe0\x00" + data)
-
-
-@contextlib.contextmanager
-def emulate(*args: str):
-    """``main.py emulate ARGS`` in its own process (a client busy-polling the port in this one
-    would starve an emulator thread of the GIL); yields the pty path it prints first."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    main = Path(__file__).resolve().parent.parent / "main.py"
-    process = subprocess.Popen([sys.executable, str(main), "emulate", *args], stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)
-    try:
-        device = process.stdout.readline().strip()
-        assert device.startswith("/dev/"), f"emulate printed {device!r}"
-        yield device
-    finally:
-        process.terminate()
-        process.wait(10)
 
 
 @pytest.fixture()

@@ -6,6 +6,7 @@ Specs:
                                    combined with +); ``,stand`` fixes its base (teaching on a stand)
     serial:DEVICE[@BAUD]           a robot speaking the project's ASCII protocol (default 115200)
     dynamixel:DEVICE[@BAUD]        DYNAMIXEL Protocol 2.0 servos (default 1000000)
+    feetech:DEVICE[@BAUD]          FEETECH STS/SMS/SCS bus servos (default 1000000)
 
 Capabilities a backend declares (``backend.capabilities``):
     power      torque on and off per joint
@@ -28,12 +29,14 @@ from robot.errors import InputError
 from robot.model import RobotModel
 from robot.skin import Calibration
 
-DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000}
+DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000, "feetech": 1_000_000}
+BUS_BACKENDS = {"dynamixel": ("robot.serial.dynamixel_backend", "DynamixelBackend"),
+                "feetech": ("robot.serial.feetech_backend", "FeetechBackend")}
 
 
 @dataclass(frozen=True)
 class BackendSpec:
-    kind: str  # "model", "sim", "serial" or "dynamixel"
+    kind: str  # "model", "sim", "serial" or a bus servo protocol (BUS_BACKENDS)
     env: str = "flat"
     stand: bool = False
     device: str = ""
@@ -72,7 +75,7 @@ def parse_backend_spec(text: str) -> BackendSpec:
             raise BackendError(f"backend {text!r}: expected a baud rate from 1200 to 12000000, found {baud}")
         return BackendSpec(kind, device=device, baud=baud)
     raise BackendError(f"backend {text!r}: expected model, sim[:ENV][,stand], serial:DEVICE[@BAUD] "
-                       "or dynamixel:DEVICE[@BAUD]")
+                       "or dynamixel|feetech:DEVICE[@BAUD]")
 
 
 def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "standing",
@@ -92,13 +95,14 @@ def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "stand
         except InputError as exc:
             raise BackendError(str(exc)) from None
         return MujocoBackend(robot, env, realtime=True, fixed_base=spec.stand, start=start)
-    if spec.kind == "dynamixel":
-        from robot.serial.dynamixel_backend import DynamixelBackend
+    if spec.kind in BUS_BACKENDS:
+        import importlib
 
+        module, name = BUS_BACKENDS[spec.kind]
         try:
-            return DynamixelBackend(robot, spec.device, spec.baud)
+            return getattr(importlib.import_module(module), name)(robot, spec.device, spec.baud)
         except ValueError as exc:
-            raise BackendError(f"{spec.device}: {exc}", "dynamixel") from None
+            raise BackendError(f"{spec.device}: {exc}", spec.kind) from None
     from robot.serial.ascii_backend import AsciiSerialBackend
 
     return AsciiSerialBackend(robot, spec.device, spec.baud, calibration=calibration)

@@ -1,0 +1,225 @@
+"""FEETECH STS/SMS (and SCS) bus servos: packets as pure encode/decode functions and a small bus
+that does request/reply over a pyserial port.  The packet format is DYNAMIXEL Protocol 1.0's:
+
+    FF FF | id | length | instruction (or, in a status, the error byte) | parameters | checksum
+
+``length`` counts instruction + parameters + checksum; the checksum is the inverted low byte of
+the sum of id, length, instruction and parameters.  No byte stuffing: a damaged packet is found by
+its checksum and ``split_packets`` steps one byte on.  STS/SMS servos store words little endian,
+SCS servos big endian (``big_endian``); signed values are sign and magnitude (bit 15 for
+positions and speeds, bit 10 for the load), not two's complement.
+
+The status byte carries the servo's fault bits (``FAULTS``); a status with faults still carries
+its data.  STS/SMS servos answer SYNC READ (one status per id, in the packet's order); SCS servos
+do not, so ``FeetechBus.read_positions`` reads them one by one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout
+
+BROADCAST = 0xFE
+PING, READ, WRITE, REG_WRITE, ACTION, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x04, 0x05, 0x82, 0x83
+# STS/SMS memory table (the SCS series keeps the same addresses for these)
+MODEL_NUMBER, ID, RETURN_DELAY, MIN_ANGLE_LIMIT, MAX_ANGLE_LIMIT = 3, 5, 7, 9, 11
+TORQUE_ENABLE, ACCELERATION, GOAL_POSITION, GOAL_TIME, GOAL_SPEED, LOCK = 40, 41, 42, 44, 46, 55
+PRESENT_POSITION, PRESENT_SPEED, PRESENT_LOAD, PRESENT_VOLTAGE, PRESENT_TEMPERATURE = 56, 58, 60, 62, 63
+MOVING = 66
+TICKS_PER_TURN = 4096  # STS3215; SCS servos: 1024 ticks over their range (robot.toml ticks_per_turn)
+FAULTS = {0x01: "input voltage", 0x02: "angle sensor", 0x04: "overheat", 0x08: "overcurrent",
+          0x20: "overload"}
+MODELS = {777: "STS3215", 2825: "STS3250", 1284: "SCS0009"}
+
+
+def checksum(body: bytes) -> int:
+    return ~sum(body) & 0xFF
+
+
+def packet(servo_id: int, instruction: int, parameters: bytes = b"") -> bytes:
+    """An instruction packet, or (with the error byte as ``instruction``) a status packet."""
+    body = bytes([servo_id, len(parameters) + 2, instruction]) + parameters
+    return b"\xff\xff" + body + bytes([checksum(body)])
+
+
+@dataclass(frozen=True)
+class Status:
+    servo_id: int
+    error: int  # fault bits (FAULTS)
+    parameters: bytes
+
+
+def faults(error: int) -> str:
+    return ", ".join(name for bit, name in FAULTS.items() if error & bit) or f"0x{error:02x}"
+
+
+def split_packets(buffer: bytearray) -> list[bytes]:
+    """Remove and return the whole packets with a good checksum at the front of ``buffer``.
+    Bytes before a header, and a header whose packet fails its checksum, are skipped one byte at a
+    time, so a damaged packet costs that packet and the stream goes on."""
+    out = []
+    while True:
+        start = buffer.find(b"\xff\xff")
+        if start < 0:
+            del buffer[: max(0, len(buffer) - 1)]
+            return out
+        del buffer[:start]
+        if len(buffer) < 4:
+            return out
+        if buffer[2] == 0xFF:  # FF FF FF: the header starts one byte later
+            del buffer[:1]
+            continue
+        total = 4 + buffer[3]
+        if buffer[3] < 2:
+            del buffer[:1]
+            continue
+        if len(buffer) < total:
+            return out
+        raw = bytes(buffer[:total])
+        if checksum(raw[2:-1]) != raw[-1]:
+            del buffer[:1]
+            continue
+        out.append(raw)
+        del buffer[:total]
+
+
+def parse(raw: bytes) -> tuple[int, int, bytes]:
+    """(id, instruction or error byte, parameters) of a whole packet."""
+    if len(raw) < 6 or not raw.startswith(b"\xff\xff"):
+        raise MalformedReply(f"expected a FEETECH packet, found {raw[:12].hex(' ')}")
+    if raw[3] != len(raw) - 4:
+        raise MalformedReply(f"length field says {raw[3]} bytes after it, found {len(raw) - 4}")
+    if checksum(raw[2:-1]) != raw[-1]:
+        raise ChecksumError(f"checksum 0x{raw[-1]:02x}, expected 0x{checksum(raw[2:-1]):02x}")
+    return raw[2], raw[4], raw[5:-1]
+
+
+def parse_status(raw: bytes) -> Status:
+    servo_id, error, params = parse(raw)
+    return Status(servo_id, error, params)
+
+
+def ping(servo_id: int) -> bytes:
+    return packet(servo_id, PING)
+
+
+def read(servo_id: int, address: int, length: int) -> bytes:
+    return packet(servo_id, READ, bytes([address, length]))
+
+
+def write(servo_id: int, address: int, data: bytes) -> bytes:
+    return packet(servo_id, WRITE, bytes([address]) + data)
+
+
+def sync_write(address: int, size: int, data: dict[int, bytes]) -> bytes:
+    params = bytes([address, size])
+    for servo_id, values in data.items():
+        if len(values) != size:
+            raise ValueError(f"servo {servo_id}: expected {size} bytes, found {len(values)}")
+        params += bytes([servo_id]) + values
+    return packet(BROADCAST, SYNC_WRITE, params)
+
+
+def sync_read(address: int, size: int, ids: list[int]) -> bytes:
+    return packet(BROADCAST, SYNC_READ, bytes([address, size]) + bytes(ids))
+
+
+def torque(servo_id: int, on: bool) -> bytes:
+    return write(servo_id, TORQUE_ENABLE, bytes([1 if on else 0]))
+
+
+def word(value: int, sign_bit: int = 15, big_endian: bool = False) -> bytes:
+    """A signed value as the servo's sign-and-magnitude 16-bit word."""
+    magnitude = min(abs(int(value)), (1 << sign_bit) - 1)
+    raw = magnitude | ((1 << sign_bit) if value < 0 else 0)
+    return raw.to_bytes(2, "big" if big_endian else "little")
+
+
+def from_word(data: bytes, sign_bit: int = 15, big_endian: bool = False) -> int:
+    raw = int.from_bytes(data[:2], "big" if big_endian else "little")
+    magnitude = raw & ((1 << sign_bit) - 1)
+    return -magnitude if raw & (1 << sign_bit) else magnitude
+
+
+def goal(position: int, speed: int = 0, time_ms: int = 0, big_endian: bool = False) -> bytes:
+    """Goal position, goal time and goal speed (addresses 42-47): one write moves the servo."""
+    return word(position, 15, big_endian) + word(time_ms, 15, big_endian) + word(speed, 15, big_endian)
+
+
+class FeetechBus:
+    """Request/reply of FEETECH packets over an open pyserial port (one thread uses it).
+    ``faults``: the fault bits each servo last reported (the data still counts)."""
+
+    def __init__(self, port, timeout_s: float = 0.05, big_endian: bool = False):
+        self.port = port
+        self.timeout_s = timeout_s
+        self.big_endian = big_endian
+        self.faults: dict[int, int] = {}
+        self._buffer = bytearray()
+
+    def _statuses(self, ids: list[int]) -> dict[int, Status]:
+        found: dict[int, Status] = {}
+        deadline = time.monotonic() + self.timeout_s
+        try:
+            while len(found) < len(ids):
+                if time.monotonic() > deadline:
+                    missing = [i for i in ids if i not in found]
+                    raise ReplyTimeout(f"no status from servo {', '.join(map(str, missing))} "
+                                       f"within {self.timeout_s:.2f} s")
+                self._buffer.extend(self.port.read(max(1, self.port.in_waiting)))
+                for raw in split_packets(self._buffer):
+                    status = parse_status(raw)
+                    if status.servo_id not in ids:
+                        raise MalformedReply(f"status from servo {status.servo_id}, expected one of "
+                                             f"{', '.join(map(str, ids))}")
+                    if status.servo_id in found:
+                        raise MalformedReply(f"a second status from servo {status.servo_id}")
+                    if status.error:
+                        self.faults[status.servo_id] = status.error
+                    else:
+                        self.faults.pop(status.servo_id, None)
+                    found[status.servo_id] = status
+        except OSError as exc:
+            raise PortLost(str(exc)) from None
+        return found
+
+    def send(self, data: bytes, reply_ids: list[int] | None = None) -> dict[int, Status]:
+        """Write a packet and wait for the status of each of ``reply_ids`` (none: do not wait)."""
+        try:
+            self.port.write(data)
+        except OSError as exc:
+            raise PortLost(str(exc)) from None
+        return self._statuses(reply_ids) if reply_ids else {}
+
+    def read(self, servo_id: int, address: int, length: int) -> bytes:
+        data = self.send(read(servo_id, address, length), [servo_id])[servo_id].parameters
+        if len(data) != length:
+            raise MalformedReply(f"servo {servo_id}: expected {length} bytes from address {address}, "
+                                 f"found {len(data)}")
+        return data
+
+    def read_words(self, ids: list[int], address: int, sync: bool = True) -> dict[int, int]:
+        """The signed word at ``address`` of each of ``ids``: one SYNC READ (``sync``) or a READ each."""
+        if not sync:
+            return {i: from_word(self.read(i, address, 2), 15, self.big_endian) for i in ids}
+        statuses = self.send(sync_read(address, 2, ids), ids)
+        for status in statuses.values():
+            if len(status.parameters) != 2:
+                raise MalformedReply(f"servo {status.servo_id}: expected 2 bytes from address {address}, "
+                                     f"found {len(status.parameters)}")
+        return {i: from_word(s.parameters, 15, self.big_endian) for i, s in statuses.items()}
+
+    def model(self, servo_id: int) -> int:
+        """PING, then the model number (as the FEETECH SDK's ping does)."""
+        self.send(ping(servo_id), [servo_id])
+        return int.from_bytes(self.read(servo_id, MODEL_NUMBER, 2), "big" if self.big_endian else "little")
+
+    def resync(self, quiet_s: float = 0.005) -> None:
+        time.sleep(quiet_s)
+        self._buffer.clear()
+        try:
+            self.port.reset_input_buffer()
+        except PORT_ERRORS as exc:
+            raise PortLost(str(exc)) from None
