@@ -53,6 +53,7 @@ ACTIONS: list[tuple[str, str, str, str]] = [
     ("View", "camera_top", "&Top camera", "5"),
     ("View", "fit_timeline", "Fit &timeline", "Ctrl+0"),
     ("View", "analysis", "&Analysis of sessions…", "Ctrl+Shift+A"),
+    ("View", "messages", "&Messages (every status-bar message of this session)…", ""),
     ("Help", "shortcuts", "&Keyboard shortcuts", "F1"),
     ("Help", "about", "&About", ""),
 ]

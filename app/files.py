@@ -21,6 +21,7 @@ from app.core.editor import Editor
 from robot.atomic import write_atomic
 from robot.errors import InputError
 from robot.motion_io import load_motion, save_motion
+from robot.recording import is_bundled
 
 AUTOSAVE_MS = 60_000
 MAX_RECENT = 10
@@ -109,9 +110,21 @@ class DocumentFiles(QObject):
             return self.save_as()
         return self.save_to(self.state.path)
 
+    def save_as_start(self) -> str:
+        """Where Save As starts: the document's file name in its folder (a bundled motion's name
+        in the last folder used, not among the program's files); a new document's motion name."""
+        path = self.state.path
+        if path is not None:
+            folder = self._last_dir(users_only=True) if is_bundled(path) else str(path.parent)
+            return str(Path(folder) / path.name)
+        suffix = CPG_SUFFIX if self.state.is_cpg else ".json"
+        name = str(getattr(self.state.motion, "name", "") or "untitled")
+        return str(Path(self._last_dir(users_only=True)) / f"{name}{suffix}")
+
     def save_as(self) -> bool:
         suffix, kind = (CPG_SUFFIX, "CPG motions") if self.state.is_cpg else (".json", "Motions")
-        name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self._last_dir(), f"{kind} (*{suffix})")
+        name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self.save_as_start(),
+                                              f"{kind} (*{suffix})")
         if not name:
             return False
         if self.state.is_cpg:
@@ -165,8 +178,9 @@ class DocumentFiles(QObject):
         items = [str(Path(path).resolve())] + [p for p in self.recent() if p != str(Path(path).resolve())]
         self.settings.setValue("recent_files", items[:MAX_RECENT])
 
-    def _last_dir(self) -> str:
-        recent = self.recent()
+    def _last_dir(self, users_only: bool = False) -> str:
+        """The folder of the last file opened or saved (``users_only``: of the user's, not a bundled one)."""
+        recent = [p for p in self.recent() if not (users_only and is_bundled(Path(p)))]
         return str(Path(recent[0]).parent) if recent else str(Path.cwd())
 
     # -- autosave and recovery ---------------------------------------------------------------

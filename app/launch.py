@@ -1,4 +1,5 @@
-"""Start the editor: the QApplication, the robot, the window."""
+"""Start the editor: the QApplication, a splash screen at once (loading the robot and building the
+window take seconds on a slow machine), the robot, the window."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from PySide6.QtWidgets import QApplication
+from PySide6.QtWidgets import QApplication, QSplashScreen
 
 from robot.errors import InputError
 from robot.model import load_robot
@@ -32,24 +33,55 @@ def make_app() -> QApplication:
     return app
 
 
+def show_splash(app: QApplication, robot_spec: str) -> QSplashScreen:
+    """A splash screen saying what is being loaded, painted before anything slow starts."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtGui import QColor, QFont, QPainter, QPixmap
+
+    pixmap = QPixmap(460, 150)
+    pixmap.fill(QColor(236, 240, 246))
+    painter = QPainter(pixmap)
+    painter.setPen(QColor(40, 60, 110))
+    font = QFont()
+    font.setPointSize(18)
+    font.setBold(True)
+    painter.setFont(font)
+    painter.drawText(24, 56, "touchmotion")
+    painter.end()
+    splash = QSplashScreen(pixmap)
+    splash.setObjectName("splash")
+    splash.show()
+    splash.showMessage(f"Loading the robot {robot_spec} and the editor…",
+                       Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, QColor(40, 40, 40))
+    app.processEvents()
+    return splash
+
+
 def run_editor(robot_spec: str, motion_path: str | None, backend: str | None = None) -> int:
     """The editor window on ``motion_path`` (or recovered work), connected to ``backend`` (a spec)."""
     check_display()
     app = make_app()
+    splash = show_splash(app, robot_spec)
     from PySide6.QtCore import QSettings
 
     from app.main_window import MainWindow, make_editor, user_data_dir
 
     settings = QSettings()
     data_dir = user_data_dir()
-    editor = make_editor(load_robot(robot_spec), settings, data_dir)
+    try:
+        editor = make_editor(load_robot(robot_spec), settings, data_dir)
+    except BaseException:
+        splash.close()
+        raise
     window = MainWindow(editor, settings, data_dir)
     window.show()
+    splash.finish(window)
     if editor.store_problem:
         from PySide6.QtWidgets import QMessageBox
 
-        QMessageBox.warning(window, "Meaning database", f"{editor.store_problem}\n\nTouches are interpreted "
-                            "with what you teach in this session only, and nothing is saved.")
+        after = "" if editor.teaching.available else ("\n\nTouches are interpreted with what you teach in this "
+                                                      "session only, and nothing is saved.")
+        QMessageBox.warning(window, "Meaning database", f"{editor.store_problem}{after}")
     if motion_path:
         window.files.open_path(Path(motion_path))
     else:

@@ -31,6 +31,7 @@ from app.core.editor import Editor
 from app.core.session_log import SessionRecorder
 from app.core.teaching import DEFAULT_USER, meanings
 from app.files import DocumentFiles
+from app.messages import MessageLog, short_message
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
 from app.robust_controller import RobustController
@@ -46,15 +47,6 @@ from widgets.touch_strip import TouchStrip
 from widgets.transport import Transport
 
 TICK_MS = 16
-STATUS_CHARS = 90
-
-
-def short_message(text: str) -> str:
-    """A status-bar line: the message up to its first detail in parentheses, or cut at a word."""
-    head = text.split(" (", 1)[0] if len(text) > STATUS_CHARS else text
-    if len(head) > STATUS_CHARS:
-        head = head[:STATUS_CHARS].rsplit(" ", 1)[0] + " …"
-    return head + (" — more in the tooltip" if head != text else "")
 
 
 def user_data_dir() -> Path:
@@ -137,6 +129,7 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.load_progress)
         for label in self._status_labels.values():
             self.statusBar().addPermanentWidget(label)
+        self.messages = MessageLog(self.statusBar())
 
         editor.message.connect(self._on_message)
         editor.dirty_changed.connect(self._on_dirty_changed)
@@ -206,7 +199,7 @@ class MainWindow(QMainWindow):
             "play": c.toggle_play, "stop": c.stop, "robust_playback": self.robust.toggle_robust,
             "previous_keyframe": lambda: c.step(-1), "next_keyframe": lambda: c.step(1),
             "fit_timeline": self.timeline.fit, "shortcuts": self.show_shortcuts, "about": self.show_about,
-            "analysis": self.show_analysis,
+            "analysis": self.show_analysis, "messages": lambda: self.messages.open_dialog(self),
         }
         for kind in ("linear", "smooth", "minjerk"):
             handlers[f"interpolation_{kind}"] = lambda k=kind: c.set_interpolation(k)
@@ -234,9 +227,7 @@ class MainWindow(QMainWindow):
             self.actions[key].setEnabled(not cpg)
 
     def _on_message(self, text: str) -> None:
-        """Short in the status bar (the first clause, at most STATUS_CHARS), whole in its tooltip."""
-        self.statusBar().showMessage(short_message(text), 8000 if len(text) > STATUS_CHARS else 5000)
-        self.statusBar().setToolTip(text)
+        self.messages.show(text)
 
     def set_ticking(self, on: bool) -> None:
         """Stop (or restart) telling the core the time: a screenshot keeps a touch in progress on show."""
@@ -341,9 +332,12 @@ class MainWindow(QMainWindow):
         self._on_message(f"Robot stopped: {reason}. Robot → Resume after a stop")
 
     def _on_escape(self) -> None:
-        """Esc: discard the touch in progress; with none, stop the robot (emergency stop)."""
-        if self.state.touch.active or not self.editor.emergency_stop("emergency stop (Esc)"):
+        """Esc: discard the touch in progress; with none, stop the robot (emergency stop); with
+        neither, nothing (there is nothing to discard)."""
+        if self.state.touch.active:
             self.editor.discard_touch()
+        else:
+            self.editor.emergency_stop("emergency stop (Esc)")
 
     def _on_power_toggled(self, joint: int, on: bool) -> None:
         self.editor.robot_session.set_joint_power(joint, on)

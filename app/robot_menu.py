@@ -9,14 +9,7 @@ from PySide6.QtWidgets import QMainWindow, QMenu
 
 from app.core.backends import BackendError
 from app.core.editor import Editor
-
-ENVIRONMENTS = [
-    ("Flat floor", "flat"),
-    ("Slippery floor (friction × 0.3)", "friction:0.3"),
-    ("Half mass", "mass:0.5"),
-    ("10° slope", "slope:10"),
-    ("Rough tiles", "rough"),
-]
+from sim.environment import ENVIRONMENTS
 
 
 def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QMenu:
@@ -24,7 +17,7 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     menu = QMenu("&Robot", window)
     window.menuBar().insertMenu(before, menu)
     simulate = menu.addMenu("&Simulate (MuJoCo)")
-    for text, env in ENVIRONMENTS:
+    for env, text in ENVIRONMENTS:
         simulate.addAction(text, lambda e=env: connect(window, editor, f"sim:{e}"))
     simulate.addSeparator()
     simulate.addAction("On a &stand (fixed base)", lambda: connect(window, editor, "sim:flat,stand"))

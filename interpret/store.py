@@ -5,16 +5,21 @@ WAL journal, ``synchronous=FULL``: each example is committed before ``add_exampl
 crash or a killed process loses nothing already taught.  The schema version lives in
 ``PRAGMA user_version``; older files are migrated in one transaction.
 
-An existing file is first opened read-only and checked (``PRAGMA quick_check``, schema version);
-only a sound file of a version this program reads is then switched to WAL and written.  A damaged,
-newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and never
-modified; ``open_or_memory`` then gives an in-memory store, so the editor works for the session.
+An existing file is first opened read-only and checked (``PRAGMA integrity_check``, which also
+compares every index with its table, up to ``INTEGRITY_CHECK_MAX_BYTES``, ``quick_check`` beyond;
+the schema version); only a sound file of a version this program reads is then switched to WAL
+and written.  A damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming
+the file) and never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
+keeps the damaged one beside (``interpret.store_recovery``); for the others it gives an in-memory
+store, so the editor works for the session.
 
 Vectors are float64 BLOBs (little-endian); a touch is stored sparse, its pressed sensors only
 (``interpret.store_schema.touch_blob``), since a touch presses a few of many sensors.  A row that
 cannot be read is skipped and reported
 (``last_skipped``), never fatal.  A meaning that cannot be stored (disk full) stays ``pending``
-for ``retry_pending`` or ``export_pending``.  Import and export files: ``interpret.meaning_files``.
+for ``retry_pending`` or ``export_pending``, and is written to the pending journal
+(``interpret.store_journal``: beside the file, else in the temporary or home folder), which the
+next open adds to the database.  Import and export files: ``interpret.meaning_files``.
 """
 
 from __future__ import annotations
@@ -46,12 +51,18 @@ from robot.errors import InputError
 from robot.regular_files import check_regular
 
 SQLITE_HEADER = b"SQLite format 3\x00"
+INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check
 LOAD_CHUNK_ROWS = 5000
 MAGNITUDE_LIMIT = 100.0  # rad (and m/s): no angle, posture change or speed of a small humanoid comes near
 
 
 class MeaningStoreError(InputError):
     """A meaning database that cannot be used (damaged, newer, locked, read-only, full, or a bad import file)."""
+
+
+class MeaningStoreDamaged(MeaningStoreError):
+    """A meaning database whose pages or indexes are damaged: never written (``open_or_memory``
+    recovers what it holds into a new file)."""
 
 
 class MeaningStoreReadOnly(MeaningStoreError):
@@ -146,6 +157,12 @@ def describe_sqlite_error(exc: BaseException) -> str:
     return str(exc)
 
 
+def _is_damage(exc: BaseException) -> bool:
+    """Whether SQLite found the file damaged (not locked, read-only or missing)."""
+    name = getattr(exc, "sqlite_errorname", "") or ""
+    return name.startswith(("SQLITE_CORRUPT", "SQLITE_NOTADB")) or isinstance(exc, UnicodeDecodeError)
+
+
 class MeaningStore:
     """Users and their examples in one SQLite file (or in memory: ``persistent`` is False).
 
@@ -175,6 +192,8 @@ class MeaningStore:
             raise MeaningStoreError(self.path, "file", f"cannot be written: {describe_sqlite_error(exc)}") from None
         self._identity = self._file_identity()
         self.kept: Path | None = None  # where the file's content went when it was deleted or replaced while open
+        self._init_journal()
+        self._replay_journals()
 
     @classmethod
     def in_memory(cls, label: str | Path = ":memory:", source: sqlite3.Connection | None = None) -> MeaningStore:
@@ -186,6 +205,7 @@ class MeaningStore:
         store.kept = None
         store.last_skipped = []
         store._pending = []
+        store._init_journal()
         store._lock = threading.RLock()
         store._db = sqlite3.connect(":memory:", isolation_level=None, check_same_thread=False)
         store._db.text_factory = _lenient_text
@@ -201,10 +221,16 @@ class MeaningStore:
         """The store at ``path``; or, when it cannot be used, (an in-memory store, the reason).
 
         A sound file that is only read-only is copied into the memory store, so its meanings are
-        still there; the others (damaged, locked, newer, not a file) start empty.
+        still there.  A damaged file is recovered (``interpret.store_recovery``): what it still
+        holds goes into a new file at ``path``, which is opened, and the damaged one is kept beside
+        under another name; the problem then says so (the store is persistent).  When that cannot
+        be done, the memory store holds what could be read.  The others (locked, newer, not a file)
+        start empty.
         """
         try:
             return cls(path, busy_timeout_s), None
+        except MeaningStoreDamaged as problem:
+            return cls._recovered(Path(path), problem, busy_timeout_s)
         except MeaningStoreError as problem:
             source = None
             if isinstance(problem, MeaningStoreReadOnly):
@@ -217,6 +243,47 @@ class MeaningStore:
             finally:
                 if source is not None:
                     source.close()
+
+    @classmethod
+    def _recovered(cls, path: Path, problem: MeaningStoreDamaged, busy_timeout_s: float
+                   ) -> tuple[MeaningStore, MeaningStoreError]:
+        """(the store on the recovered copy of the damaged file at ``path``, what was done)."""
+        from interpret.store_recovery import recover
+
+        try:
+            recovery = recover(path)
+            store = cls(path, busy_timeout_s)
+        except (OSError, sqlite3.DatabaseError, MeaningStoreError) as exc:
+            why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            store = cls.in_memory(path)
+            with suppress(OSError, sqlite3.DatabaseError):
+                cls._read_into(path, store)
+            return store, MeaningStoreError(path, "file", f"{problem.expected}. It could not be recovered into a "
+                                            f"new file ({why}); the {store.count_all()} meanings it still holds are "
+                                            "used for this session only: export them (Users → Export meanings)")
+        return store, MeaningStoreError(path, "file", f"{problem.expected}. {recovery.describe()}; new meanings "
+                                        "are saved in the new file")
+
+    @staticmethod
+    def _read_into(path: Path, store: MeaningStore) -> None:
+        """Copy the readable rows of the damaged database at ``path`` into the memory ``store``."""
+        import tempfile
+
+        from interpret.store_recovery import copy_rows
+
+        with tempfile.TemporaryDirectory() as folder:
+            copy = Path(folder) / "recovered.sqlite"
+            copy_rows(path, copy)
+            source = sqlite3.connect(copy)
+            try:
+                source.backup(store._db)
+            finally:
+                source.close()
+
+    def count_all(self) -> int:
+        """Every user's examples."""
+        with self._sql("counting the examples") as db:
+            return db.execute("SELECT count(*) FROM examples").fetchone()[0]
 
     @classmethod
     def read_copy(cls, path: str | Path, busy_timeout_s: float = 2.0) -> MeaningStore:
@@ -281,16 +348,18 @@ class MeaningStore:
         except sqlite3.DatabaseError as exc:
             raise self._error("file", f"cannot be opened: {describe_sqlite_error(exc)}") from None
         try:
-            problems = [row[0] for row in db.execute("PRAGMA quick_check(5)")]
+            check = "integrity_check" if self.path.stat().st_size <= INTEGRITY_CHECK_MAX_BYTES else "quick_check"
+            problems = [row[0] for row in db.execute(f"PRAGMA {check}(5)")]
             version = db.execute("PRAGMA user_version").fetchone()[0]
-        except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:  # SQLite's message may quote damaged bytes
-            raise self._error("file", f"not usable: {describe_sqlite_error(exc)}; the file was not modified") \
+        except (sqlite3.DatabaseError, UnicodeDecodeError, OSError) as exc:  # the message may quote damaged bytes
+            kind = MeaningStoreDamaged if _is_damage(exc) else MeaningStoreError
+            raise kind(self.path, "file", f"not usable: {describe_sqlite_error(exc)}; the file was not modified") \
                 from None
         finally:
             db.close()
         if problems != ["ok"]:
-            raise self._error("file", f"the file is damaged (quick_check: {'; '.join(map(str, problems))}); "
-                                      "the file was not modified")
+            raise MeaningStoreDamaged(self.path, "file", f"the file is damaged ({check}: "
+                                                         f"{'; '.join(map(str, problems))}); the file was not modified")
         if version > SCHEMA_VERSION:
             raise self._error("schema version", f"version {version} is newer than this program reads "
                                                 f"({SCHEMA_VERSION}); update touchmotion (the file was not modified)")
@@ -495,6 +564,7 @@ class MeaningStore:
             return self._insert(user, example)
         except MeaningStoreError:
             self._pending.append((user, example))
+            self._save_journal()
             raise
 
     def _insert(self, user: str, example: Example) -> int:
@@ -517,12 +587,63 @@ class MeaningStore:
         """Store the pending examples in order; returns how many were stored.  On the first one that
         still fails, raises MeaningStoreError and keeps it and the rest pending."""
         stored = 0
-        while self._pending:
-            user, example = self._pending[0]
-            self._insert(user, example)
-            self._pending.pop(0)
-            stored += 1
+        try:
+            while self._pending:
+                user, example = self._pending[0]
+                self._insert(user, example)
+                self._pending.pop(0)
+                stored += 1
+        finally:
+            if stored:
+                self._save_journal()
         return stored
+
+    # -- the pending journal (interpret/store_journal.py) ------------------------------------
+
+    def _init_journal(self) -> None:
+        self.journal: list[Path] = []  # the files holding the pending meanings now
+        self.journal_problem: str | None = None  # why they are in no file, when they are not
+        self.replayed: list[tuple[Path, str, int]] = []  # journals added at open: (file, user, count)
+        self.unreplayed: list[str] = []  # journals found at open that could not be added, and why
+
+    def _save_journal(self) -> None:
+        """Write the pending meanings to the journal (or remove it when none is left)."""
+        if not self.persistent:
+            return
+        from interpret.meaning_files import write_meanings
+        from interpret.store_journal import write_journal
+
+        try:
+            self.journal = write_journal(self.path, self._pending, self.journal,
+                                         lambda path, user, examples: write_meanings(path, user, examples, {}))
+            self.journal_problem = None
+        except OSError as exc:
+            self.journal_problem = str(exc)
+
+    def _replay_journals(self) -> None:
+        """Add the meanings of the journals a session that could not store them left."""
+        from interpret.store_journal import journal_files
+
+        for path in journal_files(self.path):
+            try:
+                user, count = self.import_user(path)
+            except MeaningStoreError as exc:
+                self.unreplayed.append(str(exc))
+                continue
+            with suppress(OSError):
+                path.unlink()
+            self.replayed.append((path, user, count))
+
+    def pending_note(self) -> str:
+        """Where the pending meanings are kept, in a few words for a message."""
+        if not self._pending:
+            return ""
+        if self.journal:
+            return (f"kept in {', '.join(map(str, self.journal))} and added to the database when it is next "
+                    "opened")
+        if self.journal_problem:
+            return f"kept in memory only ({self.journal_problem}): export them before closing"
+        return "kept in memory for this session"
 
     def export_pending(self, path: str | Path) -> int:
         """Write the pending examples to a meanings file (JSON or CSV by suffix) that ``import_user``

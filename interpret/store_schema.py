@@ -1,4 +1,4 @@
-"""The meaning database's schema and its migrations (``PRAGMA user_version``), each one transaction."""
+"""The meaning database's schema and its migrations (``PRAGMA user_version``), all in one transaction."""
 
 from __future__ import annotations
 
@@ -134,26 +134,35 @@ def sparse_touch(blob: bytes) -> tuple[int, np.ndarray, np.ndarray] | None:
 
 
 def migrate(db: sqlite3.Connection, version: int) -> None:
-    """Bring a database of schema ``version`` to SCHEMA_VERSION; each step commits or leaves no trace."""
-    for target in range(version + 1, SCHEMA_VERSION + 1):
-        db.execute("BEGIN IMMEDIATE")
-        try:
-            for statement in MIGRATIONS[target].split(";"):
-                if statement.strip():
-                    db.execute(statement)
-            if target == 3:
-                _vectors_to_blobs(db)
-            if target == 4:
-                _sparse_touches(db)
-            if target == 5:
-                for statement in PACK_SCHEMA:
-                    db.execute(statement)
-            db.execute(f"PRAGMA user_version = {target}")
-            db.execute("COMMIT")
-        except BaseException:
-            with suppress(sqlite3.DatabaseError):  # SQLite has rolled back itself after some errors (a full disk)
-                db.execute("ROLLBACK")
-            raise
+    """Bring a database of schema ``version`` to SCHEMA_VERSION in one transaction: every step
+    commits together, or (a full disk, a damaged row, a crash) none does and the file keeps its
+    version and its rows."""
+    if version >= SCHEMA_VERSION:
+        return
+    db.execute("BEGIN IMMEDIATE")
+    try:
+        for target in range(version + 1, SCHEMA_VERSION + 1):
+            _step(db, target)
+        db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        db.execute("COMMIT")
+    except BaseException:
+        with suppress(sqlite3.DatabaseError):  # SQLite has rolled back itself after some errors (a full disk)
+            db.execute("ROLLBACK")
+        raise
+
+
+def _step(db: sqlite3.Connection, target: int) -> None:
+    """The changes from version ``target - 1`` to ``target``, inside the caller's transaction."""
+    for statement in MIGRATIONS[target].split(";"):
+        if statement.strip():
+            db.execute(statement)
+    if target == 3:
+        _vectors_to_blobs(db)
+    if target == 4:
+        _sparse_touches(db)
+    if target == 5:
+        for statement in PACK_SCHEMA:
+            db.execute(statement)
 
 
 def _vectors_to_blobs(db: sqlite3.Connection) -> None:

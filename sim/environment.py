@@ -22,6 +22,16 @@ TILE_SHIFT_M = 0.30
 TILE_TILT_DEG = 3.0
 TILE_AREA_M = ((-1.5, 4.0), (-2.0, 2.0))
 
+# The thesis's environments (6.1.4) as (spec, label): the editor's Robot → Simulate menu offers
+# these, and the README lists the same specs.
+ENVIRONMENTS: tuple[tuple[str, str], ...] = (
+    ("flat", "Flat floor"),
+    ("friction:0.1", "Slippery floor (friction × 0.1)"),
+    ("mass:0.5", "Half mass"),
+    ("slope:20", "20° slope (uphill ahead)"),
+    ("rough", "Rough tiles"),
+)
+
 
 @dataclass(frozen=True)
 class Environment:

@@ -33,6 +33,9 @@ PRESSED_BASE = np.array([1.0, 0.97, 0.6, 1.0], dtype=np.float32)  # a pressed fa
 TOUCH = np.array([1.0, 0.85, 0.05, 1.0], dtype=np.float32)  # fully pressed: a colour no part has
 IDENTITY = np.eye(3).reshape(9)
 COG = np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32)
+COG_RADIUS_M = 0.012  # the CoG marker: a disc of this radius at the floor, drawn over the robot
+COG_MIN_RADIUS_PX = 4.0
+COG_OUTLINE_PX = 1.5
 VELOCITY = np.array([0.1, 0.3, 1.0, 1.0], dtype=np.float32)
 SKIN_OFFSET_M = 0.0008
 # A fitted skin (robot.skin_fit: a cuboid around a body that is not made of boxes) is drawn in the
@@ -64,7 +67,8 @@ class Overlays:
     intensities : (n_sensors,) touch intensity in [0, 1]; pressed sensors turn yellower (a colour
         neither side of the robot has)
     show_patches : draw every skin patch (robots with a numbered skin)
-    show_cog : orange sphere at the floor projection of the centre of gravity
+    show_cog : orange disc at the floor projection of the centre of gravity, drawn over the robot
+        (a marker on the floor itself would be hidden by the feet standing around it)
     com_velocity : (3,) m/s, drawn as a blue arrow from the centre of mass; None = off
     red_parts : part indices drawn red (e.g. parts that would collide)
     highlight_part : part index under the mouse, drawn lighter; None = none
@@ -160,6 +164,10 @@ class RobotRenderer:
     def _move(self, action: int, dx_px: float, dy_px: float) -> None:
         mujoco.mjv_moveCamera(self.mj_model, action, dx_px / self.height, dy_px / self.height, self.camera)
 
+    def recentre(self) -> None:
+        """Look at the robot model's centre again (as the presets frame it), keeping the angle and distance."""
+        self.camera.lookat[:] = self.model.mj_model.stat.center
+
     def follow(self, point_world: np.ndarray) -> None:
         """Keep the camera looking at ``point_world``'s x, y (a robot walking away)."""
         self.camera.lookat[0], self.camera.lookat[1] = float(point_world[0]), float(point_world[1])
@@ -218,8 +226,11 @@ class RobotRenderer:
             scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         self._tint_parts(scene, overlays)
         self._add_skin(scene, overlays)
-        self._add_cog(scene, overlays)
-        return renderer.render()
+        self._add_com_velocity(scene, overlays)
+        frame = renderer.render()
+        if overlays.show_cog:
+            frame = self._draw_cog(frame)
+        return frame
 
     def _tint_parts(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
         if not overlays.red_parts and overlays.highlight_part is None and not self._skin_colours:
@@ -276,11 +287,33 @@ class RobotRenderer:
             if self._add_geom(scene, box, self._sensor_half[drawn[k]], centres[k], mats[k], colours[k]) is None:
                 break
 
-    def _add_cog(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
+    def _draw_cog(self, frame: np.ndarray) -> np.ndarray:
+        """The CoG's floor projection as an orange disc with a dark rim, painted on the frame."""
         com = self._data.subtree_com[1] if self.mj_model.nbody > 1 else np.zeros(3)
-        if overlays.show_cog:
-            self._add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.012, 0, 0]),
-                           np.array([com[0], com[1], 0.004]), IDENTITY, COG)
+        point = np.array([com[0], com[1], 0.0])
+        eye, forward, _, _, scale = self._camera_frame()
+        depth = float((point - eye) @ forward)
+        if depth <= 1e-6:
+            return frame
+        x, y = self.project(point)
+        radius = max(COG_MIN_RADIUS_PX, scale * COG_RADIUS_M / depth)
+        outer = radius + COG_OUTLINE_PX
+        height, width = frame.shape[:2]
+        x0, x1 = max(0, int(x - outer)), min(width, int(x + outer) + 2)
+        y0, y1 = max(0, int(y - outer)), min(height, int(y + outer) + 2)
+        if x0 >= x1 or y0 >= y1:
+            return frame
+        if not frame.flags.writeable:
+            frame = frame.copy()
+        rows, columns = np.ogrid[y0:y1, x0:x1]
+        distance = np.hypot(columns + 0.5 - x, rows + 0.5 - y)
+        patch = frame[y0:y1, x0:x1]
+        patch[distance <= outer] = (40, 25, 0)
+        patch[distance <= radius] = np.round(COG[:3] * 255).astype(np.uint8)
+        return frame
+
+    def _add_com_velocity(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
+        com = self._data.subtree_com[1] if self.mj_model.nbody > 1 else np.zeros(3)
         if overlays.com_velocity is not None and np.linalg.norm(overlays.com_velocity) > 1e-4:
             geom = self._add_geom(scene, mujoco.mjtGeom.mjGEOM_ARROW, np.array([0.01, 0.01, 0.1]), com, IDENTITY,
                                   VELOCITY)

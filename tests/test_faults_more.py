@@ -111,8 +111,8 @@ def test_a_database_replaced_or_deleted_while_open_is_told_and_never_written(tmp
         assert kept.count("ana") == 1100
     if how == "replaced":
         assert path.read_bytes() == backup_bytes  # the new file is not touched
-        with MeaningStore(path) as reopened:
-            assert reopened.count("ana") == 1
+        with MeaningStore(path) as reopened:  # the meaning taught after the replacement, kept in the pending
+            assert reopened.count("ana") == 2  # journal, is added to the file now in place: taught, never lost
 
 
 def _loaders():

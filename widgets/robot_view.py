@@ -65,6 +65,7 @@ class RobotView(QWidget):
         self._refine.setInterval(REFINE_MS)
         self._refine.timeout.connect(self._draw_fine)
         self._fine = False
+        self._following = False  # the camera follows a live robot or a recorded run
         self._refresh = QTimer(self)
         self._refresh.setInterval(TOUCH_REFRESH_MS)
         self._refresh.timeout.connect(self._on_refresh_tick)
@@ -98,8 +99,12 @@ class RobotView(QWidget):
         if self.collisions is not None:
             self.red_parts = self.collisions.colliding_parts(self.state.robot.posture_from_qpos(qpos))
         self.red_parts |= self.editor.cpg.would_collide  # what a running CPG was stopped short of
-        if self.state.live is not None or self.state.show_recording:
+        following = self.state.live is not None or self.state.show_recording
+        if following:
             self.renderer.follow(qpos[:2])  # keep a walking robot in view
+        elif self._following:
+            self.renderer.recentre()  # disconnected: back on the model, which stands at the origin
+        self._following = following
         overlays = Overlays(
             intensities=self.state.touch_intensities(self.clock()),
             com_velocity=velocity,

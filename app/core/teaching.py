@@ -257,8 +257,9 @@ class Teaching:
         try:
             self.store.add_example(self.user, example)
         except MeaningStoreError as exc:
-            self.message.emit(f"Meaning not saved ({exc}); {len(self.store.pending)} kept for this session and "
-                              "retried with the next one (Users → Export meanings saves them elsewhere)")
+            self.message.emit(f"Meaning not saved ({exc}); {len(self.store.pending)} pending, "
+                              f"{self.store.pending_note()}; retried with the next one (Users → Export meanings "
+                              "saves them elsewhere)")
 
     def flush(self) -> bool:
         """Try the pending meanings again; True when none is left."""
@@ -267,6 +268,6 @@ class Teaching:
         try:
             self.store.retry_pending()
         except MeaningStoreError as exc:
-            self.message.emit(f"{len(self.store.pending)} meanings still not saved: {exc}")
+            self.message.emit(f"{len(self.store.pending)} meanings still not saved: {exc}; {self.store.pending_note()}")
             return False
         return True

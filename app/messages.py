@@ -1,0 +1,84 @@
+"""The window's messages: one line in the status bar, the whole text in its tooltip, and every
+message of the session in a log (View → Messages).
+
+A message cut short for the status bar ends "— more in the tooltip" and stays until the next
+message, so there is time to read the tooltip; a whole one goes after ``SHOWN_MS``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QPlainTextEdit, QStatusBar, QVBoxLayout, QWidget
+
+STATUS_CHARS = 90
+SHOWN_MS = 5000
+MORE = " — more in the tooltip"
+LOG_LIMIT = 2000  # messages kept (a long session's oldest go first)
+
+
+def short_message(text: str) -> str:
+    """A status-bar line: the message up to its first detail in parentheses, or cut at a word."""
+    head = text.split(" (", 1)[0] if len(text) > STATUS_CHARS else text
+    if len(head) > STATUS_CHARS:
+        head = head[:STATUS_CHARS].rsplit(" ", 1)[0] + " …"
+    return head + (MORE if head != text else "")
+
+
+def shown_ms(line: str) -> int:
+    """How long the status bar shows ``line`` (0: until the next message)."""
+    return 0 if line.endswith(MORE) else SHOWN_MS
+
+
+@dataclass(frozen=True)
+class Message:
+    wall_time_s: float
+    text: str
+
+    def line(self) -> str:
+        return f"{time.strftime('%H:%M:%S', time.localtime(self.wall_time_s))}  {self.text}"
+
+
+class MessageLog:
+    """Every message of the window, oldest first, shown in the status bar as it comes."""
+
+    def __init__(self, status_bar: QStatusBar):
+        self.status_bar = status_bar
+        self.messages: list[Message] = []
+        self.dialog: MessagesDialog | None = None
+
+    def show(self, text: str) -> None:
+        self.messages.append(Message(time.time(), text))
+        del self.messages[:-LOG_LIMIT]
+        line = short_message(text)
+        self.status_bar.showMessage(line, shown_ms(line))
+        self.status_bar.setToolTip(text)
+        if self.dialog is not None:
+            self.dialog.append(self.messages[-1])
+
+    def open_dialog(self, parent: QWidget) -> MessagesDialog:
+        """View → Messages: the log in a dialog that keeps up with new messages."""
+        if self.dialog is None:
+            self.dialog = MessagesDialog(self.messages, parent)
+        self.dialog.show()
+        return self.dialog
+
+
+class MessagesDialog(QDialog):
+    def __init__(self, messages: list[Message], parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("messages_dialog")
+        self.setWindowTitle("Messages")
+        self.resize(720, 420)
+        column = QVBoxLayout(self)
+        self.text = QPlainTextEdit()
+        self.text.setReadOnly(True)
+        self.text.setPlainText("\n".join(m.line() for m in messages))
+        column.addWidget(self.text)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        buttons.rejected.connect(self.hide)
+        column.addWidget(buttons)
+
+    def append(self, message: Message) -> None:
+        self.text.appendPlainText(message.line())
