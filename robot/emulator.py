@@ -150,7 +150,7 @@ class EmulatedRobot:
         raise ValueError(f"unknown command {name!r}; H lists them")
 
 
-PROTOCOLS = ("ascii", "dynamixel", "feetech")
+PROTOCOLS = ("ascii", "dynamixel", "feetech", "hiwonder")
 
 
 def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
@@ -163,6 +163,10 @@ def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
         from robot.emulated_feetech import FeetechResponder
 
         return FeetechResponder(robot, baud)
+    if protocol == "hiwonder":
+        from robot.emulated_hiwonder import HiwonderResponder
+
+        return HiwonderResponder(robot, baud)
     return None
 
 

@@ -7,6 +7,7 @@ Specs:
     serial:DEVICE[@BAUD]           a robot speaking the project's ASCII protocol (default 115200)
     dynamixel:DEVICE[@BAUD]        DYNAMIXEL Protocol 2.0 servos (default 1000000)
     feetech:DEVICE[@BAUD]          FEETECH STS/SMS/SCS bus servos (default 1000000)
+    hiwonder:DEVICE[@BAUD]         Hiwonder / LewanSoul LX bus servos (default 115200)
 
 Capabilities a backend declares (``backend.capabilities``):
     power      torque on and off per joint
@@ -29,9 +30,10 @@ from robot.errors import InputError
 from robot.model import RobotModel
 from robot.skin import Calibration
 
-DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000, "feetech": 1_000_000}
+DEFAULT_BAUD = {"serial": 115200, "dynamixel": 1_000_000, "feetech": 1_000_000, "hiwonder": 115200}
 BUS_BACKENDS = {"dynamixel": ("robot.serial.dynamixel_backend", "DynamixelBackend"),
-                "feetech": ("robot.serial.feetech_backend", "FeetechBackend")}
+                "feetech": ("robot.serial.feetech_backend", "FeetechBackend"),
+                "hiwonder": ("robot.serial.hiwonder_backend", "HiwonderBackend")}
 
 
 @dataclass(frozen=True)
@@ -75,7 +77,7 @@ def parse_backend_spec(text: str) -> BackendSpec:
             raise BackendError(f"backend {text!r}: expected a baud rate from 1200 to 12000000, found {baud}")
         return BackendSpec(kind, device=device, baud=baud)
     raise BackendError(f"backend {text!r}: expected model, sim[:ENV][,stand], serial:DEVICE[@BAUD] "
-                       "or dynamixel|feetech:DEVICE[@BAUD]")
+                       "or dynamixel|feetech|hiwonder:DEVICE[@BAUD]")
 
 
 def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "standing",

@@ -47,7 +47,8 @@ class BusServoBackend(PortBackend):
     def _bus(self, port):
         raise NotImplementedError
 
-    def _model(self, bus, servo_id: int) -> int:
+    def _model(self, bus, servo_id: int) -> int | str:
+        """What the servo says it is (its model number), for the bus's identity."""
         raise NotImplementedError
 
     def _torque(self, bus, servo_id: int, on: bool) -> None:
