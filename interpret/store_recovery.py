@@ -93,7 +93,7 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
         users = {row[0]: row for row in read["users"] if isinstance(row[0], int)}
         names = set()
         dst.execute("BEGIN")
-        for row_id, name, created in users.values():
+        for row_id, name, created in list(users.values()):
             name = _text(name) or f"recovered user {row_id}"
             if name in names:
                 name = f"{name} (recovered {row_id})"
@@ -101,17 +101,26 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
             dst.execute("INSERT INTO users(id, name, created) VALUES (?, ?, ?)",
                         (row_id, name, created if isinstance(created, (int, float)) else 0.0))
         for name, joints, sensors in read["robots"]:
+            if name is None:
+                continue
             dst.execute("INSERT OR REPLACE INTO robots VALUES (?, ?, ?)", (_text(name), _text(joints), _text(sensors)))
         examples = 0
         for row in read["examples"]:
             row_id, user_id, robot, motion, key_t, touch, context, delta, created = row
+            if not (isinstance(row_id, int) and isinstance(user_id, int)) or None in (touch, context, delta):
+                unreadable += 1  # a damaged row: no owner, or a vector lost
+                continue
             if user_id not in users:
                 dst.execute("INSERT OR IGNORE INTO users(id, name, created) VALUES (?, ?, 0)",
                             (user_id, f"recovered user {user_id}"))
                 users[user_id] = (user_id, None, 0)
-            dst.execute("INSERT INTO examples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                        (row_id, user_id, _text(robot), _text(motion), key_t, touch, context, delta,
-                         created if isinstance(created, (int, float)) else 0.0))
+            try:
+                dst.execute("INSERT INTO examples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                            (row_id, user_id, _text(robot), _text(motion), key_t, touch, context, delta,
+                             created if isinstance(created, (int, float)) else 0.0))
+            except sqlite3.IntegrityError:  # a row id read twice from damaged pages
+                unreadable += 1
+                continue
             examples += 1
         dst.execute("COMMIT")
         problems = [row[0] for row in dst.execute("PRAGMA integrity_check(5)")]
