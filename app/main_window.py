@@ -140,6 +140,7 @@ class MainWindow(QMainWindow):
         self.view.camera_changed.connect(self._on_camera_changed)
         self.teaching_panel.teach_toggled.connect(self.teach.set_teach)
         self.teaching_panel.remember_clicked.connect(self.editor.remember)
+        self.teaching_panel.alternative_clicked.connect(self.editor.next_alternative)
         self.teach.message.connect(self._on_message)
         self.teach.loading.connect(self._on_loading)
         editor.teaching.mode_changed.connect(self._on_mode_changed)

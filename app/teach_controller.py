@@ -5,7 +5,10 @@ The pedal is a key held down (default F9; most USB foot pedals emulate a key): k
 touch-meaning provision mode, key up leaves it.  The key is read by an application-wide event
 filter, so it works whichever widget has the focus.  A held key auto-repeats, and Qt marks only
 some repeats as repeats: a release followed by a press within ``REPEAT_GAP_MS`` is the key still
-held, so the pedal goes up only when the key has stayed up that long.
+held, so the pedal goes up only when the key has stayed up that long.  A short tap of the pedal (held
+less than ``PEDAL_TAP_S`` by the editor's clock, moving nothing) shows the next alternative
+meaning of the last touch instead (``Editor.next_alternative``); the release of a longer press,
+or of one during which the sliders moved, keeps what is on show.
 
 A user's meanings (up to 100k examples) are loaded on a worker thread, with the progress in the
 status bar; the pedal waits until they are in.
@@ -25,7 +28,7 @@ from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, meanings
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, meanings
 from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
 from robot.pedal import EvdevPedal
@@ -68,7 +71,8 @@ class TeachController(QObject):
         self._release.setSingleShot(True)
         self._release.setInterval(REPEAT_GAP_MS)
         self._release.timeout.connect(self._on_key_really_released)
-        self._pedal_event.connect(self.set_teach)
+        self._pedal_event.connect(self._on_pedal)
+        self._pressed_s = 0.0  # when the pedal (key or device) went down
         self._pedal_error.connect(self._on_pedal_error)
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
@@ -110,7 +114,7 @@ class TeachController(QObject):
                 self._release.stop()  # a repeat (marked or not): still held
                 if not self.key_held:
                     self.key_held = True
-                    self.editor.pedal_down()
+                    self._on_pedal(True)
             elif not event.isAutoRepeat():
                 self._release.start()
             return True
@@ -118,7 +122,19 @@ class TeachController(QObject):
 
     def _on_key_really_released(self) -> None:
         self.key_held = False
-        self.editor.pedal_up()
+        self._on_pedal(False, REPEAT_GAP_MS / 1000)
+
+    def _on_pedal(self, down: bool, late_s: float = 0.0) -> None:
+        """The pedal went down, or up ``late_s`` ago: a tap shows the next alternative, the end of
+        a longer press leaves provision."""
+        now_s = self.editor.clock()
+        if down:
+            self._pressed_s = now_s
+            self.editor.pedal_down()
+        elif now_s - late_s - self._pressed_s < PEDAL_TAP_S and self.editor.teaching.unchanged:
+            self.editor.next_alternative()
+        else:
+            self.editor.pedal_up()
 
     def set_teach(self, on: bool) -> None:
         """Pedal down (True) or up: the Teach toggle, and the evdev pedal's events."""

@@ -65,7 +65,9 @@ What it changes from the thesis kernel, each kept because it measured better
    as far as it explains what the user taught (the same examples as item 6 compares).  A user who
    moves limbs the way they yield then gets answers on faces never taught (the scaled response)
    and, on taught ones, the local answer drawn toward the response, as one example of that
-   support would be; a user whose meanings are other is answered as without it.
+   support would be; a user whose meanings are other is answered as without it.  Before anything
+   is taught, the response alone answers (at the prior scale of interpret.push_prior), with no
+   confidence: a new user's press on the chest leans the body back.
 9. Opposite faces (option ``opposite``): a face never taught answers the reverse of what its
    opposite face on the same part was taught (pressed as hard, in this posture, with the mirror
    of item 6), times a trust in [0, 1]: the mean cosine of the comparisons of a taught change
@@ -115,6 +117,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of
 from interpret.push_prior import PushPrior
 
@@ -137,6 +140,7 @@ GROWTH_PRIOR = 1.0  # pseudo-evidence (squared log intensity ratios) for changes
 GROWTH_AGREE = 0.7  # two changes compared for their sizes must point this close (cosine)
 GROWTH_COMPARED = 64  # a taught example's size is compared with at most this many earlier ones of its set
 RESIDUAL_MIN = 2  # examples a face taught only with others needs before what they leave answers for it
+ALTERNATIVE_EXAMPLES = 4  # other taught examples of one covering set offered as alternatives
 RESIDUAL_MAX = 6  # the most of them (the nearest) that answer; the search stops after as many whose rest is uncovered
 
 
@@ -155,6 +159,8 @@ class LocalMeaning:
         self._mirror = None if mirror is None else self._checked_mirror(mirror)
         self._push = None if push_response is None else PushPrior(push_response, n_joints)
         self._opposite = None if opposite is None else self._checked_opposite(opposite)
+        self._neighbours = None if sensor_joints is None else _same_joints(np.asarray(sensor_joints, bool), n_sensors)
+        self._ranks = AlternativeRanks()
         self._opposition = [0.0, 0]  # (sum of cosines, count) comparing opposite faces
         self._growth = [0.0, 0.0]  # (sum of w x y, sum of w x^2): log size ratio y on log intensity ratio x
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
@@ -209,6 +215,7 @@ class LocalMeaning:
     # -- teaching -----------------------------------------------------------------------------
 
     def teach(self, touch: np.ndarray, context: np.ndarray, delta: np.ndarray) -> None:
+        self._ranks.credit(np.asarray(touch, float), np.asarray(context, float), np.asarray(delta, float))
         self.teach_many(np.asarray(touch, float)[None], np.asarray(context, float)[None],
                         np.asarray(delta, float)[None])
 
@@ -658,6 +665,63 @@ class LocalMeaning:
                 break
         return touch, parts, remaining
 
+    def alternatives(self, touch: np.ndarray, context: np.ndarray, count: int = 3) -> list[np.ndarray]:
+        """Up to ``count`` other posture changes (rad, n_joints) the touch may mean, the likeliest
+        first (interpret.alternatives: the hypotheses of ``_candidates``, ranked by how often each
+        was what this user taught after an offer)."""
+        context = np.asarray(context, float).reshape(self.n_context)
+        covered = self._parts(touch, context)
+        answer = self._answer(context, *covered)
+        return self._ranks.ranked(answer, self._candidates(context, answer, *covered), np.asarray(touch, float),
+                                  context, count)
+
+    def _candidates(self, context: np.ndarray, answer: np.ndarray, touch: np.ndarray, parts: list[Part],
+                    uncovered: np.ndarray) -> list[Candidate]:
+        """The hypotheses' answers to a touch covered (``_parts``) by ``parts``: another taught
+        example of a covering set in place of the set's answer (the latest first, then the closest
+        in intensity), the reverse of what the opposite faces were taught, what a taught
+        neighbouring face of the same part means, the push response, ridge, and the answer twice
+        or half as large."""
+        out = []
+        for part in parts:
+            if not len(part.rows):
+                continue
+            own = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior,
+                                                         part.explained)
+            changes = part.sign * self._changes(part.rows, part.n_real, part.ratio, part.explained)
+            latest = [int(np.argmax(part.rows[: part.n_real]))] if part.n_real else []
+            order = latest + [k for k in np.argsort(-part.prior, kind="stable").tolist() if k not in latest]
+            out.extend(Candidate("examples", answer - own + changes[k]) for k in order[:ALTERNATIVE_EXAMPLES])
+        pressed = np.flatnonzero(touch > 0)
+        no_ridge = np.zeros(self.n_sensors, dtype=bool)
+        if self._opposite is not None and self._count:
+            facing = pressed[self._opposite[pressed] != pressed]
+            if len(facing):
+                flipped = np.zeros(self.n_sensors)
+                flipped[self._opposite[facing]] = touch[facing]
+                _, flipped_parts, _ = self._cover(flipped, context)
+                if flipped_parts:
+                    out.append(Candidate("opposite", -self._answer(context, flipped, flipped_parts, no_ridge)))
+        if self._neighbours is not None and self._count:
+            for sensor in pressed.tolist():
+                for other in self._neighbours[sensor]:
+                    if not self._seen[other] or touch[other] > 0:
+                        continue
+                    moved = touch.copy()
+                    moved[other], moved[sensor] = touch[sensor], 0.0
+                    _, moved_parts, _ = self._cover(moved, context)
+                    if moved_parts:
+                        out.append(Candidate("neighbour", self._answer(context, moved, moved_parts, no_ridge)))
+        if self._push is not None:
+            pushed = self._push.scaled(touch, context[: self.n_joints])
+            if pushed is not None:
+                out.append(Candidate("push", pushed))
+        if self._count:
+            ridge = self._ridge_map()
+            out.append(Candidate("ridge", touch @ ridge[: self.n_sensors] + context @ ridge[self.n_sensors:]))
+        out.extend((Candidate("larger", 2 * answer), Candidate("smaller", 0.5 * answer)))
+        return out
+
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers
         (a set answered by mirror images alone: as far as they are trusted, the rest by ridge),
@@ -674,6 +738,10 @@ class LocalMeaning:
                 ) -> np.ndarray:
         """``interpret`` of a touch covered (``_parts``) by ``parts``, ``uncovered`` left over."""
         context = np.asarray(context, float).reshape(self.n_context)
+        if self._count == 0:  # nothing taught: the body's push response alone (item 8), or nothing
+            if self._push is None:
+                return np.zeros(self.n_joints)
+            return self._push.empty_answer(touch, context[: self.n_joints])
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
@@ -806,6 +874,18 @@ class SetSensors:
         self._flat[used:used + len(sensors)] = sensors
         self._start[self._count + 1:self._count + len(sizes) + 1] = used + np.cumsum(sizes)
         self._count += len(sizes)
+
+
+def _same_joints(sensor_joints: np.ndarray, n_sensors: int) -> list[list[int]]:
+    """Per sensor, the other sensors whose parts the same joints move (faces of one part, or of
+    parts fixed together): the neighbouring faces a hand pressing one may have meant."""
+    if sensor_joints.shape[0] != n_sensors:
+        raise ValueError(f"sensor_joints: expected {n_sensors} rows, got {sensor_joints.shape[0]}")
+    keys = [row.tobytes() for row in sensor_joints]
+    groups: dict[bytes, list[int]] = {}
+    for sensor, key in enumerate(keys):
+        groups.setdefault(key, []).append(sensor)
+    return [[other for other in groups[key] if other != sensor] for sensor, key in enumerate(keys)]
 
 
 def symmetry_checked(first: int, end: int) -> np.ndarray:

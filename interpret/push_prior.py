@@ -9,6 +9,11 @@ as it explains the taught changes, from ``EXPLAINED[0]`` of their squared size t
 teachers the direct, posture-dependent, loose and paired ones explain 0-56 % of their changes
 this way and the physical ones 87-100 %, so it counts for nothing for the first and fully for the
 second.
+
+Before anything is taught, the response answers alone at ``PRIOR_PEAK_RAD`` per full press on the
+median face (``empty_answer``): a new user's first press on the chest leans the robot back; the
+first taught example then decides, as above, whether it keeps counting.  ``scaled`` gives the
+response at the fitted scale (the prior's before any comparison) for the editor's alternatives.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import numpy as np
 
 EXPLAINED = (0.6, 0.9)  # share of the taught changes the push response explains: from where it counts to fully
 EVIDENCE = 10  # examples compared at which it counts half as much as it will
+PRIOR_PEAK_RAD = 0.35  # before any example: a full press on the median face turns its most moved joint this far
 
 
 class PushPrior:
@@ -30,6 +36,7 @@ class PushPrior:
         self._scales: list[float] = []  # per example compared: <delta, r> / |r|^2
         self._sums = np.zeros(3)  # over them: sums of |delta|^2, <r, delta>, |r|^2
         self._fit: tuple[float, float] | None = None  # (scale, weight), dropped when an example is added
+        self._prior_scale: float | None = None  # made at the first empty answer
 
     def responses(self, posture: np.ndarray, sensors: np.ndarray) -> np.ndarray | None:
         """(len(sensors), n_joints), or None when the function gives no finite answer of that shape."""
@@ -65,6 +72,36 @@ class PushPrior:
                 weight = float(np.clip((explained - low) / (high - low), 0.0, 1.0)) * count / (count + EVIDENCE)
             self._fit = (scale, weight)
         return self._fit
+
+    def prior_scale(self, posture: np.ndarray, n_sensors: int) -> float:
+        """The scale before any comparison: ``PRIOR_PEAK_RAD`` over the median, over the faces a
+        push moves, of the largest joint response (in ``posture``, computed once)."""
+        if self._prior_scale is None:
+            responses = self.responses(posture, np.arange(n_sensors))
+            peaks = np.max(np.abs(responses), axis=1) if responses is not None else np.zeros(0)
+            peaks = peaks[peaks > 1e-9]
+            self._prior_scale = PRIOR_PEAK_RAD / float(np.median(peaks)) if len(peaks) else 0.0
+        return self._prior_scale
+
+    def scaled(self, touch: np.ndarray, posture: np.ndarray) -> np.ndarray | None:
+        """(n_joints,): the response to ``touch`` at the fitted scale (the prior's when nothing was
+        compared yet), whatever its weight; None without a finite response."""
+        sensors = np.flatnonzero(touch)
+        responses = self.responses(posture, sensors) if len(sensors) else None
+        if responses is None:
+            return None
+        scale = self.fit()[0] if self._scales else self.prior_scale(posture, len(touch))
+        return scale * (touch[sensors] @ responses)
+
+    def empty_answer(self, touch: np.ndarray, posture: np.ndarray) -> np.ndarray:
+        """(n_joints,): the answer to ``touch`` of an interpreter taught nothing: ``scaled``, its
+        largest joint change at most ``PRIOR_PEAK_RAD`` times the hardest press (a long lever,
+        such as the torso over the feet, would turn the ankles far)."""
+        answer = self.scaled(touch, posture)
+        if answer is None:
+            return np.zeros(self.n_joints)
+        peak, allowed = float(np.max(np.abs(answer), initial=0.0)), PRIOR_PEAK_RAD * float(np.max(touch, initial=0.0))
+        return answer * (allowed / peak) if peak > allowed else answer
 
     def answers(self, touch: np.ndarray, posture: np.ndarray) -> tuple[float, np.ndarray] | None:
         """(weight, (n_sensors, n_joints): the scaled response to each pressed sensor of ``touch``),

@@ -11,7 +11,9 @@ Qt-free.  The interpreters themselves never see a RobotModel: the editor calls
 - ``sensor_joints``: (n, m) bool, the joints whose rotation moves each sensor's part.
 - ``push_response``: a function ``(posture (m,), sensors (k,)) -> (k, m)``, how the joints of a
   compliant body would turn per unit inward push on each of the sensors in that posture (the
-  one option that is not an array: it runs the robot's kinematics).
+  one option that is not an array: it runs the robot's kinematics).  A face of a part no joint
+  moves (the torso, the root of the model) is pushed with the feet on the floor
+  (``grounded_push_responses``): the legs give way, so a push on the chest leans the body back.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from robot.model import RobotModel
 
 MATCH_TOLERANCE_M = 0.01
 PROBE_RAD = 1e-4
+FOOT_HEIGHT_M = 0.01  # the parts whose lowest face centre is this close to the lowest of all stand on the floor
 
 
 def joint_mirror(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
@@ -96,9 +99,52 @@ def sensor_joints(robot: RobotModel) -> np.ndarray:
     return out
 
 
+def standing_parts(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | None = None) -> list[str]:
+    """The parts the robot stands on in its default posture (moved by some joint, with a face
+    centre within ``FOOT_HEIGHT_M`` of the lowest of all), e.g. the two feet."""
+    centres, _ = sensor_geometry(robot) if geometry is None else geometry
+    if not len(centres):
+        return []
+    lowest = float(centres[:, 2].min())
+    out = []
+    for part in robot.parts:
+        faces = [k for k, s in enumerate(robot.sensors) if s.part == part.name]
+        moved = len(robot.joints_moving_part[robot.part_index[part.name]]) > 0
+        if faces and moved and float(centres[faces, 2].min()) <= lowest + FOOT_HEIGHT_M:
+            out.append(part.name)
+    return out
+
+
+def grounded_push_responses(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | None = None):
+    """``robot.push_responses`` where a joint moves the pressed part; on a part no joint moves
+    (the model's root), the response with the standing parts held on the floor, shared equally
+    between them: a point p of the root moves by -J_f(p) dq when the joints of the chain to foot f
+    turn by dq (J_f(p): the Jacobian of p as if fixed to the foot), so the inward push -n gives
+    dq = J_f(p)^T n."""
+    feet = standing_parts(robot, geometry)
+    unmoved = np.array([len(robot.joints_moving_part[robot.part_index[s.part]]) == 0 for s in robot.sensors])
+    foot_geoms = [robot.parts[robot.part_index[f]].geom_id for f in feet]
+
+    def push(posture: np.ndarray, sensors) -> np.ndarray:
+        sensors = np.asarray(sensors, dtype=np.int64)
+        out = robot.push_responses(posture, sensors)
+        rows = np.flatnonzero(unmoved[sensors]) if feet else []
+        if len(rows):
+            centres, normals = robot.sensor_frames(posture)
+            xpos, xmat = robot.geom_poses(posture)
+            for row in rows.tolist():
+                k = int(sensors[row])
+                for foot, geom in zip(feet, foot_geoms, strict=True):
+                    local = xmat[geom].T @ (centres[k] - xpos[geom])
+                    out[row] += robot.jacobian(posture, foot, local).T @ normals[k] / len(feet)
+        return out
+
+    return push
+
+
 def robot_options(robot: RobotModel) -> dict:
     """The keyword arguments of ``interpret.methods.make`` that describe ``robot``."""
     perm, sign = joint_mirror(robot)
     geometry = sensor_geometry(robot)  # one kinematics pass for both
     return {"mirror": (sensor_mirror(robot, geometry), perm, sign), "opposite": sensor_opposite(robot, geometry),
-            "sensor_joints": sensor_joints(robot), "push_response": robot.push_responses}
+            "sensor_joints": sensor_joints(robot), "push_response": grounded_push_responses(robot, geometry)}

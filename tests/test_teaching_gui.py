@@ -58,8 +58,10 @@ def test_pedal_teaches_a_meaning_that_the_next_touch_uses(window, clock, isolate
     state.set_cursor(key_time(window, "weight left"))
     neck = state.robot.joint_index["neck"]
     before = state.displayed_posture()
-    touch(window, clock)  # nothing taught yet: no change
-    assert state.displayed_posture() == pytest.approx(before)
+    touch(window, clock)  # nothing taught yet: the push prior answers, the chest press leans the robot back
+    ankle = state.robot.joint_index["RanklePitch"]
+    assert state.displayed_posture()[ankle] > before[ankle] + np.radians(2)
+    assert state.displayed_posture()[neck] == pytest.approx(before[neck])
 
     pedal(window, True)
     assert window.editor.teaching.active
@@ -228,3 +230,22 @@ def test_the_teaching_chart_shows_whole_touches_from_zero_even_after_one(window,
     assert x0 <= 0 and x1 >= 10  # not an axis zoomed around the one point
     xs, _ = panel.curve.getData()
     assert len(xs) == 1 and xs[0] == 1
+
+
+def test_a_pedal_tap_shows_another_meaning_and_the_panel_counts_the_actions(window, clock):
+    state, teaching = window.state, window.editor.teaching
+    state.set_cursor(key_time(window, "weight left"))
+    touch(window, clock)  # an empty user: the push prior leans the robot back
+    answered = state.displayed_posture()
+    window.teach._on_pedal(True)
+    window.teach._on_pedal(False)  # a tap (no time passed, nothing moved): the first alternative
+    assert teaching.active and teaching.offer_index == 0
+    assert not np.allclose(state.displayed_posture(), answered)
+    window.teaching_panel.alternative.click()  # the panel's button: the next one
+    assert teaching.active and teaching.actions.taps == 1
+    pedal(window, True)
+    clock.now += 1.0  # held: its release keeps what is on show
+    pedal(window, False)
+    assert not teaching.active and teaching.counts.taught == 1
+    assert "Actions: " in window.teaching_panel.summary.text()
+    assert f"{teaching.actions.by_touch} by touch" in window.teaching_panel.summary.text()

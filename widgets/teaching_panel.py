@@ -1,9 +1,12 @@
 """TeachingPanel: who is teaching, the mode, and how the interpreter is doing: touches, meanings
-taught, and the ratio taught / touches over the session (thesis Fig. 4.15).
+taught, the ratio taught / touches over the session (thesis Fig. 4.15), and the user's actions
+by touch against what the same keyframe edits would have cost with sliders
+(app.core.action_counts).
 
 Signals:
     teach_toggled(bool)   the Teach button (the pedal for people without one)
     remember_clicked()    RecPoint: store what is on show as the meaning of the last touch
+    alternative_clicked() show the next most likely meaning of the last touch (a pedal tap)
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ MIN_TOUCHES_SHOWN = 10
 class TeachingPanel(QWidget):
     teach_toggled = Signal(bool)
     remember_clicked = Signal()
+    alternative_clicked = Signal()
 
     def __init__(self, editor: Editor, pedal_name: str, parent=None):
         super().__init__(parent)
@@ -43,7 +47,12 @@ class TeachingPanel(QWidget):
         self.remember = QPushButton("Remember")
         self.remember.setToolTip("Store the posture on show as what the last touch should have done")
         self.remember.clicked.connect(self.remember_clicked.emit)
+        self.alternative = QPushButton("Other meaning")
+        self.alternative.setToolTip("Show the next most likely meaning of the last touch on the robot (a short "
+                                    "pedal tap does the same); release the pedal, or touch on, to keep it")
+        self.alternative.clicked.connect(self.alternative_clicked.emit)
         row.addWidget(self.teach)
+        row.addWidget(self.alternative)
         row.addWidget(self.remember)
         column.addLayout(row)
         self.plot = pg.PlotWidget(background="w")
@@ -69,10 +78,14 @@ class TeachingPanel(QWidget):
         counts = self.teaching.counts
         known = meanings(self.teaching.interpreter.n_examples)
         stored = "" if self.teaching.available else " — meaning database unavailable, nothing is saved"
+        actions = self.teaching.actions
+        picked = f", {actions.picks} picked" if actions.picks else ""
         self.summary.setText(
             f"<b>{self.teaching.user}</b>: {known} known{stored}<br>"
             f"This session: {counts.touches} touches, {counts.taught} taught"
-            + (f" ({100 * counts.ratio():.0f} %)" if counts.touches else ""))
+            + (f" ({100 * counts.ratio():.0f} %)" if counts.touches else "") + picked
+            + f"<br>Actions: {actions.by_touch} by touch, {actions.by_sliders} with sliders for the same edits"
+            + f" ({_saved(actions.saved())})")
         if counts.history:
             history = np.array(counts.history, dtype=float)
             touches = np.maximum(history[:, 0], 1)
@@ -90,3 +103,8 @@ class TeachingPanel(QWidget):
 
     def _on_user_changed(self, user: str) -> None:
         self._on_counts_changed()
+
+
+def _saved(count: int) -> str:
+    """"5 saved", "3 more than sliders"."""
+    return f"{count} saved" if count >= 0 else f"{-count} more than sliders"

@@ -408,7 +408,10 @@ class Editor:
         return np.zeros(self.robot.n_joints) if delta is None else delta
 
     def press(self, sensors, now_s: float | None = None) -> None:
-        """A face or skin sensor pressed (the touch in progress; it completes after its idle gap)."""
+        """A face or skin sensor pressed (the touch in progress; it completes after its idle gap).
+        An alternative meaning on show is kept first (taught as a pick), as leaving provision would."""
+        if self.teaching.showing_alternative:
+            self.pedal_up()
         self.state.press(sensors, self.clock() if now_s is None else now_s)
 
     def release(self, now_s: float | None = None, sensors=None) -> None:
@@ -521,6 +524,22 @@ class Editor:
         example = self.teaching.leave()
         self._report(example)
         return example
+
+    def next_alternative(self) -> None:
+        """Show the next most likely meaning of the last touch (entering provision first, as the
+        pedal does); leaving provision, or the next touch, keeps the one on show."""
+        if not self.teaching.active and not self.pedal_down():
+            return
+        shown = self.edit("Teach: another meaning", self.teaching.next_alternative, cause="teach")
+        if shown is None:
+            self.message.emit(f"The {self.teaching.method} interpreter has no other meaning to offer: "
+                              "show it with the sliders")
+        elif shown[0] < 0:
+            self.message.emit("Back to the posture before the touch: show the meaning with the sliders, or "
+                              "ask again for the alternatives")
+        else:
+            self.message.emit(f"Alternative {shown[0] + 1} of {shown[1]}: release the pedal (or touch on) "
+                              "to keep it, tap again for the next")
 
     def remember(self) -> Example | None:
         """RecPoint: what is on show is what the last touch should have done."""

@@ -73,6 +73,7 @@ class SessionRecorder:
             (editor.playing_changed, self._on_playing),
             (teaching.mode_changed, self._on_mode),
             (teaching.taught, self._on_taught),
+            (teaching.alternative_shown, self._on_alternative),
             (teaching.user_changed, self._on_user),
             (editor.robot_session.connection_changed, self._on_backend),
             (editor.robot_session.stopped, self._on_stop),
@@ -151,6 +152,9 @@ class SessionRecorder:
         self.write("taught", touch=_named(self.robot, example.touch), context=example.context.tolist(),
                    delta=example.delta.tolist(), keyframe_time_s=example.keyframe_time_s,
                    via=self.editor.teaching.via)
+
+    def _on_alternative(self, index: int, count: int) -> None:
+        self.write("alternative", index=index, of=count)
 
     def _on_user(self, user: str) -> None:
         self.write("user", user=user, method=self.editor.teaching.method)
@@ -428,6 +432,8 @@ class Replayer:
                 editor.pedal_down()
             else:
                 editor.pedal_up()
+        elif kind == "alternative":  # the next alternative meaning shown (the interpreter offers it again)
+            editor.next_alternative()
         elif kind == "motion":
             if event.get("cause", "edit") not in ("touch", "teach"):  # the user's own change: do it again
                 editor.replay_motion(_motion(self.robot, event["motion"], path, f"{where}: motion"))

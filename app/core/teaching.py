@@ -7,6 +7,13 @@ example (that touch, its context, shown posture - posture before) is committed t
 the shown posture stays as the keyframe (thesis footnote 3).  ``remember`` (the thesis RecPoint)
 stores the same example without the mode.
 
+Alternatives (issue 29): in provision, ``next_alternative`` shows the interpreter's next most
+likely meaning of the touch (``alternatives`` of interpret.local_meaning; up to ``ALTERNATIVES``),
+then the posture before the touch again, round and round; leaving provision keeps what is on
+show, so an alternative kept unchanged is taught as a pick (``via`` "pick") at the cost of the
+taps, and the sliders stay for when none fits.  ``actions`` counts what the session cost the
+user against sliders (app.core.action_counts).
+
 A meaning the store cannot take (a full disk, a database gone read-only) is used at once, kept by
 the store as pending, and retried with every later teaching; the user is told.  A database that
 cannot be used at all gives a store in memory: meanings last for the session (``available`` is
@@ -18,6 +25,7 @@ Events:
     user_changed(str)       another user, or the same user with another method
     counts_changed()        touches or taught examples changed
     taught(example)         a meaning was taught (stored, or pending when the store failed)
+    alternative_shown(int, int)  alternative k of n is on show (k = -1: the posture before the touch)
     message(str)            something to tell the user
 """
 
@@ -29,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.core.action_counts import ActionCounts
 from app.core.state import EditorState
 from interpret.methods import METHODS, make
 from interpret.robot_options import robot_options
@@ -38,6 +47,8 @@ from robot.touch import TouchPattern
 
 DEFAULT_USER = "default"
 DEFAULT_METHOD = "default"
+ALTERNATIVES = 3  # the other meanings offered for a wrong touch
+PEDAL_TAP_S = 0.35  # a pedal press this short that changed nothing is a tap: the next alternative
 
 
 @dataclass
@@ -96,7 +107,13 @@ class Teaching:
         self.loaded = False  # the current user's meanings are in the interpreter
         self.counts = TeachingCounts()
         self.last: LastTouch | None = None
-        self.via = "pedal"  # how the last meaning was taught: "pedal" (provision mode) or "remember"
+        self.via = "pedal"  # how the last meaning was taught: "pedal" (provision), "pick" or "remember"
+        self.actions = ActionCounts()
+        self.offer: list[np.ndarray] | None = None  # the alternatives of the last touch, once asked for
+        self.offer_index = -1  # which is on show (-1: none, the posture before the touch)
+        self._on_show: np.ndarray | None = None  # the posture on show at provision's start or the last alternative
+        self._first_free = False  # the first alternative after entering costs no tap: the pedal showed it
+        self.alternative_shown = Event()
         self.mode_changed = Event()
         self.user_changed = Event()
         self.counts_changed = Event()
@@ -186,6 +203,9 @@ class Teaching:
     def note_touch(self, last: LastTouch) -> None:
         """A touch was applied: it is what a teaching would explain."""
         self.last = last
+        self.offer, self.offer_index = None, -1
+        self.actions.touches += 1
+        self.actions.changed(last.time_s, last.before, last.before + last.delta)
         self.counts.touches += 1
         self.counts.history.append((self.counts.touches, self.counts.taught))
         self.counts_changed.emit()
@@ -207,16 +227,57 @@ class Teaching:
         state.touch_allowed = False
         self._apply_posture(self.last.before)
         self.active = True
+        self.offer, self.offer_index = None, -1
+        self._on_show = np.array(self.last.before, float)
+        self._first_free = True
+        self.actions.pedal_presses += 1
         self.mode_changed.emit(True)
         return True
+
+    def next_alternative(self) -> tuple[int, int] | None:
+        """In provision: show the next alternative meaning of the touch (after the last one, the
+        posture before the touch again); returns (index shown, -1 for that posture; how many there
+        are), None when the interpreter offers none.  (The Editor runs this inside its edit path.)"""
+        if not self.active or self.last is None:
+            return None
+        last = self.last
+        if self.offer is None:
+            offered = getattr(self.interpreter, "alternatives", None)
+            self.offer = [] if offered is None else [np.asarray(a, float) for a in
+                                                     offered(last.pattern.intensities, last.context, ALTERNATIVES)]
+        if not self.offer:
+            return None
+        self.offer_index = self.offer_index + 1 if self.offer_index + 1 < len(self.offer) else -1
+        index = self.offer_index
+        posture = last.before if index < 0 else self.state.robot.clamp(last.before + self.offer[index])
+        if not self._first_free:
+            self.actions.taps += 1
+        self._first_free = False
+        self._apply_posture(posture)
+        self._on_show = self.state.displayed_posture()
+        self.alternative_shown.emit(self.offer_index, len(self.offer))
+        self.counts_changed.emit()
+        return self.offer_index, len(self.offer)
+
+    @property
+    def unchanged(self) -> bool:
+        """In provision, and the posture on show is still the one provision or the last
+        alternative showed (no slider or hand moved it)."""
+        return (self.active and self._on_show is not None
+                and bool(np.allclose(self.state.displayed_posture(), self._on_show, atol=1e-9)))
+
+    @property
+    def showing_alternative(self) -> bool:
+        """An alternative is on show in provision, unchanged by the sliders."""
+        return self.offer_index >= 0 and self.unchanged
 
     def leave(self) -> Example | None:
         """Pedal up: store the example and keep the shown posture; None when nothing changed."""
         if not self.active:
             return None
+        self.via = "pick" if self.showing_alternative else "pedal"
         self.active = False
         self.state.touch_allowed = True
-        self.via = "pedal"
         example = self._commit()
         self.mode_changed.emit(False)
         return example
@@ -234,9 +295,16 @@ class Teaching:
         state, last = self.state, self.last
         if last is None:
             return None
-        delta = state.displayed_posture() - last.before
+        shown = state.displayed_posture()
+        delta = shown - last.before
         if np.max(np.abs(delta), initial=0.0) < 1e-6:
             return None  # no change shown: a zero example would add nothing to the kernel sum
+        if self.via == "pick":
+            self.actions.picks += 1
+        else:  # shown with the sliders, from what was on show
+            self.actions.dragged(self._on_show if self.via == "pedal" and self._on_show is not None
+                                 else last.before + last.delta, shown)
+        self.actions.changed(last.time_s, last.before, shown)
         example = Example(last.pattern.intensities, last.context, delta, state.robot.name,
                           state.motion.name, last.time_s)
         self.interpreter.teach(example.touch, example.context, example.delta)
