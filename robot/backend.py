@@ -42,6 +42,8 @@ class RobotState:
     pedal : the robot-side pedal, when there is one
     base_qpos : (7,) base position and quaternion, for drawing (simulation only)
     com, com_velocity : centre of mass (m) and its velocity (m/s), world frame (simulation only)
+    target : where the servos are being driven at ``time_s`` (their setpoint, rad), where the
+        backend knows it: a new command moves linearly from there (``robot.safety``)
     """
 
     time_s: float
@@ -53,6 +55,7 @@ class RobotState:
     base_qpos: np.ndarray | None = None
     com: np.ndarray | None = None
     com_velocity: np.ndarray | None = None
+    target: np.ndarray | None = None
 
 
 @runtime_checkable
@@ -139,4 +142,4 @@ class ModelOnlyBackend:
         with self._lock:
             posture = self._posture(now)
             powered = self._powered.copy()
-        return RobotState(now, posture, powered, np.zeros(self.robot.n_sensors), np.zeros(2))
+        return RobotState(now, posture, powered, np.zeros(self.robot.n_sensors), np.zeros(2), target=posture)

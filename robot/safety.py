@@ -1,7 +1,8 @@
 """SafetyLayer: sits between the editor and every backend (a real robot is at the other end).
 
 - every command is clamped to the joint limits;
-- no joint moves faster than ``max_speed_rad_s`` (the command's duration is stretched);
+- no joint is commanded faster than ``max_speed_rad_s``: the command's duration is stretched to
+  cover the distance from every posture the backend may start its move from (below);
 - the first command after connecting or resuming moves softly, over at least ``soft_start_s``;
 - ``emergency_stop`` (Esc in the editor) goes limp (torque off) or holds the current posture;
 - ``check`` is the watchdog: a backend whose clock stops advancing for ``watchdog_s`` is stopped;
@@ -10,6 +11,14 @@
 - a target or a duration that is not a finite number, ``None`` or a posture of the wrong length
   raises ``robot.errors.UnsafeCommand`` and nothing reaches the backend.
 After a stop, commands are refused until ``resume``.
+
+The speed limit holds for the stream actually sent, by construction rather than by timing: a
+backend moves linearly from where its servo setpoint is when the command reaches it.  The layer
+reads that setpoint (``RobotState.target``; without one, its own record of what it sent, on its
+clock, and the measured posture) after the collision sweep, just before sending.  Until the
+command arrives the setpoint can only go on along the previous move, towards the previous target,
+so the distance is taken from both ends of that segment: per joint, a point between them is never
+further from the new target than the further of the two.
 
 A reacting player that a backend ticks itself (robust playback on the simulated robot, on its
 physics thread) gets the same rules through ``guarded(policy)``: each tick's target is checked,
@@ -21,6 +30,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -69,6 +79,7 @@ class SafetyLayer:
         self.self_collision = self_collision
         self.last_collision: frozenset[int] = frozenset()
         self.last_command: tuple[np.ndarray, float] | None = None  # (target, duration_s) last sent
+        self._sent: Ramp | None = None  # the last move sent, as the backend runs it (on this layer's clock)
         self.stopped = False
         self.stop_reason = ""
         self.started = False  # a command went out since connecting or resuming (else: the soft start)
@@ -90,6 +101,7 @@ class SafetyLayer:
     def connect(self) -> None:
         self.backend.connect()
         self.started = False
+        self._sent = None
         self._last_change = self.clock()
 
     def close(self) -> None:
@@ -101,19 +113,35 @@ class SafetyLayer:
     def set_power(self, mask: np.ndarray) -> None:
         self.backend.set_power(mask)
 
-    def safe_duration(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float]:
-        """The clamped target and the duration the command really gets; UnsafeCommand for a
-        command that is not finite numbers of the right shape."""
-        target, duration = checked_command(posture, duration_s, self.robot.n_joints)
-        target = self.robot.clamp(target)
-        current = np.asarray(self.backend.latest_state().posture, dtype=float)
-        if not np.isfinite(current).all():
+    def setpoints(self) -> list[np.ndarray]:
+        """The postures the backend may start the next move from (see the module docstring):
+        where its setpoint is now and the target of the move under way; UnsafeCommand when the
+        backend reports a posture that is not finite."""
+        state = self.backend.latest_state()
+        measured = np.asarray(state.posture, dtype=float)
+        if state.target is not None:
+            now = [np.asarray(state.target, dtype=float)]
+        elif self._sent is not None:
+            now = [self._sent.at(self.clock()), measured]
+        else:
+            now = [measured]
+        found = now if self._sent is None else [*now, self._sent.target]
+        if not all(np.isfinite(p).all() for p in found):
             raise UnsafeCommand(f"{self.backend.name}: the measured posture is not finite; "
                                 "the speed limit cannot be kept")
+        return found
+
+    def safe_duration(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float]:
+        """The clamped target (stopped short of a self-collision) and the duration the command
+        really gets; UnsafeCommand for a command that is not finite numbers of the right shape."""
+        target, duration = checked_command(posture, duration_s, self.robot.n_joints)
+        target = self.robot.clamp(target)
         if self.self_collision is not None:
-            found = self.self_collision.sweep(current, target)
+            found = self.self_collision.sweep(self.setpoints()[0], target)
             target, self.last_collision = found.posture, found.parts
-        duration = max(duration, float(np.max(np.abs(target - current), initial=0.0)) / self.max_speed_rad_s)
+        starts = self.setpoints()  # read again: the robot moved on while the path was checked
+        distance = max(float(np.max(np.abs(target - start), initial=0.0)) for start in starts)
+        duration = max(duration, distance / self.max_speed_rad_s)
         if not self.started:
             duration = max(duration, self.soft_start_s)
         return target, duration
@@ -124,10 +152,20 @@ class SafetyLayer:
         if self.stopped:
             return False
         target, duration = self.safe_duration(posture, duration_s)
-        self.backend.command(target, duration)
-        self.last_command = (target, duration)
+        self._send(target, duration)
         self.started = True
         return True
+
+    def _send(self, target: np.ndarray, duration_s: float) -> None:
+        """``backend.command``, and the record of what it was told (``last_command``, ``_sent``)."""
+        now = self.clock()
+        if self._sent is not None:
+            start = self._sent.at(now)
+        else:
+            start = np.asarray(self.backend.latest_state().posture, dtype=float).copy()
+        self.backend.command(target, duration_s)
+        self.last_command = (target, duration_s)
+        self._sent = Ramp(now, start, target, duration_s)
 
     def guarded(self, policy) -> GuardedPolicy:
         """``policy``, a reacting player the backend ticks itself, under this layer's rules."""
@@ -138,8 +176,10 @@ class SafetyLayer:
         self.stop_reason = reason
         if self.stop_mode == "limp":
             self.backend.set_power(np.zeros(self.robot.n_joints, dtype=bool))
-        else:
-            self.backend.command(self.backend.latest_state().posture, 0.0)
+        else:  # held where it is measured: a stop, not a move
+            held = np.asarray(self.backend.latest_state().posture, dtype=float).copy()
+            self._sent = None
+            self._send(held, 0.0)
 
     def resume(self) -> None:
         self.stopped = False
@@ -157,6 +197,22 @@ class SafetyLayer:
         elif now - self._last_change > self.watchdog_s and not self.stopped:
             self.emergency_stop(f"{self.backend.name} stopped answering for {now - self._last_change:.1f} s")
         return not self.stopped
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """A move as backends run it: linearly from ``start`` to ``target`` over ``duration_s`` from
+    ``time_s``."""
+
+    time_s: float
+    start: np.ndarray
+    target: np.ndarray
+    duration_s: float
+
+    def at(self, time_s: float) -> np.ndarray:
+        """The setpoint at ``time_s``."""
+        s = 1.0 if self.duration_s <= 0 else min(1.0, max(0.0, (time_s - self.time_s) / self.duration_s))
+        return self.start + s * (self.target - self.start)
 
 
 class GuardedPolicy:
@@ -185,8 +241,9 @@ class GuardedPolicy:
 
     def act(self, t_s: float, state: RobotState) -> np.ndarray:
         safety = self.safety
-        if self._last is None:  # from what the robot senses now, softly
-            self._last, self._last_t = np.asarray(state.posture, dtype=float).copy(), t_s
+        if self._last is None:  # from where the servos are driven now (else sensed), softly
+            start = state.posture if state.target is None else state.target
+            self._last, self._last_t = np.asarray(start, dtype=float).copy(), t_s
             self._speed = safety.max_speed_rad_s * 0.25 if not safety.started else safety.max_speed_rad_s
         if safety.stopped:
             return self._last

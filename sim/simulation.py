@@ -265,4 +265,5 @@ class Simulation:
     def state(self) -> RobotState:
         com, com_velocity = self.com()
         return RobotState(self.time_s, self.posture(), self.powered.copy(), self.touch(),
-                          self.orientation(), None, self.base_qpos(), com, com_velocity)
+                          self.orientation(), None, self.base_qpos(), com, com_velocity,
+                          self.data.ctrl[self.actuator].copy())
