@@ -9,6 +9,13 @@ free sample and it).  The thesis steps 3 degrees; 1 degree is stricter: at 3 deg
 grazing the body over a 2 degree window was missed in 2 of 3 random moves through it, at 1 degree
 in none of 9 (each check is ~15 us, so a 135 degree jump costs ~2 ms).
 
+A move that starts in contact (a simulated arm pressed into the thigh, a robot powered on where a
+hand left it) is allowed as far as the contact never gets worse along the way: no pair of parts
+joins those in contact, and their penetration (the sum over the pairs of the deepest overlap of
+the enlarged cuboids) never grows beyond the least seen so far by more than ``DEPTH_SLACK_M``.
+So a move out of the contact, or one that leaves it as it is (another limb), always goes; one
+that presses further in stops where it would.
+
 The parts are the robot's cuboids: its box geoms, or on any other body the cuboid fitted around
 its geoms (``robot.skin_fit``), enlarged by ``MARGIN_M`` on every side (thesis 5.4: "slightly
 bigger cuboids").  The check runs on a private copy of the model in which only the parts collide
@@ -34,6 +41,19 @@ MARGIN_M = 0.003  # parts count as colliding a little before they touch (slightl
 RECENT = 8  # postures whose collision answer is kept
 PATH_STEP_RAD = math.radians(1.0)  # no joint moves further than this between two checked postures
 REFINE_STEPS = 5  # bisection between the last free sample and the first contact (1 deg / 32)
+DEPTH_SLACK_M = 1e-5  # a penetration this much deeper counts as no worse (rounding of the contacts)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The collision at one posture: the pairs of part indices in contact (beyond the baseline)
+    and their penetration (m: per pair the deepest overlap of the enlarged cuboids, summed)."""
+
+    pairs: frozenset[tuple[int, int]]
+    depth_m: float
+
+    def no_worse_than(self, other: Contact) -> bool:
+        return self.pairs <= other.pairs and self.depth_m <= other.depth_m + DEPTH_SLACK_M
 
 
 @dataclass(frozen=True)
@@ -42,9 +62,11 @@ class Sweep:
 
     Parameters
     ----------
-    posture : the furthest posture along the move with no new collision (the target when free)
+    posture : the furthest posture along the move where the contact is no worse (the target when
+        free)
     free : whether the whole path is free
-    parts : the part indices in contact at the first contact (empty when free)
+    parts : the part indices in contact where the move stops short; when it reaches its target,
+        those still in contact there (empty when free)
     checks : how many postures were checked
     """
 
@@ -77,8 +99,8 @@ class SelfCollision:
         self._geom_part = np.full(self.model.ngeom, -1)
         self._geom_part[[p.geom_id for p in robot.parts]] = np.arange(len(robot.parts))
         self.neighbours = self._neighbour_pairs()
-        self.baseline = self._pairs(robot.default_posture)
-        self._recent: dict[bytes, frozenset[tuple[int, int]]] = {}
+        self.baseline = set(self._depths(robot.default_posture))
+        self._recent: dict[bytes, Contact] = {}
 
     def _neighbour_pairs(self) -> set[tuple[int, int]]:
         """Pairs of parts on one rigid body, or on a parent and its child (MuJoCo's weld bodies:
@@ -89,7 +111,8 @@ class SelfCollision:
         return {(a, b) for a in range(len(weld)) for b in range(a + 1, len(weld))
                 if weld[a] == weld[b] or parent[a] == weld[b] or parent[b] == weld[a]}
 
-    def _pairs(self, posture: np.ndarray) -> set[tuple[int, int]]:
+    def _depths(self, posture: np.ndarray) -> dict[tuple[int, int], float]:
+        """Per pair of parts in contact at ``posture`` (neighbours left out), its deepest overlap (m)."""
         with self._lock:
             self._data.qpos[:] = self.robot.qpos(posture)
             mujoco.mj_kinematics(self.model, self._data)
@@ -97,50 +120,60 @@ class SelfCollision:
             contacts = self._data.contact  # all contacts as arrays
             parts = self._geom_part[contacts.geom.reshape(-1, 2)]
             keep = (parts.min(axis=1) >= 0) & (parts[:, 0] != parts[:, 1]) & (contacts.dist < MARGIN_M)
-            parts = np.sort(parts[keep], axis=1)
-            return set(zip(parts[:, 0].tolist(), parts[:, 1].tolist(), strict=True)) - self.neighbours
+            parts, overlap = np.sort(parts[keep], axis=1), MARGIN_M - contacts.dist[keep]
+        depths: dict[tuple[int, int], float] = {}
+        for (a, b), depth in zip(parts.tolist(), overlap.tolist(), strict=True):
+            if (a, b) not in self.neighbours:
+                depths[(a, b)] = max(depth, depths.get((a, b), 0.0))
+        return depths
 
-    def colliding(self, posture: np.ndarray) -> set[tuple[int, int]]:
-        """Pairs of part indices that would collide at ``posture`` (beyond the baseline).  The last
-        ``RECENT`` postures' answers are kept, keyed by their exact values: each tick's move starts
-        where the last one was checked to end."""
+    def contact(self, posture: np.ndarray) -> Contact:
+        """The collision at ``posture`` (beyond the baseline).  The last ``RECENT`` postures'
+        answers are kept, keyed by their exact values: each tick's move starts where the last
+        one was checked to end."""
         key = np.asarray(posture, dtype=float).tobytes()
         with self._lock:
             found = self._recent.get(key)
         if found is None:
-            found = frozenset(self._pairs(posture) - self.baseline)
+            depths = {pair: d for pair, d in self._depths(posture).items() if pair not in self.baseline}
+            found = Contact(frozenset(depths), float(sum(depths.values())))
             with self._lock:
                 self._recent[key] = found
                 if len(self._recent) > RECENT:
                     del self._recent[next(iter(self._recent))]  # the oldest (dicts keep their order)
-        return set(found)
+        return found
+
+    def colliding(self, posture: np.ndarray) -> set[tuple[int, int]]:
+        """Pairs of part indices that would collide at ``posture`` (beyond the baseline)."""
+        return set(self.contact(posture).pairs)
 
     def colliding_parts(self, posture: np.ndarray) -> frozenset[int]:
         return self._parts(self.colliding(posture))
 
     def sweep(self, current: np.ndarray, target: np.ndarray) -> Sweep:
-        """Check the straight joint-space path current -> target (see the module docstring).  A
-        start that already collides does not move: it cannot get worse by standing still."""
+        """Check the straight joint-space path current -> target (see the module docstring): it
+        goes as far as the contact never gets worse than the least met so far on the way (from a
+        free start: as far as it stays free)."""
         current, target = np.asarray(current, float), np.asarray(target, float)
-        start = self.colliding(current)
-        if start:
-            return Sweep(current, False, self._parts(start), 1)
+        least = self.contact(current)
+        started_free = not least.pairs
         delta = target - current
         steps = max(1, math.ceil(float(np.max(np.abs(delta), initial=0.0)) / PATH_STEP_RAD))
         for k in range(1, steps + 1):
-            pairs = self.colliding(current + (k / steps) * delta)
-            if not pairs:
+            found = self.contact(current + (k / steps) * delta)
+            if found.no_worse_than(least):
+                least = Contact(found.pairs, min(found.depth_m, least.depth_m))
                 continue
-            lo, hi = (k - 1) / steps, k / steps
+            lo, hi, worse = (k - 1) / steps, k / steps, found
             for _ in range(REFINE_STEPS):
                 mid = (lo + hi) / 2
-                found = self.colliding(current + mid * delta)
-                if found:
-                    hi, pairs = mid, found
-                else:
+                found = self.contact(current + mid * delta)
+                if found.no_worse_than(least):
                     lo = mid
-            return Sweep(current + lo * delta, False, self._parts(pairs), k + 1 + REFINE_STEPS)
-        return Sweep(target, True, frozenset(), steps + 1)
+                else:
+                    hi, worse = mid, found
+            return Sweep(current + lo * delta, False, self._parts(worse.pairs), k + 1 + REFINE_STEPS)
+        return Sweep(target, started_free and not least.pairs, self._parts(least.pairs), steps + 1)
 
     @staticmethod
     def _parts(pairs: set[tuple[int, int]]) -> frozenset[int]:

@@ -80,6 +80,7 @@ class RobotSession:
         self._dragging = False
         self._cycle, self._last_t = 0, 0.0
         self._error_count = 0
+        self._told_collision: frozenset[int] = frozenset()  # parts last said to stop the robot short
         self.requested_power = np.ones(state.robot.n_joints, dtype=bool)
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
@@ -397,4 +398,19 @@ class RobotSession:
         if self.state.live is not None:
             by_hand = ~self.requested_power | (self.moved_by_hand if self.in_provision() else False)
             posture = np.where(by_hand, self.state.live.posture, posture)
-        self._send(posture, FOLLOW_S)
+        if self._send(posture, FOLLOW_S):
+            self._tell_collision(posture)
+
+    def _tell_collision(self, shown: np.ndarray) -> None:
+        """The robot stopped short of the posture on show (a self-collision on the way): said once
+        per set of parts, so what the robot does and what the editor shows never disagree
+        silently."""
+        target, _ = self.safety.last_command
+        parts = self.safety.last_collision
+        short = not np.allclose(target, self.state.robot.clamp(shown), atol=1e-6)
+        told = parts if short else frozenset()
+        if told != self._told_collision and told:
+            names = ", ".join(sorted(self.state.robot.parts[k].name for k in told))
+            self.message.emit(f"The robot stops short of the posture on show: {names} would collide "
+                              "(a move out of the contact is always allowed)")
+        self._told_collision = told
