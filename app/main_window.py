@@ -81,7 +81,7 @@ class MainWindow(QMainWindow):
         self.files = DocumentFiles(self, editor, self.settings, data_dir)
         self.teach = TeachController(self, editor, self.settings)
         self.selected_joint: int | None = None
-        self._shown_live, self._shown_rec = None, False
+        self._shown_live, self._shown_rec, self._shown_lag = None, False, ""
 
         self.view = RobotView(editor, clock)
         self.touch_strip = TouchStrip(state, clock)
@@ -239,6 +239,8 @@ class MainWindow(QMainWindow):
 
     def _on_tick(self) -> None:
         self.editor.tick(self.clock())
+        if self.editor.robot_session.physics_lag() != self._shown_lag:
+            self._update_status()
 
     def _show_pedal_key(self) -> None:
         """Every place that names the pedal key names the one set in Preferences."""
@@ -305,7 +307,9 @@ class MainWindow(QMainWindow):
         provision = self.editor.teaching.active
         labels["mode"].setText("Mode: <b>touch-meaning provision</b>" if provision else "Mode: motion development")
         session = self.editor.robot_session
-        labels["backend"].setText(f"Backend: {session.name if session.connected else 'model only'}")
+        self._shown_lag = session.physics_lag()  # a simulation that runs behind real time says so
+        lag = f" — <b>{self._shown_lag}</b>" if self._shown_lag else ""
+        labels["backend"].setText(f"Backend: {session.name if session.connected else 'model only'}{lag}")
         if self.state.show_recording:
             labels["view"].setText("<b>View: the recorded run</b>")
         else:

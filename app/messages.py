@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from PySide6.QtCore import QEvent, QObject
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QPlainTextEdit, QStatusBar, QVBoxLayout, QWidget
 
 STATUS_CHARS = 90
@@ -40,13 +41,27 @@ class Message:
         return f"{time.strftime('%H:%M:%S', time.localtime(self.wall_time_s))}  {self.text}"
 
 
-class MessageLog:
-    """Every message of the window, oldest first, shown in the status bar as it comes."""
+class _KeepMessage(QObject):
+    """Drops the empty status tips a menu sends as the mouse moves over it (each would clear the
+    message in the status bar); tips with text are still shown."""
 
-    def __init__(self, status_bar: QStatusBar):
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
+        return event.type() == QEvent.Type.StatusTip and not event.tip()
+
+
+class MessageLog:
+    """Every message of the window, oldest first, shown in the status bar as it comes.
+
+    ``window``: the status bar's window, whose empty status tips (a menu opened and passed over)
+    no longer wipe the message."""
+
+    def __init__(self, status_bar: QStatusBar, window: QWidget | None = None):
         self.status_bar = status_bar
         self.messages: list[Message] = []
         self.dialog: MessagesDialog | None = None
+        self._keep = _KeepMessage(status_bar)
+        if window is not None:
+            window.installEventFilter(self._keep)
 
     def show(self, text: str) -> None:
         self.messages.append(Message(time.time(), text))

@@ -14,7 +14,8 @@ import sys
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QColor, QImage
+from PySide6.QtGui import QColor, QImage, QStatusTipEvent
+from PySide6.QtWidgets import QApplication
 
 from app.messages import MORE, short_message, shown_ms
 from conftest import MOTIONS, ROOT, CountingBackend
@@ -95,6 +96,8 @@ def test_a_long_message_stays_and_every_message_is_in_the_log(window, qtbot):
     window.editor.message.emit("first message")
     window.editor.message.emit(long)
     assert window.statusBar().currentMessage() == line and window.statusBar().toolTip() == long
+    QApplication.sendEvent(window, QStatusTipEvent(""))  # a menu opened and passed over: it stays
+    assert window.statusBar().currentMessage() == line
     window.actions["messages"].trigger()
     dialog = window.messages.dialog
     qtbot.waitExposed(dialog)

@@ -31,6 +31,8 @@ REFINE_MS = 200  # still this long after a change: the frame is drawn again, mul
 LEGEND = [((64, 115, 217), "right side"), ((217, 89, 64), "left side"), ((255, 217, 13), "pressed"),
           ((242, 20, 13), "would collide")]
 LEGEND_ROW_PX = 16
+LEGEND_WIDTH_PX = 104
+LEGEND_BACKGROUND = (255, 255, 255, 190)  # readable over a dark floor or sky of the robot's own scene
 SPRING_N_PER_M = 60.0
 MAX_PULL_N = 10.0
 
@@ -129,8 +131,9 @@ class RobotView(QWidget):
         painter.end()
 
     def _draw_legend(self, painter: QPainter) -> None:
-        """What the colours mean, in the view's lower left corner."""
+        """What the colours mean, in the view's lower left corner, on a light panel."""
         x, y = 8, self.height() - 8 - LEGEND_ROW_PX * len(LEGEND)
+        painter.fillRect(x - 4, y - 1, LEGEND_WIDTH_PX, LEGEND_ROW_PX * len(LEGEND) + 3, QColor(*LEGEND_BACKGROUND))
         painter.setPen(QColor(40, 40, 40))
         for k, (rgb, text) in enumerate(LEGEND):
             top = y + k * LEGEND_ROW_PX

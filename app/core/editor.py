@@ -607,7 +607,8 @@ class Editor:
         now_s = self.clock() if now_s is None else now_s
         if self.state.is_cpg:
             self.cpg.play(now_s)
-        self.player.play(now_s, start)
+        clock, clock_s = self.robot_session.motion_clock(now_s)  # a simulated robot's own time
+        self.player.play(clock_s, start, clock)
         self.playing_changed.emit(True)
 
     def pause(self) -> None:
@@ -651,7 +652,8 @@ class Editor:
         if self.state.is_cpg:
             self.cpg.tick(now_s)  # the running network, and a tap waiting for its second
         elif self.player.playing:
-            t = self.player.tick(now_s, self.state.motion)
+            clock, clock_s = self.robot_session.motion_clock(now_s)
+            t = self.player.tick(clock_s, self.state.motion, clock)
             self.state.set_cursor(t)
             if not self.player.playing:
                 self.playing_changed.emit(False)

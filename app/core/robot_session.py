@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from app.core.backends import BackendSpec, open_backend, parse_backend_spec
+from app.core.player import WALL
 from app.core.state import EditorState
 from robot.backend import BackendError
 from robot.collision import SelfCollision
@@ -41,6 +42,7 @@ from robot.touch import TouchPattern
 
 FOLLOW_S = 0.3  # how long the robot takes to follow an edit (the safety layer may stretch it)
 PLAY_STEP_S = 0.02  # the duration of each command while playing
+KEEPS_UP = 0.9  # a simulation at this fraction of real time or more is not said to run behind
 
 
 SHOWN_CHANGE_RAD = 1e-4  # smaller changes of the measured posture are not worth a redraw
@@ -111,6 +113,25 @@ class RobotSession:
 
     def can(self, capability: str) -> bool:
         return capability in self.capabilities()
+
+    def motion_clock(self, wall_s: float) -> tuple[str, float]:
+        """(which clock, its time) a motion plays by: the simulated robot's time when one is
+        connected (physics that runs behind real time slows the motion with it), else the wall
+        clock's ``wall_s``."""
+        if self.safety is not None and self.can("physics"):
+            return "simulation", float(self.safety.latest_state().time_s)
+        return WALL, wall_s
+
+    def physics_lag(self) -> str:
+        """How far the simulated robot runs behind real time ("" while it keeps up, is paused or
+        is not simulated), for the status bar."""
+        backend = self.backend
+        timing = getattr(backend, "timing", None) if self.can("physics") else None
+        if timing is None or backend.paused or not getattr(backend, "realtime", True):
+            return ""
+        if timing.real_time_factor >= KEEPS_UP:
+            return ""
+        return f"physics at {timing.real_time_factor:.2f}× real time ({timing.behind_s:.1f} s behind)"
 
     # -- connection --------------------------------------------------------------------------
 
