@@ -111,9 +111,17 @@ MODEL_TABLE = [
     ("Y PC 0 0 0 0 1;", "E Y PC: the document is not a CPG motion"),
     ("Y SC;", "OK"),
     ("Y G;", "Y C"),
+    ("ZED STATE;", f"STATE cpg {N} duration"),
+    ("ZED SET 0 0.1;", "E ZED SET: the document is a CPG motion, which has no keyframes"),
+    (f"ZED POSTURE {ZEROS};", "E ZED POSTURE <angles>: the document is a CPG motion"),
+    ("ZED POSTURE;", "POSTURE"),
+    ("ZED KEY;", "E ZED KEY: the document is a CPG motion"),
+    ("S neck 3600 0.1;", "E S: the document is a CPG motion, which has no frames"),
     ("Y PC 0 0.1 0.05 0.5 1;", "OK"),
     ("Y PC W 6.28;", "OK"),
     ("Y PC W 0;", "E expected Y PC W"),
+    ("Y PC 0 1e308 0.05 0.5 1;", "E offset"),
+    ("Y PC W 1e308;", "E base_frequency"),
     ("Y PC 0 0.1 0.05;", "E expected Y PC <joint>"),
     ("L 0 4 1;", "OK"),
     ("ZED NEW;", "OK"),
@@ -130,6 +138,11 @@ MODEL_TABLE = [
     ("R JR 0 0.2;", "E the robot is stopped (test)"),
     ("ZMO RESUME;", "OK"),
     ("K 12345;", "E no process 12345"),
+    (f"L 0 1 {'9' * 400};", "E iterations: expected a whole number from -2147483647 to 2147483647, found '9999"),
+    (f"K {'9' * 5000};", "E K <pid> (HP lists them): expected a whole number from"),
+    (f"R JR {'9' * 5000} 0;", "E joint '9999"),
+    (f"R JR 0 {'9' * 400};", "E angle (rad): expected a number of at most 64 characters"),
+    (f"ZED SET {'9' * 400} 0;", "E joint: expected a whole number from"),
     ("nonsense;", "E unknown command 'nonsense'"),
     ("R JR 0 nan;", "E angle (rad): expected a finite number"),
     ("R JR 99 0;", "E joint 99"),
@@ -143,9 +156,22 @@ MODEL_TABLE = [
 ]
 
 
+def run_table(sock, table) -> list[str]:
+    """Send the table's commands, in pieces that end before each ZMO STOP: a stop acts as soon as it
+    is read, so the moves sent before it in the same piece would be refused."""
+    replies, piece = [], []
+    for command, _ in [*table, ("", "")]:
+        if command.startswith("ZMO STOP") or not command:
+            sock.sendall("".join(piece).encode())
+            replies += read_lines(sock, len(piece), untagged=True)
+            piece = []
+        piece.append(command)
+    return replies
+
+
 def test_every_command_of_the_table_against_the_model(model_server):
-    sent = "".join(command for command, _ in MODEL_TABLE).encode()
-    replies = raw(model_server, sent, len(MODEL_TABLE), timeout_s=20)
+    with socket.create_connection(model_server.address, timeout=20) as sock:
+        replies = run_table(sock, MODEL_TABLE)
     assert len(replies) == len(MODEL_TABLE)
     for (command, expected), got in zip(MODEL_TABLE, replies, strict=True):
         assert got.startswith(expected), (command, got)
@@ -160,8 +186,7 @@ def test_every_command_of_the_table_against_the_simulation():
     table = [(command, SIM_DIFFERENT.get(command, expected.replace("model only", "simulation")))
              for command, expected in MODEL_TABLE]
     with serving("sim:flat,stand") as server, socket.create_connection(server.address, timeout=30) as sock:
-        sock.sendall("".join(command for command, _ in table).encode())
-        replies = read_lines(sock, len(table), untagged=True)
+        replies = run_table(sock, table)
     assert len(replies) == len(table)
     for (command, expected), got in zip(table, replies, strict=True):
         assert got.startswith(expected), (command, got)

@@ -18,6 +18,7 @@ class CallQueue:
     def __init__(self) -> None:
         self.owner = threading.get_ident()
         self._calls: queue.SimpleQueue[tuple[Future, Callable[[], object]]] = queue.SimpleQueue()
+        self._arrived = threading.Event()
 
     def adopt(self) -> None:
         """The calling thread drives the editor from now on (a server that ticks it on its own thread)."""
@@ -30,7 +31,14 @@ class CallQueue:
             _run(future, call)
         else:
             self._calls.put((future, call))
+            self._arrived.set()
         return future
+
+    def wait(self, timeout_s: float) -> None:
+        """Block until a call is submitted or ``timeout_s`` passed; the owner thread calls it between
+        drains (a call submitted after it returns wakes the next ``wait`` at once)."""
+        self._arrived.wait(timeout_s)
+        self._arrived.clear()
 
     def drain(self) -> int:
         """Run the calls waiting (on the owner thread); returns how many ran."""

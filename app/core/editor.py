@@ -159,7 +159,11 @@ class Editor:
         InputError when the file is not a motion for this robot.  Its recorded run, if saved beside
         it, comes along."""
         path = Path(path)
-        motion = with_robot_name(load_motion(path, self.robot.joint_names, self.robot), self.robot)
+        self.open_loaded(path, load_motion(path, self.robot.joint_names, self.robot))
+
+    def open_loaded(self, path: Path, motion) -> None:
+        """``open`` of a motion already read from ``path`` (the server reads files off its threads)."""
+        motion = with_robot_name(motion, self.robot)
         self._set_document(motion, path if path.suffix.lower() == ".json" else None, "open")
         if self.state.path is not None:
             self.robot_session.load_recording(self.state.path)
@@ -171,17 +175,28 @@ class Editor:
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the motion (atomically) to ``path`` or its own file; OSError when it cannot."""
+        target = self.save_target(path)
+        save_motion(self.state.motion, target)
+        self.saved(target)
+        return target
+
+    def save_target(self, path: str | Path | None = None) -> Path:
+        """Where ``save(path)`` writes; ValueError when the motion has no file yet and no path is given."""
         target = Path(path) if path is not None else self.state.path
         if target is None:
             raise ValueError("the motion has no file yet: save(path) names one")
-        save_motion(self.state.motion, target)
+        return target
+
+    def saved(self, target: Path, revision: tuple[int, int] | None = None) -> None:
+        """The motion was written to ``target`` (by ``save``, or elsewhere from a copy taken at the
+        state's ``revision``: edited since, it stays unsaved)."""
         if target.suffix.lower() == ".json":
             self.state.path = target
             self.robot_session.save_recording(target)
             self.run_unsaved = False
-            self.history.set_clean()
+            if revision is None or revision == self.state.revision:
+                self.history.set_clean()
             self.path_changed.emit()
-        return target
 
     def _set_document(self, motion: KeyframeMotion, path: Path | None, cause: str) -> None:
         self.finish_transition()

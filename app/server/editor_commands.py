@@ -3,20 +3,28 @@ keyframes, undo and redo, open and save, the cursor, play and stop; each calls t
 API (app/core/editor.py) on the editor's thread, so a script makes and teaches a motion without
 the window, or through the window's own editor (Robot → Serve).  Qt-free.
 
-What the editor says while a command runs (``Editor.message``) becomes the reply's text.
+What the editor says while a command runs (``Editor.message``) becomes the reply's text.  What
+may take long stays off the editor's thread: motion files are read and written by the server's
+MotionFiles (a child process; only the document's swap or its saved mark is done on the editor's
+thread), a user's meanings are loaded and a backend is opened on a worker thread.  The keyframe
+edits (SET, POSTURE with angles, KEY) answer ``E`` on a CPG document, which has no keyframes.
 """
 
 from __future__ import annotations
 
+import asyncio
+from pathlib import Path
+
 import numpy as np
 
-from app.core.backends import BackendError
+from app.core.backends import BackendError, open_backend, parse_backend_spec
+from app.core.state import is_keyframes
 from app.server.link import reply
-from app.server.parsing import CommandError, CommandParser, number, numbers
+from app.server.parsing import CommandError, CommandParser, integer, number, numbers
 from robot.errors import InputError
 
 
-def _run_saying(editor, call):
+def run_saying(editor, call):
     """(what ``call()`` returned, the messages the editor emitted meanwhile)."""
     said: list[str] = []
     editor.message.connect(said.append)
@@ -28,7 +36,7 @@ def _run_saying(editor, call):
 
 async def _do(ctx, call):
     try:
-        return await ctx.link.call(_run_saying, ctx.link.editor, call)
+        return await ctx.link.call(run_saying, ctx.link.editor, call)
     except (InputError, BackendError) as exc:
         raise CommandError(str(exc)) from None
     except OSError as exc:
@@ -71,16 +79,27 @@ def _remember(editor, words):
     return ("OK",) if editor.remember() is not None else None
 
 
+NO_KEYFRAMES = ("ZED {}: the document is a CPG motion, which has no keyframes (set its oscillators with "
+                "Y PC, or open a keyframe motion)")
+
+
+def _keyframes_only(editor, action: str) -> None:
+    if not is_keyframes(editor.motion):
+        raise CommandError(NO_KEYFRAMES.format(action))
+
+
 def _set_joint(editor, words):
+    _keyframes_only(editor, "SET")
     if len(words) != 2:
         raise CommandError("expected ZED SET <joint name or index> <angle_rad>")
-    joint = words[0] if words[0] in editor.robot.joint_index else int(number(words, 0, "joint"))
+    joint = words[0] if words[0] in editor.robot.joint_index else integer(words, 0, "joint")
     editor.set_joint(joint, number(words, 1, "angle (rad)"))
     return ("OK",)
 
 
 def _posture(editor, words):
     if words:
+        _keyframes_only(editor, "POSTURE <angles>")
         editor.set_posture(np.array(numbers(words, "angle")))
     return ("POSTURE", *(float(a) for a in editor.posture()))
 
@@ -103,21 +122,45 @@ def _redo(editor, words):
     return ("OK",)
 
 
-def _open(editor, words):
+async def open_file(ctx, word: str) -> None:
+    """Open the motion file ``word`` as the document: read in the server's file worker (size
+    capped), swapped in on the editor's thread."""
+    path = Path(word)
+    motion = await ctx.server.files.load(path, ctx.link.robot)
+    await _do(ctx, lambda: ctx.link.editor.open_loaded(path, motion))
+
+
+async def _open(ctx, words):
     if len(words) != 1:
         raise CommandError("expected ZED OPEN <motion file> (a path without spaces)")
-    editor.open(words[0])
-    return ("OK",)
+    await open_file(ctx, words[0])
+    return reply("OK")
 
 
-def _save(editor, words):
-    if len(words) > 1:
-        raise CommandError("expected ZED SAVE [<motion file>] (a path without spaces)")
+def _save_copy(editor, words):
+    """(where, a copy of the motion nobody edits, the state's revision) on the editor's thread."""
     try:
-        path = editor.save(words[0] if words else None)
+        target = editor.save_target(words[0] if words else None)
     except ValueError as exc:
         raise CommandError(str(exc)) from None
-    return ("OK", str(path))
+    motion = editor.motion
+    return target, (motion.copy() if is_keyframes(motion) else motion), editor.state.revision
+
+
+async def _save(ctx, words):
+    if len(words) > 1:
+        raise CommandError("expected ZED SAVE [<motion file>] (a path without spaces)")
+    editor = ctx.link.editor
+    (target, motion, revision), _ = await _do(ctx, lambda: _save_copy(editor, words))
+    await ctx.server.files.save(motion, target)
+    await _do(ctx, lambda: editor.saved(target, revision))
+    return reply("OK", str(target))
+
+
+def _add_keyframe(editor, words):
+    _keyframes_only(editor, "KEY")
+    editor.add_keyframe()
+    return ("OK",)
 
 
 def _call(method: str):
@@ -130,22 +173,56 @@ def _call(method: str):
 
 def _state(editor, words):
     motion = editor.motion
-    return ("STATE", "keyframes", len(motion.keyframes), "duration", float(motion.duration_s),
+    kind = ("keyframes", len(motion.keyframes)) if is_keyframes(motion) else ("cpg", len(motion.oscillators))
+    return ("STATE", *kind, "duration", float(motion.duration_s),
             "cursor", float(editor.cursor_s), "dirty", int(editor.dirty), "teaching", int(editor.teaching.active),
             "playing", int(editor.playing), "path", str(editor.path) if editor.path else "-")
 
 
-def _user(editor, words):
-    if len(words) != 1:
-        raise CommandError("expected ZED USER <name>")
-    editor.select_user(words[0])
+def _use_user(editor, loaded) -> tuple[str]:
+    if editor.teaching.active:
+        editor.pedal_up()
+    editor.teaching.use_user(loaded)
+    editor.message.emit(f"User {loaded.user}: {editor.teaching.interpreter.n_examples} meanings")
     return ("OK",)
 
 
-def _connect(editor, words):
+async def _user(ctx, words):
+    """The user's meanings are loaded on a worker thread (100k examples take seconds)."""
+    if len(words) != 1:
+        raise CommandError("expected ZED USER <name>")
+    teaching = ctx.link.editor.teaching
+    loaded = await asyncio.to_thread(teaching.load_user, words[0])
+    result, _ = await _do(ctx, lambda: _use_user(ctx.link.editor, loaded))
+    return reply(*result)
+
+
+def _connect_backend(editor, backend) -> tuple[str, str]:
+    if editor.playing:
+        editor.pause()
+    editor.robot_session.connect_backend(backend)
+    return ("OK", backend.name)
+
+
+async def _connect(ctx, words):
+    """The backend is opened on a worker thread (a MuJoCo model compiles, a port is opened), and
+    connected on the editor's thread."""
     if len(words) != 1:
         raise CommandError("expected ZED CONNECT <backend> (model, sim[:ENV][,stand], serial:DEVICE[@BAUD], ...)")
-    return ("OK", editor.connect(words[0]))
+    editor = ctx.link.editor
+    try:
+        spec = parse_backend_spec(words[0])
+        calibration = (await _do(ctx, editor.robot_session.calibration))[0] if spec.kind == "serial" else None
+        start = (await _do(ctx, lambda: editor.motion.start))[0]
+        backend = await asyncio.to_thread(open_backend, spec, editor.robot, start=start, calibration=calibration)
+    except BackendError as exc:
+        raise CommandError(str(exc)) from None
+    try:
+        result, _ = await _do(ctx, lambda: _connect_backend(editor, backend))
+    except BaseException:
+        backend.close()
+        raise
+    return reply(*result)
 
 
 def editor_parser() -> CommandParser:
@@ -156,20 +233,21 @@ def editor_parser() -> CommandParser:
         ("REMEMBER", _remember, ": what is on show is what the last touch should have done"),
         ("SET", _set_joint, "<joint> <angle_rad>: a joint at the cursor"),
         ("POSTURE", _posture, "[<angles>]: the posture at the cursor (set it when given)"),
-        ("KEY", _call("add_keyframe"), ": a keyframe at the cursor"),
+        ("KEY", _add_keyframe, ": a keyframe at the cursor"),
         ("CURSOR", _cursor, "[<t_s>]: the cursor (move it when given)"),
         ("UNDO", _undo, ": undo one step"),
         ("REDO", _redo, ": redo one step"),
         ("NEW", _call("new"), ": a new motion"),
-        ("OPEN", _open, "<file>: open a motion"),
-        ("SAVE", _save, "[<file>]: save the motion (to its own file, or this one)"),
+        ("OPEN", None, "<file>: open a motion"),
+        ("SAVE", None, "[<file>]: save the motion (to its own file, or this one)"),
         ("PLAY", _call("play"), ": play the motion from the cursor"),
         ("PAUSE", _call("pause"), ": pause"),
         ("STOP", _call("stop"), ": stop and go back to 0 s"),
         ("STATE", _state, ": keyframes, duration, cursor, unsaved, teaching, playing, path"),
-        ("USER", _user, "<name>: whose meanings interpret the touches"),
-        ("CONNECT", _connect, "<backend>: connect another robot backend"),
+        ("USER", None, "<name>: whose meanings interpret the touches"),
+        ("CONNECT", None, "<backend>: connect another robot backend"),
     ]
+    off_thread = {"OPEN": _open, "SAVE": _save, "USER": _user, "CONNECT": _connect}
     for action, body, usage in commands:
-        zed.add(action, editor_command(body), f"ZED {action} {usage}")
+        zed.add(action, off_thread[action] if body is None else editor_command(body), f"ZED {action} {usage}")
     return zed

@@ -2,32 +2,49 @@
 
 Every call that changes something (a move, the power, an edit) runs on the editor's thread
 through ``Editor.calls`` (drained by ``Editor.tick``: the window's timer, or the headless server's
-own tick); reading the robot's latest state is safe from any thread (backends lock it).  Every
+editor thread); reading the robot's latest state is safe from any thread (backends lock it).  Every
 move goes through the session's SafetyLayer: clamped, speed limited, soft start, non-finite input
 refused, paths checked for self-collision.
+
+The emergency stop and the watchdog never wait for the editor's thread, which may be busy: both
+act on the safety layer from the server's loop (backends lock their commands), and the session's
+own stop follows on the editor's thread, holding the robot again after any command that was on
+its way there.
 """
 
 from __future__ import annotations
 
 import asyncio
+import re
+import threading
 
 import numpy as np
 
 from app.core.editor import Editor
-from app.server.parsing import CommandError, NotSupported
+from app.server.parsing import CommandError, NotSupported, integer
 from robot.backend import RobotState
 from robot.errors import UnsafeCommand
 
 SETTLE_S = 0.005  # a move's reply waits for its duration plus this
 
 
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+MAX_TEXT = 400  # characters of one piece of text echoed back (a stop's reason, a path)
+
+
+def printable(text: str, limit: int = MAX_TEXT) -> str:
+    """``text`` as one line of printable ASCII: control codes (escape sequences included) become
+    ``?``, ``;`` a comma, and it is cut to ``limit`` characters."""
+    text = _CONTROL.sub("?", " ".join(text.replace(";", ",").split()))
+    text = text.encode("ascii", "replace").decode()
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def reply(*words: object) -> bytes:
-    """One reply line: numbers formatted as the serial protocol does, text made ASCII without ``;``."""
+    """One reply line: numbers formatted as the serial protocol does, text made printable ASCII."""
     from robot.serial import ascii_protocol as ap
 
-    safe = [" ".join(w.replace(";", ",").split()).encode("ascii", "replace").decode() if isinstance(w, str) else w
-            for w in words]
-    return ap.encode(*safe)
+    return ap.encode(*(printable(w, 4 * MAX_TEXT) if isinstance(w, str) else w for w in words))
 
 
 def error(exc: BaseException | str) -> bytes:
@@ -39,6 +56,7 @@ class RobotLink:
         self.editor = editor
         self.robot = editor.robot
         self.session = editor.robot_session
+        self.moves = 0  # moves under way that answer when done (the watchdog watches them)
 
     async def call(self, function, *args):
         """``function(*args)`` on the editor's thread; its result (or the exception it raised)."""
@@ -76,8 +94,8 @@ class RobotLink:
         if word in names:
             return names[word]
         try:
-            index = int(word)
-        except ValueError:
+            index = integer((word,), 0, "joint")
+        except CommandError:
             raise CommandError(f"joint {word[:40]!r}: expected 0 .. {self.robot.n_joints - 1}, -1 (all) "
                                f"or a name ({', '.join(self.robot.joint_names[:3])}, ...)") from None
         if not (0 <= index < self.robot.n_joints or (allow_all and index == -1)):
@@ -92,12 +110,38 @@ class RobotLink:
             return safety.last_command[0].copy()
         return np.asarray(safety.latest_state().posture, float).copy()
 
+    def emergency_stop(self, reason: str) -> bool:
+        """Stop the robot now, from any thread (torque held, or limp); False without a robot.
+        The session's stop (its reactive player, its listeners) follows on the editor's thread."""
+        safety = self.session.safety
+        if safety is None:
+            return False
+        if threading.get_ident() != self.editor.calls.owner:
+            safety.emergency_stop(reason)
+        self.editor.calls.submit(lambda: self.session.emergency_stop(reason))
+        return True
+
+    def watchdog(self) -> bool:
+        """The safety layer's watchdog, from any thread, while the server moves the robot: False
+        once the robot stopped answering (and was stopped).  A paused simulation is not checked."""
+        safety = self.session.safety
+        if safety is None:
+            return True
+        if safety.stopped:
+            return False
+        if "physics" in safety.capabilities and bool(getattr(safety.backend, "paused", False)):
+            return True
+        return safety.check()
+
     def _command(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float, frozenset]:
         safety = self.safety()
         try:
             sent = safety.command(posture, duration_s)
         except UnsafeCommand as exc:
             raise CommandError(str(exc)) from None
+        if sent and safety.stopped:  # stopped from the server's loop while this was on its way
+            safety.emergency_stop(safety.stop_reason)
+            sent = False
         if not sent:
             raise CommandError(f"the robot is stopped ({safety.stop_reason}): ZMO RESUME first")
         target, duration = safety.last_command
@@ -111,11 +155,14 @@ class RobotLink:
         """A move that answers when it is done; cancelled (the client went, or ``K``), it holds
         the robot where it is, through the safety layer."""
         target, duration, collision = await self.command(posture, duration_s)
+        self.moves += 1
         try:
             await asyncio.sleep(duration + SETTLE_S)
         except asyncio.CancelledError:
             self.hold()
             raise
+        finally:
+            self.moves -= 1
         return target, collision
 
     def hold(self) -> None:

@@ -6,6 +6,7 @@ same as the serial protocol's.  Qt-free.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 
@@ -95,24 +96,44 @@ def parse_request(message: bytes, parsers: list[CommandParser],
     raise CommandError(f"unknown command {words[0][:40]!r}; H lists the commands")
 
 
+MAX_INTEGER = 2**31 - 1  # a whole number beyond is refused: no count, id or index of ours is near it
+MAX_NUMBER_CHARS = 64  # a number written longer is refused before it is converted
+
+
+def _found(word: str) -> str:
+    return repr(word[:40]) + (f" ({len(word)} characters)" if len(word) > 40 else "")
+
+
 def integer(words: tuple[str, ...], k: int, what: str) -> int:
     try:
-        return int(words[k])
+        word = words[k]
     except IndexError:
         raise CommandError(f"expected {what}") from None
+    try:
+        value = int(word) if len(word) <= MAX_NUMBER_CHARS else None
     except ValueError:
-        raise CommandError(f"{what}: expected a whole number, found {words[k][:40]!r}") from None
+        raise CommandError(f"{what}: expected a whole number, found {_found(word)}") from None
+    if value is None or not -MAX_INTEGER <= value <= MAX_INTEGER:
+        raise CommandError(f"{what}: expected a whole number from {-MAX_INTEGER} to {MAX_INTEGER}, "
+                           f"found {_found(word)}")
+    return value
 
 
 def number(words: tuple[str, ...], k: int, what: str) -> float:
+    """The finite number ``words[k]`` (CommandError naming ``what`` otherwise: missing, not a
+    number, infinite, NaN, or written with more than MAX_NUMBER_CHARS characters)."""
     try:
-        value = float(words[k])
+        word = words[k]
     except IndexError:
         raise CommandError(f"expected {what}") from None
+    if len(word) > MAX_NUMBER_CHARS:
+        raise CommandError(f"{what}: expected a number of at most {MAX_NUMBER_CHARS} characters, found {_found(word)}")
+    try:
+        value = float(word)
     except ValueError:
-        raise CommandError(f"{what}: expected a number, found {words[k][:40]!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise CommandError(f"{what}: expected a finite number, found {words[k][:40]!r}")
+        raise CommandError(f"{what}: expected a number, found {_found(word)}") from None
+    if not math.isfinite(value):
+        raise CommandError(f"{what}: expected a finite number, found {_found(word)}")
     return value
 
 

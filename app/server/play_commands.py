@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from app.core.state import is_keyframes
+from app.server.editor_commands import open_file, run_saying
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
 from robot.sine_policy import SinePolicy
@@ -127,13 +128,16 @@ async def policy(ctx, words):
     if choice == "PF":
         if len(words) != 2:
             raise CommandError("expected Y PF <motion file> (opened as the document: the frame policy)")
-        await link.call(link.editor.open, words[1])
+        await open_file(ctx, words[1])
         return reply("OK")
     if choice == "SC":
         if len(words) > 2:
             raise CommandError("expected Y SC [<file.cpg.json>] (a CPG motion as the document)")
         playing.sine = None
-        await link.call(link.editor.open if len(words) == 2 else link.editor.new_cpg, *words[1:])
+        if len(words) == 2:
+            await open_file(ctx, words[1])
+        else:
+            await link.call(link.editor.new_cpg)
         return reply("OK")
     if choice == "PC":
         return await _cpg_parameters(link, words[1:])
@@ -155,19 +159,32 @@ async def _cpg_parameters(link, words):
         rad_s = number(words, 1, "base frequency (rad/s)") if len(words) == 2 else math.nan
         if not rad_s > 0:
             raise CommandError("expected Y PC W <base frequency rad/s above 0>")
-        await link.call(editor.cpg.set_base_frequency, rad_s)
+        await _cpg_edit(link, lambda: editor.cpg.set_base_frequency(rad_s))
         return reply("OK")
     if len(words) != 5:
         raise CommandError("expected Y PC <joint> <offset_rad> <amplitude> <phase_rad> <multiple>")
     joint = link.joint(words[0], allow_all=False)
     offset, amplitude, phase = numbers(words[1:4], "oscillator")
     multiple = integer(words, 4, "frequency multiple")
+    await _cpg_edit(link, lambda: editor.cpg.set_oscillator(joint, offset=offset, amplitude=amplitude, phase=phase,
+                                                            multiple=multiple))
+    return reply("OK")
+
+
+async def _cpg_edit(link, call) -> None:
+    """An edit of the CPG on the editor's thread; CommandError with what the editor said when it
+    refused it (a value out of range changes nothing, and is not answered OK)."""
+    editor = link.editor
+
+    def run() -> None:
+        revision = editor.state.revision
+        _, said = run_saying(editor, call)
+        if said and editor.state.revision == revision:
+            raise CommandError(said[-1])
     try:
-        await link.call(lambda: editor.cpg.set_oscillator(joint, offset=offset, amplitude=amplitude, phase=phase,
-                                                          multiple=multiple))
+        await link.call(run)
     except ValueError as exc:
         raise CommandError(str(exc)) from None
-    return reply("OK")
 
 
 async def frames(ctx, words):
@@ -189,7 +206,13 @@ async def frames(ctx, words):
             state.set_cursor(t)
             state.set_joint_at_cursor(joint, angle)
         state.set_cursor(cursor)
-    await link.call(editor.edit, f"Frames of {link.robot.joint_names[joint]}", change)
+
+    def edit() -> None:
+        if editor.state.is_cpg:  # its frames would be sampled by running the network up to them
+            raise CommandError("S: the document is a CPG motion, which has no frames (set its oscillators "
+                               "with Y PC, or select the frame policy: Y SF, Y PF <motion file>)")
+        editor.edit(f"Frames of {link.robot.joint_names[joint]}", change)
+    await link.call(edit)
     return reply("OK")
 
 

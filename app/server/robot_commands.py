@@ -11,12 +11,13 @@ import re
 import mujoco
 import numpy as np
 
-from app.server.link import reply
+from app.server.link import printable, reply
 from app.server.parsing import CommandError, CommandParser, integer, number
 
 READ_SIMILAR_RAD = 1e-3  # D JR <joint> <times>: readings this close count as similar
 READ_GAP_S = 0.01
 READ_LIMIT_S = 1.0
+MAX_REASON = 200  # characters of a stop's reason kept (it is told to every client)
 TOUCH_NOTIFY = 0.05  # U N: the intensity above which a sensor is notified (and, U P, held)
 
 
@@ -113,10 +114,14 @@ async def stop_positions(ctx, words):
     return reply("OK")
 
 
+def stop_now(link, words) -> bytes:
+    """ZMO STOP, done at once on the calling thread (the server calls it as soon as it reads it)."""
+    reason = printable(" ".join(words), MAX_REASON) or "emergency stop (server)"
+    return reply("OK") if link.emergency_stop(reason) else reply("E", "no robot connected")
+
+
 async def emergency_stop(ctx, words):
-    reason = " ".join(words) or "emergency stop (server)"
-    stopped = await ctx.link.call(ctx.link.session.emergency_stop, reason)
-    return reply("OK") if stopped else reply("E", "no robot connected")
+    return stop_now(ctx.link, words)
 
 
 async def resume(ctx, words):

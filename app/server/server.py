@@ -12,12 +12,23 @@ most ``max_queued`` lines; a client that does not read its replies is disconnect
 is full, so it never holds up the others, the editor or the robot loop.  A line longer than
 ``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and dropped up to its ``;``.
 At most ``max_clients`` at once.  With a token, a client's first command must be
-``ZSRV AUTH <token>;`` (within ``auth_timeout_s``).  A client that goes away has its processes
-killed: moves and plays it started hold the robot where it is (through the safety layer).
+``ZSRV AUTH <token>;``, within ``auth_timeout_s`` of connecting (one deadline, however it
+trickles bytes); clients not yet authenticated have a pool of their own (``max_unauthenticated``):
+a new one takes the place of the oldest, so they never keep the token holder out.  A client that
+goes away has its processes killed: moves and plays it started hold the robot where it is
+(through the safety layer).
 
-The loop: ``serve`` runs in the caller's asyncio loop and, with ``tick_editor``, ticks the editor
-every ``tick_s`` (``main.py serve``); ``start_in_thread`` runs it on its own thread and leaves the
-ticking to the window's timer, which drains the calls the server hands to the editor.
+Nothing a client does holds up the emergency stop or the watchdog.  The loop only reads, parses
+and answers; ``ZMO STOP`` acts as soon as its line is read (before the client's earlier commands
+are done; its reply keeps its place), on the safety layer itself, and the watchdog runs on the
+loop while the server moves the robot.  Editor work runs on the editor's thread; motion files are
+read and written in a child process (app/server/files.py), users' meanings are loaded and
+backends opened on worker threads.  A client's commands still run one after the other.
+
+The threads: ``serve`` runs in the caller's asyncio loop and, with ``tick_editor``, gives the editor
+a thread of its own that ticks it every ``tick_s`` and runs the calls handed to it at once
+(``main.py serve``); ``start_in_thread`` runs the loop on its own thread and, without
+``tick_editor``, leaves the ticking to the window's timer, which drains those calls.
 """
 
 from __future__ import annotations
@@ -34,10 +45,11 @@ from dataclasses import dataclass
 
 from app.core.editor import Editor
 from app.server.editor_commands import editor_parser
+from app.server.files import MotionFiles
 from app.server.link import RobotLink, error, reply
-from app.server.parsing import CommandError, CommandParser, Request, parse_request
+from app.server.parsing import CommandError, CommandParser, Request, integer, parse_request
 from app.server.play_commands import Playing, play_parser, superseding_parser
-from app.server.robot_commands import imu_parser, motor_parser, raw_parser, touch_parser
+from app.server.robot_commands import imu_parser, motor_parser, raw_parser, stop_now, touch_parser
 from app.server.sim_commands import sim_parser
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
@@ -59,7 +71,8 @@ class ServerConfig:
     max_processes: int = 32  # background commands and streams, per client
     stream_period_s: float = 0.02
     tick_s: float = 0.016
-    auth_timeout_s: float = 10.0
+    auth_timeout_s: float = 10.0  # from connecting to ZSRV AUTH
+    max_unauthenticated: int = 8  # connected without a token yet; a new one drops the oldest
 
 
 @dataclass
@@ -87,6 +100,7 @@ class Client:
         self.name = f"c{number}"
         self.writer = writer
         self.authenticated = server.config.token is None
+        self.connected_s = time.monotonic()
         self.force_rotate = False
         self.closed = False
         self.finishing = False  # its last line is queued: nothing more is sent or read
@@ -153,8 +167,13 @@ class AsciiServer:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._stopped: asyncio.Event | None = None
+        self._editor_thread: threading.Thread | None = None
+        self._editor_stop = threading.Event()
+        self.files = MotionFiles()
         self.register_parser(server_parser(self))
-        for parser in (motor_parser(), raw_parser(), touch_parser(), imu_parser(), play_parser(),
+        motors = motor_parser()
+        self._stop_command = motors.commands["STOP"].run
+        for parser in (motors, raw_parser(), touch_parser(), imu_parser(), play_parser(),
                        superseding_parser(), sim_parser(), editor_parser()):
             self.register_parser(parser)
 
@@ -175,8 +194,11 @@ class AsciiServer:
         host, port = self._server.sockets[0].getsockname()[:2]
         self.address = (host, port)
         if self.tick_editor:
-            self.editor.calls.adopt()  # this loop's thread is the editor's from now on
-            self._ticker = asyncio.create_task(self._tick_loop())
+            self._editor_stop.clear()
+            self._editor_thread = threading.Thread(target=self._run_editor, name="ascii-server-editor",
+                                                   daemon=True)
+            self._editor_thread.start()
+        self._watcher = asyncio.create_task(self._watch())
         return self.address
 
     async def serve(self, on_listening=None) -> None:
@@ -197,12 +219,18 @@ class AsciiServer:
     async def _shutdown(self) -> None:
         for client in list(self.clients):
             client.close("the server stops")
-        if self.tick_editor:
-            self._ticker.cancel()
+        self._watcher.cancel()
         self._server.close()
         with contextlib.suppress(asyncio.TimeoutError):
             await asyncio.wait_for(self._server.wait_closed(), 1.0)
         await asyncio.sleep(0)  # let the cancelled processes hold the robot
+        if self._editor_thread is not None:
+            self._editor_stop.set()
+            self.editor.calls.submit(lambda: None)  # wake it: it runs what is queued, then ends
+            await asyncio.to_thread(self._editor_thread.join, 5.0)
+            self._editor_thread = None
+            self.editor.calls.adopt()  # the caller's thread drives the editor again
+        self.files.close()
 
     def start_in_thread(self, timeout_s: float = 5.0) -> tuple[str, int]:
         """Serve on a thread of its own (the editor window); returns (host, port) once listening.
@@ -233,23 +261,53 @@ class AsciiServer:
             self._thread.join(timeout=3.0)
             self._thread = None
 
-    async def _tick_loop(self) -> None:
-        while True:
+    def _run_editor(self) -> None:
+        """The editor's thread: a tick every ``tick_s``, and the calls handed to it as they come."""
+        editor = self.editor
+        editor.calls.adopt()
+        next_tick = 0.0
+        while not self._editor_stop.is_set():
+            now = time.monotonic()
             try:
-                self.editor.tick(time.monotonic())
+                if now >= next_tick:
+                    editor.tick(now)
+                    next_tick = now + self.config.tick_s
+                else:
+                    editor.calls.drain()
             except Exception:  # told, and the robot loop goes on
                 self.log("editor tick failed:\n" + traceback.format_exc())
+            editor.calls.wait(max(0.0, next_tick - time.monotonic()))
+        editor.calls.drain()
+
+    async def _watch(self) -> None:
+        """The watchdog while the server or the editor moves the robot, on this loop: the editor's
+        thread may be busy."""
+        while True:
             await asyncio.sleep(self.config.tick_s)
+            playing = self.playing
+            if (self.link.moves or playing.stop_requested is not None or playing.slow_move is not None
+                    or self.link.session.playing):
+                try:
+                    self.link.watchdog()
+                except Exception:  # told, and the watch goes on
+                    self.log("watchdog failed:\n" + traceback.format_exc())
 
     # -- clients ---------------------------------------------------------------------------------
 
+    def authenticated_clients(self) -> int:
+        return sum(c.authenticated for c in self.clients)
+
     async def _on_connect(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        if len(self.clients) >= self.config.max_clients:
+        if self.authenticated_clients() >= self.config.max_clients:
             writer.write(error(f"too many clients (at most {self.config.max_clients})") + b"\n")
             with contextlib.suppress(ConnectionError, TimeoutError):
                 await asyncio.wait_for(writer.drain(), 1.0)
             writer.transport.abort()
             return
+        waiting = [c for c in self.clients if not c.authenticated and not c.finishing]
+        if self.config.token is not None and len(waiting) >= self.config.max_unauthenticated:
+            waiting[0].finish(error("authenticate first: ZSRV AUTH <token> (another client came)"),
+                              "it did not authenticate before others came")
         client = Client(self, next(self._client_numbers), writer)
         self.clients.append(client)
         runner = asyncio.create_task(self._run_commands(client))
@@ -276,19 +334,33 @@ class AsciiServer:
 
     async def _read(self, client: Client, reader: asyncio.StreamReader) -> None:
         messages = ap.MessageReader(self.config.max_line_bytes, skip_rest=True)
+        deadline = client.connected_s + self.config.auth_timeout_s
         while not (client.closed or client.finishing):
             if client.authenticated:
                 data = await reader.read(READ_CHUNK)
-            else:
-                data = await asyncio.wait_for(reader.read(READ_CHUNK), self.config.auth_timeout_s)
+            else:  # one deadline from connecting, however the bytes trickle in
+                data = await asyncio.wait_for(reader.read(READ_CHUNK), max(0.0, deadline - time.monotonic()))
             if not data:
                 return
             overflows = messages.overflows
-            for message in messages.feed(data):
-                await client.pending.put(("run", message))
+            received = [self._urgent(client, message) for message in messages.feed(data)]
+            for item in received:
+                await client.pending.put(item)
             if messages.overflows > overflows:
                 await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
                                                        "bytes without ;), dropped")))
+
+    def _urgent(self, client: Client, message: bytes) -> tuple[str, bytes]:
+        """What the client's runner does with ``message``: an emergency stop is done now, as it is
+        read (its reply waits for its turn); anything else is run in turn."""
+        if client.authenticated and b"STOP" in message.upper():
+            try:
+                request = parse_request(message, self.parsers, self._by_name)
+            except (CommandError, MalformedReply):
+                return ("run", message)
+            if request.command.run is self._stop_command and not request.background:
+                return ("say", stop_now(self.link, request.words))
+        return ("run", message)
 
     async def _run_commands(self, client: Client) -> None:
         """The client's commands, one after the other (replies in order)."""
@@ -440,10 +512,9 @@ def server_parser(server: AsciiServer) -> CommandParser:
         return reply("HP", listing) if listing else reply("HP")
 
     async def kill(ctx, words):
-        try:
-            pid = int(words[0])
-        except (IndexError, ValueError):
-            raise CommandError("expected K <pid> (HP lists them)") from None
+        if not words:
+            raise CommandError("expected K <pid> (HP lists them)")
+        pid = integer(words, 0, "K <pid> (HP lists them)")
         if not server.kill(pid):
             raise CommandError(f"no process {pid} (HP lists them)")
         return reply("OK")
@@ -453,6 +524,10 @@ def server_parser(server: AsciiServer) -> CommandParser:
         if token is None:
             return reply("OK")
         if len(words) == 1 and hmac.compare_digest(words[0].encode(), token.encode()):
+            if server.authenticated_clients() >= server.config.max_clients:
+                ctx.client.finish(error(f"too many clients (at most {server.config.max_clients})"),
+                                  "too many clients")
+                return None
             ctx.client.authenticated = True
             return reply("OK")
         ctx.client.finish(error("wrong token"), "wrong token")
