@@ -129,7 +129,7 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.load_progress)
         for label in self._status_labels.values():
             self.statusBar().addPermanentWidget(label)
-        self.messages = MessageLog(self.statusBar())
+        self.messages = MessageLog(self.statusBar(), self)
 
         editor.message.connect(self._on_message)
         editor.dirty_changed.connect(self._on_dirty_changed)
