@@ -176,9 +176,11 @@ class MotionGraph:
         """The node centres (P, m + n + 1) in normalised units."""
         return np.hstack((self.angles, self.touch, self.times_s[:, None])) / self.scale()
 
-    def best_edges(self) -> tuple[np.ndarray, np.ndarray]:
+    def best_edges(self, prefer_forward: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """The pruned graph (6.1.3): for each node the head of its heaviest outgoing edge forward in
-        time (-1: none) and that edge's transition time (s, the mode of its histogram).
+        time (-1: none) and that edge's transition time (s, the mode of its histogram);
+        ``prefer_forward=False``: the heaviest outgoing edge whichever way it goes (Algorithm 1 as
+        written).
 
         Forward: the head is less than half a period later in the cycle (modulo the period, so
         the end of the cycle goes on to its start).  The runs also chatter back and forth across
@@ -191,7 +193,7 @@ class MotionGraph:
         durations = np.zeros(self.n_nodes)
         for (tail, head), edge in sorted(self.edges.items()):
             gap = (self.times_s[head] - self.times_s[tail]) % self.period_s
-            key = (int(1e-9 < gap < self.period_s / 2), edge.weight)
+            key = (int(1e-9 < gap < self.period_s / 2) if prefer_forward else 0, edge.weight)
             if heads[tail] < 0 or key > tuple(keys[tail]):
                 heads[tail], keys[tail] = head, key
                 durations[tail] = edge.mode_ticks() * self.tick_s

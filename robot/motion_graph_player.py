@@ -27,6 +27,18 @@ one: a shortcut, 6.1.4.1) or toward an unknown state's aim.  A command toward an
 aim runs to its end unless the robot reaches a known node first.  With
 noise (6.1.4.3) each command's end posture gets Gaussian noise of standard deviation eta(v).
 
+``algorithm="thesis"`` plays Algorithm 1 as written instead, for the thesis's experiments: the
+nearest node c is found every tick with the time component of the sensed state equal to t*
+(which jumps to the target node's time when a command is issued); within ``delta`` of c, its
+heaviest outgoing edge whichever way it goes, from c's sensed angles to the head's; else toward
+the nearest node d later than t* (or earlier by more than Theta), from the sensed angles to d's
+over T_C.  Each command is executed to its end (the edge's mode, or T_C) before the next
+decision; ``every_tick=True`` decides at every tick instead, a decision equal to the one being
+executed (the same edge, or the same aim) letting that command go on.  (Deciding every tick
+with t* jumping on makes t* race ahead: each new aim is later than the last, so the crawl's
+cycle is skipped through in a few ticks.)  No caution, no servo targets: the node's angles are
+the targets.
+
 Caution (an extension, on by default when the graph has fall statistics, ``robot.motion_graph``):
 where falls begin, the player slows down.  When the robot is near a risky node (a fall followed
 more than ``max_risk`` of the building runs' passes) or its torso is inclined as far as where
@@ -51,6 +63,7 @@ from robot.motion_graph import INCLINATION_BIN_RAD, MotionGraph
 from robot.motion_graph_noise import SpeedMeter, SpeedNoise
 
 UNKNOWN_TRANSITION_S = 0.05  # T_C
+ALGORITHMS = ("improved", "thesis")
 RESTART_FRACTION = 0.9  # Theta, of the period
 MAX_RISK = 0.5  # a node whose passes fell more often than this is risky
 CAUTION_RISK = 0.05  # an inclination whose samples fell (within the horizon) more often than this is risky
@@ -66,9 +79,15 @@ class GraphPlayer:
     def __init__(self, graph: MotionGraph, noise: SpeedNoise | None = None, seed: int = 0,
                  transition_s: float = UNKNOWN_TRANSITION_S, restart_fraction: float = RESTART_FRACTION,
                  targets: str = "commands", caution: bool | None = None, max_risk: float = MAX_RISK,
-                 caution_risk: float = CAUTION_RISK, slow_tempo: float = SLOW_TEMPO, caution_s: float = CAUTION_S):
+                 caution_risk: float = CAUTION_RISK, slow_tempo: float = SLOW_TEMPO, caution_s: float = CAUTION_S,
+                 algorithm: str = "improved", every_tick: bool = False):
         if graph.n_nodes == 0:
             raise ValueError("GraphPlayer: the motion graph has no nodes")
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm: expected one of {', '.join(ALGORITHMS)}, found {algorithm!r}")
+        self.algorithm, self.every_tick = algorithm, every_tick
+        if algorithm == "thesis":
+            targets, caution = "angles", False
         self.graph = graph
         self.joint_names = list(graph.joint_names)
         self.start = graph.start
@@ -78,7 +97,7 @@ class GraphPlayer:
         self.restart_s = restart_fraction * graph.period_s
         self._nodes = graph.normalised_nodes()
         self._scale = graph.scale()
-        self._heads, self._durations = graph.best_edges()
+        self._heads, self._durations = graph.best_edges(prefer_forward=algorithm == "improved")
         if targets not in ("commands", "angles"):
             raise ValueError(f"targets: expected 'commands' or 'angles', found {targets!r}")
         self.targets = "commands" if targets == "commands" and graph.commands is not None else "angles"
@@ -131,9 +150,12 @@ class GraphPlayer:
         self._last_t: float | None = None
         self.cautions = 0  # times the player began to slow down
         self.careful_ticks = 0
+        self._decision: tuple | None = None  # algorithm "thesis": the decision being executed
 
     def act(self, t_s: float, state) -> np.ndarray:
         self._meter.add(t_s, state.com)
+        if self.algorithm == "thesis":
+            return self._act_as_written(t_s, state)
         tick_s, self._last_t = (0.0 if self._last_t is None else t_s - self._last_t), t_s
         if self.caution and self._careful(t_s, state):
             self._lag_s += tick_s * (1.0 - self.slow_tempo)
@@ -152,10 +174,53 @@ class GraphPlayer:
             self.known = bool(distances[nearest] <= delta)
             if self.known or self._command is None or t_s >= self._command[0] + self._command[3] - 1e-9:
                 self._decide(t_s, state, distances, nearest)
+        return self._interpolate(t_s)
+
+    def _act_as_written(self, t_s: float, state) -> np.ndarray:
+        """Algorithm 1 as the thesis lists it (module docstring), the time of the state being t*."""
+        self.clock_s = self.virtual_time_s
+        if self._command is not None and not self.every_tick and t_s < self._command[0] + self._command[3] - 1e-9:
+            return self._interpolate(t_s)
+        distances = np.max(np.abs(self._nodes - self._sensed(state)), axis=1)
+        nearest = int(np.argmin(distances))
+        self.known = bool(distances[nearest] <= self.graph.delta)
+        head = int(self._heads[nearest]) if self.known else -1
+        if head >= 0:
+            decision = ("edge", nearest, head)
+        else:
+            times, now = self.graph.times_s, self.virtual_time_s
+            later = (times > now + 1e-9) | (times - now < -self.restart_s)
+            candidates = np.where(later, distances, np.inf)
+            head = int(np.argmin(candidates)) if np.isfinite(candidates).any() else nearest
+            decision = ("aim", None, head)
+        if decision != self._decision or self._command is None or not self.every_tick:
+            self._decision = decision
+            if decision[0] == "edge":
+                origin, duration, self._tail = self._goals[nearest], float(self._durations[nearest]), nearest
+            else:
+                origin, duration, self._tail = np.asarray(state.posture, float), self.transition_s, None
+                self.unknown_commands += 1
+            self._issue(t_s, origin, head, duration)
+        return self._interpolate(t_s)
+
+    def _interpolate(self, t_s: float) -> np.ndarray:
+        """The targets of the command being executed at ``t_s`` (linear, then its end)."""
         start, origin, target, duration = self._command
         s = min(1.0, max(0.0, (t_s - start) / duration)) if duration > 0 else 1.0
         self._sent = origin + s * (target - origin)
         return self._sent
+
+    def _issue(self, t_s: float, origin: np.ndarray, head: int, duration: float) -> None:
+        """Start the command from ``origin`` to node ``head``'s goal over ``duration``; t* is the
+        head's time."""
+        target = self._goals[head]
+        if self.noise is not None:
+            target = target + self._rng.standard_normal(len(target)) * self.noise.std_rad(self._meter.speed_m_s())
+        self._command = (t_s, np.array(origin, float), target, duration)
+        self.aim = head
+        self._clock_from = self.clock_s
+        self.virtual_time_s = float(self.graph.times_s[head])
+        self.commands += 1
 
     def _sensed(self, state) -> np.ndarray:
         return np.concatenate((np.asarray(state.posture, float), np.asarray(state.touch, float),
@@ -203,14 +268,7 @@ class GraphPlayer:
             origin = np.asarray(state.posture, float) if self._sent is None or self.targets == "angles" else self._sent
             duration, self._tail = self.transition_s, None
             self.unknown_commands += 1
-        target = self._goals[head]
-        if self.noise is not None:
-            target = target + self._rng.standard_normal(len(target)) * self.noise.std_rad(self._meter.speed_m_s())
-        self._command = (t_s, origin.copy(), target, duration)
-        self.aim = head
-        self._clock_from = self.clock_s
-        self.virtual_time_s = float(self.graph.times_s[head])
-        self.commands += 1
+        self._issue(t_s, origin, head, duration)
 
     def status(self) -> str:
         where = f"node {self._tail}" if self._tail is not None else "an unknown state"

@@ -334,3 +334,36 @@ def test_a_robot_without_an_imu_and_the_unknown_aims_skip_risky_nodes():
     plain.act(0.0, sensed(0.0))
     plain.act(0.03, far)
     assert plain.aim == 2
+
+
+def test_algorithm_1_as_written_takes_the_heaviest_edge_whichever_way_and_t_star_jumps():
+    graph = chain_graph()
+    graph.edges[(1, 0)] = Edge(5, {2: 1})  # heavier than 1 -> 2, and back in time
+    player = GraphPlayer(graph, algorithm="thesis")
+    assert player.targets == "angles" and not player.caution
+    player.act(0.0, sensed(0.0))  # node 0 -> node 1 over the mode (30 ms); t* jumps to node 1's time
+    assert player.aim == 1 and player.virtual_time_s == pytest.approx(0.2) and player.clock_s == 0.0
+    assert player.act(0.02, sensed(0.0))[0] == pytest.approx(1.0 / 3)  # executed to its end
+    assert player.commands == 1
+    player.act(0.03, sensed(0.5))  # on node 1 (the state's time is t* = 0.2 s): its heaviest edge, back
+    assert player.aim == 0 and player.virtual_time_s == 0.0 and player.commands == 2
+    improved = GraphPlayer(graph)
+    improved.act(0.0, sensed(0.0))
+    improved.act(0.03, sensed(0.5))
+    assert improved.aim == 2  # the improved player keeps the edge forward
+
+
+def test_algorithm_1_as_written_aims_past_t_star_from_an_unknown_state_over_t_c():
+    player = GraphPlayer(chain_graph(), algorithm="thesis")
+    far = SimpleNamespace(posture=np.array([0.9, 0.6]), touch=np.array([0.0]), com=None)
+    assert player.act(0.0, far) == pytest.approx([0.9, 0.6])  # from the sensed angles
+    assert not player.known and player.aim == 1 and player.unknown_commands == 1  # later than t* = 0
+    assert player.act(0.025, far) == pytest.approx([0.7, 0.3])  # halfway at 25 of T_C = 50 ms
+    player.act(0.05, far)  # the command is over: the next aim is later than t* = 0.2 s
+    assert player.aim == 2 and player.virtual_time_s == pytest.approx(0.4)
+    every = GraphPlayer(chain_graph(), algorithm="thesis", every_tick=True)
+    every.act(0.0, far)
+    every.act(0.01, far)  # deciding every tick: t* has moved on, so the aim does at once
+    assert every.aim == 2 and every.commands == 2
+    with pytest.raises(ValueError, match="algorithm"):
+        GraphPlayer(chain_graph(), algorithm="literal")

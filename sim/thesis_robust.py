@@ -1,0 +1,98 @@
+"""Thesis 6.1.4 as written: the crawl's motion graph built from ``graph_runs`` plain open-loop runs
+(no added noise) on the flat floor, then open loop, Algorithm 1 as written (``GraphPlayer(...,
+algorithm="thesis")``) and our improved player on the six conditions of 6.1.4.1-6.1.4.3, each
+run measured as the thesis does (``sim.thesis_runs``: the mean of v(t) over T = 4 s, the roll's
+variance).  Qt-free; every run is a task of ``sim.runner.run_tasks``.
+
+Conditions: ``flat``, ``friction:0.1``, ``mass:0.5``, ``slope:20``, ``rough`` (tiles of their
+own per run, the same for every player) and ``rough+noise`` (the rough tiles with the eta(v) of
+6.1.4.3 on every player; open loop is then the thesis's noisy linear-transition player).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+CONDITIONS = ("flat", "friction:0.1", "mass:0.5", "slope:20", "rough", "rough+noise")
+PLAYERS = ("open_loop", "literal_graph", "improved_graph")
+# 6.1.4.1-6.1.4.3 (crawl, simulated M3-Neony): cm/s open loop, graph
+THESIS_SPEED_CM_S = {"flat": (5.25, 7.86), "friction:0.1": (4.84, 8.12), "mass:0.5": (4.62, 7.22),
+                     "slope:20": (2.81, 5.79), "rough": (0.54, 1.37), "rough+noise": (1.2, 1.9)}
+THESIS_ROLL_VARIANCE_RAD2 = (0.0084, 0.0047)  # flat, open loop / graph
+THESIS_GRAPH = {"runs": 100, "nodes": 66, "edges": 158}
+
+
+@dataclass(frozen=True)
+class Settings:
+    graph_runs: int = 100
+    graph_duration_s: float = 20.0
+    runs: int = 10
+    duration_s: float = 240.0  # "measured over 4 minutes"
+    noisy_runs: int = 30  # 6.1.4.3: 30 runs
+    seed: int = 0
+    conditions: tuple[str, ...] = CONDITIONS
+
+
+def run_seed(seed: int, condition: int, run: int) -> int:
+    return int(np.random.SeedSequence([seed, 61, condition, run]).generate_state(1)[0])
+
+
+def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=None, progress=None) -> dict:
+    """Build the graph, play every player on every condition; a dict of the graph's size and
+    one row per condition (``rows``)."""
+    from robot.motion_graph_player import GraphPlayer
+    from robot.motion_io import load_motion
+    from sim.environment import Environment, parse_environment
+    from sim.motion_graph_runs import build_motion_graph, robot_spec
+    from sim.rollouts import RolloutTask
+    from sim.runner import run_tasks
+    from sim.thesis_runs import thesis_rollout
+
+    motion = load_motion(motion_path, robot.joint_names)
+    graph = build_motion_graph(robot, motion_path, Environment(), runs=settings.graph_runs,
+                               duration_s=settings.graph_duration_s, seed=settings.seed, noise=False,
+                               workers=workers, scheduler=scheduler, progress=progress)
+    literal, improved = GraphPlayer(graph, algorithm="thesis"), GraphPlayer(graph)
+    spec = robot_spec(robot)
+    tasks, counts = [], []
+    for c, condition in enumerate(settings.conditions):
+        noise = condition.endswith("+noise")
+        text = condition.removesuffix("+noise")
+        env = parse_environment(text)
+        count = settings.noisy_runs if noise else settings.runs
+        counts.append(count)
+        for k in range(count):
+            seed = run_seed(settings.seed, c, k)
+            env_k = replace(env, rough_seed=seed % 2**31) if "rough" in text else env
+            base = RolloutTask(spec, str(motion_path), env_k, settings.duration_s, motion.start, noise, seed)
+            tasks += [base, replace(base, motion=literal, start=graph.start),
+                      replace(base, motion=improved, start=graph.start)]
+    results = run_tasks(thesis_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress)
+    rows, at = [], 0
+    for condition, count in zip(settings.conditions, counts, strict=True):
+        mine = results[at:at + 3 * count]
+        at += 3 * count
+        rows.append(summarise(condition, [mine[p::3] for p in range(3)]))
+    return {"graph_runs": graph.runs, "nodes": graph.n_nodes, "edges": graph.n_edges,
+            "duration_s": settings.duration_s, "graph_duration_s": settings.graph_duration_s, "rows": rows}
+
+
+def summarise(condition: str, per_player: list[list]) -> dict:
+    row = {"condition": condition, "runs": len(per_player[0])}
+    for name, runs in zip(PLAYERS, per_player, strict=True):
+        speeds = [r.speed_m_s for r in runs if math.isfinite(r.speed_m_s)]
+        row[f"{name}_cm_s"] = round(100 * statistics.fmean(speeds), 3) if speeds else None
+        row[f"{name}_sd_cm_s"] = round(100 * statistics.pstdev(speeds), 3) if len(speeds) > 1 else 0.0
+        row[f"{name}_roll_var_rad2"] = round(statistics.fmean(r.roll_variance_rad2 for r in runs), 5)
+        row[f"{name}_falls"] = sum(r.result.fell for r in runs)
+    for name in PLAYERS[1:]:
+        base, value = row["open_loop_cm_s"], row[f"{name}_cm_s"]
+        row[f"{name}_ratio"] = round(value / base, 4) if base and value is not None else None
+    thesis = THESIS_SPEED_CM_S.get(condition)
+    row["thesis_open_loop_cm_s"], row["thesis_graph_cm_s"] = thesis if thesis else (None, None)
+    row["thesis_ratio"] = round(thesis[1] / thesis[0], 4) if thesis else None
+    return row
