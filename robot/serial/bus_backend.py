@@ -1,6 +1,7 @@
 """The part every bus servo backend shares (DYNAMIXEL, FEETECH, Hiwonder): one servo per joint
 with its id, offset and direction from robot.toml ``[hardware.servos]``, identified at connection
-by the model of every servo, and one cycle: torque changes, the goals, the present positions.
+by the model of every servo, and one cycle: torque changes, the goals, the present positions.  Which servos hold (torque
+on) is read from them on connecting, never assumed.
 
 A command's duration is ramped by the host (a goal each cycle, as DYNAMIXEL and FEETECH goals take
 effect at once), unless the servo moves with a time of its own (``servo_ramps``: Hiwonder's
@@ -54,6 +55,9 @@ class BusServoBackend(PortBackend):
     def _torque(self, bus, servo_id: int, on: bool) -> None:
         raise NotImplementedError
 
+    def _torque_is_on(self, bus, servo_id: int) -> bool:
+        raise NotImplementedError
+
     def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
         raise NotImplementedError
 
@@ -93,6 +97,8 @@ class BusServoBackend(PortBackend):
     def _cycle_until_lost(self, port) -> None:
         bus = self._bus(port)
         positions = self._state.posture.copy()
+        # what the servos hold is what they say (a servo set up limp stays limp until powered)
+        self._powered = np.array([self._torque_is_on(bus, servo_id) for servo_id in self.ids])
         while self._worker.running:
             start = time.monotonic()
             power, target = self._take_pending()

@@ -28,6 +28,9 @@ class DynamixelBackend(BusServoBackend):
     def _torque(self, bus, servo_id: int, on: bool) -> None:
         bus.send(dx.torque(servo_id, on), [servo_id])
 
+    def _torque_is_on(self, bus, servo_id: int) -> bool:
+        return bus.send(dx.read(servo_id, dx.TORQUE_ENABLE, 1), [servo_id])[servo_id].parameters == b"\x01"
+
     def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
         bus.send(dx.sync_write(dx.GOAL_POSITION, 4, ticks_by_id))
 

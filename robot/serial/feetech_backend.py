@@ -48,6 +48,9 @@ class FeetechBackend(BusServoBackend):
     def _torque(self, bus, servo_id: int, on: bool) -> None:
         bus.send(ft.torque(servo_id, on), [servo_id])
 
+    def _torque_is_on(self, bus, servo_id: int) -> bool:
+        return bus.read(servo_id, ft.TORQUE_ENABLE, 1) != b"\x00"
+
     def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
         goals = {i: ft.goal(t, big_endian=self.big_endian) for i, t in ticks_by_id.items()}
         bus.send(ft.sync_write(ft.GOAL_POSITION, 6, goals))

@@ -37,6 +37,9 @@ class HiwonderBackend(BusServoBackend):
     def _torque(self, bus, servo_id: int, on: bool) -> None:
         bus.send(hw.load(servo_id, on))
 
+    def _torque_is_on(self, bus, servo_id: int) -> bool:
+        return bus.request(servo_id, hw.LOAD_READ) != b"\x00"
+
     def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
         bus.send(b"".join(hw.move_time(i, t, round(1000 * duration_s)) for i, t in ticks_by_id.items()))
 

@@ -1,0 +1,150 @@
+"""One servo at a time on any bus, for the servo setup assistant (robot/servo_setup.py): ping,
+present position, torque, a goal, the position limits, in the servo's own ticks.  ``ping`` waits
+``timeout_s`` (short: a scan pings every id), everything else the bus's own timeout.  One class per
+protocol over the same codecs the backends use; ``open_setup_bus`` opens the port.  A servo that
+does not answer is a ReplyTimeout (``ping`` says None instead); writes that need torque off (the
+limits, in EEPROM) turn it off themselves."""
+
+from __future__ import annotations
+
+import serial
+
+from robot.serial import dynamixel as dx
+from robot.serial import feetech as ft
+from robot.serial import hiwonder as hw
+from robot.serial.errors import PortLost, ReplyTimeout
+
+
+class DynamixelSetupBus:
+    name = "DYNAMIXEL"
+    ticks_per_turn, center, max_ticks = 4096, 2048, 4095
+
+    def __init__(self, port, timeout_s: float = 0.2):
+        self.port = port
+        self.bus = dx.DynamixelBus(port, timeout_s)
+
+    def _read(self, servo_id: int, address: int, size: int) -> bytes:
+        return self.bus.send(dx.read(servo_id, address, size), [servo_id])[servo_id].parameters
+
+    def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
+        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
+        try:
+            status = self.bus.send(dx.ping(servo_id), [servo_id])[servo_id]
+        except ReplyTimeout:
+            self.bus.resync(0.0)
+            return None
+        finally:
+            self.bus.timeout_s = patient
+        return str(int.from_bytes(status.parameters[:2], "little"))
+
+    def position(self, servo_id: int) -> int:
+        return dx.signed32(self._read(servo_id, dx.PRESENT_POSITION, 4))
+
+    def torque(self, servo_id: int, on: bool) -> None:
+        self.bus.send(dx.torque(servo_id, on), [servo_id])
+
+    def move(self, servo_id: int, ticks: int, time_s: float) -> None:
+        self.bus.send(dx.write(servo_id, dx.GOAL_POSITION, int(ticks).to_bytes(4, "little", signed=True)),
+                      [servo_id])
+
+    def limits(self, servo_id: int) -> tuple[int, int]:
+        data = self._read(servo_id, 48, 8)  # max position limit, min position limit
+        return dx.signed32(data[4:8]), dx.signed32(data[0:4])
+
+    def set_limits(self, servo_id: int, low: int, high: int) -> None:
+        self.torque(servo_id, False)
+        self.bus.send(dx.write(servo_id, 48, int(high).to_bytes(4, "little") + int(low).to_bytes(4, "little")),
+                      [servo_id])
+
+
+class FeetechSetupBus:
+    name = "FEETECH"
+    ticks_per_turn, center, max_ticks = 4096, 2048, 4095
+
+    def __init__(self, port, timeout_s: float = 0.2):
+        self.port = port
+        self.bus = ft.FeetechBus(port, timeout_s)
+
+    def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
+        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
+        try:
+            model = self.bus.model(servo_id)
+        except ReplyTimeout:
+            self.bus.resync(0.0)
+            return None
+        finally:
+            self.bus.timeout_s = patient
+        return ft.MODELS.get(model, str(model))
+
+    def position(self, servo_id: int) -> int:
+        return ft.from_word(self.bus.read(servo_id, ft.PRESENT_POSITION, 2))
+
+    def torque(self, servo_id: int, on: bool) -> None:
+        self.bus.send(ft.torque(servo_id, on), [servo_id])
+
+    def move(self, servo_id: int, ticks: int, time_s: float) -> None:
+        self.bus.send(ft.write(servo_id, ft.GOAL_POSITION, ft.goal(ticks, time_ms=round(1000 * time_s))), [servo_id])
+
+    def limits(self, servo_id: int) -> tuple[int, int]:
+        data = self.bus.read(servo_id, ft.MIN_ANGLE_LIMIT, 4)
+        return int.from_bytes(data[:2], "little"), int.from_bytes(data[2:], "little")
+
+    def set_limits(self, servo_id: int, low: int, high: int) -> None:
+        self.bus.send(ft.write(servo_id, ft.LOCK, b"\x00"), [servo_id])
+        self.bus.send(ft.write(servo_id, ft.MIN_ANGLE_LIMIT, int(low).to_bytes(2, "little")
+                               + int(high).to_bytes(2, "little")), [servo_id])
+        self.bus.send(ft.write(servo_id, ft.LOCK, b"\x01"), [servo_id])
+
+
+class HiwonderSetupBus:
+    name = "Hiwonder"
+    ticks_per_turn, center, max_ticks = hw.TICKS_PER_TURN, hw.CENTER, 1000
+
+    def __init__(self, port, timeout_s: float = 0.2):
+        self.port = port
+        self.bus = hw.HiwonderBus(port, timeout_s)
+
+    def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
+        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
+        try:
+            answered = self.bus.request(servo_id, hw.ID_READ)[0]
+        except ReplyTimeout:
+            self.bus.resync(0.0)
+            return None
+        finally:
+            self.bus.timeout_s = patient
+        return "LX" if answered == servo_id else None
+
+    def position(self, servo_id: int) -> int:
+        return self.bus.position(servo_id)
+
+    def torque(self, servo_id: int, on: bool) -> None:
+        self.bus.send(hw.load(servo_id, on))
+
+    def move(self, servo_id: int, ticks: int, time_s: float) -> None:
+        self.bus.send(hw.move_time(servo_id, ticks, round(1000 * time_s)))
+
+    def limits(self, servo_id: int) -> tuple[int, int]:
+        data = self.bus.request(servo_id, hw.ANGLE_LIMIT_READ)
+        return int.from_bytes(data[:2], "little"), int.from_bytes(data[2:], "little")
+
+    def set_limits(self, servo_id: int, low: int, high: int) -> None:
+        self.bus.send(hw.angle_limits(servo_id, low, high))
+
+
+SETUP_BUSES = {"dynamixel": DynamixelSetupBus, "feetech": FeetechSetupBus, "hiwonder": HiwonderSetupBus}
+
+
+def open_setup_bus(protocol: str, device: str, baud: int, ticks_per_turn: int | None = None):
+    """The setup bus of ``protocol`` on ``device`` (PortLost when it cannot be opened);
+    ``ticks_per_turn`` from robot.toml overrides the protocol's usual resolution."""
+    if protocol not in SETUP_BUSES:
+        raise ValueError(f"protocol: expected one of {', '.join(SETUP_BUSES)}, found {protocol!r}")
+    try:
+        port = serial.serial_for_url(device, baudrate=baud, timeout=0.01, write_timeout=1.0)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise PortLost(f"{device}: cannot open ({exc})") from None
+    bus = SETUP_BUSES[protocol](port)
+    if ticks_per_turn is not None and protocol != "hiwonder":
+        bus.ticks_per_turn, bus.center, bus.max_ticks = ticks_per_turn, ticks_per_turn // 2, ticks_per_turn - 1
+    return bus

@@ -1,0 +1,209 @@
+"""The servo setup assistant's core: find the servos on a bus, tell which joint each one drives,
+set each joint's zero and direction, read or set the limits, and write it all to robot.toml.
+Qt-free; the terminal flow (``main.py setup-servos``) and the Qt dialog (Robot -> Set up servos...)
+only ask the user and call these methods, so both work the same on every bus and emulator.
+
+The steps, in order:
+
+1. ``scan``: PING every id; the servos that answer, with their model.
+2. ``wiggle(id)``: the servo moves a little (``WIGGLE_RAD``) each way from where it stands and
+   back, slowly, within its own limits, so the user can see which joint it is; ``assign`` says it.
+3. ``release`` every servo (torque off), the user poses the robot in the reference posture (the
+   robot model's default posture unless told otherwise), ``capture_reference`` reads each servo.
+4. ``probe_direction(joint)``: the servo turns ``PROBE_RAD`` its own positive way and back, and the
+   user says whether the joint turned the model's positive way (``set_direction``).
+5. ``read_limits`` / ``write_limits``: the servos' limits as model angles, or the model's joint
+   ranges written into the servos.
+6. ``servo_specs`` and ``write_toml``: offset and direction per joint into ``[hardware.servos]``.
+
+Units: the bus speaks ticks (``bus.ticks_per_turn``, 0 at ``bus.center``); the model speaks
+radians; ``offset_rad`` is the servo's angle (from its centre) when the joint is at 0 rad, with
+``servo angle = direction * joint angle + offset_rad`` (robot.serial.ticks).  Moves are ramped
+by this code (a goal every ``STEP_S``), and it is told how to wait (``sleep``), so tests decide it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from robot.description import ServoSpec
+from robot.model import RobotModel
+from robot.servo_toml import write_servos
+
+WIGGLE_RAD = math.radians(8)
+PROBE_RAD = math.radians(10)
+MOVE_S = 0.4  # each leg of a wiggle or probe
+STEP_S = 0.02
+
+
+@dataclass(frozen=True)
+class FoundServo:
+    servo_id: int
+    model: str
+
+
+class ServoSetup:
+    """What the assistant learnt so far about the servos of ``robot`` on ``bus`` (a setup bus of
+    robot.serial.setup_bus)."""
+
+    def __init__(self, robot: RobotModel, bus, reference_rad: np.ndarray | None = None,
+                 sleep: Callable[[float], None] = time.sleep):
+        self.robot = robot
+        self.bus = bus
+        self.sleep = sleep
+        self.reference_rad = robot.default_posture.copy() if reference_rad is None else np.asarray(reference_rad)
+        if self.reference_rad.shape != (robot.n_joints,):
+            raise ValueError(f"reference posture: expected {robot.n_joints} angles, found {self.reference_rad.shape}")
+        self.found: list[FoundServo] = []
+        self.joint_of: dict[int, str] = {}  # servo id -> joint
+        self.reference_ticks: dict[str, int] = {}
+        self.directions: dict[str, int] = {}
+
+    # -- conversions ------------------------------------------------------------------------
+
+    def _rad(self, ticks: float) -> float:
+        return ticks * 2 * math.pi / self.bus.ticks_per_turn
+
+    def _ticks(self, angle_rad: float) -> int:
+        return round(angle_rad * self.bus.ticks_per_turn / (2 * math.pi))
+
+    def id_of(self, joint: str) -> int:
+        for servo_id, name in self.joint_of.items():
+            if name == joint:
+                return servo_id
+        raise KeyError(f"no servo assigned to {joint}")
+
+    # -- 1. scan ------------------------------------------------------------------------------
+
+    def scan(self, ids: Iterable[int] = range(0, 253), timeout_s: float = 0.02) -> list[FoundServo]:
+        """PING each of ``ids`` (waiting ``timeout_s`` for each); the servos that answer."""
+        self.found = [FoundServo(i, model) for i in ids if (model := self.bus.ping(i, timeout_s)) is not None]
+        return self.found
+
+    # -- 2. which joint -----------------------------------------------------------------------
+
+    def _ramp(self, servo_id: int, start: int, goal: int, duration_s: float = MOVE_S) -> None:
+        steps = max(1, round(duration_s / STEP_S))
+        for k in range(1, steps + 1):
+            self.bus.move(servo_id, round(start + (goal - start) * k / steps), STEP_S)
+            self.sleep(STEP_S)
+
+    def _within_limits(self, servo_id: int, ticks: int) -> int:
+        low, high = self.bus.limits(servo_id)
+        return min(max(ticks, low), high) if low < high else ticks
+
+    def wiggle(self, servo_id: int, amplitude_rad: float = WIGGLE_RAD, move_s: float = MOVE_S) -> None:
+        """Move the servo a little each way from where it stands and back, slowly (``move_s`` a
+        leg) and within its limits; it holds where it started afterwards."""
+        start = self.bus.position(servo_id)
+        amplitude = self._ticks(amplitude_rad)
+        self.bus.torque(servo_id, True)
+        self.bus.move(servo_id, start, STEP_S)
+        up, down = (self._within_limits(servo_id, start + s * amplitude) for s in (1, -1))
+        self._ramp(servo_id, start, up, move_s)
+        self._ramp(servo_id, up, down, 2 * move_s)
+        self._ramp(servo_id, down, start, move_s)
+
+    def assign(self, servo_id: int, joint: str) -> None:
+        """The user saw ``servo_id`` move ``joint``; a joint had one servo, so an earlier one goes."""
+        if joint not in self.robot.joint_index:
+            raise ValueError(f"joint: expected one of {', '.join(self.robot.joint_names)}, found {joint!r}")
+        self.joint_of = {i: j for i, j in self.joint_of.items() if j != joint}
+        self.joint_of[servo_id] = joint
+
+    # -- 3. zero --------------------------------------------------------------------------------
+
+    def release(self) -> None:
+        """Torque off every assigned servo, so the user can pose the robot by hand."""
+        for servo_id in self.joint_of:
+            self.bus.torque(servo_id, False)
+
+    def capture_reference(self) -> dict[str, int]:
+        """Each assigned servo's position with the robot in the reference posture."""
+        self.reference_ticks = {joint: self.bus.position(i) for i, joint in self.joint_of.items()}
+        return self.reference_ticks
+
+    # -- 4. direction ------------------------------------------------------------------------------
+
+    def probe_direction(self, joint: str, delta_rad: float = PROBE_RAD, move_s: float = MOVE_S) -> int:
+        """Turn ``joint``'s servo ``delta_rad`` its own positive way and back, then limp again;
+        where it cannot go that way (a limit, the robot's own body), the other way.  Returns the
+        way it turned (+1: the servo's positive), to pass on to ``set_direction``."""
+        servo_id = self.id_of(joint)
+        start = self.bus.position(servo_id)
+        self.bus.torque(servo_id, True)
+        self.bus.move(servo_id, start, STEP_S)
+        turned = 1
+        for sign in (1, -1):
+            goal = self._within_limits(servo_id, start + sign * self._ticks(delta_rad))
+            self._ramp(servo_id, start, goal, move_s)
+            self.sleep(move_s)
+            moved = self.bus.position(servo_id) - start
+            self._ramp(servo_id, goal, start, move_s)
+            if abs(moved) >= self._ticks(delta_rad) / 3:
+                turned = sign
+                break
+        self.bus.torque(servo_id, False)
+        return turned
+
+    def set_direction(self, joint: str, same_as_model: bool, turned: int = 1) -> None:
+        """The user's answer to a probe that turned the servo ``turned`` (+1 or -1): did the joint
+        turn the way the model's angle grows?"""
+        self.directions[joint] = turned * (1 if same_as_model else -1)
+
+    # -- 5. limits ----------------------------------------------------------------------------------
+
+    def servo_specs(self) -> dict[str, ServoSpec]:
+        """Id, offset and direction of every joint with a servo and a reference reading."""
+        specs = {}
+        for servo_id, joint in self.joint_of.items():
+            if joint not in self.reference_ticks:
+                continue
+            direction = self.directions.get(joint, 1)
+            servo_angle = self._rad(self.reference_ticks[joint] - self.bus.center)
+            offset = servo_angle - direction * self.reference_rad[self.robot.joint_index[joint]]
+            specs[joint] = ServoSpec(joint, servo_id, float(offset), direction)
+        return specs
+
+    def _joint_angle(self, spec: ServoSpec, ticks: int) -> float:
+        return spec.direction * (self._rad(ticks - self.bus.center) - spec.offset_rad)
+
+    def read_limits(self) -> dict[str, tuple[float, float]]:
+        """Each set-up joint's limits in the servo, as model angles (low, high)."""
+        out = {}
+        for joint, spec in self.servo_specs().items():
+            a, b = (self._joint_angle(spec, t) for t in self.bus.limits(spec.id))
+            out[joint] = (min(a, b), max(a, b))
+        return out
+
+    def write_limits(self) -> dict[str, tuple[int, int]]:
+        """Write the model's joint range into each set-up servo (ticks, low < high); returns them."""
+        written = {}
+        for joint, spec in self.servo_specs().items():
+            k = self.robot.joint_index[joint]
+            ends = [self.bus.center + self._ticks(spec.direction * a + spec.offset_rad)
+                    for a in (self.robot.lower_rad[k], self.robot.upper_rad[k])]
+            low, high = max(0, min(ends)), min(self.bus.max_ticks, max(ends))
+            self.bus.set_limits(spec.id, low, high)
+            written[joint] = (low, high)
+        return written
+
+    # -- 6. robot.toml -------------------------------------------------------------------------------
+
+    def write_toml(self, path: str | Path, protocol: str | None = None,
+                   baud: int | None = None) -> dict[str, ServoSpec]:
+        """Write the servo specs (and the bus's protocol, baud rate and resolution) into robot.toml."""
+        specs = self.servo_specs()
+        hardware: dict[str, object] = {"ticks_per_turn": self.bus.ticks_per_turn}
+        if protocol is not None:
+            hardware["protocol"] = protocol
+        if baud is not None:
+            hardware["baud"] = baud
+        write_servos(path, specs, hardware)
+        return specs

@@ -1,0 +1,166 @@
+"""The servo setup assistant on every emulated bus: a simulated user who watches the emulated robot
+names the joint each wiggle moves and the way each probe turns; the ids, zeros and directions
+written to robot.toml must be the emulated robot's own, with the file's comments and other tables
+kept, and the backend must then drive the robot from the written file."""
+
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robot.description import ServoSpec
+from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.model import load_robot
+from robot.serial.dynamixel_backend import DynamixelBackend
+from robot.serial.feetech_backend import FeetechBackend
+from robot.serial.hiwonder_backend import HiwonderBackend
+from robot.serial.setup_bus import open_setup_bus
+from robot.servo_setup import ServoSetup
+from robot.servo_toml import update_text
+
+BUSES = {"dynamixel": (1_000_000, 4096, DynamixelBackend), "feetech": (1_000_000, 4096, FeetechBackend),
+         "hiwonder": (115_200, 1500, HiwonderBackend)}
+VISION4G = Path(__file__).resolve().parent.parent / "resources" / "robots" / "vision4g"
+
+
+class WatchingUser:
+    """Sleeps as told, and meanwhile notes how far each joint of the emulated robot went."""
+
+    def __init__(self, emulated: EmulatedRobot):
+        self.emulated = emulated
+        self.watch()
+
+    def watch(self) -> None:
+        self.start = self.emulated.position.copy()
+        self.farthest = np.zeros_like(self.start)
+
+    def sleep(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while True:
+            with self.emulated.lock:
+                self.emulated.advance(time.monotonic())
+                moved = self.emulated.position - self.start
+            self.farthest = np.where(np.abs(moved) > np.abs(self.farthest), moved, self.farthest)
+            if time.monotonic() >= end:
+                return
+            time.sleep(min(0.005, max(0.0, end - time.monotonic())))
+
+
+def truth_robot(ticks_per_turn: int, seed: int):
+    """vision4g whose servos sit at random offsets and directions: what the setup must find."""
+    robot = load_robot("vision4g")
+    robot.sidecar.ticks_per_turn = ticks_per_turn
+    rng = np.random.default_rng(seed)
+    for joint in robot.joint_names:
+        robot.servos[joint] = ServoSpec(joint, robot.servos[joint].id, float(rng.uniform(-0.3, 0.3)),
+                                        int(rng.choice([-1, 1])))
+    return robot
+
+
+def without_tables(text: str, names: set[str]) -> list[str]:
+    out, skipping = [], False
+    for line in text.splitlines():
+        if line.strip().startswith("["):
+            skipping = line.strip().strip("[]") in names
+        if not skipping and line.strip():
+            out.append(line)
+    return out
+
+
+@pytest.mark.parametrize("protocol", list(BUSES))
+def test_the_assistant_sets_up_every_bus(protocol, tmp_path):
+    baud, ticks_per_turn, backend_class = BUSES[protocol]
+    truth = truth_robot(ticks_per_turn, seed=len(protocol))
+    folder = tmp_path / "robot"
+    shutil.copytree(VISION4G, folder)
+    toml = folder / "robot.toml"
+    original = toml.read_text().replace("[hardware.servos]", "# the setup assistant fills this in\n[hardware.servos]")
+    original = "\n".join(line for line in original.splitlines() if "= { id =" not in line) + "\n"
+    toml.write_text(original)
+    model = load_robot("vision4g")  # what the setup knows: joints, ranges, the reference posture
+    emulated = EmulatedRobot(truth)
+    rng = np.random.default_rng(1)
+    emulated.position = truth.clamp(truth.default_posture + rng.uniform(-0.3, 0.3, truth.n_joints))
+    emulated.target = emulated.position.copy()  # switched on in some pose
+    user = WatchingUser(emulated)
+    with PtyEmulator(emulated, protocol=protocol) as server:
+        bus = open_setup_bus(protocol, server.device, baud, ticks_per_turn)
+        setup = ServoSetup(model, bus, sleep=user.sleep)
+        try:
+            found = setup.scan(range(0, 30), timeout_s=0.1)
+            assert [f.servo_id for f in found] == sorted(s.id for s in truth.servos.values())
+            for servo in found:
+                user.watch()
+                setup.wiggle(servo.servo_id, move_s=0.06)
+                setup.assign(servo.servo_id, model.joint_names[int(np.argmax(np.abs(user.farthest)))])
+            assert setup.joint_of == {truth.servos[j].id: j for j in truth.joint_names}
+            setup.release()
+            deadline = time.monotonic() + 2
+            while emulated.powered.any() and time.monotonic() < deadline:  # LX writes get no reply
+                time.sleep(0.01)
+            for joint, angle in enumerate(model.default_posture):  # the user poses the robot
+                emulated.by_hand(joint, angle)
+            setup.capture_reference()
+            for joint in model.joint_names:
+                user.watch()
+                turned = setup.probe_direction(joint, move_s=0.06)
+                setup.set_direction(joint, bool(user.farthest[model.joint_index[joint]] > 0), turned)
+            setup.write_toml(toml, protocol, baud)
+            setup.write_limits()
+            limits = setup.read_limits()
+            for joint in model.joint_names:
+                bus.torque(setup.id_of(joint), True)
+        finally:
+            bus.port.close()
+        tick_rad = 2 * np.pi / ticks_per_turn
+        written = load_robot(folder)
+        for joint in model.joint_names:
+            servo, expected = written.servos[joint], truth.servos[joint]
+            assert (servo.id, servo.direction) == (expected.id, expected.direction), joint
+            assert servo.offset_rad == pytest.approx(expected.offset_rad, abs=1.5 * tick_rad), joint
+            k = model.joint_index[joint]
+            low, high = limits[joint]
+            assert low == pytest.approx(max(model.lower_rad[k], low), abs=1.5 * tick_rad)
+            assert high == pytest.approx(min(model.upper_rad[k], high), abs=1.5 * tick_rad)
+        new = toml.read_text()
+        assert without_tables(new, {"hardware", "hardware.servos"}) == \
+            without_tables(original, {"hardware", "hardware.servos"})
+        assert "# the setup assistant fills this in" in new and "# DYNAMIXEL resolution" in new
+        assert (written.sidecar.protocol, written.sidecar.baud, written.sidecar.ticks_per_turn) == \
+            (protocol, baud, ticks_per_turn)
+
+        backend = backend_class(written, server.device, timeout_s=0.2, cycle_s=0.01)
+        backend.connect()
+        try:
+            deadline = time.monotonic() + 5
+            while backend.cycles < 3 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert backend.cycles >= 3, backend.error
+            assert backend.latest_state().posture == pytest.approx(emulated.position, abs=1.5 * tick_rad)
+            target = written.default_posture.copy()
+            target[5] = -0.5
+            backend.command(target, 0.3)
+            deadline = time.monotonic() + 3
+            while abs(emulated.position[5] + 0.5) > tick_rad and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert emulated.position[5] == pytest.approx(-0.5, abs=1.5 * tick_rad)  # the real joint, not the servo
+        finally:
+            backend.close()
+
+
+def test_the_toml_edit_keeps_everything_else():
+    text = ('# my robot\n[robot]\nname = "x"  # kept\n\n[hardware]\nprotocol = "ascii"  # which bus\n\n'
+            '[hardware.servos]\n# left arm\nneck = { id = 1, offset_rad = 0.0, direction = 1 }  # checked\n\n'
+            '[other]\nvalue = 3\n')
+    new = update_text(text, {"neck": ServoSpec("neck", 4, -0.125, -1), "\"odd\" joint": ServoSpec("x", 9)},
+                      {"protocol": "feetech", "baud": 1000000})
+    assert new == ('# my robot\n[robot]\nname = "x"  # kept\n\n[hardware]\nprotocol = "feetech"  # which bus\n'
+                   'baud = 1000000\n\n[hardware.servos]\n# left arm\n'
+                   'neck = { id = 4, offset_rad = -0.125, direction = -1 }  # checked\n'
+                   '"\\"odd\\" joint" = { id = 9, offset_rad = 0.0, direction = 1 }\n\n[other]\nvalue = 3\n')
+    assert update_text("", {"a": ServoSpec("a", 2)}) == \
+        "\n[hardware]\n\n[hardware.servos]\na = { id = 2, offset_rad = 0.0, direction = 1 }\n"
+    with pytest.raises(ValueError, match="inline table"):
+        update_text("[hardware.servos.neck]\nid = 1\n", {"neck": ServoSpec("neck", 1)})
