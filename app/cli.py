@@ -123,6 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     from app.serve_cmd import add_serve_parser
 
     add_serve_parser(sub)
+    from app.setup_servos_cmd import add_setup_servos_parser
+
+    add_setup_servos_parser(sub)
     return parser
 
 
@@ -165,6 +168,10 @@ def main(argv: list[str] | None = None) -> int:
             from app.serve_cmd import cmd_serve
 
             return cmd_serve(args)
+        if command == "setup-servos":
+            from app.setup_servos_cmd import cmd_setup_servos
+
+            return cmd_setup_servos(args)
         if command == "screenshot":
             from app.screenshot import take_screenshot
 

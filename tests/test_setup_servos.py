@@ -164,3 +164,52 @@ def test_the_toml_edit_keeps_everything_else():
         "\n[hardware]\n\n[hardware.servos]\na = { id = 2, offset_rad = 0.0, direction = 1 }\n"
     with pytest.raises(ValueError, match="inline table"):
         update_text("[hardware.servos.neck]\nid = 1\n", {"neck": ServoSpec("neck", 1)})
+
+
+def test_setup_servos_in_a_terminal(tmp_path):
+    """``main.py setup-servos`` answered by a user who watches the emulated robot (3 servos)."""
+    from app.cli import build_parser
+    from app.setup_servos_cmd import cmd_setup_servos
+
+    folder = tmp_path / "robot"
+    shutil.copytree(VISION4G, folder)
+    truth = truth_robot(1500, seed=7)
+    emulated = EmulatedRobot(truth)
+    advance, farthest = emulated.advance, np.zeros(truth.n_joints)
+    start = emulated.position.copy()
+
+    def watched_advance(now):  # the user's eyes: how far each joint went since the last answer
+        advance(now)
+        moved = emulated.position - start
+        farthest[:] = np.where(np.abs(moved) > np.abs(farthest), moved, farthest)
+
+    emulated.advance = watched_advance
+
+    def answer(prompt: str) -> str:
+        joint = int(np.argmax(np.abs(farthest)))
+        seen = farthest[joint]
+        start[:], farthest[:] = emulated.position, 0.0
+        if "Which joint" in prompt:
+            return truth.joint_names[joint] if abs(seen) > 0.01 else ""
+        if "Did it turn" in prompt:
+            return "y" if seen > 0 else "n"
+        deadline = time.monotonic() + 2
+        while emulated.powered[:3].any() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        for k in range(3):  # pose the limp robot in its default posture
+            emulated.by_hand(k, truth.default_posture[k])
+        start[:] = emulated.position
+        return ""
+
+    said = []
+    with PtyEmulator(emulated, protocol="hiwonder") as server:
+        args = build_parser().parse_args(["setup-servos", f"hiwonder:{server.device}", "--robot", str(folder),
+                                          "--ids", "0-2"])
+        assert cmd_setup_servos(args, ask=answer, say=said.append) == 0, said
+    written = load_robot(folder)
+    for joint in truth.joint_names[:3]:
+        assert written.servos[joint].id == truth.servos[joint].id
+        assert written.servos[joint].direction == truth.servos[joint].direction
+        assert written.servos[joint].offset_rad == pytest.approx(truth.servos[joint].offset_rad, abs=0.01)
+    assert written.servos[truth.joint_names[5]].offset_rad == 0.0  # joints not scanned keep their line
+    assert said[0].startswith("Found 0 (LX), 1 (LX), 2 (LX)") and said[-1].startswith("Wrote 3 servos")
