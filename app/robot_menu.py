@@ -26,6 +26,7 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     menu.addAction("Reset the simulated robot (back on its feet)", session.reset_simulation)
     menu.addAction("&Pause / resume physics", session.toggle_physics_pause)
     menu.addAction("&Calibrate the skin…", lambda: calibrate_skin(window, editor))
+    menu.addAction("Set up ser&vos…", lambda: setup_servos(window, editor))
     robust = getattr(window, "robust", None)  # app.robust_controller.RobustController
     if robust is not None:
         build = menu.addAction("Build &motion graph (for robust playback)…", robust.build_graph)
@@ -75,6 +76,18 @@ def ask_serial(window: QMainWindow, editor: Editor) -> None:
         baud, ok = QInputDialog.getInt(window, "Connect serial port", "Baud rate:", 115200, 1200, 4_000_000)
         if ok:
             connect(window, editor, f"serial:{device.strip()}@{baud}")
+
+
+def setup_servos(window: QMainWindow, editor: Editor) -> None:
+    """The servo setup assistant; it opens the bus itself, so the robot is disconnected first."""
+    from app.servo_setup_dialog import ServoSetupDialog
+
+    robot = editor.state.robot
+    if robot.sidecar.path is None:
+        window.statusBar().showMessage(f"{robot.name} has no robot.toml to write the servos to", 6000)
+        return
+    editor.disconnect()
+    ServoSetupDialog(robot, robot.sidecar.path, parent=window).exec()
 
 
 def calibrate_skin(window: QMainWindow, editor: Editor) -> None:
