@@ -6,9 +6,10 @@ What the file lacks is added to the compiled model only, never to the user's fil
 floor, key and fill lights, headlight and gradient sky as the bundled robots.  What the file has
 is kept (a spotlight of its own stays the only light).
 
-- floor: a plane at z = 0 (the height the editor puts the lowest point of the robot at), for a
-  robot with a free base only (a robot fixed to the world stands on what its file gives it);
-  checkered at 2 squares per metre, and at least ``FLOOR_EXTENTS`` times the robot's extent wide;
+- floor: an unbounded plane at z = 0 (the height the editor puts the lowest point of the robot
+  at), for a robot with a free base only (a robot fixed to the world stands on what its file gives
+  it); checkered at 2 squares per metre.  Unbounded, as Menagerie's scenes make theirs, so it does
+  not count in the model's extent and the camera frames the robot alone;
 - lights: key and fill, placed for the robot's size, and the bundled robots' headlight;
 - sky: the bundled robots' gradient skybox.
 """
@@ -21,8 +22,6 @@ import mujoco
 import numpy as np
 
 PREFIX = "touchmotion_"  # the names added, apart from anything the user's file may call its own
-FLOOR_HALF_M = 2.5
-FLOOR_EXTENTS = 6.0
 GRID_PER_M = 2.0
 _GROUND = (int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_HFIELD))
 
@@ -34,7 +33,7 @@ class Scenery:
     floor: bool = False
     lights: bool = False
     sky: bool = False
-    extent_m: float = 0.5  # the robot's size (MuJoCo's stat.extent), to place lights and size the floor
+    extent_m: float = 0.5  # the robot's size (MuJoCo's stat.extent), to place the lights
 
     def __bool__(self) -> bool:
         return self.floor or self.lights or self.sky
@@ -63,8 +62,7 @@ def add_scenery(spec: mujoco.MjSpec, scenery: Scenery) -> None:
         material = spec.add_material(name=PREFIX + "grid", texrepeat=[GRID_PER_M, GRID_PER_M], texuniform=True,
                                      reflectance=0.0)
         material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = PREFIX + "grid"
-        half = max(FLOOR_HALF_M, FLOOR_EXTENTS * scenery.extent_m)
-        spec.worldbody.add_geom(name=PREFIX + "floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
+        spec.worldbody.add_geom(name=PREFIX + "floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
                                 material=PREFIX + "grid")
     if scenery.lights:
         reach = 2.0 * max(scenery.extent_m, 0.3)

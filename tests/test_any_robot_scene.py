@@ -5,6 +5,8 @@ scene.xml that includes it gives the robot on that scene's floor under its light
 
 from __future__ import annotations
 
+import itertools
+
 import mujoco
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from mesh_humanoid import FORCE_NM, JOINTS, KP, write_mesh_humanoid
 from robot.model import load_robot
 from robot.scenery import PREFIX
 from sim.environment import build_model
-from sim.render import SKIN_LEFT, SKIN_RIGHT, Overlays, RobotRenderer
+from sim.render import CAMERA_PRESETS, SKIN_LEFT, SKIN_RIGHT, Overlays, RobotRenderer
 from sim.simulation import Simulation
 
 
@@ -59,6 +61,24 @@ def test_the_view_of_such_a_robot_is_not_black(robot):
         renderer.close()
     dark = np.mean(frame.max(axis=2) < 40)
     assert dark < 0.2  # the sky and the floor fill what is not the robot
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_every_camera_preset_frames_the_robot_alone_or_in_its_scene(files, which):
+    robot = load_robot(files[which])
+    renderer = RobotRenderer(robot, 320, 240)
+    xpos, xmat = robot.geom_poses(robot.default_posture, robot.grounded_qpos(robot.default_posture))
+    signs = np.array(list(itertools.product([-1, 1], repeat=3)))
+    corners = np.concatenate([xpos[p.geom_id] + (signs * p.half_size_m) @ xmat[p.geom_id].T for p in robot.parts])
+    try:
+        for preset in CAMERA_PRESETS:
+            renderer.set_preset(preset)
+            pixels = np.array([renderer.project(c) for c in corners])
+            assert np.all(pixels >= 0) and np.all(pixels[:, 0] < 320) and np.all(pixels[:, 1] < 240), preset
+            if preset == "front":  # and fills a good part of the view, the added floor or not
+                assert pixels[:, 1].max() - pixels[:, 1].min() > 0.5 * 240
+    finally:
+        renderer.close()
 
 
 def test_the_robot_stands_on_the_added_floor_in_the_simulation(robot):
