@@ -119,6 +119,7 @@ class StoredArrays:
     delta: np.ndarray  # (E, n_joints)
     ids: np.ndarray  # (E,) row ids
     skipped: list[SkippedRow]
+    version: int = 0  # examples_version(user, robot) of these rows, read with them
 
 
 def blob_vector(blob: object, name: str) -> np.ndarray:
@@ -686,6 +687,16 @@ class MeaningStore:
         with self._sql("counting the examples") as db:
             return db.execute(query, params).fetchone()[0]
 
+    def examples_version(self, user: str, robot: str) -> int:
+        """The stamp of the last change to ``user``'s examples for ``robot`` (kept by the file's
+        triggers, whichever program or connection wrote; interpret.store_schema): equal to the
+        ``StoredArrays.version`` of an earlier ``arrays`` exactly when the rows are still the rows
+        it read.  0 when they never had any."""
+        with self._sql("reading the examples' version") as db:
+            row = db.execute("SELECT c.stamp FROM example_changes c JOIN users u ON u.id = c.user_id "
+                             "WHERE u.name = ? AND c.robot = ?", (user, robot)).fetchone()
+        return 0 if row is None else int(row[0])
+
     def arrays(self, user: str, robot: str, sizes: tuple[int, int, int] | None = None,
                progress: Callable[[int, int], None] | None = None) -> StoredArrays:
         """``user``'s examples for ``robot`` as arrays: the fast loader (call it on a worker thread).
@@ -724,6 +735,8 @@ class MeaningStore:
             last_id = db.execute("SELECT max(id) FROM examples WHERE user_id = ? AND robot = ?",
                                  (user_id, robot)).fetchone()[0]
             version = db.execute("PRAGMA data_version").fetchone()[0]
+            changes = db.execute("SELECT stamp FROM example_changes WHERE user_id = ? AND robot = ?",
+                                 (user_id, robot)).fetchone()
         if pack is not None:
             skipped = [SkippedRow(i, reason) for i, reason in pack.skipped] + skipped
             if len(ids):
@@ -736,7 +749,7 @@ class MeaningStore:
         context = np.ascontiguousarray(vectors[:, :sizes[1]])
         delta = np.ascontiguousarray(vectors[:, sizes[1]:])
         self.last_skipped = skipped
-        return StoredArrays(touch, context, delta, ids, skipped)
+        return StoredArrays(touch, context, delta, ids, skipped, 0 if changes is None else int(changes[0]))
 
     def _write_pack(self, db: sqlite3.Connection, user_id: int, robot: str, sizes: tuple[int, int, int],
                     last_id: int, version: int, ids: np.ndarray, touch: np.ndarray, vectors: np.ndarray,

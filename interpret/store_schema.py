@@ -8,7 +8,7 @@ from contextlib import suppress
 
 import numpy as np
 
-SCHEMA_VERSION = 6
+SCHEMA_VERSION = 7
 VECTOR_DTYPE = np.dtype("<f8")
 MIGRATION_CHUNK_ROWS = 5000
 # A touch is stored sparse (version 4): b"S", the number of sensors (uint16), then one
@@ -45,6 +45,30 @@ PACK_SCHEMA = (
     """CREATE TRIGGER example_packs_stale_on_insert AFTER INSERT ON examples BEGIN
         DELETE FROM example_packs WHERE user_id = NEW.user_id AND robot = NEW.robot AND NEW.id <= last_id;
     END""",
+)
+
+# Version 7: a stamp of the last change to each (user, robot)'s examples, kept by triggers for every
+# writer (any program that opens the file, any connection), so a reader that built something from
+# the rows knows whether they are still the rows it read (``MeaningStore.examples_version``).  A
+# change takes the next stamp of the whole file, and a row is never deleted, not even with its
+# user, so no two states of anyone's examples share a stamp (a user id used again included); the
+# migration stamps the pairs that have examples already.
+CHANGES_SCHEMA = (
+    """CREATE TABLE example_changes (
+        user_id INTEGER NOT NULL,
+        robot TEXT NOT NULL,
+        stamp INTEGER NOT NULL,
+        PRIMARY KEY (user_id, robot)
+    )""",
+    "CREATE INDEX example_changes_by_stamp ON example_changes(stamp)",
+    """INSERT INTO example_changes SELECT user_id, robot, row_number() OVER (ORDER BY user_id, robot)
+        FROM (SELECT DISTINCT user_id, robot FROM examples)""",
+    *(f"""CREATE TRIGGER example_changes_{name} AFTER {event} ON examples BEGIN
+        INSERT INTO example_changes VALUES ({row}.user_id, {row}.robot,
+                                            (SELECT coalesce(max(stamp), 0) + 1 FROM example_changes))
+            ON CONFLICT (user_id, robot) DO UPDATE SET stamp = excluded.stamp;
+    END""" for name, event, row in (("on_insert", "INSERT", "NEW"), ("on_delete", "DELETE", "OLD"),
+                                     ("on_update_old", "UPDATE", "OLD"), ("on_update_new", "UPDATE", "NEW"))),
 )
 
 MIGRATIONS = {
@@ -85,6 +109,8 @@ MIGRATIONS = {
         DELETE FROM example_packs;
         ALTER TABLE example_packs ADD COLUMN crc INTEGER NOT NULL DEFAULT -1;
     """,
+    # version 6 -> 7: the change stamps (CHANGES_SCHEMA), made by _step: triggers hold ";"
+    7: "",
     # version 2 -> 3: vectors as float64 BLOBs (the JSON text rows are converted by _vectors_to_blobs)
     3: """
         CREATE TABLE examples_v3 (
@@ -162,6 +188,9 @@ def _step(db: sqlite3.Connection, target: int) -> None:
         _sparse_touches(db)
     if target == 5:
         for statement in PACK_SCHEMA:
+            db.execute(statement)
+    if target == 7:
+        for statement in CHANGES_SCHEMA:
             db.execute(statement)
 
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from app.core.action_counts import ActionCounts
 from app.core.state import EditorState
+from interpret.interpreter_cache import Built, InterpreterCache
 from interpret.methods import METHODS, make
 from interpret.robot_options import robot_options
 from interpret.store import Example, MeaningStore, MeaningStoreError, SkippedRow
@@ -121,6 +122,7 @@ class Teaching:
         self.message = Event()
         self._apply_posture = apply_posture or state.set_posture_at_cursor
         self._options = robot_options(state.robot)
+        self._built = InterpreterCache()  # built interpreters, so a switch back costs a look-up
         self.interpreter = self.make_interpreter(method)
         robot = state.robot
         try:
@@ -158,8 +160,13 @@ class Teaching:
         """``user``'s interpreter of ``method`` built from the store: slow for 100k examples, so the
         window calls it on a worker thread; nothing of the editor is touched here."""
         method = method or self.method
-        interpreter = self.make_interpreter(method)
         robot = self.state.robot
+        key = (user, method, robot.name)
+        with contextlib.suppress(MeaningStoreError):  # unreadable: the load below says why
+            built = self._built.get(key, self.store.examples_version(user, robot.name))
+            if built is not None:  # the rows it was built from are the stored rows still
+                return LoadedUser(user, method, built.interpreter, built.skipped)
+        interpreter = self.make_interpreter(method)
         try:
             arrays = self.store.arrays(user, robot.name, (robot.n_sensors, interpreter.n_context, robot.n_joints),
                                        progress)
@@ -167,6 +174,7 @@ class Teaching:
             return LoadedUser(user, method, interpreter, [], str(exc))
         if len(arrays.touch):
             interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
+        self._built.put(key, Built(arrays.version, interpreter, arrays.skipped))
         return LoadedUser(user, method, interpreter, arrays.skipped)
 
     def use_user(self, loaded: LoadedUser) -> None:
@@ -307,6 +315,7 @@ class Teaching:
         self.actions.changed(last.time_s, last.before, shown)
         example = Example(last.pattern.intensities, last.context, delta, state.robot.name,
                           state.motion.name, last.time_s)
+        self._built.forget(self.user)  # taught now: no longer what a build from the store gives
         self.interpreter.teach(example.touch, example.context, example.delta)
         self._store(example)
         self.counts.taught += 1
