@@ -100,7 +100,7 @@ class DynamixelResponder:
         self.joint_of = {s.id: k for k, s in enumerate(self.servos)}
         self._registered: dict[int, tuple[int, bytes]] = {}
         self._buffer = bytearray()
-        self._start = time.monotonic()
+        self._start = self._now = time.monotonic()
         for joint in range(len(self.servos)):
             self._refresh(joint, self._start)
             self.tables[joint].set("goal_position", self.tables[joint].get("present_position"))
@@ -145,9 +145,14 @@ class DynamixelResponder:
             self.joint_of.pop(old, None)
             self.joint_of[table.get("id")] = joint
 
+    def _table(self, joint: int) -> ControlTable:
+        """``joint``'s table, its live items brought up to now."""
+        self._refresh(joint, self._now)
+        return self.tables[joint]
+
     def _write(self, joint: int, address: int, data: bytes) -> int:
         """Write one servo's table; the Protocol 2.0 error number (0: written)."""
-        table = self.tables[joint]
+        table = self._table(joint)
         if address <= 116 and address + len(data) >= 120:
             goal = int.from_bytes(data[116 - address:120 - address], "little", signed=True)
             if not table.get("min_position_limit") <= goal <= table.get("max_position_limit"):
@@ -182,8 +187,7 @@ class DynamixelResponder:
                 continue
             with self.robot.lock:
                 self.robot.advance(now)
-                for joint in range(len(self.servos)):
-                    self._refresh(joint, now)
+                self._now = now
                 replies.extend(self._answer(servo_id, instruction, params))
         return [(self.delay_s(reply[4]), reply) for reply in replies]
 
@@ -212,7 +216,7 @@ class DynamixelResponder:
         if instruction == dx.READ:
             if len(params) != 4:
                 return 5, b""
-            result = self.tables[joint].read(_u16(params, 0), _u16(params, 2))
+            result = self._table(joint).read(_u16(params, 0), _u16(params, 2))
             return (ERROR_OF[result], b"") if isinstance(result, TableError) else (0, result)
         if instruction == dx.WRITE:
             return (5, b"") if len(params) < 3 else (self._write(joint, _u16(params, 0), params[2:]), b"")
@@ -264,7 +268,7 @@ class DynamixelResponder:
             if instruction in (dx.SYNC_WRITE, BULK_WRITE):
                 self._write(joint, address, data)
                 continue
-            result = self.tables[joint].read(address, size)
+            result = self._table(joint).read(address, size)
             if self._level(sid) >= 1:
                 out.append(self._status(sid, ERROR_OF[result], b"") if isinstance(result, TableError)
                            else self._status(sid, 0, result))

@@ -31,6 +31,7 @@ from robot.worker import Worker
 
 SERVO_SPEED_RAD_S = math.radians(60) / 0.14
 DEFAULT_SCAN_S = 0.11
+BATCH_S = 0.001  # bus replies due closer together than this are written together
 
 
 class EmulatedRobot:
@@ -211,20 +212,23 @@ class PtyEmulator:
 
     def _send_on_time(self, replies: list[tuple[float, bytes]]) -> None:
         """Bus replies one after another, each once its servo's return delay and (with ``baud``)
-        its wire time have passed after the one before; replies already due go out in one write,
-        so a thread that was scheduled late catches up instead of adding its lateness to each."""
+        its wire time have passed after the one before.  Replies due within ``BATCH_S`` of each
+        other go out in one write when the last of them is due (a sleep that short oversleeps by
+        more than it waits), so the last byte arrives on time and a thread that was scheduled late
+        catches up instead of adding its lateness to every reply."""
         ready = time.monotonic()
         pending = b""
         for delay_s, reply in replies:
             ready += delay_s + (len(reply) * 10 / self.baud if self.baud else 0.0)
             wait = ready - time.monotonic()
-            if wait > 1e-4:
-                if pending:
-                    os.write(self._master, pending)
-                    pending = b""
+            if wait > BATCH_S and pending:
+                os.write(self._master, pending)
+                pending = b""
+            if wait > BATCH_S:
                 time.sleep(wait)
             pending += reply
         if pending:
+            time.sleep(max(0.0, ready - time.monotonic()))
             os.write(self._master, pending)
 
     def _serve(self) -> None:
