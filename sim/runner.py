@@ -10,6 +10,13 @@ come back in the order of the tasks.  Where they run:
   ``dask worker tcp://HOST:PORT`` on each of the others, started from a checkout of this project or
   with it installed), so a lab runs the same experiment on all its machines unchanged.
 
+One pool (or one Dask client) per experiment, not per call: ``with Runner(workers, scheduler) as
+runner:`` around an experiment makes every ``run_tasks`` inside it with the same ``workers`` and
+``scheduler`` (or given ``runner=runner``) use that one pool, whose processes start once and keep
+what they loaded (the robot, its compiled models, the motions) from one call to the next.  Without
+one, ``run_tasks`` makes a pool for its call alone.  Small tasks go to the pool in chunks (about
+``CHUNKS_PER_WORKER`` per worker), so a thousand short rollouts cost a few dozen round trips.
+
 The runner adds no randomness: a task carries its own seed, so the results are identical for a
 given seed whichever way they run.  ``progress(done, total)`` is called as tasks finish, and
 ``cancelled()`` (checked between results) stops the run with ``Cancelled``.
@@ -17,11 +24,15 @@ given seed whichever way they run.  ``progress(done, total)`` is called as tasks
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
+
+CHUNKS_PER_WORKER = 8  # chunks of tasks per worker and call: few round trips, still balanced
 
 
 class Cancelled(Exception):
@@ -36,55 +47,88 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
-def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int | None = None,
-              scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
-              cancelled: Callable[[], bool] | None = None, timeout_s: float = 10.0) -> list:
-    """``[fn(task) for task in tasks]``, run in this process, on a local process pool or on the
-    Dask cluster at ``scheduler`` (``timeout_s`` to connect to it)."""
-    tasks = list(tasks)
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers: expected at least 1, found {workers}")
-    if scheduler:
-        return _on_cluster(fn, tasks, scheduler, progress, cancelled, timeout_s)
-    workers = min(workers or default_workers(), max(1, len(tasks)))
-    if workers == 1:
-        results = []
-        for task in tasks:
-            _check(cancelled)
-            results.append(fn(task))
-            _report(progress, len(results), len(tasks))
-        return results
-    # spawn, not fork: the caller may hold threads (the editor's workers, MuJoCo's renderer)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(fn, task) for task in tasks]
+class Runner:
+    """One local process pool or one Dask client, shared by the ``run_tasks`` calls of an experiment.
+
+    The pool starts at the first call that needs it and stops at ``close`` (the end of the ``with``
+    block).  ``workers=1`` runs in this process.  A cancelled or failed call stops the pool (a task
+    still running cannot be taken back); the next call starts another.
+    """
+
+    _entered = threading.local()  # the Runners whose with blocks this thread is in, innermost last
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, timeout_s: float = 10.0):
+        if workers is not None and workers < 1:
+            raise ValueError(f"workers: expected at least 1, found {workers}")
+        self.workers = workers
+        self.scheduler = scheduler
+        self.timeout_s = timeout_s
+        self._pool: ProcessPoolExecutor | None = None
+        self._client = None
+
+    def __enter__(self) -> Runner:
+        Runner._stack().append(self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        stack = Runner._stack()
+        if self in stack:
+            stack.remove(self)
+        self.close()
+
+    @staticmethod
+    def _stack() -> list[Runner]:
+        if not hasattr(Runner._entered, "stack"):
+            Runner._entered.stack = []
+        return Runner._entered.stack
+
+    @staticmethod
+    def entered(workers: int | None, scheduler: str | None) -> Runner | None:
+        """The innermost Runner this thread has entered for ``workers`` and ``scheduler``, if any."""
+        for runner in reversed(Runner._stack()):
+            if runner.workers == workers and runner.scheduler == scheduler:
+                return runner
+        return None
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+
+    def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: Callable[[int, int], None] | None = None,
+            cancelled: Callable[[], bool] | None = None) -> list:
+        """``[fn(task) for task in tasks]`` on this runner's pool, client or process."""
+        tasks = list(tasks)
+        if self.scheduler:
+            return self._on_cluster(fn, tasks, progress, cancelled)
+        workers = self.workers or default_workers()
+        if workers == 1 or len(tasks) <= 1:
+            return _in_process(fn, tasks, progress, cancelled)
+        if self._pool is None:
+            # spawn, not fork: the caller may hold threads (the editor's workers, MuJoCo's renderer)
+            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        size = max(1, math.ceil(len(tasks) / (workers * CHUNKS_PER_WORKER)))
+        chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
+        futures = [self._pool.submit(_run_chunk, fn, chunk) for chunk in chunks]
         try:
-            _wait_all(futures, progress, cancelled)
+            _wait_all(futures, [len(chunk) for chunk in chunks], progress, cancelled)
         except BaseException:
             for future in futures:
                 future.cancel()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
             raise
-        return [future.result() for future in futures]
+        return [result for future in futures for result in future.result()]
 
+    def _on_cluster(self, fn, tasks: list, progress, cancelled) -> list:
+        from distributed import as_completed  # imported only when a cluster is asked for
 
-def _wait_all(futures: list, progress, cancelled) -> None:
-    pending = set(futures)
-    while pending:
-        done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-        for future in done:
-            future.result()  # a failed task fails the run at once
-        _check(cancelled)
-        if done:
-            _report(progress, len(futures) - len(pending), len(futures))
-
-
-def _on_cluster(fn, tasks: list, scheduler: str, progress, cancelled, timeout_s: float) -> list:
-    from distributed import Client, as_completed  # imported only when a cluster is asked for
-
-    try:
-        client = Client(scheduler, timeout=timeout_s, set_as_default=False)
-    except (OSError, TimeoutError) as error:
-        raise RunnerError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({error})") from None
-    try:
+        if self._client is None:
+            self._client = _connect(self.scheduler, self.timeout_s)
+        client = self._client
         # pure=False: two tasks with equal arguments are still two rollouts
         futures = client.map(fn, tasks, pure=False)
         for done, future in enumerate(as_completed(futures, loop=client.loop), start=1):
@@ -95,8 +139,61 @@ def _on_cluster(fn, tasks: list, scheduler: str, progress, cancelled, timeout_s:
                 client.cancel(futures)
                 raise Cancelled
         return client.gather(futures)
-    finally:
-        client.close()
+
+
+def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int | None = None,
+              scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
+              cancelled: Callable[[], bool] | None = None, timeout_s: float = 10.0,
+              runner: Runner | None = None) -> list:
+    """``[fn(task) for task in tasks]``, run in this process, on a local process pool or on the
+    Dask cluster at ``scheduler`` (``timeout_s`` to connect to it): on ``runner``, else on the
+    entered Runner of the same ``workers`` and ``scheduler``, else on a pool for this call."""
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers: expected at least 1, found {workers}")
+    runner = runner or Runner.entered(workers, scheduler)
+    if runner is not None:
+        return runner.map(fn, tasks, progress, cancelled)
+    tasks = list(tasks)
+    with Runner(None if scheduler else min(workers or default_workers(), max(1, len(tasks))), scheduler,
+                timeout_s) as own:
+        return own.map(fn, tasks, progress, cancelled)
+
+
+def _run_chunk(fn: Callable[[Any], Any], chunk: list) -> list:
+    """One chunk of tasks, in a worker."""
+    return [fn(task) for task in chunk]
+
+
+def _in_process(fn, tasks: list, progress, cancelled) -> list:
+    results = []
+    for task in tasks:
+        _check(cancelled)
+        results.append(fn(task))
+        _report(progress, len(results), len(tasks))
+    return results
+
+
+def _wait_all(futures: list, sizes: list[int], progress, cancelled) -> None:
+    """Wait for every future (of ``sizes`` tasks each): the first failure fails the run at once."""
+    total, size_of = sum(sizes), dict(zip(futures, sizes, strict=True))
+    pending, done_tasks = set(futures), 0
+    while pending:
+        done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+        for future in done:
+            future.result()
+            done_tasks += size_of[future]
+        _check(cancelled)
+        if done:
+            _report(progress, done_tasks, total)
+
+
+def _connect(scheduler: str, timeout_s: float):
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=timeout_s, set_as_default=False)
+    except (OSError, TimeoutError) as error:
+        raise RunnerError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there ({error})") from None
 
 
 def _check(cancelled) -> None:

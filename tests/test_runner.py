@@ -3,10 +3,12 @@ process pool or on a Dask cluster (a LocalCluster on loopback), and stops when c
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
-from sim.runner import Cancelled, RunnerError, run_tasks
+from sim.runner import Cancelled, Runner, RunnerError, run_tasks
 
 
 def draw(seed: int) -> float:
@@ -18,6 +20,10 @@ def fail(seed: int) -> float:
     if seed == 2:
         raise ValueError("task 2 failed")
     return float(seed)
+
+
+def pid(_: int) -> int:
+    return os.getpid()
 
 
 SEEDS = list(range(6))
@@ -55,3 +61,18 @@ def test_on_a_local_dask_cluster_the_results_are_the_same():
 def test_an_unreachable_scheduler_is_one_clear_error():
     with pytest.raises(RunnerError, match=r"tcp://127\.0\.0\.1:9"):
         run_tasks(draw, SEEDS, scheduler="tcp://127.0.0.1:9", timeout_s=1.0)
+
+
+def test_one_runner_s_pool_serves_every_call_inside_it_in_chunks():
+    many = list(range(100))
+    with Runner(workers=2) as runner:
+        seen = []
+        assert run_tasks(draw, many, workers=2, progress=lambda done, total: seen.append((done, total))) == \
+            [draw(s) for s in many]  # the entered runner's pool, in chunks, in order
+        assert seen[-1] == (100, 100) and len(seen) < 100
+        pids = {*run_tasks(pid, SEEDS, workers=2), *runner.map(pid, SEEDS), *run_tasks(pid, SEEDS, runner=runner)}
+        assert os.getpid() not in pids and len(pids) <= 2  # the same two processes: started once
+        with pytest.raises(ValueError, match="task 2 failed"):
+            run_tasks(fail, SEEDS, workers=2)
+        assert runner.map(draw, SEEDS) == EXPECTED  # a failed call stops the pool; the next starts another
+    assert run_tasks(pid, SEEDS, workers=1) == [os.getpid()] * 6
