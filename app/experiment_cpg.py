@@ -36,6 +36,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                        help="seconds the user watches each try (default: 4 for the crawl, 8 on its feet)")
     touch.add_argument("--check-seconds", type=simulated_seconds, default=15.0,
                        help="seconds the user watches the result at the end (default %(default)s)")
+    touch.add_argument("--speed-only", action="store_true",
+                       help="the user scores a try by its speed alone, as the GA does (no price on wobbling)")
     touch.add_argument("--out", metavar="FILE.cpg.json", help="write the motion made")
     touch.set_defaults(func=cmd_cpg_touch)
 
@@ -45,8 +47,13 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     ga.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot name or path (default %(default)s)")
     ga.add_argument("--population", type=positive(int, "whole number"), default=20, help="default %(default)s")
     ga.add_argument("--generations", type=positive(int, "whole number"), default=60, help="default %(default)s")
-    ga.add_argument("--trial-seconds", type=simulated_seconds, default=10.0,
-                    help="seconds of simulation per fitness evaluation (default %(default)s)")
+    ga.add_argument("--trial-seconds", type=simulated_seconds, default=60.0,
+                    help="seconds of simulation per fitness evaluation (default %(default)s: one minute, as the "
+                         "thesis)")
+    ga.add_argument("--elitism", type=int, default=0, metavar="N",
+                    help="keep the N best of each generation unchanged (default %(default)s, as the thesis)")
+    ga.add_argument("--no-collision-prevention", action="store_true",
+                    help="play the trials without the self-collision prevention of thesis 5.4")
     ga.add_argument("--check-seconds", type=simulated_seconds, default=15.0,
                     help="seconds the best crawl is measured for at the end (default %(default)s)")
     ga.add_argument("--out", metavar="FILE.cpg.json", help="write the best motion")
@@ -84,6 +91,7 @@ def cmd_cpg_touch(args: argparse.Namespace) -> int:
 
     dev = develop(robot, args.motion, rounds=rounds, candidates=candidates, trial_s=args.trial_seconds,
                   check_s=args.check_seconds, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                  speed_only=args.speed_only,
                   progress=progress if sys.stderr.isatty() else None)
     if not args.json and sys.stderr.isatty():
         sys.stderr.write("\n")
@@ -118,7 +126,11 @@ def cmd_cpg_ga(args: argparse.Namespace) -> int:
 
     _check_out(args.out)
     robot = load_robot(args.robot)
-    settings = GaSettings(args.population, args.generations, args.trial_seconds, args.seed)
+    try:
+        settings = GaSettings(args.population, args.generations, args.trial_seconds, args.seed,
+                              elitism=args.elitism, collision_prevention=not args.no_collision_prevention)
+    except ValueError as error:
+        raise InputError(None, "--elitism", str(error)) from None
 
     def progress(generation, best):
         if not args.json:
@@ -129,7 +141,8 @@ def cmd_cpg_ga(args: argparse.Namespace) -> int:
                     progress=progress if sys.stderr.isatty() else None)
     if not args.json and sys.stderr.isatty():
         sys.stderr.write("\n")
-    check = run_trial(TrialSpec(robot.name, result.motion, args.check_seconds, "forward"))
+    check = run_trial(TrialSpec(robot.name, result.motion, args.check_seconds, "forward",
+                                collision_prevention=not args.no_collision_prevention))
     if args.out:
         save_cpg(result.motion, args.out)
     r = check.result
@@ -137,6 +150,7 @@ def cmd_cpg_ga(args: argparse.Namespace) -> int:
               "roll_range_deg": round(r.roll_range_deg, 2), "pitch_range_deg": round(r.pitch_range_deg, 2),
               "fell": r.fell, "colliding": check.colliding, "fitness_m_s": round(result.fitness, 4),
               "population": args.population, "generations": args.generations, "trials": result.trials,
+              "elitism": args.elitism, "collision_prevention": not args.no_collision_prevention,
               "trial_seconds": args.trial_seconds, "check_seconds": args.check_seconds, "seed": args.seed,
               "robot": robot.name, "thesis_roll_range_deg": THESIS["ga"]["roll_range_deg"],
               "thesis_pitch_range_deg": THESIS["ga"]["pitch_range_deg"], **({"out": args.out} if args.out else {})}

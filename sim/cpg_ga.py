@@ -2,10 +2,13 @@
 touches edit, its fitness the forward speed alone.  Qt-free.
 
 As in the thesis: population 20, 60 generations, real-valued encoding, roulette-wheel selection,
-every child mutated (mutation probability 1).  Not given there, chosen here: uniform crossover of
-two roulette-chosen parents, Gaussian mutation of every gene by ``MUTATION_SCALE`` of its range,
-the best individual kept unchanged (elitism 1), and a fall costing 1 m/s of fitness (a fallen
-robot is not crawling).  The genes per joint are mu in [0, MAX_MU], phi in [0, 2 pi), the offset
+every child mutated (mutation probability 1), the fitness the average speed over one minute, no
+elitism (each generation is all children), and every trial played through the self-collision
+prevention of 5.4 (``sim.cpg_trials``).  Not given there, chosen here: uniform crossover of two
+roulette-chosen parents, Gaussian mutation of every gene by ``MUTATION_SCALE`` of its range, and a
+fall costing 1 m/s of fitness (a fallen robot is not crawling); ``elitism`` keeps that many best
+individuals unchanged (an option; 0 as the thesis).  The result is the best individual any
+generation evaluated.  The genes per joint are mu in [0, MAX_MU], phi in [0, 2 pi), the offset
 within the joint's limits (at most ``MAX_OFFSET_RAD`` either way) and the frequency multiple p in
 {1, .., MAX_MULTIPLE} (a real gene, floored); one more gene is omega_0.
 
@@ -37,15 +40,19 @@ FALL_COST_M_S = 1.0
 class GaSettings:
     population: int = 20
     generations: int = 60
-    trial_s: float = 10.0
+    trial_s: float = 60.0  # "the average speed over one minute"
     seed: int = 0
     start: str = "prone"  # the thesis's GA made a crawl
+    elitism: int = 0
+    collision_prevention: bool = True
 
     def __post_init__(self) -> None:
         if self.population < 2:
             raise ValueError(f"population: expected at least 2, found {self.population}")
         if self.generations < 1:
             raise ValueError(f"generations: expected at least 1, found {self.generations}")
+        if not 0 <= self.elitism < self.population:
+            raise ValueError(f"elitism: expected 0 to {self.population - 1}, found {self.elitism}")
         if not self.trial_s > 0:
             raise ValueError(f"trial_s: expected a positive number of seconds, found {self.trial_s}")
 
@@ -101,7 +108,8 @@ def evolve(robot, settings: GaSettings = GaSettings(), workers: int | None = Non
 
     def evaluate(genomes: np.ndarray) -> list[Trial]:
         specs = [TrialSpec(robot.name, decode(g, robot, settings.start), settings.trial_s, "forward",
-                           check_collisions=False) for g in genomes]
+                           check_collisions=False, collision_prevention=settings.collision_prevention)
+                 for g in genomes]
         return run_tasks(run_trial, specs, workers=workers, scheduler=scheduler)
 
     trials = evaluate(population)
@@ -117,15 +125,16 @@ def evolve(robot, settings: GaSettings = GaSettings(), workers: int | None = Non
             progress(generation + 1, float(values[best]))
         if generation == settings.generations - 1:
             break
-        parents = _roulette(rng, values, 2 * (settings.population - 1)).reshape(-1, 2)
+        parents = _roulette(rng, values, 2 * (settings.population - settings.elitism)).reshape(-1, 2)
         take_first = rng.random((len(parents), len(low))) < 0.5
         children = np.where(take_first, population[parents[:, 0]], population[parents[:, 1]])
         children = children + rng.normal(0.0, MUTATION_SCALE, children.shape) * span
         children[:, phase_genes] %= 2 * math.pi
         children = np.clip(children, low, high)
         child_trials = evaluate(children)
-        population = np.vstack([population[best][None], children])
-        trials = [trials[best], *child_trials]
+        elite = np.argsort(-values, kind="stable")[:settings.elitism]
+        population = np.vstack([population[elite], children])
+        trials = [*(trials[i] for i in elite), *child_trials]
         values = np.array([fitness(t) for t in trials])
         result.trials += len(child_trials)
     return result

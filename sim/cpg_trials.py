@@ -2,6 +2,11 @@
 see it (thesis 5.5): speed along the goal's direction, roll and pitch ranges, a fall, and whether
 the settled motion would drive parts into each other.  Qt-free.
 
+Every trial plays the motion through the self-collision prevention of thesis 5.4
+(``robot.collision_prevention``: each joint turned toward its target in 3 degree steps as far as
+no collision occurs) unless ``collision_prevention`` is off; ``colliding`` still says whether the
+motion itself would drive parts into each other (the parts the thesis draws red).
+
 ``run_trial(spec)`` is a module-level function on a picklable ``TrialSpec`` (the robot by name,
 the motion itself), so ``sim.runner.run_tasks`` maps it over processes or a cluster; each process
 keeps one robot model, simulation and collision checker per robot.  The physics is
@@ -15,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.collision_prevention import PreventedPolicy
 from robot.cpg import CpgMotion
 from sim.run import RunResult, run_policy
 
@@ -30,6 +36,7 @@ class TrialSpec:
     direction: str = "forward"  # forward: along world x (the way the robot faces, or its head points
     # when prone); sideways: across it, either way
     check_collisions: bool = True
+    collision_prevention: bool = True  # thesis 5.4, inside the trial
 
 
 @dataclass(frozen=True)
@@ -65,8 +72,9 @@ def settled_collision(robot_name: str, motion: CpgMotion) -> bool:
 
 def run_trial(spec: TrialSpec) -> Trial:
     """Run ``spec.motion`` from rest for ``spec.duration_s`` (after run_policy's settling)."""
-    _, sim, _ = _tools(spec.robot)
-    result = run_policy(sim, spec.motion, spec.duration_s, spec.motion.start)
+    robot, sim, checker = _tools(spec.robot)
+    policy = PreventedPolicy(spec.motion, robot, checker) if spec.collision_prevention else spec.motion
+    result = run_policy(sim, policy, spec.duration_s, spec.motion.start)
     forward = result.forward_m
     lateral = math.sqrt(max(result.distance_m ** 2 - forward ** 2, 0.0))
     if spec.direction == "forward":

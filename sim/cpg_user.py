@@ -74,6 +74,7 @@ class Goal:
     drift_price: float = 0.0  # cm/s of speed the user gives up for 1 cm/s less across the direction
     steady_first: bool = False  # on its feet: first make it stand steady (``steady_score``)
     quick_steps: int = 0  # up to this many frequency-multiple taps before an amplitude press (``quick``)
+    speed_only: bool = False  # the score is the speed alone (``speed_only_goal``)
 
 
 ARMS = ("RshoulderPitch", "RshoulderRoll", "RelbowRoll", "LshoulderPitch", "LshoulderRoll", "LelbowRoll")
@@ -134,8 +135,17 @@ class Development:
                 "undone_at_check": self.undone_at_check}
 
 
+def speed_only_goal(goal: Goal) -> Goal:
+    """``goal`` for a user who, like the GA's fitness, sees the speed along the direction and a
+    fall only: no price on wobbling or on drifting across; parts that would collide are not
+    counted either, since every trial plays through the collision prevention (``sim.cpg_trials``)."""
+    return dataclasses.replace(goal, smoothness=0.0, drift_price=0.0, speed_only=True)
+
+
 def score(trial: Trial, goal: Goal) -> float:
     r = trial.result
+    if goal.speed_only:
+        return 100 * trial.speed_m_s - FALL_PENALTY * r.fell
     wobble = max(0.0, r.roll_range_deg + r.pitch_range_deg - goal.wobble_deg)
     value = 100 * (trial.speed_m_s - goal.drift_price * trial.across_m_s) - goal.smoothness * wobble
     return value - FALL_PENALTY * r.fell - COLLISION_PENALTY * trial.colliding
@@ -247,9 +257,12 @@ def _kind(description: str) -> str:
 def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, patience: int = 6,
             trial_s: float | None = None, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
             scheduler: str | None = None, start_from: CpgMotion | None = None,
-            progress: Callable[[int, Development], None] | None = None) -> Development:
-    """Develop ``goal`` from the resting CPG (or ``start_from``) by touches; see the module docstring."""
+            progress: Callable[[int, Development], None] | None = None, speed_only: bool = False) -> Development:
+    """Develop ``goal`` from the resting CPG (or ``start_from``) by touches; see the module docstring.
+    ``speed_only``: the user scores a try as the GA does (``speed_only_goal``)."""
     goal = GOALS[goal] if isinstance(goal, str) else goal
+    if speed_only:
+        goal = speed_only_goal(goal)
     trial_s = goal.trial_s if trial_s is None else trial_s
     rng = np.random.default_rng(seed)
     sensors = sensors_for(robot, goal)

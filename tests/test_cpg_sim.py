@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -67,11 +68,15 @@ def test_the_ga_gives_the_same_crawl_with_one_or_two_workers(vision4g):
     one = evolve(vision4g, settings, workers=1)
     two = evolve(vision4g, settings, workers=2)
     assert one.motion == two.motion and one.fitness == two.fitness
-    assert one.best_per_generation == two.best_per_generation and one.trials == 3 + 2
+    assert one.best_per_generation == two.best_per_generation and one.trials == 3 + 3  # no elitism
+    assert one.fitness == max(one.best_per_generation)  # the result is the best any generation met
     _, high = gene_bounds(vision4g)
     decoded = decode(high, vision4g, "prone")
     assert all(o.multiple == 2 for o in decoded.oscillators) and decoded.start == "prone"
-    assert one.best_per_generation[1] >= one.best_per_generation[0]  # the best is kept
+    kept = evolve(vision4g, replace(settings, elitism=1), workers=1)
+    assert kept.trials == 3 + 2 and kept.best_per_generation[1] >= kept.best_per_generation[0]  # the best is kept
+    with pytest.raises(ValueError, match="elitism"):
+        GaSettings(population=3, elitism=3)
 
 
 def test_experiment_commands_print_one_json_line(tmp_path):
