@@ -363,3 +363,34 @@ def test_the_sdks_group_sync_and_bulk_read_and_write(sdk_bus, vision4g):
     assert bulk.addParam(first, 0, 2) and bulk.addParam(second, 132, 4)
     assert bulk.txRxPacket() == sdk.COMM_SUCCESS
     assert bulk.getData(first, 0, 2) == 1020 and bulk.getData(second, 132, 4) == goals[second]
+
+
+def test_the_op3_preset_is_a_bus_of_ids_1_to_20():
+    """The ROBOTIS OP3 preset (untested on hardware): its files are what its generator writes, and
+    its 20 servos answer on the emulated bus with ROBOTIS's ids."""
+    import importlib.util
+    from pathlib import Path
+
+    from robot.model import load_robot
+
+    folder = Path(__file__).resolve().parent.parent / "resources" / "robots" / "op3"
+    spec = importlib.util.spec_from_file_location("op3_generate", folder / "generate.py")
+    generate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generate)
+    assert (folder / "robot.xml").read_text() == generate.robot_xml()
+    assert (folder / "robot.toml").read_text() == generate.robot_toml()
+    op3 = load_robot("op3")
+    assert op3.n_joints == 20 and sorted(s.id for s in op3.servos.values()) == list(range(1, 21))
+    assert op3.sidecar.protocol == "dynamixel" and "UNTESTED ON HARDWARE" in op3.sidecar.title
+    backend = None
+    with PtyEmulator(EmulatedRobot(op3), protocol="dynamixel") as server:
+        try:
+            backend = DynamixelBackend(op3, server.device, timeout_s=0.2, cycle_s=0.005)
+            backend.connect()
+            deadline = time.monotonic() + 5
+            while backend.cycles < 3 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert backend.cycles >= 3, backend.error
+            assert backend.identity == " ".join(f"{op3.servos[j].id}:1020" for j in op3.joint_names)
+        finally:
+            backend.close()
