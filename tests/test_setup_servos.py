@@ -213,3 +213,47 @@ def test_setup_servos_in_a_terminal(tmp_path):
         assert written.servos[joint].offset_rad == pytest.approx(truth.servos[joint].offset_rad, abs=0.01)
     assert written.servos[truth.joint_names[5]].offset_rad == 0.0  # joints not scanned keep their line
     assert said[0].startswith("Found 0 (LX), 1 (LX), 2 (LX)") and said[-1].startswith("Wrote 3 servos")
+
+
+@pytest.mark.parametrize("protocol", ["feetech", "hiwonder"])
+def test_a_pulled_cable_stops_the_bus_and_it_is_found_again(protocol, tmp_path):
+    """The bus backends share the port thread's reconnection and identity check: a bus unplugged
+    mid-move is reported, and when it comes back under a new path the motion goes on there."""
+    _, ticks_per_turn, backend_class = BUSES[protocol]
+    robot = load_robot("vision4g")
+    robot.sidecar.ticks_per_turn = ticks_per_turn
+    first = PtyEmulator(EmulatedRobot(robot), protocol=protocol).start()
+    elsewhere: list[str] = []
+    backend = backend_class(robot, first.device, timeout_s=0.1, cycle_s=0.01, find_ports=lambda: elsewhere)
+    second = None
+    backend.connect()
+    try:
+        deadline = time.monotonic() + 5
+        while backend.cycles < 3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert backend.cycles >= 3, backend.error
+        target = robot.default_posture.copy()
+        target[5] = -0.6
+        backend.command(target, 2.0)
+        time.sleep(0.3)
+        first.stop()  # the cable, mid-move
+        deadline = time.monotonic() + 3
+        while not backend.error and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert backend.error and backend.alive
+        second = PtyEmulator(EmulatedRobot(robot), protocol=protocol).start()  # back, under a new path
+        elsewhere.append(second.device)
+        deadline = time.monotonic() + 8
+        while backend.port_path != second.device and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert backend.port_path == second.device, backend.last_error
+        backend.command(target, 0.2)
+        deadline = time.monotonic() + 3
+        while abs(second.robot.position[5] + 0.6) > 0.01 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert second.robot.position[5] == pytest.approx(-0.6, abs=0.01)
+    finally:
+        backend.close()
+        for server in (first, second):
+            if server is not None:
+                server.stop()
