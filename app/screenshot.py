@@ -46,6 +46,7 @@ def take_screenshot(args: argparse.Namespace) -> int:
             sensor = robot.sensor_index[name]
             state.press([sensor], now - intensity * state.touch.full_scale_s)
             state.release(now, [sensor])
+        window.view.render_frame()  # the finished (multisampled) frame, as the view shows once still
         for _ in range(3):
             app.processEvents()
         image = window.grab().toImage()

@@ -99,7 +99,7 @@ class RobotRenderer:
         self._option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
         self.width, self.height = int(width), int(height)
-        self._renderer = self._new_renderer()
+        self._renderer: mujoco.Renderer | None = None  # made at the first frame or pick, at the size then
         self._fast_renderer: mujoco.Renderer | None = None  # made when a fast frame is first asked for
         part_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name) for p in model.parts]
         self._part_geom = np.array(part_geoms)
@@ -190,7 +190,6 @@ class RobotRenderer:
             return
         self.close()
         self.width, self.height = width, height
-        self._renderer = self._new_renderer()
 
     def _new_renderer(self, multisample: bool = True) -> mujoco.Renderer:
         """A renderer whose offscreen buffer has the frame's size (clearing and resolving a larger
@@ -206,6 +205,11 @@ class RobotRenderer:
         finally:
             size.offwidth, size.offheight, quality.offsamples = previous
 
+    def _main_renderer(self) -> mujoco.Renderer:
+        if self._renderer is None:
+            self._renderer = self._new_renderer()
+        return self._renderer
+
     def render(self, qpos: np.ndarray, overlays: Overlays | None = None, fast: bool = False) -> np.ndarray:
         """RGB frame (height, width, 3) uint8 of the robot at ``qpos``.  ``fast``: without
         multisampling, for frames while something moves (on software GL the multisampled buffer
@@ -215,7 +219,7 @@ class RobotRenderer:
         self._data.qpos[:] = qpos
         mujoco.mj_kinematics(m, self._data)
         mujoco.mj_comPos(m, self._data)
-        renderer = self._renderer
+        renderer = self._main_renderer()
         if fast and m.vis.quality.offsamples > 0:
             if self._fast_renderer is None:
                 self._fast_renderer = self._new_renderer(multisample=False)
@@ -328,13 +332,14 @@ class RobotRenderer:
         m = self.mj_model
         self._data.qpos[:] = qpos
         mujoco.mj_kinematics(m, self._data)
-        self._renderer.update_scene(self._data, self.camera, self._option)
+        renderer = self._main_renderer()
+        renderer.update_scene(self._data, self.camera, self._option)
         point = np.zeros(3)
         geom_id = np.array([-1], dtype=np.int32)
         flex_id = np.array([-1], dtype=np.int32)
         skin_id = np.array([-1], dtype=np.int32)
         mujoco.mjv_select(m, self._data, self._option, self.width / self.height, x_px / self.width,
-                          (self.height - y_px) / self.height, self._renderer.scene, point, geom_id,
+                          (self.height - y_px) / self.height, renderer.scene, point, geom_id,
                           flex_id, skin_id)
         part = self._geom_to_part.get(int(geom_id[0]))
         if part is None:
@@ -373,7 +378,9 @@ class RobotRenderer:
         return (self.width / 2 + scale * (rel @ right) / depth, self.height / 2 - scale * (rel @ up) / depth)
 
     def close(self) -> None:
-        self._renderer.close()
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
         if self._fast_renderer is not None:
             self._fast_renderer.close()
             self._fast_renderer = None
