@@ -313,3 +313,23 @@ def test_random_bytes_get_no_internal_error(fuzzed, data):
             buffer += chunk
     assert b"internal error" not in buffer, (data, buffer)
     assert not [entry for entry in fuzzed.logs if "failed" in entry], fuzzed.logs
+
+
+def test_a_client_whose_command_held_the_editor_thread_long_is_paced_and_others_are_not():
+    with serving() as (server, _):
+        editor = server.editor
+        new = editor.new
+        editor.new = lambda: (time.sleep(0.05), new())  # a slow edit: 50 ms on the editor's thread
+        with client_of(server) as slow, client_of(server) as other:
+            assert slow.call("ZED", "NEW") == ["OK"] and other.call("D", "JR", 0)[0] == "JR"
+            paced = {c.name: c.paced_until - time.monotonic() for c in server.clients}
+        assert sorted(paced.values())[-1] > 0.1 and sorted(paced.values())[0] <= 0
+
+
+def test_frames_set_by_s_reach_the_robot_once_not_one_by_one():
+    with serving() as (server, backend), client_of(server) as client:
+        client.call("ZED", "NEW")
+        before = len(backend.commands)
+        client.call("S", "neck", *[w for k in range(100) for w in (0.01 * (k + 1), 0.2 * (-1) ** k)])
+        assert len(backend.commands) - before <= 2  # each frame swept the robot's path before
+        assert client.editor_state()["keyframes"] == "101"

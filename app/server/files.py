@@ -4,8 +4,9 @@ Parsing or formatting a large JSON motion holds the interpreter lock for most of
 file: about 0.3 s in ``json.loads`` alone), so a worker thread would still stall the server's loop
 and with it the emergency stop.  The work runs in a child process instead (``python -m
 app.server.files``, started on first use: not multiprocessing, which would import the parent's
-main script again), one request at a time; what crosses over, pickled, is an absolute path and
-the motion (numpy arrays: quick).  A file larger than ``max_bytes`` is refused by its size before
+main script again), one request at a time; what crosses over is an absolute path and the
+motion, pickled a few hundred keyframes at a time (one pickle call holds the lock too: 10k
+keyframes at once took about 0.1 s).  A file larger than ``max_bytes`` is refused by its size before
 anything is read.  MuJoCo keyframe files (.xml) need the robot model, which does not pickle, and
 are read on a worker thread (under the same cap).
 """
@@ -13,6 +14,7 @@ are read on a worker thread (under the same cap).
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import os
 import pickle
 import struct
@@ -22,10 +24,13 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.core.state import is_keyframes
 from app.server.parsing import CommandError
+from robot.motion import KeyframeMotion
 from robot.motion_io import load_motion, save_motion
 
 MAX_OPEN_BYTES = 64 * 1024 * 1024  # about 90k keyframes of a 22-joint robot
+CHUNK = 256  # keyframes pickled in one call
 IN_PROCESS_SUFFIXES = (".xml",)  # need the robot model, which does not pickle
 ROOT = Path(__file__).resolve().parents[2]
 _LENGTH = struct.Struct("!Q")
@@ -38,12 +43,40 @@ class Failure:
     message: str
 
 
-def _load(path: str, joint_names: list[str]):
-    return load_motion(path, joint_names)
+@dataclass(frozen=True)
+class Packed:
+    """A motion as pickled pieces: ``whole`` (a CPG motion, small), or a keyframe motion's fields
+    and its keyframes in chunks of CHUNK."""
+
+    whole: bytes | None = None
+    fields: dict | None = None
+    chunks: tuple[bytes, ...] = ()
 
 
-def _save(motion, path: str) -> None:
-    save_motion(motion, path)
+def pack(motion) -> Packed:
+    if not is_keyframes(motion):
+        return Packed(whole=pickle.dumps(motion, protocol=pickle.HIGHEST_PROTOCOL))
+    fields = {f.name: getattr(motion, f.name) for f in dataclasses.fields(motion) if f.name != "keyframes"}
+    keyframes = motion.keyframes
+    return Packed(fields=fields, chunks=tuple(pickle.dumps(keyframes[k:k + CHUNK], protocol=pickle.HIGHEST_PROTOCOL)
+                                              for k in range(0, len(keyframes), CHUNK)))
+
+
+def unpack(packed: Packed):
+    if packed.whole is not None:
+        return pickle.loads(packed.whole)
+    keyframes = []
+    for chunk in packed.chunks:
+        keyframes += pickle.loads(chunk)
+    return KeyframeMotion(keyframes=keyframes, **packed.fields)
+
+
+def _load(path: str, joint_names: list[str]) -> Packed:
+    return pack(load_motion(path, joint_names))
+
+
+def _save(packed: Packed, path: str) -> None:
+    save_motion(unpack(packed), path)
 
 
 JOBS = {"load": _load, "save": _save}
@@ -112,11 +145,12 @@ class MotionFiles:
         self.check_size(path)
         if path.suffix.lower() in IN_PROCESS_SUFFIXES:
             return await asyncio.to_thread(load_motion, path, robot.joint_names, robot)
-        return await asyncio.to_thread(self._in_child, "load", str(path.absolute()), list(robot.joint_names))
+        return await asyncio.to_thread(
+            lambda: unpack(self._in_child("load", str(path.absolute()), list(robot.joint_names))))
 
     async def save(self, motion, path: Path) -> None:
         """Write ``motion`` (a copy nobody edits meanwhile) to ``path`` atomically."""
-        await asyncio.to_thread(self._in_child, "save", motion, str(path.absolute()))
+        await asyncio.to_thread(lambda: self._in_child("save", pack(motion), str(path.absolute())))
 
     def _in_child(self, job: str, *args):
         with self._lock:

@@ -15,8 +15,11 @@ its way there.
 from __future__ import annotations
 
 import asyncio
+import contextvars
 import re
 import threading
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +29,16 @@ from robot.backend import RobotState
 from robot.errors import UnsafeCommand
 
 SETTLE_S = 0.005  # a move's reply waits for its duration plus this
+
+
+@dataclass
+class EditorTime:
+    """How long one command held the editor's thread (s)."""
+
+    seconds: float = 0.0
+
+
+EDITOR_TIME: contextvars.ContextVar[EditorTime] = contextvars.ContextVar("editor_time")
 
 
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
@@ -59,8 +72,18 @@ class RobotLink:
         self.moves = 0  # moves under way that answer when done (the watchdog watches them)
 
     async def call(self, function, *args):
-        """``function(*args)`` on the editor's thread; its result (or the exception it raised)."""
-        future = self.editor.calls.submit(lambda: function(*args))
+        """``function(*args)`` on the editor's thread; its result (or the exception it raised).
+        The time it held the editor's thread is added to the command's EditorTime, if any."""
+        spent = EDITOR_TIME.get(None)
+
+        def timed():
+            start = time.perf_counter()
+            try:
+                return function(*args)
+            finally:
+                if spent is not None:
+                    spent.seconds += time.perf_counter() - start
+        future = self.editor.calls.submit(timed)
         if future.done():
             return future.result()
         return await asyncio.wrap_future(future)

@@ -26,6 +26,7 @@ from robot.sine_policy import SinePolicy
 PLAY_STEP_S = 0.02  # each posture of a played policy is one command this long
 MAX_MOVE_S = 600.0  # a slow move longer than ten minutes is a typing error
 MAX_FRAME_S = 3600.0  # S: frame times up to an hour (the editor's cursor reaches them all)
+MAX_FRAMES = 1000  # S: frames in one command (each is an edit of the document on the editor's thread)
 
 
 class Playing:
@@ -195,16 +196,22 @@ async def frames(ctx, words):
     if not values or len(values) % 2:
         raise CommandError("expected S <joint> <time_s> <angle_rad> [<time_s> <angle_rad> ...]")
     pairs = list(zip(values[::2], values[1::2], strict=True))
+    if len(pairs) > MAX_FRAMES:
+        raise CommandError(f"expected at most {MAX_FRAMES} frames in one S, found {len(pairs)}")
     if any(not 0 <= t <= MAX_FRAME_S for t, _ in pairs):
         raise CommandError(f"time-position: expected times from 0 to {MAX_FRAME_S:g} s")
     editor = link.editor
 
     def change() -> None:
-        state = editor.state
-        cursor = state.cursor_s
-        for t, angle in pairs:
-            state.set_cursor(t)
-            state.set_joint_at_cursor(joint, angle)
+        state, session = editor.state, editor.robot_session
+        cursor, animating = state.cursor_s, session.animating
+        session.animating = True  # the robot follows the result, not each frame on the way (a path check each)
+        try:
+            for t, angle in pairs:
+                state.set_cursor(t)
+                state.set_joint_at_cursor(joint, angle)
+        finally:
+            session.animating = animating
         state.set_cursor(cursor)
 
     def edit() -> None:

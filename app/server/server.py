@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from app.core.editor import Editor
 from app.server.editor_commands import editor_parser
 from app.server.files import MotionFiles
-from app.server.link import RobotLink, error, reply
+from app.server.link import EDITOR_TIME, EditorTime, RobotLink, error, reply
 from app.server.parsing import CommandError, CommandParser, Request, integer, parse_request
 from app.server.play_commands import Playing, play_parser, superseding_parser
 from app.server.robot_commands import imu_parser, motor_parser, raw_parser, stop_now, touch_parser
@@ -57,6 +57,9 @@ from robot.serial.errors import MalformedReply
 READ_CHUNK = 65536
 QUIET_ENDS = ("it went away", "the connection broke", "the server stops")  # not worth a log line
 LINGER_S = 2.0  # a client that closed its side: how long its last commands may still run
+PACE = 9.0  # a command that held the editor's thread for d s: the client's next one waits PACE * d
+PACE_FROM_S = 0.005  # shorter holds are not paced
+PACE_MAX_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,7 @@ class Client:
         self.writer = writer
         self.authenticated = server.config.token is None
         self.connected_s = time.monotonic()
+        self.paced_until = 0.0  # its next command waits until then (it held the editor's thread long)
         self.force_rotate = False
         self.closed = False
         self.finishing = False  # its last line is queued: nothing more is sent or read
@@ -419,7 +423,16 @@ class AsciiServer:
             self.processes.pop(process.pid, None)
 
     async def _run(self, client: Client, request: Request):
-        """The command's reply (bytes) or, for a stream, its async iterator of replies."""
+        """The command's reply (bytes) or, for a stream, its async iterator of replies.  A client
+        whose command held the editor's thread for long waits PACE times as long before its next
+        one starts, so that no client takes more than about a tenth of that thread (the emergency
+        stop is never paced)."""
+        stop = request.command.run is self._stop_command
+        delay = client.paced_until - time.monotonic()
+        if delay > 0 and not stop:
+            await asyncio.sleep(delay)
+        spent = EditorTime()
+        token = EDITOR_TIME.set(spent)
         try:
             return await request.command.run(Context(self, client, self.link), request.words)
         except asyncio.CancelledError:
@@ -429,6 +442,10 @@ class AsciiServer:
         except Exception as exc:  # a server outlives a failing command; it is told
             self.log(f"{client.name} {request.text[:80]!r} failed:\n{traceback.format_exc()}")
             return error(f"internal error: {type(exc).__name__}: {exc}")
+        finally:
+            EDITOR_TIME.reset(token)
+            if spent.seconds > PACE_FROM_S:
+                client.paced_until = time.monotonic() + min(PACE * spent.seconds, PACE_MAX_S)
 
     # -- processes -------------------------------------------------------------------------------
 
