@@ -20,6 +20,7 @@ EXPERIMENT_MODULES: list[str] = [
     "app.experiment_cpg",
     "app.experiment_robust",
     "app.experiment_chemotaxis",
+    "app.experiment_thesis",
 ]
 
 

@@ -13,6 +13,8 @@ Two update rules, each told the change of the quality of the state ``delta_quali
   since two steps before.  ``adapt_eta=False`` keeps ``eta`` fixed, as the humanoid experiment does.
 
 Both keep ``u`` inside the command space box ``[low, high]^m`` (the wheels' and servos' limits).
+``u`` may carry leading batch axes (many robots or particles at once, ``sim.particles``), with
+``delta_quality`` one value per robot; ``eta`` then is per component of each robot.
 
 ``ChemotaxisPlayer`` plays a motion ``M(t)`` this way (6.2.7): the goal is the motion subsampled
 every ``T_q = 2^k * 3 ms`` (``M̄(t, T_q) = M(q T_q)`` for ``(q-1) T_q <= t < q T_q``), the distance
@@ -51,9 +53,10 @@ class ChemotaxisV1:
             raise ValueError(f"alpha, beta: expected non-negative coefficients, found {alpha}, {beta}")
         self.alpha, self.beta, self.rng, self.low, self.high = alpha, beta, rng, low, high
 
-    def step(self, delta_quality: float) -> np.ndarray:
-        norm = float(np.linalg.norm(self.u))
-        bias = np.sign(delta_quality) * self.u / norm if norm > 0 else np.zeros_like(self.u)
+    def step(self, delta_quality: float | np.ndarray) -> np.ndarray:
+        norm = np.linalg.norm(self.u, axis=-1, keepdims=True)
+        sign = np.sign(np.asarray(delta_quality, float))[..., None]
+        bias = np.divide(sign * self.u, norm, out=np.zeros_like(self.u), where=norm > 0)
         noise = self.rng.standard_normal(self.u.shape)
         self.u = np.clip(self.u + self.alpha * bias + self.beta * noise, self.low, self.high)
         return self.u
@@ -76,12 +79,16 @@ class ChemotaxisV2:
         self._u_before = self.u.copy()  # u_{t-1}
         self._variance_before = np.full(self.u.shape, np.inf)  # sigma_{t-2}, at the last odd t
 
-    def step(self, delta_quality: float) -> np.ndarray:
+    def step(self, delta_quality: float | np.ndarray) -> np.ndarray:
         u, eta = self.u, self.eta
-        if delta_quality >= 0:  # Eq. 6.2
+        better = (np.asarray(delta_quality, float) >= 0)[..., None]  # Eq. 6.2
+        if better.all():
             following = u + eta * self.rng.standard_normal(u.shape)
-        else:
+        elif not better.any():
             following = self.rng.uniform(self.low, self.high, u.shape)
+        else:
+            following = np.where(better, u + eta * self.rng.standard_normal(u.shape),
+                                 self.rng.uniform(self.low, self.high, u.shape))
         if self.adapt_eta and self.t % 2 == 1:
             variance = (u - self._u_before) ** 2 / 2  # Eq. 6.4, two samples
             flip = variance >= self._variance_before  # Eq. 6.5

@@ -44,16 +44,33 @@ class RecordedRun:
         return max(0, round(self.result.fall_time_s / self.result.sim_time_s * len(self.cycle_times_s)) - 1)
 
 
+@dataclass(frozen=True)
+class RecordingTask(RolloutTask):
+    """A ``RolloutTask`` whose run may start with a small random push: ``start_push_m_s``, the
+    standard deviation of a horizontal velocity given to the base after the first tick (drawn
+    from the run's seed).  Our simulation is deterministic, so plain runs of a motion on the floor
+    are identical; the thesis's differed ("numerical approximations, random generation of the
+    contact points ... prevents the various executions from being identical", 6.1.4), and a push
+    of a few mm/s is how its 100 plain runs are made to differ here."""
+
+    start_push_m_s: float = 0.0
+
+
 def recorded_rollout(task: RolloutTask) -> RecordedRun:
     """Run ``task`` (an open-loop motion, with or without noise) and record what it sensed."""
     sim, policy, start = prepared(task)
     times, postures, touch, commands, inclinations = [], [], [], [], []
+    push = getattr(task, "start_push_m_s", 0.0)
+    pushed = [push <= 0]
 
     # the servo target of the motion itself at the recorded time, without the noise that makes
     # the runs differ: a node's command is then the motion's, not one run's noisy draw frozen in
     nominal = getattr(policy, "policy", policy)
 
     def record(simulation, t):
+        if not pushed[0]:
+            pushed[0] = True
+            simulation.data.qvel[:2] += np.random.default_rng([task.seed, 614]).normal(0.0, push, 2)
         motion_time = policy.playback_time(t)
         times.append(motion_time)
         postures.append(simulation.posture())
@@ -72,10 +89,11 @@ GRAPH_TERRAIN_TAG = 6143  # keeps the terrains of the graph's runs apart from th
 
 
 def graph_tasks(robot: str, motion_path: str | Path, env: Environment, runs: int, duration_s: float, seed: int,
-                noise: bool = True, fresh_terrain: bool = False) -> list[RolloutTask]:
+                noise: bool = True, fresh_terrain: bool = False, start_push_m_s: float = 0.0) -> list[RolloutTask]:
     """The ``runs`` recorded runs of the offline phase, seeds ``seed``, ``seed + 1``, ...;
-    ``fresh_terrain``: each run on rough tiles of its own (``terrain_seed``)."""
-    base = RolloutTask(robot, str(motion_path), env, duration_s, noise=noise)
+    ``fresh_terrain``: each run on rough tiles of its own (``terrain_seed``); ``start_push_m_s``:
+    each run starts with a small push of its own (``RecordingTask``)."""
+    base = RecordingTask(robot, str(motion_path), env, duration_s, noise=noise, start_push_m_s=start_push_m_s)
     return [replace(base, seed=seed + k, env=replace(env, rough_seed=terrain_seed(seed, k)) if fresh_terrain else env)
             for k in range(runs)]
 
@@ -89,15 +107,17 @@ def build_motion_graph(robot, motion_path: str | Path, env: Environment | None =
                        duration_s: float = GRAPH_RUN_S, seed: int = 0, noise: bool = True, workers: int | None = None,
                        scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
                        cancelled: Callable[[], bool] | None = None, fresh_terrain: bool = False,
-                       fall_statistics: bool = False, **options) -> MotionGraph:
+                       fall_statistics: bool = False, start_push_m_s: float = 0.0, **options) -> MotionGraph:
     """The motion graph of the motion file ``motion_path`` for ``robot`` (a ``RobotModel``; its
     name or folder is what the workers load) from ``runs`` recorded runs of ``duration_s`` on
     ``env`` (the reference floor by default; ``fresh_terrain``: rough tiles of its own for each
     run), through ``run_tasks``; ``fall_statistics``: with the runs' inclinations and falls, so that the
-    graph knows where falls begin (version 2).  ``options``: delta and the scales of ``MotionGraph``."""
+    graph knows where falls begin (version 2); ``start_push_m_s``: see ``RecordingTask``.
+    ``options``: delta and the scales of ``MotionGraph``."""
     motion = load_motion(motion_path, robot.joint_names)
     spec = robot_spec(robot)
-    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise, fresh_terrain)
+    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise, fresh_terrain,
+                        start_push_m_s)
     recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
                          cancelled=cancelled)
     falls = [(r.inclination_rad, r.fall_index()) if fall_statistics else () for r in recorded]

@@ -1,7 +1,8 @@
 """Thesis 6.1.4 as written: the crawl's motion graph built from ``graph_runs`` plain open-loop runs
-(no added noise) on the flat floor, then open loop, Algorithm 1 as written (``GraphPlayer(...,
-algorithm="thesis")``) and our improved player on the six conditions of 6.1.4.1-6.1.4.3, each
-run measured as the thesis does (``sim.thesis_runs``: the mean of v(t) over T = 4 s, the roll's
+(no added servo noise; each starts with a push of ~1 cm/s of its own, since our simulation is
+deterministic and the thesis's runs differed) on the flat floor, then open loop, Algorithm 1 as
+written (``GraphPlayer(..., algorithm="thesis")``) and our improved player on the six conditions
+of 6.1.4.1-6.1.4.3, each run measured as the thesis does (``sim.thesis_runs``: the mean of v(t) over T = 4 s, the roll's
 variance).  Qt-free; every run is a task of ``sim.runner.run_tasks``.
 
 Conditions: ``flat``, ``friction:0.1``, ``mass:0.5``, ``slope:20``, ``rough`` (tiles of their
@@ -33,6 +34,7 @@ class Settings:
     runs: int = 10
     duration_s: float = 240.0  # "measured over 4 minutes"
     noisy_runs: int = 30  # 6.1.4.3: 30 runs
+    start_push_m_s: float = 0.01  # each graph run starts with a push of its own (sim.motion_graph_runs.RecordingTask)
     seed: int = 0
     conditions: tuple[str, ...] = CONDITIONS
 
@@ -55,7 +57,8 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
     motion = load_motion(motion_path, robot.joint_names)
     graph = build_motion_graph(robot, motion_path, Environment(), runs=settings.graph_runs,
                                duration_s=settings.graph_duration_s, seed=settings.seed, noise=False,
-                               workers=workers, scheduler=scheduler, progress=progress)
+                               workers=workers, scheduler=scheduler, progress=progress,
+                               start_push_m_s=settings.start_push_m_s)
     literal, improved = GraphPlayer(graph, algorithm="thesis"), GraphPlayer(graph)
     spec = robot_spec(robot)
     tasks, counts = [], []
@@ -78,7 +81,15 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
         at += 3 * count
         rows.append(summarise(condition, [mine[p::3] for p in range(3)]))
     return {"graph_runs": graph.runs, "nodes": graph.n_nodes, "edges": graph.n_edges,
-            "duration_s": settings.duration_s, "graph_duration_s": settings.graph_duration_s, "rows": rows}
+            "duration_s": settings.duration_s, "graph_duration_s": settings.graph_duration_s,
+            "start_push_m_s": settings.start_push_m_s, "loops": two_node_loops(graph), "rows": rows}
+
+
+def two_node_loops(graph) -> list[list[int]]:
+    """Pairs of nodes whose heaviest outgoing edges lead to each other (Algorithm 1 as written
+    goes back and forth between them for ever)."""
+    heads, _ = graph.best_edges(prefer_forward=False)
+    return [[a, int(b)] for a, b in enumerate(heads) if b > a and heads[b] == a]
 
 
 def summarise(condition: str, per_player: list[list]) -> dict:

@@ -1,0 +1,207 @@
+"""The report of ``main.py experiment thesis``: ``docs/thesis-results.md``, the thesis's numbers
+beside ours, the command that measured each, and what differs in how ours were made.  No Qt.
+
+Every number of ours in the file comes from ``results`` (what the run measured); the notes say
+what is known about the method whatever the run measured (the robot, the constants the thesis
+does not give, what was tried).
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+from pathlib import Path
+
+from robot.atomic import write_atomic
+
+UNDONE = """## Not run by this command
+
+- **Chapter 3, Table 3.1 as a full 3x3**: the sample sessions still have one motion per simulated
+  user, so the cross-motion rows cannot be measured.
+- **The amplitude and phase rules on m = Re z + o** (Eq. 5.1, offset included): robot/cpg_touch.py
+  takes them on Re z (the swing about the offset); not changed here.
+"""
+
+def _fmt(value, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _ratio(a, b) -> str:
+    return "-" if a is None or b in (None, 0) else f"{a / b:.0%}"
+
+
+def _command(size: str, part: str) -> str:
+    flag = {"full": "", "quick": " --quick", "tiny": " --tiny"}[size]
+    return f"`main.py experiment thesis{flag} --only {part}`"
+
+
+def robust_section(out: dict, size: str) -> list[str]:
+    s = out["size"]
+    lines = ["## 6.1.4 Motion graph: the keyframe crawl, open loop and replayed from its graph", "",
+             f"Command: {_command(size, 'robust')} ({out['wall_s']:g} s). Graph from {out['graph_runs']} plain "
+             f"open-loop runs of {s['graph_duration_s']:g} s on the flat floor (thesis: 100): {out['nodes']} nodes, "
+             f"{out['edges']} edges (thesis: 66 and 158). Runs of {s['duration_s']:g} s (thesis: 4 minutes), "
+             f"{s['runs']} per player and condition ({s['noisy_runs']} with noise; thesis: 30), speed = the mean "
+             f"of v(t) over T = 4 s of the centre of mass, as 6.1.4 defines it.", "",
+             "| condition | thesis open / graph cm/s | thesis ratio | ours open loop | Algorithm 1 as written | "
+             "ratio | improved player | ratio | falls (open / written / improved) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in out["rows"]:
+        lines.append(
+            f"| {r['condition']} | {_fmt(r['thesis_open_loop_cm_s'])} / {_fmt(r['thesis_graph_cm_s'])} | "
+            f"{_ratio(r['thesis_graph_cm_s'], r['thesis_open_loop_cm_s'])} | {_fmt(r['open_loop_cm_s'])} | "
+            f"{_fmt(r['literal_graph_cm_s'])} | {_ratio(r['literal_graph_cm_s'], r['open_loop_cm_s'])} | "
+            f"{_fmt(r['improved_graph_cm_s'])} | {_ratio(r['improved_graph_cm_s'], r['open_loop_cm_s'])} | "
+            f"{r['open_loop_falls']} / {r['literal_graph_falls']} / {r['improved_graph_falls']} |")
+    flat = next((r for r in out["rows"] if r["condition"] == "flat"), None)
+    if flat:
+        lines += ["", f"Roll variance on the flat floor (6.1.4.1), rad^2: thesis 0.0084 open loop, 0.0047 graph; "
+                      f"ours {_fmt(flat['open_loop_roll_var_rad2'], 4)} open loop, "
+                      f"{_fmt(flat['literal_graph_roll_var_rad2'], 4)} as written, "
+                      f"{_fmt(flat['improved_graph_roll_var_rad2'], 4)} improved."]
+    lines += ["", "Why ours differ:", "",
+              "- The robot is the bundled vision4g model in MuJoCo, not the thesis's M3-Neony in its own "
+              "simulator, and the crawl is our keyframe crawl (`resources/motions/crawl.json`), not its.",
+              "- Our simulation is deterministic: plain open-loop runs on the flat floor are identical (the "
+              "thesis's differed through its simulator's contact generation), so each graph run starts with a "
+              f"random horizontal push of {100 * out['start_push_m_s']:g} cm/s (standard deviation) of its own. "
+              "The runs still pass through nearly the same states: the graph has the nodes of about one run.",
+              "- Algorithm 1 as written follows the heaviest edge whichever way it goes: in this graph the "
+              f"node pairs {out['loops'] or 'none'} have their heaviest edges pointing at each other (the runs "
+              "chattered across the border of two nodes more often than they left it), and the player, once "
+              "there, goes back and forth between them: that is why it hardly moves.",
+              "- Algorithm 1 as written commands the nodes' sensed angles; our servos sag under load, so those "
+              "targets play a weaker crawl than the motion that made the graph. Its heaviest edge may lead back "
+              "in time where a run chattered across a node border, and replaying that edge loops between two "
+              "nodes; its virtual time jumps to the aim's time, and deciding at every tick "
+              "(`GraphPlayer(..., algorithm='thesis', every_tick=True)`) makes t* race through the cycle. "
+              "The improved player (the default) keeps the edge forward, commands the motion's own servo "
+              "targets and moves the state's time toward t* over the command (robot/motion_graph_player.py).",
+              "- Slope 20 degrees: our crawl slides down the slope whichever player plays it.", ""]
+    return lines
+
+
+THESIS_CHEMOTAXIS = {("flat", "open_loop"): 5.40, ("rough", "open_loop"): 1.16, ("flat", "v2"): 3.76,
+                     ("rough", "v2"): 2.07}
+
+
+def chemotaxis_section(out: dict, size: str) -> list[str]:
+    s = out["size"]
+    lines = ["## 6.2.7 Chemotaxis on the humanoid: the touch-made CPG crawl at a 3 ms tick", "",
+             f"Command: {_command(size, 'chemotaxis')} ({out['wall_s']:g} s). The player of `sim/chemotaxis.py` "
+             f"(v2, eta fixed) every 3 ms of simulated time (physics at 1 ms), T_q = 2^k * 3 ms, the reference "
+             f"the CPG crawl made by touches (`resources/motions/crawl.cpg.json`); {s['runs']} runs of "
+             f"{s['duration_s']:g} s per setting (thesis: 50 runs of 5 minutes). Distance = how far the base "
+             f"moved on the floor; the thesis's distances are for 5 minutes, ours for the run's length, so "
+             f"compare the ratios to open loop.", "",
+             "| env | player | k | eta | ours m | ours / open loop | thesis m (5 min) | thesis / open loop |",
+             "|---|---|---|---|---|---|---|---|"]
+    open_loop = {r["env"]: r["mean_distance_m"] for r in out["rows"] if r["player"] == "open_loop"}
+    for r in out["rows"]:
+        thesis = None
+        if r["player"] == "open_loop" or (r["k"] == 6 and r["eta"] == 0.005):
+            thesis = THESIS_CHEMOTAXIS.get((r["env"], r["player"]))
+        thesis_open = THESIS_CHEMOTAXIS[(r["env"], "open_loop")]
+        eta = "-" if r["eta"] is None else f"{r['eta']:g}"
+        lines.append(f"| {r['env']} | {r['player']} | {'-' if r['k'] is None else r['k']} | {eta} | "
+                     f"{_fmt(r['mean_distance_m'], 3)} | {_ratio(r['mean_distance_m'], open_loop.get(r['env']))} | "
+                     f"{_fmt(thesis)} | {_ratio(thesis, thesis_open) if thesis else '-'} |")
+    lines += ["", "Why ours differ: the thesis does not say what the humanoid's command u is; here it is an "
+                  "offset of at most 0.1 rad on the motion's targets (sim/chemotaxis.py says what else was tried). "
+                  "The crawl is ours (vision4g, made by the simulated touch user), not the thesis's 1162 ms crawl.", ""]
+    return lines
+
+
+def particles_section(out: dict, size: str) -> list[str]:
+    s = out["size"]
+    lines = ["## 6.2.2-6.2.7 Particle experiments (numpy)", "",
+             f"Command: {_command(size, 'particles')} ({out['wall_s']:g} s); {s['count']} particles per setting "
+             f"(thesis: 10^4-10^5), {s['steps']} steps (Figs. 6.10, 6.19) and {s['long_steps']} (the others; "
+             "thesis 10^4). The thesis shows these as figures without tables; what each shows is beside ours.", "",
+             "| figure | thesis shows | ours |", "|---|---|---|"]
+    bias = ", ".join(f"beta {b:g}: {d:.2f}" for b, d in out["bias_noise"])
+    lines.append(f"| 6.10 v1, alpha 0.01, distance toward the goal in {s['steps']} steps from [10, 10] "
+                 f"(thesis 1000) | a peak at beta about 0.66 (too little or too much noise is worse) | {bias} |")
+    heading = ", ".join(f"eta {e:g}: psi {p:.2f}, var {v:.2f}" for e, p, v in out["heading_noise"])
+    lines.append(f"| 6.19 v2 on a heading command: performance psi and the variance of u per eta | the best "
+                 f"psi where the variance of u is least | {heading} |")
+    nl = out["nonlinear"]
+    lines.append(f"| 6.20 nonlinear f(u): distance toward the goal | v2 higher than v1 | v1 {nl['v1']:.3f}, "
+                 f"v2 {nl['v2']:.3f} |")
+    dead = ", ".join(f"d {r['d']}: v1 {r['v1_mean']:.2f}, v2 {r['v2_mean']:.2f}" for r in out["dead_time"])
+    lines.append(f"| 6.21 dead time d | v1 drops at once for d >= 1, v2 degrades slowly and stays > 0 | {dead} |")
+    low = ", ".join(f"rho {r['rho']:g}: v1 {r['v1_mean']:.2f}, v2 {r['v2_mean']:.2f}" for r in out["low_pass"])
+    lines.append(f"| 6.22 low-pass filter rho | v1 near 0 by rho = 3; v2 better everywhere, rising past 2.4 | "
+                 f"{low} |")
+    dims = ", ".join(f"p {p}: {d:.3f}" for p, d in out["dimensions"])
+    lines.append(f"| 6.24 v2 in p dimensions | reasonably high even for large p | {dims} |")
+    lines += ["", "Why ours differ: the thesis does not give the bounds of u, the v1 coefficients of Figs. "
+                  "6.20-6.22, nor v2's initial eta; ours are in sim/particles.py. With u bounded to a box and "
+                  "the start on the box's diagonal, v1's bias pins u to the corner that points at the goal, "
+                  "which is why our v1 does not suffer from the dead time as the thesis's did.", ""]
+    return lines
+
+
+def wheeled_section(out: dict, size: str) -> list[str]:
+    s = out["size"]
+    lines = ["## 6.2.3 and 6.2.6 The wheeled robot (numpy kinematics)", "",
+             f"Command: {_command(size, 'wheeled')} ({out['wall_s']:g} s); {s['targets']} target directions "
+             f"(thesis 128), {s['duration_s']:g} simulated s (thesis 20000). Touching = fraction of the time "
+             "spent against the target. Thesis (Fig. 6.14 f): the best alpha/beta is about 3 undamaged and "
+             "with the camera obscured, 2 with the larger wheel, 2.5 with the turned axle, 5 with the "
+             "uncontrollable wheel; Fig. 6.23: v2 reaches the target faster than the best v1 in most "
+             "conditions, v1 better with the uncontrollable wheel.", "",
+             "| damage | v1 touching per alpha/beta | best alpha/beta | v2 touching | v2 median periods to touch |",
+             "|---|---|---|---|---|"]
+    for damage, sweep in out["sweeps"].items():
+        cells = ", ".join(f"{r['alpha'] / r['beta']:.0f}: {r['touching_fraction']:.3f}" for r in sweep)
+        best = max(sweep, key=lambda r: r["touching_fraction"])
+        best_text = f"{best['alpha'] / best['beta']:.0f}" if best["touching_fraction"] > 0 else "-"
+        v2 = out["v2"][damage]
+        lines.append(f"| {damage} | {cells} | {best_text} | {v2['touching_fraction']:.3f} | "
+                     f"{v2['median_periods_to_touch']:g} |")
+    lines += ["", "Why ours differ: a kinematic model, not ODE; the wheel size, track, camera model and the "
+                  "black sector are ours (sim/wheeled.py), and the thesis's alpha and beta axes are not given "
+                  "numerically, so ours sweeps alpha/beta at beta = 0.05 rad/s.", ""]
+    return lines
+
+
+def cpg_section(out: dict, size: str) -> list[str]:
+    s = out["size"]
+    lines = ["## 5.5 CPG crawls: the genetic algorithm against touch", "",
+             f"Command: {_command(size, 'cpg')} ({out['wall_s']:g} s). GA: population {s['population']}, "
+             f"{s['generations']} generations, fitness the speed over {s['trial_s']:g} s (thesis: 20, 60, one "
+             "minute), roulette selection, no elitism, mutation probability 1. The simulated touch user of "
+             "sim/cpg_user.py from the resting network"
+             + (f", {s['rounds']} rounds of {s['candidates']} tries" if s["rounds"] else "")
+             + f". Every trial through the collision prevention of 5.4; each crawl measured over {s['check_s']:g} s.",
+             "", "| crawl | touches | speed cm/s | roll range deg | pitch range deg | fell | would collide "
+                 "without prevention | thesis roll / pitch |", "|---|---|---|---|---|---|---|---|"]
+    thesis = {"ga": "34.7 / 23.9"}
+    for r in out["rows"]:
+        lines.append(f"| {r['maker']} | {r['touches']} | {_fmt(r['speed_cm_s'])} | {_fmt(r['roll_range_deg'], 1)} | "
+                     f"{_fmt(r['pitch_range_deg'], 1)} | {'yes' if r['fell'] else 'no'} | "
+                     f"{'yes' if r['colliding_without_prevention'] else 'no'} | "
+                     f"{thesis.get(r['maker'], '15.4 / 14.5 (a person, 120 touches)')} |")
+    lines += ["", "Why ours differ: the thesis's touch crawl was made by a person, who sees more than speed; "
+                  "ours by a simulated user, scored either as the GA is (speed, falls) or with a price on "
+                  "wobbling, so whether touch gives the smoother crawl is measured (the GA's row against the "
+                  "speed-only user's), not built in. The robot is vision4g, not M3-Neony.", ""]
+    return lines
+
+
+def write_report(results: dict, path: Path) -> None:
+    size = results["size"]
+    lines = ["# The thesis's experiments, run as the thesis ran them", "",
+             f"Written by `main.py experiment thesis{'' if size == 'full' else ' --' + size}` on "
+             f"{datetime.date.today().isoformat()} (seed {results['seed']}). Size: **{size}**"
+             + (" (smaller and shorter runs than the thesis's: indicative only)" if size != "full" else "")
+             + ". The robot is vision4g in MuJoCo; the thesis's is M3-Neony in its own simulator.", ""]
+    sections = {"robust": robust_section, "chemotaxis": chemotaxis_section, "particles": particles_section,
+                "wheeled": wheeled_section, "cpg": cpg_section}
+    for part, out in results["parts"].items():
+        lines += sections[part](out, size)
+    lines += [UNDONE]
+    write_atomic(path, "\n".join(lines).rstrip() + "\n")
