@@ -5,9 +5,10 @@
   the thesis's 110 ms for a scan of the 90 sensors and with the same cycle with no wire time;
 - each bus servo protocol: write 20 targets and read 20 positions the way its backend does
   (DYNAMIXEL and FEETECH: one SYNC WRITE and one SYNC READ; Hiwonder: a MOVE_TIME_WRITE and a
-  POS_READ per servo), compared with the wire-time limit computed in the same run: the bytes
-  both ways at 10 bits a byte plus the servos' return delays (set to 0, as a tuned robot has
-  them); the goal is at most 1.5x that limit.
+  POS_READ per servo) against ``main.py emulate --protocol ... --baud ...`` in its own process,
+  compared with the wire-time limit computed in the same run: the bytes both ways at 10 bits a
+  byte (the servos' return delays set to 0, as a tuned robot has them); the goal is at most 1.5x
+  that limit.
 
     .venv/bin/python benchmarks/serial_cycle.py [--cycles N]
 """
@@ -15,7 +16,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -34,6 +37,7 @@ from robot.serial import hiwonder as hw
 from robot.serial import ticks
 from robot.serial.ascii_backend import AsciiLink
 
+ROOT = Path(__file__).resolve().parent.parent
 THESIS_SCAN_MS = 110.0
 BUS_SERVOS = 20
 GOAL_RATIO = 1.5
@@ -76,17 +80,40 @@ def _read_all(port, buffer: bytearray, split, count: int) -> list[bytes]:
     return found
 
 
+@contextlib.contextmanager
+def emulated_bus(protocol: str, baud: int | None):
+    """``main.py emulate --protocol PROTOCOL`` in its own process, as the servos are not in the
+    host's; yields the pty path."""
+    command = [sys.executable, str(ROOT / "main.py"), "emulate", "--protocol", protocol, "--robot", "vision4g"]
+    process = subprocess.Popen(command + (["--baud", str(baud)] if baud else []), stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+    try:
+        yield process.stdout.readline().strip()
+    finally:
+        process.terminate()
+        process.wait(10)
+
+
+def _no_return_delay(port, protocol: str, ids: list[int]) -> None:
+    """Set the DYNAMIXELs' return delay to 0 (its factory 500 us), as a tuned robot has it."""
+    if protocol != "dynamixel":
+        return  # FEETECH: 0 from the factory; Hiwonder: none to set
+    bus = dx.DynamixelBus(port, 0.5)
+    for servo_id in ids:
+        bus.send(dx.torque(servo_id, False), [servo_id])
+        bus.send(dx.write(servo_id, 9, b"\x00"), [servo_id])
+        bus.send(dx.torque(servo_id, True), [servo_id])
+
+
 def bus_cycle_ms(protocol: str, baud: int | None, cycles: int) -> tuple[float, float]:
     """(median measured cycle, wire-time limit) in ms for ``protocol`` at ``baud`` (None: no wire
     time modelled, the software's own cost)."""
     ticks_per_turn = hw.TICKS_PER_TURN if protocol == "hiwonder" else 4096
     robot, servos = bus_robot(ticks_per_turn)
     ids = [s.id for s in servos]
-    with PtyEmulator(EmulatedRobot(robot, scan_s=0.0), baud=baud, protocol=protocol) as server:
-        tables = getattr(server.bus, "tables", [])
-        for table in tables:  # no return delay, as a tuned robot has
-            table.set("return_delay_time" if protocol == "dynamixel" else "return_delay", 0)
-        port = serial.serial_for_url(server.device, baudrate=baud or 1_000_000, timeout=0.005)
+    with emulated_bus(protocol, baud) as device:
+        port = serial.serial_for_url(device, baudrate=baud or 1_000_000, timeout=0.005)
+        _no_return_delay(port, protocol, ids)
         buffer, samples, wire_bytes = bytearray(), [], 0
         for k in range(cycles):
             angles = robot.default_posture[:BUS_SERVOS] + 0.2 * np.sin(k / 5)
