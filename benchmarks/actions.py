@@ -13,7 +13,9 @@ method: actions by touch over actions by sliders for the same edits after 150 an
 teaching, against one drag per joint each edit changed), taught meanings per touch in the last
 third (and the share of those answered by a picked alternative), taught meanings until the probe
 error halves ("-": never), and the final probe error (degrees).  ``default+picks`` is ``default``
-with the user looking at its ``PICKS`` ranked alternatives before the sliders.  Means over the seeds.
+with the user looking at its ``PICKS`` ranked alternatives before the sliders; ``perfect`` answers
+every touch with what the teacher means: the fewest actions by touch the teacher's habits allow,
+whatever the interpreter.  Means over the seeds.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from app.experiment_cmd import positive  # noqa: E402
 from interpret.compared_sessions import action_session, robot_of, teachers  # noqa: E402
 from sim.runner import run_tasks  # noqa: E402
 
-METHODS = ("kernel", "ridge", "nadaraya-watson", "default", "default+picks")
+METHODS = ("kernel", "ridge", "nadaraya-watson", "default", "default+picks", "perfect")
 PICKS = 3
 LENGTHS = (150, 300)
 
@@ -57,11 +59,13 @@ def actions(spec, edits, n_probes, seeds, only=None, methods=METHODS, workers=No
     header = " ".join(f"{'@' + str(n):>6s}" for n in lengths)
     print(f"{'teacher':12s} {'method':16s} {header} {'taught':>7s} {'picked':>7s} {'to 50%':>7s} {'final':>6s}")
     summary: dict[str, list[float]] = {label: [] for label in methods}
+    last_third: dict[str, list[float]] = {label: [] for label in methods}
     for name in names:
         for label in methods:
             cs = [curves[_task(spec, name, seed, label, edits, n_probes)] for seed in seeds]
             ratios = [float(np.mean([c.action_ratio(n) for c in cs])) for n in lengths]
             summary[label].append(ratios[-1])
+            last_third[label].append(float(np.mean([c.taught_ratio(2) for c in cs])))
             reach = [c.taught_to_reach(0.5) for c in cs]
             to_half = "-" if any(r is None for r in reach) else f"{np.mean(reach):.0f}"
             print(f"{name:12s} {label:16s} " + " ".join(f"{r:6.2f}" for r in ratios)
@@ -70,7 +74,8 @@ def actions(spec, edits, n_probes, seeds, only=None, methods=METHODS, workers=No
     print(f"\nactions by touch / by sliders after {lengths[-1]} edits, over the teachers:")
     for label, values in summary.items():
         print(f"  {label:16s} mean {np.mean(values):.2f}, worst {np.max(values):.2f} "
-              f"({names[int(np.argmax(values))]})")
+              f"({names[int(np.argmax(values))]}); taught per touch in the last third: worst "
+              f"{np.max(last_third[label]):.2f} ({names[int(np.argmax(last_third[label]))]})")
 
 
 def main() -> None:

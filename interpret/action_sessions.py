@@ -15,6 +15,8 @@ with every user action counted:
   the posture it started from to the one it ended at).
 
 A touch answered by a picked alternative is taught (it stores an example) but costs no slider.
+With ``interpreter`` None the answers are what the teacher means (a perfect interpreter): the
+fewest actions by touch this teacher's habits allow (the probe error is then 0).
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def run_action_session(teacher: Teacher, interpreter, targets: Sequence[np.ndarr
     def score() -> None:
         curve.edits.append(len(curve.was_taught))
         curve.taught.append(taught)
-        curve.error_deg.append(probe_error_deg(interpreter, probes))
+        curve.error_deg.append(0.0 if interpreter is None else probe_error_deg(interpreter, probes))
 
     score()
     target_index, on_target, stalls = 0, 0, 0
@@ -88,8 +90,12 @@ def run_action_session(teacher: Teacher, interpreter, targets: Sequence[np.ndarr
                 raise RuntimeError(f"teacher {teacher.name}: no touch toward any target")
             continue
         stalls, on_target = 0, on_target + 1
-        context = interpreter.context(current)
-        result = robot.clamp(current + interpreter.interpret(intent.touch, context))
+        if interpreter is None:
+            context, answer = None, intent.delta
+        else:
+            context = interpreter.context(current)
+            answer = interpreter.interpret(intent.touch, context)
+        result = robot.clamp(current + answer)
         touch_actions += 1
         accepted = teacher.accepts(current, result, intent)
         picked = False

@@ -60,12 +60,14 @@ def session(task: tuple) -> tuple[Curve, list[tuple[float, bool]]]:
 
 def action_session(task: tuple) -> ActionCurve:
     """One seeded session counting the user's actions (interpret.action_sessions): (robot, teacher
-    name, seed, method, edits, probes, score every, picks) -> its ActionCurve."""
+    name, seed, method ("perfect": answers what the teacher means), edits, probes, score every,
+    picks) -> its ActionCurve."""
     spec, name, seed, method, edits, n_probes, score_every, picks = task
     robot = robot_of(spec)
     probes = probes_of(robot, name, seed, n_probes)
     teacher = teachers(robot, seed)[name]
-    interpreter = make(method, robot.n_sensors, robot.n_joints, **robot_options(robot))
+    interpreter = None if method == "perfect" else make(method, robot.n_sensors, robot.n_joints,
+                                                        **robot_options(robot))
     return run_action_session(teacher, interpreter, session_targets(teacher, edits, seed), probes, edits,
                               score_every, picks)
 

@@ -89,6 +89,13 @@ What it changes from the thesis kernel, each kept because it measured better
    pairs gained 0.4-0.9 degrees but mixed lost up to 0.29 (one seed 1.4).  Over 12 whole
    sessions, pairs' mean probe error fell from 2.96 to 2.80 degrees; on neony (2 seeds), from
    5.22 to 4.89, its final error from 4.45 to 3.02, below ridge's 3.66.
+11. One face, two meanings (interpret.context_split): where the examples of one taught set
+   fall into two groups of changes pointing different ways, and one context component (a joint,
+   the orientation) puts each group on its own side of a threshold (or every example of one group
+   came after every one of the other: the user changed their mind), the query is answered by the
+   examples of its side (of the latest group) alone, and mirror images of the set do not answer:
+   the thesis's C4.5 finding that users switch a touch's meaning on a joint, as a switch instead
+   of an average of the two.
 
 Confidence: the share of the pressed intensity that the answer has grounds for, face by face.
 A taught set (those of item 9 times their trust) counts as sure as S = support * agreement:
@@ -118,6 +125,7 @@ from typing import NamedTuple
 import numpy as np
 
 from interpret.alternatives import AlternativeRanks, Candidate
+from interpret.context_split import Split, find_split
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of
 from interpret.push_prior import PushPrior
 
@@ -141,6 +149,8 @@ GROWTH_AGREE = 0.7  # two changes compared for their sizes must point this close
 GROWTH_COMPARED = 64  # a taught example's size is compared with at most this many earlier ones of its set
 RESIDUAL_MIN = 2  # examples a face taught only with others needs before what they leave answers for it
 ALTERNATIVE_EXAMPLES = 4  # other taught examples of one covering set offered as alternatives
+SPLIT_MIN = 4  # examples of one set before a split of its meanings is looked for (item 11)
+SPLIT_MAX = 200  # the latest examples of a set a split is looked for in
 RESIDUAL_MAX = 6  # the most of them (the nearest) that answer; the search stops after as many whose rest is uncovered
 
 
@@ -161,6 +171,7 @@ class LocalMeaning:
         self._opposite = None if opposite is None else self._checked_opposite(opposite)
         self._neighbours = None if sensor_joints is None else _same_joints(np.asarray(sensor_joints, bool), n_sensors)
         self._ranks = AlternativeRanks()
+        self._splits: dict[int, tuple[int, Split | None]] = {}  # set id -> (its examples then, their split)
         self._opposition = [0.0, 0]  # (sum of cosines, count) comparing opposite faces
         self._growth = [0.0, 0.0]  # (sum of w x y, sum of w x^2): log size ratio y on log intensity ratio x
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
@@ -657,10 +668,15 @@ class LocalMeaning:
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
             rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]
+            split, switched = self._split(set_id, rows), None
+            if split is not None:  # two meanings taught here: those of the query's side (item 11)
+                keep = split.keep(rows, self._store._contexts[rows], context)
+                rows, switched = rows[keep], rows[~keep]
+                mirror_rows = mirror_rows[:0]
             trust = trust_of.get(set_id, 0.0) if len(mirror_rows) else 0.0
             parts.append(Part(sensors, np.concatenate([rows, mirror_rows]), len(rows), 1.0 if len(rows) else trust,
                               *self._weights(touch, context, sensors, rows, mirror_rows,
-                                            trust**2 if len(rows) else trust)))
+                                            trust**2 if len(rows) else trust), switched=switched))
             if used == wanted:
                 break
         return touch, parts, remaining
@@ -679,9 +695,9 @@ class LocalMeaning:
                     uncovered: np.ndarray) -> list[Candidate]:
         """The hypotheses' answers to a touch covered (``_parts``) by ``parts``: another taught
         example of a covering set in place of the set's answer (the latest first, then the closest
-        in intensity), the reverse of what the opposite faces were taught, what a taught
-        neighbouring face of the same part means, the push response, ridge, and the answer twice
-        or half as large."""
+        in intensity), the answer of the other side of a set's split, the reverse of what the
+        opposite faces were taught, what a taught neighbouring face of the same part means, the
+        push response, ridge, and the answer twice or half as large."""
         out = []
         for part in parts:
             if not len(part.rows):
@@ -692,6 +708,10 @@ class LocalMeaning:
             latest = [int(np.argmax(part.rows[: part.n_real]))] if part.n_real else []
             order = latest + [k for k in np.argsort(-part.prior, kind="stable").tolist() if k not in latest]
             out.extend(Candidate("examples", answer - own + changes[k]) for k in order[:ALTERNATIVE_EXAMPLES])
+            if part.switched is not None and len(part.switched):  # the meaning of the other side of a split
+                other = part.switched
+                weights = self._weights(touch, context, part.sensors, other, other[:0])
+                out.append(Candidate("switch", answer - own + part.sign * self._combine(other, len(other), *weights)))
         pressed = np.flatnonzero(touch > 0)
         no_ridge = np.zeros(self.n_sensors, dtype=bool)
         if self._opposite is not None and self._count:
@@ -721,6 +741,18 @@ class LocalMeaning:
             out.append(Candidate("ridge", touch @ ridge[: self.n_sensors] + context @ ridge[self.n_sensors:]))
         out.extend((Candidate("larger", 2 * answer), Candidate("smaller", 0.5 * answer)))
         return out
+
+    def _split(self, set_id: int, rows: np.ndarray) -> Split | None:
+        """The split of set ``set_id``'s examples ``rows`` (interpret.context_split), made again
+        when the set has new examples; sets of more than ``SPLIT_MAX`` examples use their latest."""
+        if len(rows) < SPLIT_MIN:
+            return None
+        known = self._splits.get(set_id)
+        if known is None or known[0] != len(rows):
+            recent = rows[-SPLIT_MAX:]
+            known = (len(rows), find_split(self._store._contexts[recent], self._store._deltas[recent], recent))
+            self._splits[set_id] = known
+        return known[1]
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers
@@ -825,7 +857,8 @@ class Part(NamedTuple):
     counts (1 with real examples, the mirror trust without); per row the intensity ``ratio`` (uncapped),
     the context distance ``d2`` and the ``prior``; and ``sign``, -1 for a part answered by the
     examples of the opposite faces; ``explained``, for a part answered by examples that also press
-    other faces, what of each example's change those faces explain (``_residual_part``)."""
+    other faces, what of each example's change those faces explain (``_residual_part``);
+    ``switched``, the set's examples on the other side of its split (item 11), left out."""
 
     sensors: np.ndarray
     rows: np.ndarray
@@ -836,6 +869,7 @@ class Part(NamedTuple):
     prior: np.ndarray
     sign: float = 1.0
     explained: np.ndarray | None = None
+    switched: np.ndarray | None = None
 
 
 class SetSensors:
