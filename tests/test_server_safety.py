@@ -67,12 +67,12 @@ class HeldFiles(MotionFiles):
 
 
 @contextmanager
-def serving(**config):
+def serving(tick_editor: bool = True, **config):
     editor = Editor("vision4g")
     backend = RecordingBackend(editor.robot)
     editor.robot_session.connect_backend(backend)
     logs: list[str] = []
-    server = AsciiServer(editor, ServerConfig(**config), log=logs.append)
+    server = AsciiServer(editor, ServerConfig(**config), tick_editor=tick_editor, log=logs.append)
     held = server.files = HeldFiles()
     server.logs = logs
     server.start_in_thread()
@@ -141,6 +141,16 @@ def test_a_stop_is_done_while_the_editor_thread_is_busy():
             assert stopper.call("D", "JR", 0)[0] == "JR"
             release.set()
             assert stopper.call("ZMO", "RESUME") == ["OK"]
+
+
+def test_a_stop_is_done_while_the_window_does_not_tick():
+    """Robot → Serve: the editor's calls wait for the window's timer; here nobody runs them (a
+    window busy saving), and the stop is still done."""
+    with serving(tick_editor=False) as (server, backend), client_of(server) as stopper:
+        assert stopper.call("ZMO", "STOP") == ["OK"]
+        assert held_still(backend, server.editor.robot_session.safety)
+        server.editor.calls.drain()  # the window's tick comes: the session's own stop follows
+        assert server.editor.robot_session.safety.stopped
 
 
 def test_a_stop_jumps_its_own_clients_queue(motion_file):
