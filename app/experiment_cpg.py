@@ -38,6 +38,9 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                        help="seconds the user watches the result at the end (default %(default)s)")
     touch.add_argument("--speed-only", action="store_true",
                        help="the user scores a try by its speed alone, as the GA does (no price on wobbling)")
+    touch.add_argument("--on-output", action="store_true",
+                       help="medium presses and taps by the thesis's rules on m = Re z + o (Eq. 5.1), not on the "
+                            "swing Re z")
     touch.add_argument("--out", metavar="FILE.cpg.json", help="write the motion made")
     touch.set_defaults(func=cmd_cpg_touch)
 
@@ -91,7 +94,7 @@ def cmd_cpg_touch(args: argparse.Namespace) -> int:
 
     dev = develop(robot, args.motion, rounds=rounds, candidates=candidates, trial_s=args.trial_seconds,
                   check_s=args.check_seconds, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
-                  speed_only=args.speed_only,
+                  speed_only=args.speed_only, on_output=args.on_output,
                   progress=progress if sys.stderr.isatty() else None)
     if not args.json and sys.stderr.isatty():
         sys.stderr.write("\n")

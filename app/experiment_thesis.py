@@ -173,12 +173,15 @@ def _cpg(size: dict, args) -> dict:
              "roll_range_deg": round(check.result.roll_range_deg, 2),
              "pitch_range_deg": round(check.result.pitch_range_deg, 2), "fell": check.result.fell,
              "colliding_without_prevention": check.colliding, "trials": ga.trials}]
-    for speed_only in (False, True):
+    users = {"touch, speed less a price on wobbling": (False, False), "touch, speed only": (True, False),
+             "touch, speed only, rules on m": (True, True)}
+    for maker, (speed_only, on_output) in users.items():
         dev = develop(robot, "crawl", rounds=size["rounds"] or SETTINGS["crawl"]["rounds"],
                       candidates=size["candidates"] or SETTINGS["crawl"]["candidates"], check_s=size["check_s"],
-                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, speed_only=speed_only)
+                      seed=args.seed, workers=args.workers, scheduler=args.scheduler, speed_only=speed_only,
+                      on_output=on_output)
         r = dev.trial.result
-        rows.append({"maker": "touch, speed only" if speed_only else "touch, speed less a price on wobbling",
+        rows.append({"maker": maker,
                      "touches": len(dev.touches), "speed_cm_s": round(100 * dev.trial.speed_m_s, 3),
                      "roll_range_deg": round(r.roll_range_deg, 2), "pitch_range_deg": round(r.pitch_range_deg, 2),
                      "fell": r.fell, "colliding_without_prevention": dev.trial.colliding, "trials": dev.tried})

@@ -18,8 +18,6 @@ UNDONE = """## Not run by this command
 
 - **Chapter 3, Table 3.1 as a full 3x3**: the sample sessions still have one motion per simulated
   user, so the cross-motion rows cannot be measured.
-- **The amplitude and phase rules on m = Re z + o** (Eq. 5.1, offset included): robot/cpg_touch.py
-  takes them on Re z (the swing about the offset); not changed here.
 """
 
 def _fmt(value, digits: int = 2) -> str:
@@ -188,7 +186,9 @@ def cpg_section(out: dict, size: str) -> list[str]:
     lines += ["", "Why ours differ: the thesis's touch crawl was made by a person, who sees more than speed; "
                   "ours by a simulated user, scored either as the GA is (speed, falls) or with a price on "
                   "wobbling, so whether touch gives the smoother crawl is measured (the GA's row against the "
-                  "speed-only user's), not built in. The robot is vision4g, not M3-Neony.", ""]
+                  "speed-only user's), not built in. The last row's user presses by the rules on m = Re z + o "
+                  "of Eq. 5.1 (robot/cpg_touch_output.py); the editor's protocol takes the medium press and the "
+                  "tap on the swing Re z. The robot is vision4g, not M3-Neony.", ""]
     return lines
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from robot.cpg import CpgMotion, CpgState
 from robot.cpg_touch import THETA_A, THETA_O, CpgTouch, apply_cpg_touch, touched_joint
+from robot.cpg_touch_output import apply_cpg_touch_on_output
 from sim.cpg_trials import Trial, TrialSpec, run_trial
 from sim.runner import run_tasks
 
@@ -75,6 +76,7 @@ class Goal:
     steady_first: bool = False  # on its feet: first make it stand steady (``steady_score``)
     quick_steps: int = 0  # up to this many frequency-multiple taps before an amplitude press (``quick``)
     speed_only: bool = False  # the score is the speed alone (``speed_only_goal``)
+    on_output: bool = False  # medium presses and taps by the rules on m (``robot.cpg_touch_output``)
 
 
 ARMS = ("RshoulderPitch", "RshoulderRoll", "RelbowRoll", "LshoulderPitch", "LshoulderRoll", "LelbowRoll")
@@ -116,6 +118,7 @@ class TouchPlan:
     moment: float
     repeats: int = 1
     mirror: str = ""
+    on_output: bool = False  # the protocol's rules on m (``Goal.on_output``)
 
 
 @dataclass
@@ -188,13 +191,16 @@ def mirrored_sensor(robot, sensor: str) -> str | None:
     return name if name in robot.sensor_index else None
 
 
-def press(robot, motion: CpgMotion, sensor: str, kind: str, moment: float) -> tuple[CpgMotion, str]:
-    """The motion after one press (through the protocol) and the protocol's description."""
+def press(robot, motion: CpgMotion, sensor: str, kind: str, moment: float,
+          on_output: bool = False) -> tuple[CpgMotion, str]:
+    """The motion after one press (through the protocol; ``on_output``: its amplitude and phase
+    rules on m, ``robot.cpg_touch_output``) and the protocol's description."""
     state = push_state(motion, moment % 1.0)
     tau, second = {"long": (LONG_PRESS, None), "medium": (MEDIUM_PRESS, None), "tap": (TAP, None),
                    "double-up": (TAP, MEDIUM_PRESS), "double-down": (TAP, TAP)}[kind]
     posture = robot.clamp(state.output(motion))
-    return apply_cpg_touch(motion, robot, None, CpgTouch(sensor, tau, second, state), posture, state)
+    apply = apply_cpg_touch_on_output if on_output else apply_cpg_touch
+    return apply(motion, robot, None, CpgTouch(sensor, tau, second, state), posture, state)
 
 
 def perform(robot, motion: CpgMotion, plan: TouchPlan) -> tuple[CpgMotion, list[str]]:
@@ -207,7 +213,7 @@ def perform(robot, motion: CpgMotion, plan: TouchPlan) -> tuple[CpgMotion, list[
     kinds = ["double-up"] * plan.repeats + ["medium"] if plan.kind == "quick" else [plan.kind] * plan.repeats
     for sensor, moment in presses:
         for kind in kinds:
-            edited, text = press(robot, motion, sensor, kind, moment)
+            edited, text = press(robot, motion, sensor, kind, moment, plan.on_output)
             if edited is not motion:
                 motion = edited
                 texts.append(text)
@@ -226,7 +232,8 @@ def candidate_plans(robot, goal: Goal, sensors: dict, rng: np.random.Generator, 
     for _ in range(count):
         moment = int(rng.integers(PUSH_MOMENTS)) / PUSH_MOMENTS
         if goal.torso_taps and rng.random() < 0.06:
-            plans.append(TouchPlan("bodyBack", "double-up" if rng.random() < 0.5 else "double-down", moment))
+            plans.append(TouchPlan("bodyBack", "double-up" if rng.random() < 0.5 else "double-down", moment,
+                                   on_output=goal.on_output))
             continue
         joint_sign = keys[int(rng.integers(len(keys)))]
         kind = kinds[int(rng.integers(len(kinds)))]
@@ -237,7 +244,7 @@ def candidate_plans(robot, goal: Goal, sensors: dict, rng: np.random.Generator, 
         else:
             repeats = 1
         mirror = ("", "same", "opposite")[int(rng.integers(3))]
-        plans.append(TouchPlan(sensors[joint_sign], kind, moment, repeats, mirror))
+        plans.append(TouchPlan(sensors[joint_sign], kind, moment, repeats, mirror, goal.on_output))
     return plans
 
 
@@ -257,12 +264,16 @@ def _kind(description: str) -> str:
 def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, patience: int = 6,
             trial_s: float | None = None, check_s: float = 15.0, seed: int = 0, workers: int | None = 1,
             scheduler: str | None = None, start_from: CpgMotion | None = None,
-            progress: Callable[[int, Development], None] | None = None, speed_only: bool = False) -> Development:
+            progress: Callable[[int, Development], None] | None = None, speed_only: bool = False,
+            on_output: bool = False) -> Development:
     """Develop ``goal`` from the resting CPG (or ``start_from``) by touches; see the module docstring.
-    ``speed_only``: the user scores a try as the GA does (``speed_only_goal``)."""
+    ``speed_only``: the user scores a try as the GA does (``speed_only_goal``); ``on_output``: the
+    touches follow the amplitude and phase rules on m (``robot.cpg_touch_output``)."""
     goal = GOALS[goal] if isinstance(goal, str) else goal
     if speed_only:
         goal = speed_only_goal(goal)
+    if on_output:
+        goal = dataclasses.replace(goal, on_output=True)
     trial_s = goal.trial_s if trial_s is None else trial_s
     rng = np.random.default_rng(seed)
     sensors = sensors_for(robot, goal)
