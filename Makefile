@@ -18,8 +18,10 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check .
 
+# Every benchmark, three runs of each that prints rows, one table in docs/benchmarks.md;
+# `make bench ARGS=--quick` for smaller runs (benchmarks/run_all.py says what each does).
 bench: $(STAMP)
-	@for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	$(PY) benchmarks/run_all.py $(ARGS)
 
 screenshot: $(STAMP)
 	$(PY) main.py screenshot docs/screenshot.png --motion resources/motions/kick.json --time 2.6 \

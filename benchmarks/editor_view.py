@@ -2,17 +2,22 @@
 cost of one edit on a long motion, and opening a very long motion.
 
 Each figure is printed with a baseline measured in the same process:
-- frame time and pick: against one plain MuJoCo render of the same model at the same size;
+- frame time and pick: against one plain MuJoCo render of the same model, the same size (an
+  offscreen buffer of the frame's size, as ours has), the same camera and scene flags (no
+  shadows), multisampled as ours; ours adds the overlays (skin patches, tints, the CoG marker);
 - touch-to-redraw: against the bare frame it includes;
 - start-up to first frame: against showing an empty QMainWindow;
 - one edit at 1,000 keyframes (the work every widget does at once; the 3D view only schedules its
   redraw) and opening 10,000 keyframes: against a bare redraw of the view.
 Targets: pick < 2 ms, touch-to-redraw < 50 ms, start-up < 3 s, an edit <= 5 ms at 1,000 keyframes,
 opening 10,000 keyframes <= 2 s.
+
+    .venv/bin/python benchmarks/editor_view.py [--rows] [--quick]
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -28,27 +33,42 @@ choose_gl_backend()
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from benchmarks.rows import Row, emit  # noqa: E402
 from benchmarks.timing import median_ms  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from sim.render import Overlays, RobotRenderer  # noqa: E402
 
 
-def plain_render_ms(robot, width, height, qpos):
-    renderer = mujoco.Renderer(robot.mj_model, height, width)
-    data = mujoco.MjData(robot.mj_model)
+def plain_render_ms(robot, width, height, qpos, camera, repeat):
+    """A bare MuJoCo frame of ``robot`` at ``qpos``: a buffer of the frame's size, ``camera``, no shadows."""
+    model = robot.mj_model
+    size = model.vis.global_
+    previous = int(size.offwidth), int(size.offheight)
+    size.offwidth, size.offheight = width, height
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    finally:
+        size.offwidth, size.offheight = previous
+    data = mujoco.MjData(model)
     data.qpos[:] = qpos
 
     def frame():
-        mujoco.mj_kinematics(robot.mj_model, data)
-        renderer.update_scene(data)
+        mujoco.mj_kinematics(model, data)
+        renderer.update_scene(data, camera)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         renderer.render()
 
-    ms = median_ms(frame)
+    ms = median_ms(frame, repeat)
     renderer.close()
     return ms
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, 2,000 keyframes instead of 10,000")
+    args = parser.parse_args()
+    repeat = 10 if args.quick else 30
     robot = load_robot("vision4g")
     qpos = robot.grounded_qpos(robot.default_posture)
     intensities = np.zeros(robot.n_sensors)
@@ -56,13 +76,14 @@ def main() -> None:
     print(f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')}")
     for width, height in ((800, 600), (915, 460)):
         renderer = RobotRenderer(robot, width, height)
-        ours = median_ms(lambda r=renderer: r.render(qpos, Overlays(intensities=intensities)))
-        base = plain_render_ms(robot, width, height, qpos)
-        print(f"frame {width}x{height}: {ours:.2f} ms (plain MuJoCo render {base:.2f} ms, ratio {ours / base:.2f})")
+        ours = median_ms(lambda r=renderer: r.render(qpos, Overlays(intensities=intensities)), repeat)
+        base = plain_render_ms(robot, width, height, qpos, renderer.camera, repeat)
+        emit(Row(f"view: frame {width}x{height}", ours, base, "ms", "plain MuJoCo frame, same size and camera",
+                 ours / base, "-"), args.rows)
         if (width, height) == (800, 600):
             renderer.set_preset("front")
             pick = median_ms(lambda r=renderer, x=width / 2, y=height / 2: r.pick(x, y, qpos), repeat=100)
-            print(f"pick a face: {pick:.3f} ms (ratio to a frame {pick / base:.3f}; target < 2 ms)")
+            emit(Row("view: pick a face", pick, base, "ms", "plain MuJoCo frame", pick / base, "< 2 ms"), args.rows)
         renderer.close()
 
     from PySide6.QtWidgets import QApplication, QMainWindow
@@ -94,7 +115,8 @@ def main() -> None:
         window.view.render_frame()
         app.processEvents()
         startup_s = time.perf_counter() - start
-        print(f"start-up to first frame: {startup_s:.2f} s (empty window {empty_s:.3f} s; target < 3 s)")
+        emit(Row("view: start-up to the first frame", startup_s, empty_s, "s", "empty QMainWindow shown",
+                 startup_s / empty_s, "< 3 s"), args.rows)
 
         touch = np.zeros(robot.n_sensors)
         touch[robot.sensor_index["bodyFront"]] = 0.5
@@ -102,7 +124,7 @@ def main() -> None:
         delta[robot.joint_index["neck"]] = 0.1
         editor.interpreter.add(touch, editor.context(), delta)
         editor.animate_touches = False
-        bare = median_ms(window.view.render_frame)
+        bare = median_ms(window.view.render_frame, repeat)
 
         def touch_to_redraw():
             editor.apply_touch(TouchPattern(touch, 0.0, 1.0))
@@ -114,10 +136,11 @@ def main() -> None:
             window.view.render_frame()  # the multisampled frame the view draws once still
             editor.undo()
 
-        ours = median_ms(touch_to_redraw)
-        fine = median_ms(touch_to_fine_redraw)
-        print(f"touch completion to redrawn view: {ours:.2f} ms (bare frame {bare:.2f} ms, ratio "
-              f"{ours / bare:.2f}; target <= 35 ms); to the multisampled frame drawn once still {fine:.2f} ms")
+        ours = median_ms(touch_to_redraw, repeat)
+        fine = median_ms(touch_to_fine_redraw, repeat)
+        emit(Row("view: touch completion to redrawn view", ours, bare, "ms", "the view's bare frame", ours / bare,
+                 "<= 35 ms"), args.rows)
+        print(f"  (to the multisampled frame drawn once still {fine:.2f} ms)")
 
         rng = np.random.default_rng(0)
 
@@ -136,17 +159,18 @@ def main() -> None:
         def one_edit():
             editor.set_joint("neck", next(angles))
 
-        edit_ms = median_ms(one_edit)
+        edit_ms = median_ms(one_edit, repeat)
         app.processEvents()
-        print(f"one edit at 1,000 keyframes: {edit_ms:.2f} ms of GUI work (bare redraw {bare:.2f} ms, ratio "
-              f"{edit_ms / bare:.2f}; target <= 5 ms)")
-        path = long_motion(10_000)
+        emit(Row("view: one edit at 1,000 keyframes (GUI work)", edit_ms, bare, "ms", "the view's bare frame",
+                 edit_ms / bare, "<= 5 ms"), args.rows)
+        keyframes = 2_000 if args.quick else 10_000
+        path = long_motion(keyframes)
         start = time.perf_counter()
         editor.open(path)
         app.processEvents()
         open_s = time.perf_counter() - start
-        print(f"opening 10,000 keyframes: {open_s:.2f} s (bare redraw {bare:.2f} ms, ratio "
-              f"{1000 * open_s / bare:.0f}; target <= 2 s)")
+        emit(Row(f"view: opening {keyframes:,} keyframes", open_s, bare / 1000, "s", "the view's bare frame",
+                 1000 * open_s / bare, "<= 2 s at 10,000"), args.rows)
         editor.history.set_clean()
         window.close()
 

@@ -1,72 +1,100 @@
-"""Query latency of the TouchInterpreter for E = 1k, 10k, 100k examples (n = 90 sensors, m = 22),
-against a naive per-example implementation of the same kernel run in the same process.
-Target (issue 4): < 1 ms at 100k examples and >= 10x the naive one."""
+"""Query latency of the interpreters at E = 1k, 10k, 100k examples of neony (its skin's sensors
+and joints), with 2 and 6 sensors pressed: ``kernel`` (the thesis kernel, indexed) and
+``default`` with the robot's options on (mirror images, opposite faces, the joints each face
+moves, the push response), as the editor runs it.
+
+Baseline, in the same process: the kernel evaluated densely with numpy over every example, with
+everything that does not depend on the query computed once beforehand (the pressed masks, the
+logs of the examples' intensities and their sums, the scaled contexts and their squared norms), so
+a query costs two matrix-vector products over the examples and a few whole-array operations: the
+strongest plain evaluation of the same examples.  Its answer is checked against ``kernel``'s.
+Each figure is the median of calls of ours and of the baseline in turns, both on one core (BLAS
+limited to one thread: on this shared 2-core machine a threaded matrix product waits for a core).
+Goal (issue 34): ``default`` at 100k examples, 6 pressed: <= 2 ms (aim 0.5).
+
+    .venv/bin/python benchmarks/interpreter.py [--rows] [--quick]
+"""
 
 from __future__ import annotations
 
-import math
-import statistics
+import argparse
+import os
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # before numpy loads its BLAS
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from interpret.interpreter import TouchInterpreter
-
-N_SENSORS, N_JOINTS = 90, 22
-
-
-def naive_interpret(query, context, touches, contexts, deltas, scale):
-    """The kernel written per example, as one would first write it."""
-    out = np.zeros(deltas.shape[1])
-    q_context = context / scale
-    for touch, ctx, delta in zip(touches, contexts, deltas, strict=True):
-        pressed = [s for s in range(len(touch)) if touch[s] > 0]
-        if any(query[s] <= 0 for s in pressed):
-            continue
-        ratio = math.prod(query[s] / touch[s] for s in pressed)
-        rest = sum(query[s] ** 2 for s in range(len(query)) if s not in pressed)
-        distance = float(np.sum((ctx / scale - q_context) ** 2))
-        out += ratio / (1 + math.sqrt(distance + rest)) * delta
-    return out
+from benchmarks.rows import Row, emit, paired_median_s  # noqa: E402
+from interpret.methods import make  # noqa: E402
+from interpret.robot_options import robot_options  # noqa: E402
+from robot.model import load_robot  # noqa: E402
 
 
-def dataset(count, rng):
-    touches = np.zeros((count, N_SENSORS))
+class DenseKernel:
+    """The kernel over every example with numpy, the query-independent parts precomputed."""
+
+    def __init__(self, touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray, spread: np.ndarray):
+        self.pressed = np.ascontiguousarray((touches > 0).T, dtype=float)  # (n, E): the faster layout
+        self.log_sums = np.log(np.where(touches > 0, touches, 1.0)).sum(axis=1)  # log prod of each example's presses
+        self.spread2 = spread * spread
+        self.contexts = contexts  # c_i . c* / s^2 needs the raw contexts against the scaled query
+        self.norms = np.sum(contexts * contexts / self.spread2, axis=1)  # |c_i / s|^2
+        self.deltas = deltas
+
+    def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
+        on = touch > 0
+        columns = np.stack([~on, np.log(np.where(on, touch, 1.0)), touch * touch], axis=1)  # (n, 3)
+        outside, log_query, shared = columns.T @ self.pressed
+        scaled = context / self.spread2
+        distance2 = self.norms - 2 * (self.contexts @ scaled) + context @ scaled + (touch @ touch - shared)
+        weights = np.exp(log_query - self.log_sums) / (1 + np.sqrt(np.maximum(distance2, 0.0)))
+        return np.where(outside == 0, weights, 0.0) @ self.deltas
+
+
+def dataset(count: int, n: int, n_context: int, m: int, rng: np.random.Generator):
+    touches = np.zeros((count, n))
     for row in range(count):
-        pressed = rng.choice(N_SENSORS, size=int(rng.integers(1, 4)), replace=False)
+        pressed = rng.choice(n, size=int(rng.integers(1, 4)), replace=False)
         touches[row, pressed] = rng.uniform(0.1, 1.0, len(pressed))
-    contexts = rng.normal(size=(count, N_JOINTS + 2))
-    deltas = rng.normal(scale=0.1, size=(count, N_JOINTS))
-    return touches, contexts, deltas
+    return touches, rng.normal(scale=0.3, size=(count, n_context)), rng.normal(scale=0.1, size=(count, m))
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="1k and 10k examples, fewer repeats")
+    args = parser.parse_args()
+    counts, repeat = ((1_000, 10_000), 30) if args.quick else ((1_000, 10_000, 100_000), 100)
+    robot = load_robot("neony")
+    options = robot_options(robot)
+    n, m = robot.n_sensors, robot.n_joints
     rng = np.random.default_rng(0)
-    query = np.zeros(N_SENSORS)
-    query[[5, 40]] = [0.6, 0.8]
-    for count in (1_000, 10_000, 100_000):
-        touches, contexts, deltas = dataset(count, rng)
-        interpreter = TouchInterpreter(N_SENSORS, N_JOINTS)
-        interpreter.add_many(touches, contexts, deltas)
-        context = contexts[0]
-        interpreter.interpret(query, context)
-        samples = []
-        for _ in range(200):
-            start = time.perf_counter()
-            ours = interpreter.interpret(query, context)
-            samples.append(time.perf_counter() - start)
-        fast_ms = 1000 * statistics.median(samples)
-        start = time.perf_counter()
-        slow = naive_interpret(query, context, touches, contexts, deltas, interpreter.spread())
-        naive_ms = 1000 * (time.perf_counter() - start)
-        assert np.allclose(ours, slow), "the two implementations disagree"
-        feasible = len(interpreter.candidates(query))
-        print(f"E={count:>7,}: {fast_ms:.3f} ms per query ({feasible} examples pass the bit-mask filter); "
-              f"naive {naive_ms:.1f} ms; speed-up {naive_ms / fast_ms:.0f}x")
+    print(f"neony: {n} sensors, {m} joints; load average {os.getloadavg()[0]:.1f}")
+    for count in counts:
+        kernel = make("kernel", n, m)
+        default = make("default", n, m, **options)
+        touches, contexts, deltas = dataset(count, n, kernel.n_context, m, rng)
+        kernel.teach_many(touches, contexts, deltas)
+        default.teach_many(touches, contexts, deltas)
+        dense = DenseKernel(touches, contexts, deltas, kernel.spread())
+        for pressed in (2, 6):
+            query = np.zeros(n)
+            query[rng.choice(n, size=pressed, replace=False)] = rng.uniform(0.2, 1.0, pressed)
+            context = contexts[int(rng.integers(count))] + rng.normal(scale=0.05, size=kernel.n_context)
+            assert np.allclose(kernel.interpret(query, context), dense.interpret(query, context)), \
+                "the indexed and the dense kernel disagree"
+            for name, interpreter in (("kernel", kernel), ("default", default)):
+                ours_s, dense_s = paired_median_s(lambda i=interpreter, q=query, c=context: i.interpret(q, c),
+                                                  lambda d=dense, q=query, c=context: d.interpret(q, c), repeat)
+                goal = "<= 2 ms (aim 0.5)" if (name, count, pressed) == ("default", 100_000, 6) else "-"
+                emit(Row(f"interpreter: {name} query, {count // 1000}k examples, {pressed} pressed (neony"
+                         f"{', robot options' if name == 'default' else ''})", 1000 * ours_s, 1000 * dense_s, "ms",
+                         "dense numpy kernel, fixed parts precomputed", ours_s / dense_s, goal), args.rows)
 
 
 if __name__ == "__main__":

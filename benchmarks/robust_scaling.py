@@ -6,11 +6,16 @@ results (the JSON lines) must be the same every way; the benchmark checks it.
 
 Every way is timed end to end, as a user runs it (pool start-up and task pickling included; the
 cluster is started before the clock runs, as a lab's cluster is).  The machine is shared: the
-load average is printed beside the figures.  Target: close to 2x with 2 workers on an idle
-2-core machine."""
+load average is printed beside the figures.  A fourth way runs the same command inside one
+``sim.runner.Runner(workers=2)``, so its graph runs and its playback share one pool, as the
+experiment does once it opens that Runner itself.  Goal (issue 34): >= 1.8x with 2 workers.
+
+    .venv/bin/python benchmarks/robust_scaling.py [--rows] [--quick]
+"""
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import os
@@ -26,17 +31,22 @@ from sim.gl_backend import choose_gl_backend  # noqa: E402
 choose_gl_backend()
 
 from app.cli import main  # noqa: E402
+from benchmarks.rows import Row, emit  # noqa: E402
+from sim.runner import Runner  # noqa: E402
 
 ARGS = ["experiment", "robust", "--motion", str(ROOT / "resources" / "motions" / "crawl.json"),
         "--env", "flat,friction:0.1,mass:0.5,slope:20,rough", "--runs", "2", "--graph-runs", "4",
         "--duration", "5", "--graph-duration", "5", "--seed", "1", "--json"]
 
 
-def timed(*extra: str) -> tuple[float, str]:
+QUICK = ["--env", "flat,rough", "--duration", "3", "--graph-duration", "3"]
+
+
+def timed(*extra: str, quick: bool = False) -> tuple[float, str]:
     out = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(out):
-        status = main([*ARGS, *extra])
+        status = main([*ARGS, *(QUICK if quick else []), *extra])
     wall = time.perf_counter() - start
     if status != 0:
         raise SystemExit(f"experiment failed ({status}) with {' '.join(extra)}")
@@ -44,21 +54,37 @@ def timed(*extra: str) -> tuple[float, str]:
 
 
 def run() -> None:
-    from distributed import LocalCluster
-
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="two environments, 3 s runs, no LocalCluster")
+    args = parser.parse_args()
+    quick = args.quick
     load = os.getloadavg()[0]
-    alone, expected = timed("--workers", "1")
-    pool, lines = timed("--workers", "2")
+    alone, expected = timed("--workers", "1", quick=quick)
+    pool, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "a 2-process pool gave other results"
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
-                      dashboard_address=None) as cluster:
-        on_cluster, lines = timed("--scheduler", cluster.scheduler_address)
-    assert lines == expected, "the cluster gave other results"
+    with Runner(workers=2):
+        shared, lines = timed("--workers", "2", quick=quick)
+    assert lines == expected, "one shared pool gave other results"
+    on_cluster = None
+    if not quick:
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
+                          dashboard_address=None) as cluster:
+            on_cluster, lines = timed("--scheduler", cluster.scheduler_address)
+        assert lines == expected, "the cluster gave other results"
     print(f"robust experiment, {len(expected.splitlines())} environments x 2 runs x 2 players + 4 graph runs "
           f"(load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end):")
-    print(f"  in process (--workers 1): {alone:6.1f} s   baseline")
-    print(f"  2 worker processes:       {pool:6.1f} s   {alone / pool:4.2f}x")
-    print(f"  2-worker LocalCluster:    {on_cluster:6.1f} s   {alone / on_cluster:4.2f}x")
+    size = "small" if quick else "medium"
+    baseline = "the same experiment, --workers 1"
+    emit(Row(f"robust experiment ({size}), --workers 2 vs 1", pool, alone, "s", baseline, alone / pool, ">= 1.8x",
+             "speed-up"), args.rows)
+    emit(Row(f"robust experiment ({size}), --workers 2 in one Runner vs 1", shared, alone, "s", baseline,
+             alone / shared, ">= 1.8x", "speed-up"), args.rows)
+    if on_cluster is not None:
+        emit(Row(f"robust experiment ({size}), 2-worker LocalCluster vs 1", on_cluster, alone, "s", baseline,
+                 alone / on_cluster, "-", "speed-up"), args.rows)
 
 
 if __name__ == "__main__":

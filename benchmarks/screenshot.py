@@ -6,7 +6,7 @@ of the robot view's size, painted into the window, grabbed and written as PNG.
 Prints min and median wall time of each over ``--runs`` runs, taken in turns, and the ratio of the
 medians (issue 34: at most 1.3).
 
-    .venv/bin/python benchmarks/screenshot.py [--runs 3]
+    .venv/bin/python benchmarks/screenshot.py [--runs 3] [--rows]
 """
 
 from __future__ import annotations
@@ -66,8 +66,12 @@ def run_once(command: list[str]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=3)
-    runs = parser.parse_args().runs
+    parser.add_argument("--rows", action="store_true", help="also print the row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="the same (already quick)")
+    args = parser.parse_args()
+    runs = args.runs
     sys.path.insert(0, str(ROOT))
+    from benchmarks.rows import Row, emit
     from sim.gl_backend import choose_gl_backend
 
     choose_gl_backend()  # the same GL for both: ours chooses it so, the baseline inherits it
@@ -83,7 +87,9 @@ def main() -> None:
     print(f"  main.py screenshot               min {min(ours):5.2f} s  median {statistics.median(ours):5.2f} s")
     print(f"  Qt window + MuJoCo frame + PNG   min {min(bare):5.2f} s  median {statistics.median(bare):5.2f} s"
           "  (baseline)")
-    print(f"  ratio of medians {statistics.median(ours) / statistics.median(bare):.2f}  (goal <= 1.3)")
+    emit(Row("screenshot: main.py screenshot, whole process", statistics.median(ours), statistics.median(bare), "s",
+             "Qt window + one MuJoCo frame + PNG, own process", statistics.median(ours) / statistics.median(bare),
+             "<= 1.3"), args.rows)
 
 
 if __name__ == "__main__":

@@ -1,28 +1,32 @@
-"""Simulation speed (issues 5, 17): real-time factor of the 22-DOF robot walking, single thread,
-headless, with the full sensor set (touch, IMU, centre of mass), on the flat floor and on the
-rough tiles.
+"""Simulation speed (issues 5, 17, 34): ``main.py simulate`` of the walk for 20 s on the flat floor
+and on the rough tiles (``--env rough``: seed 0), single thread, headless, with the full sensor set
+(touch, IMU, centre of mass), against a bare loop doing the same physics.
 
-Baseline, in the same process: a bare loop of single ``mj_step`` calls of the same model with
-MuJoCo's sensors switched off, driven by the same precomputed servo targets (so it walks the same
-way and meets the same contacts): pure physics.  Ours is ``run_policy`` (sensors computed in C on
-the last step of each control tick, the IMU filter updated every tick), and the same loop reading
-the whole ``RobotState`` (touch, IMU, CoM) every tick, as the simulated backend does.  Each run
-includes the 0.5 s of settling.  The machine is shared, so the runs alternate for ``ROUNDS``
-rounds, each figure is the best round (the least disturbed), and time is the process's CPU time
-(single-threaded work, so this is its cost without the waits for a core; wall-clock ratios are
-printed too).
+Baseline, in the same process: a bare Python loop of ``mj_step`` calls on the very model ours
+simulates (the same compiled copy: the same tiles, sites and sensors), from the same state after
+the same reset, for the same settling and duration, driven by the same servo targets per control
+tick (those ``run_policy`` samples), with MuJoCo's sensors computed as ours computes them (on the
+last physics step of each tick): the same work in C with no Python around it.  Ours is
+``run_policy`` as ``main.py simulate`` calls it.  The two run in turns for ``--rounds`` rounds;
+each figure is the median of the rounds' process CPU times (single-threaded work, so its cost
+without the waits for a core on a shared machine); the ratio is the bare loop's time over ours
+(ours runs at that share of the bare loop's speed).
 
-Batched rollouts (``sim.rollouts.run_rollouts``): ``N_ROLLOUTS`` walks on rough terrain of
-different seeds on one thread and on ``THREADS`` threads, alternating, best of ``ROLLOUT_ROUNDS``; the
-figure is the speed-up of the threaded batch over the one-thread batch, printed with the load
-average (the machine's other users take cores too).
-Targets: >= 20x real time (issue 5); >= 0.8x the bare physics loop, rollouts on K threads
->= 0.8 K times one thread (issue 17)."""
+Batched rollouts (``sim.rollouts.run_rollouts``, not with ``--quick``): ``N_ROLLOUTS`` walks on
+rough terrain of different seeds on one thread and on ``THREADS`` threads, alternating, best of
+``ROLLOUT_ROUNDS``; the figure is the speed-up of the threaded batch over the one-thread batch.
+Goals: ours >= 0.9 of the bare loop (issue 34), >= 20x real time (issue 5), rollouts on K threads
+>= 0.8 K times one thread (issue 17).
+
+    .venv/bin/python benchmarks/simulation.py [--rows] [--quick]
+"""
 
 from __future__ import annotations
 
+import argparse
 import copy
 import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -31,87 +35,79 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
 
+from benchmarks.rows import Row, emit  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from robot.motion_io import load_motion  # noqa: E402
 from sim.environment import parse_environment  # noqa: E402
 from sim.rollouts import run_rollouts  # noqa: E402
-from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
+from sim.run import CONTROL_PERIOD_S, run_policy, tick_targets  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402
 
-SIM_SECONDS = 2.0
-SETTLE_S = 0.5
-ROUNDS = 15
+SETTLE_S = 0.5  # run_policy's default, as main.py simulate uses it
 N_ROLLOUTS = 4
 THREADS = 2
 ROLLOUT_ROUNDS = 5
 ROLLOUT_SECONDS = 3.0
 
 
-def bare_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> tuple[float, float]:
-    """(CPU, wall) time of the bare physics loop of ``sim``'s model (sensors off) over ``targets``,
-    from ``sim``'s current state."""
+def bare_cpu_s(sim: Simulation, walk, duration_s: float) -> float:
+    """CPU time of the bare loop: ``sim``'s model and its state after ``run_policy``'s reset, the
+    same settling, the same targets per tick, the sensors on each tick's last step."""
+    sim.reset(walk.sample(0.0), walk.start)
     model = copy.copy(sim.model)
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
     data = mujoco.MjData(model)
-    data.qpos[:], data.ctrl[:] = sim.data.qpos, sim.data.ctrl
+    data.qpos[:], data.qvel[:], data.ctrl[:], data.time = sim.data.qpos, sim.data.qvel, sim.data.ctrl, sim.data.time
     mujoco.mj_forward(model, data)
-    actuator = sim.actuator
-    cpu, wall = time.process_time(), time.perf_counter()
-    for target in targets:
-        data.ctrl[actuator] = target
-        for _ in range(steps):
-            mujoco.mj_step(model, data)
-    return time.process_time() - cpu, time.perf_counter() - wall
+    steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
+    _, targets = tick_targets(sim, walk, duration_s, steps * sim.timestep_s)
+    settle_ticks = round(SETTLE_S / sim.timestep_s / steps)
+    actuator, option, sensor_off = sim.actuator, model.opt, int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    cpu = time.process_time()
+    for k in range(settle_ticks + len(targets)):
+        if k >= settle_ticks:
+            data.ctrl[actuator] = targets[k - settle_ticks]
+        option.disableflags |= sensor_off
+        mujoco.mj_step(model, data, steps - 1)
+        option.disableflags &= ~sensor_off
+        mujoco.mj_step(model, data)
+    return time.process_time() - cpu
 
 
-def state_every_tick_seconds(sim: Simulation, targets: np.ndarray, steps: int) -> tuple[float, float]:
-    cpu, wall = time.process_time(), time.perf_counter()
-    for target in targets:
-        sim.set_targets(target, clamp=False)
-        sim.step(steps)
-        sim.state()
-    return time.process_time() - cpu, time.perf_counter() - wall
-
-
-def run_policy_seconds(sim: Simulation, policy, seconds: float) -> tuple[float, float, object]:
-    cpu, wall = time.process_time(), time.perf_counter()
-    result = run_policy(sim, policy, seconds, settle_s=SETTLE_S)
-    return time.process_time() - cpu, time.perf_counter() - wall, result
+def ours_cpu_s(sim: Simulation, walk, duration_s: float):
+    cpu = time.process_time()
+    result = run_policy(sim, walk, duration_s, walk.start, settle_s=SETTLE_S)
+    return time.process_time() - cpu, result
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="5 s walks, one round, no batched rollouts")
+    parser.add_argument("--duration", type=float, help="seconds walked (default 20, 5 with --quick)")
+    parser.add_argument("--rounds", type=int, help="paired rounds (default 3, 1 with --quick)")
+    args = parser.parse_args()
+    duration = args.duration or (5.0 if args.quick else 20.0)
+    rounds = args.rounds or (1 if args.quick else 3)
     robot = load_robot("vision4g")
     walk = load_motion(ROOT / "resources" / "motions" / "walk.json", robot.joint_names)
-    for env_name in ("flat", "rough:1"):
+    print(f"walk for {duration:g} s (+ {SETTLE_S:g} s settling), {rounds} rounds; load average "
+          f"{os.getloadavg()[0]:.1f}")
+    for env_name in ("flat", "rough"):
         sim = Simulation(robot, parse_environment(env_name))
-        steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
-        tick_s = steps * sim.timestep_s
-        settle = np.repeat(robot.clamp(walk.sample(0.0))[None], round(SETTLE_S / tick_s), axis=0)
-        times = [walk.playback_time(k * tick_s) for k in range(round(SIM_SECONDS / tick_s))]
-        targets = np.concatenate((settle, robot.clamp(sample_postures(walk, times))))
-        runs: dict[str, list[tuple[float, float]]] = {"ours": [], "full": [], "bare": []}
-        result = None
-        for _ in range(ROUNDS):
-            *times_s, result = run_policy_seconds(sim, walk, SIM_SECONDS)
-            runs["ours"].append(tuple(times_s))
-            sim.reset(walk.sample(0.0))
-            runs["bare"].append(bare_seconds(sim, targets, steps))
-            sim.reset(walk.sample(0.0))
-            runs["full"].append(state_every_tick_seconds(sim, targets, steps))
-        simulated = SETTLE_S + SIM_SECONDS
-        cpu = {k: simulated / min(c for c, _ in v) for k, v in runs.items()}
-        # each round's runs follow one another, so they share the machine's state: the median of the
-        # rounds' ratios is steadier on a shared machine than the ratio of the best runs
-        paired = {k: float(np.median([b[0] / o[0] for o, b in zip(runs[k], runs["bare"], strict=True)]))
-                  for k in ("ours", "full")}
-        print(f"{env_name:8s} ({result.forward_m:+.2f} m in {SIM_SECONDS:g} s, fell={result.fell}), x real time "
-              f"per CPU second (best of {ROUNDS}): run_policy {cpu['ours']:5.1f}x, reading the whole RobotState "
-              f"every tick {cpu['full']:5.1f}x, bare mj_step loop {cpu['bare']:5.1f}x; ratios to bare, median of "
-              f"the rounds: {paired['ours']:.2f} and {paired['full']:.2f} (target >= 0.8); of the best runs "
-              f"{cpu['ours'] / cpu['bare']:.2f} and {cpu['full'] / cpu['bare']:.2f}")
-
+        ours, bare, result = [], [], None
+        for _ in range(rounds):
+            cpu, result = ours_cpu_s(sim, walk, duration)
+            ours.append(cpu)
+            bare.append(bare_cpu_s(sim, walk, duration))
+        ours_s, bare_s = statistics.median(ours), statistics.median(bare)
+        print(f"  {env_name}: {result.forward_m:+.2f} m, fell={result.fell}; "
+              f"{(SETTLE_S + duration) / ours_s:.1f}x real time per CPU second")
+        emit(Row(f"simulation: main.py simulate walk {duration:g} s, {env_name} (CPU)", ours_s, bare_s, "s",
+                 "bare mj_step loop, same model, sensors, state and targets", bare_s / ours_s, ">= 0.9",
+                 "baseline / ours"), args.rows)
+    if args.quick:
+        return
     envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
     run_rollouts(robot, walk, envs[:1], 0.1)  # warm up
     walls: dict[int, list[tuple[float, float]]] = {1: [], THREADS: []}
@@ -121,11 +117,10 @@ def main() -> None:
             run_rollouts(robot, walk, envs, ROLLOUT_SECONDS, threads=threads)
             walls[threads].append((time.perf_counter() - wall, time.process_time() - cpu))
     (one, one_cpu), (many, many_cpu) = min(walls[1]), min(walls[THREADS])
-    print(f"rollouts: {N_ROLLOUTS} x {ROLLOUT_SECONDS:g} s walks on rough terrain in {one:.2f} s on one thread, "
-          f"{many:.2f} s on {THREADS} threads: speed-up {one / many:.2f}, ratio to {THREADS} threads "
-          f"{one / many / THREADS:.2f} (target >= 0.8); cores this process got (CPU time / wall time): "
-          f"{one_cpu / one:.2f} on one thread, {many_cpu / many:.2f} on {THREADS} ({os.cpu_count()} cores, load "
-          f"average {os.getloadavg()[0]:.1f})")
+    print(f"  rollouts: cores this process got (CPU time / wall time): {one_cpu / one:.2f} on one thread, "
+          f"{many_cpu / many:.2f} on {THREADS} ({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f})")
+    emit(Row(f"simulation: {N_ROLLOUTS} rollouts of {ROLLOUT_SECONDS:g} s on rough, {THREADS} threads vs 1", many, one,
+             "s", "the same batch on one thread", one / many, f">= {0.8 * THREADS:g}x", "speed-up"), args.rows)
 
 
 if __name__ == "__main__":
