@@ -21,6 +21,7 @@ import time
 
 from robot.emulated_servo import ControlTable, Item, TableError
 from robot.serial import dynamixel as dx
+from robot.serial import ticks as servo_ticks
 from robot.serial.errors import ChecksumError, MalformedReply
 
 MODEL_NUMBER = 1020  # XM430-W350
@@ -94,7 +95,7 @@ class DynamixelResponder:
         self.robot = robot  # an EmulatedRobot
         names = robot.robot.joint_names
         self.servos = [robot.robot.servos[j] for j in names]
-        self.ticks = robot.robot.sidecar.ticks_per_turn
+        self.ticks = servo_ticks.resolution(robot.robot.sidecar, "dynamixel", 4096)
         code = BAUD_CODES.get(baud or 1_000_000, 3)
         self.tables = [ControlTable(xm430_items(s.id, code), TABLE_BYTES) for s in self.servos]
         self.joint_of = {s.id: k for k, s in enumerate(self.servos)}

@@ -78,7 +78,7 @@ class FeetechResponder:
     def __init__(self, robot, baud: int | None = None):
         self.robot = robot  # an EmulatedRobot
         self.servos = [robot.robot.servos[j] for j in robot.robot.joint_names]
-        self.ticks = robot.robot.sidecar.ticks_per_turn
+        self.ticks = servo_ticks.resolution(robot.robot.sidecar, "feetech", STEPS_PER_TURN)
         code = BAUD_CODES.get(baud or 1_000_000, 0)
         self.tables = [ControlTable(sts3215_items(s.id, code), TABLE_BYTES) for s in self.servos]
         self.joint_of = {s.id: k for k, s in enumerate(self.servos)}

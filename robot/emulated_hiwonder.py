@@ -52,7 +52,7 @@ class HiwonderResponder:
     def __init__(self, robot, baud: int | None = None):
         self.robot = robot  # an EmulatedRobot
         self.servos = [robot.robot.servos[j] for j in robot.robot.joint_names]
-        self.ticks = robot.robot.sidecar.ticks_per_turn
+        self.ticks = servo_ticks.resolution(robot.robot.sidecar, "hiwonder", hw.TICKS_PER_TURN)
         self.state = [LxServo(s.id) for s in self.servos]
         self.joint_of = {s.id: k for k, s in enumerate(self.servos)}
         self._buffer = bytearray()

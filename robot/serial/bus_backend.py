@@ -18,6 +18,7 @@ import numpy as np
 
 from robot.backend import RobotState
 from robot.model import RobotModel
+from robot.serial import ticks as servo_ticks
 from robot.serial.errors import ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
 from robot.serial.port_backend import INPUT_ERRORS, PortBackend, drop_input
 
@@ -28,7 +29,9 @@ class BusServoBackend(PortBackend):
     and the tick conversions ``_to_ticks`` / ``_from_ticks``."""
 
     capabilities = frozenset({"power"})
-    protocol = ""
+    protocol = ""  # for messages
+    kind = ""  # robot.toml [hardware] protocol
+    native_ticks = 4096  # ticks per turn when robot.toml is written for another bus
     servo_ramps = False
 
     def __init__(self, robot: RobotModel, device: str, baud: int, timeout_s: float, cycle_s: float,
@@ -40,7 +43,7 @@ class BusServoBackend(PortBackend):
         self.name = f"{self.protocol} {device}"
         self.servos = [robot.servos[j] for j in robot.joint_names]
         self.ids = [s.id for s in self.servos]
-        self.ticks = robot.sidecar.ticks_per_turn
+        self.ticks = servo_ticks.resolution(robot.sidecar, self.kind, self.native_ticks)
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
 
     # -- what a protocol supplies ------------------------------------------------------------

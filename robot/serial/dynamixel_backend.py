@@ -13,6 +13,7 @@ from robot.serial.bus_backend import BusServoBackend
 
 class DynamixelBackend(BusServoBackend):
     protocol = "DYNAMIXEL"
+    kind = "dynamixel"
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 1_000_000, timeout_s: float = 0.05,
                  cycle_s: float = 0.01, find_ports=None):

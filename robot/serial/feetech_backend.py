@@ -26,6 +26,7 @@ class FeetechBackend(BusServoBackend):
     ``present_speed_rad_s``: the servos' own speed reading."""
 
     protocol = "FEETECH"
+    kind = "feetech"
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 1_000_000, timeout_s: float = 0.05,
                  cycle_s: float = 0.01, find_ports=None):

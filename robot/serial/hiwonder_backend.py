@@ -18,6 +18,8 @@ from robot.serial.errors import MalformedReply
 
 class HiwonderBackend(BusServoBackend):
     protocol = "Hiwonder"
+    kind = "hiwonder"
+    native_ticks = hw.TICKS_PER_TURN
     servo_ramps = True
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 115_200, timeout_s: float = 0.05,

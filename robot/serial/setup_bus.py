@@ -19,7 +19,7 @@ class DynamixelSetupBus:
     name = "DYNAMIXEL"
     ticks_per_turn, center, max_ticks = 4096, 2048, 4095
 
-    def __init__(self, port, timeout_s: float = 0.2):
+    def __init__(self, port, timeout_s: float = 0.5):
         self.port = port
         self.bus = dx.DynamixelBus(port, timeout_s)
 
@@ -61,7 +61,7 @@ class FeetechSetupBus:
     name = "FEETECH"
     ticks_per_turn, center, max_ticks = 4096, 2048, 4095
 
-    def __init__(self, port, timeout_s: float = 0.2):
+    def __init__(self, port, timeout_s: float = 0.5):
         self.port = port
         self.bus = ft.FeetechBus(port, timeout_s)
 
@@ -100,7 +100,7 @@ class HiwonderSetupBus:
     name = "Hiwonder"
     ticks_per_turn, center, max_ticks = hw.TICKS_PER_TURN, hw.CENTER, 1000
 
-    def __init__(self, port, timeout_s: float = 0.2):
+    def __init__(self, port, timeout_s: float = 0.5):
         self.port = port
         self.bus = hw.HiwonderBus(port, timeout_s)
 
