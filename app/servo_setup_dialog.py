@@ -18,6 +18,7 @@ from app.core.backends import BUS_BACKENDS, BackendError, parse_backend_spec
 from robot.model import RobotModel
 from robot.serial.errors import SerialError
 from robot.serial.setup_bus import open_setup_bus
+from robot.serial.ticks import resolution
 from robot.servo_setup import ServoSetup
 
 
@@ -144,7 +145,7 @@ class ServoSetupDialog(QDialog):
             raise ValueError(f"expected {'|'.join(BUS_BACKENDS)}:DEVICE[@BAUD], found {text!r}")
         if self.setup is not None:
             self.setup.bus.port.close()
-        ticks = self.robot.sidecar.ticks_per_turn if self.robot.sidecar.protocol == spec.kind else None
+        ticks = resolution(self.robot.sidecar, spec.kind, None)  # None: the bus's own
         self.protocol, self.baud = spec.kind, spec.baud
         self.setup = ServoSetup(self.robot, open_setup_bus(spec.kind, spec.device, spec.baud, ticks))
         return self.setup.scan(self.scan_ids)

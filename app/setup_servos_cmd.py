@@ -94,6 +94,7 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
     from robot.model import load_robot
     from robot.serial.errors import SerialError
     from robot.serial.setup_bus import open_setup_bus
+    from robot.serial.ticks import resolution
     from robot.servo_setup import ServoSetup
 
     try:
@@ -107,7 +108,7 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
     if toml is None:
         raise InputError(None, "--toml", f"{robot.name} has no robot.toml: name the file to write")
     reference = np.zeros(robot.n_joints) if args.reference == "zero" else robot.default_posture
-    ticks = robot.sidecar.ticks_per_turn if robot.sidecar.protocol == spec.kind else None
+    ticks = resolution(robot.sidecar, spec.kind, None)  # None: the bus's own
     try:
         bus = open_setup_bus(spec.kind, spec.device, spec.baud, ticks)
         try:
