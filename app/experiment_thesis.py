@@ -6,7 +6,9 @@ of its figures and tables beside ours.  No Qt; the simulated runs go through
 Parts: ``robust`` (6.1.4, ``sim.thesis_robust``), ``chemotaxis`` (6.2.7 at the 3 ms tick,
 ``sim.chemotaxis_thesis``), ``particles`` (6.2.2-6.2.7, ``sim.particles``), ``wheeled`` (6.2.3,
 6.2.6, ``sim.wheeled``), ``cpg`` (5.5: the GA as the thesis ran it and the simulated touch user,
-with and without a price on wobbling, every trial through the collision prevention of 5.4).
+with and without a price on wobbling, every trial through the collision prevention of 5.4),
+``table3_1`` (3.4.1: ``main.py analyze`` on the sample sessions in which each simulated teacher
+made three motions, ``resources/sessions/three-motions/``).
 ``--quick`` runs each at a small size (minutes on 2 cores);
 ``--tiny`` smaller still (for the test).  The report says which size made it.
 """
@@ -21,7 +23,7 @@ from pathlib import Path
 
 from robot.errors import InputError
 
-PARTS = ("robust", "chemotaxis", "particles", "wheeled", "cpg")
+PARTS = ("robust", "chemotaxis", "particles", "wheeled", "cpg", "table3_1")
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "thesis-results.md"
 CRAWL = ROOT / "resources" / "motions" / "crawl.json"
@@ -45,7 +47,10 @@ SIZES = {
              "check_s": 60.0},
             {"population": 4, "generations": 3, "trial_s": 10.0, "rounds": 3, "candidates": 4, "check_s": 15.0},
             {"population": 2, "generations": 1, "trial_s": 1.0, "rounds": 1, "candidates": 2, "check_s": 2.0}),
+    "table3_1": ({"teachers": ["direct", "physical", "primitive"]}, {"teachers": ["direct", "physical", "primitive"]},
+                 {"teachers": ["primitive"]}),
 }
+THREE_MOTIONS = ROOT / "resources" / "sessions" / "three-motions"
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -76,7 +81,7 @@ def cmd_thesis(args: argparse.Namespace) -> int:
     results: dict = {"size": size_name, "seed": args.seed, "workers": args.workers, "scheduler": args.scheduler,
                      "parts": {}}
     runners = {"robust": _robust, "chemotaxis": _chemotaxis, "particles": _particles, "wheeled": _wheeled,
-               "cpg": _cpg}
+               "cpg": _cpg, "table3_1": _table3_1}
     try:
         for part in parts:
             started = time.perf_counter()
@@ -186,3 +191,29 @@ def _cpg(size: dict, args) -> dict:
                      "roll_range_deg": round(r.roll_range_deg, 2), "pitch_range_deg": round(r.pitch_range_deg, 2),
                      "fell": r.fell, "colliding_without_prevention": dev.trial.colliding, "trials": dev.tried})
     return {"size": size, "rows": rows}
+
+
+def _table3_1(size: dict, _args) -> dict:
+    """``main.py analyze`` on each teacher's three sessions (its own process: the analysis draws
+    figures), and the rows of its table3_1.csv; a teacher whose analysis fails keeps its error."""
+    import csv
+    import subprocess
+    import tempfile
+
+    teachers = {}
+    for teacher in size["teachers"]:
+        sessions = sorted(str(p) for p in THREE_MOTIONS.glob(f"{teacher}-*.jsonl"))
+        with tempfile.TemporaryDirectory(prefix="table3_1-") as folder:
+            done = subprocess.run([sys.executable, str(ROOT / "main.py"), "analyze", *sessions, "--out", folder],
+                                  capture_output=True, text=True, cwd=ROOT)
+            table = Path(folder) / "table3_1.csv"
+            if done.returncode != 0 or not table.is_file():
+                lines = (done.stderr or done.stdout).strip().splitlines()
+                teachers[teacher] = {"error": lines[-1] if lines else f"exit status {done.returncode}",
+                                     "sessions": len(sessions)}
+                continue
+            with table.open(newline="") as handle:
+                rows = [{"train": r["train"], "test": r["test"], "kernel": float(r["kernel"]),
+                         "ridge": float(r["ridge"])} for r in csv.DictReader(handle)]
+        teachers[teacher] = {"rows": rows, "sessions": len(sessions)}
+    return {"size": size, "teachers": teachers}

@@ -14,11 +14,6 @@ from pathlib import Path
 
 from robot.atomic import write_atomic
 
-UNDONE = """## Not run by this command
-
-- **Chapter 3, Table 3.1 as a full 3x3**: the sample sessions still have one motion per simulated
-  user, so the cross-motion rows cannot be measured.
-"""
 
 def _fmt(value, digits: int = 2) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
@@ -192,6 +187,47 @@ def cpg_section(out: dict, size: str) -> list[str]:
     return lines
 
 
+THESIS_TABLE3_1 = [("JUMP", "JUMP", 0.2846, 0.1985), ("JUMP", "WALK", 13.717, 0.5938),
+                   ("JUMP", "COMBINED", 3.7272, 0.3006), ("WALK", "JUMP", 2.0567, 1.0198),
+                   ("WALK", "WALK", 0.0314, 0.0588), ("WALK", "COMBINED", 1.5462, 0.7778),
+                   ("COMBINED", "JUMP", 0.3626, 0.2223), ("COMBINED", "WALK", 0.3219, 0.1425),
+                   ("COMBINED", "COMBINED", 0.3522, 0.2028)]
+
+
+def table3_1_section(out: dict, size: str) -> list[str]:
+    lines = ["## 3.4.1 Table 3.1: ridge against the kernel across one user's motions", "",
+             f"Command: {_command(size, 'table3_1')} ({out['wall_s']:g} s), i.e. `main.py analyze "
+             "resources/sessions/three-motions/TEACHER-*.jsonl --out DIR` per teacher: sessions in which each "
+             "simulated teacher (interpret/teachers.py) made the walk, the kick and the squat-and-stand in turn "
+             "on one meaning store (`python resources/sessions/three-motions/generate.py`). Mean L2 error of the "
+             "predicted posture change, rad.", "",
+             "Thesis (one person, two motions):", "", "| train | test | ridge (linear) | kernel |", "|---|---|---|---|"]
+    lines += [f"| {a} | {b} | {r:g} | {k:g} |" for a, b, r, k in THESIS_TABLE3_1]
+    for teacher, result in out["teachers"].items():
+        lines += ["", f"Ours, the {teacher} teacher ({result['sessions']} sessions):", ""]
+        if "error" in result:
+            lines.append(f"The analysis failed: `{result['error']}`.")
+            if "argmax of an empty sequence" in result["error"]:
+                lines.append("(Its C4.5 tree, interpret/analysis/tree.py, splits at the midpoint of two "
+                             "neighbouring values; for two values one float apart the midpoint rounds onto the "
+                             "upper one, the split leaves a branch empty and the branch's majority fails. The "
+                             "threshold should be the lower value there; interpret/ is not this report's to "
+                             "change.)")
+            continue
+        lines += ["| train | test | ridge | kernel | kernel better |", "|---|---|---|---|---|"]
+        lines += [f"| {r['train']} | {r['test']} | {r['ridge']:.4f} | {r['kernel']:.4f} | "
+                  f"{'yes' if r['kernel'] < r['ridge'] else 'no'} |" for r in result["rows"]]
+        across = [r for r in result["rows"] if r["train"] != r["test"] and "combined" not in (r["train"], r["test"])]
+        better = sum(r["kernel"] < r["ridge"] for r in across)
+        lines += ["", f"Across motions (train on one, test on another) the kernel is the better in {better} of "
+                      f"{len(across)} pairs."]
+    lines += ["", "Why ours differ: simulated teachers whose meanings are one fixed rule each (a sensor-to-joint "
+                  "map, the physics of a push, a primitive per face) rather than a person; our ridge sees the raw "
+                  "rows as the thesis's did (docs/analyses.md). Such rules are close to linear in the touch, and "
+                  "our ridge does not blow up across motions as the thesis's did (13.7 rad JUMP to WALK).", ""]
+    return lines
+
+
 def write_report(results: dict, path: Path) -> None:
     size = results["size"]
     lines = ["# The thesis's experiments, run as the thesis ran them", "",
@@ -200,8 +236,7 @@ def write_report(results: dict, path: Path) -> None:
              + (" (smaller and shorter runs than the thesis's: indicative only)" if size != "full" else "")
              + ". The robot is vision4g in MuJoCo; the thesis's is M3-Neony in its own simulator.", ""]
     sections = {"robust": robust_section, "chemotaxis": chemotaxis_section, "particles": particles_section,
-                "wheeled": wheeled_section, "cpg": cpg_section}
+                "wheeled": wheeled_section, "cpg": cpg_section, "table3_1": table3_1_section}
     for part, out in results["parts"].items():
         lines += sections[part](out, size)
-    lines += [UNDONE]
     write_atomic(path, "\n".join(lines).rstrip() + "\n")

@@ -22,7 +22,7 @@ def test_the_thesis_command_writes_the_report_with_our_numbers_beside_the_thesis
     args = parser.parse_args(["experiment", "thesis", "--tiny", "--workers", "1", "--json", "--out", str(out)])
     assert cmd_experiment(args) == 0
     parts = {row["part"]: row for row in map(json.loads, capsys.readouterr().out.splitlines())}
-    assert set(parts) == {"robust", "chemotaxis", "particles", "wheeled", "cpg"}
+    assert set(parts) == {"robust", "chemotaxis", "particles", "wheeled", "cpg", "table3_1"}
     text = out.read_text()
     robust = parts["robust"]
     assert [r["condition"] for r in robust["rows"]] == ["flat", "friction:0.1", "mass:0.5", "slope:20", "rough",
@@ -36,7 +36,12 @@ def test_the_thesis_command_writes_the_report_with_our_numbers_beside_the_thesis
     assert f"| rough | v2 | 6 | 0.005 | {chem[3]['mean_distance_m']:.3f} |" in text
     ga = parts["cpg"]["rows"][0]
     assert f"| ga | 0 | {ga['speed_cm_s']:.2f} | {ga['roll_range_deg']:.1f} |" in text
-    assert "Size: **tiny**" in text and "## Not run by this command" in text
+    rows = parts["table3_1"]["teachers"]["primitive"]["rows"]
+    assert {(r["train"], r["test"]) for r in rows} == {(a, b) for a in ("walk", "kick", "squat_and_stand", "combined")
+                                                       for b in ("walk", "kick", "squat_and_stand", "combined")}
+    walk = next(r for r in rows if (r["train"], r["test"]) == ("walk", "kick"))
+    assert f"| walk | kick | {walk['ridge']:.4f} | {walk['kernel']:.4f} |" in text
+    assert "Size: **tiny**" in text
 
 
 def test_windowed_speed_is_the_distance_between_window_means_over_t():
