@@ -257,3 +257,38 @@ def test_a_pulled_cable_stops_the_bus_and_it_is_found_again(protocol, tmp_path):
         for server in (first, second):
             if server is not None:
                 server.stop()
+
+
+@pytest.mark.parametrize("protocol", list(BUSES))
+def test_the_walk_played_through_the_safety_layer_ends_within_a_degree(protocol):
+    """walk.json through the safety layer onto each emulated bus: after the motion and a settling
+    time every joint reads within 1 degree of the emulated servo and of the motion's last posture."""
+    from robot.motion_io import load_motion
+    from robot.safety import SafetyLayer
+
+    backend_class = BUSES[protocol][2]  # the robot.toml is not written for the bus: its own resolution
+    robot = load_robot("vision4g")
+    motion = load_motion(VISION4G.parent.parent / "motions" / "walk.json", robot.joint_names)
+    emulated = EmulatedRobot(robot)
+    with PtyEmulator(emulated, protocol=protocol) as server:
+        layer = SafetyLayer(backend_class(robot, server.device, timeout_s=0.2, cycle_s=0.01), robot)
+        layer.connect()
+        try:
+            deadline = time.monotonic() + 5
+            while layer.backend.cycles < 3 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert layer.backend.cycles >= 3, layer.backend.error
+            layer.command(motion.sample(0.0), 0.0)  # the soft start to the first pose
+            time.sleep(layer.soft_start_s + 0.2)
+            start = time.monotonic()
+            while (t := time.monotonic() - start) < motion.duration_s:
+                layer.command(motion.sample(t), 0.02)
+                time.sleep(0.02)
+            last = robot.clamp(motion.sample(motion.duration_s))
+            layer.command(last, 0.05)
+            time.sleep(0.6)  # settling
+            one_degree = np.radians(1.0)
+            assert np.max(np.abs(layer.latest_state().posture - emulated.position)) < one_degree
+            assert np.max(np.abs(emulated.position - last)) < one_degree
+        finally:
+            layer.close()
