@@ -10,23 +10,27 @@
   byte (the servos' return delays set to 0, as a tuned robot has them); the goal is at most 1.5x
   that limit.
 
-    .venv/bin/python benchmarks/serial_cycle.py [--cycles N]
+    .venv/bin/python benchmarks/serial_cycle.py [--cycles N] [--rows]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import statistics
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import serial
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from rows import Row
 
 from robot.emulator import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
@@ -147,6 +151,7 @@ def bus_cycle_ms(protocol: str, baud: int | None, cycles: int) -> tuple[float, f
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cycles", type=int, default=30)
+    parser.add_argument("--rows", action="store_true", help="also print each bus row as ROW {json} (make bench)")
     args = parser.parse_args()
     print(f"bus servos: write {BUS_SERVOS} targets + read {BUS_SERVOS} positions, median of {args.cycles} cycles")
     print(f"{'protocol':<10} {'baud':>9} {'cycle ms':>9} {'wire ms':>8} {'ratio':>6}  goal <= {GOAL_RATIO}x   "
@@ -158,6 +163,10 @@ def main() -> None:
             verdict = "ok" if measured <= GOAL_RATIO * wire else "over"
             print(f"{protocol:<10} {baud:>9,} {measured:>9.2f} {wire:>8.2f} {measured / wire:>6.2f}  {verdict:<4}"
                   f"        ({software:.2f} ms)")
+            if args.rows:
+                print("ROW " + json.dumps(asdict(Row(
+                    f"{protocol} cycle, {BUS_SERVOS} writes + {BUS_SERVOS} reads at {baud} baud", measured, wire,
+                    "ms", "wire-time limit", measured / wire, f"<= {GOAL_RATIO}"))), flush=True)
     print()
     ascii_cycles()
 
