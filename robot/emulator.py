@@ -2,14 +2,16 @@
 (``PROTOCOLS``; the servos' side lives in ``robot/emulated_<protocol>.py``), so the real serial code
 is what the tests (and a user without hardware) run.  Qt-free.
 
-Servos follow their targets at the VS-SV410's no-load speed (60 deg in 0.14 s); a powered-off
+Servos follow their targets at the VS-SV410's no-load speed (60 deg in 0.14 s), or on a bus at
+the speed each servo is told (``speed_rad_s``, per joint); a powered-off
 joint stays where it is and can be moved ``by_hand``; the skin returns raw values with a
 per-sensor offset and range (so calibration matters) after a scan time (thesis: 110 ms for 90
 sensors); the IMU reports an orientation.  Garbage gets an ``E`` reply and the emulator goes on:
 an angle that is not a finite number is refused, garbage sent without ``;`` is cut off at the next
 command name (or after ``ap.MAX_MESSAGE_BYTES``) with one ``E`` line, and that command is answered;
 on the DYNAMIXEL bus a damaged header costs one packet (``dx.split_packets`` resynchronises).
-With ``baud`` set, replies are delayed by their time on a real wire (10 bits per byte).
+With ``baud`` set, what arrives and each reply are delayed by their time on a real wire (10 bits
+per byte), a bus reply also by its servo's return delay.
 """
 
 from __future__ import annotations
