@@ -16,11 +16,13 @@ made three motions, ``resources/sessions/three-motions/``).
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import sys
 import time
 from pathlib import Path
 
+from robot.atomic import write_atomic
 from robot.errors import InputError
 
 PARTS = ("robust", "chemotaxis", "particles", "wheeled", "cpg", "table3_1")
@@ -29,26 +31,37 @@ DEFAULT_OUT = ROOT / "docs" / "thesis-results.md"
 CRAWL = ROOT / "resources" / "motions" / "crawl.json"
 CPG_CRAWL = ROOT / "resources" / "motions" / "crawl.cpg.json"
 
-# sizes: (full, quick, tiny)
-SIZES = {
-    "robust": ({"graph_runs": 100, "graph_duration_s": 20.0, "runs": 10, "duration_s": 240.0, "noisy_runs": 30},
-               {"graph_runs": 4, "graph_duration_s": 10.0, "runs": 2, "duration_s": 20.0, "noisy_runs": 2},
-               {"graph_runs": 2, "graph_duration_s": 4.0, "runs": 1, "duration_s": 9.0, "noisy_runs": 1}),
-    "chemotaxis": ({"runs": 50, "duration_s": 300.0, "ks": list(range(10)), "etas": [0.01 / 2 ** h for h in range(9)]},
-                   {"runs": 2, "duration_s": 20.0, "ks": [0, 3, 6, 9], "etas": [0.01, 0.005, 0.00125]},
-                   {"runs": 1, "duration_s": 2.0, "ks": [6], "etas": [0.005]}),
-    "particles": ({"count": 2000, "steps": 1000, "long_steps": 10000},
-                  {"count": 200, "steps": 1000, "long_steps": 2000},
-                  {"count": 20, "steps": 200, "long_steps": 300}),
-    "wheeled": ({"duration_s": 20000.0, "targets": 128, "ratios": [1, 2, 3, 4, 5, 6]},
-                {"duration_s": 4000.0, "targets": 32, "ratios": [1, 2, 3, 5]},
-                {"duration_s": 500.0, "targets": 4, "ratios": [3]}),
-    "cpg": ({"population": 20, "generations": 60, "trial_s": 60.0, "rounds": None, "candidates": None,
-             "check_s": 60.0},
-            {"population": 4, "generations": 3, "trial_s": 10.0, "rounds": 3, "candidates": 4, "check_s": 15.0},
-            {"population": 2, "generations": 1, "trial_s": 1.0, "rounds": 1, "candidates": 2, "check_s": 2.0}),
-    "table3_1": ({"teachers": ["direct", "physical", "primitive"]}, {"teachers": ["direct", "physical", "primitive"]},
-                 {"teachers": ["primitive"]}),
+SIZE_NAMES = ("full", "medium", "quick", "tiny")
+SIZES = {  # per part, per size
+    "robust": {
+        "full": {"graph_runs": 100, "graph_duration_s": 20.0, "runs": 10, "duration_s": 240.0, "noisy_runs": 30},
+        "medium": {"graph_runs": 20, "graph_duration_s": 20.0, "runs": 4, "duration_s": 60.0, "noisy_runs": 6},
+        "quick": {"graph_runs": 4, "graph_duration_s": 10.0, "runs": 2, "duration_s": 20.0, "noisy_runs": 2},
+        "tiny": {"graph_runs": 2, "graph_duration_s": 4.0, "runs": 1, "duration_s": 9.0, "noisy_runs": 1}},
+    "chemotaxis": {
+        "full": {"runs": 50, "duration_s": 300.0, "ks": list(range(10)), "etas": [0.01 / 2 ** h for h in range(9)]},
+        "medium": {"runs": 4, "duration_s": 60.0, "ks": [0, 2, 4, 6, 8, 9],
+                   "etas": [0.01 / 2 ** h for h in range(0, 9, 2)]},
+        "quick": {"runs": 2, "duration_s": 15.0, "ks": [0, 6, 9], "etas": [0.01, 0.005, 0.00125]},
+        "tiny": {"runs": 1, "duration_s": 2.0, "ks": [6], "etas": [0.005]}},
+    "particles": {
+        "full": {"count": 2000, "steps": 1000, "long_steps": 10000},
+        "medium": {"count": 1000, "steps": 1000, "long_steps": 10000},
+        "quick": {"count": 200, "steps": 1000, "long_steps": 2000},
+        "tiny": {"count": 20, "steps": 200, "long_steps": 300}},
+    "wheeled": {
+        "full": {"duration_s": 20000.0, "targets": 128, "ratios": [1, 2, 3, 4, 5, 6]},
+        "medium": {"duration_s": 20000.0, "targets": 64, "ratios": [1, 2, 3, 4, 5, 6]},
+        "quick": {"duration_s": 4000.0, "targets": 32, "ratios": [1, 2, 3, 5]},
+        "tiny": {"duration_s": 500.0, "targets": 4, "ratios": [3]}},
+    "cpg": {
+        "full": {"population": 20, "generations": 60, "trial_s": 60.0, "rounds": None, "candidates": None,
+                 "check_s": 60.0},
+        "medium": {"population": 20, "generations": 8, "trial_s": 20.0, "rounds": 12, "candidates": 8, "check_s": 30.0},
+        "quick": {"population": 4, "generations": 3, "trial_s": 10.0, "rounds": 3, "candidates": 4, "check_s": 15.0},
+        "tiny": {"population": 2, "generations": 1, "trial_s": 1.0, "rounds": 1, "candidates": 2, "check_s": 2.0}},
+    "table3_1": {name: {"teachers": ["primitive"] if name == "tiny" else ["direct", "physical", "primitive"]}
+                 for name in SIZE_NAMES},
 }
 THREE_MOTIONS = ROOT / "resources" / "sessions" / "three-motions"
 
@@ -59,12 +72,18 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                             description="Run the thesis's experiments (6.1.4, 6.2.3-6.2.7) as the thesis ran them "
                                         "and write the report with the thesis's numbers beside ours.")
     size = parser.add_mutually_exclusive_group()
-    size.add_argument("--quick", action="store_true", help="small runs: a few minutes on 2 cores")
-    size.add_argument("--tiny", action="store_true", help="smaller still: a smoke test of every part")
+    size.add_argument("--size", choices=SIZE_NAMES, default="full",
+                      help="how large the runs are (default %(default)s: the thesis's; medium: about an hour on "
+                           "2 cores)")
+    size.add_argument("--quick", dest="size", action="store_const", const="quick",
+                      help="--size quick: small runs, a few minutes on 2 cores")
+    size.add_argument("--tiny", dest="size", action="store_const", const="tiny",
+                      help="--size tiny: smaller still, a smoke test of every part")
     parser.add_argument("--only", default=",".join(PARTS), metavar="PART,...",
                         help=f"parts to run (default all: {', '.join(PARTS)})")
     parser.add_argument("--out", default=str(DEFAULT_OUT), metavar="FILE.md",
-                        help="the report (default docs/thesis-results.md)")
+                        help="the report (default docs/thesis-results.md); its measurements are kept beside it "
+                             "(FILE.json), and the parts not run this time keep theirs from there")
     parser.set_defaults(func=cmd_thesis)
 
 
@@ -76,28 +95,42 @@ def cmd_thesis(args: argparse.Namespace) -> int:
     unknown = [p for p in parts if p not in PARTS]
     if unknown or not parts:
         raise InputError(None, "--only", f"expected parts among {', '.join(PARTS)}, found {args.only!r}")
-    level = 2 if args.tiny else 1 if args.quick else 0
-    size_name = ("full", "quick", "tiny")[level]
-    results: dict = {"size": size_name, "seed": args.seed, "workers": args.workers, "scheduler": args.scheduler,
-                     "parts": {}}
+    size_name = args.size
+    out_path = Path(args.out)
+    results = _previous(out_path.with_suffix(".json"))
+    results["seed"] = args.seed
     runners = {"robust": _robust, "chemotaxis": _chemotaxis, "particles": _particles, "wheeled": _wheeled,
                "cpg": _cpg, "table3_1": _table3_1}
     try:
         for part in parts:
             started = time.perf_counter()
             sys.stderr.write(f"{part}...\n")
-            out = runners[part](SIZES[part][level], args)
+            out = runners[part](SIZES[part][size_name], args)
             out["wall_s"] = round(time.perf_counter() - started, 1)
+            out["size_name"], out["seed"], out["date"] = size_name, args.seed, datetime.date.today().isoformat()
             results["parts"][part] = out
             if args.json:
                 print(json.dumps({"part": part, **out}))
     except RunnerError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    write_report(results, Path(args.out))
+    results["parts"] = {part: results["parts"][part] for part in PARTS if part in results["parts"]}
+    write_report(results, out_path)
+    write_atomic(out_path.with_suffix(".json"), json.dumps(results, indent=1) + "\n")
     if not args.json:
         print(f"wrote {args.out} ({size_name} runs: {', '.join(parts)})")
     return 0
+
+
+def _previous(path: Path) -> dict:
+    """The measurements a previous run left beside the report (none: an empty record)."""
+    try:
+        previous = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {"parts": {}}
+    if not isinstance(previous, dict) or not isinstance(previous.get("parts"), dict):
+        return {"parts": {}}
+    return {"parts": {k: v for k, v in previous["parts"].items() if k in PARTS and isinstance(v, dict)}}
 
 
 def _robust(size: dict, args) -> dict:

@@ -8,7 +8,6 @@ does not give, what was tried).
 
 from __future__ import annotations
 
-import datetime
 import math
 from pathlib import Path
 
@@ -26,8 +25,8 @@ def _ratio(a, b) -> str:
 
 
 def _command(size: str, part: str) -> str:
-    flag = {"full": "", "quick": " --quick", "tiny": " --tiny"}[size]
-    return f"`main.py experiment thesis{flag} --only {part}`"
+    flag = "" if size == "full" else f" --size {size}"
+    return f"`main.py experiment thesis{flag} --only {part}` ({size})"
 
 
 def robust_section(out: dict, size: str) -> list[str]:
@@ -229,14 +228,13 @@ def table3_1_section(out: dict, size: str) -> list[str]:
 
 
 def write_report(results: dict, path: Path) -> None:
-    size = results["size"]
     lines = ["# The thesis's experiments, run as the thesis ran them", "",
-             f"Written by `main.py experiment thesis{'' if size == 'full' else ' --' + size}` on "
-             f"{datetime.date.today().isoformat()} (seed {results['seed']}). Size: **{size}**"
-             + (" (smaller and shorter runs than the thesis's: indicative only)" if size != "full" else "")
-             + ". The robot is vision4g in MuJoCo; the thesis's is M3-Neony in its own simulator.", ""]
+             "Written by `main.py experiment thesis` (each section says the command and the size that measured "
+             "it: **full** is the thesis's own, **medium**, **quick** and **tiny** are smaller and shorter and "
+             "indicative only). The runs shared a 2-core machine with other work. The robot is vision4g in "
+             "MuJoCo; the thesis's is M3-Neony in its own simulator.", ""]
     sections = {"robust": robust_section, "chemotaxis": chemotaxis_section, "particles": particles_section,
                 "wheeled": wheeled_section, "cpg": cpg_section, "table3_1": table3_1_section}
     for part, out in results["parts"].items():
-        lines += sections[part](out, size)
+        lines += sections[part](out, out.get("size_name", "full"))
     write_atomic(path, "\n".join(lines).rstrip() + "\n")

@@ -41,7 +41,13 @@ def test_the_thesis_command_writes_the_report_with_our_numbers_beside_the_thesis
                                                        for b in ("walk", "kick", "squat_and_stand", "combined")}
     walk = next(r for r in rows if (r["train"], r["test"]) == ("walk", "kick"))
     assert f"| walk | kick | {walk['ridge']:.4f} | {walk['kernel']:.4f} |" in text
-    assert "Size: **tiny**" in text
+    assert "`main.py experiment thesis --size tiny --only robust` (tiny)" in text
+    saved = json.loads(out.with_suffix(".json").read_text())
+    assert saved["parts"]["robust"]["rows"] == robust["rows"]
+    again = parser.parse_args(["experiment", "thesis", "--tiny", "--only", "wheeled", "--workers", "1",
+                               "--out", str(out)])
+    assert cmd_experiment(again) == 0  # one part again: the others keep what they measured
+    assert f"{robust['nodes']} nodes, {robust['edges']} edges (thesis: 66 and 158)" in out.read_text()
 
 
 def test_windowed_speed_is_the_distance_between_window_means_over_t():
