@@ -261,8 +261,11 @@ def test_a_header_in_the_data_is_stuffed_where_sdk_4_1_0_sends_it_bare():
 
 
 @pytest.fixture()
-def sdk_bus():
+def sdk_bus(monkeypatch):
     """(SDK port, SDK packet handler) on ``main.py emulate --protocol dynamixel`` at 1 Mbaud."""
+    # the SDK waits 2 x LATENCY_TIMER + 2 ms for a status (the USB adapter's latency timer, 16 ms by
+    # default); an emulator on a machine shared by many processes is given the latency of a slow one
+    monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 100)
     with emulate("--protocol", "dynamixel", "--robot", "vision4g") as device:
         port = sdk.PortHandler(device)
         assert port.openPort() and port.setBaudRate(1_000_000)

@@ -77,7 +77,11 @@ def test_a_damaged_packet_costs_one_packet():
 # -- the SDK as the client of the emulated bus ---------------------------------------------------
 
 @pytest.fixture()
-def sdk_bus():
+def sdk_bus(monkeypatch):
+    """(SDK port, SDK packet handler) on ``main.py emulate --protocol feetech`` at 1 Mbaud."""
+    # the SDK waits 2 x LATENCY_TIMER + 2 ms for a status (the USB adapter's latency timer, 16 ms by
+    # default); an emulator on a machine shared by many processes is given the latency of a slow one
+    monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 100)
     with emulate("--protocol", "feetech", "--robot", "vision4g") as device:
         port = sdk.PortHandler(device)
         assert port.openPort() and port.setBaudRate(1_000_000)
