@@ -53,6 +53,11 @@ def robust_section(out: dict, size: str) -> list[str]:
                       f"ours {_fmt(flat['open_loop_roll_var_rad2'], 4)} open loop, "
                       f"{_fmt(flat['literal_graph_roll_var_rad2'], 4)} as written, "
                       f"{_fmt(flat['improved_graph_roll_var_rad2'], 4)} improved."]
+    if out.get("variants"):
+        lines += ["", "Algorithm 1 as written with one thing changed at a time, one run on the floor (what was "
+                      "tried), cm/s (roll variance rad^2):", ""]
+        lines += [f"- {v['variant']}: {_fmt(v['cm_s'])} ({_fmt(v['roll_var_rad2'], 4)}){', fell' if v['fell'] else ''}"
+                  for v in out["variants"]]
     lines += ["", "Why ours differ:", "",
               "- The robot is the bundled vision4g model in MuJoCo, not the thesis's M3-Neony in its own "
               "simulator, and the crawl is our keyframe crawl (`resources/motions/crawl.json`), not its.",

@@ -37,7 +37,7 @@ decision; ``every_tick=True`` decides at every tick instead, a decision equal to
 executed (the same edge, or the same aim) letting that command go on.  (Deciding every tick
 with t* jumping on makes t* race ahead: each new aim is later than the last, so the crawl's
 cycle is skipped through in a few ticks.)  No caution, no servo targets: the node's angles are
-the targets.
+the targets (``targets`` and ``prefer_forward`` change one thing at a time, to see which matters).
 
 Caution (an extension, on by default when the graph has fall statistics, ``robot.motion_graph``):
 where falls begin, the player slows down.  When the robot is near a risky node (a fall followed
@@ -78,16 +78,20 @@ class GraphPlayer:
 
     def __init__(self, graph: MotionGraph, noise: SpeedNoise | None = None, seed: int = 0,
                  transition_s: float = UNKNOWN_TRANSITION_S, restart_fraction: float = RESTART_FRACTION,
-                 targets: str = "commands", caution: bool | None = None, max_risk: float = MAX_RISK,
+                 targets: str | None = None, caution: bool | None = None, max_risk: float = MAX_RISK,
                  caution_risk: float = CAUTION_RISK, slow_tempo: float = SLOW_TEMPO, caution_s: float = CAUTION_S,
-                 algorithm: str = "improved", every_tick: bool = False):
+                 algorithm: str = "improved", every_tick: bool = False, prefer_forward: bool | None = None):
         if graph.n_nodes == 0:
             raise ValueError("GraphPlayer: the motion graph has no nodes")
         if algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm: expected one of {', '.join(ALGORITHMS)}, found {algorithm!r}")
         self.algorithm, self.every_tick = algorithm, every_tick
         if algorithm == "thesis":
-            targets, caution = "angles", False
+            caution = False
+        if targets is None:
+            targets = "angles" if algorithm == "thesis" else "commands"
+        if prefer_forward is None:
+            prefer_forward = algorithm == "improved"
         self.graph = graph
         self.joint_names = list(graph.joint_names)
         self.start = graph.start
@@ -97,7 +101,7 @@ class GraphPlayer:
         self.restart_s = restart_fraction * graph.period_s
         self._nodes = graph.normalised_nodes()
         self._scale = graph.scale()
-        self._heads, self._durations = graph.best_edges(prefer_forward=algorithm == "improved")
+        self._heads, self._durations = graph.best_edges(prefer_forward=prefer_forward)
         if targets not in ("commands", "angles"):
             raise ValueError(f"targets: expected 'commands' or 'angles', found {targets!r}")
         self.targets = "commands" if targets == "commands" and graph.commands is not None else "angles"

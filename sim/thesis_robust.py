@@ -25,6 +25,13 @@ THESIS_SPEED_CM_S = {"flat": (5.25, 7.86), "friction:0.1": (4.84, 8.12), "mass:0
                      "slope:20": (2.81, 5.79), "rough": (0.54, 1.37), "rough+noise": (1.2, 1.9)}
 THESIS_ROLL_VARIANCE_RAD2 = (0.0084, 0.0047)  # flat, open loop / graph
 THESIS_GRAPH = {"runs": 100, "nodes": 66, "edges": 158}
+VARIANTS = {  # Algorithm 1 as written, with one change each
+    "as written": {},
+    "deciding every tick": {"every_tick": True},
+    "the heaviest edge forward in time": {"prefer_forward": True},
+    "the motion's servo targets for the nodes' angles": {"targets": "commands"},
+    "both of those": {"prefer_forward": True, "targets": "commands"},
+}
 
 
 @dataclass(frozen=True)
@@ -60,6 +67,7 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
                                workers=workers, scheduler=scheduler, progress=progress,
                                start_push_m_s=settings.start_push_m_s)
     literal, improved = GraphPlayer(graph, algorithm="thesis"), GraphPlayer(graph)
+    variants = {name: GraphPlayer(graph, algorithm="thesis", **options) for name, options in VARIANTS.items()}
     spec = robot_spec(robot)
     tasks, counts = [], []
     for c, condition in enumerate(settings.conditions):
@@ -74,7 +82,16 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
             base = RolloutTask(spec, str(motion_path), env_k, settings.duration_s, motion.start, noise, seed)
             tasks += [base, replace(base, motion=literal, start=graph.start),
                       replace(base, motion=improved, start=graph.start)]
+    # Algorithm 1 as written with one thing changed at a time, on the floor (what was tried)
+    flat = RolloutTask(spec, str(motion_path), Environment(), settings.duration_s, graph.start, False,
+                       run_seed(settings.seed, 99, 0))
+    tasks += [replace(flat, motion=player) for player in variants.values()]
     results = run_tasks(thesis_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress)
+    variant_rows = []
+    for name, result in zip(VARIANTS, results[len(results) - len(VARIANTS):], strict=True):
+        variant_rows.append({"variant": name, "cm_s": round(100 * result.speed_m_s, 3)
+                             if math.isfinite(result.speed_m_s) else None,
+                             "roll_var_rad2": round(result.roll_variance_rad2, 5), "fell": result.result.fell})
     rows, at = [], 0
     for condition, count in zip(settings.conditions, counts, strict=True):
         mine = results[at:at + 3 * count]
@@ -82,7 +99,8 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
         rows.append(summarise(condition, [mine[p::3] for p in range(3)]))
     return {"graph_runs": graph.runs, "nodes": graph.n_nodes, "edges": graph.n_edges,
             "duration_s": settings.duration_s, "graph_duration_s": settings.graph_duration_s,
-            "start_push_m_s": settings.start_push_m_s, "loops": two_node_loops(graph), "rows": rows}
+            "start_push_m_s": settings.start_push_m_s, "loops": two_node_loops(graph), "rows": rows,
+            "variants": variant_rows}
 
 
 def two_node_loops(graph) -> list[list[int]]:
