@@ -39,7 +39,8 @@ SIZES = {  # per part, per size
         "quick": {"graph_runs": 4, "graph_duration_s": 10.0, "runs": 2, "duration_s": 20.0, "noisy_runs": 2},
         "tiny": {"graph_runs": 2, "graph_duration_s": 4.0, "runs": 1, "duration_s": 9.0, "noisy_runs": 1}},
     "chemotaxis": {
-        "full": {"runs": 50, "duration_s": 300.0, "ks": list(range(10)), "etas": [0.01 / 2 ** h for h in range(9)]},
+        "full": {"runs": 50, "duration_s": 300.0, "ks": list(range(10)), "etas": [0.01 / 2 ** h for h in range(9)],
+                 "grid": True},
         "medium": {"runs": 4, "duration_s": 60.0, "ks": [0, 2, 4, 6, 8, 9],
                    "etas": [0.01 / 2 ** h for h in range(0, 9, 2)]},
         "quick": {"runs": 2, "duration_s": 15.0, "ks": [0, 6, 9], "etas": [0.01, 0.005, 0.00125]},
@@ -149,8 +150,11 @@ def _chemotaxis(size: dict, args) -> dict:
     from sim.runner import run_tasks
 
     configs = [("open_loop", None, None)]
-    configs += [("v2", k, 0.005) for k in size["ks"]]
-    configs += [("v2", 6, eta) for eta in size["etas"] if eta != 0.005]
+    if size.get("grid"):  # every (k, eta), as Figs. 6.25 and 6.26
+        configs += [("v2", k, eta) for k in size["ks"] for eta in size["etas"]]
+    else:  # k swept at eta = 0.005, eta swept at k = 6
+        configs += [("v2", k, 0.005) for k in size["ks"]]
+        configs += [("v2", 6, eta) for eta in size["etas"] if eta != 0.005]
     tasks, keys = [], []
     for env_name in ("flat", "rough"):
         for player, k, eta in configs:
