@@ -7,8 +7,9 @@ results (the JSON lines) must be the same every way; the benchmark checks it.
 Every way is timed end to end, as a user runs it (pool start-up and task pickling included; the
 cluster is started before the clock runs, as a lab's cluster is).  The machine is shared: the
 load average is printed beside the figures.  A fourth way runs the same command inside one
-``sim.runner.Runner(workers=2)``, so its graph runs and its playback share one pool, as the
-experiment does once it opens that Runner itself.  Goal (issue 34): >= 1.8x with 2 workers.
+``sim.runner.Runner(workers=2, preload=...)``, so its graph runs and its playback share one pool
+whose processes start (and import the rollout modules) as the command begins, as the experiment
+does once it opens that Runner itself.  Goal (issue 34): >= 1.8x with 2 workers.
 
     .venv/bin/python benchmarks/robust_scaling.py [--rows] [--quick]
 """
@@ -63,7 +64,7 @@ def run() -> None:
     alone, expected = timed("--workers", "1", quick=quick)
     pool, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "a 2-process pool gave other results"
-    with Runner(workers=2):
+    with Runner(workers=2, preload=["sim.motion_graph_runs", "sim.rollouts"]):
         shared, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "one shared pool gave other results"
     on_cluster = None

@@ -51,16 +51,20 @@ class Runner:
     """One local process pool or one Dask client, shared by the ``run_tasks`` calls of an experiment.
 
     The pool starts at the first call that needs it and stops at ``close`` (the end of the ``with``
-    block).  ``workers=1`` runs in this process.  A cancelled or failed call stops the pool (a task
-    still running cannot be taken back); the next call starts another.
+    block); with ``preload`` (module names) it starts on entering the block, its processes importing
+    those modules while the caller prepares its tasks.  ``workers=1`` runs in this process.  A
+    cancelled or failed call stops the pool (a task still running cannot be taken back); the next
+    call starts another.
     """
 
     _entered = threading.local()  # the Runners whose with blocks this thread is in, innermost last
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None, timeout_s: float = 10.0):
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, timeout_s: float = 10.0,
+                 preload: Sequence[str] = ()):
         if workers is not None and workers < 1:
             raise ValueError(f"workers: expected at least 1, found {workers}")
         self.workers = workers
+        self.preload = tuple(preload)
         self.scheduler = scheduler
         self.timeout_s = timeout_s
         self._pool: ProcessPoolExecutor | None = None
@@ -68,7 +72,19 @@ class Runner:
 
     def __enter__(self) -> Runner:
         Runner._stack().append(self)
+        workers = self.workers or default_workers()
+        if self.preload and not self.scheduler and workers > 1:
+            pool = self._started_pool(workers)
+            for _ in range(workers):  # a process per worker now: their start-up goes on while the caller works
+                pool.submit(_import_modules, ())
         return self
+
+    def _started_pool(self, workers: int) -> ProcessPoolExecutor:
+        if self._pool is None:
+            # spawn, not fork: the caller may hold threads (the editor's workers, MuJoCo's renderer)
+            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_import_modules, initargs=(self.preload,))
+        return self._pool
 
     def __exit__(self, *exc) -> None:
         stack = Runner._stack()
@@ -107,18 +123,16 @@ class Runner:
         workers = self.workers or default_workers()
         if workers == 1 or len(tasks) <= 1:
             return _in_process(fn, tasks, progress, cancelled)
-        if self._pool is None:
-            # spawn, not fork: the caller may hold threads (the editor's workers, MuJoCo's renderer)
-            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        pool = self._started_pool(workers)
         size = max(1, math.ceil(len(tasks) / (workers * CHUNKS_PER_WORKER)))
         chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
-        futures = [self._pool.submit(_run_chunk, fn, chunk) for chunk in chunks]
+        futures = [pool.submit(_run_chunk, fn, chunk) for chunk in chunks]
         try:
             _wait_all(futures, [len(chunk) for chunk in chunks], progress, cancelled)
         except BaseException:
             for future in futures:
                 future.cancel()
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
             raise
         return [result for future in futures for result in future.result()]
@@ -157,6 +171,14 @@ def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int | Non
     with Runner(None if scheduler else min(workers or default_workers(), max(1, len(tasks))), scheduler,
                 timeout_s) as own:
         return own.map(fn, tasks, progress, cancelled)
+
+
+def _import_modules(names: tuple[str, ...]) -> None:
+    """In a worker: import ``names`` (its start-up work, done before the first task)."""
+    import importlib
+
+    for name in names:
+        importlib.import_module(name)
 
 
 def _run_chunk(fn: Callable[[Any], Any], chunk: list) -> list:

@@ -76,3 +76,9 @@ def test_one_runner_s_pool_serves_every_call_inside_it_in_chunks():
             run_tasks(fail, SEEDS, workers=2)
         assert runner.map(draw, SEEDS) == EXPECTED  # a failed call stops the pool; the next starts another
     assert run_tasks(pid, SEEDS, workers=1) == [os.getpid()] * 6
+
+
+def test_a_preloading_runner_starts_its_workers_on_entering_and_gives_the_same_results():
+    with Runner(workers=2, preload=["numpy"]) as runner:
+        assert runner.map(draw, SEEDS) == EXPECTED
+        assert os.getpid() not in set(runner.map(pid, SEEDS))
