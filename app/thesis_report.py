@@ -24,15 +24,15 @@ def _ratio(a, b) -> str:
     return "-" if a is None or b in (None, 0) else f"{a / b:.0%}"
 
 
-def _command(size: str, part: str) -> str:
+def _command(size: str, part: str, wall_s: float) -> str:
     flag = "" if size == "full" else f" --size {size}"
-    return f"`main.py experiment thesis{flag} --only {part}` ({size})"
+    return f"`main.py experiment thesis{flag} --only {part}` ({size} size, {wall_s:g} s)"
 
 
 def robust_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.1.4 Motion graph: the keyframe crawl, open loop and replayed from its graph", "",
-             f"Command: {_command(size, 'robust')} ({out['wall_s']:g} s). Graph from {out['graph_runs']} plain "
+             f"Command: {_command(size, 'robust', out['wall_s'])}. Graph from {out['graph_runs']} plain "
              f"open-loop runs of {s['graph_duration_s']:g} s on the flat floor (thesis: 100): {out['nodes']} nodes, "
              f"{out['edges']} edges (thesis: 66 and 158). Runs of {s['duration_s']:g} s (thesis: 4 minutes), "
              f"{s['runs']} per player and condition ({s['noisy_runs']} with noise; thesis: 30), speed = the mean "
@@ -69,14 +69,15 @@ def robust_section(out: dict, size: str) -> list[str]:
               f"node pairs {out['loops'] or 'none'} have their heaviest edges pointing at each other (the runs "
               "chattered across the border of two nodes more often than they left it), and the player, once "
               "there, goes back and forth between them: that is why it hardly moves.",
-              "- Algorithm 1 as written commands the nodes' sensed angles; our servos sag under load, so those "
-              "targets play a weaker crawl than the motion that made the graph. Its heaviest edge may lead back "
-              "in time where a run chattered across a node border, and replaying that edge loops between two "
-              "nodes; its virtual time jumps to the aim's time, and deciding at every tick "
-              "(`GraphPlayer(..., algorithm='thesis', every_tick=True)`) makes t* race through the cycle. "
-              "The improved player (the default) keeps the edge forward, commands the motion's own servo "
-              "targets and moves the state's time toward t* over the command (robot/motion_graph_player.py).",
-              "- Slope 20 degrees: our crawl slides down the slope whichever player plays it.", ""]
+              "- Algorithm 1 as written commands the nodes' sensed angles; our servos sag under load, so "
+              "from a node the robot may never reach the next node's angles, and the same command is issued "
+              "again from there (the variants above: forward edges alone or servo targets alone still stall; "
+              "both together crawl). Deciding at every tick (`every_tick=True`) makes t*, which jumps to each "
+              "aim's time, race through the cycle. The improved player (the default) keeps the edge forward, "
+              "commands the motion's own servo targets and moves the state's time toward t* over the command "
+              "(robot/motion_graph_player.py).",
+              "- Slope 20 degrees: our crawl slides back down the slope or falls whichever player plays it, and "
+              "v(t), a norm, counts sliding down as speed.", ""]
     return lines
 
 
@@ -87,7 +88,7 @@ THESIS_CHEMOTAXIS = {("flat", "open_loop"): 5.40, ("rough", "open_loop"): 1.16, 
 def chemotaxis_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.2.7 Chemotaxis on the humanoid: the touch-made CPG crawl at a 3 ms tick", "",
-             f"Command: {_command(size, 'chemotaxis')} ({out['wall_s']:g} s). The player of `sim/chemotaxis.py` "
+             f"Command: {_command(size, 'chemotaxis', out['wall_s'])}. The player of `sim/chemotaxis.py` "
              f"(v2, eta fixed) every 3 ms of simulated time (physics at 1 ms), T_q = 2^k * 3 ms, the reference "
              f"the CPG crawl made by touches (`resources/motions/crawl.cpg.json`); {s['runs']} runs of "
              f"{s['duration_s']:g} s per setting (thesis: 50 runs of 5 minutes). Distance = how far the base "
@@ -114,7 +115,7 @@ def chemotaxis_section(out: dict, size: str) -> list[str]:
 def particles_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.2.2-6.2.7 Particle experiments (numpy)", "",
-             f"Command: {_command(size, 'particles')} ({out['wall_s']:g} s); {s['count']} particles per setting "
+             f"Command: {_command(size, 'particles', out['wall_s'])}; {s['count']} particles per setting "
              f"(thesis: 10^4-10^5), {s['steps']} steps (Figs. 6.10, 6.19) and {s['long_steps']} (the others; "
              "thesis 10^4). The thesis shows these as figures without tables; what each shows is beside ours.", "",
              "| figure | thesis shows | ours |", "|---|---|---|"]
@@ -144,7 +145,7 @@ def particles_section(out: dict, size: str) -> list[str]:
 def wheeled_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.2.3 and 6.2.6 The wheeled robot (numpy kinematics)", "",
-             f"Command: {_command(size, 'wheeled')} ({out['wall_s']:g} s); {s['targets']} target directions "
+             f"Command: {_command(size, 'wheeled', out['wall_s'])}; {s['targets']} target directions "
              f"(thesis 128), {s['duration_s']:g} simulated s (thesis 20000). Touching = fraction of the time "
              "spent against the target. Thesis (Fig. 6.14 f): the best alpha/beta is about 3 undamaged and "
              "with the camera obscured, 2 with the larger wheel, 2.5 with the turned axle, 5 with the "
@@ -168,7 +169,7 @@ def wheeled_section(out: dict, size: str) -> list[str]:
 def cpg_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 5.5 CPG crawls: the genetic algorithm against touch", "",
-             f"Command: {_command(size, 'cpg')} ({out['wall_s']:g} s). GA: population {s['population']}, "
+             f"Command: {_command(size, 'cpg', out['wall_s'])}. GA: population {s['population']}, "
              f"{s['generations']} generations, fitness the speed over {s['trial_s']:g} s (thesis: 20, 60, one "
              "minute), roulette selection, no elitism, mutation probability 1. The simulated touch user of "
              "sim/cpg_user.py from the resting network"
@@ -200,7 +201,7 @@ THESIS_TABLE3_1 = [("JUMP", "JUMP", 0.2846, 0.1985), ("JUMP", "WALK", 13.717, 0.
 
 def table3_1_section(out: dict, size: str) -> list[str]:
     lines = ["## 3.4.1 Table 3.1: ridge against the kernel across one user's motions", "",
-             f"Command: {_command(size, 'table3_1')} ({out['wall_s']:g} s), i.e. `main.py analyze "
+             f"Command: {_command(size, 'table3_1', out['wall_s'])}, i.e. `main.py analyze "
              "resources/sessions/three-motions/TEACHER-*.jsonl --out DIR` per teacher: sessions in which each "
              "simulated teacher (interpret/teachers.py) made the walk, the kick and the squat-and-stand in turn "
              "on one meaning store (`python resources/sessions/three-motions/generate.py`). Mean L2 error of the "

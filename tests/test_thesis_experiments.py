@@ -41,7 +41,7 @@ def test_the_thesis_command_writes_the_report_with_our_numbers_beside_the_thesis
                                                        for b in ("walk", "kick", "squat_and_stand", "combined")}
     walk = next(r for r in rows if (r["train"], r["test"]) == ("walk", "kick"))
     assert f"| walk | kick | {walk['ridge']:.4f} | {walk['kernel']:.4f} |" in text
-    assert "`main.py experiment thesis --size tiny --only robust` (tiny)" in text
+    assert "`main.py experiment thesis --size tiny --only robust` (tiny size, " in text
     saved = json.loads(out.with_suffix(".json").read_text())
     assert saved["parts"]["robust"]["rows"] == robust["rows"]
     again = parser.parse_args(["experiment", "thesis", "--tiny", "--only", "wheeled", "--workers", "1",
