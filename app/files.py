@@ -1,26 +1,39 @@
 """Document files of one editor window: new, open, save, save as, import/export (Webots .motion,
 CSV), recent files, the unsaved-changes prompt, and autosave with crash recovery.
 
+Nothing here reads or writes a file on the GUI thread, so a save or an open never holds up the
+emergency stop (Esc) or the robot's watchdog: the GUI thread takes the editor's copy of the
+document (``Editor.save_copy``, microseconds whatever its length) and a ``FileWorker`` writes it,
+one job at a time in the order asked (a later save is never overwritten by an earlier one).  The
+document is marked saved for the copy that was written (``Editor.saved``): edits made meanwhile
+keep it unsaved, and a failed write leaves it unsaved and says which file could not be written.
+Motion files are read and written in the server's file worker process
+(``app.server.files.MotionFiles``: parsing or formatting a large JSON file here would hold the
+interpreter lock for a long time), files larger than ``max_open_bytes`` refused by their size.
+Closing waits for a pending save.
+
 Autosave writes the motion every minute, while it has unsaved changes, to
 ``<data dir>/autosave/<name>.json``; a clean save or a clean exit removes it, so a file found
 there at start-up is the work of a session that did not end cleanly, and recovery is offered.
 
-The document itself (open, save, dirty) is the editor core's; this is its Qt face.
+Signals: ``message(str)`` for the status bar; ``recent_changed()`` when the recent files change.
 """
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QSettings, QTimer
+from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from app.core.documents import CPG_SUFFIX
-from app.core.editor import Editor
+from app.core.editor import Editor, SaveCopy
+from app.file_worker import FileJob, FileWorker
+from app.server.files import IN_PROCESS_SUFFIXES, MAX_OPEN_BYTES, MotionFiles
 from robot.atomic import write_atomic
-from robot.errors import InputError
-from robot.motion_io import load_motion, save_motion
+from robot.motion_io import save_motion
 from robot.recording import is_bundled
 
 AUTOSAVE_MS = 60_000
@@ -30,11 +43,69 @@ MOTION_FILTER = ("Motions (*.json);;Webots motions (*.motion);;CSV (*.csv);;MuJo
 EXPORT_FILTER = ("Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml);;"
                  "ROS 2 play_motion2 (*.yaml)")
 IMPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml)"
+TOLD = (OSError, ValueError)  # what a file job tells the user (InputError, the file worker's errors are ValueErrors)
+
+
+# -- the work, on the worker thread ----------------------------------------------------------
+
+def write_motion(files: MotionFiles, motion, path: Path, robot=None) -> None:
+    """Write ``motion`` to ``path`` atomically in the file worker process, as the server does
+    (formatting a long motion here would hold the interpreter lock, and with it the GUI thread,
+    for tens of milliseconds at a time); MuJoCo keyframes, which need the robot model, here."""
+    if path.suffix.lower() in IN_PROCESS_SUFFIXES:
+        save_motion(motion, path, robot)
+    else:
+        asyncio.run(files.save(motion, path))  # MotionFiles speaks asyncio; this thread has no loop
+
+
+def write_copy(files: MotionFiles, copy: SaveCopy, robot=None) -> str:
+    """Write the copy of a document to its target; returns the target, resolved."""
+    write_motion(files, copy.motion, copy.target, robot)
+    return str(copy.target.resolve())
+
+
+def write_autosave(files: MotionFiles, copy: SaveCopy, origin: Path | None) -> Path:
+    """The autosave, and beside it the file the work belongs to (for the recovery)."""
+    copy.target.parent.mkdir(parents=True, exist_ok=True)
+    write_motion(files, copy.motion, copy.target)
+    if origin is not None:
+        write_atomic(copy.target.with_suffix(".origin"), str(origin.resolve()) + "\n")
+    return copy.target
+
+
+def remove_files(*paths: Path) -> None:
+    for path in paths:
+        path.unlink(missing_ok=True)
+
+
+def read_motion(files: MotionFiles, path: Path, robot) -> tuple[object, str]:
+    """(the motion in ``path`` for ``robot``, the path resolved); a ValueError naming the file when
+    it cannot be read, is too large or is not a motion for the robot."""
+    return asyncio.run(files.load(path, robot)), str(path.resolve())
+
+
+def read_autosave(files: MotionFiles, path: Path, robot) -> tuple[object, Path | None]:
+    """(the autosaved motion, the file it belongs to or None)."""
+    motion, _ = read_motion(files, path, robot)
+    origin = path.with_suffix(".origin")
+    try:
+        original = Path(origin.read_text(encoding="utf-8").strip()) if origin.exists() else None
+    except (OSError, UnicodeDecodeError):
+        original = None
+    return motion, original
+
+
+def existing(paths: list[str]) -> list[str]:
+    return [p for p in paths if Path(p).exists()]
 
 
 class DocumentFiles(QObject):
+    message = Signal(str)
+    recent_changed = Signal()
+
     def __init__(self, window: QWidget, editor: Editor, settings: QSettings, data_dir: Path,
-                 ask: Callable[[str, str], QMessageBox.StandardButton] | None = None):
+                 ask: Callable[[str, str], QMessageBox.StandardButton] | None = None,
+                 max_open_bytes: int = MAX_OPEN_BYTES):
         super().__init__(window)
         self.window = window
         self.editor = editor
@@ -42,10 +113,22 @@ class DocumentFiles(QObject):
         self.settings = settings
         self.autosave_dir = Path(data_dir) / "autosave"
         self.ask = ask or self._ask
+        self.worker = FileWorker(self)
+        self.worker.drained.connect(self._on_drained)
+        self.motion_files = MotionFiles(max_open_bytes)
+        self._close_when_written = False
+        self._recent = self._stored_recent()  # checked for files that are gone on the worker
+        checked = list(self._recent)
+        self._run(FileJob("recent files"), lambda: existing(checked),
+                  lambda job: self._on_recent_checked(job, checked))
         self._timer = QTimer(self)
         self._timer.setInterval(AUTOSAVE_MS)
         self._timer.timeout.connect(self.autosave)
         self._timer.start()
+
+    def _run(self, job: FileJob, work: Callable[[], object], done: Callable[[FileJob], None]) -> FileJob:
+        self.worker.submit(job, work)
+        return job.then(done)
 
     # -- prompts -----------------------------------------------------------------------------
 
@@ -55,20 +138,48 @@ class DocumentFiles(QObject):
                                     buttons.Save)
 
     def _error(self, text: str) -> None:
-        QMessageBox.warning(self.window, "touchmotion", text)
+        """Told in the status bar and in a box that does not take the keyboard: a failure that
+        comes while the user works must not catch the Esc meant for the robot."""
+        self.message.emit(text)
+        box = QMessageBox(QMessageBox.Icon.Warning, "touchmotion", text, QMessageBox.StandardButton.Ok, self.window)
+        box.setObjectName("file_error")
+        box.setModal(False)
+        box.setAttribute(Qt.WidgetAttribute.WA_ShowWithoutActivating)
+        box.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        box.show()
+
+    def _failed(self, job: FileJob, doing: str) -> bool:
+        """True (and the user told) when ``job`` failed as files can; other errors are raised."""
+        if job.ok:
+            return False
+        if not isinstance(job.error, TOLD):
+            raise job.error
+        self._close_when_written = False
+        exc = job.error
+        detail = (exc.strerror or str(exc)) if isinstance(exc, OSError) else str(exc)
+        where = "" if str(job.path) in detail else f" {job.path}"
+        kept = " (the motion is kept in the window, unsaved)" if doing == "save" else ""
+        self._error(f"Could not {doing}{where}: {detail}{kept}")
+        return True
 
     @property
     def dirty(self) -> bool:
         return self.editor.dirty
 
-    def maybe_save(self) -> bool:
-        """True when it is fine to drop the document (saved, or the user said discard)."""
+    def maybe_save(self, then: Callable[[], object]) -> None:
+        """Call ``then()`` once it is fine to drop the document: it has no unsaved changes, the user
+        said discard, or the save the user asked for here was written (edits made while it was
+        written are asked about again)."""
         if not self.dirty:
-            return True
+            then()
+            return
         answer = self.ask("Unsaved changes", f"Save the changes to {self.display_name()}?")
-        if answer == QMessageBox.StandardButton.Save:
-            return self.save()
-        return answer == QMessageBox.StandardButton.Discard
+        if answer == QMessageBox.StandardButton.Discard:
+            then()
+        elif answer == QMessageBox.StandardButton.Save:
+            job = self.save()
+            if job is not None:
+                job.then(lambda done: done.ok and self.maybe_save(then))
 
     def display_name(self) -> str:
         return self.state.path.name if self.state.path else "untitled"
@@ -76,36 +187,58 @@ class DocumentFiles(QObject):
     # -- document ----------------------------------------------------------------------------
 
     def new(self) -> None:
-        if self.maybe_save():
-            self.remove_autosave()
-            self.editor.new()
+        self.maybe_save(lambda: self._new(self.editor.new))
 
     def new_cpg(self) -> None:
         """File → New CPG motion: the resting network of the robot, to be shaped by touches."""
-        if self.maybe_save():
-            self.remove_autosave()
-            self.editor.new_cpg()
+        self.maybe_save(lambda: self._new(self.editor.new_cpg))
+
+    def _new(self, make: Callable[[], None]) -> None:
+        self.remove_autosave()
+        make()
 
     def open_dialog(self) -> None:
-        if not self.maybe_save():
-            return
-        name, _ = QFileDialog.getOpenFileName(self.window, "Open motion", self._last_dir(), MOTION_FILTER)
+        self.maybe_save(lambda: self._open_chosen("Open motion", MOTION_FILTER))
+
+    def import_dialog(self) -> None:
+        self.maybe_save(lambda: self._open_chosen("Import motion", IMPORT_FILTER))
+
+    def open_recent(self, path: str) -> None:
+        self.maybe_save(lambda: self.open_path(Path(path)))
+
+    def _open_chosen(self, title: str, kinds: str) -> None:
+        name, _ = QFileDialog.getOpenFileName(self.window, title, self._last_dir(), kinds)
         if name:
             self.open_path(Path(name))
 
-    def open_path(self, path: Path) -> bool:
-        """Load ``path`` (JSON, Webots or CSV) for this robot; errors are shown, not raised."""
-        previous = self.autosave_path()
-        try:
-            self.editor.open(path)  # imported formats become a new JSON document
-        except InputError as exc:
-            self._error(str(exc))
-            return False
-        previous.unlink(missing_ok=True)
-        self.add_recent(path)
-        return True
+    def open_path(self, path: Path) -> FileJob:
+        """Read ``path`` (JSON, Webots, CSV or MuJoCo keyframes) for this robot on the worker and
+        make it the document; errors are shown, not raised.  Imported formats become a new JSON
+        document."""
+        path = Path(path)
+        before = self.state.revision
+        self.message.emit(f"Opening {path.name}…")
+        return self._run(FileJob("open", path), lambda: read_motion(self.motion_files, path, self.state.robot),
+                         lambda job: self._on_read(job, before))
 
-    def save(self) -> bool:
+    def _on_read(self, job: FileJob, before: tuple[int, int]) -> None:
+        if self._failed(job, "open"):
+            return
+        motion, resolved = job.result
+        if self.state.revision != before:  # changed while the file was read: asked about again
+            self.maybe_save(lambda: self._open_loaded(job.path, motion, resolved))
+        else:
+            self._open_loaded(job.path, motion, resolved)
+
+    def _open_loaded(self, path: Path, motion, resolved: str) -> None:
+        previous = self.autosave_path()
+        self.editor.open_loaded(path, motion)
+        self._run(FileJob("remove autosave", previous), lambda: remove_files(previous), self._on_removed)
+        self.add_recent(resolved)
+        self.message.emit(f"Opened {path.name}")
+
+    def save(self) -> FileJob | None:
+        """Save to the document's file (Save As for a new one); None when no file was chosen."""
         if self.state.path is None:
             return self.save_as()
         return self.save_to(self.state.path)
@@ -121,36 +254,35 @@ class DocumentFiles(QObject):
         name = str(getattr(self.state.motion, "name", "") or "untitled")
         return str(Path(self._last_dir(users_only=True)) / f"{name}{suffix}")
 
-    def save_as(self) -> bool:
+    def save_as(self) -> FileJob | None:
         suffix, kind = (CPG_SUFFIX, "CPG motions") if self.state.is_cpg else (".json", "Motions")
         name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self.save_as_start(),
                                               f"{kind} (*{suffix})")
         if not name:
-            return False
+            return None
         if self.state.is_cpg:
             name = name.removesuffix(".json")
             name = name if name.endswith(".cpg") else name + ".cpg"
         path = Path(name) if name.endswith(".json") else Path(name + ".json")
         return self.save_to(path)
 
-    def save_to(self, path: Path) -> bool:
-        previous = self.autosave_path()
-        try:
-            self.editor.save(path)
-        except (OSError, InputError) as exc:  # a CPG's writer names the file in an InputError
-            self._error(f"{path}: could not save: {getattr(exc, 'strerror', None) or exc}")
-            return False
-        previous.unlink(missing_ok=True)
-        self.remove_autosave()
-        self.add_recent(path)
-        return True
+    def save_to(self, path: Path) -> FileJob:
+        """Write the document as it is now to ``path`` on the worker; once written, it is saved
+        there (unless it was edited meanwhile)."""
+        copy = self.editor.save_copy(path)
+        autosaved = self.autosave_path()
+        self.message.emit(f"Saving {copy.target.name}…")
+        return self._run(FileJob("save", copy.target), lambda: write_copy(self.motion_files, copy),
+                         lambda job: self._on_written(job, copy, autosaved))
 
-    def import_dialog(self) -> None:
-        if not self.maybe_save():
+    def _on_written(self, job: FileJob, copy: SaveCopy, autosaved: Path) -> None:
+        if self._failed(job, "save"):
             return
-        name, _ = QFileDialog.getOpenFileName(self.window, "Import motion", self._last_dir(), IMPORT_FILTER)
-        if name:
-            self.open_path(Path(name))
+        self.editor.saved(copy.target, copy.revision, copy.document)
+        self.add_recent(job.result)
+        if not self.dirty:
+            self.remove_autosave(autosaved)
+        self.message.emit(f"Saved {copy.target.name}" + (" (edited since: unsaved)" if self.dirty else ""))
 
     def export_dialog(self) -> None:
         name, chosen = QFileDialog.getSaveFileName(self.window, "Export motion", self._last_dir(), EXPORT_FILTER)
@@ -159,24 +291,34 @@ class DocumentFiles(QObject):
                            if key in chosen.lower()), ".motion")
             self.export_to(Path(name) if Path(name).suffix else Path(name + suffix))
 
-    def export_to(self, path: Path) -> bool:
-        try:
-            save_motion(self.state.motion, path, self.state.robot)
-        except (OSError, InputError) as exc:
-            self._error(f"{path}: could not export: {getattr(exc, 'strerror', None) or exc}")
-            return False
-        return True
+    def export_to(self, path: Path) -> FileJob:
+        copy, robot = self.editor.save_copy(path), self.state.robot
+        return self._run(FileJob("export", path), lambda: write_copy(self.motion_files, copy, robot), self._on_exported)
+
+    def _on_exported(self, job: FileJob) -> None:
+        if not self._failed(job, "export"):
+            self.message.emit(f"Exported {job.path.name}")
 
     # -- recent files ------------------------------------------------------------------------
 
-    def recent(self) -> list[str]:
+    def _stored_recent(self) -> list[str]:
         value = self.settings.value("recent_files", [])
-        items = [value] if isinstance(value, str) else list(value or [])
-        return [p for p in items if Path(p).exists()]
+        return [value] if isinstance(value, str) else list(value or [])
 
-    def add_recent(self, path: Path) -> None:
-        items = [str(Path(path).resolve())] + [p for p in self.recent() if p != str(Path(path).resolve())]
-        self.settings.setValue("recent_files", items[:MAX_RECENT])
+    def _on_recent_checked(self, job: FileJob, checked: list[str]) -> None:
+        if not self._failed(job, "check the recent files"):
+            self._recent = [p for p in self._recent if p in job.result or p not in checked]
+            self.recent_changed.emit()
+
+    def recent(self) -> list[str]:
+        """The recent files, newest first (those found gone at start-up left out)."""
+        return list(self._recent)
+
+    def add_recent(self, resolved: str) -> None:
+        """Put the file ``resolved`` (an absolute path) first among the recent files."""
+        self._recent = ([resolved] + [p for p in self._recent if p != resolved])[:MAX_RECENT]
+        self.settings.setValue("recent_files", self._recent)
+        self.recent_changed.emit()
 
     def _last_dir(self, users_only: bool = False) -> str:
         """The folder of the last file opened or saved (``users_only``: of the user's, not a bundled one)."""
@@ -191,25 +333,30 @@ class DocumentFiles(QObject):
         stem = self.state.path.stem if self.state.path else "untitled"
         return self.autosave_dir / f"{stem}.json"
 
-    def autosave(self) -> Path | None:
-        """Write the unsaved motion to the autosave folder; None when there is nothing to save."""
-        if not self.dirty:
+    def autosave(self) -> FileJob | None:
+        """Write the unsaved motion to the autosave folder on the worker; None when there is nothing
+        to save, or an autosave is still being written."""
+        if not self.dirty or any(job.what == "autosave" for job in self.worker.pending):
             return None
-        self.autosave_dir.mkdir(parents=True, exist_ok=True)
-        path = self.autosave_path()
-        try:
-            save_motion(self.state.motion, path)
-            if self.state.path is not None:  # where the work belongs, for the recovery
-                write_atomic(path.with_suffix(".origin"), str(self.state.path.resolve()) + "\n")
-        except (OSError, InputError) as exc:
-            self.window.statusBar().showMessage(f"Autosave failed: {exc.strerror or exc}", 8000)
-            return None
-        return path
+        copy = self.editor.save_copy(self.autosave_path())
+        origin = self.state.path  # where the work belongs, for the recovery
+        return self._run(FileJob("autosave", copy.target), lambda: write_autosave(self.motion_files, copy, origin),
+                         self._on_autosaved)
 
-    def remove_autosave(self) -> None:
-        path = self.autosave_path()
-        path.unlink(missing_ok=True)
-        path.with_suffix(".origin").unlink(missing_ok=True)
+    def _on_autosaved(self, job: FileJob) -> None:
+        if not job.ok and isinstance(job.error, TOLD):
+            self.message.emit(f"Autosave failed: {getattr(job.error, 'strerror', None) or job.error}")
+        elif not job.ok:
+            raise job.error
+
+    def remove_autosave(self, path: Path | None = None) -> FileJob:
+        """Remove the autosave (of the document now, or ``path``), after what is being written."""
+        path = path or self.autosave_path()
+        return self._run(FileJob("remove autosave", path),
+                         lambda: remove_files(path, path.with_suffix(".origin")), self._on_removed)
+
+    def _on_removed(self, job: FileJob) -> None:
+        self._failed(job, "remove the autosave")
 
     def recoverable(self) -> list[Path]:
         return sorted(self.autosave_dir.glob("*.json")) if self.autosave_dir.exists() else []
@@ -223,23 +370,55 @@ class DocumentFiles(QObject):
                 f"A previous session ended with unsaved changes ({path.name}). Restore them?",
                 buttons.Yes | buttons.No, buttons.Yes)
             if answer == buttons.Yes:
-                return self.recover(path)
-            path.unlink(missing_ok=True)
-            path.with_suffix(".origin").unlink(missing_ok=True)
+                self.recover(path)
+                return True
+            self.remove_autosave(path)
         return False
 
-    def recover(self, path: Path) -> bool:
-        try:
-            motion = load_motion(path, self.state.robot.joint_names, self.state.robot)
-        except InputError as exc:
-            self._error(f"Could not recover: {exc}")
-            return False
-        origin = path.with_suffix(".origin")
-        try:
-            original = Path(origin.read_text(encoding="utf-8").strip()) if origin.exists() else None
-        except (OSError, UnicodeDecodeError):
-            original = None
+    def recover(self, path: Path) -> FileJob:
+        """Read the autosave ``path`` on the worker and restore it as unsaved work of its file; the
+        job returned is done once the autosave is removed (only after the work is in the window)."""
+        recovered = FileJob("recover", path)
+        self._run(FileJob("read the autosave", path), lambda: read_autosave(self.motion_files, path, self.state.robot),
+                  lambda job: self._on_recovered(job, recovered))
+        return recovered
+
+    def _on_recovered(self, job: FileJob, recovered: FileJob) -> None:
+        if self._failed(job, "recover"):
+            recovered.finish(None, job.error)
+            return
+        motion, original = job.result
         self.editor.restore_document(motion, original)  # the work of that file, unsaved
-        path.unlink(missing_ok=True)
-        origin.unlink(missing_ok=True)
-        return True
+        self.remove_autosave(job.path).then(lambda removed: recovered.finish(original, removed.error))
+
+    # -- closing -----------------------------------------------------------------------------
+
+    def ready_to_close(self) -> bool:
+        """True when the window may close now.  A save still being written is waited for (the
+        status bar says so, and the window closes once it is written); unsaved changes are asked
+        about first."""
+        writing = [job for job in self.worker.pending if job.what in ("save", "autosave", "export")]
+        if writing:
+            self._close_when_written = True
+            self.message.emit(f"Closing once {writing[-1].path.name} is written…")
+            return False
+        if not self.dirty:
+            return True
+        answer = self.ask("Unsaved changes", f"Save the changes to {self.display_name()}?")
+        if answer == QMessageBox.StandardButton.Discard:
+            return True
+        if answer == QMessageBox.StandardButton.Save and self.save() is not None:
+            self._close_when_written = True
+            self.message.emit(f"Closing once {self.display_name()} is saved…")
+        return False
+
+    def _on_drained(self) -> None:
+        if self._close_when_written:  # cleared by a failure: the user decides what to do then
+            self._close_when_written = False
+            QTimer.singleShot(0, self.window.close)
+
+    def close(self) -> None:
+        """The window closes: finish the queued jobs (removing files), end the worker and reader."""
+        self._timer.stop()
+        self.worker.close()
+        self.motion_files.close()

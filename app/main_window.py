@@ -132,6 +132,8 @@ class MainWindow(QMainWindow):
         self.messages = MessageLog(self.statusBar(), self)
 
         editor.message.connect(self._on_message)
+        self.files.message.connect(self._on_message)
+        self.files.recent_changed.connect(self._update_recent_menu)
         editor.dirty_changed.connect(self._on_dirty_changed)
         editor.path_changed.connect(self._on_path_changed)
         editor.history.changed.connect(self._on_history_changed)
@@ -293,7 +295,7 @@ class MainWindow(QMainWindow):
             return
         recent.clear()
         for path in self.files.recent():
-            recent.addAction(path, lambda p=path: self.files.maybe_save() and self.files.open_path(Path(p)))
+            recent.addAction(path, lambda p=path: self.files.open_recent(p))
         recent.setEnabled(bool(self.files.recent()))
 
     def _update_status(self) -> None:
@@ -449,7 +451,7 @@ class MainWindow(QMainWindow):
                 self.settings.remove(self._camera_key())
 
     def closeEvent(self, event) -> None:
-        if not self.files.maybe_save():
+        if not self.files.ready_to_close():  # asks about unsaved changes; waits for a save being written
             event.ignore()
             return
         self._ticker.stop()
@@ -459,6 +461,7 @@ class MainWindow(QMainWindow):
             self.recorder.close()
         QApplication.instance().removeEventFilter(self.teach)
         self.files.remove_autosave()
+        self.files.close()
         self.settings.setValue("window/geometry", self.saveGeometry())
         self.settings.setValue("window/state", self.saveState())
         event.accept()

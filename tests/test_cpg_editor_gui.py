@@ -28,7 +28,7 @@ def window(qtbot, vision4g, clock, isolated_paths, tmp_path):
     path = tmp_path / "arms.cpg.json"
     arm = vision4g.joint_index["RshoulderPitch"]
     save_motion(new_cpg_motion(vision4g).with_oscillator(arm, amplitude=0.3), path)  # a swinging right arm
-    assert win.files.open_path(path)
+    assert win.files.open_path(path).wait()
     return win
 
 
@@ -121,10 +121,12 @@ def test_parts_a_running_cpg_would_collide_are_drawn_red(window, clock):
 def test_unsaved_cpg_work_is_autosaved_as_a_cpg_and_recovered(window, tmp_path):
     editor = window.editor
     editor.cpg.set_base_frequency(2.5)
-    saved = window.files.autosave()
-    assert saved is not None and saved.name.endswith(".cpg.json")
+    job = window.files.autosave()
+    assert job is not None and job.wait()
+    saved = job.path
+    assert saved.name.endswith(".cpg.json")
     edited = editor.motion
     editor.new()  # the work is gone from the window ...
-    assert window.files.recover(saved)  # ... and back, unsaved
+    assert window.files.recover(saved).wait()  # ... and back, unsaved
     assert editor.motion == edited and editor.dirty
     assert window.joint_stack.currentWidget() is window.cpg_panel

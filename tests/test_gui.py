@@ -225,12 +225,12 @@ def test_save_and_open_round_trip(window, tmp_path):
     window.editor.mirror()
     assert window.isWindowModified()
     path = tmp_path / "mine.json"
-    assert window.files.save_to(path)
+    assert window.files.save_to(path).wait()
     assert not window.isWindowModified()
     saved = state.motion.copy()
     window.files.new()
     assert len(state.motion.keyframes) == 1
-    assert window.files.open_path(path)
+    assert window.files.open_path(path).wait()
     assert state.motion.equals(saved, atol=1e-6)
     assert str(path.resolve()) in window.files.recent()
 
@@ -240,7 +240,7 @@ def test_opening_a_bad_file_shows_the_message(window, tmp_path, monkeypatch):
     monkeypatch.setattr(window.files, "_error", shown.append)
     bad = tmp_path / "bad.json"
     bad.write_text("{")
-    assert not window.files.open_path(bad)
+    assert not window.files.open_path(bad).wait()
     assert "bad.json" in shown[0] and "not valid JSON" in shown[0]
 
 
@@ -248,14 +248,16 @@ def test_autosave_and_recovery(window, qtbot, vision4g, clock, isolated_paths):
     assert window.files.autosave() is None  # nothing unsaved yet
     window.state.set_cursor(key_time(window, "chamber"))
     window.editor.mirror()
-    path = window.files.autosave()
-    assert path is not None and path.exists()
+    job = window.files.autosave()
+    assert job is not None and job.wait()
+    path = job.path
+    assert path.exists()
     settings, data_dir = isolated_paths
     other = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
                        clock=clock)
     qtbot.addWidget(other)
     assert other.files.recoverable() == [path]
-    assert other.files.recover(path)
+    assert other.files.recover(path).wait()
     assert other.state.motion.equals(window.state.motion, atol=1e-6)
     assert other.files.dirty and not path.exists()
     other.editor.history.set_clean()
@@ -263,14 +265,16 @@ def test_autosave_and_recovery(window, qtbot, vision4g, clock, isolated_paths):
 
 def test_recovery_restores_the_work_of_its_file(window, qtbot, vision4g, clock, isolated_paths, tmp_path):
     saved = tmp_path / "my walk.json"
-    assert window.files.save_to(saved)
+    assert window.files.save_to(saved).wait()
     window.editor.set_joint("neck", 0.3)
-    path = window.files.autosave()
+    job = window.files.autosave()
+    assert job.wait()
+    path = job.path
     settings, data_dir = isolated_paths
     other = MainWindow(make_editor(vision4g, settings, data_dir, clock), settings=settings, data_dir=data_dir,
                        clock=clock)
     qtbot.addWidget(other)
-    assert other.files.recover(path)
+    assert other.files.recover(path).wait()
     assert other.state.path == saved.resolve()  # not untitled
     assert other.windowTitle().startswith("my walk.json[*]") and other.isWindowModified()
     other.editor.history.set_clean()

@@ -48,10 +48,10 @@ def test_playing_on_the_simulation_records_a_run_to_watch_and_save(window, qtbot
     frame = window.view.render_frame()
     assert frame.shape[0] > 100
     # touching while watching the recording still edits the motion at that time
-    assert window.files.save_to(tmp_path / "walk.json")
+    assert window.files.save_to(tmp_path / "walk.json").wait()
     assert recording_path(tmp_path / "walk.json").exists()
     state.set_recording(None)
-    window.files.open_path(tmp_path / "walk.json")
+    assert window.files.open_path(tmp_path / "walk.json").wait()
     assert state.recording is not None and len(state.recording) == len(recording)
 
 

@@ -57,10 +57,10 @@ def test_save_as_starts_with_the_document_s_file_name(window, tmp_path, monkeypa
     window.files.save_as()  # the window's copy of kick.json has no file: the motion's name
     assert asked[-1].endswith("kick.json")
     mine = shutil.copy(MOTIONS / "walk.json", tmp_path / "my walk.json")
-    assert window.files.open_path(mine)
+    assert window.files.open_path(mine).wait()
     window.files.save_as()
     assert asked[-1] == str(tmp_path / "my walk.json")
-    assert window.files.open_path(MOTIONS / "walk.json")  # bundled: its name, in the user's last folder
+    assert window.files.open_path(MOTIONS / "walk.json").wait()  # bundled: its name, in the user's last folder
     window.files.save_as()
     assert asked[-1] == str(tmp_path / "walk.json")
 

@@ -24,6 +24,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,6 +48,16 @@ from robot.motion_io import load_motion, save_motion
 from robot.touch import TouchPattern
 
 TRANSITION_S = 0.25  # the on-screen animation of a touch's change
+
+
+class SaveCopy(NamedTuple):
+    """What a save writes, taken on the editor's thread to be written on another: the target, a
+    copy of the motion nobody edits, the state's revision and the document's number then."""
+
+    target: Path
+    motion: object
+    revision: tuple[int, int]
+    document: int
 
 
 def open_store(path: Path | None) -> tuple[MeaningStore, str | None]:
@@ -113,6 +124,7 @@ class Editor:
         self._shown: np.ndarray | None = None
         self._snapshot_cache: tuple[tuple[int, int], Snapshot] | None = None
         self._was_dirty = False
+        self._documents = 0  # documents opened or made new, so a late save of one marks no other
         self.run_unsaved = False  # a recorded run of a motion that has no file yet
         self.history.changed.connect(self._on_history_changed)
         self.robot_session.run_recorded.connect(self._on_run_recorded)
@@ -187,9 +199,18 @@ class Editor:
             raise ValueError("the motion has no file yet: save(path) names one")
         return target
 
-    def saved(self, target: Path, revision: tuple[int, int] | None = None) -> None:
+    def save_copy(self, path: str | Path | None = None) -> SaveCopy:
+        """What ``save(path)`` writes, to be written off this thread (then ``saved(copy.target,
+        copy.revision, copy.document)``): the undo snapshot, which shares the keyframes (replaced
+        on change, never changed in place), so it is taken in microseconds whatever the length."""
+        return SaveCopy(self.save_target(path), self._snapshot().motion, self.state.revision, self._documents)
+
+    def saved(self, target: Path, revision: tuple[int, int] | None = None, document: int | None = None) -> None:
         """The motion was written to ``target`` (by ``save``, or elsewhere from a copy taken at the
-        state's ``revision``: edited since, it stays unsaved)."""
+        state's ``revision``: edited since, it stays unsaved; of another ``document`` than the one
+        open now, nothing here changes)."""
+        if document is not None and document != self._documents:
+            return
         if target.suffix.lower() == ".json":
             self.state.path = target
             self.robot_session.save_recording(target)
@@ -203,6 +224,7 @@ class Editor:
         if self.player.playing:
             self.pause()
         self.cpg.reset()
+        self._documents += 1
         self.state.replace_motion(motion, path)
         self.state.set_recording(None)
         self.run_unsaved = False

@@ -1,0 +1,181 @@
+"""Esc latency in the window while a 20k-keyframe motion is saved, against Esc latency idle.
+
+The window (offscreen) holds a motion of 20,000 keyframes and a robot without hardware whose
+backend notes when it is told to hold (the emergency stop).  A thread plays the user: at random
+gaps it asks the GUI thread for an Esc key press (a queued signal, as a real key waits in the
+event loop) and measures the time until the backend is told; then it asks for Robot → Resume.
+First with nothing else going on, then while the motion is saved again and again (File → Save).
+Also printed: the longest gap of a 16 ms GUI-thread timer (the window's tick, which runs the
+robot's watchdog, is such a timer).  Target (issue 30): p100 <= 50 ms.
+
+    .venv/bin/python benchmarks/window_estop.py [--tries 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+from sim.gl_backend import choose_gl_backend
+
+choose_gl_backend()
+
+import numpy as np  # noqa: E402
+from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal  # noqa: E402
+from PySide6.QtTest import QTest  # noqa: E402
+from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
+
+from app.main_window import MainWindow, make_editor  # noqa: E402
+from robot.backend import ModelOnlyBackend  # noqa: E402
+from robot.model import load_robot  # noqa: E402
+from robot.motion import Keyframe, KeyframeMotion  # noqa: E402
+
+KEYFRAMES = 20_000
+
+
+class HoldNotingBackend(ModelOnlyBackend):
+    """No robot; sets ``told`` when a hold (duration 0, the emergency stop) is sent while armed."""
+
+    def __init__(self, robot):
+        super().__init__(robot)
+        self.armed = False
+        self.told = threading.Event()
+        self.told_at = 0.0
+
+    def command(self, posture, duration_s):
+        super().command(posture, duration_s)
+        if self.armed and duration_s == 0.0:
+            self.told_at = time.perf_counter()
+            self.armed = False
+            self.told.set()
+
+
+class User(QObject):
+    """Asks the GUI thread for an Esc press or a resume (queued signals, from the user's thread)."""
+
+    press = Signal()
+    resume = Signal()
+
+
+def long_motion(robot) -> KeyframeMotion:
+    rng = np.random.default_rng(0)
+    keys = [Keyframe(0.01 * k, rng.uniform(-0.3, 0.3, robot.n_joints)) for k in range(KEYFRAMES)]
+    return KeyframeMotion(robot.joint_names, keys, np.zeros(robot.n_joints), robot=robot.name, name="long")
+
+
+def measure(app, user: User, backend: HoldNotingBackend, tries: int, busy: threading.Event | None) -> list[float]:
+    """Esc latencies (ms) over ``tries`` presses, made only while ``busy`` is set (if given)."""
+    latencies: list[float] = []
+    rng = np.random.default_rng(1)
+
+    def play_user() -> None:
+        while len(latencies) < tries:
+            time.sleep(rng.uniform(0.02, 0.06))
+            if busy is not None and not busy.wait(10):
+                continue
+            backend.told.clear()
+            backend.armed = True
+            pressed = time.perf_counter()
+            user.press.emit()
+            if not backend.told.wait(30):
+                raise SystemExit("the emergency stop never reached the backend")
+            latencies.append(1000 * (backend.told_at - pressed))
+            user.resume.emit()
+
+    thread = threading.Thread(target=play_user, daemon=True)
+    thread.start()
+    while thread.is_alive():
+        app.processEvents()
+        thread.join(0.001)
+    return latencies
+
+
+def timer_gaps(app) -> tuple[QTimer, list[float]]:
+    gaps: list[float] = []
+    last = [time.perf_counter()]
+
+    def on_timeout() -> None:
+        now = time.perf_counter()
+        gaps.append(1000 * (now - last[0]))
+        last[0] = now
+
+    timer = QTimer()
+    timer.setInterval(16)
+    timer.timeout.connect(on_timeout)
+    timer.start()
+    return timer, gaps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--tries", type=int, default=100)
+    args = parser.parse_args()
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    folder = Path(tempfile.mkdtemp(prefix="window-estop-"))
+    settings = QSettings(str(folder / "settings.ini"), QSettings.Format.IniFormat)
+    robot = load_robot("vision4g")
+    editor = make_editor(robot, settings, folder / "data")
+    window = MainWindow(editor, settings=settings, data_dir=folder / "data", record_session=False)
+    window.files.ask = lambda title, text: QMessageBox.StandardButton.Discard
+    window.show()
+    backend = HoldNotingBackend(robot)
+    editor.robot_session.connect_backend(backend)
+    editor.restore_document(long_motion(robot))
+    user = User()
+    user.press.connect(lambda: QTest.keyClick(window.view, Qt.Key.Key_Escape), Qt.ConnectionType.QueuedConnection)
+    user.resume.connect(editor.robot_session.resume, Qt.ConnectionType.QueuedConnection)
+    for _ in range(50):
+        app.processEvents()
+
+    timer, gaps = timer_gaps(app)
+    idle = measure(app, user, backend, args.tries, None)
+    idle_gap = max(gaps)
+
+    busy = threading.Event()
+    saves = [0, 0.0]  # saves done, seconds spent in them
+    target = folder / "long.json"
+
+    def save_again() -> None:
+        started = time.perf_counter()
+        busy.set()
+        job = window.files.save_to(target)
+
+        def done(*_: object) -> None:
+            saves[0] += 1
+            saves[1] += time.perf_counter() - started
+            QTimer.singleShot(0, save_again)
+
+        if hasattr(job, "then"):
+            job.then(done)
+        else:  # a window that saves on its own thread (the code before issue 30)
+            done()
+
+    gaps.clear()
+    QTimer.singleShot(0, save_again)
+    saving = measure(app, user, backend, args.tries, busy)
+    saving_gap = max(gaps)
+    timer.stop()
+
+    def row(name: str, values: list[float], gap: float) -> str:
+        return (f"{name:<22} median {np.median(values):7.1f} ms   p100 {max(values):7.1f} ms   "
+                f"longest 16 ms timer gap {gap:7.1f} ms")
+
+    print(f"Esc latency, window with {KEYFRAMES} keyframes, {args.tries} tries each "
+          f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    print(row("idle", idle, idle_gap))
+    print(row("saving (File → Save)", saving, saving_gap))
+    print(f"saves done meanwhile: {saves[0]} ({saves[1] / max(saves[0], 1):.2f} s each)")
+    print(f"ratio saving/idle: median {np.median(saving) / np.median(idle):.2f}, "
+          f"p100 {max(saving) / max(idle):.2f}")
+
+
+if __name__ == "__main__":
+    main()
