@@ -68,7 +68,7 @@ def robust_section(out: dict, size: str) -> list[str]:
               "- Algorithm 1 as written follows the heaviest edge whichever way it goes: in this graph the "
               f"node pairs {out['loops'] or 'none'} have their heaviest edges pointing at each other (the runs "
               "chattered across the border of two nodes more often than they left it), and the player, once "
-              "there, goes back and forth between them: that is why it hardly moves.",
+              "there, goes back and forth between them.",
               "- Algorithm 1 as written commands the nodes' sensed angles; our servos sag under load, so "
               "from a node the robot may never reach the next node's angles, and the same command is issued "
               "again from there (the variants above: forward edges alone or servo targets alone still stall; "
