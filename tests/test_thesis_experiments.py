@@ -57,7 +57,7 @@ def test_windowed_speed_is_the_distance_between_window_means_over_t():
     assert np.isnan(windowed_speed(com[:80], tick_s, window_s=4.0))  # not longer than 2T
 
 
-def test_v2_is_not_fooled_by_a_low_pass_filter_as_much_as_it_moves_at_all():
+def test_v2_still_approaches_the_goal_behind_a_strong_low_pass_filter():
     rows = particles.low_pass([0.0, 3.0], count=30, steps=400)
     assert rows[0]["v2_mean"] > rows[1]["v2_mean"] > 0  # the filter slows it down, but it still gets closer
 
