@@ -1,10 +1,12 @@
-"""Esc latency in the window while a 20k-keyframe motion is saved, against Esc latency idle.
+"""Esc latency in the window while a 20k-keyframe motion is saved or opened, against Esc idle.
 
 The window (offscreen) holds a motion of 20,000 keyframes and a robot without hardware whose
 backend notes when it is told to hold (the emergency stop).  A thread plays the user: at random
 gaps it asks the GUI thread for an Esc key press (a queued signal, as a real key waits in the
 event loop) and measures the time until the backend is told; then it asks for Robot → Resume.
-First with nothing else going on, then while the motion is saved again and again (File → Save).
+First with nothing else going on, then while the motion is saved again and again (File → Save),
+then while it is opened again and again (File → Open; this includes the window drawing the
+opened motion, its timeline above all, on the GUI thread as it must).
 Also printed: the longest gap of a 16 ms GUI-thread timer (the window's tick, which runs the
 robot's watchdog, is such a timer).  Target (issue 30): p100 <= 50 ms.
 
@@ -139,29 +141,40 @@ def main() -> None:
     idle = measure(app, user, backend, args.tries, None)
     idle_gap = max(gaps)
 
-    busy = threading.Event()
-    saves = [0, 0.0]  # saves done, seconds spent in them
     target = folder / "long.json"
+    busy = threading.Event()
+    phase = ["save"]
+    done_jobs: dict[str, list[float]] = {"save": [], "open": []}  # seconds each
 
-    def save_again() -> None:
+    def again(what: str) -> None:
+        """Save (or open) the long motion, and again once done, while ``phase`` is ``what``."""
+        if phase[0] != what:
+            return
         started = time.perf_counter()
         busy.set()
-        job = window.files.save_to(target)
+        job = window.files.save_to(target) if what == "save" else window.files.open_path(target)
 
         def done(*_: object) -> None:
-            saves[0] += 1
-            saves[1] += time.perf_counter() - started
-            QTimer.singleShot(0, save_again)
+            done_jobs[what].append(time.perf_counter() - started)
+            QTimer.singleShot(0, lambda: again(what))
 
         if hasattr(job, "then"):
             job.then(done)
-        else:  # a window that saves on its own thread (the code before issue 30)
+        else:  # a window that reads and writes on the GUI thread (the code before issue 30)
             done()
 
-    gaps.clear()
-    QTimer.singleShot(0, save_again)
-    saving = measure(app, user, backend, args.tries, busy)
-    saving_gap = max(gaps)
+    rows = [("idle", idle, idle_gap)]
+    for what, name in (("save", "saving (File → Save)"), ("open", "opening (File → Open)")):
+        phase[0] = what
+        gaps.clear()
+        QTimer.singleShot(0, lambda w=what: again(w))
+        latencies = measure(app, user, backend, args.tries, busy)
+        rows.append((name, latencies, max(gaps)))
+        phase[0] = ""
+        busy.clear()
+        worker = getattr(window.files, "worker", None)  # the code before issue 30 has none
+        while worker is not None and worker.pending:  # the last save or open finishes before the next phase
+            app.processEvents()
     timer.stop()
 
     def row(name: str, values: list[float], gap: float) -> str:
@@ -170,11 +183,13 @@ def main() -> None:
 
     print(f"Esc latency, window with {KEYFRAMES} keyframes, {args.tries} tries each "
           f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
-    print(row("idle", idle, idle_gap))
-    print(row("saving (File → Save)", saving, saving_gap))
-    print(f"saves done meanwhile: {saves[0]} ({saves[1] / max(saves[0], 1):.2f} s each)")
-    print(f"ratio saving/idle: median {np.median(saving) / np.median(idle):.2f}, "
-          f"p100 {max(saving) / max(idle):.2f}")
+    for name, values, gap in rows:
+        print(row(name, values, gap))
+    for what, seconds in done_jobs.items():
+        print(f"{what}s done meanwhile: {len(seconds)} ({np.mean(seconds) if seconds else 0:.2f} s each)")
+    for name, values, _ in rows[1:]:
+        print(f"ratio {name.split()[0]}/idle: median {np.median(values) / np.median(idle):.2f}, "
+              f"p100 {max(values) / max(idle):.2f}")
 
 
 if __name__ == "__main__":

@@ -200,3 +200,16 @@ def test_open_reads_on_the_worker_and_swaps_the_document_in(window, tmp_path):
     assert not job.done  # read elsewhere: the document comes when the reading is done
     assert job.wait()
     assert window.state.motion.name == "walk" and str((MOTIONS / "walk.json").resolve()) in window.files.recent()
+
+
+def test_an_open_of_a_file_being_saved_reads_what_the_save_wrote(window, held, tmp_path):
+    path = tmp_path / "mine.json"
+    window.state.set_cursor(window.state.motion.keyframes[0].time_s)
+    window.editor.set_joint("neck", 0.2)
+    saving = window.files.save_to(path)
+    assert held.started.wait(HELD_S)
+    opening = window.files.open_path(path)  # asked for while the write is held
+    held.release.set()
+    assert saving.wait() and opening.wait()
+    assert window.state.motion.keyframes[0].posture[window.state.robot.joint_index["neck"]] == pytest.approx(0.2)
+    assert window.state.path == path and not window.files.dirty
