@@ -33,6 +33,7 @@ ROWS = {  # benchmark: its extra arguments
 }
 ALSO_QUICK = {"server.py": []}  # no rows, but in the issue's table: run once even with --quick
 OTHERS_ARGS = {"interpreters.py": ["--speed"]}  # the others run once as they are, these with these
+LAST = {"thesis_findings.py", "teaching_curve.py", "actions.py"}  # long simulated-teacher sessions: at the end
 SKIP = {"run_all.py", "rows.py", "timing.py"}  # not benchmarks
 TIMEOUT_S = 1800
 
@@ -74,6 +75,23 @@ def table(rows: dict[str, list[dict]]) -> list[str]:
     return lines
 
 
+def write(args, started: str, collected: dict, notes: list[str], others: list) -> None:
+    """The table and the others' output so far (written after each benchmark: a stopped run keeps
+    what it measured)."""
+    command = "make bench" + (" ARGS=--quick" if args.quick else "")
+    lines = ["# Benchmarks", "",
+             f"`{command}` (benchmarks/run_all.py{' --quick' if args.quick else ''}), {started}, "
+             f"{os.cpu_count()} cores; load average now {os.getloadavg()[0]:.1f}. Each baseline runs in the "
+             "same process as ours (the docstring of each benchmark says what it is); a shared machine's load shows "
+             "in the times more than in the ratios.", "", *table(collected), "", "Runs:", *notes]
+    for name, wall, before, output in others:
+        lines += ["", f"## {name} (one run, {wall:.0f} s, load average {before:.1f} at its start)", "", "```",
+                  output.rstrip(), "```"]
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true", help="smaller row benchmarks, and no others")
@@ -92,31 +110,26 @@ def main() -> int:
             output, wall = run(name, [*ROWS[name], "--rows", *(["--quick"] if args.quick else [])])
             print(f"== {name} run {k + 1}/{args.runs}: {wall:.0f} s, load average {before:.1f} -> "
                   f"{os.getloadavg()[0]:.1f}", flush=True)
-            print("\n".join(line for line in output.splitlines() if not line.startswith("ROW ")), flush=True)
+            print(output, flush=True)
             notes.append(f"- {name} run {k + 1}: {wall:.0f} s, load average {before:.1f} -> {os.getloadavg()[0]:.1f}")
             found = rows_of(output)
+            if "[exit status" in output or "[stopped after" in output:
+                notes.append(f"  - {output[output.index('['):].splitlines()[0]} (rows printed before it are kept)")
             if not found:
                 notes.append(f"  - no rows: {output.strip().splitlines()[-1] if output.strip() else 'no output'}")
             for row in found:
                 collected.setdefault(row["measure"], []).append(row)
-    for name in [n for n in chosen if n not in ROWS and (not args.quick or n in ALSO_QUICK)]:
+            write(args, started, collected, notes, others)
+    rest = sorted((n for n in chosen if n not in ROWS and (not args.quick or n in ALSO_QUICK)),
+                  key=lambda n: (n not in ALSO_QUICK, n in LAST, n))
+    for name in rest:
         before = os.getloadavg()[0]
         output, wall = run(name, ALSO_QUICK.get(name, OTHERS_ARGS.get(name, [])))
         print(f"== {name}: {wall:.0f} s\n{output}", flush=True)
         others.append((name, wall, before, output))
-    command = "make bench" + (" ARGS=--quick" if args.quick else "")
-    lines = ["# Benchmarks", "",
-             f"`{command}` (benchmarks/run_all.py{' --quick' if args.quick else ''}), {started}, "
-             f"{os.cpu_count()} cores; load average at the end {os.getloadavg()[0]:.1f}. Each baseline runs in the "
-             "same process as ours (the docstring of each benchmark says what it is); a shared machine's load shows "
-             "in the times more than in the ratios.", "", *table(collected), "", "Runs:", *notes]
-    for name, wall, before, output in others:
-        lines += ["", f"## {name} (one run, {wall:.0f} s, load average {before:.1f} at its start)", "", "```",
-                  output.rstrip(), "```"]
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    print(f"wrote {out}")
+        write(args, started, collected, notes, others)
+    write(args, started, collected, notes, others)
+    print(f"wrote {args.out}")
     return 0
 
 
