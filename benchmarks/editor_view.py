@@ -63,6 +63,17 @@ def plain_render_ms(robot, width, height, qpos, camera, repeat):
     return ms
 
 
+def face_pixel(robot, renderer, qpos, sensor: str) -> tuple[float, float]:
+    """The pixel of ``sensor``'s face centre at ``qpos`` in ``renderer``'s view (a pick that hits)."""
+    face = robot.sensors[robot.sensor_index[sensor]]
+    data = mujoco.MjData(robot.mj_model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(robot.mj_model, data)
+    geom = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_GEOM, face.part)
+    centre = data.geom_xpos[geom] + data.geom_xmat[geom].reshape(3, 3) @ np.asarray(face.centre_m)
+    return renderer.project(centre)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
@@ -82,8 +93,11 @@ def main() -> None:
                  ours / base, "-"), args.rows)
         if (width, height) == (800, 600):
             renderer.set_preset("front")
-            pick = median_ms(lambda r=renderer, x=width / 2, y=height / 2: r.pick(x, y, qpos), repeat=100)
-            emit(Row("view: pick a face", pick, base, "ms", "plain MuJoCo frame", pick / base, "< 2 ms"), args.rows)
+            x, y = face_pixel(robot, renderer, qpos, "bodyFront")
+            assert renderer.pick(x, y, qpos) is not None, "the pick misses the robot"
+            pick = median_ms(lambda r=renderer, x=x, y=y: r.pick(x, y, qpos), repeat=100)
+            emit(Row("view: pick a face (bodyFront, a hit)", pick, base, "ms", "plain MuJoCo frame", pick / base, "< 2 ms"),
+                 args.rows)
         renderer.close()
 
     from PySide6.QtWidgets import QApplication, QMainWindow
