@@ -96,8 +96,8 @@ def main() -> None:
             x, y = face_pixel(robot, renderer, qpos, "bodyFront")
             assert renderer.pick(x, y, qpos) is not None, "the pick misses the robot"
             pick = median_ms(lambda r=renderer, x=x, y=y: r.pick(x, y, qpos), repeat=100)
-            emit(Row("view: pick a face (bodyFront, a hit)", pick, base, "ms", "plain MuJoCo frame", pick / base, "< 2 ms"),
-                 args.rows)
+            emit(Row("view: pick a face (bodyFront, a hit)", pick, base, "ms", "plain MuJoCo frame", pick / base,
+                     "< 2 ms"), args.rows)
         renderer.close()
 
     from PySide6.QtWidgets import QApplication, QMainWindow

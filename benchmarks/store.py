@@ -70,8 +70,9 @@ def bare_read_decode(path: Path, robot: str, sizes: tuple[int, int, int]) -> tup
     """(touches (E, n), context and delta (E, c + m)) of ana's rows: one query, whole-array decoding."""
     n, c, m = sizes
     db = sqlite3.connect(path)
-    rows = db.execute("SELECT e.touch, CAST(e.context || e.delta AS BLOB) FROM examples e JOIN users u ON u.id = e.user_id "
-                      "WHERE u.name = 'ana' AND e.robot = ? ORDER BY e.id", (robot,)).fetchall()
+    rows = db.execute("SELECT e.touch, CAST(e.context || e.delta AS BLOB) FROM examples e "
+                      "JOIN users u ON u.id = e.user_id WHERE u.name = 'ana' AND e.robot = ? ORDER BY e.id",
+                      (robot,)).fetchall()
     db.close()
     vectors = np.frombuffer(b"".join([row[1] for row in rows]), "<f8").reshape(len(rows), c + m)
     blobs = [row[0] for row in rows]  # sparse: b"S", the sensor count, (sensor, value) pairs
