@@ -58,7 +58,7 @@ SIZES = {  # per part, per size
     "cpg": {
         "full": {"population": 20, "generations": 60, "trial_s": 60.0, "rounds": None, "candidates": None,
                  "check_s": 60.0},
-        "medium": {"population": 20, "generations": 8, "trial_s": 20.0, "rounds": 12, "candidates": 8, "check_s": 30.0},
+        "medium": {"population": 12, "generations": 6, "trial_s": 20.0, "rounds": 10, "candidates": 6, "check_s": 30.0},
         "quick": {"population": 4, "generations": 3, "trial_s": 10.0, "rounds": 3, "candidates": 4, "check_s": 15.0},
         "tiny": {"population": 2, "generations": 1, "trial_s": 1.0, "rounds": 1, "candidates": 2, "check_s": 2.0}},
     "table3_1": {name: {"teachers": ["primitive"] if name == "tiny" else ["direct", "physical", "primitive"]}
