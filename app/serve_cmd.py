@@ -7,6 +7,7 @@ First line on stdout: ``listening on HOST:PORT`` (flushed), so a script can star
 from __future__ import annotations
 
 import argparse
+import gc
 import ipaddress
 import signal
 import sys
@@ -76,6 +77,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
             loop.add_signal_handler(sig, server.stop)
         await server.serve(listening)
 
+    # What is alive now (modules, the robot model, MuJoCo) leaves the cyclic collector: its full
+    # collections hold the interpreter lock, and the server's loop (the emergency stop) with it.
+    gc.freeze()
     try:
         asyncio.run(main())
     except OSError as exc:

@@ -7,7 +7,8 @@ clients with and without a hostile client beside them.  Loopback only.
 - watchdog: the server plays (``L 0 1 -1 &``), the robot's clock stops; the time from then to the
   stop, beyond the watchdog's own ``watchdog_s`` (set to 0.2 s here), p50 and p100.
 - throughput: 8 clients each sending ``R JR 0 <angle>;`` and ``D JR 0;`` for ``--seconds``; with a
-  hostile client, the share of the rate they keep.
+  hostile client, the share of the rate they keep.  ``spinner`` is a process that only takes a
+  core, no client: on a machine of few cores, what the hostile client's own CPU costs the others.
 
 The server runs in this process with the model-only robot; the clients run in child processes,
 so they do not share its interpreter lock.
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import json
 import os
 import random
@@ -67,7 +69,10 @@ def _call(sock, buffer, command: bytes) -> bytes:
 # -- the child processes -----------------------------------------------------------------------------
 
 def hostile_main(port: int, load: str, folder: str) -> None:
-    """(A child) one hostile client doing ``load`` over and over until killed."""
+    """(A child) one hostile client doing ``load`` over and over until killed; ``spinner`` is no
+    client, only a process taking a core (the control: what the CPU it takes costs by itself)."""
+    while load == "spinner":
+        pass
     rng = random.Random(1)
     sock, buffer = _connect(port), bytearray()
     big = os.path.join(folder, "big.json")
@@ -225,8 +230,9 @@ def main() -> None:
     editor.robot_session.connect_backend(backend)
     editor.robot_session.safety.watchdog_s = WATCHDOG_S
     server = AsciiServer(editor, ServerConfig(max_clients=32), log=lambda text: None)
+    gc.freeze()  # as main.py serve does
     _, port = server.start_in_thread()
-    loads = ["idle", "open", "open_huge", "save", "cpg", "frames", "garbage"]
+    loads = ["idle", "spinner", "open", "open_huge", "save", "cpg", "frames", "garbage"]
     print(f"{os.cpu_count()} cores; {args.tries} tries per load; the machine may be shared (figures are noisy)")
     with tempfile.TemporaryDirectory() as folder:
         _files(folder, editor.robot)
@@ -241,12 +247,16 @@ def main() -> None:
             print(f"{load:<22}{stop[load][0]:8.2f}ms{stop[load][1]:7.2f}ms{stop[load][1] / stop['idle'][1]:7.2f}x   "
                   f"{watch[load][0]:16.2f}ms{watch[load][1]:7.2f}ms"
                   f"{watch[load][1] / max(watch['idle'][1], 1e-3):7.2f}x")
-        alone = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
-        print(f"8 normal clients alone: {alone:8.0f} commands/s")
+        print("8 normal clients, commands/s: alone before and after (the machine's load drifts), beside a hostile one")
+        after = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
         for load in loads[1:]:
+            before = after
             with Hostile(port, load, folder):
                 beside = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
-            print(f"  beside a hostile {load:<10} {beside:8.0f} commands/s  kept {100 * beside / alone:5.1f} %")
+            after = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
+            alone = (before + after) / 2
+            print(f"  {load:<10} alone {before:6.0f} / {after:6.0f}   beside {beside:6.0f}   "
+                  f"kept {100 * beside / alone:5.1f} %")
     server.stop_thread()
     editor.calls.adopt()
     editor.close()

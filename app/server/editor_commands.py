@@ -19,6 +19,7 @@ import numpy as np
 
 from app.core.backends import BackendError, open_backend, parse_backend_spec
 from app.core.state import is_keyframes
+from app.core.teaching import meanings
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
 from robot.errors import InputError
@@ -183,7 +184,7 @@ def _use_user(editor, loaded) -> tuple[str]:
     if editor.teaching.active:
         editor.pedal_up()
     editor.teaching.use_user(loaded)
-    editor.message.emit(f"User {loaded.user}: {editor.teaching.interpreter.n_examples} meanings")
+    editor.message.emit(f"User {loaded.user}: {meanings(editor.teaching.interpreter.n_examples)}")
     return ("OK",)
 
 

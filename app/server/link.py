@@ -42,22 +42,21 @@ EDITOR_TIME: contextvars.ContextVar[EditorTime] = contextvars.ContextVar("editor
 
 
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
-MAX_TEXT = 400  # characters of one piece of text echoed back (a stop's reason, a path)
 
 
-def printable(text: str, limit: int = MAX_TEXT) -> str:
+def printable(text: str, limit: int | None = None) -> str:
     """``text`` as one line of printable ASCII: control codes (escape sequences included) become
-    ``?``, ``;`` a comma, and it is cut to ``limit`` characters."""
+    ``?``, ``;`` a comma, and it is cut to ``limit`` characters (with ``...``) when given."""
     text = _CONTROL.sub("?", " ".join(text.replace(";", ",").split()))
     text = text.encode("ascii", "replace").decode()
-    return text if len(text) <= limit else text[:limit] + "..."
+    return text if limit is None or len(text) <= limit else text[:limit] + "..."
 
 
 def reply(*words: object) -> bytes:
     """One reply line: numbers formatted as the serial protocol does, text made printable ASCII."""
     from robot.serial import ascii_protocol as ap
 
-    return ap.encode(*(printable(w, 4 * MAX_TEXT) if isinstance(w, str) else w for w in words))
+    return ap.encode(*(printable(w) if isinstance(w, str) else w for w in words))
 
 
 def error(exc: BaseException | str) -> bytes:
