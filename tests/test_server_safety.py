@@ -343,3 +343,14 @@ def test_frames_set_by_s_reach_the_robot_once_not_one_by_one():
         client.call("S", "neck", *[w for k in range(100) for w in (0.01 * (k + 1), 0.2 * (-1) ** k)])
         assert len(backend.commands) - before <= 2  # each frame swept the robot's path before
         assert client.editor_state()["keyframes"] == "101"
+
+
+def test_user_and_connect_load_and_open_off_the_editor_thread_and_still_work():
+    with serving() as (server, _), client_of(server) as client:
+        assert client.editor("USER", "alice") == ["OK"]
+        assert server.editor.teaching.user == "alice"
+        assert client.editor("CONNECT", "model") == ["OK", "model", "only"]
+        assert client.call("R", "JR", "neck", 0.2) == ["OK"]
+        with pytest.raises(ServerError, match="nosuch"):
+            client.editor("CONNECT", "nosuch:thing")
+        assert client.call("D", "JR", 0)[0] == "JR"
