@@ -1,8 +1,14 @@
 """Timeline: keyframe lines, a draggable cursor and joint-angle curves (pyqtgraph).
 
 Dragging the cursor previews the interpolated posture; releasing it selects the time (snapped to
-a keyframe when within a few pixels).  All keyframe lines are one item, so an edit redraws them in
-one call whatever their number; hovering near a line puts a grip on it: dragging the grip retimes
+a keyframe when within a few pixels).  All keyframe lines are one item, and drawing costs pixels,
+not keyframes: only the keyframes in view get a line, spanning the view's height, and keyframes
+that fall on the same pixel column share one line (the first of them), so a motion of 20,000
+keyframes draws at most one line per column.  The joint curves are clipped to the view and
+downsampled to its width (pyqtgraph's clipToView and autoDownsample, the peak method, so the
+extremes stay visible); where keyframes are closer than a few pixels, the lines are plain and the
+curves thin (dashes and thick zigzags cost time per pixel, and would not show).  Hovering near a
+keyframe puts a grip on it (the nearest keyframe, lines merged or not): dragging the grip retimes
 that keyframe (one undo step in the editor core), clicking it jumps the cursor there.  Keyframe
 labels are shown while they do not overlap at the current zoom.  The curves follow the joints the
 last touch or slider changed.  A time range can be selected (``toggle_range``) for stretching or
@@ -26,9 +32,11 @@ from widgets.cpg_timeline import CpgPeriodView
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
 CURVE_POINTS = 600  # samples of each curve between the keyframes (the keyframes are added)
+CURVE_SAMPLES_PER_PX = 1.0  # curves denser than this on screen are downsampled (peak: a min and a max per pixel)
 MAX_LABELS = 150  # more keyframes than this are drawn without labels
 LABEL_GAP_PX = 8
 LINE_COLOUR = "#3a6ea5"
+DENSE_GAP_PX = 4  # keyframes closer than this on average are drawn with thin plain pens (dashes would not show)
 MIN_ANGLE_SPAN_DEG = 10.0
 
 
@@ -47,6 +55,8 @@ class Timeline(QWidget):
         self.plot.getAxis("left").enableAutoSIPrefix(False)
         self.plot.getViewBox().setMouseEnabled(x=True, y=False)
         self.plot.setMinimumHeight(140)
+        self.plot.setClipToView(True)  # the PlotItem's settings are its curves' (it sets them on each one added)
+        self.plot.setDownsampling(auto=True, mode="peak")
         self.cursor = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=pg.mkPen("#e4572e", width=2),
                                       hoverPen=pg.mkPen("#ff0000", width=3))
         self.cursor.setZValue(10)
@@ -55,8 +65,8 @@ class Timeline(QWidget):
         self.range.setZValue(-10)
         self.range.setVisible(False)
         self.plot.addItem(self.range)
-        self.lines = pg.PlotCurveItem(pen=pg.mkPen(LINE_COLOUR, width=1.5, style=Qt.PenStyle.DashLine),
-                                      connect="pairs")
+        self._dense = False  # keyframes closer than DENSE_GAP_PX on screen: thin plain lines and curves
+        self.lines = pg.PlotCurveItem(pen=self._line_pen(), connect="pairs")
         self.lines.setZValue(-5)
         self.plot.addItem(self.lines, ignoreBounds=True)
         self.grip = pg.InfiniteLine(pos=0.0, angle=90, movable=True, pen=pg.mkPen(LINE_COLOUR, width=3),
@@ -90,6 +100,7 @@ class Timeline(QWidget):
         self.plot.scene().sigMouseMoved.connect(self._on_mouse_moved)
         self.plot.scene().sigMouseClicked.connect(self._on_clicked)
         self.plot.getViewBox().sigRangeChanged.connect(self._on_range_changed)
+        self.plot.getViewBox().sigResized.connect(self._on_range_changed)
         state.document_changed.connect(self._on_document_changed)
         state.cursor_changed.connect(self._on_cursor_changed)
         editor.touch_applied.connect(self._on_touch_applied)
@@ -120,9 +131,7 @@ class Timeline(QWidget):
             self.curve_joints = self.most_moving_joints()
             self.fit()
         self._times = motion.times.copy()
-        x = np.repeat(self._times, 2)
-        y = np.tile([-1e6, 1e6], len(self._times))
-        self.lines.setData(x, y)
+        self._draw_lines()
         if self.grip_index is not None and not self.grip.moving:
             self._hide_grip()
         self._curves_due.start()
@@ -174,7 +183,57 @@ class Timeline(QWidget):
         self._place_labels()
 
     def _on_range_changed(self, *args) -> None:
+        self._draw_lines()
         self._place_labels()
+
+    def _times_in_view(self) -> np.ndarray:
+        (x0, x1), _ = self.plot.getViewBox().viewRange()
+        low, high = np.searchsorted(self._times, x0, side="left"), np.searchsorted(self._times, x1, side="right")
+        return self._times[low:high]
+
+    def line_times(self) -> np.ndarray:
+        """The times a keyframe line is drawn at: the keyframes in view, the first of each pixel
+        column (so never more lines than the view is pixels wide)."""
+        (x0, _), _ = self.plot.getViewBox().viewRange()
+        shown = self._times_in_view()
+        if len(shown) > 1:
+            column = np.floor((shown - x0) / self._pixel_s())
+            shown = shown[np.r_[True, column[1:] != column[:-1]]]  # the times are sorted: columns too
+        return shown
+
+    def drawn_line_count(self) -> int:
+        """How many keyframe lines are drawn (for tests: bounded by the view's width)."""
+        x, _ = self.lines.getData()
+        return 0 if x is None else len(x) // 2
+
+    def drawn_curve_points(self) -> list[int]:
+        """How many points of each joint curve are drawn, after clipping and downsampling."""
+        return [0 if curve.getData()[0] is None else len(curve.getData()[0]) for curve in self.curves]
+
+    def _line_pen(self):
+        """Dashed keyframe lines; thin plain ones where they are too close for dashes to show
+        (dashing costs time per pixel of line)."""
+        if self._dense:
+            return pg.mkPen(LINE_COLOUR, width=1)
+        return pg.mkPen(LINE_COLOUR, width=1.5, style=Qt.PenStyle.DashLine)
+
+    def _curve_pen(self, k: int):
+        """The pen of the ``k``-th curve: thin where keyframes are dense (a thick zigzag costs time
+        per pixel it covers)."""
+        return pg.mkPen(CURVE_COLOURS[k % len(CURVE_COLOURS)], width=1 if self._dense else 2)
+
+    def _draw_lines(self) -> None:
+        """The keyframe lines in view, from the bottom of the view to its top (a dashed line is
+        dashed along its whole length, so it is drawn no longer than it is seen)."""
+        dense = len(self._times_in_view()) * DENSE_GAP_PX > self.plot.getViewBox().width()
+        if dense != self._dense:
+            self._dense = dense
+            self.lines.setPen(self._line_pen())
+            for k, curve in enumerate(self.curves):
+                curve.setPen(self._curve_pen(k))
+        times = self.line_times()
+        _, (y0, y1) = self.plot.getViewBox().viewRange()
+        self.lines.setData(np.repeat(times, 2), np.tile([y0, y1], len(times)))
 
     def _place_labels(self) -> None:
         """Labels at the top of the view, each shown only if it clears the previous shown one."""
@@ -235,7 +294,8 @@ class Timeline(QWidget):
         for k, joint in enumerate(self.curve_joints):
             colour = CURVE_COLOURS[k % len(CURVE_COLOURS)]
             if k == len(self.curves):
-                self.curves.append(self.plot.plot([], [], pen=pg.mkPen(colour, width=2)))
+                self.curves.append(self.plot.plot([], [], pen=self._curve_pen(k),
+                                                  autoDownsampleFactor=CURVE_SAMPLES_PER_PX))
             self.curves[k].setData(times, np.degrees(postures[:, joint]))
             entries.append(f'<span style="color:{colour}">━ {self.state.robot.joint_names[joint]}</span>')
         hint = '<span style="color:#777">curves: drag a slider or touch to show the joints it moves</span>'
@@ -265,7 +325,9 @@ class Timeline(QWidget):
         """The keyframe within SNAP_PX pixels of time ``t``, or None."""
         if not len(self._times):
             return None
-        index = int(np.argmin(np.abs(self._times - t)))
+        right = int(np.searchsorted(self._times, t))  # the times are sorted
+        index = min((k for k in (right - 1, right) if 0 <= k < len(self._times)),
+                    key=lambda k: abs(self._times[k] - t))
         return index if abs(self._times[index] - t) <= SNAP_PX * self._pixel_s() else None
 
     def snap(self, t: float) -> float:
