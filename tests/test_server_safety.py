@@ -250,8 +250,8 @@ def test_clients_that_never_authenticate_do_not_keep_the_token_holder_out():
         try:
             with client_of(server, token="s3cret") as first, client_of(server, token="s3cret") as second:
                 assert first.call("H")[0] == "H" and second.call("HP")[0] == "HP"
-                with pytest.raises((ServerError, ConnectionError), match="too many clients"):
-                    client_of(server, token="s3cret")
+                with socket.create_connection(server.address, timeout=WAIT_S) as third:
+                    assert third.recv(1024).startswith(b"E too many clients (at most 2)")
             assert wait_until(lambda: sum(not c.authenticated for c in server.clients) <= 3)
         finally:
             for sock in squatters:
