@@ -72,7 +72,8 @@ class TeachController(QObject):
         self._release.setInterval(REPEAT_GAP_MS)
         self._release.timeout.connect(self._on_key_really_released)
         self._pedal_event.connect(self._on_pedal)
-        self._pressed_s = 0.0  # when the pedal (key or device) went down
+        self._pressed_s = 0.0  # when the pedal (key or device) went down, by the editor's clock
+        self._key_times_ms = [0, 0]  # the pedal key's press and release, by the window system's clock
         self._pedal_error.connect(self._on_pedal_error)
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
@@ -114,24 +115,31 @@ class TeachController(QObject):
                 self._release.stop()  # a repeat (marked or not): still held
                 if not self.key_held:
                     self.key_held = True
+                    self._key_times_ms = [event.timestamp(), 0]
                     self._on_pedal(True)
             elif not event.isAutoRepeat():
+                self._key_times_ms[1] = event.timestamp()
                 self._release.start()
             return True
         return False
 
     def _on_key_really_released(self) -> None:
         self.key_held = False
-        self._on_pedal(False, REPEAT_GAP_MS / 1000)
+        pressed_ms, released_ms = self._key_times_ms
+        # the window system's times of the key events: a busy GUI thread does not lengthen the press
+        held_s = (released_ms - pressed_ms) / 1000 if 0 < pressed_ms <= released_ms else None
+        self._on_pedal(False, REPEAT_GAP_MS / 1000, held_s)
 
-    def _on_pedal(self, down: bool, late_s: float = 0.0) -> None:
-        """The pedal went down, or up ``late_s`` ago: a tap shows the next alternative, the end of
-        a longer press leaves provision."""
+    def _on_pedal(self, down: bool, late_s: float = 0.0, held_s: float | None = None) -> None:
+        """The pedal went down, or up ``late_s`` ago (after ``held_s``, when known): a tap shows
+        the next alternative, the end of a longer press leaves provision."""
         now_s = self.editor.clock()
         if down:
             self._pressed_s = now_s
             self.editor.pedal_down()
-        elif now_s - late_s - self._pressed_s < PEDAL_TAP_S and self.editor.teaching.unchanged:
+            return
+        held_s = now_s - late_s - self._pressed_s if held_s is None else held_s
+        if held_s < PEDAL_TAP_S and self.editor.teaching.unchanged:
             self.editor.next_alternative()
         else:
             self.editor.pedal_up()
