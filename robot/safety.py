@@ -10,7 +10,15 @@
   parts of the robot collide is stopped short of the first contact (``last_collision`` names them);
 - a target or a duration that is not a finite number, ``None`` or a posture of the wrong length
   raises ``robot.errors.UnsafeCommand`` and nothing reaches the backend.
-After a stop, commands are refused until ``resume``.
+After a stop, commands are refused until ``resume``, and torque can be turned off but not on.
+
+The stop may come from any thread (the server's loop, the watchdog) while the editor's thread is
+commanding: ``command``, ``emergency_stop``, ``set_power`` and ``resume`` share one lock, held only
+across short work (reading the backend's latest state, ``backend.command`` and ``set_power``, which
+return at once: each backend owns its thread), never across the collision sweep.  Each stop counts
+one more in ``stops``; a command notes the count before its sweep and is sent, under the lock, only
+if no stop came meanwhile.  So a move is either sent before the stop (whose hold follows it) or not
+at all, and the stop never waits for a sweep.
 
 The speed limit holds for the stream actually sent, by construction rather than by timing: a
 backend moves linearly from where its servo setpoint is when the command reaches it.  The layer
@@ -28,6 +36,7 @@ since the last tick (softly after a start), and held after an emergency stop.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,6 +48,7 @@ from robot.errors import UnsafeCommand
 from robot.model import RobotModel
 
 STOP_MODES = ("hold", "limp")
+SETTLED_RAD = 0.02  # a measured posture this close to the target has arrived (servos settle short)
 
 
 def checked_command(posture, duration_s, n_joints: int) -> tuple[np.ndarray, float]:
@@ -80,6 +90,8 @@ class SafetyLayer:
         self.last_collision: frozenset[int] = frozenset()
         self.last_command: tuple[np.ndarray, float] | None = None  # (target, duration_s) last sent
         self._sent: Ramp | None = None  # the last move sent, as the backend runs it (on this layer's clock)
+        self._lock = threading.Lock()  # what reaches the backend, and the stop; never held across a sweep
+        self.stops = 0  # emergency stops so far: a command swept before a stop is not sent after it
         self.stopped = False
         self.stop_reason = ""
         self.started = False  # a command went out since connecting or resuming (else: the soft start)
@@ -100,9 +112,10 @@ class SafetyLayer:
 
     def connect(self) -> None:
         self.backend.connect()
-        self.started = False
-        self._sent = None
-        self._last_change = self.clock()
+        with self._lock:
+            self.started = False
+            self._sent = None
+            self._last_change = self.clock()
 
     def close(self) -> None:
         self.backend.close()
@@ -110,8 +123,18 @@ class SafetyLayer:
     def latest_state(self) -> RobotState:
         return self.backend.latest_state()
 
-    def set_power(self, mask: np.ndarray) -> None:
-        self.backend.set_power(mask)
+    def set_power(self, mask: np.ndarray) -> bool:
+        """Torque on or off per joint; after a stop, until ``resume``, joints can only be turned
+        off (the mask is cut to those powered now).  True when applied as asked."""
+        mask = np.asarray(mask, dtype=bool)
+        with self._lock:
+            if self.stopped:
+                powered = np.asarray(self.backend.latest_state().powered, dtype=bool)
+                if mask.shape == powered.shape and (mask & ~powered).any():
+                    self.backend.set_power(mask & powered)
+                    return False
+            self.backend.set_power(mask)
+        return True
 
     def setpoints(self) -> list[np.ndarray]:
         """The postures the backend may start the next move from (see the module docstring):
@@ -119,45 +142,65 @@ class SafetyLayer:
         backend reports a posture that is not finite."""
         state = self.backend.latest_state()
         measured = np.asarray(state.posture, dtype=float)
+        sent = self._sent
         if state.target is not None:
             now = [np.asarray(state.target, dtype=float)]
-        elif self._sent is not None:
-            now = [self._sent.at(self.clock()), measured]
+        elif sent is not None:
+            now = [sent.at(self.clock()), measured]
         else:
             now = [measured]
-        found = now if self._sent is None else [*now, self._sent.target]
+        found = now if sent is None else [*now, sent.target]
         if not all(np.isfinite(p).all() for p in found):
             raise UnsafeCommand(f"{self.backend.name}: the measured posture is not finite; "
                                 "the speed limit cannot be kept")
         return found
 
-    def safe_duration(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float]:
-        """The clamped target (stopped short of a self-collision) and the duration the command
-        really gets; UnsafeCommand for a command that is not finite numbers of the right shape."""
+    def _swept(self, posture, duration_s) -> tuple[np.ndarray, float, frozenset[int]]:
+        """(target clamped and stopped short of a self-collision, duration asked, colliding parts);
+        UnsafeCommand for a command that is not finite numbers of the right shape.  Slow (the
+        sweep): never under the lock."""
         target, duration = checked_command(posture, duration_s, self.robot.n_joints)
         target = self.robot.clamp(target)
+        parts: frozenset[int] = frozenset()
         if self.self_collision is not None:
             found = self.self_collision.sweep(self.setpoints()[0], target)
-            target, self.last_collision = found.posture, found.parts
-        starts = self.setpoints()  # read again: the robot moved on while the path was checked
-        distance = max(float(np.max(np.abs(target - start), initial=0.0)) for start in starts)
-        duration = max(duration, distance / self.max_speed_rad_s)
-        if not self.started:
-            duration = max(duration, self.soft_start_s)
-        return target, duration
+            target, parts = found.posture, found.parts
+        return target, duration, parts
+
+    def _bounded(self, target: np.ndarray, duration_s: float) -> float:
+        """The duration ``target`` gets: within the speed limit from every setpoint the backend may
+        start from, read now (just before sending), and the soft start's after a start."""
+        distance = max(float(np.max(np.abs(target - start), initial=0.0)) for start in self.setpoints())
+        duration = max(duration_s, distance / self.max_speed_rad_s)
+        return duration if self.started else max(duration, self.soft_start_s)
+
+    def safe_duration(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float]:
+        """The clamped target (stopped short of a self-collision) and the duration the command
+        would get now; UnsafeCommand for a command that is not finite numbers of the right shape."""
+        target, duration, _ = self._swept(posture, duration_s)
+        with self._lock:
+            return target, self._bounded(target, duration)
 
     def command(self, posture: np.ndarray, duration_s: float) -> bool:
-        """Send a safe version of the command; False (nothing sent) after an emergency stop;
-        UnsafeCommand (nothing sent) for non-finite or misshapen input."""
-        if self.stopped:
-            return False
-        target, duration = self.safe_duration(posture, duration_s)
-        self._send(target, duration)
-        self.started = True
+        """Send a safe version of the command; False (nothing sent) after an emergency stop, also
+        one that came while its path was being checked; UnsafeCommand (nothing sent) for
+        non-finite or misshapen input."""
+        with self._lock:
+            if self.stopped:
+                return False
+            stops = self.stops
+        target, duration, parts = self._swept(posture, duration_s)
+        with self._lock:
+            if self.stopped or self.stops != stops:
+                return False
+            self._send(target, self._bounded(target, duration))
+            self.last_collision = parts
+            self.started = True
         return True
 
     def _send(self, target: np.ndarray, duration_s: float) -> None:
-        """``backend.command``, and the record of what it was told (``last_command``, ``_sent``)."""
+        """(under the lock) ``backend.command``, and the record of what it was told
+        (``last_command``, ``_sent``)."""
         now = self.clock()
         if self._sent is not None:
             start = self._sent.at(now)
@@ -172,30 +215,54 @@ class SafetyLayer:
         return GuardedPolicy(self, policy)
 
     def emergency_stop(self, reason: str = "emergency stop") -> None:
-        self.stopped = True
-        self.stop_reason = reason
-        if self.stop_mode == "limp":
-            self.backend.set_power(np.zeros(self.robot.n_joints, dtype=bool))
-        else:  # held where it is measured: a stop, not a move
-            held = np.asarray(self.backend.latest_state().posture, dtype=float).copy()
-            self._sent = None
-            self._send(held, 0.0)
+        """Stop now, from any thread: hold where the robot is measured, or go limp.  No command
+        reaches the backend after this returns until ``resume``."""
+        with self._lock:
+            self.stops += 1
+            self.stopped = True
+            self.stop_reason = reason
+            if self.stop_mode == "limp":
+                self.backend.set_power(np.zeros(self.robot.n_joints, dtype=bool))
+            else:  # held where it is measured: a stop, not a move
+                held = np.asarray(self.backend.latest_state().posture, dtype=float).copy()
+                self._sent = None
+                self._send(held, 0.0)
 
     def resume(self) -> None:
-        self.stopped = False
-        self.stop_reason = ""
-        self.started = False  # move softly again
-        self._last_change = self.clock()
+        with self._lock:
+            self.stopped = False
+            self.stop_reason = ""
+            self.started = False  # move softly again
+            self._last_change = self.clock()
 
-    def check(self) -> bool:
-        """Watchdog; call it regularly.  False once the backend stopped answering (and was stopped)."""
+    def moving(self) -> bool:
+        """Whether the robot is executing a move sent through this layer: the move's time is not
+        over on this layer's clock, or the backend's setpoint (else its measured posture, within
+        SETTLED_RAD) is not yet at the target on its powered joints."""
+        sent = self._sent
+        if sent is None:
+            return False
+        if self.clock() < sent.time_s + sent.duration_s:
+            return True
+        state = self.backend.latest_state()
+        at, tolerance = (state.posture, SETTLED_RAD) if state.target is None else (state.target, 1e-6)
+        powered = np.asarray(state.powered, dtype=bool)
+        return bool(np.any(np.abs(np.asarray(at, dtype=float) - sent.target)[powered] > tolerance))
+
+    def check(self, watching: bool = True) -> bool:
+        """Watchdog; call it regularly (from any thread).  While ``watching`` (the robot is told to
+        move), a backend whose clock stands for more than ``watchdog_s`` is stopped; time not
+        watched does not count.  False once stopped."""
         now = self.clock()
         backend_time = self.backend.latest_state().time_s
-        if backend_time != self._last_time:
-            self._last_time = backend_time
-            self._last_change = now
-        elif now - self._last_change > self.watchdog_s and not self.stopped:
-            self.emergency_stop(f"{self.backend.name} stopped answering for {now - self._last_change:.1f} s")
+        with self._lock:
+            if backend_time != self._last_time or not watching:
+                self._last_time = backend_time
+                self._last_change = now
+            silent_s = now - self._last_change
+            fire = silent_s > self.watchdog_s and not self.stopped
+        if fire:
+            self.emergency_stop(f"{self.backend.name} stopped answering for {silent_s:.1f} s")
         return not self.stopped
 
 
