@@ -456,6 +456,7 @@ class MainWindow(QMainWindow):
             return
         self._ticker.stop()
         self.editor.close()
+        self.robot_menu.connector.close()  # a robot still being opened or closed is closed
         self.teach.open_pedal_device("")
         if self.recorder is not None:
             self.recorder.close()

@@ -1,6 +1,8 @@
 """The Robot menu: connect the simulated robot (in an environment, on the floor or on a stand) or a
 serial robot, disconnect, emergency stop and resume, and the recording of the last run.  Every
-connection goes through the editor core's one backend factory (``Editor.connect(spec)``)."""
+connection goes through the editor core's one backend factory, opened and closed off the GUI thread
+(app.robot_connector: ``Editor.begin_connect``/``finish_connect``), so the robot connected meanwhile
+stays stoppable by Esc."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from PySide6.QtWidgets import QMainWindow, QMenu
 
 from app.core.backends import BackendError
 from app.core.editor import Editor
+from app.robot_connector import ConnectJob, RobotConnector
 from sim.environment import ENVIRONMENTS
 
 
@@ -16,13 +19,15 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     session = editor.robot_session
     menu = QMenu("&Robot", window)
     window.menuBar().insertMenu(before, menu)
+    menu.connector = RobotConnector(editor, menu)
+    menu.connector.failed.connect(lambda message: window.statusBar().showMessage(message, 8000))
     simulate = menu.addMenu("&Simulate (MuJoCo)")
     for env, text in ENVIRONMENTS:
         simulate.addAction(text, lambda e=env: connect(window, editor, f"sim:{e}"))
     simulate.addSeparator()
     simulate.addAction("On a &stand (fixed base)", lambda: connect(window, editor, "sim:flat,stand"))
     menu.addAction("Connect serial &port…", lambda: ask_serial(window, editor))
-    menu.addAction("&Disconnect", editor.disconnect)
+    menu.addAction("&Disconnect", menu.connector.disconnect)
     menu.addAction("Reset the simulated robot (back on its feet)", session.reset_simulation)
     menu.addAction("&Pause / resume physics", session.toggle_physics_pause)
     menu.addAction("&Calibrate the skin…", lambda: calibrate_skin(window, editor))
@@ -57,14 +62,16 @@ def _sync_check(action: QAction, editor: Editor) -> None:
         action.blockSignals(False)
 
 
-def connect(window: QMainWindow, editor: Editor, spec: str) -> bool:
-    """Connect the backend ``spec`` names; a failure is told in the status bar."""
+def connect(window: QMainWindow, editor: Editor, spec: str) -> ConnectJob | None:
+    """Start connecting the backend ``spec`` names (off the GUI thread; ``wait()`` on the job for
+    it); None for a wrong spec.  A failure is told in the status bar."""
     try:
-        editor.connect(spec)
+        job = window.robot_menu.connector.connect(spec)
     except BackendError as exc:
         window.statusBar().showMessage(str(exc), 8000)
-        return False
-    return True
+        return None
+    window.statusBar().showMessage(f"Connecting {job.connecting.spec}… (Esc cancels)")
+    return job
 
 
 def ask_serial(window: QMainWindow, editor: Editor) -> None:
@@ -79,15 +86,16 @@ def ask_serial(window: QMainWindow, editor: Editor) -> None:
 
 
 def setup_servos(window: QMainWindow, editor: Editor) -> None:
-    """The servo setup assistant; it opens the bus itself, so the robot is disconnected first."""
+    """The servo setup assistant; it opens the bus itself, so the robot is disconnected (and closed) first."""
     from app.servo_setup_dialog import ServoSetupDialog
 
     robot = editor.state.robot
     if robot.sidecar.path is None:
         window.statusBar().showMessage(f"{robot.name} has no robot.toml to write the servos to", 6000)
         return
-    editor.disconnect()
-    ServoSetupDialog(robot, robot.sidecar.path, parent=window).exec()
+    connector = window.robot_menu.connector
+    connector.disconnect()
+    connector.after_pending(lambda: ServoSetupDialog(robot, robot.sidecar.path, parent=window).exec())
 
 
 def calibrate_skin(window: QMainWindow, editor: Editor) -> None:

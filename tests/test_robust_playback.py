@@ -97,7 +97,7 @@ def test_build_runs_on_a_worker_and_the_status_bar_names_the_player(qtbot, visio
     assert threads and threads[0] is not threading.main_thread()
     assert win.robust.dialog is None
 
-    assert connect(win, win.editor, "sim:flat")
+    assert connect(win, win.editor, "sim:flat").wait()  # opened off the GUI thread
     win.findChild(QAction, "action_robust_playback").trigger()
     assert win.robust.label.text().startswith("Player: robust (motion graph")
     backend = win.editor.robot_session.backend

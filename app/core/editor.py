@@ -706,6 +706,19 @@ class Editor:
             self.pause()
         return self.robot_session.connect(spec)
 
+    def begin_connect(self, spec: str | BackendSpec):
+        """A connection to ``spec`` for the caller to open off the GUI thread (a serial port or a
+        MuJoCo model can take seconds); the robot connected meanwhile stays stoppable.  See
+        RobotSession.begin_connect; BackendError at once for a wrong spec."""
+        return self.robot_session.begin_connect(spec)
+
+    def finish_connect(self, connecting, safety):
+        """Swap in the robot ``connecting`` opened (playback pauses); returns the safety layer
+        now out of use, for the caller to close off the GUI thread (RobotSession.finish_connect)."""
+        if safety is not None and not connecting.cancelled.is_set() and self.player.playing:
+            self.pause()
+        return self.robot_session.finish_connect(connecting, safety)
+
     def disconnect(self) -> None:
         self.robot_session.disconnect()
 

@@ -7,6 +7,12 @@ did (the augmented-reality loop, thesis Fig. 3.7); otherwise the robot follows t
 (scrubbing, edits, slider drags), so the user sees the real consequence of every change.  The
 animation that shows a touch's change is drawn, not sent: the robot gets each posture once.
 
+A connection can be opened off the GUI thread (``begin_connect``: the returned ``Connecting`` is
+opened on a worker, ``finish_connect`` swaps it in on the GUI thread): the robot connected meanwhile
+keeps its safety layer and its watchdog, and stays stoppable; an emergency stop, a disconnect or
+another connect meanwhile cancels the connection under way (what it opened is closed, never used).
+A robot on the port the new one needs is disconnected first, as two links cannot share a port.
+
 A robot with a skin ("touch" capability, not simulated) is touched for real: its frames are
 segmented into touches and handed to ``on_touch`` (for a CPG document, each sensor going down or up
 is a press or release of the editor's state, which the CPG's protocol times); in touch-meaning
@@ -22,6 +28,7 @@ Events:
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -64,6 +71,43 @@ def _differs(old, new) -> bool:
     return old.base_qpos is not None and np.max(np.abs(old.base_qpos - new.base_qpos)) > SHOWN_CHANGE_M
 
 
+def _connected(safety: SafetyLayer) -> SafetyLayer:
+    """``safety`` connected (its backend's thread started); BackendError naming the backend."""
+    try:
+        safety.connect()
+    except (OSError, ValueError, RuntimeError) as exc:
+        raise BackendError(f"{safety.backend.name}: cannot connect ({exc})") from None
+    return safety
+
+
+class Connecting:
+    """A backend being opened for ``RobotSession.finish_connect`` (made by ``begin_connect``).
+
+    ``open`` may run on any thread: it touches nothing of the session.  ``cancelled`` is set when
+    an emergency stop, a disconnect or a later connect came first.
+    """
+
+    def __init__(self, spec: BackendSpec, make: Callable[[], SafetyLayer], retired: SafetyLayer | None):
+        self.spec = spec
+        self.cancelled = threading.Event()
+        self._make = make
+        self._retired = retired  # the robot on the port this one needs, closed first
+
+    def open(self) -> SafetyLayer | None:
+        """The backend made and connected behind its own safety layer; None when cancelled
+        (whatever was opened is closed); BackendError when it cannot be opened."""
+        if self._retired is not None:
+            self._retired.close()
+            self._retired = None
+        if self.cancelled.is_set():
+            return None
+        safety = _connected(self._make())
+        if self.cancelled.is_set():
+            safety.close()
+            return None
+        return safety
+
+
 class RobotSession:
     def __init__(self, state: EditorState, collisions: SelfCollision | None = None,
                  in_provision: Callable[[], bool] = lambda: False,
@@ -76,6 +120,7 @@ class RobotSession:
         self.on_touch = on_touch
         self.calibration_path = calibration_path
         self.safety: SafetyLayer | None = None
+        self.connecting: Connecting | None = None  # a connection being opened off the GUI thread
         self.playing = False
         self.animating = False  # the editor is drawing a touch's transition: do not send it
         self._recording: Recording | None = None
@@ -139,19 +184,56 @@ class RobotSession:
         """Open and connect the backend ``spec`` names (see app.core.backends); returns its name.
         BackendError when the spec is wrong or the backend cannot be made."""
         spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
-        calibration = self.calibration() if spec.kind == "serial" else None
-        backend = open_backend(spec, self.state.robot, start=self.state.motion.start, calibration=calibration)
+        backend = self._backend_maker(spec)()
         self.connect_backend(backend)
         return backend.name
+
+    def _backend_maker(self, spec: BackendSpec) -> Callable[[], object]:
+        """A function making the backend ``spec`` names (what it needs of the session read now)."""
+        calibration = self.calibration() if spec.kind == "serial" else None
+        robot, start = self.state.robot, self.state.motion.start
+        return lambda: open_backend(spec, robot, start=start, calibration=calibration)
+
+    def _safety_layer(self, backend) -> SafetyLayer:
+        return SafetyLayer(backend, self.state.robot, clock=self.clock, self_collision=self.collisions)
 
     def connect_backend(self, backend) -> None:
         """Connect an already made backend (tests, or a backend of one's own)."""
         self.disconnect()
-        safety = SafetyLayer(backend, self.state.robot, clock=self.clock, self_collision=self.collisions)
-        try:
-            safety.connect()
-        except (OSError, ValueError, RuntimeError) as exc:
-            raise BackendError(f"{backend.name}: cannot connect ({exc})") from None
+        self._adopt(_connected(self._safety_layer(backend)))
+
+    def begin_connect(self, spec: str | BackendSpec, make_backend: Callable[[], object] | None = None) -> Connecting:
+        """A connection to ``spec`` (or to what ``make_backend`` makes) to ``open`` off the GUI
+        thread and hand to ``finish_connect``; BackendError at once for a wrong spec.  A connection
+        still under way is cancelled."""
+        spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
+        make = make_backend or self._backend_maker(spec)
+        self.cancel_connect()
+        device = getattr(self.backend, "device", None)
+        retired = self.detach() if device and device == spec.device else None
+        self.connecting = Connecting(spec, lambda: self._safety_layer(make()), retired)
+        return self.connecting
+
+    def finish_connect(self, connecting: Connecting, safety: SafetyLayer | None) -> SafetyLayer | None:
+        """Swap in ``safety``, what ``connecting.open`` returned, unless the connection was
+        cancelled meanwhile.  Returns the layer now out of use (the robot replaced, or ``safety``
+        when cancelled) for the caller to close, off the GUI thread."""
+        if connecting is self.connecting:
+            self.connecting = None
+        if safety is None or connecting.cancelled.is_set():
+            return safety
+        old = self.detach(tell=False)
+        self._adopt(safety)
+        return old
+
+    def cancel_connect(self) -> None:
+        """Cancel the connection under way, if any."""
+        if self.connecting is not None:
+            self.connecting.cancelled.set()
+            self.connecting = None
+
+    def _adopt(self, safety: SafetyLayer) -> None:
+        backend = safety.backend
         self.safety = safety
         self._error_count = backend.problems
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
@@ -160,19 +242,33 @@ class RobotSession:
         self.connection_changed.emit(backend.name)
 
     def disconnect(self) -> None:
-        if self.safety is None:
-            return
-        self.safety.close()
-        self.safety = None
+        """Disconnect the robot (and cancel a connection under way)."""
+        safety = self.detach()
+        if safety is not None:
+            safety.close()
+
+    def detach(self, tell: bool = True) -> SafetyLayer | None:
+        """Disconnect the robot without closing it (and cancel a connection under way): returns its
+        safety layer for the caller to close, off the GUI thread."""
+        if tell:
+            self.cancel_connect()
+        safety, self.safety = self.safety, None
+        if safety is None:
+            return None
         self.playing = False
         self.reactive = None
         self.state.set_live(None)
-        self.connection_changed.emit("")
+        if tell:
+            self.connection_changed.emit("")
+        return safety
 
     # -- safety ------------------------------------------------------------------------------
 
     def emergency_stop(self, reason: str = "emergency stop (Esc)") -> bool:
-        """True when there was a robot to stop."""
+        """True when there was a robot to stop.  A connection under way is cancelled."""
+        if self.connecting is not None:
+            self.message.emit(f"Connecting {self.connecting.spec} cancelled: {reason}")
+            self.cancel_connect()
         if self.safety is None:
             return False
         self.stop_reactive()
@@ -183,6 +279,7 @@ class RobotSession:
     def resume(self) -> None:
         if self.safety is not None:
             self.safety.resume()
+            self.safety.set_power(self.requested_power)  # torque the stop kept off comes back
             self._send(self.state.displayed_posture(), FOLLOW_S)
 
     def mark_hand_moves(self) -> None:
@@ -192,8 +289,8 @@ class RobotSession:
     def set_power(self, mask: np.ndarray) -> None:
         self.requested_power = np.asarray(mask, dtype=bool).copy()
         self.moved_by_hand |= ~self.requested_power
-        if self.safety is not None:
-            self.safety.set_power(self.requested_power)
+        if self.safety is not None and not self.safety.set_power(self.requested_power):
+            self.message.emit("Torque stays off until the robot is resumed after its stop")
 
     def set_joint_power(self, joint: int, on: bool) -> None:
         mask = self.requested_power.copy()
@@ -313,11 +410,15 @@ class RobotSession:
         simulated = self.can("physics")
         if self.reactive is not None and simulated and getattr(safety.backend, "reactive_policy", 0) is None:
             self.reactive = None  # a command took over (a stop, a reset)
+        # watchdog: the robot must keep answering while it executes a motion, whatever started it
+        # (a play, a reacting player, the soft start, following an edit, a server's move)
+        watching = not paused and (self.playing or self.reactive is not None or safety.moving())
+        if not safety.stopped and not safety.check(watching):  # the watchdog stopped it: the session's stop follows
+            self.stop_reactive()
+            self.stopped.emit(safety.stop_reason)
         if self.reactive is not None and not simulated:  # the simulation ticks it itself
-            safety.check()
             self._send(self.reactive.act(now_s - self._reactive_origin_s, safety.latest_state()), PLAY_STEP_S)
         elif self.playing and not paused:
-            safety.check()  # watchdog: the robot must keep answering while it moves
             t = self.state.cursor_s
             running = self.state.running  # a CPG's network output, collision-checked
             self._send(self.state.motion.sample(t) if running is None else running, PLAY_STEP_S)
