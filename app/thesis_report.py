@@ -160,6 +160,14 @@ def wheeled_section(out: dict, size: str) -> list[str]:
         v2 = out["v2"][damage]
         lines.append(f"| {damage} | {cells} | {best_text} | {v2['touching_fraction']:.3f} | "
                      f"{v2['median_periods_to_touch']:g} |")
+    rising = [d for d, sweep in out["sweeps"].items()
+              if len(sweep) > 1 and max(sweep, key=lambda r: r["touching_fraction"]) is sweep[-1]
+              and sweep[-1]["touching_fraction"] > 0]
+    if rising:
+        lines += ["", f"For {', '.join(rising)} v1 still does better at the largest alpha/beta swept: our optimum "
+                      "lies beyond it, where the thesis's was between 2 and 5. The wheel commands are clipped to "
+                      "their 0.5 rad/s box, so a strong bias drives both wheels at full speed toward the goal "
+                      "once the heading is right, and the noise matters less."]
     lines += ["", "Why ours differ: a kinematic model, not ODE; the wheel size, track, camera model and the "
                   "black sector are ours (sim/wheeled.py), and the thesis's alpha and beta axes are not given "
                   "numerically, so ours sweeps alpha/beta at beta = 0.05 rad/s.", ""]
