@@ -165,9 +165,9 @@ def wheeled_section(out: dict, size: str) -> list[str]:
               and sweep[-1]["touching_fraction"] > 0]
     if rising:
         lines += ["", f"For {', '.join(rising)} v1 still does better at the largest alpha/beta swept: our optimum "
-                      "lies beyond it, where the thesis's was between 2 and 5. The wheel commands are clipped to "
-                      "their 0.5 rad/s box, so a strong bias drives both wheels at full speed toward the goal "
-                      "once the heading is right, and the noise matters less."]
+                      "lies beyond it, where the thesis's was between 2 and 5 (presumably because the wheel commands "
+                      "are clipped to their 0.5 rad/s box: a strong bias then holds both wheels at full speed "
+                      "once the heading is right; not checked further)."]
     lines += ["", "Why ours differ: a kinematic model, not ODE; the wheel size, track, camera model and the "
                   "black sector are ours (sim/wheeled.py), and the thesis's alpha and beta axes are not given "
                   "numerically, so ours sweeps alpha/beta at beta = 0.05 rad/s.", ""]
