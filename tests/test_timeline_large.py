@@ -11,7 +11,7 @@ from PySide6.QtWidgets import QApplication
 
 from gui_helpers import FakeClock, make_window
 from robot.motion import Keyframe, KeyframeMotion
-from widgets.timeline import SNAP_PX
+from widgets.timeline import CURVE_VIEW_SAMPLES_PER_PX, SNAP_PX
 
 KEYFRAMES = 20_000
 
@@ -32,7 +32,7 @@ def open_long(window, qtbot):
     timeline = window.timeline
     timeline.show_curves([0, 1, 2])
     qtbot.waitUntil(lambda: len(timeline.curves) == 3  # the long motion's curves, not the last one's
-                    and all(len(c.getOriginalDataset()[0]) > KEYFRAMES for c in timeline.curves))
+                    and all(c.getOriginalDataset()[0][-1] > 0.9 * KEYFRAMES * 0.01 for c in timeline.curves))
     return timeline
 
 
@@ -55,6 +55,8 @@ def test_a_long_motion_draws_at_most_one_keyframe_line_per_pixel_column(window, 
     assert width > 100
     assert 0 < timeline.drawn_line_count() <= width + 1
     assert all(0 < points <= 8 * width for points in timeline.drawn_curve_points())
+    # sampled by the pixel, not by the keyframe
+    assert all(len(c.getOriginalDataset()[0]) <= CURVE_VIEW_SAMPLES_PER_PX * width + 2 for c in timeline.curves)
 
 
 def test_zoomed_in_a_long_motion_draws_the_lines_in_view_each_at_its_keyframe(window, qtbot):
@@ -64,6 +66,12 @@ def test_zoomed_in_a_long_motion_draws_the_lines_in_view_each_at_its_keyframe(wi
     shown = times[1000:1031]
     assert timeline.drawn_line_count() == len(shown)
     assert timeline.line_times() == pytest.approx(shown)
+    # the curves are sampled again across the view, through each keyframe in it
+    qtbot.waitUntil(lambda: timeline.curves[0].getOriginalDataset()[0][-1] <= times[1030] + 1e-9)
+    for curve in timeline.curves:
+        x, _ = curve.getOriginalDataset()
+        assert x[0] >= times[1000] - 1e-9 and np.isin(shown, x).all()
+        assert len(x) <= CURVE_VIEW_SAMPLES_PER_PX * view_width_px(timeline) + len(shown) + 2
     assert all(0 < points <= 8 * view_width_px(timeline) for points in timeline.drawn_curve_points())
 
 

@@ -1,18 +1,19 @@
 """Timeline: keyframe lines, a draggable cursor and joint-angle curves (pyqtgraph).
 
-Dragging the cursor previews the interpolated posture; releasing it selects the time (snapped to
-a keyframe when within a few pixels).  All keyframe lines are one item, and drawing costs pixels,
-not keyframes: only the keyframes in view get a line, spanning the view's height, and keyframes
-that fall on the same pixel column share one line (the first of them), so a motion of 20,000
-keyframes draws at most one line per column.  The joint curves are clipped to the view and
-downsampled to its width (pyqtgraph's clipToView and autoDownsample, the peak method, so the
-extremes stay visible); where keyframes are closer than a few pixels, the lines are plain and the
-curves thin (dashes and thick zigzags cost time per pixel, and would not show).  Hovering near a
-keyframe puts a grip on it (the nearest keyframe, lines merged or not): dragging the grip retimes
-that keyframe (one undo step in the editor core), clicking it jumps the cursor there.  Keyframe
-labels are shown while they do not overlap at the current zoom.  The curves follow the joints the
-last touch or slider changed.  A time range can be selected (``toggle_range``) for stretching or
-compressing.  Mouse wheel zooms time, dragging the background pans.
+Dragging the cursor previews the interpolated posture; releasing it selects the time (snapped to a
+keyframe when within a few pixels).  All keyframe lines are one item, and drawing costs pixels, not
+keyframes: only the keyframes in view get a line, spanning the view's height, and keyframes that
+fall on the same pixel column share one line (the first of them), so a motion of 20,000 keyframes
+draws at most one line per column.  The joint curves are clipped to the view and downsampled to its
+width (pyqtgraph's clipToView and autoDownsample, the peak method, so the extremes stay visible); a
+motion of more than CURVE_KEYFRAMES_MAX keyframes is sampled across the view only, a few samples
+per pixel (again after a zoom or pan).  Where keyframes are closer than a few pixels, the lines are
+plain and the curves thin (dashes and thick zigzags cost time per pixel, and would not show).
+Hovering near a keyframe puts a grip on it (the nearest keyframe, lines merged or not): dragging
+the grip retimes that keyframe (one undo step in the editor core), clicking it jumps the cursor
+there.  Keyframe labels are shown while they do not overlap at the current zoom.  The curves follow
+the joints the last touch or slider changed.  A time range can be selected (``toggle_range``) for
+stretching or compressing.  Mouse wheel zooms time, dragging the background pans.
 
 A CPG document has no keyframes: the timeline shows one period of its joints' outputs instead
 (widgets/cpg_timeline.py), and the cursor is the running network's phase.
@@ -32,6 +33,8 @@ from widgets.cpg_timeline import CpgPeriodView
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
 CURVE_POINTS = 600  # samples of each curve between the keyframes (the keyframes are added)
+CURVE_KEYFRAMES_MAX = 2000  # motions with more keyframes are sampled across the view only, again on zoom/pan
+CURVE_VIEW_SAMPLES_PER_PX = 2  # the samples of such a motion's curves per pixel of the view
 CURVE_SAMPLES_PER_PX = 1.0  # curves denser than this on screen are downsampled (peak: a min and a max per pixel)
 MAX_LABELS = 150  # more keyframes than this are drawn without labels
 LABEL_GAP_PX = 8
@@ -83,6 +86,11 @@ class Timeline(QWidget):
         self._curves_due.setSingleShot(True)
         self._curves_due.setInterval(0)
         self._curves_due.timeout.connect(self._refresh)
+        self._sampled_view: tuple[float, float, float] | None = None  # (x0, x1, width) a long motion was sampled for
+        self._resample_due = QTimer(self)  # a long motion's curves after a zoom or pan, once
+        self._resample_due.setSingleShot(True)
+        self._resample_due.setInterval(0)
+        self._resample_due.timeout.connect(self._on_resample_due)
         self.legend = QLabel()  # beside the plot, never over a curve
         self.legend.setObjectName("timeline_legend")
         self.legend.setContentsMargins(6, 0, 0, 0)
@@ -185,6 +193,34 @@ class Timeline(QWidget):
     def _on_range_changed(self, *args) -> None:
         self._draw_lines()
         self._place_labels()
+        if self._sampled_view is not None and self._sampled_view != self._view_key():
+            self._resample_due.start()
+
+    def _on_resample_due(self) -> None:
+        if not self.state.is_cpg and self._sampled_view is not None and self._sampled_view != self._view_key():
+            self._redraw_curves(refit=False)
+
+    def _view_key(self) -> tuple[float, float, float]:
+        (x0, x1), _ = self.plot.getViewBox().viewRange()
+        return float(x0), float(x1), float(self.plot.getViewBox().width())
+
+    def curve_times(self) -> np.ndarray:
+        """Where the curves are sampled: CURVE_POINTS across the motion and every keyframe; for a
+        motion of more than CURVE_KEYFRAMES_MAX keyframes, CURVE_VIEW_SAMPLES_PER_PX per pixel
+        across the view (sampled again after a zoom or pan), with the keyframes in view while there
+        are no more than that, so the cost follows pixels, not keyframes."""
+        end = max(self.state.motion.duration_s, 1e-3)
+        keys = self._times[self._times <= end]
+        if len(keys) <= CURVE_KEYFRAMES_MAX:
+            self._sampled_view = None
+            return np.union1d(np.linspace(0.0, end, CURVE_POINTS), keys)
+        self._sampled_view = x0, x1, width = self._view_key()
+        start, stop = max(0.0, x0), min(end, x1)
+        if stop <= start:
+            return np.array([start])
+        shown = keys[(keys >= start) & (keys <= stop)]
+        uniform = np.linspace(start, stop, max(2, int(CURVE_VIEW_SAMPLES_PER_PX * width)))
+        return np.union1d(uniform, shown) if len(shown) <= CURVE_KEYFRAMES_MAX else uniform
 
     def _times_in_view(self) -> np.ndarray:
         (x0, x1), _ = self.plot.getViewBox().viewRange()
@@ -283,10 +319,9 @@ class Timeline(QWidget):
             self.curve_joints = list(joints)
             self._curves_due.start()
 
-    def _redraw_curves(self) -> None:
+    def _redraw_curves(self, refit: bool = True) -> None:
         motion = self.state.motion
-        end = max(motion.duration_s, 1e-3)
-        times = np.union1d(np.linspace(0.0, end, CURVE_POINTS), self._times[self._times <= end])
+        times = self.curve_times()
         postures = motion.sample_many(times) if self.curve_joints else None
         while len(self.curves) > len(self.curve_joints):
             self.plot.removeItem(self.curves.pop())
@@ -300,7 +335,8 @@ class Timeline(QWidget):
             entries.append(f'<span style="color:{colour}">━ {self.state.robot.joint_names[joint]}</span>')
         hint = '<span style="color:#777">curves: drag a slider or touch to show the joints it moves</span>'
         self.legend.setText("&nbsp;&nbsp;".join(entries) if entries else hint)
-        self._fit_angles(None if postures is None else np.degrees(postures[:, self.curve_joints]))
+        if refit:
+            self._fit_angles(None if postures is None else np.degrees(postures[:, self.curve_joints]))
 
     def _fit_angles(self, degrees: np.ndarray | None) -> None:
         """A y range that shows the curves with room, never a degenerate one."""
