@@ -136,9 +136,13 @@ def particles_section(out: dict, size: str) -> list[str]:
     dims = ", ".join(f"p {p}: {d:.3f}" for p, d in out["dimensions"])
     lines.append(f"| 6.24 v2 in p dimensions | reasonably high even for large p | {dims} |")
     lines += ["", "Why ours differ: the thesis does not give the bounds of u, the v1 coefficients of Figs. "
-                  "6.20-6.22, nor v2's initial eta; ours are in sim/particles.py. With u bounded to a box and "
-                  "the start on the box's diagonal, v1's bias pins u to the corner that points at the goal, "
-                  "which is why our v1 does not suffer from the dead time as the thesis's did.", ""]
+                  "6.20-6.22, nor v2's initial eta; ours are in sim/particles.py (alpha = s/3, beta = s/9, v2's "
+                  "eta from s/10). With these our v1 goes nearly the largest possible distance (s per step and "
+                  "axis: 2.83 from [100, 100] in 2000 steps; in a probe from [141, 0] it went 1.96 of 2.0 with "
+                  "a dead time of 4), so the dead time and the filter hardly hurt it, unlike the thesis's; why "
+                  "is not settled (the thesis's coefficients are unknown). Fig. 6.10's optimum (beta about "
+                  "0.66) is not reproduced either: ours is best at the smallest beta, with the translation per "
+                  "step bounded to ±0.1.", ""]
     return lines
 
 
