@@ -3,7 +3,9 @@ to watch on the model afterwards (pause, slow play, scrub) and touch at a chosen
 
 Saved as JSON next to the motion (``walk.json`` -> ``walk.run.json``), written atomically; the run
 of a bundled motion (under ``resources/``, which is the program's, tracked in git) or of a motion in
-a folder the user cannot write goes to the user's data folder instead (``user_runs_dir``).
+a folder the user cannot write goes to the user's data folder instead (``user_runs_dir``).  A run
+file is at most ``MAX_RUN_BYTES`` (about 25 minutes at 60 samples a second on a 22-joint robot):
+a larger one is refused, by its size before anything is read, and a longer run is not written.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from robot.errors import InputError
 from robot.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.recording"
+MAX_RUN_BYTES = 32 * 1024 * 1024  # about 90k samples of a 22-joint robot (366 bytes each)
 
 
 @dataclass
@@ -85,7 +88,9 @@ class Recording:
         k = self.index_at(self.run_time(motion_time_s))
         return self.postures[k], self.base_qpos[k], self.com[k], self.com_velocity[k]
 
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, max_bytes: int = MAX_RUN_BYTES) -> None:
+        """Write the run to ``path`` atomically; InputError naming the file and the cap (nothing
+        written) when it would be larger than ``max_bytes``; OSError when it cannot be written."""
         doc = {"format": FORMAT_NAME, "version": 1, "backend": self.backend, "joints": self.joint_names,
                "period_s": self.period_s,
                "times": [round(t, 4) for t in self.times],
@@ -94,15 +99,27 @@ class Recording:
                "com": np.round(np.array(self.com), 5).tolist() if self.com else [],
                "com_velocity": np.round(np.array(self.com_velocity), 5).tolist() if self.com_velocity else [],
                "orientation": np.round(np.array(self.orientation), 5).tolist() if self.orientation else []}
+        text = json.dumps(doc) + "\n"
+        if len(text) > max_bytes:  # ASCII: one byte a character
+            raise InputError(path, "file", f"{len(text)} bytes, larger than the {max_bytes} bytes a recorded run "
+                             "may have: not saved")
         Path(path).parent.mkdir(parents=True, exist_ok=True)  # the user's runs folder, on the first run
-        write_atomic(Path(path), json.dumps(doc) + "\n")
+        write_atomic(Path(path), text)
 
     @classmethod
-    def load(cls, path: str | Path, joint_names: list[str] | None = None) -> Recording:
+    def load(cls, path: str | Path, joint_names: list[str] | None = None,
+             max_bytes: int = MAX_RUN_BYTES) -> Recording:
+        """The run in ``path``; InputError naming the file and what is wrong with it, or the cap
+        when it is larger than ``max_bytes`` (nothing read then)."""
         path = Path(path)
         try:
-            with open_regular(path, "r", encoding="utf-8") as f:
-                doc = json.loads(f.read())
+            with open_regular(path, "rb") as f:
+                size = os.fstat(f.fileno()).st_size
+                data = f.read(max_bytes + 1) if size <= max_bytes else b""
+            if size > max_bytes or len(data) > max_bytes:  # (or it grew while read)
+                raise InputError(path, "file", f"{max(size, len(data))} bytes, larger than the {max_bytes} bytes "
+                                 "a recorded run may have: not loaded")
+            doc = json.loads(data.decode("utf-8"))
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(path, "file", f"cannot be read ({exc})") from None
         except json.JSONDecodeError as exc:

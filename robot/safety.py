@@ -236,23 +236,28 @@ class SafetyLayer:
             self._last_change = self.clock()
 
     def moving(self) -> bool:
-        """Whether the robot is executing a move sent through this layer: the move's time is not
-        over on this layer's clock, or the backend's setpoint (else its measured posture, within
-        SETTLED_RAD) is not yet at the target on its powered joints."""
+        """Whether the robot is executing a motion sent through this layer: a move was sent within
+        the last ``watchdog_s`` (a stream of short moves, such as a play, is one motion), its time
+        is not over on this layer's clock, or the backend's setpoint (else its measured posture,
+        within SETTLED_RAD) is not yet at its target on the powered joints."""
         sent = self._sent
         if sent is None:
             return False
-        if self.clock() < sent.time_s + sent.duration_s:
+        if self.clock() < sent.time_s + max(sent.duration_s, self.watchdog_s):
             return True
         state = self.backend.latest_state()
         at, tolerance = (state.posture, SETTLED_RAD) if state.target is None else (state.target, 1e-6)
         powered = np.asarray(state.powered, dtype=bool)
         return bool(np.any(np.abs(np.asarray(at, dtype=float) - sent.target)[powered] > tolerance))
 
-    def check(self, watching: bool = True) -> bool:
-        """Watchdog; call it regularly (from any thread).  While ``watching`` (the robot is told to
-        move), a backend whose clock stands for more than ``watchdog_s`` is stopped; time not
-        watched does not count.  False once stopped."""
+    def check(self, watching: bool | None = True) -> bool:
+        """Watchdog; call it regularly (from any thread).  While watched, a backend whose clock
+        stands for more than ``watchdog_s`` is stopped; time not watched does not count.
+        ``watching``: True (the caller knows a motion is under way), None (while this layer's
+        account says one is: ``moving``) or False (it cannot move: a paused simulation).  False
+        once stopped."""
+        if watching is None:
+            watching = self.moving()
         now = self.clock()
         backend_time = self.backend.latest_state().time_s
         with self._lock:

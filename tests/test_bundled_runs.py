@@ -54,6 +54,7 @@ def test_playing_a_bundled_motion_leaves_resources_untouched(vision4g, tmp_path,
         assert is_bundled(walk)
         editor.open(walk)
         _play_a_second(editor)
+        assert editor.robot_session.files.wait()  # the run is written off the editor's thread
         run = recording_path(walk)
         assert run.parent == user_runs_dir() and run.is_relative_to(data_home)
         assert run.exists() and not editor.dirty

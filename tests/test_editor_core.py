@@ -370,7 +370,8 @@ def test_a_recorded_run_is_saved_beside_its_motion_or_is_unsaved_work(editor, tm
     path = editor.save(tmp_path / "kick.json")
     assert recording_path(path).exists() and not editor.dirty
     recording_path(path).unlink()
-    record_a_run(editor)  # the motion has a file: the run is written beside it at once
+    record_a_run(editor)  # the motion has a file: the run is written beside it at once (off the editor's thread)
+    assert editor.robot_session.files.wait()
     assert recording_path(path).exists() and not editor.dirty
 
 

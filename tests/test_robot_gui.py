@@ -49,10 +49,11 @@ def test_playing_on_the_simulation_records_a_run_to_watch_and_save(window, qtbot
     assert frame.shape[0] > 100
     # touching while watching the recording still edits the motion at that time
     assert window.files.save_to(tmp_path / "walk.json").wait()
-    assert recording_path(tmp_path / "walk.json").exists()
+    qtbot.waitUntil(recording_path(tmp_path / "walk.json").exists, timeout=10000)  # written off the GUI thread
     state.set_recording(None)
     assert window.files.open_path(tmp_path / "walk.json").wait()
-    assert state.recording is not None and len(state.recording) == len(recording)
+    qtbot.waitUntil(lambda: state.recording is not None, timeout=10000)  # read off the GUI thread
+    assert len(state.recording) == len(recording)
 
 
 def test_a_powered_off_arm_is_moved_by_hand_and_taught(window, qtbot):

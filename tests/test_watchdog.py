@@ -3,6 +3,8 @@ play, the soft start after connecting, following an edit, a resume's soft move, 
 player.  A robot that stops answering meanwhile is stopped and the stop is told.  The session
 and the safety layer are told the time by a fake clock; the robot's own clock stands still."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -130,3 +132,31 @@ def test_a_robot_at_rest_is_not_stopped_for_a_quiet_clock_and_moves_after(vision
     target, _ = session.safety.last_command  # (stopped short of a self-collision, if any)
     assert not session.safety.stopped and not np.allclose(target, vision4g.default_posture)
     assert backend.latest_state().posture == pytest.approx(target)
+
+
+class StaleTime(ModelOnlyBackend):
+    """The model-only robot whose reported time ``stale`` stops while its posture goes on (each
+    short move is reached: only the clock says it stopped answering)."""
+
+    stale: float | None = None
+
+    def latest_state(self):
+        state = super().latest_state()
+        return state if self.stale is None else replace(state, time_s=self.stale)
+
+
+def test_a_stream_of_short_moves_from_elsewhere_is_watched_between_the_session_s_ticks(vision4g):
+    """A server's play sends 20 ms moves through the safety layer; the session's ticks in between
+    (it plays nothing itself) do not reset the watch for the server's watchdog."""
+    clock = Clock()
+    session = RobotSession(EditorState(vision4g), clock=clock)
+    backend = StaleTime(vision4g, clock)
+    session.connect_backend(backend)
+    settle(session, clock)
+    backend.stale = backend.latest_state().time_s
+    for k in range(60):  # 1.5 s of moves 25 ms apart, the session ticking between them
+        session.safety.command(moved(vision4g, angle=0.2 if k % 2 else 0.1), 0.02)
+        clock.now += 0.025
+        session.tick(clock.now)
+        session.safety.check()  # the server's own watchdog, watching its play
+    assert session.safety.stopped and "stopped answering" in session.safety.stop_reason

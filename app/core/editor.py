@@ -34,7 +34,7 @@ from app.core.cpg_editor import CpgEditor
 from app.core.documents import new_cpg_motion, with_robot_name
 from app.core.history import History, Step
 from app.core.player import Playback
-from app.core.robot_session import RobotSession
+from app.core.robot_session import RobotSession, file_problem
 from app.core.state import EditorState, Snapshot, is_keyframes, new_motion
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching, meanings
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
@@ -172,9 +172,11 @@ class Editor:
         it, comes along."""
         path = Path(path)
         self.open_loaded(path, load_motion(path, self.robot.joint_names, self.robot))
+        self.robot_session.files.wait()  # the scripting API's open is done when its run is read
 
     def open_loaded(self, path: Path, motion) -> None:
-        """``open`` of a motion already read from ``path`` (the server reads files off its threads)."""
+        """``open`` of a motion already read from ``path`` (the server reads files off its threads);
+        its recorded run is read off this thread and shown when read (``tick``)."""
         motion = with_robot_name(motion, self.robot)
         self._set_document(motion, path if path.suffix.lower() == ".json" else None, "open")
         if self.state.path is not None:
@@ -190,6 +192,7 @@ class Editor:
         target = self.save_target(path)
         save_motion(self.state.motion, target)
         self.saved(target)
+        self.robot_session.files.wait()  # and its recorded run is written
         return target
 
     def save_target(self, path: str | Path | None = None) -> Path:
@@ -213,7 +216,7 @@ class Editor:
             return
         if target.suffix.lower() == ".json":
             self.state.path = target
-            self.robot_session.save_recording(target)
+            self.robot_session.save_recording(target, self._run_not_written)  # off this thread
             self.run_unsaved = False
             if revision is None or revision == self.state.revision:
                 self.history.set_clean()
@@ -235,15 +238,23 @@ class Editor:
     def _on_run_recorded(self) -> None:
         """A new recorded run is work: written beside the motion at once, or unsaved until it is."""
         if self.state.path is not None:
-            try:
-                saved = self.robot_session.save_recording(self.state.path)
-            except OSError as exc:
-                self.run_unsaved = True
-                self.message.emit(f"The recorded run was not saved: {exc.strerror or exc}")
-            else:
-                self.message.emit(f"Recorded run saved as {saved.name}")
+            self.robot_session.save_recording(self.state.path, self._run_written)  # off this thread
         else:
             self.run_unsaved = True
+        self._on_history_changed()
+
+    def _run_written(self, path: Path, error: Exception | None) -> None:
+        """The recorded run was written to ``path`` (told), or not (it stays unsaved work, told)."""
+        if error is None:
+            self.message.emit(f"Recorded run saved as {path.name}")
+        self._run_not_written(path, error)
+
+    def _run_not_written(self, path: Path, error: Exception | None) -> None:
+        """A failed write of the recorded run (``error``; None: it was written) leaves unsaved work."""
+        if error is None:
+            return
+        self.run_unsaved = True
+        self.message.emit(f"The recorded run was not saved: {file_problem(path, error)}")
         self._on_history_changed()
 
     def _on_history_changed(self) -> None:
@@ -730,4 +741,5 @@ class Editor:
         self.pedal_up()
         self.pause()
         self.disconnect()
+        self.robot_session.files.wait()  # the recorded run of the last play is written
         self.teaching.flush()

@@ -19,6 +19,9 @@ is a press or release of the editor's state, which the CPG's protocol times); in
 provision, holding both sides of a limb powers it off so it can be moved by hand, and letting go
 powers it on to hold the pose.
 
+Recorded runs are read and written on a worker thread (``files``, polled by the tick), never on
+the editor's thread, so the stop and the watchdog never wait for a disk.
+
 Events:
     connection_changed(str)   the backend's name, or "" when disconnected
     run_recorded()            a run of the motion on the robot was recorded (now on show)
@@ -37,6 +40,7 @@ import numpy as np
 
 from app.core.backends import BackendSpec, open_backend, parse_backend_spec
 from app.core.player import WALL
+from app.core.run_files import BackgroundFiles
 from app.core.state import EditorState
 from robot.backend import BackendError
 from robot.collision import SelfCollision
@@ -69,6 +73,11 @@ def _differs(old, new) -> bool:
     if (old.base_qpos is None) != (new.base_qpos is None):
         return True
     return old.base_qpos is not None and np.max(np.abs(old.base_qpos - new.base_qpos)) > SHOWN_CHANGE_M
+
+
+def file_problem(path: Path, error: Exception) -> str:
+    """What a file error says to a user: the file, and why (an OSError's reason without its errno)."""
+    return f"{path}: {error.strerror or error}" if isinstance(error, OSError) else str(error)
 
 
 def _connected(safety: SafetyLayer) -> SafetyLayer:
@@ -139,6 +148,7 @@ class RobotSession:
         self.run_recorded = Event()
         self.stopped = Event()
         self.message = Event()
+        self.files = BackgroundFiles()  # recorded runs read and written off the editor's thread
         state.posture_changed.connect(self._on_posture_changed)
 
     @property
@@ -368,24 +378,50 @@ class RobotSession:
             backend.pause()
         return backend.paused
 
-    def save_recording(self, motion_path: Path) -> Path | None:
-        if self.state.recording is None:
-            return None
-        path = recording_path(motion_path)
-        self.state.recording.save(path)
-        return path
+    def save_recording(self, motion_path: Path,
+                       then: Callable[[Path, Exception | None], object] | None = None) -> bool:
+        """Write the recorded run of ``motion_path`` to its ``recording_path`` on the file worker;
+        False when there is no run.  ``then(path, error)`` on the editor's thread once written
+        (error: the OSError, or the InputError of a run over the size cap); without it, a failure
+        is told."""
+        recording = self.state.recording  # finished: nothing appends to it
+        if recording is None:
+            return False
+        path = [Path(motion_path)]  # the run's file, once the worker found where it goes (it looks at folders)
 
-    def load_recording(self, motion_path: Path) -> bool:
-        path = recording_path(motion_path)
-        if not path.exists():
-            return False
-        try:
-            recording = Recording.load(path, self.state.robot.joint_names)
-        except InputError as exc:
-            self.message.emit(f"Recorded run not loaded: {exc}")
-            return False
-        self.state.set_recording(recording, show=True)
+        def write() -> None:
+            path[0] = recording_path(motion_path)
+            recording.save(path[0])
+
+        def written(future) -> None:
+            error = future.exception()
+            if then is not None:
+                then(path[0], error)
+            elif error is not None:
+                self.message.emit(f"The recorded run was not saved: {file_problem(path[0], error)}")
+        self.files.submit(write, written)
         return True
+
+    def load_recording(self, motion_path: Path) -> None:
+        """Read the recorded run of ``motion_path``, if it has one, on the file worker and show it
+        once read (``tick``), if the same motion is still open unchanged and no run was recorded
+        meanwhile.  A damaged or oversized run is told."""
+        revision, joint_names = self.state.revision, list(self.state.robot.joint_names)
+
+        def read() -> Recording | None:
+            path = recording_path(motion_path)
+            return Recording.load(path, joint_names) if path.exists() else None
+
+        def loaded(future) -> None:
+            error = future.exception()
+            if isinstance(error, InputError):
+                self.message.emit(f"Recorded run not loaded: {error}")
+            elif error is not None:
+                raise error
+            elif (future.result() is not None and self.state.path == motion_path
+                  and self.state.revision == revision and self.state.recording is None):
+                self.state.set_recording(future.result(), show=True)
+        self.files.submit(read, loaded)
 
     # -- limbs moved by hand ---------------------------------------------------------------------
 
@@ -402,6 +438,7 @@ class RobotSession:
     # -- the tick -------------------------------------------------------------------------------
 
     def tick(self, now_s: float) -> None:
+        self.files.poll()
         safety = self.safety
         if safety is None:
             return
@@ -410,9 +447,9 @@ class RobotSession:
         simulated = self.can("physics")
         if self.reactive is not None and simulated and getattr(safety.backend, "reactive_policy", 0) is None:
             self.reactive = None  # a command took over (a stop, a reset)
-        # watchdog: the robot must keep answering while it executes a motion, whatever started it
-        # (a play, a reacting player, the soft start, following an edit, a server's move)
-        watching = not paused and (self.playing or self.reactive is not None or safety.moving())
+        # watchdog: the robot must keep answering while it executes a motion, whatever started it (a
+        # play, a reacting player, the soft start, following an edit, a server's move: SafetyLayer.moving)
+        watching = False if paused else (True if self.playing or self.reactive is not None else None)
         if not safety.stopped and not safety.check(watching):  # the watchdog stopped it: the session's stop follows
             self.stop_reactive()
             self.stopped.emit(safety.stop_reason)
