@@ -1,4 +1,5 @@
-"""Esc latency in the window while a 20k-keyframe motion is saved or opened, against Esc idle.
+"""Esc latency in the window while a 20k-keyframe motion is saved or opened, or a robot connected,
+against Esc idle.
 
 The window (offscreen) holds a motion of 20,000 keyframes and a robot without hardware whose
 backend notes when it is told to hold (the emergency stop).  A thread plays the user: at random
@@ -6,7 +7,10 @@ gaps it asks the GUI thread for an Esc key press (a queued signal, as a real key
 event loop) and measures the time until the backend is told; then it asks for Robot → Resume.
 First with nothing else going on, then while the motion is saved again and again (File → Save),
 then while it is opened again and again (File → Open; this includes the window drawing the
-opened motion, its timeline above all, on the GUI thread as it must).
+opened motion, its timeline above all, on the GUI thread as it must), then while a simulated robot
+is connected again and again (Robot → Simulate: the MuJoCo model is compiled each time; the robot
+swapped in is again one that notes its stops, so every Esc is measured on the robot connected;
+Esc is pressed only while a connect is under way, and the next starts 0.3 s after one ends).
 Also printed: the longest gap of a 16 ms GUI-thread timer (the window's tick, which runs the
 robot's watchdog, is such a timer).  Target (issue 30): p100 <= 50 ms.
 
@@ -35,29 +39,52 @@ from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
 from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
 
+import app.core.robot_session as robot_session_module  # noqa: E402
 from app.main_window import MainWindow, make_editor  # noqa: E402
+from app.robot_menu import connect  # noqa: E402
 from robot.backend import ModelOnlyBackend  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from robot.motion import Keyframe, KeyframeMotion  # noqa: E402
 
 KEYFRAMES = 20_000
+CONNECT_GAP_MS = 300  # between one connect's end and the next one's start
 
 
-class HoldNotingBackend(ModelOnlyBackend):
-    """No robot; sets ``told`` when a hold (duration 0, the emergency stop) is sent while armed."""
+class HoldNotes:
+    """Whether the robot connected was told to hold (duration 0, the emergency stop) once armed."""
 
-    def __init__(self, robot):
-        super().__init__(robot)
+    def __init__(self):
         self.armed = False
         self.told = threading.Event()
         self.told_at = 0.0
 
+
+class HoldNotingBackend(ModelOnlyBackend):
+    """No robot; sets ``notes.told`` when a hold is sent while ``notes`` is armed."""
+
+    def __init__(self, robot, notes: HoldNotes):
+        super().__init__(robot)
+        self.notes = notes
+
     def command(self, posture, duration_s):
         super().command(posture, duration_s)
-        if self.armed and duration_s == 0.0:
-            self.told_at = time.perf_counter()
-            self.armed = False
-            self.told.set()
+        notes = self.notes
+        if notes.armed and duration_s == 0.0:
+            notes.told_at = time.perf_counter()
+            notes.armed = False
+            notes.told.set()
+
+
+def compiling_backends(robot, notes: HoldNotes):
+    """``open_backend`` for the connecting phase: the real simulated robot is made (its MuJoCo
+    model compiled) and closed, and a HoldNotingBackend is returned in its place."""
+    from app.core.backends import open_backend
+
+    def make(spec, *args, **kwargs):
+        open_backend(spec, *args, **kwargs).close()
+        return HoldNotingBackend(robot, notes)
+
+    return make
 
 
 class User(QObject):
@@ -73,7 +100,7 @@ def long_motion(robot) -> KeyframeMotion:
     return KeyframeMotion(robot.joint_names, keys, np.zeros(robot.n_joints), robot=robot.name, name="long")
 
 
-def measure(app, user: User, backend: HoldNotingBackend, tries: int, busy: threading.Event | None) -> list[float]:
+def measure(app, user: User, backend: HoldNotes, tries: int, busy: threading.Event | None) -> list[float]:
     """Esc latencies (ms) over ``tries`` presses, made only while ``busy`` is set (if given)."""
     latencies: list[float] = []
     rng = np.random.default_rng(1)
@@ -128,8 +155,8 @@ def main() -> None:
     window = MainWindow(editor, settings=settings, data_dir=folder / "data", record_session=False)
     window.files.ask = lambda title, text: QMessageBox.StandardButton.Discard
     window.show()
-    backend = HoldNotingBackend(robot)
-    editor.robot_session.connect_backend(backend)
+    backend = HoldNotes()
+    editor.robot_session.connect_backend(HoldNotingBackend(robot, backend))
     editor.restore_document(long_motion(robot))
     user = User()
     user.press.connect(lambda: QTest.keyClick(window.view, Qt.Key.Key_Escape), Qt.ConnectionType.QueuedConnection)
@@ -144,19 +171,28 @@ def main() -> None:
     target = folder / "long.json"
     busy = threading.Event()
     phase = ["save"]
-    done_jobs: dict[str, list[float]] = {"save": [], "open": []}  # seconds each
+    done_jobs: dict[str, list[float]] = {"save": [], "open": [], "connect": []}  # seconds each
+
+    def start(what: str):
+        if what == "save":
+            return window.files.save_to(target)
+        if what == "open":
+            return window.files.open_path(target)
+        return connect(window, editor, "sim:flat")
 
     def again(what: str) -> None:
-        """Save (or open) the long motion, and again once done, while ``phase`` is ``what``."""
+        """Save (or open the long motion, or connect), and again once done, while ``phase`` is ``what``."""
         if phase[0] != what:
             return
         started = time.perf_counter()
         busy.set()
-        job = window.files.save_to(target) if what == "save" else window.files.open_path(target)
+        job = start(what)
 
         def done(*_: object) -> None:
             done_jobs[what].append(time.perf_counter() - started)
-            QTimer.singleShot(0, lambda: again(what))
+            if what == "connect":  # the next Esc waits for the next connect to be under way, which
+                busy.clear()  # starts once the view has drawn the robot swapped in (a user connects once)
+            QTimer.singleShot(CONNECT_GAP_MS if what == "connect" else 0, lambda: again(what))
 
         if hasattr(job, "then"):
             job.then(done)
@@ -164,7 +200,10 @@ def main() -> None:
             done()
 
     rows = [("idle", idle, idle_gap)]
-    for what, name in (("save", "saving (File → Save)"), ("open", "opening (File → Open)")):
+    robot_session_module.open_backend = compiling_backends(robot, backend)
+    phases = (("save", "saving (File → Save)"), ("open", f"opening {KEYFRAMES // 1000}k keyframes"),
+              ("connect", "connecting (sim:flat)"))
+    for what, name in phases:
         phase[0] = what
         gaps.clear()
         QTimer.singleShot(0, lambda w=what: again(w))
@@ -174,6 +213,8 @@ def main() -> None:
         busy.clear()
         worker = getattr(window.files, "worker", None)  # the code before issue 30 has none
         while worker is not None and worker.pending:  # the last save or open finishes before the next phase
+            app.processEvents()
+        while getattr(editor.robot_session, "connecting", None) is not None:  # the last connect (after its phase)
             app.processEvents()
     timer.stop()
 
