@@ -15,6 +15,7 @@ import itertools
 import json
 import math
 import os
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,15 +92,12 @@ class Recording:
     def save(self, path: str | Path, max_bytes: int = MAX_RUN_BYTES) -> None:
         """Write the run to ``path`` atomically; InputError naming the file and the cap (nothing
         written) when it would be larger than ``max_bytes``; OSError when it cannot be written."""
-        doc = {"format": FORMAT_NAME, "version": 1, "backend": self.backend, "joints": self.joint_names,
-               "period_s": self.period_s,
-               "times": [round(t, 4) for t in self.times],
-               "postures": np.round(np.array(self.postures), 5).tolist() if self.postures else [],
-               "base_qpos": np.round(np.array(self.base_qpos), 5).tolist() if self.base_qpos else [],
-               "com": np.round(np.array(self.com), 5).tolist() if self.com else [],
-               "com_velocity": np.round(np.array(self.com_velocity), 5).tolist() if self.com_velocity else [],
-               "orientation": np.round(np.array(self.orientation), 5).tolist() if self.orientation else []}
-        text = json.dumps(doc) + "\n"
+        fields = [("format", json.dumps(FORMAT_NAME)), ("version", "1"), ("backend", json.dumps(self.backend)),
+                  ("joints", json.dumps(self.joint_names)), ("period_s", json.dumps(self.period_s)),
+                  ("times", _list_text([round(t, 4) for t in self.times]))]
+        fields += [(key, _rows_text(getattr(self, key)))
+                   for key in ("postures", "base_qpos", "com", "com_velocity", "orientation")]
+        text = "{" + ", ".join(f"{json.dumps(key)}: {value}" for key, value in fields) + "}\n"  # as json.dumps
         if len(text) > max_bytes:  # ASCII: one byte a character
             raise InputError(path, "file", f"{len(text)} bytes, larger than the {max_bytes} bytes a recorded run "
                              "may have: not saved")
@@ -119,7 +117,7 @@ class Recording:
             if size > max_bytes or len(data) > max_bytes:  # (or it grew while read)
                 raise InputError(path, "file", f"{max(size, len(data))} bytes, larger than the {max_bytes} bytes "
                                  "a recorded run may have: not loaded")
-            doc = json.loads(data.decode("utf-8"))
+            doc = _decode_document(data.decode("utf-8"))
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(path, "file", f"cannot be read ({exc})") from None
         except json.JSONDecodeError as exc:
@@ -134,11 +132,13 @@ class Recording:
         times = doc.get("times", [])
         arrays = {}
         for key, width in (("postures", len(joints)), ("base_qpos", 7), ("com", 3), ("com_velocity", 3)):
-            values = np.asarray(doc.get(key, []), dtype=float)
-            if values.shape != (len(times), width) or not np.all(np.isfinite(values)):
+            values = _rows_array(doc.get(key, []))
+            if values is None or values.shape != (len(times), width) or not np.all(np.isfinite(values)):
                 raise InputError(path, key, f"expected {len(times)} rows of {width} finite numbers")
             arrays[key] = list(values)
-        orientation = np.asarray(doc.get("orientation", []), dtype=float)
+        orientation = _rows_array(doc.get("orientation", []))
+        if orientation is None:
+            raise InputError(path, "orientation", f"expected {len(times)} rows of 2 finite numbers")
         if orientation.size and (orientation.shape != (len(times), 2) or not np.all(np.isfinite(orientation))):
             raise InputError(path, "orientation", f"expected {len(times)} rows of 2 finite numbers")
         if any(not math.isfinite(t) for t in times) or any(b < a for a, b in itertools.pairwise(times)):
@@ -146,6 +146,99 @@ class Recording:
         return cls(list(joints), [float(t) for t in times], arrays["postures"], arrays["base_qpos"], arrays["com"],
                    arrays["com_velocity"], str(doc.get("backend", "")), float(doc.get("period_s", 0.0)),
                    list(orientation) if orientation.size else [])
+
+
+# A run near the cap is tens of MB: read and written on a worker thread, it must not hold the
+# interpreter lock in one long call (json.loads of 30 MB: 1.4 s, while Esc waits on the editor's
+# thread).  So the numbers cross in pieces of ROWS_AT_ONCE rows, the lock free between them; the
+# text is exactly what json.dumps of the whole document writes.
+ROWS_AT_ONCE = 500
+_DECODER = json.JSONDecoder()
+_SPACE = re.compile(r"[ \t\n\r]*")
+
+
+def _list_text(values: list) -> str:
+    """``json.dumps(values)``, a piece at a time."""
+    pieces = [json.dumps(values[k:k + ROWS_AT_ONCE])[1:-1] for k in range(0, len(values), ROWS_AT_ONCE)]
+    return "[" + ", ".join(pieces) + "]"
+
+
+def _rows_text(rows: list[np.ndarray]) -> str:
+    """``json.dumps`` of the rows rounded to 5 decimals, a piece at a time."""
+    pieces = [json.dumps(np.round(np.array(rows[k:k + ROWS_AT_ONCE]), 5).tolist())[1:-1]
+              for k in range(0, len(rows), ROWS_AT_ONCE)]
+    return "[" + ", ".join(pieces) + "]"
+
+
+def _rows_array(rows) -> np.ndarray | None:
+    """The rows (a list of lists of numbers) as one float array, converted a piece at a time;
+    None when they are not rows of one width."""
+    if not isinstance(rows, list):
+        return None
+    if not rows:
+        return np.zeros((0, 0))
+    try:
+        return np.concatenate([np.asarray(rows[k:k + ROWS_AT_ONCE], dtype=float)
+                               for k in range(0, len(rows), ROWS_AT_ONCE)])
+    except (TypeError, ValueError):  # ragged, not numbers, or not rows
+        return None
+
+
+def _skip_space(text: str, at: int) -> int:
+    return _SPACE.match(text, at).end()
+
+
+def _decode_array(text: str, at: int) -> tuple[list, int]:
+    """The JSON array whose ``[`` is just before ``at``, an element at a time; (it, the end)."""
+    items: list = []
+    at = _skip_space(text, at)
+    if text.startswith("]", at):
+        return items, at + 1
+    while True:
+        item, at = _DECODER.raw_decode(text, _skip_space(text, at))
+        items.append(item)
+        at = _skip_space(text, at)
+        if text.startswith(",", at):
+            at += 1
+        elif text.startswith("]", at):
+            return items, at + 1
+        else:
+            raise json.JSONDecodeError("Expecting ',' delimiter", text, at)
+
+
+def _decode_document(text: str):
+    """``json.loads(text)``, an object's arrays of arrays decoded a row at a time."""
+    at = _skip_space(text, 0)
+    if not text.startswith("{", at):
+        return json.loads(text)  # not an object: not a run (told by the caller)
+    doc: dict = {}
+    at = _skip_space(text, at + 1)
+    if text.startswith("}", at):
+        end = at + 1
+    else:
+        while True:
+            key, at = _DECODER.raw_decode(text, _skip_space(text, at))
+            if not isinstance(key, str):
+                raise json.JSONDecodeError("Expecting property name enclosed in double quotes", text, at)
+            at = _skip_space(text, at)
+            if not text.startswith(":", at):
+                raise json.JSONDecodeError("Expecting ':' delimiter", text, at)
+            at = _skip_space(text, at + 1)
+            if text.startswith("[", at) and text.startswith("[", _skip_space(text, at + 1)):
+                doc[key], at = _decode_array(text, at + 1)
+            else:
+                doc[key], at = _DECODER.raw_decode(text, at)
+            at = _skip_space(text, at)
+            if text.startswith(",", at):
+                at += 1
+            elif text.startswith("}", at):
+                end = at + 1
+                break
+            else:
+                raise json.JSONDecodeError("Expecting ',' delimiter", text, at)
+    if _skip_space(text, end) != len(text):
+        raise json.JSONDecodeError("Extra data", text, end)
+    return doc
 
 
 BUNDLED_DIR = Path(__file__).resolve().parent.parent / "resources"

@@ -126,3 +126,28 @@ def test_a_run_that_cannot_be_written_stays_unsaved_work_and_is_told(editor):
     assert editor.robot_session.files.wait(WAIT_S)
     assert editor.dirty and any("recorded run was not saved" in m and "kick.run.json" in m for m in told)
     assert np.isfinite(editor.state.recording.times).all()
+
+
+def test_a_run_written_and_read_in_pieces_is_the_json_of_the_whole(vision4g, tmp_path):
+    """Runs cross the interpreter lock a few hundred rows at a time; the file is what json.dumps of
+    the whole document writes, and any JSON layout of it reads back the same."""
+    import json
+
+    from robot import recording
+
+    run = a_run(vision4g, samples=2 * recording.ROWS_AT_ONCE + 7)
+    path = tmp_path / "walk.run.json"
+    run.save(path)
+    doc = json.loads(path.read_text())
+    assert path.read_text() == json.dumps(doc) + "\n" and len(doc["postures"]) == len(run)
+    again = Recording.load(path, vision4g.joint_names)
+    assert again.times == pytest.approx(run.times) and np.allclose(again.postures, run.postures, atol=1e-5)
+    path.write_text(json.dumps(doc, indent=1))  # laid out otherwise by another program
+    assert len(Recording.load(path, vision4g.joint_names)) == len(run)
+    doc["com"][3] = [1.0, 2.0]  # a damaged row
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="com: expected"):
+        Recording.load(path, vision4g.joint_names)
+    path.write_text(json.dumps(doc)[:-40])  # cut short
+    with pytest.raises(InputError, match="not valid JSON"):
+        Recording.load(path, vision4g.joint_names)
