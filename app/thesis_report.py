@@ -195,6 +195,11 @@ def cpg_section(out: dict, size: str) -> list[str]:
                      f"{_fmt(r['pitch_range_deg'], 1)} | {'yes' if r['fell'] else 'no'} | "
                      f"{'yes' if r['colliding_without_prevention'] else 'no'} | "
                      f"{thesis.get(r['maker'], '15.4 / 14.5 (a person, 120 touches)')} |")
+    touch = [r for r in out["rows"] if r["maker"] != "ga"]
+    if touch and all(r["speed_cm_s"] < 0.5 for r in touch):
+        lines += ["", "At this size the simulated users kept few touches and their crawls barely move (the sample "
+                      "crawl of resources/motions/ took 40 rounds of 16 tries), so the smoothness of the two is "
+                      "not yet compared at a like speed."]
     lines += ["", "Why ours differ: the thesis's touch crawl was made by a person, who sees more than speed; "
                   "ours by a simulated user, scored either as the GA is (speed, falls) or with a price on "
                   "wobbling, so whether touch gives the smoother crawl is measured (the GA's row against the "
