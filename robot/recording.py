@@ -171,43 +171,57 @@ def _rows_text(rows: list[np.ndarray]) -> str:
 
 
 def _rows_array(rows) -> np.ndarray | None:
-    """The rows (a list of lists of numbers) as one float array, converted a piece at a time;
-    None when they are not rows of one width."""
-    if not isinstance(rows, list):
-        return None
-    if not rows:
+    """Rows as the reader found them (an array, or None when they were not rows of numbers of one
+    width); any other JSON value is not rows."""
+    if isinstance(rows, np.ndarray):
+        return rows
+    if isinstance(rows, list) and not rows:
         return np.zeros((0, 0))
-    try:
-        return np.concatenate([np.asarray(rows[k:k + ROWS_AT_ONCE], dtype=float)
-                               for k in range(0, len(rows), ROWS_AT_ONCE)])
-    except (TypeError, ValueError):  # ragged, not numbers, or not rows
-        return None
+    return None
 
 
 def _skip_space(text: str, at: int) -> int:
     return _SPACE.match(text, at).end()
 
 
-def _decode_array(text: str, at: int) -> tuple[list, int]:
-    """The JSON array whose ``[`` is just before ``at``, an element at a time; (it, the end)."""
-    items: list = []
+def _decode_rows(text: str, at: int) -> tuple[np.ndarray | None, int]:
+    """The JSON array of rows whose ``[`` is just before ``at``, a row at a time, made an array
+    ROWS_AT_ONCE rows at a time (so few objects outlive a piece: the cyclic collector stays out of
+    it); (the array or None when they are not rows of numbers of one width, the end)."""
+    pieces: list[np.ndarray] = []
+    rows: list = []
+    ok = True
+
+    def made() -> None:
+        nonlocal ok
+        if ok and rows:
+            try:
+                pieces.append(np.asarray(rows, dtype=float))
+                ok = pieces[-1].ndim == 2 and pieces[-1].shape[1] == pieces[0].shape[1]
+            except (TypeError, ValueError):  # ragged, or not numbers
+                ok = False
+        rows.clear()
     at = _skip_space(text, at)
     if text.startswith("]", at):
-        return items, at + 1
+        return np.zeros((0, 0)), at + 1
     while True:
-        item, at = _DECODER.raw_decode(text, _skip_space(text, at))
-        items.append(item)
+        row, at = _DECODER.raw_decode(text, _skip_space(text, at))
+        rows.append(row)
+        if len(rows) == ROWS_AT_ONCE:
+            made()
         at = _skip_space(text, at)
         if text.startswith(",", at):
             at += 1
         elif text.startswith("]", at):
-            return items, at + 1
+            made()
+            return (np.concatenate(pieces) if ok else None), at + 1
         else:
             raise json.JSONDecodeError("Expecting ',' delimiter", text, at)
 
 
 def _decode_document(text: str):
-    """``json.loads(text)``, an object's arrays of arrays decoded a row at a time."""
+    """``json.loads(text)``, but an object's arrays of arrays are float arrays (None when they are
+    not rows of numbers of one width), decoded a row at a time."""
     at = _skip_space(text, 0)
     if not text.startswith("{", at):
         return json.loads(text)  # not an object: not a run (told by the caller)
@@ -225,7 +239,7 @@ def _decode_document(text: str):
                 raise json.JSONDecodeError("Expecting ':' delimiter", text, at)
             at = _skip_space(text, at + 1)
             if text.startswith("[", at) and text.startswith("[", _skip_space(text, at + 1)):
-                doc[key], at = _decode_array(text, at + 1)
+                doc[key], at = _decode_rows(text, at + 1)
             else:
                 doc[key], at = _DECODER.raw_decode(text, at)
             at = _skip_space(text, at)
