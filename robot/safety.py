@@ -5,7 +5,8 @@
   cover the distance from every posture the backend may start its move from (below);
 - the first command after connecting or resuming moves softly, over at least ``soft_start_s``;
 - ``emergency_stop`` (Esc in the editor) goes limp (torque off) or holds the current posture;
-- ``check`` is the watchdog: a backend whose clock stops advancing for ``watchdog_s`` is stopped;
+- ``check`` is the watchdog: a backend whose clock stops advancing for ``watchdog_s`` while the
+  robot executes a motion (the caller says so, or ``moving``: the last move is under way) is stopped;
 - with ``self_collision`` (a ``robot.collision.SelfCollision``), a move whose path would make two
   parts of the robot collide is stopped short of the first contact (``last_collision`` names them);
 - a target or a duration that is not a finite number, ``None`` or a posture of the wrong length
@@ -31,7 +32,9 @@ further from the new target than the further of the two.
 A reacting player that a backend ticks itself (robust playback on the simulated robot, on its
 physics thread) gets the same rules through ``guarded(policy)``: each tick's target is checked,
 clamped, swept for self-collision from the last target, limited to the speed limit over the time
-since the last tick (softly after a start), and held after an emergency stop.
+since the last tick (softly after a start), and held after an emergency stop (a target the player
+answered while the stop came is the backend's to drop: the simulated robot's stop ends the player,
+but that one target may drive one control period).
 """
 
 from __future__ import annotations
