@@ -366,7 +366,11 @@ def test_the_editor_core_touches_teaches_mirrors_and_plays_a_capsule_humanoid(hu
     editor = Editor(humanoid, tmp_path / "m.sqlite")
     hand = next(s.name for s in humanoid.sensors if s.name.startswith("hand_right"))
     start = editor.posture()
-    assert np.all(editor.touch({hand: 0.6}) == 0)  # a new user: nothing yet
+    first = editor.touch({hand: 0.6})  # a new user: the push prior, on the arm holding the hand only
+    moved = np.flatnonzero(np.abs(first) > 1e-9)
+    assert np.isfinite(first).all() and moved.size
+    arm = {j for j in range(humanoid.n_joints) if "right" in humanoid.joint_names[j]}
+    assert set(moved) <= arm, [humanoid.joint_names[j] for j in moved]
     assert editor.pedal_down()
     right, left = humanoid.mirror_pairs[0][:2]
     r = humanoid.joint_index[right]

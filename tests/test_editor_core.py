@@ -32,11 +32,16 @@ def editor(vision4g, tmp_path):
     ed.close()
 
 
-def test_a_new_user_s_touch_changes_nothing(editor):
+def test_a_new_user_s_first_touch_gives_way_along_the_push(editor):
+    """An empty user gets the push prior: a chest press bends the legs, never the arms or the head."""
     before = editor.posture()
     delta = editor.touch({"bodyFront": 0.5})
-    assert np.all(delta == 0)
-    assert editor.posture() == pytest.approx(before)
+    robot = editor.robot
+    legs = [robot.joint_index[n] for n in ("RanklePitch", "LanklePitch", "RkneePitch1", "LkneePitch1")]
+    arms = [robot.joint_index[n] for n in ("RshoulderPitch", "LshoulderPitch", "neck")]
+    assert np.isfinite(delta).all() and np.abs(delta[legs]).max() > 0.01
+    assert np.allclose(delta[arms], 0)
+    assert editor.posture() == pytest.approx(robot.clamp(before + delta))
     assert editor.teaching.counts.touches == 1
 
 

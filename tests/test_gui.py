@@ -90,13 +90,18 @@ def test_escape_discards_the_touch(window, clock):
     assert len(window.editor.history.steps) == 0
 
 
-def test_an_untaught_touch_changes_nothing(window, clock):
+def test_an_untaught_touch_gives_way_along_the_push(window, clock):
+    """A new user's chest press is answered by the push prior: the legs bend, the arms stay."""
     window.view.set_preset("front")
     before = window.state.motion.copy()
     press_face(window, clock, "bodyFront", hold_s=0.5)
     window.editor.complete_touch()
-    assert window.state.motion.equals(before)
-    assert "no change" in window.touch_strip.text()
+    assert not window.state.motion.equals(before)
+    shown = window.state.motion.sample(window.state.cursor_s) - before.sample(window.state.cursor_s)
+    robot = window.state.robot
+    assert abs(shown[robot.joint_index["RanklePitch"]]) > 0.01
+    assert shown[robot.joint_index["RshoulderPitch"]] == pytest.approx(0.0, abs=1e-9)
+    assert "joints changed" in window.touch_strip.text()
 
 
 def test_dragging_empty_space_orbits_the_camera(window):

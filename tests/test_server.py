@@ -196,7 +196,9 @@ def test_editor_commands_make_teach_and_save_a_motion(model_server, tmp_path):
     path = tmp_path / "taught.json"
     with client_of(model_server) as client:
         client.editor("NEW")
-        assert client.editor_touch({"bodyFront": 0.8}) == [0.0] * N  # nothing taught yet
+        first = client.editor_touch({"bodyFront": 0.8})  # nothing taught yet: the push prior bends the legs
+        index = model_server.editor.robot.joint_index
+        assert abs(first[index["RanklePitch"]]) > 0.01 and first[index["RshoulderPitch"]] == 0.0
         client.pedal_down()
         assert client.editor_state()["teaching"] == "1"
         client.set_joint("RshoulderPitch", 0.5)
