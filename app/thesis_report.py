@@ -29,6 +29,9 @@ def _command(size: str, part: str, wall_s: float) -> str:
     return f"`main.py experiment thesis{flag} --only {part}` ({size} size, {wall_s:g} s)"
 
 
+STATED = {"rough": " (stated: 249%)"}  # the thesis's own percentage where it differs from its speeds' ratio
+
+
 def robust_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.1.4 Motion graph: the keyframe crawl, open loop and replayed from its graph", "",
@@ -43,7 +46,8 @@ def robust_section(out: dict, size: str) -> list[str]:
     for r in out["rows"]:
         lines.append(
             f"| {r['condition']} | {_fmt(r['thesis_open_loop_cm_s'])} / {_fmt(r['thesis_graph_cm_s'])} | "
-            f"{_ratio(r['thesis_graph_cm_s'], r['thesis_open_loop_cm_s'])} | {_fmt(r['open_loop_cm_s'])} | "
+            f"{_ratio(r['thesis_graph_cm_s'], r['thesis_open_loop_cm_s'])}{STATED.get(r['condition'], '')} | "
+            f"{_fmt(r['open_loop_cm_s'])} | "
             f"{_fmt(r['literal_graph_cm_s'])} | {_ratio(r['literal_graph_cm_s'], r['open_loop_cm_s'])} | "
             f"{_fmt(r['improved_graph_cm_s'])} | {_ratio(r['improved_graph_cm_s'], r['open_loop_cm_s'])} | "
             f"{r['open_loop_falls']} / {r['literal_graph_falls']} / {r['improved_graph_falls']} |")
