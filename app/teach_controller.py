@@ -28,7 +28,7 @@ from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, meanings
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, meanings
 from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
 from robot.pedal import EvdevPedal
@@ -138,11 +138,7 @@ class TeachController(QObject):
             self._pressed_s = now_s
             self.editor.pedal_down()
             return
-        held_s = now_s - late_s - self._pressed_s if held_s is None else held_s
-        if held_s < PEDAL_TAP_S and self.editor.teaching.unchanged:
-            self.editor.next_alternative()
-        else:
-            self.editor.pedal_up()
+        self.editor.pedal_released(now_s - late_s - self._pressed_s if held_s is None else held_s)
 
     def set_teach(self, on: bool) -> None:
         """Pedal down (True) or up: the Teach toggle, and the evdev pedal's events."""

@@ -204,3 +204,22 @@ def test_the_clumsy_teacher_spills_onto_a_neighbouring_face_of_the_part(vision4g
             assert 0.2 - 1e-9 <= intent.touch[pressed].min() < intent.touch[pressed].max()
         assert np.count_nonzero(intent.delta) == 1  # the spill means nothing
     assert 5 <= spills <= 30
+
+
+def test_a_short_pedal_press_is_a_tap_only_when_nothing_was_shown_by_hand(vision4g):
+    """A tap shows the next alternative and stays in provision; a press as short during which a
+    limb was moved by hand (powered off) leaves provision and takes what the hand showed."""
+    editor = Editor(vision4g)
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    assert editor.pedal_released(0.1) is None and editor.teaching.active  # a tap: still in provision
+    editor.pedal_up()
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.robot_session.moved_by_hand[vision4g.joint_index["RshoulderPitch"]] = True
+    editor.pedal_released(0.1)
+    assert not editor.teaching.active
+    editor.touch({"bodyFront": 0.5})
+    editor.pedal_down()
+    editor.pedal_released(1.0)  # a held press, nothing shown: provision ends, nothing taught
+    assert not editor.teaching.active

@@ -68,6 +68,7 @@ def test_the_editor_teaches_with_the_device_pedal(qtbot, vision4g, isolated_path
         window.editor.complete_touch()
         writer.write(key_event(KEY_B, 1))
         qtbot.waitUntil(lambda: window.editor.teaching.active, timeout=3000)
+        clock.now += 1.0  # held, not tapped: a tap would show the next alternative instead
         writer.write(key_event(KEY_B, 0))
         qtbot.waitUntil(lambda: not window.editor.teaching.active, timeout=3000)
     finally:

@@ -36,7 +36,7 @@ from app.core.history import History, Step
 from app.core.player import Playback
 from app.core.robot_session import RobotSession, file_problem
 from app.core.state import EditorState, Snapshot, is_keyframes, new_motion
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, LastTouch, Teaching, meanings
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, LastTouch, Teaching, meanings
 from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
 from interpret.store import Example, MeaningStore
@@ -572,6 +572,16 @@ class Editor:
         example = self.teaching.leave()
         self._report(example)
         return example
+
+    def pedal_released(self, held_s: float) -> Example | None:
+        """The pedal came up after being held ``held_s``: a tap (shorter than ``PEDAL_TAP_S``, with
+        nothing moved by a slider or by hand meanwhile) shows the next alternative and stays in
+        provision; the end of a longer press, or of one that showed something, leaves provision."""
+        if (held_s < PEDAL_TAP_S and self.teaching.unchanged
+                and not self.robot_session.moved_by_hand.any()):
+            self.next_alternative()
+            return None
+        return self.pedal_up()
 
     def next_alternative(self) -> None:
         """Show the next most likely meaning of the last touch (entering provision first, as the
