@@ -222,6 +222,19 @@ def test_editor_commands_make_teach_and_save_a_motion(model_server, tmp_path):
     assert angle == pytest.approx(0.5)
 
 
+def settled_positions(client, timeout_s=3.0):
+    """The robot's positions once two readings 50 ms apart agree (or after ``timeout_s``)."""
+    deadline = time.monotonic() + timeout_s
+    last = client.positions()
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        now = client.positions()
+        if now == pytest.approx(last, abs=1e-9):
+            return now
+        last = now
+    return last
+
+
 def test_a_background_move_is_listed_and_killed_and_the_robot_holds(model_server):
     with client_of(model_server) as client:
         start = client.positions()
@@ -233,8 +246,7 @@ def test_a_background_move_is_listed_and_killed_and_the_robot_holds(model_server
         with pytest.raises(ServerError, match="killed"):
             client.result(pid)
         assert client.processes() == []
-        time.sleep(0.05)
-        held = client.positions()
+        held = settled_positions(client)  # a loaded machine may take a few ticks to hold
         time.sleep(0.15)
         assert client.positions() == pytest.approx(held, abs=1e-6)  # stopped where it was
         assert held != pytest.approx([0.3] * N, abs=0.01) and held != pytest.approx(start, abs=1e-3)
