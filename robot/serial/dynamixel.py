@@ -9,12 +9,12 @@ everything before the CRC.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 from robot.description import ServoSpec
 from robot.serial import ticks
-from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout, RobotRefused
+from robot.serial.errors import ChecksumError, MalformedReply, ReplyTimeout, RobotRefused
+from robot.serial.packet_bus import PacketBus
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST = 0xFE
@@ -158,51 +158,26 @@ def from_ticks(position: int, servo: ServoSpec, ticks_per_turn: int = TICKS_PER_
     return ticks.from_ticks(position, servo, ticks_per_turn)
 
 
+def _refuse_error(status: Status) -> None:
+    if status.error:
+        raise RobotRefused(f"servo {status.servo_id}: {ERRORS.get(status.error, status.error)}")
+
+
 def signed32(data: bytes) -> int:
     return int.from_bytes(data[:4], "little", signed=True)
 
 
-class DynamixelBus:
+class DynamixelBus(PacketBus):
     """Request/reply of DYNAMIXEL packets over an open pyserial port (one thread uses it)."""
 
     def __init__(self, port, timeout_s: float = 0.1):
-        self.port = port
-        self.timeout_s = timeout_s
-        self._buffer = bytearray()
-
-    def _statuses(self, ids: list[int]) -> dict[int, Status]:
-        """One status from each of ``ids``; MalformedReply for a status from another servo or a
-        second one from the same servo (a damaged id, or two servos sharing one)."""
-        found: dict[int, Status] = {}
-        deadline = time.monotonic() + self.timeout_s
-        try:
-            while len(found) < len(ids):
-                if time.monotonic() > deadline:
-                    missing = [i for i in ids if i not in found]
-                    raise ReplyTimeout(f"no status from servo {', '.join(map(str, missing))} "
-                                       f"within {self.timeout_s:.2f} s")
-                self._buffer.extend(self.port.read(max(1, self.port.in_waiting)))
-                for raw in split_packets(self._buffer):
-                    status = parse_status(raw)
-                    if status.servo_id not in ids:
-                        raise MalformedReply(f"status from servo {status.servo_id}, expected one of "
-                                             f"{', '.join(map(str, ids))}")
-                    if status.servo_id in found:
-                        raise MalformedReply(f"a second status from servo {status.servo_id}")
-                    if status.error:
-                        raise RobotRefused(f"servo {status.servo_id}: {ERRORS.get(status.error, status.error)}")
-                    found[status.servo_id] = status
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
-        return found
+        super().__init__(port, timeout_s)
 
     def send(self, data: bytes, reply_ids: list[int] | None = None) -> dict[int, Status]:
-        """Write a packet and wait for the status of each of ``reply_ids`` (none: do not wait)."""
-        try:
-            self.port.write(data)
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
-        return self._statuses(reply_ids) if reply_ids else {}
+        """Write a packet and wait for the status of each of ``reply_ids`` (none: do not wait); a
+        status with its error byte set raises RobotRefused."""
+        self._write(data)
+        return self._statuses(reply_ids, split_packets, parse_status, _refuse_error) if reply_ids else {}
 
     def read_positions(self, ids: list[int], size: int = 4) -> dict[int, int]:
         """SYNC READ of the present position (``size`` bytes, signed) of ``ids``."""
@@ -212,16 +187,6 @@ class DynamixelBus:
                 raise MalformedReply(f"servo {status.servo_id}: expected {size} bytes of present position, "
                                      f"found {len(status.parameters)}")
         return {servo_id: int.from_bytes(s.parameters, "little", signed=True) for servo_id, s in statuses.items()}
-
-    def resync(self, quiet_s: float = 0.005) -> None:
-        """After a bad or missing reply: wait for the rest of the replies (``quiet_s``), then drop
-        everything received, so the next request's replies start clean."""
-        time.sleep(quiet_s)
-        self._buffer.clear()
-        try:
-            self.port.reset_input_buffer()
-        except PORT_ERRORS as exc:
-            raise PortLost(str(exc)) from None
 
     def ping(self, servo_id: int) -> bool:
         try:

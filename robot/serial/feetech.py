@@ -16,10 +16,10 @@ do not, so ``FeetechBus.read_positions`` reads them one by one.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
-from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout
+from robot.serial.errors import ChecksumError, MalformedReply
+from robot.serial.packet_bus import PacketBus
 
 BROADCAST = 0xFE
 PING, READ, WRITE, REG_WRITE, ACTION, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x04, 0x05, 0x82, 0x83
@@ -148,50 +148,25 @@ def goal(position: int, speed: int = 0, time_ms: int = 0, big_endian: bool = Fal
     return word(position, 15, big_endian) + word(time_ms, 15, big_endian) + word(speed, 15, big_endian)
 
 
-class FeetechBus:
+class FeetechBus(PacketBus):
     """Request/reply of FEETECH packets over an open pyserial port (one thread uses it).
     ``faults``: the fault bits each servo last reported (the data still counts)."""
 
     def __init__(self, port, timeout_s: float = 0.05, big_endian: bool = False):
-        self.port = port
-        self.timeout_s = timeout_s
+        super().__init__(port, timeout_s)
         self.big_endian = big_endian
         self.faults: dict[int, int] = {}
-        self._buffer = bytearray()
 
-    def _statuses(self, ids: list[int]) -> dict[int, Status]:
-        found: dict[int, Status] = {}
-        deadline = time.monotonic() + self.timeout_s
-        try:
-            while len(found) < len(ids):
-                if time.monotonic() > deadline:
-                    missing = [i for i in ids if i not in found]
-                    raise ReplyTimeout(f"no status from servo {', '.join(map(str, missing))} "
-                                       f"within {self.timeout_s:.2f} s")
-                self._buffer.extend(self.port.read(max(1, self.port.in_waiting)))
-                for raw in split_packets(self._buffer):
-                    status = parse_status(raw)
-                    if status.servo_id not in ids:
-                        raise MalformedReply(f"status from servo {status.servo_id}, expected one of "
-                                             f"{', '.join(map(str, ids))}")
-                    if status.servo_id in found:
-                        raise MalformedReply(f"a second status from servo {status.servo_id}")
-                    if status.error:
-                        self.faults[status.servo_id] = status.error
-                    else:
-                        self.faults.pop(status.servo_id, None)
-                    found[status.servo_id] = status
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
-        return found
+    def _note_faults(self, status: Status) -> None:
+        if status.error:
+            self.faults[status.servo_id] = status.error
+        else:
+            self.faults.pop(status.servo_id, None)
 
     def send(self, data: bytes, reply_ids: list[int] | None = None) -> dict[int, Status]:
         """Write a packet and wait for the status of each of ``reply_ids`` (none: do not wait)."""
-        try:
-            self.port.write(data)
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
-        return self._statuses(reply_ids) if reply_ids else {}
+        self._write(data)
+        return self._statuses(reply_ids, split_packets, parse_status, self._note_faults) if reply_ids else {}
 
     def read(self, servo_id: int, address: int, length: int) -> bytes:
         data = self.send(read(servo_id, address, length), [servo_id])[servo_id].parameters
@@ -215,11 +190,3 @@ class FeetechBus:
         """PING, then the model number (as the FEETECH SDK's ping does)."""
         self.send(ping(servo_id), [servo_id])
         return int.from_bytes(self.read(servo_id, MODEL_NUMBER, 2), "big" if self.big_endian else "little")
-
-    def resync(self, quiet_s: float = 0.005) -> None:
-        time.sleep(quiet_s)
-        self._buffer.clear()
-        try:
-            self.port.reset_input_buffer()
-        except PORT_ERRORS as exc:
-            raise PortLost(str(exc)) from None

@@ -13,9 +13,8 @@ degrees (500 in the middle), little endian, signed in a position reply; times ar
 
 from __future__ import annotations
 
-import time
-
-from robot.serial.errors import PORT_ERRORS, ChecksumError, MalformedReply, PortLost, ReplyTimeout
+from robot.serial.errors import ChecksumError, MalformedReply
+from robot.serial.packet_bus import PacketBus
 
 HEADER = b"\x55\x55"
 BROADCAST = 0xFE
@@ -108,48 +107,32 @@ def angle_limits(servo_id: int, low: int, high: int) -> bytes:
     return packet(servo_id, ANGLE_LIMIT_WRITE, u16(low) + u16(high))
 
 
-class HiwonderBus:
+class HiwonderBus(PacketBus):
     """Request/reply of LX packets over an open pyserial port (one thread uses it)."""
 
     def __init__(self, port, timeout_s: float = 0.05):
-        self.port = port
-        self.timeout_s = timeout_s
-        self._buffer = bytearray()
+        super().__init__(port, timeout_s)
 
     def send(self, data: bytes) -> None:
-        try:
-            self.port.write(data)
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
+        self._write(data)
 
     def request(self, servo_id: int, command: int) -> bytes:
         """The parameters of ``servo_id``'s reply to the read ``command``."""
         self.send(read(servo_id, command))
-        deadline = time.monotonic() + self.timeout_s
-        try:
-            while True:
-                if time.monotonic() > deadline:
-                    raise ReplyTimeout(f"no reply from servo {servo_id} within {self.timeout_s:.2f} s")
-                self._buffer.extend(self.port.read(max(1, self.port.in_waiting)))
-                for raw in split_packets(self._buffer):
-                    reply_id, reply_command, params = parse(raw)
-                    if reply_command == command and reply_id == servo_id:
-                        if len(params) != REPLY_BYTES[command]:
-                            raise MalformedReply(f"servo {servo_id}: expected {REPLY_BYTES[command]} bytes "
-                                                 f"in reply to command {command}, found {len(params)}")
-                        return params
-                    raise MalformedReply(f"reply from servo {reply_id} to command {reply_command}, "
-                                         f"expected servo {servo_id} to command {command}")
-        except OSError as exc:
-            raise PortLost(str(exc)) from None
+        for batch in self._arrivals(split_packets, lambda: f"reply from servo {servo_id}"):
+            for raw in batch:
+                reply_id, reply_command, params = parse(raw)
+                if reply_command == command and reply_id == servo_id:
+                    if len(params) != REPLY_BYTES[command]:
+                        raise MalformedReply(f"servo {servo_id}: expected {REPLY_BYTES[command]} bytes "
+                                             f"in reply to command {command}, found {len(params)}")
+                    return params
+                raise MalformedReply(f"reply from servo {reply_id} to command {reply_command}, "
+                                     f"expected servo {servo_id} to command {command}")
+        raise AssertionError("unreachable: the arrivals end only by raising")
 
     def position(self, servo_id: int) -> int:
         return int.from_bytes(self.request(servo_id, POS_READ), "little", signed=True)
 
     def resync(self, quiet_s: float = 0.01) -> None:
-        time.sleep(quiet_s)
-        self._buffer.clear()
-        try:
-            self.port.reset_input_buffer()
-        except PORT_ERRORS as exc:
-            raise PortLost(str(exc)) from None
+        super().resync(quiet_s)
