@@ -24,6 +24,11 @@ def _ratio(a, b) -> str:
     return "-" if a is None or b in (None, 0) else f"{a / b:.0%}"
 
 
+def _table_head(*columns: str) -> list[str]:
+    """A markdown table's header row and the separator row under it."""
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
 def _command(size: str, part: str, wall_s: float) -> str:
     flag = "" if size == "full" else f" --size {size}"
     return f"`main.py experiment thesis{flag} --only {part}` ({size} size, {wall_s:g} s)"
@@ -40,9 +45,9 @@ def robust_section(out: dict, size: str) -> list[str]:
              f"{out['edges']} edges (thesis: 66 and 158). Runs of {s['duration_s']:g} s (thesis: 4 minutes), "
              f"{s['runs']} per player and condition ({s['noisy_runs']} with noise; thesis: 30), speed = the mean "
              f"of v(t) over T = 4 s of the centre of mass, as 6.1.4 defines it.", "",
-             "| condition | thesis open / graph cm/s | thesis ratio | ours open loop | Algorithm 1 as written | "
-             "ratio | improved player | ratio | falls (open / written / improved) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             *_table_head("condition", "thesis open / graph cm/s", "thesis ratio", "ours open loop",
+                          "Algorithm 1 as written", "ratio", "improved player", "ratio",
+                          "falls (open / written / improved)")]
     for r in out["rows"]:
         lines.append(
             f"| {r['condition']} | {_fmt(r['thesis_open_loop_cm_s'])} / {_fmt(r['thesis_graph_cm_s'])} | "
@@ -98,8 +103,8 @@ def chemotaxis_section(out: dict, size: str) -> list[str]:
              f"{s['duration_s']:g} s per setting (thesis: 50 runs of 5 minutes). Distance = how far the base "
              f"moved on the floor; the thesis's distances are for 5 minutes, ours for the run's length, so "
              f"compare the ratios to open loop.", "",
-             "| env | player | k | eta | ours m | ours / open loop | thesis m (5 min) | thesis / open loop |",
-             "|---|---|---|---|---|---|---|---|"]
+             *_table_head("env", "player", "k", "eta", "ours m", "ours / open loop", "thesis m (5 min)",
+                          "thesis / open loop")]
     open_loop = {r["env"]: r["mean_distance_m"] for r in out["rows"] if r["player"] == "open_loop"}
     for r in out["rows"]:
         thesis = None
@@ -122,7 +127,7 @@ def particles_section(out: dict, size: str) -> list[str]:
              f"Command: {_command(size, 'particles', out['wall_s'])}; {s['count']} particles per setting "
              f"(thesis: 10^4-10^5), {s['steps']} steps (Figs. 6.10, 6.19) and {s['long_steps']} (the others; "
              "thesis 10^4). The thesis shows these as figures without tables; what each shows is beside ours.", "",
-             "| figure | thesis shows | ours |", "|---|---|---|"]
+             *_table_head("figure", "thesis shows", "ours")]
     bias = ", ".join(f"beta {b:g}: {d:.2f}" for b, d in out["bias_noise"])
     lines.append(f"| 6.10 v1, alpha 0.01, distance toward the goal in {s['steps']} steps from [10, 10] "
                  f"(thesis 1000) | a peak at beta about 0.66 (too little or too much noise is worse) | {bias} |")
@@ -159,8 +164,8 @@ def wheeled_section(out: dict, size: str) -> list[str]:
              "with the camera obscured, 2 with the larger wheel, 2.5 with the turned axle, 5 with the "
              "uncontrollable wheel; Fig. 6.23: v2 reaches the target faster than the best v1 in most "
              "conditions, v1 better with the uncontrollable wheel.", "",
-             "| damage | v1 touching per alpha/beta | best alpha/beta | v2 touching | v2 median periods to touch |",
-             "|---|---|---|---|---|"]
+             *_table_head("damage", "v1 touching per alpha/beta", "best alpha/beta", "v2 touching",
+                          "v2 median periods to touch")]
     for damage, sweep in out["sweeps"].items():
         cells = ", ".join(f"{r['alpha'] / r['beta']:.0f}: {r['touching_fraction']:.3f}" for r in sweep)
         best = max(sweep, key=lambda r: r["touching_fraction"])
@@ -191,8 +196,8 @@ def cpg_section(out: dict, size: str) -> list[str]:
              "sim/cpg_user.py from the resting network"
              + (f", {s['rounds']} rounds of {s['candidates']} tries" if s["rounds"] else "")
              + f". Every trial through the collision prevention of 5.4; each crawl measured over {s['check_s']:g} s.",
-             "", "| crawl | touches | speed cm/s | roll range deg | pitch range deg | fell | would collide "
-                 "without prevention | thesis roll / pitch |", "|---|---|---|---|---|---|---|---|"]
+             "", *_table_head("crawl", "touches", "speed cm/s", "roll range deg", "pitch range deg", "fell",
+                              "would collide without prevention", "thesis roll / pitch")]
     thesis = {"ga": "34.7 / 23.9"}
     for r in out["rows"]:
         lines.append(f"| {r['maker']} | {r['touches']} | {_fmt(r['speed_cm_s'])} | {_fmt(r['roll_range_deg'], 1)} | "
@@ -227,7 +232,7 @@ def table3_1_section(out: dict, size: str) -> list[str]:
              "simulated teacher (interpret/teachers.py) made the walk, the kick and the squat-and-stand in turn "
              "on one meaning store (`python resources/sessions/three-motions/generate.py`). Mean L2 error of the "
              "predicted posture change, rad.", "",
-             "Thesis (one person, two motions):", "", "| train | test | ridge (linear) | kernel |", "|---|---|---|---|"]
+             "Thesis (one person, two motions):", "", *_table_head("train", "test", "ridge (linear)", "kernel")]
     lines += [f"| {a} | {b} | {r:g} | {k:g} |" for a, b, r, k in THESIS_TABLE3_1]
     for teacher, result in out["teachers"].items():
         lines += ["", f"Ours, the {teacher} teacher ({result['sessions']} sessions):", ""]
@@ -240,7 +245,7 @@ def table3_1_section(out: dict, size: str) -> list[str]:
                              "threshold should be the lower value there; interpret/ is not this report's to "
                              "change.)")
             continue
-        lines += ["| train | test | ridge | kernel | kernel better |", "|---|---|---|---|---|"]
+        lines += _table_head("train", "test", "ridge", "kernel", "kernel better")
         lines += [f"| {r['train']} | {r['test']} | {r['ridge']:.4f} | {r['kernel']:.4f} | "
                   f"{'yes' if r['kernel'] < r['ridge'] else 'no'} |" for r in result["rows"]]
         across = [r for r in result["rows"] if r["train"] != r["test"] and "combined" not in (r["train"], r["test"])]
