@@ -13,10 +13,12 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from PySide6.QtCore import QEventLoop, QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, Qt, Signal
+
+from app.worker_job import WorkerJob
 
 
-class FileJob:
+class FileJob(WorkerJob):
     """One piece of file work: ``what`` it is (for messages) and the ``path`` it is about.
 
     ``done`` is set once its result is back on the GUI thread; ``ok`` says whether it succeeded,
@@ -24,36 +26,19 @@ class FileJob:
     """
 
     def __init__(self, what: str, path: Path | None = None):
+        super().__init__()
         self.what = what
         self.path = path
-        self.done = False
-        self.ok = False
         self.result: object = None
         self.error: Exception | None = None
-        self._then: list[Callable[[FileJob], None]] = []
-
-    def then(self, callback: Callable[[FileJob], None]) -> FileJob:
-        """Call ``callback(job)`` on the GUI thread once the job is done (at once if it is)."""
-        if self.done:
-            callback(self)
-        else:
-            self._then.append(callback)
-        return self
 
     def wait(self, timeout_s: float = 60.0) -> bool:
-        """Run the event loop until the job is done (or ``timeout_s`` passed); returns ``ok``.
-        The emergency stop and the tick go on meanwhile."""
-        if not self.done:
-            loop = QEventLoop()
-            self._then.append(lambda job: loop.quit())
-            QTimer.singleShot(int(timeout_s * 1000), loop.quit)
-            loop.exec()
-        return self.ok
+        return super().wait(timeout_s)
 
     def finish(self, result: object, error: Exception | None) -> None:
         """Done with ``result`` or ``error`` (by the worker, or for a job made of other jobs)."""
         self.done, self.ok, self.result, self.error = True, error is None, result, error
-        callbacks, self._then = self._then, []
+        callbacks = self._take_callbacks()
         raised: Exception | None = None
         for callback in callbacks:  # every one runs (a waiter among them), the first error is raised after
             try:

@@ -15,46 +15,29 @@ from __future__ import annotations
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
-from PySide6.QtCore import QCoreApplication, QEvent, QEventLoop, QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QCoreApplication, QEvent, QObject, Qt, Signal
 
 from app.core.editor import Editor
 from app.core.robot_session import Connecting
+from app.worker_job import WorkerJob
 from robot.backend import BackendError
 
 
-class ConnectJob:
+class ConnectJob(WorkerJob):
     """One connection asked for: ``done`` once it is over, then ``ok`` when its robot is the one
     connected, else ``error`` says why not (cancelled, or the backend's error)."""
 
     def __init__(self, connecting: Connecting):
+        super().__init__()
         self.connecting = connecting
-        self.done = False
-        self.ok = False
         self.error = ""
-        self._then: list[Callable[[ConnectJob], None]] = []
-
-    def then(self, callback: Callable[[ConnectJob], None]) -> ConnectJob:
-        """Call ``callback(job)`` on the GUI thread once the job is done (at once if it is)."""
-        if self.done:
-            callback(self)
-        else:
-            self._then.append(callback)
-        return self
 
     def wait(self, timeout_s: float = 30.0) -> bool:
-        """Run the event loop until the job is done (or ``timeout_s`` passed); returns ``ok``.
-        The emergency stop and the tick go on meanwhile."""
-        if not self.done:
-            loop = QEventLoop()
-            self._then.append(lambda job: loop.quit())
-            QTimer.singleShot(int(timeout_s * 1000), loop.quit)
-            loop.exec()
-        return self.ok
+        return super().wait(timeout_s)
 
     def finish(self, ok: bool, error: str) -> None:
         self.done, self.ok, self.error = True, ok, error
-        callbacks, self._then = self._then, []
-        for callback in callbacks:
+        for callback in self._take_callbacks():
             callback(self)
 
 
