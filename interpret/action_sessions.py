@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from interpret.protocol import TOLERANCE_RAD, TOUCHES_PER_TARGET, Curve, Probes, probe_error_deg
+from interpret.protocol import TOLERANCE_RAD, Curve, Probes, TargetWalk, probe_error_deg
 from interpret.teachers import Teacher
 
 DRAG_MIN_RAD = math.radians(0.5)  # a joint a teaching user moves with its slider
@@ -74,22 +74,14 @@ def run_action_session(teacher: Teacher, interpreter, targets: Sequence[np.ndarr
         curve.error_deg.append(0.0 if interpreter is None else probe_error_deg(interpreter, probes))
 
     score()
-    target_index, on_target, stalls = 0, 0, 0
+    walk = TargetWalk(teacher, targets)
     edit_start = current.copy()
     while len(curve.was_taught) < edits:
-        target = robot.clamp(targets[target_index % len(targets)])
-        intent = None
-        if np.max(np.abs(target - current)) >= TOLERANCE_RAD and on_target < TOUCHES_PER_TARGET:
-            intent = teacher.intent(current, target)
-        if intent is None:
+        intent = walk.next_intent(current)
+        if intent is None:  # the edit toward that target is finished
             slider_actions += changed_joints(edit_start, current, TOLERANCE_RAD)
             edit_start = current.copy()
-            target_index, on_target = target_index + 1, 0
-            stalls += 1
-            if stalls > len(targets):
-                raise RuntimeError(f"teacher {teacher.name}: no touch toward any target")
             continue
-        stalls, on_target = 0, on_target + 1
         if interpreter is None:
             context, answer = None, intent.delta
         else:

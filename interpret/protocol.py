@@ -10,7 +10,7 @@ error (degrees).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,6 +99,37 @@ def probe_error_deg(interpreter, probes: Probes) -> float:
     return float(np.degrees(np.mean(errors)))
 
 
+class TargetWalk:
+    """The teacher's touches toward ``targets`` in turn (cycled), as the chained edits make them:
+    a target is left once the posture is within ``TOLERANCE_RAD`` of it or after
+    ``TOUCHES_PER_TARGET`` touches toward it."""
+
+    def __init__(self, teacher: Teacher, targets: Sequence[np.ndarray]):
+        self.teacher = teacher
+        self.targets = targets
+        self.target_index = 0
+        self.on_target = 0  # touches toward the current target
+        self.stalls = 0  # targets left in a row without a touch
+
+    def next_intent(self, current: np.ndarray):
+        """The teacher's next touch from ``current`` toward the current target, or None when that
+        target is done (the walk has moved on to the next); RuntimeError when no target drew a
+        touch in a whole cycle."""
+        robot = self.teacher.robot
+        target = robot.clamp(self.targets[self.target_index % len(self.targets)])
+        intent = None
+        if np.max(np.abs(target - current)) >= TOLERANCE_RAD and self.on_target < TOUCHES_PER_TARGET:
+            intent = self.teacher.intent(current, target)
+        if intent is None:
+            self.target_index, self.on_target = self.target_index + 1, 0
+            self.stalls += 1
+            if self.stalls > len(self.targets):
+                raise RuntimeError(f"teacher {self.teacher.name}: no touch toward any target")
+            return None
+        self.stalls, self.on_target = 0, self.on_target + 1
+        return intent
+
+
 def run_session(teacher: Teacher, interpreter, targets: list[np.ndarray], probes: Probes, edits: int,
                 score_every: int, on_touch: Callable[[np.ndarray, np.ndarray, bool, float], None] | None = None
                 ) -> Curve:
@@ -117,21 +148,11 @@ def run_session(teacher: Teacher, interpreter, targets: list[np.ndarray], probes
         curve.error_deg.append(probe_error_deg(interpreter, probes))
 
     score()
-    target_index, on_target = 0, 0
-    stalls = 0
+    walk = TargetWalk(teacher, targets)
     while len(curve.was_taught) < edits:
-        target = robot.clamp(targets[target_index % len(targets)])
-        intent = None
-        if np.max(np.abs(target - current)) >= TOLERANCE_RAD and on_target < TOUCHES_PER_TARGET:
-            intent = teacher.intent(current, target)
+        intent = walk.next_intent(current)
         if intent is None:
-            target_index, on_target = target_index + 1, 0
-            stalls += 1
-            if stalls > len(targets):
-                raise RuntimeError(f"teacher {teacher.name}: no touch toward any target")
             continue
-        stalls = 0
-        on_target += 1
         context = interpreter.context(current)
         result = robot.clamp(current + interpreter.interpret(intent.touch, context))
         accepted = teacher.accepts(current, result, intent)
