@@ -168,15 +168,28 @@ def apply_cpg_touch(motion: CpgMotion, robot, sim_or_model, touch: CpgTouch, pos
         return (motion.with_oscillator(j, offset=offset),
                 f"{name} offset {math.degrees(_sign(rho) * DELTA_O):+.0f}° ({math.degrees(offset):.0f}°)")
     if tau > THETA_A:
-        sign = _sign(rho * swing)
-        amplitude = max(0.0, oscillator.amplitude + sign * DELTA_A)
-        if sign == 0 or amplitude == oscillator.amplitude:
-            return motion, f"{name} amplitude stays {oscillator.amplitude:.2f}"
-        return (motion.with_oscillator(j, amplitude=amplitude),
-                f"{name} amplitude {'+' if sign > 0 else '-'}{DELTA_A:.2f} (mu {amplitude:.2f})")
-    shift = -float(np.angle(swing * z)) if swing != 0 else -float(np.angle(z))
+        return amplitude_rule(motion, j, _sign(rho * swing))
+    return phase_rule(motion, j, z, swing)
+
+
+def amplitude_rule(motion: CpgMotion, j: int, sign: int, note: str = "") -> tuple[CpgMotion, str]:
+    """A medium press on joint ``j``: its amplitude mu changed by ``sign`` Delta_A (never below 0),
+    and the edit's description (``note`` ends its bracket)."""
+    name, oscillator = motion.joint_names[j], motion.oscillators[j]
+    amplitude = max(0.0, oscillator.amplitude + sign * DELTA_A)
+    if sign == 0 or amplitude == oscillator.amplitude:
+        return motion, f"{name} amplitude stays {oscillator.amplitude:.2f}"
+    return (motion.with_oscillator(j, amplitude=amplitude),
+            f"{name} amplitude {'+' if sign > 0 else '-'}{DELTA_A:.2f} (mu {amplitude:.2f}{note})")
+
+
+def phase_rule(motion: CpgMotion, j: int, z: complex, signal: float, note: str = "") -> tuple[CpgMotion, str]:
+    """A tap on joint ``j``: its phase shifted by -angle(signal z) (-angle(z) when the signal is 0),
+    with ``z`` the oscillator's state at the push, and the edit's description."""
+    name, oscillator = motion.joint_names[j], motion.oscillators[j]
+    shift = -float(np.angle(signal * z)) if signal != 0 else -float(np.angle(z))
     phase = _wrap(oscillator.phase + shift)
-    return motion.with_oscillator(j, phase=phase), f"{name} phase {math.degrees(shift):+.0f}° ({phase:.2f} rad)"
+    return motion.with_oscillator(j, phase=phase), f"{name} phase {math.degrees(shift):+.0f}° ({phase:.2f} rad{note})"
 
 
 class PressTimer:

@@ -8,12 +8,19 @@ the same and are left to it.  Qt-free.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from robot.cpg import CpgMotion, CpgState
-from robot.cpg_touch import DELTA_A, THETA_A, THETA_O, CpgTouch, apply_cpg_touch, is_torso, touched_joint
+from robot.cpg_touch import (
+    THETA_A,
+    THETA_O,
+    CpgTouch,
+    amplitude_rule,
+    apply_cpg_touch,
+    is_torso,
+    phase_rule,
+    touched_joint,
+)
 
 
 def apply_cpg_touch_on_output(motion: CpgMotion, robot, sim_or_model, touch: CpgTouch, posture,
@@ -26,16 +33,8 @@ def apply_cpg_touch_on_output(motion: CpgMotion, robot, sim_or_model, touch: Cpg
     if found is None:
         return apply_cpg_touch(motion, robot, sim_or_model, touch, posture, state)
     j, rho = found
-    name, oscillator = motion.joint_names[j], motion.oscillators[j]
     z = (touch.push_state or state).value(j)
-    output = z.real + oscillator.offset  # m_j of Eq. 5.1
+    output = z.real + motion.oscillators[j].offset  # m_j of Eq. 5.1
     if touch.phase_advance > THETA_A:
-        sign = int(np.sign(rho * output))
-        amplitude = max(0.0, oscillator.amplitude + sign * DELTA_A)
-        if sign == 0 or amplitude == oscillator.amplitude:
-            return motion, f"{name} amplitude stays {oscillator.amplitude:.2f}"
-        return (motion.with_oscillator(j, amplitude=amplitude),
-                f"{name} amplitude {'+' if sign > 0 else '-'}{DELTA_A:.2f} (mu {amplitude:.2f}, on m)")
-    shift = -float(np.angle(output * z)) if output != 0 else -float(np.angle(z))
-    phase = float((oscillator.phase + shift) % (2 * math.pi))
-    return motion.with_oscillator(j, phase=phase), f"{name} phase {math.degrees(shift):+.0f}° ({phase:.2f} rad, on m)"
+        return amplitude_rule(motion, j, int(np.sign(rho * output)), ", on m")
+    return phase_rule(motion, j, z, output, ", on m")
