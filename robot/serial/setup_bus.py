@@ -7,12 +7,31 @@ limits, in EEPROM) turn it off themselves."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
 import serial
 
 from robot.serial import dynamixel as dx
 from robot.serial import feetech as ft
 from robot.serial import hiwonder as hw
 from robot.serial.errors import PortLost, ReplyTimeout
+from robot.serial.packet_bus import PacketBus
+
+T = TypeVar("T")
+
+
+def _ask_briefly(bus: PacketBus, timeout_s: float, ask: Callable[[], T]) -> T | None:
+    """``ask()`` with the bus's reply timeout cut to ``timeout_s`` for it (a scan pings every id);
+    None, with the bus resynchronised, when nothing answered in time."""
+    patient, bus.timeout_s = bus.timeout_s, timeout_s
+    try:
+        return ask()
+    except ReplyTimeout:
+        bus.resync(0.0)
+        return None
+    finally:
+        bus.timeout_s = patient
 
 
 class DynamixelSetupBus:
@@ -27,15 +46,8 @@ class DynamixelSetupBus:
         return self.bus.send(dx.read(servo_id, address, size), [servo_id])[servo_id].parameters
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
-        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
-        try:
-            status = self.bus.send(dx.ping(servo_id), [servo_id])[servo_id]
-        except ReplyTimeout:
-            self.bus.resync(0.0)
-            return None
-        finally:
-            self.bus.timeout_s = patient
-        return str(int.from_bytes(status.parameters[:2], "little"))
+        status = _ask_briefly(self.bus, timeout_s, lambda: self.bus.send(dx.ping(servo_id), [servo_id])[servo_id])
+        return None if status is None else str(int.from_bytes(status.parameters[:2], "little"))
 
     def position(self, servo_id: int) -> int:
         return dx.signed32(self._read(servo_id, dx.PRESENT_POSITION, 4))
@@ -66,15 +78,8 @@ class FeetechSetupBus:
         self.bus = ft.FeetechBus(port, timeout_s)
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
-        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
-        try:
-            model = self.bus.model(servo_id)
-        except ReplyTimeout:
-            self.bus.resync(0.0)
-            return None
-        finally:
-            self.bus.timeout_s = patient
-        return ft.MODELS.get(model, str(model))
+        model = _ask_briefly(self.bus, timeout_s, lambda: self.bus.model(servo_id))
+        return None if model is None else ft.MODELS.get(model, str(model))
 
     def position(self, servo_id: int) -> int:
         return ft.from_word(self.bus.read(servo_id, ft.PRESENT_POSITION, 2))
@@ -105,14 +110,7 @@ class HiwonderSetupBus:
         self.bus = hw.HiwonderBus(port, timeout_s)
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
-        patient, self.bus.timeout_s = self.bus.timeout_s, timeout_s
-        try:
-            answered = self.bus.request(servo_id, hw.ID_READ)[0]
-        except ReplyTimeout:
-            self.bus.resync(0.0)
-            return None
-        finally:
-            self.bus.timeout_s = patient
+        answered = _ask_briefly(self.bus, timeout_s, lambda: self.bus.request(servo_id, hw.ID_READ)[0])
         return "LX" if answered == servo_id else None
 
     def position(self, servo_id: int) -> int:
