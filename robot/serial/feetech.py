@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from robot.serial.checksum_frames import checksum, split_frames
 from robot.serial.errors import ChecksumError, MalformedReply
 from robot.serial.packet_bus import PacketBus
 
@@ -32,10 +33,6 @@ TICKS_PER_TURN = 4096  # STS3215; SCS servos: 1024 ticks over their range (robot
 FAULTS = {0x01: "input voltage", 0x02: "angle sensor", 0x04: "overheat", 0x08: "overcurrent",
           0x20: "overload"}
 MODELS = {777: "STS3215", 2825: "STS3250", 1284: "SCS0009"}
-
-
-def checksum(body: bytes) -> int:
-    return ~sum(body) & 0xFF
 
 
 def packet(servo_id: int, instruction: int, parameters: bytes = b"") -> bytes:
@@ -55,34 +52,17 @@ def faults(error: int) -> str:
     return ", ".join(name for bit, name in FAULTS.items() if error & bit) or f"0x{error:02x}"
 
 
+def _frame_bytes(buffer: bytearray) -> int | None:
+    if buffer[2] == 0xFF or buffer[3] < 2:  # FF FF FF: the header starts one byte later
+        return None
+    return 4 + buffer[3]
+
+
 def split_packets(buffer: bytearray) -> list[bytes]:
     """Remove and return the whole packets with a good checksum at the front of ``buffer``.
     Bytes before a header, and a header whose packet fails its checksum, are skipped one byte at a
     time, so a damaged packet costs that packet and the stream goes on."""
-    out = []
-    while True:
-        start = buffer.find(b"\xff\xff")
-        if start < 0:
-            del buffer[: max(0, len(buffer) - 1)]
-            return out
-        del buffer[:start]
-        if len(buffer) < 4:
-            return out
-        if buffer[2] == 0xFF:  # FF FF FF: the header starts one byte later
-            del buffer[:1]
-            continue
-        total = 4 + buffer[3]
-        if buffer[3] < 2:
-            del buffer[:1]
-            continue
-        if len(buffer) < total:
-            return out
-        raw = bytes(buffer[:total])
-        if checksum(raw[2:-1]) != raw[-1]:
-            del buffer[:1]
-            continue
-        out.append(raw)
-        del buffer[:total]
+    return split_frames(buffer, b"\xff\xff", _frame_bytes)
 
 
 def parse(raw: bytes) -> tuple[int, int, bytes]:

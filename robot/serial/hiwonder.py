@@ -13,6 +13,7 @@ degrees (500 in the middle), little endian, signed in a position reply; times ar
 
 from __future__ import annotations
 
+from robot.serial.checksum_frames import checksum, split_frames
 from robot.serial.errors import ChecksumError, MalformedReply
 from robot.serial.packet_bus import PacketBus
 
@@ -33,43 +34,21 @@ CENTER = 500
 MAX_TIME_MS = 30000
 
 
-def checksum(body: bytes) -> int:
-    return ~sum(body) & 0xFF
-
-
 def packet(servo_id: int, command: int, parameters: bytes = b"") -> bytes:
     body = bytes([servo_id, len(parameters) + 3, command]) + parameters
     return HEADER + body + bytes([checksum(body)])
 
 
+def _frame_bytes(buffer: bytearray) -> int | None:
+    if (buffer[2] == 0x55 and buffer[3] == 0x55) or buffer[3] < 3:  # 55 55 55 ...: the header starts later
+        return None
+    return 3 + buffer[3]
+
+
 def split_packets(buffer: bytearray) -> list[bytes]:
     """Remove and return the whole packets with a good checksum at the front of ``buffer``; a
     damaged one is skipped a byte at a time, so it costs that packet only."""
-    out = []
-    while True:
-        start = buffer.find(HEADER)
-        if start < 0:
-            del buffer[: max(0, len(buffer) - 1)]
-            return out
-        del buffer[:start]
-        if len(buffer) < 4:
-            return out
-        if buffer[2] == 0x55 and buffer[3] == 0x55:  # 55 55 55 ...: the header starts later
-            del buffer[:1]
-            continue
-        length = buffer[3]
-        if length < 3:
-            del buffer[:1]
-            continue
-        total = 3 + length
-        if len(buffer) < total:
-            return out
-        raw = bytes(buffer[:total])
-        if checksum(raw[2:-1]) != raw[-1]:
-            del buffer[:1]
-            continue
-        out.append(raw)
-        del buffer[:total]
+    return split_frames(buffer, HEADER, _frame_bytes)
 
 
 def parse(raw: bytes) -> tuple[int, int, bytes]:
