@@ -34,13 +34,21 @@ def _ask_briefly(bus: PacketBus, timeout_s: float, ask: Callable[[], T]) -> T | 
         bus.timeout_s = patient
 
 
-class DynamixelSetupBus:
-    name = "DYNAMIXEL"
-    ticks_per_turn, center, max_ticks = 4096, 2048, 4095
+class _SetupBus:
+    """What every setup bus holds: the open ``port`` and the protocol's bus over it."""
+
+    bus_type: type[PacketBus]
 
     def __init__(self, port, timeout_s: float = 0.5):
         self.port = port
-        self.bus = dx.DynamixelBus(port, timeout_s)
+        self.bus = self.bus_type(port, timeout_s)
+
+
+class DynamixelSetupBus(_SetupBus):
+    name = "DYNAMIXEL"
+    bus_type = dx.DynamixelBus
+    bus: dx.DynamixelBus
+    ticks_per_turn, center, max_ticks = 4096, 2048, 4095
 
     def _read(self, servo_id: int, address: int, size: int) -> bytes:
         return self.bus.send(dx.read(servo_id, address, size), [servo_id])[servo_id].parameters
@@ -69,13 +77,11 @@ class DynamixelSetupBus:
                       [servo_id])
 
 
-class FeetechSetupBus:
+class FeetechSetupBus(_SetupBus):
     name = "FEETECH"
+    bus_type = ft.FeetechBus
+    bus: ft.FeetechBus
     ticks_per_turn, center, max_ticks = 4096, 2048, 4095
-
-    def __init__(self, port, timeout_s: float = 0.5):
-        self.port = port
-        self.bus = ft.FeetechBus(port, timeout_s)
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
         model = _ask_briefly(self.bus, timeout_s, lambda: self.bus.model(servo_id))
@@ -101,13 +107,11 @@ class FeetechSetupBus:
         self.bus.send(ft.write(servo_id, ft.LOCK, b"\x01"), [servo_id])
 
 
-class HiwonderSetupBus:
+class HiwonderSetupBus(_SetupBus):
     name = "Hiwonder"
+    bus_type = hw.HiwonderBus
+    bus: hw.HiwonderBus
     ticks_per_turn, center, max_ticks = hw.TICKS_PER_TURN, hw.CENTER, 1000
-
-    def __init__(self, port, timeout_s: float = 0.5):
-        self.port = port
-        self.bus = hw.HiwonderBus(port, timeout_s)
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
         answered = _ask_briefly(self.bus, timeout_s, lambda: self.bus.request(servo_id, hw.ID_READ)[0])
