@@ -107,6 +107,20 @@ def test_c45_splits_on_the_deciding_feature_first_and_learns_the_classes():
     assert tree.predict(np.array([0.0, 0.9, 0.0])) == "up"
 
 
+def test_c45_splits_between_values_one_float_apart_and_near_the_largest_floats():
+    """The middle of two neighbouring floats rounds onto the upper one; the split must still
+    separate them (it left a branch empty and the tree-growing failed)."""
+    from interpret.analysis.tree import grow_tree
+
+    for low in (1.0, np.nextafter(1.0, 2.0), np.nextafter(0.1, 1.0), 1e308, -5e-324):  # both roundings
+        high = np.nextafter(low, np.inf)
+        x = np.array([[low]] * 4 + [[high]] * 4)
+        y = np.array(["a"] * 4 + ["b"] * 4, dtype=object)
+        tree = grow_tree(x, y)
+        assert tree.low is not None and tree.low.cases == 4 and tree.high.cases == 4, low
+        assert tree.predict(np.array([low])) == "a" and tree.predict(np.array([high])) == "b"
+
+
 def test_rules_report_only_what_the_smaller_sensor_sets_do_not_predict():
     # a moves x and y; b alone moves w; a with b moves z as well: the thesis's "z (x y)"; c or d move w
     touches = np.array([[1, 0, 0, 0]] * 2 + [[1, 1, 0, 0]] * 2 + [[0, 1, 0, 0]] * 2 + [[0, 0, 1, 0]] * 2

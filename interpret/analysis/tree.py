@@ -89,7 +89,10 @@ def _best_split(x: np.ndarray, y: np.ndarray) -> tuple[int, float] | None:
         gains.append(gain)
         ratios.append(np.divide(gain, split_info, out=np.zeros(len(gain)), where=split_info > 0))
         attributes.append(np.full(len(gain), attribute))
-        thresholds.append((values[n_left - 1] + values[n_left]) / 2)
+        lower, upper = values[n_left - 1], values[n_left]
+        middle = lower / 2 + upper / 2  # halves first: no overflow near the largest floats
+        thresholds.append(np.where((middle >= lower) & (middle < upper), middle, lower))  # one ulp apart:
+        # the middle rounds onto the upper value, and `<= threshold` would send every example low
     if not gains:
         return None
     gain, ratio = np.concatenate(gains), np.concatenate(ratios)
