@@ -362,6 +362,17 @@ class RobotModel:
                 best, best_d = k, d
         return best if best_d <= reach_m else None
 
+    def joint_number(self, joint: str | int) -> int:
+        """The index of ``joint``, given by name or by index; a joint this robot lacks is told."""
+        if isinstance(joint, str):
+            if joint not in self.joint_index:
+                raise ValueError(f"joint {joint!r}: expected one of {', '.join(self.joint_names)}")
+            return self.joint_index[joint]
+        index = int(joint)
+        if not 0 <= index < self.n_joints:
+            raise ValueError(f"joint {index}: expected 0 .. {self.n_joints - 1}")
+        return index
+
     def clamp(self, posture: np.ndarray) -> np.ndarray:
         """``posture`` clipped to the joint limits."""
         return np.clip(np.asarray(posture, dtype=float), self.lower_rad, self.upper_rad)

@@ -9,7 +9,8 @@ Events:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -19,13 +20,30 @@ from robot.cpg_touch import CpgTouch
 from robot.events import Event
 
 if TYPE_CHECKING:
-    from app.core.editor import Editor
+    from app.core.robot_session import RobotSession
+    from app.core.state import EditorState
+    from app.core.teaching import Teaching
+    from robot.model import RobotModel
 
 OSCILLATOR_FIELDS = ("offset", "amplitude", "phase", "multiple")
 
 
+class CpgHost(Protocol):
+    """What the CPG side needs of the editor that holds it (``Editor``): its state, robot and
+    robot session, whether it is teaching, its events, and its one way to make an undo step."""
+
+    state: EditorState
+    robot: RobotModel
+    robot_session: RobotSession
+    teaching: Teaching
+    edited: Event
+    message: Event
+
+    def edit(self, label: str, change: Callable[[], object], cause: str = "edit") -> object: ...
+
+
 class CpgEditor:
-    def __init__(self, editor: Editor):
+    def __init__(self, editor: CpgHost):
         self.editor = editor
         self.state = state = editor.state
         self.robot = editor.robot
@@ -122,7 +140,7 @@ class CpgEditor:
     def set_oscillator(self, joint: str | int, **changes) -> None:
         """Set oscillator parameters of one joint (offset rad, amplitude mu, phase rad, multiple):
         one undo step; a value out of range is told, nothing changes."""
-        index = self.editor._joint(joint)
+        index = self.robot.joint_number(joint)
         unknown = [key for key in changes if key not in OSCILLATOR_FIELDS]
         if unknown:
             raise ValueError(f"{unknown[0]!r}: expected one of {', '.join(OSCILLATOR_FIELDS)}")

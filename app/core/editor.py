@@ -330,19 +330,9 @@ class Editor:
 
     # -- edits -------------------------------------------------------------------------------
 
-    def _joint(self, joint: str | int) -> int:
-        if isinstance(joint, str):
-            if joint not in self.robot.joint_index:
-                raise ValueError(f"joint {joint!r}: expected one of {', '.join(self.robot.joint_names)}")
-            return self.robot.joint_index[joint]
-        index = int(joint)
-        if not 0 <= index < self.robot.n_joints:
-            raise ValueError(f"joint {index}: expected 0 .. {self.robot.n_joints - 1}")
-        return index
-
     def set_joint(self, joint: str | int, angle_rad: float) -> None:
         """A slider edit: one joint at the cursor (clamped to its limits)."""
-        index = self._joint(joint)
+        index = self.robot.joint_number(joint)
         angle_rad = float(angle_rad)
         if not math.isfinite(angle_rad):
             raise ValueError(f"{self.robot.joint_names[index]}: expected a finite angle in radians, "
@@ -352,7 +342,7 @@ class Editor:
     def preview_joint(self, joint: str | int, angle_rad: float) -> None:
         """A slider being dragged: shown (and followed by the robot), not yet an edit."""
         self.finish_transition()
-        self.state.preview_joint(self._joint(joint), float(angle_rad))
+        self.state.preview_joint(self.robot.joint_number(joint), float(angle_rad))
 
     def set_posture(self, posture: np.ndarray, label: str = "Set posture") -> None:
         posture = np.asarray(posture, float)
