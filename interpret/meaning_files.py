@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from interpret.store import Example, MeaningStoreError, magnitude_problem
+from interpret.taught_example import Example, MeaningStoreError, magnitude_problem
 from robot.atomic import write_atomic
 from robot.regular_files import open_regular
 

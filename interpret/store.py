@@ -30,12 +30,15 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext, suppress
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
 
 import numpy as np
 
+from interpret import store_recovery
+from interpret.meaning_files import read_meanings, write_meanings
+from interpret.store_journal import journal_files, write_journal
 from interpret.store_packs import PACK_MIN_ROWS, pack_row, read_pack, write_pack
 from interpret.store_schema import (
     SCHEMA_VERSION,
@@ -47,17 +50,12 @@ from interpret.store_schema import (
     touch_blob,
     vector_blob,
 )
-from robot.errors import InputError
+from interpret.taught_example import MAGNITUDE_LIMIT, Example, MeaningStoreError
 from robot.regular_files import check_regular
 
 SQLITE_HEADER = b"SQLite format 3\x00"
 INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check
 LOAD_CHUNK_ROWS = 5000
-MAGNITUDE_LIMIT = 100.0  # rad (and m/s): no angle, posture change or speed of a small humanoid comes near
-
-
-class MeaningStoreError(InputError):
-    """A meaning database that cannot be used (damaged, newer, locked, read-only, full, or a bad import file)."""
 
 
 class MeaningStoreDamaged(MeaningStoreError):
@@ -67,39 +65,6 @@ class MeaningStoreDamaged(MeaningStoreError):
 
 class MeaningStoreReadOnly(MeaningStoreError):
     """A sound meaning database that this program may read but not write."""
-
-
-@dataclass(frozen=True)
-class Example:
-    """One taught meaning: a touch in a context means this posture change."""
-
-    touch: np.ndarray
-    context: np.ndarray
-    delta: np.ndarray
-    robot: str = ""
-    motion: str = ""
-    keyframe_time_s: float | None = None
-    created: float = field(default_factory=time.time)
-    id: int | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("touch", "context", "delta"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.ndim != 1 or not np.all(np.isfinite(value)):
-                raise ValueError(f"example.{name}: expected a 1-D array of finite numbers")
-            problem = magnitude_problem(value) if name != "touch" else None
-            if problem:
-                raise ValueError(f"example.{name}: {problem}")
-            object.__setattr__(self, name, value)
-
-
-def magnitude_problem(values: np.ndarray) -> str | None:
-    """What is wrong with a context or posture change whose values reach beyond
-    ``MAGNITUDE_LIMIT`` (damage, not a posture), or None."""
-    largest = float(np.max(np.abs(values), initial=0.0))
-    if largest <= MAGNITUDE_LIMIT:
-        return None
-    return f"expected angles in radians (and speeds in m/s) within ±{MAGNITUDE_LIMIT:g}, found {largest:.3g}"
 
 
 @dataclass(frozen=True)
@@ -249,10 +214,9 @@ class MeaningStore:
     def _recovered(cls, path: Path, problem: MeaningStoreDamaged, busy_timeout_s: float
                    ) -> tuple[MeaningStore, MeaningStoreError]:
         """(the store on the recovered copy of the damaged file at ``path``, what was done)."""
-        from interpret.store_recovery import recover
 
         try:
-            recovery = recover(path)
+            recovery = store_recovery.recover(path)
             store = cls(path, busy_timeout_s)
         except (OSError, sqlite3.DatabaseError, MeaningStoreError) as exc:
             why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
@@ -270,11 +234,10 @@ class MeaningStore:
         """Copy the readable rows of the damaged database at ``path`` into the memory ``store``."""
         import tempfile
 
-        from interpret.store_recovery import copy_rows
 
         with tempfile.TemporaryDirectory() as folder:
             copy = Path(folder) / "recovered.sqlite"
-            copy_rows(path, copy)
+            store_recovery.copy_rows(path, copy)
             source = sqlite3.connect(copy)
             try:
                 source.backup(store._db)
@@ -611,8 +574,6 @@ class MeaningStore:
         """Write the pending meanings to the journal (or remove it when none is left)."""
         if not self.persistent:
             return
-        from interpret.meaning_files import write_meanings
-        from interpret.store_journal import write_journal
 
         try:
             self.journal = write_journal(self.path, self._pending, self.journal,
@@ -623,7 +584,6 @@ class MeaningStore:
 
     def _replay_journals(self) -> None:
         """Add the meanings of the journals a session that could not store them left."""
-        from interpret.store_journal import journal_files
 
         for path in journal_files(self.path):
             try:
@@ -649,7 +609,6 @@ class MeaningStore:
     def export_pending(self, path: str | Path) -> int:
         """Write the pending examples to a meanings file (JSON or CSV by suffix) that ``import_user``
         reads back; they stay pending.  Returns the count."""
-        from interpret.meaning_files import write_meanings
 
         user = self._pending[0][0] if self._pending else ""
         return write_meanings(path, user, [e for _, e in self._pending], {})
@@ -847,7 +806,6 @@ class MeaningStore:
 
     def export_user(self, user: str, path: str | Path) -> int:
         """Write ``user``'s examples to JSON (``.json``) or CSV (``.csv``); returns the count."""
-        from interpret.meaning_files import write_meanings
 
         examples = self.examples(user)
         robots = {e.robot: self.robot_names(e.robot) for e in examples}
@@ -857,7 +815,6 @@ class MeaningStore:
         """Add the examples of an exported file to ``user`` (default: the file's user, or the file
         name for CSV); returns (user, count).  All or nothing: one transaction.  Every bad file
         raises MeaningStoreError naming the file, the line or element, and what was expected."""
-        from interpret.meaning_files import read_meanings
 
         path = Path(path)
         with self._transaction("importing meanings") as db:

@@ -30,7 +30,7 @@ from app.core.editor import Editor
 from app.core.state import is_keyframes
 from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
-from interpret.store import Example, magnitude_problem
+from interpret.taught_example import Example, magnitude_problem
 from robot.errors import InputError
 from robot.model import RobotModel, bundled_robots
 from robot.motion_io import checked_text, shown
