@@ -78,7 +78,7 @@ def _print(report: dict, rows: list[tuple[str, str]], as_json: bool) -> None:
 
 
 def cmd_cpg_touch(args: argparse.Namespace) -> int:
-    from robot.cpg import save_cpg
+    from robot.cpg_file import save_cpg
     from robot.model import load_robot
     from sim.cpg_user import SETTINGS, develop
 
@@ -122,7 +122,7 @@ def cmd_cpg_touch(args: argparse.Namespace) -> int:
 
 
 def cmd_cpg_ga(args: argparse.Namespace) -> int:
-    from robot.cpg import save_cpg
+    from robot.cpg_file import save_cpg
     from robot.model import load_robot
     from sim.cpg_ga import GaSettings, evolve
     from sim.cpg_trials import TrialSpec, run_trial

@@ -26,7 +26,6 @@ import math
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -45,9 +44,6 @@ MAX_SPEED = 100.0
 STARTS = ("standing", "prone")
 _NEWTON_STEPS = 100
 
-FORMAT_NAME = "touchmotion-cpg"
-FORMAT_VERSION = 1
-SUFFIX = ".cpg.json"
 
 
 def _finite(value: Any, where: str, low: float = -math.inf, high: float = math.inf) -> float:
@@ -327,59 +323,3 @@ class CpgMotion:
 
     def index(self, joint: str) -> int:
         return self.joint_names.index(joint)
-
-
-# -- the file format (docs/cpg-format.md) ----------------------------------------------------------
-
-
-def cpg_document(motion: CpgMotion, digits: int | None = 6) -> dict:
-    """The content of a ``.cpg.json`` file (``digits=None``: every digit, for an exact replay)."""
-
-    def r(value: float) -> float:
-        return float(value) if digits is None else round(float(value), digits)
-
-    return {
-        "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
-        "robot": motion.robot,
-        "name": motion.name,
-        "joints": list(motion.joint_names),
-        "base_frequency_rad_s": r(motion.base_frequency),
-        "speed": motion.speed,
-        **({"start": motion.start} if motion.start != "standing" else {}),
-        "oscillators": {
-            name: {"offset_rad": r(o.offset), "amplitude": r(o.amplitude), "phase_rad": r(o.phase),
-                   "multiple": o.multiple}
-            for name, o in zip(motion.joint_names, motion.oscillators, strict=True)
-        },
-    }
-
-
-def format_cpg(motion: CpgMotion, digits: int | None = 6) -> str:
-    import json
-
-    return json.dumps(cpg_document(motion, digits), indent=1) + "\n"
-
-
-def save_cpg(motion: CpgMotion, path: str | Path) -> None:
-    """Write ``motion`` atomically as a ``.cpg.json`` file."""
-    from robot.atomic import write_atomic
-    from robot.errors import MotionFileError
-
-    path = Path(path)
-    if path.is_dir():
-        raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
-    if not path.parent.is_dir():
-        raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
-    try:
-        write_atomic(path, format_cpg(motion))
-    except OSError as exc:
-        raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
-
-
-def load_cpg(path: str | Path, joint_names: Sequence[str] | None = None) -> CpgMotion:
-    """Read a ``.cpg.json`` file; with ``joint_names`` (the robot's joints) it must name exactly
-    those, and the motion comes back in that order.  Every bad field is a ``MotionFileError``."""
-    from robot.cpg_file import read_cpg
-
-    return read_cpg(Path(path), None if joint_names is None else list(joint_names))

@@ -1,14 +1,16 @@
-"""Reading ``.cpg.json`` files (docs/cpg-format.md): every bad field is a ``MotionFileError``
-naming the file and the field (``oscillators.RkneePitch1.multiple``) and what was expected."""
+"""The ``.cpg.json`` file format (docs/cpg-format.md): reading, where every bad field is a
+``MotionFileError`` naming the file and the field (``oscillators.RkneePitch1.multiple``) and what
+was expected, and writing, atomically."""
 
 from __future__ import annotations
 
+import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from robot.atomic import write_atomic
 from robot.cpg import (
-    FORMAT_NAME,
-    FORMAT_VERSION,
     MAX_AMPLITUDE,
     MAX_ANGLE_RAD,
     MAX_BASE_FREQUENCY,
@@ -19,8 +21,11 @@ from robot.cpg import (
     Oscillator,
 )
 from robot.errors import MotionFileError
-from robot.motion_io import checked_number, checked_text, json_document, match_joints, read_text, shown
+from robot.file_fields import checked_number, checked_text, json_document, match_joints, read_text, shown
 
+FORMAT_NAME = "touchmotion-cpg"
+FORMAT_VERSION = 1
+SUFFIX = ".cpg.json"
 FIELDS = ("offset_rad", "amplitude", "phase_rad", "multiple")
 
 
@@ -89,3 +94,49 @@ def _oscillator(entry: Any, path: Path, where: str) -> Oscillator:
         raise MotionFileError(path, f"{where}.multiple",
                               f"expected a whole number from 1 to {MAX_MULTIPLE}, found {shown(multiple)}")
     return Oscillator(offset, amplitude, phase, multiple)
+
+
+def cpg_document(motion: CpgMotion, digits: int | None = 6) -> dict:
+    """The content of a ``.cpg.json`` file (``digits=None``: every digit, for an exact replay)."""
+
+    def r(value: float) -> float:
+        return float(value) if digits is None else round(float(value), digits)
+
+    return {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "robot": motion.robot,
+        "name": motion.name,
+        "joints": list(motion.joint_names),
+        "base_frequency_rad_s": r(motion.base_frequency),
+        "speed": motion.speed,
+        **({"start": motion.start} if motion.start != "standing" else {}),
+        "oscillators": {
+            name: {"offset_rad": r(o.offset), "amplitude": r(o.amplitude), "phase_rad": r(o.phase),
+                   "multiple": o.multiple}
+            for name, o in zip(motion.joint_names, motion.oscillators, strict=True)
+        },
+    }
+
+
+def format_cpg(motion: CpgMotion, digits: int | None = 6) -> str:
+    return json.dumps(cpg_document(motion, digits), indent=1) + "\n"
+
+
+def save_cpg(motion: CpgMotion, path: str | Path) -> None:
+    """Write ``motion`` atomically as a ``.cpg.json`` file."""
+    path = Path(path)
+    if path.is_dir():
+        raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
+    if not path.parent.is_dir():
+        raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
+    try:
+        write_atomic(path, format_cpg(motion))
+    except OSError as exc:
+        raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
+
+
+def load_cpg(path: str | Path, joint_names: Sequence[str] | None = None) -> CpgMotion:
+    """Read a ``.cpg.json`` file; with ``joint_names`` (the robot's joints) it must name exactly
+    those, and the motion comes back in that order.  Every bad field is a ``MotionFileError``."""
+    return read_cpg(Path(path), None if joint_names is None else list(joint_names))

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from robot.errors import MotionFileError
+from robot.file_fields import MAX_ANGLE_RAD, MAX_TIME_S, match_joints, shown
 from robot.motion import Keyframe, KeyframeMotion
-from robot.motion_io import MAX_ANGLE_RAD, MAX_TIME_S, match_joints, shown
 
 WEBOTS_HEADER = "#WEBOTS_MOTION"
 _WEBOTS_TIME = re.compile(r"^(\d{1,4}):(\d{1,2}):(\d{1,3})$")

@@ -14,68 +14,27 @@ from typing import Any
 
 import numpy as np
 
+from robot import motion_exchange, motion_formats
 from robot.atomic import write_atomic
+from robot.cpg import CpgMotion
+from robot.cpg_file import load_cpg, save_cpg
 from robot.errors import MotionFileError
+from robot.file_fields import (
+    MAX_ANGLE_RAD,
+    MAX_SPEED,
+    MAX_TIME_S,
+    checked_number,
+    checked_text,
+    json_document,
+    match_joints,
+    read_text,
+    shown,
+)
 from robot.interpolation import INTERPOLATIONS
 from robot.motion import STARTS, Keyframe, KeyframeMotion
-from robot.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.keyframes"
 FORMAT_VERSION = 1
-MAX_TIME_S = 24 * 3600.0  # keyframe times and durations: a day is far beyond any motion
-MAX_ANGLE_RAD = 100.0
-MAX_SPEED = 100.0
-
-
-def shown(value: Any) -> str:
-    """``repr`` for an error message: short, and never failing on huge or deeply nested values."""
-    try:
-        text = repr(value)
-    except (ValueError, RecursionError):  # an integer with more digits than Python prints, deep nesting
-        return f"a {type(value).__name__} too large to show"
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def checked_text(value: Any, path: Path, where: str, what: str) -> str:
-    """A string that can be written back as UTF-8 (JSON escapes allow unpaired surrogates)."""
-    if not isinstance(value, str):
-        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
-    try:
-        value.encode("utf-8")
-    except UnicodeEncodeError:
-        raise MotionFileError(path, where, f"expected {what}; found an unpaired surrogate escape") from None
-    return value
-
-
-def checked_number(value: Any, path: Path, where: str, what: str, low: float, high: float) -> float:
-    """A finite number in [low, high], or a MotionFileError naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:  # an integer beyond the float range
-        number = math.inf
-    if not (math.isfinite(number) and low <= number <= high):
-        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
-    return number
-
-
-def read_text(path: Path, what: str) -> str:
-    """The UTF-8 text of ``path``, or MotionFileError naming the file (not found, a folder, not
-    readable) or the first byte that is not UTF-8; ``what`` the file was expected to be."""
-    try:
-        with open_regular(path) as f:
-            raw = f.read()
-    except FileNotFoundError:
-        raise MotionFileError(path, "file", "not found") from None
-    except IsADirectoryError:
-        raise MotionFileError(path, "file", f"is a folder, expected {what}") from None
-    except OSError as exc:
-        raise MotionFileError(path, "file", f"cannot be read ({exc.strerror or exc})") from None
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
 
 
 def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=None):
@@ -83,13 +42,9 @@ def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=No
     .cpg.json: a periodic ``CpgMotion``, robot/cpg.py).
     With ``joint_names`` (the robot's joints), the file must name exactly those joints, and the
     motion comes back in that joint order."""
-    from robot import motion_formats
-
     path = Path(path)
     suffix = path.suffix.lower()
     if path.name.lower().endswith(".cpg.json"):  # a periodic motion (robot/cpg.py), not keyframes
-        from robot.cpg import load_cpg
-
         return load_cpg(path, joint_names)
     text = read_text(path, "a motion file")
     if suffix == ".motion":
@@ -97,20 +52,15 @@ def load_motion(path: str | Path, joint_names: list[str] | None = None, robot=No
     if suffix == ".csv":
         return motion_formats.parse_csv(text, path, joint_names)
     if suffix == ".xml":
-        from robot.motion_exchange import parse_mjcf_keys
-
         if robot is None:
             raise MotionFileError(path, "file", "MuJoCo keyframes are read for a robot (--robot)")
-        return parse_mjcf_keys(text, path, robot)
+        return motion_exchange.parse_mjcf_keys(text, path, robot)
     return parse_json(text, path, joint_names)
 
 
 def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
     """Write ``motion`` atomically in the format its suffix names (.json, .motion, .csv, .xml:
     MuJoCo ``<key>`` keyframes of ``robot``, .yaml: a ROS 2 play_motion2 motion)."""
-    from robot import motion_exchange, motion_formats
-    from robot.cpg import CpgMotion, save_cpg
-
     path = Path(path)
     suffix = path.suffix.lower()
     if isinstance(motion, CpgMotion):  # a periodic motion has one format: .cpg.json
@@ -138,25 +88,6 @@ def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
         write_atomic(path, text)
     except OSError as exc:
         raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
-
-
-def match_joints(path: Path, file_joints: list[str], joint_names: list[str] | None, where: str) -> list[str]:
-    """Check the joints a file names against the robot's; returns the joint order to use."""
-    if len(set(file_joints)) != len(file_joints):
-        twice = sorted({j for j in file_joints if file_joints.count(j) > 1})
-        raise MotionFileError(path, where, f"joint(s) listed twice: {', '.join(twice)}")
-    if joint_names is None:
-        return list(file_joints)
-    extra = [j for j in file_joints if j not in joint_names]
-    missing = [j for j in joint_names if j not in file_joints]
-    if extra or missing:
-        parts = []
-        if extra:
-            parts.append(f"unknown to this robot: {', '.join(extra)}")
-        if missing:
-            parts.append(f"missing: {', '.join(missing)}")
-        raise MotionFileError(path, where, "the file was made for other joints; " + "; ".join(parts))
-    return list(joint_names)
 
 
 def motion_document(motion: KeyframeMotion, digits: int | None = 6) -> dict:
@@ -215,21 +146,6 @@ def _angle(value: Any, path: Path, where: str, scale: float) -> float:
     if abs(angle) > MAX_ANGLE_RAD:
         raise MotionFileError(path, where, f"expected an angle within ±{MAX_ANGLE_RAD:g} rad, found {shown(value)}")
     return angle
-
-
-def json_document(text: str, path: Path, what: str) -> Any:
-    """The JSON value of ``text``, or MotionFileError naming the line and column of bad JSON, a
-    number too long to convert or nesting too deep for ``what`` (the kind of file expected)."""
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        hint = " (the file ends too early: truncated?)" if exc.pos >= len(text.rstrip()) else ""
-        raise MotionFileError(path, f"line {exc.lineno} column {exc.colno}",
-                              f"not valid JSON: {exc.msg}{hint}") from None
-    except ValueError as exc:  # an integer with more digits than Python converts
-        raise MotionFileError(path, "file", f"not a usable {what} ({exc})") from None
-    except RecursionError:
-        raise MotionFileError(path, "file", f"expected {what}; this JSON is nested too deeply") from None
 
 
 def parse_json(text: str, path: Path, joint_names: list[str] | None = None) -> KeyframeMotion:

@@ -88,15 +88,15 @@ def test_an_output_that_cannot_be_written(output, tmp_path, capsys):
 def test_an_unreadable_input(tmp_path, capsys, monkeypatch):
     source = tmp_path / "walk.json"
     source.write_text(walk_with())
-    import robot.motion_io
+    import robot.file_fields
 
-    real = robot.motion_io.open_regular
+    real = robot.file_fields.open_regular
 
     def denied(path, *args, **options):  # root reads any file: the refusal is played
         if Path(path) == source:
             raise PermissionError(13, os.strerror(13), str(path))
         return real(path, *args, **options)
 
-    monkeypatch.setattr(robot.motion_io, "open_regular", denied)
+    monkeypatch.setattr(robot.file_fields, "open_regular", denied)
     assert main(["convert", str(source), str(tmp_path / "out.csv")]) == 2
     assert capsys.readouterr().err == f"error: {source}: file: cannot be read (Permission denied)\n"

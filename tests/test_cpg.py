@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from robot.cpg import COUPLING, GAMMA, SAMPLE_STEP_S, CpgMotion, CpgState, Oscillator, load_cpg, save_cpg, steady_radius
+from robot.cpg import COUPLING, GAMMA, SAMPLE_STEP_S, CpgMotion, CpgState, Oscillator, steady_radius
+from robot.cpg_file import load_cpg, save_cpg
 from robot.errors import MotionFileError
 from robot.motion_io import load_motion, save_motion
 

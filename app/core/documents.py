@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from app.core.state import is_keyframes
-from robot.cpg import FORMAT_NAME as CPG_FORMAT
-from robot.cpg import SUFFIX as CPG_SUFFIX
-from robot.cpg import CpgMotion, cpg_document
-from robot.cpg_file import parse_cpg
+from robot.cpg import CpgMotion
+from robot.cpg_file import FORMAT_NAME as CPG_FORMAT
+from robot.cpg_file import SUFFIX as CPG_SUFFIX
+from robot.cpg_file import cpg_document, parse_cpg
 from robot.errors import InputError
 from robot.model import RobotModel
 from robot.motion_io import motion_document, parse_json

@@ -32,8 +32,8 @@ from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
 from interpret.taught_example import Example, magnitude_problem
 from robot.errors import InputError
+from robot.file_fields import checked_text, shown
 from robot.model import RobotModel, bundled_robots
-from robot.motion_io import checked_text, shown
 from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
