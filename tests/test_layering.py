@@ -1,5 +1,6 @@
-"""robot/, interpret/, sim/ and the editor core app/core/ import with Qt made unimportable, and the
-imports run one way: app -> widgets -> app.core -> interpret/sim -> robot (ARCHITECTURE.md)."""
+"""robot/, interpret/, sim/ and the editor core app/core/ import with Qt made unimportable; the
+imports run one way: app -> widgets -> app.core -> interpret/sim -> robot; and no module imports
+itself through others, counting imports inside functions."""
 
 import subprocess
 import sys
@@ -77,3 +78,72 @@ def test_arrows_run_one_way():
             assert module.split(".")[0] not in ("app", "widgets"), f"{folder}/{path.name} imports {module}"
     for path, module in _imports("robot"):
         assert module.split(".")[0] not in ("interpret", "sim"), f"robot/{path.name} imports {module}"
+
+
+def _module_graph():
+    """Module -> the project's modules it imports, counting imports inside functions and under
+    TYPE_CHECKING (a cycle hidden in a function is still a cycle)."""
+    import ast
+
+    packages = ("app", "widgets", "robot", "interpret", "sim")
+    files = {}
+    for package in packages:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts.pop()
+            files[".".join(parts)] = path
+    graph = {}
+    for module, path in files.items():
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [f"{node.module}.{alias.name}" for alias in node.names]
+                targets.update(name for name in names if name in files)
+                targets.add(node.module)
+            elif isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+        graph[module] = {t for t in targets if t in files and t != module}
+    return graph
+
+
+def _cycles(graph):
+    """The strongly connected groups of more than one module (Tarjan), each sorted."""
+    index, low, stack, on_stack, groups = {}, {}, [], set(), []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for target in graph[node]:
+            if target not in index:
+                visit(target)
+                low[node] = min(low[node], low[target])
+            elif target in on_stack:
+                low[node] = min(low[node], index[target])
+        if low[node] == index[node]:
+            group = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                group.append(member)
+                if member == node:
+                    break
+            if len(group) > 1:
+                groups.append(sorted(group))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return groups
+
+
+def test_the_cycle_finder_finds_a_cycle_through_a_function():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_module_imports_itself_through_others():
+    """No import cycle among the project's modules, imports inside functions included."""
+    cycles = _cycles(_module_graph())
+    assert cycles == [], "import cycles: " + "; ".join(" <-> ".join(group) for group in cycles)
