@@ -139,23 +139,23 @@ async def _open(ctx, words):
 
 
 def _save_copy(editor, words):
-    """(where, a copy of the motion nobody edits, the state's revision) on the editor's thread."""
+    """(on the editor's thread) What the save writes, as the window takes it (``Editor.save_copy``)."""
     try:
-        target = editor.save_target(words[0] if words else None)
-    except ValueError as exc:
+        return editor.save_copy(words[0] if words else None)
+    except ValueError as exc:  # no file yet, and none named
         raise CommandError(str(exc)) from None
-    motion = editor.motion
-    return target, (motion.copy() if is_keyframes(motion) else motion), editor.state.revision
 
 
 async def _save(ctx, words):
+    """The copy is taken on the editor's thread, written by the file worker, then marked saved on
+    the editor's thread (unless edited meanwhile, or another document was opened)."""
     if len(words) > 1:
         raise CommandError("expected ZED SAVE [<motion file>] (a path without spaces)")
     editor = ctx.link.editor
-    (target, motion, revision), _ = await _do(ctx, lambda: _save_copy(editor, words))
-    await ctx.server.files.save(motion, target)
-    await _do(ctx, lambda: editor.saved(target, revision))
-    return reply("OK", str(target))
+    copy, _ = await _do(ctx, lambda: _save_copy(editor, words))
+    await ctx.server.files.save(copy.motion, copy.target)
+    await _do(ctx, lambda: editor.saved(copy.target, copy.revision, copy.document))
+    return reply("OK", str(copy.target))
 
 
 def _add_keyframe(editor, words):
