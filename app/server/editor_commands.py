@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.core.backends import BackendError, open_backend, parse_backend_spec
+from app.core.backends import BackendError, parse_backend_spec
 from app.core.state import is_keyframes
 from app.core.teaching import meanings
 from app.server.link import reply
@@ -213,9 +213,8 @@ async def _connect(ctx, words):
     editor = ctx.link.editor
     try:
         spec = parse_backend_spec(words[0])
-        calibration = (await _do(ctx, editor.robot_session.calibration))[0] if spec.kind == "serial" else None
-        start = (await _do(ctx, lambda: editor.motion.start))[0]
-        backend = await asyncio.to_thread(open_backend, spec, editor.robot, start=start, calibration=calibration)
+        make, _ = await _do(ctx, lambda: editor.robot_session.backend_maker(spec))
+        backend = await asyncio.to_thread(make)
     except BackendError as exc:
         raise CommandError(str(exc)) from None
     try:
