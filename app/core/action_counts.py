@@ -5,18 +5,19 @@ By touch: every touch, pedal press and tap to another alternative is one action,
 joint moved with a slider while showing a meaning (by at least ``DRAG_MIN_RAD`` from the posture
 on show when provision began or the last alternative was shown).  By sliders: for every keyframe
 time touched, one drag per joint the touches and teachings there changed by at least
-``EDIT_MIN_RAD`` from the posture before the first of them.
+``TOLERANCE_RAD`` (what the simulated teachers work to) from the posture before the first of them.
+The thresholds and the count of changed joints are interpret.action_sessions', so the live count and
+the benchmark's agree.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-DRAG_MIN_RAD = math.radians(0.5)
-EDIT_MIN_RAD = math.radians(4)  # what the benchmark's teachers work to (interpret.protocol.TOLERANCE_RAD)
+from interpret.action_sessions import DRAG_MIN_RAD, changed_joints
+from interpret.protocol import TOLERANCE_RAD
 
 
 @dataclass
@@ -42,7 +43,7 @@ class ActionCounts:
 
     @property
     def by_sliders(self) -> int:
-        return int(sum(np.sum(np.abs(e.latest - e.start) >= EDIT_MIN_RAD) for e in self.edits.values()))
+        return sum(changed_joints(e.start, e.latest, TOLERANCE_RAD) for e in self.edits.values())
 
     def saved(self) -> int:
         """Actions the session saved against sliders (negative: it cost more)."""
@@ -59,4 +60,4 @@ class ActionCounts:
 
     def dragged(self, shown: np.ndarray, kept: np.ndarray) -> None:
         """A meaning shown with the sliders: from ``shown`` to ``kept``."""
-        self.drags += int(np.sum(np.abs(np.asarray(kept) - np.asarray(shown)) >= DRAG_MIN_RAD))
+        self.drags += changed_joints(np.asarray(shown), np.asarray(kept), DRAG_MIN_RAD)
