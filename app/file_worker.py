@@ -3,19 +3,25 @@ thread (and with it the emergency stop on Esc and the robot's watchdog in the ti
 
 Jobs run one at a time in the order they were asked for, so a later save is never overwritten by
 an earlier one that finishes late, and an open of a file being saved reads what was written.  The
-work is a plain function; its result (or the exception it raised) comes back to the GUI thread
-as a queued Qt signal, where the job's ``done`` callback runs.
+work is a plain function (the window's motion file work is at the end of this module); its result
+(or the exception it raised) comes back to the GUI thread as a queued Qt signal, where the job's
+``done`` callback runs.
 """
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from PySide6.QtCore import QObject, Qt, Signal
 
+from app.core.editor import SaveCopy
+from app.server.files import IN_PROCESS_SUFFIXES, MotionFiles
 from app.worker_job import WorkerJob
+from robot.atomic import write_atomic
+from robot.motion_io import save_motion
 
 
 class FileJob(WorkerJob):
@@ -93,3 +99,56 @@ class FileWorker(QObject):
     def close(self) -> None:
         """Finish what is queued and end the thread (the window closes once its saves are done)."""
         self._pool.shutdown(wait=True)
+
+
+# -- the work, on the worker thread ----------------------------------------------------------
+
+def write_motion(files: MotionFiles, motion, path: Path, robot=None) -> None:
+    """Write ``motion`` to ``path`` atomically in the file worker process, as the server does
+    (formatting a long motion here would hold the interpreter lock, and with it the GUI thread,
+    for tens of milliseconds at a time); MuJoCo keyframes, which need the robot model, here."""
+    if path.suffix.lower() in IN_PROCESS_SUFFIXES:
+        save_motion(motion, path, robot)
+    else:
+        asyncio.run(files.save(motion, path))  # MotionFiles speaks asyncio; this thread has no loop
+
+
+def write_copy(files: MotionFiles, copy: SaveCopy, robot=None) -> str:
+    """Write the copy of a document to its target; returns the target, resolved."""
+    write_motion(files, copy.motion, copy.target, robot)
+    return str(copy.target.resolve())
+
+
+def write_autosave(files: MotionFiles, copy: SaveCopy, origin: Path | None) -> Path:
+    """The autosave, and beside it the file the work belongs to (for the recovery)."""
+    copy.target.parent.mkdir(parents=True, exist_ok=True)
+    write_motion(files, copy.motion, copy.target)
+    if origin is not None:
+        write_atomic(copy.target.with_suffix(".origin"), str(origin.resolve()) + "\n")
+    return copy.target
+
+
+def remove_files(*paths: Path) -> None:
+    for path in paths:
+        path.unlink(missing_ok=True)
+
+
+def read_motion(files: MotionFiles, path: Path, robot) -> tuple[object, str]:
+    """(the motion in ``path`` for ``robot``, the path resolved); a ValueError naming the file when
+    it cannot be read, is too large or is not a motion for the robot."""
+    return asyncio.run(files.load(path, robot)), str(path.resolve())
+
+
+def read_autosave(files: MotionFiles, path: Path, robot) -> tuple[object, Path | None]:
+    """(the autosaved motion, the file it belongs to or None)."""
+    motion, _ = read_motion(files, path, robot)
+    origin = path.with_suffix(".origin")
+    try:
+        original = Path(origin.read_text(encoding="utf-8").strip()) if origin.exists() else None
+    except (OSError, UnicodeDecodeError):
+        original = None
+    return motion, original
+
+
+def existing(paths: list[str]) -> list[str]:
+    return [p for p in paths if Path(p).exists()]

@@ -21,7 +21,6 @@ Signals: ``message(str)`` for the status bar; ``recent_changed()`` when the rece
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable
 from pathlib import Path
 
@@ -30,10 +29,17 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from app.core.documents import CPG_SUFFIX
 from app.core.editor import Editor, SaveCopy
-from app.file_worker import FileJob, FileWorker
-from app.server.files import IN_PROCESS_SUFFIXES, MAX_OPEN_BYTES, MotionFiles
-from robot.atomic import write_atomic
-from robot.motion_io import save_motion
+from app.file_worker import (
+    FileJob,
+    FileWorker,
+    existing,
+    read_autosave,
+    read_motion,
+    remove_files,
+    write_autosave,
+    write_copy,
+)
+from app.server.files import MAX_OPEN_BYTES, MotionFiles
 from robot.recording import is_bundled
 
 AUTOSAVE_MS = 60_000
@@ -44,59 +50,6 @@ EXPORT_FILTER = ("Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml
                  "ROS 2 play_motion2 (*.yaml)")
 IMPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml)"
 TOLD = (OSError, ValueError)  # what a file job tells the user (InputError, the file worker's errors are ValueErrors)
-
-
-# -- the work, on the worker thread ----------------------------------------------------------
-
-def write_motion(files: MotionFiles, motion, path: Path, robot=None) -> None:
-    """Write ``motion`` to ``path`` atomically in the file worker process, as the server does
-    (formatting a long motion here would hold the interpreter lock, and with it the GUI thread,
-    for tens of milliseconds at a time); MuJoCo keyframes, which need the robot model, here."""
-    if path.suffix.lower() in IN_PROCESS_SUFFIXES:
-        save_motion(motion, path, robot)
-    else:
-        asyncio.run(files.save(motion, path))  # MotionFiles speaks asyncio; this thread has no loop
-
-
-def write_copy(files: MotionFiles, copy: SaveCopy, robot=None) -> str:
-    """Write the copy of a document to its target; returns the target, resolved."""
-    write_motion(files, copy.motion, copy.target, robot)
-    return str(copy.target.resolve())
-
-
-def write_autosave(files: MotionFiles, copy: SaveCopy, origin: Path | None) -> Path:
-    """The autosave, and beside it the file the work belongs to (for the recovery)."""
-    copy.target.parent.mkdir(parents=True, exist_ok=True)
-    write_motion(files, copy.motion, copy.target)
-    if origin is not None:
-        write_atomic(copy.target.with_suffix(".origin"), str(origin.resolve()) + "\n")
-    return copy.target
-
-
-def remove_files(*paths: Path) -> None:
-    for path in paths:
-        path.unlink(missing_ok=True)
-
-
-def read_motion(files: MotionFiles, path: Path, robot) -> tuple[object, str]:
-    """(the motion in ``path`` for ``robot``, the path resolved); a ValueError naming the file when
-    it cannot be read, is too large or is not a motion for the robot."""
-    return asyncio.run(files.load(path, robot)), str(path.resolve())
-
-
-def read_autosave(files: MotionFiles, path: Path, robot) -> tuple[object, Path | None]:
-    """(the autosaved motion, the file it belongs to or None)."""
-    motion, _ = read_motion(files, path, robot)
-    origin = path.with_suffix(".origin")
-    try:
-        original = Path(origin.read_text(encoding="utf-8").strip()) if origin.exists() else None
-    except (OSError, UnicodeDecodeError):
-        original = None
-    return motion, original
-
-
-def existing(paths: list[str]) -> list[str]:
-    return [p for p in paths if Path(p).exists()]
 
 
 class DocumentFiles(QObject):
