@@ -145,15 +145,12 @@ class RobotLink:
 
     def watchdog(self) -> bool:
         """The safety layer's watchdog, from any thread, while the server moves the robot: False
-        once the robot stopped answering (and was stopped).  A paused simulation is not checked."""
+        once the robot is stopped.  The time a simulation is paused does not count (``check``)."""
         safety = self.session.safety
         if safety is None:
             return True
-        if safety.stopped:
-            return False
-        if "physics" in safety.capabilities and bool(getattr(safety.backend, "paused", False)):
-            return True
-        return safety.check()
+        paused = "physics" in safety.capabilities and bool(getattr(safety.backend, "paused", False))
+        return safety.check(watching=not paused)
 
     def _command(self, posture: np.ndarray, duration_s: float) -> tuple[np.ndarray, float, frozenset]:
         safety = self.safety()
