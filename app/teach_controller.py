@@ -6,9 +6,10 @@ touch-meaning provision mode, key up leaves it.  The key is read by an applicati
 filter, so it works whichever widget has the focus.  A held key auto-repeats, and Qt marks only
 some repeats as repeats: a release followed by a press within ``REPEAT_GAP_MS`` is the key still
 held, so the pedal goes up only when the key has stayed up that long.  A short tap of the pedal (held
-less than ``PEDAL_TAP_S`` by the editor's clock, moving nothing) shows the next alternative
-meaning of the last touch instead (``Editor.next_alternative``); the release of a longer press,
-or of one during which the sliders moved, keeps what is on show.
+less than ``PEDAL_TAP_S`` by the window system's times of the key events when it gives them, else
+by the editor's clock; moving nothing) shows the next alternative meaning of the last touch instead
+(``Editor.next_alternative``); the release of a longer press, or of one during which the sliders
+moved, keeps what is on show.
 
 A user's meanings (up to 100k examples) are loaded on a worker thread, with the progress in the
 status bar; the pedal waits until they are in.
@@ -73,7 +74,7 @@ class TeachController(QObject):
         self._release.timeout.connect(self._on_key_really_released)
         self._pedal_event.connect(self._on_pedal)
         self._pressed_s = 0.0  # when the pedal (key or device) went down, by the editor's clock
-        self._key_times_ms = [0, 0]  # the pedal key's press and release, by the window system's clock
+        self._key_pressed_ms = self._key_released_ms = 0  # the pedal key's events, by the window system's clock
         self._pedal_error.connect(self._on_pedal_error)
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
@@ -115,17 +116,17 @@ class TeachController(QObject):
                 self._release.stop()  # a repeat (marked or not): still held
                 if not self.key_held:
                     self.key_held = True
-                    self._key_times_ms = [event.timestamp(), 0]
+                    self._key_pressed_ms, self._key_released_ms = event.timestamp(), 0
                     self._on_pedal(True)
             elif not event.isAutoRepeat():
-                self._key_times_ms[1] = event.timestamp()
+                self._key_released_ms = event.timestamp()
                 self._release.start()
             return True
         return False
 
     def _on_key_really_released(self) -> None:
         self.key_held = False
-        pressed_ms, released_ms = self._key_times_ms
+        pressed_ms, released_ms = self._key_pressed_ms, self._key_released_ms
         # the window system's times of the key events: a busy GUI thread does not lengthen the press
         held_s = (released_ms - pressed_ms) / 1000 if 0 < pressed_ms <= released_ms else None
         self._on_pedal(False, REPEAT_GAP_MS / 1000, held_s)
