@@ -158,8 +158,7 @@ class RobotLink:
             sent = safety.command(posture, duration_s)
         except UnsafeCommand as exc:
             raise CommandError(str(exc)) from None
-        if sent and safety.stopped:  # stopped from the server's loop while this was on its way
-            safety.emergency_stop(safety.stop_reason)
+        if sent and safety.stopped:  # a stop from the server's loop came just after: its hold followed this
             sent = False
         if not sent:
             raise CommandError(f"the robot is stopped ({safety.stop_reason}): ZMO RESUME first")
