@@ -153,9 +153,8 @@ def recover(path: Path) -> Recovery:
         with open(new, "rb+") as f:
             os.fsync(f.fileno())
         os.link(path, damaged)  # the damaged file under its new name first: it is never without a name
-        for suffix in ("-wal",):  # its log goes with it, or the new file would be read through it
-            if os.path.exists(f"{path}{suffix}"):
-                os.replace(f"{path}{suffix}", f"{damaged}{suffix}")
+        if os.path.exists(f"{path}-wal"):  # its log goes with it, or the new file would be read through it
+            os.replace(f"{path}-wal", f"{damaged}-wal")
         Path(f"{path}-shm").unlink(missing_ok=True)
         os.replace(new, path)
     except BaseException:
