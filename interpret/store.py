@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import sqlite3
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -214,7 +215,6 @@ class MeaningStore:
     def _recovered(cls, path: Path, problem: MeaningStoreDamaged, busy_timeout_s: float
                    ) -> tuple[MeaningStore, MeaningStoreError]:
         """(the store on the recovered copy of the damaged file at ``path``, what was done)."""
-
         try:
             recovery = store_recovery.recover(path)
             store = cls(path, busy_timeout_s)
@@ -232,9 +232,6 @@ class MeaningStore:
     @staticmethod
     def _read_into(path: Path, store: MeaningStore) -> None:
         """Copy the readable rows of the damaged database at ``path`` into the memory ``store``."""
-        import tempfile
-
-
         with tempfile.TemporaryDirectory() as folder:
             copy = Path(folder) / "recovered.sqlite"
             store_recovery.copy_rows(path, copy)
@@ -584,7 +581,6 @@ class MeaningStore:
 
     def _replay_journals(self) -> None:
         """Add the meanings of the journals a session that could not store them left."""
-
         for path in journal_files(self.path):
             try:
                 user, count = self.import_user(path)
@@ -609,7 +605,6 @@ class MeaningStore:
     def export_pending(self, path: str | Path) -> int:
         """Write the pending examples to a meanings file (JSON or CSV by suffix) that ``import_user``
         reads back; they stay pending.  Returns the count."""
-
         user = self._pending[0][0] if self._pending else ""
         return write_meanings(path, user, [e for _, e in self._pending], {})
 
@@ -806,7 +801,6 @@ class MeaningStore:
 
     def export_user(self, user: str, path: str | Path) -> int:
         """Write ``user``'s examples to JSON (``.json``) or CSV (``.csv``); returns the count."""
-
         examples = self.examples(user)
         robots = {e.robot: self.robot_names(e.robot) for e in examples}
         return write_meanings(path, user, examples, {name: names for name, names in robots.items() if names})
@@ -815,7 +809,6 @@ class MeaningStore:
         """Add the examples of an exported file to ``user`` (default: the file's user, or the file
         name for CSV); returns (user, count).  All or nothing: one transaction.  Every bad file
         raises MeaningStoreError naming the file, the line or element, and what was expected."""
-
         path = Path(path)
         with self._transaction("importing meanings") as db:
             db.execute("CREATE TEMP TABLE IF NOT EXISTS import_rows (robot TEXT, motion TEXT, keyframe_time_s REAL, "
