@@ -388,18 +388,19 @@ class RobotSession:
         recording = self.state.recording  # finished: nothing appends to it
         if recording is None:
             return False
-        path = [Path(motion_path)]  # the run's file, once the worker found where it goes (it looks at folders)
+        path = Path(motion_path)  # the run's file, once the worker found where it goes (it looks at folders)
 
         def write() -> None:
-            path[0] = recording_path(motion_path)
-            recording.save(path[0])
+            nonlocal path
+            path = recording_path(motion_path)
+            recording.save(path)
 
         def written(future) -> None:
             error = future.exception()
             if then is not None:
-                then(path[0], error)
+                then(path, error)
             elif error is not None:
-                self.message.emit(f"The recorded run was not saved: {file_problem(path[0], error)}")
+                self.message.emit(f"The recorded run was not saved: {file_problem(path, error)}")
         self.files.submit(write, written)
         return True
 
