@@ -64,12 +64,13 @@ def actions(spec, edits, n_probes, seeds, only=None, methods=METHODS, workers=No
         for label in methods:
             cs = [curves[_task(spec, name, seed, label, edits, n_probes)] for seed in seeds]
             ratios = [float(np.mean([c.action_ratio(n) for c in cs])) for n in lengths]
+            taught = float(np.mean([c.taught_ratio(2) for c in cs]))
             summary[label].append(ratios[-1])
-            last_third[label].append(float(np.mean([c.taught_ratio(2) for c in cs])))
+            last_third[label].append(taught)
             reach = [c.taught_to_reach(0.5) for c in cs]
             to_half = "-" if any(r is None for r in reach) else f"{np.mean(reach):.0f}"
             print(f"{name:12s} {label:16s} " + " ".join(f"{r:6.2f}" for r in ratios)
-                  + f" {np.mean([c.taught_ratio(2) for c in cs]):7.2f} {np.mean([c.picked_ratio(2) for c in cs]):7.2f}"
+                  + f" {taught:7.2f} {np.mean([c.picked_ratio(2) for c in cs]):7.2f}"
                   f" {to_half:>7s} {np.mean([c.error_deg[-1] for c in cs]):6.2f}")
     print(f"\nactions by touch / by sliders after {lengths[-1]} edits, over the teachers:")
     for label, values in summary.items():
