@@ -14,6 +14,7 @@ from pathlib import Path
 from robot.errors import InputError
 
 DEFAULT_ROBOT = "vision4g"
+PROTOCOLS = ["ascii", "dynamixel", "feetech", "hiwonder"]  # robot.emulator.PROTOCOLS, without importing MuJoCo
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -42,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     edit.add_argument("--port", help="connect the robot on this serial port (e.g. /dev/ttyUSB0, or the path "
                                      "`main.py emulate` prints)")
     edit.add_argument("--baud", type=int, default=115200, help="serial baud rate (default %(default)s)")
-    edit.add_argument("--protocol", choices=["ascii", "dynamixel", "feetech", "hiwonder"], default="ascii",
+    edit.add_argument("--protocol", choices=PROTOCOLS, default="ascii",
                       help="the robot's serial protocol (default ascii)")
     edit.add_argument("--backend", metavar="SPEC",
                       help="connect this backend at start: model, sim[:ENV][,stand] (e.g. sim:flat+rough:3), "
@@ -66,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     emulate = sub.add_parser("emulate", help="a robot on a pseudo-terminal, for trying the serial link",
                              description="Open a pseudo-terminal that behaves like the robot (servos, skin, IMU) "
                                          "and print its device path as the first line; serve until Ctrl+C.")
-    emulate.add_argument("--protocol", choices=["ascii", "dynamixel", "feetech", "hiwonder"], default="ascii",
+    emulate.add_argument("--protocol", choices=PROTOCOLS, default="ascii",
                          help="wire protocol (default ascii)")
     emulate.add_argument("--robot", default="neony", help="robot to emulate (default %(default)s)")
     emulate.add_argument("--scan-ms", type=float, default=110.0, help="skin scan time (thesis: 110 ms)")
