@@ -138,9 +138,7 @@ class DynamixelResponder:
             robot.speed_rad_s[joint] = units * PROFILE_VELOCITY_RAD_S if units else robot.full_speed_rad_s
         if "goal_position" in names and robot.powered[joint]:
             raw = table.get("goal_position") - table.get("homing_offset")
-            angle = dx.from_ticks(raw, self.servos[joint], self.ticks)
-            robot._ramp = None
-            robot.target[joint] = robot._clamp_joint(joint, angle)
+            robot.set_goal(joint, dx.from_ticks(raw, self.servos[joint], self.ticks))
         if "id" in names:
             old = self.servos[joint].id
             self.joint_of.pop(old, None)

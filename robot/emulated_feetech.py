@@ -127,7 +127,7 @@ class FeetechResponder:
             if low < high:  # equal limits: wheel mode, no position control
                 position = min(max(position, low), high)
             raw = position + _from_sm(table.get("offset"), 11)
-            angle = robot._clamp_joint(joint, servo_ticks.from_ticks(raw, self.servos[joint], self.ticks))
+            angle = robot.set_goal(joint, servo_ticks.from_ticks(raw, self.servos[joint], self.ticks))
             speed = abs(_from_sm(table.get("goal_speed"), 15)) * 2 * math.pi / STEPS_PER_TURN
             time_s = table.get("goal_time") / 1000
             if speed > 0:
@@ -136,8 +136,6 @@ class FeetechResponder:
                 robot.speed_rad_s[joint] = min(abs(angle - robot.position[joint]) / time_s, FULL_SPEED_RAD_S)
             else:
                 robot.speed_rad_s[joint] = FULL_SPEED_RAD_S
-            robot._ramp = None
-            robot.target[joint] = angle
         if "id" in names:
             self.joint_of = {table.get("id"): k for k, table in enumerate(self.tables)}
 

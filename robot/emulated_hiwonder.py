@@ -74,13 +74,11 @@ class HiwonderResponder:
         position = min(max(position, state.angle_low), state.angle_high)
         state.last_move = (position, time_ms)
         raw = position + state.offset
-        angle = robot._clamp_joint(joint, servo_ticks.from_ticks(raw, self.servos[joint], self.ticks, hw.CENTER))
+        angle = robot.set_goal(joint, servo_ticks.from_ticks(raw, self.servos[joint], self.ticks, hw.CENTER))
         distance = abs(angle - robot.position[joint])
         speed = distance / (time_ms / 1000) if time_ms > 0 else FULL_SPEED_RAD_S
         robot.speed_rad_s[joint] = min(max(speed, 1e-6), FULL_SPEED_RAD_S)
         robot.powered[joint] = True  # a move loads the servo
-        robot._ramp = None
-        robot.target[joint] = angle
 
     def feed(self, data: bytes, now: float) -> list[tuple[float, bytes]]:
         self._buffer.extend(data)

@@ -81,6 +81,14 @@ class EmulatedRobot:
     def _clamp_joint(self, joint: int, angle_rad: float) -> float:
         return float(min(max(angle_rad, self.robot.lower_rad[joint]), self.robot.upper_rad[joint]))
 
+    def set_goal(self, joint: int, angle_rad: float) -> float:
+        """Send ``joint`` toward ``angle_rad`` (within its range) from where it is, ending a ramp in
+        progress; returns the goal taken.  The caller holds ``lock``."""
+        goal_rad = self._clamp_joint(joint, angle_rad)
+        self._ramp = None
+        self.target[joint] = goal_rad
+        return goal_rad
+
     def press(self, sensor: int, level: float) -> None:
         with self.lock:
             self.pressure[sensor] = min(1.0, max(0.0, level))
@@ -124,9 +132,7 @@ class EmulatedRobot:
             return ap.encode("OK"), 0.0
         if name == "R" and words[:1] == ("JR",):
             joint = self._joint(words[1])
-            angle_rad = command.numbers(2)[0]  # MalformedReply for nan or inf
-            self._ramp = None
-            self.target[joint] = self._clamp_joint(joint, angle_rad)
+            self.set_goal(joint, command.numbers(2)[0])  # MalformedReply for nan or inf
             return ap.encode("OK"), 0.0
         if name == "RS":
             duration = int(words[0]) / 1000
