@@ -149,9 +149,9 @@ class Recording:
 
 
 # A run near the cap is tens of MB: read and written on a worker thread, it must not hold the
-# interpreter lock in one long call (json.loads of 30 MB: 1.4 s, while Esc waits on the editor's
-# thread).  So the numbers cross in pieces of ROWS_AT_ONCE rows, the lock free between them; the
-# text is exactly what json.dumps of the whole document writes.
+# interpreter lock in one long call (json.loads of the whole of it would, for longer than the stop
+# may wait: Esc is taken on the editor's thread).  So the numbers cross in pieces of ROWS_AT_ONCE
+# rows, the lock free between them; the text is exactly what json.dumps of the whole document writes.
 ROWS_AT_ONCE = 500
 _DECODER = json.JSONDecoder()
 _SPACE = re.compile(r"[ \t\n\r]*")

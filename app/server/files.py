@@ -1,14 +1,14 @@
 """Motion files read and written for the server's clients, away from its threads.  Qt-free.
 
-Parsing or formatting a large JSON motion holds the interpreter lock for most of its time (a 7 MB
-file: about 0.3 s in ``json.loads`` alone), so a worker thread would still stall the server's loop
-and with it the emergency stop.  The work runs in a child process instead (``python -m
-app.server.files``, started on first use: not multiprocessing, which would import the parent's
-main script again), one request at a time; what crosses over is an absolute path and the
-motion, pickled a few hundred keyframes at a time (one pickle call holds the lock too: 10k
-keyframes at once took about 0.1 s).  A file larger than ``max_bytes`` is refused by its size before
-anything is read.  MuJoCo keyframe files (.xml) need the robot model, which does not pickle, and
-are read on a worker thread (under the same cap).
+Parsing or formatting a large JSON motion holds the interpreter lock for most of its time (in
+``json.loads``, one call), so a worker thread would still stall the server's loop and with it the
+emergency stop.  The work runs in a child process instead (``python -m app.server.files``,
+started on first use: not multiprocessing, which would import the parent's main script again),
+one request at a time; what crosses over is an absolute path and the motion, pickled CHUNK
+keyframes at a time (one pickle call holds the lock too, the longer the more it pickles).  A file
+larger than ``max_bytes`` is refused by its size before anything is read.  MuJoCo keyframe files
+(.xml) need the robot model, which does not pickle, and are read on a worker thread (under the
+same cap).
 """
 
 from __future__ import annotations
