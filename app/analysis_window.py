@@ -13,6 +13,7 @@ Signals:
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import sys
 import tempfile
@@ -46,6 +47,16 @@ POLL_MS = 500  # how often the files written so far are counted
 def analyze_command(sessions: list[Path], out: Path) -> list[str]:
     """The command the window runs: ``main.py analyze SESSIONS --out OUT --report``."""
     return [sys.executable, str(ROOT / "main.py"), "analyze", *map(str, sessions), "--out", str(out), "--report"]
+
+
+def _modified(paths) -> list[tuple[int, Path]]:
+    """(modification time in ns, path) of each of ``paths`` still there when looked at (the
+    analysis renames its temporary files away while this runs)."""
+    found = []
+    for path in paths:
+        with contextlib.suppress(FileNotFoundError):
+            found.append((path.stat().st_mtime_ns, path))
+    return found
 
 
 class FigureView(QScrollArea):
@@ -137,7 +148,7 @@ class AnalysisWindow(QDialog):
 
     def _on_poll(self) -> None:
         """What the analysis has written so far, and how long it has taken."""
-        written = sorted(self.out.glob("*.*"), key=lambda p: p.stat().st_mtime_ns if p.exists() else 0)
+        written = [path for _, path in sorted(_modified(self.out.glob("*.*")))]
         elapsed = time.monotonic() - self._started_s
         latest = f"; last: {written[-1].name}" if written else ""
         self.status.setText(f"Replaying the sessions and analysing… {elapsed:.0f} s, {len(written)} files "
