@@ -130,13 +130,12 @@ def grounded_push_responses(robot: RobotModel, geometry: tuple[np.ndarray, np.nd
         out = robot.push_responses(posture, sensors)
         rows = np.flatnonzero(unmoved[sensors]) if feet else []
         if len(rows):
-            centres, normals = robot.sensor_frames(posture)
+            centres, normals, _ = robot.sensor_jacobians(posture, sensors[rows])  # of these sensors only
             xpos, xmat = robot.geom_poses(posture)
-            for row in rows.tolist():
-                k = int(sensors[row])
+            for row, centre, normal in zip(rows.tolist(), centres, normals, strict=True):
                 for foot, geom in zip(feet, foot_geoms, strict=True):
-                    local = xmat[geom].T @ (centres[k] - xpos[geom])
-                    out[row] += robot.jacobian(posture, foot, local).T @ normals[k] / len(feet)
+                    local = xmat[geom].T @ (centre - xpos[geom])
+                    out[row] += robot.jacobian(posture, foot, local).T @ normal / len(feet)
         return out
 
     return push
