@@ -76,7 +76,7 @@ def cmd_robust(args: argparse.Namespace) -> int:
     from sim.environment import parse_environment
     from sim.motion_graph_runs import build_motion_graph, robot_spec
     from sim.rollouts import RolloutTask, rollout_task
-    from sim.runner import Cancelled, RunnerError, run_tasks
+    from sim.runner import Cancelled, RunnerError, run_tasks, shared_runner
 
     motion = load_motion(args.motion)
     robot = load_robot(args.robot or motion.robot or "vision4g")
@@ -87,23 +87,25 @@ def cmd_robust(args: argparse.Namespace) -> int:
     progress = None if args.json or not sys.stderr.isatty() else _progress
     started = time.perf_counter()
     try:
-        if args.graph:
-            graph = load_graph(args.graph, robot.joint_names)
-        else:
-            graph = build_motion_graph(robot, args.motion, parse_environment(args.graph_env), runs=args.graph_runs,
-                                       duration_s=args.graph_duration, seed=args.seed, workers=args.workers,
-                                       scheduler=args.scheduler, progress=progress,
-                                       fresh_terrain=fresh_rough(args.graph_env), fall_statistics=args.fall_risk)
-        player = GraphPlayer(graph)
-        spec = robot_spec(robot)
-        tasks = []
-        for e, (_, env) in enumerate(envs):
-            for k in range(args.runs):
-                seed = run_seed(args.seed, e, k)
-                env_k = replace(env, rough_seed=seed % 2**31) if fresh_rough(envs[e][0]) else env
-                base = RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise, seed)
-                tasks += [base, replace(base, motion=player, start=graph.start)]
-        results = run_tasks(rollout_task, tasks, workers=args.workers, scheduler=args.scheduler, progress=progress)
+        # one pool for the graph's runs and the players', its workers importing the rollouts meanwhile
+        with shared_runner(args.workers, args.scheduler, preload=["sim.motion_graph_runs", "sim.rollouts"]):
+            if args.graph:
+                graph = load_graph(args.graph, robot.joint_names)
+            else:
+                graph = build_motion_graph(robot, args.motion, parse_environment(args.graph_env), runs=args.graph_runs,
+                                           duration_s=args.graph_duration, seed=args.seed, workers=args.workers,
+                                           scheduler=args.scheduler, progress=progress,
+                                           fresh_terrain=fresh_rough(args.graph_env), fall_statistics=args.fall_risk)
+            player = GraphPlayer(graph)
+            spec = robot_spec(robot)
+            tasks = []
+            for e, (_, env) in enumerate(envs):
+                for k in range(args.runs):
+                    seed = run_seed(args.seed, e, k)
+                    env_k = replace(env, rough_seed=seed % 2**31) if fresh_rough(envs[e][0]) else env
+                    base = RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise, seed)
+                    tasks += [base, replace(base, motion=player, start=graph.start)]
+            results = run_tasks(rollout_task, tasks, workers=args.workers, scheduler=args.scheduler, progress=progress)
     except (RunnerError, Cancelled) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

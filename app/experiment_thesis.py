@@ -1,7 +1,7 @@
 """``main.py experiment thesis [--quick] [--only PART,...] [--out FILE]``: the thesis's chapter-6
 experiments run as the thesis ran them, and ``docs/thesis-results.md`` written with every number
-of its figures and tables beside ours.  No Qt; the simulated runs go through
-``sim.runner.run_tasks`` (``--workers``, ``--scheduler``), the numpy models run here.
+of its figures and tables beside ours.  No Qt; the simulated runs of every part go through
+``sim.runner.run_tasks`` on one pool (``--workers``, ``--scheduler``), the numpy models run here.
 
 Parts: ``robust`` (6.1.4, ``sim.thesis_robust``), ``chemotaxis`` (6.2.7 at the 3 ms tick,
 ``sim.chemotaxis_thesis``), ``particles`` (6.2.2-6.2.7, ``sim.particles``), ``wheeled`` (6.2.3,
@@ -90,7 +90,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 
 def cmd_thesis(args: argparse.Namespace) -> int:
     from app.thesis_report import write_report
-    from sim.runner import RunnerError
+    from sim.runner import Runner, RunnerError
 
     parts = [p.strip() for p in args.only.split(",") if p.strip()]
     unknown = [p for p in parts if p not in PARTS]
@@ -103,15 +103,16 @@ def cmd_thesis(args: argparse.Namespace) -> int:
     runners = {"robust": _robust, "chemotaxis": _chemotaxis, "particles": _particles, "wheeled": _wheeled,
                "cpg": _cpg, "table3_1": _table3_1}
     try:
-        for part in parts:
-            started = time.perf_counter()
-            sys.stderr.write(f"{part}...\n")
-            out = runners[part](SIZES[part][size_name], args)
-            out["wall_s"] = round(time.perf_counter() - started, 1)
-            out["size_name"], out["seed"], out["date"] = size_name, args.seed, datetime.date.today().isoformat()
-            results["parts"][part] = out
-            if args.json:
-                print(json.dumps({"part": part, **out}))
+        with Runner(args.workers, args.scheduler):  # one pool for every part's simulated runs
+            for part in parts:
+                started = time.perf_counter()
+                sys.stderr.write(f"{part}...\n")
+                out = runners[part](SIZES[part][size_name], args)
+                out["wall_s"] = round(time.perf_counter() - started, 1)
+                out["size_name"], out["seed"], out["date"] = size_name, args.seed, datetime.date.today().isoformat()
+                results["parts"][part] = out
+                if args.json:
+                    print(json.dumps({"part": part, **out}))
     except RunnerError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

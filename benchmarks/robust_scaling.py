@@ -6,10 +6,10 @@ results (the JSON lines) must be the same every way; the benchmark checks it.
 
 Every way is timed end to end, as a user runs it (pool start-up and task pickling included; the
 cluster is started before the clock runs, as a lab's cluster is).  The machine is shared: the
-load average is printed beside the figures.  A fourth way runs the same command inside one
-``sim.runner.Runner(workers=2, preload=...)``, so its graph runs and its playback share one pool
-whose processes start (and import the rollout modules) as the command begins, as the experiment
-does once it opens that Runner itself.  Goal (issue 34): >= 1.8x with 2 workers.
+load average is printed beside the figures.  The command opens one pool for its graph runs and its
+playback (``sim.runner.shared_runner``); a fourth way runs it inside a
+``sim.runner.Runner(workers=2, preload=...)`` entered before the clock starts, which the command
+then shares: the same work without the pool's start-up.  Goal (issue 34): >= 1.8x with 2 workers.
 
     .venv/bin/python benchmarks/robust_scaling.py [--rows] [--quick]
 """

@@ -12,8 +12,9 @@ generation evaluated.  The genes per joint are mu in [0, MAX_MU], phi in [0, 2 p
 within the joint's limits (at most ``MAX_OFFSET_RAD`` either way) and the frequency multiple p in
 {1, .., MAX_MULTIPLE} (a real gene, floored); one more gene is omega_0.
 
-Each generation's trials go through ``sim.runner.run_tasks`` (``sim.cpg_trials.run_trial``); the
-generator lives in the calling process, so a seed gives the same result for any ``workers``.
+Each generation's trials go through ``sim.runner.run_tasks`` (``sim.cpg_trials.run_trial``), all
+generations on one pool (``sim.runner.shared_runner``); the generator lives in the calling
+process, so a seed gives the same result for any ``workers``.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 
 from robot.cpg import CpgMotion, Oscillator
 from sim.cpg_trials import Trial, TrialSpec, run_trial
-from sim.runner import run_tasks
+from sim.runner import run_tasks, shared_runner
 
 MAX_MU = 0.8
 MAX_OFFSET_RAD = 1.2
@@ -112,29 +113,30 @@ def evolve(robot, settings: GaSettings = GaSettings(), workers: int | None = Non
                  for g in genomes]
         return run_tasks(run_trial, specs, workers=workers, scheduler=scheduler)
 
-    trials = evaluate(population)
-    values = np.array([fitness(t) for t in trials])
-    result = GaResult(decode(population[0], robot, settings.start), trials[0], -math.inf, trials=len(trials))
-    for generation in range(settings.generations):
-        best = int(np.argmax(values))
-        if values[best] > result.fitness:
-            result.motion, result.trial, result.fitness = decode(population[best], robot, settings.start), \
-                trials[best], float(values[best])
-        result.best_per_generation.append(float(values[best]))
-        if progress is not None:
-            progress(generation + 1, float(values[best]))
-        if generation == settings.generations - 1:
-            break
-        parents = _roulette(rng, values, 2 * (settings.population - settings.elitism)).reshape(-1, 2)
-        take_first = rng.random((len(parents), len(low))) < 0.5
-        children = np.where(take_first, population[parents[:, 0]], population[parents[:, 1]])
-        children = children + rng.normal(0.0, MUTATION_SCALE, children.shape) * span
-        children[:, phase_genes] %= 2 * math.pi
-        children = np.clip(children, low, high)
-        child_trials = evaluate(children)
-        elite = np.argsort(-values, kind="stable")[:settings.elitism]
-        population = np.vstack([population[elite], children])
-        trials = [*(trials[i] for i in elite), *child_trials]
+    with shared_runner(workers, scheduler):  # one pool for every generation
+        trials = evaluate(population)
         values = np.array([fitness(t) for t in trials])
-        result.trials += len(child_trials)
-    return result
+        result = GaResult(decode(population[0], robot, settings.start), trials[0], -math.inf, trials=len(trials))
+        for generation in range(settings.generations):
+            best = int(np.argmax(values))
+            if values[best] > result.fitness:
+                result.motion, result.trial, result.fitness = decode(population[best], robot, settings.start), \
+                    trials[best], float(values[best])
+            result.best_per_generation.append(float(values[best]))
+            if progress is not None:
+                progress(generation + 1, float(values[best]))
+            if generation == settings.generations - 1:
+                break
+            parents = _roulette(rng, values, 2 * (settings.population - settings.elitism)).reshape(-1, 2)
+            take_first = rng.random((len(parents), len(low))) < 0.5
+            children = np.where(take_first, population[parents[:, 0]], population[parents[:, 1]])
+            children = children + rng.normal(0.0, MUTATION_SCALE, children.shape) * span
+            children[:, phase_genes] %= 2 * math.pi
+            children = np.clip(children, low, high)
+            child_trials = evaluate(children)
+            elite = np.argsort(-values, kind="stable")[:settings.elitism]
+            population = np.vstack([population[elite], children])
+            trials = [*(trials[i] for i in elite), *child_trials]
+            values = np.array([fitness(t) for t in trials])
+            result.trials += len(child_trials)
+        return result

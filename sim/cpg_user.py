@@ -22,8 +22,9 @@ result for longer and undoes the last touches while it falls, collides or makes 
 ``touches`` counts the touches kept; ``tried`` every
 touch tried (a person would have undone those).
 
-The trials of one round run through ``sim.runner.run_tasks``; the user's choices come from a
-seeded generator, so a seed gives the same motion however the trials run.
+The trials of one round run through ``sim.runner.run_tasks``, every round on one pool
+(``sim.runner.shared_runner``); the user's choices come from a seeded generator, so a seed gives
+the same motion however the trials run.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from robot.cpg import CpgMotion, CpgState
 from robot.cpg_touch import THETA_A, THETA_O, CpgTouch, apply_cpg_touch, touched_joint
 from robot.cpg_touch_output import apply_cpg_touch_on_output
 from sim.cpg_trials import Trial, TrialSpec, run_trial
-from sim.runner import run_tasks
+from sim.runner import run_tasks, shared_runner
 
 LONG_PRESS = 1.2 * THETA_O  # phase advance of the user's presses (rad)
 MEDIUM_PRESS = (THETA_A + THETA_O) / 2
@@ -283,41 +284,42 @@ def develop(robot, goal: Goal | str, rounds: int = 60, candidates: int = 12, pat
         specs = [TrialSpec(robot.name, m, seconds, goal.direction) for m in motions]
         return run_tasks(run_trial, specs, workers=workers, scheduler=scheduler)
 
-    trial = trials([motion], trial_s)[0]
-    dev = Development(goal, motion, trial, score(trial, goal))
-    history: list[tuple[CpgMotion, Trial, float, list[str]]] = []
-    done_rounds = 0
-    if goal.steady_first:
-        # first make it stand steady: presses and taps on the legs' pitch joints, watched for sway
-        stance = dataclasses.replace(goal, joints=STEADY_JOINTS, torso_taps=False, quick_steps=0)
-        stance_sensors = sensors_for(robot, stance)
-        dev.score = steady_score(dev.trial)
-        done_rounds = _improve(robot, dev, history,
-                               lambda: candidate_plans(robot, stance, stance_sensors, rng, candidates),
-                               trials, steady_score, trial_s, min(STEADY_ROUNDS, rounds), patience,
-                               lambda d: d.score >= -STEADY_DEG, progress, 0)
-        dev.score = score(dev.trial, goal)
-    _improve(robot, dev, history, lambda: candidate_plans(robot, goal, sensors, rng, candidates), trials,
-             lambda t: score(t, goal), trial_s, rounds - done_rounds, patience, None, progress, done_rounds)
-    # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
-    # (if every earlier state goes nowhere too, go back to the latest one that neither falls nor collides)
-    undone: list[tuple[CpgMotion, Trial, float, list[str]]] = []
-    fallback = None
-    while True:
-        long_trial = trials([dev.motion], check_s)[0]
-        safe = not (long_trial.result.fell or long_trial.colliding)
-        if safe and fallback is None:
-            fallback = (len(undone), long_trial)
-        if (safe and long_trial.speed_m_s > 0) or not history:
-            break
-        undone.append((dev.motion, dev.trial, dev.score, history[-1][3]))
-        dev.motion, dev.trial, dev.score, _ = history.pop()
-    if not (safe and long_trial.speed_m_s > 0) and fallback is not None:
-        depth, long_trial = fallback
-        while len(undone) > depth:
-            motion_, trial_, score_, texts = undone.pop()
-            history.append((dev.motion, dev.trial, dev.score, texts))
-            dev.motion, dev.trial, dev.score = motion_, trial_, score_
+    with shared_runner(workers, scheduler):  # one pool for every round and the check
+        trial = trials([motion], trial_s)[0]
+        dev = Development(goal, motion, trial, score(trial, goal))
+        history: list[tuple[CpgMotion, Trial, float, list[str]]] = []
+        done_rounds = 0
+        if goal.steady_first:
+            # first make it stand steady: presses and taps on the legs' pitch joints, watched for sway
+            stance = dataclasses.replace(goal, joints=STEADY_JOINTS, torso_taps=False, quick_steps=0)
+            stance_sensors = sensors_for(robot, stance)
+            dev.score = steady_score(dev.trial)
+            done_rounds = _improve(robot, dev, history,
+                                   lambda: candidate_plans(robot, stance, stance_sensors, rng, candidates),
+                                   trials, steady_score, trial_s, min(STEADY_ROUNDS, rounds), patience,
+                                   lambda d: d.score >= -STEADY_DEG, progress, 0)
+            dev.score = score(dev.trial, goal)
+        _improve(robot, dev, history, lambda: candidate_plans(robot, goal, sensors, rng, candidates), trials,
+                 lambda t: score(t, goal), trial_s, rounds - done_rounds, patience, None, progress, done_rounds)
+        # watch for longer; undo the last touches while the motion falls, collides or goes nowhere there
+        # (if every earlier state goes nowhere too, go back to the latest one that neither falls nor collides)
+        undone: list[tuple[CpgMotion, Trial, float, list[str]]] = []
+        fallback = None
+        while True:
+            long_trial = trials([dev.motion], check_s)[0]
+            safe = not (long_trial.result.fell or long_trial.colliding)
+            if safe and fallback is None:
+                fallback = (len(undone), long_trial)
+            if (safe and long_trial.speed_m_s > 0) or not history:
+                break
+            undone.append((dev.motion, dev.trial, dev.score, history[-1][3]))
+            dev.motion, dev.trial, dev.score, _ = history.pop()
+        if not (safe and long_trial.speed_m_s > 0) and fallback is not None:
+            depth, long_trial = fallback
+            while len(undone) > depth:
+                motion_, trial_, score_, texts = undone.pop()
+                history.append((dev.motion, dev.trial, dev.score, texts))
+                dev.motion, dev.trial, dev.score = motion_, trial_, score_
     dev.undone_at_check = len(undone)
     dev.trial = long_trial
     dev.score = score(long_trial, goal)

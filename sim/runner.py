@@ -14,7 +14,9 @@ One pool (or one Dask client) per experiment, not per call: ``with Runner(worker
 runner:`` around an experiment makes every ``run_tasks`` inside it with the same ``workers`` and
 ``scheduler`` (or given ``runner=runner``) use that one pool, whose processes start once and keep
 what they loaded (the robot, its compiled models, the motions) from one call to the next.  Without
-one, ``run_tasks`` makes a pool for its call alone.  Small tasks go to the pool in chunks (about
+one, ``run_tasks`` makes a pool for its call alone.  ``with shared_runner(workers, scheduler):``
+opens one only where none is entered yet, so an experiment run inside another (the GA inside
+``main.py experiment thesis``) uses the outer one's pool.  Small tasks go to the pool in chunks (about
 ``CHUNKS_PER_WORKER`` per worker), so a thousand short rollouts cost a few dozen round trips.
 
 The runner adds no randomness: a task carries its own seed, so the results are identical for a
@@ -24,6 +26,7 @@ given seed whichever way they run.  ``progress(done, total)`` is called as tasks
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import os
@@ -171,6 +174,14 @@ def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int | Non
     with Runner(None if scheduler else min(workers or default_workers(), max(1, len(tasks))), scheduler,
                 timeout_s) as own:
         return own.map(fn, tasks, progress, cancelled)
+
+
+def shared_runner(workers: int | None, scheduler: str | None = None,
+                  preload: Sequence[str] = ()) -> contextlib.AbstractContextManager[Runner]:
+    """For a ``with`` block around an experiment's body: the Runner already entered for ``workers``
+    and ``scheduler`` (an experiment run inside another shares its pool), else a new one."""
+    entered = Runner.entered(workers, scheduler)
+    return contextlib.nullcontext(entered) if entered is not None else Runner(workers, scheduler, preload=preload)
 
 
 def _import_modules(names: tuple[str, ...]) -> None:
