@@ -8,6 +8,8 @@ message, so there is time to read the tooltip; a whole one goes after ``SHOWN_MS
 from __future__ import annotations
 
 import time
+from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from PySide6.QtCore import QEvent, QObject
@@ -57,7 +59,7 @@ class MessageLog:
 
     def __init__(self, status_bar: QStatusBar, window: QWidget | None = None):
         self.status_bar = status_bar
-        self.messages: list[Message] = []
+        self.messages: deque[Message] = deque(maxlen=LOG_LIMIT)
         self.dialog: MessagesDialog | None = None
         self._keep = _KeepMessage(status_bar)
         if window is not None:
@@ -65,7 +67,6 @@ class MessageLog:
 
     def show(self, text: str) -> None:
         self.messages.append(Message(time.time(), text))
-        del self.messages[:-LOG_LIMIT]
         line = short_message(text)
         self.status_bar.showMessage(line, shown_ms(line))
         self.status_bar.setToolTip(text)
@@ -81,7 +82,7 @@ class MessageLog:
 
 
 class MessagesDialog(QDialog):
-    def __init__(self, messages: list[Message], parent: QWidget | None = None):
+    def __init__(self, messages: Iterable[Message], parent: QWidget | None = None):
         super().__init__(parent)
         self.setObjectName("messages_dialog")
         self.setWindowTitle("Messages")
