@@ -194,13 +194,12 @@ class RobotSession:
         """Open and connect the backend ``spec`` names (see app.core.backends); returns its name.
         BackendError when the spec is wrong or the backend cannot be made."""
         spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
-        backend = self.backend_maker(spec)()
+        backend = self._backend_maker(spec)()
         self.connect_backend(backend)
         return backend.name
 
-    def backend_maker(self, spec: BackendSpec) -> Callable[[], object]:
-        """A function making the backend ``spec`` names, to call on any thread (what it needs of
-        the session, the calibration and the motion's start, is read now)."""
+    def _backend_maker(self, spec: BackendSpec) -> Callable[[], object]:
+        """A function making the backend ``spec`` names (what it needs of the session read now)."""
         calibration = self.calibration() if spec.kind == "serial" else None
         robot, start = self.state.robot, self.state.motion.start
         return lambda: open_backend(spec, robot, start=start, calibration=calibration)
@@ -218,7 +217,7 @@ class RobotSession:
         thread and hand to ``finish_connect``; BackendError at once for a wrong spec.  A connection
         still under way is cancelled."""
         spec = parse_backend_spec(spec) if isinstance(spec, str) else spec
-        make = make_backend or self.backend_maker(spec)
+        make = make_backend or self._backend_maker(spec)
         self.cancel_connect()
         device = getattr(self.backend, "device", None)
         retired = self.detach() if device and device == spec.device else None

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.core.backends import BackendError, parse_backend_spec
+from app.core.backends import BackendError
 from app.core.state import is_keyframes
 from app.core.teaching import meanings
 from app.server.link import reply
@@ -198,31 +198,27 @@ async def _user(ctx, words):
     return reply(*result)
 
 
-def _connect_backend(editor, backend) -> tuple[str, str]:
-    if editor.playing:
-        editor.pause()
-    editor.robot_session.connect_backend(backend)
-    return ("OK", backend.name)
-
-
 async def _connect(ctx, words):
-    """The backend is opened on a worker thread (a MuJoCo model compiles, a port is opened), and
-    connected on the editor's thread."""
+    """As the window connects (app.robot_connector): the connection is made on the editor's thread
+    (``Editor.begin_connect``), the backend opened on a worker thread while the robot connected
+    meanwhile stays stoppable, swapped in on the editor's thread (``Editor.finish_connect``), and
+    the robot it replaces closed on a worker thread."""
     if len(words) != 1:
         raise CommandError("expected ZED CONNECT <backend> (model, sim[:ENV][,stand], serial:DEVICE[@BAUD], ...)")
     editor = ctx.link.editor
+    connecting, _ = await _do(ctx, lambda: editor.begin_connect(words[0]))
     try:
-        spec = parse_backend_spec(words[0])
-        make, _ = await _do(ctx, lambda: editor.robot_session.backend_maker(spec))
-        backend = await asyncio.to_thread(make)
+        safety, problem = await asyncio.to_thread(connecting.open), None
     except BackendError as exc:
-        raise CommandError(str(exc)) from None
-    try:
-        result, _ = await _do(ctx, lambda: _connect_backend(editor, backend))
-    except BaseException:
-        backend.close()
-        raise
-    return reply(*result)
+        safety, problem = None, CommandError(str(exc))
+    unused, _ = await _do(ctx, lambda: editor.finish_connect(connecting, safety))
+    if unused is not None:
+        await asyncio.to_thread(unused.close)
+    if problem is not None:
+        raise problem
+    if safety is None or unused is safety:
+        raise CommandError(f"connecting {connecting.spec} was cancelled")
+    return reply("OK", safety.backend.name)
 
 
 def editor_parser() -> CommandParser:
