@@ -776,7 +776,7 @@ class LocalMeaning:
             return self._push.empty_answer(touch, context[: self.n_joints])
         out = np.zeros(self.n_joints)
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
-        push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None and self._count else None
+        push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None else None
         push_weight, pushed = push if push is not None else (0.0, None)
         for part in parts:
             answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior,
@@ -788,7 +788,7 @@ class LocalMeaning:
             out += answer
         if push is not None:  # faces never taught
             out += push_weight * pushed[uncovered & ~self._seen].sum(axis=0)
-        if by_ridge.any() and self._count:
+        if by_ridge.any():
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
             untrusted = float(np.prod([1 - part.share for part in parts]))  # 1 when nothing taught covers it
