@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from sim.runner import Cancelled, Runner, RunnerError, run_tasks
+from sim.runner import Cancelled, Runner, RunnerError, run_tasks, shared_runner
 
 
 def draw(seed: int) -> float:
@@ -82,3 +82,11 @@ def test_a_preloading_runner_starts_its_workers_on_entering_and_gives_the_same_r
     with Runner(workers=2, preload=["numpy"]) as runner:
         assert runner.map(draw, SEEDS) == EXPECTED
         assert os.getpid() not in set(runner.map(pid, SEEDS))
+
+
+def test_shared_runner_uses_the_runner_entered_for_the_same_workers_else_opens_its_own():
+    with Runner(workers=2) as outer, shared_runner(2) as inner:
+        assert inner is outer
+    with shared_runner(2) as own:
+        assert isinstance(own, Runner) and Runner.entered(2, None) is own
+    assert Runner.entered(2, None) is None
