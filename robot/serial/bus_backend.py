@@ -25,13 +25,15 @@ from robot.serial.port_backend import INPUT_ERRORS, PortBackend, drop_input
 
 class BusServoBackend(PortBackend):
     """Subclasses give ``protocol`` and implement ``_bus(port)``, ``_model(bus, id)``,
-    ``_torque(bus, id, on)``, ``_write_goals(bus, ticks_by_id, duration_s)``, ``_read_ticks(bus)``
-    and the tick conversions ``_to_ticks`` / ``_from_ticks``."""
+    ``_torque(bus, id, on)``, ``_torque_is_on(bus, id)``, ``_write_goals(bus, ticks_by_id,
+    duration_s)`` and ``_read_ticks(bus)``; ticks are converted by ``robot.serial.ticks`` around
+    ``center`` (None: half a turn)."""
 
     capabilities = frozenset({"power"})
     protocol = ""  # for messages
     kind = ""  # robot.toml [hardware] protocol
     native_ticks = 4096  # ticks per turn when robot.toml is written for another bus
+    center: int | None = None  # the tick of 0 rad (after the offset); None: half a turn
     servo_ramps = False
 
     def __init__(self, robot: RobotModel, device: str, baud: int, timeout_s: float, cycle_s: float,
@@ -67,16 +69,16 @@ class BusServoBackend(PortBackend):
     def _read_ticks(self, bus) -> dict[int, int]:
         raise NotImplementedError
 
-    def _to_ticks(self, angle_rad: float, servo) -> int:
-        raise NotImplementedError
-
-    def _from_ticks(self, ticks: int, servo) -> float:
-        raise NotImplementedError
-
     def _report(self, bus) -> None:
         """After a good cycle: report what the servos flagged (fault bits), if the protocol has any."""
 
     # -- the cycle -----------------------------------------------------------------------------
+
+    def _to_ticks(self, angle_rad: float, servo) -> int:
+        return servo_ticks.to_ticks(angle_rad, servo, self.ticks, self.center)
+
+    def _from_ticks(self, ticks: int, servo) -> float:
+        return servo_ticks.from_ticks(ticks, servo, self.ticks, self.center)
 
     def _goal(self, now: float) -> tuple[np.ndarray, float] | None:
         """The goal to write now and the time the servo has to reach it (host ramp: 0)."""

@@ -37,9 +37,3 @@ class DynamixelBackend(BusServoBackend):
 
     def _read_ticks(self, bus) -> dict[int, int]:
         return bus.read_positions(self.ids)
-
-    def _to_ticks(self, angle_rad: float, servo) -> int:
-        return dx.to_ticks(angle_rad, servo, self.ticks)
-
-    def _from_ticks(self, ticks: int, servo) -> float:
-        return dx.from_ticks(ticks, servo, self.ticks)

@@ -13,7 +13,6 @@ import numpy as np
 
 from robot.model import RobotModel
 from robot.serial import feetech as ft
-from robot.serial import ticks as servo_ticks
 from robot.serial.bus_backend import BusServoBackend
 from robot.serial.errors import MalformedReply, RobotRefused
 
@@ -76,9 +75,3 @@ class FeetechBackend(BusServoBackend):
             self._reported_faults = dict(bus.faults)
             if bus.faults:
                 self._fail(RobotRefused("; ".join(f"servo {i}: {ft.faults(bits)}" for i, bits in bus.faults.items())))
-
-    def _to_ticks(self, angle_rad: float, servo) -> int:
-        return servo_ticks.to_ticks(angle_rad, servo, self.ticks)
-
-    def _from_ticks(self, ticks: int, servo) -> float:
-        return servo_ticks.from_ticks(ticks, servo, self.ticks)

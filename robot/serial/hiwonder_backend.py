@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from robot.model import RobotModel
 from robot.serial import hiwonder as hw
-from robot.serial import ticks as servo_ticks
 from robot.serial.bus_backend import BusServoBackend
 from robot.serial.errors import MalformedReply
 
@@ -20,6 +19,7 @@ class HiwonderBackend(BusServoBackend):
     protocol = "Hiwonder"
     kind = "hiwonder"
     native_ticks = hw.TICKS_PER_TURN
+    center = hw.CENTER
     servo_ramps = True
 
     def __init__(self, robot: RobotModel, device: str, baud: int = 115_200, timeout_s: float = 0.05,
@@ -47,9 +47,3 @@ class HiwonderBackend(BusServoBackend):
 
     def _read_ticks(self, bus) -> dict[int, int]:
         return {servo_id: bus.position(servo_id) for servo_id in self.ids}
-
-    def _to_ticks(self, angle_rad: float, servo) -> int:
-        return servo_ticks.to_ticks(angle_rad, servo, self.ticks, hw.CENTER)
-
-    def _from_ticks(self, ticks: int, servo) -> float:
-        return servo_ticks.from_ticks(ticks, servo, self.ticks, hw.CENTER)
