@@ -13,9 +13,10 @@ method: actions by touch over actions by sliders for the same edits after 150 an
 teaching, against one drag per joint each edit changed), taught meanings per touch in the last
 third (and the share of those answered by a picked alternative), taught meanings until the probe
 error halves ("-": never), and the final probe error (degrees).  ``default+picks`` is ``default``
-with the user looking at its ``PICKS`` ranked alternatives before the sliders; ``perfect`` answers
-every touch with what the teacher means: the fewest actions by touch the teacher's habits allow,
-whatever the interpreter.  Means over the seeds.
+with the user looking at its ranked alternatives, as many as the editor offers
+(``app.core.teaching.ALTERNATIVES``), before the sliders; ``perfect`` answers every touch with
+what the teacher means: the fewest actions by touch the teacher's habits allow, whatever the
+interpreter.  Means over the seeds.
 """
 
 from __future__ import annotations
@@ -32,18 +33,18 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from app.core.teaching import ALTERNATIVES  # noqa: E402
 from app.experiment_cmd import positive  # noqa: E402
 from interpret.compared_sessions import action_session, robot_of, teachers  # noqa: E402
 from sim.runner import run_tasks  # noqa: E402
 
 METHODS = ("kernel", "ridge", "nadaraya-watson", "default", "default+picks", "perfect")
-PICKS = 3
 LENGTHS = (150, 300)
 
 
 def _task(spec, name, seed, label, edits, n_probes) -> tuple:
     """interpret.compared_sessions.action_session's task for method ``label`` (scored every 10 touches)."""
-    method, picks = ("default", PICKS) if label == "default+picks" else (label, 0)
+    method, picks = ("default", ALTERNATIVES) if label == "default+picks" else (label, 0)
     return spec, name, seed, method, edits, n_probes, 10, picks
 
 
