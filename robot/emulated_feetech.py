@@ -62,16 +62,6 @@ def sts3215_items(servo_id: int, baud_code: int) -> list[Item]:
     ]
 
 
-def _sm(value: int, sign_bit: int) -> int:
-    """A signed value as a sign-and-magnitude raw word."""
-    return min(abs(value), (1 << sign_bit) - 1) | ((1 << sign_bit) if value < 0 else 0)
-
-
-def _from_sm(raw: int, sign_bit: int) -> int:
-    magnitude = raw & ((1 << sign_bit) - 1)
-    return -magnitude if raw & (1 << sign_bit) else magnitude
-
-
 class FeetechResponder:
     """The emulated robot's joints as STS3215 servos; one instance per bus."""
 
@@ -99,14 +89,14 @@ class FeetechResponder:
 
     def _refresh(self, joint: int) -> None:
         robot, table = self.robot, self.tables[joint]
-        offset = _from_sm(table.get("offset"), 11)
-        table.set("present_position", _sm(self._raw(joint, robot.position[joint]) - offset, 15))
+        offset = ft.from_sign_magnitude(table.get("offset"), 11)
+        table.set("present_position", ft.sign_magnitude(self._raw(joint, robot.position[joint]) - offset, 15))
         table.set("torque_enable", int(robot.powered[joint]))
         gap = robot.target[joint] - robot.position[joint]
         moving = bool(robot.powered[joint]) and abs(gap) * STEPS_PER_TURN / (2 * math.pi) >= 1
         table.set("moving", int(moving))
         steps_s = round(robot.speed_rad_s[joint] * STEPS_PER_TURN / (2 * math.pi)) if moving else 0
-        table.set("present_speed", _sm(steps_s if gap >= 0 else -steps_s, 15))
+        table.set("present_speed", ft.sign_magnitude(steps_s if gap >= 0 else -steps_s, 15))
         table.set("status", self.faults[joint])
 
     def _applied(self, joint: int, names: set[str]) -> None:
@@ -114,7 +104,7 @@ class FeetechResponder:
         if "torque_enable" in names:
             value = table.get("torque_enable")
             if value == 128:  # this position becomes the middle: 2048
-                table.set("offset", _sm(self._raw(joint, robot.position[joint]) - 2048, 11))
+                table.set("offset", ft.sign_magnitude(self._raw(joint, robot.position[joint]) - 2048, 11))
                 value = int(robot.powered[joint])
                 table.set("torque_enable", value)
             robot.powered[joint] = bool(value)
@@ -123,12 +113,12 @@ class FeetechResponder:
             table.set("goal_position", table.get("present_position"))
         if names & {"goal_position", "goal_time", "goal_speed"} and robot.powered[joint]:
             low, high = table.get("min_angle_limit"), table.get("max_angle_limit")
-            position = _from_sm(table.get("goal_position"), 15)
+            position = ft.from_sign_magnitude(table.get("goal_position"), 15)
             if low < high:  # equal limits: wheel mode, no position control
                 position = min(max(position, low), high)
-            raw = position + _from_sm(table.get("offset"), 11)
+            raw = position + ft.from_sign_magnitude(table.get("offset"), 11)
             angle = robot.set_goal(joint, servo_ticks.from_ticks(raw, self.servos[joint], self.ticks))
-            speed = abs(_from_sm(table.get("goal_speed"), 15)) * 2 * math.pi / STEPS_PER_TURN
+            speed = abs(ft.from_sign_magnitude(table.get("goal_speed"), 15)) * 2 * math.pi / STEPS_PER_TURN
             time_s = table.get("goal_time") / 1000
             if speed > 0:
                 robot.speed_rad_s[joint] = min(speed, FULL_SPEED_RAD_S)

@@ -110,17 +110,25 @@ def torque(servo_id: int, on: bool) -> bytes:
     return write(servo_id, TORQUE_ENABLE, bytes([1 if on else 0]))
 
 
+def sign_magnitude(value: int, sign_bit: int = 15) -> int:
+    """A signed value as the servo's raw number: the magnitude (capped) below ``sign_bit``, the
+    sign in it."""
+    magnitude = min(abs(int(value)), (1 << sign_bit) - 1)
+    return magnitude | ((1 << sign_bit) if value < 0 else 0)
+
+
+def from_sign_magnitude(raw: int, sign_bit: int = 15) -> int:
+    magnitude = raw & ((1 << sign_bit) - 1)
+    return -magnitude if raw & (1 << sign_bit) else magnitude
+
+
 def word(value: int, sign_bit: int = 15, big_endian: bool = False) -> bytes:
     """A signed value as the servo's sign-and-magnitude 16-bit word."""
-    magnitude = min(abs(int(value)), (1 << sign_bit) - 1)
-    raw = magnitude | ((1 << sign_bit) if value < 0 else 0)
-    return raw.to_bytes(2, "big" if big_endian else "little")
+    return sign_magnitude(value, sign_bit).to_bytes(2, "big" if big_endian else "little")
 
 
 def from_word(data: bytes, sign_bit: int = 15, big_endian: bool = False) -> int:
-    raw = int.from_bytes(data[:2], "big" if big_endian else "little")
-    magnitude = raw & ((1 << sign_bit) - 1)
-    return -magnitude if raw & (1 << sign_bit) else magnitude
+    return from_sign_magnitude(int.from_bytes(data[:2], "big" if big_endian else "little"), sign_bit)
 
 
 def goal(position: int, speed: int = 0, time_ms: int = 0, big_endian: bool = False) -> bytes:
