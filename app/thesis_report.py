@@ -11,7 +11,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from app.experiment_cpg import THESIS as THESIS_CPG
 from robot.atomic import write_atomic
+from sim.chemotaxis_experiment import OPEN_LOOP, THESIS_MEAN_DISTANCE_M
+from sim.thesis_robust import THESIS_GRAPH, THESIS_ROLL_VARIANCE_RAD2
 
 
 def _fmt(value, digits: int = 2) -> str:
@@ -41,8 +44,9 @@ def robust_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.1.4 Motion graph: the keyframe crawl, open loop and replayed from its graph", "",
              f"Command: {_command(size, 'robust', out['wall_s'])}. Graph from {out['graph_runs']} plain "
-             f"open-loop runs of {s['graph_duration_s']:g} s on the flat floor (thesis: 100): {out['nodes']} nodes, "
-             f"{out['edges']} edges (thesis: 66 and 158). Runs of {s['duration_s']:g} s (thesis: 4 minutes), "
+             f"open-loop runs of {s['graph_duration_s']:g} s on the flat floor (thesis: {THESIS_GRAPH['runs']}): "
+             f"{out['nodes']} nodes, {out['edges']} edges (thesis: {THESIS_GRAPH['nodes']} and "
+             f"{THESIS_GRAPH['edges']}). Runs of {s['duration_s']:g} s (thesis: 4 minutes), "
              f"{s['runs']} per player and condition ({s['noisy_runs']} with noise; thesis: 30), speed = the mean "
              f"of v(t) over T = 4 s of the centre of mass, as 6.1.4 defines it.", "",
              *_table_head("condition", "thesis open / graph cm/s", "thesis ratio", "ours open loop",
@@ -58,8 +62,9 @@ def robust_section(out: dict, size: str) -> list[str]:
             f"{r['open_loop_falls']} / {r['literal_graph_falls']} / {r['improved_graph_falls']} |")
     flat = next((r for r in out["rows"] if r["condition"] == "flat"), None)
     if flat:
-        lines += ["", f"Roll variance on the flat floor (6.1.4.1), rad^2: thesis 0.0084 open loop, 0.0047 graph; "
-                      f"ours {_fmt(flat['open_loop_roll_var_rad2'], 4)} open loop, "
+        thesis_open, thesis_graph = THESIS_ROLL_VARIANCE_RAD2
+        lines += ["", f"Roll variance on the flat floor (6.1.4.1), rad^2: thesis {thesis_open:g} open loop, "
+                      f"{thesis_graph:g} graph; ours {_fmt(flat['open_loop_roll_var_rad2'], 4)} open loop, "
                       f"{_fmt(flat['literal_graph_roll_var_rad2'], 4)} as written, "
                       f"{_fmt(flat['improved_graph_roll_var_rad2'], 4)} improved."]
     if out.get("variants"):
@@ -90,10 +95,6 @@ def robust_section(out: dict, size: str) -> list[str]:
     return lines
 
 
-THESIS_CHEMOTAXIS = {("flat", "open_loop"): 5.40, ("rough", "open_loop"): 1.16, ("flat", "v2"): 3.76,
-                     ("rough", "v2"): 2.07}
-
-
 def chemotaxis_section(out: dict, size: str) -> list[str]:
     s = out["size"]
     lines = ["## 6.2.7 Chemotaxis on the humanoid: the touch-made CPG crawl at a 3 ms tick", "",
@@ -107,10 +108,8 @@ def chemotaxis_section(out: dict, size: str) -> list[str]:
                           "thesis / open loop")]
     open_loop = {r["env"]: r["mean_distance_m"] for r in out["rows"] if r["player"] == "open_loop"}
     for r in out["rows"]:
-        thesis = None
-        if r["player"] == "open_loop" or (r["k"] == 6 and r["eta"] == 0.005):
-            thesis = THESIS_CHEMOTAXIS.get((r["env"], r["player"]))
-        thesis_open = THESIS_CHEMOTAXIS[(r["env"], "open_loop")]
+        thesis = THESIS_MEAN_DISTANCE_M.get((r["env"], r["player"], r["k"], r["eta"]))
+        thesis_open = THESIS_MEAN_DISTANCE_M[(r["env"], OPEN_LOOP, None, None)]
         eta = "-" if r["eta"] is None else f"{r['eta']:g}"
         lines.append(f"| {r['env']} | {r['player']} | {'-' if r['k'] is None else r['k']} | {eta} | "
                      f"{_fmt(r['mean_distance_m'], 3)} | {_ratio(r['mean_distance_m'], open_loop.get(r['env']))} | "
@@ -198,12 +197,15 @@ def cpg_section(out: dict, size: str) -> list[str]:
              + f". Every trial through the collision prevention of 5.4; each crawl measured over {s['check_s']:g} s.",
              "", *_table_head("crawl", "touches", "speed cm/s", "roll range deg", "pitch range deg", "fell",
                               "would collide without prevention", "thesis roll / pitch")]
-    thesis = {"ga": "34.7 / 23.9"}
+    ga, touch = THESIS_CPG["ga"], THESIS_CPG["touch"]
+    thesis = {"ga": f"{ga['roll_range_deg']:g} / {ga['pitch_range_deg']:g}"}
+    by_hand = (f"{touch['roll_range_deg']:g} / {touch['pitch_range_deg']:g} (a person, {touch['touches']} "
+               "touches)")
     for r in out["rows"]:
         lines.append(f"| {r['maker']} | {r['touches']} | {_fmt(r['speed_cm_s'])} | {_fmt(r['roll_range_deg'], 1)} | "
                      f"{_fmt(r['pitch_range_deg'], 1)} | {'yes' if r['fell'] else 'no'} | "
                      f"{'yes' if r['colliding_without_prevention'] else 'no'} | "
-                     f"{thesis.get(r['maker'], '15.4 / 14.5 (a person, 120 touches)')} |")
+                     f"{thesis.get(r['maker'], by_hand)} |")
     touch = [r for r in out["rows"] if r["maker"] != "ga"]
     if touch and all(r["speed_cm_s"] < 0.5 for r in touch):
         lines += ["", "At this size the simulated users kept few touches and their crawls barely move (the sample "
