@@ -240,12 +240,6 @@ def table3_1_section(out: dict, size: str) -> list[str]:
         lines += ["", f"Ours, the {teacher} teacher ({result['sessions']} sessions):", ""]
         if "error" in result:
             lines.append(f"The analysis failed: `{result['error']}`.")
-            if "argmax of an empty sequence" in result["error"]:
-                lines.append("(Its C4.5 tree, interpret/analysis/tree.py, splits at the midpoint of two "
-                             "neighbouring values; for two values one float apart the midpoint rounds onto the "
-                             "upper one, the split leaves a branch empty and the branch's majority fails. The "
-                             "threshold should be the lower value there; interpret/ is not this report's to "
-                             "change.)")
             continue
         lines += _table_head("train", "test", "ridge", "kernel", "kernel better")
         lines += [f"| {r['train']} | {r['test']} | {r['ridge']:.4f} | {r['kernel']:.4f} | "
