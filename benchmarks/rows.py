@@ -13,6 +13,8 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
+from benchmarks.timing import median_s  # noqa: F401 (benchmarks/store.py imports it from here)
+
 
 @dataclass(frozen=True)
 class Row:
@@ -34,17 +36,6 @@ def emit(row: Row, as_rows: bool) -> None:
           f"{row.ratio_is} {row.ratio:.3g} (goal {row.goal})")
     if as_rows:
         print("ROW " + json.dumps(asdict(row)), flush=True)
-
-
-def median_s(call: Callable[[], object], repeat: int) -> tuple[float, object]:
-    """(median wall time in s of ``repeat`` calls after one warm-up call, the last result)."""
-    result = call()
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = call()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples), result
 
 
 def paired_median_s(ours: Callable[[], object], baseline: Callable[[], object], repeat: int
