@@ -34,6 +34,7 @@ import numpy as np
 
 from robot.description import ServoSpec
 from robot.model import RobotModel
+from robot.serial import ticks as servo_ticks
 from robot.servo_toml import write_servos
 
 WIGGLE_RAD = math.radians(8)
@@ -171,14 +172,12 @@ class ServoSetup:
             specs[joint] = ServoSpec(joint, servo_id, float(offset), direction)
         return specs
 
-    def _joint_angle(self, spec: ServoSpec, ticks: int) -> float:
-        return spec.direction * (self._rad(ticks - self.bus.center) - spec.offset_rad)
-
     def read_limits(self) -> dict[str, tuple[float, float]]:
         """Each set-up joint's limits in the servo, as model angles (low, high)."""
         out = {}
         for joint, spec in self.servo_specs().items():
-            a, b = (self._joint_angle(spec, t) for t in self.bus.limits(spec.id))
+            a, b = (servo_ticks.from_ticks(t, spec, self.bus.ticks_per_turn, self.bus.center)
+                    for t in self.bus.limits(spec.id))
             out[joint] = (min(a, b), max(a, b))
         return out
 
@@ -187,7 +186,7 @@ class ServoSetup:
         written = {}
         for joint, spec in self.servo_specs().items():
             k = self.robot.joint_index[joint]
-            ends = [self.bus.center + self._ticks(spec.direction * a + spec.offset_rad)
+            ends = [servo_ticks.to_ticks(a, spec, self.bus.ticks_per_turn, self.bus.center)
                     for a in (self.robot.lower_rad[k], self.robot.upper_rad[k])]
             low, high = max(0, min(ends)), min(self.bus.max_ticks, max(ends))
             self.bus.set_limits(spec.id, low, high)
