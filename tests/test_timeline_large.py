@@ -11,7 +11,8 @@ from PySide6.QtWidgets import QApplication
 
 from gui_helpers import FakeClock, make_window
 from robot.motion import Keyframe, KeyframeMotion
-from widgets.timeline import CURVE_VIEW_SAMPLES_PER_PX, SNAP_PX
+from widgets.timeline import SNAP_PX
+from widgets.timeline_times import CURVE_VIEW_SAMPLES_PER_PX
 
 KEYFRAMES = 20_000
 

@@ -29,12 +29,10 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 from app.core.editor import Editor
 from app.core.state import is_keyframes
 from widgets.cpg_timeline import CpgPeriodView
+from widgets.timeline_times import CURVE_KEYFRAMES_MAX, curve_times, first_per_column, in_view, nearest
 
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
-CURVE_POINTS = 600  # samples of each curve between the keyframes (the keyframes are added)
-CURVE_KEYFRAMES_MAX = 2000  # motions with more keyframes are sampled across the view only, again on zoom/pan
-CURVE_VIEW_SAMPLES_PER_PX = 2  # the samples of such a motion's curves per pixel of the view
 CURVE_SAMPLES_PER_PX = 1.0  # curves denser than this on screen are downsampled (peak: a min and a max per pixel)
 MAX_LABELS = 150  # more keyframes than this are drawn without labels
 LABEL_GAP_PX = 8
@@ -205,37 +203,23 @@ class Timeline(QWidget):
         return float(x0), float(x1), float(self.plot.getViewBox().width())
 
     def curve_times(self) -> np.ndarray:
-        """Where the curves are sampled: CURVE_POINTS across the motion and every keyframe; for a
-        motion of more than CURVE_KEYFRAMES_MAX keyframes, CURVE_VIEW_SAMPLES_PER_PX per pixel
-        across the view (sampled again after a zoom or pan), with the keyframes in view while there
-        are no more than that, so the cost follows pixels, not keyframes."""
+        """Where the curves are sampled (widgets.timeline_times.curve_times): across the motion, or
+        for a motion of more than CURVE_KEYFRAMES_MAX keyframes across the view, again after a
+        zoom or pan."""
         end = max(self.state.motion.duration_s, 1e-3)
         keys = self._times[self._times <= end]
-        if len(keys) <= CURVE_KEYFRAMES_MAX:
-            self._sampled_view = None
-            return np.union1d(np.linspace(0.0, end, CURVE_POINTS), keys)
-        self._sampled_view = x0, x1, width = self._view_key()
-        start, stop = max(0.0, x0), min(end, x1)
-        if stop <= start:
-            return np.array([start])
-        shown = keys[(keys >= start) & (keys <= stop)]
-        uniform = np.linspace(start, stop, max(2, int(CURVE_VIEW_SAMPLES_PER_PX * width)))
-        return np.union1d(uniform, shown) if len(shown) <= CURVE_KEYFRAMES_MAX else uniform
+        self._sampled_view = None if len(keys) <= CURVE_KEYFRAMES_MAX else self._view_key()
+        return curve_times(keys, end, self._sampled_view)
 
     def _times_in_view(self) -> np.ndarray:
         (x0, x1), _ = self.plot.getViewBox().viewRange()
-        low, high = np.searchsorted(self._times, x0, side="left"), np.searchsorted(self._times, x1, side="right")
-        return self._times[low:high]
+        return in_view(self._times, x0, x1)
 
     def line_times(self) -> np.ndarray:
         """The times a keyframe line is drawn at: the keyframes in view, the first of each pixel
         column (so never more lines than the view is pixels wide)."""
         (x0, _), _ = self.plot.getViewBox().viewRange()
-        shown = self._times_in_view()
-        if len(shown) > 1:
-            column = np.floor((shown - x0) / self._pixel_s())
-            shown = shown[np.r_[True, column[1:] != column[:-1]]]  # the times are sorted: columns too
-        return shown
+        return first_per_column(self._times_in_view(), x0, self._pixel_s())
 
     def drawn_line_count(self) -> int:
         """How many keyframe lines are drawn (for tests: bounded by the view's width)."""
@@ -361,9 +345,7 @@ class Timeline(QWidget):
         """The keyframe within SNAP_PX pixels of time ``t``, or None."""
         if not len(self._times):
             return None
-        right = int(np.searchsorted(self._times, t))  # the times are sorted
-        index = min((k for k in (right - 1, right) if 0 <= k < len(self._times)),
-                    key=lambda k: abs(self._times[k] - t))
+        index = nearest(self._times, t)
         return index if abs(self._times[index] - t) <= SNAP_PX * self._pixel_s() else None
 
     def snap(self, t: float) -> float:
