@@ -11,7 +11,7 @@ positions and speeds, bit 10 for the load), not two's complement.
 
 The status byte carries the servo's fault bits (``FAULTS``); a status with faults still carries
 its data.  STS/SMS servos answer SYNC READ (one status per id, in the packet's order); SCS servos
-do not, so ``FeetechBus.read_positions`` reads them one by one.
+do not, so ``FeetechBus.read_words`` reads them one by one.
 """
 
 from __future__ import annotations
@@ -163,16 +163,10 @@ class FeetechBus(PacketBus):
                                  f"found {len(data)}")
         return data
 
-    def read_words(self, ids: list[int], address: int, sync: bool = True) -> dict[int, int]:
-        """The signed word at ``address`` of each of ``ids``: one SYNC READ (``sync``) or a READ each."""
-        if not sync:
-            return {i: from_word(self.read(i, address, 2), 15, self.big_endian) for i in ids}
-        statuses = self.send(sync_read(address, 2, ids), ids)
-        for status in statuses.values():
-            if len(status.parameters) != 2:
-                raise MalformedReply(f"servo {status.servo_id}: expected 2 bytes from address {address}, "
-                                     f"found {len(status.parameters)}")
-        return {i: from_word(s.parameters, 15, self.big_endian) for i, s in statuses.items()}
+    def read_words(self, ids: list[int], address: int) -> dict[int, int]:
+        """The signed word at ``address`` of each of ``ids``, a READ each (for SCS servos, which
+        have no SYNC READ)."""
+        return {i: from_word(self.read(i, address, 2), 15, self.big_endian) for i in ids}
 
     def model(self, servo_id: int) -> int:
         """PING, then the model number (as the FEETECH SDK's ping does)."""

@@ -57,7 +57,7 @@ class FeetechBackend(BusServoBackend):
 
     def _read_ticks(self, bus) -> dict[int, int]:
         if self.big_endian:
-            return bus.read_words(self.ids, ft.PRESENT_POSITION, sync=False)
+            return bus.read_words(self.ids, ft.PRESENT_POSITION)
         statuses = bus.send(ft.sync_read(ft.PRESENT_POSITION, 6, self.ids), self.ids)
         ticks = {}
         for joint, servo_id in enumerate(self.ids):
