@@ -202,11 +202,23 @@ async def _connect(ctx, words):
     """As the window connects (app.robot_connector): the connection is made on the editor's thread
     (``Editor.begin_connect``), the backend opened on a worker thread while the robot connected
     meanwhile stays stoppable, swapped in on the editor's thread (``Editor.finish_connect``), and
-    the robot it replaces closed on a worker thread."""
+    the robot it replaces closed on a worker thread.  A command cancelled meanwhile (the client
+    went, or K) cancels the connection, which still ends: what it opened is closed, never used."""
     if len(words) != 1:
         raise CommandError("expected ZED CONNECT <backend> (model, sim[:ENV][,stand], serial:DEVICE[@BAUD], ...)")
     editor = ctx.link.editor
     connecting, _ = await _do(ctx, lambda: editor.begin_connect(words[0]))
+    swap = asyncio.create_task(_open_and_swap(ctx, connecting))
+    try:
+        return await asyncio.shield(swap)
+    except asyncio.CancelledError:
+        connecting.cancelled.set()
+        swap.add_done_callback(lambda task: task.cancelled() or task.exception())  # nobody waits for its reply
+        raise
+
+
+async def _open_and_swap(ctx, connecting) -> bytes:
+    editor = ctx.link.editor
     try:
         safety, problem = await asyncio.to_thread(connecting.open), None
     except BackendError as exc:
