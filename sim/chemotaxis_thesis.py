@@ -18,10 +18,10 @@ import numpy as np
 
 from sim.chemotaxis import CONTROL_TICK_S
 from sim.environment import Environment
+from sim.run import FALL_TILT_DEG, tilt_deg
 
 PHYSICS_STEP_S = 0.001
 SETTLE_S = 0.5
-FALL_TILT_DEG = 60.0
 
 
 class TabulatedMotion:
@@ -106,7 +106,7 @@ def chemotaxis_run(task: ChemotaxisTask) -> ChemotaxisRun:
     for _ in range(round(SETTLE_S / sim.timestep_s / steps)):
         sim.step(steps)
     start_xy = sim.base_qpos()[:2].copy()
-    up0 = sim.data.xmat[sim.torso].reshape(3, 3)[:, 2].copy()
+    rotation0 = sim.data.xmat[sim.torso].reshape(3, 3).copy()
     fell = False
     for k in range(round(task.duration_s / CONTROL_TICK_S)):
         t = k * CONTROL_TICK_S
@@ -114,7 +114,6 @@ def chemotaxis_run(task: ChemotaxisTask) -> ChemotaxisRun:
         sim.set_targets(target)
         sim.step(steps)
         if not fell and k % 10 == 0:
-            up = sim.data.xmat[sim.torso].reshape(3, 3)[:, 2]
-            fell = math.degrees(math.acos(max(-1.0, min(1.0, float(up @ up0))))) > FALL_TILT_DEG
+            fell = bool(tilt_deg(rotation0.T @ sim.data.xmat[sim.torso].reshape(3, 3)) > FALL_TILT_DEG)
     moved = sim.base_qpos()[:2] - start_xy
     return ChemotaxisRun(float(np.linalg.norm(moved)), float(moved[0]), fell)
