@@ -61,15 +61,16 @@ def recorded_rollout(task: RolloutTask) -> RecordedRun:
     sim, policy, start = prepared(task)
     times, postures, touch, commands, inclinations = [], [], [], [], []
     push = getattr(task, "start_push_m_s", 0.0)
-    pushed = [push <= 0]
+    pushed = push <= 0
 
     # the servo target of the motion itself at the recorded time, without the noise that makes
     # the runs differ: a node's command is then the motion's, not one run's noisy draw frozen in
     nominal = getattr(policy, "policy", policy)
 
     def record(simulation, t):
-        if not pushed[0]:
-            pushed[0] = True
+        nonlocal pushed
+        if not pushed:
+            pushed = True
             simulation.data.qvel[:2] += np.random.default_rng([task.seed, 614]).normal(0.0, push, 2)
         motion_time = policy.playback_time(t)
         times.append(motion_time)

@@ -47,14 +47,15 @@ def thesis_rollout(task: RolloutTask) -> ThesisRun:
     """Run ``task`` and measure it as 6.1.4 does (module docstring)."""
     sim, policy, start = prepared(task)
     com, rolls = [], []
-    reference: list[np.ndarray] = []
+    reference: np.ndarray | None = None  # the torso's orientation after the first tick
 
     def record(simulation, _t):
+        nonlocal reference
         com.append(simulation.data.subtree_com[simulation.torso].copy())
         rotation = simulation.data.xmat[simulation.torso].reshape(3, 3)
-        if not reference:
-            reference.append(rotation.copy())
-        relative = reference[0].T @ rotation
+        if reference is None:
+            reference = rotation.copy()
+        relative = reference.T @ rotation
         rolls.append(np.arctan2(relative[2, 1], relative[2, 2]))
 
     steps = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))
