@@ -43,16 +43,8 @@ class FileJob(WorkerJob):
 
     def finish(self, result: object, error: Exception | None) -> None:
         """Done with ``result`` or ``error`` (by the worker, or for a job made of other jobs)."""
-        self.done, self.ok, self.result, self.error = True, error is None, result, error
-        callbacks = self._take_callbacks()
-        raised: Exception | None = None
-        for callback in callbacks:  # every one runs (a waiter among them), the first error is raised after
-            try:
-                callback(self)
-            except Exception as exc:  # raised again below
-                raised = raised or exc
-        if raised is not None:
-            raise raised
+        self.result, self.error = result, error
+        self._finished(error is None)
 
 
 class FileWorker(QObject):

@@ -36,9 +36,8 @@ class ConnectJob(WorkerJob):
         return super().wait(timeout_s)
 
     def finish(self, ok: bool, error: str) -> None:
-        self.done, self.ok, self.error = True, ok, error
-        for callback in self._take_callbacks():
-            callback(self)
+        self.error = error
+        self._finished(ok)
 
 
 class RobotConnector(QObject):

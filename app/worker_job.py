@@ -1,6 +1,6 @@
 """A job handed to a GUI-side worker thread (``app.file_worker``, ``app.robot_connector``): it is
 ``done`` once its result is back on the GUI thread, and callbacks wait for that.  Subclasses say
-what a result is and how ``finish`` hands it to the callbacks.
+what a result is; their ``finish`` keeps it and calls ``_finished``.
 """
 
 from __future__ import annotations
@@ -37,7 +37,16 @@ class WorkerJob:
             loop.exec()
         return self.ok
 
-    def _take_callbacks(self) -> list[Callable[[Self], None]]:
-        """The callbacks waiting, handed over once (the job is done: later ones run at once)."""
+    def _finished(self, ok: bool) -> None:
+        """Done (``ok``: it succeeded): every callback waiting runs once, a waiter among them, even
+        when one raises; the first error is raised after.  Later callbacks run at once."""
+        self.done, self.ok = True, ok
         callbacks, self._then = self._then, []
-        return callbacks
+        raised: Exception | None = None
+        for callback in callbacks:
+            try:
+                callback(self)
+            except Exception as exc:  # raised again below
+                raised = raised or exc
+        if raised is not None:
+            raise raised
