@@ -354,3 +354,32 @@ def test_user_and_connect_load_and_open_off_the_editor_thread_and_still_work():
         with pytest.raises(ServerError, match="nosuch"):
             client.editor("CONNECT", "nosuch:thing")
         assert client.call("D", "JR", 0)[0] == "JR"
+
+
+
+class ClosingBackend(RecordingBackend):
+    closed = False
+
+    def close(self) -> None:
+        self.closed = True
+        super().close()
+
+
+def test_a_connect_killed_while_the_backend_opens_closes_what_it_opened():
+    with serving() as (server, backend), client_of(server) as client:
+        session, opening, release, made = server.editor.robot_session, threading.Event(), threading.Event(), []
+
+        def slow_maker(spec):
+            def make():  # a port or a model that takes long to open
+                opening.set()
+                release.wait(WAIT_S)
+                made.append(ClosingBackend(server.editor.robot))
+                return made[-1]
+            return make
+        session._backend_maker = slow_maker
+        pid = client.submit("ZED", "CONNECT", "model")
+        assert opening.wait(WAIT_S)
+        client.kill(pid)
+        release.set()
+        assert wait_until(lambda: made and made[0].closed and session.connecting is None)
+        assert session.backend is backend
