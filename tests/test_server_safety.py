@@ -383,3 +383,25 @@ def test_a_connect_killed_while_the_backend_opens_closes_what_it_opened():
         release.set()
         assert wait_until(lambda: made and made[0].closed and session.connecting is None)
         assert session.backend is backend
+
+
+def test_a_stop_cancels_a_connect_under_way_when_no_robot_is_connected_yet():
+    with serving() as (server, _), client_of(server) as client, client_of(server) as stopper:
+        session, opening, release, made = server.editor.robot_session, threading.Event(), threading.Event(), []
+
+        def slow_maker(spec):
+            def make():
+                opening.set()
+                release.wait(WAIT_S)
+                made.append(ClosingBackend(server.editor.robot))
+                return made[-1]
+            return make
+        session._backend_maker = slow_maker
+        server.editor.calls.submit(session.disconnect).result(WAIT_S)
+        client.send("ZED", "CONNECT", "model")
+        assert opening.wait(WAIT_S)
+        with pytest.raises(ServerError, match="no robot connected"):
+            stopper.call("ZMO", "STOP")
+        release.set()
+        assert client.reply() == "E connecting model was cancelled"
+        assert wait_until(lambda: made and made[0].closed) and session.safety is None

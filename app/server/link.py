@@ -134,14 +134,13 @@ class RobotLink:
 
     def emergency_stop(self, reason: str) -> bool:
         """Stop the robot now, from any thread (torque held, or limp); False without a robot.
-        The session's stop (its reactive player, its listeners) follows on the editor's thread."""
+        The session's stop (its reactive player, its listeners, a connection under way cancelled)
+        follows on the editor's thread."""
         safety = self.session.safety
-        if safety is None:
-            return False
-        if threading.get_ident() != self.editor.calls.owner:
+        if safety is not None and threading.get_ident() != self.editor.calls.owner:
             safety.emergency_stop(reason)
         self.editor.calls.submit(lambda: self.session.emergency_stop(reason))
-        return True
+        return safety is not None
 
     def watchdog(self) -> bool:
         """The safety layer's watchdog, from any thread, while the server moves the robot: False
