@@ -14,11 +14,10 @@ from pathlib import Path
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtWidgets import QDialog, QGridLayout, QLabel, QLineEdit, QListWidget, QPushButton, QVBoxLayout
 
-from app.core.backends import BUS_BACKENDS, BackendError, parse_backend_spec
+from app.setup_servos_cmd import bus_spec, open_bus
+from robot.backend import BackendError
 from robot.model import RobotModel
 from robot.serial.errors import SerialError
-from robot.serial.setup_bus import open_setup_bus
-from robot.serial.ticks import resolution
 from robot.servo_setup import ServoSetup
 
 
@@ -138,16 +137,13 @@ class ServoSetupDialog(QDialog):
 
     def _scan(self, text: str):
         try:
-            spec = parse_backend_spec(text)
+            spec = bus_spec(text)
         except BackendError as exc:
             raise ValueError(str(exc)) from None
-        if spec.kind not in BUS_BACKENDS:
-            raise ValueError(f"expected {'|'.join(BUS_BACKENDS)}:DEVICE[@BAUD], found {text!r}")
         if self.setup is not None:
             self.setup.bus.port.close()
-        ticks = resolution(self.robot.sidecar, spec.kind, None)  # None: the bus's own
         self.protocol, self.baud = spec.kind, spec.baud
-        self.setup = ServoSetup(self.robot, open_setup_bus(spec.kind, spec.device, spec.baud, ticks))
+        self.setup = ServoSetup(self.robot, open_bus(spec, self.robot))
         return self.setup.scan(self.scan_ids)
 
     # -- back in the GUI thread --------------------------------------------------------------------

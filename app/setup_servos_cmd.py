@@ -47,6 +47,27 @@ def _joint(answer: str, names: list[str]) -> str | None:
     return answer if answer in names else None
 
 
+def bus_spec(text: str):
+    """``text`` as a bus servo spec (``dynamixel|feetech|hiwonder:DEVICE[@BAUD]``); BackendError
+    naming what was expected."""
+    from app.core.backends import BUS_BACKENDS, BackendError, parse_backend_spec
+
+    spec = parse_backend_spec(text)
+    if spec.kind not in BUS_BACKENDS:
+        raise BackendError(f"expected {'|'.join(BUS_BACKENDS)}:DEVICE[@BAUD], found {text!r}")
+    return spec
+
+
+def open_bus(spec, robot):
+    """The setup bus ``spec`` names, at robot.toml's resolution when robot.toml is written for that
+    bus (else the bus's own); PortLost when the port cannot be opened."""
+    from robot.serial.setup_bus import open_setup_bus
+    from robot.serial.ticks import resolution
+
+    ticks = resolution(robot.sidecar, spec.kind, None)  # None: the bus's own
+    return open_setup_bus(spec.kind, spec.device, spec.baud, ticks)
+
+
 def run_setup(setup, ask: Callable[[str], str], say: Callable[[str], None], ids: range, set_limits: bool) -> bool:
     """The terminal dialogue over a ServoSetup; False when no servo answered."""
     robot = setup.robot
@@ -90,27 +111,22 @@ def run_setup(setup, ask: Callable[[str], str], say: Callable[[str], None], ids:
 
 def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input,
                      say: Callable[[str], None] = print) -> int:
-    from app.core.backends import BUS_BACKENDS, BackendError, parse_backend_spec
+    from robot.backend import BackendError
     from robot.model import load_robot
     from robot.serial.errors import SerialError
-    from robot.serial.setup_bus import open_setup_bus
-    from robot.serial.ticks import resolution
     from robot.servo_setup import ServoSetup
 
     try:
-        spec = parse_backend_spec(args.bus)
+        spec = bus_spec(args.bus)
     except BackendError as exc:
         raise InputError(None, "BUS", str(exc)) from None
-    if spec.kind not in BUS_BACKENDS:
-        raise InputError(None, "BUS", f"expected {'|'.join(BUS_BACKENDS)}:DEVICE[@BAUD], found {args.bus!r}")
     robot = load_robot(args.robot)
     toml = args.toml or robot.sidecar.path
     if toml is None:
         raise InputError(None, "--toml", f"{robot.name} has no robot.toml: name the file to write")
     reference = np.zeros(robot.n_joints) if args.reference == "zero" else robot.default_posture
-    ticks = resolution(robot.sidecar, spec.kind, None)  # None: the bus's own
     try:
-        bus = open_setup_bus(spec.kind, spec.device, spec.baud, ticks)
+        bus = open_bus(spec, robot)
         try:
             setup = ServoSetup(robot, bus, reference)
             if not run_setup(setup, ask, say, _ids(args.ids), args.set_limits):
