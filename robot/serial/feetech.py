@@ -32,7 +32,8 @@ MOVING = 66
 TICKS_PER_TURN = 4096  # STS3215; SCS servos: 1024 ticks over their range (robot.toml ticks_per_turn)
 FAULTS = {0x01: "input voltage", 0x02: "angle sensor", 0x04: "overheat", 0x08: "overcurrent",
           0x20: "overload"}
-MODELS = {777: "STS3215", 2825: "STS3250", 1284: "SCS0009"}
+SCS_MODELS = {1284: "SCS0009"}  # big endian: their model number reads byte-swapped as little endian
+MODELS = {777: "STS3215", 2825: "STS3250", **SCS_MODELS}
 
 
 def packet(servo_id: int, instruction: int, parameters: bytes = b"") -> bytes:

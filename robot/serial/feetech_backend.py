@@ -16,7 +16,6 @@ from robot.serial import feetech as ft
 from robot.serial.bus_backend import BusServoBackend
 from robot.serial.errors import MalformedReply, RobotRefused
 
-SCS_MODELS = {1284: "SCS0009"}
 LOAD_FULL = 1000  # present load in 0.1 % of the maximum torque
 
 
@@ -41,7 +40,7 @@ class FeetechBackend(BusServoBackend):
     def _model(self, bus, servo_id: int) -> int:
         bus.send(ft.ping(servo_id), [servo_id])
         raw = bus.read(servo_id, ft.MODEL_NUMBER, 2)
-        if int.from_bytes(raw, "big") in SCS_MODELS:
+        if int.from_bytes(raw, "big") in ft.SCS_MODELS:
             self.big_endian = bus.big_endian = True
         return int.from_bytes(raw, "big" if bus.big_endian else "little")
 
