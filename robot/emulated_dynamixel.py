@@ -89,8 +89,6 @@ def _u16(data: bytes, at: int) -> int:
 class DynamixelResponder:
     """The emulated robot's joints as XM430 servos; one instance per bus (the pty server's)."""
 
-    MODEL_NUMBER = MODEL_NUMBER
-
     def __init__(self, robot, baud: int | None = None):
         self.robot = robot  # an EmulatedRobot
         names = robot.robot.joint_names

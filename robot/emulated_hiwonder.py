@@ -60,9 +60,6 @@ class HiwonderResponder:
         for joint, state in enumerate(self.state):
             state.last_move = (self._position(joint), 0)
 
-    def delay_s(self, servo_id: int) -> float:
-        return 0.0
-
     def _mechanical(self, joint: int, angle_rad: float) -> int:
         return servo_ticks.to_ticks(angle_rad, self.servos[joint], self.ticks, hw.CENTER)
 
