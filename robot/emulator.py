@@ -26,6 +26,9 @@ import tty
 
 import numpy as np
 
+from robot.emulated_dynamixel import DynamixelResponder
+from robot.emulated_feetech import FeetechResponder
+from robot.emulated_hiwonder import HiwonderResponder
 from robot.model import RobotModel
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
@@ -159,24 +162,8 @@ class EmulatedRobot:
         raise ValueError(f"unknown command {name!r}; H lists them")
 
 
-PROTOCOLS = ("ascii", "dynamixel", "feetech", "hiwonder")
-
-
-def bus_responder(protocol: str, robot: EmulatedRobot, baud: int | None):
-    """The servo bus that answers ``protocol``'s packets (None for the ASCII protocol)."""
-    if protocol == "dynamixel":
-        from robot.emulated_dynamixel import DynamixelResponder
-
-        return DynamixelResponder(robot, baud)
-    if protocol == "feetech":
-        from robot.emulated_feetech import FeetechResponder
-
-        return FeetechResponder(robot, baud)
-    if protocol == "hiwonder":
-        from robot.emulated_hiwonder import HiwonderResponder
-
-        return HiwonderResponder(robot, baud)
-    return None
+RESPONDERS = {"dynamixel": DynamixelResponder, "feetech": FeetechResponder, "hiwonder": HiwonderResponder}
+PROTOCOLS = ("ascii", *RESPONDERS)
 
 
 class PtyEmulator:
@@ -188,7 +175,7 @@ class PtyEmulator:
         self.robot = robot
         self.baud = baud
         self.protocol = protocol
-        self.bus = bus_responder(protocol, robot, baud)  # None: the ASCII protocol
+        self.bus = RESPONDERS[protocol](robot, baud) if protocol in RESPONDERS else None  # None: ASCII
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line editing: bytes as on a wire
         self.device = os.ttyname(self._slave)
