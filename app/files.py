@@ -186,7 +186,7 @@ class DocumentFiles(QObject):
     def _open_loaded(self, path: Path, motion, resolved: str) -> None:
         previous = self.autosave_path()
         self.editor.open_loaded(path, motion)
-        self._run(FileJob("remove autosave", previous), lambda: remove_files(previous), self._on_removed)
+        self.remove_autosave(previous)
         self.add_recent(resolved)
         self.message.emit(f"Opened {path.name}")
 
