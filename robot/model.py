@@ -27,7 +27,7 @@ from robot.faces import FACES, face_extent, face_normal, face_point
 from robot.joint_groups import infer_layout
 from robot.regular_files import check_regular
 from robot.scenery import Scenery, add_scenery, plan_scenery
-from robot.servos import ServoPlan, add_servos, is_joint_servo, plan_servos
+from robot.servos import ServoPlan, add_servos, name_own_servos, own_servos, plan_servos
 from robot.skin_fit import FittedCuboid, add_skin, lowest_z, plan_skin
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "resources" / "robots"
@@ -127,36 +127,10 @@ class ModelAdditions:
         return bool(self.skin or self.servos or self.servo_names or self.scenery)
 
     def apply(self, spec: mujoco.MjSpec) -> None:
-        _name_servos_after_joints(spec, self.servo_names)
+        name_own_servos(spec, self.servo_names)
         add_scenery(spec, self.scenery)  # before the skin, which makes the ground meet it
         add_skin(spec, list(self.skin), self.floating)
         add_servos(spec, list(self.servos))
-
-
-def _servos_named_otherwise(m: mujoco.MjModel, joints: list[int]) -> dict[int, tuple[int, str]]:
-    """{joint id: (actuator index, joint name)} for each named hinge whose position servo (the
-    first, with unit gear) has another name and no other actuator has the joint's name."""
-    found: dict[int, tuple[int, str]] = {}
-    actuator_names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu)}
-    for j in joints:
-        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
-        if not name or name in actuator_names:
-            continue
-        servo = next((a for a in range(m.nu) if is_joint_servo(m, a, j)), None)
-        if servo is not None:
-            found[j] = (servo, name)
-    return found
-
-
-def _name_servos_after_joints(spec: mujoco.MjSpec, renames: tuple[tuple[int, str], ...]) -> None:
-    """Rename the file's servos after their joints, and the sensors that name them with them."""
-    actuators = list(spec.actuators)
-    for index, joint in renames:
-        actuator = actuators[index]
-        for sensor in spec.sensors:
-            if sensor.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR and sensor.objname == actuator.name:
-                sensor.objname = joint
-        actuator.name = joint
 
 
 def _hinges(m: mujoco.MjModel) -> list[int]:
@@ -181,10 +155,10 @@ def load_robot(spec: str | Path) -> RobotModel:
         raise RobotDescriptionError(model_file, "file", f"cannot be read ({exc.strerror})") from None
     raw = _compile(model_file, ModelAdditions())
     floating = bool(raw.njnt) and raw.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-    own_servos = _servos_named_otherwise(raw, _hinges(raw))
-    unservoed = [j for j in _hinges(raw) if j not in own_servos]
+    named_otherwise = own_servos(raw, _hinges(raw))
+    unservoed = [j for j in _hinges(raw) if j not in named_otherwise]
     additions = ModelAdditions(tuple(plan_skin(raw)), tuple(plan_servos(raw, unservoed)), floating,
-                               tuple(own_servos.values()), plan_scenery(raw, floating))
+                               tuple(named_otherwise.values()), plan_scenery(raw, floating))
     mj_model = _compile(model_file, additions) if additions else raw
     return RobotModel(mj_model, read_sidecar(sidecar_file), model_file, additions)
 

@@ -1,6 +1,7 @@
 """Position servos for robots whose model has only torque motors (or no actuators): what the
 simulation and playback need to hold and follow a posture.  Added to the compiled model, never
-to the user's file.  Qt-free.
+to the user's file.  Qt-free.  A file's own position servo on a joint is kept whatever its name,
+and named after its joint in the compiled model (``own_servos``, ``name_own_servos``).
 
 The rule (docs/robot-description.md), with ``M(q)`` the joint-space inertia matrix at posture
 ``q`` (armature included) and ``S`` the servoed joints:
@@ -77,10 +78,37 @@ def _is_position_servo(m: mujoco.MjModel, actuator: int) -> bool:
             and math.isclose(m.actuator_biasprm[actuator, 1], -m.actuator_gainprm[actuator, 0], rel_tol=1e-6))
 
 
-def is_joint_servo(m: mujoco.MjModel, actuator: int, joint: int) -> bool:
+def _is_joint_servo(m: mujoco.MjModel, actuator: int, joint: int) -> bool:
     """``actuator`` is a position servo turning ``joint`` one for one (a unit gear), whatever its name."""
     return (m.actuator_trntype[actuator] == mujoco.mjtTrn.mjTRN_JOINT and int(m.actuator_trnid[actuator, 0]) == joint
             and math.isclose(m.actuator_gear[actuator, 0], 1.0) and _is_position_servo(m, actuator))
+
+
+def own_servos(m: mujoco.MjModel, joints: list[int]) -> dict[int, tuple[int, str]]:
+    """The file's own servos named otherwise than their joints (Menagerie's ``*_act``): {joint id:
+    (actuator index, joint name)} for each named hinge whose position servo (the first, with unit
+    gear) has another name and no other actuator has the joint's name."""
+    found: dict[int, tuple[int, str]] = {}
+    actuator_names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in range(m.nu)}
+    for j in joints:
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if not name or name in actuator_names:
+            continue
+        servo = next((a for a in range(m.nu) if _is_joint_servo(m, a, j)), None)
+        if servo is not None:
+            found[j] = (servo, name)
+    return found
+
+
+def name_own_servos(spec: mujoco.MjSpec, renames: tuple[tuple[int, str], ...]) -> None:
+    """Rename the file's servos after their joints, and the sensors that name them with them."""
+    actuators = list(spec.actuators)
+    for index, joint in renames:
+        actuator = actuators[index]
+        for sensor in spec.sensors:
+            if sensor.objtype == mujoco.mjtObj.mjOBJ_ACTUATOR and sensor.objname == actuator.name:
+                sensor.objname = joint
+        actuator.name = joint
 
 
 def _inertia_matrices(m: mujoco.MjModel, joints: np.ndarray) -> np.ndarray:
