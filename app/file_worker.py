@@ -98,7 +98,7 @@ class FileWorker(QObject):
 def write_motion(files: MotionFiles, motion, path: Path, robot=None) -> None:
     """Write ``motion`` to ``path`` atomically in the file worker process, as the server does
     (formatting a long motion here would hold the interpreter lock, and with it the GUI thread,
-    for tens of milliseconds at a time); MuJoCo keyframes, which need the robot model, here."""
+    while it formats); MuJoCo keyframes, which need the robot model, here."""
     if path.suffix.lower() in IN_PROCESS_SUFFIXES:
         save_motion(motion, path, robot)
     else:
