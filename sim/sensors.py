@@ -26,11 +26,11 @@ import numpy as np
 
 from robot.faces import FACES, face_axes
 from robot.model import RobotModel
+from robot.scenery import PREFIX
 
 TOUCH_ZONE_GAP_M = 0.002
 TOUCH_ZONE_DEPTH_M = 0.02
 SITE_GROUP = 5  # not drawn by the default visual options (groups 0-2)
-PREFIX = "touchmotion_"
 IMU_SITE = PREFIX + "imu"
 IMU_SENSORS = {  # name -> (type, dimension)
     "accelerometer": (mujoco.mjtSensor.mjSENS_ACCELEROMETER, 3),
