@@ -111,10 +111,10 @@ class ServoSetup:
         self._ramp(servo_id, up, down, 2 * move_s)
         self._ramp(servo_id, down, start, move_s)
 
-    def assign(self, servo_id: int, joint: str) -> None:
-        """The user saw ``servo_id`` move ``joint``; a joint had one servo, so an earlier one goes."""
-        if joint not in self.robot.joint_index:
-            raise ValueError(f"joint: expected one of {', '.join(self.robot.joint_names)}, found {joint!r}")
+    def assign(self, servo_id: int, joint: str | int) -> None:
+        """The user saw ``servo_id`` move ``joint`` (a name or index); a joint had one servo, so an
+        earlier one goes."""
+        joint = self.robot.joint_names[self.robot.joint_number(joint)]
         self.joint_of = {i: j for i, j in self.joint_of.items() if j != joint}
         self.joint_of[servo_id] = joint
 

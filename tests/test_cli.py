@@ -23,6 +23,14 @@ def test_help_lists_every_command():
         assert command in result.stdout
 
 
+def test_the_command_line_offers_the_protocols_the_emulator_speaks():
+    """app.cli keeps its own list so that parsing the command line does not load MuJoCo."""
+    from app.cli import PROTOCOLS
+    from robot.emulator import PROTOCOLS as EMULATED
+
+    assert list(PROTOCOLS) == list(EMULATED)
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_every_command_has_help(command):
     result = run(command, "--help")
