@@ -109,6 +109,26 @@ def test_a_connect_cancelled_while_its_backend_opens_closes_it_and_is_not_swappe
     assert new.closed and old.closed and session.backend is None
 
 
+class RefusingBackend(StopNotingBackend):
+    """A backend that opens its port, then fails the handshake."""
+
+    def connect(self):
+        raise OSError("no answer from the robot")
+
+
+def test_a_backend_whose_connect_fails_is_closed_again(vision4g):
+    from robot.backend import BackendError
+
+    session = RobotSession(one_keyframe_state(vision4g))
+    refusing = RefusingBackend(vision4g, "refusing robot")
+    connecting = session.begin_connect("model", lambda: refusing)
+    with pytest.raises(BackendError, match="refusing robot: cannot connect"):
+        connecting.open()
+    assert refusing.closed
+    with pytest.raises(BackendError, match="cannot connect"):
+        session.connect_backend(RefusingBackend(vision4g))
+
+
 def test_a_robot_on_the_port_a_connect_needs_is_disconnected_first_and_closed_before_the_open(vision4g):
     session = RobotSession(one_keyframe_state(vision4g))
     old = StopNotingBackend(vision4g, device="/dev/ttyUSB0")

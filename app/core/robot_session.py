@@ -34,6 +34,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from contextlib import suppress
 from pathlib import Path
 
 import numpy as np
@@ -81,10 +82,15 @@ def file_problem(path: Path, error: Exception) -> str:
 
 
 def _connected(safety: SafetyLayer) -> SafetyLayer:
-    """``safety`` connected (its backend's thread started); BackendError naming the backend."""
+    """``safety`` connected (its backend's thread started); BackendError naming the backend.  A
+    backend that fails half way (a port opened, the handshake refused) is closed again."""
     try:
         safety.connect()
-    except (OSError, ValueError, RuntimeError) as exc:
+    except (OSError, ValueError, RuntimeError, BackendError) as exc:
+        with suppress(OSError, ValueError, RuntimeError, BackendError):
+            safety.close()
+        if isinstance(exc, BackendError):
+            raise
         raise BackendError(f"{safety.backend.name}: cannot connect ({exc})") from None
     return safety
 
