@@ -586,8 +586,8 @@ class Editor:
             self.message.emit("Back to the posture before the touch: show the meaning with the sliders, or "
                               "ask again for the alternatives")
         else:
-            self.message.emit(f"Alternative {shown[0] + 1} of {shown[1]}: release the pedal (or touch on) "
-                              "to keep it, tap again for the next")
+            self.message.emit(f"Alternative {shown[0] + 1} of {shown[1]}: press and hold the pedal, touch on or "
+                              "Remember to keep it; tap again for the next")
 
     def remember(self) -> Example | None:
         """RecPoint: what is on show is what the last touch should have done."""
