@@ -10,7 +10,6 @@ work is a plain function (the window's motion file work is at the end of this mo
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -18,10 +17,9 @@ from pathlib import Path
 from PySide6.QtCore import QObject, Qt, Signal
 
 from app.core.editor import SaveCopy
-from app.server.files import IN_PROCESS_SUFFIXES, MotionFiles
+from app.server.files import MotionFiles
 from app.worker_job import WorkerJob
 from robot.atomic import write_atomic
-from robot.motion_io import save_motion
 
 
 class FileJob(WorkerJob):
@@ -99,10 +97,7 @@ def write_motion(files: MotionFiles, motion, path: Path, robot=None) -> None:
     """Write ``motion`` to ``path`` atomically in the file worker process, as the server does
     (formatting a long motion here would hold the interpreter lock, and with it the GUI thread,
     while it formats); MuJoCo keyframes, which need the robot model, here."""
-    if path.suffix.lower() in IN_PROCESS_SUFFIXES:
-        save_motion(motion, path, robot)
-    else:
-        asyncio.run(files.save(motion, path))  # MotionFiles speaks asyncio; this thread has no loop
+    files.save_now(motion, path, robot)
 
 
 def write_copy(files: MotionFiles, copy: SaveCopy, robot=None) -> str:
@@ -128,7 +123,7 @@ def remove_files(*paths: Path) -> None:
 def read_motion(files: MotionFiles, path: Path, robot) -> tuple[object, str]:
     """(the motion in ``path`` for ``robot``, the path resolved); a ValueError naming the file when
     it cannot be read, is too large or is not a motion for the robot."""
-    return asyncio.run(files.load(path, robot)), str(path.resolve())
+    return files.load_now(path, robot), str(path.resolve())
 
 
 def read_autosave(files: MotionFiles, path: Path, robot) -> tuple[object, Path | None]:

@@ -227,6 +227,20 @@ def test_a_bad_motion_file_is_told_from_the_child_process(tmp_path):
             assert client.call("H")[0] == "H"
 
 
+def test_mujoco_keyframes_are_saved_and_opened_for_the_robot(tmp_path):
+    """.xml keyframes need the robot model, which the child process lacks: they are written here."""
+    path = tmp_path / "keys.xml"
+    with serving() as (server, _):
+        server.files = MotionFiles()
+        with client_of(server) as client:
+            client.editor("CURSOR", 1.0)
+            client.editor("KEY")
+            assert client.save(str(path)) == str(path)
+            client.editor("NEW")
+            client.open(path)
+            assert client.editor_state()["keyframes"] == "2"
+
+
 def test_a_client_trickling_bytes_is_dropped_at_its_one_auth_deadline():
     with serving(token="s3cret", auth_timeout_s=0.5) as (server, _):
         with socket.create_connection(server.address, timeout=WAIT_S) as sock:

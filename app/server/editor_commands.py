@@ -153,7 +153,7 @@ async def _save(ctx, words):
         raise CommandError("expected ZED SAVE [<motion file>] (a path without spaces)")
     editor = ctx.link.editor
     copy, _ = await _do(ctx, lambda: _save_copy(editor, words))
-    await ctx.server.files.save(copy.motion, copy.target)
+    await ctx.server.files.save(copy.motion, copy.target, ctx.link.robot)
     await _do(ctx, lambda: editor.saved(copy.target, copy.revision, copy.document))
     return reply("OK", str(copy.target))
 

@@ -7,8 +7,8 @@ started on first use: not multiprocessing, which would import the parent's main 
 one request at a time; what crosses over is an absolute path and the motion, pickled CHUNK
 keyframes at a time (one pickle call holds the lock too, the longer the more it pickles).  A file
 larger than ``max_bytes`` is refused by its size before anything is read.  MuJoCo keyframe files
-(.xml) need the robot model, which does not pickle, and are read on a worker thread (under the
-same cap).
+(.xml) need the robot model, which does not pickle, and are read and written in this process, on
+the caller's worker thread (under the same cap).
 """
 
 from __future__ import annotations
@@ -139,18 +139,30 @@ class MotionFiles:
             raise CommandError(f"{path}: {size} bytes, larger than the {self.max_bytes} bytes a motion file "
                                "may have here: not opened")
 
-    async def load(self, path: Path, robot):
+    def load_now(self, path: Path, robot):
         """The motion in ``path`` for ``robot`` (its joints, in its order); CommandError naming
-        the file when it cannot be read, is not a motion for the robot or is over the cap."""
+        the file when it cannot be read, is not a motion for the robot or is over the cap.  Blocks:
+        call it from a worker thread (``load`` does, for an event loop)."""
         self.check_size(path)
         if path.suffix.lower() in IN_PROCESS_SUFFIXES:
-            return await asyncio.to_thread(load_motion, path, robot.joint_names, robot)
-        return await asyncio.to_thread(
-            lambda: unpack(self._in_child("load", str(path.absolute()), list(robot.joint_names))))
+            return load_motion(path, robot.joint_names, robot)
+        return unpack(self._in_child("load", str(path.absolute()), list(robot.joint_names)))
 
-    async def save(self, motion, path: Path) -> None:
-        """Write ``motion`` (a copy nobody edits meanwhile) to ``path`` atomically."""
-        await asyncio.to_thread(lambda: self._in_child("save", pack(motion), str(path.absolute())))
+    def save_now(self, motion, path: Path, robot=None) -> None:
+        """Write ``motion`` (a copy nobody edits meanwhile) to ``path`` atomically; MuJoCo
+        keyframes (.xml) are written here for ``robot``.  Blocks, as ``load_now`` does."""
+        if path.suffix.lower() in IN_PROCESS_SUFFIXES:
+            save_motion(motion, path, robot)
+        else:
+            self._in_child("save", pack(motion), str(path.absolute()))
+
+    async def load(self, path: Path, robot):
+        """``load_now`` on a worker thread."""
+        return await asyncio.to_thread(self.load_now, path, robot)
+
+    async def save(self, motion, path: Path, robot=None) -> None:
+        """``save_now`` on a worker thread."""
+        await asyncio.to_thread(self.save_now, motion, path, robot)
 
     def _in_child(self, job: str, *args):
         with self._lock:
