@@ -61,9 +61,9 @@ class HeldFiles(MotionFiles):
         await self._held()
         return await super().load(path, robot)
 
-    async def save(self, motion, path):
+    async def save(self, motion, path, robot=None):
         await self._held()
-        await super().save(motion, path)
+        await super().save(motion, path, robot)
 
 
 @contextmanager
