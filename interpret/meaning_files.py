@@ -48,14 +48,25 @@ def write_meanings(path: str | Path, user: str, examples: list[Example],
                              json.dumps(e.delta.tolist())])
         text = out.getvalue()
     else:
-        head = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "user": user,
-                "robots": {name: {"joints": joints, "sensors": sensors} for name, (joints, sensors) in robots.items()}}
-        lines = [json.dumps({"robot": e.robot, "motion": e.motion, "keyframe_time_s": e.keyframe_time_s,
-                             "created": e.created, "touch": e.touch.tolist(), "context": e.context.tolist(),
-                             "delta": e.delta.tolist()}) for e in examples]
-        text = json.dumps(head)[:-1] + ', "examples": [\n' + ",\n".join(lines) + "\n]}\n"
+        text = json_text(user, [example_line(e) for e in examples], robots)
     write_atomic(path, text)
     return len(examples)
+
+
+def example_line(example: Example) -> str:
+    """One example as the JSON file holds it (one line), for ``json_text``."""
+    e = example
+    return json.dumps({"robot": e.robot, "motion": e.motion, "keyframe_time_s": e.keyframe_time_s,
+                       "created": e.created, "touch": e.touch.tolist(), "context": e.context.tolist(),
+                       "delta": e.delta.tolist()})
+
+
+def json_text(user: str, lines: list[str], robots: dict[str, tuple[list[str], list[str]]]) -> str:
+    """A JSON meanings file of the examples ``lines`` (``example_line``): a writer that keeps
+    the lines of what it wrote before formats each example once."""
+    head = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "user": user,
+            "robots": {name: {"joints": joints, "sensors": sensors} for name, (joints, sensors) in robots.items()}}
+    return json.dumps(head)[:-1] + ', "examples": [\n' + ",\n".join(lines) + "\n]}\n"
 
 
 def read_meanings(path: Path, add: Callable[[list[Example]], None]

@@ -11,7 +11,8 @@ the schema version); only a sound file of a version this program reads is then s
 and written.  A damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming
 the file) and never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
 keeps the damaged one beside (``interpret.store_recovery``); for the others it gives an in-memory
-store, so the editor works for the session.
+store, so the editor works for the session, and what is taught into it is written to a session
+file that the import reads (``interpret.store_session``).
 
 Vectors are float64 BLOBs (little-endian); a touch is stored sparse, its pressed sensors only
 (``interpret.store_schema.touch_blob``), since a touch presses a few of many sensors.  A row that
@@ -51,6 +52,7 @@ from interpret.store_schema import (
     touch_blob,
     vector_blob,
 )
+from interpret.store_session import SessionFile
 from interpret.taught_example import MAGNITUDE_LIMIT, Example, MeaningStoreError
 from robot.regular_files import check_regular
 
@@ -159,6 +161,7 @@ class MeaningStore:
             raise MeaningStoreError(self.path, "file", f"cannot be written: {describe_sqlite_error(exc)}") from None
         self._identity = self._file_identity()
         self.kept: Path | None = None  # where the file's content went when it was deleted or replaced while open
+        self.session: SessionFile | None = None  # where a store in memory writes what is taught into it
         self._init_journal()
         self._replay_journals()
 
@@ -170,6 +173,7 @@ class MeaningStore:
         store.persistent = False
         store._identity = None
         store.kept = None
+        store.session = None
         store.last_skipped = []
         store._pending = []
         store._init_journal()
@@ -187,6 +191,8 @@ class MeaningStore:
                        ) -> tuple[MeaningStore, MeaningStoreError | None]:
         """The store at ``path``; or, when it cannot be used, (an in-memory store, the reason).
 
+        What is taught into a store in memory is written to a session file as it is taught
+        (``interpret.store_session``, in the data folder: ``path``'s), and the reason says where.
         A sound file that is only read-only is copied into the memory store, so its meanings are
         still there.  A damaged file is recovered (``interpret.store_recovery``): what it still
         holds goes into a new file at ``path``, which is opened, and the damaged one is kept beside
@@ -197,19 +203,23 @@ class MeaningStore:
         try:
             return cls(path, busy_timeout_s), None
         except MeaningStoreDamaged as problem:
-            return cls._recovered(Path(path), problem, busy_timeout_s)
+            store, told = cls._recovered(Path(path), problem, busy_timeout_s)
         except MeaningStoreError as problem:
             source = None
             if isinstance(problem, MeaningStoreReadOnly):
                 with suppress(sqlite3.DatabaseError, MeaningStoreError):
                     source = cls._connect_path(Path(path), "ro", busy_timeout_s)
             try:
-                return cls.in_memory(path, source), problem
+                store, told = cls.in_memory(path, source), problem
             except sqlite3.DatabaseError:
-                return cls.in_memory(path), problem
+                store, told = cls.in_memory(path), problem
             finally:
                 if source is not None:
                     source.close()
+        if store.persistent:
+            return store, told
+        store.session = SessionFile(Path(path))
+        return store, type(told)(told.path, told.where, f"{told.expected}; {store.session.note()}")
 
     @classmethod
     def _recovered(cls, path: Path, problem: MeaningStoreDamaged, busy_timeout_s: float
@@ -360,6 +370,8 @@ class MeaningStore:
 
     def close(self) -> None:
         with self._lock:
+            if self.session is not None:
+                self.session.flush()
             if self._moved():
                 self._let_go()
             self._db.close()
@@ -522,11 +534,14 @@ class MeaningStore:
         the example in ``pending``; the store stays usable.
         """
         try:
-            return self._insert(user, example)
+            row_id = self._insert(user, example)
         except MeaningStoreError:
             self._pending.append((user, example))
             self._save_journal()
             raise
+        if self.session is not None:
+            self.session.add(user, example, self.robot_names(example.robot))
+        return row_id
 
     def _insert(self, user: str, example: Example) -> int:
         with self._transaction("saving a meaning") as db:
