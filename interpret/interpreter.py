@@ -40,7 +40,7 @@ class Pressed(NamedTuple):
     def of(cls, touches: np.ndarray) -> Pressed:
         touches = np.atleast_2d(touches)
         flat = touches.ravel()
-        entries = np.flatnonzero(flat > 0)  # a flat scan: 2.5 times as fast as a 2-D nonzero at 100k rows
+        entries = np.flatnonzero(flat > 0)  # a flat scan: faster than a 2-D nonzero
         rows, sensors = np.divmod(entries, max(1, touches.shape[1]))
         return cls.from_entries(rows, sensors, flat[entries], touches.shape[0])
 
@@ -288,7 +288,7 @@ class TouchInterpreter:
         ``with_masks``, (those, their bit masks (words, len)), gathered to filter them anyway.
         Not ``ordered``: rising within the examples of each pressed sensor's file (so within the
         examples of one pressed-sensor set, all filed under its lowest sensor), not overall, which
-        saves a sort that costs a third of a query."""
+        saves a sort (docs/local-meaning.md, Query speed)."""
         words = self._words
         if len(pressed) == 0 or self._count == 0:
             index = np.zeros(0, dtype=np.int64)

@@ -1,121 +1,26 @@
 """LocalMeaning: the project's own touch interpreter (``make("default", ...)``).  Qt-free.
 
-What it changes from the thesis kernel, each kept because it measured better
-(benchmarks/interpreters.py):
+A touch (intensities in [0, 1] per sensor) in a context (posture in rad, inclination, heading)
+is answered with a posture change (rad, n_joints) and a confidence in [0, 1].  The touch is
+covered greedily by the largest taught pressed-sensor sets it contains, and their answers add up;
+each set answers with the normalised local average of its examples.  The numbered items, which
+comments refer to, are described with the measurements behind them in docs/local-meaning.md:
 
-1. Normalised, not summed, within one pressed-sensor set.  The kernel adds every matching example,
-   so the more often a touch is taught the larger its answer grows; here the examples that press
-   exactly the same sensors are averaged (Nadaraya-Watson), each scaled by the intensity ratio
-   to a power learnt from the user (the scale capped at ``MAX_RATIO``), so a harder push still
-   means a larger change (the thesis's second criterion), as much larger as this user's own
-   examples show: taught examples of one set whose changes point the same way (cosine at least
-   ``GROWTH_AGREE``) are compared (the examples ``symmetry_checked`` picks, each with at most
-   ``GROWTH_COMPARED`` earlier ones), the log of their sizes' ratio against the log of their
-   intensities' ratio (each within +-log ``MAX_RATIO``^2, so one pair far apart weighs no more
-   than a few; weighted by closeness in posture, as confidence weighs), and the power
-   is the slope through the origin, with ``GROWTH_PRIOR`` pseudo-evidence at 1 (the thesis's
-   proportional change until the user shows otherwise; kept in [0, 1.5]).  A user whose light
-   press already means most of the change, or whose hold times are noisy (so the registered
-   intensity says less than it seems), gets a power below 1.  On the same taught examples (6
-   sessions each, 50 to 300 edits) it lowered the mixed teacher's probe error by 0.6-1.2
-   degrees and the saturating teacher's by 0.3-0.5, on every seed; over 12 whole sessions the
-   mean over all teachers fell from 4.27 to 4.21 degrees, and on neony (2 seeds) from 5.16 to
-   5.04.  Applied to the capped ratio instead of capping the scale, it had cost the saturating
-   teacher 0.3 degrees late in the session: the cap had already stood for saturation.
-2. Superposition without halving.  A touch is split greedily into the largest taught sensor sets
-   it contains; their answers add up, so two faces taught apart and pressed together give the
-   whole of both changes (the kernel gives about half of each).
-3. Local where dense, broad where sparse.  The context weight is a Gaussian whose bandwidth is the
-   distance to the ``NEIGHBOURS``-th nearest example of the same set (at least ``MIN_BANDWIDTH``,
-   in units of the context's spread): meanings that depend on the posture are followed where the
-   user taught many, a lone example still answers everywhere.
-4. Intensity closeness.  Examples pressed about as hard as the query weigh more, which follows
-   meanings that do not grow in proportion to the press: Gaussian in the log intensity ratio with
-   sigma ``INTENSITY_SIGMA`` (0.25: an example pressed 0.6 answers a press of 0.5 at 0.77 of the
-   weight of one pressed 0.5, one pressed 0.3 at 0.12).  Over 12 seeds of the simulated teachers,
-   0.25 lowered the mean probe error by 4 % from 0.5, on the seeds it was chosen on and on four
-   it was not (loose and pairs 0.1 degrees worse on the first eight, the rest better).
-5. Light contacts (intensity <= ``LIGHT``) beside a firmer press are dropped, from examples and
-   queries alike: a brushed neighbouring face does not make a new, never-taught touch.
-6. Left-right symmetry (option ``mirror``): every example also answers as its mirror image, so a
-   meaning taught on the left arm answers on the right, as far as the user's two sides agree:
-   each pair of mirror-image sets has a trust in [0, 1] from the comparisons of that pair, with
-   the user's overall agreement (``symmetric``) as the prior, so one asymmetric pair does not
-   switch the mirror off (or on) everywhere.  Against real examples of a set, mirror images weigh
-   ``MIRROR_WEIGHT`` times the trust squared, and where the closest of them in intensity was
-   pressed closer to the query than any real example, their intensity closeness is scaled by
-   (the best real one's / the best mirror image's) to the power 1 - trust squared, so that lead
-   counts only as far as they are trusted: a lone real example pressed lightly kept losing a hard press to
-   an untrusted mirror image of another meaning (on neony, whose simulated direct teacher is not
-   symmetric in the legs, this took the mean probe error over 2 seeds from 5.24 to 5.16 degrees,
-   and on the same taught examples 0.1-0.6 degrees off eight of nine teachers; on vision4g, whose
-   users are symmetric, it changes little); a set taught only on the other side answers with
-   its mirror images' answer times the trust, the rest by ridge (item 7).  The trust is soft, so an
-   estimate wavering near the bar changes answers a little, not all at once (a hard switch cost
-   one session 4 degrees of probe error at one length and gave it back at the next).  Mirror
-   images are not stored: a query also looks up the examples of the mirror image of its pressed
-   sensors and mirrors their contexts and changes (the context spread counts them as if they
-   were stored).
-7. Where no taught set covers a pressed sensor, ridge regression (Eq. 3.4) on [touch, context]
-   answers for it (its touch coefficients; the whole of it when nothing is covered, and the
-   untrusted share of a set answered by mirror images alone), so a touch never taught still gets
-   the linear guess, and a low confidence.
-8. The body's push response (option ``push_response``, interpret.push_prior): how the joints of a
-   compliant body would turn under an inward push on each face, in the query's posture, counting
-   as far as it explains what the user taught (the same examples as item 6 compares).  A user who
-   moves limbs the way they yield then gets answers on faces never taught (the scaled response)
-   and, on taught ones, the local answer drawn toward the response, as one example of that
-   support would be; a user whose meanings are other is answered as without it.  Before anything
-   is taught, the response alone answers (at the prior scale of interpret.push_prior), with no
-   confidence: a new user's press on the chest leans the body back.
-9. Opposite faces (option ``opposite``): a face never taught answers the reverse of what its
-   opposite face on the same part was taught (pressed as hard, in this posture, with the mirror
-   of item 6), times a trust in [0, 1]: the mean cosine of the comparisons of a taught change
-   with that reverse (the same examples as item 6 compares, with ``OPPOSITE_PRIOR``
-   pseudo-comparisons), full from ``SYMMETRY_TRUST``, and times 1 - the push response's weight
-   (item 8 answers those faces where it explains the user).  It counts only on faces never
-   taught: over 8 seeds of the simulated teachers it cut the meanings taught before the probe
-   error halved by a quarter and the mean probe error by 2 %; used on every face a taught set
-   does not cover, it answered from far postures where the meaning had changed.
-10. Faces taught only together with others: a pressed face that no taught set covers, but that
-   taught examples pressed with other faces, answers what those examples leave once the answer to
-   their other faces (in their own context, where taught sets cover them all) is taken off: a
-   user who showed the hand and the elbow pressed together has shown the elbow's part too
-   (superposition read backwards).  It needs ``RESIDUAL_MIN`` such examples (one leftover
-   carries all the error of the answer it is taken from), and the ``RESIDUAL_MAX`` nearest
-   answer.  On the same taught examples (8 sessions taught without it), it lowered the pairs
-   teacher's probe error by 0.11-0.27 degrees at each length scored (50 to 300 edits), on no
-   seed raising it, and moved the mixed teacher's by -0.01 to +0.05; with one such example
-   pairs gained 0.4-0.9 degrees but mixed lost up to 0.29 (one seed 1.4).  Over 12 whole
-   sessions, pairs' mean probe error fell from 2.96 to 2.80 degrees; on neony (2 seeds), from
-   5.22 to 4.89, its final error from 4.45 to 3.02, below ridge's 3.66.
-11. One face, two meanings (interpret.context_split): where the examples of one taught set
-   fall into two groups of changes pointing different ways, and one context component (a joint,
-   the orientation) puts each group on its own side of a threshold (or every example of one group
-   came after every one of the other: the user changed their mind), the query is answered by the
-   examples of its side (of the latest group) alone, and mirror images of the set do not answer:
-   the thesis's C4.5 finding that users switch a touch's meaning on a joint, as a switch instead
-   of an average of the two.
+1. each example's change scaled by the intensity ratio to a power learnt from the user (capped);
+2. superposition of the covering sets without halving;
+3. a Gaussian context weight with the bandwidth of the ``NEIGHBOURS``-th nearest example;
+4. intensity closeness: Gaussian in the log intensity ratio (``INTENSITY_SIGMA``);
+5. light contacts (<= ``LIGHT``) beside a firmer press dropped (``firm``);
+6. mirror images of the examples (option ``mirror``), trusted per pair of sets;
+7. ridge regression on [touch, context] for what no taught set covers;
+8. the body's push response (option ``push_response``, interpret.push_prior);
+9. the reverse of the opposite face for a face never taught (option ``opposite``);
+10. faces taught only together with others: what those examples leave;
+11. one face, two meanings split on a context component or in time (interpret.context_split).
 
-Confidence: the share of the pressed intensity that the answer has grounds for, face by face.
-A taught set (those of item 9 times their trust) counts as sure as S = support * agreement:
-support 1 - exp(-sum_i k_i), with k_i = prior_i exp(-d_i^2 / (2 b^2 c)): d_i the normalised
-context distance of example i, c the number of context components, b = ``CONFIDENCE_BANDWIDTH``
-(so a typical component two spreads away gives e^-1/2), prior_i its intensity closeness at the
-broader ``CONFIDENCE_INTENSITY_SIGMA`` (times the mirror images' weight of item 6 for them): with
-item 4's sigma a press at twice the taught intensity counted as untaught, and "not sure" came on
-36 % of the touches, 76 % of whose answers the judges accepted.  The agreement is 1 - the RMS
-spread of the examples' changes (scaled as they answer, item 1; weighted by k_i) about their
-mean, over the mean's length, so a face taught often because its meaning keeps changing (with
-the posture, say) is not the surest of all.  Where the push response of item 8 counts with
-weight p, a taught set counts 1 - (1 - S)(1 - p) (its answer is drawn toward the response, and
-is right if either is) and a face never taught p.  Over the simulated teachers (2 seeds), the
-agreement and the push response took the chance that an accepted answer had a higher
-confidence than a refused one from 0.63 to 0.72; before them the answers at 0.75 and above were
-the least accepted (49 % of 144 touches) and "not sure" came on 18 % of the touches with 64 %
-of those answers accepted (users whose limbs move as they yield were asked about answers the
-push response had right), now on 13 % with 48 % accepted, and 86-92 % above 0.05.
-One example of the same touch in the same posture gives 0.63.
+Confidence is the share of the pressed intensity the answer has grounds for: per covering set,
+support (1 - exp(-sum of the examples' closeness)) times agreement (1 - the spread of their
+changes over their mean's length), combined with the push response's weight.
 """
 
 from __future__ import annotations
@@ -600,8 +505,7 @@ class LocalMeaning:
         in taught examples: each such example's change less the answer, in its own context, to its
         other faces (covered by taught sets), scaled and weighed as a set's examples are; the
         ``RESIDUAL_MAX`` nearest of those whose other faces are covered (the search gives up after
-        ``RESIDUAL_MAX`` whose are not), None with fewer than ``RESIDUAL_MIN`` (item 10 of the
-        module docstring)."""
+        ``RESIDUAL_MAX`` whose are not), None with fewer than ``RESIDUAL_MIN`` (item 10)."""
         sets = self._set_sensors.containing(sensor)
         sets = sets[self._set_sensors.sizes(sets) > 1]
         if not len(sets):
@@ -817,7 +721,7 @@ class LocalMeaning:
         return self._push.fit()[1] if self._push is not None and self._count else 0.0
 
     def _closeness(self, d2: np.ndarray) -> np.ndarray:
-        """The confidence kernel of context distances ``d2`` (module docstring)."""
+        """The confidence kernel of context distances ``d2`` (docs/local-meaning.md, Confidence)."""
         return np.exp(-d2 / (2 * CONFIDENCE_BANDWIDTH**2 * self.n_context))
 
     def _ridge_map(self) -> np.ndarray:
@@ -828,7 +732,7 @@ class LocalMeaning:
         return self._ridge
 
     def confidence(self, touch: np.ndarray, context: np.ndarray) -> float:
-        """In [0, 1]: how well taught examples cover this touch here (see the module docstring)."""
+        """In [0, 1]: how well taught examples cover this touch here (docs/local-meaning.md, Confidence)."""
         return self._confidence(*self._parts(touch, context))
 
     def _confidence(self, touch: np.ndarray, parts: list[Part], uncovered: np.ndarray) -> float:

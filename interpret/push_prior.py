@@ -5,10 +5,8 @@ would turn per unit inward push on each sensor in that posture (``RobotModel.pus
 Taught examples are compared with the push response r of their touch in their posture: the
 scale is the median over them of <delta, r> / |r|^2, and the response counts (``weight``) as far
 as it explains the taught changes, from ``EXPLAINED[0]`` of their squared size to fully from
-``EXPLAINED[1]``, times n / (n + ``EVIDENCE``) for n examples compared.  Over the simulated
-teachers the direct, posture-dependent, loose and paired ones explain 0-56 % of their changes
-this way and the physical ones 87-100 %, so it counts for nothing for the first and fully for the
-second.
+``EXPLAINED[1]``, times n / (n + ``EVIDENCE``) for n examples compared (docs/local-meaning.md,
+item 8, has the shares the simulated teachers explain, which place the thresholds).
 
 Before anything is taught, the response answers alone at ``PRIOR_PEAK_RAD`` per full press on the
 median face (``empty_answer``): a new user's first press on the chest leans the robot back; the
