@@ -16,6 +16,7 @@ computed and credited, so a hypothesis that starts to fit this user comes back. 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -44,19 +45,27 @@ class SourceRecord:
         return (self.hits + 1) / (self.tried + 2)
 
 
+class Offer(NamedTuple):
+    """The candidates offered for a touch (``touch`` and ``context`` as bytes, to recognise it)."""
+
+    touch: bytes
+    context: bytes
+    candidates: list[Candidate]
+
+
 class AlternativeRanks:
     """The learnt ranking of hypotheses, and the last offer (to credit the teaching after it)."""
 
     def __init__(self):
         self.records: dict[str, SourceRecord] = {}
-        self._offer: tuple[bytes, bytes, list[Candidate]] | None = None
+        self._offer: Offer | None = None
 
     def ranked(self, answer: np.ndarray, candidates: list[Candidate], touch: np.ndarray, context: np.ndarray,
                count: int) -> list[np.ndarray]:
         """The ``count`` best distinct candidates (their changes), best first; remembered as the
         offer for ``touch`` in ``context``."""
         finite = [c for c in candidates if c.delta.shape == answer.shape and np.all(np.isfinite(c.delta))]
-        self._offer = (_key(touch), _key(context), finite)
+        self._offer = Offer(_key(touch), _key(context), finite)
         order = sorted(range(len(finite)), key=lambda k: (-self.record(finite[k].source).score(), k))
         chosen: list[np.ndarray] = []
         for k in order:
@@ -78,9 +87,10 @@ class AlternativeRanks:
     def credit(self, touch: np.ndarray, context: np.ndarray, taught: np.ndarray) -> None:
         """A meaning ``taught`` for ``touch`` in ``context``: credit the hypotheses of the offer made
         for that touch there (if the last offer was)."""
-        if self._offer is None or self._offer[:2] != (_key(touch), _key(context)):
+        offer = self._offer
+        if offer is None or (offer.touch, offer.context) != (_key(touch), _key(context)):
             return
-        candidates, self._offer = self._offer[2], None
+        candidates, self._offer = offer.candidates, None
         size = float(np.linalg.norm(taught))
         for source in {c.source for c in candidates}:
             record = self.record(source)

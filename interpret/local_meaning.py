@@ -76,14 +76,14 @@ class LocalMeaning:
         self._opposite = None if opposite is None else self._checked_opposite(opposite)
         self._neighbours = None if sensor_joints is None else _same_joints(np.asarray(sensor_joints, bool), n_sensors)
         self._ranks = AlternativeRanks()
-        self._splits: dict[int, tuple[int, Split | None]] = {}  # set id -> (its examples then, their split)
-        self._opposition = [0.0, 0]  # (sum of cosines, count) comparing opposite faces
-        self._growth = [0.0, 0.0]  # (sum of w x y, sum of w x^2): log size ratio y on log intensity ratio x
+        self._splits: dict[int, KnownSplit] = {}  # set id -> its split, as of some number of its examples
+        self._opposition = Comparisons()  # of taught changes with the reverse of their opposite faces'
+        self._growth = GrowthMoments()
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
         self._mirror_set = np.zeros(16, dtype=np.int64)  # set id -> id of its mirror image (itself: no mirror)
-        self._mirrored = [0, np.zeros(self.n_context), np.zeros(self.n_context)]  # mirror images' contexts:
-        # count, sum and sum of squares (they are not stored, but count in the spread as if they were)
+        # mirror images are not stored, but count in the context spread as if they were
+        self._mirrored = ContextMoments(0, np.zeros(self.n_context), np.zeros(self.n_context))
         self._scale: np.ndarray | None = None  # the context spread, dropped when examples are added
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
@@ -93,8 +93,8 @@ class LocalMeaning:
         self._gram = np.zeros((size, size))
         self._cross = np.zeros((size, n_joints))
         self._ridge: np.ndarray | None = None
-        self._symmetry = [0.0, 0]  # (sum of cosines, count) comparing the two sides
-        self._pair_symmetry: dict[int, list] = {}  # the same per pair of mirror-image sets (the lower set id)
+        self._symmetry = Comparisons()  # of taught changes with the mirror image of the other side's
+        self._pair_symmetry: dict[int, Comparisons] = {}  # the same per pair of mirror-image sets (the lower set id)
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         sensor_perm, joint_perm, joint_sign = (np.asarray(a) for a in mirror)
@@ -142,7 +142,7 @@ class LocalMeaning:
         touches, contexts, deltas, pressed = self._store._validated(touches, contexts, deltas)
         touches, pressed = firm_pressed(touches, pressed)
         first = self._count
-        before = (self._store._sum.copy(), self._store._sum_sq.copy(), list(self._mirrored))
+        before = (ContextMoments(first, self._store._sum.copy(), self._store._sum_sq.copy()), self._mirrored)
         self._append(touches, contexts, deltas, pressed)
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
         gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
@@ -164,9 +164,9 @@ class LocalMeaning:
             has_mirror = (self._mirror_set[sets] != sets).astype(float)  # a set that is its own mirror: none
             count, total, squares = self._mirrored
             perm = self._context_perm
-            self._mirrored = [count + int(has_mirror.sum()),
-                              total + self._context_sign * (has_mirror @ contexts)[perm],
-                              squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm]]
+            self._mirrored = ContextMoments(count + int(has_mirror.sum()),
+                                            total + self._context_sign * (has_mirror @ contexts)[perm],
+                                            squares + np.einsum("i,ij,ij->j", has_mirror, contexts, contexts)[perm])
             self._scale = None
         if len(checked) == 0:
             return
@@ -235,12 +235,12 @@ class LocalMeaning:
         order = np.argsort(self._set_of[: self._count], kind="stable")
         return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
 
-    def _spreads_at(self, rows: np.ndarray, before: tuple, contexts: np.ndarray,
+    def _spreads_at(self, rows: np.ndarray, before: tuple[ContextMoments, ContextMoments], contexts: np.ndarray,
                     has_mirror: np.ndarray) -> np.ndarray:
         """(len(rows), n_context): the context spread as it was when each of ``rows`` (indices into
         the batch ``contexts``) had just been taught, had the batch been taught one by one:
-        ``before`` is (sum, sum of squares, mirrored moments) before the batch."""
-        total, squares, (count, mirror_total, mirror_squares) = before
+        ``before`` is (the examples' moments, the mirror images') before the batch."""
+        (taught, total, squares), (count, mirror_total, mirror_squares) = before
         used = contexts[: rows[-1] + 1]
         weighted = has_mirror[: len(used), None] * used
         starts = np.r_[0, rows[:-1] + 1]
@@ -254,7 +254,7 @@ class LocalMeaning:
             perm = self._context_perm
             sums = sums + self._context_sign * upto(weighted)[:, perm]
             sums_sq = sums_sq + upto(weighted * used)[:, perm]
-        counts = self._count - len(contexts) + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
+        counts = taught + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
         return np.array([spread_of(int(n), t, q) for n, t, q in zip(counts, sums, sums_sq, strict=True)])
 
     def _check_symmetry(self, row: int, spread: np.ndarray,
@@ -272,11 +272,9 @@ class LocalMeaning:
         sensors = self._set_sensors[set_id]
         guess = self._combine(rows, 0, *self._weights(touch, context, sensors, rows[:0], rows, spread=spread))
         cosine = _cosine(self._store._deltas[row], guess)
-        self._symmetry[0] += cosine
-        self._symmetry[1] += 1
-        pair = self._pair_symmetry.setdefault(min(set_id, other), [0.0, 0])
-        pair[0] += cosine
-        pair[1] += 1
+        self._symmetry = self._symmetry.add(cosine)
+        pair = min(set_id, other)
+        self._pair_symmetry[pair] = self._pair_symmetry.get(pair, Comparisons()).add(cosine)
 
     def _rows_before(self, set_id: int, row: int, by_set: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
         """The examples of set ``set_id`` taught before example ``row``, as when taught one by one: a
@@ -310,8 +308,7 @@ class LocalMeaning:
         flipped[flipped_sensors] = touch[sensors]
         guess = -self._combine(rows, len(rows), *self._weights(flipped, context, flipped_sensors[order], rows,
                                                                 rows[:0], spread=spread))
-        self._opposition[0] += _cosine(self._store._deltas[row], guess)
-        self._opposition[1] += 1
+        self._opposition = self._opposition.add(_cosine(self._store._deltas[row], guess))
 
     def _check_growth(self, row: int, spread: np.ndarray,
                       by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -337,14 +334,13 @@ class LocalMeaning:
         bound = 2 * np.log(MAX_RATIO)
         x, y = np.clip(x[usable], -bound, bound), np.clip(y[usable], -bound, bound)
         w = self._closeness(d2[usable])
-        self._growth[0] += float(np.sum(w * x * y))
-        self._growth[1] += float(np.sum(w * x * x))
+        self._growth = self._growth.add(float(np.sum(w * x * y)), float(np.sum(w * x * x)))
 
     def _growth_power(self) -> float:
         """How a change grows with the press: an example answers a press ``r`` times as hard with
         ``r ** power`` times its change; 1 (the thesis) until the user's examples say otherwise."""
-        xy, xx = self._growth
-        return float(np.clip((xy + GROWTH_PRIOR) / (xx + GROWTH_PRIOR), 0.0, 1.5))
+        growth = self._growth
+        return float(np.clip((growth.xy + GROWTH_PRIOR) / (growth.xx + GROWTH_PRIOR), 0.0, 1.5))
 
     def _set_id_of(self, sensors: list[int]) -> int | None:
         """The id of the set pressing exactly ``sensors``, None when none was numbered."""
@@ -355,7 +351,7 @@ class LocalMeaning:
         """In [0, 1]: how far a face answers as the reverse of its opposite face's taught meaning,
         from the comparisons of the two (``_check_opposite``) with ``OPPOSITE_PRIOR``
         pseudo-comparisons, full from a mean cosine of ``SYMMETRY_TRUST``."""
-        return float(np.clip(_mean_cosine(self._opposition, *OPPOSITE_PRIOR) / SYMMETRY_TRUST, 0.0, 1.0))
+        return float(np.clip(self._opposition.mean(*OPPOSITE_PRIOR) / SYMMETRY_TRUST, 0.0, 1.0))
 
     @property
     def symmetric(self) -> bool:
@@ -369,7 +365,7 @@ class LocalMeaning:
         return self._mirror is not None and self._trust() >= SYMMETRY_TRUST
 
     def _trust(self) -> float:
-        return _mean_cosine(self._symmetry, *SYMMETRY_PRIOR)
+        return self._symmetry.mean(*SYMMETRY_PRIOR)
 
     def _mirror_trust(self, set_ids: np.ndarray) -> np.ndarray:
         """Per set, in [0, 1]: how far its mirror images answer.  The comparisons of that set and
@@ -383,8 +379,8 @@ class LocalMeaning:
         overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
         out = np.empty(len(set_ids))
         for k, set_id in enumerate(set_ids.tolist()):
-            pair = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), (0.0, 0))
-            out[k] = _mean_cosine(pair, overall, prior_count) / SYMMETRY_TRUST
+            pair = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), Comparisons())
+            out[k] = pair.mean(overall, prior_count) / SYMMETRY_TRUST
         return np.clip(out, 0.0, 1.0)
 
     # -- answering ----------------------------------------------------------------------------
@@ -652,11 +648,12 @@ class LocalMeaning:
         if len(rows) < SPLIT_MIN:
             return None
         known = self._splits.get(set_id)
-        if known is None or known[0] != len(rows):
+        if known is None or known.examples != len(rows):
             recent = rows[-SPLIT_MAX:]
-            known = (len(rows), find_split(self._store._contexts[recent], self._store._deltas[recent], recent))
+            known = KnownSplit(len(rows), find_split(self._store._contexts[recent], self._store._deltas[recent],
+                                                     recent))
             self._splits[set_id] = known
-        return known[1]
+        return known.split
 
     def interpret(self, touch: np.ndarray, context: np.ndarray) -> np.ndarray:
         """Posture change (rad, n_joints): the sum over the covering sets of their local answers
@@ -776,6 +773,46 @@ class Part(NamedTuple):
     switched: np.ndarray | None = None
 
 
+class Comparisons(NamedTuple):
+    """Cosines of comparisons of taught changes with what other examples say: their sum and count."""
+
+    total: float = 0.0
+    count: int = 0
+
+    def add(self, cosine: float) -> Comparisons:
+        return Comparisons(self.total + cosine, self.count + 1)
+
+    def mean(self, prior_cosine: float, prior_count: int) -> float:
+        """The mean cosine with ``prior_count`` pseudo-comparisons at ``prior_cosine``."""
+        return (self.total + prior_cosine * prior_count) / (self.count + prior_count)
+
+
+class GrowthMoments(NamedTuple):
+    """The weighted moments of the growth regression (item 1) of the log size ratio y of two taught
+    changes on the log intensity ratio x of their presses, through the origin."""
+
+    xy: float = 0.0  # sum of w x y
+    xx: float = 0.0  # sum of w x^2
+
+    def add(self, xy: float, xx: float) -> GrowthMoments:
+        return GrowthMoments(self.xy + xy, self.xx + xx)
+
+
+class ContextMoments(NamedTuple):
+    """Moments of a number of contexts: their ``count``, ``total`` and sum of ``squares`` (n_context,)."""
+
+    count: int
+    total: np.ndarray
+    squares: np.ndarray
+
+
+class KnownSplit(NamedTuple):
+    """The ``split`` (None: none) of a set's examples when it had ``examples`` of them."""
+
+    examples: int
+    split: Split | None
+
+
 class SetSensors:
     """The sensors of each pressed-sensor set (``sets[i]``, rising), all in one array: a list of
     30k small arrays costs more to build than the rest of a 100k-example load."""
@@ -848,13 +885,6 @@ def capped_log(ratio: np.ndarray, power: float = 1.0) -> np.ndarray:
         logs = np.clip(np.log(ratio), -1e3, 1e3)
     cap = np.log(MAX_RATIO)
     return np.clip(logs * power, -cap, cap)
-
-
-def _mean_cosine(comparisons, prior_cosine: float, prior_count: int) -> float:
-    """The mean of the cosines of ``comparisons`` (sum, count) with ``prior_count`` pseudo-comparisons
-    at ``prior_cosine``."""
-    total, count = comparisons
-    return (total + prior_cosine * prior_count) / (count + prior_count)
 
 
 def _cosine(a: np.ndarray, b: np.ndarray) -> float:

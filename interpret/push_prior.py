@@ -16,11 +16,24 @@ response at the fitted scale (the prior's before any comparison) for the editor'
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 EXPLAINED = (0.6, 0.9)  # share of the taught changes the push response explains: from where it counts to fully
 EVIDENCE = 10  # examples compared at which it counts half as much as it will
 PRIOR_PEAK_RAD = 0.35  # before any example: a full press on the median face turns its most moved joint this far
+
+
+class ResponseMoments(NamedTuple):
+    """Sums over the taught examples compared with the push response r of their touch."""
+
+    size: float = 0.0  # of |delta|^2
+    along: float = 0.0  # of <r, delta>
+    power: float = 0.0  # of |r|^2
+
+    def add(self, size: float, along: float, power: float) -> ResponseMoments:
+        return ResponseMoments(self.size + size, self.along + along, self.power + power)
 
 
 class PushPrior:
@@ -32,7 +45,7 @@ class PushPrior:
         self._push = push
         self.n_joints = n_joints
         self._scales: list[float] = []  # per example compared: <delta, r> / |r|^2
-        self._sums = np.zeros(3)  # over them: sums of |delta|^2, <r, delta>, |r|^2
+        self._sums = ResponseMoments()
         self._fit: tuple[float, float] | None = None  # (scale, weight), dropped when an example is added
         self._prior_scale: float | None = None  # made at the first empty answer
 
@@ -54,7 +67,7 @@ class PushPrior:
         if power <= 1e-18 or size <= 1e-18:
             return
         self._scales.append(float(along @ delta) / power)
-        self._sums += [size, float(along @ delta), power]
+        self._sums = self._sums.add(size, float(along @ delta), power)
         self._fit = None
 
     def fit(self) -> tuple[float, float]:
@@ -63,7 +76,7 @@ class PushPrior:
             scale, weight = 0.0, 0.0
             if self._scales:
                 scale = max(0.0, float(np.median(self._scales)))
-                size, along, power = self._sums
+                size, along, power = self._sums.size, self._sums.along, self._sums.power
                 explained = 1 - (size - 2 * scale * along + scale**2 * power) / size
                 low, high = EXPLAINED
                 count = len(self._scales)

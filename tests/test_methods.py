@@ -521,8 +521,9 @@ def test_opposite_faces_are_found_on_every_cuboid_and_compared_the_same_after_a_
         store = interpreter._store
         batch = make("default", vision4g.n_sensors, vision4g.n_joints, **options)
         batch.teach_many(store.touches, store.contexts, store.deltas)
-        assert interpreter._opposition[1] > 0
-        assert batch._opposition == pytest.approx(interpreter._opposition)
+        assert interpreter._opposition.count > 0
+        assert batch._opposition.count == interpreter._opposition.count
+        assert batch._opposition.total == pytest.approx(interpreter._opposition.total)
         trusts[name] = interpreter._opposite_trust()
     assert trusts["cases"] > 0.75 > trusts["loose"]
 
