@@ -12,7 +12,11 @@ by the editor's clock; moving nothing) shows the next alternative meaning of the
 moved, keeps what is on show.
 
 A user's meanings (up to 100k examples) are loaded on a worker thread, with the progress in the
-status bar; the pedal waits until they are in.
+status bar; the pedal waits until they are in.  Importing and exporting meanings run on a file
+worker of their own (``app.file_worker``; a 100k import takes seconds, and a motion save should
+not wait behind it): the store's connection may be used from there, as its statements run under
+its lock, and an import holds that lock for one chunk of rows at a time, so teaching on the GUI
+thread goes on and each taught meaning is committed as it is taught (``MeaningStore.import_user``).
 
 Signals:
     message(str)
@@ -30,6 +34,7 @@ from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, meanings
+from app.file_worker import FileJob, FileWorker
 from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
 from robot.pedal import EvdevPedal
@@ -79,6 +84,7 @@ class TeachController(QObject):
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
         self._load_token = 0
+        self.files = FileWorker(self)  # meanings import and export
         self.pedal_device: EvdevPedal | None = None
         self.open_pedal_device(str(settings.value("teach/pedal_device", "") or ""))
 
@@ -221,20 +227,49 @@ class TeachController(QObject):
         teaching = self.editor.teaching
         name, _ = QFileDialog.getSaveFileName(self.window, "Export meanings", f"{teaching.user}.json",
                                               "JSON (*.json);;CSV (*.csv)")
-        if name and self._guard(lambda: teaching.store.export_user(teaching.user, Path(name))):
-            self.message.emit(f"Exported the meanings of {teaching.user} to {name}")
+        if name:
+            self.export_to(teaching.user, Path(name))
+
+    def export_to(self, user: str, path: Path) -> FileJob:
+        """Write ``user``'s meanings to ``path`` on the file worker; told when written."""
+        store = self.editor.teaching.store
+        self.message.emit(f"Exporting the meanings of {user} to {path}…")
+        job = self.files.submit(FileJob("export meanings", path), lambda: store.export_user(user, path))
+        return job.then(self._on_exported)
+
+    def _on_exported(self, job: FileJob) -> None:
+        if job.ok:
+            self.message.emit(f"Exported {meanings(job.result)} to {job.path}")
+        elif isinstance(job.error, (MeaningStoreError, ValueError, OSError)):
+            QMessageBox.warning(self.window, "Export meanings", str(job.error))
+        else:
+            raise job.error
 
     def import_user(self) -> None:
         name, _ = QFileDialog.getOpenFileName(self.window, "Import meanings", "", "JSON (*.json);;CSV (*.csv)")
-        if not name:
-            return
-        try:
-            user, count = self.editor.teaching.store.import_user(Path(name))
-        except MeaningStoreError as exc:
-            QMessageBox.warning(self.window, "Import meanings", str(exc))
-            return
-        self.select_user(user)
-        self.message.emit(f"Imported {count} meanings for {user}")
+        if name:
+            self.import_from(Path(name))
+
+    def import_from(self, path: Path) -> FileJob:
+        """Add the meanings of ``path`` on the file worker; their user is selected once they are in."""
+        store = self.editor.teaching.store
+        self.message.emit(f"Importing the meanings of {path}…")
+        job = self.files.submit(FileJob("import meanings", path), lambda: store.import_user(path))
+        return job.then(self._on_imported)
+
+    def _on_imported(self, job: FileJob) -> None:
+        if job.ok:
+            user, count = job.result
+            self.select_user(user)
+            self.message.emit(f"Imported {meanings(count)} for {user}")
+        elif isinstance(job.error, (MeaningStoreError, OSError)):
+            QMessageBox.warning(self.window, "Import meanings", str(job.error))
+        else:
+            raise job.error
+
+    def close(self) -> None:
+        """Finish the meanings import or export under way (the window closes)."""
+        self.files.close()
 
     def _guard(self, change) -> bool:
         try:

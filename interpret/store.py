@@ -25,6 +25,7 @@ next open adds to the database.  Import and export files: ``interpret.meaning_fi
 
 from __future__ import annotations
 
+import itertools
 import os
 import sqlite3
 import tempfile
@@ -59,6 +60,8 @@ from robot.regular_files import check_regular
 SQLITE_HEADER = b"SQLite format 3\x00"
 INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check
 LOAD_CHUNK_ROWS = 5000
+CHUNK_ROWS = 2000  # rows an import commits, or an export reads, per hold of the store's lock
+_imports = itertools.count(1)  # numbers the staging tables of imports running at once
 
 
 class MeaningStoreDamaged(MeaningStoreError):
@@ -633,17 +636,23 @@ class MeaningStore:
             query += " AND e.robot = ?"
             params += (robot,)
         out, skipped = [], []
-        with self._sql("reading the examples") as db:
-            rows = db.execute(query + " ORDER BY e.id", params).fetchall()
-        for row_id, robot_name, motion, key_t, touch, context, delta, created in rows:
-            try:
-                if key_t is not None and not isinstance(key_t, (int, float)):
-                    raise ValueError(f"keyframe_time_s: expected a number, found {key_t!r}")
-                out.append(Example(blob_vector(touch, "touch"), blob_vector(context, "context"),
-                                   blob_vector(delta, "delta"), str(robot_name), str(motion), key_t,
-                                   float(created), row_id))
-            except (ValueError, TypeError) as exc:
-                skipped.append(SkippedRow(row_id, str(exc)))
+        after = -1
+        while True:  # in chunks, the lock let go between them: teaching on another thread goes on
+            with self._sql("reading the examples") as db:
+                rows = db.execute(query + " AND e.id > ? ORDER BY e.id LIMIT ?",
+                                  (*params, after, CHUNK_ROWS)).fetchall()
+            if not rows:
+                break
+            after = rows[-1][0]
+            for row_id, robot_name, motion, key_t, touch, context, delta, created in rows:
+                try:
+                    if key_t is not None and not isinstance(key_t, (int, float)):
+                        raise ValueError(f"keyframe_time_s: expected a number, found {key_t!r}")
+                    out.append(Example(blob_vector(touch, "touch"), blob_vector(context, "context"),
+                                       blob_vector(delta, "delta"), str(robot_name), str(motion), key_t,
+                                       float(created), row_id))
+                except (ValueError, TypeError) as exc:
+                    skipped.append(SkippedRow(row_id, str(exc)))
         self.last_skipped = skipped
         return out
 
@@ -814,39 +823,76 @@ class MeaningStore:
 
     # -- export and import -------------------------------------------------------------------
 
-    def export_user(self, user: str, path: str | Path) -> int:
-        """Write ``user``'s examples to JSON (``.json``) or CSV (``.csv``); returns the count."""
-        examples = self.examples(user)
-        robots = {e.robot: self.robot_names(e.robot) for e in examples}
-        return write_meanings(path, user, examples, {name: names for name, names in robots.items() if names})
-
     def import_user(self, path: str | Path, user: str | None = None) -> tuple[str, int]:
         """Add the examples of an exported file to ``user`` (default: the file's user, or the file
-        name for CSV); returns (user, count).  All or nothing: one transaction.  Every bad file
-        raises MeaningStoreError naming the file, the line or element, and what was expected."""
-        path = Path(path)
-        with self._transaction("importing meanings") as db:
-            db.execute("CREATE TEMP TABLE IF NOT EXISTS import_rows (robot TEXT, motion TEXT, keyframe_time_s REAL, "
-                       "touch BLOB, context BLOB, delta BLOB, created REAL)")
-            db.execute("DELETE FROM temp.import_rows")
+        name for CSV); returns (user, count).  Every bad file raises MeaningStoreError naming the
+        file, the line or element, and what was expected.
 
+        All or nothing, and safe on a worker thread while another teaches: the whole file is read
+        and checked into a staging table first (each batch holds the lock only to insert it); the
+        examples then go in by transactions of ``CHUNK_ROWS``, so a taught example waits at most one
+        of them and is still committed as it is taught (one transaction of 100k rows would hold it,
+        and with it the editor's thread, for seconds); when one fails, those added are removed."""
+        path = Path(path)
+        staging = f"temp.import_rows_{next(_imports)}"
+        with self._sql("importing meanings") as db:
+            db.execute(f"CREATE TABLE {staging} (robot TEXT, motion TEXT, keyframe_time_s REAL, touch BLOB, "
+                       "context BLOB, delta BLOB, created REAL)")
+        try:
             def add(batch: list[Example]) -> None:
-                db.executemany("INSERT INTO temp.import_rows VALUES (?, ?, ?, ?, ?, ?, ?)",
-                               [(e.robot, e.motion, e.keyframe_time_s, touch_blob(e.touch), vector_blob(e.context),
-                                 vector_blob(e.delta), e.created) for e in batch])
+                rows = [(e.robot, e.motion, e.keyframe_time_s, touch_blob(e.touch), vector_blob(e.context),
+                         vector_blob(e.delta), e.created) for e in batch]  # encoded before the lock is taken
+                with self._sql("importing meanings") as db:
+                    db.executemany(f"INSERT INTO {staging} VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
 
             file_user, robots, count = read_meanings(path, add)
             user = (user or file_user or path.stem).strip()
             if not user:
                 raise MeaningStoreError(path, "user", "expected a user name")
-            db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
-            for name, (joints, sensors) in robots.items():
-                self.register_robot(name, joints, sensors)
-            db.execute("INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
-                       "SELECT ?, robot, motion, keyframe_time_s, touch, context, delta, created "
-                       "FROM temp.import_rows ORDER BY rowid", (self._user_id(user),))
-            db.execute("DELETE FROM temp.import_rows")
+            self._commit_staged(staging, user, robots, count)
+        finally:
+            with suppress(MeaningStoreError), self._sql("importing meanings") as db:
+                db.execute(f"DROP TABLE IF EXISTS {staging}")
         return user, count
+
+    def _commit_staged(self, staging: str, user: str, robots: dict[str, tuple[list[str], list[str]]],
+                       count: int) -> None:
+        """Move the ``count`` rows of ``staging`` (rowids 1 to count) into ``user``'s examples,
+        ``CHUNK_ROWS`` per transaction; on a failure remove the ones added and raise."""
+        added: list[tuple[int, int]] = []  # the id ranges committed
+        try:
+            for first in range(0, max(count, 1), CHUNK_ROWS):  # an empty file still makes the user
+                with self._transaction("importing meanings") as db:
+                    if not added:
+                        db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
+                        for name, (joints, sensors) in robots.items():
+                            self.register_robot(name, joints, sensors)
+                    top = db.execute("SELECT coalesce(max(id), 0) FROM examples").fetchone()[0]
+                    k = db.execute("INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, "
+                                   "delta, created) SELECT ?, robot, motion, keyframe_time_s, touch, context, delta, "
+                                   f"created FROM {staging} WHERE rowid > ? AND rowid <= ? ORDER BY rowid",
+                                   (self._user_id(user), first, first + CHUNK_ROWS)).rowcount
+                added.append((top + 1, top + k))  # the writer's lock is held: the ids follow the largest
+        except (MeaningStoreError, sqlite3.IntegrityError) as exc:
+            if not added:
+                raise
+            try:
+                with self._transaction("removing a failed import") as db:
+                    db.executemany("DELETE FROM examples WHERE id BETWEEN ? AND ?", added)
+            except MeaningStoreError as undo:
+                kept = sum(b - a + 1 for a, b in added)
+                why = exc.expected if isinstance(exc, MeaningStoreError) else str(exc)
+                raise self._error("importing meanings", f"{why}; {kept} of the {count} examples were "
+                                                        f"added before and could not be removed ({undo.expected})"
+                                  ) from None
+            raise
+
+    def export_user(self, user: str, path: str | Path) -> int:
+        """Write ``user``'s examples to JSON (``.json``) or CSV (``.csv``); returns the count.  Read
+        in chunks (``examples``), so it may run on a worker thread while another teaches."""
+        examples = self.examples(user)
+        robots = {e.robot: self.robot_names(e.robot) for e in examples}
+        return write_meanings(path, user, examples, {name: names for name, names in robots.items() if names})
 
 
 def _fill_touches(out: np.ndarray, blobs: list[bytes]) -> np.ndarray:
