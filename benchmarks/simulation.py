@@ -6,8 +6,10 @@ Baseline, in the same process: a bare Python loop of ``mj_step`` calls on the ve
 simulates (the same compiled copy: the same tiles, sites and sensors), from the same state after
 the same reset, for the same settling and duration, driven by the same servo targets per control
 tick (those ``run_policy`` samples), with MuJoCo's sensors computed as ours computes them (on the
-last physics step of each tick): the same work in C with no Python around it.  Ours is
-``run_policy`` as ``main.py simulate`` calls it.  The two run in turns for ``--rounds`` rounds;
+last physics step of each tick): the same work in C with no Python around it.  Its final state
+is checked to be ours to the last bit (the same trajectory: the same contacts and solver work).
+Ours is ``run_policy`` as ``main.py simulate`` calls it, which also samples the targets and resets
+(the baseline gets both for free).  The two run in turns for ``--rounds`` rounds;
 each figure is the median of the rounds' process CPU times (single-threaded work, so its cost
 without the waits for a core on a shared machine); the ratio is the bare loop's time over ours
 (ours runs at that share of the bare loop's speed).
@@ -35,6 +37,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from benchmarks.rows import Row, emit  # noqa: E402
 from robot.model import load_robot  # noqa: E402
@@ -51,9 +54,9 @@ ROLLOUT_ROUNDS = 5
 ROLLOUT_SECONDS = 3.0
 
 
-def bare_cpu_s(sim: Simulation, walk, duration_s: float) -> float:
-    """CPU time of the bare loop: ``sim``'s model and its state after ``run_policy``'s reset, the
-    same settling, the same targets per tick, the sensors on each tick's last step."""
+def bare_cpu_s(sim: Simulation, walk, duration_s: float) -> tuple[float, mujoco.MjData]:
+    """(CPU time, final data) of the bare loop: ``sim``'s model and its state after ``run_policy``'s
+    reset, the same settling, the same targets per tick, the sensors on each tick's last step."""
     sim.reset(walk.sample(0.0), walk.start)
     model = copy.copy(sim.model)
     data = mujoco.MjData(model)
@@ -71,13 +74,13 @@ def bare_cpu_s(sim: Simulation, walk, duration_s: float) -> float:
         mujoco.mj_step(model, data, steps - 1)
         option.disableflags &= ~sensor_off
         mujoco.mj_step(model, data)
-    return time.process_time() - cpu
+    return time.process_time() - cpu, data
 
 
 def ours_cpu_s(sim: Simulation, walk, duration_s: float):
     cpu = time.process_time()
     result = run_policy(sim, walk, duration_s, walk.start, settle_s=SETTLE_S)
-    return time.process_time() - cpu, result
+    return time.process_time() - cpu, result, (sim.data.qpos.copy(), sim.data.sensordata.copy())
 
 
 def main() -> None:
@@ -97,9 +100,12 @@ def main() -> None:
         sim = Simulation(robot, parse_environment(env_name))
         ours, bare, result = [], [], None
         for _ in range(rounds):
-            cpu, result = ours_cpu_s(sim, walk, duration)
+            cpu, result, (qpos, sensordata) = ours_cpu_s(sim, walk, duration)
             ours.append(cpu)
-            bare.append(bare_cpu_s(sim, walk, duration))
+            bare_s, data = bare_cpu_s(sim, walk, duration)
+            bare.append(bare_s)
+            if not (np.array_equal(data.qpos, qpos) and np.array_equal(data.sensordata, sensordata)):
+                sys.exit(f"{env_name}: the bare loop did not simulate the same trajectory: not a baseline for ours")
         ours_s, bare_s = statistics.median(ours), statistics.median(bare)
         print(f"  {env_name}: {result.forward_m:+.2f} m, fell={result.fell}; "
               f"{(SETTLE_S + duration) / ours_s:.1f}x real time per CPU second")

@@ -167,6 +167,10 @@ class SensorLayout:
         self._one_zone_each = np.array_equal(self.zone_sensor, np.arange(self.n_sensors))
         self.slices = {name: slice(a, a + dim) for name, (_, dim) in IMU_SENSORS.items()
                        for a in [self._address(model, PREFIX + name, dim)]}
+        accelerometer, gyro = self.slices["accelerometer"], self.slices["gyro"]
+        if accelerometer.stop != gyro.start:
+            raise ValueError(f"{robot.model_file}: the gyro does not follow the accelerometer in sensordata")
+        self.imu_slice = slice(accelerometer.start, gyro.stop)  # (accelerometer, gyro): one copy per step
 
     @staticmethod
     def _address(model: mujoco.MjModel, name: str, dim: int) -> int:

@@ -5,16 +5,20 @@ Sensors (thesis appendix A): joint angles; touch = the normal contact force on e
 or patch, normalised by ``TOUCH_FULL_SCALE_N``; accelerometer and gyro of the torso with noise,
 and the orientation estimated from them; centre of mass and its velocity.  All but the joint
 angles are MuJoCo sensors in the model (``sim.sensors``), computed in C on the last physics step
-of each ``step`` call (the earlier ones skip them) and read from ``sensordata``.
+of each ``step`` call (the earlier ones skip them) and read from ``sensordata``.  The IMU readings
+wait in a backlog for the filter, which runs when the orientation is read; their noise is drawn
+then too, in the order of the readings: the very numbers of a draw at every step.
 A joint that is powered off has no actuator torque (only its damping and friction), so it can be
 moved by a perturbation force, like a limb moved by hand.
 
-Divergence: after every ``step`` call the simulation checks MuJoCo's warnings (``data.warning``)
-and that the state is finite.  A NaN, infinite or huge acceleration, velocity or position
-(MuJoCo resets such a state to the model's reference pose on its own, silently for the caller)
-puts the robot back at rest where it last started (``reset``), keeping the clock, and is
-counted in ``problems`` with ``last_problem`` saying what and where; any other new MuJoCo
-warning (contact buffer full, ...) is counted and told the same way without a reset.
+Divergence: at the end of every ``step`` call the simulation checks MuJoCo's warning counters
+(``data.warning``) and that the state is finite, so a divergence is caught in the call it happens
+in, even one the call's last physics step makes (MuJoCo itself sees that only at the next).  A
+NaN, infinite or huge acceleration, velocity or position (MuJoCo resets such a state to the
+model's reference pose on its own, silently for the caller) puts the robot back at rest where it
+last started (``reset``), keeping the clock, and is counted in ``problems`` with ``last_problem``
+saying what and where; any other new MuJoCo warning (contact buffer full, ...) is counted and
+told the same way without a reset.
 """
 
 from __future__ import annotations
@@ -40,7 +44,6 @@ PRONE_QUAT = np.array([math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0]) 
 SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 DIVERGED = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                                   mujoco.mjtWarning.mjWARN_BADQPOS))
-N_WARNINGS = int(mujoco.mjtWarning.mjNWARNING)
 IMU_BACKLOG = 4096  # IMU readings kept unfiltered at most (an open-loop run reads no orientation)
 
 
@@ -52,6 +55,17 @@ class PhysicsProblem:
     time_s: float
     message: str
     diverged: bool
+
+
+class _ImuBacklog:
+    """IMU readings not yet filtered (accelerometer, gyro; the noise added to the first ``noisy``)
+    and the time each stands for, in preallocated arrays: one row copy a step."""
+
+    def __init__(self, size: int):
+        self.readings = np.empty((size, 6))
+        self.dt_s = np.empty(size)
+        self.count = 0
+        self.noisy = 0
 
 
 class Simulation:
@@ -85,15 +99,17 @@ class Simulation:
         self._accel, self._gyro, self._quat, self._com, self._com_velocity = (
             readings[self.sensors.slices[name]]
             for name in ("accelerometer", "gyro", "framequat", "subtreecom", "subtreelinvel"))
+        self._accel_gyro = readings[self.sensors.imu_slice]
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._warning_counts = self.data.warning.number  # a view: MuJoCo's counters of each kind
         self._imu_noise = np.array([accel_noise] * 3 + [gyro_noise] * 3)
         self._rng = np.random.default_rng(seed)
         self.accel_noise, self.gyro_noise = accel_noise, gyro_noise
         self.imu_filter = ComplementaryFilter()
-        self._imu_backlog: list[tuple[np.ndarray, np.ndarray, float]] = []  # readings not yet filtered
+        self._backlog = _ImuBacklog(IMU_BACKLOG)
         self.problems = 0
         self.last_problem: PhysicsProblem | None = None
-        self._warnings_seen = np.zeros(N_WARNINGS, dtype=int)
-        self._warnings_total = 0
+        self._warnings_seen = self._warning_counts.tobytes()
         self._rest: tuple[np.ndarray, str] = (robot.default_posture, "standing")
         self.reset()
 
@@ -114,8 +130,7 @@ class Simulation:
         posture = self.robot.default_posture if posture is None else self.robot.clamp(posture)
         self._rest = (posture, start)
         mujoco.mj_resetData(self.model, self.data)
-        self._warnings_seen[:] = 0  # mj_resetData clears the warnings
-        self._warnings_total = 0
+        self._warnings_seen = self._warning_counts.tobytes()  # mj_resetData clears the warnings
         if self.fixed_base:
             self.data.qpos[self.qpos_index] = posture
         else:
@@ -130,7 +145,8 @@ class Simulation:
         if not self.fixed_base:
             self._lift_clear_of_ground()
         self.imu_filter.reset(self.data.xquat[self.torso].copy())
-        self._imu_backlog.clear()
+        self._add_imu_noise()  # the readings dropped took their noise, as if read at their step
+        self._backlog.count = self._backlog.noisy = 0
 
     def _lift_clear_of_ground(self) -> None:
         """Raise the base by the deepest penetration of the robot into the world's geoms."""
@@ -185,9 +201,16 @@ class Simulation:
             finally:
                 option.disableflags &= ~SENSOR_OFF
         mujoco.mj_step(m, d)
-        self._check_health(end_s)
-        self._imu_backlog.append((*self.imu(), count * self._timestep_s))
-        if len(self._imu_backlog) >= IMU_BACKLOG:
+        q, v = self._qpos, self._qvel
+        # NaN, inf or overflow (huge values) make the sum not finite; the counters, a new warning
+        if not math.isfinite(np.dot(q, q) + np.dot(v, v)) or self._warning_counts.tobytes() != self._warnings_seen:
+            self._check_health(end_s)
+        backlog = self._backlog
+        n = backlog.count
+        backlog.readings[n] = self._accel_gyro
+        backlog.dt_s[n] = count * self._timestep_s
+        backlog.count = n + 1
+        if n + 1 == len(backlog.dt_s):
             self.orientation()
 
     def orientation(self) -> np.ndarray:
@@ -195,28 +218,38 @@ class Simulation:
         the filter's, every reading since the last call filtered in order, so an open-loop run that
         never reads the orientation does not pay for the filter at every step, and one that does
         gets the very same estimate."""
-        update = self.imu_filter.update
-        for accel, gyro, dt_s in self._imu_backlog:
-            update(accel, gyro, dt_s)
-        self._imu_backlog.clear()
+        self._add_imu_noise()
+        backlog, update = self._backlog, self.imu_filter.update
+        n = backlog.count
+        for reading, dt_s in zip(backlog.readings[:n].tolist(), backlog.dt_s[:n].tolist(), strict=True):
+            update(reading[:3], reading[3:], dt_s)
+        backlog.count = backlog.noisy = 0
         return self.imu_filter.orientation()
 
+    def _add_imu_noise(self) -> None:
+        """Add their noise to the backlog's readings that have none yet: drawn in one call, the
+        very numbers (and the same generator state) of one draw of 6 per reading in order."""
+        backlog = self._backlog
+        if backlog.count > backlog.noisy:
+            backlog.readings[backlog.noisy:backlog.count] += (
+                self._rng.standard_normal((backlog.count - backlog.noisy, 6)) * self._imu_noise)
+            backlog.noisy = backlog.count
+
     def _check_health(self, end_s: float) -> None:
-        """Count new MuJoCo warnings; put a diverged robot back at rest (module docstring)."""
-        d = self.data
-        counts = d.warning.number  # every kind at once (a per-kind loop cost 12 us a step)
-        q, v = d.qpos, d.qvel
-        finite = math.isfinite(np.dot(q, q) + np.dot(v, v))  # NaN, inf or overflow (huge values): not finite
-        if finite and int(counts.sum()) == self._warnings_total:
-            return
+        """After a step whose state is not finite or with a new MuJoCo warning (``step`` checks
+        both): count the new warnings, put a diverged robot back at rest (module docstring)."""
+        q, v = self._qpos, self._qvel
+        finite = math.isfinite(np.dot(q, q) + np.dot(v, v))
+        counts = self._warning_counts
+        seen = np.frombuffer(self._warnings_seen, dtype=counts.dtype)
         # MuJoCo's own reset of a diverged state clears the counts before it counts its warning
-        new = np.flatnonzero(counts > self._warnings_seen if (counts >= self._warnings_seen).all() else counts)
-        self._warnings_seen, self._warnings_total = counts.copy(), int(counts.sum())
+        new = np.flatnonzero(counts > seen if (counts >= seen).all() else counts)
+        self._warnings_seen = counts.tobytes()
         diverged = not finite or any(k in DIVERGED for k in new)
         what = [self._warning_text(int(k)) for k in new] or ["the state is not finite"]
         if diverged:
             self.reset(*self._rest)
-            d.time = end_s
+            self.data.time = end_s
             message = f"simulation unstable at {end_s:.2f} s ({'; '.join(what)}); the robot is put back at rest"
         else:
             message = f"simulation warning at {end_s:.2f} s: {'; '.join(what)}"
@@ -242,6 +275,7 @@ class Simulation:
 
     def imu(self) -> tuple[np.ndarray, np.ndarray]:
         """(accelerometer specific force m/s^2, gyro rad/s), torso frame, with noise."""
+        self._add_imu_noise()  # the generator draws in the order the readings were taken
         noise = self._rng.standard_normal(6) * self._imu_noise
         return self._accel + noise[:3], self._gyro + noise[3:]
 
