@@ -17,9 +17,10 @@ Real time: ``timing`` says how fast the physics keeps up with the wall clock (``
 a physics thread that falls behind does not try to catch up, so a motion played on the simulated
 robot follows simulated time (``RobotState.time_s``), not the wall clock.
 
-A simulation that goes unstable (``Simulation`` puts the robot back at rest) or warns is reported
-through ``problems`` / ``last_problem`` (not fatal: the simulation goes on from rest, the move
-under way is dropped), so the editor tells it in the status bar.
+A simulation that goes unstable (``Simulation`` puts the robot back at rest), warns, or falls is
+reported through ``problems`` / ``last_problem`` (not fatal: the simulation goes on from rest, the
+move under way is dropped), so the editor tells it in the status bar; an exception on the physics
+thread ends it, reported ``fatal`` (``error`` says so).
 """
 
 from __future__ import annotations
@@ -89,7 +90,6 @@ class MujocoBackend:
         self.sim.reset(robot.default_posture, start)
         self._held = self.sim.data.ctrl[self.sim.actuator].copy()
         self._state = self.sim.state()
-        self.error: BaseException | None = None
         self.problems = 0
         self.last_problem: BackendError | None = None
         self._physics_problems = self.sim.problems
@@ -107,6 +107,13 @@ class MujocoBackend:
     @property
     def connected(self) -> bool:
         return self._worker.alive
+
+    @property
+    def error(self) -> BackendError | None:
+        """The problem that ended the physics thread (None while it runs, or when ``close``
+        ended it): ``last_problem`` when it is fatal, its ``__cause__`` the exception."""
+        problem = self.last_problem
+        return problem if problem is not None and problem.fatal else None
 
     def _loop(self) -> None:
         steps = max(1, round(CONTROL_PERIOD_S / self.sim.timestep_s))
@@ -132,8 +139,9 @@ class MujocoBackend:
                 with self._lock:
                     self._timing = timing
         except BaseException as exc:  # the thread ends; the editor reads it and stops the robot
-            self.error = exc
-            self.last_problem = BackendError(f"{type(exc).__name__}: {exc}", self.name, fatal=True)
+            problem = BackendError(f"{type(exc).__name__}: {exc}", self.name, fatal=True)
+            problem.__cause__ = exc
+            self.last_problem = problem
             self.problems += 1
             self._worker.end_here()
 
