@@ -42,8 +42,11 @@ class RobotState:
     pedal : the robot-side pedal, when there is one
     base_qpos : (7,) base position and quaternion, for drawing (simulation only)
     com, com_velocity : centre of mass (m) and its velocity (m/s), world frame (simulation only)
-    target : where the servos are being driven at ``time_s`` (their setpoint, rad), where the
-        backend knows it: a new command moves linearly from there (``robot.safety``)
+    target : where the servos are being driven at ``time_s`` (their setpoint, rad, robot joint
+        order), from what the backend really sent them (after its own conversion and clamping;
+        a serial backend gives a joint without torque its measured angle).  None while the
+        backend does not know it (before its first command).  A new command moves linearly from
+        there (``robot.safety``)
     """
 
     time_s: float
@@ -62,8 +65,12 @@ class RobotState:
 class RobotBackend(Protocol):
     """capabilities: a subset of {"physics", "touch", "calibrate", "imu", "power", "base_pose"}.
 
-    problems / last_problem: how many problems the backend has reported, and the last one (a
-    BackendError; ``fatal`` when the backend stopped).  The editor tells each new one once.
+    problems / last_problem: the one way a backend reports problems: how many it has reported,
+    and the last one (a BackendError; ``fatal`` when the backend stopped; ``__cause__`` the
+    exception behind it, if any).  ``last_problem`` is set before ``problems`` counts it, so a
+    reader that sees a new count sees its problem.  The editor tells each new one once.  No
+    backend prints, logs or keeps another record of its problems; "is it failed now" is derived
+    from these (``last_problem.fatal``).
     """
 
     name: str

@@ -73,7 +73,7 @@ def test_the_backend_drives_the_emulated_bus(vision4g):
             deadline = time.monotonic() + 5
             while backend.cycles < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert backend.cycles >= 3, backend.error
+            assert backend.cycles >= 3, backend.last_problem
             assert backend.latest_state().posture == pytest.approx(vision4g.default_posture, abs=0.003)
             target = vision4g.default_posture.copy()
             target[vision4g.joint_index["LshoulderPitch"]] = -0.8
@@ -133,7 +133,7 @@ def start_backend(vision4g, server):
     deadline = time.monotonic() + 5
     while backend.cycles < 3 and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert backend.cycles >= 3, backend.error
+    assert backend.cycles >= 3, backend.last_problem
     return backend
 
 
@@ -171,7 +171,7 @@ def test_damaged_status_packets_are_reported_and_the_backend_goes_on(vision4g, c
     with PtyEmulator(EmulatedRobot(vision4g), protocol="dynamixel") as server:
         backend = start_backend(vision4g, server)
         try:
-            errors = backend.errors
+            problems = backend.problems
             left = damage_sync_reads(server, DAMAGE[case])
             postures = []
             deadline = time.monotonic() + 3
@@ -180,15 +180,15 @@ def test_damaged_status_packets_are_reported_and_the_backend_goes_on(vision4g, c
                 time.sleep(0.005)
             assert left[0] == 0 and backend.alive
             if case == "corrupt header":  # skipped within the cycle: nothing lost to report
-                assert backend.errors == errors, backend.error
+                assert backend.problems == problems, backend.last_problem
             else:
-                assert backend.errors > errors, "the damage went unnoticed"
+                assert backend.problems > problems, "the damage went unnoticed"
             assert np.max(np.abs(np.array(postures) - vision4g.default_posture)) < 0.01  # never -180 deg
             cycles = backend.cycles
             deadline = time.monotonic() + 1
             while backend.cycles < cycles + 5 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert backend.cycles >= cycles + 5, backend.error  # within a few cycles all is well again
+            assert backend.cycles >= cycles + 5, backend.last_problem  # within a few cycles all is well again
         finally:
             backend.close()
 
@@ -204,14 +204,14 @@ def test_a_device_that_does_not_answer_the_ping_gets_nothing_but_pings(vision4g)
     backend.connect()
     try:
         deadline = time.monotonic() + 3
-        while "not the robot" not in getattr(backend, "last_error", "") and time.monotonic() < deadline:
+        while "not the robot" not in str(backend.last_problem) and time.monotonic() < deadline:
             time.sleep(0.01)
         written = bytearray()
         while select.select([master], [], [], 0.05)[0]:
             written += os.read(master, 4096)
         packets = dx.split_packets(written)
         assert packets and {dx.parse(raw)[1] for raw in packets} == {dx.PING}
-        assert "not the robot" in backend.last_error and backend.cycles == 0
+        assert "not the robot" in str(backend.last_problem) and backend.cycles == 0
     finally:
         backend.close()
         os.close(master)
@@ -393,7 +393,7 @@ def test_the_op3_preset_is_a_bus_of_ids_1_to_20():
             deadline = time.monotonic() + 5
             while backend.cycles < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert backend.cycles >= 3, backend.error
+            assert backend.cycles >= 3, backend.last_problem
             assert backend.identity == " ".join(f"{op3.servos[j].id}:1020" for j in op3.joint_names)
         finally:
             backend.close()

@@ -178,7 +178,7 @@ def test_the_backend_drives_the_emulated_bus(vision4g):
         backend = FeetechBackend(vision4g, server.device, timeout_s=0.2, cycle_s=0.005)
         backend.connect()
         try:
-            assert wait_for(lambda: backend.cycles >= 3), backend.error
+            assert wait_for(lambda: backend.cycles >= 3), backend.last_problem
             assert backend.identity.split()[0].endswith(":777")
             assert backend.latest_state().posture == pytest.approx(vision4g.default_posture, abs=0.003)
             joint = vision4g.joint_index["LshoulderPitch"]
@@ -194,8 +194,8 @@ def test_the_backend_drives_the_emulated_bus(vision4g):
             assert wait_for(lambda: abs(backend.latest_state().posture[joint] + 0.2) < 0.003)
             servo_id = vision4g.servos["LshoulderPitch"].id
             server.bus.inject_fault(servo_id, 0x20)
-            assert wait_for(lambda: "overload" in backend.last_error), backend.last_error
-            assert backend.alive and f"servo {servo_id}" in backend.last_error
+            assert wait_for(lambda: "overload" in str(backend.last_problem)), backend.last_problem
+            assert backend.alive and f"servo {servo_id}" in str(backend.last_problem)
         finally:
             backend.close()
 
@@ -206,7 +206,7 @@ def test_a_missing_servo_is_never_moved(vision4g):
         backend = FeetechBackend(vision4g, server.device, timeout_s=0.05, cycle_s=0.005)
         backend.connect()
         try:
-            assert wait_for(lambda: "not the robot" in backend.last_error)
+            assert wait_for(lambda: "not the robot" in str(backend.last_problem))
             assert backend.cycles == 0 and backend.identity is None
         finally:
             backend.close()

@@ -127,7 +127,7 @@ def test_the_backend_drives_the_emulated_bus(lx_robot):
             deadline = time.monotonic() + 5
             while backend.cycles < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert backend.cycles >= 3, backend.error
+            assert backend.cycles >= 3, backend.last_problem
             assert backend.identity.startswith(f"{lx_robot.servos[lx_robot.joint_names[0]].id}:LX[0-1000]")
             tick_rad = 2 * np.pi / hw.TICKS_PER_TURN
             assert backend.latest_state().posture == pytest.approx(lx_robot.default_posture, abs=tick_rad)

@@ -104,7 +104,7 @@ def wait_for(predicate, seconds=3.0):
 
 
 def test_the_serial_backend_reads_and_moves_the_emulated_robot(vision4g, emulator, serial_backend):
-    assert serial_backend.cycles >= 2, serial_backend.error
+    assert serial_backend.cycles >= 2, serial_backend.last_problem
     state = serial_backend.latest_state()
     assert state.posture == pytest.approx(vision4g.default_posture, abs=1e-5)
     target = vision4g.default_posture.copy()
@@ -145,9 +145,11 @@ def test_a_vanished_port_is_reported_and_the_watchdog_stops(vision4g, emulator):
     try:
         assert wait_for(lambda: backend.cycles > 2)
         assert layer.check()
+        problems = backend.problems
         emulator.stop()  # the cable is pulled
-        assert wait_for(lambda: backend.error != "")
-        assert any(word in backend.error for word in ("PortLost", "ReplyTimeout"))
+        assert wait_for(lambda: backend.problems > problems)
+        assert any(word in str(backend.last_problem) for word in ("PortLost", "ReplyTimeout"))
+        assert not backend.last_problem.fatal
         assert wait_for(lambda: not layer.check(), seconds=3)
         assert "stopped answering" in layer.stop_reason
     finally:
@@ -161,7 +163,7 @@ def test_a_port_that_does_not_exist_never_blocks(vision4g):
     backend.command(vision4g.default_posture, 0.1)
     backend.latest_state()
     assert time.monotonic() - start < 0.2
-    assert wait_for(lambda: "cannot open" in backend.error)
+    assert wait_for(lambda: "cannot open" in str(backend.last_problem))
     backend.close()
 
 
@@ -258,10 +260,10 @@ def test_the_backend_thread_reports_bad_commands_and_goes_on(vision4g, serial_ba
            "infinite duration": (target, math.inf),
            "None": (None, 0.2),
            "wrong length": (target[:5], 0.2)}[case]
-    errors = serial_backend.errors
+    problems = serial_backend.problems
     serial_backend.command(*bad)
     assert wait_cycles(serial_backend), "the backend thread stopped"
-    assert serial_backend.errors > errors and "UnsafeCommand" in serial_backend.last_error
+    assert serial_backend.problems > problems and "UnsafeCommand" in str(serial_backend.last_problem)
     assert serial_backend.alive
     target[vision4g.joint_index["RshoulderPitch"]] = -1.0
     serial_backend.command(target, 0.1)
@@ -294,16 +296,16 @@ def test_a_lost_robot_is_identified_before_writing_and_found_under_a_new_path(vi
     second = None
     backend.connect()
     try:
-        assert wait_for(lambda: backend.cycles > 2), backend.error
+        assert wait_for(lambda: backend.cycles > 2), backend.last_problem
         first.stop()  # unplugged ...
         link.unlink()
         link.symlink_to(os.ttyname(terminal))  # ... and the old path now leads to a terminal
-        wait_for(lambda: "not the robot" in backend.last_error)
+        wait_for(lambda: "not the robot" in str(backend.last_problem))
         written = read_all(terminal_master)
         assert written and set(written.split(b";")) <= {b"H", b""}, written[:80]  # only the handshake
         second = PtyEmulator(EmulatedRobot(vision4g, scan_s=0.002)).start()  # back, under a new path
         elsewhere.append(second.device)
-        assert wait_for(lambda: backend.port_path == second.device, seconds=5), backend.error
+        assert wait_for(lambda: backend.port_path == second.device, seconds=5), backend.last_problem
         assert wait_cycles(backend)
         target = vision4g.default_posture.copy()
         target[vision4g.joint_index["RshoulderPitch"]] = -1.0

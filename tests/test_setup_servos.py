@@ -137,7 +137,7 @@ def test_the_assistant_sets_up_every_bus(protocol, tmp_path):
             deadline = time.monotonic() + 5
             while backend.cycles < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert backend.cycles >= 3, backend.error
+            assert backend.cycles >= 3, backend.last_problem
             assert backend.latest_state().posture == pytest.approx(emulated.position, abs=1.5 * tick_rad)
             target = written.default_posture.copy()
             target[5] = -0.5
@@ -231,22 +231,23 @@ def test_a_pulled_cable_stops_the_bus_and_it_is_found_again(protocol, tmp_path):
         deadline = time.monotonic() + 5
         while backend.cycles < 3 and time.monotonic() < deadline:
             time.sleep(0.01)
-        assert backend.cycles >= 3, backend.error
+        assert backend.cycles >= 3, backend.last_problem
         target = robot.default_posture.copy()
         target[5] = -0.6
         backend.command(target, 2.0)
         time.sleep(0.3)
+        problems = backend.problems
         first.stop()  # the cable, mid-move
         deadline = time.monotonic() + 3
-        while not backend.error and time.monotonic() < deadline:
+        while backend.problems == problems and time.monotonic() < deadline:
             time.sleep(0.01)
-        assert backend.error and backend.alive
+        assert backend.problems > problems and backend.alive
         second = PtyEmulator(EmulatedRobot(robot), protocol=protocol).start()  # back, under a new path
         elsewhere.append(second.device)
         deadline = time.monotonic() + 8
         while backend.port_path != second.device and time.monotonic() < deadline:
             time.sleep(0.02)
-        assert backend.port_path == second.device, backend.last_error
+        assert backend.port_path == second.device, backend.last_problem
         backend.command(target, 0.2)
         deadline = time.monotonic() + 3
         while abs(second.robot.position[5] + 0.6) > 0.01 and time.monotonic() < deadline:
@@ -277,7 +278,7 @@ def test_the_walk_played_through_the_safety_layer_ends_within_a_degree(protocol)
             deadline = time.monotonic() + 5
             while layer.backend.cycles < 3 and time.monotonic() < deadline:
                 time.sleep(0.01)
-            assert layer.backend.cycles >= 3, layer.backend.error
+            assert layer.backend.cycles >= 3, layer.backend.last_problem
             layer.command(motion.sample(0.0), 0.0)  # the soft start to the first pose
             time.sleep(layer.soft_start_s + 0.2)
             start = time.monotonic()

@@ -6,6 +6,9 @@ thread only exchanges data with it (``command``, ``set_power``, ``latest_state``
 ``latest_state().time_s`` advances only with successful reads, so the SafetyLayer's watchdog
 stops the editor's commands when the robot stops answering.  The robot is identified by its
 answer to ``H;`` before anything else is written (see robot.serial.port_backend).
+
+The robot ramps a move itself (``RS``: linearly from its setpoint over the time given), so
+``RobotState.target`` is that ramp from the angles and time as the robot decodes them.
 """
 
 from __future__ import annotations
@@ -78,10 +81,12 @@ class AsciiSerialBackend(PortBackend):
     def _cycle_until_lost(self, port) -> None:
         link = AsciiLink(port, self.timeout_s)
         touch = self._state.touch
+        self._setpoint = None  # the robot's setpoint is not known again until a move goes out
         while self._worker.running:
             start = time.monotonic()
+            switched = np.zeros(self.robot.n_joints, dtype=bool)
             try:
-                self._send_pending(link)
+                self._send_pending(link, switched)
                 positions = np.array(ap.parse_positions(link.request(ap.read_joint()), self.robot.n_joints))
                 if self.cycles % self.touch_every == 0:
                     self.raw_touch = np.array(ap.parse_touch(link.request(ap.read_touch()), self.robot.n_sensors))
@@ -95,24 +100,38 @@ class AsciiSerialBackend(PortBackend):
                 link.resync()
                 continue
             inclination = float(np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1, 1)))
+            self._hold_measured(switched | ~self._powered, positions)
             self._publish(RobotState(time.monotonic(), positions, self._powered.copy(), touch,
                                      np.array([inclination, yaw])))
             self._pace(start)
 
-    def _send_pending(self, link: AsciiLink) -> None:
+    def _send_pending(self, link: AsciiLink, switched: np.ndarray) -> None:
+        """Send the pending torque changes (marking the joints ``switched``) and move."""
         power, target = self._take_pending()
         try:
             if power is not None:
                 for joint in np.flatnonzero(power != self._powered):
                     ap.expect_ok(link.request(ap.power(int(joint), bool(power[joint]))))
                     self._powered[joint] = power[joint]
+                    switched[joint] = True
                 power = None
             if target is not None:
                 posture, duration = target
-                ap.expect_ok(link.request(ap.move_all(round(1000 * duration), posture)))
+                command = ap.move_all(round(1000 * duration), posture)
+                now = time.monotonic()
+                ap.expect_ok(link.request(command))
                 target = None
+                self._told_move(now, ap.decode(command.removesuffix(ap.TERMINATOR)), switched)
         except INPUT_ERRORS:
             power = target = None  # what cannot be encoded is dropped, not retried
             raise
         finally:
             self._put_back(power, target)
+
+    def _told_move(self, now: float, move: ap.Message, switched: np.ndarray) -> None:
+        """Record the ``RS`` move the robot took: from its setpoint (the measured posture on a joint
+        without one) to the angles as it read them, over the time as it read it."""
+        measured = self._state.posture
+        here = self._setpoint_at(now)
+        origin = measured if here is None else np.where(switched | ~self._powered, measured, here)
+        self._told(now, origin, np.array(move.numbers(1)), int(move.words[0]) / 1000)

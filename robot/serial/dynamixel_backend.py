@@ -32,8 +32,9 @@ class DynamixelBackend(BusServoBackend):
     def _torque_is_on(self, bus, servo_id: int) -> bool:
         return bus.send(dx.read(servo_id, dx.TORQUE_ENABLE, 1), [servo_id])[servo_id].parameters == b"\x01"
 
-    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
+    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> dict[int, int]:
         bus.send(dx.sync_write(dx.GOAL_POSITION, 4, ticks_by_id))
+        return ticks_by_id
 
     def _read_ticks(self, bus) -> dict[int, int]:
         return bus.read_positions(self.ids)

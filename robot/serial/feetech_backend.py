@@ -50,9 +50,10 @@ class FeetechBackend(BusServoBackend):
     def _torque_is_on(self, bus, servo_id: int) -> bool:
         return bus.read(servo_id, ft.TORQUE_ENABLE, 1) != b"\x00"
 
-    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
+    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> dict[int, int]:
         goals = {i: ft.goal(t, big_endian=self.big_endian) for i, t in ticks_by_id.items()}
         bus.send(ft.sync_write(ft.GOAL_POSITION, 6, goals))
+        return {i: ft.from_word(g[:2], 15, self.big_endian) for i, g in goals.items()}
 
     def _read_ticks(self, bus) -> dict[int, int]:
         if self.big_endian:

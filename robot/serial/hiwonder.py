@@ -31,6 +31,7 @@ REPLY_BYTES = {MOVE_TIME_READ: 4, ID_READ: 1, OFFSET_READ: 1, ANGLE_LIMIT_READ: 
                LED_READ: 1, LED_ERROR_READ: 1}
 TICKS_PER_TURN = 1500  # 1000 ticks over 240 degrees
 CENTER = 500
+MAX_POSITION = 1000
 MAX_TIME_MS = 30000
 
 
@@ -66,9 +67,14 @@ def u16(value: int) -> bytes:
     return int(value).to_bytes(2, "little")
 
 
+def clamp_position(position: int) -> int:
+    """The position a MOVE_TIME_WRITE sends for ``position``: within 0-1000."""
+    return min(max(int(position), 0), MAX_POSITION)
+
+
 def move_time(servo_id: int, position: int, time_ms: int) -> bytes:
     """Move to ``position`` (0-1000) in ``time_ms`` (0-30000), linearly; the servo times the move."""
-    position = min(max(int(position), 0), 1000)
+    position = clamp_position(position)
     time_ms = min(max(int(time_ms), 0), MAX_TIME_MS)
     return packet(servo_id, MOVE_TIME_WRITE, u16(position) + u16(time_ms))
 

@@ -42,8 +42,10 @@ class HiwonderBackend(BusServoBackend):
     def _torque_is_on(self, bus, servo_id: int) -> bool:
         return bus.request(servo_id, hw.LOAD_READ) != b"\x00"
 
-    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> None:
-        bus.send(b"".join(hw.move_time(i, t, round(1000 * duration_s)) for i, t in ticks_by_id.items()))
+    def _write_goals(self, bus, ticks_by_id: dict[int, int], duration_s: float) -> dict[int, int]:
+        written = {i: hw.clamp_position(t) for i, t in ticks_by_id.items()}
+        bus.send(b"".join(hw.move_time(i, t, round(1000 * duration_s)) for i, t in written.items()))
+        return written
 
     def _read_ticks(self, bus) -> dict[int, int]:
         return {servo_id: bus.position(servo_id) for servo_id in self.ids}

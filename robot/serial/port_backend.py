@@ -9,8 +9,16 @@ a terminal that now owns its old path gets at most the handshake, never a move; 
 found again under a new path: ports with its USB serial number, and those ``find_ports`` names.
 
 Nothing a caller or the robot sends ends the thread: a command that is not finite numbers is
-refused at once, and a reply the protocol code cannot use is reported; both in ``error`` (the
-current problem, "" once a cycle succeeds) and ``last_error`` (kept), counted in ``errors``.
+refused at once, and a reply the protocol code cannot use is reported.  Every problem goes through
+the one channel of ``robot.backend.RobotBackend``: ``problems`` counts them, ``last_problem`` is the
+latest (a BackendError whose message starts with the error's type, ``PortLost: ...``); only a bug
+in this code ends the thread, reported ``fatal``.
+
+``RobotState.target`` is where the servos are being driven, from what was last sent to them
+(``_told``; None before anything was): the subclass records each move as it went out, after its
+own conversion and clamping, and a joint without torque, or whose torque was just switched, holds
+where it was measured (``_hold_measured``), as a servo takes its present position as its goal
+then.  So the safety layer bounds a move's speed from what the servos were really told.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ import os
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 import serial
@@ -27,7 +36,7 @@ from serial.tools import list_ports
 from robot.backend import BackendError, RobotState
 from robot.errors import UnsafeCommand
 from robot.model import RobotModel
-from robot.safety import checked_command
+from robot.safety import Ramp, checked_command
 from robot.serial.errors import PORT_ERRORS, PortLost, SerialError
 from robot.worker import Worker
 
@@ -82,11 +91,9 @@ class PortBackend:
         self._state = RobotState(0.0, robot.default_posture.copy(), self._powered.copy(),
                                  np.zeros(robot.n_sensors), np.zeros(2))
         self._worker = Worker(self._run, f"serial {device}")
-        self.error: str = ""
-        self.last_error: str = ""
+        self._setpoint: Ramp | None = None  # (the port's thread only) what the servos were last told
         self.problems = 0
         self.last_problem: BackendError | None = None
-        self.errors = 0
         self.cycles = 0
 
     def connect(self) -> None:
@@ -102,7 +109,7 @@ class PortBackend:
 
     def command(self, posture: np.ndarray, duration_s: float) -> None:
         """Move to ``posture``; a target or duration that is not finite numbers is refused (reported
-        in ``error``), so only what the protocol can encode reaches the thread."""
+        as a problem), so only what the protocol can encode reaches the thread."""
         try:
             target, duration = checked_command(posture, duration_s, self.robot.n_joints)
         except UnsafeCommand as exc:
@@ -124,6 +131,13 @@ class PortBackend:
             return self._state
 
     def _run(self) -> None:
+        try:
+            self._reconnect_until_closed()
+        except BaseException as exc:  # a bug: the thread ends, and the editor stops the robot
+            self._fail(exc, fatal=True)
+            self._worker.end_here()
+
+    def _reconnect_until_closed(self) -> None:
         while self._worker.running:
             port = self._open_robot()
             if port is None:
@@ -192,16 +206,36 @@ class PortBackend:
             if target is not None and self._target is None:
                 self._target = target
 
+    def _told(self, time_s: float, start: np.ndarray, sent: np.ndarray, duration_s: float = 0.0) -> None:
+        """The servos were sent ``sent`` (rad, joint order, as they received it) at ``time_s``, to
+        reach linearly from ``start`` over ``duration_s`` (0: a goal taken at once)."""
+        self._setpoint = Ramp(time_s, np.array(start, dtype=float), np.array(sent, dtype=float), duration_s)
+
+    def _setpoint_at(self, time_s: float) -> np.ndarray | None:
+        return None if self._setpoint is None else self._setpoint.at(time_s)
+
+    def _hold_measured(self, joints: np.ndarray, positions: np.ndarray) -> None:
+        """The setpoint of ``joints`` (a mask) is their measured angle: a servo without torque is
+        driven nowhere, and one whose torque is switched on holds where it is."""
+        told = self._setpoint
+        if told is None or not joints.any():
+            return
+        self._setpoint = Ramp(told.time_s, np.where(joints, positions, told.start),
+                              np.where(joints, positions, told.target), told.duration_s)
+
     def _publish(self, state: RobotState) -> None:
+        """The state of a cycle that succeeded, with the setpoint at its time as its target."""
+        state = replace(state, target=self._setpoint_at(state.time_s))
         with self._lock:
             self._state = state
-        self.error = ""
         self.cycles += 1
 
-    def _fail(self, exc: Exception) -> None:
-        self.errors += 1
-        self.error = self.last_error = f"{type(exc).__name__}: {exc}"
-        self.last_problem = BackendError(self.last_error, self.name)
+    def _fail(self, exc: BaseException, fatal: bool = False) -> None:
+        """Report ``exc`` through ``problems`` / ``last_problem`` (the problem is set before it is
+        counted, so a reader that sees the count sees the problem)."""
+        problem = BackendError(f"{type(exc).__name__}: {exc}", self.name, fatal)
+        problem.__cause__ = exc
+        self.last_problem = problem
         self.problems += 1
 
     def _pace(self, start: float) -> None:
