@@ -25,6 +25,7 @@ changes over their mean's length), combined with the push response's weight.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -40,7 +41,8 @@ RIDGE_ALPHA = 0.1
 RIDGE_CONTEXT = True
 INTENSITY_SIGMA = 0.25  # in log intensity ratio
 MIRROR_WEIGHT = 0.3
-MAX_RATIO = 3.0  # a change is scaled by at most this (at least its inverse); the intensity closeness caps ratios so
+MAX_RATIO = 3.0  # a change is scaled by at most this (at least its inverse), and the intensity closeness caps at it
+LOG_MAX_RATIO = float(np.log(MAX_RATIO))
 LIGHT = 0.1
 SYMMETRY_ALL = 256  # the first taught examples are each compared with the other side's mirror image,
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
@@ -95,6 +97,7 @@ class LocalMeaning:
         self._ridge: np.ndarray | None = None
         self._symmetry = Comparisons()  # of taught changes with the mirror image of the other side's
         self._pair_symmetry: dict[int, Comparisons] = {}  # the same per pair of mirror-image sets (the lower set id)
+        self._trusts: dict[int, float] = {}  # set id -> _mirror_trust, until the next comparison of the sides
 
     def _checked_mirror(self, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         sensor_perm, joint_perm, joint_sign = (np.asarray(a) for a in mirror)
@@ -275,6 +278,7 @@ class LocalMeaning:
         self._symmetry = self._symmetry.add(cosine)
         pair = min(set_id, other)
         self._pair_symmetry[pair] = self._pair_symmetry.get(pair, Comparisons()).add(cosine)
+        self._trusts.clear()
 
     def _rows_before(self, set_id: int, row: int, by_set: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
         """The examples of set ``set_id`` taught before example ``row``, as when taught one by one: a
@@ -340,7 +344,7 @@ class LocalMeaning:
         """How a change grows with the press: an example answers a press ``r`` times as hard with
         ``r ** power`` times its change; 1 (the thesis) until the user's examples say otherwise."""
         growth = self._growth
-        return float(np.clip((growth.xy + GROWTH_PRIOR) / (growth.xx + GROWTH_PRIOR), 0.0, 1.5))
+        return min(max((growth.xy + GROWTH_PRIOR) / (growth.xx + GROWTH_PRIOR), 0.0), 1.5)
 
     def _set_id_of(self, sensors: list[int]) -> int | None:
         """The id of the set pressing exactly ``sensors``, None when none was numbered."""
@@ -376,12 +380,17 @@ class LocalMeaning:
         answers a little, not all at once."""
         if self._mirror is None:
             return np.zeros(len(set_ids))
-        overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
-        out = np.empty(len(set_ids))
-        for k, set_id in enumerate(set_ids.tolist()):
-            pair = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), Comparisons())
-            out[k] = pair.mean(overall, prior_count) / SYMMETRY_TRUST
-        return np.clip(out, 0.0, 1.0)
+        known = self._trusts
+        ids = set_ids.tolist()
+        fresh = [set_id for set_id in ids if set_id not in known]
+        if fresh:
+            overall, prior_count = self._trust(), SYMMETRY_PRIOR[1]
+            out = np.empty(len(fresh))
+            for k, set_id in enumerate(fresh):
+                pair = self._pair_symmetry.get(min(set_id, int(self._mirror_set[set_id])), Comparisons())
+                out[k] = pair.mean(overall, prior_count) / SYMMETRY_TRUST
+            known.update(zip(fresh, np.clip(out, 0.0, 1.0).tolist(), strict=True))
+        return np.array([known[set_id] for set_id in ids])
 
     # -- answering ----------------------------------------------------------------------------
 
@@ -399,20 +408,19 @@ class LocalMeaning:
         times ``mirror_trust`` against real ones, their intensity closeness capped as item 6 says)."""
         store = self._store
         pressed = touch[sensors].sum()
-        ratio = [store._touches[np.ix_(rows, sensors)].sum(axis=1)]
-        offset = [store._contexts.take(rows, axis=0) - context]
+        ratio = _row_sums(store._touches, rows, sensors)
+        offset = store._contexts.take(rows, axis=0) - context
         if len(mirror_rows):
-            ratio.append(store._touches[np.ix_(mirror_rows, self._mirror[0][sensors])].sum(axis=1))
-            offset.append(store._contexts.take(mirror_rows, axis=0)[:, self._context_perm] * self._context_sign
-                          - context)
-            ratio, offset = np.concatenate(ratio), np.concatenate(offset)
-        else:
-            ratio, offset = ratio[0], offset[0]
-        with np.errstate(over="ignore"):  # an example pressed at 1e-310: an infinite ratio, capped where used
-            ratio = pressed / ratio
+            ratio = np.concatenate([ratio, _row_sums(store._touches, mirror_rows, self._mirror[0][sensors])])
+            offset = np.concatenate([offset, store._contexts.take(mirror_rows, axis=0)[:, self._context_perm]
+                                     * self._context_sign - context])
+        with np.errstate(over="ignore", divide="ignore"):  # an example pressed at 1e-310: an infinite ratio,
+            ratio = pressed / ratio  # capped where used
+            logs = _capped(np.log(ratio), 1.0)
         d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
-        side = np.r_[np.ones(len(rows)), np.full(len(mirror_rows), MIRROR_WEIGHT * mirror_trust)]
-        closeness = np.exp(-capped_log(ratio) ** 2 / (2 * INTENSITY_SIGMA**2))
+        side = np.full(len(rows) + len(mirror_rows), MIRROR_WEIGHT * mirror_trust)
+        side[: len(rows)] = 1.0
+        closeness = np.exp(-logs ** 2 / (2 * INTENSITY_SIGMA**2))
         if len(rows) and len(mirror_rows):  # mirror images pressed closer to the query than any real example:
             best_real, best_mirror = closeness[: len(rows)].max(), closeness[len(rows):].max()
             if best_mirror > best_real:  # that counts only as far as they are trusted
@@ -534,49 +542,61 @@ class LocalMeaning:
 
     def _cover(self, touch: np.ndarray, context: np.ndarray):
         """``_parts`` without the opposite faces."""
-        touch = firm(np.asarray(touch, float).reshape(1, self.n_sensors))[0]
+        touch = _firm_touch(np.asarray(touch, float).reshape(self.n_sensors))
         context = np.asarray(context, float).reshape(self.n_context)
         remaining = touch > 0
-        index = self._store._candidates(np.flatnonzero(remaining), ordered=False)  # rising within a set
+        pressed = np.flatnonzero(remaining)
+        index = self._store._candidates(pressed, ordered=False)  # rising within a set
         sets = self._set_of[index]
-        mirror_index, mirror_sets, trust_of = index[:0], sets[:0], {}
-        if self._mirror is not None and remaining.any():
+        n_real = len(index)
+        if self._mirror is not None and len(pressed):
             # an example's mirror image presses only sensors the touch presses iff the example presses
             # only the mirror images of those
-            mirror_index = self._store._candidates(np.sort(self._mirror[0][np.flatnonzero(remaining)]), ordered=False)
+            mirror_index = self._store._candidates(np.sort(self._mirror[0][pressed]), ordered=False)
             own = self._set_of[mirror_index]
             mirror_sets = self._mirror_set[own]
             keep = mirror_sets != own  # a set that is its own mirror image has no other
-            candidates = np.unique(mirror_sets[keep])
-            trust = self._mirror_trust(candidates)
-            trust_of = dict(zip(candidates.tolist(), trust.tolist(), strict=True))
-            keep &= np.isin(mirror_sets, candidates[trust > 0])
-            mirror_index, mirror_sets = mirror_index[keep], mirror_sets[keep]
-        if len(index) + len(mirror_index) == 0:
+            index, sets = np.concatenate([index, mirror_index[keep]]), np.concatenate([sets, mirror_sets[keep]])
+        if len(index) == 0:
             return touch, [], remaining
-        ids, counts = np.unique(np.concatenate([sets, mirror_sets]), return_counts=True)
-        sizes = self._set_sensors.sizes(ids)
-        used, wanted = 0, sum(1 << int(s) for s in np.flatnonzero(remaining))
-        parts = []
+        # the candidates grouped by set, stably: each set's own examples (rising), then those whose
+        # mirror image it is (rising), as selecting them from ``index`` set by set would give
+        order = np.argsort(sets, kind="stable")
+        grouped, rows = sets[order], index[order]
+        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
+        ids = grouped[starts]
+        mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts)
+        real = np.diff(starts, append=len(grouped)) - mirrored
+        trust = np.zeros(len(ids))
+        if mirrored.any():
+            trust[mirrored > 0] = self._mirror_trust(ids[mirrored > 0])
+            mirrored[trust <= 0] = 0  # untrusted mirror images do not answer
+        counts = real + mirrored
+        present = np.flatnonzero(counts > 0)
         # largest sets first, the best taught among equals, then the lower sensors: an order of what
         # the sets are, not of how they were numbered (teaching one by one and loading a batch differ)
-        for set_id, _, _ in sorted(zip(ids.tolist(), (-sizes).tolist(), (-counts).tolist(), strict=True),
-                                   key=lambda entry: (entry[1], entry[2], self._bits(entry[0]))):
-            if self._bits(set_id) & used:
+        order_of = sorted(zip((-self._set_sensors.sizes(ids[present])).tolist(), (-counts[present]).tolist(),
+                              [self._bits(k) for k in ids[present].tolist()], present.tolist(), strict=True))
+        used, wanted = 0, sum(1 << s for s in pressed.tolist())
+        parts = []
+        for _, _, bits, group in order_of:
+            if bits & used:
                 continue
-            used |= self._bits(set_id)
+            used |= bits
+            set_id, start, own_count = int(ids[group]), int(starts[group]), int(real[group])
             sensors = self._set_sensors[set_id]
             remaining[sensors] = False
-            rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]
-            split, switched = self._split(set_id, rows), None
+            own_rows, mirror_rows = rows[start:start + own_count], rows[start + own_count:start + counts[group]]
+            split, switched = self._split(set_id, own_rows), None
             if split is not None:  # two meanings taught here: those of the query's side (item 11)
-                keep = split.keep(rows, self._store._contexts[rows], context)
-                rows, switched = rows[keep], rows[~keep]
+                keep = split.keep(own_rows, self._store._contexts[own_rows], context)
+                own_rows, switched = own_rows[keep], own_rows[~keep]
                 mirror_rows = mirror_rows[:0]
-            trust = trust_of.get(set_id, 0.0) if len(mirror_rows) else 0.0
-            parts.append(Part(sensors, np.concatenate([rows, mirror_rows]), len(rows), 1.0 if len(rows) else trust,
-                              *self._weights(touch, context, sensors, rows, mirror_rows,
-                                            trust**2 if len(rows) else trust), switched=switched))
+            set_trust = float(trust[group]) if len(mirror_rows) else 0.0
+            parts.append(Part(sensors, np.concatenate([own_rows, mirror_rows]), len(own_rows),
+                              1.0 if len(own_rows) else set_trust,
+                              *self._weights(touch, context, sensors, own_rows, mirror_rows,
+                                            set_trust**2 if len(own_rows) else set_trust), switched=switched))
             if used == wanted:
                 break
         return touch, parts, remaining
@@ -692,7 +712,7 @@ class LocalMeaning:
         if by_ridge.any():
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
-            untrusted = float(np.prod([1 - part.share for part in parts]))  # 1 when nothing taught covers it
+            untrusted = math.prod(1 - part.share for part in parts)  # 1 when nothing taught covers it
             if untrusted > 0 and RIDGE_CONTEXT:
                 out += untrusted * (context @ ridge[self.n_sensors:])
         return out
@@ -882,9 +902,28 @@ def capped_log(ratio: np.ndarray, power: float = 1.0) -> np.ndarray:
     """log(ratio ** power) within +-log(``MAX_RATIO``), finite for an infinite ratio (an example
     pressed at 1e-310) and for a power of 0."""
     with np.errstate(divide="ignore"):
-        logs = np.clip(np.log(ratio), -1e3, 1e3)
-    cap = np.log(MAX_RATIO)
-    return np.clip(logs * power, -cap, cap)
+        return _capped(np.log(ratio), power)
+
+
+def _capped(logs: np.ndarray, power: float) -> np.ndarray:
+    """``capped_log`` of the logs ``logs`` (``np.clip`` is minimum of maximum, in fewer calls)."""
+    logs = np.minimum(np.maximum(logs, -1e3), 1e3) * power
+    return np.minimum(np.maximum(logs, -LOG_MAX_RATIO), LOG_MAX_RATIO)
+
+
+def _row_sums(touches: np.ndarray, rows: np.ndarray, sensors: np.ndarray) -> np.ndarray:
+    """(len(rows),): the intensities of ``sensors`` summed in each of the examples ``rows``."""
+    if len(sensors) == 1:
+        return touches[rows, sensors[0]]
+    return touches[rows[:, None], sensors].sum(axis=1)
+
+
+def _firm_touch(touch: np.ndarray) -> np.ndarray:
+    """``firm`` of one touch (n_sensors,)."""
+    light = (touch > 0) & (touch <= LIGHT)
+    if light.any() and np.any(touch > LIGHT):
+        return np.where(light, 0.0, touch)
+    return touch
 
 
 def _cosine(a: np.ndarray, b: np.ndarray) -> float:
