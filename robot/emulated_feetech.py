@@ -99,6 +99,12 @@ class FeetechResponder:
         table.set("present_speed", ft.sign_magnitude(steps_s if gap >= 0 else -steps_s, 15))
         table.set("status", self.faults[joint])
 
+    def _table(self, joint: int) -> ControlTable:
+        """``joint``'s table, its live items (present position, speed, moving, ...) brought up to
+        the emulated robot (only a read needs them, so only the servos read are refreshed)."""
+        self._refresh(joint)
+        return self.tables[joint]
+
     def _applied(self, joint: int, names: set[str]) -> None:
         robot, table = self.robot, self.tables[joint]
         if "torque_enable" in names:
@@ -155,8 +161,6 @@ class FeetechResponder:
                 continue
             with self.robot.lock:
                 self.robot.advance(now)
-                for joint in range(len(self.servos)):
-                    self._refresh(joint)
                 replies.extend(self._answer(servo_id, instruction, params))
         return [(self.delay_s(reply[2]), reply) for reply in replies]
 
@@ -173,7 +177,7 @@ class FeetechResponder:
             out = []
             for sid in params[2:]:
                 joint = self.joint_of.get(sid)
-                result = None if joint is None else self.tables[joint].read(address, size)
+                result = None if joint is None else self._table(joint).read(address, size)
                 if isinstance(result, bytes):
                     out.append(self._status(sid, result))
             return out
@@ -183,7 +187,7 @@ class FeetechResponder:
             joint = self.joint_of[sid]
             data = b""
             if instruction == ft.READ and len(params) == 2:
-                result = self.tables[joint].read(params[0], params[1])
+                result = self._table(joint).read(params[0], params[1])
                 if isinstance(result, TableError):
                     continue  # past the end of the table: no answer
                 data = result

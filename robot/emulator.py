@@ -17,6 +17,7 @@ per byte), a bus reply also by its servo's return delay.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import math
 import os
 import select
@@ -37,6 +38,14 @@ from robot.worker import Worker
 SERVO_SPEED_RAD_S = math.radians(60) / 0.14
 DEFAULT_SCAN_S = 0.11
 BATCH_S = 0.001  # bus replies due closer together than this are written together
+PR_SET_TIMERSLACK = 29  # prctl(2)
+
+
+def _fine_sleeps() -> None:
+    """Ask Linux for 1 us of timer slack on this thread (the default 50 us is more than the wire
+    time of a short packet at 1 Mbaud, so every modelled wait would overshoot by it)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_TIMERSLACK, 1000, 0, 0, 0)
 
 
 class EmulatedRobot:
@@ -205,13 +214,13 @@ class PtyEmulator:
             time.sleep(len(data) * 10 / self.baud)
         os.write(self._master, data)
 
-    def _send_on_time(self, replies: list[tuple[float, bytes]]) -> None:
-        """Bus replies one after another, each once its servo's return delay and (with ``baud``)
-        its wire time have passed after the one before.  Replies due within ``BATCH_S`` of each
-        other go out in one write when the last of them is due (a sleep that short oversleeps by
-        more than it waits), so the last byte arrives on time and a thread that was scheduled late
-        catches up instead of adding its lateness to every reply."""
-        ready = time.monotonic()
+    def _send_on_time(self, replies: list[tuple[float, bytes]], ready: float) -> float:
+        """Bus replies one after another from ``ready`` (when the request's last byte arrived),
+        each once its servo's return delay and (with ``baud``) its wire time have passed after the
+        one before; returns when the last one's last byte is out.  Replies due within ``BATCH_S``
+        of each other go out in one write when the last of them is due (a sleep that short
+        oversleeps by more than it waits), so the last byte arrives on time and a thread that was
+        scheduled late catches up instead of adding its lateness to every reply."""
         pending = b""
         for delay_s, reply in replies:
             ready += delay_s + (len(reply) * 10 / self.baud if self.baud else 0.0)
@@ -225,10 +234,13 @@ class PtyEmulator:
         if pending:
             time.sleep(max(0.0, ready - time.monotonic()))
             os.write(self._master, pending)
+        return ready
 
     def _serve(self) -> None:
+        _fine_sleeps()
         reader = ap.MessageReader()
         next_stream = 0.0
+        line_free_s = 0.0  # when the bus's last byte (a request or a reply) has passed
         while self._worker.running:
             ready, _, _ = select.select([self._master], [], [], 0.005)
             now = time.monotonic()
@@ -238,11 +250,12 @@ class PtyEmulator:
                 except OSError:  # the client closed its side: wait for the next one
                     time.sleep(0.01)
                     continue
+                if self.bus is not None:  # its wire time is slept once, with the replies'
+                    arrived = max(now, line_free_s) + (len(data) * 10 / self.baud if self.baud else 0.0)
+                    line_free_s = self._send_on_time(self.bus.feed(data, arrived), arrived)
+                    continue
                 if self.baud:
                     time.sleep(len(data) * 10 / self.baud)
-                if self.bus is not None:
-                    self._send_on_time(self.bus.feed(data, time.monotonic()))
-                    continue
                 dropped = reader.dropped
                 messages = reader.feed(data)
                 if reader.dropped > dropped and not self._in_garbage:
