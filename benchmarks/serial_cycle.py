@@ -3,12 +3,17 @@
 
 - the ASCII protocol: write 22 targets, read 22 positions, read 90 touch values, compared with
   the thesis's 110 ms for a scan of the 90 sensors and with the same cycle with no wire time;
-- each bus servo protocol: write 20 targets and read 20 positions the way its backend does
-  (DYNAMIXEL and FEETECH: one SYNC WRITE and one SYNC READ; Hiwonder: a MOVE_TIME_WRITE and a
-  POS_READ per servo) against ``main.py emulate --protocol ... --baud ...`` in its own process,
-  compared with the wire-time limit computed in the same run: the bytes both ways at 10 bits a
-  byte (the servos' return delays set to 0, as a tuned robot has them); the goal is at most 1.5x
-  that limit.
+- each bus servo protocol: write 20 targets and read 20 positions with its backend's own code
+  (``_write_goals``, ``_read_ticks``: DYNAMIXEL and FEETECH one SYNC WRITE and one SYNC READ;
+  Hiwonder a MOVE_TIME_WRITE and a POS_READ per servo) against ``main.py emulate --protocol ...
+  --baud ...`` in its own process, compared with the wire-time limit computed in the same run:
+  the bytes that crossed the port both ways at 10 bits a byte (the servos' return delays set to
+  0, as a tuned robot has them); the goal is at most 1.5x that limit.  A request/reply takes a
+  turnaround besides its bytes (the host's write, the servo's answer, the host's wake-up), which
+  the wire-time limit does not count: ``turn ms`` is the median round trip of one POS_READ-sized
+  request with no wire time, and ``+turns`` the limit with one turnaround per request that waits
+  for a reply (1 for a SYNC READ, 20 for Hiwonder's reads).  Hiwonder servos speak 115200 baud
+  only; their 1 Mbaud row is the protocol's cost, not a robot's.
 
     .venv/bin/python benchmarks/serial_cycle.py [--cycles N] [--rows]
 """
@@ -38,13 +43,16 @@ from robot.serial import ascii_protocol as ap
 from robot.serial import dynamixel as dx
 from robot.serial import feetech as ft
 from robot.serial import hiwonder as hw
-from robot.serial import ticks
 from robot.serial.ascii_backend import AsciiLink
+from robot.serial.dynamixel_backend import DynamixelBackend
+from robot.serial.feetech_backend import FeetechBackend
+from robot.serial.hiwonder_backend import HiwonderBackend
 
 ROOT = Path(__file__).resolve().parent.parent
 THESIS_SCAN_MS = 110.0
 BUS_SERVOS = 20
 GOAL_RATIO = 1.5
+BUS_BACKENDS = {"dynamixel": DynamixelBackend, "feetech": FeetechBackend, "hiwonder": HiwonderBackend}
 
 
 def cycle_ms(robot, baud: int | None, cycles: int = 30) -> tuple[float, int]:
@@ -84,6 +92,30 @@ def _read_all(port, buffer: bytearray, split, count: int) -> list[bytes]:
     return found
 
 
+class CountingPort:
+    """A pyserial port that counts the bytes written and read (the wire-time limit's bytes)."""
+
+    def __init__(self, port):
+        self.port = port
+        self.bytes = 0
+
+    def write(self, data: bytes) -> int:
+        self.bytes += len(data)
+        return self.port.write(data)
+
+    def read(self, size: int = 1) -> bytes:
+        data = self.port.read(size)
+        self.bytes += len(data)
+        return data
+
+    @property
+    def in_waiting(self) -> int:
+        return self.port.in_waiting
+
+    def reset_input_buffer(self) -> None:
+        self.port.reset_input_buffer()
+
+
 @contextlib.contextmanager
 def emulated_bus(protocol: str, baud: int | None):
     """``main.py emulate --protocol PROTOCOL`` in its own process, as the servos are not in the
@@ -109,43 +141,55 @@ def _no_return_delay(port, protocol: str, ids: list[int]) -> None:
         bus.send(dx.torque(servo_id, True), [servo_id])
 
 
-def bus_cycle_ms(protocol: str, baud: int | None, cycles: int) -> tuple[float, float]:
-    """(median measured cycle, wire-time limit) in ms for ``protocol`` at ``baud`` (None: no wire
-    time modelled, the software's own cost)."""
-    ticks_per_turn = hw.TICKS_PER_TURN if protocol == "hiwonder" else 4096
-    robot, servos = bus_robot(ticks_per_turn)
-    ids = [s.id for s in servos]
+def host_backend(protocol: str, robot, servos):
+    """The protocol's backend, not connected, driving ``servos`` only (its cycle's own code)."""
+    backend = BUS_BACKENDS[protocol](robot, "/dev/null")
+    backend.servos, backend.ids = list(servos), [s.id for s in servos]
+    return backend
+
+
+def bus_cycle_ms(protocol: str, baud: int | None, cycles: int) -> tuple[float, float, int]:
+    """(median measured cycle, wire-time limit, requests that wait for a reply) in ms for
+    ``protocol`` at ``baud`` (None: no wire time modelled, the software's own cost)."""
+    robot, servos = bus_robot(hw.TICKS_PER_TURN if protocol == "hiwonder" else 4096)
+    backend = host_backend(protocol, robot, servos)
     with emulated_bus(protocol, baud) as device:
-        port = serial.serial_for_url(device, baudrate=baud or 1_000_000, timeout=0.005)
-        _no_return_delay(port, protocol, ids)
-        buffer, samples, wire_bytes = bytearray(), [], 0
+        port = CountingPort(serial.serial_for_url(device, baudrate=baud or 1_000_000, timeout=0.005))
+        _no_return_delay(port, protocol, backend.ids)
+        bus = backend._bus(port)
+        samples, wire_bytes = [], 0
         for k in range(cycles):
             angles = robot.default_posture[:BUS_SERVOS] + 0.2 * np.sin(k / 5)
-            goals = {s.id: ticks.to_ticks(a, s, ticks_per_turn, hw.CENTER if protocol == "hiwonder" else None)
-                     for s, a in zip(servos, angles, strict=True)}
+            goals = {s.id: backend._to_ticks(a, s) for s, a in zip(servos, angles, strict=True)}
+            port.bytes = 0
             start = time.perf_counter()
-            if protocol == "dynamixel":
-                out = [dx.sync_write(dx.GOAL_POSITION, 4, goals), dx.sync_read(dx.PRESENT_POSITION, 4, ids)]
-                port.write(out[0] + out[1])
-                replies = _read_all(port, buffer, dx.split_packets, len(ids))
-            elif protocol == "feetech":
-                out = [ft.sync_write(ft.GOAL_POSITION, 6, {i: ft.goal(t) for i, t in goals.items()}),
-                       ft.sync_read(ft.PRESENT_POSITION, 6, ids)]
-                port.write(out[0] + out[1])
-                replies = _read_all(port, buffer, ft.split_packets, len(ids))
-            else:
-                out = [hw.move_time(i, t, 20) for i, t in goals.items()]
-                port.write(b"".join(out))
-                replies = []
-                for servo_id in ids:
-                    request = hw.read(servo_id, hw.POS_READ)
-                    out.append(request)
-                    port.write(request)
-                    replies += _read_all(port, buffer, hw.split_packets, 1)
+            backend._write_goals(bus, goals, 0.02)
+            backend._read_ticks(bus)
             samples.append(time.perf_counter() - start)
-            wire_bytes = sum(map(len, out)) + sum(map(len, replies))
+            wire_bytes = port.bytes
+        port.port.close()
+    waits = BUS_SERVOS if protocol == "hiwonder" else 1
+    return 1000 * statistics.median(samples), 1000 * wire_bytes * 10 / (baud or 1_000_000), waits
+
+
+def turnaround_ms(protocol: str, cycles: int) -> float:
+    """The median round trip of one short request and its reply with no wire time modelled."""
+    robot, servos = bus_robot(hw.TICKS_PER_TURN if protocol == "hiwonder" else 4096)
+    servo_id = servos[0].id
+    with emulated_bus(protocol, None) as device:
+        port = serial.serial_for_url(device, baudrate=1_000_000, timeout=0.005)
+        _no_return_delay(port, protocol, [servo_id])
+        bus = host_backend(protocol, robot, servos)._bus(port)
+        ask = {"dynamixel": lambda: bus.send(dx.ping(servo_id), [servo_id]),
+               "feetech": lambda: bus.send(ft.ping(servo_id), [servo_id]),
+               "hiwonder": lambda: bus.position(servo_id)}[protocol]
+        samples = []
+        for _ in range(cycles):
+            start = time.perf_counter()
+            ask()
+            samples.append(time.perf_counter() - start)
         port.close()
-    return 1000 * statistics.median(samples), 1000 * wire_bytes * 10 / (baud or 1_000_000)
+    return 1000 * statistics.median(samples)
 
 
 def main() -> None:
@@ -154,15 +198,18 @@ def main() -> None:
     parser.add_argument("--rows", action="store_true", help="also print each bus row as ROW {json} (make bench)")
     args = parser.parse_args()
     print(f"bus servos: write {BUS_SERVOS} targets + read {BUS_SERVOS} positions, median of {args.cycles} cycles")
-    print(f"{'protocol':<10} {'baud':>9} {'cycle ms':>9} {'wire ms':>8} {'ratio':>6}  goal <= {GOAL_RATIO}x   "
-          "(software only: the same cycle, no wire time)")
+    print(f"{'protocol':<10} {'baud':>9} {'cycle ms':>9} {'wire ms':>8} {'ratio':>6}  goal <= {GOAL_RATIO}x  "
+          f"{'turn ms':>7} {'+turns':>7} {'ratio':>6}   (software only: the same cycle, no wire time)")
     for protocol in ("dynamixel", "feetech", "hiwonder"):
-        software, _ = bus_cycle_ms(protocol, None, args.cycles)
+        software, _, _ = bus_cycle_ms(protocol, None, args.cycles)
+        turn = turnaround_ms(protocol, args.cycles)
         for baud in (1_000_000, 115_200):
-            measured, wire = bus_cycle_ms(protocol, baud, args.cycles)
+            measured, wire, waits = bus_cycle_ms(protocol, baud, args.cycles)
             verdict = "ok" if measured <= GOAL_RATIO * wire else "over"
-            print(f"{protocol:<10} {baud:>9,} {measured:>9.2f} {wire:>8.2f} {measured / wire:>6.2f}  {verdict:<4}"
-                  f"        ({software:.2f} ms)")
+            with_turns = wire + waits * turn
+            print(f"{protocol:<10} {baud:>9,} {measured:>9.2f} {wire:>8.2f} {measured / wire:>6.2f}  "
+                  f"{verdict:<4}        {turn:>7.2f} {with_turns:>7.2f} {measured / with_turns:>6.2f}   "
+                  f"({software:.2f} ms)")
             if args.rows:
                 print("ROW " + json.dumps(asdict(Row(
                     f"{protocol} cycle, {BUS_SERVOS} writes + {BUS_SERVOS} reads at {baud} baud", measured, wire,
