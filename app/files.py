@@ -27,7 +27,6 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
-from app.core.documents import CPG_SUFFIX
 from app.core.editor import Editor, SaveCopy
 from app.file_worker import (
     FileJob,
@@ -51,6 +50,13 @@ EXPORT_FILTER = ("Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml
 IMPORT_FILTER = "Webots motion (*.motion);;CSV (*.csv);;MuJoCo keyframes (*.xml)"
 TOLD = (OSError, ValueError)  # what a file job tells the user (InputError, the file worker's errors are ValueErrors)
 
+
+
+def with_suffix(name: str, suffix: str) -> str:
+    """``name`` ending in the document's ``suffix`` (".json", ".cpg.json"): "walk", "walk.json" and
+    "walk.cpg" all become "walk.cpg.json" for a CPG."""
+    stem = name.removesuffix(".json")
+    return stem.removesuffix(suffix.removesuffix(".json")) + suffix
 
 class DocumentFiles(QObject):
     message = Signal(str)
@@ -203,21 +209,17 @@ class DocumentFiles(QObject):
         if path is not None:
             folder = self._last_dir(users_only=True) if is_bundled(path) else str(path.parent)
             return str(Path(folder) / path.name)
-        suffix = CPG_SUFFIX if self.state.is_cpg else ".json"
+        suffix = self.state.document.suffix
         name = str(getattr(self.state.motion, "name", "") or "untitled")
         return str(Path(self._last_dir(users_only=True)) / f"{name}{suffix}")
 
     def save_as(self) -> FileJob | None:
-        suffix, kind = (CPG_SUFFIX, "CPG motions") if self.state.is_cpg else (".json", "Motions")
+        document = self.state.document
         name, _ = QFileDialog.getSaveFileName(self.window, "Save motion", self.save_as_start(),
-                                              f"{kind} (*{suffix})")
+                                              f"{document.files} (*{document.suffix})")
         if not name:
             return None
-        if self.state.is_cpg:
-            name = name.removesuffix(".json")
-            name = name if name.endswith(".cpg") else name + ".cpg"
-        path = Path(name) if name.endswith(".json") else Path(name + ".json")
-        return self.save_to(path)
+        return self.save_to(Path(with_suffix(name, document.suffix)))
 
     def save_to(self, path: Path) -> FileJob:
         """Write the document as it is now to ``path`` on the worker; once written, it is saved
@@ -281,10 +283,8 @@ class DocumentFiles(QObject):
     # -- autosave and recovery ---------------------------------------------------------------
 
     def autosave_path(self) -> Path:
-        if self.state.is_cpg:  # the suffix says which kind it is when it is recovered
-            return self.autosave_dir / (self.state.path.name if self.state.path else f"untitled{CPG_SUFFIX}")
-        stem = self.state.path.stem if self.state.path else "untitled"
-        return self.autosave_dir / f"{stem}.json"
+        name = self.state.path.name if self.state.path else f"untitled{self.state.document.suffix}"
+        return self.autosave_dir / name  # the suffix says which kind it is when it is recovered
 
     def autosave(self) -> FileJob | None:
         """Write the unsaved motion to the autosave folder on the worker; None when there is nothing

@@ -223,11 +223,12 @@ class MainWindow(QMainWindow):
         self.timeline.show_curves([joint])
 
     def _on_document_kind(self) -> None:
-        """A CPG document: its oscillators in the joint dock, and no keyframe actions."""
-        cpg = self.state.is_cpg
-        self.joint_stack.setCurrentWidget(self.cpg_panel if cpg else self.joint_panel)
+        """A document with keyframes: the joint sliders and the keyframe actions; one without (a
+        CPG): its oscillators in the joint dock."""
+        keyframes = self.state.document.has_keyframes
+        self.joint_stack.setCurrentWidget(self.joint_panel if keyframes else self.cpg_panel)
         for key in KEYFRAME_ACTIONS:
-            self.actions[key].setEnabled(not cpg)
+            self.actions[key].setEnabled(keyframes)
 
     def _on_message(self, text: str) -> None:
         self.messages.show(text)
@@ -455,6 +456,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self._ticker.stop()
+        self.teach.close()  # a meanings import or export under way ends first
         self.editor.close()
         self.robot_menu.connector.close()  # a robot still being opened or closed is closed
         self.teach.open_pedal_device("")

@@ -37,7 +37,7 @@ def playing_editor(robot, motion=None, path=None) -> Editor:
         editor.open(path)
     else:
         editor.new_cpg()
-        editor.state.set_cpg(motion)
+        editor.state.put_motion(motion)
     editor.play()
     return editor
 
@@ -62,7 +62,7 @@ def main() -> None:
     into_body = arms.with_oscillator(robot.joint_index["RshoulderRoll"], amplitude=0.3)
     editor = playing_editor(robot, into_body)
     colliding = tick_ms(editor)
-    print(f"one editor tick, an arm swinging into the body (stopped short on {editor.cpg.run.stopped_short} "
+    print(f"one editor tick, an arm swinging into the body (stopped short on {editor.document.run.stopped_short} "
           f"ticks): {colliding:.3f} ms; free swing {cpg:.3f} ms; ratio {colliding / cpg:.1f}x")
 
 

@@ -9,6 +9,12 @@ One oscillator per joint and a clock oscillator z_0 in a star, the clock driving
 with mu_0 = 1, w = 0.1, gamma = 1000 and z_0 = exp(i omega_0 t).  The output of joint j settles
 to o_j + r_j cos(p_j omega_0 t + phi_j), r_j the positive root of r^3 - mu_j r - w / gamma = 0
 (about sqrt(mu_j); mu is the squared radius).
+An oscillator with no amplitude holds its offset: the clock's pull alone would swing it by
+(w / gamma)^(1/3), 2.7 degrees either side, so a new network (every mu 0) would never stand still.
+The swing fades in over 0 <= mu < ``AMPLITUDE_FADE`` (the output is o_j + g(mu_j) Re z_j, g rising
+linearly from 0 to 1); at mu >= ``AMPLITUDE_FADE`` (every amplitude a touch gives: its step is
+pi/12) the output is the thesis's.  The state z_j runs unchanged, so a joint given an amplitude
+later swings from the clock's phase at once.
 
 Integration: in the frame that turns with the forcing, y_j = z_j exp(-i p_j theta_0), the network
 is autonomous, dy/dt = gamma (mu - |y|^2) y + w exp(i phi); one backward Euler step of it solves a
@@ -33,6 +39,7 @@ import numpy as np
 GAMMA = 1000.0  # speed of recovery after a perturbation (thesis 5.2)
 COUPLING = 0.1  # w: strength of the clock's pull on every joint oscillator
 CLOCK_MU = 1.0  # mu_0: the clock runs on the unit circle
+AMPLITUDE_FADE = 0.01  # mu (rad^2) below which the output's swing fades to none at mu = 0
 DEFAULT_BASE_FREQUENCY = 2 * math.pi / 5  # omega_0 of the resting network: a 5 s period
 # (the thesis's final omega_0 values 1.256, 3.256 and 5.256 are this plus whole Delta_omega0 steps)
 SAMPLE_STEP_S = 0.01  # the fixed grid ``CpgMotion.sample`` integrates on (sim/run.py's control period)
@@ -85,8 +92,16 @@ class Oscillator:
 
     @property
     def radius(self) -> float:
-        """The steady radius r of this oscillator driven by the clock (the output's half swing)."""
-        return float(steady_radius(np.array([self.amplitude]))[0])
+        """The output's half swing once settled: the steady radius r of this oscillator driven by
+        the clock, faded out below ``AMPLITUDE_FADE``."""
+        mu = np.array([self.amplitude])
+        return float((swing_gain(mu) * steady_radius(mu))[0])
+
+
+def swing_gain(mu: np.ndarray) -> np.ndarray:
+    """g(mu): how much of an oscillator's swing reaches its output (0 at mu = 0, 1 from
+    ``AMPLITUDE_FADE`` on)."""
+    return np.minimum(1.0, np.asarray(mu, dtype=float) / AMPLITUDE_FADE)
 
 
 def steady_radius(mu: np.ndarray) -> np.ndarray:
@@ -170,8 +185,9 @@ class CpgState:
         return self.output(motion)
 
     def output(self, motion: CpgMotion) -> np.ndarray:
-        """The joint targets m_j = Re z_j + o_j (rad) with ``motion``'s offsets."""
-        return self.z.real + _parameters(motion)[0]
+        """The joint targets m_j = g(mu_j) Re z_j + o_j (rad) with ``motion``'s parameters."""
+        offset, mu, _, _ = _parameters(motion)
+        return swing_gain(mu) * self.z.real + offset
 
     def phase(self, j: int) -> float:
         """The unwrapped phase (rad) of joint oscillator ``j``, or of the clock for ``j = -1``:
@@ -300,7 +316,7 @@ class CpgMotion:
         o_j + r_j cos(p_j theta_0 + phi_j)."""
         theta = np.asarray(clock_phases, dtype=float).reshape(-1, 1)
         offset, mu, phi, p = _parameters(self)
-        return offset + steady_radius(mu) * np.cos(p * theta + phi)
+        return offset + swing_gain(mu) * steady_radius(mu) * np.cos(p * theta + phi)
 
     def period_samples(self, n: int) -> np.ndarray:
         """One settled period, (n, n_joints), at clock phases 2 pi k / n."""

@@ -51,8 +51,15 @@ def editor(vision4g, tmp_path):
 
 
 def run_for(editor, seconds):
-    for _ in range(round(seconds / TICK_S)):
+    """``seconds`` of the motion clock: the test's wall clock, or a simulated robot's own time (the
+    network runs on it), waited for in real time."""
+    _, start = editor.robot_session.motion_clock(editor.clock.now)
+    for k in range(1, round(seconds / TICK_S) + 1):
         editor.clock.now += TICK_S
+        deadline = time.monotonic() + 5
+        while editor.robot_session.motion_clock(editor.clock.now)[1] < start + k * TICK_S - 1e-9:
+            assert time.monotonic() < deadline, "the simulation stopped"
+            time.sleep(0.002)
         editor.tick()
 
 
@@ -138,48 +145,67 @@ def test_touches_while_it_runs_change_each_parameter_undo_save_reopen(editor, ba
 def test_the_cursor_is_the_running_network_s_phase_and_edits_do_not_restart_it(editor):
     editor.play()
     run_for(editor, 0.5)
-    network = editor.cpg.run.network
+    network = editor.document.run.network
     clock_phase = network.phase(-1)
     assert editor.cursor_s == pytest.approx((clock_phase % (2 * math.pi)) / editor.motion.base_frequency)
-    editor.cpg.set_oscillator("neck", amplitude=0.05)
+    editor.set_oscillator("neck", amplitude=0.05)
     run_for(editor, 0.1)
-    assert editor.cpg.run.network is network  # the same network, new parameters
+    assert editor.document.run.network is network  # the same network, new parameters
     assert network.phase(-1) == pytest.approx(clock_phase + 0.1 * editor.motion.base_frequency, rel=1e-6)
 
 
 def test_slider_view_edits_are_undo_steps_and_bad_values_are_told(editor):
     messages = []
     editor.message.connect(messages.append)
-    editor.cpg.set_oscillator("RkneePitch1", offset=0.3, multiple=2)
-    editor.cpg.set_base_frequency(2.0)
+    editor.set_oscillator("RkneePitch1", offset=0.3, multiple=2)
+    editor.set_base_frequency(2.0)
     assert editor.history.labels() == ["Set RkneePitch1 offset, multiple", "Base frequency 2.000 rad/s"]
     assert oscillator(editor, "RkneePitch1").multiple == 2
-    editor.cpg.set_oscillator("RkneePitch1", amplitude=-1.0)
+    editor.set_oscillator("RkneePitch1", amplitude=-1.0)
     assert "amplitude" in messages[-1] and len(editor.history.labels()) == 2
     editor.undo()
     editor.undo()
     assert same_motion(editor.motion, sample_cpg(editor.robot))
     with pytest.raises(ValueError, match="speed"):
-        editor.cpg.set_oscillator("neck", speed=2)
+        editor.set_oscillator("neck", speed=2)
     editor.set_speed(1.5)  # the transport's speed: the network runs 1.5 times the wall clock
     assert editor.motion.speed == 1.5 and editor.history.labels()[-1] == "Speed 1.50×"
     editor.play()
-    clock_phase = editor.cpg.run.network.phase(-1)
+    clock_phase = editor.document.run.network.phase(-1)
     run_for(editor, 1.0)
-    assert editor.cpg.run.network.phase(-1) - clock_phase == pytest.approx(1.5 * editor.motion.base_frequency)
+    assert editor.document.run.network.phase(-1) - clock_phase == pytest.approx(1.5 * editor.motion.base_frequency)
 
 
 def test_keyframe_edits_are_refused_on_a_cpg_with_a_message(editor):
     messages = []
     editor.message.connect(messages.append)
     before = editor.motion
-    editor.set_joint("neck", 0.3)
     editor.add_keyframe()
-    editor.mirror()
+    editor.delete_keyframe()
+    editor.set_interpolation("linear")
+    editor.set_loop(False)
     assert editor.motion is before and not editor.history.labels()
-    assert "no keyframes" in messages[-1]
+    assert any("no keyframes" in m for m in messages)
     with pytest.raises(ValueError, match="CPG"):
         editor.touch({"bodyFront": 0.5})
+
+
+def test_a_slider_or_a_posture_on_a_cpg_moves_the_offsets_to_it(editor):
+    """The posture a CPG holds at the cursor is its settled output at that phase: setting a joint
+    there (a slider, ZED SET) or a whole posture moves the offsets, one undo step each."""
+    neck = editor.robot.joint_index["neck"]
+    editor.cursor_s = 0.7
+    before = editor.motion
+    editor.set_joint("neck", 0.3)
+    assert editor.posture()[neck] == pytest.approx(0.3)
+    assert [j for j, f in changed(before, editor.motion)] == [neck]  # the neck's offset, nothing else
+    target = editor.robot.clamp(editor.posture() + 0.05)
+    editor.set_posture(target)
+    assert editor.posture() == pytest.approx(target)
+    assert editor.history.labels() == ["Set neck", "Set posture"]
+    editor.undo()
+    editor.undo()
+    assert editor.motion == before
 
 
 def test_a_press_while_paused_is_told_not_read(editor):
@@ -205,7 +231,7 @@ def test_the_session_replays_to_the_same_cpg(editor, tmp_path):
     run_for(editor, 0.5)
     touch_each_parameter(editor)
     editor.undo()
-    editor.cpg.set_oscillator("neck", offset=0.1)
+    editor.set_oscillator("neck", offset=0.1)
     editor.pause()
     recorder.close()
     events = read_session(log)
@@ -223,7 +249,7 @@ def test_a_swing_through_the_torso_is_stopped_short_and_the_parts_are_flagged(vi
     clock = Clock()
     editor = Editor(vision4g, None, clock=clock)
     editor.new_cpg()
-    editor.cpg.set_oscillator("RshoulderRoll", amplitude=0.3)  # swings the right arm inwards through the body
+    editor.set_oscillator("RshoulderRoll", amplitude=0.3)  # swings the right arm inwards through the body
     editor.connect("model")
     collisions = editor.robot_session.collisions
     editor.play()
@@ -232,15 +258,15 @@ def test_a_swing_through_the_torso_is_stopped_short_and_the_parts_are_flagged(vi
     for _ in range(round(editor.motion.period_s / TICK_S)):
         clock.now += TICK_S
         editor.tick()
-        run = editor.cpg.run
+        run = editor.document.run
         assert not collisions.colliding(run.commanded)  # never commanded into a collision
         assert not collisions.colliding(editor.robot_session.backend.latest_state().posture)
         if collisions.colliding(run.output):
             collided_outputs += 1
             assert run.would_collide
-            flagged |= {names[k] for k in editor.cpg.would_collide}
+            flagged |= {names[k] for k in editor.document.would_collide}
     assert collided_outputs > 5  # the output did swing into the body ...
-    assert editor.cpg.run.stopped_short >= collided_outputs  # ... was not commanded whole ...
+    assert editor.document.run.stopped_short >= collided_outputs  # ... was not commanded whole ...
     assert {"Rarm", "body"} <= flagged  # ... and the parts it would have hit were flagged (drawn red)
     editor.close()
 

@@ -105,22 +105,22 @@ def test_a_medium_press_on_the_running_arm_changes_its_amplitude(window, clock, 
 def test_parts_a_running_cpg_would_collide_are_drawn_red(window, clock):
     editor = window.editor
     editor.new_cpg()
-    editor.cpg.set_oscillator("RshoulderRoll", amplitude=0.3)  # through the body
+    editor.set_oscillator("RshoulderRoll", amplitude=0.3)  # through the body
     window.view.set_preset("front")
     editor.play(clock())
     red = False
     for _ in range(round(editor.motion.period_s / TICK_S / 4)):
         run_for(window, clock, 4 * TICK_S)
         window.view.render_frame()
-        if editor.cpg.would_collide:
+        if editor.document.would_collide:
             red = True
-            assert editor.cpg.would_collide <= window.view.red_parts
+            assert editor.document.would_collide <= window.view.red_parts
     assert red
 
 
 def test_unsaved_cpg_work_is_autosaved_as_a_cpg_and_recovered(window, tmp_path):
     editor = window.editor
-    editor.cpg.set_base_frequency(2.5)
+    editor.set_base_frequency(2.5)
     job = window.files.autosave()
     assert job is not None and job.wait()
     saved = job.path

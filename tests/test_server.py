@@ -112,9 +112,9 @@ MODEL_TABLE = [
     ("Y SC;", "OK"),
     ("Y G;", "Y C"),
     ("ZED STATE;", f"STATE cpg {N} duration"),
-    ("ZED SET 0 0.1;", "E ZED SET: the document is a CPG motion, which has no keyframes"),
-    (f"ZED POSTURE {ZEROS};", "E ZED POSTURE <angles>: the document is a CPG motion"),
-    ("ZED POSTURE;", "POSTURE"),
+    ("ZED SET 0 0.1;", "OK"),  # the offsets move so that the posture at the cursor is this one
+    ("ZED POSTURE;", "POSTURE 0.1 "),
+    (f"ZED POSTURE {ZEROS};", f"POSTURE {ZEROS};"),
     ("ZED KEY;", "E ZED KEY: the document is a CPG motion"),
     ("S neck 3600 0.1;", "E S: the document is a CPG motion, which has no frames"),
     ("Y PC 0 0.1 0.05 0.5 1;", "OK"),

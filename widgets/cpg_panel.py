@@ -3,7 +3,7 @@ frequency, and per joint its oscillator's offset (°), amplitude (mu, rad²: the
 √mu either side), phase (°) and frequency multiple (× the base frequency ω0).
 
 Each value typed (Return or leaving the box) or stepped (arrow keys, wheel) is one change through
-``editor.cpg`` (one undo step); the boxes follow the document, touches and undo included.
+the editor (one undo step); the boxes follow the document, touches and undo included.
 """
 
 from __future__ import annotations
@@ -96,10 +96,10 @@ class CpgPanel(QScrollArea):
         self._on_document_changed()
 
     def _on_value_changed(self, joint: int, field: str, value: float) -> None:
-        self.editor.cpg.set_oscillator(joint, **{field: self._to_model(field, value)})
+        self.editor.set_oscillator(joint, **{field: self._to_model(field, value)})
 
     def _on_base_frequency_changed(self, value: float) -> None:
-        self.editor.cpg.set_base_frequency(value)
+        self.editor.set_base_frequency(value)
 
     @staticmethod
     def _to_model(field: str, value: float) -> float | int:
@@ -114,9 +114,10 @@ class CpgPanel(QScrollArea):
         return math.degrees(value) if field == "offset" else value
 
     def _on_document_changed(self) -> None:
-        if not self.state.is_cpg:
-            return
-        motion = self.state.motion
+        try:
+            motion = self.state.document.oscillators().motion
+        except ValueError:
+            return  # a document with no oscillators: the joint panel is on show
         with signals_blocked(self.base_frequency):
             self.base_frequency.setValue(motion.base_frequency)
         self.period.setText(f"period {motion.period_s:.2f} s")

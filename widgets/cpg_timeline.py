@@ -1,8 +1,8 @@
 """The timeline of a CPG document: one settled period of each oscillating joint's output
-(``CpgMotion.period_samples``) against the time in the period; the timeline's cursor is the
-clock's phase, moving while the network runs.  Joints with no amplitude (mu = 0: they only follow
-the clock by the coupling's few degrees) are thin grey lines without a legend entry, so the
-curves of the joints that were given a swing stay readable."""
+(``CpgDocument.period_curves``, within the joint limits) against the time in the period; the
+timeline's cursor is the clock's phase, moving while the network runs.  Joints with no amplitude
+(mu = 0: they hold their offset) are thin grey lines without a legend entry, so the curves of the
+joints that were given a swing stay readable."""
 
 from __future__ import annotations
 
@@ -10,20 +10,10 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QLabel
 
-from robot.cpg import CpgMotion
-
 PERIOD_POINTS = 240
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
            "#7f7f7f", "#bcbd22"]
 RESTING_PEN = pg.mkPen("#c8c8c8", width=1)
-
-
-def period_curves(motion: CpgMotion, points: int = PERIOD_POINTS) -> tuple[np.ndarray, np.ndarray]:
-    """(times in one period (s), outputs (points + 1, n_joints) in degrees), closed at the period."""
-    outputs = motion.period_samples(points)
-    outputs = np.vstack([outputs, outputs[:1]])
-    times = np.linspace(0.0, motion.period_s, points + 1)
-    return times, np.degrees(outputs)
 
 
 class CpgPeriodView:
@@ -36,9 +26,12 @@ class CpgPeriodView:
         self.curves: list[pg.PlotDataItem] = []  # one per joint, in joint order
         self.swinging: list[int] = []  # the joints given an amplitude (coloured, in the legend)
 
-    def show(self, motion: CpgMotion) -> np.ndarray:
-        """Draw the period of ``motion``; returns the degrees drawn (for the angle range)."""
-        times, degrees = period_curves(motion)
+    def show(self, document) -> np.ndarray:
+        """Draw the period of ``document`` (``CpgDocument``: within the joint limits); returns the
+        degrees drawn (for the angle range)."""
+        motion = document.motion
+        times, postures = document.period_curves(PERIOD_POINTS)
+        degrees = np.degrees(postures)
         while len(self.curves) < len(self.joint_names):
             self.curves.append(self.plot.plot([], [], pen=RESTING_PEN))
         self.swinging = [j for j, o in enumerate(motion.oscillators) if o.amplitude > 0]

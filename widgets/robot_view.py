@@ -100,7 +100,7 @@ class RobotView(QWidget):
         qpos, velocity = self.state.display()
         if self.collisions is not None:
             self.red_parts = self.collisions.colliding_parts(self.state.robot.posture_from_qpos(qpos))
-        self.red_parts |= self.editor.cpg.would_collide  # what a running CPG was stopped short of
+        self.red_parts |= self.editor.document.would_collide  # what a running CPG was stopped short of
         following = self.state.live is not None or self.state.show_recording
         if following:
             self.renderer.follow(qpos[:2])  # keep a walking robot in view

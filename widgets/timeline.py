@@ -27,7 +27,6 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from app.core.editor import Editor
-from app.core.state import is_keyframes
 from widgets.cpg_timeline import CpgPeriodView
 from widgets.timeline_times import CURVE_KEYFRAMES_MAX, curve_times, first_per_column, in_view, nearest
 
@@ -126,10 +125,10 @@ class Timeline(QWidget):
 
     def _on_document_changed(self) -> None:
         motion = self.state.motion
-        if self.state.is_cpg:
-            self._show_period(motion)
+        if not self._keyframes():
+            self._show_period(self.state.document)
             return
-        if self._motion is not None and not is_keyframes(self._motion):  # a CPG was on show
+        if self.period_view.curves:  # a period was on show
             self.period_view.hide()
             self._motion = None
         if motion is not self._motion:  # a new document: fit it and pick its curves
@@ -142,8 +141,12 @@ class Timeline(QWidget):
             self._hide_grip()
         self._curves_due.start()
 
-    def _show_period(self, motion) -> None:
-        """A CPG document: its period's curves, no keyframes (fitted when the period changes)."""
+    def _keyframes(self) -> bool:
+        return self.state.document.has_keyframes
+
+    def _show_period(self, document) -> None:
+        """A document with no keyframes (a CPG): its period's curves (fitted when the period changes)."""
+        motion = document.motion
         refit = self._motion is None or getattr(self._motion, "period_s", None) != motion.period_s
         self._motion = motion
         self._times = np.zeros(0)
@@ -154,19 +157,19 @@ class Timeline(QWidget):
             self.plot.removeItem(self.labels.pop())
         while self.curves:
             self.plot.removeItem(self.curves.pop())
-        self._fit_angles(self.period_view.show(motion))
+        self._fit_angles(self.period_view.show(document))
         if refit:
             self.fit()
 
     def _refresh(self) -> None:
         """The labels and curves, redrawn once after any number of changes."""
-        if self.state.is_cpg:
+        if not self._keyframes():
             return
         self._redraw_curves()
         self._update_labels()
 
     def _on_touch_applied(self, pattern, delta, context) -> None:
-        if self.state.is_cpg:
+        if not self._keyframes():
             return
         changed = [int(j) for j in np.argsort(-np.abs(delta)) if abs(delta[j]) > 1e-6][:len(CURVE_COLOURS)]
         if changed:
@@ -195,7 +198,7 @@ class Timeline(QWidget):
             self._resample_due.start()
 
     def _on_resample_due(self) -> None:
-        if not self.state.is_cpg and self._sampled_view is not None and self._sampled_view != self._view_key():
+        if self._keyframes() and self._sampled_view is not None and self._sampled_view != self._view_key():
             self._redraw_curves(refit=False)
 
     def _view_key(self) -> tuple[float, float, float]:
@@ -273,7 +276,7 @@ class Timeline(QWidget):
 
     def toggle_range(self) -> None:
         """Show (over the current view) or hide the time-range selection."""
-        if self.range.isVisible() or self.state.is_cpg:
+        if self.range.isVisible() or not self._keyframes():
             self.range.setVisible(False)
             return
         (x0, x1), _ = self.plot.getViewBox().viewRange()
@@ -297,7 +300,7 @@ class Timeline(QWidget):
         return [int(j) for j in np.argsort(-spread)[:count] if spread[j] > 1e-6]
 
     def show_curves(self, joints: list[int]) -> None:
-        if self.state.is_cpg:
+        if not self._keyframes():
             return
         if list(joints) != self.curve_joints:
             self.curve_joints = list(joints)

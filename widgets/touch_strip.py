@@ -43,10 +43,14 @@ class TouchStrip(QLabel):
                          for k in pressed)
 
     def _on_document_changed(self) -> None:
-        if self.state.is_cpg != self._showing_cpg:  # the other kind of document: its hint
-            if not self.state.is_cpg:
+        if self._reads_presses() != self._showing_cpg:  # another kind of document: its hint
+            if not self._reads_presses():
                 self.setText(KEYFRAME_HINT)
             self._on_tick()
+
+    def _reads_presses(self) -> bool:
+        """The document reads each press itself (a CPG: by its length), not a learned meaning."""
+        return not self.state.document.learned_touches
 
     def _on_touch_changed(self) -> None:
         if self.state.touch.pressing:
@@ -56,8 +60,8 @@ class TouchStrip(QLabel):
         self._on_tick()
 
     def _on_tick(self) -> None:
-        self._showing_cpg = self.state.is_cpg
-        if self.state.is_cpg:  # read by the fixed protocol: the press's length, not its intensity
+        self._showing_cpg = self._reads_presses()
+        if self._showing_cpg:  # read by the fixed protocol: the press's length, not its intensity
             now = self.state.touch_intensities(self.clock()) if self.state.touch.pressing else np.zeros(1)
             pressed = [self.state.robot.sensors[k].name for k in np.flatnonzero(now > 0)]
             self.setText(f"Touch: {', '.join(pressed)} pressed ({CPG_HINT})" if pressed else

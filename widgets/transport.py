@@ -70,16 +70,10 @@ class Transport(QWidget):
         with signals_blocked(self.loop), signals_blocked(self.speed):
             self.loop.setChecked(motion.loop)
             self.speed.setValue(motion.speed)
-        keyframes = not self.state.is_cpg  # a CPG always loops and has no keyframes to step to
+        keyframes = self.state.document.has_keyframes  # a CPG always loops and has no keyframes to step to
         for widget in (self.loop, self.previous, self.next):
             widget.setEnabled(keyframes)
         self._update_readout()
 
     def _update_readout(self) -> None:
-        motion = self.state.motion
-        if self.state.is_cpg:
-            self.readout.setText(f"phase {self.state.cursor_s:6.3f} s / period {motion.duration_s:.3f} s")
-            return
-        index = self.state.keyframe_at_cursor()
-        key = f"  keyframe {index + 1}/{len(motion.keyframes)}" if index is not None else ""
-        self.readout.setText(f"{self.state.cursor_s:6.3f} s / {motion.duration_s:.3f} s{key}")
+        self.readout.setText(self.state.document.readout(self.state.cursor_s))

@@ -30,16 +30,18 @@ import numpy as np
 
 from app.core.backends import BackendSpec
 from app.core.call_queue import CallQueue
-from app.core.cpg_editor import CpgEditor
+from app.core.document import Snapshot, TouchEdit
+from app.core.document_kinds import kind_of, open_document
 from app.core.documents import new_cpg_motion, with_robot_name
 from app.core.history import History, Step
+from app.core.keyframe_document import new_motion
 from app.core.player import Playback
 from app.core.robot_session import RobotSession, file_problem
-from app.core.state import EditorState, Snapshot, is_keyframes, new_motion
+from app.core.state import EditorState
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, LastTouch, Teaching, meanings
-from app.core.touch_target import KeyframeTouchTarget, TouchTarget
 from interpret.methods import NOT_SURE_BELOW
 from interpret.store import Example, MeaningStore
+from robot.collision import SelfCollision
 from robot.events import Event
 from robot.imu import known_orientation
 from robot.model import RobotModel, load_robot
@@ -89,10 +91,10 @@ class Editor:
                  store: MeaningStore | None = None, load_user: bool = True):
         self.robot = robot if isinstance(robot, RobotModel) else load_robot(robot)
         self.clock = clock
-        self.state = EditorState(self.robot)
+        collisions = SelfCollision(self.robot)
+        self.state = EditorState(self.robot, documents=lambda m: open_document(self.robot, m, collisions))
         self.history = History()
         self.player = Playback()
-        self.touch_target: TouchTarget = KeyframeTouchTarget(self.state)
         self.animate_touches = False  # the window animates a touch's change; scripts see it at once
         self.clipboard: np.ndarray | None = None
         self.edited = Event()
@@ -101,25 +103,26 @@ class Editor:
         self.dirty_changed = Event()
         self.path_changed = Event()
         self.message = Event()
+        self.document_touched = Event()  # (TouchEdit) a touch the document read itself was applied
         self.stopped = Event()  # Stop: back to the start (a reacting player on the robot stops too)
         self.calls = CallQueue()  # calls from other threads (the TCP server), run by tick
+        self._owns_store = store is None  # closed with the editor (a store given is the caller's)
         if store is None:
             store, self.store_problem = open_store(Path(store_path) if store_path is not None else None)
         else:
             self.store_problem = None
-        self.teaching = Teaching(self.state, store, user, method,
-                                 apply_posture=lambda p: self.touch_target.apply(p), load=False)
+        self.teaching = Teaching(self.state, store, user, method, load=False)
         self.teaching.message.connect(self.message.emit)
         if load_user:
             self.teaching.select_user(user)
         self.ask_when_unsure = False  # enter provision by itself when the interpreter is not sure
         self.last_confidence: float | None = None
-        self.robot_session = RobotSession(self.state, in_provision=lambda: self.teaching.active,
+        self.robot_session = RobotSession(self.state, collisions, in_provision=lambda: self.teaching.active,
                                           on_touch=self.apply_touch, calibration_path=calibration_path,
                                           clock=clock)
         self.robot_session.message.connect(self.message.emit)
         self.playing_changed.connect(self.robot_session.on_playing_changed)
-        self.cpg = CpgEditor(self)  # a CPG document: its running network, touches and oscillators
+        self.state.touch_event.connect(self._on_touch_event)
         self._transition: tuple[float, np.ndarray, np.ndarray] | None = None
         self._shown: np.ndarray | None = None
         self._snapshot_cache: tuple[tuple[int, int], Snapshot] | None = None
@@ -127,6 +130,7 @@ class Editor:
         self._documents = 0  # documents opened or made new, so a late save of one marks no other
         self.run_unsaved = False  # a recorded run of a motion that has no file yet
         self.history.changed.connect(self._on_history_changed)
+        self.edited.connect(self._show_edited)
         self.robot_session.run_recorded.connect(self._on_run_recorded)
 
     # -- the document ------------------------------------------------------------------------
@@ -134,6 +138,11 @@ class Editor:
     @property
     def motion(self) -> KeyframeMotion:
         return self.state.motion
+
+    @property
+    def document(self):
+        """The open document (``app.core.document.Document``)."""
+        return self.state.document
 
     @property
     def path(self) -> Path | None:
@@ -223,10 +232,13 @@ class Editor:
             self.path_changed.emit()
 
     def _set_document(self, motion: KeyframeMotion, path: Path | None, cause: str) -> None:
+        """Another document: provision is left (its meaning kept), the last touch is of the old one."""
+        self.pedal_up()
         self.finish_transition()
         if self.player.playing:
             self.pause()
-        self.cpg.reset()
+        self.state.document.rewind()
+        self.teaching.forget_touch()
         self._documents += 1
         self.state.replace_motion(motion, path)
         self.state.set_recording(None)
@@ -280,7 +292,7 @@ class Editor:
         if self.state.revision == revision:
             return result  # nothing was changed: no step
         after = self._snapshot()
-        if not before.same_as(after):
+        if not self.state.same(before, after):
             self.history.push(Step(label, before, after))
             self._recorded_run_outdated()
             self.edited.emit(label, cause)
@@ -323,10 +335,11 @@ class Editor:
     def replay_motion(self, motion: KeyframeMotion) -> None:
         """A logged edit's result, done again (session replay): one undo step; a document of the
         other kind (a CPG opened over keyframes, or back) is opened, as it was."""
-        if is_keyframes(motion) != is_keyframes(self.state.motion):
+        kind = kind_of(motion).kind
+        if kind != self.state.document.kind:
             self._set_document(motion, None, "open")
             return
-        self.edit("Replayed edit", lambda: self.state.restore(Snapshot(motion)))
+        self.edit("Replayed edit", lambda: self.state.restore(Snapshot(kind, motion)))
 
     # -- edits -------------------------------------------------------------------------------
 
@@ -408,6 +421,23 @@ class Editor:
     def set_speed(self, speed: float) -> None:
         self.edit(f"Speed {float(speed):.2f}×", lambda: self.state.set_speed(float(speed)))
 
+    def set_oscillator(self, joint: str | int, **changes) -> None:
+        """Set oscillator parameters of one joint of a CPG (offset rad, amplitude mu, phase rad,
+        multiple): one undo step; a value out of range is told and changes nothing.  ValueError for
+        an unknown parameter, or a document with no oscillators."""
+        oscillators = self.state.document.oscillators()
+        index = self.robot.joint_number(joint)
+        oscillators.check_fields(changes)
+        name = self.robot.joint_names[index]
+        self.edit(f"Set {name} {', '.join(changes)}",
+                  lambda: self.state.put_motion(oscillators.with_oscillator(index, **changes)))
+
+    def set_base_frequency(self, rad_s: float) -> None:
+        """A CPG's base frequency omega_0 (rad/s): one undo step."""
+        oscillators = self.state.document.oscillators()
+        self.edit(f"Base frequency {float(rad_s):.3f} rad/s",
+                  lambda: self.state.put_motion(oscillators.with_base_frequency(float(rad_s))))
+
     # -- touch -------------------------------------------------------------------------------
 
     def context(self) -> np.ndarray:
@@ -438,9 +468,9 @@ class Editor:
             vector[self.robot.sensor_index[name]] = value
         if not np.any(vector > 0):
             raise ValueError("a touch presses at least one sensor harder than 0")
-        if self.state.is_cpg:
-            raise ValueError("a CPG motion is touched by presses and releases (press, release): "
-                             "their lengths are read as phase advances")
+        refusal = self.state.document.refuse_pattern()
+        if refusal is not None:
+            raise ValueError(refusal)
         now = self.clock()
         delta = self.apply_touch(TouchPattern(vector, now, now))
         return np.zeros(self.robot.n_joints) if delta is None else delta
@@ -467,13 +497,13 @@ class Editor:
     def apply_touch(self, pattern: TouchPattern, context: np.ndarray | None = None) -> np.ndarray | None:
         """Interpret a completed touch and apply it through the touch target (one undo step).
         ``context`` replaces the one built from what is shown (a replayed session's)."""
-        if self.teaching.active or not self.state.touch_allowed or self.state.is_cpg:
-            return None  # a CPG's touches are read by its protocol (self.cpg) from presses and releases
+        if self.teaching.active or not self.state.touch_allowed or not self.state.document.learned_touches:
+            return None  # a document that reads its own touches (a CPG) is told each press and release
         if self.player.playing:
             self.pause()
         self.finish_transition()
         context = self.context() if context is None else np.asarray(context, float)
-        before = self.touch_target.posture()
+        before = self.state.displayed_posture()
         interpreter = self.teaching.interpreter
         delta, confidence = interpreter.interpret_with_confidence(pattern.intensities, context)
         delta = np.asarray(delta, float)
@@ -485,8 +515,8 @@ class Editor:
         self.last_confidence = float(confidence)
         after = self.robot.clamp(before + delta)
         names = ", ".join(self.robot.sensors[k].name for k in pattern.pressed)
-        self.edit(f"Touch {names}", lambda: self.touch_target.apply(after), cause="touch")
-        shown_after = self.touch_target.posture()
+        self.edit(f"Touch {names}", lambda: self.state.set_posture_at_cursor(after), cause="touch")
+        shown_after = self.state.displayed_posture()
         change = shown_after - before
         self.state.last_touch = pattern
         self.teaching.note_touch(LastTouch(pattern, before, context, self.state.cursor_s, change))
@@ -494,8 +524,7 @@ class Editor:
         self.touch_applied.emit(pattern, change, context)
         if self.animate_touches and np.max(np.abs(change), initial=0.0) > 1e-6:
             self._transition = (self.clock(), before, shown_after)
-            self.robot_session.animating = True
-            self.state.set_preview(before)
+            self.state.set_preview(before)  # drawn only: the robot was told the posture after
             self._shown = self.state.preview
         if interpreter.n_examples and self.last_confidence < NOT_SURE_BELOW:
             self.message.emit("Not sure what this touch means: show me (hold the pedal, or T)")
@@ -508,14 +537,12 @@ class Editor:
         if self._transition is not None:
             self._transition = None
             self.state.set_preview(None)
-            self.robot_session.animating = False
 
     def _animate(self, now_s: float) -> None:
         if self._transition is None:
             return
         if self.state.preview is not self._shown:  # a drag or scrub took over: stop animating
             self._transition = None
-            self.robot_session.animating = False
             return
         start, before, after = self._transition
         s = min(1.0, max(0.0, (now_s - start) / TRANSITION_S))
@@ -525,6 +552,41 @@ class Editor:
         eased = s * s * (3 - 2 * s)
         self.state.set_preview(before + eased * (after - before))
         self._shown = self.state.preview
+
+    def _on_touch_event(self, kind: str, sensors: list[int], t: float) -> None:
+        """A press or release, for a document that reads its touches itself (a CPG's protocol)."""
+        document = self.state.document
+        if document.learned_touches or self.teaching.active:
+            return
+        _, clock_s = self.robot_session.motion_clock(t)
+        for sensor in sensors:
+            try:
+                edit = document.touch_event(kind, sensor, clock_s, self.state.displayed_posture())
+            except ValueError as exc:
+                self.message.emit(str(exc))
+                return
+            self._apply_document_touch(edit)
+
+    def _apply_document_touch(self, edit: TouchEdit | None) -> str | None:
+        """A touch the document read itself: one undo step named by what it changed."""
+        if edit is None:
+            return None
+        self.edit(edit.label, lambda: self.state.put_motion(edit.motion), cause="touch")
+        self.document_touched.emit(edit)
+        self.message.emit(edit.label)
+        return edit.label
+
+    def replay_document_touch(self, *logged) -> str:
+        """A touch the document read itself, done again from what the session log kept of it."""
+        replay = getattr(self.state.document, "replay_touch", None)
+        if replay is None:
+            raise ValueError(f"a {self.state.document.label} document reads no touches of its own")
+        return self._apply_document_touch(replay(*logged))
+
+    def _show_edited(self, label: str, cause: str) -> None:
+        """A paused document's edit shows the edited motion at the cursor (a playing one moves there)."""
+        if not self.player.playing and self.state.running is not None:
+            self.state.set_cursor(self.state.cursor_s)
 
     @property
     def animating(self) -> bool:
@@ -544,11 +606,17 @@ class Editor:
         if self.teaching.loading:
             self.message.emit("Your meanings are still loading: teach in a moment")
             return False
+        if not self.state.document.learned_touches:
+            self.message.emit(f"A {self.state.document.label} motion reads its touches by a fixed protocol: "
+                              "there is no meaning to teach (undo a touch with Ctrl+Z)")
+            return False
         if not self.teaching.can_teach():
             self.message.emit("Touch the robot first: the pedal teaches what the last touch should have done")
             return False
         self.robot_session.mark_hand_moves()
         self.edit("Teach: back to the posture before the touch", self.teaching.enter, cause="teach")
+        if not self.teaching.active:
+            return False  # the document refused (told): touches stay allowed
         self.message.emit("Show what the touch means (sliders, or move powered-off limbs by hand), "
                           "then release the pedal (or press Teach / T again)")
         return True
@@ -653,17 +721,17 @@ class Editor:
             start = 0.0
         self.finish_transition()
         now_s = self.clock() if now_s is None else now_s
-        if self.state.is_cpg:
-            self.cpg.play(now_s)
         clock, clock_s = self.robot_session.motion_clock(now_s)  # a simulated robot's own time
+        self.state.document.play(clock_s, self.state.displayed_posture())
         self.player.play(clock_s, start, clock)
+        self.state.show_frame(self.state.document.frame(start, clock_s))
         self.playing_changed.emit(True)
 
     def pause(self) -> None:
         if not self.player.playing:
             return
         self.player.pause()
-        self.cpg.pause()
+        self.state.document.pause()
         self.playing_changed.emit(False)
 
     def toggle_play(self) -> None:
@@ -674,15 +742,16 @@ class Editor:
 
     def stop(self) -> None:
         self.pause()
-        self.cpg.reset()  # a CPG starts again from its resting network
+        self.state.document.rewind()  # a CPG starts again from its resting network
         self.state.set_cursor(0.0)
         self.stopped.emit()
 
     def step(self, direction: int) -> None:
         """To the next (direction > 0) or previous keyframe."""
-        if self.state.is_cpg:
-            return
-        times = self.state.motion.times
+        try:
+            times = self.state.document.keyframes().motion.times
+        except ValueError:
+            return  # no keyframes to step to (a CPG)
         t = self.state.cursor_s
         candidates = times[times > t + 1e-6] if direction > 0 else times[times < t - 1e-6]
         if len(candidates):
@@ -697,14 +766,15 @@ class Editor:
             if pattern is not None:
                 self.apply_touch(pattern)
         self._animate(now_s)
-        if self.state.is_cpg:
-            self.cpg.tick(now_s)  # the running network, and a tap waiting for its second
-        elif self.player.playing:
-            clock, clock_s = self.robot_session.motion_clock(now_s)
-            t = self.player.tick(clock_s, self.state.motion, clock)
-            self.state.set_cursor(t)
-            if not self.player.playing:
+        clock, clock_s = self.robot_session.motion_clock(now_s)
+        if self.player.playing:
+            document = self.state.document
+            t = self.player.tick(clock_s, document.motion, clock)
+            self.state.show_frame(document.frame(t, clock_s))
+            if not self.player.playing:  # a motion that does not loop came to its end
+                document.pause()
                 self.playing_changed.emit(False)
+        self._apply_document_touch(self.state.document.poll(clock_s))  # a tap that waited for a second
         self.robot_session.tick(now_s)
 
     # -- the robot ---------------------------------------------------------------------------
@@ -743,3 +813,5 @@ class Editor:
         self.disconnect()
         self.robot_session.files.wait()  # the recorded run of the last play is written
         self.teaching.flush()
+        if self._owns_store:  # and a session's meanings kept beside an unusable database are written
+            self.teaching.store.close()

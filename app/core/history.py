@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.core.state import Snapshot
+from app.core.document import Snapshot
 from robot.events import Event
 
 NEVER_CLEAN = -1

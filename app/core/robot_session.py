@@ -137,7 +137,6 @@ class RobotSession:
         self.safety: SafetyLayer | None = None
         self.connecting: Connecting | None = None  # a connection being opened off the GUI thread
         self.playing = False
-        self.animating = False  # the editor is drawing a touch's transition: do not send it
         self._recording: Recording | None = None
         self._dragging = False
         self._cycle, self._last_t = 0, 0.0
@@ -155,7 +154,7 @@ class RobotSession:
         self.stopped = Event()
         self.message = Event()
         self.files = BackgroundFiles()  # recorded runs read and written off the editor's thread
-        state.posture_changed.connect(self._on_posture_changed)
+        state.posture_committed.connect(self._on_posture_committed)
 
     @property
     def connected(self) -> bool:
@@ -464,8 +463,7 @@ class RobotSession:
             self._send(self.reactive.act(now_s - self._reactive_origin_s, safety.latest_state()), PLAY_STEP_S)
         elif self.playing and not paused:
             t = self.state.cursor_s
-            running = self.state.running  # a CPG's network output, collision-checked
-            self._send(self.state.motion.sample(t) if running is None else running, PLAY_STEP_S)
+            self._send(self.state.playing_posture(), PLAY_STEP_S)
             if self._recording is not None:
                 period = self._recording.period_s
                 if period > 0 and t < self._last_t - period / 2:  # the loop wrapped around
@@ -509,7 +507,7 @@ class RobotSession:
             return
         if self._limp_limbs:
             self.hold_limbs(np.zeros_like(touch, dtype=bool))
-        if self.state.is_cpg:  # a CPG reads each press and release (timed by its oscillators), not patterns
+        if not self.state.document.learned_touches:  # it reads each press and release (a CPG's oscillators time them)
             self._skin_edges(touch > 0)
             return
         pattern = self.segmenter.feed(touch, t)
@@ -555,12 +553,12 @@ class RobotSession:
             self.message.emit(f"Not sent to the robot: {exc}")
             return False
 
-    def _on_posture_changed(self) -> None:
-        """Not playing: the robot follows what the editor shows (unless a limb is moved by hand)."""
-        if (self.safety is None or self.playing or self.reactive is not None or self._dragging or self.animating
+    def _on_posture_committed(self, posture: np.ndarray) -> None:
+        """Not playing: the robot takes the posture the editor commits (unless a limb is moved by
+        hand, or the simulated robot is being pushed)."""
+        if (self.safety is None or self.playing or self.reactive is not None or self._dragging
                 or self.state.show_recording):
             return
-        posture = self.state.displayed_posture()
         if self.state.live is not None:
             by_hand = ~self.requested_power | (self.moved_by_hand if self.in_provision() else False)
             posture = np.where(by_hand, self.state.live.posture, posture)

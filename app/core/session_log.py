@@ -24,10 +24,9 @@ from typing import IO
 
 import numpy as np
 
-from app.core.cpg_editing import CompletedTouch
+from app.core.document import TouchEdit
 from app.core.documents import document_of, parse_document, same_motion
 from app.core.editor import Editor
-from app.core.state import is_keyframes
 from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
 from interpret.taught_example import Example, magnitude_problem
@@ -77,7 +76,7 @@ class SessionRecorder:
             (teaching.user_changed, self._on_user),
             (editor.robot_session.connection_changed, self._on_backend),
             (editor.robot_session.stopped, self._on_stop),
-            (editor.cpg.touched, self._on_cpg_touch),
+            (editor.document_touched, self._on_document_touch),
         ]
         for event, callback in self._connections:
             event.connect(callback)
@@ -133,9 +132,10 @@ class SessionRecorder:
             return
         self.write("motion", cause=cause, label=label, motion=document_of(self.editor.motion))
 
-    def _on_cpg_touch(self, done: CompletedTouch, description: str) -> None:
+    def _on_document_touch(self, edit: TouchEdit) -> None:
         """A CPG touch as the protocol read it, with what its push saw (posture, network), so that
         its replay applies the very same change; and the motion it made."""
+        done, description = edit.touch, edit.label
         touch, network = done.touch, done.touch.push_state
         self.write("cpg_touch", sensor=touch.sensor, phase_advance=touch.phase_advance,
                    second_tap_advance=touch.second_tap_advance, posture=np.asarray(done.posture, float).tolist(),
@@ -423,7 +423,7 @@ class Replayer:
             if change is None or not np.allclose(change, expected, atol=1e-5):
                 self.result.mismatches.append(f"{where}: the touch was interpreted differently")
         elif kind == "cpg_touch":
-            editor.cpg.replay_touch(*_cpg_touch(self.robot, event, path, where))
+            editor.replay_document_touch(*_cpg_touch(self.robot, event, path, where))
             self.result.touches += 1
             if not same_motion(editor.motion, _motion(self.robot, event["motion"], path, f"{where}: motion")):
                 self.result.mismatches.append(f"{where}: the CPG touch changed the motion differently")
@@ -462,7 +462,10 @@ class Replayer:
         result = self.result
         expected = _motion(self.robot, self.final_doc, self.path, self.final_where)
         motion = self.editor.motion
-        result.keyframes = len(motion.keyframes) if is_keyframes(motion) else 0
+        try:
+            result.keyframes = len(self.editor.document.keyframes().motion.keyframes)
+        except ValueError:
+            result.keyframes = 0  # a document with no keyframes (a CPG)
         result.motion_matches = same_motion(motion, expected)
         if not result.motion_matches:
             result.mismatches.append("the final motion differs from the recording")

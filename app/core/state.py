@@ -1,88 +1,65 @@
-"""What one editor shows: robot, motion, timeline cursor, preview, the touch in progress, the
-connected robot's state and the recorded run.  Qt-free.
+"""What one editor shows: robot, the open document, timeline cursor, preview, the touch in
+progress, the connected robot's state and the recorded run.  Qt-free.
 
 The edits here are raw: ``app.core.editor.Editor`` wraps each one in its single edit path (undo
 step, unsaved mark, session log).  Widgets read this state and redraw on its events.
 
-Events (``robot.events.Event``):
+The document (``app.core.document.Document``: keyframes or a CPG) says what the posture at the
+cursor is and what an edit of it does; the state never asks which kind it is.
+
+Two channels say what the posture is:
+    posture_changed()            what is drawn changed: every change below, and the ones that
+                                 are only drawn (a touch's animation, scrubbing, a playing frame)
+    posture_committed(posture)   the robot is to take ``posture`` now: an edit, the cursor put
+                                 somewhere, a slider being dragged (the user poses the robot).
+                                 The robot session alone listens to it.
+
+Other events (``robot.events.Event``):
     cursor_changed(t)      the timeline cursor moved
-    posture_changed()      the posture on show changed (cursor, preview or an edit)
     document_changed()     the motion was edited, replaced or restored
     touch_changed()        the touch in progress changed (a face pressed or released)
     touch_applied(pattern, delta)  a completed touch was interpreted and applied (emitted by the Editor)
     live_changed()         the connected robot reported a new state, or the recording on show changed
     touch_event(kind, sensors, t)  a face or skin sensor was pressed or released ("press"/"release")
 
+Names: ``preview_*``/``scrub`` are "while dragging" (drawn, not yet an edit); ``set_*`` commit.
 ``cause`` says why the motion is changing ("touch", "teach", or "edit" for the user's own edits),
 for the session log and its replay.
-
-The document is a keyframe motion or a CPG motion (``robot.cpg.CpgMotion``, immutable: an edit
-replaces it).  The keyframe edits here refuse a CPG document with a ValueError (the editor tells
-the user); while a CPG runs, the posture on show is its network's output (``show_running``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from app.core.document import Document, Frame, Snapshot
+from app.core.keyframe_document import KeyframeDocument, new_motion
 from robot.backend import RobotState
 from robot.events import Event
 from robot.model import RobotModel
-from robot.motion import Keyframe, KeyframeMotion
 from robot.recording import Recording
 from robot.touch import TouchAccumulator, TouchPattern
 
 
-def is_keyframes(motion) -> bool:
-    """Whether the document ``motion`` is a keyframe motion (else it is a CPG motion)."""
-    return isinstance(motion, KeyframeMotion)
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """Everything an undo step restores: a private copy of the whole motion (keyframes, loop,
-    duration, speed); a CPG motion is immutable, so its snapshot is the motion itself."""
-
-    motion: KeyframeMotion
-
-    def same_as(self, other: Snapshot) -> bool:
-        a, b = self.motion, other.motion
-        if not (is_keyframes(a) and is_keyframes(b)):
-            return a is b or (type(a) is type(b) and a == b)
-        if (a.loop, a.speed, a.start, len(a.keyframes)) != (b.loop, b.speed, b.start, len(b.keyframes)):
-            return False
-        if abs(a.duration_s - b.duration_s) > 1e-6:
-            return False
-        changed = [k for k, (x, y) in enumerate(zip(a.keyframes, b.keyframes, strict=True)) if x is not y]
-        if not changed:
-            return True  # the same keyframe objects: nothing to compare
-        return KeyframeMotion(a.joint_names, [a.keyframes[k] for k in changed], a.rest_posture).equals(
-            KeyframeMotion(b.joint_names, [b.keyframes[k] for k in changed], b.rest_posture), atol=0.0)
-
-
-def new_motion(robot: RobotModel) -> KeyframeMotion:
-    """An empty-looking motion: one keyframe at 0 s with the robot's default posture."""
-    return KeyframeMotion(robot.joint_names, [Keyframe(0.0, robot.default_posture.copy())],
-                          robot.default_posture.copy(), robot=robot.name, name="untitled")
-
-
 class EditorState:
-    """Robot, motion and cursor of one editing session."""
+    """Robot, document and cursor of one editing session.  ``documents(motion)`` makes the
+    document of a motion (the editor gives it the robot's shared self-collision model)."""
 
-    def __init__(self, robot: RobotModel, motion: KeyframeMotion | None = None, path: Path | None = None):
+    def __init__(self, robot: RobotModel, motion=None, path: Path | None = None,
+                 documents: Callable[[object], Document] | None = None):
         self.robot = robot
-        self.motion = motion if motion is not None else new_motion(robot)
+        self.documents = documents or (lambda m: KeyframeDocument(robot, m))
+        self.document: Document = self.documents(motion if motion is not None else new_motion(robot))
         self.path = path
         self.cursor_s = 0.0
         self.preview: np.ndarray | None = None
         self.touch = TouchAccumulator(robot.n_sensors)
         self.cursor_changed = Event()
         self.posture_changed = Event()
+        self.posture_committed = Event()
         self.document_changed = Event()
         self.touch_changed = Event()
         self.touch_applied = Event()
@@ -94,37 +71,34 @@ class EditorState:
         self.live_changed = Event()
         self.touch_event = Event()
         self.cause = "edit"
-        self.running: np.ndarray | None = None  # a running CPG's commanded posture, on show
-        self._replacements = 0  # documents put in whole (a CPG is replaced by each edit, not changed)
+        self.running: np.ndarray | None = None  # a playing document's commanded posture, on show
+        self._opened = 0  # documents put in whole
 
     @property
-    def is_cpg(self) -> bool:
-        return not is_keyframes(self.motion)
+    def motion(self):
+        """The open document's motion (what is saved)."""
+        return self.document.motion
 
     @property
     def revision(self) -> tuple[int, int]:
-        """Changes whenever the document changes (an edit in place, or a CPG replaced)."""
-        return (self._replacements, getattr(self.motion, "revision", 0))
-
-    def _keyframe_motion(self) -> KeyframeMotion:
-        """The keyframe document, or a ValueError saying a CPG has none (told to the user)."""
-        if self.is_cpg:
-            raise ValueError("A CPG motion has no keyframes: touch the robot while it runs, or set "
-                             "its oscillators in the joint panel")
-        return self.motion
+        """Changes whenever the document changes (an edit in place, one replaced, another opened)."""
+        return (self._opened, self.document.revision)
 
     # -- what is on show ---------------------------------------------------------------------
 
     def displayed_posture(self) -> np.ndarray:
-        """The preview while dragging, else a running CPG's posture, else the motion's posture at
-        the cursor."""
+        """The preview while dragging, else a playing document's posture, else the document's
+        posture at the cursor."""
         if self.preview is not None:
             return self.preview.copy()
+        return self.playing_posture()
+
+    def playing_posture(self) -> np.ndarray:
+        """What the robot is to hold while the document plays: its commanded posture, else its
+        posture at the cursor."""
         if self.running is not None:
             return self.running.copy()
-        if self.is_cpg:  # the settled network at the cursor's phase (the timeline's one period)
-            return self.robot.clamp(self.motion.steady_output([self.cursor_s * self.motion.base_frequency])[0])
-        return self.motion.sample(self.cursor_s)
+        return self.document.posture_at(self.cursor_s)
 
     def display(self) -> tuple[np.ndarray, np.ndarray | None]:
         """(qpos to draw, CoM velocity to draw or None): the recording at the cursor when it is on
@@ -148,169 +122,173 @@ class EditorState:
         self.live_changed.emit()
 
     def keyframe_at_cursor(self) -> int | None:
-        return None if self.is_cpg else self.motion.index_at(self.cursor_s)
+        """The keyframe at the cursor; None when there is none (or the document has no keyframes)."""
+        try:
+            return self.document.keyframes().index_at(self.cursor_s)
+        except ValueError:
+            return None
+
+    def _clamped_time(self, t: float) -> float:
+        return float(min(max(t, 0.0), max(self.document.duration_s, 0.0) + 3600))
 
     def set_cursor(self, t: float) -> None:
-        t = float(min(max(t, 0.0), max(self.motion.duration_s, 0.0) + 3600))
-        self.cursor_s = t
+        """Put the cursor at ``t``: drawn, and the robot takes the posture there."""
+        self.scrub(t)
+        self.commit()
+
+    def scrub(self, t: float) -> None:
+        """The cursor dragged to ``t``: drawn only (``set_cursor`` when it is let go)."""
+        self.cursor_s = self._clamped_time(t)
         self.preview = None
         self.running = None
-        self.cursor_changed.emit(t)
-        self.posture_changed.emit()
-
-    def show_running(self, posture: np.ndarray, cursor_s: float) -> None:
-        """A running CPG's commanded posture, and its phase as a time in the period, on show."""
-        self.cursor_s = float(cursor_s)
-        self.preview = None
-        self.running = np.array(posture, float)
         self.cursor_changed.emit(self.cursor_s)
         self.posture_changed.emit()
 
+    def show_frame(self, frame: Frame) -> None:
+        """A playing document's frame: its cursor and posture, drawn (the robot is driven by the
+        player, not by what is drawn)."""
+        self.cursor_s = float(frame.cursor_s)
+        self.preview = None
+        self.running = None if frame.posture is None else np.array(frame.posture, float)
+        self.cursor_changed.emit(self.cursor_s)
+        self.posture_changed.emit()
+
+    def commit(self) -> None:
+        """The posture on show is the one the robot is to take now."""
+        self.posture_committed.emit(self.displayed_posture())
+
     def set_preview(self, posture: np.ndarray | None) -> None:
-        """Show ``posture`` (clamped) without editing: slider drags and touch animations."""
+        """Show ``posture`` (clamped) without editing or moving the robot: a touch's animation."""
         self.preview = None if posture is None else self.robot.clamp(posture)
         self.posture_changed.emit()
 
     def preview_joint(self, joint: int, angle_rad: float) -> None:
+        """A slider being dragged: shown, and the robot follows (the user poses it)."""
         posture = self.displayed_posture()
         posture[joint] = angle_rad
         self.set_preview(posture)
+        self.commit()
 
     # -- document ----------------------------------------------------------------------------
 
-    def replace_motion(self, motion: KeyframeMotion, path: Path | None) -> None:
-        self.motion = motion
+    def replace_motion(self, motion, path: Path | None) -> None:
+        """Open ``motion`` as the document (from the start: cursor and phase at 0)."""
+        self.document = self.documents(motion)
         self.path = path
         self.preview = None
         self.running = None
-        self._replacements += 1
-        self.cursor_s = min(self.cursor_s, motion.duration_s)
+        self._opened += 1
+        self.cursor_s = 0.0
         self.document_changed.emit()
         self.cursor_changed.emit(self.cursor_s)
         self.posture_changed.emit()
+        self.commit()
 
     def snapshot(self) -> Snapshot:
-        return Snapshot(self.motion) if self.is_cpg else Snapshot(self.motion.shared_copy())
+        return self.document.snapshot()
+
+    def same(self, a: Snapshot, b: Snapshot) -> bool:
+        return a.kind == b.kind and self.document.same(a, b)
 
     def restore(self, snapshot: Snapshot) -> None:
-        """Put the motion back as ``snapshot`` has it (keyframes, loop, duration, speed; a CPG
-        motion whole)."""
-        source = snapshot.motion
-        if self.is_cpg or not is_keyframes(source):  # a CPG is replaced whole
-            self.set_cpg(source)
-            return
-        self.motion.keyframes = list(source.keyframes)  # shared: keyframes are replaced, never changed
-        self.motion.loop = source.loop
-        self.motion.duration_s = source.duration_s
-        self.motion.speed = source.speed
-        self.motion._touch()
-        self.preview = None
-        self.document_changed.emit()
-        self.posture_changed.emit()
+        """Put the motion back as ``snapshot`` has it (a snapshot of another kind opens it)."""
+        if snapshot.kind != self.document.kind:
+            self.document = self.documents(snapshot.motion)
+            self._opened += 1
+        else:
+            self.document.restore(snapshot)
+        self._edited()
 
     def _edited(self) -> None:
         self.preview = None
         self.document_changed.emit()
         self.posture_changed.emit()
+        self.commit()
 
-    def set_cpg(self, motion) -> None:
-        """Make the CPG motion ``motion`` the document (an edit of a CPG replaces it whole); a
-        running network keeps running, with the new parameters."""
-        if is_keyframes(motion):
-            raise ValueError("set_cpg: expected a CPG motion, found a keyframe motion")
-        if motion is self.motion:
-            return
-        self.motion = motion
-        self._replacements += 1
-        self._edited()
+    def put_motion(self, motion) -> None:
+        """An edit that replaces the motion whole (every edit of a CPG); a running network keeps
+        running, with the new parameters."""
+        revision = self.document.revision
+        self.document.replace(motion)
+        if self.document.revision != revision:
+            self._edited()
 
-    # -- edits at the cursor (wrapped in undo steps by the Qt layer) ------------------------
+    # -- edits at the cursor (wrapped in undo steps by the Editor) ----------------------------
 
-    def set_posture_at_cursor(self, posture: np.ndarray) -> int:
-        """Store ``posture`` (clamped) at the cursor, creating a keyframe there if none; returns
-        the keyframe index."""
-        self._keyframe_motion()
-        posture = self.robot.clamp(posture)
-        index = self.keyframe_at_cursor()
-        if index is None:
-            index = self.motion.add(Keyframe(self.cursor_s, posture))
-        else:
-            self.motion.set_posture(index, posture, np.ones(self.robot.n_joints, dtype=bool))
+    def set_posture_at_cursor(self, posture: np.ndarray) -> int | None:
+        """Make ``posture`` (clamped) the document's at the cursor (a keyframe there: its index)."""
+        index = self.document.set_posture(self.cursor_s, posture)
         self._edited()
         return index
 
     def set_joint_at_cursor(self, joint: int, angle_rad: float) -> int | None:
         """Set one joint at the cursor; None (and no edit) when the angle is already there."""
-        stored = self.motion.sample(self.cursor_s)
+        stored = self.document.posture_at(self.cursor_s)
         target = min(max(angle_rad, self.robot.lower_rad[joint]), self.robot.upper_rad[joint])
         if abs(stored[joint] - target) < 1e-9:
             self.set_preview(None)
+            self.commit()
             return None
         posture = self.displayed_posture()
         posture[joint] = angle_rad
         return self.set_posture_at_cursor(posture)
 
+    def set_joint_frames(self, joint: int, frames) -> None:
+        """One joint set at each (time, angle) of ``frames`` (keyframes made where none), as one
+        change: the robot is told the result, not each frame on the way."""
+        keyframes = self.document.keyframes()
+        for t, angle in frames:
+            posture = keyframes.posture_at(t)
+            posture[joint] = angle
+            keyframes.set_posture(t, posture)
+        self._edited()
+
     def add_keyframe_at_cursor(self) -> int:
         """A keyframe at the cursor holding the posture on show (no-op if one is there)."""
-        self._keyframe_motion()
-        index = self.keyframe_at_cursor()
+        keyframes = self.document.keyframes()
+        index = keyframes.index_at(self.cursor_s)
         if index is not None:
             return index
         return self.set_posture_at_cursor(self.displayed_posture())
 
     def delete_keyframe(self, index: int) -> None:
-        self._keyframe_motion()
-        if len(self.motion.keyframes) <= 1:
-            raise ValueError("a motion keeps at least one keyframe")
-        self.motion.remove(index)
+        self.document.keyframes().delete(index)
         self._edited()
 
     def duplicate_keyframe(self, index: int, time_s: float) -> int:
-        self._keyframe_motion()
-        key = self.motion.keyframes[index]
-        new = self.motion.add(Keyframe(time_s, key.posture.copy(), key.mask.copy(), key.interpolation))
+        new = self.document.keyframes().duplicate(index, time_s)
         self._edited()
         return new
 
     def move_keyframe(self, index: int, time_s: float) -> int:
-        self._keyframe_motion()
-        new = self.motion.move(index, max(0.0, time_s))
+        new = self.document.keyframes().move(index, time_s)
         self._edited()
         return new
 
     def set_interpolation_at_cursor(self, kind: str) -> None:
         """How the segment that starts at the keyframe under the cursor is interpolated."""
-        self._keyframe_motion()
-        index = self.keyframe_at_cursor()
-        if index is None:
-            raise ValueError("No keyframe at the cursor: its segment's interpolation cannot be set")
-        self.motion.set_interpolation(index, kind)
+        self.document.keyframes().set_interpolation(self.cursor_s, kind)
         self._edited()
 
     def retime(self, start_s: float, end_s: float, new_end_s: float) -> None:
-        self._keyframe_motion()
-        self.motion.retime(start_s, end_s, new_end_s)
+        self.document.keyframes().retime(start_s, end_s, new_end_s)
         self._edited()
 
     def set_loop(self, loop: bool) -> None:
-        self._keyframe_motion()
-        self.motion.set_loop(loop)
+        self.document.keyframes().set_loop(loop)
         self._edited()
 
     def set_speed(self, speed: float) -> None:
-        if self.is_cpg:  # its network runs this much faster than the wall clock
-            self.set_cpg(self.motion.with_speed(speed))
-            return
-        self.motion.set_speed(speed)
+        self.document.set_speed(speed)
         self._edited()
 
-    def mirror_at_cursor(self) -> int:
+    def mirror_at_cursor(self) -> int | None:
         return self.set_posture_at_cursor(self.robot.mirror(self.displayed_posture()))
 
-    def reset_at_cursor(self) -> int:
+    def reset_at_cursor(self) -> int | None:
         return self.set_posture_at_cursor(self.robot.default_posture)
 
-    def paste_at_cursor(self, posture: np.ndarray, joints: list[int] | None = None) -> int:
+    def paste_at_cursor(self, posture: np.ndarray, joints: list[int] | None = None) -> int | None:
         """Paste a whole posture, or only ``joints`` of it, at the cursor."""
         target = self.displayed_posture()
         idx = np.arange(self.robot.n_joints) if joints is None else np.asarray(joints, int)

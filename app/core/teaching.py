@@ -120,7 +120,7 @@ class Teaching:
         self.counts_changed = Event()
         self.taught = Event()
         self.message = Event()
-        self._apply_posture = apply_posture or state.set_posture_at_cursor
+        self._apply_posture = apply_posture or (lambda posture: state.set_posture_at_cursor(posture))
         self._options = robot_options(state.robot)
         self._built = InterpreterCache()  # built interpreters, so a switch back costs a look-up
         self.interpreter = self.make_interpreter(method)
@@ -220,6 +220,12 @@ class Teaching:
 
     # -- provision mode ----------------------------------------------------------------------
 
+    def forget_touch(self) -> None:
+        """Another document is open: the last touch, and its alternatives, were of the one before."""
+        self.last = None
+        self.offer, self.offer_index = None, -1
+        self.state.touch_allowed = True
+
     def can_teach(self) -> bool:
         return self.last is not None and not self.loading
 
@@ -232,8 +238,8 @@ class Teaching:
         if abs(state.cursor_s - self.last.time_s) > 1e-9:
             state.set_cursor(self.last.time_s)
         state.discard_touch()
+        self._apply_posture(self.last.before)  # first: if this fails, touches stay allowed
         state.touch_allowed = False
-        self._apply_posture(self.last.before)
         self.active = True
         self.offer, self.offer_index = None, -1
         self._on_show = np.array(self.last.before, float)

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from app.core.backends import BackendError
-from app.core.state import is_keyframes
 from app.core.teaching import meanings
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
@@ -80,17 +79,15 @@ def _remember(editor, words):
     return ("OK",) if editor.remember() is not None else None
 
 
-NO_KEYFRAMES = ("ZED {}: the document is a CPG motion, which has no keyframes (set its oscillators with "
-                "Y PC, or open a keyframe motion)")
-
-
 def _keyframes_only(editor, action: str) -> None:
-    if not is_keyframes(editor.motion):
-        raise CommandError(NO_KEYFRAMES.format(action))
+    try:
+        editor.document.keyframes()
+    except ValueError:
+        raise CommandError(f"ZED {action}: the document is a {editor.document.label} motion, which has no "
+                           "keyframes (set its oscillators with Y PC, or open a keyframe motion)") from None
 
 
 def _set_joint(editor, words):
-    _keyframes_only(editor, "SET")
     if len(words) != 2:
         raise CommandError("expected ZED SET <joint name or index> <angle_rad>")
     joint = words[0] if words[0] in editor.robot.joint_index else integer(words, 0, "joint")
@@ -100,7 +97,6 @@ def _set_joint(editor, words):
 
 def _posture(editor, words):
     if words:
-        _keyframes_only(editor, "POSTURE <angles>")
         editor.set_posture(np.array(numbers(words, "angle")))
     return ("POSTURE", *(float(a) for a in editor.posture()))
 
@@ -173,9 +169,8 @@ def _call(method: str):
 
 
 def _state(editor, words):
-    motion = editor.motion
-    kind = ("keyframes", len(motion.keyframes)) if is_keyframes(motion) else ("cpg", len(motion.oscillators))
-    return ("STATE", *kind, "duration", float(motion.duration_s),
+    document = editor.document
+    return ("STATE", *document.describe(), "duration", float(document.duration_s),
             "cursor", float(editor.cursor_s), "dirty", int(editor.dirty), "teaching", int(editor.teaching.active),
             "playing", int(editor.playing), "path", str(editor.path) if editor.path else "-")
 

@@ -24,7 +24,6 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.core.state import is_keyframes
 from app.server.parsing import CommandError
 from robot.motion import KeyframeMotion
 from robot.motion_io import load_motion, save_motion
@@ -54,7 +53,7 @@ class Packed:
 
 
 def pack(motion) -> Packed:
-    if not is_keyframes(motion):
+    if not isinstance(motion, KeyframeMotion):  # immutable (a CPG): pickled whole
         return Packed(whole=pickle.dumps(motion, protocol=pickle.HIGHEST_PROTOCOL))
     fields = {f.name: getattr(motion, f.name) for f in dataclasses.fields(motion) if f.name != "keyframes"}
     keyframes = motion.keyframes

@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from app.core.state import is_keyframes
 from app.server.editor_commands import open_file, run_saying
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
+from robot.motion import KeyframeMotion
 from robot.sine_policy import SinePolicy
 
 PLAY_STEP_S = 0.02  # each posture of a played policy is one command this long
@@ -65,7 +65,7 @@ async def play(ctx, words):
     link.safety()
     policy = playing.sine if playing.sine is not None else await link.call(_document_policy, link.editor)
     duration = float(policy.duration_s)
-    runs_on = not is_keyframes(policy)  # a CPG: its network runs on, no wrap-around
+    runs_on = not isinstance(policy, KeyframeMotion)  # a CPG or a sine runs on: no wrap-around
     if not 0 <= start_s <= max(duration, 0.0) + 1e-9:
         raise CommandError(f"start time: expected 0 to {duration:g} s, found {start_s:g}")
     playing.stop()  # one play at a time: the new one takes over
@@ -95,9 +95,8 @@ async def play(ctx, words):
 
 
 def _document_policy(editor):
-    """What L plays of the document: a copy of a keyframe motion, or the (immutable) CPG motion."""
-    motion = editor.motion
-    return motion.copy() if is_keyframes(motion) else motion
+    """What L plays of the document: a copy nobody edits meanwhile."""
+    return editor.document.still_copy()
 
 
 async def stop_playing(ctx, words):
@@ -145,29 +144,37 @@ async def policy(ctx, words):
     if choice == "G":
         if playing.sine is not None:
             return reply("Y", "S")
-        return reply("Y", "C" if await link.call(lambda: link.editor.state.is_cpg) else "F")
+        return reply("Y", "C" if await link.call(lambda: _has_oscillators(link.editor)) else "F")
     raise CommandError("expected Y SF, Y SS, Y SC [<file>] (select frames, sines or a CPG), "
                        "Y PS <joint> <amp> <freq> [<phase>], Y PC <joint> <offset> <amplitude> <phase> <multiple>, "
                        "Y PC W <rad_s>, Y PF <motion file> or Y G (which is selected)")
 
 
+def _has_oscillators(editor) -> bool:
+    try:
+        editor.document.oscillators()
+    except ValueError:
+        return False
+    return True
+
+
 async def _cpg_parameters(link, words):
     """Y PC <joint> <offset_rad> <amplitude> <phase_rad> <multiple>, or Y PC W <base frequency rad/s>."""
     editor = link.editor
-    if not await link.call(lambda: editor.state.is_cpg):
+    if not await link.call(lambda: _has_oscillators(editor)):
         raise CommandError("Y PC: the document is not a CPG motion (select one with Y SC)")
     if words and words[0].upper() == "W":
         rad_s = number(words, 1, "base frequency (rad/s)") if len(words) == 2 else math.nan
         if not rad_s > 0:
             raise CommandError("expected Y PC W <base frequency rad/s above 0>")
-        await _cpg_edit(link, lambda: editor.cpg.set_base_frequency(rad_s))
+        await _cpg_edit(link, lambda: editor.set_base_frequency(rad_s))
         return reply("OK")
     if len(words) != 5:
         raise CommandError("expected Y PC <joint> <offset_rad> <amplitude> <phase_rad> <multiple>")
     joint = link.joint(words[0], allow_all=False)
     offset, amplitude, phase = numbers(words[1:4], "oscillator")
     multiple = integer(words, 4, "frequency multiple")
-    await _cpg_edit(link, lambda: editor.cpg.set_oscillator(joint, offset=offset, amplitude=amplitude, phase=phase,
+    await _cpg_edit(link, lambda: editor.set_oscillator(joint, offset=offset, amplitude=amplitude, phase=phase,
                                                             multiple=multiple))
     return reply("OK")
 
@@ -202,23 +209,15 @@ async def frames(ctx, words):
         raise CommandError(f"time-position: expected times from 0 to {MAX_FRAME_S:g} s")
     editor = link.editor
 
-    def change() -> None:
-        state, session = editor.state, editor.robot_session
-        cursor, animating = state.cursor_s, session.animating
-        session.animating = True  # the robot follows the result, not each frame on the way (a path check each)
-        try:
-            for t, angle in pairs:
-                state.set_cursor(t)
-                state.set_joint_at_cursor(joint, angle)
-        finally:
-            session.animating = animating
-        state.set_cursor(cursor)
-
     def edit() -> None:
-        if editor.state.is_cpg:  # its frames would be sampled by running the network up to them
-            raise CommandError("S: the document is a CPG motion, which has no frames (set its oscillators "
-                               "with Y PC, or select the frame policy: Y SF, Y PF <motion file>)")
-        editor.edit(f"Frames of {link.robot.joint_names[joint]}", change)
+        try:
+            editor.document.keyframes()
+        except ValueError:
+            raise CommandError(f"S: the document is a {editor.document.label} motion, which has no frames "
+                               "(set its oscillators with Y PC, or select the frame policy: Y SF, "
+                               "Y PF <motion file>)") from None
+        # the robot takes the result, not each frame on the way (one path check, not one a frame)
+        editor.edit(f"Frames of {link.robot.joint_names[joint]}", lambda: editor.state.set_joint_frames(joint, pairs))
     await link.call(edit)
     return reply("OK")
 
