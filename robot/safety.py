@@ -52,6 +52,8 @@ from robot.model import RobotModel
 
 STOP_MODES = ("hold", "limp")
 SETTLED_RAD = 0.02  # a measured posture this close to the target has arrived (servos settle short)
+SETPOINT_RAD = 5e-3  # a reported setpoint this close has arrived: a servo rounds it to its tick
+# (half a tick: 7.7e-4 rad at 4096 a turn, 2.1e-3 at Hiwonder's 1500)
 
 
 def checked_command(posture, duration_s, n_joints: int) -> tuple[np.ndarray, float]:
@@ -241,15 +243,16 @@ class SafetyLayer:
     def moving(self) -> bool:
         """Whether the robot is executing a motion sent through this layer: a move was sent within
         the last ``watchdog_s`` (a stream of short moves, such as a play, is one motion), its time
-        is not over on this layer's clock, or the backend's setpoint (else its measured posture,
-        within SETTLED_RAD) is not yet at its target on the powered joints."""
+        is not over on this layer's clock, or the backend's setpoint (within SETPOINT_RAD, a tick's
+        rounding) or else its measured posture (within SETTLED_RAD) is not yet at its target on the
+        powered joints."""
         sent = self._sent
         if sent is None:
             return False
         if self.clock() < sent.time_s + max(sent.duration_s, self.watchdog_s):
             return True
         state = self.backend.latest_state()
-        at, tolerance = (state.posture, SETTLED_RAD) if state.target is None else (state.target, 1e-6)
+        at, tolerance = (state.posture, SETTLED_RAD) if state.target is None else (state.target, SETPOINT_RAD)
         powered = np.asarray(state.powered, dtype=bool)
         return bool(np.any(np.abs(np.asarray(at, dtype=float) - sent.target)[powered] > tolerance))
 

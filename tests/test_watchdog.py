@@ -160,3 +160,24 @@ def test_a_stream_of_short_moves_from_elsewhere_is_watched_between_the_session_s
         session.tick(clock.now)
         session.safety.check()  # the server's own watchdog, watching its play
     assert session.safety.stopped and "stopped answering" in session.safety.stop_reason
+
+
+class TickRounding(Freezable):
+    """A bus servo robot: the setpoint it reports is the goal rounded to a whole tick (4096 a turn)."""
+
+    def latest_state(self):
+        state = super().latest_state()
+        step = 2 * np.pi / 4096
+        return replace(state, target=np.round(state.target / step) * step + step / 2.01)
+
+
+def test_a_servo_robot_whose_setpoint_is_rounded_to_a_tick_is_at_rest_once_there(vision4g):
+    """A setpoint up to half a tick from what was sent has arrived: the watchdog does not go on
+    watching (and stopping) a robot at rest."""
+    session, _, clock, stops = session_of(vision4g)
+    backend = TickRounding(vision4g, clock)
+    session.connect_backend(backend)
+    settle(session, clock)
+    backend.freeze()
+    tick_for(session, clock, 3.0)
+    assert not session.safety.stopped and stops == []
