@@ -273,7 +273,7 @@ def cmd_emulate(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from app.core.session_log import Replayer, read_session, robot_name
-    from app.core.teaching import meanings
+    from interpret.taught_example import meanings
     from robot.model import load_robot
 
     path = Path(args.session)

@@ -29,13 +29,14 @@ from PySide6.QtWidgets import (
 from app.actions import KEYFRAME_ACTIONS, build_actions, shortcuts_html
 from app.core.editor import Editor
 from app.core.session_log import SessionRecorder
-from app.core.teaching import DEFAULT_USER, meanings
+from app.core.teaching import DEFAULT_USER
 from app.files import DocumentFiles
 from app.messages import MessageLog, short_message
 from app.preferences import PreferencesDialog, load_touch_settings
 from app.robot_menu import build_robot_menu
 from app.robust_controller import RobustController
 from app.teach_controller import TeachController, method_from_settings, pedal_key_from_settings
+from interpret.taught_example import meanings
 from robot.model import RobotModel
 from widgets.cpg_panel import CpgPanel
 from widgets.history_view import HistoryView
@@ -83,7 +84,7 @@ class MainWindow(QMainWindow):
         self.selected_joint: int | None = None
         self._shown_live, self._shown_rec, self._shown_lag = None, False, ""
 
-        self.view = RobotView(editor, clock)
+        self.view = RobotView(state, editor.robot_session, clock)
         self.touch_strip = TouchStrip(state, clock)
         centre = QWidget()
         column = QVBoxLayout(centre)
@@ -93,8 +94,8 @@ class MainWindow(QMainWindow):
         column.addWidget(self.touch_strip)
         self.setCentralWidget(centre)
 
-        self.joint_panel = JointPanel(editor)
-        self.cpg_panel = CpgPanel(editor)  # a CPG document's oscillators instead of joint angles
+        self.joint_panel = JointPanel(state, editor)
+        self.cpg_panel = CpgPanel(state, editor)  # a CPG document's oscillators instead of joint angles
         self.joint_stack = QStackedWidget()
         self.joint_stack.addWidget(self.joint_panel)
         self.joint_stack.addWidget(self.cpg_panel)
@@ -102,14 +103,14 @@ class MainWindow(QMainWindow):
         timeline_box = QWidget()
         timeline_column = QVBoxLayout(timeline_box)
         timeline_column.setContentsMargins(0, 0, 0, 0)
-        self.transport = Transport(editor)
-        self.timeline = Timeline(editor)
+        self.transport = Transport(state, editor)
+        self.timeline = Timeline(state, editor)
         timeline_column.addWidget(self.transport)
         timeline_column.addWidget(self.timeline, 1)
         timeline_dock = self._dock("Timeline", timeline_box, Qt.DockWidgetArea.BottomDockWidgetArea)
         self.history_view = HistoryView(editor)
         history = self._dock("History", self.history_view, Qt.DockWidgetArea.RightDockWidgetArea)
-        self.teaching_panel = TeachingPanel(editor, QKeySequence(self.teach.pedal_key).toString())
+        self.teaching_panel = TeachingPanel(editor.teaching, QKeySequence(self.teach.pedal_key).toString())
         teaching_dock = self._dock("Teaching", self.teaching_panel, Qt.DockWidgetArea.BottomDockWidgetArea)
         self.splitDockWidget(timeline_dock, teaching_dock, Qt.Orientation.Horizontal)
         self.tabifyDockWidget(self.findChild(QDockWidget, "dock_Joints"), history)

@@ -18,8 +18,8 @@ from PySide6.QtWidgets import QDockWidget, QDoubleSpinBox, QHBoxLayout, QLabel, 
 
 from app.core.editor import Editor
 from app.core.session_log import Replayer
-from app.core.teaching import meanings
 from app.main_window import MainWindow
+from interpret.taught_example import meanings
 from robot.errors import InputError
 from robot.model import RobotModel
 

@@ -33,10 +33,11 @@ from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
 
 from app.core.editor import Editor
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, meanings
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER
 from app.file_worker import FileJob, FileWorker
 from interpret.methods import METHODS
 from interpret.store import MeaningStoreError
+from interpret.taught_example import meanings
 from robot.pedal import EvdevPedal
 
 DEFAULT_PEDAL_KEY = "F9"

@@ -53,3 +53,8 @@ def magnitude_problem(values: np.ndarray) -> str | None:
     if largest <= MAGNITUDE_LIMIT:
         return None
     return f"expected angles in radians (and speeds in m/s) within ±{MAGNITUDE_LIMIT:g}, found {largest:.3g}"
+
+
+def meanings(count: int) -> str:
+    """"1 meaning", "2 meanings"."""
+    return f"{count} meaning{'' if count == 1 else 's'}"

@@ -12,9 +12,9 @@ import math
 
 from PySide6.QtWidgets import QGridLayout, QGroupBox, QLabel, QScrollArea, QSpinBox, QVBoxLayout, QWidget
 
-from app.core.editor import Editor
 from robot.cpg import MAX_AMPLITUDE, MAX_BASE_FREQUENCY, MAX_MULTIPLE
 from widgets.fine_controls import NumberBox
+from widgets.models import OscillatorEdits, Shown
 from widgets.qt_utils import signals_blocked
 
 COLUMNS = ("offset", "amplitude", "phase", "multiple")
@@ -35,10 +35,10 @@ def _box(low: float, high: float, decimals: int, step: float, suffix: str = "") 
 
 
 class CpgPanel(QScrollArea):
-    def __init__(self, editor: Editor, parent=None):
+    def __init__(self, state: Shown, edits: OscillatorEdits, parent=None):
         super().__init__(parent)
-        self.editor = editor
-        self.state = state = editor.state
+        self.editor = edits
+        self.state = state
         robot = state.robot
         body = QWidget()
         column = QVBoxLayout(body)

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QListWidget, QListWidgetItem
 
-from app.core.editor import Editor
+from widgets.models import UndoHistory
 from widgets.qt_utils import signals_blocked
 
 
 class HistoryView(QListWidget):
-    def __init__(self, editor: Editor, parent=None):
+    def __init__(self, editor: UndoHistory, parent=None):
         super().__init__(parent)
         self.editor = editor
         self.setObjectName("history_view")

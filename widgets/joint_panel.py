@@ -29,8 +29,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from app.core.editor import Editor
 from widgets.fine_controls import AngleSpinBox, FineSlider
+from widgets.models import JointEdits, Shown
 from widgets.qt_utils import signals_blocked
 
 STEPS_PER_DEGREE = 10
@@ -41,11 +41,10 @@ class JointPanel(QScrollArea):
     joint_selected = Signal(int)
     power_toggled = Signal(int, bool)
 
-    def __init__(self, editor: Editor, parent=None):
+    def __init__(self, state: Shown, edits: JointEdits, parent=None):
         super().__init__(parent)
-        self.editor = editor
-        self.state = editor.state
-        state = editor.state
+        self.editor = edits
+        self.state = state
         self.sliders: dict[int, QSlider] = {}
         self.spins: dict[int, QDoubleSpinBox] = {}
         self.boxes: dict[str, QGroupBox] = {}
@@ -148,14 +147,14 @@ class JointPanel(QScrollArea):
         """Show the posture.  While a motion plays the numbers are redrawn at most every
         ``PLAYING_REFRESH_MS`` (nobody reads a number changing a hundred times a second; the last
         posture is always shown), and only the rows whose shown value changes are touched."""
-        if self.editor.player.playing:
+        if self.editor.playing:
             if self._refresh.isActive():
                 return
             self._refresh.start()
         self._show_posture()
 
     def _on_refresh(self) -> None:
-        if self.editor.player.playing:
+        if self.editor.playing:
             self._show_posture()
 
     def _show_posture(self) -> None:

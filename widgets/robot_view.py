@@ -23,8 +23,8 @@ from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
-from app.core.editor import Editor
 from sim.render import DEFAULT_CAMERA, Overlays, Pick, RobotRenderer
+from widgets.models import Pushing, Shown
 
 TOUCH_REFRESH_MS = 33
 REFINE_MS = 200  # still this long after a change: the frame is drawn again, multisampled
@@ -40,10 +40,10 @@ MAX_PULL_N = 10.0
 class RobotView(QWidget):
     camera_changed = Signal()
 
-    def __init__(self, editor: Editor, clock: Callable[[], float] = time.monotonic, parent=None):
+    def __init__(self, state: Shown, robot: Pushing, clock: Callable[[], float] = time.monotonic, parent=None):
         super().__init__(parent)
-        self.editor = editor
-        self.state = state = editor.state
+        self.robot_session = robot
+        self.state = state
         self.clock = clock
         self.setMinimumSize(240, 200)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
@@ -52,7 +52,7 @@ class RobotView(QWidget):
         self.setAttribute(Qt.WidgetAttribute.WA_AcceptTouchEvents, True)
         self.renderer = RobotRenderer(state.robot, max(self.width(), 16), max(self.height(), 16))
         self.red_parts: frozenset[int] = frozenset()
-        self.collisions = editor.robot_session.collisions  # parts that would collide turn red
+        self.collisions = robot.collisions  # parts that would collide turn red
         self._image: QImage | None = None
         self._dirty = True
         self._drag_origin: QPointF | None = None
@@ -100,7 +100,7 @@ class RobotView(QWidget):
         qpos, velocity = self.state.display()
         if self.collisions is not None:
             self.red_parts = self.collisions.colliding_parts(self.state.robot.posture_from_qpos(qpos))
-        self.red_parts |= self.editor.document.would_collide  # what a running CPG was stopped short of
+        self.red_parts |= self.state.document.would_collide  # what a running CPG was stopped short of
         following = self.state.live is not None or self.state.show_recording
         if following:
             self.renderer.follow(qpos[:2])  # keep a walking robot in view
@@ -214,7 +214,7 @@ class RobotView(QWidget):
     def mouseReleaseEvent(self, event) -> None:
         if self._grab is not None:
             self._grab = None
-            self.editor.robot_session.release()
+            self.robot_session.release()
         if self._mouse_sensor is not None:
             self.state.release(self.clock(), [self._mouse_sensor])
             self._mouse_sensor = None
@@ -225,7 +225,7 @@ class RobotView(QWidget):
 
     def _start_drag(self, x: float, y: float) -> bool:
         live = self.state.live
-        if not self.editor.robot_session.can("physics") or live is None or live.base_qpos is None \
+        if not self.robot_session.can("physics") or live is None or live.base_qpos is None \
                 or live.powered.all():
             return False
         hit = self.pick(x, y)
@@ -255,7 +255,7 @@ class RobotView(QWidget):
         size = float(np.linalg.norm(force))
         if size > MAX_PULL_N:
             force *= MAX_PULL_N / size
-        self.editor.robot_session.push(part.name, current, force)
+        self.robot_session.push(part.name, current, force)
 
     def leaveEvent(self, event) -> None:
         if self._hover_part is not None:

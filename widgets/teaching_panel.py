@@ -16,8 +16,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
-from app.core.editor import Editor
-from app.core.teaching import meanings
+from interpret.taught_example import meanings
 from widgets.qt_utils import signals_blocked
 
 MIN_TOUCHES_SHOWN = 10
@@ -28,10 +27,10 @@ class TeachingPanel(QWidget):
     remember_clicked = Signal()
     alternative_clicked = Signal()
 
-    def __init__(self, editor: Editor, pedal_name: str, parent=None):
+    def __init__(self, teaching, pedal_name: str, parent=None):
+        """``teaching``: the user's meanings and provision mode (``app.core.teaching.Teaching``)."""
         super().__init__(parent)
-        self.editor = editor
-        self.teaching = teaching = editor.teaching
+        self.teaching = teaching
         column = QVBoxLayout(self)
         column.setContentsMargins(6, 4, 6, 4)
         self.summary = QLabel()

@@ -26,8 +26,8 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
-from app.core.editor import Editor
 from widgets.cpg_timeline import CpgPeriodView
+from widgets.models import KeyframeEdits, Shown
 from widgets.timeline_times import CURVE_KEYFRAMES_MAX, curve_times, first_per_column, in_view, nearest
 
 SNAP_PX = 6
@@ -41,10 +41,10 @@ MIN_ANGLE_SPAN_DEG = 10.0
 
 
 class Timeline(QWidget):
-    def __init__(self, editor: Editor, parent=None):
+    def __init__(self, state: Shown, edits: KeyframeEdits, parent=None):
         super().__init__(parent)
-        self.editor = editor
-        self.state = state = editor.state
+        self.editor = edits
+        self.state = state
         self.curve_joints: list[int] = []
         self.plot = pg.PlotWidget(background="w")
         self.plot.setObjectName("timeline_plot")
@@ -108,7 +108,7 @@ class Timeline(QWidget):
         self.plot.getViewBox().sigResized.connect(self._on_range_changed)
         state.document_changed.connect(self._on_document_changed)
         state.cursor_changed.connect(self._on_cursor_changed)
-        editor.touch_applied.connect(self._on_touch_applied)
+        state.touch_applied.connect(self._on_touch_applied)
         self._on_document_changed()
 
     # -- model -> view ----------------------------------------------------------------------
@@ -168,7 +168,7 @@ class Timeline(QWidget):
         self._redraw_curves()
         self._update_labels()
 
-    def _on_touch_applied(self, pattern, delta, context) -> None:
+    def _on_touch_applied(self, pattern, delta) -> None:
         if not self._keyframes():
             return
         changed = [int(j) for j in np.argsort(-np.abs(delta)) if abs(delta[j]) > 1e-6][:len(CURVE_COLOURS)]
@@ -386,7 +386,7 @@ class Timeline(QWidget):
         self.state.set_cursor(self.snap(view.mapSceneToView(event.scenePos()).x()))
 
     def _on_cursor_dragged(self) -> None:
-        self.state.set_cursor(max(0.0, self.cursor.value()))
+        self.state.scrub(max(0.0, self.cursor.value()))  # drawn; the robot takes it at the release
 
     def _on_cursor_released(self) -> None:
         self.state.set_cursor(self.snap(self.cursor.value()))

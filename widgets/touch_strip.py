@@ -10,7 +10,7 @@ import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QLabel
 
-from app.core.state import EditorState
+from widgets.models import Shown
 
 KEYFRAME_HINT = "Touch: press a face of the robot; hold longer to press harder"
 CPG_HINT = "long press: offset, medium: amplitude, tap: phase, two taps: frequency"
@@ -21,7 +21,7 @@ CPG_TIP = ("A press is timed by its joint's running oscillator: longer than half
 
 
 class TouchStrip(QLabel):
-    def __init__(self, state: EditorState, clock: Callable[[], float] = time.monotonic, parent=None):
+    def __init__(self, state: Shown, clock: Callable[[], float] = time.monotonic, parent=None):
         super().__init__(parent)
         self.state = state
         self.clock = clock

@@ -5,16 +5,16 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QStyle, QToolButton, QWidget
 
-from app.core.editor import Editor
 from widgets.fine_controls import NumberBox
+from widgets.models import Shown, TransportEdits
 from widgets.qt_utils import signals_blocked
 
 
 class Transport(QWidget):
-    def __init__(self, editor: Editor, parent=None):
+    def __init__(self, state: Shown, editor: TransportEdits, parent=None):
         super().__init__(parent)
         self.editor = editor
-        self.state = state = editor.state
+        self.state = state
         row = QHBoxLayout(self)
         row.setContentsMargins(4, 2, 4, 2)
         icon = QStyle.StandardPixmap

@@ -38,9 +38,10 @@ from app.core.keyframe_document import new_motion
 from app.core.player import Playback
 from app.core.robot_session import RobotSession, file_problem
 from app.core.state import EditorState
-from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, LastTouch, Teaching, meanings
+from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER, PEDAL_TAP_S, LastTouch, Teaching
 from interpret.methods import NOT_SURE_BELOW
 from interpret.store import Example, MeaningStore
+from interpret.taught_example import meanings
 from robot.collision import SelfCollision
 from robot.events import Event
 from robot.imu import known_orientation

@@ -86,11 +86,6 @@ class LoadedUser:
     problem: str | None = None
 
 
-def meanings(count: int) -> str:
-    """"1 meaning", "2 meanings"."""
-    return f"{count} meaning{'' if count == 1 else 's'}"
-
-
 class Teaching:
     """The user's meanings for the editor's robot, and provision mode."""
 

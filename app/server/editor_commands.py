@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from app.core.backends import BackendError
-from app.core.teaching import meanings
 from app.server.link import reply
 from app.server.parsing import CommandError, CommandParser, integer, number, numbers
+from interpret.taught_example import meanings
 from robot.errors import InputError
 
 
