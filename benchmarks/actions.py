@@ -33,8 +33,8 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from app.cli.experiment import positive  # noqa: E402
 from app.core.teaching import ALTERNATIVES  # noqa: E402
-from app.experiment_cmd import positive  # noqa: E402
 from interpret.compared_sessions import action_session, robot_of, teachers  # noqa: E402
 from sim.runner import run_tasks  # noqa: E402
 

@@ -15,8 +15,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from robot.collision import SelfCollision
+from robot.formats.motion_io import load_motion
 from robot.model import load_robot
-from robot.motion_io import load_motion
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -27,7 +27,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from robot.cpg import CpgState, steady_radius  # noqa: E402
-from robot.cpg_file import load_cpg  # noqa: E402
+from robot.formats.cpg_file import load_cpg  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from sim.run import CONTROL_PERIOD_S, run_policy, sample_postures  # noqa: E402
 from sim.simulation import Simulation  # noqa: E402

@@ -102,9 +102,9 @@ def main() -> None:
 
     from PySide6.QtWidgets import QApplication, QMainWindow
 
-    from app.main_window import MainWindow, make_editor
+    from app.gui.main_window import MainWindow, make_editor
+    from robot.formats.motion_io import save_motion
     from robot.motion import Keyframe, KeyframeMotion
-    from robot.motion_io import save_motion
     from robot.touch import TouchPattern
 
     app = QApplication.instance() or QApplication(sys.argv[:1])

@@ -160,8 +160,8 @@ def _freezable(robot):
 def _files(folder: str, robot) -> None:
     import numpy as np
 
+    from robot.formats.motion_io import save_motion
     from robot.motion import Keyframe, KeyframeMotion
-    from robot.motion_io import save_motion
 
     rng = np.random.default_rng(0)
     keyframes = [Keyframe(0.01 * (k + 1), rng.uniform(-0.1, 0.1, robot.n_joints)) for k in range(BIG_KEYFRAMES)]

@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 from PySide6.QtCore import QElapsedTimer, QSettings, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
-from app.main_window import MainWindow, make_editor  # noqa: E402
+from app.gui.main_window import MainWindow, make_editor  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -48,7 +48,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from app.experiment_cmd import positive  # noqa: E402
+from app.cli.experiment import positive  # noqa: E402
 from interpret.compared_sessions import robot_of, session, teachers  # noqa: E402
 from interpret.kernel import predict  # noqa: E402
 from interpret.methods import NOT_SURE_BELOW, make  # noqa: E402

@@ -31,7 +31,7 @@ from sim.gl_backend import choose_gl_backend  # noqa: E402
 
 choose_gl_backend()
 
-from app.cli import main  # noqa: E402
+from app.cli.main import main  # noqa: E402
 from benchmarks.rows import Row, emit  # noqa: E402
 from sim.runner import Runner  # noqa: E402
 

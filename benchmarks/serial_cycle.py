@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from rows import Row
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
 from robot.serial import ascii_protocol as ap
 from robot.serial import dynamixel as dx

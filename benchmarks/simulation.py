@@ -40,8 +40,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.rows import Row, emit  # noqa: E402
+from robot.formats.motion_io import load_motion  # noqa: E402
 from robot.model import load_robot  # noqa: E402
-from robot.motion_io import load_motion  # noqa: E402
 from sim.environment import parse_environment  # noqa: E402
 from sim.rollouts import run_rollouts  # noqa: E402
 from sim.run import CONTROL_PERIOD_S, run_policy, tick_targets  # noqa: E402

@@ -40,8 +40,8 @@ from PySide6.QtTest import QTest  # noqa: E402
 from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
 
 import app.core.robot_session as robot_session_module  # noqa: E402
-from app.main_window import MainWindow, make_editor  # noqa: E402
-from app.robot_menu import connect  # noqa: E402
+from app.gui.main_window import MainWindow, make_editor  # noqa: E402
+from app.gui.robot_menu import connect  # noqa: E402
 from robot.backend import ModelOnlyBackend  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from robot.motion import Keyframe, KeyframeMotion  # noqa: E402

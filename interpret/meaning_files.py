@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from interpret.taught_example import Example, MeaningStoreError, magnitude_problem
-from robot.atomic import write_atomic
-from robot.regular_files import open_regular
+from robot.formats.atomic import write_atomic
+from robot.formats.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.meanings"
 FORMAT_VERSION = 1

@@ -55,7 +55,7 @@ from interpret.store_schema import (
 )
 from interpret.store_session import SessionFile
 from interpret.taught_example import MAGNITUDE_LIMIT, Example, MeaningStoreError
-from robot.regular_files import check_regular
+from robot.formats.regular_files import check_regular
 
 SQLITE_HEADER = b"SQLite format 3\x00"
 INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check

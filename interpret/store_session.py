@@ -21,7 +21,7 @@ from pathlib import Path
 
 from interpret.meaning_files import example_line, json_text
 from interpret.taught_example import Example
-from robot.atomic import write_atomic
+from robot.formats.atomic import write_atomic
 
 
 def session_folders(database: Path) -> list[Path]:

@@ -263,7 +263,7 @@ def taught_fraction_per_block(records: Sequence[TouchRecord], block: int = 20) -
 
 def motion_targets(paths: Sequence, robot: RobotModel, mirrored: bool = False) -> list[np.ndarray]:
     """The keyframe postures of motion files, in order (optionally followed by their mirrors)."""
-    from robot.motion_io import load_motion
+    from robot.formats.motion_io import load_motion
 
     out = []
     for path in paths:

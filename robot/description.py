@@ -14,7 +14,7 @@ from typing import Any
 
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES
-from robot.regular_files import open_regular
+from robot.formats.regular_files import open_regular
 
 SUPPORTED_FORMAT_VERSION = 1
 SENSOR_KINDS = ("faces", "skin")

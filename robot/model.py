@@ -24,8 +24,8 @@ import numpy as np
 from robot.description import ServoSpec, Sidecar, read_sidecar, validate
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
+from robot.formats.regular_files import check_regular
 from robot.joint_groups import infer_layout
-from robot.regular_files import check_regular
 from robot.scenery import Scenery, add_scenery, plan_scenery
 from robot.servos import ServoPlan, add_servos, name_own_servos, own_servos, plan_servos
 from robot.skin_fit import FittedCuboid, add_skin, lowest_z, plan_skin

@@ -34,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-from robot.atomic import write_atomic
 from robot.errors import InputError
-from robot.regular_files import open_regular
+from robot.formats.atomic import write_atomic
+from robot.formats.regular_files import open_regular
 
 FORMAT = "touchmotion.motion_graph"
 VERSION = 2  # 2: optional fall statistics; version 1 files (without them) are read too
@@ -333,7 +333,7 @@ def graph_path(motion_path: str | Path) -> Path:
 
 
 def motion_digest(document: dict) -> str:
-    """sha256 of a motion document (``robot.motion_io.motion_document``): tells a graph built from
+    """sha256 of a motion document (``robot.formats.motion_io.motion_document``): tells a graph built from
     another version of the motion."""
     return hashlib.sha256(json.dumps(document, sort_keys=True).encode()).hexdigest()
 

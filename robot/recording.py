@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from robot.atomic import write_atomic
 from robot.backend import RobotState
 from robot.errors import InputError
-from robot.regular_files import open_regular
+from robot.formats.atomic import write_atomic
+from robot.formats.regular_files import open_regular
 
 FORMAT_NAME = "touchmotion.recording"
 MAX_RUN_BYTES = 32 * 1024 * 1024  # about 90k samples of a 22-joint robot (366 bytes each)

@@ -33,9 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from robot.description import ServoSpec
+from robot.formats.servo_toml import write_servos
 from robot.model import RobotModel
 from robot.serial import ticks as servo_ticks
-from robot.servo_toml import write_servos
 
 WIGGLE_RAD = math.radians(8)
 PROBE_RAD = math.radians(10)

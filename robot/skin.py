@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from robot.atomic import write_atomic
 from robot.errors import InputError
+from robot.formats.atomic import write_atomic
+from robot.formats.regular_files import open_regular
 from robot.model import RobotModel
-from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
 THRESHOLD_FRACTION = 0.2

@@ -68,8 +68,8 @@ def tasks_for(configs: list[Configuration], robot_spec: str, motion_path: str, r
     """``runs`` rollouts (``sim.rollouts.RolloutTask``, run by ``sim.rollouts.rollout_task``) per
     configuration, in order; run ``i`` has the same terrain and seed in every configuration (a
     paired comparison), and its player carries that seed."""
+    from robot.formats.motion_io import load_motion
     from robot.model import load_robot
-    from robot.motion_io import load_motion
     from sim.chemotaxis import ChemotaxisPlayer
     from sim.rollouts import RolloutTask
 

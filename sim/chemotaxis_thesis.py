@@ -84,7 +84,7 @@ def _model(spec: str, env: Environment):
 
 @lru_cache(maxsize=4)
 def _reference(spec: str, motion_path: str, duration_s: float) -> TabulatedMotion:
-    from robot.motion_io import load_motion
+    from robot.formats.motion_io import load_motion
 
     return TabulatedMotion(load_motion(motion_path, _robot(spec).joint_names), duration_s)
 

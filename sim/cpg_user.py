@@ -10,11 +10,12 @@ best, and keep it if it looked better than before.  "Better" is speed along the 
 minus a smoothness price per degree of roll and pitch range beyond what the user minds (a person
 finds a wobbling robot awkward; the genetic algorithm of ``sim.cpg_ga`` sees speed only).
 
-On its feet (the side step, the walk) the user knows two things a person learns at once: the
-resting network's small swing of every joint tips the standing robot over, so it first makes the
-robot stand steady (presses and taps on the legs' pitch joints, watched for the least sway,
-until it stands within ``STEADY_DEG``); and a slow swing of the protocol's amplitude step (mu
-pi/12: about 29 degrees either side) throws it over too, while a quick one does not, so it may
+On its feet (the side step, the walk) the user knows two things a person learns at once: a
+robot that sways does not stand for long, so it first makes the robot stand steady (presses and
+taps on the legs' pitch joints, watched for the least sway, until it stands within
+``STEADY_DEG``; the resting network holds its offsets, so this may take no touch); and a slow
+swing of the protocol's amplitude step (mu pi/12: about 29 degrees either side) throws it over,
+while a quick one does not, so it may
 double-tap a part a few times (a higher frequency multiple) before the medium press that makes
 it swing (a ``quick`` plan).  The
 user stops after a number of rounds without progress or at a touch budget, then watches the

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robot.formats.motion_io import load_motion, motion_document
 from robot.motion_graph import MotionGraph, build_graph, motion_digest
-from robot.motion_io import load_motion, motion_document
 from sim.environment import Environment
 from sim.rollouts import RolloutTask, prepared
 from sim.run import RunResult, run_policy

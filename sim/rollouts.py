@@ -28,9 +28,9 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from robot.formats.motion_io import load_motion
 from robot.model import RobotModel, load_robot
 from robot.motion_graph_noise import with_noise
-from robot.motion_io import load_motion
 from robot.policy import Policy, is_reactive
 from sim.environment import Environment, build_model
 from sim.run import CONTROL_PERIOD_S, RunResult, measure, run_policy, tick_targets

@@ -53,8 +53,8 @@ def run_seed(seed: int, condition: int, run: int) -> int:
 def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=None, progress=None) -> dict:
     """Build the graph, play every player on every condition; a dict of the graph's size and
     one row per condition (``rows``)."""
+    from robot.formats.motion_io import load_motion
     from robot.motion_graph_player import GraphPlayer
-    from robot.motion_io import load_motion
     from sim.environment import Environment, parse_environment
     from sim.motion_graph_runs import build_motion_graph, robot_spec
     from sim.rollouts import RolloutTask

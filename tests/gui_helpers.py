@@ -4,7 +4,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
 
-from app.main_window import MainWindow, make_editor
+from app.gui.main_window import MainWindow, make_editor
 from conftest import MOTIONS
 
 

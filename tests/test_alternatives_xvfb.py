@@ -22,7 +22,7 @@ from PySide6.QtCore import QSettings, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QMessageBox
 app = QApplication(sys.argv[:1])
-from app.main_window import MainWindow, make_editor
+from app.gui.main_window import MainWindow, make_editor
 from robot.model import load_robot
 tmp = Path(tempfile.mkdtemp())
 settings = QSettings(str(tmp / "settings.ini"), QSettings.Format.IniFormat)

@@ -265,7 +265,7 @@ def test_analyze_makes_the_thesis_tables_per_motion(tmp_path, vision4g, capsys):
     import argparse
     import csv
 
-    from app.analyze_cmd import cmd_analyze
+    from app.cli.analyze import cmd_analyze
     from interpret.store import Example, MeaningStore
 
     rng = np.random.default_rng(3)

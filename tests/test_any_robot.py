@@ -24,9 +24,9 @@ from conftest import MOTIONS, ROOT
 from interpret.interpreter import TouchInterpreter
 from interpret.teachers import DirectTeacher
 from robot.faces import FACES
+from robot.formats.motion_io import load_motion, save_motion
 from robot.model import load_robot
 from robot.motion import Keyframe, KeyframeMotion
-from robot.motion_io import load_motion, save_motion
 from robot.skin_fit import geom_reach
 from sim.render import CAMERA_PRESETS, Overlays, RobotRenderer
 from sim.simulation import Simulation

@@ -30,7 +30,7 @@ def make_simulation(robot):
 
 
 def make_serial(robot):
-    from robot.emulator import EmulatedRobot, PtyEmulator
+    from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
     from robot.serial.ascii_backend import AsciiSerialBackend
 
     server = PtyEmulator(EmulatedRobot(robot, scan_s=0.002)).start()

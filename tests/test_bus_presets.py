@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
 from robot.serial import feetech as ft
 from robot.serial.feetech_backend import FeetechBackend

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
 from robot.serial import hiwonder as hw
 from robot.serial import ticks

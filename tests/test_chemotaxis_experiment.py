@@ -10,8 +10,8 @@ import sys
 import numpy as np
 
 from conftest import MOTIONS, ROOT
+from robot.formats.motion_io import load_motion
 from robot.model import load_robot
-from robot.motion_io import load_motion
 from sim.chemotaxis import ChemotaxisPlayer
 from sim.run import run_policy
 from sim.simulation import Simulation

@@ -24,9 +24,9 @@ def test_help_lists_every_command():
 
 
 def test_the_command_line_offers_the_protocols_the_emulator_speaks():
-    """app.cli keeps its own list so that parsing the command line does not load MuJoCo."""
-    from app.cli import PROTOCOLS
-    from robot.emulator import PROTOCOLS as EMULATED
+    """app.cli.main keeps its own list so that parsing the command line does not load MuJoCo."""
+    from app.cli.main import PROTOCOLS
+    from robot.emulators.pty_robot import PROTOCOLS as EMULATED
 
     assert list(PROTOCOLS) == list(EMULATED)
 
@@ -123,7 +123,7 @@ def test_edit_without_a_display_says_so_in_one_line():
 def test_simulate_says_when_the_simulation_diverged(monkeypatch, capsys):
     """A run whose physics blew up (the robot put back at rest) is not a result: the JSON says how
     often and what, and a warning on stderr names the motion."""
-    from app.cli import main
+    from app.cli.main import main
     from sim.simulation import Simulation
 
     step = Simulation.step

@@ -6,7 +6,7 @@ import pytest
 from conftest import MOTIONS
 from robot.backend import ModelOnlyBackend
 from robot.collision import SelfCollision
-from robot.motion_io import load_motion
+from robot.formats.motion_io import load_motion
 from robot.safety import SafetyLayer
 
 

@@ -68,7 +68,7 @@ def test_a_joint_in_the_way_stops_at_the_last_free_step_and_the_others_get_their
 
 def test_a_prevented_policy_plays_a_motion_as_reactive_policy(vision4g):
     from conftest import MOTIONS
-    from robot.motion_io import load_motion
+    from robot.formats.motion_io import load_motion
 
     motion = load_motion(MOTIONS / "crawl.cpg.json", vision4g.joint_names)
     policy = PreventedPolicy(motion, vision4g)

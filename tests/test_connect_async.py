@@ -14,7 +14,7 @@ from PySide6.QtTest import QTest
 import app.core.robot_session as robot_session_module
 from app.core.robot_session import RobotSession
 from app.core.state import EditorState
-from app.robot_menu import connect
+from app.gui.robot_menu import connect
 from gui_helpers import make_window
 from robot.backend import ModelOnlyBackend
 from robot.motion import Keyframe, KeyframeMotion

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from app.cli import main
+from app.cli.main import main
 from conftest import MOTIONS
 
 WALK = json.loads((MOTIONS / "walk.json").read_text())
@@ -88,15 +88,15 @@ def test_an_output_that_cannot_be_written(output, tmp_path, capsys):
 def test_an_unreadable_input(tmp_path, capsys, monkeypatch):
     source = tmp_path / "walk.json"
     source.write_text(walk_with())
-    import robot.file_fields
+    import robot.formats.file_fields
 
-    real = robot.file_fields.open_regular
+    real = robot.formats.file_fields.open_regular
 
     def denied(path, *args, **options):  # root reads any file: the refusal is played
         if Path(path) == source:
             raise PermissionError(13, os.strerror(13), str(path))
         return real(path, *args, **options)
 
-    monkeypatch.setattr(robot.file_fields, "open_regular", denied)
+    monkeypatch.setattr(robot.formats.file_fields, "open_regular", denied)
     assert main(["convert", str(source), str(tmp_path / "out.csv")]) == 2
     assert capsys.readouterr().err == f"error: {source}: file: cannot be read (Permission denied)\n"

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from robot.cpg import COUPLING, GAMMA, SAMPLE_STEP_S, CpgMotion, CpgState, Oscillator, steady_radius
-from robot.cpg_file import load_cpg, save_cpg
 from robot.errors import MotionFileError
-from robot.motion_io import load_motion, save_motion
+from robot.formats.cpg_file import load_cpg, save_cpg
+from robot.formats.motion_io import load_motion, save_motion
 
 NAMES = ("a", "b", "c", "d")
 

@@ -16,7 +16,7 @@ from conftest import MOTIONS
 from robot.backend import ModelOnlyBackend, RobotState
 from robot.cpg import CpgMotion
 from robot.cpg_touch import DELTA_A, DELTA_O, DELTA_OMEGA0
-from robot.motion_io import load_motion, save_motion
+from robot.formats.motion_io import load_motion, save_motion
 
 TICK_S = 0.02
 

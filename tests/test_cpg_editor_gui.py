@@ -11,7 +11,7 @@ from PySide6.QtTest import QTest
 
 from app.core.documents import new_cpg_motion
 from gui_helpers import FakeClock, face_point, make_window
-from robot.motion_io import save_motion
+from robot.formats.motion_io import save_motion
 
 TICK_S = 0.02
 

@@ -15,7 +15,7 @@ import pytest
 from conftest import MOTIONS, ROOT
 from robot.collision import CollisionGuard, SelfCollision
 from robot.cpg import CpgMotion
-from robot.cpg_file import load_cpg
+from robot.formats.cpg_file import load_cpg
 from sim.cpg_ga import GaSettings, decode, evolve, gene_bounds
 from sim.cpg_trials import TrialSpec, run_trial
 from sim.cpg_user import GOALS, TouchPlan, mirrored_sensor, perform

@@ -13,7 +13,7 @@ from app.core.document_kinds import KINDS, kind_of
 from app.core.documents import new_cpg_motion
 from app.core.keyframe_document import KeyframeDocument, new_motion
 from robot.cpg import AMPLITUDE_FADE, CpgState
-from robot.cpg_file import save_cpg
+from robot.formats.cpg_file import save_cpg
 
 
 class Clock:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from servo_clients import emulate, first_packet
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.serial import dynamixel as dx
 from robot.serial.dynamixel_backend import DynamixelBackend
 from robot.serial.errors import ChecksumError, MalformedReply

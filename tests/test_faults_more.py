@@ -121,9 +121,9 @@ def _loaders():
     from interpret.store import MeaningStore, MeaningStoreError
     from robot.description import read_sidecar
     from robot.errors import InputError, MotionFileError, RobotDescriptionError
+    from robot.formats.motion_io import load_motion
     from robot.model import load_robot
     from robot.motion_graph import load_graph
-    from robot.motion_io import load_motion
     from robot.recording import Recording
     from robot.skin import Calibration
 
@@ -179,9 +179,9 @@ def test_saving_over_a_pipe_or_a_device_refuses_and_leaves_it_in_place(tmp_path,
     a FIFO given as the output was replaced the same way."""
     import stat
 
-    from app.cli import main
+    from app.cli.main import main
     from conftest import MOTIONS
-    from robot.atomic import write_atomic
+    from robot.formats.atomic import write_atomic
 
     fifo = tmp_path / "out.json"
     os.mkfifo(fifo)
@@ -197,7 +197,7 @@ def test_saving_over_a_pipe_or_a_device_refuses_and_leaves_it_in_place(tmp_path,
 def test_the_emulator_answers_an_error_to_a_duration_beyond_the_float_range(digits):
     """``RS 1000…0 <angles>;``: the duration in ms divided by 1000 raised OverflowError out of
     ``answer``, which ended the emulator's serving thread: silent for good."""
-    from robot.emulator import EmulatedRobot
+    from robot.emulators.pty_robot import EmulatedRobot
     from robot.model import load_robot
 
     robot = load_robot("neony")
@@ -325,7 +325,7 @@ def test_a_damaged_session_replays_to_a_clear_error(tmp_path, vision4g, change, 
 
 
 def _analysed_examples(path):
-    from app.analyze_cmd import load_users
+    from app.cli.analyze import load_users
     from robot.errors import InputError
 
     try:
@@ -364,7 +364,7 @@ def test_analyze_reads_a_read_only_meaning_database():
 
     from test_store_faults import _unprivileged
 
-    for module in ("app.analyze_cmd", "app.core.session_log"):  # now: the unprivileged child cannot read them
+    for module in ("app.cli.analyze", "app.core.session_log"):  # now: the unprivileged child cannot read them
         importlib.import_module(module)
 
     folder = Path(tempfile.mkdtemp(prefix="touchmotion-test-"))
@@ -409,7 +409,7 @@ def test_analyze_does_not_write_to_a_writable_meaning_database(tmp_path):
 def test_a_simulated_duration_beyond_what_can_be_run_is_refused(args, capsys):
     """``--duration inf`` passed the "positive number" check, and 1e300 s was accepted: both ended
     in MemoryError after allocating the run's control ticks."""
-    from app.cli import main
+    from app.cli.main import main
     from conftest import MOTIONS
 
     args = [str(MOTIONS / "kick.json") if a == "MOTION" else a for a in args]

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from servo_clients import emulate, first_packet
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.serial import feetech as ft
 from robot.serial import ticks
 from robot.serial.errors import ChecksumError

@@ -21,7 +21,7 @@ from interpret.meaning_files import write_meanings
 from interpret.store import Example, MeaningStore, MeaningStoreError
 from robot.description import read_sidecar, validate
 from robot.errors import InputError, MotionFileError, RobotDescriptionError
-from robot.motion_io import load_motion, save_motion
+from robot.formats.motion_io import load_motion, save_motion
 from robot.skin import Calibration
 
 FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

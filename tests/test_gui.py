@@ -9,7 +9,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtGui import QImage
 from PySide6.QtTest import QTest
 
-from app.main_window import MainWindow, make_editor
+from app.gui.main_window import MainWindow, make_editor
 from conftest import MOTIONS, ROOT
 from gui_helpers import FakeClock, face_point, key_time, make_window, pixel, press_face
 
@@ -306,7 +306,7 @@ def test_stretching_a_selected_range_is_one_undo_step(window, monkeypatch):
     window.timeline.range.setRegion((times[1], times[3]))
     assert window.timeline.selected_range() == pytest.approx((times[1], times[3]))
     new_length = 2 * (times[3] - times[1])
-    monkeypatch.setattr("app.main_window.QInputDialog.getDouble", lambda *args: (new_length, True))
+    monkeypatch.setattr("app.gui.main_window.QInputDialog.getDouble", lambda *args: (new_length, True))
     window.actions["stretch_range"].trigger()
     shift = times[3] - times[1]
     expected = [times[0], times[1], times[1] + 2 * (times[2] - times[1]), times[1] + new_length, times[4] + shift]
@@ -317,7 +317,7 @@ def test_stretching_a_selected_range_is_one_undo_step(window, monkeypatch):
 
 
 def test_touch_timing_preferences_are_remembered(window, isolated_paths, vision4g, qtbot, clock):
-    from app.preferences import PreferencesDialog
+    from app.gui.preferences import PreferencesDialog
 
     dialog = PreferencesDialog(window.settings, window.state.touch, window)
     dialog.full_scale.setValue(3.0)

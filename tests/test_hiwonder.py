@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
 from robot.serial import hiwonder as hw
 from robot.serial import ticks

@@ -1,6 +1,7 @@
-"""robot/, interpret/, sim/ and the editor core app/core/ import with Qt made unimportable; the
-imports run one way: app -> widgets -> app.core -> interpret/sim -> robot; and no module imports
-itself through others, counting imports inside functions."""
+"""robot/, interpret/, sim/, the editor core app/core/, the server app/server/ and the command
+line app/cli/ import with Qt made unimportable; the imports run one way (docs/architecture.md):
+app.cli -> app.gui -> widgets, app.server -> app.core -> interpret/sim -> robot, widgets ->
+interpret/robot; and no module imports itself through others, counting imports inside functions."""
 
 import subprocess
 import sys
@@ -16,7 +17,7 @@ class BlockQt(importlib.abc.MetaPathFinder):
         return None
 sys.meta_path.insert(0, BlockQt())
 imported = []
-for package in ("robot", "interpret", "sim", "app.core", "app.server"):
+for package in ("robot", "interpret", "sim", "app.core", "app.server", "app.cli"):
     module = importlib.import_module(package)
     imported.append(package)
     for info in pkgutil.walk_packages(module.__path__, package + "."):
@@ -33,13 +34,14 @@ def test_core_packages_import_without_qt():
     count, names = result.stdout.split(" ", 1)
     assert int(count) >= 10, names
     for module in ("robot.model", "robot.motion", "interpret.kernel", "sim.render", "app.core.editor",
-                   "app.core.session_log", "app.core.robot_session", "app.server.server", "app.server.client"):
+                   "app.core.session_log", "app.core.robot_session", "app.server.server", "app.server.client",
+                   "app.cli.main", "robot.formats.motion_io", "robot.emulators.pty_robot"):
         assert module in names.split()
 
 
 def test_the_blocker_really_blocks_qt():
-    script = BLOCK_QT.replace('for package in ("robot", "interpret", "sim", "app.core", "app.server"):',
-                              'for package in ("widgets",):')
+    script = BLOCK_QT.replace('for package in ("robot", "interpret", "sim", "app.core", "app.server",'
+                              ' "app.cli"):', 'for package in ("widgets",):')
     result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120,
                             env={"MUJOCO_GL": "disable", "PATH": "/usr/bin:/bin"})
     assert result.returncode != 0
@@ -59,20 +61,25 @@ def _imports(folder):
                     yield path, alias.name
 
 
+ALLOWED = {  # what each layer of app/ may import of app/ and widgets/
+    "app/core": ("app.core",),
+    "app/server": ("app.core", "app.server"),
+    "app/gui": ("app.core", "app.server", "app.gui", "widgets"),
+    "app/cli": ("app.core", "app.server", "app.gui", "app.cli"),
+}
+
+
 def test_arrows_run_one_way():
-    """widgets import only the core of app/; the core never imports widgets or the Qt half of app/;
-    robot/ imports none of the layers above it."""
+    """widgets import nothing of app/ (they are given narrow models); each layer of app/ imports
+    only the layers below it; robot/ imports none of the layers above it."""
     for path, module in _imports("widgets"):
-        if module.startswith("app"):
-            assert module.startswith("app.core"), f"{path.name} imports {module} (the Qt half of app/)"
-    for path, module in _imports("app/server"):
-        assert not module.startswith("widgets"), f"{path.name} imports {module}"
-        if module.startswith("app."):
-            assert module.startswith(("app.core", "app.server")), f"{path.name} imports {module} (the Qt half of app/)"
-    for path, module in _imports("app/core"):
-        assert not module.startswith("widgets"), f"{path.name} imports {module}"
-        if module.startswith("app."):
-            assert module.startswith("app.core"), f"{path.name} imports {module} (the Qt half of app/)"
+        assert module.split(".")[0] != "app", f"widgets/{path.name} imports {module}"
+    for folder, allowed in ALLOWED.items():
+        for path, module in _imports(folder):
+            if module.split(".")[0] in ("app", "widgets"):
+                assert module.startswith(allowed), f"{folder}/{path.name} imports {module}"
+    loose = sorted(p.name for p in (ROOT / "app").glob("*.py") if p.name != "__init__.py")
+    assert loose == [], f"modules of app/ outside its layers: {loose}"
     for folder in ("robot", "interpret", "sim"):
         for path, module in _imports(folder):
             assert module.split(".")[0] not in ("app", "widgets"), f"{folder}/{path.name} imports {module}"

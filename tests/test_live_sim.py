@@ -13,7 +13,7 @@ import pytest
 from app.core import Editor
 from app.core.player import Playback
 from conftest import MOTIONS
-from robot.motion_io import load_motion
+from robot.formats.motion_io import load_motion
 from sim.backend import BEHIND_RESYNC_S, MujocoBackend, PhysicsTiming, RealTimeClock
 from sim.run import run_policy
 from sim.simulation import Simulation

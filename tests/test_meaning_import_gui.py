@@ -10,7 +10,7 @@ from PySide6.QtCore import QSettings, QTimer
 from PySide6.QtWidgets import QWidget
 
 from app.core.editor import Editor
-from app.teach_controller import TeachController
+from app.gui.teach_controller import TeachController
 from interpret.meaning_files import read_meanings, write_meanings
 from interpret.store import Example
 
@@ -86,7 +86,7 @@ def test_a_bad_import_file_adds_nothing(qtbot, vision4g, tmp_path, monkeypatch):
     controller = TeachController(window, editor, QSettings(str(tmp_path / "settings.ini"),
                                                            QSettings.Format.IniFormat))
     warned = []
-    monkeypatch.setattr("app.teach_controller.QMessageBox.warning", lambda parent, title, text: warned.append(text))
+    monkeypatch.setattr("app.gui.teach_controller.QMessageBox.warning", lambda parent, title, text: warned.append(text))
     source = tmp_path / "ana.json"
     n_context = editor.teaching.interpreter.n_context
     write_meanings(source, "ana", examples(vision4g, n_context, 5000), {})

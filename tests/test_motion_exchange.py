@@ -11,7 +11,7 @@ import pytest
 
 from conftest import MOTIONS, ROOT
 from robot.errors import MotionFileError
-from robot.motion_io import load_motion, save_motion
+from robot.formats.motion_io import load_motion, save_motion
 
 
 def test_mjcf_keys_round_trip_and_load_into_the_robot_model(vision4g, tmp_path):

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from conftest import MOTIONS
-from robot.atomic import write_atomic
 from robot.errors import MotionFileError
-from robot.motion_io import load_motion, save_motion
+from robot.formats.atomic import write_atomic
+from robot.formats.motion_io import load_motion, save_motion
 
 SAMPLES = ["stand", "walk", "kick", "squat_and_stand", "crawl"]
 

@@ -120,7 +120,7 @@ def test_check_device_names_the_problem(tmp_path, fifo):
 
 
 def test_preferences_and_the_window_say_why_a_device_cannot_be_a_pedal(qtbot, vision4g, isolated_paths):
-    from app.preferences import PreferencesDialog
+    from app.gui.preferences import PreferencesDialog
     from gui_helpers import make_window
     from robot.touch import TouchAccumulator
 

@@ -1,6 +1,6 @@
 """The README stays true: its first lines give the two commands; it lists every shortcut."""
 
-from app.actions import ACTIONS
+from app.gui.actions import ACTIONS
 from conftest import ROOT
 
 README = (ROOT / "README.md").read_text()
@@ -24,7 +24,7 @@ def test_every_shortcut_is_in_the_readme():
 
 
 def test_every_command_is_in_the_readme():
-    from app.cli import build_parser
+    from app.cli.main import build_parser
 
     commands = build_parser()._subparsers._group_actions[0].choices
     for command in commands:

@@ -8,7 +8,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from app.robot_menu import connect
+from app.gui.robot_menu import connect
 from gui_helpers import face_point, make_window
 from robot.recording import recording_path
 

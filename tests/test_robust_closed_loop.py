@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import MOTIONS
+from robot.formats.motion_io import load_motion
 from robot.motion_graph_noise import NoisyOpenLoop, SpeedMeter, SpeedNoise
-from robot.motion_io import load_motion
 from robot.policy import ReactivePolicy, is_reactive
 from sim.environment import Environment
 from sim.rollouts import RolloutTask, rollout_task, run_rollouts

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from app.cli import main
+from app.cli.main import main
 from conftest import MOTIONS
 
 TINY = ["experiment", "robust", "--motion", str(MOTIONS / "crawl.json"), "--env", "flat,rough", "--runs", "2",
@@ -66,7 +66,7 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys):
 
 
 def test_a_graph_built_on_rough_tiles_lays_new_tiles_for_each_run_none_a_test_runs(capsys):
-    from app.experiment_robust import run_seed
+    from app.cli.experiment_robust import run_seed
     from sim.environment import Environment
     from sim.motion_graph_runs import graph_tasks
 

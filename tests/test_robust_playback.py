@@ -74,7 +74,7 @@ def test_build_runs_on_a_worker_and_the_status_bar_names_the_player(qtbot, visio
     from PySide6.QtGui import QAction
     from PySide6.QtWidgets import QPushButton
 
-    from app.robot_menu import connect
+    from app.gui.robot_menu import connect
     from gui_helpers import make_window
 
     win = make_window(qtbot, vision4g, time.monotonic, isolated_paths, motion="walk.json")

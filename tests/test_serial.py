@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.safety import SafetyLayer
 from robot.serial import ascii_protocol as ap
 from robot.serial.ascii_backend import AsciiSerialBackend

@@ -7,9 +7,9 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from app.robot_menu import connect
+from app.gui.robot_menu import connect
 from gui_helpers import make_window
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.skin import Calibration
 
 
@@ -88,7 +88,7 @@ def test_escape_stops_the_serial_robot(window, emulator, qtbot):
 
 
 def test_guided_skin_calibration(window, emulator, qtbot):
-    from app.calibration_dialog import REST_SAMPLES, CalibrationDialog
+    from app.gui.calibration_dialog import REST_SAMPLES, CalibrationDialog
 
     robot, neony = emulator.robot, window.state.robot
     dialog = CalibrationDialog(window.editor.robot_session, window)

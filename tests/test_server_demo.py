@@ -8,7 +8,7 @@ from app.core.editor import Editor
 from app.server.client import AsciiClient
 from app.server.server import AsciiServer, ServerConfig
 from conftest import ROOT
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 
 
 def load_demo():

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.cli import main
+from app.cli.main import main
 from app.core.session_log import Replayer, read_session
 from conftest import ROOT
 from robot.errors import InputError
@@ -75,7 +75,7 @@ def test_a_header_robot_is_a_bundled_name_never_a_path(tmp_path, capsys, monkeyp
 
 
 def test_analyze_refuses_a_session_naming_a_path_as_its_robot(tmp_path):
-    from app.analyze_cmd import load_users
+    from app.cli.analyze import load_users
 
     session = events()
     session[0]["robot"] = "../../../../etc"
@@ -85,7 +85,7 @@ def test_analyze_refuses_a_session_naming_a_path_as_its_robot(tmp_path):
 
 
 def test_analyze_refuses_a_meaning_database_naming_a_path_as_its_robot(tmp_path):
-    from app.analyze_cmd import load_users
+    from app.cli.analyze import load_users
     from interpret.store import Example, MeaningStore
 
     path = tmp_path / "m.sqlite"
@@ -149,7 +149,7 @@ def test_a_header_user_that_is_not_text_is_refused(tmp_path):
 
 
 def test_the_replay_window_stops_at_a_damaged_event_and_says_where(qtbot, vision4g, tmp_path):
-    from app.replay_window import open_replay_window
+    from app.gui.replay_window import open_replay_window
 
     session = events()
     k = first(session, "touch")

@@ -110,7 +110,7 @@ def test_analyze_reproduces_the_thesis_findings_on_the_teachers_sessions(tmp_pat
 
 
 def test_replay_in_the_window_steps_jumps_and_matches(qtbot, vision4g):
-    from app.replay_window import open_replay_window
+    from app.gui.replay_window import open_replay_window
 
     path = SESSIONS / "primitive-teacher.jsonl"
     events = read_session(path)
@@ -134,7 +134,7 @@ def test_replay_in_the_window_steps_jumps_and_matches(qtbot, vision4g):
 def test_the_analysis_window_shows_the_plots(qtbot):
     from PySide6.QtCore import Qt
 
-    from app.analysis_window import AnalysisWindow
+    from app.gui.analysis_window import AnalysisWindow
 
     dialog = AnalysisWindow(SHORT)
     qtbot.addWidget(dialog)

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from robot.description import ServoSpec
-from robot.emulator import EmulatedRobot, PtyEmulator
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
+from robot.formats.servo_toml import update_text
 from robot.model import load_robot
 from robot.serial.dynamixel_backend import DynamixelBackend
 from robot.serial.feetech_backend import FeetechBackend
 from robot.serial.hiwonder_backend import HiwonderBackend
 from robot.serial.setup_bus import open_setup_bus
 from robot.servo_setup import ServoSetup
-from robot.servo_toml import update_text
 
 BUSES = {"dynamixel": (1_000_000, 4096, DynamixelBackend), "feetech": (1_000_000, 4096, FeetechBackend),
          "hiwonder": (115_200, 1500, HiwonderBackend)}
@@ -168,8 +168,8 @@ def test_the_toml_edit_keeps_everything_else():
 
 def test_setup_servos_in_a_terminal(tmp_path):
     """``main.py setup-servos`` answered by a user who watches the emulated robot (3 servos)."""
-    from app.cli import build_parser
-    from app.setup_servos_cmd import cmd_setup_servos
+    from app.cli.main import build_parser
+    from app.cli.setup_servos import cmd_setup_servos
 
     folder = tmp_path / "robot"
     shutil.copytree(VISION4G, folder)
@@ -264,7 +264,7 @@ def test_a_pulled_cable_stops_the_bus_and_it_is_found_again(protocol, tmp_path):
 def test_the_walk_played_through_the_safety_layer_ends_within_a_degree(protocol):
     """walk.json through the safety layer onto each emulated bus: after the motion and a settling
     time every joint reads within 1 degree of the emulated servo and of the motion's last posture."""
-    from robot.motion_io import load_motion
+    from robot.formats.motion_io import load_motion
     from robot.safety import SafetyLayer
 
     backend_class = BUSES[protocol][2]  # the robot.toml is not written for the bus: its own resolution

@@ -3,8 +3,8 @@
 import shutil
 from pathlib import Path
 
-from app.servo_setup_dialog import ServoSetupDialog
-from robot.emulator import EmulatedRobot, PtyEmulator
+from app.gui.servo_setup_dialog import ServoSetupDialog
+from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
 
 VISION4G = Path(__file__).resolve().parent.parent / "resources" / "robots" / "vision4g"

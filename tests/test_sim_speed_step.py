@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from conftest import MOTIONS
+from robot.formats.motion_io import load_motion
 from robot.imu import ComplementaryFilter
-from robot.motion_io import load_motion
 from sim.environment import parse_environment
 from sim.simulation import SENSOR_OFF, Simulation
 

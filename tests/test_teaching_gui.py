@@ -5,7 +5,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
-from app.teach_controller import REPEAT_GAP_MS
+from app.gui.teach_controller import REPEAT_GAP_MS
 from gui_helpers import FakeClock, face_point, key_time, make_window, press_face
 from interpret.store import MeaningStore
 
@@ -193,7 +193,7 @@ def test_a_held_pedal_key_with_unmarked_repeats_stays_one_provision(window, cloc
 
 
 def test_a_user_s_method_is_chosen_in_preferences_and_remembered(window, clock, isolated_paths, qtbot):
-    from app.preferences import PreferencesDialog
+    from app.gui.preferences import PreferencesDialog
 
     touch(window, clock)
     pedal(window, True)

@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from app.experiment_cmd import add_experiment_parser, cmd_experiment
+from app.cli.experiment import add_experiment_parser, cmd_experiment
 from sim import particles, wheeled
 from sim.thesis_runs import windowed_speed
 

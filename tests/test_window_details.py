@@ -17,7 +17,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor, QImage, QStatusTipEvent
 from PySide6.QtWidgets import QApplication
 
-from app.messages import MORE, short_message, shown_ms
+from app.gui.messages import MORE, short_message, shown_ms
 from conftest import MOTIONS, ROOT, CountingBackend
 from gui_helpers import FakeClock, make_window, press_face
 from sim.environment import ENVIRONMENTS, parse_environment
@@ -52,7 +52,7 @@ def test_escape_with_no_touch_in_progress_says_nothing_about_a_touch(window, clo
 
 def test_save_as_starts_with_the_document_s_file_name(window, tmp_path, monkeypatch):
     asked = []
-    monkeypatch.setattr("app.files.QFileDialog.getSaveFileName",
+    monkeypatch.setattr("app.gui.files.QFileDialog.getSaveFileName",
                         lambda parent, title, start, kinds: asked.append(start) or ("", ""))
     window.files.save_as()  # the window's copy of kick.json has no file: the motion's name
     assert asked[-1].endswith("kick.json")
@@ -152,7 +152,7 @@ def _copying(figure):
 
 
 def test_the_analysis_window_fits_figures_and_switches_tabs(qtbot, tmp_path):
-    from app.analysis_window import AnalysisWindow, FigureView
+    from app.gui.analysis_window import AnalysisWindow, FigureView
 
     dialog = AnalysisWindow([tmp_path / "s.jsonl"], command=_copying(_figure(tmp_path / "big.png")))
     qtbot.addWidget(dialog)
@@ -179,7 +179,7 @@ def test_the_analysis_window_fits_figures_and_switches_tabs(qtbot, tmp_path):
 
 
 def test_the_analysis_window_shows_it_works_and_cancel_stops_it(qtbot, tmp_path):
-    from app.analysis_window import AnalysisWindow
+    from app.gui.analysis_window import AnalysisWindow
 
     waiting = lambda sessions, out: [sys.executable, "-c", "import time; time.sleep(120)"]  # noqa: E731
     dialog = AnalysisWindow([tmp_path / "s.jsonl"], command=waiting)
@@ -194,7 +194,7 @@ def test_the_analysis_window_shows_it_works_and_cancel_stops_it(qtbot, tmp_path)
 
 
 def test_launching_shows_a_splash_screen_at_once(qapp):
-    from app.launch import show_splash
+    from app.gui.launch import show_splash
 
     splash = show_splash(qapp, "vision4g")
     try:

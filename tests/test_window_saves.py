@@ -10,7 +10,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QApplication, QMessageBox
 
 import app.core.editor
-import app.file_worker
+import app.gui.file_worker
 from conftest import MOTIONS, CountingBackend
 from gui_helpers import FakeClock, make_window
 from robot.errors import MotionFileError
@@ -66,8 +66,8 @@ def events():
 @pytest.fixture
 def held(monkeypatch, events):
     writes = HeldWrites(events)
-    monkeypatch.setattr(app.file_worker, "write_motion", writes.wrap(getattr(app.file_worker, "write_motion", None)),
-                        raising=False)
+    worker = app.gui.file_worker
+    monkeypatch.setattr(worker, "write_motion", writes.wrap(getattr(worker, "write_motion", None)), raising=False)
     monkeypatch.setattr(app.core.editor, "save_motion", writes.wrap(app.core.editor.save_motion))  # Editor.save's
     yield writes
     writes.release.set()
@@ -135,7 +135,7 @@ def test_a_failing_write_leaves_the_document_unsaved_and_says_which_file(window,
     def full_disk(files, motion, target, robot=None):
         raise MotionFileError(target, "file", "cannot be written (No space left on device)")
 
-    monkeypatch.setattr(app.file_worker, "write_motion", full_disk)
+    monkeypatch.setattr(app.gui.file_worker, "write_motion", full_disk)
     window.editor.set_joint("neck", 0.2)
     edited = window.state.motion.copy()
     assert not window.files.save_to(path).wait()

@@ -108,3 +108,22 @@ def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "stand
     from robot.serial.ascii_backend import AsciiSerialBackend
 
     return AsciiSerialBackend(robot, spec.device, spec.baud, calibration=calibration)
+
+
+def bus_spec(text: str):
+    """``text`` as a bus servo spec (``dynamixel|feetech|hiwonder:DEVICE[@BAUD]``); BackendError
+    naming what was expected."""
+    spec = parse_backend_spec(text)
+    if spec.kind not in BUS_BACKENDS:
+        raise BackendError(f"expected {'|'.join(BUS_BACKENDS)}:DEVICE[@BAUD], found {text!r}")
+    return spec
+
+
+def open_bus(spec, robot):
+    """The setup bus ``spec`` names, at robot.toml's resolution when robot.toml is written for that
+    bus (else the bus's own); PortLost when the port cannot be opened."""
+    from robot.serial.setup_bus import open_setup_bus
+    from robot.serial.ticks import resolution
+
+    ticks = resolution(robot.sidecar, spec.kind, None)  # None: the bus's own
+    return open_setup_bus(spec.kind, spec.device, spec.baud, ticks)

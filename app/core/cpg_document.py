@@ -21,8 +21,8 @@ from app.core.cpg_editing import CompletedTouch, CpgRun, CpgTouchProtocol
 from app.core.document import Frame, Snapshot, TouchEdit
 from robot.collision import SelfCollision
 from robot.cpg import CpgMotion, CpgState
-from robot.cpg_file import cpg_document
 from robot.cpg_touch import CpgTouch
+from robot.formats.cpg_file import cpg_document
 from robot.model import RobotModel
 
 NO_KEYFRAMES = ("A CPG motion has no keyframes: touch the robot while it runs, or set its oscillators in "

@@ -11,12 +11,12 @@ from pathlib import Path
 
 from app.core.document_kinds import kind_of
 from robot.cpg import CpgMotion
-from robot.cpg_file import FORMAT_NAME as CPG_FORMAT
-from robot.cpg_file import SUFFIX as CPG_SUFFIX
-from robot.cpg_file import parse_cpg
 from robot.errors import InputError
+from robot.formats.cpg_file import FORMAT_NAME as CPG_FORMAT
+from robot.formats.cpg_file import SUFFIX as CPG_SUFFIX
+from robot.formats.cpg_file import parse_cpg
+from robot.formats.motion_io import parse_json
 from robot.model import RobotModel
-from robot.motion_io import parse_json
 
 __all__ = ["CPG_SUFFIX", "document_of", "new_cpg_motion", "parse_document", "same_motion", "with_robot_name"]
 

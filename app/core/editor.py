@@ -44,10 +44,10 @@ from interpret.store import Example, MeaningStore
 from interpret.taught_example import meanings
 from robot.collision import SelfCollision
 from robot.events import Event
+from robot.formats.motion_io import load_motion, save_motion
 from robot.imu import known_orientation
 from robot.model import RobotModel, load_robot
 from robot.motion import KeyframeMotion
-from robot.motion_io import load_motion, save_motion
 from robot.touch import TouchPattern
 
 TRANSITION_S = 0.25  # the on-screen animation of a touch's change

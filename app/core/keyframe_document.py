@@ -13,9 +13,9 @@ import numpy as np
 
 from app.core.document import Frame, Snapshot
 from robot.collision import SelfCollision
+from robot.formats.motion_io import motion_document
 from robot.model import RobotModel
 from robot.motion import Keyframe, KeyframeMotion
-from robot.motion_io import motion_document
 
 
 def new_motion(robot: RobotModel) -> KeyframeMotion:

@@ -19,11 +19,11 @@ from pathlib import Path
 from app.core.robot_session import RobotSession
 from robot.errors import InputError
 from robot.events import Event
+from robot.formats.motion_io import motion_document
 from robot.model import RobotModel
 from robot.motion import KeyframeMotion
 from robot.motion_graph import MotionGraph, graph_path, load_graph, motion_digest, save_graph
 from robot.motion_graph_player import GraphPlayer
-from robot.motion_io import motion_document
 
 
 class RobustPlayback:

@@ -31,9 +31,9 @@ from app.core.teaching import LoadedUser
 from interpret.methods import METHODS
 from interpret.taught_example import Example, magnitude_problem
 from robot.errors import InputError
-from robot.file_fields import checked_text, shown
+from robot.formats.file_fields import checked_text, shown
+from robot.formats.regular_files import open_regular
 from robot.model import RobotModel, bundled_robots
-from robot.regular_files import open_regular
 from robot.touch import TouchPattern
 
 FORMAT_NAME = "touchmotion.session"

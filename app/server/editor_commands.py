@@ -194,7 +194,7 @@ async def _user(ctx, words):
 
 
 async def _connect(ctx, words):
-    """As the window connects (app.robot_connector): the connection is made on the editor's thread
+    """As the window connects (app.gui.robot_connector): the connection is made on the editor's thread
     (``Editor.begin_connect``), the backend opened on a worker thread while the robot connected
     meanwhile stays stoppable, swapped in on the editor's thread (``Editor.finish_connect``), and
     the robot it replaces closed on a worker thread.  A command cancelled meanwhile (the client

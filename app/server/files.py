@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from app.server.parsing import CommandError
+from robot.formats.motion_io import load_motion, save_motion
 from robot.motion import KeyframeMotion
-from robot.motion_io import load_motion, save_motion
 
 MAX_OPEN_BYTES = 64 * 1024 * 1024  # about 90k keyframes of a 22-joint robot
 CHUNK = 256  # keyframes pickled in one call

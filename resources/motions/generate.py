@@ -20,9 +20,9 @@ sys.path.insert(0, str(HERE.parent))
 
 from generated_files import write_or_check  # noqa: E402
 
+from robot.formats.motion_io import format_json  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from robot.motion import Keyframe, KeyframeMotion  # noqa: E402
-from robot.motion_io import format_json  # noqa: E402
 
 ROBOT = load_robot("vision4g")
 

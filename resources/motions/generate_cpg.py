@@ -18,7 +18,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent))
 
-from robot.cpg_file import save_cpg  # noqa: E402
+from robot.formats.cpg_file import save_cpg  # noqa: E402
 from robot.model import load_robot  # noqa: E402
 from sim.cpg_user import SETTINGS as USER_SETTINGS  # noqa: E402
 from sim.cpg_user import develop  # noqa: E402

@@ -1,0 +1,107 @@
+"""The Robot menu: connect the simulated robot (in an environment, on the floor or on a stand) or a
+serial robot, disconnect, emergency stop and resume, and the recording of the last run.  Every
+connection goes through the editor core's one backend factory, opened and closed off the GUI thread
+(app.gui.robot_connector: ``Editor.begin_connect``/``finish_connect``), so the robot connected meanwhile
+stays stoppable by Esc."""
+
+from __future__ import annotations
+
+from PySide6.QtGui import QAction
+from PySide6.QtWidgets import QMainWindow, QMenu
+
+from app.core.backends import BackendError
+from app.core.editor import Editor
+from app.gui.robot_connector import ConnectJob, RobotConnector
+from sim.environment import ENVIRONMENTS
+
+
+def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QMenu:
+    session = editor.robot_session
+    menu = QMenu("&Robot", window)
+    window.menuBar().insertMenu(before, menu)
+    menu.connector = RobotConnector(editor, menu)
+    menu.connector.failed.connect(lambda message: window.statusBar().showMessage(message, 8000))
+    simulate = menu.addMenu("&Simulate (MuJoCo)")
+    for env, text in ENVIRONMENTS:
+        simulate.addAction(text, lambda e=env: connect(window, editor, f"sim:{e}"))
+    simulate.addSeparator()
+    simulate.addAction("On a &stand (fixed base)", lambda: connect(window, editor, "sim:flat,stand"))
+    menu.addAction("Connect serial &port…", lambda: ask_serial(window, editor))
+    menu.addAction("&Disconnect", menu.connector.disconnect)
+    menu.addAction("Reset the simulated robot (back on its feet)", session.reset_simulation)
+    menu.addAction("&Pause / resume physics", session.toggle_physics_pause)
+    menu.addAction("&Calibrate the skin…", lambda: calibrate_skin(window, editor))
+    menu.addAction("Set up ser&vos…", lambda: setup_servos(window, editor))
+    robust = getattr(window, "robust", None)  # app.gui.robust_controller.RobustController
+    if robust is not None:
+        build = menu.addAction("Build &motion graph (for robust playback)…", robust.build_graph)
+        build.setObjectName("action_build_motion_graph")
+    menu.addSeparator()
+    from app.gui.serve_action import ServeAction
+
+    menu.serve = ServeAction(window, editor, menu)
+    menu.addSeparator()
+    stop = menu.addAction("&Emergency stop (Esc)", session.emergency_stop)
+    stop.setObjectName("action_emergency_stop")
+    menu.addAction("&Resume after a stop", session.resume)
+    menu.addSeparator()
+    show = menu.addAction("Show the &recorded run (Play replays it; untick to run the motion again)")
+    show.setCheckable(True)
+    show.setObjectName("action_show_recording")
+    show.toggled.connect(lambda on: editor.state.set_recording(editor.state.recording, on))
+    editor.state.live_changed.connect(lambda: _sync_check(show, editor))
+    return menu
+
+
+def _sync_check(action: QAction, editor: Editor) -> None:
+    wanted = editor.state.show_recording
+    action.setEnabled(editor.state.recording is not None)
+    if action.isChecked() != wanted:
+        action.blockSignals(True)
+        action.setChecked(wanted)
+        action.blockSignals(False)
+
+
+def connect(window: QMainWindow, editor: Editor, spec: str) -> ConnectJob | None:
+    """Start connecting the backend ``spec`` names (off the GUI thread; ``wait()`` on the job for
+    it); None for a wrong spec.  A failure is told in the status bar."""
+    try:
+        job = window.robot_menu.connector.connect(spec)
+    except BackendError as exc:
+        window.statusBar().showMessage(str(exc), 8000)
+        return None
+    window.statusBar().showMessage(f"Connecting {job.connecting.spec}… (Esc cancels)")
+    return job
+
+
+def ask_serial(window: QMainWindow, editor: Editor) -> None:
+    from PySide6.QtWidgets import QInputDialog
+
+    device, ok = QInputDialog.getText(window, "Connect serial port",
+                                      "Device (e.g. /dev/ttyUSB0, or the path `main.py emulate` printed):")
+    if ok and device.strip():
+        baud, ok = QInputDialog.getInt(window, "Connect serial port", "Baud rate:", 115200, 1200, 4_000_000)
+        if ok:
+            connect(window, editor, f"serial:{device.strip()}@{baud}")
+
+
+def setup_servos(window: QMainWindow, editor: Editor) -> None:
+    """The servo setup assistant; it opens the bus itself, so the robot is disconnected (and closed) first."""
+    from app.gui.servo_setup_dialog import ServoSetupDialog
+
+    robot = editor.state.robot
+    if robot.sidecar.path is None:
+        window.statusBar().showMessage(f"{robot.name} has no robot.toml to write the servos to", 6000)
+        return
+    connector = window.robot_menu.connector
+    connector.disconnect()
+    connector.after_pending(lambda: ServoSetupDialog(robot, robot.sidecar.path, parent=window).exec())
+
+
+def calibrate_skin(window: QMainWindow, editor: Editor) -> None:
+    if not editor.robot_session.can("calibrate"):
+        window.statusBar().showMessage("Connect a robot with a skin first (Robot → Connect serial port)", 6000)
+        return
+    from app.gui.calibration_dialog import CalibrationDialog
+
+    CalibrationDialog(editor.robot_session, window).exec()
