@@ -130,3 +130,28 @@ def test_unsaved_cpg_work_is_autosaved_as_a_cpg_and_recovered(window, tmp_path):
     assert window.files.recover(saved).wait()  # ... and back, unsaved
     assert editor.motion == edited and editor.dirty
     assert window.joint_stack.currentWidget() is window.cpg_panel
+
+
+def test_the_status_bar_names_the_open_document_s_player_and_the_pedal_keeps_touches(window, clock, qtbot):
+    """A CPG plays as a CPG ("Player: keyframes" was shown before); after a keyframe touch and a new
+    CPG, the pedal (F9, held with auto-repeat) has nothing to teach and touches still work."""
+    assert window.robust.label.text() == "Player: CPG"
+    window.editor.play()
+    run_for(window, clock, 0.5)
+    assert window.robust.label.text() == "Player: CPG"
+    window.editor.new()
+    assert window.robust.label.text() == "Player: keyframes"
+    window.editor.touch({"RarmFront": 0.6})
+    window.editor.new_cpg()
+    assert window.robust.label.text() == "Player: CPG"
+    for _ in range(3):  # a pedal held: the key repeats
+        QTest.keyPress(window, Qt.Key.Key_F9, Qt.KeyboardModifier.NoModifier)
+    QTest.keyRelease(window, Qt.Key.Key_F9, Qt.KeyboardModifier.NoModifier)
+    assert window.state.touch_allowed and not window.editor.teaching.active
+    window.editor.play()
+    sensor = window.state.robot.sensor_index["RarmFront"]
+    window.editor.press([sensor], clock())
+    run_for(window, clock, 0.6 * window.state.motion.period_s)  # longer than half a cycle: the offset
+    window.editor.release(clock(), [sensor])
+    run_for(window, clock, 0.2)
+    assert window.editor.history.labels()  # the press on the running CPG was read: an undo step

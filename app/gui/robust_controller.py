@@ -29,7 +29,7 @@ class RobustController(QObject):
         self.window = window
         self.editor = editor
         self.robust = robust or RobustPlayback(editor.robot_session, editor.robot)
-        self.label = QLabel("Player: keyframes")
+        self.label = QLabel()
         self.label.setObjectName("player_label")
         window.statusBar().addPermanentWidget(self.label)
         self.dialog: QProgressDialog | None = None
@@ -41,6 +41,8 @@ class RobustController(QObject):
         self.robust.follow(editor)  # Stop (or Play) stops it
         editor.robot_session.connection_changed.connect(lambda name: self._on_changed(self.robust.status()))
         editor.robot_session.stopped.connect(lambda reason: self._on_changed(self.robust.status()))
+        editor.state.document_changed.connect(lambda: self._on_changed(self.robust.status()))
+        self._on_changed(self.robust.status())
 
     # -- Robot → Build motion graph ----------------------------------------------------------
 
@@ -100,7 +102,7 @@ class RobustController(QObject):
             self.robust.stop()
             self._say("Robust playback stopped")
             return
-        if self.editor.player.playing:
+        if self.editor.playing:
             self.editor.pause()
         try:
             self.robust.start(self.editor.path, self.editor.motion)  # the status bar's label says which player
@@ -109,8 +111,10 @@ class RobustController(QObject):
             self._say(f"Robust playback: {exc}")
 
     def _on_changed(self, text: str) -> None:
-        self.label.setText(text.split(" on ")[0] if text else "Player: keyframes")
-        self.label.setToolTip(text or "Play plays the keyframes; Play → Robust playback plays the motion graph")
+        """The player on show: the robust one while it plays, else the open document's kind."""
+        kind = self.editor.document.label
+        self.label.setText(text.split(" on ")[0] if text else f"Player: {kind}")
+        self.label.setToolTip(text or f"Play plays the {kind} motion; Play → Robust playback plays the motion graph")
 
     def _say(self, text: str) -> None:
         self.editor.message.emit(text)
