@@ -12,21 +12,14 @@ from app.core.cpg_document import CpgDocument
 from app.core.document_kinds import KINDS, kind_of
 from app.core.documents import new_cpg_motion
 from app.core.keyframe_document import KeyframeDocument, new_motion
+from gui_helpers import FakeClock
 from robot.cpg import AMPLITUDE_FADE, CpgState
 from robot.formats.cpg_file import save_cpg
 
 
-class Clock:
-    def __init__(self):
-        self.now = 10.0
-
-    def __call__(self):
-        return self.now
-
-
 @pytest.fixture
 def editor(vision4g):
-    ed = Editor(vision4g, None, clock=Clock())
+    ed = Editor(vision4g, None, clock=FakeClock())
     yield ed
     ed.close()
 
