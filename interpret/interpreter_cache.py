@@ -2,12 +2,14 @@
 look-up instead of a rebuild.  Qt-free, thread-safe (a load runs on a worker thread).
 
 An entry holds an interpreter exactly as ``teach_many`` built it from a read of the store, with
-the ``examples_version`` of the rows read (``StoredArrays.version``).  ``get`` gives it back only
-while the store's version of those examples is still that one: any change to them, by this
-program or another, through any connection, makes it stale, and a stale entry is dropped, never
-used.  An interpreter taught since it was built (the user taught in this session) is no longer
-what a fresh build gives, so its owner ``forget``s it when it teaches.  The newest ``size``
-entries are kept: an interpreter of 100k examples holds about 100 MB.
+the ``examples_version`` of the rows read (``StoredArrays.version``; a tuple of them for an
+interpreter built from several users' rows, such as one that starts from other users'
+meanings).  ``get`` gives it back only while the store's version of those examples is still
+that one: any change to them, by this program or another, through any connection, makes it
+stale, and a stale entry is dropped, never used.  An interpreter taught since it was built (the
+user taught in this session) is no longer what a fresh build gives, so its owner ``forget``s it
+when it teaches.  The newest ``size`` entries are kept: an interpreter of 100k examples holds
+about 100 MB.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import NamedTuple
 class Built(NamedTuple):
     """An interpreter built from the rows of one version, and what the load reported."""
 
-    version: int
+    version: Hashable  # examples_version of the rows read, or a tuple of those of several users
     interpreter: object
     skipped: list
 
@@ -39,7 +41,7 @@ class InterpreterCache:
     def __len__(self) -> int:
         return len(self._entries)
 
-    def get(self, key: tuple, version: int) -> Built | None:
+    def get(self, key: tuple, version: Hashable) -> Built | None:
         """The entry of ``key`` when it was built from the rows of ``version``; else None (and a
         stale entry is dropped)."""
         with self._lock:

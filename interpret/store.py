@@ -41,6 +41,7 @@ import numpy as np
 
 from interpret import store_recovery
 from interpret.meaning_files import read_meanings, write_meanings
+from interpret.shared_meanings import PriorChoice
 from interpret.store_journal import journal_files, write_journal
 from interpret.store_packs import PACK_MIN_ROWS, pack_row, read_pack, write_pack
 from interpret.store_schema import (
@@ -502,6 +503,60 @@ class MeaningStore:
     def _user_id(self, name: str, db: sqlite3.Connection | None = None) -> int | None:
         row = (db or self._db).execute("SELECT id FROM users WHERE name = ?", (name,)).fetchone()
         return None if row is None else row[0]
+
+    def users_with_counts(self, robot: str) -> list[tuple[str, int]]:
+        """Every user (in the order created) and how many examples they have for ``robot``."""
+        with self._sql("reading the users") as db:
+            return [(name, count) for name, count in db.execute(
+                "SELECT u.name, count(e.id) FROM users u LEFT JOIN examples e ON e.user_id = u.id AND e.robot = ? "
+                "GROUP BY u.id ORDER BY u.id", (robot,))]
+
+    # -- other users' meanings as a prior (interpret.shared_meanings) --------------------------
+
+    def prior_choice(self, user: str, robot: str) -> PriorChoice | None:
+        """Whose meanings ``user`` starts from on ``robot`` (``set_prior_choice``); None: their own only.
+        A prior user deleted since takes their rows with them."""
+        with self._sql("reading whose meanings the user starts from") as db:
+            if db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'meaning_priors'"
+                          ).fetchone() is None:
+                return None
+            rows = db.execute("SELECT p.how, o.name, p.error_deg FROM meaning_priors p "
+                              "JOIN users u ON u.id = p.user_id JOIN users o ON o.id = p.prior_user_id "
+                              "WHERE u.name = ? AND p.robot = ? ORDER BY p.rank", (user, robot)).fetchall()
+        if not rows:
+            return None
+        errors = tuple(float(row[2]) for row in rows if row[2] is not None)
+        try:
+            return PriorChoice(str(rows[0][0]), tuple(str(row[1]) for row in rows),
+                               errors if len(errors) == len(rows) else ())
+        except ValueError:  # rows another program wrote wrongly: as if none were chosen
+            return None
+
+    def set_prior_choice(self, user: str, robot: str, choice: PriorChoice | None) -> None:
+        """Remember whose meanings ``user`` starts from on ``robot`` (None: their own only).  The
+        table is made the first time (older programs leave it alone)."""
+        if choice is not None:
+            if user in choice.users:
+                raise ValueError(f"users: {user} cannot start from their own meanings")
+            known = set(self.users())
+            missing = [name for name in choice.users if name not in known]
+            if missing:
+                raise ValueError(f"users: no user named {', '.join(map(repr, missing))}")
+        with self._transaction("saving whose meanings the user starts from") as db:
+            db.execute("CREATE TABLE IF NOT EXISTS meaning_priors ("
+                       "user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE, robot TEXT NOT NULL, "
+                       "rank INTEGER NOT NULL, how TEXT NOT NULL, "
+                       "prior_user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE, "
+                       "error_deg REAL, chosen REAL NOT NULL, PRIMARY KEY (user_id, robot, rank))")
+            db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
+            user_id = self._user_id(user, db)
+            db.execute("DELETE FROM meaning_priors WHERE user_id = ? AND robot = ?", (user_id, robot))
+            if choice is None:
+                return
+            errors = choice.errors_deg or (None,) * len(choice.users)
+            db.executemany("INSERT INTO meaning_priors VALUES (?, ?, ?, ?, ?, ?, ?)",
+                           [(user_id, robot, rank, choice.how, self._user_id(name, db), error, time.time())
+                            for rank, (name, error) in enumerate(zip(choice.users, errors, strict=True))])
 
     # -- robots ------------------------------------------------------------------------------
 

@@ -20,6 +20,12 @@ cannot be used at all gives a store in memory: meanings last for the session (``
 False).  Each user's interpreter method (``interpret.methods``) is built from the stored examples,
 so switching the method is immediate.
 
+A user may start from other users' meanings (``choose_prior``, remembered per user and robot in
+the store): their examples become a prior (interpret.shared_meanings.PriorMeanings) that answers
+the touches the user has not taught and steps aside where the user's own examples disagree; they
+are never the user's own examples (not stored, exported or counted for them).  ``rank_nearest``
+finds the users whose meanings best predict the user's own.
+
 Events:
     mode_changed(bool)      provision mode entered (True) or left
     user_changed(str)       another user, or the same user with another method
@@ -42,7 +48,9 @@ from app.core.state import EditorState
 from interpret.interpreter_cache import Built, InterpreterCache
 from interpret.methods import METHODS, make
 from interpret.robot_options import robot_options
+from interpret.shared_meanings import NEAREST_MIN_EXAMPLES, NearestRanking, PriorChoice, PriorMeanings, rank_nearest
 from interpret.store import Example, MeaningStore, MeaningStoreError, SkippedRow
+from interpret.taught_example import meanings
 from robot.events import Event
 from robot.touch import TouchPattern
 
@@ -84,6 +92,7 @@ class LoadedUser:
     interpreter: object
     skipped: list[SkippedRow]
     problem: str | None = None
+    prior: PriorChoice | None = None  # whose meanings the interpreter starts from (PriorMeanings)
 
 
 class Teaching:
@@ -101,6 +110,7 @@ class Teaching:
         self.active = False
         self.loading = False  # the user's meanings are being loaded (elsewhere): no teaching until then
         self.loaded = False  # the current user's meanings are in the interpreter
+        self.prior: PriorChoice | None = None  # whose meanings the current user starts from
         self.counts = TeachingCounts()
         self.last: LastTouch | None = None
         self.via = "pedal"  # how the last meaning was taught: "pedal" (provision), "pick" or "remember"
@@ -152,25 +162,37 @@ class Teaching:
 
     def load_user(self, user: str, method: str | None = None,
                   progress: Callable[[int, int], None] | None = None) -> LoadedUser:
-        """``user``'s interpreter of ``method`` built from the store: slow for 100k examples, so the
-        window calls it on a worker thread; nothing of the editor is touched here."""
+        """``user``'s interpreter of ``method`` built from the store, starting from the other users'
+        meanings they chose (``choose_prior``): slow for 100k examples, so the window calls it on a
+        worker thread; nothing of the editor is touched here."""
         method = method or self.method
         robot = self.state.robot
-        key = (user, method, robot.name)
-        with contextlib.suppress(MeaningStoreError):  # unreadable: the load below says why
-            built = self._built.get(key, self.store.examples_version(user, robot.name))
-            if built is not None:  # the rows it was built from are the stored rows still
-                return LoadedUser(user, method, built.interpreter, built.skipped)
-        interpreter = self.make_interpreter(method)
         try:
-            arrays = self.store.arrays(user, robot.name, (robot.n_sensors, interpreter.n_context, robot.n_joints),
-                                       progress)
+            prior = self.store.prior_choice(user, robot.name)
+        except MeaningStoreError:  # unreadable: the load below says why
+            prior = None
+        users = (user, *prior.users) if prior is not None else (user,)
+        key = (user, method, robot.name, users[1:])
+        with contextlib.suppress(MeaningStoreError):  # unreadable: the load below says why
+            built = self._built.get(key, tuple(self.store.examples_version(u, robot.name) for u in users))
+            if built is not None:  # the rows it was built from are the stored rows still
+                return LoadedUser(user, method, built.interpreter, built.skipped, prior=prior)
+        interpreter = self.make_interpreter(method)
+        sizes = (robot.n_sensors, interpreter.n_context, robot.n_joints)
+        try:
+            read = [self.store.arrays(u, robot.name, sizes, progress if u == user else None) for u in users]
         except MeaningStoreError as exc:
             return LoadedUser(user, method, interpreter, [], str(exc))
+        arrays = read[0]
         if len(arrays.touch):
             interpreter.teach_many(arrays.touch, arrays.context, arrays.delta)
-        self._built.put(key, Built(arrays.version, interpreter, arrays.skipped))
-        return LoadedUser(user, method, interpreter, arrays.skipped)
+        if prior is not None:
+            examples = [np.concatenate([r.touch for r in read[1:]]), np.concatenate([r.context for r in read[1:]]),
+                        np.concatenate([r.delta for r in read[1:]])]
+            interpreter = PriorMeanings(interpreter, lambda: self.make_interpreter(method),
+                                        (arrays.touch, arrays.context, arrays.delta), examples, prior)
+        self._built.put(key, Built(tuple(r.version for r in read), interpreter, arrays.skipped))
+        return LoadedUser(user, method, interpreter, arrays.skipped, prior=prior)
 
     def use_user(self, loaded: LoadedUser) -> None:
         """Make a loaded user current (on the editor's thread)."""
@@ -182,6 +204,7 @@ class Teaching:
             self.message.emit(f"User {loaded.user!r}: {exc}")
             return
         self.user, self.method, self.interpreter = loaded.user, loaded.method, loaded.interpreter
+        self.prior = loaded.prior
         self.loaded = True
         self.last = None
         if loaded.problem:
@@ -202,6 +225,50 @@ class Teaching:
             raise ValueError(f"interpreter method {method!r}: expected one of {', '.join(METHODS)}")
         if method != self.method:
             self.use_user(self.load_user(self.user, method))
+
+    # -- other users' meanings as a prior --------------------------------------------------
+
+    def prior_candidates(self) -> list[tuple[str, int]]:
+        """The other users with meanings for this robot, and how many each has."""
+        try:
+            counts = self.store.users_with_counts(self.state.robot.name)
+        except MeaningStoreError as exc:
+            self.message.emit(f"Meaning database: {exc}")
+            return []
+        return [(user, count) for user, count in counts if user != self.user and count]
+
+    def can_rank_nearest(self) -> bool:
+        """Whether the user has taught enough (``NEAREST_MIN_EXAMPLES``) to find the users nearest them."""
+        return self.loaded and not self.loading and self.interpreter.n_examples >= NEAREST_MIN_EXAMPLES
+
+    def choose_prior(self, choice: PriorChoice | None) -> bool:
+        """Remember that the current user starts from ``choice`` (None: from their own meanings
+        only); loading the user again (``select_user``, or the window's loader) builds it.  A
+        refusal is told; returns whether it was remembered."""
+        try:
+            self.store.set_prior_choice(self.user, self.state.robot.name, choice)
+        except (MeaningStoreError, ValueError) as exc:
+            self.message.emit(f"Not remembered whose meanings {self.user} starts from: {exc}")
+            return False
+        return True
+
+    def rank_nearest(self, user: str, method: str,
+                     progress: Callable[[int, int], None] | None = None) -> NearestRanking:
+        """The other users ranked by how well their meanings predict ``user``'s (interpreted by
+        ``method``): slow, so the window calls it on a worker thread.  Raises MeaningStoreError."""
+        robot = self.state.robot
+        probe = self.make_interpreter(method)
+        return rank_nearest(self.store, user, robot.name, (robot.n_sensors, probe.n_context, robot.n_joints),
+                            lambda: self.make_interpreter(method), progress)
+
+    def prior_note(self) -> str:
+        """What the current user starts from, in a sentence; "" when from their own meanings only."""
+        if self.prior is None:
+            return ""
+        used = getattr(self.interpreter, "n_prior_examples", None)
+        count = "" if used is None else f" ({meanings(used)})"
+        return (f"Starting from {self.prior.describe()}{count} for the touches {self.user} has not taught "
+                "(Users → Use no other user's meanings)")
 
     def note_touch(self, last: LastTouch) -> None:
         """A touch was applied: it is what a teaching would explain."""
