@@ -305,9 +305,11 @@ class MainWindow(QMainWindow):
         labels["robot"].setText(f"Robot: {self.state.robot.name}")
         teaching = self.editor.teaching
         loading = " (loading…)" if teaching.loading else ""
-        labels["user"].setText(f"User: {teaching.user}{loading}")
+        prior = f" (+ {', '.join(teaching.prior.users)})" if teaching.prior is not None else ""
+        labels["user"].setText(f"User: {teaching.user}{prior}{loading}")
         labels["user"].setToolTip(f"{teaching.user}: {meanings(teaching.interpreter.n_examples)}, interpreted by the "
-                                  f"{teaching.method} method (Edit → Preferences)")
+                                  f"{teaching.method} method (Edit → Preferences)"
+                                  + (f". {teaching.prior_note()}" if prior else ""))
         provision = self.editor.teaching.active
         labels["mode"].setText("Mode: <b>touch-meaning provision</b>" if provision else "Mode: motion development")
         session = self.editor.robot_session
@@ -364,6 +366,7 @@ class MainWindow(QMainWindow):
         menu = next((a.menu() for a in self.menuBar().actions() if a.menu() and a.text() == "&Users"), None)
         if menu is None:
             menu = self.menuBar().insertMenu(self.menuBar().actions()[-1], QMenu("&Users", self)).menu()
+            menu.aboutToShow.connect(self.teach.update_prior_actions)
         menu.clear()
         group = QActionGroup(menu)
         teaching = self.editor.teaching
@@ -378,6 +381,8 @@ class MainWindow(QMainWindow):
                            ("&Delete user…", self.teach.delete_user), ("&Export meanings…", self.teach.export_user),
                            ("&Import meanings…", self.teach.import_user)):
             menu.addAction(text, slot).setEnabled(available)
+        menu.addSeparator()
+        self.teach.add_prior_actions(menu)
 
     def stretch_range(self) -> None:
         selected = self.timeline.selected_range()

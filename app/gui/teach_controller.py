@@ -18,6 +18,11 @@ not wait behind it): the store's connection may be used from there, as its state
 its lock, and an import holds that lock for one chunk of rows at a time, so teaching on the GUI
 thread goes on and each taught meaning is committed as it is taught (``MeaningStore.import_user``).
 
+Starting from other users' meanings (Users menu): the choice is remembered in the store for the
+user (``Teaching.choose_prior``) and the user loaded again; the users nearest to the user are
+ranked on a worker thread (``Teaching.rank_nearest``), and what was chosen is told with the errors
+that chose it.
+
 Signals:
     message(str)
     loading(int, int)   meanings loaded so far and in all (0, 0 when done)
@@ -30,12 +35,13 @@ from pathlib import Path
 
 from PySide6.QtCore import QEvent, QObject, QSettings, QTimer, Signal
 from PySide6.QtGui import QKeySequence
-from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QWidget
+from PySide6.QtWidgets import QFileDialog, QInputDialog, QMenu, QMessageBox, QWidget
 
 from app.core.editor import Editor
 from app.core.teaching import DEFAULT_METHOD, DEFAULT_USER
 from app.gui.file_worker import FileJob, FileWorker
 from interpret.methods import METHODS
+from interpret.shared_meanings import NEAREST_MIN_EXAMPLES, PriorChoice
 from interpret.store import MeaningStoreError
 from interpret.taught_example import meanings
 from robot.pedal import EvdevPedal
@@ -66,6 +72,7 @@ class TeachController(QObject):
     _pedal_error = Signal(str)
     _loaded = Signal(object)  # (token, LoadedUser) from the loader thread
     _progress = Signal(int, int)
+    _ranked = Signal(object)  # (token, user, NearestRanking or the MeaningStoreError) from the ranking thread
 
     def __init__(self, window: QWidget, editor: Editor, settings: QSettings):
         super().__init__(window)
@@ -84,6 +91,10 @@ class TeachController(QObject):
         self._pedal_error.connect(self._on_pedal_error)
         self._loaded.connect(self._on_loaded)
         self._progress.connect(self.loading.emit)
+        self._ranked.connect(self._on_ranked)
+        self.ranking = False  # the users nearest to the current user are being ranked
+        self._rank_token = 0
+        self._prior_actions: dict = {}  # the Users menu's (add_prior_actions)
         self._load_token = 0
         self.files = FileWorker(self)  # meanings import and export
         self.pedal_device: EvdevPedal | None = None
@@ -186,7 +197,8 @@ class TeachController(QObject):
         teaching.use_user(loaded)
         self.loading.emit(0, 0)
         known = meanings(loaded.interpreter.n_examples)
-        self.message.emit(f"User {loaded.user}: {known} ({loaded.method} interpreter)")
+        note = teaching.prior_note()
+        self.message.emit(f"User {loaded.user}: {known} ({loaded.method} interpreter)" + (f". {note}" if note else ""))
 
     def select_user(self, user: str) -> None:
         self.settings.setValue("teach/user", user)
@@ -267,6 +279,96 @@ class TeachController(QObject):
             QMessageBox.warning(self.window, "Import meanings", str(job.error))
         else:
             raise job.error
+
+    # -- other users' meanings -------------------------------------------------------------
+
+    def add_prior_actions(self, menu: QMenu) -> None:
+        """The Users menu's actions for starting from other users' meanings (``update_prior_actions``
+        enables them as things are when the menu opens)."""
+        self._prior_actions = {
+            "user": menu.addAction("&Start from another user's meanings…", self.start_from_user),
+            "nearest": menu.addAction("Start from the users &nearest to me", self.start_from_nearest),
+            "none": menu.addAction("Use &no other user's meanings", self.use_no_prior),
+        }
+        self._prior_actions["nearest"].setToolTip(f"Once you have taught {NEAREST_MIN_EXAMPLES} meanings: the other "
+                                                  "users whose meanings best predict yours (their errors are told)")
+        self.update_prior_actions()
+
+    def update_prior_actions(self) -> None:
+        teaching = self.editor.teaching
+        actions = self._prior_actions
+        others = bool(teaching.prior_candidates())
+        actions["user"].setEnabled(others)
+        actions["nearest"].setEnabled(others and teaching.can_rank_nearest() and not self.ranking)
+        actions["none"].setEnabled(teaching.prior is not None)
+        actions["none"].setText("Use &no other user's meanings" + (
+            f" (now {', '.join(teaching.prior.users)})" if teaching.prior is not None else ""))
+
+    def start_from_user(self) -> None:
+        """Users → Start from another user's meanings…: pick a user of the same robot."""
+        teaching = self.editor.teaching
+        others = teaching.prior_candidates()
+        if not others:
+            self.message.emit(f"No other user has meanings for {teaching.state.robot.name} to start from")
+            return
+        labels = [f"{user} ({meanings(count)})" for user, count in others]
+        now = teaching.prior.users[0] if teaching.prior is not None and teaching.prior.how == "user" else None
+        first = next((k for k, (user, _) in enumerate(others) if user == now), 0)
+        label, ok = QInputDialog.getItem(
+            self.window, "Start from another user's meanings",
+            f"Whose meanings should answer the touches {teaching.user} has not taught?\n"
+            f"Their meanings stay theirs: your own teaching takes over where it differs.", labels, first, False)
+        if ok:
+            self.start_from(PriorChoice("user", (others[labels.index(label)][0],)))
+
+    def start_from(self, choice: PriorChoice | None) -> bool:
+        """Remember ``choice`` for the current user (None: their own meanings only) and load them again."""
+        teaching = self.editor.teaching
+        if not teaching.choose_prior(choice):
+            return False
+        self.load_user(teaching.user, teaching.method)
+        return True
+
+    def use_no_prior(self) -> None:
+        """Users → Use no other user's meanings."""
+        if self.start_from(None):
+            self.message.emit(f"{self.editor.teaching.user}: only your own meanings interpret your touches")
+
+    def start_from_nearest(self) -> None:
+        """Users → Start from the users nearest to me: rank the other users on a worker thread."""
+        teaching = self.editor.teaching
+        if not teaching.can_rank_nearest():
+            self.message.emit(f"Teach at least {NEAREST_MIN_EXAMPLES} meanings first: the users nearest to you are "
+                              "those whose meanings best predict yours")
+            return
+        self._rank_token += 1
+        token, user, method = self._rank_token, teaching.user, teaching.method
+        self.ranking = True
+        self.message.emit(f"Finding the users whose meanings best predict those of {user}…")
+        self.loading.emit(0, 1)
+
+        def run() -> None:
+            try:
+                result = teaching.rank_nearest(user, method, progress=self._progress.emit)
+            except MeaningStoreError as exc:
+                result = exc
+            self._ranked.emit((token, user, result))
+
+        threading.Thread(target=run, name="rank nearest users", daemon=True).start()
+
+    def _on_ranked(self, payload) -> None:
+        token, user, result = payload
+        self.ranking = token != self._rank_token
+        self.loading.emit(0, 0)
+        if token != self._rank_token or user != self.editor.teaching.user:
+            return  # another ranking, or another user, was asked for meanwhile
+        if isinstance(result, MeaningStoreError):
+            self.message.emit(f"Meaning database: {result}")
+            return
+        self.message.emit(result.describe())
+        choice = result.choice()
+        if choice is not None:
+            self.start_from(choice)
 
     def close(self) -> None:
         """Finish the meanings import or export under way (the window closes)."""
