@@ -36,6 +36,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 WATCHDOG_S = 0.2
+LOADS = ("idle", "spinner", "open", "open_huge", "save", "cpg", "frames", "garbage")
 BIG_KEYFRAMES = 10000  # a 7 MB motion file
 FRAMES = 500  # S with this many frames of one joint
 
@@ -223,7 +224,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tries", type=int, default=100, help="stops and watchdog firings per load (default 100)")
     parser.add_argument("--seconds", type=float, default=5.0, help="of each throughput run (default 5)")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="throughput runs per load, the median reported (default 1; a shared machine drifts)")
+    parser.add_argument("--loads", default=",".join(LOADS),
+                        help=f"the other client's loads, comma separated (default {','.join(LOADS)}; "
+                        "idle is always run)")
+    parser.add_argument("--only", choices=("stop", "throughput"),
+                        help="only the stop and watchdog, or only the throughput")
     args = parser.parse_args()
+    loads = ["idle", *(load for load in args.loads.split(",") if load and load != "idle")]
+    unknown = set(loads) - set(LOADS)
+    if unknown:
+        parser.error(f"unknown loads {', '.join(sorted(unknown))}; expected some of {', '.join(LOADS)}")
 
     editor = Editor("vision4g")
     backend = _freezable(editor.robot)
@@ -232,34 +244,50 @@ def main() -> None:
     server = AsciiServer(editor, ServerConfig(max_clients=32), log=lambda text: None)
     gc.freeze()  # as main.py serve does
     _, port = server.start_in_thread()
-    loads = ["idle", "spinner", "open", "open_huge", "save", "cpg", "frames", "garbage"]
     print(f"{os.cpu_count()} cores; {args.tries} tries per load; the machine may be shared (figures are noisy)")
     with tempfile.TemporaryDirectory() as folder:
         _files(folder, editor.robot)
-        stop, watch = {}, {}
-        for load in loads:
-            with Hostile(port, load, folder):
-                stop[load] = _percentiles(json.loads(_child("--stopper", str(port), str(args.tries))))
-                watch[load] = _percentiles(_watchdog_samples(server, backend, port, args.tries))
-        print(f"{'another client runs':<22}{'stop p50':>10}{'p100':>9}{'x idle':>8}   "
-              f"{'watchdog late p50':>18}{'p100':>9}{'x idle':>8}")
-        for load in loads:
-            print(f"{load:<22}{stop[load][0]:8.2f}ms{stop[load][1]:7.2f}ms{stop[load][1] / stop['idle'][1]:7.2f}x   "
-                  f"{watch[load][0]:16.2f}ms{watch[load][1]:7.2f}ms"
-                  f"{watch[load][1] / max(watch['idle'][1], 1e-3):7.2f}x")
-        print("8 normal clients, commands/s: alone before and after (the machine's load drifts), beside a hostile one")
-        after = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
-        for load in loads[1:]:
-            before = after
-            with Hostile(port, load, folder):
-                beside = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
-            after = json.loads(_child("--normal", str(port), "8", str(args.seconds)))
-            alone = (before + after) / 2
-            print(f"  {load:<10} alone {before:6.0f} / {after:6.0f}   beside {beside:6.0f}   "
-                  f"kept {100 * beside / alone:5.1f} %")
+        if args.only != "throughput":
+            _latencies(server, backend, port, folder, loads, args.tries)
+        if args.only != "stop":
+            _throughputs(port, folder, loads, args.seconds, args.repeats)
     server.stop_thread()
     editor.calls.adopt()
     editor.close()
+
+
+def _latencies(server, backend, port: int, folder: str, loads: list[str], tries: int) -> None:
+    stop, watch = {}, {}
+    for load in loads:
+        with Hostile(port, load, folder):
+            stop[load] = _percentiles(json.loads(_child("--stopper", str(port), str(tries))))
+            watch[load] = _percentiles(_watchdog_samples(server, backend, port, tries))
+    print(f"{'another client runs':<22}{'stop p50':>10}{'p100':>9}{'x idle':>8}   "
+          f"{'watchdog late p50':>18}{'p100':>9}{'x idle':>8}")
+    for load in loads:
+        print(f"{load:<22}{stop[load][0]:8.2f}ms{stop[load][1]:7.2f}ms{stop[load][1] / stop['idle'][1]:7.2f}x   "
+              f"{watch[load][0]:16.2f}ms{watch[load][1]:7.2f}ms"
+              f"{watch[load][1] / max(watch['idle'][1], 1e-3):7.2f}x")
+
+
+def _throughputs(port: int, folder: str, loads: list[str], seconds: float, repeats: int) -> None:
+    print("8 normal clients, commands/s: alone before and after (the machine's load drifts), beside a hostile one"
+          + (f"; the median of {repeats} runs" if repeats > 1 else ""))
+
+    def rate() -> float:
+        return json.loads(_child("--normal", str(port), "8", str(seconds)))
+    after = rate()
+    for load in loads[1:]:
+        runs = []
+        for _ in range(repeats):
+            before = after
+            with Hostile(port, load, folder):
+                beside = rate()
+            after = rate()
+            runs.append((beside / ((before + after) / 2), before, after, beside))
+        kept, before, after, beside = sorted(runs)[len(runs) // 2]
+        print(f"  {load:<10} alone {before:6.0f} / {after:6.0f}   beside {beside:6.0f}   kept {100 * kept:5.1f} %"
+              + (f"  (runs {', '.join(f'{100 * run[0]:.0f}' for run in runs)} %)" if repeats > 1 else ""))
 
 
 if __name__ == "__main__":

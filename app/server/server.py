@@ -18,6 +18,17 @@ a new one takes the place of the oldest, so they never keep the token holder out
 goes away has its processes killed: moves and plays it started hold the robot where it is
 (through the safety layer).
 
+Work for nothing is paced by the client's address (app/server/faults.py): each ``E`` reply to a
+bad line or a refused command, a line too long, a failed authentication and a connection that went
+without one good reply is a fault.  An address owing more than its burst of faults waits: a
+client of it that made faults runs its next command only when the address is paid up again (its
+reads wait behind it: the sender is held back by TCP), a new connection from it is set up only
+then (more than ``MAX_HELD_BACK`` connections waiting at once are closed before any set-up), and
+its disconnections are logged at most every few seconds.  A client that never made a fault is
+never paced, so a hostile client beside good ones on the same host costs them little.  A client
+paced for its faults reads its own ``ZMO STOP`` only in its turn; every other client's is read at
+once.
+
 Nothing a client does holds up the emergency stop or the watchdog.  The loop only reads, parses
 and answers; ``ZMO STOP`` acts as soon as its line is read (before the client's earlier commands
 are done; its reply keeps its place), on the safety layer itself, and the watchdog runs on the
@@ -45,6 +56,7 @@ from dataclasses import dataclass
 
 from app.core.editor import Editor
 from app.server.editor_commands import editor_parser
+from app.server.faults import FaultBudget
 from app.server.files import MotionFiles
 from app.server.link import EDITOR_TIME, EditorTime, RobotLink, error, reply
 from app.server.parsing import CommandError, CommandParser, Request, integer, parse_request
@@ -60,6 +72,7 @@ LINGER_S = 2.0  # a client that closed its side: how long its last commands may 
 PACE = 9.0  # a command that held the editor's thread for d s: the client's next one waits PACE * d
 PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
+MAX_HELD_BACK = 64  # new connections waiting for their address to pay its faults; more are closed at once
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,8 @@ class ServerConfig:
     tick_s: float = 0.016
     auth_timeout_s: float = 10.0  # from connecting to ZSRV AUTH
     max_unauthenticated: int = 8  # connected without a token yet; a new one drops the oldest
+    fault_burst: float = 100.0  # faults an address may owe before it is paced (app/server/faults.py)
+    faults_per_s: float = 50.0  # faults an address pays back a second
 
 
 @dataclass
@@ -98,10 +113,14 @@ class Context:
 
 
 class Client:
-    def __init__(self, server: AsciiServer, number: int, writer: asyncio.StreamWriter):
+    def __init__(self, server: AsciiServer, number: int, writer: asyncio.StreamWriter, address: str):
         self.server = server
         self.name = f"c{number}"
         self.writer = writer
+        self.address = address  # the peer's host: faults are counted by it
+        self.faults = 0  # work it made the server do for nothing (FaultBudget)
+        self.answered = False  # it got one reply that is not an error
+        self.held_back = False  # its next command waits for its address's faults to be paid
         self.authenticated = server.config.token is None
         self.connected_s = time.monotonic()
         self.paced_until = 0.0  # its next command waits until then (it held the editor's thread long)
@@ -117,6 +136,8 @@ class Client:
     def send(self, line: bytes) -> None:
         if self.closed or self.finishing:
             return
+        if not self.answered and line[:2] != b"E ":
+            self.answered = True
         try:
             self.lines.put_nowait(line)
         except asyncio.QueueFull:
@@ -174,6 +195,9 @@ class AsciiServer:
         self._editor_thread: threading.Thread | None = None
         self._editor_stop = threading.Event()
         self.files = MotionFiles()
+        self.faults = FaultBudget(self.config.fault_burst, self.config.faults_per_s)
+        self._held_back = 0  # new connections waiting for their address's faults (MAX_HELD_BACK)
+        self.help_replies: dict[str, bytes] = {}  # H's reply by the parser it names ("": all)
         self.register_parser(server_parser(self))
         motors = motor_parser()
         self._stop_command = motors.commands["STOP"].run
@@ -187,6 +211,7 @@ class AsciiServer:
             raise ValueError(f"a parser named Z{parser.name} is registered already")
         self.parsers.insert(len(self.parsers) if priority is None else priority, parser)
         self._by_name = {f"Z{p.name}": p for p in self.parsers}
+        self.help_replies.clear()
 
     # -- running -------------------------------------------------------------------------------
 
@@ -301,8 +326,36 @@ class AsciiServer:
     def authenticated_clients(self) -> int:
         return sum(c.authenticated for c in self.clients)
 
+    def fault(self, client: Client) -> None:
+        """``client`` made the server work for nothing: its address owes one more fault."""
+        client.faults += 1
+        self.faults.charge(client.address, time.monotonic())
+
+    async def _paid(self, client: Client) -> None:
+        """Wait while ``client`` made faults and its address owes too many."""
+        if client.faults:
+            delay = self.faults.wait_s(client.address, time.monotonic())
+            if delay > 0:
+                client.held_back = True
+                try:
+                    await asyncio.sleep(delay)
+                finally:
+                    client.held_back = False
+
     async def _on_connect(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        address = _address(writer)
+        delay = self.faults.wait_s(address, time.monotonic())
+        if delay > 0:  # its address made too many faults: nothing is set up for it before they are paid
+            if self._held_back >= MAX_HELD_BACK:
+                writer.transport.abort()
+                return
+            self._held_back += 1
+            try:
+                await asyncio.sleep(delay)
+            finally:
+                self._held_back -= 1
         if self.authenticated_clients() >= self.config.max_clients:
+            self.faults.charge(address, time.monotonic())
             writer.write(error(f"too many clients (at most {self.config.max_clients})") + b"\n")
             with contextlib.suppress(ConnectionError, TimeoutError):
                 await asyncio.wait_for(writer.drain(), 1.0)
@@ -312,7 +365,7 @@ class AsciiServer:
         if self.config.token is not None and len(waiting) >= self.config.max_unauthenticated:
             waiting[0].finish(error("authenticate first: ZSRV AUTH <token> (another client came)"),
                               "it did not authenticate before others came")
-        client = Client(self, next(self._client_numbers), writer)
+        client = Client(self, next(self._client_numbers), writer, address)
         self.clients.append(client)
         runner = asyncio.create_task(self._run_commands(client))
         client.tasks = [asyncio.create_task(client.write_loop()), runner]
@@ -321,8 +374,12 @@ class AsciiServer:
         except ConnectionError:
             client.close("the connection broke")
         except TimeoutError:
+            self.fault(client)
             client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate in time")
         if client.closed:
+            return
+        if client.faults and self.faults.wait_s(address, time.monotonic()) > 0:
+            client.close("it went away")  # what it sent last is not worth answering
             return
         # the client sent its last byte: answer what it sent before (at most LINGER_S), then close
         with contextlib.suppress(asyncio.QueueFull):
@@ -351,6 +408,7 @@ class AsciiServer:
             for item in received:
                 await client.pending.put(item)
             if messages.overflows > overflows:
+                self.fault(client)
                 await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
                                                        "bytes without ;), dropped")))
 
@@ -373,6 +431,7 @@ class AsciiServer:
             if what == "say":
                 client.send(data)
                 continue
+            await self._paid(client)
             try:
                 await self._handle(client, data)
             except asyncio.CancelledError:
@@ -385,12 +444,14 @@ class AsciiServer:
         try:
             request = parse_request(message, self.parsers, self._by_name)
         except (CommandError, MalformedReply) as exc:
+            self.fault(client)
             if client.authenticated:
                 client.send(error(exc))
             else:
                 client.finish(error(f"{exc}; authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
             return
         if not client.authenticated and request.command.action != "AUTH":
+            self.fault(client)
             client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
             return
         if (request.background or request.streams) and self._too_many_processes(client):
@@ -438,6 +499,7 @@ class AsciiServer:
         except asyncio.CancelledError:
             raise
         except ValueError as exc:  # CommandError, NotSupported, InputError, UnsafeCommand ...
+            self.fault(client)
             return error(exc)
         except Exception as exc:  # a server outlives a failing command; it is told
             self.log(f"{client.name} {request.text[:80]!r} failed:\n{traceback.format_exc()}")
@@ -506,8 +568,15 @@ class AsciiServer:
             self.clients.remove(client)
         for pid in [pid for pid, process in self.processes.items() if process.client is client]:
             del self.processes[pid]
-        if client.close_reason not in QUIET_ENDS:
-            self.log(f"{client.name} disconnected: {client.close_reason}")
+        now = time.monotonic()
+        if not client.answered:  # a connect-and-drop, garbage, no authentication ...
+            self.fault(client)
+        if client.close_reason in QUIET_ENDS:
+            return
+        logged, skipped = self.faults.should_log(client.address, now) if client.faults else (True, 0)
+        if logged:
+            more = f" ({skipped} more from {client.address} not logged)" if skipped else ""
+            self.log(f"{client.name} disconnected: {client.close_reason}{more}")
 
 
 # -- the server's own commands: H, HP, K, AUTH -------------------------------------------------------
@@ -516,6 +585,12 @@ def server_parser(server: AsciiServer) -> CommandParser:
     zsrv = CommandParser("SRV", "the server")
 
     async def help_text(ctx, words):
+        key = words[0].upper() if words else ""
+        if key not in server.help_replies:  # only parsers' names get here: a wrong one raises
+            server.help_replies[key] = help_reply(words)
+        return server.help_replies[key]
+
+    def help_reply(words):
         chosen = [p for p in server.parsers if not words or f"Z{p.name}" == words[0].upper()]
         if not chosen:
             raise CommandError(f"H: no parser {words[0][:20]!r}; expected one of "
@@ -547,6 +622,7 @@ def server_parser(server: AsciiServer) -> CommandParser:
                 return None
             ctx.client.authenticated = True
             return reply("OK")
+        server.fault(ctx.client)
         ctx.client.finish(error("wrong token"), "wrong token")
         return None
 
@@ -557,3 +633,9 @@ def server_parser(server: AsciiServer) -> CommandParser:
     zsrv.add("AUTH", authenticate, "ZSRV AUTH <token>: the first command when the server has a token",
              listed=False)
     return zsrv
+
+
+def _address(writer: asyncio.StreamWriter) -> str:
+    """The peer's host (a client's port changes with every connection: faults are counted by host)."""
+    peer = writer.get_extra_info("peername")
+    return str(peer[0]) if isinstance(peer, tuple) and peer else ""

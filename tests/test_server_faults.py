@@ -1,0 +1,111 @@
+"""Work for nothing is paced by the client's address (app/server/faults.py): the budget told the
+time, and the server holding back a client that sends garbage, not a good one from the same host.
+No timing is asserted: the pace is made so slow (a fault paid back in 1000 s) that what waits for
+it is seen waiting."""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+
+from app.server import server as server_module
+from app.server.faults import FaultBudget
+from tests.test_server_safety import WAIT_S, client_of, serving, wait_until
+
+NEVER_PAID = 1e-3  # faults paid back a second: a wait of 1000 s per fault over the burst
+
+
+def test_an_address_within_its_burst_never_waits_and_over_it_waits_until_paid():
+    budget = FaultBudget(burst=3, per_s=2.0)
+    for _ in range(3):
+        budget.charge("10.0.0.1", 0.0)
+        assert budget.wait_s("10.0.0.1", 0.0) == 0.0
+    budget.charge("10.0.0.1", 0.0)
+    assert budget.wait_s("10.0.0.1", 0.0) == pytest.approx(0.5)
+    assert budget.wait_s("10.0.0.1", 0.5) == 0.0
+    assert budget.wait_s("10.0.0.2", 0.0) == 0.0  # another address owes nothing
+
+
+def test_what_an_address_owes_is_capped_so_its_wait_is_bounded():
+    budget = FaultBudget(burst=10, per_s=5.0)
+    budget.charge("a", 0.0, faults=1e6)
+    assert budget.owed("a", 0.0) == 20.0
+    assert budget.wait_s("a", 0.0) == pytest.approx(2.0)
+
+
+def test_a_flood_of_addresses_keeps_the_table_bounded():
+    budget = FaultBudget(burst=1, per_s=1.0, max_addresses=4)
+    for k in range(100):
+        budget.charge(f"10.0.{k}.1", float(k), faults=2.0)
+    assert len(budget._debts) <= 4
+    assert budget.owed("10.0.99.1", 99.0) == 2.0  # the newest is kept
+
+
+def test_disconnections_of_a_paced_address_are_logged_once_a_while_with_the_count_left_out():
+    budget = FaultBudget(burst=1, per_s=0.1, log_every_s=10.0)
+    budget.charge("a", 0.0, faults=2.0)
+    assert budget.should_log("a", 0.0) == (True, 0)
+    assert [budget.should_log("a", 0.1 * k)[0] for k in range(1, 6)] == [False] * 5
+    assert budget.should_log("a", 10.0) == (True, 5)
+    other = FaultBudget(burst=5, per_s=0.1)
+    other.charge("b", 0.0)  # owes, but within the burst: every one is logged
+    assert [other.should_log("b", 0.0)[0] for _ in range(3)] == [True] * 3
+
+
+def test_a_budget_of_nothing_is_refused():
+    with pytest.raises(ValueError, match="burst and per_s"):
+        FaultBudget(burst=0, per_s=1.0)
+
+
+def _lines(sock: socket.socket, count: int) -> list[bytes]:
+    got = b""
+    while got.count(b"\n") < count:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        got += chunk
+    return got.split(b"\n")[:count]
+
+
+def test_a_client_sending_garbage_waits_and_a_good_client_from_the_same_host_does_not():
+    with (serving(fault_burst=3, faults_per_s=NEVER_PAID) as (server, _), client_of(server) as good,
+          socket.create_connection(server.address, timeout=WAIT_S) as bad):
+        assert good.call("H")[0] == "H"  # connected before its host was in debt
+        bad.sendall(b"nonsense;" * 4)  # three within the burst, the fourth runs and tips it over
+        assert all(line.startswith(b"E unknown command") for line in _lines(bad, 4))
+        bad.sendall(b"H;")
+        assert wait_until(lambda: any(c.held_back for c in server.clients))
+        assert good.call("D", "JR", -1)[0] == "JR"  # never at fault: not paced
+        faulty = next(c for c in server.clients if c.faults)
+        assert faulty.held_back and not faulty.closed
+        bad.setblocking(False)
+        with pytest.raises(BlockingIOError):  # its H, sent before the good client's D, is not answered
+            bad.recv(1024)
+
+
+def test_a_new_connection_from_a_host_in_debt_gets_nothing_set_up_and_too_many_are_closed(monkeypatch):
+    monkeypatch.setattr(server_module, "MAX_HELD_BACK", 1)
+    with (serving(fault_burst=1, faults_per_s=NEVER_PAID) as (server, _),
+          socket.create_connection(server.address, timeout=WAIT_S) as bad):
+        bad.sendall(b"nonsense;nonsense;")  # the second tips its host over the burst
+        assert all(line.startswith(b"E unknown command") for line in _lines(bad, 2))
+        clients = len(server.clients)
+        with socket.create_connection(server.address, timeout=WAIT_S) as held:
+            assert wait_until(lambda: server._held_back == 1)
+            assert len(server.clients) == clients  # no Client, no tasks for it
+            with socket.create_connection(server.address, timeout=WAIT_S) as refused:
+                assert refused.recv(1024) == b""  # closed at once: one is held back already
+            held.sendall(b"H;")
+
+
+def test_a_storm_of_wrong_tokens_is_logged_once_with_the_count_of_the_rest():
+    with serving(token="s3cret", fault_burst=2, faults_per_s=NEVER_PAID) as (server, _):
+        for _ in range(2):  # a wrong token and its drop: two faults each
+            with socket.create_connection(server.address, timeout=WAIT_S) as sock:
+                sock.sendall(b"ZSRV AUTH wrong;")
+                assert _lines(sock, 1) == [b"E wrong token;"]
+        assert wait_until(lambda: len(server.clients) == 0)
+    disconnections = [line for line in server.logs if "disconnected" in line]
+    assert len(disconnections) == 1, server.logs
+    assert "wrong token" in disconnections[0]
