@@ -5,7 +5,10 @@ Parsing or formatting a large JSON motion holds the interpreter lock for most of
 emergency stop.  The work runs in a child process instead (``python -m app.server.files``,
 started on first use: not multiprocessing, which would import the parent's main script again),
 one request at a time; what crosses over is an absolute path and the motion, pickled CHUNK
-keyframes at a time (one pickle call holds the lock too, the longer the more it pickles).  A file
+keyframes at a time (one pickle call holds the lock too, the longer the more it pickles), with
+pickle's protocol 4: protocol 5 unpickles each numpy array as a view of a memoryview of the pickle,
+two more objects the garbage collector tracks per array, and a full collection over a big motion
+then holds the lock for tens of milliseconds, on whichever thread it falls.  A file
 larger than ``max_bytes`` is refused by its size before anything is read.  MuJoCo keyframe files
 (.xml) need the robot model, which does not pickle, and are read and written in this process, on
 the caller's worker thread (under the same cap).
@@ -29,7 +32,8 @@ from robot.formats.motion_io import load_motion, save_motion
 from robot.motion import KeyframeMotion
 
 MAX_OPEN_BYTES = 64 * 1024 * 1024  # about 90k keyframes of a 22-joint robot
-CHUNK = 256  # keyframes pickled in one call
+CHUNK = 128  # keyframes pickled in one call (about 1 ms, the lock held throughout)
+PROTOCOL = 4  # arrays unpickled own their data (protocol 5's are views: three tracked objects more each)
 IN_PROCESS_SUFFIXES = (".xml",)  # need the robot model, which does not pickle
 ROOT = Path(__file__).resolve().parents[2]
 _LENGTH = struct.Struct("!Q")
@@ -54,10 +58,10 @@ class Packed:
 
 def pack(motion) -> Packed:
     if not isinstance(motion, KeyframeMotion):  # immutable (a CPG): pickled whole
-        return Packed(whole=pickle.dumps(motion, protocol=pickle.HIGHEST_PROTOCOL))
+        return Packed(whole=pickle.dumps(motion, protocol=PROTOCOL))
     fields = {f.name: getattr(motion, f.name) for f in dataclasses.fields(motion) if f.name != "keyframes"}
     keyframes = motion.keyframes
-    return Packed(fields=fields, chunks=tuple(pickle.dumps(keyframes[k:k + CHUNK], protocol=pickle.HIGHEST_PROTOCOL)
+    return Packed(fields=fields, chunks=tuple(pickle.dumps(keyframes[k:k + CHUNK], protocol=PROTOCOL)
                                               for k in range(0, len(keyframes), CHUNK)))
 
 
@@ -82,7 +86,7 @@ JOBS = {"load": _load, "save": _save}
 
 
 def _write(stream, value) -> None:
-    data = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+    data = pickle.dumps(value, protocol=PROTOCOL)
     stream.write(_LENGTH.pack(len(data)) + data)
     stream.flush()
 

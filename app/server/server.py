@@ -72,6 +72,7 @@ LINGER_S = 2.0  # a client that closed its side: how long its last commands may 
 PACE = 9.0  # a command that held the editor's thread for d s: the client's next one waits PACE * d
 PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
+WATCH_S = 0.005  # the watchdog's period while the robot moves: it fires within this of watchdog_s
 MAX_HELD_BACK = 64  # new connections waiting for their address to pay its faults; more are closed at once
 
 
@@ -312,7 +313,7 @@ class AsciiServer:
         """The watchdog while the server or the editor moves the robot, on this loop: the editor's
         thread may be busy."""
         while True:
-            await asyncio.sleep(self.config.tick_s)
+            await asyncio.sleep(WATCH_S)
             playing = self.playing
             if (self.link.moves or playing.stop_requested is not None or playing.slow_move is not None
                     or self.link.session.playing):
