@@ -9,12 +9,14 @@ One oscillator per joint and a clock oscillator z_0 in a star, the clock driving
 with mu_0 = 1, w = 0.1, gamma = 1000 and z_0 = exp(i omega_0 t).  The output of joint j settles
 to o_j + r_j cos(p_j omega_0 t + phi_j), r_j the positive root of r^3 - mu_j r - w / gamma = 0
 (about sqrt(mu_j); mu is the squared radius).
-An oscillator with no amplitude holds its offset: the clock's pull alone would swing it by
-(w / gamma)^(1/3), 2.7 degrees either side, so a new network (every mu 0) would never stand still.
-The swing fades in over 0 <= mu < ``AMPLITUDE_FADE`` (the output is o_j + g(mu_j) Re z_j, g rising
-linearly from 0 to 1); at mu >= ``AMPLITUDE_FADE`` (every amplitude a touch gives: its step is
-pi/12) the output is the thesis's.  The state z_j runs unchanged, so a joint given an amplitude
-later swings from the clock's phase at once.
+How an oscillator with no amplitude behaves is the motion's ``rest``.  ``"follows"`` is the
+thesis's network: the clock's pull alone swings it by (w / gamma)^(1/3), 2.7 degrees either side,
+so a network with every mu 0 never stands still (the experiments, and every version 1 file).
+``"holds"`` (what the editor's New CPG motion makes) holds its offset: the swing fades in over
+0 <= mu < ``AMPLITUDE_FADE`` (the output is o_j + g(mu_j) Re z_j, g rising linearly from 0 to 1),
+and from mu >= ``AMPLITUDE_FADE`` on (every amplitude a touch gives: its step is pi/12) the output
+is the thesis's.  The state z_j runs the same either way, so a joint given an amplitude later
+swings from the clock's phase at once.
 
 Integration: in the frame that turns with the forcing, y_j = z_j exp(-i p_j theta_0), the network
 is autonomous, dy/dt = gamma (mu - |y|^2) y + w exp(i phi); one backward Euler step of it solves a
@@ -49,6 +51,7 @@ MAX_AMPLITUDE = 10.0  # mu (rad^2)
 MAX_ANGLE_RAD = 100.0
 MAX_SPEED = 100.0
 STARTS = ("standing", "prone")
+RESTS = ("follows", "holds")  # an oscillator with no amplitude follows the clock (the thesis) or holds its offset
 _NEWTON_STEPS = 100
 
 
@@ -92,10 +95,9 @@ class Oscillator:
 
     @property
     def radius(self) -> float:
-        """The output's half swing once settled: the steady radius r of this oscillator driven by
-        the clock, faded out below ``AMPLITUDE_FADE``."""
-        mu = np.array([self.amplitude])
-        return float((swing_gain(mu) * steady_radius(mu))[0])
+        """The steady radius r of this oscillator driven by the clock (the output's half swing in a
+        motion whose ``rest`` is "follows"; see ``CpgMotion.half_swing``)."""
+        return float(steady_radius(np.array([self.amplitude]))[0])
 
 
 def swing_gain(mu: np.ndarray) -> np.ndarray:
@@ -135,6 +137,15 @@ def _parameters(motion: CpgMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
         cached = (np.array([o.offset for o in oscillators]), np.array([o.amplitude for o in oscillators]),
                   np.array([o.phase for o in oscillators]), np.array([o.multiple for o in oscillators], dtype=float))
         motion._cache["parameters"] = cached
+    return cached
+
+
+def _gain(motion: CpgMotion) -> np.ndarray | float:
+    """How much of each oscillator's swing reaches its output (``rest``)."""
+    cached = motion._cache.get("gain")
+    if cached is None:
+        cached = 1.0 if motion.rest == "follows" else swing_gain(_parameters(motion)[1])
+        motion._cache["gain"] = cached
     return cached
 
 
@@ -185,9 +196,8 @@ class CpgState:
         return self.output(motion)
 
     def output(self, motion: CpgMotion) -> np.ndarray:
-        """The joint targets m_j = g(mu_j) Re z_j + o_j (rad) with ``motion``'s parameters."""
-        offset, mu, _, _ = _parameters(motion)
-        return swing_gain(mu) * self.z.real + offset
+        """The joint targets m_j = Re z_j + o_j (rad; the swing faded as ``motion.rest`` says)."""
+        return _gain(motion) * self.z.real + _parameters(motion)[0]
 
     def phase(self, j: int) -> float:
         """The unwrapped phase (rad) of joint oscillator ``j``, or of the clock for ``j = -1``:
@@ -217,6 +227,8 @@ class CpgMotion:
     speed : playback speed factor (motion time runs ``speed`` times wall-clock time)
     robot, name : what the file says it was made for and calls it
     start : ``standing`` or ``prone`` (lying on its belly, as a crawl starts)
+    rest : ``follows`` (the thesis's network) or ``holds``: whether an oscillator with no amplitude
+        follows the clock by the coupling's 2.7 degrees or holds its offset
     """
 
     joint_names: tuple[str, ...]
@@ -226,6 +238,7 @@ class CpgMotion:
     robot: str = ""
     name: str = ""
     start: str = "standing"
+    rest: str = "follows"
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
@@ -243,11 +256,13 @@ class CpgMotion:
         object.__setattr__(self, "speed", _finite(self.speed, "speed", 1e-6, MAX_SPEED))
         if self.start not in STARTS:
             raise ValueError(f"start: expected one of {', '.join(STARTS)}, found {self.start!r}")
+        if self.rest not in RESTS:
+            raise ValueError(f"rest: expected one of {', '.join(RESTS)}, found {self.rest!r}")
         self._cache["lock"] = threading.Lock()
 
     def __reduce__(self):  # the sample cache (and its lock) stays behind
         return (CpgMotion, (self.joint_names, self.oscillators, self.base_frequency, self.speed, self.robot,
-                            self.name, self.start))
+                            self.name, self.start, self.rest))
 
     @classmethod
     def resting(cls, joint_names: Sequence[str], base_frequency: float = DEFAULT_BASE_FREQUENCY,
@@ -316,7 +331,7 @@ class CpgMotion:
         o_j + r_j cos(p_j theta_0 + phi_j)."""
         theta = np.asarray(clock_phases, dtype=float).reshape(-1, 1)
         offset, mu, phi, p = _parameters(self)
-        return offset + swing_gain(mu) * steady_radius(mu) * np.cos(p * theta + phi)
+        return offset + _gain(self) * steady_radius(mu) * np.cos(p * theta + phi)
 
     def period_samples(self, n: int) -> np.ndarray:
         """One settled period, (n, n_joints), at clock phases 2 pi k / n."""

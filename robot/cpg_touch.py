@@ -21,7 +21,10 @@
 
   z and x = Re z (the joint's swing about its offset: the thesis's m_j less o_j, which would
   otherwise be dominated by the offset) are taken at the push time.  The thesis's prose has the
-  frequency rule the other way round from its formal rule; the formal rule is followed.
+  frequency rule the other way round from its formal rule; the formal rule is followed.  In a
+  motion whose oscillators with no amplitude hold their offset (``rest`` "holds", the editor's new
+  CPG), a medium press on a joint that shows no swing yet always starts one (mu += Delta_A): there
+  is no visible swing to push with or against.
 Pure functions and one small state machine (``PressTimer``), Qt-free.
 """
 
@@ -32,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.cpg import MAX_BASE_FREQUENCY, MAX_MULTIPLE, CpgMotion, CpgState
+from robot.cpg import AMPLITUDE_FADE, MAX_BASE_FREQUENCY, MAX_MULTIPLE, CpgMotion, CpgState
 
 THETA_O = math.pi  # a press longer than this (phase advance, rad) moves the offset
 THETA_A = math.pi / 6  # longer than this (and up to THETA_O) changes the amplitude; shorter is a tap
@@ -168,6 +171,8 @@ def apply_cpg_touch(motion: CpgMotion, robot, sim_or_model, touch: CpgTouch, pos
         return (motion.with_oscillator(j, offset=offset),
                 f"{name} offset {math.degrees(_sign(rho) * DELTA_O):+.0f}° ({math.degrees(offset):.0f}°)")
     if tau > THETA_A:
+        if motion.rest == "holds" and oscillator.amplitude < AMPLITUDE_FADE:
+            return amplitude_rule(motion, j, 1)  # it shows no swing to push with or against: it starts one
         return amplitude_rule(motion, j, _sign(rho * swing))
     return phase_rule(motion, j, z, swing)
 

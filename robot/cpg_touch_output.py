@@ -33,8 +33,9 @@ def apply_cpg_touch_on_output(motion: CpgMotion, robot, sim_or_model, touch: Cpg
     if found is None:
         return apply_cpg_touch(motion, robot, sim_or_model, touch, posture, state)
     j, rho = found
-    z = (touch.push_state or state).value(j)
-    output = z.real + motion.oscillators[j].offset  # m_j of Eq. 5.1
+    network = touch.push_state or state
+    z = network.value(j)
+    output = float(network.output(motion)[j])  # m_j of Eq. 5.1
     if touch.phase_advance > THETA_A:
         return amplitude_rule(motion, j, int(np.sign(rho * output)), ", on m")
     return phase_rule(motion, j, z, output, ", on m")

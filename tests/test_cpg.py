@@ -124,7 +124,8 @@ def _doc() -> dict:
 
 @pytest.mark.parametrize(("change", "where"), [
     (lambda d: d.update(format="touchmotion.keyframes"), "format"),
-    (lambda d: d.update(version=2), "version"),
+    (lambda d: d.update(version=3), "version"),
+    (lambda d: d.update(version=2, rest="sways"), "rest"),
     (lambda d: d.pop("base_frequency_rad_s"), "base_frequency_rad_s"),
     (lambda d: d.update(base_frequency_rad_s=-1), "base_frequency_rad_s"),
     (lambda d: d.update(joints=["a", "a"]), "joints"),

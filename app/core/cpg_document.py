@@ -154,10 +154,6 @@ class CpgDocument:
         self._on_show = self.run.commanded
         return Frame(self.run.cursor_s(self.motion), self.run.commanded.copy())
 
-    @property
-    def playing(self) -> bool:
-        return self.run.running
-
     # -- touches, read by the fixed protocol ---------------------------------------------------------
 
     def refuse_pattern(self) -> str | None:

@@ -78,9 +78,12 @@ class CpgRun:
         self._last_s = None
 
     def advance(self, motion: CpgMotion, now_s: float) -> bool:
-        """Step the network to wall-clock ``now_s`` (motion time runs ``motion.speed`` times faster);
-        False when it is not running or no time passed."""
+        """Step the network to ``now_s`` of the motion clock (motion time runs ``motion.speed`` times
+        faster); False when it is not running or no time passed.  A clock that went back (a
+        simulation reset to 0) is followed from where it is now."""
         if self._last_s is None or now_s <= self._last_s:
+            if self._last_s is not None and now_s < self._last_s:
+                self._last_s = float(now_s)
             return False
         dt = min(now_s - self._last_s, MAX_CATCH_UP_S) * motion.speed
         self._last_s = float(now_s)

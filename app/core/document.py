@@ -60,8 +60,8 @@ class Document(Protocol):
     would_collide: frozenset[int]  # parts the posture it commands would have made collide (drawn red)
 
     @property
-    def revision(self) -> int:
-        """Changes whenever the motion changes (in place, or replaced)."""
+    def revision(self) -> object:
+        """Changes whenever the motion changes (in place, or replaced); compared, never read."""
         ...
 
     @property

@@ -23,8 +23,9 @@ __all__ = ["CPG_SUFFIX", "document_of", "new_cpg_motion", "parse_document", "sam
 
 def new_cpg_motion(robot: RobotModel) -> CpgMotion:
     """The resting CPG of ``robot`` (thesis 5.2: no amplitude, multiple 1, phase 0), its offsets
-    at the robot's default posture so that it stands still until touched."""
-    motion = CpgMotion.resting(robot.joint_names, robot=robot.name, name="untitled")
+    at the robot's default posture and its oscillators with no amplitude holding them, so that it
+    stands still until touched."""
+    motion = CpgMotion.resting(robot.joint_names, robot=robot.name, name="untitled", rest="holds")
     oscillators = tuple(dataclasses.replace(o, offset=float(angle))
                         for o, angle in zip(motion.oscillators, robot.default_posture, strict=True))
     return dataclasses.replace(motion, oscillators=oscillators)

@@ -133,6 +133,7 @@ class Editor:
         self.history.changed.connect(self._on_history_changed)
         self.edited.connect(self._show_edited)
         self.robot_session.run_recorded.connect(self._on_run_recorded)
+        self.robot_session.stopped.connect(self._on_robot_stopped)
 
     # -- the document ------------------------------------------------------------------------
 
@@ -240,13 +241,19 @@ class Editor:
             self.pause()
         self.state.document.rewind()
         self.teaching.forget_touch()
+        self.state.discard_touch()  # a press begun on the old document is not a touch of the new one
         self._documents += 1
+        self.state.set_recording(None)  # first: the new document's posture is committed to the robot
         self.state.replace_motion(motion, path)
-        self.state.set_recording(None)
         self.run_unsaved = False
         self.history.clear()
         self.edited.emit("Open" if cause == "open" else "New", cause)
         self.path_changed.emit()
+
+    def _on_robot_stopped(self, reason: str) -> None:
+        """An emergency stop or the watchdog stopped the robot: playback pauses with it (Resume
+        does not set the motion going again by itself)."""
+        self.pause()
 
     def _on_run_recorded(self) -> None:
         """A new recorded run is work: written beside the motion at once, or unsaved until it is."""
@@ -304,6 +311,7 @@ class Editor:
         back to the motion (the run stays, Robot → Show the recorded run shows it again)."""
         if self.state.show_recording:
             self.state.set_recording(self.state.recording, show=False)
+            self.state.commit()  # the robot takes the edited posture (not followed while the run was on show)
             self.message.emit("The recorded run is of the motion before this change: showing the motion")
 
     def _snapshot(self) -> Snapshot:
@@ -496,7 +504,7 @@ class Editor:
         self.message.emit("Touch discarded")
 
     def apply_touch(self, pattern: TouchPattern, context: np.ndarray | None = None) -> np.ndarray | None:
-        """Interpret a completed touch and apply it through the touch target (one undo step).
+        """Interpret a completed touch and apply it at the cursor (one undo step).
         ``context`` replaces the one built from what is shown (a replayed session's)."""
         if self.teaching.active or not self.state.touch_allowed or not self.state.document.learned_touches:
             return None  # a document that reads its own touches (a CPG) is told each press and release
@@ -660,6 +668,10 @@ class Editor:
 
     def remember(self) -> Example | None:
         """RecPoint: what is on show is what the last touch should have done."""
+        if not self.state.document.learned_touches:
+            self.message.emit(f"A {self.state.document.label} motion reads its touches by a fixed protocol: "
+                              "there is no meaning to remember")
+            return None
         if not self.teaching.active and not self.teaching.can_teach():
             self.message.emit("Nothing to remember: touch the robot first")
             return None
@@ -770,6 +782,8 @@ class Editor:
         clock, clock_s = self.robot_session.motion_clock(now_s)
         if self.player.playing:
             document = self.state.document
+            if clock != self.player.clock:  # a simulation connected or gone: go on from here on the new clock
+                document.play(clock_s, self.state.displayed_posture())
             t = self.player.tick(clock_s, document.motion, clock)
             self.state.show_frame(document.frame(t, clock_s))
             if not self.player.playing:  # a motion that does not loop came to its end

@@ -36,14 +36,15 @@ class KeyframeDocument:
     def __init__(self, robot: RobotModel, motion: KeyframeMotion, collisions: SelfCollision | None = None):
         self.robot = robot
         self.motion = motion
+        self._replacements = 0
 
     @staticmethod
     def holds(motion: Any) -> bool:
         return isinstance(motion, KeyframeMotion)
 
     @property
-    def revision(self) -> int:
-        return self.motion.revision
+    def revision(self) -> tuple[int, int]:
+        return (self._replacements, self.motion.revision)
 
     @property
     def duration_s(self) -> float:
@@ -128,7 +129,11 @@ class KeyframeDocument:
             KeyframeMotion(y.joint_names, [y.keyframes[k] for k in changed], y.rest_posture), atol=0.0)
 
     def replace(self, motion: KeyframeMotion) -> None:
-        self.motion = motion
+        if not isinstance(motion, KeyframeMotion):
+            raise ValueError(f"a keyframe document holds keyframe motions, found {type(motion).__name__}")
+        if motion is not self.motion:
+            self.motion = motion
+            self._replacements += 1
 
     # -- touches and playing -------------------------------------------------------------------
 

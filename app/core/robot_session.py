@@ -139,6 +139,7 @@ class RobotSession:
         self.playing = False
         self._recording: Recording | None = None
         self._dragging = False
+        self._committed: np.ndarray | None = None  # the last posture the editor committed
         self._cycle, self._last_t = 0, 0.0
         self._error_count = 0
         self._told_collision: frozenset[int] = frozenset()  # parts last said to stop the robot short
@@ -253,7 +254,7 @@ class RobotSession:
         self._error_count = backend.problems
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
         self.state.set_recording(None)
-        self._send(self.state.displayed_posture(), FOLLOW_S)  # a soft start to the pose on show
+        self._send(self.held_posture(), FOLLOW_S)  # a soft start to the pose the editor holds
         self.connection_changed.emit(backend.name)
 
     def disconnect(self) -> None:
@@ -295,7 +296,7 @@ class RobotSession:
         if self.safety is not None:
             self.safety.resume()
             self.safety.set_power(self.requested_power)  # torque the stop kept off comes back
-            self._send(self.state.displayed_posture(), FOLLOW_S)
+            self._send(self.held_posture(), FOLLOW_S)
 
     def mark_hand_moves(self) -> None:
         """Start noting which joints get powered off (to be moved by hand): the pedal went down."""
@@ -365,10 +366,10 @@ class RobotSession:
         self.playing = playing
 
     def reset_simulation(self) -> bool:
-        """Put the simulated robot back on its feet at the posture on show."""
+        """Put the simulated robot back on its feet at the posture the editor holds."""
         if not self.can("physics"):
             return False
-        self.backend.reset(self.state.displayed_posture())
+        self.backend.reset(self.held_posture())
         self.safety.resume()
         return True
 
@@ -553,9 +554,17 @@ class RobotSession:
             self.message.emit(f"Not sent to the robot: {exc}")
             return False
 
+    def held_posture(self) -> np.ndarray:
+        """What the robot is to hold now: the playing posture while a motion plays, else the last
+        posture the editor committed (not a touch's animation or a scrub, which are only drawn)."""
+        if self.playing or self._committed is None:
+            return self.state.playing_posture()
+        return self._committed.copy()
+
     def _on_posture_committed(self, posture: np.ndarray) -> None:
         """Not playing: the robot takes the posture the editor commits (unless a limb is moved by
         hand, or the simulated robot is being pushed)."""
+        self._committed = np.array(posture, float)
         if (self.safety is None or self.playing or self.reactive is not None or self._dragging
                 or self.state.show_recording):
             return

@@ -423,7 +423,10 @@ class Replayer:
             if change is None or not np.allclose(change, expected, atol=1e-5):
                 self.result.mismatches.append(f"{where}: the touch was interpreted differently")
         elif kind == "cpg_touch":
-            editor.replay_document_touch(*_cpg_touch(self.robot, event, path, where))
+            try:
+                editor.replay_document_touch(*_cpg_touch(self.robot, event, path, where))
+            except ValueError as exc:  # e.g. a CPG touch logged while the document is a keyframe motion
+                raise InputError(path, where, str(exc)) from None
             self.result.touches += 1
             if not same_motion(editor.motion, _motion(self.robot, event["motion"], path, f"{where}: motion")):
                 self.result.mismatches.append(f"{where}: the CPG touch changed the motion differently")

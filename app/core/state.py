@@ -105,6 +105,8 @@ class EditorState:
         show, else the connected robot as it really is, else the posture at the cursor standing."""
         if self.show_recording and self.recording is not None and len(self.recording):
             posture, base, _, velocity = self.recording.sample(self.cursor_s)
+            if not np.any(base[3:]):  # a run that measured no base pose (a real robot): standing
+                return self.robot.grounded_qpos(posture), None
             return self.robot.qpos_with_base(posture, base), velocity
         if self.live is not None and self.live.base_qpos is not None:
             return self.robot.qpos_with_base(self.live.posture, self.live.base_qpos), self.live.com_velocity
@@ -164,10 +166,16 @@ class EditorState:
 
     def preview_joint(self, joint: int, angle_rad: float) -> None:
         """A slider being dragged: shown, and the robot follows (the user poses it)."""
-        posture = self.displayed_posture()
+        posture = self._edit_base()
         posture[joint] = angle_rad
         self.set_preview(posture)
         self.commit()
+
+    def _edit_base(self) -> np.ndarray:
+        """What an edit of some joints keeps of the others: the preview being dragged, else the
+        document's own posture at the cursor (not a paused network's output, stopped short of a
+        collision or not yet settled)."""
+        return self.preview.copy() if self.preview is not None else self.document.posture_at(self.cursor_s)
 
     # -- document ----------------------------------------------------------------------------
 
@@ -229,7 +237,7 @@ class EditorState:
             self.set_preview(None)
             self.commit()
             return None
-        posture = self.displayed_posture()
+        posture = self._edit_base()
         posture[joint] = angle_rad
         return self.set_posture_at_cursor(posture)
 
@@ -237,8 +245,11 @@ class EditorState:
         """One joint set at each (time, angle) of ``frames`` (keyframes made where none), as one
         change: the robot is told the result, not each frame on the way."""
         keyframes = self.document.keyframes()
+        lower, upper = self.robot.lower_rad[joint], self.robot.upper_rad[joint]
         for t, angle in frames:
             posture = keyframes.posture_at(t)
+            if abs(posture[joint] - min(max(angle, lower), upper)) < 1e-9:
+                continue  # already there: no keyframe is made for it
             posture[joint] = angle
             keyframes.set_posture(t, posture)
         self._edited()

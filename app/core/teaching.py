@@ -99,7 +99,7 @@ class Teaching:
     """The user's meanings for the editor's robot, and provision mode."""
 
     def __init__(self, state: EditorState, store: MeaningStore, user: str = DEFAULT_USER,
-                 method: str = DEFAULT_METHOD, apply_posture: Callable[[np.ndarray], None] | None = None,
+                 method: str = DEFAULT_METHOD,
                  load: bool = True):
         if method not in METHODS:
             raise ValueError(f"interpreter method {method!r}: expected one of {', '.join(METHODS)}")
@@ -125,7 +125,7 @@ class Teaching:
         self.counts_changed = Event()
         self.taught = Event()
         self.message = Event()
-        self._apply_posture = apply_posture or (lambda posture: state.set_posture_at_cursor(posture))
+        self._apply_posture = state.set_posture_at_cursor
         self._options = robot_options(state.robot)
         self._built = InterpreterCache()  # built interpreters, so a switch back costs a look-up
         self.interpreter = self.make_interpreter(method)
@@ -287,6 +287,7 @@ class Teaching:
         self.last = None
         self.offer, self.offer_index = None, -1
         self.state.touch_allowed = True
+        self.state.last_touch = None
 
     def can_teach(self) -> bool:
         return self.last is not None and not self.loading

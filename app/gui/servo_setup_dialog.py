@@ -12,7 +12,16 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import QObject, Signal
-from PySide6.QtWidgets import QDialog, QGridLayout, QLabel, QLineEdit, QListWidget, QPushButton, QVBoxLayout
+from PySide6.QtWidgets import (
+    QDialog,
+    QGridLayout,
+    QLabel,
+    QLineEdit,
+    QListWidget,
+    QMessageBox,
+    QPushButton,
+    QVBoxLayout,
+)
 
 from app.core.backends import bus_spec, open_bus
 from robot.backend import BackendError
@@ -31,7 +40,7 @@ class _Worker(QObject):
             try:
                 self.finished.emit(step, work(), None)
             except (SerialError, ValueError, KeyError) as exc:
-                self.finished.emit(step, None, f"{type(exc).__name__}: {exc}")
+                self.finished.emit(step, None, str(exc) or type(exc).__name__)
 
         threading.Thread(target=target, name=f"servo setup: {step}", daemon=True).start()
 
@@ -77,10 +86,12 @@ class ServoSetupDialog(QDialog):
             button.clicked.connect(slot)
             column.addWidget(button)
             self.buttons[name] = button
-        self.status = QLabel("Disconnect the robot first: the assistant opens the port itself.")
+        self.status = QLabel("Type the bus (protocol:port@baud) and scan it. The assistant opens the port "
+                             "itself: a robot connected on that port is disconnected first (Robot → Disconnect).")
         self.status.setWordWrap(True)
         column.addWidget(self.status)
         self._turned: dict[str, int] = {}
+        self._saved = True  # nothing found or set up yet that Write would keep
 
     # -- slots: each starts a step ------------------------------------------------------------
 
@@ -136,6 +147,9 @@ class ServoSetupDialog(QDialog):
     # -- the work, off the GUI thread ------------------------------------------------------------
 
     def _scan(self, text: str):
+        if not text.strip():
+            raise ValueError("type the bus first, e.g. feetech:/dev/ttyUSB0@1000000 "
+                             "(dynamixel, feetech or hiwonder)")
         try:
             spec = bus_spec(text)
         except BackendError as exc:
@@ -154,9 +168,55 @@ class ServoSetupDialog(QDialog):
         if error is not None:
             self.status.setText(f"{step} failed: {error}")
         else:
-            self.status.setText(f"{step}: done")
+            self.status.setText(self._told(step, result))
+            self._saved = step == "save" or (self._saved and step in ("scan", "wiggle", "probe"))
             self._show_servos()
         self.step_done.emit(step)
+
+    def _told(self, step: str, result) -> str:
+        """What a finished step found or did, and what comes next."""
+        setup = self.setup
+        assigned = len(setup.joint_of) if setup is not None else 0
+        if step == "scan":
+            if not setup.found:
+                return "No servo answered: check the cable, the servos' power, the protocol and the baud rate."
+            ids = ", ".join(str(s.servo_id) for s in setup.found[:12]) + (" …" if len(setup.found) > 12 else "")
+            return (f"Found {len(setup.found)} servos (ids {ids}). Select one and wiggle it to tell which "
+                    "joint it drives.")
+        if step == "wiggle":
+            return (f"Servo {self._selected_servo()} wiggled: select the joint that moved, then "
+                    "“…it moved the selected joint”.")
+        if step == "assign":
+            return (f"Servo {self._selected_servo()} drives {self._selected_joint()} ({assigned} of "
+                    f"{self.robot.n_joints} joints have a servo).")
+        if step == "release":
+            return (f"{assigned} servos are limp: pose the robot in its default posture by hand, then read "
+                    "the zeros.")
+        if step == "capture":
+            return f"Zeros read for {len(result)} joints. Now check each joint's direction (step 4)."
+        if step == "probe":
+            return f"{self._selected_joint()} turned a little: which way, against its slider's + ?"
+        if step == "direction":
+            joint = self._selected_joint()
+            way = "reversed" if setup.directions.get(joint, 1) < 0 else "as the model"
+            return f"{joint} turns {way}."
+        if step == "limits":
+            return f"The model's joint ranges are written into {len(result)} servos."
+        if step == "save":
+            return f"Wrote {self.toml} ({len(result)} joints): connect the robot to use it."
+        return f"{step}: done"
+
+    def reject(self) -> None:
+        """Esc or Close: work not written to robot.toml is asked about before it is dropped."""
+        if not self._saved and self.setup is not None and self.setup.joint_of:
+            answer = QMessageBox.question(
+                self, "Set up servos", f"{len(self.setup.joint_of)} servos are set up but not written to "
+                f"{self.toml.name}. Close and drop them?",
+                QMessageBox.StandardButton.Discard | QMessageBox.StandardButton.Cancel,
+                QMessageBox.StandardButton.Cancel)
+            if answer != QMessageBox.StandardButton.Discard:
+                return
+        super().reject()
 
     def _show_servos(self) -> None:
         if self.setup is None:

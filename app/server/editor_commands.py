@@ -6,8 +6,9 @@ the window, or through the window's own editor (Robot → Serve).  Qt-free.
 What the editor says while a command runs (``Editor.message``) becomes the reply's text.  What
 may take long stays off the editor's thread: motion files are read and written by the server's
 MotionFiles (a child process; only the document's swap or its saved mark is done on the editor's
-thread), a user's meanings are loaded and a backend is opened on a worker thread.  The keyframe
-edits (SET, POSTURE with angles, KEY) answer ``E`` on a CPG document, which has no keyframes.
+thread), a user's meanings are loaded and a backend is opened on a worker thread.  SET and
+POSTURE with angles edit the posture at the cursor of either kind of document (a CPG's offsets
+move to it); KEY answers ``E`` on a CPG document, which has no keyframes.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from robot.cpg import (
     MAX_BASE_FREQUENCY,
     MAX_MULTIPLE,
     MAX_SPEED,
+    RESTS,
     STARTS,
     CpgMotion,
     Oscillator,
@@ -24,7 +25,7 @@ from robot.formats.atomic import write_atomic
 from robot.formats.file_fields import checked_number, checked_text, json_document, match_joints, read_text, shown
 
 FORMAT_NAME = "touchmotion-cpg"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2 added "rest"; a motion whose rest is the thesis's is written as version 1
 SUFFIX = ".cpg.json"
 FIELDS = ("offset_rad", "amplitude", "phase_rad", "multiple")
 
@@ -63,6 +64,9 @@ def _from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> CpgMotion:
     start = doc.get("start", "standing")
     if start not in STARTS:
         raise MotionFileError(path, "start", f"expected one of {', '.join(STARTS)}, found {shown(start)}")
+    rest = doc.get("rest", "follows") if version >= 2 else "follows"
+    if rest not in RESTS:
+        raise MotionFileError(path, "rest", f"expected one of {', '.join(RESTS)}, found {shown(rest)}")
     table = doc.get("oscillators", {})
     if not isinstance(table, dict):
         raise MotionFileError(path, "oscillators", "expected an object {joint: {offset_rad, amplitude, "
@@ -74,7 +78,7 @@ def _from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> CpgMotion:
     return CpgMotion(tuple(order), oscillators, base, speed,
                      checked_text(doc.get("robot") or "", path, "robot", "a robot name"),
                      checked_text(doc.get("name") or path.name.removesuffix(".cpg.json"), path, "name",
-                                  "a motion name"), start)
+                                  "a motion name"), start, rest)
 
 
 def _oscillator(entry: Any, path: Path, where: str) -> Oscillator:
@@ -102,15 +106,17 @@ def cpg_document(motion: CpgMotion, digits: int | None = 6) -> dict:
     def r(value: float) -> float:
         return float(value) if digits is None else round(float(value), digits)
 
+    holds = motion.rest != "follows"
     return {
         "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
+        "version": FORMAT_VERSION if holds else 1,  # a thesis network reads in every version
         "robot": motion.robot,
         "name": motion.name,
         "joints": list(motion.joint_names),
         "base_frequency_rad_s": r(motion.base_frequency),
         "speed": motion.speed,
         **({"start": motion.start} if motion.start != "standing" else {}),
+        **({"rest": motion.rest} if holds else {}),
         "oscillators": {
             name: {"offset_rad": r(o.offset), "amplitude": r(o.amplitude), "phase_rad": r(o.phase),
                    "multiple": o.multiple}
