@@ -7,7 +7,12 @@ simulated robot, a part moved by a powered-off joint is dragged instead of touch
 pulls it toward the mouse with a spring (``push`` / ``release`` handlers), like moving a limb of
 the real robot by hand.
 Camera presets come from the View menu (keys 0-5).
-Renders on demand: only when the posture, the touch or the camera changes.
+Renders on demand: only when the posture, the touch or the camera changes.  A frame is drawn on the
+view's own drawing thread (``FrameDrawer``: MuJoCo's renderer, software GL here, takes tens of
+milliseconds a frame), from what the GUI thread took for it (``FrameRequest``), so an Esc waits
+for no frame; the view paints the last frame drawn meanwhile, and one frame is drawn at a time
+(changes made while it is drawn go into the next).  The camera, picking and projecting stay with
+``renderer`` on the GUI thread; the drawing thread has its own renderer and GL context.
 
 Signals:
     camera_changed()   the camera moved (the window remembers it)
@@ -15,8 +20,13 @@ Signals:
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import time
+import weakref
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 from PySide6.QtCore import QEvent, QPointF, Qt, QTimer, Signal
@@ -37,8 +47,86 @@ SPRING_N_PER_M = 60.0
 MAX_PULL_N = 10.0
 
 
+def legend_image(pixel_ratio: float) -> QImage:
+    """The legend's panel: a swatch and a name per colour."""
+    height = LEGEND_ROW_PX * len(LEGEND) + 3
+    image = QImage(round(LEGEND_WIDTH_PX * pixel_ratio), round(height * pixel_ratio),
+                   QImage.Format.Format_ARGB32_Premultiplied)
+    image.setDevicePixelRatio(pixel_ratio)
+    image.fill(QColor(*LEGEND_BACKGROUND))
+    painter = QPainter(image)
+    painter.setPen(QColor(40, 40, 40))
+    for k, (rgb, text) in enumerate(LEGEND):
+        top = 1 + k * LEGEND_ROW_PX
+        painter.fillRect(4, top + 3, 10, 10, QColor(*rgb))
+        painter.drawText(20, top + 12, text)
+    painter.end()
+    return image
+
+
+class FrameRequest(NamedTuple):
+    """What one frame shows, taken on the GUI thread: the drawing thread reads nothing else."""
+
+    serial: int  # frames are shown in the order asked for: an older one arriving late is dropped
+    width_px: int
+    height_px: int
+    pixel_ratio: float
+    camera: dict  # RobotRenderer.camera_state()
+    qpos: np.ndarray
+    overlays: Overlays
+    fast: bool
+
+
+class Frame(NamedTuple):
+    request: FrameRequest
+    rgb: np.ndarray
+    image: QImage
+    seconds: float  # drawing it took
+
+
+class FrameDrawer:
+    """Draws frames on one thread of its own, with a renderer made and used on that thread only
+    (a GL context is current on one thread), for a model copy of its own (making a renderer sets
+    the model's offscreen size for a moment, which the GUI thread's picking renderer also does)."""
+
+    def __init__(self, robot):
+        self._robot = robot
+        self._model = copy.copy(robot.mj_model)
+        self._renderer: RobotRenderer | None = None
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="robot-view")
+
+    def submit(self, request: FrameRequest) -> Future:
+        """Draw ``request`` after the frames asked for before it; the future's result is a Frame."""
+        return self._pool.submit(self._draw, request)
+
+    def _draw(self, request: FrameRequest) -> Frame:
+        start = time.perf_counter()
+        if self._renderer is None:
+            self._renderer = RobotRenderer(self._robot, request.width_px, request.height_px, mj_model=self._model)
+        renderer = self._renderer
+        renderer.resize(request.width_px, request.height_px)
+        renderer.set_camera_state(request.camera)
+        rgb = renderer.render(request.qpos, request.overlays, fast=request.fast)
+        height, width, _ = rgb.shape
+        image = QImage(rgb.data, width, height, 3 * width, QImage.Format.Format_RGB888)
+        image = image.convertToFormat(QImage.Format.Format_RGB32)  # painted without a conversion, and a copy
+        image.setDevicePixelRatio(request.pixel_ratio)
+        return Frame(request, rgb, image, time.perf_counter() - start)
+
+    def close(self) -> None:
+        """Free the renderer on its thread once the frames asked for are drawn; the thread ends."""
+        self._pool.submit(self._close_renderer)
+        self._pool.shutdown(wait=False)
+
+    def _close_renderer(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
 class RobotView(QWidget):
     camera_changed = Signal()
+    _frame_drawn = Signal(object)  # the Future of a frame: from the drawing thread
 
     def __init__(self, state: Shown, robot: Pushing, clock: Callable[[], float] = time.monotonic, parent=None):
         super().__init__(parent)
@@ -54,7 +142,14 @@ class RobotView(QWidget):
         self.red_parts: frozenset[int] = frozenset()
         self.collisions = robot.collisions  # parts that would collide turn red
         self._image: QImage | None = None
+        self._legend: QImage | None = None
         self._dirty = True
+        self._frames = FrameDrawer(state.robot)
+        weakref.finalize(self, self._frames.close).atexit = False  # at exit the drawing thread is ended for us
+        self._serial = 0  # of the last frame asked for
+        self._shown_serial = -1  # of the frame on show
+        self._drawing: Future | None = None  # the frame being drawn for painting, if any
+        self._frame_drawn.connect(self._on_frame_drawn, Qt.ConnectionType.QueuedConnection)
         self._drag_origin: QPointF | None = None
         self._drag_mode: str | None = None
         self._mouse_sensor: int | None = None
@@ -80,21 +175,20 @@ class RobotView(QWidget):
 
     def schedule_redraw(self) -> None:
         self._dirty = True
+        self._fine = False  # the picture is not final: fast frames, then a multisampled one once still
         self._refine.start()
         self.update()
 
     def _draw_fine(self) -> None:
-        if not self._fine:
-            self.render_frame()
+        if not self._fine:  # still since the last change: the multisampled frame
+            self._dirty = True
             self.update()
 
     def qpos(self) -> np.ndarray:
         return self.state.display()[0]
 
-    def render_frame(self, fast: bool = False) -> np.ndarray:
-        """Render the current state now; returns the RGB frame (also kept for painting).  ``fast``:
-        without multisampling (the frames drawn while something changes)."""
-        start = time.perf_counter()
+    def _take_request(self, fast: bool) -> FrameRequest:
+        """What the next frame shows, as things are now (the camera following a live robot)."""
         ratio = self.devicePixelRatioF()
         self.renderer.resize(int(self.width() * ratio), int(self.height() * ratio))
         qpos, velocity = self.state.display()
@@ -113,35 +207,63 @@ class RobotView(QWidget):
             red_parts=self.red_parts,
             highlight_part=self._hover_part,
         )
-        frame = self.renderer.render(qpos, overlays, fast=fast)
-        self._fine = not fast
-        height, width, _ = frame.shape
-        self._image = QImage(frame.data, width, height, 3 * width, QImage.Format.Format_RGB888).copy()
-        self._image.setDevicePixelRatio(ratio)
+        self._serial += 1
         self._dirty = False
-        self.last_frame_s = time.perf_counter() - start
-        return frame
+        return FrameRequest(self._serial, self.renderer.width, self.renderer.height, ratio,
+                            self.renderer.camera_state(), np.array(qpos, dtype=float), overlays, fast)
+
+    def render_frame(self, fast: bool = False) -> np.ndarray:
+        """Render the current state now, waiting for it; returns the RGB frame (also kept for
+        painting).  ``fast``: without multisampling (the frames drawn while something changes)."""
+        frame = self._frames.submit(self._take_request(fast)).result()
+        self._show(frame)
+        return frame.rgb
+
+    def _show(self, frame: Frame) -> None:
+        if frame.request.serial <= self._shown_serial:  # a later one is on show already
+            return
+        self._shown_serial = frame.request.serial
+        self._image = frame.image
+        self._fine = not frame.request.fast and not self._dirty
+        self.last_frame_s = frame.seconds
+
+    def _draw_later(self) -> None:
+        """Ask the drawing thread for the frame now due; it is painted when it comes."""
+        self._drawing = self._frames.submit(self._take_request(fast=self._refine.isActive()))
+        self._drawing.add_done_callback(self._deliver)
+
+    def _deliver(self, future: Future) -> None:
+        """(on the drawing thread) Hand the frame to the GUI thread."""
+        with contextlib.suppress(RuntimeError):  # the view was deleted meanwhile: nobody to show it to
+            self._frame_drawn.emit(future)
+
+    def _on_frame_drawn(self, future: Future) -> None:
+        if future is self._drawing:
+            self._drawing = None
+        self._show(future.result())
+        self.update()  # paints it, and asks for the next frame if things changed meanwhile
 
     def paintEvent(self, event) -> None:
-        if self._dirty or self._image is None:
-            self.render_frame(fast=self._refine.isActive())
+        if self._image is None:
+            self.render_frame(fast=self._refine.isActive())  # the first frame: nothing to paint before it
+        elif self._dirty and self._drawing is None:
+            self._draw_later()
         painter = QPainter(self)
         painter.drawImage(0, 0, self._image)
         self._draw_legend(painter)
         painter.end()
 
     def _draw_legend(self, painter: QPainter) -> None:
-        """What the colours mean, in the view's lower left corner, on a light panel."""
-        x, y = 8, self.height() - 8 - LEGEND_ROW_PX * len(LEGEND)
-        painter.fillRect(x - 4, y - 1, LEGEND_WIDTH_PX, LEGEND_ROW_PX * len(LEGEND) + 3, QColor(*LEGEND_BACKGROUND))
-        painter.setPen(QColor(40, 40, 40))
-        for k, (rgb, text) in enumerate(LEGEND):
-            top = y + k * LEGEND_ROW_PX
-            painter.fillRect(x, top + 3, 10, 10, QColor(*rgb))
-            painter.drawText(x + 16, top + 12, text)
+        """What the colours mean, in the view's lower left corner, on a light panel (drawn once
+        for the screen's pixel ratio: laying out its text costs milliseconds every frame)."""
+        ratio = self.devicePixelRatioF()
+        if self._legend is None or self._legend.devicePixelRatio() != ratio:
+            self._legend = legend_image(ratio)
+        painter.drawImage(4, self.height() - 9 - LEGEND_ROW_PX * len(LEGEND), self._legend)
 
     def resizeEvent(self, event) -> None:
         self._dirty = True
+        self._fine = False
         self._refine.start()
         super().resizeEvent(event)
 
