@@ -20,6 +20,7 @@ from app.core.editor import SaveCopy
 from app.gui.worker_job import WorkerJob
 from app.server.files import MotionFiles
 from robot.formats.atomic import write_atomic
+from robot.motion import KeyframeMotion
 
 
 class FileJob(WorkerJob):
@@ -121,9 +122,12 @@ def remove_files(*paths: Path) -> None:
 
 
 def read_motion(files: MotionFiles, path: Path, robot) -> tuple[object, str]:
-    """(the motion in ``path`` for ``robot``, the path resolved); a ValueError naming the file when
-    it cannot be read, is too large or is not a motion for the robot."""
-    return files.load_now(path, robot), str(path.resolve())
+    """(the motion in ``path`` for ``robot``, ready to be shown, the path resolved); a ValueError
+    naming the file when it cannot be read, is too large or is not a motion for the robot."""
+    motion = files.load_now(path, robot)
+    if isinstance(motion, KeyframeMotion):  # its sampling table is built here, at its first sample: for
+        motion.sample(0.0)  # 20k keyframes that is tens of milliseconds the GUI thread would spend
+    return motion, str(path.resolve())
 
 
 def read_autosave(files: MotionFiles, path: Path, robot) -> tuple[object, Path | None]:
