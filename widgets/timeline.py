@@ -7,8 +7,10 @@ fall on the same pixel column share one line (the first of them), so a motion of
 draws at most one line per column.  The joint curves are clipped to the view and downsampled to its
 width (pyqtgraph's clipToView and autoDownsample, the peak method, so the extremes stay visible); a
 motion of more than CURVE_KEYFRAMES_MAX keyframes is sampled across the view only, a few samples
-per pixel (again after a zoom or pan).  Where keyframes are closer than a few pixels, the lines are
-plain and the curves thin (dashes and thick zigzags cost time per pixel, and would not show).
+per pixel (again after a zoom or pan), and in steps, one per pass of the event loop (its joints to
+show picked so too), so the GUI thread is never held long by it (widgets/timeline_times.py).
+Where keyframes are closer than a few pixels, the lines are plain and the curves thin (dashes and
+thick zigzags cost time per pixel, and would not show).
 Hovering near a keyframe puts a grip on it (the nearest keyframe, lines merged or not): dragging
 the grip retimes that keyframe (one undo step in the editor core), clicking it jumps the cursor
 there.  Keyframe labels are shown while they do not overlap at the current zoom.  The curves follow
@@ -21,6 +23,8 @@ A CPG document has no keyframes: the timeline shows one period of its joints' ou
 
 from __future__ import annotations
 
+from collections.abc import Generator
+
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
@@ -28,7 +32,17 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from widgets.cpg_timeline import CpgPeriodView
 from widgets.models import KeyframeEdits, Shown
-from widgets.timeline_times import CURVE_KEYFRAMES_MAX, curve_times, first_per_column, in_view, nearest
+from widgets.timeline_times import (
+    CURVE_KEYFRAMES_MAX,
+    KEYFRAMES_PER_STEP,
+    curve_times,
+    first_per_column,
+    in_view,
+    joint_spread,
+    nearest,
+    run,
+    sampled,
+)
 
 SNAP_PX = 6
 CURVE_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"]
@@ -88,6 +102,18 @@ class Timeline(QWidget):
         self._resample_due.setSingleShot(True)
         self._resample_due.setInterval(0)
         self._resample_due.timeout.connect(self._on_resample_due)
+        self._pick_joints = False  # a long motion just opened: the joints to show are picked in steps
+        self._steps: Generator[None, None, None] | None = None  # the curves being made, a step at a time
+        self._steps_refit = False  # and whether the angle axis is fitted to them once made
+        self._step_due = QTimer(self)
+        self._step_due.setSingleShot(True)
+        self._step_due.setInterval(0)
+        self._step_due.timeout.connect(self._on_step_due)
+        self._letting_go: list[list] = []  # keyframes of motions shown before, freed a step at a time
+        self._let_go_due = QTimer(self)
+        self._let_go_due.setSingleShot(True)
+        self._let_go_due.setInterval(0)
+        self._let_go_due.timeout.connect(self._on_let_go_due)
         self.legend = QLabel()  # beside the plot, never over a curve
         self.legend.setObjectName("timeline_legend")
         self.legend.setContentsMargins(6, 0, 0, 0)
@@ -131,15 +157,36 @@ class Timeline(QWidget):
         if self.period_view.curves:  # a period was on show
             self.period_view.hide()
             self._motion = None
-        if motion is not self._motion:  # a new document: fit it and pick its curves
+        if motion is not self._motion:  # a new document: fit it and pick its curves (a long one's in steps)
+            self._let_go(self._motion)
             self._motion = motion
-            self.curve_joints = self.most_moving_joints()
+            self._pick_joints = len(motion.keyframes) > CURVE_KEYFRAMES_MAX
+            if not self._pick_joints:
+                self.curve_joints = self.most_moving_joints()
             self.fit()
+        self._steps = None  # of the motion as it was: made again once the changes are in
         self._times = motion.times.copy()
         self._draw_lines()
         if self.grip_index is not None and not self.grip.moving:
             self._hide_grip()
         self._curves_due.start()
+
+    def _let_go(self, motion) -> None:
+        """Hold the keyframes of the motion shown before a moment longer, to be freed a step at a
+        time: when this was the last hold on a long motion, freeing its keyframes at once would
+        keep the GUI thread for tens of milliseconds."""
+        keys = getattr(motion, "keyframes", None)
+        if keys is not None and len(keys) > KEYFRAMES_PER_STEP:
+            self._letting_go.append(list(keys))
+            self._let_go_due.start()
+
+    def _on_let_go_due(self) -> None:
+        keys = self._letting_go[-1]
+        del keys[-KEYFRAMES_PER_STEP:]
+        if not keys:
+            self._letting_go.pop()
+        if self._letting_go:
+            self._let_go_due.start()
 
     def _keyframes(self) -> bool:
         return self.state.document.has_keyframes
@@ -148,8 +195,11 @@ class Timeline(QWidget):
         """A document with no keyframes (a CPG): its period's curves (fitted when the period changes)."""
         motion = document.motion
         refit = self._motion is None or getattr(self._motion, "period_s", None) != motion.period_s
+        if motion is not self._motion:
+            self._let_go(self._motion)
         self._motion = motion
         self._times = np.zeros(0)
+        self._steps = None
         self.lines.setData([], [])
         self._hide_grip()
         self.range.setVisible(False)
@@ -293,27 +343,62 @@ class Timeline(QWidget):
     def most_moving_joints(self, count: int = 3) -> list[int]:
         """The joints whose angle ranges over the motion's keyframes are largest."""
         keys = self.state.motion.keyframes
-        if len(keys) < 2:
+        return self._most_spread(run(joint_spread(keys)) if len(keys) >= 2 else None, count)
+
+    @staticmethod
+    def _most_spread(spread: np.ndarray | None, count: int = 3) -> list[int]:
+        if spread is None:
             return []
-        postures = np.array([k.posture for k in keys])
-        spread = postures.max(axis=0) - postures.min(axis=0)
         return [int(j) for j in np.argsort(-spread)[:count] if spread[j] > 1e-6]
 
     def show_curves(self, joints: list[int]) -> None:
         if not self._keyframes():
             return
-        if list(joints) != self.curve_joints:
+        if self._pick_joints or list(joints) != self.curve_joints:
+            self._pick_joints = False  # the joints asked for, not those being picked
             self.curve_joints = list(joints)
             self._curves_due.start()
 
     def _redraw_curves(self, refit: bool = True) -> None:
+        """The curves made again: at once for a short motion, a step per pass of the event loop
+        for a long one (a redraw asked for meanwhile starts again, fitting if either was to)."""
+        refit = refit or (self._steps is not None and self._steps_refit)
+        self._steps, self._steps_refit = self._curve_steps(refit), refit
+        if len(self._times) <= CURVE_KEYFRAMES_MAX:
+            steps, self._steps = self._steps, None
+            run(steps)
+        else:
+            self._on_step_due()
+
+    def _on_step_due(self) -> None:
+        if self._steps is None:
+            return
+        try:
+            next(self._steps)
+        except StopIteration:
+            self._steps = None
+        else:
+            self._step_due.start()
+
+    def _curve_steps(self, refit: bool) -> Generator[None, None, None]:
         motion = self.state.motion
+        if self._pick_joints:
+            keys = list(motion.keyframes)
+            spread = (yield from joint_spread(keys)) if len(keys) >= 2 else None
+            if self._pick_joints:  # not chosen meanwhile (show_curves)
+                self._pick_joints = False
+                self.curve_joints = self._most_spread(spread)
+            yield
+        joints = list(self.curve_joints)
         times = self.curve_times()
-        postures = motion.sample_many(times) if self.curve_joints else None
-        while len(self.curves) > len(self.curve_joints):
+        postures = (yield from sampled(motion, times)) if joints else None
+        self._draw_curves(joints, times, postures, refit)
+
+    def _draw_curves(self, joints: list[int], times: np.ndarray, postures: np.ndarray | None, refit: bool) -> None:
+        while len(self.curves) > len(joints):
             self.plot.removeItem(self.curves.pop())
         entries = []
-        for k, joint in enumerate(self.curve_joints):
+        for k, joint in enumerate(joints):
             colour = CURVE_COLOURS[k % len(CURVE_COLOURS)]
             if k == len(self.curves):
                 self.curves.append(self.plot.plot([], [], pen=self._curve_pen(k),
@@ -323,7 +408,7 @@ class Timeline(QWidget):
         hint = '<span style="color:#777">curves: drag a slider or touch to show the joints it moves</span>'
         self.legend.setText("&nbsp;&nbsp;".join(entries) if entries else hint)
         if refit:
-            self._fit_angles(None if postures is None else np.degrees(postures[:, self.curve_joints]))
+            self._fit_angles(None if postures is None else np.degrees(postures[:, joints]))
 
     def _fit_angles(self, degrees: np.ndarray | None) -> None:
         """A y range that shows the curves with room, never a degenerate one."""

@@ -1,4 +1,6 @@
-"""Which times the timeline draws, so that drawing costs pixels, not keyframes.  Qt-free.
+"""Which times the timeline draws, so that drawing costs pixels, not keyframes, and the work on a
+long motion done in steps (generators: each ``next`` is one step of a few milliseconds, the result
+is the generator's return value), so the GUI thread that runs them answers between steps.  Qt-free.
 
 Times are in seconds; ``times`` is a motion's keyframe times, sorted ascending (so a search is a
 bisection, and pixel columns come in order too).  A view is ``(x0_s, x1_s, width_px)``.
@@ -6,11 +8,15 @@ bisection, and pixel columns come in order too).  A view is ``(x0_s, x1_s, width
 
 from __future__ import annotations
 
+from collections.abc import Generator, Sequence
+
 import numpy as np
 
 CURVE_POINTS = 600  # samples of each curve between the keyframes (the keyframes are added)
 CURVE_KEYFRAMES_MAX = 2000  # motions with more keyframes are sampled across the view only, again on zoom/pan
 CURVE_VIEW_SAMPLES_PER_PX = 2  # the samples of such a motion's curves per pixel of the view
+SAMPLES_PER_STEP = 400  # curve samples of all joints taken in one step
+KEYFRAMES_PER_STEP = 2000  # keyframes whose angles are read in one step
 
 
 def in_view(times: np.ndarray, x0_s: float, x1_s: float) -> np.ndarray:
@@ -47,3 +53,33 @@ def nearest(times: np.ndarray, t_s: float) -> int:
     """The index of the keyframe time nearest ``t_s`` (``times`` not empty)."""
     right = int(np.searchsorted(times, t_s))
     return min((k for k in (right - 1, right) if 0 <= k < len(times)), key=lambda k: abs(times[k] - t_s))
+
+
+def sampled(motion, times: np.ndarray, per_step: int = SAMPLES_PER_STEP) -> Generator[None, None, np.ndarray]:
+    """The postures (len(times), n_joints) of ``motion`` at ``times``, ``per_step`` times a step."""
+    parts = [motion.sample_many(times[:per_step])]
+    for start in range(per_step, len(times), per_step):
+        yield
+        parts.append(motion.sample_many(times[start:start + per_step]))
+    return np.concatenate(parts)
+
+
+def joint_spread(keyframes: Sequence, per_step: int = KEYFRAMES_PER_STEP) -> Generator[None, None, np.ndarray]:
+    """Each joint's range, max less min, over the postures of ``keyframes`` (not empty), ``per_step``
+    keyframes a step."""
+    block = np.array([key.posture for key in keyframes[:per_step]])
+    low, high = block.min(axis=0), block.max(axis=0)
+    for start in range(per_step, len(keyframes), per_step):
+        yield
+        block = np.array([key.posture for key in keyframes[start:start + per_step]])
+        low, high = np.minimum(low, block.min(axis=0)), np.maximum(high, block.max(axis=0))
+    return high - low
+
+
+def run(steps: Generator):
+    """All of ``steps`` at once; its result."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
