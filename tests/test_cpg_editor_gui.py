@@ -139,8 +139,12 @@ def test_the_status_bar_names_the_open_document_s_player_and_the_pedal_keeps_tou
     window.editor.play()
     run_for(window, clock, 0.5)
     assert window.robust.label.text() == "Player: CPG"
+    assert not window.teaching_panel.teach.isEnabled()  # nothing to teach on a CPG
     window.editor.new()
-    assert window.robust.label.text() == "Player: keyframes"
+    assert window.robust.label.text() == "Player: keyframes" and window.teaching_panel.teach.isEnabled()
+    window.editor.press([window.state.robot.sensor_index["bodyBack"]], clock())
+    window.editor.discard_touch()  # Esc during a press: the strip no longer shows it under way
+    assert not window.touch_strip.text().startswith("Touch: bodyBack")
     window.editor.touch({"RarmFront": 0.6})
     window.editor.new_cpg()
     assert window.robust.label.text() == "Player: CPG"

@@ -95,9 +95,12 @@ def test_a_long_message_stays_and_every_message_is_in_the_log(window, qtbot):
     assert shown_ms(short_message("Robot disconnected")) > 0
     window.editor.message.emit("first message")
     window.editor.message.emit(long)
-    assert window.statusBar().currentMessage() == line and window.statusBar().toolTip() == long
+    shown = window.statusBar().currentMessage()
+    assert shown.endswith(MORE) and long.startswith(shown.removesuffix(MORE).removesuffix(" …"))
+    assert window.statusBar().toolTip() == long
+    assert window.messages._fits(shown)  # cut at a word to the room the permanent labels leave
     QApplication.sendEvent(window, QStatusTipEvent(""))  # a menu opened and passed over: it stays
-    assert window.statusBar().currentMessage() == line
+    assert window.statusBar().currentMessage() == shown
     window.actions["messages"].trigger()
     dialog = window.messages.dialog
     qtbot.waitExposed(dialog)

@@ -28,6 +28,7 @@ class TouchStrip(QLabel):
         self.setObjectName("touch_strip")
         self.setMinimumHeight(22)
         self._showing_cpg = False
+        self._last_result = ""  # what the last applied touch did
         self._timer = QTimer(self)
         self._timer.setInterval(50)
         self._timer.timeout.connect(self._on_tick)
@@ -72,11 +73,13 @@ class TouchStrip(QLabel):
         if self.state.touch.active:
             self.setText("Touch: " + self.describe(self.state.touch_intensities(self.clock()))
                          + "   (Enter: apply now, Esc: discard)")
-        elif self.state.last_touch is None:
-            self.setText(KEYFRAME_HINT)
+        else:  # none under way (applied, or discarded): the last result, else the hint
+            self.setText(self._last_result if self.state.last_touch is not None and self._last_result
+                         else KEYFRAME_HINT)
 
     def _on_touch_applied(self, pattern, delta) -> None:
         moved = int(np.count_nonzero(np.abs(delta) > 1e-6))
         result = (f"{moved} joint{'s' if moved != 1 else ''} changed" if moved
                   else "no change (no taught meaning matches)")
-        self.setText(f"Last touch: {self.describe(pattern.intensities)}  →  {result}")
+        self._last_result = f"Last touch: {self.describe(pattern.intensities)}  →  {result}"
+        self.setText(self._last_result)

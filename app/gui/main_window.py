@@ -230,6 +230,14 @@ class MainWindow(QMainWindow):
         self.joint_stack.setCurrentWidget(self.joint_panel if keyframes else self.cpg_panel)
         for key in KEYFRAME_ACTIONS:
             self.actions[key].setEnabled(keyframes)
+        learned = self.state.document.learned_touches  # a CPG's touches are read by a fixed protocol
+        panel = self.teaching_panel
+        if not hasattr(self, "_teach_tips"):
+            self._teach_tips = {b: b.toolTip() for b in (panel.teach, panel.remember, panel.alternative)}
+        for button, tip in self._teach_tips.items():
+            button.setEnabled(learned)
+            button.setToolTip(tip if learned else f"A {self.state.document.label} motion's touches are read by "
+                              "a fixed protocol: there is no meaning to teach")
 
     def _on_message(self, text: str) -> None:
         self.messages.show(text)

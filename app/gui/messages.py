@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from PySide6.QtCore import QEvent, QObject
+from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtGui import QFontMetrics
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QPlainTextEdit, QStatusBar, QVBoxLayout, QWidget
 
 STATUS_CHARS = 90
@@ -21,12 +22,18 @@ MORE = " — more in the tooltip"
 LOG_LIMIT = 2000  # messages kept (a long session's oldest go first)
 
 
-def short_message(text: str) -> str:
-    """A status-bar line: the message up to its first detail in parentheses, or cut at a word."""
+def short_message(text: str, fits: Callable[[str], bool] | None = None) -> str:
+    """A status-bar line: the message up to its first detail in parentheses, or cut at a word;
+    ``fits(line)`` says whether a line has room in the status bar (cut further, word by word, until
+    it does)."""
     head = text.split(" (", 1)[0] if len(text) > STATUS_CHARS else text
     if len(head) > STATUS_CHARS:
         head = head[:STATUS_CHARS].rsplit(" ", 1)[0] + " …"
-    return head + (MORE if head != text else "")
+    line = head + (MORE if head != text else "")
+    while fits is not None and not fits(line) and " " in head.rstrip(" …"):
+        head = head.rstrip(" …").rsplit(" ", 1)[0] + " …"
+        line = head + MORE
+    return line
 
 
 def shown_ms(line: str) -> int:
@@ -65,9 +72,18 @@ class MessageLog:
         if window is not None:
             window.installEventFilter(self._keep)
 
+    def _fits(self, line: str) -> bool:
+        """Whether ``line`` has room beside the status bar's permanent widgets (every line fits a
+        status bar not laid out yet)."""
+        bar = self.status_bar
+        taken = sum(w.width() for w in bar.findChildren(QWidget, "", Qt.FindChildOption.FindDirectChildrenOnly)
+                    if w.isVisible())
+        room = bar.width() - taken - 16
+        return room <= 0 or QFontMetrics(bar.font()).horizontalAdvance(line) <= room
+
     def show(self, text: str) -> None:
         self.messages.append(Message(time.time(), text))
-        line = short_message(text)
+        line = short_message(text, self._fits)
         self.status_bar.showMessage(line, shown_ms(line))
         self.status_bar.setToolTip(text)
         if self.dialog is not None:
