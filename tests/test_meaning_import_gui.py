@@ -99,3 +99,21 @@ def test_a_bad_import_file_adds_nothing(qtbot, vision4g, tmp_path, monkeypatch):
     controller.close()
     editor.close()
     editor.teaching.store.close()
+
+
+def test_meanings_imported_into_the_current_user_are_used_at_once(qtbot, vision4g, tmp_path):
+    editor = Editor(vision4g, tmp_path / "data" / "meanings.sqlite", "bea")
+    window = QWidget()
+    qtbot.addWidget(window)
+    controller = TeachController(window, editor, QSettings(str(tmp_path / "settings.ini"),
+                                                           QSettings.Format.IniFormat))
+    source = tmp_path / "ana.json"
+    write_meanings(source, "ana", examples(vision4g, editor.teaching.interpreter.n_context, 50), {})
+    job = controller.import_from(source, "bea")  # Users → Import meanings…, "bea (the current user)"
+    assert job.wait(60.0), job.error
+    assert job.result == ("bea", 50) and editor.teaching.store.count("ana") == 0
+    qtbot.waitUntil(lambda: not editor.teaching.loading and editor.teaching.interpreter.n_examples == 50,
+                    timeout=60_000)
+    assert editor.teaching.user == "bea"
+    controller.close()
+    editor.close()

@@ -259,23 +259,35 @@ class TeachController(QObject):
             raise job.error
 
     def import_user(self) -> None:
+        """Users → Import meanings…: a file, then whose meanings they become (asked: the current
+        user's, or the user the file names, a CSV's file name)."""
         name, _ = QFileDialog.getOpenFileName(self.window, "Import meanings", "", "JSON (*.json);;CSV (*.csv)")
-        if name:
-            self.import_from(Path(name))
+        if not name:
+            return
+        current = self.editor.teaching.user
+        choices = [f"the user the file names (for a CSV: {Path(name).stem})", f"{current} (the current user)"]
+        choice, ok = QInputDialog.getItem(self.window, "Import meanings", "Add the meanings to:", choices, 0, False)
+        if ok:
+            self.import_from(Path(name), current if choice == choices[1] else None)
 
-    def import_from(self, path: Path) -> FileJob:
-        """Add the meanings of ``path`` on the file worker; their user is selected once they are in."""
+    def import_from(self, path: Path, user: str | None = None) -> FileJob:
+        """Add the meanings of ``path`` to ``user`` (None: the file's own) on the file worker; their
+        user is selected once they are in."""
         store = self.editor.teaching.store
         self.message.emit(f"Importing the meanings of {path}…")
-        job = self.files.submit(FileJob("import meanings", path), lambda: store.import_user(path))
+        job = self.files.submit(FileJob("import meanings", path), lambda: store.import_user(path, user))
         return job.then(self._on_imported)
 
     def _on_imported(self, job: FileJob) -> None:
         if job.ok:
             user, count = job.result
-            self.select_user(user)
+            if user != self.editor.teaching.user:
+                self.select_user(user)
+            else:
+                self.load_user(user, self.editor.teaching.method)  # its interpreter, with the new meanings
             self.message.emit(f"Imported {meanings(count)} for {user}")
         elif isinstance(job.error, (MeaningStoreError, OSError)):
+            self.message.emit(f"Meanings not imported: {job.error}")  # in View → Messages too
             QMessageBox.warning(self.window, "Import meanings", str(job.error))
         else:
             raise job.error
