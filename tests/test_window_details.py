@@ -204,3 +204,17 @@ def test_launching_shows_a_splash_screen_at_once(qapp):
         assert splash.isVisible() and "vision4g" in splash.message()
     finally:
         splash.close()
+
+
+def test_a_closed_panel_comes_back_from_the_view_menu(window, qtbot):
+    from PySide6.QtWidgets import QDockWidget
+
+    view = next(a.menu() for a in window.menuBar().actions() if a.menu() and a.text() == "&View")
+    panels = next(a.menu() for a in view.actions() if a.menu() and a.text() == "&Panels")
+    names = {a.text() for a in panels.actions()}
+    assert {"Joints", "Timeline", "History", "Teaching"} <= names
+    history = window.findChild(QDockWidget, "dock_History")
+    history.close()
+    assert not history.isVisible()
+    next(a for a in panels.actions() if a.text() == "History").trigger()
+    assert history.isVisible()

@@ -118,6 +118,10 @@ class MainWindow(QMainWindow):
 
         self.robust = RobustController(self, editor)  # Robot → Build motion graph, Play → Robust playback
         self.actions = build_actions(self, self._handlers())
+        view_menu = next(a.menu() for a in self.menuBar().actions() if a.menu() and a.text() == "&View")
+        panels = view_menu.addMenu("&Panels")  # a panel closed with its X comes back from here
+        for dock in self.findChildren(QDockWidget):
+            panels.addAction(dock.toggleViewAction())
         state.document_changed.connect(self._on_document_kind)
         self._on_document_kind()
         self._status_labels = {key: QLabel() for key in ("pedal", "view", "robot", "user", "mode", "backend")}
