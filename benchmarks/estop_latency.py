@@ -9,6 +9,8 @@ clients with and without a hostile client beside them.  Loopback only.
 - throughput: 8 clients each sending ``R JR 0 <angle>;`` and ``D JR 0;`` for ``--seconds``; with a
   hostile client, the share of the rate they keep.  ``spinner`` is a process that only takes a
   core, no client: on a machine of few cores, what the hostile client's own CPU costs the others.
+  ``storm``: clients that never authenticate (the server has a token): connect-and-drop, wrong
+  tokens, idle squatters, slow loris and megabyte lines, all at once.
 
 The server runs in this process with the model-only robot; the clients run in child processes,
 so they do not share its interpreter lock.
@@ -36,14 +38,18 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 WATCHDOG_S = 0.2
-LOADS = ("idle", "spinner", "open", "open_huge", "save", "cpg", "frames", "garbage")
+LOADS = ("idle", "spinner", "open", "open_huge", "save", "cpg", "frames", "garbage", "storm")
+TOKEN = "bench"  # every client but the storm's authenticates
 BIG_KEYFRAMES = 10000  # a 7 MB motion file
 FRAMES = 500  # S with this many frames of one joint
 
 
-def _connect(port: int) -> socket.socket:
+def _connect(port: int, authenticate: bool = True) -> socket.socket:
     sock = socket.create_connection(("127.0.0.1", port), timeout=120)
     sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    if authenticate:
+        answer = _call(sock, bytearray(), f"ZSRV AUTH {TOKEN};".encode())
+        assert answer == b"OK;", answer
     return sock
 
 
@@ -74,6 +80,8 @@ def hostile_main(port: int, load: str, folder: str) -> None:
     client, only a process taking a core (the control: what the CPU it takes costs by itself)."""
     while load == "spinner":
         pass
+    if load == "storm":
+        _storm(port)
     rng = random.Random(1)
     sock, buffer = _connect(port), bytearray()
     big = os.path.join(folder, "big.json")
@@ -101,6 +109,46 @@ def hostile_main(port: int, load: str, folder: str) -> None:
             sock.sendall(b"L 0 1 " + b"9" * 400 + b";" + junk.replace(b";", b"") + b";")
             _reply(sock, buffer)
             _reply(sock, buffer)
+
+
+def _storm(port: int) -> None:
+    """Clients that never authenticate, each kind on its threads until killed: connect-and-drop as
+    fast as it goes, wrong tokens, 16 that connect and wait, 4 that trickle a byte every 50 ms (slow
+    loris) and 2 that send megabyte lines."""
+    def forever(attack) -> None:
+        while True:
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
+                    attack(sock)
+            except OSError:
+                time.sleep(0.001)
+
+    def drop(sock) -> None:
+        pass
+
+    def wrong_token(sock) -> None:
+        sock.sendall(b"ZSRV AUTH wrong;")
+        sock.recv(1024)
+
+    def squat(sock) -> None:
+        while sock.recv(1024):
+            pass
+
+    def trickle(sock) -> None:
+        while True:
+            sock.sendall(b"R")
+            time.sleep(0.05)
+
+    def huge(sock) -> None:
+        line = b"9" * (1 << 20)
+        while True:
+            sock.sendall(line)
+    attacks = [drop, wrong_token, *[squat] * 16, *[trickle] * 4, huge, huge]
+    threads = [threading.Thread(target=forever, args=(attack,), daemon=True) for attack in attacks]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
 
 
 def stopper_main(port: int, tries: int) -> None:
@@ -241,7 +289,7 @@ def main() -> None:
     backend = _freezable(editor.robot)
     editor.robot_session.connect_backend(backend)
     editor.robot_session.safety.watchdog_s = WATCHDOG_S
-    server = AsciiServer(editor, ServerConfig(max_clients=32), log=lambda text: None)
+    server = AsciiServer(editor, ServerConfig(token=TOKEN, max_clients=32), log=lambda text: None)
     gc.freeze()  # as main.py serve does
     _, port = server.start_in_thread()
     print(f"{os.cpu_count()} cores; {args.tries} tries per load; the machine may be shared (figures are noisy)")

@@ -6,6 +6,7 @@ it is seen waiting."""
 from __future__ import annotations
 
 import socket
+import time
 
 import pytest
 
@@ -84,19 +85,27 @@ def test_a_client_sending_garbage_waits_and_a_good_client_from_the_same_host_doe
             bad.recv(1024)
 
 
-def test_a_new_connection_from_a_host_in_debt_gets_nothing_set_up_and_too_many_are_closed(monkeypatch):
-    monkeypatch.setattr(server_module, "MAX_HELD_BACK", 1)
-    with (serving(fault_burst=1, faults_per_s=NEVER_PAID) as (server, _),
-          socket.create_connection(server.address, timeout=WAIT_S) as bad):
-        bad.sendall(b"nonsense;nonsense;")  # the second tips its host over the burst
-        assert all(line.startswith(b"E unknown command") for line in _lines(bad, 2))
-        clients = len(server.clients)
-        with socket.create_connection(server.address, timeout=WAIT_S) as held:
-            assert wait_until(lambda: server._held_back == 1)
-            assert len(server.clients) == clients  # no Client, no tasks for it
-            with socket.create_connection(server.address, timeout=WAIT_S) as refused:
-                assert refused.recv(1024) == b""  # closed at once: one is held back already
-            held.sendall(b"H;")
+def test_a_silent_connection_gets_nothing_set_up_and_too_many_are_closed_at_once(monkeypatch):
+    monkeypatch.setattr(server_module, "MAX_SILENT", 1)
+    with serving() as (server, _), client_of(server) as good:
+        assert good.call("H")[0] == "H"  # it spoke: no longer silent
+        silent = socket.create_connection(server.address, timeout=WAIT_S)
+        assert wait_until(lambda: server._silent == 1)
+        assert len(server.clients) == 1  # no Client, no tasks for the silent one
+        with socket.create_connection(server.address, timeout=WAIT_S) as refused:
+            assert refused.recv(1024) == b""  # closed at once: one is silent already
+        silent.sendall(b"H;")  # its first byte: it is a client now
+        assert _lines(silent, 1)[0].startswith(b"H ZSRV")
+        assert server._silent == 0 and len(server.clients) == 2
+        silent.close()
+
+
+def test_a_connect_and_drop_is_a_fault_of_its_address_and_makes_no_client():
+    with serving(faults_per_s=NEVER_PAID) as (server, _):
+        for _ in range(3):
+            socket.create_connection(server.address, timeout=WAIT_S).close()
+        assert wait_until(lambda: server.faults.owed("127.0.0.1", time.monotonic()) > 2.9)  # less what it paid back
+        assert next(server._client_numbers) == 1  # no client was numbered
 
 
 def test_a_storm_of_wrong_tokens_is_logged_once_with_the_count_of_the_rest():

@@ -21,13 +21,13 @@ goes away has its processes killed: moves and plays it started hold the robot wh
 Work for nothing is paced by the client's address (app/server/faults.py): each ``E`` reply to a
 bad line or a refused command, a line too long, a failed authentication and a connection that went
 without one good reply is a fault.  An address owing more than its burst of faults waits: a
-client of it that made faults runs its next command only when the address is paid up again (its
-reads wait behind it: the sender is held back by TCP), a new connection from it is set up only
-then (more than ``MAX_HELD_BACK`` connections waiting at once are closed before any set-up), and
-its disconnections are logged at most every few seconds.  A client that never made a fault is
-never paced, so a hostile client beside good ones on the same host costs them little.  A client
-paced for its faults reads its own ``ZMO STOP`` only in its turn; every other client's is read at
-once.
+client of it that made faults runs its next command, and reads more, only when the address is paid
+up again (the sender is held back by TCP), and its disconnections are logged at most every few
+seconds.  A client that never made a fault is never paced, so a hostile client beside good ones on
+the same host costs them little.  Nothing is set up for a connection (no client, no tasks) before
+its first byte: a connect-and-drop costs only its accept, and more than ``MAX_SILENT`` silent
+connections at once are closed as they come.  A client paced for its faults reads its own
+``ZMO STOP`` only in its turn; every other client's is read at once.
 
 Nothing a client does holds up the emergency stop or the watchdog.  The loop only reads, parses
 and answers; ``ZMO STOP`` acts as soon as its line is read (before the client's earlier commands
@@ -73,7 +73,7 @@ PACE = 9.0  # a command that held the editor's thread for d s: the client's next
 PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
 WATCH_S = 0.005  # the watchdog's period while the robot moves: it fires within this of watchdog_s
-MAX_HELD_BACK = 64  # new connections waiting for their address to pay its faults; more are closed at once
+MAX_SILENT = 64  # connections waiting for their first byte, nothing set up for them; more are closed at once
 
 
 @dataclass(frozen=True)
@@ -197,7 +197,7 @@ class AsciiServer:
         self._editor_stop = threading.Event()
         self.files = MotionFiles()
         self.faults = FaultBudget(self.config.fault_burst, self.config.faults_per_s)
-        self._held_back = 0  # new connections waiting for their address's faults (MAX_HELD_BACK)
+        self._silent = 0  # connections that sent nothing yet (MAX_SILENT)
         self.help_replies: dict[str, bytes] = {}  # H's reply by the parser it names ("": all)
         self.register_parser(server_parser(self))
         motors = motor_parser()
@@ -344,34 +344,31 @@ class AsciiServer:
                     client.held_back = False
 
     async def _on_connect(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        address = _address(writer)
-        delay = self.faults.wait_s(address, time.monotonic())
-        if delay > 0:  # its address made too many faults: nothing is set up for it before they are paid
-            if self._held_back >= MAX_HELD_BACK:
-                writer.transport.abort()
-                return
-            self._held_back += 1
-            try:
-                await asyncio.sleep(delay)
-            finally:
-                self._held_back -= 1
+        address, connected_s = _address(writer), time.monotonic()
         if self.authenticated_clients() >= self.config.max_clients:
-            self.faults.charge(address, time.monotonic())
+            self.faults.charge(address, connected_s)
             writer.write(error(f"too many clients (at most {self.config.max_clients})") + b"\n")
             with contextlib.suppress(ConnectionError, TimeoutError):
                 await asyncio.wait_for(writer.drain(), 1.0)
             writer.transport.abort()
+            return
+        first = await self._first_bytes(reader, writer, address, connected_s)
+        if not first:
             return
         waiting = [c for c in self.clients if not c.authenticated and not c.finishing]
         if self.config.token is not None and len(waiting) >= self.config.max_unauthenticated:
             waiting[0].finish(error("authenticate first: ZSRV AUTH <token> (another client came)"),
                               "it did not authenticate before others came")
         client = Client(self, next(self._client_numbers), writer, address)
+        client.connected_s = connected_s
         self.clients.append(client)
         runner = asyncio.create_task(self._run_commands(client))
         client.tasks = [asyncio.create_task(client.write_loop()), runner]
         try:
-            await self._read(client, reader)
+            await self._read(client, reader, first)
+        except asyncio.CancelledError:  # the server stops (it closed the client, maybe while it was paced)
+            client.close("the server stops")
+            return
         except ConnectionError:
             client.close("the connection broke")
         except TimeoutError:
@@ -394,16 +391,42 @@ class AsciiServer:
             await asyncio.wait_for(asyncio.shield(client.tasks[0]), LINGER_S)
         client.close("it went away")
 
-    async def _read(self, client: Client, reader: asyncio.StreamReader) -> None:
+    async def _first_bytes(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter, address: str,
+                           connected_s: float) -> bytes:
+        """What a new connection sends first, before anything is set up for it (b"": it is closed).
+        A connection that goes before sending a byte is a fault of its address; more than
+        MAX_SILENT waiting for their first byte at once, and a new one is closed at once."""
+        if self._silent >= MAX_SILENT:
+            self.faults.charge(address, connected_s)
+            writer.transport.abort()
+            return b""
+        self._silent += 1
+        try:
+            if self.config.token is None:
+                first = await reader.read(READ_CHUNK)
+            else:
+                async with asyncio.timeout(self.config.auth_timeout_s):  # no task of its own, unlike wait_for
+                    first = await reader.read(READ_CHUNK)
+        except TimeoutError:
+            writer.write(error("authenticate first: ZSRV AUTH <token>") + b"\n")
+            first = b""
+        except ConnectionError:
+            first = b""
+        except asyncio.CancelledError:  # the server stops
+            writer.transport.abort()
+            return b""
+        finally:
+            self._silent -= 1
+        if not first:
+            self.faults.charge(address, time.monotonic())
+            writer.close()
+        return first
+
+    async def _read(self, client: Client, reader: asyncio.StreamReader, data: bytes) -> None:
+        """Feed ``data`` (what the client sent first) and what it sends next to its runner."""
         messages = ap.MessageReader(self.config.max_line_bytes, skip_rest=True)
         deadline = client.connected_s + self.config.auth_timeout_s
-        while not (client.closed or client.finishing):
-            if client.authenticated:
-                data = await reader.read(READ_CHUNK)
-            else:  # one deadline from connecting, however the bytes trickle in
-                data = await asyncio.wait_for(reader.read(READ_CHUNK), max(0.0, deadline - time.monotonic()))
-            if not data:
-                return
+        while data and not (client.closed or client.finishing):
             overflows = messages.overflows
             received = [self._urgent(client, message) for message in messages.feed(data)]
             for item in received:
@@ -412,6 +435,12 @@ class AsciiServer:
                 self.fault(client)
                 await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
                                                        "bytes without ;), dropped")))
+            await self._paid(client)  # a line too long never reaches the runner: its reads wait here
+            if client.authenticated:
+                data = await reader.read(READ_CHUNK)
+            else:  # one deadline from connecting, however the bytes trickle in
+                async with asyncio.timeout_at(asyncio.get_running_loop().time() + deadline - time.monotonic()):
+                    data = await reader.read(READ_CHUNK)
 
     def _urgent(self, client: Client, message: bytes) -> tuple[str, bytes]:
         """What the client's runner does with ``message``: an emergency stop is done now, as it is
