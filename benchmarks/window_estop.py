@@ -1,11 +1,13 @@
-"""Esc latency in the window while a 20k-keyframe motion is saved or opened, or a robot connected,
-against Esc idle.
+"""Esc latency in the window while a 20k-keyframe motion plays, is saved or opened, or a robot is
+connected, against Esc idle.
 
 The window (offscreen) holds a motion of 20,000 keyframes and a robot without hardware whose
 backend notes when it is told to hold (the emergency stop).  A thread plays the user: at random
 gaps it asks the GUI thread for an Esc key press (a queued signal, as a real key waits in the
 event loop) and measures the time until the backend is told; then it asks for Robot → Resume.
-First with nothing else going on, then while the motion is saved again and again (File → Save),
+First with nothing else going on, then while the motion plays (the stop pauses it; it plays on
+after the resume: the timeline, joint panel and 3D view follow it), then while the motion is saved
+again and again (File → Save),
 then while it is opened again and again (File → Open; this includes the window drawing the
 opened motion, its timeline above all, on the GUI thread as it must), then while a simulated robot
 is connected again and again (Robot → Simulate: the MuJoCo model is compiled each time; the robot
@@ -160,17 +162,33 @@ def main() -> None:
     editor.restore_document(long_motion(robot))
     user = User()
     user.press.connect(lambda: QTest.keyClick(window.view, Qt.Key.Key_Escape), Qt.ConnectionType.QueuedConnection)
-    user.resume.connect(editor.robot_session.resume, Qt.ConnectionType.QueuedConnection)
+    phase = ["idle"]
+
+    def resume() -> None:
+        editor.robot_session.resume()
+        if phase[0] == "play":
+            editor.play()  # the emergency stop paused it: the user plays on
+
+    user.resume.connect(resume, Qt.ConnectionType.QueuedConnection)
     for _ in range(50):
         app.processEvents()
 
     timer, gaps = timer_gaps(app)
     idle = measure(app, user, backend, args.tries, None)
     idle_gap = max(gaps)
+    rows = [("idle", idle, idle_gap)]
+
+    phase[0] = "play"
+    gaps.clear()
+    editor.play()
+    rows.append(("playing", measure(app, user, backend, args.tries, None), max(gaps)))
+    phase[0] = ""
+    for _ in range(10):  # the last resume
+        app.processEvents()
+    editor.pause()
 
     target = folder / "long.json"
     busy = threading.Event()
-    phase = ["save"]
     done_jobs: dict[str, list[float]] = {"save": [], "open": [], "connect": []}  # seconds each
 
     def start(what: str):
@@ -199,7 +217,6 @@ def main() -> None:
         else:  # a window that reads and writes on the GUI thread (the code before issue 30)
             done()
 
-    rows = [("idle", idle, idle_gap)]
     robot_session_module.open_backend = compiling_backends(robot, backend)
     phases = (("save", "saving (File → Save)"), ("open", f"opening {KEYFRAMES // 1000}k keyframes"),
               ("connect", "connecting (sim:flat)"))
