@@ -39,9 +39,10 @@ choose_gl_backend()
 import numpy as np  # noqa: E402
 from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
-from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
+from PySide6.QtWidgets import QMessageBox  # noqa: E402
 
 import app.core.robot_session as robot_session_module  # noqa: E402
+from app.gui.launch import make_app  # noqa: E402
 from app.gui.main_window import MainWindow, make_editor  # noqa: E402
 from app.gui.robot_menu import connect  # noqa: E402
 from robot.backend import ModelOnlyBackend  # noqa: E402
@@ -149,7 +150,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--tries", type=int, default=100)
     args = parser.parse_args()
-    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app = make_app()  # as the editor starts: the same interpreter switch interval
     folder = Path(tempfile.mkdtemp(prefix="window-estop-"))
     settings = QSettings(str(folder / "settings.ini"), QSettings.Format.IniFormat)
     robot = load_robot("vision4g")

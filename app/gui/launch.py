@@ -26,7 +26,13 @@ def check_display() -> None:
                          "the headless commands (screenshot, replay --headless, simulate, analyze)")
 
 
+GUI_SWITCH_S = 0.001  # how long another Python thread may hold the interpreter before the GUI's turn
+
+
 def make_app() -> QApplication:
+    # the file and robot workers run Python while the GUI thread waits for the interpreter lock: hand
+    # it over every millisecond (Python's default is 5 ms), so an Esc waits less behind them
+    sys.setswitchinterval(GUI_SWITCH_S)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setOrganizationName(ORGANISATION)
     app.setApplicationName(APPLICATION)
