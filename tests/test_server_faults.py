@@ -11,6 +11,7 @@ import time
 import pytest
 
 from app.server import server as server_module
+from app.server.client import ServerError
 from app.server.faults import FaultBudget
 from tests.test_server_safety import WAIT_S, client_of, serving, wait_until
 
@@ -118,3 +119,23 @@ def test_a_storm_of_wrong_tokens_is_logged_once_with_the_count_of_the_rest():
     disconnections = [line for line in server.logs if "disconnected" in line]
     assert len(disconnections) == 1, server.logs
     assert "wrong token" in disconnections[0]
+
+
+def test_a_command_refused_for_its_words_is_no_fault():
+    with serving(fault_burst=1, faults_per_s=NEVER_PAID) as (server, _), client_of(server) as client:
+        for _ in range(5):
+            with pytest.raises(ServerError, match="joint 99"):
+                client.call("R", "JR", 99, 0.0)
+        assert server.faults.owed("127.0.0.1", time.monotonic()) == 0.0
+        assert client.call("H")[0] == "H"
+
+
+def test_a_client_whose_last_fault_is_old_is_not_paced_for_its_hosts_debt(monkeypatch):
+    monkeypatch.setattr(server_module, "FAULT_MEMORY_S", 0.0)  # every fault is old at once
+    with (serving(fault_burst=1, faults_per_s=NEVER_PAID) as (server, _),
+          socket.create_connection(server.address, timeout=WAIT_S) as sock):
+        sock.sendall(b"nonsense;" * 5 + b"H;")
+        lines = _lines(sock, 6)
+        assert all(line.startswith(b"E unknown command") for line in lines[:5])
+        assert lines[5].startswith(b"H ZSRV")
+        assert server.faults.wait_s("127.0.0.1", time.monotonic()) > 0  # its host is in debt all the same

@@ -1,7 +1,7 @@
 """What each client address may make the server do for nothing, and how long it waits when it has
 made too much.  Qt-free; every method is told the time (monotonic s), so tests decide it.
 
-A fault is work the server did for nothing: an ``E`` reply to a bad line or a refused command, a
+A fault is work the server did for nothing: an ``E`` reply to a line that names no command, a
 line too long, a failed or missing authentication, a connection that went without one good reply
 (a connect-and-drop).  Each address owes its faults, paid back at ``per_s`` a second; owing more
 than ``burst`` it waits until it owes ``burst`` again.  A typo or a fuzzing test stays within the

@@ -19,13 +19,14 @@ goes away has its processes killed: moves and plays it started hold the robot wh
 (through the safety layer).
 
 Work for nothing is paced by the client's address (app/server/faults.py): each ``E`` reply to a
-bad line or a refused command, a line too long, a failed authentication and a connection that went
-without one good reply is a fault.  An address owing more than its burst of faults waits: a
-client of it that made faults runs its next command, and reads more, only when the address is paid
-up again (the sender is held back by TCP), and its disconnections are logged at most every few
-seconds.  A client that never made a fault is never paced, so a hostile client beside good ones on
-the same host costs them little.  Nothing is set up for a connection (no client, no tasks) before
-its first byte: a connect-and-drop costs only its accept, and more than ``MAX_SILENT`` silent
+line that names no command (garbage), a line too long, a failed authentication and a connection
+that went without one good reply is a fault (a command refused for its words or the robot's state
+is not).  An address owing more than its burst of faults waits: a client of it that made a fault
+in the last ``FAULT_MEMORY_S`` runs its next command, and reads more, only when the address is
+paid up again (the sender is held back by TCP), and its disconnections are logged at most every
+few seconds.  Other clients are never paced, so a hostile client beside good ones on the same
+host costs them little.  Nothing is set up for a connection (no client, no tasks) before its first
+byte: a connect-and-drop costs only its accept and transport, and more than ``MAX_SILENT`` silent
 connections at once are closed as they come.  A client paced for its faults reads its own
 ``ZMO STOP`` only in its turn; every other client's is read at once.
 
@@ -73,6 +74,7 @@ PACE = 9.0  # a command that held the editor's thread for d s: the client's next
 PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
 WATCH_S = 0.005  # the watchdog's period while the robot moves: it fires within this of watchdog_s
+FAULT_MEMORY_S = 10.0  # a client whose last fault is older is not paced for its address's faults
 MAX_SILENT = 64  # connections waiting for their first byte, nothing set up for them; more are closed at once
 
 
@@ -122,6 +124,7 @@ class Client:
         self.faults = 0  # work it made the server do for nothing (FaultBudget)
         self.answered = False  # it got one reply that is not an error
         self.held_back = False  # its next command waits for its address's faults to be paid
+        self.fault_s = float("-inf")  # when it made its last fault
         self.authenticated = server.config.token is None
         self.connected_s = time.monotonic()
         self.paced_until = 0.0  # its next command waits until then (it held the editor's thread long)
@@ -330,12 +333,14 @@ class AsciiServer:
     def fault(self, client: Client) -> None:
         """``client`` made the server work for nothing: its address owes one more fault."""
         client.faults += 1
-        self.faults.charge(client.address, time.monotonic())
+        client.fault_s = time.monotonic()
+        self.faults.charge(client.address, client.fault_s)
 
     async def _paid(self, client: Client) -> None:
-        """Wait while ``client`` made faults and its address owes too many."""
-        if client.faults:
-            delay = self.faults.wait_s(client.address, time.monotonic())
+        """Wait while ``client`` made a fault lately (FAULT_MEMORY_S) and its address owes too many."""
+        now = time.monotonic()
+        if now - client.fault_s < FAULT_MEMORY_S:
+            delay = self.faults.wait_s(client.address, now)
             if delay > 0:
                 client.held_back = True
                 try:
@@ -376,7 +381,8 @@ class AsciiServer:
             client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate in time")
         if client.closed:
             return
-        if client.faults and self.faults.wait_s(address, time.monotonic()) > 0:
+        now = time.monotonic()
+        if now - client.fault_s < FAULT_MEMORY_S and self.faults.wait_s(address, now) > 0:
             client.close("it went away")  # what it sent last is not worth answering
             return
         # the client sent its last byte: answer what it sent before (at most LINGER_S), then close
@@ -529,7 +535,6 @@ class AsciiServer:
         except asyncio.CancelledError:
             raise
         except ValueError as exc:  # CommandError, NotSupported, InputError, UnsafeCommand ...
-            self.fault(client)
             return error(exc)
         except Exception as exc:  # a server outlives a failing command; it is told
             self.log(f"{client.name} {request.text[:80]!r} failed:\n{traceback.format_exc()}")
