@@ -16,9 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-
-class Event(Protocol):
-    def connect(self, slot) -> None: ...
+from robot.events import Event
 
 
 class Shown(Protocol):

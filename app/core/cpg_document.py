@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from app.core.cpg_editing import CompletedTouch, CpgRun, CpgTouchProtocol
-from app.core.document import Frame, Snapshot, TouchEdit
+from app.core.document import Frame, MotionDocument, Snapshot, TouchEdit
 from robot.collision import SelfCollision
 from robot.cpg import CpgMotion, CpgState
 from robot.cpg_touch import CpgTouch
@@ -30,7 +30,9 @@ NO_KEYFRAMES = ("A CPG motion has no keyframes: touch the robot while it runs, o
 OSCILLATOR_FIELDS = ("offset", "amplitude", "phase", "multiple")
 
 
-class CpgDocument:
+class CpgDocument(MotionDocument):
+    motion_type = CpgMotion
+    noun = "CPG"
     kind = "cpg"
     label = "CPG"
     suffix = ".cpg.json"
@@ -39,16 +41,10 @@ class CpgDocument:
     has_keyframes = False
 
     def __init__(self, robot: RobotModel, motion: CpgMotion, collisions: SelfCollision | None = None):
-        self.robot = robot
-        self.motion = motion
+        super().__init__(robot, motion)
         self.run = CpgRun(robot, collisions or SelfCollision(robot))
         self.protocol = CpgTouchProtocol(robot, self.run, lambda: self.motion, self._shown)
-        self._replacements = 0
         self._on_show: np.ndarray | None = None
-
-    @staticmethod
-    def holds(motion: Any) -> bool:
-        return isinstance(motion, CpgMotion)
 
     @property
     def revision(self) -> int:
@@ -104,18 +100,11 @@ class CpgDocument:
             raise ValueError(f"{unknown[0]!r}: expected one of {', '.join(OSCILLATOR_FIELDS)}")
 
     def with_oscillator(self, joint: int, **changes: Any) -> CpgMotion:
-        self.check_fields(changes)
+        """The motion with joint ``joint``'s oscillator changed (fields checked by ``check_fields``)."""
         return self.motion.with_oscillator(joint, **changes)
 
     def with_base_frequency(self, rad_s: float) -> CpgMotion:
         return self.motion.with_base_frequency(float(rad_s))
-
-    def replace(self, motion: CpgMotion) -> None:
-        if not isinstance(motion, CpgMotion):
-            raise ValueError(f"a CPG document holds CPG motions, found {type(motion).__name__}")
-        if motion is not self.motion:
-            self.motion = motion
-            self._replacements += 1
 
     # -- undo ----------------------------------------------------------------------------------
 
@@ -216,6 +205,4 @@ class CpgDocument:
     def describe(self) -> tuple[str, int]:
         return self.kind, len(self.motion.oscillators)
 
-    def document(self, digits: int | None = None) -> dict:
-        return self.json_of(self.motion, digits)
 

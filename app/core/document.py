@@ -138,3 +138,31 @@ class Document(Protocol):
     def document(self, digits: int | None = None) -> dict:
         """The motion's JSON document."""
         ...
+
+
+class MotionDocument:
+    """What every kind does the same way: it holds one motion of its ``motion_type`` for a robot,
+    counts the times the motion was replaced whole, and writes it as its kind's JSON
+    (``json_of``)."""
+
+    motion_type: ClassVar[type]
+    noun: ClassVar[str]  # "keyframe", "CPG": in "a CPG document holds CPG motions"
+
+    def __init__(self, robot, motion: Any, collisions=None):
+        self.robot = robot
+        self.motion = motion
+        self._replacements = 0
+
+    @classmethod
+    def holds(cls, motion: Any) -> bool:
+        return isinstance(motion, cls.motion_type)
+
+    def replace(self, motion: Any) -> None:
+        if not self.holds(motion):
+            raise ValueError(f"a {self.noun} document holds {self.noun} motions, found {type(motion).__name__}")
+        if motion is not self.motion:
+            self.motion = motion
+            self._replacements += 1
+
+    def document(self, digits: int | None = None) -> dict:
+        return self.json_of(self.motion, digits)

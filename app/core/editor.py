@@ -761,10 +761,9 @@ class Editor:
 
     def step(self, direction: int) -> None:
         """To the next (direction > 0) or previous keyframe."""
-        try:
-            times = self.state.document.keyframes().motion.times
-        except ValueError:
+        if not self.state.document.has_keyframes:
             return  # no keyframes to step to (a CPG)
+        times = self.state.document.motion.times
         t = self.state.cursor_s
         candidates = times[times > t + 1e-6] if direction > 0 else times[times < t - 1e-6]
         if len(candidates):

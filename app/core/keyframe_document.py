@@ -7,12 +7,9 @@ is replaced on change, never changed in place, so a snapshot costs microseconds 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from app.core.document import Frame, Snapshot
-from robot.collision import SelfCollision
+from app.core.document import Frame, MotionDocument, Snapshot
 from robot.formats.motion_io import motion_document
 from robot.model import RobotModel
 from robot.motion import Keyframe, KeyframeMotion
@@ -24,7 +21,9 @@ def new_motion(robot: RobotModel) -> KeyframeMotion:
                           robot.default_posture.copy(), robot=robot.name, name="untitled")
 
 
-class KeyframeDocument:
+class KeyframeDocument(MotionDocument):
+    motion_type = KeyframeMotion
+    noun = "keyframe"
     kind = "keyframes"
     label = "keyframes"
     suffix = ".json"
@@ -32,15 +31,6 @@ class KeyframeDocument:
     learned_touches = True
     has_keyframes = True
     would_collide: frozenset[int] = frozenset()
-
-    def __init__(self, robot: RobotModel, motion: KeyframeMotion, collisions: SelfCollision | None = None):
-        self.robot = robot
-        self.motion = motion
-        self._replacements = 0
-
-    @staticmethod
-    def holds(motion: Any) -> bool:
-        return isinstance(motion, KeyframeMotion)
 
     @property
     def revision(self) -> tuple[int, int]:
@@ -128,13 +118,6 @@ class KeyframeDocument:
         return KeyframeMotion(x.joint_names, [x.keyframes[k] for k in changed], x.rest_posture).equals(
             KeyframeMotion(y.joint_names, [y.keyframes[k] for k in changed], y.rest_posture), atol=0.0)
 
-    def replace(self, motion: KeyframeMotion) -> None:
-        if not isinstance(motion, KeyframeMotion):
-            raise ValueError(f"a keyframe document holds keyframe motions, found {type(motion).__name__}")
-        if motion is not self.motion:
-            self.motion = motion
-            self._replacements += 1
-
     # -- touches and playing -------------------------------------------------------------------
 
     def refuse_pattern(self) -> str | None:
@@ -185,5 +168,3 @@ class KeyframeDocument:
     def describe(self) -> tuple[str, int]:
         return self.kind, len(self.motion.keyframes)
 
-    def document(self, digits: int | None = None) -> dict:
-        return self.json_of(self.motion, digits)

@@ -465,10 +465,8 @@ class Replayer:
         result = self.result
         expected = _motion(self.robot, self.final_doc, self.path, self.final_where)
         motion = self.editor.motion
-        try:
-            result.keyframes = len(self.editor.document.keyframes().motion.keyframes)
-        except ValueError:
-            result.keyframes = 0  # a document with no keyframes (a CPG)
+        document = self.editor.document
+        result.keyframes = len(document.motion.keyframes) if document.has_keyframes else 0
         result.motion_matches = same_motion(motion, expected)
         if not result.motion_matches:
             result.mismatches.append("the final motion differs from the recording")

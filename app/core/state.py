@@ -125,10 +125,7 @@ class EditorState:
 
     def keyframe_at_cursor(self) -> int | None:
         """The keyframe at the cursor; None when there is none (or the document has no keyframes)."""
-        try:
-            return self.document.keyframes().index_at(self.cursor_s)
-        except ValueError:
-            return None
+        return self.document.keyframes().index_at(self.cursor_s) if self.document.has_keyframes else None
 
     def _clamped_time(self, t: float) -> float:
         return float(min(max(t, 0.0), max(self.document.duration_s, 0.0) + 3600))

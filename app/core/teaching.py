@@ -125,7 +125,6 @@ class Teaching:
         self.counts_changed = Event()
         self.taught = Event()
         self.message = Event()
-        self._apply_posture = state.set_posture_at_cursor
         self._options = robot_options(state.robot)
         self._built = InterpreterCache()  # built interpreters, so a switch back costs a look-up
         self.interpreter = self.make_interpreter(method)
@@ -301,7 +300,7 @@ class Teaching:
         if abs(state.cursor_s - self.last.time_s) > 1e-9:
             state.set_cursor(self.last.time_s)
         state.discard_touch()
-        self._apply_posture(self.last.before)  # first: if this fails, touches stay allowed
+        state.set_posture_at_cursor(self.last.before)  # first: if this fails, touches stay allowed
         state.touch_allowed = False
         self.active = True
         self.offer, self.offer_index = None, -1
@@ -330,7 +329,7 @@ class Teaching:
         if not self._first_free:
             self.actions.taps += 1
         self._first_free = False
-        self._apply_posture(posture)
+        self.state.set_posture_at_cursor(posture)
         self._on_show = self.state.displayed_posture()
         self.alternative_shown.emit(self.offer_index, len(self.offer))
         self.counts_changed.emit()

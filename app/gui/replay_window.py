@@ -61,9 +61,7 @@ class ReplayBar(QWidget):
         except InputError as exc:
             self._stop(exc)
             return
-        self.slider.blockSignals(True)
-        self.slider.setValue(self.replayer.index)
-        self.slider.blockSignals(False)
+        self._show_position()
         self._update_label(event)
         if self.replayer.done:
             self.play.setChecked(False)
@@ -75,6 +73,12 @@ class ReplayBar(QWidget):
             return
         if self.play.isChecked():
             self._timer.start(self._gap_ms())
+
+    def _show_position(self) -> None:
+        """The slider at the event replayed last (without replaying again)."""
+        self.slider.blockSignals(True)
+        self.slider.setValue(self.replayer.index)
+        self.slider.blockSignals(False)
 
     def _gap_ms(self) -> int:
         i = self.replayer.index
@@ -99,9 +103,7 @@ class ReplayBar(QWidget):
         except InputError as exc:
             self._stop(exc)
             return
-        self.slider.blockSignals(True)
-        self.slider.setValue(self.replayer.index)
-        self.slider.blockSignals(False)
+        self._show_position()
         self._update_label()
         if self.play.isChecked():
             self._timer.start(0)

@@ -81,11 +81,9 @@ def _remember(editor, words):
 
 
 def _keyframes_only(editor, action: str) -> None:
-    try:
-        editor.document.keyframes()
-    except ValueError:
+    if not editor.document.has_keyframes:
         raise CommandError(f"ZED {action}: the document is a {editor.document.label} motion, which has no "
-                           "keyframes (set its oscillators with Y PC, or open a keyframe motion)") from None
+                           "keyframes (set its oscillators with Y PC, or open a keyframe motion)")
 
 
 def _set_joint(editor, words):

@@ -210,12 +210,10 @@ async def frames(ctx, words):
     editor = link.editor
 
     def edit() -> None:
-        try:
-            editor.document.keyframes()
-        except ValueError:
+        if not editor.document.has_keyframes:
             raise CommandError(f"S: the document is a {editor.document.label} motion, which has no frames "
                                "(set its oscillators with Y PC, or select the frame policy: Y SF, "
-                               "Y PF <motion file>)") from None
+                               "Y PF <motion file>)")
         # the robot takes the result, not each frame on the way (one path check, not one a frame)
         editor.edit(f"Frames of {link.robot.joint_names[joint]}", lambda: editor.state.set_joint_frames(joint, pairs))
     await link.call(edit)
