@@ -4,6 +4,7 @@ what they write (their packets, byte for byte), and ``main.py emulate`` in its o
 import contextlib
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 
@@ -55,3 +56,12 @@ def emulate(*args: str):
     finally:
         process.terminate()
         process.wait(10)
+
+
+def wait_for_cycles(backend, count: int = 3, timeout_s: float = 5.0) -> None:
+    """Wait until a bus backend's thread has run ``count`` read-write cycles; fail naming its last
+    problem when it has not within ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while backend.cycles < count and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert backend.cycles >= count, backend.last_problem

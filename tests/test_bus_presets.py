@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from servo_clients import wait_for_cycles
 
 from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
@@ -63,10 +64,7 @@ def test_the_preset_drives_its_emulated_bus(name):
         backend = backend_class(robot, server.device, baud=baud, timeout_s=0.2, cycle_s=0.01)
         backend.connect()
         try:
-            deadline = time.monotonic() + 5
-            while backend.cycles < 3 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert backend.cycles >= 3, backend.last_problem
+            wait_for_cycles(backend)
             joint = robot.joint_index["r_knee"]
             target = robot.default_posture.copy()
             target[joint] = math.radians(-60)

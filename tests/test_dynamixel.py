@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from servo_clients import emulate, first_packet
+from servo_clients import emulate, first_packet, wait_for_cycles
 
 from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.serial import dynamixel as dx
@@ -70,10 +70,7 @@ def test_the_backend_drives_the_emulated_bus(vision4g):
         backend = DynamixelBackend(vision4g, server.device, timeout_s=0.2, cycle_s=0.005)
         backend.connect()
         try:
-            deadline = time.monotonic() + 5
-            while backend.cycles < 3 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert backend.cycles >= 3, backend.last_problem
+            wait_for_cycles(backend)
             assert backend.latest_state().posture == pytest.approx(vision4g.default_posture, abs=0.003)
             target = vision4g.default_posture.copy()
             target[vision4g.joint_index["LshoulderPitch"]] = -0.8
@@ -130,10 +127,7 @@ def test_a_corrupt_header_costs_the_emulator_one_packet(vision4g):
 def start_backend(vision4g, server):
     backend = DynamixelBackend(vision4g, server.device, timeout_s=0.1, cycle_s=0.005)
     backend.connect()
-    deadline = time.monotonic() + 5
-    while backend.cycles < 3 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert backend.cycles >= 3, backend.last_problem
+    wait_for_cycles(backend)
     return backend
 
 
@@ -390,10 +384,7 @@ def test_the_op3_preset_is_a_bus_of_ids_1_to_20():
         try:
             backend = DynamixelBackend(op3, server.device, timeout_s=0.2, cycle_s=0.005)
             backend.connect()
-            deadline = time.monotonic() + 5
-            while backend.cycles < 3 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert backend.cycles >= 3, backend.last_problem
+            wait_for_cycles(backend)
             assert backend.identity == " ".join(f"{op3.servos[j].id}:1020" for j in op3.joint_names)
         finally:
             backend.close()

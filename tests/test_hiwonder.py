@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from servo_clients import wait_for_cycles
 
 from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
@@ -124,10 +125,7 @@ def test_the_backend_drives_the_emulated_bus(lx_robot):
         backend = HiwonderBackend(lx_robot, server.device, timeout_s=0.2, cycle_s=0.01)
         backend.connect()
         try:
-            deadline = time.monotonic() + 5
-            while backend.cycles < 3 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert backend.cycles >= 3, backend.last_problem
+            wait_for_cycles(backend)
             assert backend.identity.startswith(f"{lx_robot.servos[lx_robot.joint_names[0]].id}:LX[0-1000]")
             tick_rad = 2 * np.pi / hw.TICKS_PER_TURN
             assert backend.latest_state().posture == pytest.approx(lx_robot.default_posture, abs=tick_rad)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from servo_clients import wait_for_cycles
 
 from robot.description import ServoSpec
 from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
@@ -134,10 +135,7 @@ def test_the_assistant_sets_up_every_bus(protocol, tmp_path):
         backend = backend_class(written, server.device, timeout_s=0.2, cycle_s=0.01)
         backend.connect()
         try:
-            deadline = time.monotonic() + 5
-            while backend.cycles < 3 and time.monotonic() < deadline:
-                time.sleep(0.01)
-            assert backend.cycles >= 3, backend.last_problem
+            wait_for_cycles(backend)
             assert backend.latest_state().posture == pytest.approx(emulated.position, abs=1.5 * tick_rad)
             target = written.default_posture.copy()
             target[5] = -0.5
@@ -228,10 +226,7 @@ def test_a_pulled_cable_stops_the_bus_and_it_is_found_again(protocol, tmp_path):
     second = None
     backend.connect()
     try:
-        deadline = time.monotonic() + 5
-        while backend.cycles < 3 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert backend.cycles >= 3, backend.last_problem
+        wait_for_cycles(backend)
         target = robot.default_posture.copy()
         target[5] = -0.6
         backend.command(target, 2.0)
