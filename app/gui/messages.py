@@ -76,9 +76,8 @@ class MessageLog:
         """Whether ``line`` has room beside the status bar's permanent widgets (every line fits a
         status bar not laid out yet)."""
         bar = self.status_bar
-        taken = sum(w.width() for w in bar.findChildren(QWidget, "", Qt.FindChildOption.FindDirectChildrenOnly)
-                    if w.isVisible())
-        room = bar.width() - taken - 16
+        shown = [w for w in bar.findChildren(QWidget, "", Qt.FindChildOption.FindDirectChildrenOnly) if w.isVisible()]
+        room = min((w.x() for w in shown), default=bar.width()) - 24  # up to the leftmost permanent widget
         return room <= 0 or QFontMetrics(bar.font()).horizontalAdvance(line) <= room
 
     def show(self, text: str) -> None:
