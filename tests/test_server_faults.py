@@ -10,6 +10,7 @@ import time
 
 import pytest
 
+from app.server import admission
 from app.server import server as server_module
 from app.server.client import ServerError
 from app.server.faults import FaultBudget
@@ -86,19 +87,19 @@ def test_a_client_sending_garbage_waits_and_a_good_client_from_the_same_host_doe
             bad.recv(1024)
 
 
-def test_a_silent_connection_gets_nothing_set_up_and_too_many_are_closed_at_once(monkeypatch):
-    monkeypatch.setattr(server_module, "MAX_SILENT", 1)
-    with serving() as (server, _), client_of(server) as good:
-        assert good.call("H")[0] == "H"  # it spoke: no longer silent
-        silent = socket.create_connection(server.address, timeout=WAIT_S)
-        assert wait_until(lambda: server._silent == 1)
-        assert len(server.clients) == 1  # no Client, no tasks for the silent one
-        with socket.create_connection(server.address, timeout=WAIT_S) as refused:
-            assert refused.recv(1024) == b""  # closed at once: one is silent already
-        silent.sendall(b"H;")  # its first byte: it is a client now
-        assert _lines(silent, 1)[0].startswith(b"H ZSRV")
-        assert server._silent == 0 and len(server.clients) == 2
-        silent.close()
+def test_a_silent_connection_gets_nothing_set_up_and_a_new_one_takes_the_place_of_the_oldest():
+    with serving(max_unauthenticated=1) as (server, _), client_of(server) as good:
+        assert good.call("H")[0] == "H"  # it spoke: admitted
+        with socket.create_connection(server.address, timeout=WAIT_S) as oldest:
+            assert wait_until(lambda: len(server.admission.waiting) == 1)
+            assert len(server.clients) == 1  # no Client, no tasks for the silent one
+            newer = socket.create_connection(server.address, timeout=WAIT_S)
+            assert oldest.recv(1024).startswith(b"E another client came")  # the pool holds one: the oldest goes
+            assert oldest.recv(1024) == b""
+        newer.sendall(b"H;")  # its first byte: it is a client now
+        assert _lines(newer, 1)[0].startswith(b"H ZSRV")
+        assert len(server.admission.waiting) == 0 and len(server.clients) == 2
+        newer.close()
 
 
 def test_a_connect_and_drop_is_a_fault_of_its_address_and_makes_no_client():
@@ -109,7 +110,8 @@ def test_a_connect_and_drop_is_a_fault_of_its_address_and_makes_no_client():
         assert next(server._client_numbers) == 1  # no client was numbered
 
 
-def test_a_storm_of_wrong_tokens_is_logged_once_with_the_count_of_the_rest():
+def test_a_storm_of_wrong_tokens_is_logged_once_with_the_count_of_the_rest(monkeypatch):
+    monkeypatch.setattr(admission, "HOLD_MAX_S", 0.05)
     with serving(token="s3cret", fault_burst=2, faults_per_s=NEVER_PAID) as (server, _):
         for _ in range(2):  # a wrong token and its drop: two faults each
             with socket.create_connection(server.address, timeout=WAIT_S) as sock:
@@ -139,3 +141,39 @@ def test_a_client_whose_last_fault_is_old_is_not_paced_for_its_hosts_debt(monkey
         assert all(line.startswith(b"E unknown command") for line in lines[:5])
         assert lines[5].startswith(b"H ZSRV")
         assert server.faults.wait_s("127.0.0.1", time.monotonic()) > 0  # its host is in debt all the same
+
+
+def test_a_refused_connection_of_an_address_in_debt_is_held_unanswered_while_the_token_holder_gets_in(monkeypatch):
+    monkeypatch.setattr(admission, "HOLD_MAX_S", 1000.0)
+    with (serving(token="s3cret", fault_burst=1, faults_per_s=NEVER_PAID) as (server, _),
+          socket.create_connection(server.address, timeout=WAIT_S) as first):
+        first.sendall(b"ZSRV AUTH wrong;")  # two faults: over the burst of one
+        assert wait_until(lambda: server.admission.held == 1)
+        with socket.create_connection(server.address, timeout=WAIT_S) as second:
+            second.sendall(b"ZSRV AUTH wrong;")
+            assert wait_until(lambda: server.admission.held == 2)
+            with client_of(server, token="s3cret") as holder:  # never refused: admitted at once
+                assert holder.call("H")[0] == "H"
+            for sock in (first, second):  # each retry waits on its own connection
+                sock.setblocking(False)
+                with pytest.raises(BlockingIOError):
+                    sock.recv(1024)
+            assert wait_until(lambda: server.clients == [])  # the holder left; the two were never clients
+
+
+def test_a_first_line_too_long_to_be_an_authentication_is_refused_before_its_end(monkeypatch):
+    monkeypatch.setattr(admission, "HOLD_MAX_S", 0.0)
+    with (serving(token="s3cret") as (server, _),
+          socket.create_connection(server.address, timeout=WAIT_S) as sock):
+        sock.sendall(b"9" * (2 * admission.MAX_AUTH_BYTES))  # no ; yet, and the deadline is far
+        assert _lines(sock, 1)[0].startswith(b"E a first line of more than 1024 bytes, authenticate first")
+        assert sock.recv(1024) == b""
+        assert server.clients == []
+
+
+def test_commands_sent_with_the_authentication_run_after_it():
+    with (serving(token="s3cret") as (server, _),
+          socket.create_connection(server.address, timeout=WAIT_S) as sock):
+        sock.sendall(b"ZSRV AUTH s3cret;H;D JR 0;")
+        lines = _lines(sock, 3)
+        assert lines[0] == b"OK;" and lines[1].startswith(b"H ZSRV") and lines[2].startswith(b"JR ")

@@ -11,10 +11,11 @@ Robustness: every client has its own reader, its own command runner and its own 
 most ``max_queued`` lines; a client that does not read its replies is disconnected when its queue
 is full, so it never holds up the others, the editor or the robot loop.  A line longer than
 ``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and dropped up to its ``;``.
-At most ``max_clients`` at once.  With a token, a client's first command must be
-``ZSRV AUTH <token>;``, within ``auth_timeout_s`` of connecting (one deadline, however it
-trickles bytes); clients not yet authenticated have a pool of their own (``max_unauthenticated``):
-a new one takes the place of the oldest, so they never keep the token holder out.  A client that
+At most ``max_clients`` at once.  A connection becomes a client when it is admitted
+(app/server/admission.py): at its first byte, or with a token once its first command,
+``ZSRV AUTH <token>;``, came within ``auth_timeout_s`` of connecting; those waiting share a pool of
+``max_unauthenticated`` where a new one takes the place of the oldest, so they never keep the
+token holder out, and a storm of refused ones is held back by its own connections.  A client that
 goes away has its processes killed: moves and plays it started hold the robot where it is
 (through the safety layer).
 
@@ -25,10 +26,8 @@ is not).  An address owing more than its burst of faults waits: a client of it t
 in the last ``FAULT_MEMORY_S`` runs its next command, and reads more, only when the address is
 paid up again (the sender is held back by TCP), and its disconnections are logged at most every
 few seconds.  Other clients are never paced, so a hostile client beside good ones on the same
-host costs them little.  Nothing is set up for a connection (no client, no tasks) before its first
-byte: a connect-and-drop costs only its accept and transport, and more than ``MAX_SILENT`` silent
-connections at once are closed as they come.  A client paced for its faults reads its own
-``ZMO STOP`` only in its turn; every other client's is read at once.
+host costs them little.  A connect-and-drop costs only its accept and transport.  A client paced
+for its faults reads its own ``ZMO STOP`` only in its turn; every other client's is read at once.
 
 Nothing a client does holds up the emergency stop or the watchdog.  The loop only reads, parses
 and answers; ``ZMO STOP`` acts as soon as its line is read (before the client's earlier commands
@@ -56,6 +55,7 @@ import traceback
 from dataclasses import dataclass
 
 from app.core.editor import Editor
+from app.server.admission import READ_CHUNK, Admission
 from app.server.editor_commands import editor_parser
 from app.server.faults import FaultBudget
 from app.server.files import MotionFiles
@@ -67,7 +67,6 @@ from app.server.sim_commands import sim_parser
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
 
-READ_CHUNK = 65536
 QUIET_ENDS = ("it went away", "the connection broke", "the server stops")  # not worth a log line
 LINGER_S = 2.0  # a client that closed its side: how long its last commands may still run
 PACE = 9.0  # a command that held the editor's thread for d s: the client's next one waits PACE * d
@@ -75,7 +74,6 @@ PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
 WATCH_S = 0.005  # the watchdog's period while the robot moves: it fires within this of watchdog_s
 FAULT_MEMORY_S = 10.0  # a client whose last fault is older is not paced for its address's faults
-MAX_SILENT = 64  # connections waiting for their first byte, nothing set up for them; more are closed at once
 
 
 @dataclass(frozen=True)
@@ -91,7 +89,7 @@ class ServerConfig:
     stream_period_s: float = 0.02
     tick_s: float = 0.016
     auth_timeout_s: float = 10.0  # from connecting to ZSRV AUTH
-    max_unauthenticated: int = 8  # connected without a token yet; a new one drops the oldest
+    max_unauthenticated: int = 64  # connections not admitted yet (app/server/admission.py); a new one drops the oldest
     fault_burst: float = 100.0  # faults an address may owe before it is paced (app/server/faults.py)
     faults_per_s: float = 50.0  # faults an address pays back a second
 
@@ -125,7 +123,6 @@ class Client:
         self.answered = False  # it got one reply that is not an error
         self.held_back = False  # its next command waits for its address's faults to be paid
         self.fault_s = float("-inf")  # when it made its last fault
-        self.authenticated = server.config.token is None
         self.connected_s = time.monotonic()
         self.paced_until = 0.0  # its next command waits until then (it held the editor's thread long)
         self.force_rotate = False
@@ -200,7 +197,9 @@ class AsciiServer:
         self._editor_stop = threading.Event()
         self.files = MotionFiles()
         self.faults = FaultBudget(self.config.fault_burst, self.config.faults_per_s)
-        self._silent = 0  # connections that sent nothing yet (MAX_SILENT)
+        self.admission = Admission(self.config.token, self.config.auth_timeout_s, self.config.max_unauthenticated,
+                                   self.faults, lambda message: parse_request(message, self.parsers, self._by_name),
+                                   lambda text: self.log(text))
         self.help_replies: dict[str, bytes] = {}  # H's reply by the parser it names ("": all)
         self.register_parser(server_parser(self))
         motors = motor_parser()
@@ -250,6 +249,7 @@ class AsciiServer:
             self._loop.call_soon_threadsafe(self._stopped.set)
 
     async def _shutdown(self) -> None:
+        self.admission.close_all()
         for client in list(self.clients):
             client.close("the server stops")
         self._watcher.cancel()
@@ -327,9 +327,6 @@ class AsciiServer:
 
     # -- clients ---------------------------------------------------------------------------------
 
-    def authenticated_clients(self) -> int:
-        return sum(c.authenticated for c in self.clients)
-
     def fault(self, client: Client) -> None:
         """``client`` made the server work for nothing: its address owes one more fault."""
         client.faults += 1
@@ -348,24 +345,27 @@ class AsciiServer:
                 finally:
                     client.held_back = False
 
+    def _full(self) -> str | None:
+        """Why a new client cannot be admitted now (None: it can)."""
+        if len(self.clients) >= self.config.max_clients:
+            return f"too many clients (at most {self.config.max_clients})"
+        return None
+
     async def _on_connect(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         address, connected_s = _address(writer), time.monotonic()
-        if self.authenticated_clients() >= self.config.max_clients:
+        if (refusal := self._full()) is not None:
             self.faults.charge(address, connected_s)
-            writer.write(error(f"too many clients (at most {self.config.max_clients})") + b"\n")
+            writer.write(error(refusal) + b"\n")
             with contextlib.suppress(ConnectionError, TimeoutError):
                 await asyncio.wait_for(writer.drain(), 1.0)
             writer.transport.abort()
             return
-        first = await self._first_bytes(reader, writer, address, connected_s)
-        if not first:
+        first = await self.admission.admit(reader, writer, address, connected_s, self._full)
+        if first is None:
             return
-        waiting = [c for c in self.clients if not c.authenticated and not c.finishing]
-        if self.config.token is not None and len(waiting) >= self.config.max_unauthenticated:
-            waiting[0].finish(error("authenticate first: ZSRV AUTH <token> (another client came)"),
-                              "it did not authenticate before others came")
         client = Client(self, next(self._client_numbers), writer, address)
         client.connected_s = connected_s
+        client.answered = self.config.token is not None  # its ZSRV AUTH was answered OK
         self.clients.append(client)
         runner = asyncio.create_task(self._run_commands(client))
         client.tasks = [asyncio.create_task(client.write_loop()), runner]
@@ -376,9 +376,6 @@ class AsciiServer:
             return
         except ConnectionError:
             client.close("the connection broke")
-        except TimeoutError:
-            self.fault(client)
-            client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate in time")
         if client.closed:
             return
         now = time.monotonic()
@@ -397,41 +394,11 @@ class AsciiServer:
             await asyncio.wait_for(asyncio.shield(client.tasks[0]), LINGER_S)
         client.close("it went away")
 
-    async def _first_bytes(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter, address: str,
-                           connected_s: float) -> bytes:
-        """What a new connection sends first, before anything is set up for it (b"": it is closed).
-        A connection that goes before sending a byte is a fault of its address; more than
-        MAX_SILENT waiting for their first byte at once, and a new one is closed at once."""
-        if self._silent >= MAX_SILENT:
-            self.faults.charge(address, connected_s)
-            writer.transport.abort()
-            return b""
-        self._silent += 1
-        try:
-            if self.config.token is None:
-                first = await reader.read(READ_CHUNK)
-            else:
-                async with asyncio.timeout(self.config.auth_timeout_s):  # no task of its own, unlike wait_for
-                    first = await reader.read(READ_CHUNK)
-        except TimeoutError:
-            writer.write(error("authenticate first: ZSRV AUTH <token>") + b"\n")
-            first = b""
-        except ConnectionError:
-            first = b""
-        except asyncio.CancelledError:  # the server stops
-            writer.transport.abort()
-            return b""
-        finally:
-            self._silent -= 1
-        if not first:
-            self.faults.charge(address, time.monotonic())
-            writer.close()
-        return first
-
     async def _read(self, client: Client, reader: asyncio.StreamReader, data: bytes) -> None:
         """Feed ``data`` (what the client sent first) and what it sends next to its runner."""
         messages = ap.MessageReader(self.config.max_line_bytes, skip_rest=True)
-        deadline = client.connected_s + self.config.auth_timeout_s
+        if not data:  # admitted with nothing after its ZSRV AUTH yet
+            data = await reader.read(READ_CHUNK)
         while data and not (client.closed or client.finishing):
             overflows = messages.overflows
             received = [self._urgent(client, message) for message in messages.feed(data)]
@@ -442,16 +409,12 @@ class AsciiServer:
                 await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
                                                        "bytes without ;), dropped")))
             await self._paid(client)  # a line too long never reaches the runner: its reads wait here
-            if client.authenticated:
-                data = await reader.read(READ_CHUNK)
-            else:  # one deadline from connecting, however the bytes trickle in
-                async with asyncio.timeout_at(asyncio.get_running_loop().time() + deadline - time.monotonic()):
-                    data = await reader.read(READ_CHUNK)
+            data = await reader.read(READ_CHUNK)
 
     def _urgent(self, client: Client, message: bytes) -> tuple[str, bytes]:
         """What the client's runner does with ``message``: an emergency stop is done now, as it is
         read (its reply waits for its turn); anything else is run in turn."""
-        if client.authenticated and b"STOP" in message.upper():
+        if b"STOP" in message.upper():
             try:
                 request = parse_request(message, self.parsers, self._by_name)
             except (CommandError, MalformedReply):
@@ -481,14 +444,7 @@ class AsciiServer:
             request = parse_request(message, self.parsers, self._by_name)
         except (CommandError, MalformedReply) as exc:
             self.fault(client)
-            if client.authenticated:
-                client.send(error(exc))
-            else:
-                client.finish(error(f"{exc}; authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
-            return
-        if not client.authenticated and request.command.action != "AUTH":
-            self.fault(client)
-            client.finish(error("authenticate first: ZSRV AUTH <token>"), "it did not authenticate")
+            client.send(error(exc))
             return
         if (request.background or request.streams) and self._too_many_processes(client):
             client.send(error(f"too many processes (at most {self.config.max_processes} a client): K one of HP"))
@@ -651,12 +607,7 @@ def server_parser(server: AsciiServer) -> CommandParser:
         if token is None:
             return reply("OK")
         if len(words) == 1 and hmac.compare_digest(words[0].encode(), token.encode()):
-            if server.authenticated_clients() >= server.config.max_clients:
-                ctx.client.finish(error(f"too many clients (at most {server.config.max_clients})"),
-                                  "too many clients")
-                return None
-            ctx.client.authenticated = True
-            return reply("OK")
+            return reply("OK")  # again: a client is admitted by its first (app/server/admission.py)
         server.fault(ctx.client)
         ctx.client.finish(error("wrong token"), "wrong token")
         return None
