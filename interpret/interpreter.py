@@ -113,10 +113,10 @@ def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray,
                                    n * n).reshape(n, n)
     else:
         gram[:n, :n] = touches.T @ touches
-    gram[:n, n:] = touches.T @ contexts
-    gram[n:, :n] = gram[:n, n:].T
+    gram[n:, :n] = contexts.T @ touches  # (row-major rows) this way round multiplies about twice as fast
+    gram[:n, n:] = gram[n:, :n].T
     gram[n:, n:] = contexts.T @ contexts
-    return gram, np.vstack([touches.T @ deltas, contexts.T @ deltas])
+    return gram, np.vstack([(deltas.T @ touches).T, contexts.T @ deltas])
 
 
 def mask_words(sensors, words: int) -> list[int]:
