@@ -2,6 +2,10 @@
 overlays of the touch editor (pressed faces turning yellow, skin patches, the centre of gravity on
 the floor, the centre-of-mass velocity arrow, parts drawn red).  Qt-free: frames are numpy RGB.
 
+A floor plane (physically unbounded, drawn as the size the model gives it) is drawn under the
+point the camera looks at, moved by whole periods of its texture so its pattern stays where it
+is on the ground: a robot that walks for minutes never walks off the drawn floor.
+
 A ``RobotRenderer`` owns a GL context: create and use it on one thread.
 """
 
@@ -115,6 +119,7 @@ class RobotRenderer:
         self._sensor_centre = np.array([s.centre_m + s.normal * SKIN_OFFSET_M for s in model.sensors]).reshape(-1, 3)
         self._sensor_normal = np.array([s.normal for s in model.sensors]).reshape(-1, 3)
         self._skin_colours = self._side_colours()
+        self._floors = _floor_periods(m)
         self.set_preset(DEFAULT_CAMERA)
 
     def _side_colours(self) -> dict[int, np.ndarray]:
@@ -228,6 +233,7 @@ class RobotRenderer:
         scene = renderer.scene
         if not self._shadows:
             scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        self._follow_floor(scene)
         self._tint_parts(scene, overlays)
         self._add_skin(scene, overlays)
         self._add_com_velocity(scene, overlays)
@@ -235,6 +241,18 @@ class RobotRenderer:
         if overlays.show_cog:
             frame = self._draw_cog(frame)
         return frame
+
+    def _follow_floor(self, scene: mujoco.MjvScene) -> None:
+        """Move the drawn floor planes under the camera's look-at point by whole texture periods."""
+        if not self._floors:
+            return
+        for i in range(scene.ngeom):
+            geom = scene.geoms[i]
+            period = self._floors.get(geom.objid) if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM else None
+            if period is None:
+                continue
+            home = self._data.geom_xpos[geom.objid, :2]
+            geom.pos[:2] = home + np.round((np.asarray(self.camera.lookat[:2]) - home) / period) * period
 
     def _tint_parts(self, scene: mujoco.MjvScene, overlays: Overlays) -> None:
         if not overlays.red_parts and overlays.highlight_part is None and not self._skin_colours:
@@ -384,3 +402,21 @@ class RobotRenderer:
         if self._fast_renderer is not None:
             self._fast_renderer.close()
             self._fast_renderer = None
+
+
+def _floor_periods(m: mujoco.MjModel) -> dict[int, np.ndarray]:
+    """The drawn planes of a bounded size lying flat (the floor): geom id -> the period (x, y, m)
+    of its texture on the ground (its whole size without a texture)."""
+    out = {}
+    for g in np.flatnonzero(m.geom_type == mujoco.mjtGeom.mjGEOM_PLANE).tolist():
+        size = m.geom_size[g, :2]
+        _, x, y, _ = m.geom_quat[g]
+        if np.any(size <= 0) or m.geom_bodyid[g] != 0 or 1 - 2 * (x * x + y * y) < 0.999:
+            continue  # unbounded as drawn already, or not lying flat on the world
+        period = 2 * size
+        material = int(m.geom_matid[g])
+        if material >= 0 and int(m.mat_texid[material].max()) >= 0:
+            repeat = np.maximum(m.mat_texrepeat[material], 1e-9)
+            period = 1.0 / repeat if m.mat_texuniform[material] else 2 * size / repeat
+        out[g] = np.asarray(period, dtype=float)
+    return out

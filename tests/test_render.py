@@ -108,3 +108,20 @@ def test_a_fast_frame_is_the_same_picture_without_multisampling(vision4g):
 
     assert colours(fast) < colours(fine)
     assert vision4g.mj_model.vis.quality.offsamples == samples
+
+
+def test_the_floor_is_drawn_under_a_robot_that_walked_far_away(vision4g):
+    renderer = RobotRenderer(vision4g, 120, 90)
+    try:
+        renderer.set_preset("top")
+        renderer.camera.lookat[:2] = [37.3, -21.1]  # minutes of walking from the 5 m floor's centre
+        renderer.camera.distance = 1.0
+        qpos = vision4g.grounded_qpos(vision4g.default_posture)
+        qpos[:2] = [37.3, -21.1]
+        floor = renderer.render(qpos).astype(int)
+        renderer._floors = {}  # as it was drawn before: the plane at the world's origin only
+        bare = renderer.render(qpos).astype(int)
+    finally:
+        renderer.close()
+    corner = (slice(0, 10), slice(0, 10))  # beside the robot: floor or, without one, the sky behind
+    assert np.abs(floor[corner] - bare[corner]).mean() > 20
