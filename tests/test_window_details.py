@@ -154,6 +154,21 @@ def _copying(figure):
     return lambda sessions, out: [sys.executable, "-c", script, str(figure), str(out)]
 
 
+def test_a_cut_message_is_cut_again_when_a_permanent_label_grows_after_it(window, qtbot):
+    window.resize(1400, 800)
+    long = "Meaning database: " + "a long explanation of what went wrong and what to do next " * 3
+    window.editor.message.emit(long)
+    before = window.statusBar().currentMessage()
+    assert before.endswith(MORE)
+    window._on_pedal_problem("/dev/input/event7: permission denied")
+    qtbot.waitUntil(lambda: window.statusBar().currentMessage() != before)
+    shown = window.statusBar().currentMessage()
+    assert shown.endswith(MORE) and len(shown) < len(before)
+    assert window.messages._fits(shown)  # its end is not under the label that grew
+    window._on_pedal_problem("")  # the pedal works again: its label goes
+    qtbot.waitUntil(lambda: len(window.statusBar().currentMessage()) > len(shown))  # room again: longer
+
+
 def test_the_analysis_window_fits_figures_and_switches_tabs(qtbot, tmp_path):
     from app.gui.analysis_window import AnalysisWindow, FigureView
 

@@ -2,7 +2,9 @@
 message of the session in a log (View → Messages).
 
 A message cut short for the status bar ends "— more in the tooltip" and stays until the next
-message, so there is time to read the tooltip; a whole one goes after ``SHOWN_MS``.
+message, so there is time to read the tooltip; a whole one goes after ``SHOWN_MS``.  The line is
+cut again to the room left whenever the status bar is laid out anew (a permanent label shown or
+grown, the window resized), so its end is never hidden under a label.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer
 from PySide6.QtGui import QFontMetrics
 from PySide6.QtWidgets import QDialog, QDialogButtonBox, QPlainTextEdit, QStatusBar, QVBoxLayout, QWidget
 
@@ -58,6 +60,25 @@ class _KeepMessage(QObject):
         return event.type() == QEvent.Type.StatusTip and not event.tip()
 
 
+class _Refit(QObject):
+    """Cuts the shown message again once the status bar has been laid out anew."""
+
+    def __init__(self, log: MessageLog):
+        super().__init__(log.status_bar)
+        self._log = log
+        self._pending = False
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
+        if event.type() in (QEvent.Type.Resize, QEvent.Type.LayoutRequest) and not self._pending:
+            self._pending = True
+            QTimer.singleShot(0, self._refit)  # after the layout has placed the labels
+        return False
+
+    def _refit(self) -> None:
+        self._pending = False
+        self._log.refit()
+
+
 class MessageLog:
     """Every message of the window, oldest first, shown in the status bar as it comes.
 
@@ -71,6 +92,9 @@ class MessageLog:
         self._keep = _KeepMessage(status_bar)
         if window is not None:
             window.installEventFilter(self._keep)
+        self._shown: tuple[str, str] | None = None  # (the message, the line shown for it)
+        self._refitter = _Refit(self)
+        status_bar.installEventFilter(self._refitter)
 
     def _fits(self, line: str) -> bool:
         """Whether ``line`` has room beside the status bar's permanent widgets (every line fits a
@@ -84,9 +108,20 @@ class MessageLog:
         self.messages.append(Message(time.time(), text))
         line = short_message(text, self._fits)
         self.status_bar.showMessage(line, shown_ms(line))
+        self._shown = (text, line)
         self.status_bar.setToolTip(text)
         if self.dialog is not None:
             self.dialog.append(self.messages[-1])
+
+    def refit(self) -> None:
+        """Cut the message on show again to the room the status bar leaves now."""
+        if self._shown is None or self.status_bar.currentMessage() != self._shown[1]:
+            return  # gone (its time was up, or another line took its place)
+        text = self._shown[0]
+        line = short_message(text, self._fits)
+        if line != self._shown[1]:
+            self.status_bar.showMessage(line, shown_ms(line))
+            self._shown = (text, line)
 
     def open_dialog(self, parent: QWidget) -> MessagesDialog:
         """View → Messages: the log in a dialog that keeps up with new messages."""
