@@ -3,7 +3,8 @@
 The one writer every save goes through.  It writes through a symbolic link to the file it points
 to (the link stays a link), keeps an existing file's permission bits, and gives a new file the
 permissions the umask allows (as ``open`` would), not mkstemp's 0600.  It never replaces what is
-not a regular file (a device, a pipe: OSError).
+not a regular file (a device, a pipe: OSError).  Every OSError it raises names a file (a full
+disk's ``No space left on device`` the file being written).
 """
 
 from __future__ import annotations
@@ -50,6 +51,12 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
             tmp.flush()
             os.fsync(tmp.fileno())
         os.replace(tmp_name, target)
+    except OSError as exc:
+        Path(tmp_name).unlink(missing_ok=True)
+        if exc.filename is not None or exc.errno is None:
+            raise
+        # a write or fsync to a full disk says only "No space left on device": name the file
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
         raise
