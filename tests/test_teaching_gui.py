@@ -249,3 +249,6 @@ def test_a_pedal_tap_shows_another_meaning_and_the_panel_counts_the_actions(wind
     assert not teaching.active and teaching.counts.taught == 1
     assert "Actions: " in window.teaching_panel.summary.text()
     assert f"{teaching.actions.by_touch} by touch" in window.teaching_panel.summary.text()
+    xs, ratios = window.teaching_panel.actions_curve.getData()  # the same counts over the session
+    assert xs[-1] == teaching.counts.touches
+    assert ratios[-1] == pytest.approx(teaching.actions.by_touch / teaching.actions.by_sliders)

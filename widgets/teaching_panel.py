@@ -1,7 +1,8 @@
 """TeachingPanel: who is teaching, the mode, and how the interpreter is doing: touches, meanings
 taught, the ratio taught / touches over the session (thesis Fig. 4.15), and the user's actions
 by touch against what the same keyframe edits would have cost with sliders
-(app.core.action_counts).
+(app.core.action_counts), in words and as a second curve over the session (below 1: touching
+saved actions).
 
 Signals:
     teach_toggled(bool)   the Teach button (the pedal for people without one)
@@ -20,6 +21,7 @@ from interpret.taught_example import meanings
 from widgets.qt_utils import signals_blocked
 
 MIN_TOUCHES_SHOWN = 10
+LEGEND_ROOM = 1.45  # the chart's top over its highest value: room for the legend above the curves
 
 
 class TeachingPanel(QWidget):
@@ -59,11 +61,13 @@ class TeachingPanel(QWidget):
         self.plot.setMenuEnabled(False)
         self.plot.setMouseEnabled(x=False, y=False)
         self.plot.setLabel("bottom", "touches")
-        self.plot.setLabel("left", "taught / touches")
-        self.plot.setYRange(0, 1)
+        self.plot.setLabel("left", "ratio")
         self.plot.setXRange(0, MIN_TOUCHES_SHOWN, padding=0)
+        self.plot.addLegend(offset=(-4, 2), labelTextSize="8pt", brush=pg.mkBrush(255, 255, 255, 220))
         self.curve = self.plot.plot([], [], pen=pg.mkPen("#d62728", width=2), symbol="o", symbolSize=4,
-                                    symbolPen=None, symbolBrush="#d62728")
+                                    symbolPen=None, symbolBrush="#d62728", name="taught / touches")
+        self.actions_curve = self.plot.plot([], [], pen=pg.mkPen("#1f5fbf", width=2),
+                                            name="actions by touch / with sliders")
         column.addWidget(self.plot, 1)
         teaching.counts_changed.connect(self._on_counts_changed)
         teaching.mode_changed.connect(self._on_mode_changed)
@@ -85,12 +89,20 @@ class TeachingPanel(QWidget):
             + (f" ({100 * counts.ratio():.0f} %)" if counts.touches else "") + picked
             + f"<br>Actions: {actions.by_touch} by touch, {actions.by_sliders} with sliders for the same edits"
             + f" ({_saved(actions.saved())})")
+        highest = 1.0
         if counts.history:
             history = np.array(counts.history, dtype=float)
             touches = np.maximum(history[:, 0], 1)
             self.curve.setData(history[:, 0], history[:, 1] / touches)
+            edited = history[:, 3] > 0  # before any edit changed a joint, sliders cost nothing yet
+            ratios = history[edited, 2] / history[edited, 3]
+            self.actions_curve.setData(history[edited, 0], ratios)
+            if len(ratios):
+                highest = max(highest, float(np.ceil(2 * ratios.max()) / 2))  # in halves, for a calm axis
         else:
             self.curve.setData([], [])
+            self.actions_curve.setData([], [])
+        self.plot.setYRange(0, LEGEND_ROOM * highest, padding=0)  # the legend's rows above the curves
         # whole touches from 0, at least MIN_TOUCHES_SHOWN wide: one touch is a point, not a zoomed axis
         last = float(counts.history[-1][0]) if counts.history else 0.0
         self.plot.setXRange(0, max(MIN_TOUCHES_SHOWN, last), padding=0.02)

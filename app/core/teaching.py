@@ -62,11 +62,16 @@ PEDAL_TAP_S = 0.35  # a pedal press this short that changed nothing is a tap: th
 
 @dataclass
 class TeachingCounts:
-    """This session's touches and taught meanings, in order (the Fig. 4.15 curve)."""
+    """This session's touches and taught meanings, in order (the Fig. 4.15 curve), with the user's
+    actions by touch and what the same edits cost with sliders (``ActionCounts``) at each."""
 
     touches: int = 0
     taught: int = 0
-    history: list[tuple[int, int]] = field(default_factory=list)  # (touches, taught) after each event
+    # (touches, taught, actions by touch, actions with sliders) after each event
+    history: list[tuple[int, int, int, int]] = field(default_factory=list)
+
+    def record(self, actions: ActionCounts) -> None:
+        self.history.append((self.touches, self.taught, actions.by_touch, actions.by_sliders))
 
     def ratio(self) -> float:
         return self.taught / self.touches if self.touches else 0.0
@@ -276,7 +281,7 @@ class Teaching:
         self.actions.touches += 1
         self.actions.changed(last.time_s, last.before, last.before + last.delta)
         self.counts.touches += 1
-        self.counts.history.append((self.counts.touches, self.counts.taught))
+        self.counts.record(self.actions)
         self.counts_changed.emit()
 
     # -- provision mode ----------------------------------------------------------------------
@@ -387,7 +392,7 @@ class Teaching:
         self.interpreter.teach(example.touch, example.context, example.delta)
         self._store(example)
         self.counts.taught += 1
-        self.counts.history.append((self.counts.touches, self.counts.taught))
+        self.counts.record(self.actions)
         self.last = None  # taught: a second pedal press needs a new touch
         self.counts_changed.emit()
         self.taught.emit(example)
