@@ -7,16 +7,18 @@ crash or a killed process loses nothing already taught.  The schema version live
 
 An existing file is first opened read-only and checked (``PRAGMA integrity_check``, which also
 compares every index with its table, up to ``INTEGRITY_CHECK_MAX_BYTES``, ``quick_check`` beyond;
-the schema version); only a sound file of a version this program reads is then switched to WAL
-and written.  A damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming
-the file) and never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
+the keys of users and examples, whose schema text a damaged byte can change; the schema version);
+only a sound file of a version this program reads is then switched to WAL and written.  A
+damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and
+never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
 keeps the damaged one beside (``interpret.store_recovery``); for the others it gives an in-memory
 store, so the editor works for the session, and what is taught into it is written to a session
 file that the import reads (``interpret.store_session``).
 
 Vectors are float64 BLOBs (little-endian); a touch is stored sparse, its pressed sensors only
 (``interpret.store_schema.touch_blob``), since a touch presses a few of many sensors.  A row that
-cannot be read is skipped and reported
+cannot be read, or whose values do not match its CRC-32 (``interpret.store_schema.row_crc``: a
+byte changed inside a value, which SQLite's own check cannot see), is skipped and reported
 (``last_skipped``), never fatal.  A meaning that cannot be stored (disk full) stays ``pending``
 for ``retry_pending`` or ``export_pending``, and is written to the pending journal
 (``interpret.store_journal``: beside the file, else in the temporary or home folder), which the
@@ -45,12 +47,16 @@ from interpret.shared_meanings import PriorChoice
 from interpret.store_journal import journal_files, write_journal
 from interpret.store_packs import PACK_MIN_ROWS, pack_row, read_pack, write_pack
 from interpret.store_schema import (
+    CRC_FUNCTION,
     SCHEMA_VERSION,
     SPARSE_MARK,
     SPARSE_PAIR,
     VECTOR_DTYPE,
+    add_crc_function,
     migrate,
+    row_crc,
     sparse_touch,
+    sql_row_crc,
     touch_blob,
     vector_blob,
 )
@@ -61,6 +67,8 @@ from robot.formats.regular_files import check_regular
 SQLITE_HEADER = b"SQLite format 3\x00"
 INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check
 LOAD_CHUNK_ROWS = 5000
+CRC_MISMATCH = ("its values do not match their checksum: the file is damaged there (a byte changed inside the row, "
+                "which SQLite's own check cannot see)")
 CHUNK_ROWS = 2000  # rows an import commits, or an export reads, per hold of the store's lock
 _imports = itertools.count(1)  # numbers the staging tables of imports running at once
 
@@ -184,6 +192,7 @@ class MeaningStore:
         store._lock = threading.RLock()
         store._db = sqlite3.connect(":memory:", isolation_level=None, check_same_thread=False)
         store._db.text_factory = _lenient_text
+        add_crc_function(store._db)
         if source is not None:
             source.backup(store._db)
         store._db.execute("PRAGMA foreign_keys = ON")
@@ -326,6 +335,8 @@ class MeaningStore:
             check = "integrity_check" if self.path.stat().st_size <= INTEGRITY_CHECK_MAX_BYTES else "quick_check"
             problems = [row[0] for row in db.execute(f"PRAGMA {check}(5)")]
             version = db.execute("PRAGMA user_version").fetchone()[0]
+            if problems == ["ok"] and (keys := _row_id_problem(db)):
+                problems = [keys]
         except (sqlite3.DatabaseError, UnicodeDecodeError, OSError) as exc:  # the message may quote damaged bytes
             kind = MeaningStoreDamaged if _is_damage(exc) else MeaningStoreError
             raise kind(self.path, "file", f"not usable: {describe_sqlite_error(exc)}; the file was not modified") \
@@ -335,6 +346,10 @@ class MeaningStore:
         if problems != ["ok"]:
             raise MeaningStoreDamaged(self.path, "file", f"the file is damaged ({check}: "
                                                          f"{'; '.join(map(str, problems))}); the file was not modified")
+        if version < 0:  # PRAGMA user_version is bytes 60-63 of the header, a signed 32-bit number
+            raise MeaningStoreDamaged(self.path, "byte 60", f"the schema version is {version}, expected 0 to "
+                                                            f"{SCHEMA_VERSION}: the file's header is damaged; the file "
+                                                            "was not modified")
         if version > SCHEMA_VERSION:
             raise self._error("schema version", f"version {version} is newer than this program reads "
                                                 f"({SCHEMA_VERSION}); update touchmotion (the file was not modified)")
@@ -351,6 +366,7 @@ class MeaningStore:
             uri += "&immutable=1"
         db = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=busy_timeout_s, check_same_thread=False)
         db.text_factory = _lenient_text
+        add_crc_function(db)
         return db
 
     def _file_identity(self) -> tuple[int, int] | None:
@@ -602,14 +618,22 @@ class MeaningStore:
         return row_id
 
     def _insert(self, user: str, example: Example) -> int:
+        touch, context, delta = touch_blob(example.touch), vector_blob(example.context), vector_blob(example.delta)
         with self._transaction("saving a meaning") as db:
             db.execute("INSERT OR IGNORE INTO users(name, created) VALUES (?, ?)", (user, time.time()))
+            user_id = self._user_id(user)
+            # the id SQLite would give (the largest plus one), given here: the row's crc covers it
+            row_id = db.execute("SELECT coalesce(max(id), 0) + 1 FROM examples").fetchone()[0]
+            if not isinstance(row_id, int) or row_id > 2**63 - 1:  # ids at the end of the integers: SQLite's pick
+                row_id = None
+            crc = None if row_id is None else row_crc(
+                row_id, user_id, example.robot, example.motion, example.keyframe_time_s, float(example.created),
+                touch, context + delta, len(context))
             cursor = db.execute(
-                "INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, delta, created) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                (self._user_id(user), example.robot, example.motion, example.keyframe_time_s,
-                 touch_blob(example.touch), vector_blob(example.context), vector_blob(example.delta),
-                 example.created))
+                "INSERT INTO examples(id, user_id, robot, motion, keyframe_time_s, touch, context, delta, created, "
+                "crc) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (row_id, user_id, example.robot, example.motion, example.keyframe_time_s, touch, context, delta,
+                 example.created, crc))
             return int(cursor.lastrowid)
 
     @property
@@ -684,8 +708,8 @@ class MeaningStore:
     def examples(self, user: str, robot: str | None = None) -> list[Example]:
         """``user``'s examples (for ``robot``, or all), oldest first; unreadable rows are left out and
         listed in ``last_skipped``."""
-        query = ("SELECT e.id, e.robot, e.motion, e.keyframe_time_s, e.touch, e.context, e.delta, e.created "
-                 "FROM examples e JOIN users u ON u.id = e.user_id WHERE u.name = ?")
+        query = ("SELECT e.id, e.robot, e.motion, e.keyframe_time_s, e.touch, e.context, e.delta, e.created, "
+                 "e.user_id, e.crc FROM examples e JOIN users u ON u.id = e.user_id WHERE u.name = ?")
         params: tuple = (user,)
         if robot is not None:
             query += " AND e.robot = ?"
@@ -699,10 +723,13 @@ class MeaningStore:
             if not rows:
                 break
             after = rows[-1][0]
-            for row_id, robot_name, motion, key_t, touch, context, delta, created in rows:
+            for row_id, robot_name, motion, key_t, touch, context, delta, created, user_id, crc in rows:
                 try:
                     if key_t is not None and not isinstance(key_t, (int, float)):
                         raise ValueError(f"keyframe_time_s: expected a number, found {key_t!r}")
+                    if crc is not None and crc != sql_row_crc(row_id, user_id, robot_name, motion, key_t, created,
+                                                              touch, context, delta):
+                        raise ValueError(CRC_MISMATCH)
                     out.append(Example(blob_vector(touch, "touch"), blob_vector(context, "context"),
                                        blob_vector(delta, "delta"), str(robot_name), str(motion), key_t,
                                        float(created), row_id))
@@ -811,17 +838,22 @@ class MeaningStore:
         where = "WHERE user_id = ? AND robot = ? AND id > ? AND "
         params = (user_id, robot, after, widths[0], header, widths[1], widths[2])
         # one bytes object for the joined context and delta of a row, copied once into one array
-        cursor = db.execute(f"SELECT id, touch, CAST(context || delta AS BLOB) FROM examples {where} {fits} "
-                            "ORDER BY id", params)
+        cursor = db.execute(f"SELECT id, touch, CAST(context || delta AS BLOB), motion, keyframe_time_s, created, crc "
+                            f"FROM examples {where} {fits} ORDER BY id", params)
         rest = sizes[1] + sizes[2]
         touch = np.zeros((total, n), VECTOR_DTYPE)  # separate, contiguous arrays: the interpreters'
         vectors = np.empty((total, rest), VECTOR_DTYPE)  # passes over them run several times faster
         ids = np.empty(total, np.int64)
         damaged = np.zeros(total, bool)
+        mismatched = np.zeros(total, bool)  # values that do not match the row's crc
         rows = 0
         while chunk := cursor.fetchmany(LOAD_CHUNK_ROWS):
             k = len(chunk)
             ids[rows:rows + k] = [row[0] for row in chunk]
+            mismatched[rows:rows + k] = [
+                crc is not None and crc != row_crc(row_id, user_id, robot, motion, key_t, created, row_touch, joined,
+                                                   widths[1])
+                for row_id, row_touch, joined, motion, key_t, created, crc in chunk]
             joined = b"".join([row[2] for row in chunk])
             vectors[rows:rows + k] = np.frombuffer(joined, VECTOR_DTYPE).reshape(k, rest)
             damaged[rows:rows + k] = _fill_touches(touch[rows:rows + k], [row[1] for row in chunk])
@@ -834,6 +866,12 @@ class MeaningStore:
         if progress is not None and (rows < total or not total):
             progress(total, total)
         touch, vectors, ids, damaged = touch[:rows], vectors[:rows], ids[:rows], damaged[:rows]
+        mismatched = mismatched[:rows]
+        if mismatched.any():
+            skipped += [SkippedRow(int(i), CRC_MISMATCH) for i in ids[mismatched]]
+            damaged &= ~mismatched
+            kept = ~mismatched
+            touch, vectors, ids, damaged = touch[kept], vectors[kept], ids[kept], damaged[kept]
         if damaged.any():
             skipped += [SkippedRow(int(i), "touch: sparse sensor numbers must rise and stay below the sensor count")
                         for i in ids[damaged]]
@@ -923,10 +961,14 @@ class MeaningStore:
                         for name, (joints, sensors) in robots.items():
                             self.register_robot(name, joints, sensors)
                     top = db.execute("SELECT coalesce(max(id), 0) FROM examples").fetchone()[0]
-                    k = db.execute("INSERT INTO examples(user_id, robot, motion, keyframe_time_s, touch, context, "
-                                   "delta, created) SELECT ?, robot, motion, keyframe_time_s, touch, context, delta, "
-                                   f"created FROM {staging} WHERE rowid > ? AND rowid <= ? ORDER BY rowid",
-                                   (self._user_id(user), first, first + CHUNK_ROWS)).rowcount
+                    user_id = self._user_id(user)
+                    # the ids SQLite would give (each the largest plus one), given here: each row's crc covers its id
+                    k = db.execute("INSERT INTO examples(id, user_id, robot, motion, keyframe_time_s, touch, context, "
+                                   "delta, created, crc) SELECT ? + rowid - ?, ?, robot, motion, keyframe_time_s, "
+                                   f"touch, context, delta, created, {CRC_FUNCTION}(? + rowid - ?, ?, "
+                                   "CAST(robot AS BLOB), CAST(motion AS BLOB), keyframe_time_s, created, touch, "
+                                   f"context, delta) FROM {staging} WHERE rowid > ? AND rowid <= ? ORDER BY rowid",
+                                   (top, first, user_id, top, first, user_id, first, first + CHUNK_ROWS)).rowcount
                 added.append((top + 1, top + k))  # the writer's lock is held: the ids follow the largest
         except (MeaningStoreError, sqlite3.IntegrityError) as exc:
             if not added:
@@ -948,6 +990,21 @@ class MeaningStore:
         examples = self.examples(user)
         robots = {e.robot: self.robot_names(e.robot) for e in examples}
         return write_meanings(path, user, examples, {name: names for name, names in robots.items() if names})
+
+
+def _row_id_problem(db: sqlite3.Connection) -> str | None:
+    """What is wrong when the id of users or of examples is no longer their row id, or None.  The
+    schema is text in the file: a byte changed in ``id INTEGER PRIMARY KEY`` still parses and still
+    checks, but every id then reads NULL, and every example has lost its user."""
+    for table in ("users", "examples"):
+        columns = list(db.execute(f"PRAGMA table_info({table})"))
+        if not columns:
+            continue  # not made yet: an empty file
+        keys = [(row[1], str(row[2]).upper()) for row in columns if row[5]]
+        if keys != [("id", "INTEGER")]:
+            found = ", ".join(f"{name} {kind}" for name, kind in keys) or "none"
+            return f"the schema of {table} is damaged: its key is {found}, expected id INTEGER PRIMARY KEY"
+    return None
 
 
 def _fill_touches(out: np.ndarray, blobs: list[bytes]) -> np.ndarray:

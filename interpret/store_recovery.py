@@ -4,9 +4,10 @@
 index); SQLite would go on writing such a file.  Recovery reads every row it still can from the
 tables themselves (``NOT INDEXED``, so a damaged index does not matter), in chunks of row ids and,
 where a chunk fails, row by row; it writes them into a new database of the current schema beside
-the damaged one, checks that, and only then puts it in place.  The damaged file is never changed:
-it stays beside, renamed ``<name>.damaged-<time>`` (with its write-ahead log, if any).  The packs
-(a cache) are not copied.
+the damaged one, checks that, and only then puts it in place.  Each row keeps its CRC-32 (version
+8), so one whose values were damaged is still reported when it is read.  The damaged file is never
+changed: it stays beside, renamed ``<name>.damaged-<time>`` (with its write-ahead log, if any).  The
+packs (a cache) are not copied.
 """
 
 from __future__ import annotations
@@ -25,8 +26,10 @@ MAX_PROBES = 200_000  # row-by-row reads of a damaged table before the rest is g
 TABLES = {  # table: the columns copied, in order
     "users": ("id", "name", "created"),
     "robots": ("name", "joints", "sensors"),
-    "examples": ("id", "user_id", "robot", "motion", "keyframe_time_s", "touch", "context", "delta", "created"),
+    "examples": ("id", "user_id", "robot", "motion", "keyframe_time_s", "touch", "context", "delta", "created",
+                 "crc"),
 }
+OPTIONAL = {"crc"}  # columns of later versions: a file without them is read without them (None)
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,7 @@ def _rows(db: sqlite3.Connection, table: str, columns: tuple[str, ...]) -> tuple
     select = f"SELECT rowid, {', '.join(columns)} FROM {table} NOT INDEXED"
     errors = (sqlite3.DatabaseError, UnicodeDecodeError)
     try:
-        return [row[1:] for row in db.execute(f"{select} ORDER BY rowid")], 0
+        return [_keyed(row, columns) for row in db.execute(f"{select} ORDER BY rowid")], 0
     except errors:
         pass
     try:
@@ -65,16 +68,24 @@ def _rows(db: sqlite3.Connection, table: str, columns: tuple[str, ...]) -> tuple
             for rowid in range(start, min(start + CHUNK_ROWS, top + 1)):
                 probes += 1
                 try:
-                    rows += [row[1:] for row in db.execute(f"{select} WHERE rowid = ?", (rowid,))]
+                    rows += [_keyed(row, columns) for row in db.execute(f"{select} WHERE rowid = ?", (rowid,))]
                 except errors:
                     failed += 1
             start += CHUNK_ROWS
             continue
         if not chunk:
             break
-        rows += [row[1:] for row in chunk]
+        rows += [_keyed(row, columns) for row in chunk]
         start = chunk[-1][0] + 1
     return rows, failed
+
+
+def _keyed(row: tuple, columns: tuple[str, ...]) -> tuple:
+    """A row read as (rowid, *columns) as its columns; an ``id`` read NULL is the rowid (its schema's
+    ``id INTEGER PRIMARY KEY`` damaged, the id column is no longer the rowid)."""
+    if columns[0] == "id" and row[1] is None:
+        return (row[0], *row[2:])
+    return row[1:]
 
 
 def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
@@ -88,7 +99,7 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
         read = {}
         unreadable = 0
         for table, columns in TABLES.items():
-            read[table], failed = _rows(src, table, columns)
+            read[table], failed = _rows(src, table, _present(src, table, columns))
             unreadable += failed
         users = {row[0]: row for row in read["users"] if isinstance(row[0], int)}
         names = set()
@@ -106,7 +117,7 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
             dst.execute("INSERT OR REPLACE INTO robots VALUES (?, ?, ?)", (_text(name), _text(joints), _text(sensors)))
         examples = 0
         for row in read["examples"]:
-            row_id, user_id, robot, motion, key_t, touch, context, delta, created = row
+            row_id, user_id, robot, motion, key_t, touch, context, delta, created, crc = (*row, None)[:10]
             if not (isinstance(row_id, int) and isinstance(user_id, int)) or None in (touch, context, delta):
                 unreadable += 1  # a damaged row: no owner, or a vector lost
                 continue
@@ -115,9 +126,11 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
                             (user_id, f"recovered user {user_id}"))
                 users[user_id] = (user_id, None, 0)
             try:
-                dst.execute("INSERT INTO examples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                # the crc as it was: a row whose values no longer match it is reported when it is read
+                dst.execute("INSERT INTO examples VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                             (row_id, user_id, _text(robot), _text(motion), key_t, touch, context, delta,
-                             created if isinstance(created, (int, float)) else 0.0))
+                             created if isinstance(created, (int, float)) else 0.0,
+                             crc if isinstance(crc, int) else None))
             except sqlite3.IntegrityError:  # a row id read twice from damaged pages
                 unreadable += 1
                 continue
@@ -130,6 +143,19 @@ def copy_rows(source: Path, target: Path) -> tuple[int, int, int]:
     finally:
         src.close()
         dst.close()
+
+
+def _present(db: sqlite3.Connection, table: str, columns: tuple[str, ...]) -> tuple[str, ...]:
+    """``columns`` without the OPTIONAL ones ``table`` does not have (a file of an older version, or
+    one whose schema is too damaged to tell)."""
+    def present(column: str) -> bool:
+        try:
+            db.execute(f"SELECT {column} FROM {table} NOT INDEXED LIMIT 0").fetchall()
+        except (sqlite3.DatabaseError, UnicodeDecodeError):
+            return False
+        return True
+
+    return tuple(c for c in columns if c not in OPTIONAL or present(c))
 
 
 def _text(value) -> str:

@@ -1,9 +1,13 @@
-"""The meaning database's schema and its migrations (``PRAGMA user_version``), all in one transaction."""
+"""The meaning database's schema and its migrations (``PRAGMA user_version``), all in one transaction,
+and the CRC-32 of each example row (``row_crc``)."""
 
 from __future__ import annotations
 
 import json
+import math
 import sqlite3
+import struct
+import zlib
 from contextlib import suppress
 
 import numpy as np
@@ -71,6 +75,24 @@ CHANGES_SCHEMA = (
                                      ("on_update_old", "UPDATE", "OLD"), ("on_update_new", "UPDATE", "NEW"))),
 )
 
+# The rows' checksums: a CRC-32 of each example row's values (``row_crc``) in ``crc``, checked
+# wherever a row is read.  SQLite's own checks (integrity_check) see damaged pages and indexes, not a
+# byte changed inside a value: a flipped bit of a posture change or a touch was read as another
+# meaning, without a word.  A row whose values do not match its crc is skipped and reported instead.
+# NULL: not checked (a row another program wrote with SQL, or changed: the trigger clears the crc of
+# a row whose values change while its crc does not).  Not a new version: a file of version 7 gets the
+# column and every row's crc when it is opened (``add_row_crcs``), and a program that does not know
+# the column still reads and writes the file (its rows are not checked).
+CRC_SCHEMA = (
+    "ALTER TABLE examples ADD COLUMN crc INTEGER",
+    """CREATE TRIGGER examples_crc_cleared AFTER UPDATE OF id, user_id, robot, motion, keyframe_time_s, touch,
+            context, delta, created ON examples WHEN NEW.crc IS OLD.crc AND NEW.crc IS NOT NULL BEGIN
+        UPDATE examples SET crc = NULL WHERE id = NEW.id;
+    END""",
+)
+CRC_FUNCTION = "touchmotion_row_crc"  # row_crc as an SQL function, on the connections of this program
+_ROW_HEAD = struct.Struct("<qqddBIII")
+
 MIGRATIONS = {
     # version 0 -> 1: users and examples
     1: """
@@ -129,6 +151,37 @@ MIGRATIONS = {
 
 
 
+def row_crc(row_id, user_id, robot, motion, keyframe_time_s, created, touch, vectors, context_bytes: int
+            ) -> int | None:
+    """The CRC-32 of an example row's values as stored (version 8), ``vectors`` its context and
+    delta BLOBs joined (``context_bytes`` of them the context's); None when they are not of the
+    types stored (damaged: such a row matches no crc)."""
+    if not (isinstance(touch, bytes) and isinstance(vectors, bytes) and isinstance(robot, str)
+            and isinstance(motion, str) and isinstance(row_id, int) and isinstance(user_id, int)):
+        return None
+    try:
+        unset = keyframe_time_s is None or math.isnan(keyframe_time_s)  # SQLite stores a NaN as NULL
+        head = _ROW_HEAD.pack(row_id, user_id, float(created), 0.0 if unset else float(keyframe_time_s), unset,
+                              len(touch), context_bytes, len(vectors) - context_bytes)
+        text = robot.encode("utf-8") + b"\0" + motion.encode("utf-8")
+    except (TypeError, ValueError, OverflowError, struct.error, UnicodeEncodeError):
+        return None
+    return zlib.crc32(vectors, zlib.crc32(touch, zlib.crc32(text, zlib.crc32(head))))
+
+
+def sql_row_crc(row_id, user_id, robot, motion, keyframe_time_s, created, touch, context, delta) -> int | None:
+    """``row_crc`` of the columns as SQL gives them (CRC_FUNCTION), the texts cast to BLOBs: they are
+    decoded as the store reads them (a byte that is not UTF-8 becomes U+FFFD)."""
+    if not (isinstance(context, bytes) and isinstance(delta, bytes)):
+        return None
+    robot, motion = (v.decode("utf-8", "replace") if isinstance(v, bytes) else v for v in (robot, motion))
+    return row_crc(row_id, user_id, robot, motion, keyframe_time_s, created, touch, context + delta, len(context))
+
+
+def add_crc_function(db: sqlite3.Connection) -> None:
+    db.create_function(CRC_FUNCTION, 9, sql_row_crc, deterministic=True)
+
+
 def vector_blob(values: np.ndarray) -> bytes:
     """A vector as stored: float64, little-endian."""
     return np.ascontiguousarray(values, dtype=VECTOR_DTYPE).tobytes()
@@ -160,16 +213,18 @@ def sparse_touch(blob: bytes) -> tuple[int, np.ndarray, np.ndarray] | None:
 
 
 def migrate(db: sqlite3.Connection, version: int) -> None:
-    """Bring a database of schema ``version`` to SCHEMA_VERSION in one transaction: every step
-    commits together, or (a full disk, a damaged row, a crash) none does and the file keeps its
-    version and its rows."""
-    if version >= SCHEMA_VERSION:
+    """Bring a database of schema ``version`` to SCHEMA_VERSION, with the rows' crc column (CRC_SCHEMA),
+    in one transaction: every step commits together, or (a full disk, a damaged row, a crash) none
+    does and the file keeps its version and its rows."""
+    if version >= SCHEMA_VERSION and _has_row_crcs(db):
         return
     db.execute("BEGIN IMMEDIATE")
     try:
         for target in range(version + 1, SCHEMA_VERSION + 1):
             _step(db, target)
-        db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        if not _has_row_crcs(db):
+            _add_row_crcs(db)
+        db.execute(f"PRAGMA user_version = {max(version, SCHEMA_VERSION)}")
         db.execute("COMMIT")
     except BaseException:
         with suppress(sqlite3.DatabaseError):  # SQLite has rolled back itself after some errors (a full disk)
@@ -192,6 +247,22 @@ def _step(db: sqlite3.Connection, target: int) -> None:
     if target == 7:
         for statement in CHANGES_SCHEMA:
             db.execute(statement)
+
+
+def _has_row_crcs(db: sqlite3.Connection) -> bool:
+    return any(row[1] == "crc" for row in db.execute("PRAGMA table_info(examples)"))
+
+
+def _add_row_crcs(db: sqlite3.Connection) -> None:
+    """The crc column, its trigger (CRC_SCHEMA) and every row's crc, inside the caller's transaction."""
+    for statement in CRC_SCHEMA:
+        db.execute(statement)
+    last = -1
+    while chunk := db.execute("SELECT id, user_id, CAST(robot AS BLOB), CAST(motion AS BLOB), keyframe_time_s, "
+                              "created, touch, context, delta FROM examples WHERE id > ? ORDER BY id LIMIT ?",
+                              (last, MIGRATION_CHUNK_ROWS)).fetchall():
+        db.executemany("UPDATE examples SET crc = ? WHERE id = ?", [(sql_row_crc(*row), row[0]) for row in chunk])
+        last = chunk[-1][0]
 
 
 def _vectors_to_blobs(db: sqlite3.Connection) -> None:

@@ -39,3 +39,119 @@ def test_a_meanings_export_onto_a_full_disk_names_its_file(tmp_path, monkeypatch
         with pytest.raises(OSError) as caught:
             store.export_user("ana", tmp_path / "ana.json")
     assert str(tmp_path / "ana.json") in str(caught.value)
+
+
+# -- damaged meaning databases -----------------------------------------------------------------
+
+def _taught(tmp_path, count=6):
+    """A closed meaning database of ``count`` examples of ana's, and the examples."""
+    path = tmp_path / "meanings.sqlite"
+    rng = np.random.default_rng(4)
+    taught = [Example(np.eye(5)[k % 5] * 0.5, rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 4), "vision4g")
+              for k in range(count)]
+    with MeaningStore(path) as store:
+        for example in taught:
+            store.add_example("ana", example)
+    return path, taught
+
+
+def _flip(path, old: bytes, new: bytes) -> None:
+    raw = path.read_bytes()
+    assert raw.count(old) == 1 and len(old) == len(new)
+    path.write_bytes(raw.replace(old, new))
+
+
+def test_a_byte_changed_inside_a_stored_meaning_is_reported_not_read_as_another(tmp_path):
+    """hostile meaning_dbs, "page 18: bytes [72915, 70923] flipped": the file still checks (SQLite's
+    integrity_check sees pages and indexes, not values), and example 34 was read with another
+    posture change, without a word."""
+    path, taught = _taught(tmp_path)
+    delta = taught[3].delta.astype("<f8").tobytes()
+    flipped = bytearray(delta)
+    flipped[7] ^= 0x80  # the sign of the first joint's change: still a plausible meaning
+    _flip(path, delta, bytes(flipped))
+    with MeaningStore(path) as store:  # opened without a problem: the pages are sound
+        read = store.examples("ana")
+        assert [e.id for e in read] == [1, 2, 3, 5, 6]
+        assert [s.id for s in store.last_skipped] == [4] and "checksum" in store.last_skipped[0].reason
+        for got, want in zip(read, taught[:3] + taught[4:], strict=True):
+            assert np.array_equal(got.delta, want.delta) and np.array_equal(got.touch, want.touch)
+        arrays = store.arrays("ana", "vision4g")
+        assert arrays.ids.tolist() == [1, 2, 3, 5, 6] and [s.id for s in arrays.skipped] == [4]
+
+
+def test_rows_another_program_writes_or_changes_with_sql_are_read_as_they_are(tmp_path):
+    import sqlite3
+
+    path, taught = _taught(tmp_path, 2)
+    db = sqlite3.connect(path)
+    db.execute("UPDATE examples SET delta = (SELECT delta FROM examples WHERE id = 1) WHERE id = 2")
+    db.execute("INSERT INTO examples(user_id, robot, touch, context, delta, created) SELECT user_id, robot, touch, "
+               "context, delta, created FROM examples WHERE id = 1")
+    db.commit()
+    db.close()
+    with MeaningStore(path) as store:
+        read = store.examples("ana")
+        assert [e.id for e in read] == [1, 2, 3] and store.last_skipped == []
+        assert np.array_equal(read[1].delta, taught[0].delta)
+
+
+def test_an_older_file_gets_the_rows_checksums_when_opened(tmp_path):
+    import sqlite3
+
+    path, taught = _taught(tmp_path, 3)
+    db = sqlite3.connect(path)  # as a file written before the checksums
+    db.execute("DROP TRIGGER examples_crc_cleared")
+    db.execute("ALTER TABLE examples DROP COLUMN crc")
+    db.commit()
+    db.close()
+    with MeaningStore(path) as store:
+        assert len(store.examples("ana")) == 3
+    delta = taught[1].delta.astype("<f8").tobytes()
+    _flip(path, delta, delta[:7] + bytes([delta[7] ^ 0x80]) + delta[8:])
+    with MeaningStore(path) as store:
+        assert [e.id for e in store.examples("ana")] == [1, 3] and [s.id for s in store.last_skipped] == [2]
+
+
+def test_a_damaged_schema_key_is_reported_and_the_users_recovered(tmp_path):
+    """hostile meaning_dbs, "15 bytes flipped at [18598, ...]": a byte of ``id INTEGER PRIMARY KEY``
+    in the users table's schema changed (``PR\xacMARY``); the file still checked, but every user
+    id read NULL, and every example (of users still listed) was lost without a word."""
+    from interpret.store import MeaningStoreDamaged
+
+    path, taught = _taught(tmp_path)
+    raw = path.read_bytes()
+    at = raw.index(b"CREATE TABLE users")
+    key = raw.index(b"PRIMARY KEY", at)
+    path.write_bytes(raw[:key + 2] + b"\xac" + raw[key + 3:])  # id INTEGER PR?MARY KEY: no key
+    damaged = path.read_bytes()
+    with pytest.raises(MeaningStoreDamaged, match="schema of users is damaged") as caught:
+        MeaningStore(path)
+    assert str(path) in str(caught.value) and path.read_bytes() == damaged
+    store, problem = MeaningStore.open_or_memory(path)
+    try:
+        assert problem is not None and "recovered" in str(problem)
+        assert store.users() == ["ana"] and len(store.examples("ana")) == len(taught)
+    finally:
+        store.close()
+    kept = [p for p in tmp_path.iterdir() if ".damaged-" in p.name and not p.name.endswith("-wal")]
+    assert len(kept) == 1 and kept[0].read_bytes() == damaged
+
+
+def test_a_damaged_schema_version_is_reported(tmp_path):
+    """hostile meaning_dbs, "header byte 60 flipped": the schema version (bytes 60-63) read
+    negative and the migration failed with a KeyError."""
+    from interpret.store import MeaningStoreDamaged
+
+    path, taught = _taught(tmp_path)
+    raw = bytearray(path.read_bytes())
+    raw[60] ^= 0xA4
+    path.write_bytes(bytes(raw))
+    with pytest.raises(MeaningStoreDamaged, match="byte 60") as caught:
+        MeaningStore(path)
+    assert str(path) in str(caught.value)
+    store, problem = MeaningStore.open_or_memory(path)
+    try:
+        assert problem is not None and len(store.examples("ana")) == len(taught)
+    finally:
+        store.close()
