@@ -2,12 +2,15 @@
 
 One file (``meanings.sqlite`` in the user data folder) holds every user's taught examples.
 WAL journal, ``synchronous=FULL``: each example is committed before ``add_example`` returns, so a
-crash or a killed process loses nothing already taught.  The schema version lives in
+crash or a killed process loses nothing already taught, and copied from the log into the file
+(a passive checkpoint), so that it does not hang on the log alone.  The schema version lives in
 ``PRAGMA user_version``; older files are migrated in one transaction.
 
 An existing file is first opened read-only and checked (``PRAGMA integrity_check``, which also
 compares every index with its table, up to ``INTEGRITY_CHECK_MAX_BYTES``, ``quick_check`` beyond;
-the keys of users and examples, whose schema text a damaged byte can change; the schema version);
+the keys of users and examples, whose schema text a damaged byte can change; the write-ahead log,
+where SQLite would drop every transaction after a damaged frame, ``interpret.store_wal``; the
+schema version);
 only a sound file of a version this program reads is then switched to WAL and written.  A
 damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and
 never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
@@ -41,7 +44,7 @@ from urllib.parse import quote
 
 import numpy as np
 
-from interpret import store_recovery
+from interpret import store_recovery, store_wal
 from interpret.meaning_files import read_meanings, write_meanings
 from interpret.shared_meanings import PriorChoice
 from interpret.store_journal import journal_files, write_journal
@@ -327,6 +330,8 @@ class MeaningStore:
         if head and head != SQLITE_HEADER:
             raise self._error("byte 0", "expected an SQLite database (header 'SQLite format 3'); "
                                         "the file was not modified")
+        if (log := store_wal.damage(self.path)) is not None:  # SQLite would drop what follows without a word
+            raise MeaningStoreDamaged(self.path, log[0], f"{log[1]}; the files were not modified")
         try:
             db = self._connect_path(self.path, "ro", busy_timeout_s)
         except sqlite3.DatabaseError as exc:
@@ -613,6 +618,7 @@ class MeaningStore:
             self._pending.append((user, example))
             self._save_journal()
             raise
+        self._checkpoint()
         if self.session is not None:
             self.session.add(user, example, self.robot_names(example.robot))
         return row_id
@@ -635,6 +641,15 @@ class MeaningStore:
                 (row_id, user_id, example.robot, example.motion, example.keyframe_time_s, touch, context, delta,
                  example.created, crc))
             return int(cursor.lastrowid)
+
+    def _checkpoint(self) -> None:
+        """Copy what the write-ahead log holds into the database file now (a passive checkpoint: it
+        waits for no reader), so that a meaning taught does not live in the log alone, where a byte
+        damaged or a log cut short would drop it (SQLite reads a log only up to its first bad frame).
+        A checkpoint that cannot be done (a full disk) changes nothing: the log still holds it."""
+        if self.persistent:
+            with suppress(MeaningStoreError), self._sql("copying the log into the file") as db:
+                db.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchall()
 
     @property
     def pending(self) -> list[tuple[str, Example]]:
@@ -943,6 +958,7 @@ class MeaningStore:
             if not user:
                 raise MeaningStoreError(path, "user", "expected a user name")
             self._commit_staged(staging, user, robots, count)
+            self._checkpoint()
         finally:
             with suppress(MeaningStoreError), self._sql("importing meanings") as db:
                 db.execute(f"DROP TABLE IF EXISTS {staging}")

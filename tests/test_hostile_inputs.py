@@ -155,3 +155,75 @@ def test_a_damaged_schema_version_is_reported(tmp_path):
         assert problem is not None and len(store.examples("ana")) == len(taught)
     finally:
         store.close()
+
+
+def _copied_while_open(tmp_path, reader: bool):
+    """A database of 6 of ana's examples with 5 more taught while it stays open (a reader holding an
+    old snapshot meanwhile, when ``reader``: the checkpoint cannot copy them into the file), its
+    files copied then, as a crash leaves them: (the copy's path, the 11 examples' ids)."""
+    import shutil
+    import sqlite3
+
+    path, _ = _taught(tmp_path)
+    store = MeaningStore(path)
+    snapshot = sqlite3.connect(path)
+    if reader:
+        snapshot.execute("BEGIN")
+        snapshot.execute("SELECT count(*) FROM examples").fetchall()
+    for k in range(5):
+        store.add_example("ana", Example(np.eye(5)[k] * 0.7, np.zeros(3), np.full(4, 0.01 * k), "vision4g"))
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    for name in ("meanings.sqlite", "meanings.sqlite-wal"):
+        if (tmp_path / name).exists():
+            shutil.copy(tmp_path / name, copy / name)
+    snapshot.close()
+    store.close()
+    return copy / "meanings.sqlite", list(range(1, 12))
+
+
+def test_a_damaged_write_ahead_log_is_reported_not_dropped(tmp_path):
+    """hostile meaning_dbs, "wal wal.sqlite-wal: page 48: bytes [194831] flipped": SQLite reads a log
+    only up to its first frame whose checksum fails, so the meanings committed after it were gone
+    without a word (and the next write's checkpoint deleted the log)."""
+    from interpret.store import MeaningStoreDamaged
+
+    path, _ = _copied_while_open(tmp_path, reader=True)
+    log = path.with_name("meanings.sqlite-wal")
+    raw = bytearray(log.read_bytes())
+    raw[32 + 24 + 200] ^= 0x01  # the first frame's page
+    log.write_bytes(bytes(raw))
+    damaged = {p.name: p.read_bytes() for p in path.parent.iterdir()}
+    with pytest.raises(MeaningStoreDamaged, match=r"meanings\.sqlite-wal frame 1:") as caught:
+        MeaningStore(path)
+    assert str(path) in str(caught.value) and "committed" in str(caught.value)
+    assert {p.name: p.read_bytes() for p in path.parent.iterdir() if p.name in damaged} == damaged
+    store, problem = MeaningStore.open_or_memory(path)
+    store.close()
+    assert problem is not None and "kept as" in str(problem)
+    kept = {p.name.split(".damaged-")[0] + ("-wal" if p.name.endswith("-wal") else ""): p.read_bytes()
+            for p in path.parent.iterdir() if ".damaged-" in p.name}
+    assert kept == damaged
+
+
+def test_a_sound_log_and_a_write_that_never_finished_are_no_damage(tmp_path):
+    path, ids = _copied_while_open(tmp_path, reader=True)
+    with MeaningStore(path) as store:
+        assert [e.id for e in store.examples("ana")] == ids
+    (tmp_path / "torn").mkdir()
+    path, ids = _copied_while_open(tmp_path / "torn", reader=True)
+    log = path.with_name("meanings.sqlite-wal")
+    raw = log.read_bytes()
+    log.write_bytes(raw[:-100])  # the last frame cut: a crash while it was written (it never committed)
+    with MeaningStore(path) as store:
+        assert [e.id for e in store.examples("ana")] == ids[:-1]
+
+
+def test_a_meaning_taught_is_in_the_database_file_not_only_in_its_log(tmp_path):
+    """hostile meaning_dbs, "wal wal.sqlite-wal: cut at page 33": a log cut short drops its last
+    transactions, and nothing tells that from a crash before they were written: the meanings
+    taught were in the log alone until the next automatic checkpoint (1000 pages later)."""
+    path, ids = _copied_while_open(tmp_path, reader=False)
+    path.with_name("meanings.sqlite-wal").unlink()  # the log lost
+    with MeaningStore(path) as store:
+        assert [e.id for e in store.examples("ana")] == ids
