@@ -36,6 +36,7 @@ from robot.description import ServoSpec
 from robot.formats.servo_toml import write_servos
 from robot.model import RobotModel
 from robot.serial import ticks as servo_ticks
+from robot.serial.errors import ChecksumError, MalformedReply
 
 WIGGLE_RAD = math.radians(8)
 PROBE_RAD = math.radians(10)
@@ -82,9 +83,33 @@ class ServoSetup:
 
     # -- 1. scan ------------------------------------------------------------------------------
 
-    def scan(self, ids: Iterable[int] = range(0, 253), timeout_s: float = 0.02) -> list[FoundServo]:
-        """PING each of ``ids`` (waiting ``timeout_s`` for each); the servos that answer."""
-        self.found = [FoundServo(i, model) for i in ids if (model := self.bus.ping(i, timeout_s)) is not None]
+    def scan(self, ids: Iterable[int] = range(0, 253), timeout_s: float = 0.02,
+             patient_s: float = 0.2) -> list[FoundServo]:
+        """PING each of ``ids`` (waiting ``timeout_s`` for each); the servos that answer, by id.  A
+        reply that comes late (after the next id was asked: a USB adapter's latency, a busy
+        machine) or damaged does not end the scan: the ids it concerns are asked again at the end,
+        waiting ``patient_s``."""
+        ids = list(ids)
+        models: dict[int, str] = {}
+        again: set[int] = set()
+        for servo_id in ids:
+            try:
+                model = self.bus.ping(servo_id, timeout_s)
+            except (MalformedReply, ChecksumError) as exc:
+                again |= {servo_id, getattr(exc, "servo_id", servo_id)}
+                continue
+            if model is not None:
+                models[servo_id] = model
+        for servo_id in sorted((again & set(ids)) - models.keys()):
+            for _attempt in range(2):  # a second time when a late reply was still on its way
+                try:
+                    model = self.bus.ping(servo_id, patient_s)
+                except (MalformedReply, ChecksumError):
+                    continue
+                if model is not None:
+                    models[servo_id] = model
+                break
+        self.found = [FoundServo(i, models[i]) for i in sorted(models)]
         return self.found
 
     # -- 2. which joint -----------------------------------------------------------------------

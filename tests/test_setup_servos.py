@@ -288,3 +288,33 @@ def test_the_walk_played_through_the_safety_layer_ends_within_a_degree(protocol)
             assert np.max(np.abs(emulated.position - last)) < one_degree
         finally:
             layer.close()
+
+
+@pytest.mark.parametrize("protocol", ["dynamixel", "feetech"])
+def test_a_late_reply_does_not_end_the_scan(protocol):
+    """A servo that answers after its ping's short wait (a USB adapter's latency timer, a busy
+    machine) answers while the next id is asked: both are asked again, and the scan finds them all."""
+    baud, ticks_per_turn, _ = BUSES[protocol]
+    robot = load_robot("vision4g")
+    with PtyEmulator(EmulatedRobot(robot), protocol=protocol) as server:
+        late = robot.servos[robot.joint_names[3]].id
+        server.bus.delay_s = lambda servo_id: 0.04 if servo_id == late else 0.0
+        bus = open_setup_bus(protocol, server.device, baud, ticks_per_turn)
+        try:
+            found = ServoSetup(robot, bus, sleep=lambda s: None).scan(range(0, 8), timeout_s=0.02)
+        finally:
+            bus.port.close()
+    assert [s.servo_id for s in found] == sorted(s.id for s in robot.servos.values() if s.id < 8)
+
+
+def test_the_scan_names_each_servo_model():
+    """What the list shows of a servo found: its model's name (a number only for a model unknown)."""
+    robot = load_robot("vision4g")
+    for protocol, name in [("dynamixel", "XM430-W350"), ("feetech", "STS3215"), ("hiwonder", "LX")]:
+        baud, ticks_per_turn, _ = BUSES[protocol]
+        with PtyEmulator(EmulatedRobot(robot), protocol=protocol) as server:
+            bus = open_setup_bus(protocol, server.device, baud, ticks_per_turn)
+            try:
+                assert [s.model for s in ServoSetup(robot, bus).scan(range(0, 2), timeout_s=0.1)] == [name, name]
+            finally:
+                bus.port.close()

@@ -23,6 +23,12 @@ PING, READ, WRITE, STATUS, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x55, 0x82,
 TORQUE_ENABLE, GOAL_POSITION, PRESENT_POSITION = 64, 116, 132
 TICKS_PER_TURN = 4096  # the default; robot.toml [hardware] ticks_per_turn overrides it
 MAX_PACKET_BYTES = 1024  # the ROBOTIS SDK's packet buffer: a longer length field is a damaged header
+# what a PING answers (model number) -> the servo's name, Protocol 2.0 servos (ROBOTIS e-manual)
+MODELS = {350: "XL320", 1060: "XL430-W250", 1090: "2XL430-W250", 1070: "XC430-W150", 1080: "XC430-W240",
+          1030: "XM430-W210", 1020: "XM430-W350", 1130: "XM540-W150", 1120: "XM540-W270",
+          1010: "XH430-W210", 1000: "XH430-W350", 1050: "XH430-V210", 1040: "XH430-V350",
+          1110: "XH540-W150", 1100: "XH540-W270", 1150: "XH540-V150", 1140: "XH540-V270",
+          1170: "XW540-T260", 1180: "XW540-T140", 30: "MX-28(2.0)", 311: "MX-64(2.0)", 321: "MX-106(2.0)"}
 ERRORS = {1: "result fail", 2: "instruction error", 3: "CRC error", 4: "data range error",
           5: "data length error", 6: "data limit error", 7: "access error"}
 

@@ -26,6 +26,15 @@ class MalformedReply(SerialError):
     """A reply that is not what the protocol says."""
 
 
+class StrayReply(MalformedReply):
+    """A whole reply from a servo that was not asked: a late one (it answered after its request's
+    timeout, while the next servo was asked), or one whose id was damaged.  ``servo_id``: its id."""
+
+    def __init__(self, servo_id: int, message: str):
+        super().__init__(message)
+        self.servo_id = servo_id
+
+
 class PortLost(SerialError):
     """The port vanished or cannot be opened (unplugged, wrong path, no permission)."""
 

@@ -14,7 +14,7 @@ degrees (500 in the middle), little endian, signed in a position reply; times ar
 from __future__ import annotations
 
 from robot.serial.checksum_frames import checksum, split_frames
-from robot.serial.errors import ChecksumError, MalformedReply
+from robot.serial.errors import ChecksumError, MalformedReply, StrayReply
 from robot.serial.packet_bus import PacketBus
 
 HEADER = b"\x55\x55"
@@ -112,8 +112,9 @@ class HiwonderBus(PacketBus):
                         raise MalformedReply(f"servo {servo_id}: expected {REPLY_BYTES[command]} bytes "
                                              f"in reply to command {command}, found {len(params)}")
                     return params
-                raise MalformedReply(f"reply from servo {reply_id} to command {reply_command}, "
-                                     f"expected servo {servo_id} to command {command}")
+                message = (f"reply from servo {reply_id} to command {reply_command}, "
+                           f"expected servo {servo_id} to command {command}")
+                raise MalformedReply(message) if reply_id == servo_id else StrayReply(reply_id, message)
         raise AssertionError("unreachable: the arrivals end only by raising")
 
     def position(self, servo_id: int) -> int:

@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from robot.serial.errors import PORT_ERRORS, MalformedReply, PortLost, ReplyTimeout
+from robot.serial.errors import PORT_ERRORS, MalformedReply, PortLost, ReplyTimeout, StrayReply
 
 
 class PacketBus:
@@ -43,9 +43,9 @@ class PacketBus:
 
     def _statuses(self, ids: list[int], split_packets: Callable[[bytearray], list[bytes]],
                   parse_status: Callable[[bytes], Any], check: Callable[[Any], None]) -> dict[int, Any]:
-        """One status from each of ``ids``, each passed to ``check`` first; MalformedReply for a
-        status from another servo or a second one from the same servo (a damaged id, or two servos
-        sharing one).  Every packet of the read that completes the set is checked too."""
+        """One status from each of ``ids``, each passed to ``check`` first; StrayReply for a status
+        from another servo (a late one, or a damaged id), MalformedReply for a second one from the
+        same servo (two servos sharing an id).  Every packet of the read that completes the set is checked too."""
         found: dict[int, Any] = {}
 
         def missing() -> str:
@@ -56,8 +56,8 @@ class PacketBus:
             for raw in next(arrivals):
                 status = parse_status(raw)
                 if status.servo_id not in ids:
-                    raise MalformedReply(f"status from servo {status.servo_id}, expected one of "
-                                         f"{', '.join(map(str, ids))}")
+                    raise StrayReply(status.servo_id, f"status from servo {status.servo_id}, expected one of "
+                                                      f"{', '.join(map(str, ids))}")
                 if status.servo_id in found:
                     raise MalformedReply(f"a second status from servo {status.servo_id}")
                 check(status)

@@ -2,7 +2,8 @@
 present position, torque, a goal, the position limits, in the servo's own ticks.  ``ping`` waits
 ``timeout_s`` (short: a scan pings every id), everything else the bus's own timeout.  One class per
 protocol over the same codecs the backends use; ``open_setup_bus`` opens the port.  A servo that
-does not answer is a ReplyTimeout (``ping`` says None instead); writes that need torque off (the
+does not answer is a ReplyTimeout (``ping`` says None instead, and raises StrayReply for a late
+reply of another servo); writes that need torque off (the
 limits, in EEPROM) turn it off themselves."""
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import serial
 from robot.serial import dynamixel as dx
 from robot.serial import feetech as ft
 from robot.serial import hiwonder as hw
-from robot.serial.errors import PortLost, ReplyTimeout
+from robot.serial.errors import ChecksumError, MalformedReply, PortLost, ReplyTimeout
 from robot.serial.packet_bus import PacketBus
 
 T = TypeVar("T")
@@ -23,13 +24,18 @@ T = TypeVar("T")
 
 def _ask_briefly(bus: PacketBus, timeout_s: float, ask: Callable[[], T]) -> T | None:
     """``ask()`` with the bus's reply timeout cut to ``timeout_s`` for it (a scan pings every id);
-    None, with the bus resynchronised, when nothing answered in time."""
+    None, with the bus resynchronised, when nothing answered in time.  A reply that is not the one
+    asked for (StrayReply: a late one from the servo asked before; MalformedReply, ChecksumError)
+    is raised after waiting ``timeout_s`` more for the rest of what was late, and dropping it."""
     patient, bus.timeout_s = bus.timeout_s, timeout_s
     try:
         return ask()
     except ReplyTimeout:
         bus.resync(0.0)
         return None
+    except (MalformedReply, ChecksumError):
+        bus.resync(timeout_s)
+        raise
     finally:
         bus.timeout_s = patient
 
@@ -55,7 +61,10 @@ class DynamixelSetupBus(_SetupBus):
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
         status = _ask_briefly(self.bus, timeout_s, lambda: self.bus.send(dx.ping(servo_id), [servo_id])[servo_id])
-        return None if status is None else str(int.from_bytes(status.parameters[:2], "little"))
+        if status is None:
+            return None
+        model = int.from_bytes(status.parameters[:2], "little")
+        return dx.MODELS.get(model, f"model {model}")
 
     def position(self, servo_id: int) -> int:
         return dx.signed32(self._read(servo_id, dx.PRESENT_POSITION, 4))
@@ -85,7 +94,7 @@ class FeetechSetupBus(_SetupBus):
 
     def ping(self, servo_id: int, timeout_s: float = 0.02) -> str | None:
         model = _ask_briefly(self.bus, timeout_s, lambda: self.bus.model(servo_id))
-        return None if model is None else ft.MODELS.get(model, str(model))
+        return None if model is None else ft.MODELS.get(model, f"model {model}")
 
     def position(self, servo_id: int) -> int:
         return ft.from_word(self.bus.read(servo_id, ft.PRESENT_POSITION, 2))
