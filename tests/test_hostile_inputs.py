@@ -227,3 +227,22 @@ def test_a_meaning_taught_is_in_the_database_file_not_only_in_its_log(tmp_path):
     path.with_name("meanings.sqlite-wal").unlink()  # the log lost
     with MeaningStore(path) as store:
         assert [e.id for e in store.examples("ana")] == ids
+
+
+# -- the command line ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("flag", "value", "expected"), [
+    ("--seed", "-1", "expected a whole number from 0 up, found '-1'"),  # numpy's ValueError, a traceback
+    ("--workers", "2147483648", "up to 1024"),  # OverflowError: Python int too large to convert to C int
+    ("--workers", "100000", "up to 1024"),  # a hundred thousand processes started at once
+])
+def test_experiment_numbers_out_of_range_are_refused_by_the_parser(flag, value, expected, capsys):
+    """hostile editor_api, "main.py experiment cpg-touch --workers 2147483648 --json": exit 1 with a
+    traceback; ``--seed -1`` the same, from numpy."""
+    from app.cli.main import build_parser
+
+    with pytest.raises(SystemExit) as caught:
+        build_parser().parse_args(["experiment", "cpg-touch", flag, value])
+    assert caught.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert flag in error and expected in error

@@ -37,21 +37,33 @@ def positive(kind: type = float, what: str = "number", most: float = math.inf):
             value = 0
         if not (value > 0 and math.isfinite(value) and value <= most):
             limit = f" up to {most:g}" if math.isfinite(most) else ""
-            raise argparse.ArgumentTypeError(f"expected a positive {what}{limit}, found {text!r}")
+            raise argparse.ArgumentTypeError(f"expected a positive {what}{limit}, found {text[:40]!r}")
         return value
     return parse
 
 
 simulated_seconds = positive(float, "number of seconds", MAX_SIMULATED_S)  # a simulated run's length
+MAX_WORKERS = 1024  # local worker processes, each started at once: beyond any machine's CPU count
+
+
+def seed(text: str) -> int:
+    """An argparse type: a random seed, a whole number from 0 (numpy's generators take no negative seed)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number from 0 up, found {text[:40]!r}")
+    return value
 
 
 def common_options() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--workers", type=positive(int, "whole number of worker processes"), metavar="K",
+    common.add_argument("--workers", type=positive(int, "whole number of worker processes", MAX_WORKERS), metavar="K",
                         help="local worker processes for the rollouts (default: the CPU count; 1 runs them here)")
     common.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="run the rollouts on this Dask cluster instead (see README, Experiments)")
-    common.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s): the same seed "
+    common.add_argument("--seed", type=seed, default=0, help="random seed (default %(default)s): the same seed "
                                                             "gives the same results however the rollouts run")
     common.add_argument("--json", action="store_true", help="print JSON lines instead of a table")
     return common
