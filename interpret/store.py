@@ -795,6 +795,7 @@ class MeaningStore:
             return self._arrays(reader, user, robot, sizes, progress)
         finally:
             reader.close()
+            self._checkpoint()  # what was taught meanwhile: its checkpoint waited for this read
 
     def _arrays(self, db: sqlite3.Connection, user: str, robot: str, sizes: tuple[int, int, int] | None,
                 progress: Callable[[int, int], None] | None) -> StoredArrays:

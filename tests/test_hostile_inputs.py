@@ -229,6 +229,27 @@ def test_a_meaning_taught_is_in_the_database_file_not_only_in_its_log(tmp_path):
         assert [e.id for e in store.examples("ana")] == ids
 
 
+
+def test_meanings_taught_while_a_load_reads_are_in_the_file_when_it_ends(tmp_path):
+    """The checkpoint after each meaning taught cannot copy it while another connection (the
+    loader on its worker thread) holds an older snapshot: the load's end does it."""
+    import shutil
+    import sqlite3
+
+    path, _ = _taught(tmp_path, 2)
+    with MeaningStore(path) as store:
+        reader = sqlite3.connect(path)
+        reader.execute("BEGIN")
+        reader.execute("SELECT count(*) FROM examples").fetchall()
+        for k in range(3):
+            store.add_example("ana", Example(np.eye(5)[k], np.zeros(3), np.full(4, 0.1), "vision4g"))
+        reader.close()
+        store.arrays("ana", "vision4g")
+        (tmp_path / "copy").mkdir()
+        shutil.copy(path, tmp_path / "copy" / path.name)  # the file alone, as if its log were lost
+    with MeaningStore(tmp_path / "copy" / path.name) as copy:
+        assert [e.id for e in copy.examples("ana")] == [1, 2, 3, 4, 5]
+
 # -- the command line ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize(("flag", "value", "expected"), [
