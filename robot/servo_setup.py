@@ -14,7 +14,8 @@ The steps, in order:
    user says whether the joint turned the model's positive way (``set_direction``).
 5. ``read_limits`` / ``write_limits``: the servos' limits as model angles, or the model's joint
    ranges written into the servos.
-6. ``servo_specs`` and ``write_toml``: offset and direction per joint into ``[hardware.servos]``.
+6. ``servo_specs`` and ``write_toml``: offset and direction per joint into ``[hardware.servos]``;
+   ``adopt`` gives the robot model in memory what was written.
 
 Units: the bus speaks ticks (``bus.ticks_per_turn``, 0 at ``bus.center``); the model speaks
 radians; ``offset_rad`` is the servo's angle (from its centre) when the joint is at 0 rad, with
@@ -32,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robot.description import ServoSpec
+from robot.description import ServoSpec, read_sidecar, validate
 from robot.formats.servo_toml import write_servos
 from robot.model import RobotModel
 from robot.serial import ticks as servo_ticks
@@ -231,3 +232,16 @@ class ServoSetup:
             hardware["baud"] = baud
         write_servos(path, specs, hardware)
         return specs
+
+    def adopt(self, path: str | Path) -> None:
+        """The robot model takes the ``[hardware]`` of the robot.toml at ``path`` as the project's
+        loader reads it back (protocol, baud rate, resolution, servos), so a robot connected in
+        this session drives the servos just set up, not the ones the file named when it was loaded."""
+        written = read_sidecar(Path(path))
+        robot = self.robot
+        limits = {name: (robot.lower_rad[k], robot.upper_rad[k]) for k, name in enumerate(robot.joint_names)}
+        validate(written, robot.joint_names, limits, [p.name for p in robot.parts])
+        sidecar = self.robot.sidecar
+        sidecar.protocol, sidecar.baud = written.protocol, written.baud
+        sidecar.ticks_per_turn, sidecar.servos = written.ticks_per_turn, dict(written.servos)
+        self.robot.servos = dict(written.servos)

@@ -3,6 +3,9 @@
 import shutil
 from pathlib import Path
 
+import numpy as np
+from PySide6.QtWidgets import QApplication, QDialog, QMainWindow, QWidget
+
 from app.gui.servo_setup_dialog import ServoSetupDialog
 from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.model import load_robot
@@ -26,7 +29,9 @@ def test_the_dialog_sets_up_a_servo(qtbot, tmp_path, vision4g):
         dialog.scan_ids = range(0, 3)
         click(qtbot, dialog, "scan")
         assert dialog.servos.count() == 3 and dialog.servos.item(0).text().startswith("0 (STS3215)")
-        assert dialog.status.text().startswith("Found 3 servos (ids 0, 1, 2)")
+        assert dialog.status.text() == ("Found 3 servos (ids 0, 1, 2). Wiggle each to tell which joint it "
+                                        "drives: servo 0 first (robot.toml says neck: selected).")
+        assert dialog._selected_servo() == 0 and dialog._selected_joint() == "neck"
         dialog.servos.setCurrentRow(1)
         click(qtbot, dialog, "wiggle")
         dialog.joints.setCurrentRow(model.joint_index["neckYaw"])
@@ -74,3 +79,213 @@ def test_an_empty_bus_is_asked_for_and_closing_asks_before_dropping_work(qtbot, 
         monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.StandardButton.Discard)
         dialog.reject()
         assert dialog.setup is None
+
+
+def dialog_on(qtbot, tmp_path, emulated, parent=None, **kwargs):
+    """The dialog for a copy of vision4g (its robot.toml names vision4g's ids), scanned on the
+    FEETECH emulator of ``emulated`` (an EmulatedRobot) ids 0-4; the caller stops the server."""
+    folder = tmp_path / "robot"
+    shutil.copytree(VISION4G, folder)
+    model = load_robot(folder)
+    server = PtyEmulator(emulated, protocol="feetech").start()
+    dialog = ServoSetupDialog(model, folder / "robot.toml", f"feetech:{server.device}", parent, **kwargs)
+    qtbot.addWidget(dialog)
+    dialog.scan_ids = range(0, 5)
+    click(qtbot, dialog, "scan")
+    return dialog, model, server
+
+
+def choose(dialog, servo_id=None, joint=None):
+    if servo_id is not None:
+        dialog.servos.setCurrentRow([s.servo_id for s in dialog.setup.found].index(servo_id))
+    if joint is not None:
+        dialog.joints.setCurrentRow(dialog.robot.joint_index[joint])
+
+
+def test_a_step_with_nothing_selected_says_what_to_select_and_nothing_hangs(qtbot, tmp_path, vision4g):
+    """No joint selected was a TypeError on the worker: the dialog stayed with every button
+    disabled for good.  Now it says what to select; a step that fails in any way says so and gives
+    the buttons back."""
+    dialog, _, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g))
+    try:
+        dialog.joints.setCurrentRow(-1)
+        dialog.buttons["assign"].click()
+        qtbot.wait(300)
+        assert all(b.isEnabled() for b in dialog.buttons.values())
+        assert dialog.status.text().startswith("Select the joint servo 0 moved")
+        assert dialog.setup.joint_of == {}
+
+        def broken(servo_id):
+            raise TypeError("something unexpected")
+
+        dialog.setup.wiggle = broken
+        with qtbot.waitSignal(dialog.step_done, timeout=10000):
+            dialog.buttons["wiggle"].click()
+        assert dialog.status.text() == "wiggle failed: something unexpected"
+        assert all(b.isEnabled() for b in dialog.buttons.values())
+    finally:
+        dialog.done(0)
+        server.stop()
+
+
+def test_the_buttons_stay_put_whatever_the_status_says(qtbot, tmp_path, vision4g):
+    """The status grew from one line to two and back after each step, and every button moved
+    under the pointer by a line: a click meant for one step hit the next."""
+    dialog = ServoSetupDialog(load_robot("vision4g"), tmp_path / "robot.toml", "")
+    qtbot.addWidget(dialog)
+    dialog.show()
+    qtbot.waitExposed(dialog)
+    tops = []
+    for text in ["Short.", "A status long enough to take four lines of the dialog at its width, as the one "
+                 "said after writing robot.toml does: which file, how many joints, how many reversed, which "
+                 "directions were not checked, which joints keep the servo the file named before, and "
+                 "what comes next, the connection of the editor to these servos."]:
+        dialog.status.setText(text)
+        QApplication.processEvents()
+        tops.append({name: b.geometry().top() for name, b in dialog.buttons.items()})
+    assert tops[0] == tops[1]
+
+
+def test_the_dialog_stands_at_the_right_of_its_window(qtbot, vision4g, tmp_path):
+    """It opened centred on the window, over the robot in the view."""
+    window = QMainWindow()
+    window.setCentralWidget(QWidget())
+    qtbot.addWidget(window)
+    window.setGeometry(0, 0, 790, 760)
+    window.show()
+    qtbot.waitExposed(window)
+    dialog = ServoSetupDialog(load_robot("vision4g"), tmp_path / "robot.toml", "", window)
+    qtbot.addWidget(dialog)
+    dialog.show()
+    qtbot.waitExposed(dialog)
+    screen = window.screen().availableGeometry()
+    assert dialog.frameGeometry().right() == min(window.frameGeometry().right(), screen.right())
+    assert window.frameGeometry().top() <= dialog.frameGeometry().top()
+    dialog.close()
+
+
+def test_the_next_servo_and_the_joint_robot_toml_names_are_offered(qtbot, tmp_path, vision4g):
+    """After a servo is named, the next servo without a joint is selected, and the joint robot.toml
+    says it drives (if that joint has no servo yet); naming a joint again says whose it was."""
+    dialog, model, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g))
+    try:
+        choose(dialog, 0, "neck")
+        click(qtbot, dialog, "assign")
+        assert dialog._selected_servo() == 1 and dialog._selected_joint() == "neckYaw"
+        assert dialog.status.text() == ("Servo 0 drives neck (1 of 22 joints have a servo). Next: wiggle "
+                                        "servo 1 (robot.toml says neckYaw: selected).")
+        assert dialog.joints.item(model.joint_index["neck"]).text() == "neck ← 0"
+        choose(dialog, 1, "neck")
+        click(qtbot, dialog, "assign")
+        assert dialog.setup.joint_of == {1: "neck"}
+        assert "(servo 0 no longer drives neck)" in dialog.status.text()
+        assert dialog._selected_servo() == 2  # the next one without a joint
+        for _ in (2, 3, 4):  # the rest as offered
+            click(qtbot, dialog, "assign")
+        assert dialog.setup.joint_of == {1: "neck", 2: "RshoulderPitch", 3: "RshoulderRoll", 4: "RelbowRoll"}
+        assert dialog._selected_servo() == 0 and dialog._selected_joint() is None  # neck has a servo now
+        assert dialog.status.text().endswith("Next: wiggle servo 0.")
+    finally:
+        dialog.done(0)
+        server.stop()
+
+
+def test_answers_out_of_order_are_refused(qtbot, tmp_path, vision4g):
+    """A direction told with no probe was taken as if the servo had turned its + way, and Write
+    before the zeros wrote nothing and said 'Wrote ... (0 joints)'."""
+    dialog, model, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g))
+    try:
+        before = (dialog.toml.stat().st_mtime_ns, dialog.toml.read_text())
+        choose(dialog, 1, "neckYaw")
+        click(qtbot, dialog, "assign")
+        dialog.buttons["save"].click()
+        assert dialog.status.text().startswith("Read the zeros first (step 3)")
+        assert (dialog.toml.stat().st_mtime_ns, dialog.toml.read_text()) == before
+        click(qtbot, dialog, "release")
+        click(qtbot, dialog, "capture")
+        assert dialog._selected_joint() == "neckYaw"  # the joint to check is offered
+        dialog.buttons["same"].click()
+        assert dialog.status.text() == "Turn neckYaw first (step 4), then say which way it turned."
+        assert dialog.setup.directions == {}
+        click(qtbot, dialog, "probe")
+        click(qtbot, dialog, "same" if dialog._turned["neckYaw"] == 1 else "opposite")
+        assert dialog.status.text().startswith("neckYaw turns as the model (1 of 1 checked).")
+        assert dialog.joints.item(model.joint_index["neckYaw"]).text() == "neckYaw ← 1 ✓"
+    finally:
+        dialog.done(0)
+        server.stop()
+
+
+def test_the_view_shows_the_pose_and_the_plus_way(qtbot, tmp_path, vision4g):
+    """Posing the limp robot, the view shows the posture to pose it in; turning a joint, the way
+    its slider's + goes; closing, the motion again."""
+    from robot.servo_setup import PROBE_RAD
+
+    shown = []
+    dialog, model, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g), show=shown.append)
+    try:
+        choose(dialog, 1, "neckYaw")
+        click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "release")
+        assert np.allclose(shown[-1], model.default_posture)
+        assert "pose the robot by hand as the view shows" in dialog.status.text()
+        click(qtbot, dialog, "capture")
+        choose(dialog, joint="neckYaw")
+        click(qtbot, dialog, "probe")
+        turned = model.default_posture.copy()
+        turned[model.joint_index["neckYaw"]] += PROBE_RAD
+        assert np.allclose(shown[-1], turned)
+        assert dialog.buttons["same"].text() == "   …it turned the way the view shows"
+        click(qtbot, dialog, "same" if dialog._turned["neckYaw"] == 1 else "opposite")
+        assert np.allclose(shown[-1], model.default_posture)
+    finally:
+        dialog.done(0)
+        server.stop()
+    assert shown[-1] is None
+
+
+def test_reading_the_limits_tells_the_narrow_ones(qtbot, tmp_path, vision4g):
+    dialog, model, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g))
+    try:
+        for servo_id, joint in ((0, "neck"), (1, "neckYaw")):
+            choose(dialog, servo_id, joint)
+            click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "release")
+        click(qtbot, dialog, "capture")
+        dialog.setup.bus.set_limits(1, 1900, 2200)
+        click(qtbot, dialog, "read_limits")
+        assert dialog.status.text().startswith("1 of 2 servos allow less than the model's range: neckYaw -13..13° "
+                                               "(model -90..90°).")
+        assert dialog.joints.item(model.joint_index["neckYaw"]).toolTip() == "neckYaw: its servo allows -13.0..13.4°"
+    finally:
+        dialog.done(0)
+        server.stop()
+
+
+def test_after_writing_the_editor_connects_to_the_servos_set_up(qtbot, tmp_path, neony):
+    """The robot model in memory kept the servo ids robot.toml named when it was loaded, so a robot
+    connected in this session drove the wrong servos; and the dialog said 'connect the robot' with no
+    way to connect bus servos from the window.  Now the model takes what was written (read back with
+    the project's loader) and step 7 connects the editor to the bus."""
+    connected = []
+    dialog, model, server = dialog_on(qtbot, tmp_path, EmulatedRobot(neony), connect=connected.append)
+    try:
+        assert model.servos["RshoulderRoll"].id == 3  # vision4g's file; neony's servo 4 drives it
+        choose(dialog, 4, "RshoulderRoll")
+        click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "release")
+        click(qtbot, dialog, "capture")
+        dialog.buttons["connect"].click()
+        assert dialog.status.text().startswith("Write robot.toml first (step 6)") and not connected
+        click(qtbot, dialog, "save")
+        assert "Next: 7. Connect the editor to these servos." in dialog.status.text()
+        assert "Direction not checked, taken as the model's: RshoulderRoll." in dialog.status.text()
+        assert (model.servos["RshoulderRoll"].id, model.sidecar.protocol) == (4, "feetech")
+        assert load_robot(dialog.toml.parent).servos["RshoulderRoll"].id == 4
+        port = dialog.setup.bus.port
+        dialog.buttons["connect"].click()
+        assert connected == [f"feetech:{server.device}"] and not port.is_open
+        assert dialog.result() == QDialog.DialogCode.Accepted
+    finally:
+        dialog.done(0)
+        server.stop()
