@@ -16,7 +16,12 @@ comments refer to, are described with the measurements behind them in docs/local
 8. the body's push response (option ``push_response``, interpret.push_prior);
 9. the reverse of the opposite face for a face never taught (option ``opposite``);
 10. faces taught only together with others: what those examples leave;
-11. one face, two meanings split on a context component or in time (interpret.context_split).
+11. one face, two meanings split on a context component or in time (interpret.context_split);
+12. light side contacts: a face pressed lightly beside a firmer face of its part adds its own
+    meaning as far as the user's examples say such contacts mean it (interpret.spilled_faces);
+13. a set of faces answers with its examples pressed in about the touch's proportions
+    (``PATTERN_MAX``): two faces taught with the first pressed firmer say nothing of the second
+    pressed firmer, which smaller sets then answer.
 
 Confidence is the share of the pressed intensity the answer has grounds for: per covering set,
 support (1 - exp(-sum of the examples' closeness)) times agreement (1 - the spread of their
@@ -34,6 +39,7 @@ from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.context_split import Split, find_split
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of
 from interpret.push_prior import PushPrior
+from interpret.spilled_faces import SpillEvidence, light_faces, share_meant
 
 NEIGHBOURS = 3
 MIN_BANDWIDTH = 0.5
@@ -58,6 +64,7 @@ RESIDUAL_MIN = 2  # examples a face taught only with others needs before what th
 ALTERNATIVE_EXAMPLES = 4  # other taught examples of one covering set offered as alternatives
 SPLIT_MIN = 4  # examples of one set before a split of its meanings is looked for (item 11)
 SPLIT_MAX = 200  # the latest examples of a set a split is looked for in
+PATTERN_MAX = 0.3  # of a set of faces, examples whose shares of the pressed intensity differ more are left out
 RESIDUAL_MAX = 6  # the most of them (the nearest) that answer; the search stops after as many whose rest is uncovered
 
 
@@ -80,6 +87,7 @@ class LocalMeaning:
         self._ranks = AlternativeRanks()
         self._splits: dict[int, KnownSplit] = {}  # set id -> its split, as of some number of its examples
         self._opposition = Comparisons()  # of taught changes with the reverse of their opposite faces'
+        self._spill = SpillEvidence()  # what light side contacts meant in taught examples (item 12)
         self._growth = GrowthMoments()
         self._seen = np.zeros(n_sensors, dtype=bool)  # sensors pressed in some taught example
         self._set_of = np.zeros(16, dtype=np.int64)  # example -> id of its pressed-sensor set
@@ -181,6 +189,8 @@ class LocalMeaning:
                 self._check_symmetry(row, spread, by_set)
             if self._opposite is not None:
                 self._check_opposite(row, spread, by_set)
+            if self._neighbours is not None:
+                self._check_spill(row, spread, by_set)
 
     add_many = teach_many
 
@@ -313,6 +323,33 @@ class LocalMeaning:
         guess = -self._combine(rows, len(rows), *self._weights(flipped, context, flipped_sensors[order], rows,
                                                                 rows[:0], spread=spread))
         self._opposition = self._opposition.add(_cosine(self._store._deltas[row], guess))
+
+    def _check_spill(self, row: int, spread: np.ndarray,
+                     by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Measure how much of what its light side faces mean taught example ``row`` holds (item 12),
+        from the examples of its firm faces alone and of its light faces alone taught before it
+        (``spread``, ``by_set``: as ``_check_symmetry``)."""
+        store = self._store
+        touch = store._touches[row]
+        light = light_faces(touch, self._neighbours)
+        if not light.any():
+            return
+        answers: list[np.ndarray | None] = []
+        for faces in (np.flatnonzero((touch > 0) & ~light), np.flatnonzero(light)):
+            set_id = self._set_id_of(faces.tolist()) if len(faces) else None
+            rows = self._rows_before(set_id, row, by_set) if set_id is not None else faces[:0]
+            if len(rows) == 0:
+                answers.append(None)
+                continue
+            alone = np.zeros(self.n_sensors)
+            alone[faces] = touch[faces]
+            answers.append(self._combine(rows, len(rows), *self._weights(alone, store._contexts[row], faces, rows,
+                                                                        rows[:0], spread=spread)))
+        if answers[0] is None:  # the firm faces never taught alone: nothing to compare with
+            return
+        share = share_meant(store._deltas[row], *answers)
+        if share is not None:
+            self._spill = self._spill.add(share)
 
     def _check_growth(self, row: int, spread: np.ndarray,
                       by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -582,11 +619,17 @@ class LocalMeaning:
         for _, _, bits, group in order_of:
             if bits & used:
                 continue
-            used |= bits
             set_id, start, own_count = int(ids[group]), int(starts[group]), int(real[group])
             sensors = self._set_sensors[set_id]
-            remaining[sensors] = False
             own_rows, mirror_rows = rows[start:start + own_count], rows[start + own_count:start + counts[group]]
+            if len(sensors) > 1:  # of a set of faces, the examples pressed in the touch's proportions (item 13)
+                own_rows = own_rows[self._alike(touch, sensors, own_rows, sensors)]
+                if len(mirror_rows):
+                    mirror_rows = mirror_rows[self._alike(touch, sensors, mirror_rows, self._mirror[0][sensors])]
+                if not len(own_rows) and not len(mirror_rows):
+                    continue  # its faces were taught pressed otherwise: smaller sets answer
+            used |= bits
+            remaining[sensors] = False
             split, switched = self._split(set_id, own_rows), None
             if split is not None:  # two meanings taught here: those of the query's side (item 11)
                 keep = split.keep(own_rows, self._store._contexts[own_rows], context)
@@ -662,6 +705,16 @@ class LocalMeaning:
         out.extend((Candidate("larger", 2 * answer), Candidate("smaller", 0.5 * answer)))
         return out
 
+    def _alike(self, touch: np.ndarray, sensors: np.ndarray, rows: np.ndarray, their_sensors: np.ndarray
+               ) -> np.ndarray:
+        """(len(rows),) bool: the examples ``rows`` that pressed ``their_sensors`` (the faces of
+        ``sensors``, or their mirror images) in about the proportions ``touch`` presses ``sensors``:
+        shares of the pressed intensity within ``PATTERN_MAX`` (total variation)."""
+        shares = touch[sensors] / touch[sensors].sum()
+        pressed = self._store._touches[rows[:, None], their_sensors]
+        theirs = pressed / pressed.sum(axis=1, keepdims=True)
+        return 0.5 * np.abs(theirs - shares).sum(axis=1) <= PATTERN_MAX
+
     def _split(self, set_id: int, rows: np.ndarray) -> Split | None:
         """The split of set ``set_id``'s examples ``rows`` (interpret.context_split), made again
         when the set has new examples; sets of more than ``SPLIT_MAX`` examples use their latest."""
@@ -699,6 +752,7 @@ class LocalMeaning:
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None else None
         push_weight, pushed = push if push is not None else (0.0, None)
+        kept = self._kept_shares(touch)  # per sensor: how much of its own answer a face adds (item 12)
         for part in parts:
             answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior,
                                                             part.explained)
@@ -706,9 +760,11 @@ class LocalMeaning:
             if push is not None:  # drawn toward the push response, as one example of that support would be
                 support = float(np.sum(part.prior * self._closeness(part.d2)))
                 answer = (support * answer + push_weight * pushed[part.sensors].sum(axis=0)) / (support + push_weight)
-            out += answer
+            out += float(np.max(kept[part.sensors])) * answer  # a part of light side faces alone: its share
         if push is not None:  # faces never taught
-            out += push_weight * pushed[uncovered & ~self._seen].sum(axis=0)
+            never = uncovered & ~self._seen
+            out += push_weight * (kept[never] @ pushed[never])
+        by_ridge *= kept
         if by_ridge.any():
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
@@ -716,6 +772,14 @@ class LocalMeaning:
             if untrusted > 0 and RIDGE_CONTEXT:
                 out += untrusted * (context @ ridge[self.n_sensors:])
         return out
+
+    def _kept_shares(self, touch: np.ndarray) -> np.ndarray:
+        """(n_sensors,): 1 for every face but the light side contacts of ``touch`` (item 12), which
+        keep the share of their own answer the user's examples gave such contacts."""
+        kept = np.ones(self.n_sensors)
+        if self._neighbours is not None and self._spill.count:
+            kept[light_faces(touch, self._neighbours)] = self._spill.weight()
+        return kept
 
     def _agreement(self, part: Part, kernel: np.ndarray) -> float:
         """In [0, 1]: how far the examples of ``part`` that confidence counts (weights ``kernel``)

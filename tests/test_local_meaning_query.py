@@ -10,6 +10,7 @@ from interpret.local_meaning import (
     INTENSITY_SIGMA,
     LOG_MAX_RATIO,
     MIRROR_WEIGHT,
+    PATTERN_MAX,
     SYMMETRY_PRIOR,
     SYMMETRY_TRUST,
     Comparisons,
@@ -103,10 +104,22 @@ class ReferenceQuery(LocalMeaning):
                                    key=lambda entry: (entry[1], entry[2], self._bits(entry[0]))):
             if self._bits(set_id) & used:
                 continue
-            used |= self._bits(set_id)
             sensors = self._set_sensors[set_id]
-            remaining[sensors] = False
             rows, mirror_rows = index[sets == set_id], mirror_index[mirror_sets == set_id]
+            if len(sensors) > 1:  # the examples pressed in about the touch's proportions, one by one
+                shares = touch[sensors] / touch[sensors].sum()
+
+                def alike(row, faces, shares=shares):
+                    pressed = self._store._touches[row, faces]
+                    return 0.5 * np.abs(pressed / pressed.sum() - shares).sum() <= PATTERN_MAX
+
+                rows = np.array([r for r in rows.tolist() if alike(r, sensors)], dtype=np.int64)
+                mirror_rows = np.array([r for r in mirror_rows.tolist() if alike(r, self._mirror[0][sensors])],
+                                       dtype=np.int64)
+                if not len(rows) and not len(mirror_rows):
+                    continue
+            used |= self._bits(set_id)
+            remaining[sensors] = False
             split, switched = self._split(set_id, rows), None
             if split is not None:
                 keep = split.keep(rows, self._store._contexts[rows], context)
