@@ -367,6 +367,17 @@ class ServedEditor:
                 or np.any(values > self.robot.upper_rad + 1e-4):
             raise Failed(f"the robot is at {shorten(replies['D JR -1'], 120)}")
 
+    def check_no_processes(self, wait_s: float = 3.0) -> None:
+        """No command or process outlives the client that started it (HP lists none)."""
+        deadline = time.monotonic() + wait_s
+        while True:
+            listed = self.good_client(more=("HP",))["HP"]
+            if listed == "HP;":
+                return
+            if time.monotonic() > deadline:
+                raise Failed(f"processes outlived their clients: {shorten(listed, 100)}")
+            time.sleep(0.05)
+
     def close(self) -> None:
         self.server.stop_thread()
         self.editor.calls.adopt()
@@ -458,6 +469,7 @@ class ServerBytes(HostileClass):
         self.stats["E lines"] = self.stats.get("E lines", 0) + sum(line.startswith("E ") for line in lines)
         served.check_logs()
         served.check_robot()
+        served.check_no_processes()
         served.check_logs()
         self.spy.check()
 
@@ -554,6 +566,7 @@ class ServerCommands(HostileClass):
                 raise Failed(f"after it, the editor says {shorten(answer, 120)}")
         served.check_logs()
         served.check_robot()
+        served.check_no_processes()
         served.check_logs()
         self.spy.check()
         self.done += 1
@@ -656,6 +669,7 @@ class ServerClients(HostileClass):
         served.good_client()
         served.check_logs()
         served.check_robot()
+        served.check_no_processes()
         self.spy.check()
         self.count(behaviour)
 
@@ -1712,18 +1726,16 @@ class FullDisk(HostileClass):
                 raise
             except Exception as exc:
                 refusal(exc, (MotionFileError, MeaningStoreError, OSError, ValueError), names, "file")
+                self.count("refused, naming the file")
+            else:
+                self.count("done" if op not in ("editor_save", "session_log") else "done or told")
         finally:
             self.free()
-        self.acknowledged += acknowledged_now
-        if op == "teach" and self.store.pending:
-            with contextlib.suppress(MeaningStoreError):
-                self.acknowledged += [row for row in [self._retry()] if row]
+        self.acknowledged += acknowledged_now  # a meaning refused stays pending (and in the journal): not acknowledged
         for path, raw in self.saved_bytes.items():
             if path.read_bytes() != raw:
                 if path == self.saved_motion and op in ("motion", "big_motion") and self._is(path, op):
                     self.saved_bytes[path] = path.read_bytes()  # written whole: the new content
-                    continue
-                if path == self.saved_cpg and op == "cpg" and path.read_bytes() == raw:
                     continue
                 raise Failed(f"{path.name}, saved before, now differs ({len(path.read_bytes())} bytes)")
         load_motion(self.saved_motion, self.robot.joint_names)
@@ -1731,9 +1743,6 @@ class FullDisk(HostileClass):
         leftovers = [p.name for p in self.disk.iterdir() if p.name.endswith(".tmp")]
         if leftovers:
             raise Failed(f"temporary files left behind: {leftovers}")
-
-    def _retry(self) -> int:
-        return self.store.retry_pending()
 
     def _is(self, path: Path, op: str) -> bool:
         from robot.formats.motion_io import format_json
@@ -1827,7 +1836,10 @@ def worker(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGALRM, on_alarm)
     workdir = Path(args.workdir)
     os.chdir(workdir)
-    os.environ["XDG_DATA_HOME"] = str(workdir / "data-home")  # runs and meanings of this run stay in it
+    for variable, folder in (("XDG_DATA_HOME", "data-home"), ("HOME", "home"), ("TMPDIR", "tmp")):
+        (workdir / folder).mkdir(exist_ok=True)  # runs, journals, temporary files of this run stay in it
+        os.environ[variable] = str(workdir / folder)
+    tempfile.tempdir = None
     hostile = CLASSES[args.worker](workdir, args.timeout)
     try:
         hostile.setup()
