@@ -318,3 +318,47 @@ def test_the_scan_names_each_servo_model():
                 assert [s.model for s in ServoSetup(robot, bus).scan(range(0, 2), timeout_s=0.1)] == [name, name]
             finally:
                 bus.port.close()
+
+
+def test_the_emulator_tells_what_a_user_would_see_of_a_wiggle_and_a_probe():
+    """With no robot to look at, the emulator says which joint a servo wiggled and which way a
+    probe turned it (``main.py emulate`` on a terminal prints it): enough to answer the assistant."""
+    truth = load_robot("vision4g")
+    neck_yaw = truth.servos["neckYaw"]
+    truth.servos["neckYaw"] = ServoSpec("neckYaw", neck_yaw.id, 0.1, -1)  # mounted the other way round
+    said = []
+    with PtyEmulator(EmulatedRobot(truth), protocol="feetech", narrate=said.append) as server:
+        bus = open_setup_bus("feetech", server.device, 1_000_000, 4096)
+        try:
+            setup = ServoSetup(load_robot("vision4g"), bus)
+            setup.wiggle(neck_yaw.id, move_s=0.1)
+            deadline = time.monotonic() + 3
+            while not said and time.monotonic() < deadline:
+                time.sleep(0.02)
+            assert said == [f"servo {neck_yaw.id} (neckYaw) wiggled: +8° and -8° and back"]
+            setup.assign(neck_yaw.id, "neckYaw")
+            setup.capture_reference()
+            setup.probe_direction("neckYaw", move_s=0.1)
+            while len(said) < 2 and time.monotonic() < deadline + 3:
+                time.sleep(0.02)
+            assert said[1] == f"servo {neck_yaw.id} (neckYaw) turned -10° and back: against its slider's +"
+        finally:
+            bus.port.close()
+
+
+def test_the_narrator_is_quiet_for_a_motion_and_tells_how_the_limp_robot_stands():
+    from robot.emulators.narrator import Narrator
+
+    robot = load_robot("vision4g")
+    emulated = EmulatedRobot(robot)
+    emulated._last = 0.0
+    said = []
+    narrator = Narrator(emulated, said.append)
+    emulated.target[:4] += 0.2  # four joints at once: a motion, not a servo being set up
+    for k in range(100):
+        narrator.watch(0.02 * k)
+    assert said == []
+    emulated.powered[:] = False
+    narrator.watch(2.1)
+    assert said == ["Every servo is limp: the emulated robot stands 11° from its default posture at neck (no "
+                    "hand poses it here: start the emulator again to have it in its default posture)."]

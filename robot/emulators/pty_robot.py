@@ -11,7 +11,9 @@ an angle that is not a finite number is refused, garbage sent without ``;`` is c
 command name (or after ``ap.MAX_MESSAGE_BYTES``) with one ``E`` line, and that command is answered;
 on the DYNAMIXEL bus a damaged header costs one packet (``dx.split_packets`` resynchronises).
 With ``baud`` set, what arrives and each reply are delayed by their time on a real wire (10 bits
-per byte), a bus reply also by its servo's return delay.
+per byte), a bus reply also by its servo's return delay.  A bus emulator on a terminal tells on
+standard error what a user watching the robot would see of the servo setup's moves
+(``robot.emulators.narrator``): which joint a servo moved, which way.
 """
 
 from __future__ import annotations
@@ -21,15 +23,18 @@ import ctypes
 import math
 import os
 import select
+import sys
 import threading
 import time
 import tty
+from collections.abc import Callable
 
 import numpy as np
 
 from robot.emulators.dynamixel import DynamixelResponder
 from robot.emulators.feetech import FeetechResponder
 from robot.emulators.hiwonder import HiwonderResponder
+from robot.emulators.narrator import Narrator
 from robot.model import RobotModel
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
@@ -39,6 +44,8 @@ SERVO_SPEED_RAD_S = math.radians(60) / 0.14
 DEFAULT_SCAN_S = 0.11
 BATCH_S = 0.001  # bus replies due closer together than this are written together
 PR_SET_TIMERSLACK = 29  # prctl(2)
+ON_A_TERMINAL = "on a terminal"  # narrate to standard error when it is a terminal (a bus emulator only)
+NARRATE_S = 0.02  # how often the narrator looks at the robot
 
 
 def _fine_sleeps() -> None:
@@ -171,6 +178,10 @@ class EmulatedRobot:
         raise ValueError(f"unknown command {name!r}; H lists them")
 
 
+def _tell(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 RESPONDERS = {"dynamixel": DynamixelResponder, "feetech": FeetechResponder, "hiwonder": HiwonderResponder}
 PROTOCOLS = ("ascii", *RESPONDERS)
 
@@ -178,9 +189,13 @@ PROTOCOLS = ("ascii", *RESPONDERS)
 class PtyEmulator:
     """Serves an EmulatedRobot on a pseudo-terminal; ``device`` is the path a client opens."""
 
-    def __init__(self, robot: EmulatedRobot, baud: int | None = None, protocol: str = "ascii"):
+    def __init__(self, robot: EmulatedRobot, baud: int | None = None, protocol: str = "ascii",
+                 narrate: Callable[[str], None] | str | None = ON_A_TERMINAL):
         if protocol not in PROTOCOLS:
             raise ValueError(f"protocol: expected one of {', '.join(PROTOCOLS)}, found {protocol!r}")
+        if narrate == ON_A_TERMINAL:
+            narrate = _tell if protocol in RESPONDERS and sys.stderr.isatty() else None
+        self._narrator = None if narrate is None else Narrator(robot, narrate)
         self.robot = robot
         self.baud = baud
         self.protocol = protocol
@@ -239,11 +254,14 @@ class PtyEmulator:
     def _serve(self) -> None:
         _fine_sleeps()
         reader = ap.MessageReader()
-        next_stream = 0.0
+        next_stream = next_look = 0.0
         line_free_s = 0.0  # when the bus's last byte (a request or a reply) has passed
         while self._worker.running:
             ready, _, _ = select.select([self._master], [], [], 0.005)
             now = time.monotonic()
+            if self._narrator is not None and now >= next_look:
+                self._narrator.watch(now)
+                next_look = now + NARRATE_S
             if ready:
                 try:
                     data = os.read(self._master, 4096)
