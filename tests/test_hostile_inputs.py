@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import errno
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -40,6 +41,54 @@ def test_a_meanings_export_onto_a_full_disk_names_its_file(tmp_path, monkeypatch
             store.export_user("ana", tmp_path / "ana.json")
     assert str(tmp_path / "ana.json") in str(caught.value)
 
+
+# -- absurd numbers through the editor: what is saved must open again ----------------------------
+
+@pytest.mark.parametrize(("edit", "field"), [
+    (lambda editor: editor.set_speed(1e308), "speed"),
+    (lambda editor: editor.set_speed(5e-324), "speed"),
+    (lambda editor: (editor.add_keyframe(), editor.move_keyframe(0, 172800.0)), "keyframes[0].time_s"),
+    (lambda editor: editor.retime(-1.0, 99.0, float("inf")), "keyframes[0].time_s"),
+])
+def test_a_motion_its_reader_refuses_is_not_written(vision4g, tmp_path, edit, field):
+    """hostile editor_api, "set_speed(1e+308)", "move_keyframe(-1, 172800.0)", "retime(-1.0, 99.0,
+    inf)": the editor took the number (app/core), and its save wrote a file that would not open again
+    ("speed: expected a speed factor above 0, up to 100"): the work was lost at the next open."""
+    from app.core.editor import Editor
+    from robot.errors import MotionFileError
+
+    path = tmp_path / "kept.json"
+    editor = Editor(vision4g)
+    try:
+        editor.save(path)
+        before = path.read_bytes()
+        with warnings.catch_warnings():  # the editor's own arithmetic on an infinite time warns
+            warnings.simplefilter("ignore", RuntimeWarning)
+            edit(editor)
+        with pytest.raises(MotionFileError, match="would not open again") as caught:
+            editor.save(path)
+        assert str(caught.value).startswith(f"{path}: {field}:")
+        assert path.read_bytes() == before and editor.dirty
+    finally:
+        editor.close()
+
+
+def test_keyframes_closer_than_the_reader_takes_are_not_written(vision4g, tmp_path):
+    from robot.errors import MotionFileError
+    from robot.formats.motion_io import load_motion, save_motion
+    from robot.motion import Keyframe
+
+    motion = load_motion(_kick(), vision4g.joint_names)
+    motion.keyframes.insert(1, Keyframe(motion.keyframes[0].time_s + 0.0004, motion.keyframes[0].posture))
+    with pytest.raises(MotionFileError, match=r"keyframes\[1\]\.time_s: two keyframes"):
+        save_motion(motion, tmp_path / "close.json")
+    assert not (tmp_path / "close.json").exists()
+
+
+def _kick():
+    from conftest import MOTIONS
+
+    return MOTIONS / "kick.json"
 
 # -- damaged meaning databases -----------------------------------------------------------------
 

@@ -1,7 +1,8 @@
 """Reading and writing motions: our JSON format, with Webots .motion and CSV by file suffix.
 
 Every read error is a ``MotionFileError`` naming the file, the field (``keyframes[3].posture.neck``)
-or line, and what was expected.  Every write is atomic.  Format: docs/motion-format.md.
+or line, and what was expected.  Every write is atomic, and refuses (naming the field) a motion
+holding a value its reader refuses: the file would not open again.  Format: docs/motion-format.md.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
             raise MotionFileError(path, "file", "a CPG motion is saved as a .cpg.json file")
         save_cpg(motion, path)
         return
+    check_writable(motion, path)
     if suffix == ".motion":
         text = motion_formats.format_webots(motion)
     elif suffix == ".csv":
@@ -88,6 +90,63 @@ def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
         write_atomic(path, text)
     except OSError as exc:
         raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
+
+
+def check_writable(motion: KeyframeMotion, path: Path | None = None) -> None:
+    """MotionFileError naming the field when ``motion`` holds what ``parse_json`` refuses (a speed of
+    1e308, a keyframe two days in or two within a millisecond, an angle that is not finite, a name
+    that is not UTF-8): written, the file would not open again."""
+    not_written = "; the motion was not written (the file would not open again)"
+    speed = _as_float(motion.speed)
+    if not (math.isfinite(speed) and 1e-6 <= speed <= MAX_SPEED):
+        raise MotionFileError(path, "speed", f"expected a speed factor above 0, up to {MAX_SPEED:g}, found "
+                                             f"{shown(motion.speed)}{not_written}")
+    times = np.round(np.array([key.time_s for key in motion.keyframes], dtype=float), 6)
+    bad = ~(np.isfinite(times) & (times >= 0) & (times <= MAX_TIME_S))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise MotionFileError(path, f"keyframes[{k}].time_s", f"expected a time from 0 to {MAX_TIME_S:g} seconds, "
+                                                              f"found {shown(motion.keyframes[k].time_s)}{not_written}")
+    back = np.flatnonzero(np.diff(times) < 0)
+    if len(back):
+        raise MotionFileError(path, "keyframes", f"expected keyframes in increasing time order, found "
+                                                 f"{times[back[0]]:g} s before {times[back[0] + 1]:g} s{not_written}")
+    close = np.flatnonzero(np.abs(np.diff(times)) < 1e-3)
+    if len(close):
+        k = int(close[0]) + 1
+        raise MotionFileError(path, f"keyframes[{k}].time_s", f"two keyframes at {times[k]:g} s (less than a "
+                                                              f"millisecond apart){not_written}")
+    n = len(motion.joint_names)
+    rest = np.asarray(motion.rest_posture, dtype=float).reshape(1, n)
+    written = np.ones((1, n), dtype=bool)
+    if motion.keyframes:
+        rest = np.vstack([rest, np.array([key.posture for key in motion.keyframes], dtype=float)])
+        written = np.vstack([written, np.array([key.mask for key in motion.keyframes], dtype=bool)])
+    bad = ~(np.isfinite(rest) & (np.abs(rest) <= MAX_ANGLE_RAD)) & written
+    if bad.any():
+        row, j = (int(v) for v in np.argwhere(bad)[0])
+        where = "rest_posture" if row == 0 else f"keyframes[{row - 1}].posture"
+        raise MotionFileError(path, f"{where}.{motion.joint_names[j]}", f"expected a finite angle within "
+                                                                       f"±{MAX_ANGLE_RAD:g} rad, found "
+                                                                       f"{float(rest[row, j])!r}{not_written}")
+    duration = _as_float(motion.duration_s)
+    if not (math.isfinite(duration) and 0 <= duration <= MAX_TIME_S):
+        raise MotionFileError(path, "duration_s", f"expected a duration from 0 to {MAX_TIME_S:g} seconds, found "
+                                                  f"{shown(motion.duration_s)}{not_written}")
+    for where, text in [("name", motion.name), ("robot", motion.robot)] + [
+            (f"keyframes[{k}].name", key.name) for k, key in enumerate(motion.keyframes)]:
+        try:
+            (text or "").encode("utf-8")
+        except UnicodeEncodeError:
+            raise MotionFileError(path, where, f"expected UTF-8 text, found an unpaired surrogate{not_written}") \
+                from None
+
+
+def _as_float(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):  # an integer beyond the float range, not a number
+        return math.nan
 
 
 def motion_document(motion: KeyframeMotion, digits: int | None = 6) -> dict:
