@@ -331,6 +331,8 @@ class LocalMeaning:
         (``spread``, ``by_set``: as ``_check_symmetry``)."""
         store = self._store
         touch = store._touches[row]
+        if np.count_nonzero(touch) < 2:
+            return
         light = light_faces(touch, self._neighbours)
         if not light.any():
             return
