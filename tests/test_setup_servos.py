@@ -332,16 +332,17 @@ def test_the_emulator_tells_what_a_user_would_see_of_a_wiggle_and_a_probe():
         try:
             setup = ServoSetup(load_robot("vision4g"), bus)
             setup.wiggle(neck_yaw.id, move_s=0.1)
-            deadline = time.monotonic() + 3
+            deadline = time.monotonic() + 4
             while not said and time.monotonic() < deadline:
                 time.sleep(0.02)
             assert said == [f"servo {neck_yaw.id} (neckYaw) wiggled: +8° and -8° and back"]
             setup.assign(neck_yaw.id, "neckYaw")
             setup.capture_reference()
-            setup.probe_direction("neckYaw", move_s=0.1)
-            while len(said) < 2 and time.monotonic() < deadline + 3:
+            setup.probe_direction("neckYaw")  # as the dialog does: it holds the turn a while, then back
+            deadline = time.monotonic() + 5
+            while len(said) < 2 and time.monotonic() < deadline:
                 time.sleep(0.02)
-            assert said[1] == f"servo {neck_yaw.id} (neckYaw) turned -10° and back: against its slider's +"
+            assert said[1:] == [f"servo {neck_yaw.id} (neckYaw) turned -10° and back: against its slider's +"]
         finally:
             bus.port.close()
 
@@ -355,10 +356,10 @@ def test_the_narrator_is_quiet_for_a_motion_and_tells_how_the_limp_robot_stands(
     said = []
     narrator = Narrator(emulated, said.append)
     emulated.target[:4] += 0.2  # four joints at once: a motion, not a servo being set up
-    for k in range(100):
+    for k in range(150):
         narrator.watch(0.02 * k)
     assert said == []
     emulated.powered[:] = False
-    narrator.watch(2.1)
+    narrator.watch(3.1)
     assert said == ["Every servo is limp: the emulated robot stands 11° from its default posture at neck (no "
                     "hand poses it here: start the emulator again to have it in its default posture)."]

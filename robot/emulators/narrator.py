@@ -20,7 +20,7 @@ import numpy as np
 
 MOVING_RAD = math.radians(1.5)
 STILL_RAD = math.radians(0.05)  # a joint that moved less than this since the last look stands still
-STILL_S = 0.3
+STILL_S = 1.0  # longer than the assistant's probe holds its turn (robot.servo_setup.MOVE_S)
 
 
 class Narrator:
