@@ -1528,12 +1528,13 @@ class MeaningDbs(HostileClass):
             data[at] ^= rng.randint(1, 255)
             done = f"header byte {at} flipped"
         damaged = dict(files, **{which: bytes(data)})
-        return Case(f"{variant} {which}: {done}", (variant, damaged, rng.random() < 0.5))
+        cut_log = which.endswith("-wal") and done.startswith("cut")
+        return Case(f"{variant} {which}: {done}", (variant, damaged, rng.random() < 0.5, cut_log))
 
     def check(self, case: Case) -> None:
         from interpret.store import MeaningStore, MeaningStoreError
 
-        variant, files, plain = case.payload
+        variant, files, plain, cut_log = case.payload
         self.number += 1
         folder = self.folder / str(self.number)
         folder.mkdir()
@@ -1559,13 +1560,17 @@ class MeaningDbs(HostileClass):
                 refusal(problem, (MeaningStoreError,), [str(path)], "file")
             found, reported = self.read(store)
             if problem is None and not reported:
-                self.compare(found, self.bases[variant][1], "opened without a word")
-            if problem is not None or reported:
+                self.compare(found, self.bases[variant][1], "opened without a word",
+                             " (its log cut short while a reader held the checkpoint back: nothing in the files tells "
+                             "this from a crash before it was taught)" if cut_log else "")
+            if problem is not None:
                 self.kept_or_unchanged(folder, digests, problem)
-            self.count("recovered, reported" if problem is not None else "rows skipped, reported" if reported
-                       else "opened, every example intact")
             from interpret.store import Example
             store.add_example("ana", Example(np.eye(138)[0], np.zeros(24), np.full(22, 0.1), "vision4g"))
+            if problem is None and reported:  # a sound file with rows it cannot read: they stay as they were
+                self.skipped_rows_kept(store, reported)
+            self.count("recovered, reported" if problem is not None else "rows skipped, reported" if reported
+                       else "opened, every example intact")
         except MeaningStoreError as exc:
             refusal(exc, (MeaningStoreError,), [str(path)], "file")
             self.count("refused when read")
@@ -1574,17 +1579,17 @@ class MeaningDbs(HostileClass):
                 store.close()
         shutil.rmtree(folder, ignore_errors=True)
 
-    def read(self, store) -> tuple[dict[int, tuple[str, np.ndarray, np.ndarray]], bool]:
-        """The examples as ``examples()`` and the editor's loader (``arrays``) read them; whether a
-        row was reported skipped.  The loader's rows must be the same as examples()'."""
-        found, reported = {}, False
+    def read(self, store) -> tuple[dict[int, tuple[str, np.ndarray, np.ndarray]], set[int]]:
+        """The examples as ``examples()`` and the editor's loader (``arrays``) read them; the rows
+        reported skipped.  The loader's rows must be the same as examples()'."""
+        found, reported = {}, set()
         for user in store.users():
             mine = {}
             for example in store.examples(user):
                 mine[example.id] = (user, example.touch, example.delta)
-            reported = reported or bool(store.last_skipped)
+            reported |= {row.id for row in store.last_skipped}
             arrays = store.arrays(user, "vision4g")
-            reported = reported or bool(arrays.skipped)
+            reported |= {row.id for row in arrays.skipped}
             for k, row in enumerate(arrays.ids.tolist()):
                 if row in mine and ((arrays.touch[k].shape == mine[row][1].shape
                                     and not np.allclose(arrays.touch[k], mine[row][1]))
@@ -1594,16 +1599,24 @@ class MeaningDbs(HostileClass):
             found.update(mine)
         return found, reported
 
-    def compare(self, found, acknowledged, how: str) -> None:
+    def compare(self, found, acknowledged, how: str, why: str = "") -> None:
         for row, (user, touch, delta) in acknowledged.items():
             got = found.get(row)
             if got is None:
-                raise Failed(f"{how}, example {row} of {user} is lost")
+                raise Failed(f"{how}, example {row} of {user} is lost{why}")
             if got[0] != user:
                 raise Failed(f"{how}, example {row} is {got[0]!r}'s, not {user!r}'s")
             if got[1].shape != touch.shape or not np.allclose(got[1], touch) or got[2].shape != delta.shape \
                     or not np.allclose(got[2], delta):
                 raise Failed(f"{how}, example {row} of {user} changed")
+
+    def skipped_rows_kept(self, store, skipped: set[int]) -> None:
+        """The rows reported unreadable are still in the file, as they were: nothing wrote over them."""
+        with store._sql("checking") as db:
+            there = {row[0] for row in db.execute(f"SELECT id FROM examples WHERE id IN "
+                                                  f"({', '.join(map(str, sorted(skipped)))})")}
+        if there != skipped:
+            raise Failed(f"rows reported unreadable were removed: {sorted(skipped - there)[:5]}")
 
     def kept_or_unchanged(self, folder: Path, digests: dict[str, str], problem) -> None:
         """Each damaged file is where it was, unchanged, or kept beside unchanged (and named)."""
