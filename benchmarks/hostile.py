@@ -1440,6 +1440,16 @@ class MeaningDbs(HostileClass):
                                               open_with={"ana": 6, "cy": 6}, reader=True)
         self.page = 4096
         self.number = 0
+        from interpret.store import MeaningStore
+
+        self.exports = {}  # ana's meanings exported, to be imported damaged
+        folder = self.workdir / "exports"
+        folder.mkdir()
+        (folder / "small.sqlite").write_bytes(self.bases["small"][0]["small.sqlite"])
+        with MeaningStore(folder / "small.sqlite") as store:
+            for suffix in (".json", ".csv"):
+                store.export_user("ana", folder / f"ana{suffix}")
+                self.exports[suffix] = (folder / f"ana{suffix}").read_bytes()
 
     def build(self, name: str, users: dict[str, int], pack: bool = False, open_with: dict[str, int] | None = None,
               reader: bool = False):
@@ -1482,6 +1492,8 @@ class MeaningDbs(HostileClass):
         return files, acknowledged
 
     def make(self, rng: random.Random) -> Case:
+        if rng.random() < 0.15:
+            return self.make_import(rng)
         variant = rng.choice(self.VARIANTS)
         files, _ = self.bases[variant]
         which = rng.choice(sorted(files)) if variant.startswith("wal") and rng.random() < 0.7 else sorted(files)[0]
@@ -1531,9 +1543,56 @@ class MeaningDbs(HostileClass):
         cut_log = which.endswith("-wal") and done.startswith("cut")
         return Case(f"{variant} {which}: {done}", (variant, damaged, rng.random() < 0.5, cut_log))
 
+    def make_import(self, rng: random.Random) -> Case:
+        suffix = rng.choice(sorted(self.exports))
+        raw = self.exports[suffix]
+        pick = rng.random()
+        if pick < 0.3:
+            data, done = extreme_numbers(raw, rng)
+        elif suffix == ".json" and pick < 0.65:
+            doc, done = replace_somewhere(json.loads(raw), rng)
+            data = json_text(doc)
+        else:
+            data, done = mutate_bytes(raw, rng)
+        return Case(f"import ana{suffix}: {done}", ("import", suffix, data))
+
+    def check_import(self, suffix: str, data: bytes) -> None:
+        """A damaged meanings file imported: refused naming it and nothing added, or added whole."""
+        from interpret.store import MeaningStore, MeaningStoreError
+
+        self.number += 1
+        folder = self.folder / str(self.number)
+        folder.mkdir()
+        files, acknowledged = self.bases["small"]
+        for file, raw in files.items():
+            (folder / file).write_bytes(raw)
+        source = folder / f"import{suffix}"
+        source.write_bytes(data)
+        with MeaningStore(folder / "small.sqlite") as store:
+            try:
+                _, count = store.import_user(source, "imported")
+            except Hang:
+                raise
+            except Exception as exc:
+                refusal(exc, (MeaningStoreError,), [str(source)], "file")
+                if "imported" in store.users() and store.count("imported"):
+                    raise Failed(f"refused, but {store.count('imported')} of its meanings were added") from None
+                self.count("import refused, nothing added")
+            else:
+                found = store.examples("imported")
+                if len(found) != count or store.last_skipped:
+                    raise Failed(f"imported {count}, but {len(found)} read back ({len(store.last_skipped)} skipped)")
+                self.count("import added whole")
+            found, _ = self.read(store)
+            self.compare(found, acknowledged, "after an import")
+        shutil.rmtree(folder, ignore_errors=True)
+
     def check(self, case: Case) -> None:
         from interpret.store import MeaningStore, MeaningStoreError
 
+        if case.payload[0] == "import":
+            self.check_import(*case.payload[1:])
+            return
         variant, files, plain, cut_log = case.payload
         self.number += 1
         folder = self.folder / str(self.number)
@@ -1637,7 +1696,8 @@ class FullDisk(HostileClass):
     name = "full_disk"
     weight = 0.6
     DISK_BYTES = 256 * 1024  # the meaning database (WAL, its index) and the saved files take about 150 KiB
-    OPERATIONS = ("motion", "big_motion", "cpg", "editor_save", "session_log", "teach", "export", "webots")
+    OPERATIONS = ("motion", "big_motion", "cpg", "editor_save", "session_log", "teach", "export", "webots",
+                  "dev_full")
 
     def setup(self) -> None:
         from interpret.store import Example, MeaningStore
@@ -1710,7 +1770,7 @@ class FullDisk(HostileClass):
         target = {"motion": self.saved_motion, "big_motion": self.saved_motion, "cpg": self.saved_cpg,
                   "editor_save": self.disk / "edited.json", "session_log": self.disk / "session.jsonl",
                   "teach": self.store_path, "export": self.disk / "export.json",
-                  "webots": self.disk / "saved.motion"}[op]
+                  "webots": self.disk / "saved.motion", "dev_full": Path("/dev/full")}[op]
         names = [str(target), target.name]
         self.fill(leave)
         acknowledged_now: list[int] = []
@@ -1718,7 +1778,7 @@ class FullDisk(HostileClass):
             try:
                 if op in ("motion", "big_motion"):
                     save_motion(self.walk if op == "big_motion" else self.kick, target)
-                elif op == "webots":
+                elif op in ("webots", "dev_full"):  # /dev/full: a device whose every write fails, disk full
                     save_motion(self.walk, target)
                 elif op == "cpg":
                     save_cpg(self.cpg, target)
