@@ -151,6 +151,13 @@ class ServoSetup:
         for servo_id in self.joint_of:
             self.bus.torque(servo_id, False)
 
+    def hold(self) -> None:
+        """Torque on again for every assigned servo, where it stands: its goal is set there first, so
+        none moves (the setup is over and the robot is handed to the editor)."""
+        for servo_id in self.joint_of:
+            self.bus.move(servo_id, self.bus.position(servo_id), STEP_S)
+            self.bus.torque(servo_id, True)
+
     def capture_reference(self) -> dict[str, int]:
         """Each assigned servo's position with the robot in the reference posture."""
         self.reference_ticks = {joint: self.bus.position(i) for i, joint in self.joint_of.items()}

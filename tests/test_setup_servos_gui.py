@@ -252,11 +252,16 @@ def test_reading_the_limits_tells_the_narrow_ones(qtbot, tmp_path, vision4g):
             click(qtbot, dialog, "assign")
         click(qtbot, dialog, "release")
         click(qtbot, dialog, "capture")
+        click(qtbot, dialog, "read_limits")
+        assert dialog.status.text().startswith("2 of 2 servos allow more than their joint's range (neck ")
         dialog.setup.bus.set_limits(1, 1900, 2200)
         click(qtbot, dialog, "read_limits")
         assert dialog.status.text().startswith("1 of 2 servos allow less than the model's range: neckYaw -13..13° "
                                                "(model -90..90°).")
         assert dialog.joints.item(model.joint_index["neckYaw"]).toolTip() == "neckYaw: its servo allows -13.0..13.4°"
+        click(qtbot, dialog, "limits")
+        click(qtbot, dialog, "read_limits")
+        assert dialog.status.text() == "The 2 servos allow their joints' ranges, no more."
     finally:
         dialog.done(0)
         server.stop()
@@ -283,9 +288,11 @@ def test_after_writing_the_editor_connects_to_the_servos_set_up(qtbot, tmp_path,
         assert (model.servos["RshoulderRoll"].id, model.sidecar.protocol) == (4, "feetech")
         assert load_robot(dialog.toml.parent).servos["RshoulderRoll"].id == 4
         port = dialog.setup.bus.port
-        dialog.buttons["connect"].click()
+        assert not server.robot.powered[model.joint_index["RshoulderRoll"]]  # limp since step 3
+        click(qtbot, dialog, "connect")
         assert connected == [f"feetech:{server.device}"] and not port.is_open
         assert dialog.result() == QDialog.DialogCode.Accepted
+        assert server.robot.powered[model.joint_index["RshoulderRoll"]]  # it holds for the editor
     finally:
         dialog.done(0)
         server.stop()

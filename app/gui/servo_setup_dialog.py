@@ -41,8 +41,6 @@ from robot.servo_setup import PROBE_RAD, ServoSetup
 JOINT = Qt.ItemDataRole.UserRole  # a joint list item's joint name, a servo list item's id
 PING_S = 0.02  # ServoSetup.scan's wait for each id
 STATUS_LINES = 4  # the status keeps this height, so the buttons never move under the pointer
-LIMP = ("The servos are limp, as the setup left them: tick a joint's power box in the Joints panel "
-        "to hold it (Play moves only joints that hold).")
 
 
 class _Worker(QObject):
@@ -77,12 +75,11 @@ def _connect_on(window) -> Callable[[str], None] | None:
     def connect(spec: str) -> None:
         bar = window.statusBar()
         try:
-            job = connector.connect(spec)
+            connector.connect(spec)
         except BackendError as exc:
             bar.showMessage(str(exc), 8000)
             return
         bar.showMessage(f"Connecting {spec}… (Esc cancels)")
-        job.then(lambda job: bar.showMessage(f"Connected to {spec}. {LIMP}", 20000) if job.ok else None)
 
     return connect
 
@@ -111,6 +108,7 @@ class ServoSetupDialog(QDialog):
         self._saved = True  # nothing found or set up yet that Write would keep
         self._written = False
         self._placed = False
+        self._spec_to_connect = ""
 
         column = QVBoxLayout(self)
         self.spec = QLineEdit(bus_spec)
@@ -282,8 +280,8 @@ class ServoSetupDialog(QDialog):
         if not self._written or not self._saved:
             return self._refuse(f"Write {self.toml.name} first (step 6): the editor connects with the servos "
                                 "it names.")
-        self.accept()  # lets go of the port
-        self._connect(spec)
+        self._spec_to_connect = spec
+        self._run("hold", lambda: self.setup.hold(), "The servos take their torque again, where they stand…")
 
     def _joint_with_zero(self) -> str | None:
         """The joint selected, if its zero is read; else None, and the user is told what to do."""
@@ -332,6 +330,11 @@ class ServoSetupDialog(QDialog):
     # -- back in the GUI thread --------------------------------------------------------------------
 
     def _on_finished(self, step: str, result, error: str | None) -> None:
+        if step == "hold" and error is None and self.setup is not None:
+            self.step_done.emit(step)
+            self.accept()  # lets go of the port
+            self._connect(self._spec_to_connect)
+            return
         if error is not None:
             self.status.setText(f"{step} failed: {error}")
         elif self.setup is not None:
@@ -448,8 +451,14 @@ class ServoSetupDialog(QDialog):
                 low, high = limits[joint]
                 item.setToolTip(f"{joint}: its servo allows {math.degrees(low):.1f}..{math.degrees(high):.1f}°")
         if not narrow:
-            return (f"The {len(limits)} servos allow their joints' whole range (or more). To keep each servo "
-                    "within its joint's range, write the ranges into them.")
+            wide = [joint for joint, (low, high) in limits.items()
+                    if low < self.robot.lower_rad[self.robot.joint_index[joint]] - 0.01
+                    or high > self.robot.upper_rad[self.robot.joint_index[joint]] + 0.01]
+            if not wide:
+                return f"The {len(limits)} servos allow their joints' ranges, no more."
+            return (f"{len(wide)} of {len(limits)} servos allow more than their joint's range ({wide[0]} "
+                    f"{math.degrees(limits[wide[0]][0]):.0f}..{math.degrees(limits[wide[0]][1]):.0f}°): write the "
+                    "ranges into them to keep each within its joint's.")
         return (f"{len(narrow)} of {len(limits)} servos allow less than the model's range: "
                 + "; ".join(narrow[:3]) + (" …" if len(narrow) > 3 else "") + ". Writing the ranges widens them.")
 
