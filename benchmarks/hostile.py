@@ -38,21 +38,27 @@ The classes (``--only`` takes their names):
 - ``session_logs``: a recorded session's lines damaged and replayed (app/core/session_log.py, and
   ``main.py replay --headless`` in this process): an InputError naming the file, or a replay
   result (matching or not);
-- ``meaning_dbs``: a meaning database of acknowledged examples with bytes flipped, pages zeroed or
-  swapped, cut short, opened by interpret/store.py (``MeaningStore`` and ``open_or_memory``): no
-  example lost or changed unless the damage is reported, and the damaged file never written over
-  (it is left as it was, or kept beside);
-- ``full_disk``: saves onto a 256 KiB tmpfs (``mount -t tmpfs``, as root; else a file size limit,
-  RLIMIT_FSIZE) filled to a random free space: motions, CPGs, the editor's save, the session log,
-  meanings taught and exported: each either done or refused naming the file, and what was saved
-  before still reads back the same.
+- ``meaning_dbs``: meaning databases of acknowledged examples (closed; with a loader's pack; copied
+  while open, as a crash leaves them, their last examples in the write-ahead log, with and
+  without a reader holding the checkpoint back), the database or its log with bytes flipped,
+  pages zeroed or swapped, cut short, opened by interpret/store.py (``MeaningStore`` and
+  ``open_or_memory``) and read by ``examples()`` and the editor's loader (``arrays``, which must
+  agree): no example lost or changed unless the damage is reported, and a damaged file never
+  written over (left as it was, or kept beside and named; rows reported unreadable stay); and
+  exported meanings files (JSON, CSV) imported damaged: refused naming the file with nothing
+  added, or added whole;
+- ``full_disk``: saves onto a 256 KiB tmpfs (``mount -t tmpfs``, as root: 64 KiB does not hold the
+  meaning database's log and index; else a file size limit, RLIMIT_FSIZE) filled to a random free
+  space, and onto /dev/full: motions, CPGs, the editor's save, the session log, meanings taught
+  and exported: each either done or refused naming the file, and what was saved before still
+  reads back the same.
 
 Each class runs in a child process of its own (a crash or a hang kills only that child; the
 class goes on from the next input), one after the other.  The inputs of a class are drawn from
 ``random.Random(f"{seed}/{class}/{index}")``, so ``--seed`` and ``--count`` give the same inputs
 again.  Nothing is written outside a temporary folder.
 
-    .venv/bin/python benchmarks/hostile.py                 # every class, 250 inputs a weight: 3-4 minutes on 2 cores
+    .venv/bin/python benchmarks/hostile.py     # every class, 300 inputs a weight: about 3 minutes on 2 cores
     .venv/bin/python benchmarks/hostile.py --count 20 --seed 7 --only server_bytes,meaning_dbs
 """
 
@@ -87,7 +93,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-DEFAULT_COUNT = 250
+DEFAULT_COUNT = 300
 DEFAULT_TIMEOUT_S = 10.0
 LABEL_CHARS = 110
 TOKEN = "hostile-token"
@@ -2080,7 +2086,7 @@ def print_table(outcomes: list[Outcome], args: argparse.Namespace, seconds: floa
     if failures:
         print("\nfailures:")
         for name, label, why in failures:
-            print(f"  {name}: {label}\n      {why}")
+            print(f"  {name}: {label} -> {why}")
 
 
 def main() -> int:
