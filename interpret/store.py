@@ -33,6 +33,7 @@ from __future__ import annotations
 import itertools
 import os
 import sqlite3
+import stat
 import tempfile
 import threading
 import time
@@ -65,7 +66,7 @@ from interpret.store_schema import (
 )
 from interpret.store_session import SessionFile
 from interpret.taught_example import MAGNITUDE_LIMIT, Example, MeaningStoreError
-from robot.formats.regular_files import check_regular
+from robot.formats.regular_files import NOT_REGULAR
 
 SQLITE_HEADER = b"SQLite format 3\x00"
 INTEGRITY_CHECK_MAX_BYTES = 2 << 30  # integrity_check (every index against its table) up to this size, else quick_check
@@ -163,8 +164,7 @@ class MeaningStore:
         self._pending: list[tuple[str, Example]] = []
         self._lock = threading.RLock()
         self._busy_timeout_s = busy_timeout_s
-        self._check_path()
-        if self.path.exists():
+        if self._check_path():
             self._check_existing(busy_timeout_s)
         self._db = self._connect("rwc", busy_timeout_s)
         try:
@@ -279,9 +279,8 @@ class MeaningStore:
         when it is missing, damaged, newer or not a file."""
         probe = cls.__new__(cls)
         probe.path = Path(path)
-        if not probe.path.exists():
+        if not probe._check_file():
             raise probe._error("file", "not found; expected a meaning database")
-        probe._check_file()
         with suppress(MeaningStoreReadOnly):  # reading is all it does
             probe._check_existing(busy_timeout_s)
         try:
@@ -300,25 +299,35 @@ class MeaningStore:
     def _error(self, where: str, expected: str) -> MeaningStoreError:
         return MeaningStoreError(self.path, where, expected)
 
-    def _check_file(self) -> None:
-        """``path`` is not a folder, a pipe or a device (SQLite would wait on a pipe, or read a
-        device without end)."""
-        if self.path.is_dir():
-            raise self._error("file", "is a folder; expected the meaning database file (move the folder away)")
+    def _check_file(self) -> bool:
+        """Whether there is a file at ``path``; MeaningStoreError when it is a folder, a pipe or a
+        device (SQLite would wait on a pipe, or read a device without end), or a path the system
+        does not take (a name too long, a folder that cannot be searched)."""
         try:
-            check_regular(self.path)
+            kind = os.stat(self.path).st_mode
+        except (FileNotFoundError, NotADirectoryError):
+            return False
         except OSError as exc:
-            raise self._error("file", f"{exc.strerror}; expected the meaning database file") from None
+            raise self._error("file", f"cannot be opened ({exc.strerror or exc}); expected the meaning database "
+                                      "file") from None
+        if stat.S_ISDIR(kind):
+            raise self._error("file", "is a folder; expected the meaning database file (move the folder away)")
+        if not stat.S_ISREG(kind):
+            raise self._error("file", f"{NOT_REGULAR}; expected the meaning database file")
+        return True
 
-    def _check_path(self) -> None:
-        self._check_file()
+    def _check_path(self) -> bool:
+        """Whether there is a file at ``path`` (``_check_file``), its folder made when there is none."""
+        exists = self._check_file()
         folder = self.path.parent
         try:
             folder.mkdir(parents=True, exist_ok=True)
+            is_folder = folder.is_dir()
         except OSError as exc:
             raise self._error("folder", f"cannot create the data folder {folder} ({exc.strerror or exc})") from None
-        if not folder.is_dir():
+        if not is_folder:
             raise self._error("folder", f"{folder} is not a folder")
+        return exists
 
     def _check_existing(self, busy_timeout_s: float) -> None:
         """Read-only: the header, ``quick_check`` and the schema version.  Nothing is written."""

@@ -316,3 +316,70 @@ def test_experiment_numbers_out_of_range_are_refused_by_the_parser(flag, value, 
     assert caught.value.code == 2
     error = capsys.readouterr().err.strip().splitlines()[-1]
     assert flag in error and expected in error
+
+
+
+# -- paths the system does not take --------------------------------------------------------------
+
+LONG_NAME = "x" * 300 + ".json"  # beyond the 255 bytes a file name may have: ENAMETOOLONG
+
+
+def test_a_file_name_too_long_is_refused_naming_the_file(vision4g, tmp_path):
+    """hostile editor_api, "main.py convert stand.json xxx...x.json": Path.is_dir() raised the OSError
+    "File name too long" (Python ignores only a missing file there), a traceback."""
+    from conftest import MOTIONS
+    from robot.errors import MotionFileError
+    from robot.formats.cpg_file import load_cpg, save_cpg
+    from robot.formats.motion_io import load_motion, save_motion
+
+    for motion, name in ((load_motion(MOTIONS / "kick.json", vision4g.joint_names), LONG_NAME),
+                         (load_cpg(MOTIONS / "crawl.cpg.json", vision4g.joint_names), "x" * 300 + ".cpg.json")):
+        target = tmp_path / name
+        with pytest.raises(MotionFileError, match="File name too long") as caught:
+            (save_cpg if name.endswith(".cpg.json") else save_motion)(motion, target)
+        assert str(caught.value).startswith(f"{target}: file: cannot be written")
+
+
+def test_a_meaning_database_name_too_long_is_refused_naming_it(tmp_path):
+    """hostile editor_api, "main.py serve --port 0 --store xxx...x.json": a traceback."""
+    from interpret.store import MeaningStoreError
+
+    target = tmp_path / LONG_NAME
+    for open_it in (MeaningStore, MeaningStore.read_copy):
+        with pytest.raises(MeaningStoreError, match="File name too long") as caught:
+            open_it(target)
+        assert str(target) in str(caught.value)
+    store, problem = MeaningStore.open_or_memory(target)
+    store.close()
+    assert not store.persistent and "File name too long" in str(problem)
+
+
+def test_the_command_line_names_a_file_it_cannot_use(tmp_path, capsys):
+    """hostile editor_api, "main.py info xxx...x.json": the robot's path checked by robot/model.py
+    raised the OSError, a traceback; any OSError naming a file ends as one error line."""
+    from app.cli.main import main
+
+    assert main(["info", str(tmp_path / LONG_NAME)]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error == f"error: {tmp_path / LONG_NAME}: File name too long"
+
+
+def test_serve_says_when_its_meaning_database_cannot_be_used(tmp_path):
+    """hostile editor_api, "main.py serve --store ...": a database that could not be used was put
+    aside for one in memory without a word (what was taught went to a session file)."""
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    store = tmp_path / "meanings.sqlite"
+    store.write_bytes(b"not a database, " * 8)
+    server = subprocess.Popen([sys.executable, str(ROOT / "main.py"), "serve", "--port", "0", "--store", str(store)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert server.stdout.readline().startswith("listening on ")
+        warning = server.stderr.readline()
+    finally:
+        server.kill()
+        server.communicate()
+    assert warning.startswith(f"warning: --store: {store}: byte 0: expected an SQLite database")

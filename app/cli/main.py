@@ -201,6 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head`: not an error
         sys.stderr.close()
         return 0
+    except OSError as exc:  # a file that cannot be used (a name too long, a folder that cannot be searched)
+        if exc.filename is None:  # no file to name: not bad input, a failure to see
+            raise
+        print(f"error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 def cmd_info(args: argparse.Namespace) -> int:

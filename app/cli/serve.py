@@ -57,6 +57,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         print(f"warning: serving on {args.host}: anyone who can reach it and knows the token drives the robot "
               "and writes files as this user", file=sys.stderr, flush=True)
     editor = Editor(args.robot, args.store)
+    if editor.store_problem:  # a store that cannot be used, or was recovered: what is taught goes elsewhere
+        print(f"warning: --store: {editor.store_problem}", file=sys.stderr, flush=True)
     if args.motion:
         editor.open(args.motion)
     try:

@@ -22,7 +22,15 @@ from robot.cpg import (
 )
 from robot.errors import MotionFileError
 from robot.formats.atomic import write_atomic
-from robot.formats.file_fields import checked_number, checked_text, json_document, match_joints, read_text, shown
+from robot.formats.file_fields import (
+    check_target,
+    checked_number,
+    checked_text,
+    json_document,
+    match_joints,
+    read_text,
+    shown,
+)
 
 FORMAT_NAME = "touchmotion-cpg"
 FORMAT_VERSION = 2  # 2 added "rest"; a motion whose rest is the thesis's is written as version 1
@@ -132,10 +140,7 @@ def format_cpg(motion: CpgMotion, digits: int | None = 6) -> str:
 def save_cpg(motion: CpgMotion, path: str | Path) -> None:
     """Write ``motion`` atomically as a ``.cpg.json`` file."""
     path = Path(path)
-    if path.is_dir():
-        raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
-    if not path.parent.is_dir():
-        raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
+    check_target(path)
     try:
         write_atomic(path, format_cpg(motion))
     except OSError as exc:

@@ -68,6 +68,18 @@ def read_text(path: Path, what: str) -> str:
         raise MotionFileError(path, f"byte {exc.start}", "expected UTF-8 text") from None
 
 
+def check_target(path: Path) -> None:
+    """MotionFileError naming ``path`` unless a file can be written there: not a folder, in a folder
+    that exists, a name the system takes (not too long: an OSError the checks would otherwise raise)."""
+    try:
+        if path.is_dir():
+            raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
+        if not path.parent.is_dir():
+            raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
+    except OSError as exc:  # a name too long, a folder that cannot be searched
+        raise MotionFileError(path, "file", f"cannot be written ({exc.strerror or exc})") from None
+
+
 def match_joints(path: Path, file_joints: list[str], joint_names: list[str] | None, where: str) -> list[str]:
     """Check the joints a file names against the robot's; returns the joint order to use."""
     if len(set(file_joints)) != len(file_joints):

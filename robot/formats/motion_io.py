@@ -24,6 +24,7 @@ from robot.formats.file_fields import (
     MAX_ANGLE_RAD,
     MAX_SPEED,
     MAX_TIME_S,
+    check_target,
     checked_number,
     checked_text,
     json_document,
@@ -82,10 +83,7 @@ def save_motion(motion: KeyframeMotion, path: str | Path, robot=None) -> None:
         text = motion_exchange.format_mjcf_keys(motion, robot)
     else:
         text = format_json(motion)
-    if path.is_dir():
-        raise MotionFileError(path, "file", "is a folder; expected the name of the file to write")
-    if not path.parent.is_dir():
-        raise MotionFileError(path, "file", f"cannot be written: the folder {path.parent} does not exist")
+    check_target(path)
     try:
         write_atomic(path, text)
     except OSError as exc:
