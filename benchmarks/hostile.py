@@ -512,7 +512,8 @@ class ServerCommands(HostileClass):
         (self.workdir / "folder.json").mkdir()
         os.mkfifo(self.workdir / "fifo.json")
         return ["far.json", "cut.json", "wild.cpg.json", "folder.json", "fifo.json", "/dev/zero", "missing.json",
-                "out.csv", "out.motion", "out.xml", "out.yaml", "out.cpg.json"]
+                "out.csv", "out.motion", "out.xml", "out.yaml", "out.cpg.json", "x" * 300 + ".json",
+                "missing/out.json", "/dev/full"]
 
     def make(self, rng: random.Random) -> Case:
         parser, action, shortcut = rng.choice(self.table)
@@ -714,15 +715,16 @@ def check_document(editor, where: str = "") -> None:
 EDITOR_OPERATIONS = ["set_joint", "preview_joint", "cursor", "move_keyframe", "touch", "press_release", "tick",
                      "set_speed", "retime", "set_posture", "play_tick", "duplicate", "oscillator",
                      "base_frequency", "step", "cli"]
+STAND = str(ROOT / "resources" / "motions" / "stand.json")
 CLI_FORMS = [
-    ("simulate", lambda v: ["simulate", "resources/motions/stand.json", "--duration", v]),
-    ("simulate-env", lambda v: ["simulate", "resources/motions/stand.json", "--duration", "0.2", "--env",
+    ("simulate", lambda v: ["simulate", STAND, "--duration", v]),
+    ("simulate-env", lambda v: ["simulate", STAND, "--duration", "0.2", "--env",
                                 f"friction:{v}"]),
-    ("simulate-slope", lambda v: ["simulate", "resources/motions/stand.json", "--duration", "0.2", "--env",
+    ("simulate-slope", lambda v: ["simulate", STAND, "--duration", "0.2", "--env",
                                   f"slope:{v}"]),
-    ("simulate-mass", lambda v: ["simulate", "resources/motions/stand.json", "--duration", "0.2", "--env",
+    ("simulate-mass", lambda v: ["simulate", STAND, "--duration", "0.2", "--env",
                                  f"mass:{v}"]),
-    ("simulate-rough", lambda v: ["simulate", "resources/motions/stand.json", "--duration", "0.2", "--env",
+    ("simulate-rough", lambda v: ["simulate", STAND, "--duration", "0.2", "--env",
                                   f"rough:{v}"]),
     ("serve-port", lambda v: ["serve", "--port", v]),
     ("serve-clients", lambda v: ["serve", "--port", "0", "--max-clients", v]),
@@ -739,6 +741,19 @@ CLI_FORMS = [
 # they serve until stopped, or run as long as they were asked (an experiment, an hour simulated): alive
 # without a traceback when their time is up is a right result
 LONG_RUNNING = ("serve", "emulate", "edit", "experiment", "simulate", "screenshot")
+# files that are not what a command expects: a device, a pipe, a folder, nothing, a never-ending device
+SPECIAL_PATHS = ["/dev/zero", "/dev/null", "/dev/full", "fifo.json", "folder.json", "missing.json", "/proc/self/mem",
+                 "/", "", "-", "\x1b[2J.json", "x" * 300 + ".json"]
+PATH_FORMS = [
+    ("convert-in", lambda p: ["convert", p, "out.json"]),
+    ("convert-out", lambda p: ["convert", STAND, p]),
+    ("info", lambda p: ["info", p]),
+    ("replay", lambda p: ["replay", p, "--headless"]),
+    ("simulate-motion", lambda p: ["simulate", p, "--duration", "0.1"]),
+    ("serve-motion", lambda p: ["serve", "--port", "0", "--motion", p]),
+    ("serve-store", lambda p: ["serve", "--port", "0", "--store", p]),
+    ("simulate-video", lambda p: ["simulate", STAND, "--duration", "0.1", "--video", p]),
+]
 
 
 class EditorApi(HostileClass):
@@ -755,6 +770,8 @@ class EditorApi(HostileClass):
         self.robot = self.editor.robot
         self.session = self.workdir / "cli.jsonl"
         self._record_session()
+        (self.workdir / "folder.json").mkdir()
+        os.mkfifo(self.workdir / "fifo.json")
         self.done = 0
 
     def _record_session(self) -> None:
@@ -780,9 +797,12 @@ class EditorApi(HostileClass):
         joint = rng.choice(self.robot.joint_names + [0, -1, 10**5000, 21, 22])
         sensors = rng.sample([s.name for s in self.robot.sensors], rng.randint(1, 3))
         if op == "cli":
-            form, make = rng.choice(CLI_FORMS)
-            word = rng.choice(ABSURD_WORDS)
-            argv = make(word)
+            if rng.random() < 0.3:
+                form, make = rng.choice(PATH_FORMS)
+                argv = make(rng.choice(SPECIAL_PATHS))
+            else:
+                form, make = rng.choice(CLI_FORMS)
+                argv = make(rng.choice(ABSURD_WORDS))
             return Case(f"main.py {shorten(' '.join(argv), LABEL_CHARS - 8)}", ("cli", form, argv))
         label = {"set_joint": f"set_joint({show_value(joint)}, {show_value(values[0])})",
                  "preview_joint": f"preview_joint({show_value(joint)}, {show_value(values[0])})",
