@@ -67,6 +67,7 @@ class ServoSetup:
         self.joint_of: dict[int, str] = {}  # servo id -> joint
         self.reference_ticks: dict[str, int] = {}
         self.directions: dict[str, int] = {}
+        self.unset: dict[str, tuple[int, str]] = {}  # joints write_toml left with no servo
 
     # -- conversions ------------------------------------------------------------------------
 
@@ -92,12 +93,14 @@ class ServoSetup:
         waiting ``patient_s``."""
         ids = list(ids)
         models: dict[int, str] = {}
-        again: set[int] = set()
-        for servo_id in ids:
+        again: set[int] = set(ids[-1:])  # the last one's reply, late, would come after the scan
+        for k, servo_id in enumerate(ids):
             try:
                 model = self.bus.ping(servo_id, timeout_s)
             except (MalformedReply, ChecksumError) as exc:
-                again |= {servo_id, getattr(exc, "servo_id", servo_id)}
+                late = getattr(exc, "servo_id", servo_id)
+                since = ids.index(late) if late in ids[:k] else k
+                again |= set(ids[since:k + 1])  # those asked meanwhile may have answered behind it
                 continue
             if model is not None:
                 models[servo_id] = model
@@ -230,14 +233,16 @@ class ServoSetup:
 
     def write_toml(self, path: str | Path, protocol: str | None = None,
                    baud: int | None = None) -> dict[str, ServoSpec]:
-        """Write the servo specs (and the bus's protocol, baud rate and resolution) into robot.toml."""
+        """Write the servo specs (and the bus's protocol, baud rate and resolution) into robot.toml.
+        Other joints whose line named a servo now set up for another joint are commented out there
+        (two joints never share a servo); ``unset`` says which: joint -> (id, its joint now)."""
         specs = self.servo_specs()
         hardware: dict[str, object] = {"ticks_per_turn": self.bus.ticks_per_turn}
         if protocol is not None:
             hardware["protocol"] = protocol
         if baud is not None:
             hardware["baud"] = baud
-        write_servos(path, specs, hardware)
+        self.unset = write_servos(path, specs, hardware)
         return specs
 
     def adopt(self, path: str | Path) -> None:

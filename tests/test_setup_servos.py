@@ -290,15 +290,16 @@ def test_the_walk_played_through_the_safety_layer_ends_within_a_degree(protocol)
             layer.close()
 
 
-@pytest.mark.parametrize("protocol", ["dynamixel", "feetech"])
-def test_a_late_reply_does_not_end_the_scan(protocol):
+@pytest.mark.parametrize("protocol, late_s", [("dynamixel", 0.04), ("feetech", 0.04), ("dynamixel", 0.07)])
+def test_a_late_reply_does_not_end_the_scan(protocol, late_s):
     """A servo that answers after its ping's short wait (a USB adapter's latency timer, a busy
-    machine) answers while the next id is asked: both are asked again, and the scan finds them all."""
+    machine) answers while a later id is asked: the ids asked meanwhile are asked again, and the
+    scan finds them all."""
     baud, ticks_per_turn, _ = BUSES[protocol]
     robot = load_robot("vision4g")
     with PtyEmulator(EmulatedRobot(robot), protocol=protocol) as server:
         late = robot.servos[robot.joint_names[3]].id
-        server.bus.delay_s = lambda servo_id: 0.04 if servo_id == late else 0.0
+        server.bus.delay_s = lambda servo_id: late_s if servo_id == late else 0.0
         bus = open_setup_bus(protocol, server.device, baud, ticks_per_turn)
         try:
             found = ServoSetup(robot, bus, sleep=lambda s: None).scan(range(0, 8), timeout_s=0.02)
@@ -363,3 +364,26 @@ def test_the_narrator_is_quiet_for_a_motion_and_tells_how_the_limp_robot_stands(
     narrator.watch(3.1)
     assert said == ["Every servo is limp: the emulated robot stands 11° from its default posture at neck (no "
                     "hand poses it here: start the emulator again to have it in its default posture)."]
+
+
+def test_a_servo_set_up_for_a_joint_is_no_longer_another_joints(tmp_path):
+    """robot.toml gave servo 4 to RelbowRoll; the setup finds it drives RshoulderRoll.  Written as
+    it was, the file gave one servo to two joints and the backend drove it as both; now the other
+    joint's line is commented out (the backend then says it has no servo), and a file that gives
+    one servo to two joints is refused by the bus backends."""
+    from robot.formats.servo_toml import write_servos
+
+    text = ("[hardware.servos]\nRshoulderRoll = { id = 3, offset_rad = 0.0, direction = 1 }\n"
+            "RelbowRoll = { id = 4, offset_rad = 0.0, direction = 1 }  # checked in March\n")
+    toml = tmp_path / "robot.toml"
+    toml.write_text(text)
+    unset = write_servos(toml, {"RshoulderRoll": ServoSpec("RshoulderRoll", 4, 0.25, -1)})
+    assert unset == {"RelbowRoll": (4, "RshoulderRoll")}
+    assert toml.read_text().splitlines()[2] == ("# RelbowRoll = { id = 4, offset_rad = 0.0, direction = 1 }  # "
+                                                "checked in March  # servo 4 drives RshoulderRoll: set this "
+                                                "joint up again")
+    robot = load_robot("vision4g")
+    robot.servos["RelbowRoll"] = ServoSpec("RelbowRoll", robot.servos["RshoulderRoll"].id)
+    for backend_class in (DynamixelBackend, FeetechBackend, HiwonderBackend):
+        with pytest.raises(ValueError, match="gives one servo to two joints: servo 3 to RshoulderRoll and RelbowRoll"):
+            backend_class(robot, "/dev/null")

@@ -283,9 +283,20 @@ def test_after_writing_the_editor_connects_to_the_servos_set_up(qtbot, tmp_path,
         dialog.buttons["connect"].click()
         assert dialog.status.text().startswith("Write robot.toml first (step 6)") and not connected
         click(qtbot, dialog, "save")
+        # the file gave servo 4 to RelbowRoll: two joints never share a servo
+        assert "No servo now for RelbowRoll (servo 4 drives RshoulderRoll): set them up before connecting." \
+            in dialog.status.text()
+        assert "# RelbowRoll = { id = 4," in dialog.toml.read_text() and "RelbowRoll" not in model.servos
+        dialog.buttons["connect"].click()
+        assert dialog.status.text().startswith("RelbowRoll has no servo in robot.toml") and not connected
+        choose(dialog, 3, "RelbowRoll")  # (servo 3 was RshoulderRoll's in the file: set up already)
+        click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "capture")
+        click(qtbot, dialog, "save")
         assert "Next: 7. Connect the editor to these servos." in dialog.status.text()
-        assert "Direction not checked, taken as the model's: RshoulderRoll." in dialog.status.text()
-        assert (model.servos["RshoulderRoll"].id, model.sidecar.protocol) == (4, "feetech")
+        assert "Direction not checked, taken as the model's: RshoulderRoll, RelbowRoll." in dialog.status.text()
+        assert (model.servos["RshoulderRoll"].id, model.servos["RelbowRoll"].id, model.sidecar.protocol) == \
+            (4, 3, "feetech")
         assert load_robot(dialog.toml.parent).servos["RshoulderRoll"].id == 4
         port = dialog.setup.bus.port
         assert not server.robot.powered[model.joint_index["RshoulderRoll"]]  # limp since step 3

@@ -280,6 +280,11 @@ class ServoSetupDialog(QDialog):
         if not self._written or not self._saved:
             return self._refuse(f"Write {self.toml.name} first (step 6): the editor connects with the servos "
                                 "it names.")
+        unset = [j for j in self.robot.joint_names if j not in self.robot.servos]
+        if unset:
+            return self._refuse(f"{', '.join(unset[:4])}{' …' if len(unset) > 4 else ''} "
+                                f"{'has' if len(unset) == 1 else 'have'} no servo in {self.toml.name}: tell which "
+                                "servo drives each (step 2) and write again, then connect.")
         self._spec_to_connect = spec
         self._run("hold", lambda: self.setup.hold(), "The servos take their torque again, where they stand…")
 
@@ -469,7 +474,12 @@ class ServoSetupDialog(QDialog):
         if unchecked:
             told.append(f"Direction not checked, taken as the model's: {', '.join(unchecked[:4])}"
                         + (" …" if len(unchecked) > 4 else "") + ".")
-        missing = [j for j in self.robot.joint_names if j not in specs]
+        unset = self.setup.unset
+        if unset:
+            told.append("No servo now for " + "; ".join(
+                f"{j} (servo {i} drives {taker})" for j, (i, taker) in list(unset.items())[:3])
+                + (" …" if len(unset) > 3 else "") + ": set them up before connecting.")
+        missing = [j for j in self.robot.joint_names if j not in specs and j not in unset]
         if missing:
             told.append(f"{len(missing)} joints keep the servo the file named before ({', '.join(missing[:3])}"
                         + (" …" if len(missing) > 3 else "") + ").")

@@ -5,8 +5,11 @@ comments, order and other tables; so the text is edited surgically: in ``[hardwa
 inline table of each joint given is replaced (its line's indentation and trailing comment kept)
 or a line is appended after the table's last entry; in ``[hardware]`` a key's value is replaced or
 the key appended.  A missing table is added (``[hardware]`` at the end, ``[hardware.servos]`` after
-``[hardware]``).  The result is parsed again and must say what was written; the file is replaced
-atomically (temporary file, fsync, rename).
+``[hardware]``).  Two joints never share a servo: another joint whose line names the id of a servo
+written is commented out (its line kept after ``# ``, with why), so the file cannot drive one servo
+as two joints; the backend then says that joint has no servo until it is set up.  The result is
+parsed again and must say what was written; the file is replaced atomically (temporary file,
+fsync, rename).
 """
 
 from __future__ import annotations
@@ -65,8 +68,19 @@ def _entry_name(match: re.Match) -> str:
     return match.group("quoted") if match.group("quoted") is not None else match.group("bare")
 
 
+def sharing(text: str, servos: dict[str, ServoSpec]) -> dict[str, tuple[int, str]]:
+    """The joints of ``text``'s ``[hardware.servos]`` not in ``servos`` whose servo id one of
+    ``servos`` takes: joint -> (id, the joint given that id)."""
+    given = {spec.id: joint for joint, spec in servos.items()}
+    named = tomllib.loads(text).get("hardware", {}).get("servos", {}) if text.strip() else {}
+    return {joint: (entry["id"], given[entry["id"]]) for joint, entry in named.items()
+            if joint not in servos and isinstance(entry, dict) and entry.get("id") in given}
+
+
 def update_text(text: str, servos: dict[str, ServoSpec], hardware: dict[str, object] | None = None) -> str:
-    """``text`` with the servos (joint -> spec) and the ``[hardware]`` keys given written in."""
+    """``text`` with the servos (joint -> spec) and the ``[hardware]`` keys given written in, and
+    the lines of other joints naming their ids commented out (``sharing``)."""
+    shared = sharing(text, servos)
     lines = text.splitlines()
     for table, _start, _end in _tables(lines):
         if table.startswith("hardware.servos."):
@@ -101,8 +115,19 @@ def update_text(text: str, servos: dict[str, ServoSpec], hardware: dict[str, obj
                                  f"found {lines[k].strip()!r}")
         else:
             lines.insert(_last_entry(lines, start, end), f"{_key(joint)} = {servo_line(spec)}")
+    if shared:
+        start, end = _span(lines, "hardware.servos")
+        for k in range(start + 1, end):
+            m = _ENTRY.match(lines[k])
+            if m and _entry_name(m) in shared:
+                servo_id, taker = shared[_entry_name(m)]
+                lines[k] = f"# {lines[k].strip()}  # servo {servo_id} drives {taker}: set this joint up again"
     new = "\n".join(lines) + "\n"
     _check(new, servos, hardware or {})
+    left = set(tomllib.loads(new).get("hardware", {}).get("servos", {})) & set(shared)
+    if left:
+        raise ValueError(f"[hardware.servos]: {', '.join(sorted(left))} still name a servo written for another "
+                         "joint (not on a line of its own?)")
     return new
 
 
@@ -118,8 +143,12 @@ def _check(text: str, servos: dict[str, ServoSpec], hardware: dict[str, object])
             raise ValueError(f"[hardware.servos].{joint}: wrote {servo_line(spec)}, reads back {entry}")
 
 
-def write_servos(path: str | Path, servos: dict[str, ServoSpec], hardware: dict[str, object] | None = None) -> None:
-    """Edit the robot.toml at ``path`` in place (atomically); a missing file is created."""
+def write_servos(path: str | Path, servos: dict[str, ServoSpec],
+                 hardware: dict[str, object] | None = None) -> dict[str, tuple[int, str]]:
+    """Edit the robot.toml at ``path`` in place (atomically); a missing file is created.  Returns
+    the joints whose line was commented out (``sharing``)."""
     path = Path(path)
     text = path.read_text(encoding="utf-8") if path.exists() else ""
+    shared = sharing(text, servos)
     write_atomic(path, update_text(text, servos, hardware))
+    return shared

@@ -48,6 +48,11 @@ class BusServoBackend(PortBackend):
         self.name = f"{self.protocol} {device}"
         self.servos = [robot.servos[j] for j in robot.joint_names]
         self.ids = [s.id for s in self.servos]
+        shared = {i: [j for j in robot.joint_names if robot.servos[j].id == i] for i in set(self.ids)
+                  if self.ids.count(i) > 1}
+        if shared:
+            raise ValueError(f"{robot.name}: robot.toml [hardware.servos] gives one servo to two joints: "
+                             + "; ".join(f"servo {i} to {' and '.join(js)}" for i, js in sorted(shared.items())))
         self.ticks = servo_ticks.resolution(robot.sidecar, self.kind, self.native_ticks)
         self._ramp: tuple[float, np.ndarray, np.ndarray, float] | None = None
 
