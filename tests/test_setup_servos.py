@@ -360,9 +360,13 @@ def test_the_narrator_is_quiet_for_a_motion_and_tells_how_the_limp_robot_stands(
     for k in range(150):
         narrator.watch(0.02 * k)
     assert said == []
-    emulated.powered[:] = False
+    emulated.powered[4:6] = False  # two servos released: the moved ones are not among them
     narrator.watch(3.1)
-    assert said == ["Every servo is limp: the emulated robot stands 11° from its default posture at neck (no "
+    emulated.powered[:] = False
+    narrator.watch(3.2)
+    assert said == ["2 servos are limp: the emulated robot stands in its default posture there (no hand poses "
+                    "it here; it stays as it is).",
+                    "Every servo is limp: the emulated robot stands 11° from its default posture at neck (no "
                     "hand poses it here: start the emulator again to have it in its default posture)."]
 
 

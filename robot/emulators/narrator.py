@@ -31,7 +31,7 @@ class Narrator:
         self.say = say
         with robot.lock:
             self.rest = robot.position.copy()
-            self._powered = int(robot.powered.sum())
+            self._powered = robot.powered.copy()
         self._last = self.rest.copy()
         self._low = np.zeros_like(self.rest)
         self._high = np.zeros_like(self.rest)
@@ -43,9 +43,10 @@ class Narrator:
         with self.robot.lock:
             self.robot.advance(now)
             position = self.robot.position.copy()
-            powered = int(self.robot.powered.sum())
-        if self._powered > 1 and powered == 0:  # released (a probe ending limps one servo: not told)
-            self._tell_limp(position)
+            powered = self.robot.powered.copy()
+        limp = self._powered & ~powered
+        if limp.sum() > 1:  # released together (a probe ending limps one servo: not told)
+            self._tell_limp(position, limp, not powered.any())
         self._powered = powered
         offset = position - self.rest
         self._moving |= np.abs(offset) > MOVING_RAD
@@ -82,14 +83,15 @@ class Narrator:
         else:
             self.say(f"{self._servo(joint)} turned {low:+.0f}°{back}: against its slider's +")
 
-    def _tell_limp(self, position: np.ndarray) -> None:
+    def _tell_limp(self, position: np.ndarray, limp: np.ndarray, every: bool) -> None:
         robot = self.robot.robot
-        away = np.abs(position - robot.default_posture)
+        which = "Every servo is limp" if every else f"{int(limp.sum())} servos are limp"
+        away = np.where(limp, np.abs(position - robot.default_posture), 0.0)
         worst = int(np.argmax(away))
         if away[worst] < math.radians(0.5):
-            self.say("Every servo is limp: the emulated robot stands in its default posture (no hand poses "
-                     "it here; it stays as it is).")
+            self.say(f"{which}: the emulated robot stands in its default posture there (no hand poses it "
+                     "here; it stays as it is).")
         else:
-            self.say(f"Every servo is limp: the emulated robot stands {math.degrees(away[worst]):.0f}° from "
-                     f"its default posture at {robot.joint_names[worst]} (no hand poses it here: start the "
-                     "emulator again to have it in its default posture).")
+            self.say(f"{which}: the emulated robot stands {math.degrees(away[worst]):.0f}° from its default "
+                     f"posture at {robot.joint_names[worst]} (no hand poses it here: start the emulator again "
+                     "to have it in its default posture).")
