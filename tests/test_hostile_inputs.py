@@ -319,6 +319,20 @@ def test_experiment_numbers_out_of_range_are_refused_by_the_parser(flag, value, 
 
 
 
+
+def test_a_simulated_run_shorter_than_one_control_tick_is_refused(capsys):
+    """hostile editor_api, "main.py simulate stand.json --duration 1e-320": a positive duration with
+    no control tick in it ended in sim/run.py's "cannot reshape array of size 0", a traceback."""
+    from app.cli.main import build_parser, main
+    from conftest import MOTIONS
+
+    assert main(["simulate", str(MOTIONS / "stand.json"), "--duration", "1e-320"]) == 2
+    assert capsys.readouterr().err.strip() == ("error: --duration: expected a positive number of seconds from 0.01 "
+                                               "up to 3600, found 1e-320")
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["experiment", "cpg-touch", "--trial-seconds", "1e-9"])
+    assert "--trial-seconds: expected a positive number of seconds from 0.01 up to 3600" in capsys.readouterr().err
+
 # -- paths the system does not take --------------------------------------------------------------
 
 LONG_NAME = "x" * 300 + ".json"  # beyond the 255 bytes a file name may have: ENAMETOOLONG

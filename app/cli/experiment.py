@@ -27,22 +27,23 @@ EXPERIMENT_MODULES: list[str] = [
 MAX_SIMULATED_S = 3600.0  # a run's control ticks are laid out in memory beforehand: an hour is 360k of them
 
 
-def positive(kind: type = float, what: str = "number", most: float = math.inf):
-    """An argparse type: a finite ``kind`` (int or float) above 0 and at most ``most``, or a message
-    naming ``what`` was expected."""
+def positive(kind: type = float, what: str = "number", most: float = math.inf, least: float = 0.0):
+    """An argparse type: a finite ``kind`` (int or float) above 0 (at least ``least``, when given) and
+    at most ``most``, or a message naming ``what`` was expected."""
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             value = 0
-        if not (value > 0 and math.isfinite(value) and value <= most):
-            limit = f" up to {most:g}" if math.isfinite(most) else ""
+        if not (value > 0 and value >= least and math.isfinite(value) and value <= most):
+            limit = (f" from {least:g}" if least > 0 else "") + (f" up to {most:g}" if math.isfinite(most) else "")
             raise argparse.ArgumentTypeError(f"expected a positive {what}{limit}, found {text[:40]!r}")
         return value
     return parse
 
 
-simulated_seconds = positive(float, "number of seconds", MAX_SIMULATED_S)  # a simulated run's length
+MIN_SIMULATED_S = 0.01  # one control tick (sim.run.CONTROL_PERIOD_S): a shorter run has none, and fails
+simulated_seconds = positive(float, "number of seconds", MAX_SIMULATED_S, MIN_SIMULATED_S)  # a run's length
 MAX_WORKERS = 1024  # local worker processes, each started at once: beyond any machine's CPU count
 
 

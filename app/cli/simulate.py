@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from app.cli.experiment import MAX_SIMULATED_S
+from app.cli.experiment import MAX_SIMULATED_S, MIN_SIMULATED_S
 from robot.errors import InputError
 
 VIDEO_FPS = 30
@@ -42,9 +42,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     motion = load_motion(args.motion, robot.joint_names)
     env = parse_environment(args.env)
     duration = args.duration if args.duration is not None else (10.0 if motion.loop else motion.duration_s + 1.0)
-    if not 0 < duration <= MAX_SIMULATED_S:
-        raise InputError(None, "--duration", f"expected a positive number of seconds up to {MAX_SIMULATED_S:g}, "
-                                             f"found {duration}")
+    if not MIN_SIMULATED_S <= duration <= MAX_SIMULATED_S:
+        raise InputError(None, "--duration", f"expected a positive number of seconds from {MIN_SIMULATED_S:g} up to "
+                                             f"{MAX_SIMULATED_S:g}, found {duration}")
     sim = Simulation(robot, env)
     show_progress = not args.json and sys.stderr.isatty()  # a log or a pipe gets no carriage returns
     writer = renderer = None
