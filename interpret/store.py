@@ -10,10 +10,9 @@ An existing file is first opened read-only and checked (``PRAGMA integrity_check
 compares every index with its table, up to ``INTEGRITY_CHECK_MAX_BYTES``, ``quick_check`` beyond;
 the keys of users and examples, whose schema text a damaged byte can change; the write-ahead log,
 where SQLite would drop every transaction after a damaged frame, ``interpret.store_wal``; the
-schema version);
-only a sound file of a version this program reads is then switched to WAL and written.  A
-damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming the file) and
-never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
+schema version); only a sound file of a version this program reads is then switched to WAL and
+written.  A damaged, newer, locked or read-only file is reported (``MeaningStoreError`` naming the
+file) and never modified.  ``open_or_memory`` then recovers a damaged file into a new one and
 keeps the damaged one beside (``interpret.store_recovery``); for the others it gives an in-memory
 store, so the editor works for the session, and what is taught into it is written to a session
 file that the import reads (``interpret.store_session``).
@@ -330,7 +329,8 @@ class MeaningStore:
         return exists
 
     def _check_existing(self, busy_timeout_s: float) -> None:
-        """Read-only: the header, ``quick_check`` and the schema version.  Nothing is written."""
+        """Read-only: the header, the write-ahead log, ``integrity_check`` (``quick_check`` beyond
+        INTEGRITY_CHECK_MAX_BYTES), the tables' keys and the schema version.  Nothing is written."""
         try:
             with open(self.path, "rb") as f:
                 head = f.read(len(SQLITE_HEADER))
