@@ -24,7 +24,7 @@ import numpy as np
 MAGIC = (0x377F0682, 0x377F0683)  # checksums of little-endian, big-endian words
 HEADER = struct.Struct(">IIIIIIII")  # magic, version, page size, checkpoint, salt-1, salt-2, checksum-1, -2
 FRAME = struct.Struct(">IIIIII")  # page, pages after a commit (0: not a commit), salt-1, salt-2, checksum-1, -2
-MAX_READ_BYTES = 1 << 30  # a log larger than this is not read (SQLite's own checks still apply)
+MAX_READ_BYTES = 256 << 20  # a log larger than this is not read (SQLite's own checks still apply)
 
 
 @functools.cache
@@ -58,45 +58,54 @@ def checksum(data: bytes, start: tuple[int, int], big_endian: bool) -> tuple[int
 
 def damage(database: Path) -> tuple[str, str] | None:
     """(where, what) when the log beside ``database`` holds committed transactions SQLite would
-    drop (or cannot be read at all for its damaged header); None when it is sound, empty or absent."""
+    drop (or cannot be read at all for its damaged header); None when it is sound, empty or absent.
+    The log is read frame by frame (a frame's page at a time in memory)."""
     log = Path(f"{database}-wal")
     try:
         size = log.stat().st_size
         if size == 0 or size > MAX_READ_BYTES:
             return None
         with open(log, "rb") as f:
-            raw = f.read()
+            return _damage(f, size, log.name)
     except OSError:
         return None  # SQLite's own open says what is wrong with it
-    name = log.name
-    if len(raw) < HEADER.size:
-        return name, f"cut short ({len(raw)} bytes, less than its {HEADER.size}-byte header)"
-    magic, _, page_size, _, salt1, salt2, check1, check2 = HEADER.unpack_from(raw)
+
+
+def _damage(f, size: int, name: str) -> tuple[str, str] | None:
+    head = f.read(HEADER.size)
+    if len(head) < HEADER.size:
+        return name, f"cut short ({len(head)} bytes, less than its {HEADER.size}-byte header)"
+    magic, _, page_size, _, salt1, salt2, check1, check2 = HEADER.unpack(head)
     if magic not in MAGIC or page_size < 512 or page_size > 65536 or page_size & (page_size - 1):
         return f"{name} header", f"not a write-ahead log's (magic {magic:#x}, page size {page_size})"
     big = magic & 1 == 1
-    running = checksum(raw[:24], (0, 0), big)
+    running = checksum(head[:24], (0, 0), big)
     if running != (check1, check2):
         return f"{name} header", "its checksum does not match: SQLite ignores the whole log"
     frame_bytes = FRAME.size + page_size
-    frames = (len(raw) - HEADER.size) // frame_bytes
+    frames = (size - HEADER.size) // frame_bytes
     stop = None  # the frame SQLite stops at
     for k in range(frames):
-        at = HEADER.size + k * frame_bytes
-        _, _, s1, s2, c1, c2 = FRAME.unpack_from(raw, at)
+        frame = f.read(frame_bytes)
+        if len(frame) < frame_bytes:  # the file shrank meanwhile
+            return None
+        _, _, s1, s2, c1, c2 = FRAME.unpack_from(frame)
         if (s1, s2) != (salt1, salt2):
             stop = k
             break
-        running = checksum(raw[at:at + 8] + raw[at + FRAME.size:at + frame_bytes], running, big)
+        running = checksum(frame[:8] + frame[FRAME.size:], running, big)
         if running != (c1, c2):
             stop = k
             break
     if stop is None:
         return None
     lost = 0
-    for k in range(stop, frames):
-        at = HEADER.size + k * frame_bytes
-        _, commit, s1, s2, _, _ = FRAME.unpack_from(raw, at)
+    for k in range(stop, frames):  # the frames' headers only
+        f.seek(HEADER.size + k * frame_bytes)
+        header = f.read(FRAME.size)
+        if len(header) < FRAME.size:
+            break
+        _, commit, s1, s2, _, _ = FRAME.unpack(header)
         lost += commit != 0 and (s1, s2) == (salt1, salt2)
     if not lost:
         return None  # what follows is a write that never finished, or frames of before the log restarted
