@@ -217,6 +217,15 @@ class ServoSetup:
             out[joint] = (min(a, b), max(a, b))
         return out
 
+    def travel(self) -> dict[str, tuple[float, float]]:
+        """Each set-up joint's angles at its servo's two ends of travel (0 and ``bus.max_ticks``)."""
+        out = {}
+        for joint, spec in self.servo_specs().items():
+            a, b = (servo_ticks.from_ticks(t, spec, self.bus.ticks_per_turn, self.bus.center)
+                    for t in (0, self.bus.max_ticks))
+            out[joint] = (min(a, b), max(a, b))
+        return out
+
     def write_limits(self) -> dict[str, tuple[int, int]]:
         """Write the model's joint range into each set-up servo (ticks, low < high); returns them."""
         written = {}

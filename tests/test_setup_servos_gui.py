@@ -81,14 +81,14 @@ def test_an_empty_bus_is_asked_for_and_closing_asks_before_dropping_work(qtbot, 
         assert dialog.setup is None
 
 
-def dialog_on(qtbot, tmp_path, emulated, parent=None, **kwargs):
+def dialog_on(qtbot, tmp_path, emulated, parent=None, protocol="feetech", **kwargs):
     """The dialog for a copy of vision4g (its robot.toml names vision4g's ids), scanned on the
-    FEETECH emulator of ``emulated`` (an EmulatedRobot) ids 0-4; the caller stops the server."""
+    emulator of ``emulated`` (an EmulatedRobot) ids 0-4; the caller stops the server."""
     folder = tmp_path / "robot"
     shutil.copytree(VISION4G, folder)
     model = load_robot(folder)
-    server = PtyEmulator(emulated, protocol="feetech").start()
-    dialog = ServoSetupDialog(model, folder / "robot.toml", f"feetech:{server.device}", parent, **kwargs)
+    server = PtyEmulator(emulated, protocol=protocol).start()
+    dialog = ServoSetupDialog(model, folder / "robot.toml", f"{protocol}:{server.device}", parent, **kwargs)
     qtbot.addWidget(dialog)
     dialog.scan_ids = range(0, 5)
     click(qtbot, dialog, "scan")
@@ -304,6 +304,24 @@ def test_after_writing_the_editor_connects_to_the_servos_set_up(qtbot, tmp_path,
         assert connected == [f"feetech:{server.device}"] and not port.is_open
         assert dialog.result() == QDialog.DialogCode.Accepted
         assert server.robot.powered[model.joint_index["RshoulderRoll"]]  # it holds for the editor
+    finally:
+        dialog.done(0)
+        server.stop()
+
+
+def test_limits_a_servo_cannot_reach_are_told_as_its_travel(qtbot, tmp_path, vision4g):
+    """An LX servo turns 240°: RshoulderPitch's -135..45° is beyond its travel, and writing the
+    model's range cannot widen it (it said it would)."""
+    dialog, _, server = dialog_on(qtbot, tmp_path, EmulatedRobot(vision4g), protocol="hiwonder")
+    try:
+        choose(dialog, 2, "RshoulderPitch")
+        click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "release")
+        click(qtbot, dialog, "capture")
+        click(qtbot, dialog, "read_limits")
+        assert dialog.status.text() == ("1 of 1 servos allow less than the model's range: RshoulderPitch "
+                                        "-120..120° (model -135..45°, its travel). A servo cannot turn beyond "
+                                        "its travel: the robot cannot reach those ends of the model's range.")
     finally:
         dialog.done(0)
         server.stop()

@@ -443,12 +443,17 @@ class ServoSetupDialog(QDialog):
         return f"{step}: done"
 
     def _limits_told(self, limits: dict[str, tuple[float, float]]) -> str:
-        narrow = []
+        robot, travel = self.robot, self.setup.travel()
+        narrow, by_travel = [], 0
         for joint, (low, high) in limits.items():
-            k = self.robot.joint_index[joint]
-            if low > self.robot.lower_rad[k] + 0.01 or high < self.robot.upper_rad[k] - 0.01:
+            k = robot.joint_index[joint]
+            if low > robot.lower_rad[k] + 0.01 or high < robot.upper_rad[k] - 0.01:
+                ends = (low > robot.lower_rad[k] + 0.01 and abs(low - travel[joint][0]) < 0.01) or \
+                       (high < robot.upper_rad[k] - 0.01 and abs(high - travel[joint][1]) < 0.01)
+                by_travel += ends
                 narrow.append(f"{joint} {math.degrees(low):.0f}..{math.degrees(high):.0f}° (model "
-                              f"{math.degrees(self.robot.lower_rad[k]):.0f}..{math.degrees(self.robot.upper_rad[k]):.0f}°)")
+                              f"{math.degrees(robot.lower_rad[k]):.0f}..{math.degrees(robot.upper_rad[k]):.0f}°"
+                              + (", its travel)" if ends else ")"))
         for k in range(self.joints.count()):
             item = self.joints.item(k)
             joint = item.data(JOINT)
@@ -457,15 +462,17 @@ class ServoSetupDialog(QDialog):
                 item.setToolTip(f"{joint}: its servo allows {math.degrees(low):.1f}..{math.degrees(high):.1f}°")
         if not narrow:
             wide = [joint for joint, (low, high) in limits.items()
-                    if low < self.robot.lower_rad[self.robot.joint_index[joint]] - 0.01
-                    or high > self.robot.upper_rad[self.robot.joint_index[joint]] + 0.01]
+                    if low < robot.lower_rad[robot.joint_index[joint]] - 0.01
+                    or high > robot.upper_rad[robot.joint_index[joint]] + 0.01]
             if not wide:
                 return f"The {len(limits)} servos allow their joints' ranges, no more."
             return (f"{len(wide)} of {len(limits)} servos allow more than their joint's range ({wide[0]} "
                     f"{math.degrees(limits[wide[0]][0]):.0f}..{math.degrees(limits[wide[0]][1]):.0f}°): write the "
                     "ranges into them to keep each within its joint's.")
+        then = ("A servo cannot turn beyond its travel: the robot cannot reach those ends of the model's range."
+                if by_travel == len(narrow) else "Writing the ranges widens those set narrower, within each travel.")
         return (f"{len(narrow)} of {len(limits)} servos allow less than the model's range: "
-                + "; ".join(narrow[:3]) + (" …" if len(narrow) > 3 else "") + ". Writing the ranges widens them.")
+                + "; ".join(narrow[:2]) + (" …" if len(narrow) > 2 else "") + f". {then}")
 
     def _saved_told(self, specs) -> str:
         reversed_ = sum(1 for s in specs.values() if s.direction < 0)

@@ -89,7 +89,8 @@ class Narrator:
         away = np.where(limp, np.abs(position - robot.default_posture), 0.0)
         worst = int(np.argmax(away))
         if away[worst] < math.radians(0.5):
-            self.say(f"{which}: the emulated robot stands in its default posture there (no hand poses it "
+            there = "" if every else " there"
+            self.say(f"{which}: the emulated robot stands in its default posture{there} (no hand poses it "
                      "here; it stays as it is).")
         else:
             self.say(f"{which}: the emulated robot stands {math.degrees(away[worst]):.0f}° from its default "
