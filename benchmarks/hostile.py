@@ -561,7 +561,8 @@ class ServerCommands(HostileClass):
                 raise Failed(f"the server closed the connection without a reply ({lines})")
         check_reply_lines(lines)
         reply = lines[-1]
-        if not reply.startswith("E ") and NON_FINITE_WORD.search(reply):
+        names_a_file = line.split()[:2] in (["ZED", "SAVE"], ["ZED", "OPEN"])  # its OK names the file (nan.json)
+        if not reply.startswith("E ") and not names_a_file and NON_FINITE_WORD.search(reply):
             raise Failed(f"the reply has a number that is not finite: {shorten(reply, 120)}")
         if reply.startswith("E ") and len(reply) < 5:
             raise Failed(f"an error that says nothing: {reply!r}")
@@ -569,7 +570,8 @@ class ServerCommands(HostileClass):
             self.count("refused (E)" if reply.startswith("E ") else "done")
         state = served.good_client(more=("ZED STATE", "ZED POSTURE"))
         for answer in state.values():
-            if NON_FINITE_WORD.search(answer) or answer.startswith("E "):
+            numbers = answer.split(" path ")[0]  # the path is the file's name: "nan" is a name there
+            if NON_FINITE_WORD.search(numbers) or answer.startswith("E "):
                 raise Failed(f"after it, the editor says {shorten(answer, 120)}")
         served.check_logs()
         served.check_robot()
