@@ -266,7 +266,7 @@ def test_clients_that_never_authenticate_do_not_keep_the_token_holder_out():
                 assert first.call("H")[0] == "H" and second.call("HP")[0] == "HP"
                 with socket.create_connection(server.address, timeout=WAIT_S) as third:
                     assert third.recv(1024).startswith(b"E too many clients (at most 2)")
-            assert wait_until(lambda: len(server.admission.waiting) <= 3) and len(server.clients) == 0
+            assert wait_until(lambda: len(server.admission.waiting) <= 3 and not server.clients)  # the two left
         finally:
             for sock in squatters:
                 sock.close()
