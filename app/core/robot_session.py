@@ -55,6 +55,7 @@ from robot.touch import TouchPattern
 FOLLOW_S = 0.3  # how long the robot takes to follow an edit (the safety layer may stretch it)
 PLAY_STEP_S = 0.02  # the duration of each command while playing
 KEEPS_UP = 0.9  # a simulation at this fraction of real time or more is not said to run behind
+POWER_SETTLE_S = 0.5  # torque the robot shows otherwise than asked for this long: the robot's is what holds
 
 
 SHOWN_CHANGE_RAD = 1e-4  # smaller changes of the measured posture are not worth a redraw
@@ -144,6 +145,7 @@ class RobotSession:
         self._error_count = 0
         self._told_collision: frozenset[int] = frozenset()  # parts last said to stop the robot short
         self.requested_power = np.ones(state.robot.n_joints, dtype=bool)
+        self._power_differs_s: float | None = None  # since when the robot's torque differs from what was asked
         self.moved_by_hand = np.zeros(state.robot.n_joints, dtype=bool)  # powered off since mark_hand_moves
         self.segmenter = TouchSegmenter(state.robot.n_sensors)
         self._skin_pressed = np.zeros(state.robot.n_sensors, dtype=bool)  # a CPG's skin presses under way
@@ -253,6 +255,7 @@ class RobotSession:
         self.safety = safety
         self._error_count = backend.problems
         self.requested_power = np.ones(self.state.robot.n_joints, dtype=bool)
+        self._power_differs_s = None
         self.state.set_recording(None)
         self._send(self.held_posture(), FOLLOW_S)  # a soft start to the pose the editor holds
         self.connection_changed.emit(backend.name)
@@ -472,10 +475,33 @@ class RobotSession:
                 self._last_t = t
                 self._recording.append(self._cycle * period + t, safety.latest_state())
         live = safety.latest_state()
+        self._follow_robot_power(live.powered, now_s, safety.stopped)
         if _differs(self.state.live, live):  # a robot at rest is not redrawn 60 times a second
             self.state.set_live(live)
         if self.can("touch") and not self.can("physics"):
             self._on_skin(live.touch, live.time_s)
+
+    def _follow_robot_power(self, powered, now_s: float, stopped: bool) -> None:
+        """The torque asked for becomes what the robot shows when the two differ for
+        ``POWER_SETTLE_S`` (servos that were limp when it connected, a servo that let go, another
+        program): a joint's power box then switches that joint alone, and the joints found limp
+        are told once.  While stopped, what was asked is kept for the resume."""
+        powered = np.asarray(powered, dtype=bool)
+        if stopped or powered.shape != self.requested_power.shape or np.array_equal(powered, self.requested_power):
+            self._power_differs_s = None
+            return
+        if self._power_differs_s is None:
+            self._power_differs_s = now_s
+            return
+        if now_s - self._power_differs_s < POWER_SETTLE_S:
+            return
+        limp = np.flatnonzero(self.requested_power & ~powered)
+        self.requested_power = powered.copy()
+        self._power_differs_s = None
+        if len(limp):
+            names = ", ".join(self.state.robot.joint_names[j] for j in limp[:4]) + (" …" if len(limp) > 4 else "")
+            self.message.emit(f"{len(limp)} joints have no torque on the robot ({names}): they are limp and "
+                              "will not move; tick their power boxes (Joints panel) to hold them")
 
     def _report_backend_problems(self) -> None:
         """A backend whose thread died is stopped; every new problem a backend reported (a refused
