@@ -258,11 +258,66 @@ class ServoSetup:
         """The robot model takes the ``[hardware]`` of the robot.toml at ``path`` as the project's
         loader reads it back (protocol, baud rate, resolution, servos), so a robot connected in
         this session drives the servos just set up, not the ones the file named when it was loaded."""
-        written = read_sidecar(Path(path))
-        robot = self.robot
-        limits = {name: (robot.lower_rad[k], robot.upper_rad[k]) for k, name in enumerate(robot.joint_names)}
-        validate(written, robot.joint_names, limits, [p.name for p in robot.parts])
-        sidecar = self.robot.sidecar
-        sidecar.protocol, sidecar.baud = written.protocol, written.baud
-        sidecar.ticks_per_turn, sidecar.servos = written.ticks_per_turn, dict(written.servos)
-        self.robot.servos = dict(written.servos)
+        adopt_hardware(self.robot, path)
+
+
+def adopt_hardware(robot: RobotModel, path: str | Path) -> None:
+    """``robot`` takes the ``[hardware]`` of the robot.toml at ``path`` (checked against its joints
+    as the loader checks it), and that file becomes its robot.toml (``sidecar.path``): the one a
+    later setup writes."""
+    written = read_sidecar(Path(path))
+    limits = {name: (robot.lower_rad[k], robot.upper_rad[k]) for k, name in enumerate(robot.joint_names)}
+    validate(written, robot.joint_names, limits, [p.name for p in robot.parts])
+    sidecar = robot.sidecar
+    sidecar.protocol, sidecar.baud = written.protocol, written.baud
+    sidecar.ticks_per_turn, sidecar.servos = written.ticks_per_turn, dict(written.servos)
+    sidecar.path = Path(path)
+    robot.servos = dict(written.servos)
+
+
+# -- the user's copy of a bundled robot ------------------------------------------------------------
+
+USER_ROBOTS = "robots"  # the folder of the user's robot copies, in the application's data folder
+
+
+def user_data_folder() -> Path:
+    """The application's data folder, Qt-free: the one the window keeps meanings.sqlite in
+    (``QStandardPaths.AppDataLocation``: ``$XDG_DATA_HOME/touchmotion/touchmotion`` on Linux)."""
+    from robot.recording import user_runs_dir
+
+    return user_runs_dir().parent
+
+
+def user_copy(robot: RobotModel, data_dir: str | Path) -> Path:
+    """Where the user's copy of ``robot`` keeps its robot.toml: ``robots/<name>/robot.toml`` in
+    ``data_dir`` (the folder is not made here)."""
+    return Path(data_dir) / USER_ROBOTS / robot.name / "robot.toml"
+
+
+def is_bundled_robot(robot: RobotModel) -> bool:
+    """The robot's robot.toml is one the program ships (``resources/``): never to be written."""
+    from robot.recording import is_bundled
+
+    return robot.sidecar.path is not None and is_bundled(robot.sidecar.path)
+
+
+def toml_to_write(robot: RobotModel, data_dir: str | Path) -> tuple[Path, bool]:
+    """The robot.toml a setup of ``robot`` writes, and whether it is the user's copy of a bundled
+    robot: a program never writes its own ``resources/``, so a bundled robot's files are copied
+    (once: a copy made before is the user's and kept) to ``user_copy``; another robot's own
+    robot.toml is written where it is."""
+    if not is_bundled_robot(robot):
+        return Path(robot.sidecar.path), False
+    toml = user_copy(robot, data_dir)
+    if not toml.exists():
+        import shutil
+
+        shutil.copytree(Path(robot.sidecar.path).parent, toml.parent, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "generate.py"))
+    return toml, True
+
+
+def existing_user_copy(robot: RobotModel, data_dir: str | Path) -> Path | None:
+    """The robot.toml of the user's copy of bundled ``robot`` in ``data_dir``, if a setup made one."""
+    toml = user_copy(robot, data_dir)
+    return toml if is_bundled_robot(robot) and toml.is_file() else None

@@ -128,7 +128,7 @@ def test_the_assistant_sets_up_every_bus(protocol, tmp_path):
         new = toml.read_text()
         assert without_tables(new, {"hardware", "hardware.servos"}) == \
             without_tables(original, {"hardware", "hardware.servos"})
-        assert "# the setup assistant fills this in" in new and "# DYNAMIXEL resolution" in new
+        assert "# the setup assistant fills this in" in new and "# DYNAMIXEL resolution" not in new
         assert (written.sidecar.protocol, written.sidecar.baud, written.sidecar.ticks_per_turn) == \
             (protocol, baud, ticks_per_turn)
 
@@ -154,7 +154,7 @@ def test_the_toml_edit_keeps_everything_else():
             '[other]\nvalue = 3\n')
     new = update_text(text, {"neck": ServoSpec("neck", 4, -0.125, -1), "\"odd\" joint": ServoSpec("x", 9)},
                       {"protocol": "feetech", "baud": 1000000})
-    assert new == ('# my robot\n[robot]\nname = "x"  # kept\n\n[hardware]\nprotocol = "feetech"  # which bus\n'
+    assert new == ('# my robot\n[robot]\nname = "x"  # kept\n\n[hardware]\nprotocol = "feetech"\n'
                    'baud = 1000000\n\n[hardware.servos]\n# left arm\n'
                    'neck = { id = 4, offset_rad = -0.125, direction = -1 }  # checked\n'
                    '"\\"odd\\" joint" = { id = 9, offset_rad = 0.0, direction = 1 }\n\n[other]\nvalue = 3\n')
@@ -162,6 +162,20 @@ def test_the_toml_edit_keeps_everything_else():
         "\n[hardware]\n\n[hardware.servos]\na = { id = 2, offset_rad = 0.0, direction = 1 }\n"
     with pytest.raises(ValueError, match="inline table"):
         update_text("[hardware.servos.neck]\nid = 1\n", {"neck": ServoSpec("neck", 1)})
+
+
+def test_a_value_rewritten_drops_the_comment_that_described_the_old_one():
+    """``ticks_per_turn = 1500  # DYNAMIXEL resolution`` was left on a Hiwonder robot: a trailing
+    comment on a [hardware] line whose value (or bus) changes goes; comments on their own lines and
+    on lines the setup leaves as they were are kept."""
+    text = ('[hardware]\n# the bus of the robot\nprotocol = "dynamixel"  # ROBOTIS\nbaud = 115200  # slow\n'
+            'ticks_per_turn = 4096  # DYNAMIXEL resolution\n')
+    new = update_text(text, {}, {"ticks_per_turn": 1500, "protocol": "hiwonder", "baud": 115200})
+    assert new == ('[hardware]\n# the bus of the robot\nprotocol = "hiwonder"\nbaud = 115200\n'
+                   'ticks_per_turn = 1500\n')
+    same_bus = update_text(text, {}, {"ticks_per_turn": 4096, "protocol": "dynamixel", "baud": 1000000})
+    assert same_bus == ('[hardware]\n# the bus of the robot\nprotocol = "dynamixel"  # ROBOTIS\n'
+                        'baud = 1000000\nticks_per_turn = 4096  # DYNAMIXEL resolution\n')
 
 
 def test_setup_servos_in_a_terminal(tmp_path):
@@ -391,3 +405,82 @@ def test_a_servo_set_up_for_a_joint_is_no_longer_another_joints(tmp_path):
     for backend_class in (DynamixelBackend, FeetechBackend, HiwonderBackend):
         with pytest.raises(ValueError, match="gives one servo to two joints: servo 3 to RshoulderRoll and RelbowRoll"):
             backend_class(robot, "/dev/null")
+
+
+@pytest.mark.parametrize(("argv", "narrates"), [([], True), (["--quiet"], False)])
+def test_the_emulator_narrates_unless_told_to_be_quiet(argv, narrates, monkeypatch, capsys):
+    """It told what its servos were told only when stderr was a terminal, so a user who piped or
+    logged it saw nothing and had no way to ask for it: now it always does, unless --quiet."""
+    import robot.emulators.pty_robot as pty_robot
+    from app.cli.main import main
+
+    made = {}
+
+    class Emulator:
+        device = "/dev/pts/99"
+
+        def __init__(self, robot, baud=None, protocol="ascii", narrate="unset"):
+            made["narrate"] = narrate
+
+        def start(self):
+            return self
+
+        def stop(self):
+            pass
+
+    def interrupted(_seconds):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pty_robot, "PtyEmulator", Emulator)
+    monkeypatch.setattr("time.sleep", interrupted)
+    monkeypatch.setattr("sys.stderr.isatty", lambda: False)  # a pipe, a log
+    assert main(["emulate", "--protocol", "feetech", "--robot", "vision4g", *argv]) == 0
+    assert callable(made["narrate"]) if narrates else made["narrate"] is None
+    told = capsys.readouterr()
+    assert told.out == "/dev/pts/99\n"
+    assert ("what the servos are told is told here" in told.err) == narrates
+
+
+def resources_snapshot() -> dict[str, tuple[int, int]]:
+    """Every file under resources/ with its size and modification time: what a run must not change."""
+    root = VISION4G.parent.parent
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+
+
+def test_the_terminal_setup_names_the_posture_writes_the_users_copy_and_lists_joints_left_unset(
+        tmp_path, monkeypatch):
+    """It said 'Pose the robot in its reference posture' without saying which; on a bundled robot it
+    wrote resources/robots/vision4g/robot.toml inside the program; and a joint whose line it commented
+    out (its servo now drives another joint) went unmentioned."""
+    from app.cli.main import build_parser
+    from app.cli.setup_servos import cmd_setup_servos
+
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "share"))
+    before = resources_snapshot()
+    emulated = EmulatedRobot(load_robot("vision4g"))
+    asked, said = [], []
+
+    def answer(prompt: str) -> str:
+        asked.append(prompt)
+        if "Which joint" in prompt:
+            return "neckYaw"  # servo 0 (robot.toml: neck's) turns out to drive neckYaw
+        return "y" if "Did it turn" in prompt else ""
+
+    with PtyEmulator(emulated, protocol="hiwonder") as server:
+        args = build_parser().parse_args(["setup-servos", f"hiwonder:{server.device}", "--ids", "0-0"])
+        assert cmd_setup_servos(args, ask=answer, say=said.append) == 0, said
+    assert resources_snapshot() == before
+    pose = next(p for p in asked if p.startswith("The servos are limp"))
+    assert "Pose the robot in its default posture (RshoulderRoll -8°, RelbowRoll 10°, LshoulderRoll 8°, " \
+           "LelbowRoll -10° and 8 more; every other joint at 0° as robot.toml's [default_posture_deg] says), " \
+           "then press Enter" in pose
+    copy = tmp_path / "share" / "touchmotion" / "touchmotion" / "robots" / "vision4g"
+    assert said[-3].startswith(f"Wrote 1 servos to {copy / 'robot.toml'}: neckYaw=0")
+    assert said[-2] == ("No servo now for 1 joints, their line in robot.toml commented out (two joints never "
+                        "share a servo): neck (servo 0 drives neckYaw). Set them up (run again with their "
+                        "servos) before connecting.")
+    assert f"this is your copy of it ({copy})" in said[-1] and "uses it for vision4g from now on" in said[-1]
+    written = load_robot(copy)
+    assert (written.servos["neckYaw"].id, written.sidecar.protocol) == (0, "hiwonder")
+    assert "neck" not in written.servos

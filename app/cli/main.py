@@ -72,6 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--robot", default="neony", help="robot to emulate (default %(default)s)")
     emulate.add_argument("--scan-ms", type=float, default=110.0, help="skin scan time (thesis: 110 ms)")
     emulate.add_argument("--baud", type=int, help="delay replies by their time on a wire at this baud rate")
+    emulate.add_argument("--quiet", action="store_true",
+                         help="do not tell on stderr what the bus servos are told (which servo moved which "
+                              "joint, which are limp); told by default, to a terminal, a pipe or a log")
 
     replay = sub.add_parser("replay", help="replay a recorded session and check it reproduces",
                             description="Feed a recorded session's events through the editor's code and check "
@@ -254,6 +257,11 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tell(line: str) -> None:
+    """The emulator's narration: one line on stderr (stdout's first line is the device path)."""
+    print(line, file=sys.stderr, flush=True)
+
+
 def cmd_emulate(args: argparse.Namespace) -> int:
     import time
 
@@ -261,11 +269,13 @@ def cmd_emulate(args: argparse.Namespace) -> int:
     from robot.model import load_robot
 
     robot = load_robot(args.robot)
+    narrate = None if args.quiet or args.protocol == "ascii" else _tell  # the ASCII robot has no servos to tell
     server = PtyEmulator(EmulatedRobot(robot, scan_s=args.scan_ms / 1000), baud=args.baud,
-                         protocol=args.protocol).start()
+                         protocol=args.protocol, narrate=narrate).start()
     print(server.device, flush=True)
+    told = "" if narrate is None else "; what the servos are told is told here (--quiet: not)"
     print(f"emulating {robot.name} ({robot.n_joints} joints, {robot.n_sensors} touch sensors), "
-          f"{args.protocol} protocol; Ctrl+C to stop", file=sys.stderr, flush=True)
+          f"{args.protocol} protocol{told}; Ctrl+C to stop", file=sys.stderr, flush=True)
     try:
         while True:
             time.sleep(0.5)

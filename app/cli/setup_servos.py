@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -22,7 +23,8 @@ def add_setup_servos_parser(sub) -> None:
     setup.add_argument("bus", metavar="BUS", help="dynamixel|feetech|hiwonder:DEVICE[@BAUD], e.g. "
                                                   "feetech:/dev/ttyUSB0 (or the path `main.py emulate` prints)")
     setup.add_argument("--robot", default="vision4g", help="bundled robot name or path (default %(default)s)")
-    setup.add_argument("--toml", help="robot.toml to write (default: the robot's own)")
+    setup.add_argument("--toml", help="robot.toml to write (default: the robot's own; for a bundled robot, "
+                                      "your copy of it in the user data folder, robots/NAME/)")
     setup.add_argument("--ids", default="0-252", help="ids to scan, FIRST-LAST (default %(default)s)")
     setup.add_argument("--reference", choices=["default", "zero"], default="default",
                        help="the posture to pose the robot in: its default posture or all joints at 0")
@@ -45,6 +47,19 @@ def _joint(answer: str, names: list[str]) -> str | None:
     if answer.isdigit() and 1 <= int(answer) <= len(names):
         return names[int(answer) - 1]
     return answer if answer in names else None
+
+
+def posture_words(robot, reference: np.ndarray, shown: int = 4) -> str:
+    """The posture ``reference`` in words: which it is and the angles of a few joints."""
+    bent = [(name, np.degrees(reference[k])) for k, name in enumerate(robot.joint_names)
+            if abs(reference[k]) > 1e-6]
+    if not bent:
+        return "the zero posture (every joint at 0°: upright, arms down, as `main.py edit` shows it at 0)"
+    which = "its default posture" if np.allclose(reference, robot.default_posture) else "the reference posture"
+    angles = ", ".join(f"{name} {angle:.0f}°" for name, angle in bent[:shown])
+    rest = f" and {len(bent) - shown} more" if len(bent) > shown else ""
+    said = " as robot.toml's [default_posture_deg] says" if which == "its default posture" else ""
+    return f"{which} ({angles}{rest}; every other joint at 0°{said})"
 
 
 def run_setup(setup, ask: Callable[[str], str], say: Callable[[str], None], ids: range, set_limits: bool) -> bool:
@@ -70,7 +85,7 @@ def run_setup(setup, ask: Callable[[str], str], say: Callable[[str], None], ids:
             if answer.strip():
                 say(f"{answer.strip()!r} is not a joint of {robot.name}.")
     setup.release()
-    ask("The servos are limp. Pose the robot in its reference posture, then press Enter ")
+    ask(f"The servos are limp. Pose the robot in {posture_words(robot, setup.reference_rad)}, then press Enter ")
     setup.capture_reference()
     for joint in [setup.joint_of[s.servo_id] for s in found if s.servo_id in setup.joint_of]:
         while True:
@@ -94,16 +109,20 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
     from robot.backend import BackendError
     from robot.model import load_robot
     from robot.serial.errors import SerialError
-    from robot.servo_setup import ServoSetup
+    from robot.servo_setup import ServoSetup, toml_to_write, user_data_folder
 
     try:
         spec = bus_spec(args.bus)
     except BackendError as exc:
         raise InputError(None, "BUS", str(exc)) from None
     robot = load_robot(args.robot)
-    toml = args.toml or robot.sidecar.path
-    if toml is None:
+    copied = False
+    if args.toml:
+        toml = Path(args.toml)
+    elif robot.sidecar.path is None:
         raise InputError(None, "--toml", f"{robot.name} has no robot.toml: name the file to write")
+    else:
+        toml, copied = toml_to_write(robot, user_data_folder())  # never the program's own resources/
     reference = np.zeros(robot.n_joints) if args.reference == "zero" else robot.default_posture
     try:
         bus = open_bus(spec, robot)
@@ -119,4 +138,13 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
         return 1
     say(f"Wrote {len(specs)} servos to {toml}: " + ", ".join(
         f"{j}={s.id}{'' if s.direction > 0 else ' reversed'}" for j, s in specs.items()))
+    if setup.unset:
+        say(f"No servo now for {len(setup.unset)} joints, their line in {toml.name} commented out (two joints "
+            "never share a servo): " + "; ".join(f"{j} (servo {i} drives {taker})"
+                                                  for j, (i, taker) in setup.unset.items())
+            + ". Set them up (run again with their servos) before connecting.")
+    if copied:
+        say(f"{robot.name} is a robot the program ships, whose files are never written: this is your copy of it "
+            f"({toml.parent}). The editor uses it for {robot.name} from now on; to connect: main.py edit "
+            f"--robot {toml.parent} --backend {spec}.")
     return 0

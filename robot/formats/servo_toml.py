@@ -2,9 +2,12 @@
 
 ``tomllib`` reads TOML but cannot write it, and a rewrite from a dict would lose the user's
 comments, order and other tables; so the text is edited surgically: in ``[hardware.servos]`` the
-inline table of each joint given is replaced (its line's indentation and trailing comment kept)
-or a line is appended after the table's last entry; in ``[hardware]`` a key's value is replaced or
-the key appended.  A missing table is added (``[hardware]`` at the end, ``[hardware.servos]`` after
+inline table of each joint given is replaced (its line's indentation and trailing comment kept:
+such a comment names the joint or its servo, e.g. ``# left elbow``) or a line is appended after the
+table's last entry; in ``[hardware]`` a key's value is replaced or the key appended.  A ``[hardware]``
+line's trailing comment describes its value (``ticks_per_turn = 4096  # DYNAMIXEL resolution``), so
+it is dropped when the value changes or the protocol does (it described the old bus); comments on
+lines of their own are always kept.  A missing table is added (``[hardware]`` at the end, ``[hardware.servos]`` after
 ``[hardware]``).  Two joints never share a servo: another joint whose line names the id of a servo
 written is commented out (its line kept after ``# ``, with why), so the file cannot drive one servo
 as two joints; the backend then says that joint has no servo until it is set up.  The result is
@@ -88,13 +91,16 @@ def update_text(text: str, servos: dict[str, ServoSpec], hardware: dict[str, obj
                              "(joint = { id = 1, offset_rad = 0.0, direction = 1 }) for the setup to edit it")
     if _span(lines, "hardware") is None:
         lines += ["", "[hardware]"]
+    before = tomllib.loads(text).get("hardware", {}) if text.strip() else {}
+    new_bus = "protocol" in (hardware or {}) and before.get("protocol", "ascii") != hardware["protocol"]
     for key, value in (hardware or {}).items():
         start, end = _span(lines, "hardware")
         rendered = f'"{value}"' if isinstance(value, str) else str(value)
         for k in range(start + 1, end):
             m = _ENTRY.match(lines[k])
             if m and _entry_name(m) == key:
-                lines[k] = m.group("head") + rendered + m.group("tail")
+                stale = new_bus or before.get(key) != value  # the comment described the old value or bus
+                lines[k] = m.group("head") + rendered + ("" if stale else m.group("tail"))
                 break
         else:
             lines.insert(_last_entry(lines, start, end), f"{_key(key)} = {rendered}")
