@@ -110,6 +110,35 @@ def open_backend(spec: str | BackendSpec, robot: RobotModel, start: str = "stand
     return AsciiSerialBackend(robot, spec.device, spec.baud, calibration=calibration)
 
 
+PROTOCOL_TITLES = {"serial": "the project's ASCII protocol", "dynamixel": "DYNAMIXEL Protocol 2.0",
+                   "feetech": "FEETECH STS/SCS", "hiwonder": "Hiwonder / LewanSoul LX"}
+
+
+def robot_kind(robot: RobotModel) -> str:
+    """The backend kind robot.toml's ``[hardware] protocol`` names (``ascii`` is ``serial``);
+    BackendError for a protocol no backend speaks."""
+    protocol = robot.sidecar.protocol
+    kind = "serial" if protocol == "ascii" else protocol
+    if kind not in DEFAULT_BAUD:
+        raise BackendError(f"{robot.sidecar.path}: [hardware] protocol = {protocol!r}: expected ascii, "
+                           f"{', '.join(BUS_BACKENDS)}")
+    return kind
+
+
+def port_spec(text: str, robot: RobotModel) -> BackendSpec:
+    """What the user typed to connect a port: a whole backend spec (``dynamixel:/dev/ttyUSB0``,
+    ``serial:COM3@115200``) as typed, or a device alone, spoken to as the robot's robot.toml says
+    (``[hardware]`` protocol and baud rate); BackendError naming what was expected."""
+    text = str(text).strip()
+    kind = text.partition(":")[0]
+    if kind in DEFAULT_BAUD or kind in ("model", "sim"):
+        return parse_backend_spec(text)
+    if not text:
+        raise BackendError("expected a device (e.g. /dev/ttyUSB0) or a backend spec such as "
+                           "dynamixel:/dev/ttyUSB0@1000000")
+    return parse_backend_spec(f"{robot_kind(robot)}:{text}@{robot.sidecar.baud}")
+
+
 def bus_spec(text: str):
     """``text`` as a bus servo spec (``dynamixel|feetech|hiwonder:DEVICE[@BAUD]``); BackendError
     naming what was expected."""

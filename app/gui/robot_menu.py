@@ -74,15 +74,41 @@ def connect(window: QMainWindow, editor: Editor, spec: str) -> ConnectJob | None
     return job
 
 
-def ask_serial(window: QMainWindow, editor: Editor) -> None:
+def serial_prompt(robot) -> str:
+    """The Connect serial port dialog's text: what to type, and the protocol a device alone is spoken
+    to with (robot.toml's ``[hardware]``)."""
+    from app.core.backends import PROTOCOL_TITLES, robot_kind
+
+    try:
+        kind = robot_kind(robot)
+        speaks = (f"A device alone is spoken to in {PROTOCOL_TITLES[kind]} at {robot.sidecar.baud} baud, "
+                  f"as {robot.name}'s robot.toml says ([hardware] protocol, baud).")
+    except BackendError as exc:
+        speaks = f"{exc}: type the whole spec."
+    return ("Device (e.g. /dev/ttyUSB0, or the path `main.py emulate` printed), or the whole backend "
+            "spec: serial|dynamixel|feetech|hiwonder:DEVICE[@BAUD].\n" + speaks)
+
+
+def ask_serial(window: QMainWindow, editor: Editor, ask=None) -> ConnectJob | None:
+    """Robot → Connect serial port…: a device (spoken to as robot.toml's ``[hardware]`` says) or a
+    whole backend spec as typed.  ``ask(title, text)`` gives (answer, ok): a QInputDialog by default."""
     from PySide6.QtWidgets import QInputDialog
 
-    device, ok = QInputDialog.getText(window, "Connect serial port",
-                                      "Device (e.g. /dev/ttyUSB0, or the path `main.py emulate` printed):")
-    if ok and device.strip():
-        baud, ok = QInputDialog.getInt(window, "Connect serial port", "Baud rate:", 115200, 1200, 4_000_000)
-        if ok:
-            connect(window, editor, f"serial:{device.strip()}@{baud}")
+    from app.core.backends import port_spec
+
+    if ask is None:
+        def ask(title, text):
+            return QInputDialog.getText(window, title, text, text=getattr(window, "_last_port", ""))
+    answer, ok = ask("Connect serial port", serial_prompt(editor.state.robot))
+    if not ok or not answer.strip():
+        return None
+    window._last_port = answer.strip()
+    try:
+        spec = port_spec(answer, editor.state.robot)
+    except BackendError as exc:
+        window.statusBar().showMessage(str(exc), 8000)
+        return None
+    return connect(window, editor, str(spec))
 
 
 def setup_servos(window: QMainWindow, editor: Editor) -> None:
