@@ -38,6 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from robot.formats.file_fields import MAX_ANGLE_RAD, MAX_SPEED, MIN_SPEED, shown  # the reader's bounds
+
 GAMMA = 1000.0  # speed of recovery after a perturbation (thesis 5.2)
 COUPLING = 0.1  # w: strength of the clock's pull on every joint oscillator
 CLOCK_MU = 1.0  # mu_0: the clock runs on the unit circle
@@ -48,8 +50,6 @@ SAMPLE_STEP_S = 0.01  # the fixed grid ``CpgMotion.sample`` integrates on (sim/r
 MAX_MULTIPLE = 20
 MAX_BASE_FREQUENCY = 100.0  # rad/s
 MAX_AMPLITUDE = 10.0  # mu (rad^2)
-MAX_ANGLE_RAD = 100.0
-MAX_SPEED = 100.0
 STARTS = ("standing", "prone")
 RESTS = ("follows", "holds")  # an oscillator with no amplitude follows the clock (the thesis) or holds its offset
 _NEWTON_STEPS = 100
@@ -58,10 +58,13 @@ _NEWTON_STEPS = 100
 
 def _finite(value: Any, where: str, low: float = -math.inf, high: float = math.inf) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{where}: expected a number, found {value!r}")
-    number = float(value)
+        raise ValueError(f"{where}: expected a number, found {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf
     if not (math.isfinite(number) and low <= number <= high):
-        raise ValueError(f"{where}: expected a finite number from {low:g} to {high:g}, found {value!r}")
+        raise ValueError(f"{where}: expected a finite number from {low:g} to {high:g}, found {shown(value)}")
     return number
 
 
@@ -88,7 +91,8 @@ class Oscillator:
         _finite(self.phase, "phase", -1e6, 1e6)
         if isinstance(self.multiple, bool) or not isinstance(self.multiple, (int, np.integer)) \
                 or not 1 <= self.multiple <= MAX_MULTIPLE:
-            raise ValueError(f"multiple: expected a whole number from 1 to {MAX_MULTIPLE}, found {self.multiple!r}")
+            raise ValueError(f"multiple: expected a whole number from 1 to {MAX_MULTIPLE}, "
+                             f"found {shown(self.multiple)}")
         object.__setattr__(self, "multiple", int(self.multiple))
         for name in ("offset", "amplitude", "phase"):
             object.__setattr__(self, name, float(getattr(self, name)))
@@ -253,7 +257,7 @@ class CpgMotion:
             raise ValueError("oscillators: expected Oscillator objects")
         object.__setattr__(self, "base_frequency",
                            _finite(self.base_frequency, "base_frequency", 1e-6, MAX_BASE_FREQUENCY))
-        object.__setattr__(self, "speed", _finite(self.speed, "speed", 1e-6, MAX_SPEED))
+        object.__setattr__(self, "speed", _finite(self.speed, "speed", MIN_SPEED, MAX_SPEED))
         if self.start not in STARTS:
             raise ValueError(f"start: expected one of {', '.join(STARTS)}, found {self.start!r}")
         if self.rest not in RESTS:

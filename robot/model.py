@@ -24,6 +24,7 @@ import numpy as np
 from robot.description import ServoSpec, Sidecar, read_sidecar, validate
 from robot.errors import RobotDescriptionError
 from robot.faces import FACES, face_extent, face_normal, face_point
+from robot.formats.file_fields import shown
 from robot.formats.regular_files import check_regular
 from robot.joint_groups import infer_layout
 from robot.scenery import Scenery, add_scenery, plan_scenery
@@ -342,10 +343,10 @@ class RobotModel:
             if joint not in self.joint_index:
                 raise ValueError(f"joint {joint!r}: expected one of {', '.join(self.joint_names)}")
             return self.joint_index[joint]
-        index = int(joint)
-        if not 0 <= index < self.n_joints:
-            raise ValueError(f"joint {index}: expected 0 .. {self.n_joints - 1}")
-        return index
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 0 <= joint < self.n_joints:
+            raise ValueError(f"joint: expected a joint's name or an index 0 .. {self.n_joints - 1}, "
+                             f"found {shown(joint)}")
+        return int(joint)
 
     def clamp(self, posture: np.ndarray) -> np.ndarray:
         """``posture`` clipped to the joint limits."""

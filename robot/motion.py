@@ -20,11 +20,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robot.events import Event
+from robot.formats.file_fields import MAX_SPEED, MAX_TIME_S, MIN_SPEED, index_argument, number_argument
 from robot.interpolation import INTERPOLATIONS, KIND_CODES, JointTrack, TrackTable
 
 ARRAY_PATCH_LIMIT = 16  # keyframes replaced since the last arrays: patched in; more: built again
 TIME_EPS_S = 1e-3  # two keyframes closer than this are at "the same time"
 STARTS = ("standing", "prone")  # how the robot is placed when the motion starts (simulation)
+TIME_WHAT = f"a time from 0 to {MAX_TIME_S:g} seconds"  # the bounds the motion file reader takes
+SPEED_WHAT = f"a speed factor above 0, up to {MAX_SPEED:g}"
 
 
 @dataclass
@@ -38,9 +41,7 @@ class Keyframe:
     name: str = ""
 
     def __post_init__(self) -> None:
-        self.time_s = float(self.time_s)
-        if not math.isfinite(self.time_s) or self.time_s < 0:
-            raise ValueError(f"time_s: expected a finite time >= 0 s, found {self.time_s!r}")
+        self.time_s = number_argument(self.time_s, "time_s", TIME_WHAT, 0.0, MAX_TIME_S)
         self.posture = np.array(self.posture, dtype=float)
         if self.posture.ndim != 1:
             raise ValueError(f"posture: expected a 1-D array of angles, found shape {self.posture.shape}")
@@ -166,12 +167,13 @@ class KeyframeMotion:
         return key
 
     def move(self, index: int, time_s: float) -> int:
-        """Retime one keyframe to ``time_s``; returns its new index."""
+        """Retime one keyframe to ``time_s``; returns its new index.  ValueError naming the argument
+        for an index that is not a keyframe's or a time the motion file reader would refuse."""
+        index = index_argument(index, "index", len(self.keyframes), "a keyframe index")
+        time_s = number_argument(time_s, "time_s", TIME_WHAT, 0.0, MAX_TIME_S)
         other = self.index_at(time_s)
         if other is not None and other != index:
             raise ValueError(f"time_s: a keyframe already exists at {self.keyframes[other].time_s:.3f} s")
-        if not (math.isfinite(time_s) and time_s >= 0):
-            raise ValueError(f"time_s: expected a finite time >= 0 s, found {time_s!r}")
         key = self.keyframes[index].copy()  # keyframes are replaced, never changed in place
         key.time_s = float(time_s)
         self.keyframes[index] = key
@@ -182,11 +184,24 @@ class KeyframeMotion:
 
     def retime(self, start_s: float, end_s: float, new_end_s: float) -> None:
         """Stretch or compress the time range [start_s, end_s] to [start_s, new_end_s]; keyframes
-        after the range shift by the change, so the rest of the motion keeps its timing."""
+        after the range shift by the change, so the rest of the motion keeps its timing.  ValueError
+        naming the argument for a time that is not a number, or a result the file reader would refuse
+        (a keyframe or the duration beyond a day); nothing is changed then."""
+        start_s = number_argument(start_s, "start_s", "a finite time in seconds")
+        end_s = number_argument(end_s, "end_s", "a finite time in seconds")
+        new_end_s = number_argument(new_end_s, "new_end_s", TIME_WHAT, 0.0, MAX_TIME_S)
         if not end_s > start_s or not new_end_s > start_s:
             raise ValueError("retime: expected start_s < end_s and start_s < new_end_s")
         scale = (new_end_s - start_s) / (end_s - start_s)
         shift = new_end_s - end_s
+        for k, key in enumerate(self.keyframes):
+            if key.time_s >= start_s:
+                moved = start_s + (key.time_s - start_s) * scale if key.time_s <= end_s else key.time_s + shift
+                if not (math.isfinite(moved) and 0.0 <= moved <= MAX_TIME_S):
+                    raise ValueError(f"new_end_s: would move keyframes[{k}] to {moved:g} s; expected {TIME_WHAT}")
+        if self.duration_s >= end_s and not self.duration_s + shift <= MAX_TIME_S:
+            raise ValueError(f"new_end_s: would make the duration {self.duration_s + shift:g} s; "
+                             f"expected {TIME_WHAT}")
         for k, key in enumerate(self.keyframes):
             if key.time_s >= start_s:
                 key = self.keyframes[k] = key.copy()
@@ -235,9 +250,8 @@ class KeyframeMotion:
         self._touch()
 
     def set_speed(self, speed: float) -> None:
-        if not (math.isfinite(speed) and speed > 0):
-            raise ValueError(f"speed: expected a positive factor, found {speed!r}")
-        self.speed = float(speed)
+        """ValueError naming ``speed`` for a factor the motion file reader would refuse."""
+        self.speed = number_argument(speed, "speed", SPEED_WHAT, MIN_SPEED, MAX_SPEED)
         self.revision += 1
         self.changed.emit()
 

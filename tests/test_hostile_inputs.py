@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import errno
 import os
-import warnings
 
 import numpy as np
 import pytest
@@ -47,28 +46,142 @@ def test_a_meanings_export_onto_a_full_disk_names_its_file(tmp_path, monkeypatch
 @pytest.mark.parametrize(("edit", "field"), [
     (lambda editor: editor.set_speed(1e308), "speed"),
     (lambda editor: editor.set_speed(5e-324), "speed"),
-    (lambda editor: (editor.add_keyframe(), editor.move_keyframe(0, 172800.0)), "keyframes[0].time_s"),
-    (lambda editor: editor.retime(-1.0, 99.0, float("inf")), "keyframes[0].time_s"),
+    (lambda editor: (editor.add_keyframe(), editor.move_keyframe(0, 172800.0)), "time_s"),
+    (lambda editor: (editor.add_keyframe(), editor.retime(0.0, 0.5, 86400.0)), "new_end_s"),
 ])
-def test_a_motion_its_reader_refuses_is_not_written(vision4g, tmp_path, edit, field):
+def test_a_motion_its_reader_refuses_is_refused_by_the_editor(vision4g, tmp_path, edit, field):
     """hostile editor_api, "set_speed(1e+308)", "move_keyframe(-1, 172800.0)", "retime(-1.0, 99.0,
-    inf)": the editor took the number (app/core), and its save wrote a file that would not open again
-    ("speed: expected a speed factor above 0, up to 100"): the work was lost at the next open."""
+    inf)": the editor took the number (app/core), and only its save refused the motion ("speed:
+    expected a speed factor above 0, up to 100"). The motion now refuses it up front with the
+    reader's own bounds (robot/formats/file_fields.py): told, nothing changed, and the work saves."""
     from app.core.editor import Editor
-    from robot.errors import MotionFileError
+    from robot.formats.motion_io import load_motion
 
-    path = tmp_path / "kept.json"
+    editor = Editor(vision4g)
+    messages = []
+    editor.message.connect(messages.append)
+    try:
+        editor.cursor_s = 1.0
+        edit(editor)
+        assert messages and messages[-1].startswith(f"{field}:"), messages
+        assert editor.motion.speed == 1.0 and editor.motion.duration_s <= 86400.0
+        assert all(key.time_s <= 86400.0 for key in editor.motion.keyframes)
+        path = editor.save(tmp_path / "kept.json")
+        assert load_motion(path, vision4g.joint_names).equals(editor.motion)
+    finally:
+        editor.close()
+
+
+def test_the_reader_and_the_motion_share_one_definition_of_each_bound(vision4g):
+    from robot.formats import file_fields
+    from robot.motion import Keyframe
+
+    motion = _new_motion(vision4g)
+    with pytest.raises(ValueError, match="speed: expected a speed factor above 0, up to 100"):
+        motion.set_speed(file_fields.MAX_SPEED * 1.01)
+    with pytest.raises(ValueError, match="speed"):
+        motion.set_speed(file_fields.MIN_SPEED / 2)
+    with pytest.raises(ValueError, match="time_s: expected a time from 0 to 86400 seconds"):
+        Keyframe(file_fields.MAX_TIME_S + 1, vision4g.default_posture)
+    motion.set_speed(file_fields.MIN_SPEED)
+    motion.set_speed(file_fields.MAX_SPEED)
+
+
+def _new_motion(robot):
+    from app.core.keyframe_document import new_motion
+
+    return new_motion(robot)
+
+
+HUGE = 10 ** 5000  # an integer beyond the float range, and with more digits than Python prints
+
+
+@pytest.mark.parametrize(("call", "field"), [
+    (lambda e: e.set_joint("neck", HUGE), "neck"),
+    (lambda e: e.set_joint(HUGE, 0.1), "joint"),
+    (lambda e: e.set_joint(1.5, 0.1), "joint"),
+    (lambda e: setattr(e, "cursor_s", HUGE), "cursor_s"),
+    (lambda e: e.set_posture([HUGE] + [0.0] * 21), r"posture\[neck\]"),
+    (lambda e: e.set_posture([0.0] * 3), "posture"),
+    (lambda e: e.touch({"bodyFront": HUGE}), "sensor 'bodyFront'"),
+    (lambda e: e.tick(HUGE), "now_s"),
+    (lambda e: e.play(HUGE), "now_s"),
+    (lambda e: e.press([0], HUGE), "now_s"),
+    (lambda e: e.press([HUGE], 1.0), "sensors"),
+    (lambda e: e.release(HUGE), "now_s"),
+    (lambda e: e.complete_touch(HUGE), "now_s"),
+    (lambda e: e.retime(0.5, HUGE, HUGE), "end_s"),
+    (lambda e: e.retime(HUGE, 1.0, 2.0), "start_s"),
+    (lambda e: e.retime(-1.0, 99.0, float("inf")), "new_end_s"),
+    (lambda e: e.set_speed(HUGE), "speed"),
+    (lambda e: e.move_keyframe(5, 1.0), "index"),
+    (lambda e: e.move_keyframe(2 ** 63, 1.0), "index"),
+    (lambda e: e.move_keyframe(0, HUGE), "time_s"),
+    (lambda e: e.move_keyframe(0, float("nan")), "time_s"),
+    (lambda e: e.pedal_released(float("nan")), "held_s"),
+    (lambda e: e.step(float("nan")), "direction"),
+    (lambda e: (e.new_cpg(), e.set_base_frequency(HUGE)), "base_frequency"),
+    (lambda e: (e.new_cpg(), e.set_oscillator("neck", offset=HUGE)), "offset"),
+    (lambda e: (e.new_cpg(), e.set_oscillator(HUGE, offset=0.1)), "joint"),
+])
+def test_absurd_numbers_are_refused_naming_the_argument(vision4g, call, field):
+    """hostile editor_api: an integer beyond the float range raised a bare "OverflowError: int too
+    large to convert to float" naming nothing (set_joint, cursor_s, set_posture, touch, tick, play,
+    press, retime, set_base_frequency, set_oscillator); a joint of 10**5000 "Exceeds the limit (4300
+    digits)"; move_keyframe(5, 1.0) a bare IndexError, (2**63, 1.0) "cannot fit 'int' into an
+    index-sized integer". Each is a ValueError naming the argument and what was expected."""
+    from app.core.editor import Editor
+
     editor = Editor(vision4g)
     try:
-        editor.save(path)
-        before = path.read_bytes()
-        with warnings.catch_warnings():  # the editor's own arithmetic on an infinite time warns
-            warnings.simplefilter("ignore", RuntimeWarning)
-            edit(editor)
-        with pytest.raises(MotionFileError, match="would not open again") as caught:
-            editor.save(path)
-        assert str(caught.value).startswith(f"{path}: {field}:")
-        assert path.read_bytes() == before and editor.dirty
+        before = editor.motion.copy()
+        with pytest.raises(ValueError, match=rf"^{field}: expected ") as caught:
+            call(editor)
+        assert type(caught.value) is ValueError and "Exceeds the limit" not in str(caught.value)
+        assert len(str(caught.value)) < 300 and editor.history.steps == [] and editor.cursor_s == 0.0
+        if editor.state.document.has_keyframes:
+            assert editor.motion.equals(before) and editor.motion.speed == before.speed
+    finally:
+        editor.close()
+
+
+def test_a_clock_that_is_not_a_number_is_refused_and_the_cursor_stays(vision4g):
+    """hostile editor_api, "play(0.0); tick(nan)": the cursor went to NaN (and the posture shown with
+    it). A clock time that is not a finite number is refused (ValueError naming now_s): the player
+    goes on at the next good tick, from where it was."""
+    from app.core.editor import Editor
+
+    editor = Editor(vision4g)
+    try:
+        editor.add_keyframe()
+        editor.cursor_s = 1.0
+        editor.add_keyframe()
+        editor.cursor_s = 0.0
+        editor.play(0.0)
+        editor.tick(0.25)
+        shown = editor.cursor_s
+        for bad in (float("nan"), float("inf"), HUGE):
+            with pytest.raises(ValueError, match="now_s: expected a finite clock time"):
+                editor.tick(bad)
+            assert editor.cursor_s == shown and np.all(np.isfinite(editor.posture()))
+        assert editor.playing
+        editor.tick(0.5)
+        assert editor.cursor_s == pytest.approx(0.5)
+    finally:
+        editor.close()
+
+
+def test_a_slider_preview_that_is_not_a_number_shows_nothing_new(vision4g):
+    """hostile editor_api, "preview_joint('neck', nan)": the posture shown held NaN."""
+    from app.core.editor import Editor
+
+    editor = Editor(vision4g)
+    try:
+        before = editor.posture()
+        for bad in (float("nan"), float("-inf"), HUGE):
+            with pytest.raises(ValueError, match=r"^neck: expected a finite angle in radians"):
+                editor.preview_joint("neck", bad)
+        assert np.array_equal(editor.posture(), before)
     finally:
         editor.close()
 

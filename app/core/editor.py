@@ -20,7 +20,6 @@ Events:
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -44,6 +43,7 @@ from interpret.store import Example, MeaningStore
 from interpret.taught_example import meanings
 from robot.collision import SelfCollision
 from robot.events import Event
+from robot.formats.file_fields import index_argument, number_argument, shown
 from robot.formats.motion_io import load_motion, save_motion
 from robot.imu import known_orientation
 from robot.model import RobotModel, load_robot
@@ -161,10 +161,7 @@ class Editor:
 
     @cursor_s.setter
     def cursor_s(self, t: float) -> None:
-        t = float(t)
-        if not math.isfinite(t):
-            raise ValueError(f"cursor_s: expected a finite time in seconds, found {t!r}")
-        self.state.set_cursor(t)
+        self.state.set_cursor(number_argument(t, "cursor_s", "a finite time in seconds"))
 
     def posture(self) -> np.ndarray:
         """The posture at the cursor (radians, the robot's joint order), as shown."""
@@ -355,22 +352,36 @@ class Editor:
     def set_joint(self, joint: str | int, angle_rad: float) -> None:
         """A slider edit: one joint at the cursor (clamped to its limits)."""
         index = self.robot.joint_number(joint)
-        angle_rad = float(angle_rad)
-        if not math.isfinite(angle_rad):
-            raise ValueError(f"{self.robot.joint_names[index]}: expected a finite angle in radians, "
-                             f"found {angle_rad!r}")
+        angle_rad = number_argument(angle_rad, self.robot.joint_names[index], "a finite angle in radians")
         self.edit(f"Set {self.robot.joint_names[index]}", lambda: self.state.set_joint_at_cursor(index, angle_rad))
 
     def preview_joint(self, joint: str | int, angle_rad: float) -> None:
         """A slider being dragged: shown (and followed by the robot), not yet an edit."""
+        index = self.robot.joint_number(joint)
+        angle_rad = number_argument(angle_rad, self.robot.joint_names[index], "a finite angle in radians")
         self.finish_transition()
-        self.state.preview_joint(self.robot.joint_number(joint), float(angle_rad))
+        self.state.preview_joint(index, angle_rad)
 
     def set_posture(self, posture: np.ndarray, label: str = "Set posture") -> None:
-        posture = np.asarray(posture, float)
-        if posture.shape != (self.robot.n_joints,) or not np.all(np.isfinite(posture)):
-            raise ValueError(f"posture: expected {self.robot.n_joints} finite angles in radians")
+        posture = self._posture_argument(posture, "posture")
         self.edit(label, lambda: self.state.set_posture_at_cursor(posture))
+
+    def _posture_argument(self, posture, where: str) -> np.ndarray:
+        """``posture`` as the robot's joint angles, or a ValueError naming ``where`` (and the joint)."""
+        expected = f"{self.robot.n_joints} finite angles in radians"
+        try:
+            values = list(posture)
+        except TypeError:
+            raise ValueError(f"{where}: expected {expected}, found {shown(posture)}") from None
+        if len(values) != self.robot.n_joints:
+            raise ValueError(f"{where}: expected {expected}, found {len(values)}")
+        return np.array([number_argument(value, f"{where}[{self.robot.joint_names[k]}]", "a finite angle in radians")
+                         for k, value in enumerate(values)])
+
+    def _now(self, now_s, where: str = "now_s") -> float:
+        """The clock's time, or ``now_s`` when given: a ValueError naming ``where`` for a time that is
+        not a finite number (a NaN clock would leave the cursor and the touch timing at NaN)."""
+        return self.clock() if now_s is None else number_argument(now_s, where, "a finite clock time in seconds")
 
     def add_keyframe(self) -> None:
         self.edit("Add keyframe", self.state.add_keyframe_at_cursor)
@@ -396,6 +407,12 @@ class Editor:
             self.state.set_cursor(target)
 
     def move_keyframe(self, index: int, time_s: float) -> None:
+        """Retime keyframe ``index`` to ``time_s``: ValueError naming the argument for an index that is
+        not a keyframe's or a time that is not a finite number; a time the motion file reader would
+        refuse (beyond a day) is refused by the motion: told, and nothing changes."""
+        if self.state.document.has_keyframes:  # a CPG's refusal is told by the edit
+            index = index_argument(index, "index", len(self.state.motion.keyframes), "a keyframe index")
+        time_s = number_argument(time_s, "time_s", "a finite time in seconds")
         if self.edit("Retime keyframe", lambda: self.state.move_keyframe(index, time_s)) is None:
             self.state.document_changed.emit()  # nothing moved: views put the marker back
 
@@ -408,6 +425,8 @@ class Editor:
             self.message.emit("Nothing copied yet")
             return
         clipboard = self.clipboard
+        if joints is not None:
+            joints = [self.robot.joint_number(joint) for joint in joints]
         label = "Paste posture" if joints is None else f"Paste {len(joints)} joints"
         self.edit(label, lambda: self.state.paste_at_cursor(clipboard, joints))
 
@@ -418,7 +437,12 @@ class Editor:
         self.edit("Reset to default posture", self.state.reset_at_cursor)
 
     def retime(self, start_s: float, end_s: float, new_end_s: float) -> None:
-        """Stretch or compress [start_s, end_s] to end at new_end_s (later keyframes shift)."""
+        """Stretch or compress [start_s, end_s] to end at new_end_s (later keyframes shift).
+        ValueError naming the argument for a time that is not a finite number; a result the motion
+        file reader would refuse (a keyframe beyond a day) is refused by the motion: told, nothing changes."""
+        start_s = number_argument(start_s, "start_s", "a finite time in seconds")
+        end_s = number_argument(end_s, "end_s", "a finite time in seconds")
+        new_end_s = number_argument(new_end_s, "new_end_s", "a finite time in seconds")
         self.edit("Stretch time range", lambda: self.state.retime(start_s, end_s, new_end_s))
 
     def set_interpolation(self, kind: str) -> None:
@@ -428,7 +452,10 @@ class Editor:
         self.edit("Loop on" if loop else "Loop off", lambda: self.state.set_loop(bool(loop)))
 
     def set_speed(self, speed: float) -> None:
-        self.edit(f"Speed {float(speed):.2f}×", lambda: self.state.set_speed(float(speed)))
+        """The speed factor: ValueError naming ``speed`` for one that is not a finite number; a
+        finite one the motion file reader would refuse is told and changes nothing."""
+        speed = number_argument(speed, "speed", "a finite speed factor")
+        self.edit(f"Speed {speed:.2f}×", lambda: self.state.set_speed(speed))
 
     def set_oscillator(self, joint: str | int, **changes) -> None:
         """Set oscillator parameters of one joint of a CPG (offset rad, amplitude mu, phase rad,
@@ -437,6 +464,8 @@ class Editor:
         oscillators = self.state.document.oscillators()
         index = self.robot.joint_number(joint)
         oscillators.check_fields(changes)
+        changes = {key: value if key == "multiple" else number_argument(value, key, "a finite number")
+                   for key, value in changes.items()}
         name = self.robot.joint_names[index]
         self.edit(f"Set {name} {', '.join(changes)}",
                   lambda: self.state.put_motion(oscillators.with_oscillator(index, **changes)))
@@ -444,8 +473,9 @@ class Editor:
     def set_base_frequency(self, rad_s: float) -> None:
         """A CPG's base frequency omega_0 (rad/s): one undo step."""
         oscillators = self.state.document.oscillators()
-        self.edit(f"Base frequency {float(rad_s):.3f} rad/s",
-                  lambda: self.state.put_motion(oscillators.with_base_frequency(float(rad_s))))
+        rad_s = number_argument(rad_s, "base_frequency", "a finite frequency in rad/s")
+        self.edit(f"Base frequency {rad_s:.3f} rad/s",
+                  lambda: self.state.put_motion(oscillators.with_base_frequency(rad_s)))
 
     # -- touch -------------------------------------------------------------------------------
 
@@ -471,9 +501,7 @@ class Editor:
             if name not in self.robot.sensor_index:
                 raise ValueError(f"sensor {name!r}: not a sensor of {self.robot.name} "
                                  f"(e.g. {', '.join(s.name for s in self.robot.sensors[:4])}, …)")
-            value = float(value)
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise ValueError(f"sensor {name!r}: expected an intensity from 0 to 1, found {value!r}")
+            value = number_argument(value, f"sensor {name!r}", "an intensity from 0 to 1", 0.0, 1.0)
             vector[self.robot.sensor_index[name]] = value
         if not np.any(vector > 0):
             raise ValueError("a touch presses at least one sensor harder than 0")
@@ -487,16 +515,20 @@ class Editor:
     def press(self, sensors, now_s: float | None = None) -> None:
         """A face or skin sensor pressed (the touch in progress; it completes after its idle gap).
         An alternative meaning on show is kept first (taught as a pick), as leaving provision would."""
+        sensors = [index_argument(s, "sensors", self.robot.n_sensors, "a sensor index") for s in sensors]
+        now_s = self._now(now_s)
         if self.teaching.showing_alternative:
             self.pedal_up()
-        self.state.press(sensors, self.clock() if now_s is None else now_s)
+        self.state.press(sensors, now_s)
 
     def release(self, now_s: float | None = None, sensors=None) -> None:
-        self.state.release(self.clock() if now_s is None else now_s, sensors)
+        if sensors is not None:
+            sensors = [index_argument(s, "sensors", self.robot.n_sensors, "a sensor index") for s in sensors]
+        self.state.release(self._now(now_s), sensors)
 
     def complete_touch(self, now_s: float | None = None) -> np.ndarray | None:
         """Apply the touch in progress now (Enter)."""
-        pattern = self.state.complete_touch(self.clock() if now_s is None else now_s)
+        pattern = self.state.complete_touch(self._now(now_s))
         return None if pattern is None else self.apply_touch(pattern)
 
     def discard_touch(self) -> None:
@@ -644,6 +676,7 @@ class Editor:
         """The pedal came up after being held ``held_s``: a tap (shorter than ``PEDAL_TAP_S``, with
         nothing moved by a slider or by hand meanwhile) shows the next alternative and stays in
         provision; the end of a longer press, or of one that showed something, leaves provision."""
+        held_s = number_argument(held_s, "held_s", "a finite time in seconds")
         if (held_s < PEDAL_TAP_S and self.teaching.unchanged
                 and not self.robot_session.moved_by_hand.any()):
             self.next_alternative()
@@ -726,6 +759,9 @@ class Editor:
         return self.player.playing
 
     def play(self, now_s: float | None = None) -> None:
+        """Play from the cursor (from the start at the end of a motion that does not loop);
+        ValueError naming ``now_s`` for a time that is not a finite number."""
+        now_s = self._now(now_s)
         if self.player.playing:
             return
         motion = self.state.motion
@@ -733,7 +769,6 @@ class Editor:
         if not motion.loop and start >= motion.duration_s - 1e-6:
             start = 0.0
         self.finish_transition()
-        now_s = self.clock() if now_s is None else now_s
         clock, clock_s = self.robot_session.motion_clock(now_s)  # a simulated robot's own time
         self.state.document.play(clock_s, self.state.displayed_posture())
         self.player.play(clock_s, start, clock)
@@ -761,6 +796,7 @@ class Editor:
 
     def step(self, direction: int) -> None:
         """To the next (direction > 0) or previous keyframe."""
+        direction = number_argument(direction, "direction", "a direction, +1 or -1")
         if not self.state.document.has_keyframes:
             return  # no keyframes to step to (a CPG)
         times = self.state.document.motion.times
@@ -770,8 +806,9 @@ class Editor:
             self.state.set_cursor(float(candidates[0] if direction > 0 else candidates[-1]))
 
     def tick(self, now_s: float | None = None) -> None:
-        """Advance to ``now_s``: complete a touch whose idle gap passed, animate, play, poll the robot."""
-        now_s = self.clock() if now_s is None else float(now_s)
+        """Advance to ``now_s``: complete a touch whose idle gap passed, animate, play, poll the robot.
+        ValueError naming ``now_s`` for a time that is not a finite number (nothing advances)."""
+        now_s = self._now(now_s)
         self.calls.drain()
         if self.state.touch.active:
             pattern = self.state.poll_touch(now_s)

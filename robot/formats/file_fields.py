@@ -9,11 +9,14 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from robot.errors import MotionFileError
 from robot.formats.regular_files import open_regular
 
 MAX_TIME_S = 24 * 3600.0  # keyframe times and durations: a day is far beyond any motion
 MAX_ANGLE_RAD = 100.0
+MIN_SPEED = 1e-6
 MAX_SPEED = 100.0
 
 
@@ -22,6 +25,8 @@ def shown(value: Any) -> str:
     try:
         text = repr(value)
     except (ValueError, RecursionError):  # an integer with more digits than Python prints, deep nesting
+        if isinstance(value, int):
+            return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
         return f"a {type(value).__name__} too large to show"
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -48,6 +53,32 @@ def checked_number(value: Any, path: Path, where: str, what: str, low: float, hi
     if not (math.isfinite(number) and low <= number <= high):
         raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
     return number
+
+
+def number_argument(value: Any, where: str, what: str, low: float = -math.inf, high: float = math.inf) -> float:
+    """A number given to the editor (an argument, not a file's field): a finite float in [low, high],
+    or a ValueError naming ``where`` and ``what`` was expected (an integer beyond the float range,
+    NaN, a string included); the same wording as the file checks."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where}: expected {what}, found {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf
+    if not (math.isfinite(number) and low <= number <= high):
+        raise ValueError(f"{where}: expected {what}, found {shown(value)}")
+    return number
+
+
+def index_argument(value: Any, where: str, count: int, what: str = "an index") -> int:
+    """An index into ``count`` items given to the editor: an int 0 .. count - 1, or a ValueError
+    naming ``where`` (a float, a huge integer, an index past the end)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{where}: expected {what} from 0 to {count - 1}, found {shown(value)}")
+    if not 0 <= value < count:
+        expected = f"{what} from 0 to {count - 1}" if count else f"{what}, but there are none"
+        raise ValueError(f"{where}: expected {expected}, found {shown(value)}")
+    return int(value)
 
 
 def read_text(path: Path, what: str) -> str:

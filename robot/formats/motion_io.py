@@ -24,6 +24,7 @@ from robot.formats.file_fields import (
     MAX_ANGLE_RAD,
     MAX_SPEED,
     MAX_TIME_S,
+    MIN_SPEED,
     check_target,
     checked_number,
     checked_text,
@@ -96,7 +97,7 @@ def check_writable(motion: KeyframeMotion, path: Path | None = None) -> None:
     that is not UTF-8): written, the file would not open again."""
     not_written = "; the motion was not written (the file would not open again)"
     speed = _as_float(motion.speed)
-    if not (math.isfinite(speed) and 1e-6 <= speed <= MAX_SPEED):
+    if not (math.isfinite(speed) and MIN_SPEED <= speed <= MAX_SPEED):
         raise MotionFileError(path, "speed", f"expected a speed factor above 0, up to {MAX_SPEED:g}, found "
                                              f"{shown(motion.speed)}{not_written}")
     times = np.round(np.array([key.time_s for key in motion.keyframes], dtype=float), 6)
@@ -278,7 +279,7 @@ def _motion_from_doc(doc: Any, path: Path, joint_names: list[str] | None) -> Key
     duration = checked_number(doc.get("duration_s", 0.0), path, "duration_s",
                               f"a duration from 0 to {MAX_TIME_S:g} seconds", 0.0, MAX_TIME_S)
     speed = checked_number(doc.get("speed", 1.0), path, "speed", f"a speed factor above 0, up to {MAX_SPEED:g}",
-                           1e-6, MAX_SPEED)
+                           MIN_SPEED, MAX_SPEED)
     start = doc.get("start", "standing")
     if start not in STARTS:
         raise MotionFileError(path, "start", f"expected one of {', '.join(STARTS)}, found {shown(start)}")
