@@ -30,14 +30,16 @@ FOOT_HEIGHT_M = 0.01  # the parts whose lowest face centre is this close to the 
 def joint_mirror(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     """(joint_perm, joint_sign) read off ``robot.mirror``: the mirror of a posture whose joints
     have distinct small angles shows where each angle goes and with which sign (a joint whose
-    range keeps the probe from passing unclipped maps to itself)."""
+    range keeps the probe from passing unclipped maps to itself).  When the joints do not mirror one
+    to one (two joints would take the same joint's angle: a robot that is not left/right symmetric),
+    there is no joint mirror: each joint maps to itself, with its own sign."""
     probe = np.arange(1, robot.n_joints + 1) * PROBE_RAD
     mirrored = robot.mirror(probe)
     perm = np.rint(np.abs(mirrored) / PROBE_RAD).astype(int) - 1
     exact = (perm >= 0) & (perm < robot.n_joints) & np.isclose(np.abs(mirrored), (perm + 1) * PROBE_RAD)
     perm = np.where(exact, perm, np.arange(robot.n_joints))
     sign = np.where(exact & (mirrored < 0), -1.0, 1.0)
-    if sorted(perm.tolist()) != list(range(robot.n_joints)):
+    if sorted(perm.tolist()) != list(range(robot.n_joints)):  # not one to one: no joint mirror
         return np.arange(robot.n_joints), np.ones(robot.n_joints)
     return perm, sign
 
@@ -54,7 +56,10 @@ def sensor_mirror(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | N
 
     The symmetry plane is the one through the torso normal to the axis along which mirroring the
     sensors in the default posture matches them best; a sensor maps to the sensor whose centre and
-    normal are the mirror image of its own within 1 cm."""
+    normal are the mirror image of its own within 1 cm.  When the sensors do not mirror one to one
+    (two sensors would have the same mirror image: a skin that is not left/right symmetric, a body
+    moved), there is no sensor mirror, as there is no joint mirror then (``joint_mirror``): each
+    sensor maps to itself, and the robot still opens."""
     centres, normals = sensor_geometry(robot) if geometry is None else geometry
     best = None
     for axis in range(3):
@@ -72,7 +77,10 @@ def sensor_mirror(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | N
         score = int(found.sum())
         if best is None or score > best[0]:
             best = (score, perm)
-    return best[1]
+    perm = best[1]
+    if sorted(perm.tolist()) != list(range(len(perm))):  # not one to one: no sensor mirror
+        return np.arange(len(perm))
+    return perm
 
 
 def sensor_opposite(robot: RobotModel, geometry: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:

@@ -147,6 +147,30 @@ def _compile(model_file: Path, additions: ModelAdditions) -> mujoco.MjModel:
         raise RobotDescriptionError(model_file, "model", str(exc).strip()) from None
 
 
+def _check_utf8(model_file: Path) -> None:
+    """RobotDescriptionError naming the file and the first byte that is not UTF-8 (MuJoCo takes such
+    a name, and reading it back would raise a bare UnicodeDecodeError naming neither)."""
+    try:
+        raw = model_file.read_bytes()
+    except OSError as exc:
+        raise RobotDescriptionError(model_file, "file", f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise RobotDescriptionError(model_file, f"byte {exc.start} (line {line})",
+                                    f"expected UTF-8 text, found the byte 0x{raw[exc.start]:02x}") from None
+
+
+def _check_names(m: mujoco.MjModel, model_file: Path) -> None:
+    """Every name MuJoCo holds is UTF-8 (a file the model includes is not checked byte by byte)."""
+    try:
+        bytes(m.names).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        name = bytes(m.names)[exc.start:].split(b"\0", 1)[0]
+        raise RobotDescriptionError(model_file, "model", f"a name is not UTF-8 text: {name!r}") from None
+
+
 def load_robot(spec: str | Path) -> RobotModel:
     """Load a robot by bundled name (``vision4g``), folder, or model file path."""
     model_file, sidecar_file = resolve_robot_files(spec)
@@ -154,7 +178,9 @@ def load_robot(spec: str | Path) -> RobotModel:
         check_regular(model_file)  # MuJoCo would wait on a pipe
     except OSError as exc:
         raise RobotDescriptionError(model_file, "file", f"cannot be read ({exc.strerror})") from None
+    _check_utf8(model_file)
     raw = _compile(model_file, ModelAdditions())
+    _check_names(raw, model_file)
     floating = bool(raw.njnt) and raw.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
     named_otherwise = own_servos(raw, _hinges(raw))
     unservoed = [j for j in _hinges(raw) if j not in named_otherwise]

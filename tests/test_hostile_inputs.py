@@ -510,3 +510,53 @@ def test_serve_says_when_its_meaning_database_cannot_be_used(tmp_path):
         server.kill()
         server.communicate()
     assert warning.startswith(f"warning: --store: {store}: byte 0: expected an SQLite database")
+
+
+# -- damaged robot descriptions ------------------------------------------------------------------
+
+def _robot_copy(tmp_path, name):
+    import shutil
+    from pathlib import Path
+
+    folder = tmp_path / name
+    shutil.copytree(Path(__file__).resolve().parents[1] / "resources" / "robots" / name, folder)
+    return folder
+
+
+def test_a_robot_description_that_is_not_utf8_is_named_with_its_byte(tmp_path):
+    """hostile robots, "robot.xml byte 3568 ^ 0x81" (inside the geom name r_thigh): load_robot raised
+    a bare UnicodeDecodeError from MuJoCo's names, naming neither the file nor the byte."""
+    from robot.errors import RobotDescriptionError
+    from robot.model import load_robot
+
+    folder = _robot_copy(tmp_path, "lx16a_humanoid")
+    raw = bytearray((folder / "robot.xml").read_bytes())
+    raw[3568] ^= 0x81
+    (folder / "robot.xml").write_bytes(bytes(raw))
+    with pytest.raises(RobotDescriptionError, match=r"robot\.xml: byte 3568 \(line \d+\): expected UTF-8 text"):
+        load_robot(folder)
+
+
+def test_a_skin_that_does_not_mirror_one_to_one_leaves_no_sensor_mirror_and_the_editor_opens(tmp_path):
+    """hostile robots, neony with its Rhand box moved to the wrist: the sensors no longer mirror one
+    to one, and the Editor could not open the robot ("mirror.sensor_perm: expected a permutation of
+    90 indices"). As the joint mirror does, there is no sensor mirror then."""
+    from app.core.editor import Editor
+    from interpret.robot_options import robot_options, sensor_mirror
+    from robot.model import load_robot
+
+    folder = _robot_copy(tmp_path, "neony")
+    text = (folder / "robot.xml").read_text()
+    at = text.index('"0 0 -0.055"', 2500)
+    (folder / "robot.xml").write_text(text[:at] + '"0 0 0"' + text[at + len('"0 0 -0.055"'):])
+    robot = load_robot(folder)
+    assert np.array_equal(sensor_mirror(robot), np.arange(robot.n_sensors))
+    perm = robot_options(robot)["mirror"][0]
+    assert sorted(perm.tolist()) == list(range(robot.n_sensors))
+    editor = Editor(robot)
+    try:
+        editor.touch({robot.sensors[0].name: 0.5})
+    finally:
+        editor.close()
+    intact = load_robot("neony")
+    assert not np.array_equal(sensor_mirror(intact), np.arange(intact.n_sensors))  # the intact one mirrors
