@@ -303,18 +303,23 @@ def is_bundled_robot(robot: RobotModel) -> bool:
 
 def toml_to_write(robot: RobotModel, data_dir: str | Path) -> tuple[Path, bool]:
     """The robot.toml a setup of ``robot`` writes, and whether it is the user's copy of a bundled
-    robot: a program never writes its own ``resources/``, so a bundled robot's files are copied
-    (once: a copy made before is the user's and kept) to ``user_copy``; another robot's own
-    robot.toml is written where it is."""
+    robot (``make_user_copy`` makes it before the first write): a program never writes its own
+    ``resources/``.  Another robot's own robot.toml is written where it is."""
     if not is_bundled_robot(robot):
         return Path(robot.sidecar.path), False
-    toml = user_copy(robot, data_dir)
-    if not toml.exists():
-        import shutil
+    return user_copy(robot, data_dir), True
 
-        shutil.copytree(Path(robot.sidecar.path).parent, toml.parent, dirs_exist_ok=True,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "generate.py"))
-    return toml, True
+
+def make_user_copy(robot: RobotModel, toml: str | Path) -> None:
+    """Copy bundled ``robot``'s files (robot.xml, robot.toml, what the model includes) into the
+    folder of ``toml``, unless a copy is there already (it is the user's: kept)."""
+    toml = Path(toml)
+    if toml.exists():
+        return
+    import shutil
+
+    shutil.copytree(Path(robot.sidecar.path).parent, toml.parent, dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "generate.py"))
 
 
 def existing_user_copy(robot: RobotModel, data_dir: str | Path) -> Path | None:

@@ -325,3 +325,55 @@ def test_limits_a_servo_cannot_reach_are_told_as_its_travel(qtbot, tmp_path, vis
     finally:
         dialog.done(0)
         server.stop()
+
+
+def resources_snapshot():
+    root = VISION4G.parent.parent
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+
+
+def test_a_bundled_robot_is_set_up_in_the_users_copy_and_the_editor_uses_it(qtbot, isolated_paths, vision4g,
+                                                                           monkeypatch):
+    """Set up servos on the bundled vision4g (plain `make run`) wrote resources/robots/vision4g/robot.toml
+    inside the program.  Now it writes the user's copy of the robot in the data folder, says where,
+    and the editor uses that copy: in this session and in the next window."""
+    import time
+
+    from app.gui.robot_menu import setup_servos
+    from gui_helpers import make_window
+
+    before = resources_snapshot()
+    opened = []
+    monkeypatch.setattr(ServoSetupDialog, "exec", lambda self: opened.append(self) or 0)
+    window = make_window(qtbot, load_robot("vision4g"), time.monotonic, isolated_paths)
+    robot = window.state.robot
+    setup_servos(window, window.editor)
+    qtbot.waitUntil(lambda: bool(opened), timeout=5000)
+    dialog = opened[0]
+    copy = isolated_paths[1] / "robots" / "vision4g" / "robot.toml"
+    assert dialog.toml == copy and f"written to your copy of it, {copy}." in dialog.status.text()
+    with PtyEmulator(EmulatedRobot(vision4g), protocol="feetech") as server:
+        dialog.spec.setText(f"feetech:{server.device}")
+        dialog.scan_ids = range(0, 2)
+        click(qtbot, dialog, "scan")
+        choose(dialog, 1, "neckYaw")
+        click(qtbot, dialog, "assign")
+        click(qtbot, dialog, "release")
+        click(qtbot, dialog, "capture")
+        click(qtbot, dialog, "save")
+        told = dialog.status.text()
+        dialog.done(0)
+    assert resources_snapshot() == before
+    assert told.startswith(f"Wrote {copy} (1 joints, 0 reversed). It is your copy of vision4g (the program's "
+                           "own files are never written): the editor uses it from now on, in this session and "
+                           "the next.")
+    assert (copy.parent / "robot.xml").is_file()
+    assert load_robot(copy.parent).sidecar.protocol == "feetech"
+    assert (robot.sidecar.path, robot.sidecar.protocol) == (copy, "feetech")  # this session
+    window.close()
+
+    again = make_window(qtbot, load_robot("vision4g"), time.monotonic, isolated_paths)  # the next session
+    assert (again.state.robot.sidecar.path, again.state.robot.sidecar.protocol) == (copy, "feetech")
+    assert f"vision4g: the servos of your copy, {copy} (Robot → Set up servos… wrote it)" in \
+        [m.text for m in again.messages.messages]

@@ -109,7 +109,7 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
     from robot.backend import BackendError
     from robot.model import load_robot
     from robot.serial.errors import SerialError
-    from robot.servo_setup import ServoSetup, toml_to_write, user_data_folder
+    from robot.servo_setup import ServoSetup, make_user_copy, toml_to_write, user_data_folder
 
     try:
         spec = bus_spec(args.bus)
@@ -130,6 +130,8 @@ def cmd_setup_servos(args: argparse.Namespace, ask: Callable[[str], str] = input
             setup = ServoSetup(robot, bus, reference)
             if not run_setup(setup, ask, say, _ids(args.ids), args.set_limits):
                 return 1
+            if copied:
+                make_user_copy(robot, toml)
             specs = setup.write_toml(toml, spec.kind, spec.baud)
         finally:
             bus.port.close()

@@ -6,12 +6,15 @@ stays stoppable by Esc."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QMainWindow, QMenu
 
 from app.core.backends import BackendError
 from app.core.editor import Editor
 from app.gui.robot_connector import ConnectJob, RobotConnector
+from robot.servo_setup import adopt_hardware, existing_user_copy, toml_to_write
 from sim.environment import ENVIRONMENTS
 
 
@@ -50,6 +53,7 @@ def build_robot_menu(window: QMainWindow, editor: Editor, before: QAction) -> QM
     show.setObjectName("action_show_recording")
     show.toggled.connect(lambda on: editor.state.set_recording(editor.state.recording, on))
     editor.state.live_changed.connect(lambda: _sync_check(show, editor))
+    use_user_copy(window, editor)
     return menu
 
 
@@ -119,9 +123,39 @@ def setup_servos(window: QMainWindow, editor: Editor) -> None:
     if robot.sidecar.path is None:
         window.statusBar().showMessage(f"{robot.name} has no robot.toml to write the servos to", 6000)
         return
+    toml, copy = toml_to_write(robot, data_dir(window))  # a bundled robot: the user's copy, never resources/
     connector = window.robot_menu.connector
     connector.disconnect()
-    connector.after_pending(lambda: ServoSetupDialog(robot, robot.sidecar.path, parent=window).exec())
+    connector.after_pending(lambda: ServoSetupDialog(robot, toml, parent=window, user_copy=copy).exec())
+
+
+def data_dir(window: QMainWindow) -> Path:
+    """The user data folder the window keeps its files in (meanings.sqlite, autosave/, robots/)."""
+    files = getattr(window, "files", None)
+    if files is not None:
+        return Path(files.autosave_dir).parent
+    from app.gui.main_window import user_data_dir
+
+    return user_data_dir()
+
+
+def use_user_copy(window: QMainWindow, editor: Editor) -> Path | None:
+    """A bundled robot the user set up servos for takes its ``[hardware]`` from the user's copy
+    (robots/NAME/robot.toml in the data folder), so the editor drives the servos set up in an earlier
+    session; the status bar says so.  Returns that robot.toml, or None."""
+    robot = editor.state.robot
+    toml = existing_user_copy(robot, data_dir(window))
+    if toml is None:
+        return None
+    messages = getattr(window, "messages", None)  # app.gui.messages.MessageLog: kept in the window's log
+    tell = messages.show if messages is not None else (lambda text: window.statusBar().showMessage(text, 10000))
+    try:
+        adopt_hardware(robot, toml)
+    except (OSError, ValueError) as exc:  # RobotDescriptionError is a ValueError
+        tell(f"Your servo setup of {robot.name} in {toml} is not used: {exc}")
+        return None
+    tell(f"{robot.name}: the servos of your copy, {toml} (Robot → Set up servos… wrote it)")
+    return toml
 
 
 def calibrate_skin(window: QMainWindow, editor: Editor) -> None:

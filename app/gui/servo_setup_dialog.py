@@ -36,7 +36,7 @@ from PySide6.QtWidgets import (
 from app.core.backends import bus_spec, open_bus
 from robot.backend import BackendError
 from robot.model import RobotModel
-from robot.servo_setup import PROBE_RAD, ServoSetup
+from robot.servo_setup import PROBE_RAD, ServoSetup, make_user_copy
 
 JOINT = Qt.ItemDataRole.UserRole  # a joint list item's joint name, a servo list item's id
 PING_S = 0.02  # ServoSetup.scan's wait for each id
@@ -89,10 +89,11 @@ class ServoSetupDialog(QDialog):
 
     def __init__(self, robot: RobotModel, toml: Path, bus_spec: str = "", parent=None,
                  show: Callable[[np.ndarray | None], None] | None = None,
-                 connect: Callable[[str], None] | None = None):
+                 connect: Callable[[str], None] | None = None, user_copy: bool = False):
         super().__init__(parent)
         self.setWindowTitle("Set up servos")
         self.robot, self.toml = robot, Path(toml)
+        self.user_copy = user_copy  # ``toml`` is the user's copy of a bundled robot (made on the first write)
         self.setup: ServoSetup | None = None
         self.scan_ids: range = range(0, 253)
         self.protocol, self.baud = "", 0
@@ -153,7 +154,9 @@ class ServoSetupDialog(QDialog):
             self.buttons[name] = button
         self.buttons["connect"].setVisible(self._connect is not None)
         self.status = QLabel("Type the bus (protocol:port@baud) and scan it. The assistant opens the port "
-                             "itself: a robot connected on that port is disconnected first (Robot → Disconnect).")
+                             "itself: a robot connected on that port is disconnected first (Robot → Disconnect)."
+                             + (f" {robot.name} is a robot the program ships: what is set up is written to your "
+                                f"copy of it, {self.toml}." if user_copy else ""))
         self.status.setWordWrap(True)
         self.status.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
         self.status.setMinimumHeight(STATUS_LINES * metrics.lineSpacing() + 4)
@@ -328,6 +331,8 @@ class ServoSetupDialog(QDialog):
         return self.setup.scan(self.scan_ids, PING_S)
 
     def _save(self):
+        if self.user_copy:
+            make_user_copy(self.robot, self.toml)  # the program's own resources/ are never written
         specs = self.setup.write_toml(self.toml, self.protocol, self.baud)
         self.setup.adopt(self.toml)
         return specs
@@ -477,6 +482,9 @@ class ServoSetupDialog(QDialog):
     def _saved_told(self, specs) -> str:
         reversed_ = sum(1 for s in specs.values() if s.direction < 0)
         told = [f"Wrote {self.toml} ({len(specs)} joints, {reversed_} reversed)."]
+        if self.user_copy:
+            told.append(f"It is your copy of {self.robot.name} (the program's own files are never written): "
+                        "the editor uses it from now on, in this session and the next.")
         unchecked = [j for j in specs if j not in self._checked]
         if unchecked:
             told.append(f"Direction not checked, taken as the model's: {', '.join(unchecked[:4])}"
