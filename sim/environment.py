@@ -74,8 +74,11 @@ def parse_environment(text: str) -> Environment:
         except ValueError:
             raise InputError(None, f"--env {text}", f"expected flat, friction:F, mass:M, slope:DEG or rough[:SEED] "
                                                     f"(joined by +), found {item!r}") from None
+    if values.get("rough_seed", 0) < 0:
+        raise InputError(None, f"--env {text}", "rough:SEED: expected a whole number from 0 (the tiles' seed), "
+                                                f"found {values['rough_seed']}")
     env = Environment(**values)
-    if not (env.friction_scale > 0 and env.mass_scale > 0 and -45 <= env.slope_deg <= 45):
+    if not (0 < env.friction_scale < math.inf and 0 < env.mass_scale < math.inf and -45 <= env.slope_deg <= 45):
         raise InputError(None, f"--env {text}", "expected positive scales and a slope within ±45 degrees")
     return env
 

@@ -63,8 +63,14 @@ def run_policy(sim: Simulation, policy: Policy | ReactivePolicy, duration_s: flo
     all control ticks are sampled before the run in one call; a ``ReactivePolicy`` (closed loop)
     is asked for the targets at each tick from the state the simulation senses
     (``Simulation.state()``) at the end of the previous one.  Each tick is one ``Simulation.step``
-    of the physics steps of a control period.
+    of the physics steps of a control period.  ValueError naming ``duration_s`` for a run with no
+    control tick in it (1e-9 s or less, as ``_tick_starts`` counts), or one that is not a finite
+    number, before the simulation is touched.
     """
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(duration_s) and duration_s > 1e-9):
+        raise ValueError(f"duration_s: expected a finite number of seconds with at least one control tick "
+                         f"in it (above 1e-9), found {duration_s!r}")
     reactive = is_reactive(policy)
     sim.reset(policy.start_posture if reactive else policy.sample(0.0), start)
     steps_per_control = max(1, round(CONTROL_PERIOD_S / sim.timestep_s))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 
 import numpy as np
 import pytest
@@ -560,3 +561,37 @@ def test_a_skin_that_does_not_mirror_one_to_one_leaves_no_sensor_mirror_and_the_
         editor.close()
     intact = load_robot("neony")
     assert not np.array_equal(sensor_mirror(intact), np.arange(intact.n_sensors))  # the intact one mirrors
+
+
+# -- simulation inputs ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("spec", ["rough:-1", "flat+rough:-7", "friction:inf", "mass:inf"])
+def test_an_environment_the_simulation_cannot_build_is_refused_naming_it(spec, capsys):
+    """hostile editor_api, "simulate stand.json --env rough:-1": the seed was taken, and numpy's
+    default_rng ended the run in a traceback ("expected non-negative integer")."""
+    from app.cli.main import main
+    from conftest import MOTIONS
+    from robot.errors import InputError
+    from sim.environment import parse_environment
+
+    with pytest.raises(InputError, match=rf"--env {re.escape(spec)}: "):
+        parse_environment(spec)
+    if spec == "rough:-1":
+        assert main(["simulate", str(MOTIONS / "stand.json"), "--duration", "0.2", "--env", spec]) == 2
+        assert "rough:SEED: expected a whole number from 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("duration_s", [1e-9, 1e-320, 0.0, -1.0, float("nan"), float("inf")])
+def test_a_run_with_no_control_tick_is_refused_by_run_policy(vision4g, duration_s):
+    """hostile editor_api: run_policy with 1e-9 s or less crashed with "cannot reshape array of size
+    0" (the command line refused it, a direct caller did not); an infinite one would never end."""
+    from conftest import MOTIONS
+    from robot.formats.motion_io import load_motion
+    from sim.run import run_policy
+    from sim.simulation import Simulation
+
+    motion = load_motion(MOTIONS / "stand.json", vision4g.joint_names)
+    sim = Simulation(vision4g)
+    with pytest.raises(ValueError, match=r"^duration_s: expected a finite number of seconds"):
+        run_policy(sim, motion, duration_s)
+    assert sim.data.time == 0.0  # refused before the simulation was touched
