@@ -595,3 +595,58 @@ def test_a_run_with_no_control_tick_is_refused_by_run_policy(vision4g, duration_
     with pytest.raises(ValueError, match=r"^duration_s: expected a finite number of seconds"):
         run_policy(sim, motion, duration_s)
     assert sim.data.time == 0.0  # refused before the simulation was touched
+
+
+# -- a motion reopened ------------------------------------------------------------------------------
+
+def _motion_with_a_recorded_run(robot, tmp_path):
+    """kick.json, played on the model robot and saved with its recorded run beside it."""
+    import shutil
+
+    from app.core.editor import Editor
+    from robot.recording import recording_path
+
+    path = shutil.copy(_kick(), tmp_path / "kick.json")
+    editor = Editor(robot, tmp_path / "meanings.sqlite")
+    try:
+        editor.open(path)
+        editor.connect("model")
+        editor.play(now_s=50.0)
+        for k in range(1, 20):
+            editor.tick(50.0 + 0.05 * k)
+        editor.pause()
+        assert editor.state.show_recording  # the run just recorded is on show, as asked
+        assert editor.robot_session.files.wait(10.0)
+        editor.tick(52.0)
+    finally:
+        editor.close()
+    assert recording_path(path).exists()
+    return path
+
+
+def test_a_motion_reopened_shows_the_motion_not_its_recorded_run(vision4g, tmp_path):
+    """hostile editor_api, File → Open of a motion with a recorded run beside it (and New, then
+    Open): it came back showing "View: the recorded run", where Play replays the recording instead
+    of driving the robot. A freshly opened document shows the motion; its run comes along."""
+    from app.core.editor import Editor
+
+    path = _motion_with_a_recorded_run(vision4g, tmp_path)
+    editor = Editor(vision4g, tmp_path / "meanings.sqlite")
+    try:
+        for reopen in (lambda: editor.open(path), lambda: (editor.new(), editor.open(path))):
+            reopen()
+            assert editor.robot_session.files.wait(10.0)
+            editor.tick(1.0)
+            editor.tick(1.1)
+            assert editor.state.recording is not None and len(editor.state.recording)  # it came along
+            assert not editor.state.show_recording
+            editor.state.set_recording(editor.state.recording, True)  # Robot → Show the recorded run
+            assert editor.state.show_recording
+            editor.state.set_recording(editor.state.recording, False)
+        editor.connect("model")
+        editor.play(now_s=10.0)
+        editor.tick(10.2)
+        editor.pause()
+        assert editor.state.show_recording  # the new run, recorded by playing, is on show
+    finally:
+        editor.close()
