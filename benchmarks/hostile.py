@@ -863,7 +863,7 @@ class EditorApi(HostileClass):
             elif op == "retime":
                 editor.retime(a, b, c)
             elif op == "set_posture":
-                posture = editor.posture()
+                posture = list(editor.posture())  # a list: a float array cannot hold a 5001-digit integer
                 posture[int(r * len(posture))] = a
                 editor.set_posture(posture)
             elif op == "play_tick":
