@@ -89,7 +89,8 @@ def test_a_run_is_read_off_the_editor_s_thread_and_shown_at_the_tick(editor, mon
     assert session.files.wait(WAIT_S)
     assert ran_on and ran_on[0] != threading.get_ident()
     editor.tick()
-    assert editor.state.recording is not None and len(editor.state.recording) == 20 and editor.state.show_recording
+    assert editor.state.recording is not None and len(editor.state.recording) == 20
+    assert not editor.state.show_recording  # it comes along; the motion is on show
 
 
 def test_a_run_is_written_off_the_editor_s_thread(editor, monkeypatch):

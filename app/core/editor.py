@@ -180,18 +180,7 @@ class Editor:
         it, comes along."""
         path = Path(path)
         self.open_loaded(path, load_motion(path, self.robot.joint_names, self.robot))
-        recording = self.state.recording
         self.robot_session.files.wait()  # the scripting API's open is done when its run is read
-        self._show_the_motion_opened(recording)
-
-    def _show_the_motion_opened(self, before) -> None:
-        """A recorded run that arrived (``before``: the one held until now) on a document nothing
-        has played since it was opened is the run read from beside its file: it comes along but is
-        not on show, so a freshly opened document shows the motion and Play drives the robot (not a
-        replay of the run); Robot → Show the recorded run shows it."""
-        state = self.state
-        if state.opened_fresh and state.show_recording and state.recording is not before:
-            state.set_recording(state.recording, show=False)
 
     def open_loaded(self, path: Path, motion) -> None:
         """``open`` of a motion already read from ``path`` (the server reads files off its threads);
@@ -211,9 +200,7 @@ class Editor:
         target = self.save_target(path)
         save_motion(self.state.motion, target)
         self.saved(target)
-        recording = self.state.recording
-        self.robot_session.files.wait()  # and its recorded run is written (a run being read arrives)
-        self._show_the_motion_opened(recording)
+        self.robot_session.files.wait()  # and its recorded run is written
         return target
 
     def save_target(self, path: str | Path | None = None) -> Path:
@@ -839,9 +826,7 @@ class Editor:
                 document.pause()
                 self.playing_changed.emit(False)
         self._apply_document_touch(self.state.document.poll(clock_s))  # a tap that waited for a second
-        recording = self.state.recording
-        self.robot_session.tick(now_s)  # a recorded run read from beside the file opened arrives here
-        self._show_the_motion_opened(recording)
+        self.robot_session.tick(now_s)
 
     # -- the robot ---------------------------------------------------------------------------
 

@@ -430,7 +430,9 @@ class RobotSession:
                 raise error
             elif (future.result() is not None and self.state.path == motion_path
                   and self.state.revision == revision and self.state.recording is None):
-                self.state.set_recording(future.result(), show=True)
+                # it comes along, not on show: an opened motion shows the motion and Play drives the
+                # robot (Robot -> Show the recorded run shows it)
+                self.state.set_recording(future.result(), show=False)
         self.files.submit(read, loaded)
 
     # -- limbs moved by hand ---------------------------------------------------------------------

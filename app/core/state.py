@@ -68,7 +68,6 @@ class EditorState:
         self.live: RobotState | None = None  # what the connected robot reports (None: no robot)
         self.recording: Recording | None = None  # the last run of the motion on the robot
         self.show_recording = False
-        self.opened_fresh = True  # nothing played since the document was opened (or made new)
         self.live_changed = Event()
         self.touch_event = Event()
         self.cause = "edit"
@@ -148,7 +147,6 @@ class EditorState:
         """A playing document's frame: its cursor and posture, drawn (the robot is driven by the
         player, not by what is drawn)."""
         self.cursor_s = float(frame.cursor_s)
-        self.opened_fresh = False
         self.preview = None
         self.running = None if frame.posture is None else np.array(frame.posture, float)
         self.cursor_changed.emit(self.cursor_s)
@@ -184,7 +182,6 @@ class EditorState:
         self.path = path
         self.preview = None
         self.running = None
-        self.opened_fresh = True
         self._opened += 1
         self.cursor_s = 0.0
         self.document_changed.emit()
