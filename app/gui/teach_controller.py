@@ -30,6 +30,7 @@ Signals:
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from pathlib import Path
 
@@ -182,9 +183,14 @@ class TeachController(QObject):
         teaching.loading = True
         self.loading.emit(0, 1)
 
+        def progress(done: int, total: int) -> None:
+            with contextlib.suppress(RuntimeError):  # the window closed while the meanings loaded
+                self._progress.emit(done, total)
+
         def run() -> None:
-            loaded = teaching.load_user(user, method, progress=self._progress.emit)
-            self._loaded.emit((token, loaded))
+            loaded = teaching.load_user(user, method, progress=progress)
+            with contextlib.suppress(RuntimeError):  # the window closed meanwhile: nobody to tell
+                self._loaded.emit((token, loaded))
 
         threading.Thread(target=run, name="load meanings", daemon=True).start()
 
