@@ -38,7 +38,13 @@ from typing import Any
 
 import numpy as np
 
-from robot.formats.file_fields import MAX_ANGLE_RAD, MAX_SPEED, MIN_SPEED, shown  # the reader's bounds
+from robot.formats.file_fields import (  # the reader's bounds
+    MAX_ANGLE_RAD,
+    MAX_SPEED,
+    MIN_SPEED,
+    number_argument,
+    shown,
+)
 
 GAMMA = 1000.0  # speed of recovery after a perturbation (thesis 5.2)
 COUPLING = 0.1  # w: strength of the clock's pull on every joint oscillator
@@ -57,15 +63,7 @@ _NEWTON_STEPS = 100
 
 
 def _finite(value: Any, where: str, low: float = -math.inf, high: float = math.inf) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{where}: expected a number, found {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:  # an integer beyond the float range
-        number = math.inf
-    if not (math.isfinite(number) and low <= number <= high):
-        raise ValueError(f"{where}: expected a finite number from {low:g} to {high:g}, found {shown(value)}")
-    return number
+    return number_argument(value, where, f"a finite number from {low:g} to {high:g}", low, high)
 
 
 @dataclass(frozen=True)
