@@ -70,7 +70,8 @@ def run_editor(robot_spec: str, motion_path: str | None, backend: str | None = N
     splash = show_splash(app, robot_spec)
     from PySide6.QtCore import QSettings
 
-    from app.gui.main_window import MainWindow, make_editor, user_data_dir
+    from app.gui.data_folder import user_data_dir
+    from app.gui.main_window import MainWindow, make_editor
 
     settings = QSettings()
     data_dir = user_data_dir()

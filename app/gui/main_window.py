@@ -4,13 +4,12 @@ and one QTimer tells it the time (``Editor.tick``)."""
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, QStandardPaths, Qt, QTimer
+from PySide6.QtCore import QSettings, Qt, QTimer
 from PySide6.QtGui import QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QApplication,
@@ -30,6 +29,7 @@ from app.core.editor import Editor
 from app.core.session_log import SessionRecorder
 from app.core.teaching import DEFAULT_USER
 from app.gui.actions import KEYFRAME_ACTIONS, build_actions, shortcuts_html
+from app.gui.data_folder import user_data_dir
 from app.gui.files import DocumentFiles
 from app.gui.messages import MessageLog, short_message
 from app.gui.preferences import PreferencesDialog, load_touch_settings
@@ -48,13 +48,6 @@ from widgets.touch_strip import TouchStrip
 from widgets.transport import Transport
 
 TICK_MS = 16
-
-
-def user_data_dir() -> Path:
-    path = Path(QStandardPaths.writableLocation(QStandardPaths.StandardLocation.AppDataLocation))
-    with contextlib.suppress(OSError):  # the meaning database and the session log report what they cannot write
-        path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def make_editor(robot: RobotModel, settings: QSettings, data_dir: Path,

@@ -13,6 +13,7 @@ from PySide6.QtWidgets import QMainWindow, QMenu
 
 from app.core.backends import BackendError
 from app.core.editor import Editor
+from app.gui.data_folder import user_data_dir
 from app.gui.robot_connector import ConnectJob, RobotConnector
 from robot.servo_setup import adopt_hardware, existing_user_copy, toml_to_write
 from sim.environment import ENVIRONMENTS
@@ -134,8 +135,6 @@ def data_dir(window: QMainWindow) -> Path:
     files = getattr(window, "files", None)
     if files is not None:
         return Path(files.autosave_dir).parent
-    from app.gui.main_window import user_data_dir
-
     return user_data_dir()
 
 
