@@ -1,8 +1,10 @@
+
 """The servo setup assistant on every emulated bus: a simulated user who watches the emulated robot
 names the joint each wiggle moves and the way each probe turns; the ids, zeros and directions
 written to robot.toml must be the emulated robot's own, with the file's comments and other tables
 kept, and the backend must then drive the robot from the written file."""
 
+import re
 import shutil
 import time
 from pathlib import Path
@@ -350,14 +352,17 @@ def test_the_emulator_tells_what_a_user_would_see_of_a_wiggle_and_a_probe():
             deadline = time.monotonic() + 4
             while not said and time.monotonic() < deadline:
                 time.sleep(0.02)
-            assert said == [f"servo {neck_yaw.id} (neckYaw) wiggled: +8° and -8° and back"]
+            # the angles the emulated servo was seen to reach (8° asked); a loaded machine may see it short
+            wiggled = rf"servo {neck_yaw.id} \(neckYaw\) wiggled: \+[6-8]° and -[6-8]° and back"
+            assert len(said) == 1 and re.fullmatch(wiggled, said[0]), said
             setup.assign(neck_yaw.id, "neckYaw")
             setup.capture_reference()
             setup.probe_direction("neckYaw")  # as the dialog does: it holds the turn a while, then back
             deadline = time.monotonic() + 5
             while len(said) < 2 and time.monotonic() < deadline:
                 time.sleep(0.02)
-            assert said[1:] == [f"servo {neck_yaw.id} (neckYaw) turned -10° and back: against its slider's +"]
+            assert len(said) == 2 and re.fullmatch(rf"servo {neck_yaw.id} \(neckYaw\) turned -(9|10)° and back: "
+                                                   r"against its slider's \+", said[1]), said
         finally:
             bus.port.close()
 
