@@ -249,6 +249,17 @@ class HostileClass:
     def setup(self) -> None:
         pass
 
+    def open_editor(self, spied: bool = True) -> None:
+        """``self.editor`` on vision4g with the model-only robot (``spied``: its commands checked),
+        and ``self.robot``."""
+        from app.core.editor import Editor
+
+        if spied:
+            self.spy.install()
+        self.editor = Editor("vision4g")
+        self.editor.connect("model")
+        self.robot = self.editor.robot
+
     def make(self, rng: random.Random) -> Case:
         raise NotImplementedError
 
@@ -306,12 +317,9 @@ class ServedEditor:
     """An AsciiServer in a thread, driving an Editor with the model-only backend."""
 
     def __init__(self, **config):
-        from app.core.editor import Editor
         from app.server.server import AsciiServer, ServerConfig
 
-        self.editor = Editor("vision4g")
-        self.editor.connect("model")
-        self.robot = self.editor.robot
+        self.open_editor(spied=False)
         self.logs: list[str] = []
         self.config = ServerConfig(**config)
         self.server = AsciiServer(self.editor, self.config, tick_editor=True, log=self.logs.append)
@@ -764,12 +772,8 @@ class EditorApi(HostileClass):
     uses_robot = True
 
     def setup(self) -> None:
-        from app.core.editor import Editor
 
-        self.spy.install()
-        self.editor = Editor("vision4g")
-        self.editor.connect("model")
-        self.robot = self.editor.robot
+        self.open_editor()
         self.session = self.workdir / "cli.jsonl"
         self._record_session()
         (self.workdir / "folder.json").mkdir()
@@ -1067,14 +1071,10 @@ class MotionFiles(HostileClass):
     uses_robot = True
 
     def setup(self) -> None:
-        from app.core.editor import Editor
         from robot.formats.motion_exchange import format_mjcf_keys
         from robot.formats.motion_io import format_json, load_motion, motion_formats
 
-        self.spy.install()
-        self.editor = Editor("vision4g")
-        self.editor.connect("model")
-        self.robot = self.editor.robot
+        self.open_editor()
         self.sources: list[tuple[str, str, bytes]] = []  # (name, suffix, bytes)
         for name in ("walk", "kick", "stand", "squat_and_stand", "crawl"):
             motion = load_motion(ROOT / "resources" / "motions" / f"{name}.json", self.robot.joint_names)
@@ -1176,12 +1176,8 @@ class CpgFiles(HostileClass):
     uses_robot = True
 
     def setup(self) -> None:
-        from app.core.editor import Editor
 
-        self.spy.install()
-        self.editor = Editor("vision4g")
-        self.editor.connect("model")
-        self.robot = self.editor.robot
+        self.open_editor()
         self.sources = [(path.name, path.read_bytes()) for path in sorted((ROOT / "resources" / "motions").glob(
             "*.cpg.json"))]
         self.folder = self.workdir / "cpgs"
