@@ -71,6 +71,7 @@ class MainWindow(QMainWindow):
         self.clock = clock
         self.settings = settings or QSettings()
         data_dir = data_dir or user_data_dir()
+        self.data_dir = data_dir  # meanings.sqlite, sessions/, autosave/, robots/ (the user's copies)
         editor.animate_touches = True
         self.files = DocumentFiles(self, editor, self.settings, data_dir)
         self.teach = TeachController(self, editor, self.settings)

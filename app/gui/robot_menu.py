@@ -132,10 +132,7 @@ def setup_servos(window: QMainWindow, editor: Editor) -> None:
 
 def data_dir(window: QMainWindow) -> Path:
     """The user data folder the window keeps its files in (meanings.sqlite, autosave/, robots/)."""
-    files = getattr(window, "files", None)
-    if files is not None:
-        return Path(files.autosave_dir).parent
-    return user_data_dir()
+    return getattr(window, "data_dir", None) or user_data_dir()
 
 
 def use_user_copy(window: QMainWindow, editor: Editor) -> Path | None:
