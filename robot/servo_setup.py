@@ -94,16 +94,20 @@ class ServoSetup:
         ids = list(ids)
         models: dict[int, str] = {}
         again: set[int] = set(ids[-1:])  # the last one's reply, late, would come after the scan
+        unanswered_since = 0  # the first id asked after the last clean answer
         for k, servo_id in enumerate(ids):
             try:
                 model = self.bus.ping(servo_id, timeout_s)
             except (MalformedReply, ChecksumError) as exc:
+                # a late or damaged reply: any id asked since the last clean answer may be the one
+                # that sent it, and any asked meanwhile may have answered behind it
                 late = getattr(exc, "servo_id", servo_id)
-                since = ids.index(late) if late in ids[:k] else k
-                again |= set(ids[since:k + 1])  # those asked meanwhile may have answered behind it
+                since = min(ids.index(late) if late in ids[:k] else k, unanswered_since)
+                again |= set(ids[since:k + 1])
                 continue
             if model is not None:
                 models[servo_id] = model
+                unanswered_since = k + 1
         for servo_id in sorted((again & set(ids)) - models.keys()):
             for _attempt in range(2):  # a second time when a late reply was still on its way
                 try:

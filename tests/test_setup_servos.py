@@ -18,6 +18,7 @@ from robot.emulators.pty_robot import EmulatedRobot, PtyEmulator
 from robot.formats.servo_toml import update_text
 from robot.model import load_robot
 from robot.serial.dynamixel_backend import DynamixelBackend
+from robot.serial.errors import MalformedReply
 from robot.serial.feetech_backend import FeetechBackend
 from robot.serial.hiwonder_backend import HiwonderBackend
 from robot.serial.setup_bus import open_setup_bus
@@ -322,6 +323,61 @@ def test_a_late_reply_does_not_end_the_scan(protocol, late_s):
         finally:
             bus.port.close()
     assert [s.servo_id for s in found] == sorted(s.id for s in robot.servos.values() if s.id < 8)
+
+
+class BusOfLateReplies:
+    """A setup bus on which servos 3 and 4 answer only late: 3's reply comes while 4 is asked, and
+    the resynchronisation after 4's timeout drops it with 4's own (which a busy machine makes of
+    the emulator's 40 ms return delay); asked patiently, both answer."""
+
+    def __init__(self):
+        self.asked = []
+
+    def ping(self, servo_id, timeout_s):
+        self.asked.append((servo_id, timeout_s))
+        if servo_id in (3, 4) and timeout_s < 0.1:
+            if servo_id == 4:
+                raise MalformedReply("12 bytes of a late reply dropped with the timeout")
+            return None
+        return "XM430-W350"
+
+
+def test_bytes_dropped_with_a_timeout_have_every_id_since_the_last_clean_answer_asked_again():
+    bus = BusOfLateReplies()
+    found = ServoSetup(load_robot("vision4g"), bus, sleep=lambda s: None).scan(range(0, 8), timeout_s=0.02)
+    assert [s.servo_id for s in found] == list(range(8))
+    assert [i for i, t in bus.asked if t >= 0.1] == [3, 4]
+
+
+class PortOfPartOfAReply:
+    """A port that receives nothing while read, then has ``late`` bytes waiting when the reader
+    gives up (the start of a late reply that came just then)."""
+
+    def __init__(self):
+        self.late = 0
+        self.in_waiting = 0
+
+    def write(self, data):
+        return len(data)
+
+    def read(self, size=1):
+        self.in_waiting = self.late  # nothing readable before the wait ends
+        return b""
+
+    def reset_input_buffer(self):
+        self.in_waiting = self.late = 0
+
+
+def test_a_timeout_that_drops_bytes_says_a_late_reply_was_lost():
+    """The bytes on the line when a ping's short wait ends are part of someone's late reply."""
+    from robot.serial.setup_bus import DynamixelSetupBus
+    port = PortOfPartOfAReply()
+    bus = DynamixelSetupBus(port)
+    assert bus.ping(3, 0.01) is None  # nothing at all came: no servo 3
+    port.late = 7
+    with pytest.raises(MalformedReply, match="7 bytes of a late reply"):
+        bus.ping(4, 0.01)
+    assert bus.ping(5, 0.01) is None  # and the next one starts clean
 
 
 def test_the_scan_names_each_servo_model():

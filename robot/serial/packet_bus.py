@@ -64,12 +64,16 @@ class PacketBus:
                 found[status.servo_id] = status
         return found
 
-    def resync(self, quiet_s: float = 0.005) -> None:
+    def resync(self, quiet_s: float = 0.005) -> int:
         """After a bad or missing reply: wait for the rest of the replies (``quiet_s``), then drop
-        everything received, so the next request's replies start clean."""
+        everything received, so the next request's replies start clean.  Returns how many bytes
+        were dropped (more than none after a timeout: a late reply, which a scan must not lose)."""
         time.sleep(quiet_s)
+        dropped = len(self._buffer)
         self._buffer.clear()
         try:
+            dropped += self.port.in_waiting
             self.port.reset_input_buffer()
         except PORT_ERRORS as exc:
             raise PortLost(str(exc)) from None
+        return dropped

@@ -3,7 +3,7 @@ present position, torque, a goal, the position limits, in the servo's own ticks.
 ``timeout_s`` (short: a scan pings every id), everything else the bus's own timeout.  One class per
 protocol over the same codecs the backends use; ``open_setup_bus`` opens the port.  A servo that
 does not answer is a ReplyTimeout (``ping`` says None instead, and raises StrayReply for a late
-reply of another servo); writes that need torque off (the
+reply of another servo, MalformedReply for part of one); writes that need torque off (the
 limits, in EEPROM) turn it off themselves."""
 
 from __future__ import annotations
@@ -26,12 +26,16 @@ def _ask_briefly(bus: PacketBus, timeout_s: float, ask: Callable[[], T]) -> T | 
     """``ask()`` with the bus's reply timeout cut to ``timeout_s`` for it (a scan pings every id);
     None, with the bus resynchronised, when nothing answered in time.  A reply that is not the one
     asked for (StrayReply: a late one from the servo asked before; MalformedReply, ChecksumError)
-    is raised after waiting ``timeout_s`` more for the rest of what was late, and dropping it."""
+    is raised after waiting ``timeout_s`` more for the rest of what was late, and dropping it.  So
+    is a MalformedReply when nothing whole answered but bytes came all the same: the start of a
+    late reply, dropped with the rest by the resynchronisation, which the caller must ask again."""
     patient, bus.timeout_s = bus.timeout_s, timeout_s
     try:
         return ask()
     except ReplyTimeout:
-        bus.resync(0.0)
+        dropped = bus.resync(0.0)
+        if dropped:
+            raise MalformedReply(f"{dropped} bytes of a late reply dropped with the timeout") from None
         return None
     except (MalformedReply, ChecksumError):
         bus.resync(timeout_s)
