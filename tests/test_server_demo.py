@@ -31,35 +31,34 @@ def test_the_demo_wakes_cries_laughs_and_sleeps_on_touches(neony):
                 said = []
                 machine = demo.Machine(robot, say=said.append)
 
-                def run_until(name, timeout_s=5.0):
+                def step_until(done, timeout_s=5.0):
                     deadline = time.monotonic() + timeout_s
-                    while machine.state.name != name and time.monotonic() < deadline:
+                    while not done() and time.monotonic() < deadline:
                         machine.step()
                         time.sleep(0.02)
-                    return machine.state.name
 
-                def touch(sensor, seconds=0.15):
+                def touch(sensor, until):
+                    """As a person touches: held until the robot answers (a loaded machine's
+                    cycle may take longer than a brisk tap), then let go until it feels so."""
                     emulated.press(neony.sensor_index[sensor], 1.0)
-                    end = time.monotonic() + seconds
-                    while time.monotonic() < end:
-                        machine.step()
-                        time.sleep(0.02)
+                    step_until(until)
                     emulated.press(neony.sensor_index[sensor], 0.0)
+                    step_until(lambda: not machine.pressed([sensor]))
 
                 assert machine.state.name == "sleeping"
                 for _ in range(10):  # untouched, it sleeps on
                     machine.step()
                 assert machine.state.name == "sleeping"
-                touch("HeadtopC")
-                assert run_until("crying") == "crying"
+                touch("HeadtopC", until=lambda: machine.state.name == "crying")
+                assert machine.state.name == "crying"
                 assert [c.split()[0] for _, _, c in robot.processes()] == ["L"]  # the arms wave
-                touch("BellyL")
-                assert run_until("laughing") == "laughing"
+                touch("BellyL", until=lambda: machine.state.name == "laughing")
+                assert machine.state.name == "laughing"
                 assert robot.processes() == []
-                for _ in range(3):
-                    time.sleep(0.1)
-                    touch("BellyR")
-                assert run_until("sleeping") == "sleeping"
+                for n in range(1, 4):  # a laugh a touch; the touch that calmed it was none
+                    touch("BellyR", until=lambda n=n: f"laugh {n}" in said)
+                    assert [w for w in said if w.startswith("laugh ")] == [f"laugh {k}" for k in range(1, n + 1)]
+                assert machine.state.name == "sleeping"
                 assert said == ["sleeping", "crying", "laughing", "laugh 1", "laugh 2", "laugh 3", "sleeping"]
         finally:
             server.stop_thread()
