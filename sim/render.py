@@ -6,7 +6,8 @@ A floor plane (physically unbounded, drawn as the size the model gives it) is dr
 point the camera looks at, moved by whole periods of its texture so its pattern stays where it
 is on the ground: a robot that walks for minutes never walks off the drawn floor.
 
-A ``RobotRenderer`` owns a GL context: create and use it on one thread.
+A ``RobotRenderer`` owns a GL context (``sim/offscreen.py``, made at its first frame; picking needs
+none): create and draw with it on one thread.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from robot.faces import face_at, face_axes
 from robot.model import RobotModel
+from sim.offscreen import OffscreenFrames
 
 # name -> (azimuth deg, elevation deg); the robot faces +x.
 CAMERA_PRESETS: dict[str, tuple[float, float]] = {
@@ -103,8 +105,8 @@ class RobotRenderer:
         self._option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
         self.width, self.height = int(width), int(height)
-        self._renderer: mujoco.Renderer | None = None  # made at the first frame or pick, at the size then
-        self._fast_renderer: mujoco.Renderer | None = None  # made when a fast frame is first asked for
+        self._scene = mujoco.MjvScene(m, maxgeom=10000)  # picking needs it, and no GL
+        self._frames: OffscreenFrames | None = None  # the GL context: made at the first frame
         part_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, p.name) for p in model.parts]
         self._part_geom = np.array(part_geoms)
         self._geom_to_part = {g: k for k, g in enumerate(part_geoms)}
@@ -190,30 +192,14 @@ class RobotRenderer:
     # -- frames ------------------------------------------------------------------------------
 
     def resize(self, width: int, height: int) -> None:
-        width, height = max(16, int(width)), max(16, int(height))
-        if (width, height) == (self.width, self.height):
-            return
-        self.close()
-        self.width, self.height = width, height
+        """The size of the frames drawn from now on (the offscreen buffer follows it at the next
+        frame: clearing and resolving a larger one costs time on software GL)."""
+        self.width, self.height = max(16, int(width)), max(16, int(height))
 
-    def _new_renderer(self, multisample: bool = True) -> mujoco.Renderer:
-        """A renderer whose offscreen buffer has the frame's size (clearing and resolving a larger
-        buffer costs time on software GL), multisampled as the model says or not at all; the
-        model's own settings are left as they were."""
-        size, quality = self.mj_model.vis.global_, self.mj_model.vis.quality
-        previous = int(size.offwidth), int(size.offheight), int(quality.offsamples)
-        size.offwidth, size.offheight = self.width, self.height
-        if not multisample:
-            quality.offsamples = 0
-        try:
-            return mujoco.Renderer(self.mj_model, self.height, self.width)
-        finally:
-            size.offwidth, size.offheight, quality.offsamples = previous
-
-    def _main_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            self._renderer = self._new_renderer()
-        return self._renderer
+    def _update_scene(self) -> mujoco.MjvScene:
+        mujoco.mjv_updateScene(self.mj_model, self._data, self._option, None, self.camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        return self._scene
 
     def render(self, qpos: np.ndarray, overlays: Overlays | None = None, fast: bool = False) -> np.ndarray:
         """RGB frame (height, width, 3) uint8 of the robot at ``qpos``.  ``fast``: without
@@ -224,20 +210,15 @@ class RobotRenderer:
         self._data.qpos[:] = qpos
         mujoco.mj_kinematics(m, self._data)
         mujoco.mj_comPos(m, self._data)
-        renderer = self._main_renderer()
-        if fast and m.vis.quality.offsamples > 0:
-            if self._fast_renderer is None:
-                self._fast_renderer = self._new_renderer(multisample=False)
-            renderer = self._fast_renderer
-        renderer.update_scene(self._data, self.camera, self._option)
-        scene = renderer.scene
-        if not self._shadows:
-            scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        scene = self._update_scene()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self._shadows)
         self._follow_floor(scene)
         self._tint_parts(scene, overlays)
         self._add_skin(scene, overlays)
         self._add_com_velocity(scene, overlays)
-        frame = renderer.render()
+        if self._frames is None:
+            self._frames = OffscreenFrames(m)
+        frame = self._frames.draw(scene, self.width, self.height, multisample=not fast)
         if overlays.show_cog:
             frame = self._draw_cog(frame)
         return frame
@@ -350,14 +331,13 @@ class RobotRenderer:
         m = self.mj_model
         self._data.qpos[:] = qpos
         mujoco.mj_kinematics(m, self._data)
-        renderer = self._main_renderer()
-        renderer.update_scene(self._data, self.camera, self._option)
+        scene = self._update_scene()
         point = np.zeros(3)
         geom_id = np.array([-1], dtype=np.int32)
         flex_id = np.array([-1], dtype=np.int32)
         skin_id = np.array([-1], dtype=np.int32)
         mujoco.mjv_select(m, self._data, self._option, self.width / self.height, x_px / self.width,
-                          (self.height - y_px) / self.height, renderer.scene, point, geom_id,
+                          (self.height - y_px) / self.height, scene, point, geom_id,
                           flex_id, skin_id)
         part = self._geom_to_part.get(int(geom_id[0]))
         if part is None:
@@ -396,12 +376,10 @@ class RobotRenderer:
         return (self.width / 2 + scale * (rel @ right) / depth, self.height / 2 - scale * (rel @ up) / depth)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-        if self._fast_renderer is not None:
-            self._fast_renderer.close()
-            self._fast_renderer = None
+        """Free the GL context (on the thread that drew with it); a later frame makes a new one."""
+        if self._frames is not None:
+            self._frames.close()
+            self._frames = None
 
 
 def _floor_periods(m: mujoco.MjModel) -> dict[int, np.ndarray]:

@@ -110,6 +110,40 @@ def test_a_fast_frame_is_the_same_picture_without_multisampling(vision4g):
     assert vision4g.mj_model.vis.quality.offsamples == samples
 
 
+def test_one_gl_context_draws_every_size_and_kind_of_frame_and_picking_needs_none(vision4g, monkeypatch):
+    """A GL context's first drawing context compiles its shaders (0.2 s on software GL, holding
+    the GIL): a view resized, or drawing its first fast frame, keeps the context it has, and a
+    click on the robot needs no GL at all.  A frame resized is the frame a new renderer draws."""
+    import mujoco
+
+    made = []
+    real_init = mujoco.GLContext.__init__  # the class mujoco.Renderer makes its contexts of, too
+
+    def counted_init(context, width, height):
+        made.append((width, height))
+        real_init(context, width, height)
+
+    monkeypatch.setattr(mujoco.GLContext, "__init__", counted_init)
+    qpos = vision4g.grounded_qpos(vision4g.default_posture)
+    renderer = RobotRenderer(vision4g, 320, 240)
+    try:
+        assert renderer.pick(160, 120, qpos) is not None and made == []
+        frames = {}
+        for size in [(320, 240), (500, 300), (160, 120), (500, 300)]:
+            renderer.resize(*size)
+            for fast in (False, True):
+                frames[size, fast] = renderer.render(qpos, fast=fast)
+        assert len(made) == 1
+    finally:
+        renderer.close()
+    fresh = RobotRenderer(vision4g, 500, 300)
+    try:
+        assert np.array_equal(fresh.render(qpos), frames[(500, 300), False])
+        assert np.array_equal(fresh.render(qpos, fast=True), frames[(500, 300), True])
+    finally:
+        fresh.close()
+
+
 def test_the_floor_is_drawn_under_a_robot_that_walked_far_away(vision4g):
     renderer = RobotRenderer(vision4g, 120, 90)
     try:
