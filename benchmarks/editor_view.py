@@ -7,9 +7,11 @@ Each figure is printed with a baseline measured in the same process:
   shadows), multisampled as ours; ours adds the overlays (skin patches, tints, the CoG marker);
 - touch-to-redraw: against the bare frame it includes;
 - start-up to first frame: against showing an empty QMainWindow;
+- the longest stall of the GUI thread while the window is resized and the robot clicked after
+  each resize: against the view's bare frame;
 - one edit at 1,000 keyframes (the work every widget does at once; the 3D view only schedules its
   redraw) and opening 10,000 keyframes: against a bare redraw of the view.
-Targets: pick < 2 ms, touch-to-redraw < 50 ms, start-up < 3 s, an edit <= 5 ms at 1,000 keyframes,
+Targets: pick < 2 ms, touch-to-redraw < 50 ms, start-up < 3 s, a GUI stall <= 50 ms, an edit <= 5 ms at 1,000 keyframes,
 opening 10,000 keyframes <= 2 s.
 
     .venv/bin/python benchmarks/editor_view.py [--rows] [--quick]
@@ -131,6 +133,10 @@ def main() -> None:
         startup_s = time.perf_counter() - start
         emit(Row("view: start-up to the first frame", startup_s, empty_s, "s", "empty QMainWindow shown",
                  startup_s / empty_s, "< 3 s"), args.rows)
+        bare_frame = median_ms(window.view.render_frame, repeat)
+        gap = longest_gap_ms(app, window, resizes=4 if args.quick else 12)
+        emit(Row("view: longest GUI stall, resized 12 times, a click on the robot after each", gap, bare_frame,
+                 "ms", "the view's bare frame", gap / bare_frame, "<= 50 ms"), args.rows)
 
         touch = np.zeros(robot.n_sensors)
         touch[robot.sensor_index["bodyFront"]] = 0.5
@@ -187,6 +193,41 @@ def main() -> None:
                  1000 * open_s / bare, "<= 2 s at 10,000"), args.rows)
         editor.history.set_clean()
         window.close()
+
+
+def longest_gap_ms(app, window, resizes: int) -> float:
+    """The longest the GUI thread's event loop went without turning, over the first click on the
+    robot of a window just shown and ``resizes`` resizes of the window, each followed by a click
+    (a pick) once its frame is drawn: what a user resizing the window and touching meets."""
+    from PySide6.QtCore import QElapsedTimer, QTimer
+
+    view, clock, gaps = window.view, QElapsedTimer(), []
+    clock.start()
+    last = [clock.elapsed()]
+
+    def beat():
+        now = clock.elapsed()
+        gaps.append(now - last[0])
+        last[0] = now
+
+    timer = QTimer()
+    timer.timeout.connect(beat)
+    timer.start(5)
+    width, height = window.width(), window.height()
+    for k in range(resizes + 1):
+        if k:
+            window.resize(width - 40 * k, height - 20 * k)
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:  # the frame of the new size is drawn meanwhile
+            app.processEvents()
+            time.sleep(0.001)
+        view.renderer.pick(view.width() / 2, view.height() / 2, view.qpos())
+    for _ in range(20):
+        app.processEvents()
+        time.sleep(0.001)
+    timer.stop()
+    window.resize(width, height)
+    return float(max(gaps[1:]))
 
 
 if __name__ == "__main__":
