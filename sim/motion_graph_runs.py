@@ -115,12 +115,35 @@ def build_motion_graph(robot, motion_path: str | Path, env: Environment | None =
     run), through ``run_tasks``; ``fall_statistics``: with the runs' inclinations and falls, so that the
     graph knows where falls begin (version 2); ``start_push_m_s``: see ``RecordingTask``.
     ``options``: delta and the scales of ``MotionGraph``."""
-    motion = load_motion(motion_path, robot.joint_names)
-    spec = robot_spec(robot)
-    tasks = graph_tasks(spec, motion_path, env or Environment(), runs, duration_s, seed, noise, fresh_terrain,
-                        start_push_m_s)
+    tasks = graph_tasks(robot_spec(robot), motion_path, env or Environment(), runs, duration_s, seed, noise,
+                        fresh_terrain, start_push_m_s)
     recorded = run_tasks(recorded_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress,
                          cancelled=cancelled)
+    return graph_of_runs(robot, motion_path, recorded, fall_statistics, **options)
+
+
+def submit_motion_graph(runner, robot, motion_path: str | Path, env: Environment | None = None,
+                        runs: int = GRAPH_RUNS, duration_s: float = GRAPH_RUN_S, seed: int = 0, noise: bool = True,
+                        fresh_terrain: bool = False, fall_statistics: bool = False, start_push_m_s: float = 0.0,
+                        **options) -> Callable[..., MotionGraph]:
+    """``build_motion_graph`` in two steps: its recorded runs handed to ``runner`` (a
+    ``sim.runner.Runner``) now; the function returned (``progress``, ``cancelled``) waits for
+    them and builds the graph, so the caller can hand the runner other tasks meanwhile."""
+    batch = runner.submit(recorded_rollout, graph_tasks(robot_spec(robot), motion_path, env or Environment(), runs,
+                                                        duration_s, seed, noise, fresh_terrain, start_push_m_s))
+
+    def built(progress: Callable[[int, int], None] | None = None,
+              cancelled: Callable[[], bool] | None = None) -> MotionGraph:
+        return graph_of_runs(robot, motion_path, batch.results(progress, cancelled), fall_statistics, **options)
+
+    return built
+
+
+def graph_of_runs(robot, motion_path: str | Path, recorded: list[RecordedRun], fall_statistics: bool = False,
+                  **options) -> MotionGraph:
+    """The motion graph of ``recorded`` runs of the motion file ``motion_path`` (the rest as
+    ``build_motion_graph``)."""
+    motion = load_motion(motion_path, robot.joint_names)
     falls = [(r.inclination_rad, r.fall_index()) if fall_statistics else () for r in recorded]
     samples = [(r.cycle_times_s, r.postures, r.touch, r.commands, *f) for r, f in zip(recorded, falls, strict=True)]
     return build_graph(samples, robot.joint_names,

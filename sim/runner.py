@@ -16,7 +16,10 @@ runner:`` around an experiment makes every ``run_tasks`` inside it with the same
 what they loaded (the robot, its compiled models, the motions) from one call to the next.  Without
 one, ``run_tasks`` makes a pool for its call alone.  ``with shared_runner(workers, scheduler):``
 opens one only where none is entered yet, so an experiment run inside another (the GA inside
-``main.py experiment thesis``) uses the outer one's pool.  Small tasks go to the pool in chunks (about
+``main.py experiment thesis``) uses the outer one's pool.  ``runner.submit(fn, tasks)`` hands tasks
+over without waiting (a ``Batch``): an experiment whose later tasks need the results of earlier
+ones (the players of a motion graph built from recorded runs) submits the tasks that need nothing
+beside the first ones, so the workers keep busy while it builds.  Small tasks go to the pool in chunks (about
 ``CHUNKS_PER_WORKER`` per worker), so a thousand short rollouts cost a few dozen round trips.
 
 The runner adds no randomness: a task carries its own seed, so the results are identical for a
@@ -30,6 +33,7 @@ import contextlib
 import math
 import multiprocessing
 import os
+import sys
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -84,9 +88,9 @@ class Runner:
 
     def _started_pool(self, workers: int) -> ProcessPoolExecutor:
         if self._pool is None:
-            # spawn, not fork: the caller may hold threads (the editor's workers, MuJoCo's renderer)
-            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_import_modules, initargs=(self.preload,))
+            context = multiprocessing.get_context(start_method())
+            self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_import_modules,
+                                             initargs=(self.preload,))
         return self._pool
 
     def __exit__(self, *exc) -> None:
@@ -120,34 +124,69 @@ class Runner:
     def map(self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: Callable[[int, int], None] | None = None,
             cancelled: Callable[[], bool] | None = None) -> list:
         """``[fn(task) for task in tasks]`` on this runner's pool, client or process."""
+        return self.submit(fn, tasks).results(progress, cancelled)
+
+    def submit(self, fn: Callable[[Any], Any], tasks: Sequence[Any]) -> Batch:
+        """Hand ``tasks`` to the pool or cluster now, and return at once: the caller goes on with
+        its own work (building a motion graph from earlier results) while they run, and more
+        batches queue behind them; ``Batch.results`` waits for them.  In this process
+        (``workers=1``) they run when their results are asked for."""
         tasks = list(tasks)
         if self.scheduler:
-            return self._on_cluster(fn, tasks, progress, cancelled)
+            if self._client is None:
+                self._client = _connect(self.scheduler, self.timeout_s)
+            # pure=False: two tasks with equal arguments are still two rollouts
+            return Batch(self, fn, tasks, self._client.map(fn, tasks, pure=False) if tasks else [])
         workers = self.workers or default_workers()
         if workers == 1 or len(tasks) <= 1:
-            return _in_process(fn, tasks, progress, cancelled)
+            return Batch(self, fn, tasks)
         pool = self._started_pool(workers)
         size = max(1, math.ceil(len(tasks) / (workers * CHUNKS_PER_WORKER)))
         chunks = [tasks[i:i + size] for i in range(0, len(tasks), size)]
-        futures = [pool.submit(_run_chunk, fn, chunk) for chunk in chunks]
+        return Batch(self, fn, tasks, [pool.submit(_run_chunk, fn, chunk) for chunk in chunks],
+                     [len(chunk) for chunk in chunks])
+
+    def _abandon_pool(self) -> None:
+        """After a failed or cancelled batch: stop the pool (a task still running cannot be taken
+        back); the next batch starts another."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+
+class Batch:
+    """Tasks handed to a Runner (``Runner.submit``): their results, in the order of the tasks,
+    from ``results``."""
+
+    def __init__(self, runner: Runner, fn: Callable[[Any], Any], tasks: list, futures: list | None = None,
+                 sizes: list[int] | None = None):
+        self._runner, self._fn, self._tasks = runner, fn, tasks
+        self._futures, self._sizes = futures, sizes
+
+    def results(self, progress: Callable[[int, int], None] | None = None,
+                cancelled: Callable[[], bool] | None = None) -> list:
+        """Wait for every task (``progress(done, total)`` as they finish; ``cancelled()`` checked
+        meanwhile): the first failure fails the batch at once, with the task's own exception."""
+        if self._futures is None:
+            return _in_process(self._fn, self._tasks, progress, cancelled)
+        if self._sizes is None:
+            return self._on_cluster(progress, cancelled)
+        futures = self._futures
         try:
-            _wait_all(futures, [len(chunk) for chunk in chunks], progress, cancelled)
+            _wait_all(futures, self._sizes, progress, cancelled)
         except BaseException:
             for future in futures:
                 future.cancel()
-            pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+            self._runner._abandon_pool()
             raise
         return [result for future in futures for result in future.result()]
 
-    def _on_cluster(self, fn, tasks: list, progress, cancelled) -> list:
+    def _on_cluster(self, progress, cancelled) -> list:
         from distributed import as_completed  # imported only when a cluster is asked for
 
-        if self._client is None:
-            self._client = _connect(self.scheduler, self.timeout_s)
-        client = self._client
-        # pure=False: two tasks with equal arguments are still two rollouts
-        futures = client.map(fn, tasks, pure=False)
+        client, futures = self._runner._client, self._futures
+        if not futures:
+            return []
         for done, future in enumerate(as_completed(futures, loop=client.loop), start=1):
             if future.status == "error":
                 future.result()  # raises the task's own exception
@@ -182,6 +221,17 @@ def shared_runner(workers: int | None, scheduler: str | None = None,
     and ``scheduler`` (an experiment run inside another shares its pool), else a new one."""
     entered = Runner.entered(workers, scheduler)
     return contextlib.nullcontext(entered) if entered is not None else Runner(workers, scheduler, preload=preload)
+
+
+def start_method() -> str:
+    """How the pool's processes start: forked from this one where that is safe (Linux, and this
+    process runs no other thread: a command-line experiment), so they have what it imported
+    (numpy, MuJoCo, the robot: 0.6-0.8 s of CPU a process to import again); else spawned, fresh
+    (the editor holds threads, MuJoCo's renderer a GL context, which a fork would copy
+    mid-use)."""
+    if sys.platform == "linux" and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
 
 
 def _import_modules(names: tuple[str, ...]) -> None:

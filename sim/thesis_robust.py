@@ -56,21 +56,18 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
     from robot.formats.motion_io import load_motion
     from robot.motion_graph_player import GraphPlayer
     from sim.environment import Environment, parse_environment
-    from sim.motion_graph_runs import build_motion_graph, robot_spec
+    from sim.motion_graph_runs import robot_spec, submit_motion_graph
     from sim.rollouts import RolloutTask
-    from sim.runner import run_tasks, shared_runner
+    from sim.runner import shared_runner
     from sim.thesis_runs import thesis_rollout
 
     motion = load_motion(motion_path, robot.joint_names)
-    with shared_runner(workers, scheduler):  # one pool for the graph's runs and the players'
-        graph = build_motion_graph(robot, motion_path, Environment(), runs=settings.graph_runs,
-                                   duration_s=settings.graph_duration_s, seed=settings.seed, noise=False,
-                                   workers=workers, scheduler=scheduler, progress=progress,
-                                   start_push_m_s=settings.start_push_m_s)
-        literal, improved = GraphPlayer(graph, algorithm="thesis"), GraphPlayer(graph)
-        variants = {name: GraphPlayer(graph, algorithm="thesis", **options) for name, options in VARIANTS.items()}
+    with shared_runner(workers, scheduler) as runner:  # one pool for the graph's runs and the players'
+        graph_built = submit_motion_graph(runner, robot, motion_path, Environment(), runs=settings.graph_runs,
+                                          duration_s=settings.graph_duration_s, seed=settings.seed, noise=False,
+                                          start_push_m_s=settings.start_push_m_s)
         spec = robot_spec(robot)
-        tasks, counts = [], []
+        bases, counts = [], []
         for c, condition in enumerate(settings.conditions):
             noise = condition.endswith("+noise")
             text = condition.removesuffix("+noise")
@@ -80,14 +77,21 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
             for k in range(count):
                 seed = run_seed(settings.seed, c, k)
                 env_k = replace(env, rough_seed=seed % 2**31) if "rough" in text else env
-                base = RolloutTask(spec, str(motion_path), env_k, settings.duration_s, motion.start, noise, seed)
-                tasks += [base, replace(base, motion=literal, start=graph.start),
-                          replace(base, motion=improved, start=graph.start)]
+                bases.append(RolloutTask(spec, str(motion_path), env_k, settings.duration_s, motion.start, noise,
+                                         seed))
+        open_loop = runner.submit(thesis_rollout, bases)  # run while the graph is built: they need none
+        graph = graph_built(progress)
+        literal, improved = GraphPlayer(graph, algorithm="thesis"), GraphPlayer(graph)
+        variants = {name: GraphPlayer(graph, algorithm="thesis", **options) for name, options in VARIANTS.items()}
+        tasks = [replace(base, motion=player, start=graph.start) for base in bases for player in (literal, improved)]
         # Algorithm 1 as written with one thing changed at a time, on the floor (what was tried)
         flat = RolloutTask(spec, str(motion_path), Environment(), settings.duration_s, graph.start, False,
                            run_seed(settings.seed, 99, 0))
         tasks += [replace(flat, motion=player) for player in variants.values()]
-        results = run_tasks(thesis_rollout, tasks, workers=workers, scheduler=scheduler, progress=progress)
+        played = runner.submit(thesis_rollout, tasks).results(progress)
+        base_results = open_loop.results()
+        results = [r for k, base in enumerate(base_results) for r in (base, *played[2 * k:2 * k + 2])]
+        results += played[2 * len(bases):]
     variant_rows = []
     for name, result in zip(VARIANTS, results[len(results) - len(VARIANTS):], strict=True):
         variant_rows.append({"variant": name, "cm_s": round(100 * result.speed_m_s, 3)

@@ -90,3 +90,62 @@ def test_shared_runner_uses_the_runner_entered_for_the_same_workers_else_opens_i
     with shared_runner(2) as own:
         assert isinstance(own, Runner) and Runner.entered(2, None) is own
     assert Runner.entered(2, None) is None
+
+
+def gated_pid(gate: str) -> int:
+    """A task that cannot end before the file ``gate`` exists (or fails after 30 s: its caller
+    waited for it instead of going on to open the gate)."""
+    import time
+    from pathlib import Path
+
+    deadline = time.monotonic() + 30.0
+    while not Path(gate).exists():
+        if time.monotonic() > deadline:
+            raise TimeoutError("the gate was never opened: the caller waited for this task")
+        time.sleep(0.01)
+    return os.getpid()
+
+
+def test_a_batch_is_handed_over_at_once_and_later_batches_queue_behind_it(tmp_path):
+    """``submit`` returns before its tasks end, so the caller works meanwhile (an experiment builds
+    its motion graph while the open-loop runs go on); each batch's results come in its own order,
+    whichever is asked for first."""
+    gate = tmp_path / "gate"
+    with Runner(workers=2) as runner:
+        first = runner.submit(gated_pid, [str(gate)] * 2)  # returns though its tasks cannot end yet
+        second = runner.submit(draw, SEEDS)
+        gate.touch()
+        assert second.results() == EXPECTED and len(set(first.results())) == 2
+    for workers in (1, 2):
+        with Runner(workers=workers) as runner:
+            batches = [runner.submit(draw, SEEDS[:3]), runner.submit(draw, SEEDS[3:])]
+            assert batches[1].results() + batches[0].results() == EXPECTED[3:] + EXPECTED[:3]
+
+
+def test_a_batch_on_a_dask_cluster_gives_the_same_results():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", processes=True,
+                      dashboard_address=None) as cluster, Runner(scheduler=cluster.scheduler_address) as runner:
+        batches = [runner.submit(draw, SEEDS[:2]), runner.submit(draw, []), runner.submit(draw, SEEDS[2:])]
+        assert [r for batch in batches for r in batch.results()] == EXPECTED
+
+
+def test_the_pool_is_forked_only_from_a_process_with_no_other_thread():
+    """A command-line experiment's workers start as copies of it (nothing to import again); a
+    process with other threads (the editor's, a renderer's) has its workers spawned afresh."""
+    import sys
+    import threading
+
+    from sim.runner import start_method
+
+    release = threading.Event()
+    other = threading.Thread(target=release.wait)
+    other.start()
+    try:
+        assert start_method() == "spawn"
+    finally:
+        release.set()
+        other.join()
+    if threading.active_count() == 1:  # (pytest's own process may hold threads of earlier tests)
+        assert start_method() == ("fork" if sys.platform == "linux" else "spawn")

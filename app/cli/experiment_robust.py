@@ -4,8 +4,9 @@ environments.  No Qt.
 The graph is built once, on the reference floor (flat; ``--graph-env`` another, ``rough``: tiles of
 its own per run) from ``--graph-runs`` open-loop runs with the noise of 6.1.4.3, as the thesis
 builds it on the floor it was made for; then both players run
-``--runs`` times on every environment, all through ``sim.runner.run_tasks`` (the same results on
-one process, a local pool or a Dask cluster).  Run k of an environment has the same seed for both
+``--runs`` times on every environment, all on one ``sim.runner.Runner`` (the same results on one
+process, a local pool or a Dask cluster): the open-loop runs are handed to it behind the graph's,
+so its workers run them while the graph is built.  Run k of an environment has the same seed for both
 players (``rough`` without a seed gets a terrain of its own per run, the same for both), and the
 seeds come from ``--seed`` alone.  One JSON line per environment with ``--json``, else a table.
 ``--fall-risk``: the graph also counts where its runs fell, and its player slows down there
@@ -74,9 +75,9 @@ def cmd_robust(args: argparse.Namespace) -> int:
     from robot.motion_graph import load_graph
     from robot.motion_graph_player import GraphPlayer
     from sim.environment import parse_environment
-    from sim.motion_graph_runs import build_motion_graph, robot_spec
+    from sim.motion_graph_runs import robot_spec, submit_motion_graph
     from sim.rollouts import RolloutTask, rollout_task
-    from sim.runner import Cancelled, RunnerError, run_tasks, shared_runner
+    from sim.runner import Cancelled, RunnerError, shared_runner
 
     motion = load_motion(args.motion)
     robot = load_robot(args.robot or motion.robot or "vision4g")
@@ -88,24 +89,26 @@ def cmd_robust(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     try:
         # one pool for the graph's runs and the players', its workers importing the rollouts meanwhile
-        with shared_runner(args.workers, args.scheduler, preload=["sim.motion_graph_runs", "sim.rollouts"]):
-            if args.graph:
-                graph = load_graph(args.graph, robot.joint_names)
-            else:
-                graph = build_motion_graph(robot, args.motion, parse_environment(args.graph_env), runs=args.graph_runs,
-                                           duration_s=args.graph_duration, seed=args.seed, workers=args.workers,
-                                           scheduler=args.scheduler, progress=progress,
-                                           fresh_terrain=fresh_rough(args.graph_env), fall_statistics=args.fall_risk)
-            player = GraphPlayer(graph)
+        with shared_runner(args.workers, args.scheduler, preload=["sim.motion_graph_runs", "sim.rollouts"]) as runner:
+            if not args.graph:  # the graph's runs first, then the open-loop runs, which need no graph
+                graph_built = submit_motion_graph(runner, robot, args.motion, parse_environment(args.graph_env),
+                                                  runs=args.graph_runs, duration_s=args.graph_duration,
+                                                  seed=args.seed, fresh_terrain=fresh_rough(args.graph_env),
+                                                  fall_statistics=args.fall_risk)
             spec = robot_spec(robot)
-            tasks = []
+            bases = []
             for e, (_, env) in enumerate(envs):
                 for k in range(args.runs):
                     seed = run_seed(args.seed, e, k)
                     env_k = replace(env, rough_seed=seed % 2**31) if fresh_rough(envs[e][0]) else env
-                    base = RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise, seed)
-                    tasks += [base, replace(base, motion=player, start=graph.start)]
-            results = run_tasks(rollout_task, tasks, workers=args.workers, scheduler=args.scheduler, progress=progress)
+                    bases.append(RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise,
+                                             seed))
+            open_loop = runner.submit(rollout_task, bases)
+            # the graph is built while the workers run the open-loop runs
+            graph = load_graph(args.graph, robot.joint_names) if args.graph else graph_built(progress)
+            player = GraphPlayer(graph)
+            played = runner.submit(rollout_task, [replace(base, motion=player, start=graph.start) for base in bases])
+            results = [r for pair in zip(open_loop.results(), played.results(progress), strict=True) for r in pair]
     except (RunnerError, Cancelled) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
