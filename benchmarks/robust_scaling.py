@@ -9,7 +9,9 @@ cluster is started before the clock runs, as a lab's cluster is).  The machine i
 load average is printed beside the figures.  The command opens one pool for its graph runs and its
 playback (``sim.runner.shared_runner``); a fourth way runs it inside a
 ``sim.runner.Runner(workers=2, preload=...)`` entered before the clock starts, which the command
-then shares: the same work without the pool's start-up.  Goal (issue 34): >= 1.8x with 2 workers.
+then shares: the same work without the pool's start-up.  Each way starts from the same state of this
+process: the command's modules imported (by an untimed small run first), nothing loaded (a pool
+forked from this process inherits what it holds).  Goal (issue 34): >= 1.8x with 2 workers.
 
     .venv/bin/python benchmarks/robust_scaling.py [--rows] [--quick]
 """
@@ -43,7 +45,18 @@ ARGS = ["experiment", "robust", "--motion", str(ROOT / "resources" / "motions" /
 QUICK = ["--env", "flat,rough", "--duration", "3", "--graph-duration", "3"]
 
 
+def forget_loaded() -> None:
+    """Empty what this process keeps of earlier runs (the robot, its compiled models, the
+    motions): each way is timed from the same start, and a pool forked from this process does
+    not inherit what an earlier way loaded."""
+    from sim import rollouts
+
+    for cached in (rollouts._robot, rollouts._model, rollouts._motion):
+        cached.cache_clear()
+
+
 def timed(*extra: str, quick: bool = False) -> tuple[float, str]:
+    forget_loaded()
     out = io.StringIO()
     start = time.perf_counter()
     with contextlib.redirect_stdout(out):
@@ -61,6 +74,8 @@ def run() -> None:
     args = parser.parse_args()
     quick = args.quick
     load = os.getloadavg()[0]
+    timed("--workers", "1", "--env", "flat", "--duration", "1", "--graph-duration", "1", "--graph-runs", "1")
+    # ^ untimed: the modules the command imports when it first runs are imported for every way alike
     alone, expected = timed("--workers", "1", quick=quick)
     pool, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "a 2-process pool gave other results"
