@@ -81,3 +81,15 @@ def test_where_the_origin_straddles_two_tiles_the_field_moves(vision4g):
     assert len(ground) == 1 and ground.pop().startswith("tile_")  # both feet on one tile
     up = d.xmat[sim.torso].reshape(3, 3)[:, 2]
     assert up[2] > math.cos(math.radians(10))  # standing, not tipping over a step
+
+
+def test_the_ground_under_points_is_the_same_whichever_far_tiles_are_compared_too():
+    """``ground_tiles`` compares only the tiles within reach of the points: adding points far
+    away (so every tile is compared) changes nothing of the answer for the others."""
+    for seed in range(8):
+        centres, quats = draw_tiles(np.random.default_rng(seed))
+        points = np.random.default_rng(seed + 100).uniform(-1.5, 1.5, (500, 2))
+        near_tile, near_inside = ground_tiles(centres, quats, points)
+        every_tile, every_inside = ground_tiles(centres, quats, np.vstack([points, [[-1e3, -1e3], [1e3, 1e3]]]))
+        assert (near_tile >= 0).any() and (near_tile < 0).any()
+        assert np.array_equal(near_tile, every_tile[:-2]) and np.array_equal(near_inside, every_inside[:-2])
