@@ -219,9 +219,10 @@ class LocalMeaning:
     def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> np.ndarray:
         """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set; ``raws`` their bytes)
         in one pass; returns their ids."""
-        keys = np.ascontiguousarray(keys, dtype="<u8")  # bit s of the little-endian words is sensor s
-        bits = np.unpackbits(keys.view(np.uint8), axis=1, bitorder="little")[:, :self.n_sensors]
-        set_rows, sensors = np.nonzero(bits)
+        set_rows, sensors = _mask_entries(keys)
+        inside = sensors < self.n_sensors  # the masks' words have room for more sensors than there are
+        if not inside.all():
+            set_rows, sensors = set_rows[inside], sensors[inside]
         first = len(self._set_sensors)
         sizes = np.bincount(set_rows, minlength=len(keys))
         self._set_sensors.extend(sensors.astype(np.int64), sizes)
@@ -995,6 +996,18 @@ def _firm_touch(touch: np.ndarray) -> np.ndarray:
 def _cosine(a: np.ndarray, b: np.ndarray) -> float:
     sizes = float(np.linalg.norm(a) * np.linalg.norm(b))
     return float(a @ b) / sizes if sizes > 1e-12 else 0.0
+
+
+def _mask_entries(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row, sensor) of every bit set in the bit masks ``keys`` (one row of uint64 words a mask, bit
+    s of the little-endian words is sensor s), rising by row and by sensor within one, as
+    ``np.nonzero`` of the unpacked bits gives them: only the bytes that hold a bit are unpacked (a
+    mask has a few bits of hundreds)."""
+    octets = np.ascontiguousarray(keys, dtype="<u8").view(np.uint8)
+    rows, at = np.nonzero(octets)
+    bits = np.unpackbits(octets[rows, at][:, None], axis=1, bitorder="little")
+    entry, bit = np.nonzero(bits)
+    return rows[entry], 8 * at[entry] + bit
 
 
 def _fitted(array: np.ndarray, size: int) -> np.ndarray:
