@@ -203,3 +203,20 @@ def test_the_remembered_mirror_trusts_follow_each_new_comparison_of_the_sides():
         _assert_same_answers(interpreter, reference, queries[:2])  # trusts remembered, then compared again
     assert interpreter._symmetry.count > 0
     _assert_same_answers(interpreter, reference, queries)
+
+
+def test_the_entries_of_bit_masks_are_those_of_their_unpacked_bits_in_the_same_order():
+    """The sets a load numbers read their sensors from the bytes of their masks that hold a bit:
+    the same (row, sensor) pairs, rising, as every bit unpacked (empty masks and full words too)."""
+    from interpret.local_meaning import _mask_entries
+
+    rng = np.random.default_rng(0)
+    for count, words in [(0, 1), (1, 1), (7, 3), (2000, 3)]:
+        keys = rng.integers(0, 2**63, (count, words), dtype=np.uint64)
+        keys &= rng.integers(0, 2**63, (count, words), dtype=np.uint64)  # sparser, as masks are
+        keys[: count // 3] = 0
+        keys[count // 3: count // 3 + 1] = np.uint64(2**64 - 1)
+        bits = np.unpackbits(np.ascontiguousarray(keys, dtype="<u8").view(np.uint8), axis=1, bitorder="little")
+        rows, sensors = _mask_entries(keys)
+        expected_rows, expected_sensors = np.nonzero(bits)
+        assert np.array_equal(rows, expected_rows) and np.array_equal(sensors, expected_sensors)
