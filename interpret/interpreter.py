@@ -131,11 +131,16 @@ def mask_words(sensors, words: int) -> list[int]:
 def spread_of(count: int, total: np.ndarray, squares: np.ndarray) -> np.ndarray:
     """Population standard deviation of each component from ``count`` vectors' sum and sum of
     squares; 1 for a component that does not vary (below ``SPREAD_FLOOR``) and when there are none."""
-    if count == 0:
-        return np.ones(len(total))
-    mean = total / count
-    std = np.sqrt(np.maximum(squares / count - mean**2, 0.0))
-    return np.where(std < SPREAD_FLOOR, 1.0, std)
+    return spreads_of(np.array([count]), np.asarray(total)[None], np.asarray(squares)[None])[0]
+
+
+def spreads_of(counts: np.ndarray, totals: np.ndarray, squares: np.ndarray) -> np.ndarray:
+    """``spread_of`` of each row: counts (R,), totals and squares (R, C); the same numbers."""
+    counts = np.asarray(counts)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = totals / counts
+        std = np.sqrt(np.maximum(squares / counts - mean**2, 0.0))
+    return np.where((std < SPREAD_FLOOR) | (counts == 0), 1.0, std)
 
 
 class TouchInterpreter:

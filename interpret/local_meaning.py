@@ -37,7 +37,7 @@ import numpy as np
 
 from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.context_split import Split, find_split
-from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of
+from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of, spreads_of
 from interpret.push_prior import PushPrior
 from interpret.spilled_faces import SpillEvidence, light_faces, share_meant
 
@@ -269,7 +269,7 @@ class LocalMeaning:
             sums = sums + self._context_sign * upto(weighted)[:, perm]
             sums_sq = sums_sq + upto(weighted * used)[:, perm]
         counts = taught + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
-        return np.array([spread_of(int(n), t, q) for n, t, q in zip(counts, sums, sums_sq, strict=True)])
+        return spreads_of(counts, sums, sums_sq)
 
     def _check_symmetry(self, row: int, spread: np.ndarray,
                         by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
