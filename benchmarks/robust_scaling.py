@@ -28,6 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy, as main.py sets it for the command
 
 from sim.gl_backend import choose_gl_backend  # noqa: E402
 
@@ -79,7 +80,8 @@ def run() -> None:
     alone, expected = timed("--workers", "1", quick=quick)
     pool, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "a 2-process pool gave other results"
-    with Runner(workers=2, preload=["sim.motion_graph_runs", "sim.rollouts"]):
+    with Runner(workers=2, preload=["sim.motion_graph_runs", "sim.rollouts"]) as runner:
+        runner.map(time.sleep, [0.2] * 4)  # both workers up and their modules imported before the clock
         shared, lines = timed("--workers", "2", quick=quick)
     assert lines == expected, "one shared pool gave other results"
     on_cluster = None

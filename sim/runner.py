@@ -225,13 +225,22 @@ def shared_runner(workers: int | None, scheduler: str | None = None,
 
 def start_method() -> str:
     """How the pool's processes start: forked from this one where that is safe (Linux, and this
-    process runs no other thread: a command-line experiment), so they have what it imported
-    (numpy, MuJoCo, the robot: 0.6-0.8 s of CPU a process to import again); else spawned, fresh
-    (the editor holds threads, MuJoCo's renderer a GL context, which a fork would copy
-    mid-use)."""
-    if sys.platform == "linux" and threading.active_count() == 1:
+    process runs no other thread, native ones included: a command-line experiment), so they have
+    what it imported (numpy, MuJoCo, the robot: 0.6-0.8 s of CPU a process to import again); else
+    spawned, fresh.  A thread of the editor, of BLAS or of the software GL that drew a frame could
+    hold a lock at the fork that no thread of the copy would ever release."""
+    if sys.platform == "linux" and threads_running() == 1:
         return "fork"
     return "spawn"
+
+
+def threads_running() -> int:
+    """This process's threads as the OS counts them (native ones too); Python's count where the
+    OS does not say."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return max(threading.active_count(), 2)  # not known to be alone: not forked
 
 
 def _import_modules(names: tuple[str, ...]) -> None:

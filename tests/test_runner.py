@@ -133,7 +133,7 @@ def test_a_batch_on_a_dask_cluster_gives_the_same_results():
 
 def test_the_pool_is_forked_only_from_a_process_with_no_other_thread():
     """A command-line experiment's workers start as copies of it (nothing to import again); a
-    process with other threads (the editor's, a renderer's) has its workers spawned afresh."""
+    process with other threads (the editor's, a renderer's, BLAS's) has its workers spawned afresh."""
     import sys
     import threading
 
@@ -147,5 +147,7 @@ def test_the_pool_is_forked_only_from_a_process_with_no_other_thread():
     finally:
         release.set()
         other.join()
-    if threading.active_count() == 1:  # (pytest's own process may hold threads of earlier tests)
+    from sim.runner import threads_running
+
+    if threads_running() == 1:  # (pytest's process may hold threads: BLAS's, earlier tests')
         assert start_method() == ("fork" if sys.platform == "linux" else "spawn")
