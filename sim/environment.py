@@ -156,17 +156,19 @@ def draw_tiles(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 def ground_tiles(centres: np.ndarray, quats: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Which tile is the ground at each point ``xy`` (n, 2) (-1: none, the floor) and how far (m)
     that point is inside the tile's top face from its nearest edge: the highest top face over
-    the point.  Only the tiles that can reach the points are compared (a tile's top face lies
-    within its half diagonal of its centre, seen from above): the same answer, at a fraction of
-    the work over a whole field of tiles."""
+    the point.  Only the tiles that can reach the points are compared (a point of a tile lies
+    within its half size's length of its centre, however it is turned): the same answer, at a
+    fraction of the work over a whole field of tiles."""
     xy = np.asarray(xy, float).reshape(-1, 2)
-    reach = math.hypot(TILE_HALF_M[0], TILE_HALF_M[1]) + 1e-9
+    reach = math.hypot(*TILE_HALF_M) + 1e-9
     if len(xy) and len(centres):
         low, high = xy.min(axis=0) - reach, xy.max(axis=0) + reach
         near = np.flatnonzero(np.all((centres[:, :2] >= low) & (centres[:, :2] <= high), axis=1))
+        if len(near) == 0:  # no tile under any of the points: the floor everywhere
+            return np.full(len(xy), -1), np.zeros(len(xy))
         if len(near) < len(centres):
             tile, inside = ground_tiles(centres[near], quats[near], xy)
-            return np.where(tile >= 0, near[np.maximum(tile, 0)] if len(near) else -1, -1), inside
+            return np.where(tile >= 0, near[np.maximum(tile, 0)], -1), inside
     rotations = np.empty((len(quats), 9))
     for k, quat in enumerate(quats):
         mujoco.mju_quat2Mat(rotations[k], quat)

@@ -11,6 +11,8 @@ Create and use an ``OffscreenFrames`` on one thread (a GL context is current on 
 
 from __future__ import annotations
 
+import weakref
+
 import mujoco
 import numpy as np
 
@@ -23,6 +25,7 @@ class OffscreenFrames:
         self._gl: mujoco.GLContext | None = None
         self._contexts: dict[int, mujoco.MjrContext] = {}  # samples -> its context
         self._sizes: dict[int, tuple[int, int]] = {}  # samples -> its offscreen buffer's size
+        self._finalizer: weakref.finalize | None = None
 
     def _context(self, width: int, height: int, multisample: bool) -> mujoco.MjrContext:
         """The context of this kind of frame, its offscreen buffer ``width`` x ``height``; the model's
@@ -30,6 +33,10 @@ class OffscreenFrames:
         samples = int(self.model.vis.quality.offsamples) if multisample else 0
         if self._gl is None:
             self._gl = mujoco.GLContext(width, height)
+            # dropped without close(): its GL objects are freed in its own context, never in
+            # whichever other renderer's is current then
+            self._finalizer = weakref.finalize(self, _free, self._gl, self._contexts)
+            self._finalizer.atexit = False  # at exit the process's GL goes with it
         self._gl.make_current()
         context = self._contexts.get(samples)
         if context is None:
@@ -57,12 +64,17 @@ class OffscreenFrames:
         return np.ascontiguousarray(rgb[::-1])
 
     def close(self) -> None:
-        if self._gl is None:
-            return
-        self._gl.make_current()
-        for context in self._contexts.values():
+        """Free the GL context and what was drawn with it (a frame drawn later makes a new one)."""
+        if self._finalizer is not None:
+            self._finalizer()
+        self._finalizer, self._gl = None, None
+        self._contexts, self._sizes = {}, {}
+
+
+def _free(gl: mujoco.GLContext, contexts: dict[int, mujoco.MjrContext]) -> None:
+    """Free ``contexts`` in ``gl`` (the context current before is current again), then ``gl``."""
+    with gl.as_current():
+        for context in contexts.values():
             context.free()
-        self._contexts.clear()
-        self._sizes.clear()
-        self._gl.free()
-        self._gl = None
+    contexts.clear()
+    gl.free()

@@ -162,13 +162,19 @@ class Batch:
                  sizes: list[int] | None = None):
         self._runner, self._fn, self._tasks = runner, fn, tasks
         self._futures, self._sizes = futures, sizes
+        self._results: list | None = None  # in this process: run once, kept
+
+    def __len__(self) -> int:
+        return len(self._tasks)
 
     def results(self, progress: Callable[[int, int], None] | None = None,
                 cancelled: Callable[[], bool] | None = None) -> list:
         """Wait for every task (``progress(done, total)`` as they finish; ``cancelled()`` checked
         meanwhile): the first failure fails the batch at once, with the task's own exception."""
         if self._futures is None:
-            return _in_process(self._fn, self._tasks, progress, cancelled)
+            if self._results is None:
+                self._results = _in_process(self._fn, self._tasks, progress, cancelled)
+            return list(self._results)
         if self._sizes is None:
             return self._on_cluster(progress, cancelled)
         futures = self._futures
@@ -195,6 +201,17 @@ class Batch:
                 client.cancel(futures)
                 raise Cancelled
         return client.gather(futures)
+
+
+def results_of(batches: Sequence[Batch], progress: Callable[[int, int], None] | None = None,
+               cancelled: Callable[[], bool] | None = None) -> list[list]:
+    """Each batch's results, batch after batch; ``progress(done, total)`` counts over them all."""
+    total, before, out = sum(len(batch) for batch in batches), 0, []
+    for batch in batches:
+        report = None if progress is None else (lambda done, _, before=before: progress(before + done, total))
+        out.append(batch.results(report, cancelled))
+        before += len(batch)
+    return out
 
 
 def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int | None = None,
@@ -244,8 +261,11 @@ def threads_running() -> int:
 
 
 def _import_modules(names: tuple[str, ...]) -> None:
-    """In a worker: import ``names`` (its start-up work, done before the first task)."""
+    """In a worker: import ``names`` (its start-up work, done before the first task).  A forked
+    worker forgets the Runners its parent had entered: they are the parent's, not its own."""
     import importlib
+
+    Runner._entered.stack = []
 
     for name in names:
         importlib.import_module(name)

@@ -58,7 +58,7 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
     from sim.environment import Environment, parse_environment
     from sim.motion_graph_runs import robot_spec, submit_motion_graph
     from sim.rollouts import RolloutTask
-    from sim.runner import shared_runner
+    from sim.runner import results_of, shared_runner
     from sim.thesis_runs import thesis_rollout
 
     motion = load_motion(motion_path, robot.joint_names)
@@ -88,8 +88,7 @@ def run(robot, motion_path: str, settings: Settings, workers=None, scheduler=Non
         flat = RolloutTask(spec, str(motion_path), Environment(), settings.duration_s, graph.start, False,
                            run_seed(settings.seed, 99, 0))
         tasks += [replace(flat, motion=player) for player in variants.values()]
-        played = runner.submit(thesis_rollout, tasks).results(progress)
-        base_results = open_loop.results()
+        base_results, played = results_of([open_loop, runner.submit(thesis_rollout, tasks)], progress)
         results = [r for k, base in enumerate(base_results) for r in (base, *played[2 * k:2 * k + 2])]
         results += played[2 * len(bases):]
     variant_rows = []

@@ -93,3 +93,9 @@ def test_the_ground_under_points_is_the_same_whichever_far_tiles_are_compared_to
         every_tile, every_inside = ground_tiles(centres, quats, np.vstack([points, [[-1e3, -1e3], [1e3, 1e3]]]))
         assert (near_tile >= 0).any() and (near_tile < 0).any()
         assert np.array_equal(near_tile, every_tile[:-2]) and np.array_equal(near_inside, every_inside[:-2])
+
+
+def test_points_far_from_every_tile_stand_on_the_floor():
+    centres, quats = draw_tiles(np.random.default_rng(0))
+    tile, inside = ground_tiles(centres, quats, np.array([[100.0, 100.0], [-50.0, 3.0]]))
+    assert tile.tolist() == [-1, -1] and inside.tolist() == [0.0, 0.0]

@@ -144,6 +144,23 @@ def test_one_gl_context_draws_every_size_and_kind_of_frame_and_picking_needs_non
         fresh.close()
 
 
+def test_a_renderer_dropped_without_closing_frees_its_gl_objects_in_its_own_context(vision4g):
+    """Another renderer's context is current when a renderer nobody closed is collected: what it
+    frees is its own, and the other one draws the same frame as before."""
+    import gc
+
+    qpos = vision4g.grounded_qpos(vision4g.default_posture)
+    dropped, kept = RobotRenderer(vision4g, 160, 120), RobotRenderer(vision4g, 160, 120)
+    try:
+        dropped.render(qpos)
+        before = kept.render(qpos)  # kept's context is the current one now
+        del dropped
+        gc.collect()
+        assert np.array_equal(kept.render(qpos), before)
+    finally:
+        kept.close()
+
+
 def test_the_floor_is_drawn_under_a_robot_that_walked_far_away(vision4g):
     renderer = RobotRenderer(vision4g, 120, 90)
     try:

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from sim.runner import Cancelled, Runner, RunnerError, run_tasks, shared_runner
+from sim.runner import Cancelled, Runner, RunnerError, results_of, run_tasks, shared_runner
 
 
 def draw(seed: int) -> float:
@@ -151,3 +151,23 @@ def test_the_pool_is_forked_only_from_a_process_with_no_other_thread():
 
     if threads_running() == 1:  # (pytest's process may hold threads: BLAS's, earlier tests')
         assert start_method() == ("fork" if sys.platform == "linux" else "spawn")
+
+
+def test_the_results_of_several_batches_come_batch_after_batch_with_progress_over_all():
+    seen = []
+    with Runner(workers=2) as runner:
+        batches = [runner.submit(draw, SEEDS[:2]), runner.submit(draw, SEEDS[2:])]
+        assert results_of(batches, lambda done, total: seen.append((done, total))) == [EXPECTED[:2], EXPECTED[2:]]
+    assert seen[-1] == (6, 6) and all(total == 6 for _, total in seen)
+    assert [done for done, _ in seen] == sorted(done for done, _ in seen)
+    with Runner(workers=1) as runner:  # in this process: run once, however often the results are asked
+        batch = runner.submit(counted, SEEDS[:2])
+        assert batch.results() == batch.results() == SEEDS[:2] and COUNTED == [0, 1]
+
+
+COUNTED: list[int] = []
+
+
+def counted(seed: int) -> int:
+    COUNTED.append(seed)
+    return seed

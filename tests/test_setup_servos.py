@@ -349,35 +349,46 @@ def test_bytes_dropped_with_a_timeout_have_every_id_since_the_last_clean_answer_
     assert [i for i, t in bus.asked if t >= 0.1] == [3, 4]
 
 
-class PortOfPartOfAReply:
-    """A port that receives nothing while read, then has ``late`` bytes waiting when the reader
-    gives up (the start of a late reply that came just then)."""
+class PortOfLateBytes:
+    """A port on which ``pending`` bytes have come (the start of a late reply, or a whole one)."""
 
     def __init__(self):
-        self.late = 0
-        self.in_waiting = 0
+        self.pending = b""
+
+    @property
+    def in_waiting(self):
+        return len(self.pending)
 
     def write(self, data):
         return len(data)
 
     def read(self, size=1):
-        self.in_waiting = self.late  # nothing readable before the wait ends
-        return b""
+        data, self.pending = self.pending[:size], self.pending[size:]
+        return data
 
     def reset_input_buffer(self):
-        self.in_waiting = self.late = 0
+        self.pending = b""
 
 
-def test_a_timeout_that_drops_bytes_says_a_late_reply_was_lost():
-    """The bytes on the line when a ping's short wait ends are part of someone's late reply."""
+def test_a_timeout_that_drops_bytes_says_a_late_reply_was_lost_and_the_next_ping_meets_what_comes_after():
+    """The bytes on the line when a ping's short wait ends are part of someone's late reply: counted,
+    never flushed unseen; a reply that comes after them is met by the next ping as a stray one."""
+    from robot.serial import dynamixel as dx
+    from robot.serial.errors import StrayReply
     from robot.serial.setup_bus import DynamixelSetupBus
-    port = PortOfPartOfAReply()
+
+    port = PortOfLateBytes()
     bus = DynamixelSetupBus(port)
     assert bus.ping(3, 0.01) is None  # nothing at all came: no servo 3
-    port.late = 7
+    late = dx.packet(3, dx.STATUS, b"\x00\x06\x04\x26")
+    port.pending = late[:7]
     with pytest.raises(MalformedReply, match="7 bytes of a late reply"):
         bus.ping(4, 0.01)
-    assert bus.ping(5, 0.01) is None  # and the next one starts clean
+    port.pending = late  # servo 3 answered again, late
+    with pytest.raises(StrayReply) as stray:
+        bus.ping(5, 0.01)
+    assert stray.value.servo_id == 3
+    assert bus.ping(6, 0.01) is None  # and the next one starts clean
 
 
 def test_the_scan_names_each_servo_model():

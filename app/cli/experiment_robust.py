@@ -77,7 +77,7 @@ def cmd_robust(args: argparse.Namespace) -> int:
     from sim.environment import parse_environment
     from sim.motion_graph_runs import robot_spec, submit_motion_graph
     from sim.rollouts import RolloutTask, rollout_task
-    from sim.runner import Cancelled, RunnerError, shared_runner
+    from sim.runner import Cancelled, RunnerError, results_of, shared_runner
 
     motion = load_motion(args.motion)
     robot = load_robot(args.robot or motion.robot or "vision4g")
@@ -90,7 +90,8 @@ def cmd_robust(args: argparse.Namespace) -> int:
     try:
         # one pool for the graph's runs and the players', its workers importing the rollouts meanwhile
         with shared_runner(args.workers, args.scheduler, preload=["sim.motion_graph_runs", "sim.rollouts"]) as runner:
-            if not args.graph:  # the graph's runs first, then the open-loop runs, which need no graph
+            graph = load_graph(args.graph, robot.joint_names) if args.graph else None  # a bad file: said at once
+            if graph is None:  # the graph's runs first, then the open-loop runs, which need no graph
                 graph_built = submit_motion_graph(runner, robot, args.motion, parse_environment(args.graph_env),
                                                   runs=args.graph_runs, duration_s=args.graph_duration,
                                                   seed=args.seed, fresh_terrain=fresh_rough(args.graph_env),
@@ -104,11 +105,11 @@ def cmd_robust(args: argparse.Namespace) -> int:
                     bases.append(RolloutTask(spec, str(args.motion), env_k, args.duration, motion.start, args.noise,
                                              seed))
             open_loop = runner.submit(rollout_task, bases)
-            # the graph is built while the workers run the open-loop runs
-            graph = load_graph(args.graph, robot.joint_names) if args.graph else graph_built(progress)
+            if graph is None:
+                graph = graph_built(progress)  # built while the workers run the open-loop runs
             player = GraphPlayer(graph)
             played = runner.submit(rollout_task, [replace(base, motion=player, start=graph.start) for base in bases])
-            results = [r for pair in zip(open_loop.results(), played.results(progress), strict=True) for r in pair]
+            results = [r for pair in zip(*results_of([open_loop, played], progress), strict=True) for r in pair]
     except (RunnerError, Cancelled) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -120,5 +120,5 @@ class HiwonderBus(PacketBus):
     def position(self, servo_id: int) -> int:
         return int.from_bytes(self.request(servo_id, POS_READ), "little", signed=True)
 
-    def resync(self, quiet_s: float = 0.01) -> int:
-        return super().resync(quiet_s)
+    def resync(self, quiet_s: float = 0.01, flush: bool = True) -> int:
+        return super().resync(quiet_s, flush)

@@ -64,16 +64,21 @@ class PacketBus:
                 found[status.servo_id] = status
         return found
 
-    def resync(self, quiet_s: float = 0.005) -> int:
+    def resync(self, quiet_s: float = 0.005, flush: bool = True) -> int:
         """After a bad or missing reply: wait for the rest of the replies (``quiet_s``), then drop
         everything received, so the next request's replies start clean.  Returns how many bytes
-        were dropped (more than none after a timeout: a late reply, which a scan must not lose)."""
+        were dropped (more than none after a timeout: a late reply, which a scan must not lose).
+        ``flush=False`` drops only what was read or waiting (each byte counted), not what comes
+        while it does: the next request then meets that as a stray reply, never loses it unseen."""
         time.sleep(quiet_s)
         dropped = len(self._buffer)
         self._buffer.clear()
         try:
-            dropped += self.port.in_waiting
-            self.port.reset_input_buffer()
+            if flush:
+                dropped += self.port.in_waiting
+                self.port.reset_input_buffer()
+            else:
+                dropped += len(self.port.read(self.port.in_waiting))
         except PORT_ERRORS as exc:
             raise PortLost(str(exc)) from None
         return dropped

@@ -33,7 +33,7 @@ def _ask_briefly(bus: PacketBus, timeout_s: float, ask: Callable[[], T]) -> T | 
     try:
         return ask()
     except ReplyTimeout:
-        dropped = bus.resync(0.0)
+        dropped = bus.resync(0.0, flush=False)  # what comes meanwhile stays for the next ping to see
         if dropped:
             raise MalformedReply(f"{dropped} bytes of a late reply dropped with the timeout") from None
         return None
