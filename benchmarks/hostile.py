@@ -229,6 +229,15 @@ class Case:
     payload: object = None
 
 
+def model_editor():
+    """An Editor of vision4g with the model-only robot connected."""
+    from app.core.editor import Editor
+
+    editor = Editor("vision4g")
+    editor.connect("model")
+    return editor
+
+
 class HostileClass:
     """One class of hostile input: ``setup`` once, then ``make(rng)`` an input and ``check`` it
     (raise Failed when it did not survive); ``reset`` after a failure."""
@@ -252,12 +261,9 @@ class HostileClass:
     def open_editor(self, spied: bool = True) -> None:
         """``self.editor`` on vision4g with the model-only robot (``spied``: its commands checked),
         and ``self.robot``."""
-        from app.core.editor import Editor
-
         if spied:
             self.spy.install()
-        self.editor = Editor("vision4g")
-        self.editor.connect("model")
+        self.editor = model_editor()
         self.robot = self.editor.robot
 
     def make(self, rng: random.Random) -> Case:
@@ -319,7 +325,8 @@ class ServedEditor:
     def __init__(self, **config):
         from app.server.server import AsciiServer, ServerConfig
 
-        self.open_editor(spied=False)
+        self.editor = model_editor()
+        self.robot = self.editor.robot
         self.logs: list[str] = []
         self.config = ServerConfig(**config)
         self.server = AsciiServer(self.editor, self.config, tick_editor=True, log=self.logs.append)
