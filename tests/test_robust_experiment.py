@@ -95,3 +95,26 @@ def test_a_graph_that_knows_where_falls_begin_the_same_however_it_runs(capsys, v
     assert graph.visits.sum() >= graph.n_nodes and graph.falls.sum() == 0  # two short walks on the floor
     assert graph.inclination_visits.sum() == 2 * 30  # a sample per 10 ms tick
     assert np.argmax(graph.inclination_visits) < 10  # standing: within a few degrees of upright
+
+
+def test_the_command_as_a_user_runs_it_forks_its_pool_and_prints_the_same_lines(capsys):
+    """``main.py experiment robust --workers 2`` in a process of its own, as a user runs it: a
+    command-line process runs no other thread, so its pool is forked from it (each start of a pool
+    says how, on stderr, here); the lines are those of the same experiment in one process."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    command = ("import os, sys; os.environ.setdefault('OPENBLAS_NUM_THREADS', '1'); sys.path.insert(0, sys.argv[1]); "
+               "from sim.gl_backend import choose_gl_backend; choose_gl_backend(); import sim.runner as r; "
+               "told = r.start_method; r.start_method = lambda: print('pool:', told(), file=sys.stderr) or told(); "
+               "from app.cli.main import main; sys.exit(main(sys.argv[2:]))")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    done = subprocess.run([sys.executable, "-c", command, str(ROOT), *TINY, "--workers", "2"], capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    started = [line.split()[1] for line in done.stderr.splitlines() if line.startswith("pool: ")]
+    assert started == (["fork"] if sys.platform == "linux" else ["spawn"]), done.stderr
+    assert [json.loads(line) for line in done.stdout.splitlines()] == lines(capsys, "--workers", "1")
