@@ -186,12 +186,12 @@ def main(argv: list[str] | None = None) -> int:
         if robot.startswith("serial:"):
             robot, port = "neony", robot.removeprefix("serial:")
         backend = getattr(args, "backend", None)
+        if backend is not None or port:
+            from app.core.backends import BackendError, backend_kind, parse_backend_spec
+
         if backend is None and port:
-            protocol = getattr(args, "protocol", "ascii")
-            kind = "serial" if protocol == "ascii" else protocol
-            backend = f"{kind}:{port}@{getattr(args, 'baud', 115200)}"
+            backend = f"{backend_kind(getattr(args, 'protocol', 'ascii'))}:{port}@{getattr(args, 'baud', 115200)}"
         if backend is not None:
-            from app.core.backends import BackendError, parse_backend_spec
 
             try:
                 parse_backend_spec(backend)

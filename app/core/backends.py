@@ -114,11 +114,16 @@ PROTOCOL_TITLES = {"serial": "the project's ASCII protocol", "dynamixel": "DYNAM
                    "feetech": "FEETECH STS/SCS", "hiwonder": "Hiwonder / LewanSoul LX"}
 
 
+def backend_kind(protocol: str) -> str:
+    """The backend kind that speaks a wire ``protocol`` (``ascii`` is ``serial``, a bus protocol its own)."""
+    return "serial" if protocol == "ascii" else protocol
+
+
 def robot_kind(robot: RobotModel) -> str:
-    """The backend kind robot.toml's ``[hardware] protocol`` names (``ascii`` is ``serial``);
-    BackendError for a protocol no backend speaks."""
+    """The backend kind robot.toml's ``[hardware] protocol`` names; BackendError for a protocol no
+    backend speaks."""
     protocol = robot.sidecar.protocol
-    kind = "serial" if protocol == "ascii" else protocol
+    kind = backend_kind(protocol)
     if kind not in DEFAULT_BAUD:
         raise BackendError(f"{robot.sidecar.path}: [hardware] protocol = {protocol!r}: expected ascii, "
                            f"{', '.join(BUS_BACKENDS)}")

@@ -515,16 +515,18 @@ class Editor:
     def press(self, sensors, now_s: float | None = None) -> None:
         """A face or skin sensor pressed (the touch in progress; it completes after its idle gap).
         An alternative meaning on show is kept first (taught as a pick), as leaving provision would."""
-        sensors = [index_argument(s, "sensors", self.robot.n_sensors, "a sensor index") for s in sensors]
+        sensors = self._sensor_numbers(sensors)
         now_s = self._now(now_s)
         if self.teaching.showing_alternative:
             self.pedal_up()
         self.state.press(sensors, now_s)
 
     def release(self, now_s: float | None = None, sensors=None) -> None:
-        if sensors is not None:
-            sensors = [index_argument(s, "sensors", self.robot.n_sensors, "a sensor index") for s in sensors]
-        self.state.release(self._now(now_s), sensors)
+        self.state.release(self._now(now_s), None if sensors is None else self._sensor_numbers(sensors))
+
+    def _sensor_numbers(self, sensors) -> list[int]:
+        """``sensors`` as sensor indices, or a ValueError naming the first that is not one."""
+        return [index_argument(s, "sensors", self.robot.n_sensors, "a sensor index") for s in sensors]
 
     def complete_touch(self, now_s: float | None = None) -> np.ndarray | None:
         """Apply the touch in progress now (Enter)."""

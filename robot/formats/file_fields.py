@@ -42,15 +42,22 @@ def checked_text(value: Any, path: Path, where: str, what: str) -> str:
     return value
 
 
-def checked_number(value: Any, path: Path, where: str, what: str, low: float, high: float) -> float:
-    """A finite number in [low, high], or a MotionFileError naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
+def _number_within(value: Any, kinds: tuple[type, ...], low: float, high: float) -> float | None:
+    """``value`` as a finite float in [low, high] when it is one of ``kinds`` (a bool is not a
+    number), else None: an integer beyond the float range, NaN and a string included."""
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        return None
     try:
         number = float(value)
     except OverflowError:  # an integer beyond the float range
-        number = math.inf
-    if not (math.isfinite(number) and low <= number <= high):
+        return None
+    return number if math.isfinite(number) and low <= number <= high else None
+
+
+def checked_number(value: Any, path: Path, where: str, what: str, low: float, high: float) -> float:
+    """A finite number in [low, high], or a MotionFileError naming ``where``."""
+    number = _number_within(value, (int, float), low, high)  # what JSON and TOML give
+    if number is None:
         raise MotionFileError(path, where, f"expected {what}, found {shown(value)}")
     return number
 
@@ -59,13 +66,8 @@ def number_argument(value: Any, where: str, what: str, low: float = -math.inf, h
     """A number given to the editor (an argument, not a file's field): a finite float in [low, high],
     or a ValueError naming ``where`` and ``what`` was expected (an integer beyond the float range,
     NaN, a string included); the same wording as the file checks."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: expected {what}, found {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:  # an integer beyond the float range
-        number = math.inf
-    if not (math.isfinite(number) and low <= number <= high):
+    number = _number_within(value, (int, float, np.integer, np.floating), low, high)
+    if number is None:
         raise ValueError(f"{where}: expected {what}, found {shown(value)}")
     return number
 
