@@ -51,9 +51,11 @@ def forget_loaded() -> None:
     motions): each way is timed from the same start, and a pool forked from this process does
     not inherit what an earlier way loaded."""
     from sim import rollouts
+    from sim.environment import forget_compiled
 
-    for cached in (rollouts._robot, rollouts._model, rollouts._motion):
+    for cached in (rollouts._robot, rollouts._motion):
         cached.cache_clear()
+    forget_compiled()
 
 
 def timed(*extra: str, quick: bool = False) -> tuple[float, str]:

@@ -17,6 +17,9 @@ without the waits for a core on a shared machine); the ratio is the bare loop's 
 Batched rollouts (``sim.rollouts.run_rollouts``, not with ``--quick``): ``N_ROLLOUTS`` walks on
 rough terrain of different seeds on one thread and on ``THREADS`` threads, alternating, best of
 ``ROLLOUT_ROUNDS``; the figure is the speed-up of the threaded batch over the one-thread batch.
+Both reuse the environments' compiled models (``sim.environment.compiled_model`` keeps them for
+the process, as an experiment's later batches do), which a warm-up builds first: the figure is
+the threading of the rollouts themselves.
 Goals: ours >= 0.9 of the bare loop (issue 34), >= 20x real time (issue 5), rollouts on K threads
 >= 0.8 K times one thread (issue 17).
 
@@ -115,7 +118,7 @@ def main() -> None:
     if args.quick:
         return
     envs = [parse_environment(f"rough:{seed}") for seed in range(N_ROLLOUTS)]
-    run_rollouts(robot, walk, envs[:1], 0.1)  # warm up
+    run_rollouts(robot, walk, envs, 0.1)  # warm up: compiles each environment's model
     walls: dict[int, list[tuple[float, float]]] = {1: [], THREADS: []}
     for _ in range(ROLLOUT_ROUNDS):
         for threads in walls:

@@ -7,7 +7,9 @@ The slope is simulated by tilting gravity (uphill towards +x); the floor is draw
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import threading
+import weakref
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -105,6 +107,44 @@ def build_model(robot: RobotModel, env: Environment | None = None, fixed_base: b
         model.body_mass[1:] *= env.mass_scale
         model.body_inertia[1:] *= env.mass_scale
     return model
+
+
+COMPILED_PER_ROBOT = 32  # the builds ``compiled_model`` keeps per robot, the latest used
+
+
+@dataclass
+class _Build:
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    model: mujoco.MjModel | None = None
+
+
+_compiled: weakref.WeakKeyDictionary[RobotModel, dict[tuple[Environment, bool], _Build]] = weakref.WeakKeyDictionary()
+_compiled_lock = threading.Lock()
+
+
+def compiled_model(robot: RobotModel, env: Environment | None = None, fixed_base: bool = False) -> mujoco.MjModel:
+    """``build_model(robot, env, fixed_base)``, built once per process for as long as ``robot``
+    lives (its latest ``COMPILED_PER_ROBOT`` builds kept): batches of runs in the same
+    environments (the generations of an experiment, the tasks of a worker) compile each once.
+    The model is shared: simulate a copy (``Simulation(model=...)`` takes one).  Threads asking
+    for the same build wait for one; different builds go on at the same time."""
+    key = (env or Environment(), fixed_base)
+    with _compiled_lock:
+        builds = _compiled.setdefault(robot, {})
+        build = builds.pop(key, None) or _Build()
+        builds[key] = build  # the latest used last
+        while len(builds) > COMPILED_PER_ROBOT:
+            del builds[next(iter(builds))]
+    with build.lock:
+        if build.model is None:
+            build.model = build_model(robot, *key)
+        return build.model
+
+
+def forget_compiled() -> None:
+    """Drop every build ``compiled_model`` keeps."""
+    with _compiled_lock:
+        _compiled.clear()
 
 
 def _add_tiles(spec: mujoco.MjSpec, rng: np.random.Generator) -> None:

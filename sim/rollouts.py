@@ -15,7 +15,6 @@ picklable task for ``sim.runner.run_tasks``.
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -32,7 +31,7 @@ from robot.formats.motion_io import load_motion
 from robot.model import RobotModel, load_robot
 from robot.motion_graph_noise import with_noise
 from robot.policy import Policy, is_reactive
-from sim.environment import Environment, build_model
+from sim.environment import Environment, compiled_model
 from sim.run import CONTROL_PERIOD_S, RunResult, measure, run_policy, tick_targets
 from sim.simulation import Simulation
 
@@ -49,22 +48,9 @@ def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment],
         raise ValueError(f"run_rollouts: {type(policy).__name__} is a reactive policy (it acts on the sensed "
                          f"state each tick), and a batched rollout runs open loop in C; run it with "
                          f"sim.run.run_policy, or as sim.rollouts.rollout_task tasks through sim.runner.run_tasks")
-    models: dict[Environment, mujoco.MjModel] = {}
-    locks: dict[Environment, threading.Lock] = {}
-    lock = threading.Lock()
-
-    def model_for(env: Environment) -> mujoco.MjModel:
-        """One compiled model per environment (each rollout steps its own copy); different
-        environments are built at the same time on different threads."""
-        with lock:
-            env_lock = locks.setdefault(env, threading.Lock())
-        with env_lock:
-            if env not in models:
-                models[env] = build_model(robot, env)
-            return models[env]
 
     def one(env: Environment) -> RunResult:
-        return _rollout(Simulation(robot, env, model=model_for(env)), policy, duration_s, start, settle_s)
+        return _rollout(Simulation(robot, env, model=compiled_model(robot, env)), policy, duration_s, start, settle_s)
 
     if threads == 1:
         return [one(env) for env in envs]
@@ -153,17 +139,12 @@ def prepared(task: RolloutTask) -> tuple[Simulation, Any, str]:
     start = task.start or getattr(policy, "start", None) or "standing"
     if task.noise:
         policy = with_noise(policy, task.seed)
-    return Simulation(robot, task.env, seed=task.seed, model=_model(str(task.robot), task.env)), policy, start
+    return Simulation(robot, task.env, seed=task.seed, model=compiled_model(robot, task.env)), policy, start
 
 
 @lru_cache(maxsize=8)
 def _robot(spec: str) -> RobotModel:
     return load_robot(spec)
-
-
-@lru_cache(maxsize=32)
-def _model(spec: str, env: Environment) -> mujoco.MjModel:
-    return build_model(_robot(spec), env)
 
 
 @lru_cache(maxsize=32)

@@ -270,3 +270,42 @@ def test_rollouts_give_the_same_results_on_any_number_of_threads(vision4g):
     assert alone[1]["distance_m"] == pytest.approx(played.distance_m, abs=1e-9)
     assert alone[1]["roll_range_deg"] == pytest.approx(played.roll_range_deg, abs=0.5)
     assert alone[1]["fell"] == played.fell
+
+
+def test_each_build_is_compiled_once_per_robot_and_environment(vision4g, monkeypatch):
+    import threading
+
+    from sim import environment
+
+    environment.forget_compiled()
+    builds = []
+    real_build = environment.build_model
+
+    def counted(robot, env=None, fixed_base=False):
+        builds.append((env, fixed_base))
+        return real_build(robot, env, fixed_base)
+
+    monkeypatch.setattr(environment, "build_model", counted)
+    rough, flat = parse_environment("rough:2"), parse_environment("flat")
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(environment.compiled_model(vision4g, rough)))
+               for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(builds) == 1 and all(model is got[0] for model in got)  # four asked, one built
+    assert environment.compiled_model(vision4g, parse_environment("rough:2")) is got[0]
+    assert environment.compiled_model(vision4g, flat) is not got[0]
+    assert environment.compiled_model(vision4g, flat, fixed_base=True).nq == got[0].nq - 7
+    assert len(builds) == 3
+    # a simulation steps its own copy: the kept build is never changed by a run
+    sim = Simulation(vision4g, rough, model=got[0])
+    sim.model.opt.timestep = 0.001
+    assert got[0].opt.timestep != 0.001
+    # the oldest builds go past the limit
+    monkeypatch.setattr(environment, "COMPILED_PER_ROBOT", 2)
+    environment.compiled_model(vision4g, parse_environment("friction:0.5"))
+    environment.compiled_model(vision4g, rough)
+    assert len(builds) == 5  # rough:2 and flat went when friction:0.5 came: rough:2 is built again
+    environment.forget_compiled()
