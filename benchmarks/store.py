@@ -15,6 +15,7 @@ what any loader of these rows must do at least.  Measures (each against it):
 - the peak memory of a 100k import (JSON, and CSV) in a fresh process against a process that
   only imports the modules.
 Goals (issues 11, 34): start <= 2 s, switch <= 0.5 s, a 100k import <= 300 MB.
+BLAS runs on one thread, as ``main.py`` (the editor) sets it before numpy loads.
 
     .venv/bin/python benchmarks/store.py [--examples 100000] [--rows] [--quick]
 """
@@ -29,6 +30,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy, as main.py sets it for the editor
 
 import numpy as np
 
