@@ -34,6 +34,9 @@ class Command:
     stream: Callable[[tuple[str, ...]], bool] = field(default=lambda words: False)
     kind: str = ""  # what a stream reads ("position", "touch", "imu"): TD, TU and TG stop them
     listed: bool = True  # HP lists it while it runs (not the server's own H, HP, K, AUTH)
+    # now(context, words): the same reply as ``run``, at once and without waiting, for the words it
+    # can answer so (a reading of the latest state), else None; the server calls it as it reads
+    now: Callable[..., bytes | None] | None = None
 
 
 class CommandParser:
@@ -45,9 +48,9 @@ class CommandParser:
         self.commands: dict[str, Command] = {}
 
     def add(self, action: str, run, usage: str, shortcut: bool = False, stream=None, kind: str = "",
-            listed: bool = True) -> None:
+            listed: bool = True, now=None) -> None:
         self.commands[action.upper()] = Command(action.upper(), run, usage, shortcut,
-                                                stream or (lambda words: False), kind, listed)
+                                                stream or (lambda words: False), kind, listed, now)
 
 
 @dataclass(frozen=True)

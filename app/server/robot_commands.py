@@ -6,6 +6,7 @@ continuous readings (``<times>`` -1, or ``C``) are streams the server runs as pr
 from __future__ import annotations
 
 import asyncio
+import functools
 import re
 
 import mujoco
@@ -13,6 +14,7 @@ import numpy as np
 
 from app.server.link import printable, reply
 from app.server.parsing import CommandError, CommandParser, integer, number
+from app.server.position_replies import PositionReplies
 
 READ_SIMILAR_RAD = 1e-3  # D JR <joint> <times>: readings this close count as similar
 READ_GAP_S = 0.01
@@ -69,7 +71,7 @@ def _reads_continuously(words) -> bool:
     return len(words) >= 3 and words[2] == "-1"
 
 
-async def read(ctx, words):
+async def read(replies: PositionReplies, ctx, words):
     if words[:1] == ("JI",):
         return await raw_command(ctx, words)
     if words[:1] != ("JR",) or len(words) not in (2, 3):
@@ -78,16 +80,17 @@ async def read(ctx, words):
     joint = link.joint(words[1])
     times = integer(words, 2, "times") if len(words) == 3 else 1
     if times == -1:
-        return _position_stream(ctx, joint)
+        return _position_stream(ctx, joint, replies)
     if times < 1:
         raise CommandError(f"times: expected 1 or more, or -1 (continuous), found {times}")
-    return _position_reply(joint, await _similar_reading(link, times))
+    return replies(joint, await _similar_reading(link, times))
 
 
-def _position_reply(joint: int, posture: np.ndarray) -> bytes:
-    if joint == -1:
-        return reply("JR", -1, *(float(a) for a in posture))
-    return reply("JR", joint, float(posture[joint]))
+def read_now(replies: PositionReplies, ctx, words) -> bytes | None:
+    """``D JR <joint>`` (one reading) answered at once: ``read`` gives the same reply, later."""
+    if len(words) != 2 or words[0] != "JR":
+        return None
+    return replies(ctx.link.joint(words[1]), ctx.link.state().posture)
 
 
 async def _similar_reading(link, times: int) -> np.ndarray:
@@ -103,9 +106,9 @@ async def _similar_reading(link, times: int) -> np.ndarray:
     return posture
 
 
-async def _position_stream(ctx, joint: int):
+async def _position_stream(ctx, joint: int, replies: PositionReplies):
     while True:
-        yield _position_reply(joint, np.asarray(ctx.link.state().posture, float))
+        yield replies(joint, ctx.link.state().posture)
         await asyncio.sleep(ctx.server.config.stream_period_s)
 
 
@@ -287,8 +290,10 @@ def motor_parser() -> CommandParser:
     zmo.add("P", power, "P <joint> <0|1>: power joint off/on (-1 all)", shortcut=True)
     zmo.add("R", rotate, "R JR <joint> <angle_rad>: rotate a joint (-1 all)", shortcut=True)
     zmo.add("FR", force_rotate, "ZMO FR: the next R JR is sent even to where the joint goes already")
-    zmo.add("D", read, "D JR <joint> [<times>]: read a position (<times> similar readings; -1 continuous)",
-            shortcut=True, stream=_reads_continuously, kind="position")
+    replies = PositionReplies()
+    zmo.add("D", functools.partial(read, replies),
+            "D JR <joint> [<times>]: read a position (<times> similar readings; -1 continuous)",
+            shortcut=True, stream=_reads_continuously, kind="position", now=functools.partial(read_now, replies))
     zmo.add("TD", stop_positions, "TD: stop continuous position readings", shortcut=True)
     zmo.add("STOP", emergency_stop, "ZMO STOP [<reason>]: emergency stop (hold, commands refused until RESUME)")
     zmo.add("RESUME", resume, "ZMO RESUME: accept commands again after a stop (soft start)")

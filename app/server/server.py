@@ -8,8 +8,11 @@ then ``&<pid> END <why>;``.  Untagged lines answer the client's commands in orde
 every command running (its client waiting, or in the background); K kills one.
 
 Robustness: every client has its own reader, its own command runner and its own write queue of at
-most ``max_queued`` lines; a client that does not read its replies is disconnected when its queue
-is full, so it never holds up the others, the editor or the robot loop.  A line longer than
+most ``max_queued`` lines (app/server/connection.py); a client that does not read its replies is
+disconnected when its queue is full, so it never holds up the others, the editor or the robot loop.
+A command with a ``now`` form (``D JR <joint>``: a reading of the latest state) is answered by the
+reader as it reads it when the client's runner has nothing before it and the client is not paced:
+the same reply, without the hand-over to the runner (at most ``max_pending`` at once).  A line longer than
 ``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and dropped up to its ``;``.
 At most ``max_clients`` at once.  A connection becomes a client when it is admitted
 (app/server/admission.py): at its first byte, or with a token once its first command,
@@ -46,7 +49,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import hmac
 import itertools
 import sys
 import threading
@@ -56,13 +58,15 @@ from dataclasses import dataclass
 
 from app.core.editor import Editor
 from app.server.admission import READ_CHUNK, Admission
+from app.server.connection import Client
 from app.server.editor_commands import editor_parser
 from app.server.faults import FaultBudget
 from app.server.files import MotionFiles
 from app.server.link import EDITOR_TIME, EditorTime, RobotLink, error, reply
-from app.server.parsing import CommandError, CommandParser, Request, integer, parse_request
+from app.server.parsing import CommandError, CommandParser, Request, parse_request
 from app.server.play_commands import Playing, play_parser, superseding_parser
 from app.server.robot_commands import imu_parser, motor_parser, raw_parser, stop_now, touch_parser
+from app.server.server_commands import server_parser
 from app.server.sim_commands import sim_parser
 from robot.serial import ascii_protocol as ap
 from robot.serial.errors import MalformedReply
@@ -74,6 +78,8 @@ PACE_FROM_S = 0.005  # shorter holds are not paced
 PACE_MAX_S = 3.0
 WATCH_S = 0.005  # the watchdog's period while the robot moves: it fires within this of watchdog_s
 FAULT_MEMORY_S = 10.0  # a client whose last fault is older is not paced for its address's faults
+PARSED_BYTES = 64  # commands this short are remembered parsed (at most PARSED_MAX of them)
+PARSED_MAX = 1024
 
 
 @dataclass(frozen=True)
@@ -111,67 +117,6 @@ class Context:
     server: AsciiServer
     client: Client
     link: RobotLink
-
-
-class Client:
-    def __init__(self, server: AsciiServer, number: int, writer: asyncio.StreamWriter, address: str):
-        self.server = server
-        self.name = f"c{number}"
-        self.writer = writer
-        self.address = address  # the peer's host: faults are counted by it
-        self.faults = 0  # work it made the server do for nothing (FaultBudget)
-        self.answered = False  # it got one reply that is not an error
-        self.held_back = False  # its next command waits for its address's faults to be paid
-        self.fault_s = float("-inf")  # when it made its last fault
-        self.connected_s = time.monotonic()
-        self.paced_until = 0.0  # its next command waits until then (it held the editor's thread long)
-        self.force_rotate = False
-        self.closed = False
-        self.finishing = False  # its last line is queued: nothing more is sent or read
-        self.close_reason = ""
-        self.lines: asyncio.Queue[bytes | None] = asyncio.Queue(server.config.max_queued)
-        # ("run", message) or ("say", reply line); None: the client sent its last byte
-        self.pending: asyncio.Queue[tuple[str, bytes] | None] = asyncio.Queue(server.config.max_pending)
-        self.tasks: list[asyncio.Task] = []
-
-    def send(self, line: bytes) -> None:
-        if self.closed or self.finishing:
-            return
-        if not self.answered and line[:2] != b"E ":
-            self.answered = True
-        try:
-            self.lines.put_nowait(line)
-        except asyncio.QueueFull:
-            self.close(f"it did not read its replies ({self.lines.maxsize} waiting)")
-
-    def finish(self, line: bytes, reason: str) -> None:
-        """Send ``line`` (and what is queued before it), then disconnect."""
-        self.send(line)
-        self.finishing = True
-        with contextlib.suppress(asyncio.QueueFull):
-            self.lines.put_nowait(None)
-        self.close_reason = reason
-
-    async def write_loop(self) -> None:
-        try:
-            while (line := await self.lines.get()) is not None:
-                self.writer.write(line + b"\n")
-                await self.writer.drain()
-        except ConnectionError:
-            pass
-        self.close(self.close_reason or "the connection broke")
-
-    def close(self, reason: str = "") -> None:
-        """Disconnect now: its processes and its command in progress are cancelled (moves hold)."""
-        if self.closed:
-            return
-        self.closed = True
-        self.close_reason = reason
-        self.server.client_gone(self)
-        for task in self.tasks:
-            if task is not asyncio.current_task():
-                task.cancel()
-        self.writer.transport.abort()
 
 
 class AsciiServer:
@@ -215,6 +160,19 @@ class AsciiServer:
         self.parsers.insert(len(self.parsers) if priority is None else priority, parser)
         self._by_name = {f"Z{p.name}": p for p in self.parsers}
         self.help_replies.clear()
+        self._parsed: dict[bytes, Request] = {}
+
+    def _parse(self, message: bytes) -> Request:
+        """``parse_request`` (CommandError or MalformedReply alike), remembered for short messages:
+        a client polling sends the same bytes again and again."""
+        request = self._parsed.get(message)
+        if request is None:
+            request = parse_request(message, self.parsers, self._by_name)
+            if len(message) <= PARSED_BYTES:
+                if len(self._parsed) >= PARSED_MAX:
+                    self._parsed.clear()
+                self._parsed[message] = request
+        return request
 
     # -- running -------------------------------------------------------------------------------
 
@@ -402,13 +360,20 @@ class AsciiServer:
         while data and not (client.closed or client.finishing):
             overflows = messages.overflows
             received = [self._urgent(client, message) for message in messages.feed(data)]
+            answered = 0
             for item in received:
-                await client.pending.put(item)
+                if client.closed:
+                    break  # its runner is cancelled: nothing more of it is run or answered
+                if (item := self._now(client, item)) is not None:
+                    await client.pending.put(item)
+                elif (answered := answered + 1) % self.config.max_pending == 0:
+                    await asyncio.sleep(0)  # no more at once than its runner takes: the others' turn
             if messages.overflows > overflows:
                 self.fault(client)
                 await client.pending.put(("say", error(f"line too long (more than {self.config.max_line_bytes} "
                                                        "bytes without ;), dropped")))
-            await self._paid(client)  # a line too long never reaches the runner: its reads wait here
+            if time.monotonic() - client.fault_s < FAULT_MEMORY_S:
+                await self._paid(client)  # a line too long never reaches the runner: its reads wait here
             data = await reader.read(READ_CHUNK)
 
     def _urgent(self, client: Client, message: bytes) -> tuple[str, bytes]:
@@ -416,32 +381,67 @@ class AsciiServer:
         read (its reply waits for its turn); anything else is run in turn."""
         if b"STOP" in message.upper():
             try:
-                request = parse_request(message, self.parsers, self._by_name)
+                request = self._parse(message)
             except (CommandError, MalformedReply):
                 return ("run", message)
             if request.command.run is self._stop_command and not request.background:
                 return ("say", stop_now(self.link, request.words))
         return ("run", message)
 
+    def _now(self, client: Client, item: tuple[str, bytes]) -> tuple[str, bytes | Request] | None:
+        """Answer ``item`` here, as it is read, when the client's runner has nothing before it and
+        it is a reply to say or a command with a ``now`` form (a reading that neither waits nor
+        changes anything), unpaced: the reply the runner would send, without handing it over
+        (None).  Otherwise what the runner gets (with its Request, when it was parsed here)."""
+        what, message = item
+        if client.busy or client.finishing or not client.pending.empty():
+            return item
+        if what == "say":
+            client.send(message)
+            return None
+        now = time.monotonic()
+        if now < client.paced_until or now - client.fault_s < FAULT_MEMORY_S:
+            return item
+        try:
+            request = self._parse(message)
+        except (CommandError, MalformedReply):
+            return item  # the runner tells it, and counts the fault
+        at_once = request.command.now
+        if at_once is None or request.background or request.streams:
+            return ("run", request)
+        try:
+            answer = at_once(Context(self, client, self.link), request.words)
+        except Exception:  # the runner runs the command again and tells its error
+            answer = None
+        if answer is None:
+            return ("run", request)
+        if request.command.listed:
+            next(self._pids)  # the runner's would have taken a pid: the next process's is the same
+        client.send(answer)
+        return None
+
     async def _run_commands(self, client: Client) -> None:
         """The client's commands, one after the other (replies in order)."""
         while (item := await client.pending.get()) is not None:
             what, data = item
-            if what == "say":
-                client.send(data)
-                continue
-            await self._paid(client)
+            client.busy = True
             try:
+                if what == "say":
+                    client.send(data)
+                    continue
+                await self._paid(client)
                 await self._handle(client, data)
             except asyncio.CancelledError:
                 if client.closed or self._stopped.is_set():
                     raise
                 asyncio.current_task().uncancel()  # K killed the command in progress, not the client
                 client.send(error("killed"))
+            finally:
+                client.busy = False
 
-    async def _handle(self, client: Client, message: bytes) -> None:
+    async def _handle(self, client: Client, message: bytes | Request) -> None:
         try:
-            request = parse_request(message, self.parsers, self._by_name)
+            request = message if isinstance(message, Request) else self._parse(message)
         except (CommandError, MalformedReply) as exc:
             self.fault(client)
             client.send(error(exc))
@@ -568,57 +568,6 @@ class AsciiServer:
         if logged:
             more = f" ({skipped} more from {client.address} not logged)" if skipped else ""
             self.log(f"{client.name} disconnected: {client.close_reason}{more}")
-
-
-# -- the server's own commands: H, HP, K, AUTH -------------------------------------------------------
-
-def server_parser(server: AsciiServer) -> CommandParser:
-    zsrv = CommandParser("SRV", "the server")
-
-    async def help_text(ctx, words):
-        key = words[0].upper() if words else ""
-        if key not in server.help_replies:  # only parsers' names get here: a wrong one raises
-            server.help_replies[key] = help_reply(words)
-        return server.help_replies[key]
-
-    def help_reply(words):
-        chosen = [p for p in server.parsers if not words or f"Z{p.name}" == words[0].upper()]
-        if not chosen:
-            raise CommandError(f"H: no parser {words[0][:20]!r}; expected one of "
-                               f"{', '.join('Z' + p.name for p in server.parsers)}")
-        entries = [f"Z{p.name} ({p.title}): " + " | ".join(c.usage for c in p.commands.values() if c.usage)
-                   for p in chosen]
-        return reply("H", " || ".join(entries))
-
-    async def processes(ctx, words):
-        listing = ", ".join(f"{p.pid} {p.client.name} {p.text}" for p in server.processes.values())
-        return reply("HP", listing) if listing else reply("HP")
-
-    async def kill(ctx, words):
-        if not words:
-            raise CommandError("expected K <pid> (HP lists them)")
-        pid = integer(words, 0, "K <pid> (HP lists them)")
-        if not server.kill(pid):
-            raise CommandError(f"no process {pid} (HP lists them)")
-        return reply("OK")
-
-    async def authenticate(ctx, words):
-        token = server.config.token
-        if token is None:
-            return reply("OK")
-        if len(words) == 1 and hmac.compare_digest(words[0].encode(), token.encode()):
-            return reply("OK")  # again: a client is admitted by its first (app/server/admission.py)
-        server.fault(ctx.client)
-        ctx.client.finish(error("wrong token"), "wrong token")
-        return None
-
-    zsrv.add("H", help_text, "H [Z<parser>]: this summary", shortcut=True, listed=False)
-    zsrv.add("HP", processes, "HP: the running commands and processes (<pid> <client> <command>, ...)",
-             shortcut=True, listed=False)
-    zsrv.add("K", kill, "K <pid>: kill a command or process", shortcut=True, listed=False)
-    zsrv.add("AUTH", authenticate, "ZSRV AUTH <token>: the first command when the server has a token",
-             listed=False)
-    return zsrv
 
 
 def _address(writer: asyncio.StreamWriter) -> str:
