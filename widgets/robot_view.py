@@ -94,6 +94,16 @@ class FrameDrawer:
         self._model = copy.copy(robot.mj_model)
         self._renderer: RobotRenderer | None = None
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="robot-view")
+        self._pool.submit(self._warm_up)
+
+    def _warm_up(self) -> None:
+        """Make the renderer and its GL drawing at once, while the window is still being built: the
+        first frame asked for then waits only for its own drawing (making the GL context leaves the
+        GIL to the GUI thread meanwhile; a frame of each kind makes the contexts of both kinds)."""
+        renderer = RobotRenderer(self._robot, 16, 16, mj_model=self._model)
+        for fast in (False, True):
+            renderer.render(self._model.qpos0, fast=fast)
+        self._renderer = renderer
 
     def submit(self, request: FrameRequest) -> Future:
         """Draw ``request`` after the frames asked for before it; the future's result is a Frame."""
@@ -101,7 +111,7 @@ class FrameDrawer:
 
     def _draw(self, request: FrameRequest) -> Frame:
         start = time.perf_counter()
-        if self._renderer is None:
+        if self._renderer is None:  # its warm-up failed: the frame tells why
             self._renderer = RobotRenderer(self._robot, request.width_px, request.height_px, mj_model=self._model)
         renderer = self._renderer
         renderer.resize(request.width_px, request.height_px)

@@ -13,14 +13,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, Qt, Signal
 
 from app.core.editor import SaveCopy
 from app.gui.worker_job import WorkerJob
-from app.server.files import MotionFiles
 from robot.formats.atomic import write_atomic
 from robot.motion import KeyframeMotion
+
+if TYPE_CHECKING:
+    from app.server.files import MotionFiles
 
 
 class FileJob(WorkerJob):

@@ -22,7 +22,9 @@ Signals: ``message(str)`` for the status bar; ``recent_changed()`` when the rece
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, QSettings, Qt, QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
@@ -38,8 +40,10 @@ from app.gui.file_worker import (
     write_autosave,
     write_copy,
 )
-from app.server.files import MAX_OPEN_BYTES, MotionFiles
 from robot.recording import is_bundled
+
+if TYPE_CHECKING:
+    from app.server.files import MotionFiles
 
 AUTOSAVE_MS = 60_000
 MAX_RECENT = 10
@@ -64,7 +68,7 @@ class DocumentFiles(QObject):
 
     def __init__(self, window: QWidget, editor: Editor, settings: QSettings, data_dir: Path,
                  ask: Callable[[str, str], QMessageBox.StandardButton] | None = None,
-                 max_open_bytes: int = MAX_OPEN_BYTES):
+                 max_open_bytes: int | None = None):
         super().__init__(window)
         self.window = window
         self.editor = editor
@@ -74,7 +78,8 @@ class DocumentFiles(QObject):
         self.ask = ask or self._ask
         self.worker = FileWorker(self)
         self.worker.drained.connect(self._on_drained)
-        self.motion_files = MotionFiles(max_open_bytes)
+        self._max_open_bytes = max_open_bytes  # None: app.server.files.MAX_OPEN_BYTES
+        self._motion_files: MotionFiles | None = None
         self._close_when_written = False
         self._recent = self._stored_recent()  # checked for files that are gone on the worker
         checked = list(self._recent)
@@ -84,6 +89,17 @@ class DocumentFiles(QObject):
         self._timer.setInterval(AUTOSAVE_MS)
         self._timer.timeout.connect(self.autosave)
         self._timer.start()
+
+    @property
+    def motion_files(self) -> MotionFiles:
+        """The reader and writer of motion files, made at the first file work (on the GUI thread:
+        the jobs are given it made), so the window opens without importing it."""
+        if self._motion_files is None:
+            from app.server.files import MAX_OPEN_BYTES, MotionFiles
+
+            limit = MAX_OPEN_BYTES if self._max_open_bytes is None else self._max_open_bytes
+            self._motion_files = MotionFiles(limit)
+        return self._motion_files
 
     def _run(self, job: FileJob, work: Callable[[], object], done: Callable[[FileJob], None]) -> FileJob:
         self.worker.submit(job, work)
@@ -177,7 +193,7 @@ class DocumentFiles(QObject):
         path = Path(path)
         before = self.state.revision
         self.message.emit(f"Opening {path.name}…")
-        return self._run(FileJob("open", path), lambda: read_motion(self.motion_files, path, self.state.robot),
+        return self._run(FileJob("open", path), partial(read_motion, self.motion_files, path, self.state.robot),
                          lambda job: self._on_read(job, before))
 
     def _on_read(self, job: FileJob, before: tuple[int, int]) -> None:
@@ -227,7 +243,7 @@ class DocumentFiles(QObject):
         copy = self.editor.save_copy(path)
         autosaved = self.autosave_path()
         self.message.emit(f"Saving {copy.target.name}…")
-        return self._run(FileJob("save", copy.target), lambda: write_copy(self.motion_files, copy),
+        return self._run(FileJob("save", copy.target), partial(write_copy, self.motion_files, copy),
                          lambda job: self._on_written(job, copy, autosaved))
 
     def _on_written(self, job: FileJob, copy: SaveCopy, autosaved: Path) -> None:
@@ -248,7 +264,8 @@ class DocumentFiles(QObject):
 
     def export_to(self, path: Path) -> FileJob:
         copy, robot = self.editor.save_copy(path), self.state.robot
-        return self._run(FileJob("export", path), lambda: write_copy(self.motion_files, copy, robot), self._on_exported)
+        return self._run(FileJob("export", path), partial(write_copy, self.motion_files, copy, robot),
+                         self._on_exported)
 
     def _on_exported(self, job: FileJob) -> None:
         if not self._failed(job, "export"):
@@ -293,7 +310,7 @@ class DocumentFiles(QObject):
             return None
         copy = self.editor.save_copy(self.autosave_path())
         origin = self.state.path  # where the work belongs, for the recovery
-        return self._run(FileJob("autosave", copy.target), lambda: write_autosave(self.motion_files, copy, origin),
+        return self._run(FileJob("autosave", copy.target), partial(write_autosave, self.motion_files, copy, origin),
                          self._on_autosaved)
 
     def _on_autosaved(self, job: FileJob) -> None:
@@ -332,7 +349,7 @@ class DocumentFiles(QObject):
         """Read the autosave ``path`` on the worker and restore it as unsaved work of its file; the
         job returned is done once the autosave is removed (only after the work is in the window)."""
         recovered = FileJob("recover", path)
-        self._run(FileJob("read the autosave", path), lambda: read_autosave(self.motion_files, path, self.state.robot),
+        self._run(FileJob("read the autosave", path), partial(read_autosave, self.motion_files, path, self.state.robot),
                   lambda job: self._on_recovered(job, recovered))
         return recovered
 
@@ -374,4 +391,5 @@ class DocumentFiles(QObject):
         """The window closes: finish the queued jobs (removing files), end the worker and reader."""
         self._timer.stop()
         self.worker.close()
-        self.motion_files.close()
+        if self._motion_files is not None:
+            self._motion_files.close()

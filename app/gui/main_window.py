@@ -89,10 +89,9 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(centre)
 
         self.joint_panel = JointPanel(state, editor)
-        self.cpg_panel = CpgPanel(state, editor)  # a CPG document's oscillators instead of joint angles
+        self.cpg_panel: CpgPanel | None = None  # a CPG document's oscillators: made for the first one
         self.joint_stack = QStackedWidget()
         self.joint_stack.addWidget(self.joint_panel)
-        self.joint_stack.addWidget(self.cpg_panel)
         self._dock("Joints", self.joint_stack, Qt.DockWidgetArea.RightDockWidgetArea)
         timeline_box = QWidget()
         timeline_column = QVBoxLayout(timeline_box)
@@ -225,6 +224,9 @@ class MainWindow(QMainWindow):
         """A document with keyframes: the joint sliders and the keyframe actions; one without (a
         CPG): its oscillators in the joint dock."""
         keyframes = self.state.document.has_keyframes
+        if not keyframes and self.cpg_panel is None:
+            self.cpg_panel = CpgPanel(self.state, self.editor)
+            self.joint_stack.addWidget(self.cpg_panel)
         self.joint_stack.setCurrentWidget(self.joint_panel if keyframes else self.cpg_panel)
         for key in KEYFRAME_ACTIONS:
             self.actions[key].setEnabled(keyframes)

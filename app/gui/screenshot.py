@@ -8,12 +8,32 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robot.errors import InputError
+
+if TYPE_CHECKING:
+    from PySide6.QtGui import QImage
 
 
 def take_screenshot(args: argparse.Namespace) -> int:
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from app.gui.launch import collector_paused
+
+    with collector_paused():  # from before Qt and MuJoCo are imported
+        image = _window_image(args)
+    out = Path(args.output)
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True)
+    if not image.save(str(out), "PNG"):
+        print(f"error: {out}: could not write the PNG", file=sys.stderr)
+        return 1
+    print(f"wrote {out} ({image.width()}x{image.height()})")
+    return 0
+
+
+def _window_image(args: argparse.Namespace) -> QImage:
+    """The editor window of ``args`` drawn with its touches on show."""
     from PySide6.QtCore import QSettings
 
     from app.gui.launch import make_app
@@ -53,11 +73,4 @@ def take_screenshot(args: argparse.Namespace) -> int:
         editor.history.set_clean()
         editor.state.discard_touch()
         window.close()
-    out = Path(args.output)
-    if out.parent and not out.parent.exists():
-        out.parent.mkdir(parents=True)
-    if not image.save(str(out), "PNG"):
-        print(f"error: {out}: could not write the PNG", file=sys.stderr)
-        return 1
-    print(f"wrote {out} ({image.width()}x{image.height()})")
-    return 0
+    return image

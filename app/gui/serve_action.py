@@ -4,11 +4,15 @@ waits in ``Editor.calls`` until the window's tick runs it on the GUI thread."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QLabel, QMainWindow, QMenu
 
 from app.core.editor import Editor
-from app.server.server import AsciiServer, ServerConfig
+
+if TYPE_CHECKING:
+    from app.server.server import AsciiServer
 
 DEFAULT_PORT = 7650
 
@@ -39,6 +43,8 @@ class ServeAction:
     def start(self) -> None:
         if self.server is not None:
             return
+        from app.server.server import AsciiServer, ServerConfig  # the window opens without it
+
         for port in (self.port, 0):  # the usual port, or any free one when it is taken
             server = AsciiServer(self.editor, ServerConfig(port=port), tick_editor=False)
             try:
