@@ -13,6 +13,11 @@ then shares: the same work without the pool's start-up.  Each way starts from th
 process: the command's modules imported (by an untimed small run first), nothing loaded (a pool
 forked from this process inherits what it holds).  Goal (issue 34): >= 1.8x with 2 workers.
 
+The machine's own ceiling is measured beside it (not with ``--quick``): the same bare ``mj_step``
+loop of the robot on the rough tiles, two of them in two processes at once against the two one after
+the other in one process.  No 2-worker run of physics can beat that speed-up on this machine: two
+cores that slow each other down (shared caches and memory, a host's hyper-threads) show there.
+
     .venv/bin/python benchmarks/robust_scaling.py [--rows] [--quick]
 """
 
@@ -70,6 +75,46 @@ def timed(*extra: str, quick: bool = False) -> tuple[float, str]:
     return wall, out.getvalue()
 
 
+CEILING_STEPS = 6000  # about 0.4-0.5 s of bare physics per loop on this machine
+
+
+def bare_physics(steps: int = CEILING_STEPS) -> float:
+    """Wall time of ``steps`` bare ``mj_step`` calls of vision4g on the rough tiles (in this process)."""
+    import mujoco
+
+    from robot.model import load_robot
+    from sim.environment import build_model, parse_environment
+
+    model = build_model(load_robot("vision4g"), parse_environment("rough"))
+    data = mujoco.MjData(model)
+    start = time.perf_counter()
+    mujoco.mj_step(model, data, steps)
+    return time.perf_counter() - start
+
+
+def ceiling(rounds: int = 3) -> tuple[float, float]:
+    """(two loops in two processes at once, the two one after the other in one process): the best
+    wall times of ``rounds`` alternating rounds, each in fresh processes."""
+    import concurrent.futures
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    both, serial = [], []
+    for _ in range(rounds):
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as one:
+            one.submit(bare_physics, 10).result()  # started and imported before the clock
+            start = time.perf_counter()
+            one.submit(bare_physics).result(), one.submit(bare_physics).result()
+            serial.append(time.perf_counter() - start)
+        with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as two:
+            list(two.map(bare_physics, [10, 10]))
+            list(two.map(time.sleep, [0.2, 0.2]))  # both started
+            start = time.perf_counter()
+            list(two.map(bare_physics, [CEILING_STEPS] * 2))
+            both.append(time.perf_counter() - start)
+    return min(both), min(serial)
+
+
 def run() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
@@ -94,6 +139,7 @@ def run() -> None:
                           dashboard_address=None) as cluster:
             on_cluster, lines = timed("--scheduler", cluster.scheduler_address)
         assert lines == expected, "the cluster gave other results"
+        parallel, serial = ceiling()
     print(f"robust experiment, {len(expected.splitlines())} environments x 2 runs x 2 players + 4 graph runs "
           f"(load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end):")
     size = "small" if quick else "medium"
@@ -105,6 +151,9 @@ def run() -> None:
     if on_cluster is not None:
         emit(Row(f"robust experiment ({size}), 2-worker LocalCluster vs 1", on_cluster, alone, "s", baseline,
                  alone / on_cluster, "-", "speed-up"), args.rows)
+        emit(Row("machine: two bare mj_step loops in 2 processes vs one after the other", parallel, serial, "s",
+                 "the two loops in one process", serial / parallel, "- (the ceiling of the rows above)",
+                 "speed-up"), args.rows)
 
 
 if __name__ == "__main__":
