@@ -38,6 +38,7 @@ import numpy as np
 from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.context_split import Split, find_split
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of, spreads_of
+from interpret.on_thread import OnThread
 from interpret.push_prior import PushPrior
 from interpret.spilled_faces import SpillEvidence, light_faces, share_meant
 
@@ -50,6 +51,7 @@ MIRROR_WEIGHT = 0.3
 MAX_RATIO = 3.0  # a change is scaled by at most this (at least its inverse), and the intensity closeness caps at it
 LOG_MAX_RATIO = float(np.log(MAX_RATIO))
 LIGHT = 0.1
+BESIDE_ROWS = 20_000  # a batch this large (a load) sums its ridge moments on a thread beside the set numbering
 SYMMETRY_ALL = 256  # the first taught examples are each compared with the other side's mirror image,
 SYMMETRY_PER_DOUBLING = 32  # then this many of each doubling of the examples after them
 SYMMETRY_TRUST = 0.3  # mean cosine from which mirror images are trusted fully
@@ -154,23 +156,41 @@ class LocalMeaning:
         touches, pressed = firm_pressed(touches, pressed)
         first = self._count
         before = (ContextMoments(first, self._store._sum.copy(), self._store._sum_sq.copy()), self._mirrored)
-        self._append(touches, contexts, deltas, pressed)
+        masks = self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed) if len(touches) else None
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
-        gram, cross = ridge_moments(self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows],
-                                     pressed)
+        moments = (self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows], pressed)
+        beside = OnThread(ridge_moments, *moments) if len(touches) >= BESIDE_ROWS else None  # a load
+        if masks is not None:
+            self._number_sets(masks)
+        if beside is None:
+            self._add_moments(*ridge_moments(*moments))
+        self._seen[pressed.sensors] = True
+        try:
+            self._compare_taught(first, contexts, before)
+        finally:
+            if beside is not None:
+                self._add_moments(*beside.result())
+
+    add_many = teach_many
+
+    def _add_moments(self, gram: np.ndarray, cross: np.ndarray) -> None:
         self._gram += gram
         self._cross += cross
         self._ridge = None
-        self._seen[pressed.sensors] = True
+
+    def _compare_taught(self, first: int, contexts: np.ndarray, before: tuple[ContextMoments, ContextMoments]) -> None:
+        """Compare the examples just taught from row ``first`` (of ``contexts``) with what was taught
+        before them, as when taught one by one (``before``: the context moments then)."""
+        rows = slice(first, self._count)
         checked = symmetry_checked(first, self._count)
         if self._push is not None:
             for row in checked.tolist():
                 self._push.compare(self._store._touches[row], self._store._contexts[row, : self.n_joints],
                                    self._store._deltas[row])
-        if len(touches) == 0:
+        if first == self._count:
             return
         sets = self._set_of[rows]
-        has_mirror = np.zeros(len(touches))
+        has_mirror = np.zeros(len(contexts))
         if self._mirror is not None:
             has_mirror = (self._mirror_set[sets] != sets).astype(float)  # a set that is its own mirror: none
             count, total, squares = self._mirrored
@@ -192,13 +212,9 @@ class LocalMeaning:
             if self._neighbours is not None:
                 self._check_spill(row, spread, by_set)
 
-    add_many = teach_many
-
-    def _append(self, touches, contexts, deltas, pressed: Pressed) -> None:
-        count = touches.shape[0]
-        if count == 0:
-            return
-        masks = self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed)
+    def _number_sets(self, masks: np.ndarray) -> None:
+        """Number the pressed-sensor sets of the examples just added to the store (their bit ``masks``)."""
+        count = len(masks)
         self._scale = None
         self._set_of = _fitted(self._set_of, self._count + count)
         rows = slice(self._count, self._count + count)

@@ -220,3 +220,37 @@ def test_the_entries_of_bit_masks_are_those_of_their_unpacked_bits_in_the_same_o
         rows, sensors = _mask_entries(keys)
         expected_rows, expected_sensors = np.nonzero(bits)
         assert np.array_equal(rows, expected_rows) and np.array_equal(sensors, expected_sensors)
+
+
+def test_a_load_summing_its_ridge_moments_beside_the_set_numbering_learns_the_same_bits(neony, monkeypatch):
+    import threading
+
+    from interpret import local_meaning
+
+    options = robot_options(neony)
+    n, m = neony.n_sensors, neony.n_joints
+    rng = np.random.default_rng(5)
+    count = local_meaning.BESIDE_ROWS + 500
+    touches, contexts, deltas = _examples(rng, count, n, m + 2, m, np.arange(n))
+    threads = []
+    real = local_meaning.ridge_moments
+
+    def seen(*args):
+        threads.append(threading.current_thread() is threading.main_thread())
+        return real(*args)
+
+    monkeypatch.setattr(local_meaning, "ridge_moments", seen)
+    beside = make("default", n, m, **options)
+    beside.teach_many(touches, contexts, deltas)
+    monkeypatch.setattr(local_meaning, "BESIDE_ROWS", count + 1)
+    alone = make("default", n, m, **options)
+    alone.teach_many(touches, contexts, deltas)
+    assert threads == [False, True]  # the load's moments on a thread of their own, then on the caller's
+    assert np.array_equal(beside._gram, alone._gram) and np.array_equal(beside._cross, alone._cross)
+    for touch, context in _queries(np.random.default_rng(2), n, contexts, 20):
+        assert np.array_equal(beside.interpret(touch, context), alone.interpret(touch, context))
+    # a failure on that thread reaches the caller
+    monkeypatch.setattr(local_meaning, "BESIDE_ROWS", 1)
+    monkeypatch.setattr(local_meaning, "ridge_moments", lambda *args: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        make("default", n, m, **options).teach_many(touches[:10], contexts[:10], deltas[:10])
