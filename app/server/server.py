@@ -12,8 +12,9 @@ most ``max_queued`` lines (app/server/connection.py); a client that does not rea
 disconnected when its queue is full, so it never holds up the others, the editor or the robot loop.
 A command with a ``now`` form (``D JR <joint>``: a reading of the latest state) is answered by the
 reader as it reads it when the client's runner has nothing before it and the client is not paced:
-the same reply, without the hand-over to the runner (at most ``max_pending`` at once).  A line longer than
-``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and dropped up to its ``;``.
+the same reply, without the hand-over to the runner (at most ``max_pending`` before the others'
+turn).  A line longer than ``max_line_bytes`` without ``;`` is answered ``E line too long ...;`` and
+dropped up to its ``;``.
 At most ``max_clients`` at once.  A connection becomes a client when it is admitted
 (app/server/admission.py): at its first byte, or with a token once its first command,
 ``ZSRV AUTH <token>;``, came within ``auth_timeout_s`` of connecting; those waiting share a pool of
