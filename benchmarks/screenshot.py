@@ -4,7 +4,9 @@ of its own: a Qt window of the same size, the robot's MJCF compiled, one multisa
 of the robot view's size, painted into the window, grabbed and written as PNG.
 
 Prints min and median wall time of each over ``--runs`` runs, taken in turns, and the ratio of the
-medians (issue 34: at most 1.3).
+medians (issue 34: at most 1.3).  Both run as on a user's machine after the first start: one untimed
+run each first, with Python's bytecode cache written (this sandbox sets PYTHONDONTWRITEBYTECODE,
+which would compile the project's modules from source in every timed run).
 
     .venv/bin/python benchmarks/screenshot.py [--runs 3] [--rows]
 """
@@ -58,6 +60,7 @@ window.grab().toImage().save(sys.argv[2], "PNG")
 
 def run_once(command: list[str]) -> float:
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     start = time.perf_counter()
     subprocess.run(command, cwd=ROOT, env=env, check=True, capture_output=True)
     return time.perf_counter() - start
@@ -78,10 +81,13 @@ def main() -> None:
     ours, bare = [], []
     with tempfile.TemporaryDirectory() as folder:
         out = str(Path(folder) / "shot.png")
+        ours_command = [sys.executable, *[a.format(out=out) for a in OURS]]
+        bare_command = [sys.executable, "-c", BASELINE, str(ROOT / "resources/robots/vision4g/robot.xml"), out,
+                        *map(str, VIEW_SIZE)]
+        run_once(ours_command), run_once(bare_command)  # untimed: the bytecode cache written, the files read once
         for _ in range(runs):  # in turns: the machine's load falls on both alike
-            ours.append(run_once([sys.executable, *[a.format(out=out) for a in OURS]]))
-            bare.append(run_once([sys.executable, "-c", BASELINE, str(ROOT / "resources/robots/vision4g/robot.xml"),
-                                  out, *map(str, VIEW_SIZE)]))
+            ours.append(run_once(ours_command))
+            bare.append(run_once(bare_command))
     load = os.getloadavg()[0]
     print(f"screenshot, whole process ({runs} runs each, load average {load:.1f}):")
     print(f"  main.py screenshot               min {min(ours):5.2f} s  median {statistics.median(ours):5.2f} s")
