@@ -112,6 +112,8 @@ class ModelOnlyBackend:
         self._start_s = clock()
         self._duration_s = 0.0
         self._powered = np.ones(robot.n_joints, dtype=bool)
+        self._untouched = _read_only(np.zeros(robot.n_sensors))  # no skin, no IMU: the same zeros each time
+        self._level = _read_only(np.zeros(2))
         self.connected = False
 
     def connect(self) -> None:
@@ -121,9 +123,9 @@ class ModelOnlyBackend:
         self.connected = False
 
     def _posture(self, now: float) -> np.ndarray:
-        if self._duration_s <= 0:
+        if self._duration_s <= 0 or now - self._start_s >= self._duration_s:  # arrived
             return self._to.copy()
-        s = min(1.0, max(0.0, (now - self._start_s) / self._duration_s))
+        s = max(0.0, (now - self._start_s) / self._duration_s)
         return self._from + s * (self._to - self._from)
 
     def command(self, posture: np.ndarray, duration_s: float) -> None:
@@ -149,4 +151,10 @@ class ModelOnlyBackend:
         with self._lock:
             posture = self._posture(now)
             powered = self._powered.copy()
-        return RobotState(now, posture, powered, np.zeros(self.robot.n_sensors), np.zeros(2), target=posture)
+        return RobotState(now, posture, powered, self._untouched, self._level, target=posture)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, which nothing may change from now on (a state shares it with the next)."""
+    array.flags.writeable = False
+    return array

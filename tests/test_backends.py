@@ -257,3 +257,23 @@ def test_the_simulated_robot_says_once_when_it_falls_and_again_after_it_was_up(v
     assert not backend.fallen
     backend.run_for(0.2)
     assert backend.problems == 1
+
+
+def test_the_model_only_state_arrives_exactly_at_the_command_and_its_shared_arrays_cannot_change(vision4g):
+    backend, advance = make_model_only(vision4g)
+    target = vision4g.clamp(vision4g.default_posture + 0.3)
+    backend.command(target, 0.5)
+    advance(0.25)
+    halfway = backend.latest_state()
+    assert np.allclose(halfway.posture, (vision4g.default_posture + target) / 2)
+    advance(0.25)
+    arrived = backend.latest_state()
+    assert np.array_equal(arrived.posture, target)  # the command itself, not a sum that rounds near it
+    arrived.posture[0] += 1.0  # each state's own posture, which its reader may change
+    assert np.array_equal(backend.latest_state().posture, target)
+    later = backend.latest_state()
+    assert later.touch is arrived.touch and not later.touch.any()  # no skin: one array of zeros, shared
+    with pytest.raises(ValueError):
+        later.touch[0] = 1.0
+    with pytest.raises(ValueError):
+        later.orientation[0] = 1.0
