@@ -30,8 +30,9 @@ ROWS = {  # benchmark: its extra arguments
     "editor_view.py": [],
     "screenshot.py": ["--runs", "1"],
     "robust_scaling.py": [],
+    "server.py": [],
 }
-ALSO_QUICK = {"server.py": []}  # no rows, but in the table: run once even with --quick
+ALSO_QUICK: dict[str, list[str]] = {}  # benchmarks without rows run once even with --quick
 OTHERS_ARGS = {"interpreters.py": ["--speed"]}  # the others run once as they are, these with these
 LAST = {"thesis_findings.py", "teaching_curve.py", "actions.py"}  # long simulated-teacher sessions: at the end
 SKIP = {"run_all.py", "rows.py", "timing.py"}  # not benchmarks

@@ -1,14 +1,18 @@
-"""The ASCII server (app/server) against a bare asyncio server that answers every ``;`` with a fixed
-line of the same length, in the same run: the round-trip latency of ``D JR -1;`` (all positions,
-model backend) and commands per second with 1 and 8 clients (each sends its next command when the
-reply came).  The clients run in a child process, so they do not share the servers' interpreter lock.
+"""The ASCII server as a user runs it (``main.py serve --port 0``, the model backend, its own
+process) against a bare asyncio server that answers every ``;`` with the very reply ours gives to
+``D JR -1;`` (all positions), also in a process of its own: the round-trip latency of ``D JR -1;``
+and commands per second with 1 and 8 clients (each sends its next command when the reply came).
+The clients run in a third process, so none shares an interpreter lock with a server.  The two
+servers are measured in turns for ``--rounds`` rounds (the other one idle meanwhile), so the
+machine's load falls on both alike; each figure is the median of its rounds.  Goal (issue 34):
+commands per second at least 0.7 of the bare server's, with 1 and with 8 clients.
 
-    python benchmarks/server.py
+    .venv/bin/python benchmarks/server.py [--rows] [--quick] [--rounds 5]
 """
 
 from __future__ import annotations
 
-import asyncio
+import argparse
 import json
 import socket
 import statistics
@@ -18,11 +22,29 @@ import threading
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
 COMMAND = b"D JR -1;"
-ROUND_TRIPS = 400
-RATE_S = 2.0
+ROUND_TRIPS = 300
+RATE_S = 1.0
+
+BARE = r"""
+import asyncio, sys
+reply = bytes.fromhex(sys.argv[1])
+
+async def on_client(reader, writer):
+    while data := await reader.read(65536):
+        writer.write(reply * data.count(b";"))
+        await writer.drain()
+
+async def main():
+    server = await asyncio.start_server(on_client, "127.0.0.1", 0)
+    print(f"listening on 127.0.0.1:{server.sockets[0].getsockname()[1]}", flush=True)
+    await asyncio.Event().wait()
+
+asyncio.run(main())
+"""
 
 
 def _read_reply(sock: socket.socket, buffer: bytearray) -> None:
@@ -48,9 +70,7 @@ def client_main(port: int, clients: int, seconds: float) -> None:
             sock.sendall(COMMAND)
             _read_reply(sock, buffer)
             samples.append(time.perf_counter() - start)
-        samples.sort()
-        print(json.dumps({"median_ms": 1000 * statistics.median(samples),
-                          "p99_ms": 1000 * samples[int(0.99 * len(samples))]}))
+        print(json.dumps({"median_ms": 1000 * statistics.median(samples)}))
         return
     counts = [0] * clients
     end = time.perf_counter() + seconds
@@ -70,54 +90,61 @@ def client_main(port: int, clients: int, seconds: float) -> None:
     print(json.dumps({"per_s": sum(counts) / seconds}))
 
 
-def measure(port: int, clients: int) -> dict:
+def measure(port: int, clients: int) -> float:
+    """Median round trip (ms) with ``clients`` 0, else commands per second."""
     out = subprocess.run([sys.executable, __file__, "--client", str(port), str(clients), str(RATE_S)],
                          capture_output=True, text=True, check=True, timeout=120)
-    return json.loads(out.stdout)
+    result = json.loads(out.stdout)
+    return result["median_ms"] if clients == 0 else result["per_s"]
 
 
-def echo_server(reply: bytes) -> int:
-    """A bare asyncio server on a thread: ``reply`` for every ``;``; returns its port."""
-    ready, found = threading.Event(), []
-
-    async def on_client(reader, writer) -> None:
-        while data := await reader.read(65536):
-            writer.write(reply * data.count(b";"))
-            await writer.drain()
-
-    async def main() -> None:
-        server = await asyncio.start_server(on_client, "127.0.0.1", 0)
-        found.append(server.sockets[0].getsockname()[1])
-        ready.set()
-        await asyncio.Event().wait()
-    threading.Thread(target=lambda: asyncio.run(main()), daemon=True).start()
-    ready.wait()
-    return found[0]
+def started(command: list[str]) -> tuple[subprocess.Popen, int]:
+    """A server process and the port its first line names (``listening on HOST:PORT``)."""
+    process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    line = process.stdout.readline()
+    if not line.startswith("listening on "):
+        process.kill()
+        sys.exit(f"{' '.join(command[:3])}: expected 'listening on HOST:PORT', found {line!r}")
+    return process, int(line.rsplit(":", 1)[1])
 
 
 def main() -> None:
-    from app.core.editor import Editor
-    from app.server.server import AsciiServer, ServerConfig
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rows", action="store_true", help="also print each row as ROW {json} (run_all.py)")
+    parser.add_argument("--quick", action="store_true", help="two rounds")
+    parser.add_argument("--rounds", type=int, help="rounds of each measure, in turns (default 5, 2 with --quick)")
+    args = parser.parse_args()
+    rounds = args.rounds or (2 if args.quick else 5)
+    from benchmarks.rows import Row, emit
 
-    editor = Editor("vision4g")
-    editor.connect("model")
-    server = AsciiServer(editor, ServerConfig())
-    _, port = server.start_in_thread()
-    with socket.create_connection(("127.0.0.1", port)) as sock:
-        sock.sendall(COMMAND)
-        sample = sock.recv(65536)
-    baseline_port = echo_server(sample)
-    print(f"reply of {COMMAND.decode()} {len(sample)} bytes; the baseline answers the same bytes")
-    ours, bare = measure(port, 0), measure(baseline_port, 0)
-    print(f"latency  server {ours['median_ms']:.3f} ms (p99 {ours['p99_ms']:.3f})  bare asyncio "
-          f"{bare['median_ms']:.3f} ms (p99 {bare['p99_ms']:.3f})  ratio {ours['median_ms'] / bare['median_ms']:.2f}x")
-    for clients in (1, 8):
-        ours, bare = measure(port, clients), measure(baseline_port, clients)
-        print(f"{clients} client{'s' if clients > 1 else ' '}  server {ours['per_s']:8.0f} commands/s  bare asyncio "
-              f"{bare['per_s']:8.0f}/s  ratio {ours['per_s'] / bare['per_s']:.2f}x")
-    server.stop_thread()
-    editor.calls.adopt()
-    editor.close()
+    ours_process, port = started([sys.executable, "main.py", "serve", "--port", "0"])
+    try:
+        with socket.create_connection(("127.0.0.1", port)) as sock:
+            sock.sendall(COMMAND)
+            sample = bytearray()
+            while b";" not in sample:
+                sample.extend(sock.recv(65536))
+        bare_process, bare_port = started([sys.executable, "-c", BARE, bytes(sample).hex()])
+        try:
+            print(f"reply of {COMMAND.decode()} {len(sample)} bytes; the baseline answers the same bytes; "
+                  f"{rounds} rounds in turns")
+            for clients in (0, 1, 8):
+                measure(port, clients), measure(bare_port, clients)  # warm-up
+                pairs = [(measure(port, clients), measure(bare_port, clients)) for _ in range(rounds)]
+                ours, bare = (statistics.median(p[k] for p in pairs) for k in (0, 1))
+                if clients == 0:
+                    emit(Row("server: D JR -1; round trip", ours, bare, "ms", "bare asyncio server, own process",
+                             ours / bare, "-"), args.rows)
+                else:
+                    emit(Row(f"server: D JR -1; commands per second, {clients} client{'s' if clients > 1 else ''}",
+                             ours, bare, "/s", "bare asyncio server, own process", ours / bare, ">= 0.7",
+                             "ours / baseline (rate)"), args.rows)
+        finally:
+            bare_process.kill()
+            bare_process.wait()
+    finally:
+        ours_process.terminate()
+        ours_process.wait(timeout=10)
 
 
 if __name__ == "__main__":
