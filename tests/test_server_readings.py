@@ -120,6 +120,55 @@ def test_a_paced_client_s_readings_wait_for_the_runner():
         assert lines[0].startswith("E unknown command") and lines[1].startswith("JR 0 ")
 
 
+def test_a_reading_sent_while_the_runner_is_at_a_command_is_answered_after_it():
+    """The queue is empty once the runner took its command: the reading waits because the runner
+    is busy, and the replies keep the order the commands came in."""
+    import time
+
+    with serving("model") as server, socket.create_connection(server.address, timeout=10) as sock:
+        sock.sendall(b"D JR -1 3;")  # three readings that agree: the runner waits 20 ms or more
+        time.sleep(0.005)
+        sock.sendall(b"D JR 0;")
+        lines = read_lines(sock, 2)
+        assert lines[0].startswith("JR -1 ") and lines[1].startswith("JR 0 ")
+
+
+def _spied_readings(server) -> list[tuple[str, ...]]:
+    """The words of the readings the server answers as it reads them (``Command.now``)."""
+    import dataclasses
+
+    calls: list[tuple[str, ...]] = []
+    parse = server._parse
+
+    def spied(message: bytes):
+        request = parse(message)
+        now = request.command.now
+        if now is None:
+            return request
+
+        def recorded(context, words):
+            calls.append(tuple(words))
+            return now(context, words)
+        return dataclasses.replace(request, command=dataclasses.replace(request.command, now=recorded))
+
+    server._parse = spied
+    return calls
+
+
+def test_a_client_that_made_a_fault_lately_has_its_readings_done_by_its_runner():
+    with serving("model") as server:
+        calls = _spied_readings(server)
+        with socket.create_connection(server.address, timeout=10) as sock:
+            sock.sendall(b"D JR 0;")
+            assert read_lines(sock, 1)[0].startswith("JR 0 ")
+            assert calls == [("JR", "0")]  # answered as read
+            sock.sendall(b"garbage;")
+            assert read_lines(sock, 1)[0].startswith("E unknown command")
+            sock.sendall(b"D JR 0;")  # a packet of its own: nothing is queued before it
+            assert read_lines(sock, 1)[0].startswith("JR 0 ")
+            assert calls == [("JR", "0")]  # its runner did it (and paid the address's faults first)
+
+
 def test_a_stop_is_read_between_another_clients_pipelined_readings(model_editor):
     """A client sending thousands of readings at once is answered max_pending at a time: another
     client's ZMO STOP, there before the server read either, is done before they are all answered."""
