@@ -101,8 +101,12 @@ class FrameDrawer:
         first frame asked for then waits only for its own drawing (making the GL context leaves the
         GIL to the GUI thread meanwhile; a frame of each kind makes the contexts of both kinds)."""
         renderer = RobotRenderer(self._robot, 16, 16, mj_model=self._model)
-        for fast in (False, True):
-            renderer.render(self._model.qpos0, fast=fast)
+        try:
+            for fast in (False, True):
+                renderer.render(self._model.qpos0, fast=fast)
+        except Exception:  # no GL drawing here: closed now, and the first frame tries again and tells why
+            renderer.close()
+            raise
         self._renderer = renderer
 
     def submit(self, request: FrameRequest) -> Future:
