@@ -56,9 +56,8 @@ class TeachingPanel(QWidget):
         row.addWidget(self.alternative)
         row.addWidget(self.remember)
         column.addLayout(row)
-        self.plot = pg.PlotWidget(background="w")
+        self.plot = pg.PlotWidget(background="w", enableMenu=False)  # no right-click menu: none is built
         self.plot.setMinimumHeight(110)
-        self.plot.setMenuEnabled(False)
         self.plot.setMouseEnabled(x=False, y=False)
         self.plot.setLabel("bottom", "touches")
         self.plot.setLabel("left", "ratio")

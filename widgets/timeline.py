@@ -60,9 +60,8 @@ class Timeline(QWidget):
         self.editor = edits
         self.state = state
         self.curve_joints: list[int] = []
-        self.plot = pg.PlotWidget(background="w")
+        self.plot = pg.PlotWidget(background="w", enableMenu=False)  # no right-click menu: none is built
         self.plot.setObjectName("timeline_plot")
-        self.plot.setMenuEnabled(False)
         self.plot.showGrid(x=True, y=True, alpha=0.25)
         self.plot.setLabel("bottom", "time", units="s")
         self.plot.setLabel("left", "angle (°)")
