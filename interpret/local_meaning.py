@@ -121,6 +121,7 @@ class LocalMeaning:
         self._context_perm = np.r_[joint_perm, np.arange(m, self.n_context)].astype(np.int64)
         self._context_sign = np.r_[joint_sign, 1.0, -np.ones(self.n_context - m - 1)]
         self._inverse_sensor_perm = np.argsort(sensor_perm).astype(np.int64)
+        self._mirror_swaps = bool(np.array_equal(sensor_perm[sensor_perm], np.arange(self.n_sensors)))
         return sensor_perm.astype(np.int64), joint_perm.astype(np.int64), joint_sign.astype(float)
 
     def _checked_opposite(self, opposite) -> np.ndarray:
@@ -222,19 +223,23 @@ class LocalMeaning:
         self._set_of[rows] = self._set_ids_of(keys)[inverse.ravel()]
         self._count += count
 
-    def _set_ids_of(self, keys: np.ndarray) -> np.ndarray:
-        """The ids of the distinct pressed-sensor sets ``keys`` (bit masks, one row a set), new ones numbered."""
+    def _set_ids_of(self, keys: np.ndarray, mirrors_of: np.ndarray | None = None) -> np.ndarray:
+        """The ids of the distinct pressed-sensor sets ``keys`` (bit masks, one row a set), new ones
+        numbered; ``mirrors_of``: the sets whose mirror images ``keys`` are (see ``_new_sets``)."""
         raws = np.ascontiguousarray(keys).view(np.dtype((np.void, keys.shape[1] * keys.itemsize))).ravel().tolist()
         ids = np.array([self._set_ids.get(raw, -1) for raw in raws] if self._set_ids else [-1] * len(raws),
                        dtype=np.int64)
         fresh = np.flatnonzero(ids < 0)
         if len(fresh):
-            ids[fresh] = self._new_sets([raws[k] for k in fresh.tolist()], keys[fresh])
+            ids[fresh] = self._new_sets([raws[k] for k in fresh.tolist()], keys[fresh],
+                                        None if mirrors_of is None else mirrors_of[fresh])
         return ids
 
-    def _new_sets(self, raws: list[bytes], keys: np.ndarray) -> np.ndarray:
+    def _new_sets(self, raws: list[bytes], keys: np.ndarray, mirrors_of: np.ndarray | None = None) -> np.ndarray:
         """Number the new pressed-sensor sets ``keys`` (bit masks, one row a set; ``raws`` their bytes)
-        in one pass; returns their ids."""
+        in one pass; returns their ids.  ``mirrors_of``: the sets whose mirror images they are, which
+        are their own mirror images too when the sensors' mirror map is its own inverse (a left-right
+        swap): nothing to look up."""
         set_rows, sensors = _mask_entries(keys)
         inside = sensors < self.n_sensors  # the masks' words have room for more sensors than there are
         if not inside.all():
@@ -246,11 +251,13 @@ class LocalMeaning:
         self._set_ids.update(zip(raws, ids.tolist(), strict=True))
         self._mirror_set = _fitted(self._mirror_set, len(self._set_sensors))
         self._mirror_set[ids] = ids
-        if self._mirror is not None:  # number the mirror images too (a mirror image's mirror is the set itself)
+        if mirrors_of is not None and self._mirror_swaps:
+            self._mirror_set[ids] = mirrors_of
+        elif self._mirror is not None:  # number the mirror images too
             mirrored = self._inverse_sensor_perm[sensors]
             order = np.lexsort((mirrored, set_rows))
             masks = Pressed.from_entries(set_rows[order], mirrored[order], np.ones(len(order)), len(keys))
-            self._mirror_set[ids] = self._set_ids_of(masks.masks(self.n_sensors))
+            self._mirror_set[ids] = self._set_ids_of(masks.masks(self.n_sensors), ids)
         return ids
 
     def _bits(self, set_id: int) -> int:

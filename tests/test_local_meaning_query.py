@@ -254,3 +254,42 @@ def test_a_load_summing_its_ridge_moments_beside_the_set_numbering_learns_the_sa
     monkeypatch.setattr(local_meaning, "ridge_moments", lambda *args: 1 / 0)
     with pytest.raises(ZeroDivisionError):
         make("default", n, m, **options).teach_many(touches[:10], contexts[:10], deltas[:10])
+
+
+def test_the_mirror_images_of_new_sets_are_numbered_as_when_each_is_looked_up(neony):
+    """A left-right mirror map is its own inverse: a new mirror image's own mirror image is the set
+    it came from, which the numbering then takes without looking it up; the same ids and pairs."""
+    options = robot_options(neony)
+    n, m = neony.n_sensors, neony.n_joints
+    rng = np.random.default_rng(11)
+    touches, contexts, deltas = _examples(rng, 3000, n, m + 2, m, np.arange(n))
+    swapped, looked_up = make("default", n, m, **options), make("default", n, m, **options)
+    assert swapped._mirror_swaps
+    looked_up._mirror_swaps = False  # every mirror image's mirror image looked up, as for any permutation
+    for one in (swapped, looked_up):
+        one.teach_many(touches[:2000], contexts[:2000], deltas[:2000])
+        for k in range(2000, 2010):
+            one.teach(touches[k], contexts[k], deltas[k])
+        one.teach_many(touches[2010:], contexts[2010:], deltas[2010:])
+    assert swapped._set_ids == looked_up._set_ids
+    count = len(swapped._set_sensors)
+    assert count == len(looked_up._set_sensors) and count > 2000
+    assert np.array_equal(swapped._mirror_set[:count], looked_up._mirror_set[:count])
+    mirror_set = swapped._mirror_set[:count]
+    assert np.array_equal(mirror_set[mirror_set], np.arange(count))  # each pair both ways
+    for touch, context in _queries(np.random.default_rng(4), n, contexts, 20):
+        assert np.array_equal(swapped.interpret(touch, context), looked_up.interpret(touch, context))
+
+
+def test_a_mirror_map_that_is_not_its_own_inverse_is_still_followed_set_by_set():
+    cycle = (np.array([1, 2, 0, 3]), np.array([0, 1]), np.array([1.0, 1.0]))  # sensors 0 -> 1 -> 2 -> 0
+    interpreter = make("default", 4, 2, mirror=cycle)
+    assert not interpreter._mirror_swaps
+    interpreter.teach_many(np.array([[1.0, 0, 0, 0], [0, 0, 0, 1.0]]), np.zeros((2, 2 + 2)), np.ones((2, 2)))
+    count = len(interpreter._set_sensors)
+    sets = [tuple(interpreter._set_sensors[k].tolist()) for k in range(count)]
+    assert sorted(sets) == [(0,), (1,), (2,), (3,)]  # {0}, its images {2} (inverse map) and {1}, and {3}
+    mirror_set = interpreter._mirror_set[:count]
+    for k in range(count):
+        image = tuple(np.sort(np.argsort(cycle[0])[interpreter._set_sensors[k]]).tolist())
+        assert sets[int(mirror_set[k])] == image
