@@ -139,7 +139,7 @@ def run() -> None:
                           dashboard_address=None) as cluster:
             on_cluster, lines = timed("--scheduler", cluster.scheduler_address)
         assert lines == expected, "the cluster gave other results"
-        parallel, serial = ceiling()
+    parallel, serial = (None, None) if quick else ceiling()  # the cluster gone: its processes take no core
     print(f"robust experiment, {len(expected.splitlines())} environments x 2 runs x 2 players + 4 graph runs "
           f"(load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end):")
     size = "small" if quick else "medium"
@@ -151,6 +151,7 @@ def run() -> None:
     if on_cluster is not None:
         emit(Row(f"robust experiment ({size}), 2-worker LocalCluster vs 1", on_cluster, alone, "s", baseline,
                  alone / on_cluster, "-", "speed-up"), args.rows)
+    if parallel is not None:
         emit(Row("machine: two bare mj_step loops in 2 processes vs one after the other", parallel, serial, "s",
                  "the two loops in one process", serial / parallel, "- (the ceiling of the rows above)",
                  "speed-up"), args.rows)

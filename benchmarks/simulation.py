@@ -21,7 +21,9 @@ Both reuse the environments' compiled models (``sim.environment.compiled_model``
 the process, as an experiment's later batches do), which a warm-up builds first: the figure is
 the threading of the rollouts themselves.
 Goals: ours >= 0.9 of the bare loop (issue 34), >= 20x real time (issue 5), rollouts on K threads
->= 0.8 K times one thread (issue 17).
+>= 0.8 K times one thread (issue 17).  Beside it, the machine's own ceiling: ``THREADS`` bare
+``mj_step`` loops on as many threads against the same loops one after the other (two cores that
+slow each other down show there, and no batch of physics on threads beats it).
 
     .venv/bin/python benchmarks/simulation.py [--rows] [--quick]
 """
@@ -130,6 +132,40 @@ def main() -> None:
           f"{many_cpu / many:.2f} on {THREADS} ({os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f})")
     emit(Row(f"simulation: {N_ROLLOUTS} rollouts of {ROLLOUT_SECONDS:g} s on rough, {THREADS} threads vs 1", many, one,
              "s", "the same batch on one thread", one / many, f">= {0.8 * THREADS:g}x", "speed-up"), args.rows)
+    parallel, serial = thread_ceiling(robot, envs[0])
+    emit(Row(f"machine: {THREADS} bare mj_step loops on {THREADS} threads vs one after the other", parallel, serial,
+             "s", "the loops on one thread", serial / parallel, "- (the ceiling of the row above)", "speed-up"),
+         args.rows)
+
+
+def thread_ceiling(robot, env, steps: int = 1500) -> tuple[float, float]:
+    """(``THREADS`` bare ``mj_step`` loops of ``steps`` on as many threads at once, the same loops one
+    after the other on this thread): the best wall times of ``ROLLOUT_ROUNDS`` alternating rounds,
+    each loop from the model's reset state (MuJoCo lets go of the interpreter lock while it steps)."""
+    import threading
+
+    from sim.environment import compiled_model
+
+    model = compiled_model(robot, env)
+
+    def loop() -> None:
+        mujoco.mj_step(model, mujoco.MjData(model), steps)
+
+    loop()  # warm-up
+    both, serial = [], []
+    for _ in range(ROLLOUT_ROUNDS):
+        start = time.perf_counter()
+        for _ in range(THREADS):
+            loop()
+        serial.append(time.perf_counter() - start)
+        threads = [threading.Thread(target=loop) for _ in range(THREADS)]
+        start = time.perf_counter()
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        both.append(time.perf_counter() - start)
+    return min(both), min(serial)
 
 
 if __name__ == "__main__":
