@@ -135,7 +135,8 @@ def test_a_host_ramp_starts_from_the_goal_last_written():
             target = robot.default_posture.copy()
             target[joint] = 0.6
             backend.command(target, 0.05)  # 12 rad/s: faster than the servo's 4.7
-            assert wait_for(lambda: far in goals)
+            # the goal written, and reported: the state's target follows once the write is done
+            assert wait_for(lambda: far in goals and abs(backend.latest_state().target[joint] - 0.6) <= 0.002)
             lagging = backend.latest_state()
             backend.command(robot.default_posture, 0.3)
             after_move(backend, 0.3)
