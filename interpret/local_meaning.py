@@ -31,6 +31,7 @@ changes over their mean's length), combined with the push response's weight.
 from __future__ import annotations
 
 import math
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import NamedTuple
 
 import numpy as np
@@ -38,7 +39,6 @@ import numpy as np
 from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.context_split import Split, find_split
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of, spreads_of
-from interpret.on_thread import OnThread
 from interpret.push_prior import PushPrior
 from interpret.spilled_faces import SpillEvidence, light_faces, share_meant
 
@@ -160,7 +160,7 @@ class LocalMeaning:
         masks = self._store.add_many(touches, contexts, deltas, checked=True, pressed=pressed) if len(touches) else None
         rows = slice(first, first + len(touches))  # the store's contiguous copies multiply fastest
         moments = (self._store._touches[rows], self._store._contexts[rows], self._store._deltas[rows], pressed)
-        beside = OnThread(ridge_moments, *moments) if len(touches) >= BESIDE_ROWS else None  # a load
+        beside = _beside(ridge_moments, *moments) if len(touches) >= BESIDE_ROWS else None  # a load
         if masks is not None:
             self._number_sets(masks)
         if beside is None:
@@ -1071,3 +1071,13 @@ def firm_pressed(touches: np.ndarray, pressed: Pressed) -> tuple[np.ndarray, Pre
     touches = touches.copy()
     touches[pressed.rows[drop], pressed.sensors[drop]] = 0.0
     return touches, pressed.subset(keep_entries=~drop)
+
+
+def _beside(fn, *args) -> Future:
+    """``fn(*args)`` on a thread of its own (NumPy's products let go of the interpreter lock, so a
+    long one runs on the other core while the caller goes on); its future's ``result()`` waits."""
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="beside")
+    try:
+        return pool.submit(fn, *args)
+    finally:
+        pool.shutdown(wait=False)  # the thread ends with its one call
