@@ -4,9 +4,13 @@ of its own: a Qt window of the same size, the robot's MJCF compiled, one multisa
 of the robot view's size, painted into the window, grabbed and written as PNG.
 
 Prints min and median wall time of each over ``--runs`` runs, taken in turns, and the ratio of the
-medians (issue 34: at most 1.3).  Both run as on a user's machine after the first start: one untimed
-run each first, with Python's bytecode cache written (this sandbox sets PYTHONDONTWRITEBYTECODE,
-which would compile the project's modules from source in every timed run).
+medians (issue 34: at most 1.3).  A third process, in the same turns, only imports the modules of
+the fixed stack that the window draws with (PySide6's widgets, pyqtgraph for the timeline and the
+teaching curve, MuJoCo, numpy) and ends: the floor of any window made of them, drawing nothing.
+
+All run as on a user's machine after the first start: one untimed run each first, with Python's
+bytecode cache written (this sandbox sets PYTHONDONTWRITEBYTECODE, which would compile the
+project's modules from source in every timed run).
 
     .venv/bin/python benchmarks/screenshot.py [--runs 3] [--rows]
 """
@@ -58,6 +62,10 @@ window.grab().toImage().save(sys.argv[2], "PNG")
 """
 
 
+FLOOR = ("import os; os.environ.setdefault('QT_QPA_PLATFORM', 'offscreen'); "
+         "import numpy, mujoco, PySide6.QtGui, PySide6.QtWidgets, pyqtgraph")
+
+
 def run_once(command: list[str]) -> float:
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
     env.pop("PYTHONDONTWRITEBYTECODE", None)
@@ -78,24 +86,32 @@ def main() -> None:
     from sim.gl_backend import choose_gl_backend
 
     choose_gl_backend()  # the same GL for both: ours chooses it so, the baseline inherits it
-    ours, bare = [], []
+    ours, bare, floor = [], [], []
     with tempfile.TemporaryDirectory() as folder:
         out = str(Path(folder) / "shot.png")
         ours_command = [sys.executable, *[a.format(out=out) for a in OURS]]
         bare_command = [sys.executable, "-c", BASELINE, str(ROOT / "resources/robots/vision4g/robot.xml"), out,
                         *map(str, VIEW_SIZE)]
-        run_once(ours_command), run_once(bare_command)  # untimed: the bytecode cache written, the files read once
-        for _ in range(runs):  # in turns: the machine's load falls on both alike
+        floor_command = [sys.executable, "-c", FLOOR]
+        for command in (ours_command, bare_command, floor_command):
+            run_once(command)  # untimed: the bytecode cache written, the files read once
+        for _ in range(runs):  # in turns: the machine's load falls on all alike
             ours.append(run_once(ours_command))
             bare.append(run_once(bare_command))
+            floor.append(run_once(floor_command))
     load = os.getloadavg()[0]
     print(f"screenshot, whole process ({runs} runs each, load average {load:.1f}):")
     print(f"  main.py screenshot               min {min(ours):5.2f} s  median {statistics.median(ours):5.2f} s")
     print(f"  Qt window + MuJoCo frame + PNG   min {min(bare):5.2f} s  median {statistics.median(bare):5.2f} s"
           "  (baseline)")
-    emit(Row("screenshot: main.py screenshot, whole process", statistics.median(ours), statistics.median(bare), "s",
-             "Qt window + one MuJoCo frame + PNG, own process", statistics.median(ours) / statistics.median(bare),
-             "<= 1.3"), args.rows)
+    print(f"  the stack's modules imported     min {min(floor):5.2f} s  median {statistics.median(floor):5.2f} s"
+          "  (floor: PySide6, pyqtgraph, MuJoCo, numpy; nothing drawn)")
+    base = statistics.median(bare)
+    emit(Row("screenshot: main.py screenshot, whole process", statistics.median(ours), base, "s",
+             "Qt window + one MuJoCo frame + PNG, own process", statistics.median(ours) / base, "<= 1.3"), args.rows)
+    emit(Row("screenshot floor: PySide6 + pyqtgraph + MuJoCo + numpy imported, nothing drawn",
+             statistics.median(floor), base, "s", "Qt window + one MuJoCo frame + PNG, own process",
+             statistics.median(floor) / base, "- (the least the row above can be)"), args.rows)
 
 
 if __name__ == "__main__":
