@@ -4,9 +4,9 @@ of its own: a Qt window of the same size, the robot's MJCF compiled, one multisa
 of the robot view's size, painted into the window, grabbed and written as PNG.
 
 Prints min and median wall time of each over ``--runs`` runs, taken in turns, and the ratio of the
-medians (issue 34: at most 1.3).  A third process, in the same turns, only imports the modules of
-the fixed stack that the window draws with (PySide6's widgets, pyqtgraph for the timeline and the
-teaching curve, MuJoCo, numpy) and ends: the floor of any window made of them, drawing nothing.
+medians (issue 34: at most 1.3).  A third process, in the same turns, is the baseline with
+pyqtgraph imported too (the fixed stack's plotting library, which draws the window's timeline and
+teaching curve): the least a window with those plots needs, so the floor of ours.
 
 All run as on a user's machine after the first start: one untimed run each first, with Python's
 bytecode cache written (this sandbox sets PYTHONDONTWRITEBYTECODE, which would compile the
@@ -62,8 +62,7 @@ window.grab().toImage().save(sys.argv[2], "PNG")
 """
 
 
-FLOOR = ("import os; os.environ.setdefault('QT_QPA_PLATFORM', 'offscreen'); "
-         "import numpy, mujoco, PySide6.QtGui, PySide6.QtWidgets, pyqtgraph")
+FLOOR = BASELINE.replace("import mujoco\n", "import mujoco\nimport pyqtgraph  # noqa: F401\n", 1)
 
 
 def run_once(command: list[str]) -> float:
@@ -92,7 +91,7 @@ def main() -> None:
         ours_command = [sys.executable, *[a.format(out=out) for a in OURS]]
         bare_command = [sys.executable, "-c", BASELINE, str(ROOT / "resources/robots/vision4g/robot.xml"), out,
                         *map(str, VIEW_SIZE)]
-        floor_command = [sys.executable, "-c", FLOOR]
+        floor_command = [sys.executable, "-c", FLOOR, *bare_command[3:]]
         for command in (ours_command, bare_command, floor_command):
             run_once(command)  # untimed: the bytecode cache written, the files read once
         for _ in range(runs):  # in turns: the machine's load falls on all alike
@@ -104,12 +103,12 @@ def main() -> None:
     print(f"  main.py screenshot               min {min(ours):5.2f} s  median {statistics.median(ours):5.2f} s")
     print(f"  Qt window + MuJoCo frame + PNG   min {min(bare):5.2f} s  median {statistics.median(bare):5.2f} s"
           "  (baseline)")
-    print(f"  the stack's modules imported     min {min(floor):5.2f} s  median {statistics.median(floor):5.2f} s"
-          "  (floor: PySide6, pyqtgraph, MuJoCo, numpy; nothing drawn)")
+    print(f"  the same with pyqtgraph imported min {min(floor):5.2f} s  median {statistics.median(floor):5.2f} s"
+          "  (the floor of ours)")
     base = statistics.median(bare)
     emit(Row("screenshot: main.py screenshot, whole process", statistics.median(ours), base, "s",
              "Qt window + one MuJoCo frame + PNG, own process", statistics.median(ours) / base, "<= 1.3"), args.rows)
-    emit(Row("screenshot floor: PySide6 + pyqtgraph + MuJoCo + numpy imported, nothing drawn",
+    emit(Row("screenshot floor: the baseline with pyqtgraph imported (it draws the window's plots)",
              statistics.median(floor), base, "s", "Qt window + one MuJoCo frame + PNG, own process",
              statistics.median(floor) / base, "- (the least the row above can be)"), args.rows)
 
