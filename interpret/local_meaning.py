@@ -97,6 +97,7 @@ class LocalMeaning:
         # mirror images are not stored, but count in the context spread as if they were
         self._mirrored = ContextMoments(0, np.zeros(self.n_context), np.zeros(self.n_context))
         self._scale: np.ndarray | None = None  # the context spread, dropped when examples are added
+        self._inverse_square: tuple[np.ndarray, np.ndarray] | None = None  # (the spread, 1 / its square)
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
         self._set_bits: dict[int, int] = {}  # the sets asked for, as Python integers (bit s for sensor s)
@@ -480,16 +481,25 @@ class LocalMeaning:
         with np.errstate(over="ignore", divide="ignore"):  # an example pressed at 1e-310: an infinite ratio,
             ratio = pressed / ratio  # capped where used
             logs = _capped(np.log(ratio), 1.0)
-        d2 = (offset * offset) @ (1.0 / (self._spread() if spread is None else spread) ** 2)
-        side = np.full(len(rows) + len(mirror_rows), MIRROR_WEIGHT * mirror_trust)
-        side[: len(rows)] = 1.0
+        d2 = (offset * offset) @ self._inverse_square_spread(spread)
         closeness = np.exp(-logs ** 2 / (2 * INTENSITY_SIGMA**2))
-        if len(rows) and len(mirror_rows):  # mirror images pressed closer to the query than any real example:
+        if not len(mirror_rows):  # real examples alone: their prior is their closeness
+            return ratio, d2, closeness
+        if len(rows):  # mirror images pressed closer to the query than any real example:
             best_real, best_mirror = closeness[: len(rows)].max(), closeness[len(rows):].max()
             if best_mirror > best_real:  # that counts only as far as they are trusted
                 closeness[len(rows):] *= (best_real / best_mirror) ** (1 - mirror_trust)
-        prior = side * closeness
-        return ratio, d2, prior
+        side = np.full(len(rows) + len(mirror_rows), MIRROR_WEIGHT * mirror_trust)
+        side[: len(rows)] = 1.0
+        return ratio, d2, side * closeness
+
+    def _inverse_square_spread(self, spread: np.ndarray | None = None) -> np.ndarray:
+        """1 / ``spread`` ** 2 (the context spread over the examples by default), kept for the spread."""
+        spread = self._spread() if spread is None else spread
+        known = self._inverse_square
+        if known is None or known[0] is not spread:
+            known = self._inverse_square = (spread, 1.0 / spread**2)
+        return known[1]
 
     def _combine(self, rows, n_real, ratio, d2, prior, explained=None) -> np.ndarray:
         """The answer of ``rows``: their first ``n_real`` as taught, the rest as mirror images
@@ -516,12 +526,12 @@ class LocalMeaning:
     def _normalised(d2, prior) -> np.ndarray:
         """Weights (summing to 1) of one set's examples: Gaussian in the context distance with the
         bandwidth of the NEIGHBOURS-th nearest, times the prior; empty when no example is usable."""
-        usable = prior > 0
-        if not usable.any():
+        usable = d2[prior > 0]
+        if not len(usable):
             return np.zeros(0)
-        k = min(NEIGHBOURS, int(usable.sum())) - 1
-        h2 = max(MIN_BANDWIDTH**2, float(np.partition(d2[usable], k)[k]))
-        w = prior * np.exp(-(d2 - d2[usable].min()) / (2 * h2))
+        k = min(NEIGHBOURS, len(usable)) - 1
+        h2 = max(MIN_BANDWIDTH**2, float(np.partition(usable, k)[k]))
+        w = prior * np.exp(-(d2 - usable.min()) / (2 * h2))
         return w / w.sum()
 
     def weights(self, touch: np.ndarray, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -629,7 +639,7 @@ class LocalMeaning:
         starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
         ids = grouped[starts]
         mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts)
-        real = np.diff(starts, append=len(grouped)) - mirrored
+        real = np.concatenate((starts[1:], [len(grouped)])) - starts - mirrored  # a set's candidates, less mirrored
         trust = np.zeros(len(ids))
         if mirrored.any():
             trust[mirrored > 0] = self._mirror_trust(ids[mirrored > 0])
@@ -778,7 +788,7 @@ class LocalMeaning:
         by_ridge = np.where(uncovered, touch, 0.0)  # the press ridge answers for
         push = self._push.answers(touch, context[: self.n_joints]) if self._push is not None else None
         push_weight, pushed = push if push is not None else (0.0, None)
-        kept = self._kept_shares(touch)  # per sensor: how much of its own answer a face adds (item 12)
+        kept = self._kept_shares(touch)  # per sensor: how much of its own answer a face adds (item 12); None: all
         for part in parts:
             answer = part.share * part.sign * self._combine(part.rows, part.n_real, part.ratio, part.d2, part.prior,
                                                             part.explained)
@@ -786,11 +796,14 @@ class LocalMeaning:
             if push is not None:  # drawn toward the push response, as one example of that support would be
                 support = float(np.sum(part.prior * self._closeness(part.d2)))
                 answer = (support * answer + push_weight * pushed[part.sensors].sum(axis=0)) / (support + push_weight)
-            out += float(np.max(kept[part.sensors])) * answer  # a part of light side faces alone: its share
+            if kept is not None:
+                answer = float(np.max(kept[part.sensors])) * answer  # a part of light side faces alone: its share
+            out += answer
         if push is not None:  # faces never taught
             never = uncovered & ~self._seen
-            out += push_weight * (kept[never] @ pushed[never])
-        by_ridge *= kept
+            out += push_weight * ((np.ones(self.n_sensors) if kept is None else kept)[never] @ pushed[never])
+        if kept is not None:
+            by_ridge *= kept
         if by_ridge.any():
             ridge = self._ridge_map()
             out += by_ridge @ ridge[: self.n_sensors]
@@ -799,12 +812,17 @@ class LocalMeaning:
                 out += untrusted * (context @ ridge[self.n_sensors:])
         return out
 
-    def _kept_shares(self, touch: np.ndarray) -> np.ndarray:
+    def _kept_shares(self, touch: np.ndarray) -> np.ndarray | None:
         """(n_sensors,): 1 for every face but the light side contacts of ``touch`` (item 12), which
-        keep the share of their own answer the user's examples gave such contacts."""
+        keep the share of their own answer the user's examples gave such contacts; None when
+        every face keeps its whole answer."""
+        if self._neighbours is None or not self._spill.count:
+            return None
+        light = light_faces(touch, self._neighbours)
+        if not light.any():
+            return None
         kept = np.ones(self.n_sensors)
-        if self._neighbours is not None and self._spill.count:
-            kept[light_faces(touch, self._neighbours)] = self._spill.weight()
+        kept[light] = self._spill.weight()
         return kept
 
     def _agreement(self, part: Part, kernel: np.ndarray) -> float:

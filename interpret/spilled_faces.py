@@ -48,9 +48,10 @@ def light_faces(touch: np.ndarray, neighbours: Sequence[Sequence[int]]) -> np.nd
     """(n_sensors,) bool: the pressed faces at most ``LIGHT_SHARE`` of a firmer face pressed on the
     same part (``neighbours[s]``: the other faces of sensor s's part)."""
     light = np.zeros(len(touch), dtype=bool)
+    levels = touch.tolist()  # a few faces of a few pressed: Python floats cost less than numpy's calls
     for sensor in np.flatnonzero(touch > 0).tolist():
         others = neighbours[sensor]
-        if others and LIGHT_SHARE * float(np.max(touch[others])) >= touch[sensor]:
+        if others and LIGHT_SHARE * max(levels[other] for other in others) >= levels[sensor]:
             light[sensor] = True
     return light
 
