@@ -2,9 +2,10 @@
 independent runs of an open-loop policy, one per environment, each measured as
 ``sim.run.run_policy`` does.  Qt-free.
 
-A rollout is one call of ``mujoco.rollout`` (the whole run in C: settling, then the policy's
-targets held for each control period) on its own model copy and ``MjData``; MuJoCo releases the
-GIL there, so ``threads`` Python threads run that many rollouts at once.  The physics is the same
+The rollouts are run in C by ``mujoco.rollout`` (each whole run: settling, then the policy's
+targets held for each control period), each on its own model copy, all those whose models have
+one size signature (the same robot in environments of one kind) in one call on ``threads`` of
+MuJoCo's own threads, without the GIL: Python prepares every run first and measures them after.  The physics is the same
 as ``run_policy``'s (same model, start, targets and steps, no solver warm start carried over), so
 a rollout's result depends only on its robot, policy and environment (whose seed makes the rough
 terrain), never on the number of threads or on which thread ran it.  The simulated sensors are
@@ -17,7 +18,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -49,16 +49,35 @@ def run_rollouts(robot: RobotModel, policy: Policy, envs: Sequence[Environment],
                          f"state each tick), and a batched rollout runs open loop in C; run it with "
                          f"sim.run.run_policy, or as sim.rollouts.rollout_task tasks through sim.runner.run_tasks")
 
-    def one(env: Environment) -> RunResult:
-        return _rollout(Simulation(robot, env, model=compiled_model(robot, env)), policy, duration_s, start, settle_s)
+    sims = [Simulation(robot, env, model=compiled_model(robot, env)) for env in envs]
+    prepared = [_prepared_rollout(sim, policy, duration_s, start, settle_s) for sim in sims]
+    batches: dict[tuple[int, int], list[int]] = {}  # rollouts whose models and lengths match: one C call
+    for k, rollout in enumerate(prepared):
+        batches.setdefault((rollout.sim.model.signature, len(rollout.control)), []).append(k)
+    results: list[RunResult | None] = [None] * len(prepared)
+    for members in batches.values():
+        batch = [prepared[k] for k in members]
+        for k, result in zip(members, _run_batch(batch, threads), strict=True):
+            results[k] = result
+    return results
 
-    if threads == 1:
-        return [one(env) for env in envs]
-    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="rollout") as pool:
-        return list(pool.map(one, envs))
+
+@dataclass
+class _Prepared:
+    """One rollout ready to run in C: its simulation (reset to the start), initial state, controls
+    for every physics step, and how its ticks are laid out."""
+
+    sim: Simulation
+    initial: np.ndarray
+    control: np.ndarray  # (physics steps, nu)
+    steps: int  # physics steps per control tick
+    settle_ticks: int
+    tick_starts: list[float]
+    tick_s: float
 
 
-def _rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, settle_s: float) -> RunResult:
+def _prepared_rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, settle_s: float
+                      ) -> _Prepared:
     if sim.fixed_base:
         raise ValueError("rollouts measure a free-moving robot: fixed_base is not supported")
     m, d = sim.model, sim.data
@@ -71,19 +90,38 @@ def _rollout(sim: Simulation, policy: Policy, duration_s: float, start: str, set
     control[settle_ticks * steps:, sim.actuator] = np.repeat(targets, steps, axis=0)
     initial = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
     mujoco.mj_getState(m, d, initial, STATE_SPEC)
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    return _Prepared(sim, initial, control, steps, settle_ticks, tick_starts, tick_s)
+
+
+def _run_batch(batch: list[_Prepared], threads: int) -> list[RunResult]:
+    """Run ``batch`` (models of one size signature, rollouts of one length) in one ``mujoco.rollout``
+    call on ``threads`` threads (MuJoCo's own pool, without the GIL), sensors off; each result's
+    wall time is its share of the batch's thread time."""
+    models = [rollout.sim.model for rollout in batch]
+    datas = [mujoco.MjData(models[0]) for _ in range(min(threads, len(batch)))]
+    for m in models:
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
     wall = time.perf_counter()
     try:
-        states, _ = mj_rollout.rollout(m, d, initial, control[None], initial_warmstart=np.zeros((1, m.nv)))
+        states, _ = mj_rollout.rollout(models, datas, np.stack([rollout.initial for rollout in batch]),
+                                       np.stack([rollout.control for rollout in batch]),
+                                       initial_warmstart=np.zeros((len(batch), models[0].nv)))
     finally:
-        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    wall = time.perf_counter() - wall
-    base = states[0, steps - 1::steps, 1:8]  # (x, y, z, quaternion) of the free base after every tick
-    settled = base[settle_ticks - 1] if settle_ticks else initial[1:8]
+        for m in models:
+            m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    share = (time.perf_counter() - wall) * len(datas) / len(batch)
+    return [_measured(rollout, trajectory, share) for rollout, trajectory in zip(batch, states, strict=True)]
+
+
+def _measured(rollout: _Prepared, states: np.ndarray, wall: float) -> RunResult:
+    """The ``RunResult`` of ``rollout`` from its states (physics steps, nstate) after each step."""
+    steps, settle_ticks = rollout.steps, rollout.settle_ticks
+    base = states[steps - 1::steps, 1:8]  # (x, y, z, quaternion) of the free base after every tick
+    settled = base[settle_ticks - 1] if settle_ticks else rollout.initial[1:8]
     xy0, rotation0 = settled[:2], _rotation(settled[3:])[0]
     played = base[settle_ticks:]
     moved = played[-1, :2] - xy0 if len(played) else np.zeros(2)
-    t = tick_starts[-1] + tick_s if tick_starts else 0.0
+    t = rollout.tick_starts[-1] + rollout.tick_s if rollout.tick_starts else 0.0
     return measure(t, wall, moved, rotation0, _rotation(played[:, 3:]) if len(played) else np.zeros((0, 3, 3)))
 
 
