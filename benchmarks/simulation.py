@@ -19,7 +19,7 @@ rough terrain of different seeds on one thread and on ``THREADS`` threads, alter
 ``ROLLOUT_ROUNDS``; the figure is the speed-up of the threaded batch over the one-thread batch.
 Both reuse the environments' compiled models (``sim.environment.compiled_model`` keeps them for
 the process, as an experiment's later batches do), which a warm-up builds first: the figure is
-the threading of the rollouts themselves.
+the threading of the rollouts themselves (one ``mujoco.rollout`` call on MuJoCo's threads).
 Goals: ours >= 0.9 of the bare loop (issue 34), >= 20x real time (issue 5), rollouts on K threads
 >= 0.8 K times one thread (issue 17).  Beside it, the machine's own ceiling: ``THREADS`` bare
 ``mj_step`` loops on as many threads against the same loops one after the other (two cores that
