@@ -40,6 +40,7 @@ from interpret.alternatives import AlternativeRanks, Candidate
 from interpret.context_split import Split, find_split
 from interpret.interpreter import Pressed, TouchInterpreter, mask_words, ridge_moments, spread_of, spreads_of
 from interpret.push_prior import PushPrior
+from interpret.set_rows import SetRows, SetSensors, sets_within
 from interpret.spilled_faces import SpillEvidence, light_faces, share_meant
 
 NEIGHBOURS = 3
@@ -101,6 +102,7 @@ class LocalMeaning:
         self._set_ids: dict[bytes, int] = {}
         self._set_sensors = SetSensors()
         self._set_bits: dict[int, int] = {}  # the sets asked for, as Python integers (bit s for sensor s)
+        self._set_rows = SetRows()  # every example filed under its set
         self._count = 0
         size = n_sensors + self.n_context  # X^T X and X^T Y of ridge regression on X = [touch, context]
         self._gram = np.zeros((size, size))
@@ -204,15 +206,14 @@ class LocalMeaning:
         if len(checked) == 0:
             return
         spreads = self._spreads_at(checked - first, before, contexts, has_mirror)
-        by_set = self._rows_by_set() if len(checked) > 16 else None  # a load: the rows of every set at once
         for row, spread in zip(checked.tolist(), spreads, strict=True):
-            self._check_growth(row, spread, by_set)
+            self._check_growth(row, spread)
             if self._mirror is not None:
-                self._check_symmetry(row, spread, by_set)
+                self._check_symmetry(row, spread)
             if self._opposite is not None:
-                self._check_opposite(row, spread, by_set)
+                self._check_opposite(row, spread)
             if self._neighbours is not None:
-                self._check_spill(row, spread, by_set)
+                self._check_spill(row, spread)
 
     def _number_sets(self, masks: np.ndarray) -> None:
         """Number the pressed-sensor sets of the examples just added to the store (their bit ``masks``)."""
@@ -223,6 +224,7 @@ class LocalMeaning:
         keys, inverse = unique_rows(masks)
         self._set_of[rows] = self._set_ids_of(keys)[inverse.ravel()]
         self._count += count
+        self._set_rows.add(self._set_of[: self._count], len(self._set_sensors))
 
     def _set_ids_of(self, keys: np.ndarray, mirrors_of: np.ndarray | None = None) -> np.ndarray:
         """The ids of the distinct pressed-sensor sets ``keys`` (bit masks, one row a set), new ones
@@ -268,11 +270,6 @@ class LocalMeaning:
             bits = self._set_bits[set_id] = sum(1 << int(s) for s in self._set_sensors[set_id])
         return bits
 
-    def _rows_by_set(self) -> tuple[np.ndarray, np.ndarray]:
-        """(the examples ordered by set, rising within one; where each set's run starts and ends)."""
-        order = np.argsort(self._set_of[: self._count], kind="stable")
-        return order, np.searchsorted(self._set_of[order], np.arange(len(self._set_sensors) + 1))
-
     def _spreads_at(self, rows: np.ndarray, before: tuple[ContextMoments, ContextMoments], contexts: np.ndarray,
                     has_mirror: np.ndarray) -> np.ndarray:
         """(len(rows), n_context): the context spread as it was when each of ``rows`` (indices into
@@ -295,15 +292,14 @@ class LocalMeaning:
         counts = taught + rows + 1 + count + upto(has_mirror[: len(used)]).astype(np.int64)
         return spreads_of(counts, sums, sums_sq)
 
-    def _check_symmetry(self, row: int, spread: np.ndarray,
-                        by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def _check_symmetry(self, row: int, spread: np.ndarray) -> None:
         """Compare taught example ``row`` with the mirror image of the other side's examples, with
-        the context ``spread`` of then (``by_set``: ``_rows_by_set``, when many are compared at once)."""
+        the context ``spread`` of then."""
         set_id = int(self._set_of[row])
         other = int(self._mirror_set[set_id])
         if other == set_id:
             return
-        rows = self._rows_before(other, row, by_set)
+        rows = self._rows_before(other, row)
         if len(rows) == 0:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]
@@ -315,22 +311,15 @@ class LocalMeaning:
         self._pair_symmetry[pair] = self._pair_symmetry.get(pair, Comparisons()).add(cosine)
         self._trusts.clear()
 
-    def _rows_before(self, set_id: int, row: int, by_set: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    def _rows_before(self, set_id: int, row: int) -> np.ndarray:
         """The examples of set ``set_id`` taught before example ``row``, as when taught one by one: a
         batch (the store's load at the next start) compares the same pairs."""
-        if by_set is None:
-            index = self._store._candidates(self._set_sensors[set_id])
-            index = index[self._set_of[index] == set_id]
-        else:
-            order, bounds = by_set
-            index = order[bounds[set_id]:bounds[set_id + 1]]
-        return index[index < row]
+        index = self._set_rows.rows(set_id)
+        return index[: np.searchsorted(index, row)]
 
-    def _check_opposite(self, row: int, spread: np.ndarray,
-                        by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def _check_opposite(self, row: int, spread: np.ndarray) -> None:
         """Compare taught example ``row`` with the reverse of what the opposite faces, pressed as
-        hard, were taught to mean before it, in its context (``spread``, ``by_set``: as
-        ``_check_symmetry``)."""
+        hard, were taught to mean before it, in its context (``spread``: as ``_check_symmetry``)."""
         sensors = self._set_sensors[int(self._set_of[row])]
         flipped_sensors = self._opposite[sensors]
         if set(flipped_sensors.tolist()) & set(sensors.tolist()):
@@ -339,7 +328,7 @@ class LocalMeaning:
         other = self._set_id_of(flipped_sensors[order].tolist())
         if other is None:
             return
-        rows = self._rows_before(other, row, by_set)
+        rows = self._rows_before(other, row)
         if len(rows) == 0:
             return
         touch, context = self._store._touches[row], self._store._contexts[row]
@@ -349,11 +338,10 @@ class LocalMeaning:
                                                                 rows[:0], spread=spread))
         self._opposition = self._opposition.add(_cosine(self._store._deltas[row], guess))
 
-    def _check_spill(self, row: int, spread: np.ndarray,
-                     by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def _check_spill(self, row: int, spread: np.ndarray) -> None:
         """Measure how much of what its light side faces mean taught example ``row`` holds (item 12),
         from the examples of its firm faces alone and of its light faces alone taught before it
-        (``spread``, ``by_set``: as ``_check_symmetry``)."""
+        (``spread``: as ``_check_symmetry``)."""
         store = self._store
         touch = store._touches[row]
         if np.count_nonzero(touch) < 2:
@@ -364,7 +352,7 @@ class LocalMeaning:
         answers: list[np.ndarray | None] = []
         for faces in (np.flatnonzero((touch > 0) & ~light), np.flatnonzero(light)):
             set_id = self._set_id_of(faces.tolist()) if len(faces) else None
-            rows = self._rows_before(set_id, row, by_set) if set_id is not None else faces[:0]
+            rows = self._rows_before(set_id, row) if set_id is not None else faces[:0]
             if len(rows) == 0:
                 answers.append(None)
                 continue
@@ -378,13 +366,12 @@ class LocalMeaning:
         if share is not None:
             self._spill = self._spill.add(share)
 
-    def _check_growth(self, row: int, spread: np.ndarray,
-                      by_set: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def _check_growth(self, row: int, spread: np.ndarray) -> None:
         """Compare the size of taught example ``row``'s change with those of the last
         ``GROWTH_COMPARED`` earlier examples of its set that point the same way, against how much
-        harder it was pressed (``spread``, ``by_set``: as ``_check_symmetry``)."""
+        harder it was pressed (``spread``: as ``_check_symmetry``)."""
         set_id = int(self._set_of[row])
-        rows = self._rows_before(set_id, row, by_set)[-GROWTH_COMPARED:]
+        rows = self._rows_before(set_id, row)[-GROWTH_COMPARED:]
         store = self._store
         delta = store._deltas[row]
         size = float(np.linalg.norm(delta))
@@ -613,33 +600,56 @@ class LocalMeaning:
         return Part(sensors, rows[chosen], len(chosen), 1.0, ratio[chosen], d2[chosen], prior[chosen],
                     explained=np.array(explained))
 
+    def _candidate_groups(self, pressed: np.ndarray):
+        """The taught sets that press only sensors of ``pressed`` or whose mirror image does (an
+        example's mirror image presses only sensors the touch presses iff the example presses only
+        the mirror images of those): (their ids, rising; where each one's rows start in ``rows``;
+        how many are its own examples and how many mirror images; ``rows``: each set's own
+        examples, rising, then those whose mirror image it is, rising), sets with no rows left out."""
+        mirror = self._mirror
+        pressed_list, words = pressed.tolist(), self._store._words
+        own = sets_within(pressed_list, words, self._set_ids, self._set_sensors.largest)
+        if own is not None:  # a touch of few faces: its sets looked up, their rows filed under them
+            sources = [] if mirror is None else \
+                sets_within(sorted(mirror[0][pressed].tolist()), words, self._set_ids, self._set_sensors.largest)
+            source_of = {target: source for source, target in
+                         zip(sources, self._mirror_set[sources].tolist(), strict=True) if target != source}
+            ids = sorted(set(own).union(source_of))  # a set that is its own mirror image has no other
+            rows, real, mirrored = self._set_rows.grouped(ids, [source_of.get(set_id, -1) for set_id in ids])
+            counts = real + mirrored
+            ids = np.array(ids, dtype=np.int64)
+            if not counts.all():
+                keep = counts > 0
+                ids, real, mirrored, counts = ids[keep], real[keep], mirrored[keep], counts[keep]
+            return ids, np.cumsum(counts) - counts, real, mirrored, rows
+        index = self._store._candidates(pressed, ordered=False)  # rising within a set
+        sets = self._set_of[index]
+        n_real = len(index)
+        if mirror is not None and len(pressed):
+            mirror_index = self._store._candidates(np.sort(mirror[0][pressed]), ordered=False)
+            sources = self._set_of[mirror_index]
+            targets = self._mirror_set[sources]
+            keep = targets != sources  # a set that is its own mirror image has no other
+            index, sets = np.concatenate([index, mirror_index[keep]]), np.concatenate([sets, targets[keep]])
+        # the candidates grouped by set, stably: each set's own examples (rising), then those whose
+        # mirror image it is (rising), as selecting them from ``index`` set by set would give
+        order = np.argsort(sets, kind="stable")
+        grouped, rows = sets[order], index[order]
+        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]])) if len(grouped) else \
+            np.zeros(0, dtype=np.int64)
+        mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts) if len(grouped) else starts
+        real = np.concatenate((starts[1:], [len(grouped)])) - starts - mirrored  # a set's candidates, less mirrored
+        return grouped[starts], starts, real, mirrored, rows
+
     def _cover(self, touch: np.ndarray, context: np.ndarray):
         """``_parts`` without the opposite faces."""
         touch = _firm_touch(np.asarray(touch, float).reshape(self.n_sensors))
         context = np.asarray(context, float).reshape(self.n_context)
         remaining = touch > 0
         pressed = np.flatnonzero(remaining)
-        index = self._store._candidates(pressed, ordered=False)  # rising within a set
-        sets = self._set_of[index]
-        n_real = len(index)
-        if self._mirror is not None and len(pressed):
-            # an example's mirror image presses only sensors the touch presses iff the example presses
-            # only the mirror images of those
-            mirror_index = self._store._candidates(np.sort(self._mirror[0][pressed]), ordered=False)
-            own = self._set_of[mirror_index]
-            mirror_sets = self._mirror_set[own]
-            keep = mirror_sets != own  # a set that is its own mirror image has no other
-            index, sets = np.concatenate([index, mirror_index[keep]]), np.concatenate([sets, mirror_sets[keep]])
-        if len(index) == 0:
+        ids, starts, real, mirrored, rows = self._candidate_groups(pressed)
+        if len(ids) == 0:
             return touch, [], remaining
-        # the candidates grouped by set, stably: each set's own examples (rising), then those whose
-        # mirror image it is (rising), as selecting them from ``index`` set by set would give
-        order = np.argsort(sets, kind="stable")
-        grouped, rows = sets[order], index[order]
-        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
-        ids = grouped[starts]
-        mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts)
-        real = np.concatenate((starts[1:], [len(grouped)])) - starts - mirrored  # a set's candidates, less mirrored
         trust = np.zeros(len(ids))
         if mirrored.any():
             trust[mirrored > 0] = self._mirror_trust(ids[mirrored > 0])
@@ -939,44 +949,6 @@ class KnownSplit(NamedTuple):
 
     examples: int
     split: Split | None
-
-
-class SetSensors:
-    """The sensors of each pressed-sensor set (``sets[i]``, rising), all in one array: a list of
-    30k small arrays costs more to build than the rest of a 100k-example load."""
-
-    def __init__(self):
-        self._flat = np.zeros(16, dtype=np.int64)
-        self._start = np.zeros(17, dtype=np.int64)
-        self._count = 0
-
-    def __len__(self) -> int:
-        return self._count
-
-    def __getitem__(self, index: int) -> np.ndarray:
-        if not 0 <= index < self._count:
-            raise IndexError(f"set {index}: {self._count} sets")
-        return self._flat[self._start[index]:self._start[index + 1]]
-
-    def containing(self, sensor: int) -> np.ndarray:
-        """The ids (rising) of the sets that press ``sensor``."""
-        hits = np.flatnonzero(self._flat[: self._start[self._count]] == sensor)
-        return np.searchsorted(self._start[1: self._count + 1], hits, side="right")
-
-    def sizes(self, indices: np.ndarray) -> np.ndarray:
-        """How many sensors each of the sets ``indices`` presses."""
-        return self._start[indices + 1] - self._start[indices]
-
-    def extend(self, sensors: np.ndarray, sizes: np.ndarray) -> None:
-        """Append ``len(sizes)`` sets: the first ``sizes[0]`` of ``sensors``, then the next ``sizes[1]``..."""
-        used = int(self._start[self._count])
-        if used + len(sensors) > len(self._flat):
-            self._flat = np.concatenate([self._flat, np.zeros(max(len(self._flat), len(sensors)), np.int64)])
-        if self._count + len(sizes) + 1 > len(self._start):
-            self._start = np.concatenate([self._start, np.zeros(max(len(self._start), len(sizes)), np.int64)])
-        self._flat[used:used + len(sensors)] = sensors
-        self._start[self._count + 1:self._count + len(sizes) + 1] = used + np.cumsum(sizes)
-        self._count += len(sizes)
 
 
 def _same_joints(sensor_joints: np.ndarray, n_sensors: int) -> list[list[int]]:
