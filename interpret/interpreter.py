@@ -119,6 +119,14 @@ def ridge_moments(touches: np.ndarray, contexts: np.ndarray, deltas: np.ndarray,
     return gram, np.vstack([(deltas.T @ touches).T, contexts.T @ deltas])
 
 
+def _unchanging(rows: np.ndarray) -> bool:
+    """Whether ``rows`` can be kept as they are: float64, C-contiguous, read-only and owning their data
+    or viewing read-only data (nothing writes to them through this array or its base)."""
+    base = rows.base
+    return (rows.dtype == np.float64 and rows.flags.c_contiguous and not rows.flags.writeable
+            and (base is None or (isinstance(base, np.ndarray) and not base.flags.writeable)))
+
+
 def mask_words(sensors, words: int) -> list[int]:
     """The bit mask of ``sensors`` (ints) as ``words`` Python integers, bit s % 64 of word s // 64,
     as the store keeps the examples' masks."""
@@ -210,12 +218,18 @@ class TouchInterpreter:
         count = touches.shape[0]
         if count == 0:
             return np.zeros((0, self._words), dtype=np.uint64)
-        if self._count + count > self._touches.shape[0]:
+        if self._count == 0 and all(_unchanging(rows) for rows in (touches, contexts, deltas)):
+            # a load (a meaning store's reading, read-only) is kept as it is: the next example added grows
+            # the arrays, so nothing is ever written into it
+            self._touches, self._contexts, self._deltas = touches, contexts, deltas
+            self._log_products = np.zeros(count)
+        elif self._count + count > self._touches.shape[0]:
             self._grow(self._count + count)
         rows = slice(self._count, self._count + count)
-        self._touches[rows] = touches
-        self._contexts[rows] = contexts
-        self._deltas[rows] = deltas
+        if self._touches is not touches:
+            self._touches[rows] = touches
+            self._contexts[rows] = contexts
+            self._deltas[rows] = deltas
         self._log_products[rows] = pressed.log_products()
         self._sum += contexts.sum(axis=0)
         self._spread2 = None

@@ -95,7 +95,8 @@ class SkippedRow:
 
 @dataclass
 class StoredArrays:
-    """A user's examples for one robot as arrays (one row per example, oldest first)."""
+    """A user's examples for one robot as arrays (one row per example, oldest first), read-only:
+    an interpreter taught them keeps them as they are."""
 
     touch: np.ndarray  # (E, n_sensors)
     context: np.ndarray  # (E, n_context)
@@ -833,6 +834,8 @@ class MeaningStore:
             self._write_pack(db, user_id, robot, sizes, last_id, version, ids, touch, vectors, skipped)
         context = np.ascontiguousarray(vectors[:, :sizes[1]])
         delta = np.ascontiguousarray(vectors[:, sizes[1]:])
+        for read_only in (touch, context, delta):  # the reading as it is: an interpreter keeps it without a copy
+            read_only.flags.writeable = False
         self.last_skipped = skipped
         return StoredArrays(touch, context, delta, ids, skipped, 0 if changes is None else int(changes[0]))
 

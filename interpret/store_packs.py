@@ -33,7 +33,8 @@ IDS, COUNTS, SENSORS = np.dtype("<i8"), np.dtype("<u2"), np.dtype("<u2")
 
 @dataclass
 class Pack:
-    """Examples as the loader returns them: touch (E, n) dense, vectors (E, n_context + n_joints)."""
+    """Examples as the loader returns them: touch (E, n) dense, vectors (E, n_context + n_joints),
+    read-only (a view of the stored column)."""
 
     last_id: int
     ids: np.ndarray
@@ -92,7 +93,7 @@ def _decoded(last_id, rows, blobs, skipped_text, sizes) -> Pack:
     touch = np.zeros((rows, n), VECTOR_DTYPE)
     touch[owner, sensors] = values
     skipped = [(int(i), str(reason)) for i, reason in json.loads(skipped_text)]
-    return Pack(int(last_id), ids.copy(), touch, vectors.copy(), skipped)
+    return Pack(int(last_id), ids.copy(), touch, vectors, skipped)  # vectors: read-only, split by copies
 
 
 def _crc(last_id, rows, blobs, skipped_text) -> int:
