@@ -218,15 +218,15 @@ class TouchInterpreter:
         count = touches.shape[0]
         if count == 0:
             return np.zeros((0, self._words), dtype=np.uint64)
+        rows = slice(self._count, self._count + count)
         if self._count == 0 and all(_unchanging(rows) for rows in (touches, contexts, deltas)):
             # a load (a meaning store's reading, read-only) is kept as it is: the next example added grows
             # the arrays, so nothing is ever written into it
             self._touches, self._contexts, self._deltas = touches, contexts, deltas
             self._log_products = np.zeros(count)
-        elif self._count + count > self._touches.shape[0]:
-            self._grow(self._count + count)
-        rows = slice(self._count, self._count + count)
-        if self._touches is not touches:
+        else:
+            if self._count + count > self._touches.shape[0]:
+                self._grow(self._count + count)
             self._touches[rows] = touches
             self._contexts[rows] = contexts
             self._deltas[rows] = deltas

@@ -625,7 +625,7 @@ class LocalMeaning:
         index = self._store._candidates(pressed, ordered=False)  # rising within a set
         sets = self._set_of[index]
         n_real = len(index)
-        if mirror is not None and len(pressed):
+        if mirror is not None:
             mirror_index = self._store._candidates(np.sort(mirror[0][pressed]), ordered=False)
             sources = self._set_of[mirror_index]
             targets = self._mirror_set[sources]
@@ -633,11 +633,12 @@ class LocalMeaning:
             index, sets = np.concatenate([index, mirror_index[keep]]), np.concatenate([sets, targets[keep]])
         # the candidates grouped by set, stably: each set's own examples (rising), then those whose
         # mirror image it is (rising), as selecting them from ``index`` set by set would give
+        if not len(index):
+            return index, index, index, index, index
         order = np.argsort(sets, kind="stable")
         grouped, rows = sets[order], index[order]
-        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]])) if len(grouped) else \
-            np.zeros(0, dtype=np.int64)
-        mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts) if len(grouped) else starts
+        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
+        mirrored = np.add.reduceat((order >= n_real).astype(np.int64), starts)
         real = np.concatenate((starts[1:], [len(grouped)])) - starts - mirrored  # a set's candidates, less mirrored
         return grouped[starts], starts, real, mirrored, rows
 

@@ -22,7 +22,6 @@ import numpy as np
 SUBSETS_MAX = 255  # combinations of a touch's faces looked up at most; beyond, it is answered from its examples
 REFILE_SHARE = 8  # a batch of more than 1/8 of the examples kept is filed anew, not inserted
 WORD = (1 << 64) - 1
-FEW = 16  # rows added at once that move the runs after theirs one by one
 
 
 class SetRows:
@@ -37,25 +36,19 @@ class SetRows:
 
     def add(self, set_of: np.ndarray, n_sets: int) -> None:
         """File the rows ``len(self) .. len(set_of) - 1`` (``set_of``: every row's set) for ``n_sets`` sets."""
-        first, count = len(self._order), len(set_of)
+        first = len(self._order)
         bounds = self._bounds
         if len(bounds) < n_sets + 1:  # new sets: empty so far
             bounds = np.concatenate([bounds, np.full(n_sets + 1 - len(bounds), bounds[-1])])
-        if count - first > first // REFILE_SHARE:
+        if len(set_of) - first > first // REFILE_SHARE:
             order = np.argsort(set_of, kind="stable")
             self._order = order
             self._bounds = np.searchsorted(set_of[order], np.arange(len(bounds)))
-            self._bounds[-1] = count
             return
         new_sets = set_of[first:]
         order = np.argsort(new_sets, kind="stable")  # each set's new rows rising, after its old ones
         self._order = np.insert(self._order, bounds[new_sets[order] + 1], first + order)
-        if len(new_sets) <= FEW:  # a few taught one by one: the later sets' runs move along
-            for set_id in new_sets.tolist():
-                bounds[set_id + 1:] += 1
-        else:
-            bounds = bounds + np.concatenate([[0], np.cumsum(np.bincount(new_sets, minlength=len(bounds) - 1))])
-        self._bounds = bounds
+        self._bounds = bounds + np.concatenate([[0], np.cumsum(np.bincount(new_sets, minlength=len(bounds) - 1))])
 
     def rows(self, set_id: int) -> np.ndarray:
         """The rows of set ``set_id``, rising."""
